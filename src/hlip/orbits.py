@@ -20,6 +20,9 @@ from dataclasses import dataclass
 from enum import IntEnum
 from typing import Literal
 
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
 from hlip.dynamics import ssp_flow
 from hlip.errors import InvalidParameter
 from hlip.params import HLIPParams
@@ -33,8 +36,10 @@ __all__ = [
     "P2Orbit",
     "Stance",
     "compose",
+    "p1_boundary_arrays",
     "p1_orbit",
     "p1_pre_impact_velocity",
+    "p2_boundary_arrays",
     "p2_d2",
     "p2_orbit",
     "p2_orbit_from_step_width",
@@ -193,6 +198,56 @@ def p2_orbit_from_step_width(params: HLIPParams, velocity: float, step_width: fl
     d2 = p2_d2(params, vd)
     xl = (vd * params.period - w - params.t_dsp * d2) / (2.0 + params.t_dsp * params.sigma2)
     return p2_orbit(params, vd, xl)
+
+
+def p1_boundary_arrays(params: HLIPParams, velocity: ArrayLike) -> dict[str, NDArray[np.float64]]:
+    """Vectorised :func:`p1_orbit`: boundary states of the P1 orbits for an array of velocities [m/s].
+
+    Returns arrays ``x_pre, v_pre, x_post, v_post, step_length`` broadcast to ``velocity``'s shape
+    (Eq. 9 for ``v_pre``, Theorem 1.1 for ``x_pre = v_pre / sigma1`` and ``x_post = -x_pre``).
+    """
+    vd = np.asarray(velocity, float)
+    v_pre = vd * (params.period / (2.0 / params.sigma1 + params.t_dsp))
+    x_pre = v_pre / params.sigma1
+    return {
+        "x_pre": x_pre,
+        "v_pre": v_pre,
+        "x_post": -x_pre,
+        "v_post": v_pre.copy(),
+        "step_length": vd * params.period,
+    }
+
+
+def p2_boundary_arrays(
+    params: HLIPParams, velocity: ArrayLike, x_minus_left: ArrayLike
+) -> dict[str, NDArray[np.float64]]:
+    """Vectorised :func:`p2_orbit`: boundary states of P2 orbits for arrays of velocities [m/s] and
+    left pre-impact positions [m] (broadcast together).
+
+    Returns ``d2`` and, for ``side`` in ``("left", "right")``, arrays ``{side}_x_pre``, ``{side}_v_pre``,
+    ``{side}_x_post``, ``{side}_v_post``, ``{side}_step_length`` (Eqs. 11, 12 corrected, and Eq. 3).
+    """
+    vd, xl = np.broadcast_arrays(np.asarray(velocity, np.float64), np.asarray(x_minus_left, np.float64))
+    d2 = p2_d2(params, 1.0) * vd  # d2 is linear in v_d
+    vl = params.sigma2 * xl + d2
+    l_left = xl + params.t_dsp * vl + (vl - d2) / params.sigma2
+    xr_post = xl + params.t_dsp * vl - l_left
+    xr, vr = ssp_flow(params, xr_post, vl, params.t_ssp)
+    l_right = xr + params.t_dsp * vr + (vr - d2) / params.sigma2
+    xl_post = xr + params.t_dsp * vr - l_right
+    return {
+        "d2": d2,
+        "left_x_pre": xl.copy(),
+        "left_v_pre": vl,
+        "left_x_post": xl_post,
+        "left_v_post": vr.copy(),
+        "left_step_length": l_left,
+        "right_x_pre": xr,
+        "right_v_pre": vr,
+        "right_x_post": xr_post,
+        "right_v_post": vl.copy(),
+        "right_step_length": l_right,
+    }
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,7 @@
 """H-LIP parameters (seed Sec. II-A) as a frozen dataclass with derived quantities.
 
 Symbols (paper -> code): z0 -> ``z0`` [m], T_SSP -> ``t_ssp`` [s], T_DSP -> ``t_dsp`` [s], g -> ``g``
-[m/s^2], lambda = sqrt(g / z0) -> ``lam`` [1/s], sigma1 (Eq. 8) -> ``sigma1`` [1/s], sigma2 (Eq. 10) ->
+[m/s^2], lambda = sqrt(g / z0) -> ``lam`` [1/s], sigma1 (Eq. 6) -> ``sigma1`` [1/s], sigma2 (Eq. 10) ->
 ``sigma2`` [1/s].
 """
 
@@ -71,7 +71,7 @@ class HLIPParams:
 
     @property
     def sigma1(self) -> float:
-        """P1 orbital slope sigma1 = lambda coth(lambda T_SSP / 2) [1/s] (seed Eq. 8)."""
+        """P1 orbital slope sigma1 = lambda coth(lambda T_SSP / 2) [1/s] (seed Eq. 6)."""
         return self.lam / math.tanh(0.5 * self.lam * self.t_ssp)
 
     @property
@@ -81,10 +81,10 @@ class HLIPParams:
 
     @property
     def deadbeat_gain(self) -> float:
-        """Optimal (deadbeat) gain K* = csch(lambda T_SSP) / lambda [s] (seed Eq. 16)."""
+        """Optimal (deadbeat) gain K* = csch(lambda T_SSP) / lambda [s] (seed Eq. 15)."""
         return 1.0 / (self.lam * math.sinh(self.lam * self.t_ssp))
 
     @property
     def gain_range(self) -> tuple[float, float]:
-        """Open interval of stabilizing gains 0 < K < 2 csch(lambda T_SSP) / lambda [s] (seed Eq. 15)."""
+        """Open interval of stabilizing gains 0 < K < 2 csch(lambda T_SSP) / lambda [s] (seed Eq. 14)."""
         return (0.0, 2.0 * self.deadbeat_gain)

@@ -1,9 +1,9 @@
 """Hybrid H-LIP simulation in continuous time and step-to-step rollouts.
 
 Domains alternate SSP (``xddot = lam^2 x``, duration T_SSP) and DSP (``xddot = 0``, duration T_DSP);
-at the end of each DSP the support switches (``x <- x - l``, seed Eq. 3) with the step length ``l``
+at the end of each DSP the support switches (``x <- x - l``, seed Eq. 2) with the step length ``l``
 chosen by a stepping policy at the end of the SSP (pre-impact state). Within domains the closed forms
-(Eqs. 4-5) are sampled, so the trajectory is exact at every sample.
+(Eqs. 3-4) are sampled, so the trajectory is exact at every sample.
 """
 
 from __future__ import annotations

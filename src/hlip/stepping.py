@@ -3,7 +3,7 @@
 Every controller maps a pre-impact state (x [m], v [m/s]) of the current stance to the step length
 l [m] taken at the end of that stance:
 
-* :class:`P1Stepping` -- seed Eq. 14, ``l = l1(x, v) + K (v - v^-*)`` with ``l1 = x + T_DSP v + v / sigma1``.
+* :class:`P1Stepping` -- seed Eq. 13, ``l = l1(x, v) + K (v - v^-*)`` with ``l1 = x + T_DSP v + v / sigma1``.
 * :class:`P2Stepping` -- seed Eq. 19, ``l = l2(x, v) - K (v - v^-*_{L/R})`` with
   ``l2 = x + T_DSP v + (v - d2) / sigma2``. Note the minus sign: on a P2 orbit the step-to-step
   velocity error map is ``e+ = -(1 - K lam sinh(lam T_SSP)) e``.
@@ -11,8 +11,8 @@ l [m] taken at the end of that stance:
   pre-impact state ``X = [x, v]``; :func:`deadbeat_gain` places both eigenvalues of ``A + B K`` at 0
   and :func:`lqr_gain` solves the discrete-time LQR of the step-to-step model.
 
-For scalar K both seed laws are stabilizing iff ``0 < K < 2 csch(lam T_SSP) / lam`` (Eq. 15) and
-deadbeat at ``K* = csch(lam T_SSP) / lam`` (Eq. 16); at K* both equal the general deadbeat law.
+For scalar K both seed laws are stabilizing iff ``0 < K < 2 csch(lam T_SSP) / lam`` (Eq. 14) and
+deadbeat at ``K* = csch(lam T_SSP) / lam`` (Eq. 15); at K* both equal the general deadbeat law.
 
 Each controller has two evaluations: :meth:`SteppingController.step_length` once per step from the
 pre-impact state, and :meth:`SteppingController.step_length_continuous` at any time during SSP, which
@@ -100,7 +100,7 @@ class SteppingController(ABC):
 
 
 class P1Stepping(SteppingController):
-    """Seed Theorem 2.1: ``l = x + T_DSP v + v / sigma1 + K (v - v^-*)`` (Eqs. 7, 14)."""
+    """Seed Theorem 2.1: ``l = x + T_DSP v + v / sigma1 + K (v - v^-*)`` (Eqs. 7, 13)."""
 
     def __init__(
         self, params: HLIPParams, velocity: float, gain: float | Literal["deadbeat"] = "deadbeat"
