@@ -14,7 +14,9 @@ from hlip.aslip.leg_spring import (
     LegSpring,
     identify_leg_spring,
     leg_compliance_static,
+    leg_damping_static,
     sample_leg,
+    static_leg_length,
 )
 from hlip.cassie import load_model
 
@@ -39,6 +41,25 @@ def test_analytic_compliance_matches_mujoco_static_equilibrium(model: mujoco.MjM
     # A large force is visibly nonlinear (the springs stiffen/soften with deflection): the check can fail.
     k_big = leg_compliance_static(model, samples[-1], force=400.0)
     assert abs(k_big / samples[-1].K - 1.0) > 1e-3
+
+
+def test_model_damping_matches_mujoco_dissipation(model: mujoco.MjModel) -> None:
+    """D_model = K^2 a K^-1 B K^-1 a^T (analytic) vs the power MuJoCo's qfrc_damper dissipates along the
+    quasi-static motion between static equilibria, divided by the leg velocity squared."""
+    samples = sample_leg(model, n_samples=4)
+    for s in (samples[0], samples[-1]):
+        assert leg_damping_static(model, s, force=1.0) == pytest.approx(s.D_model, rel=1e-5)
+
+
+def test_secant_stiffness_under_load(model: mujoco.MjModel, fit) -> None:
+    weight = fit.mass * 9.81
+    loaded = identify_leg_spring(model, n_samples=9, load=weight)
+    assert loaded.load == pytest.approx(weight)
+    ratio = loaded.K / loaded.K_linear
+    assert np.all(ratio < 1.0) and np.all(ratio > 0.5)  # the leg softens as the springs deflect
+    s = sample_leg(model, n_samples=9)[4]
+    assert loaded.K[4] == pytest.approx(weight / (s.L - static_leg_length(model, s, weight)), rel=1e-9)
+    assert np.array_equal(fit.K, fit.K_linear) and fit.load is None
 
 
 def test_loops_closed_and_lengths_span_range(model: mujoco.MjModel) -> None:
@@ -121,3 +142,17 @@ def test_cached(model: mujoco.MjModel, fit) -> None:
 def test_out_of_reach_raises(model: mujoco.MjModel) -> None:
     with pytest.raises(ValueError, match="out of reach"):
         sample_leg(model, L_range=(0.5, 1.2))
+
+
+def test_plot_leg_spring(fit) -> None:
+    from matplotlib.figure import Figure
+
+    from hlip.plotting.leg_spring_plots import plot_leg_spring
+
+    fig = Figure()
+    ax_k, ax_d = fig.subplots(1, 2)
+    arts = plot_leg_spring(fit, ax_k, ax_d)
+    assert len(arts) >= 6
+    line = ax_k.get_lines()[0]
+    assert np.allclose(line.get_ydata(), fit.K)
+    assert ax_d.get_yscale() == "log"

@@ -56,7 +56,9 @@ __all__ = [
     "LegSpringFit",
     "identify_leg_spring",
     "leg_compliance_static",
+    "leg_damping_static",
     "sample_leg",
+    "static_leg_length",
 ]
 
 # --- local, private Cassie names (joints of one leg not yet exported as constants; see LEG_JOINTS) ---
@@ -177,7 +179,8 @@ class LegSpringFit:
         mass: Total mass of the model [kg] (sum of the body masses).
         damping_ratio: ``zeta`` used for ``spring.damping``.
         L: Sampled leg lengths [m].
-        K: Leg stiffness at the samples [N/m].
+        K: Leg stiffness at the samples [N/m] (the values fitted: linearised, or secant under ``load``).
+        K_linear: Linearised leg stiffness about the undeflected springs at the samples [N/m].
         D_model: Model joint damping seen along the leg at the samples [N s/m].
         D: Chosen aSLIP damping at the samples [N s/m].
         knee: Knee joint angle at the samples [rad].
@@ -190,6 +193,7 @@ class LegSpringFit:
         damping_residual: Max relative error of the ``D`` fit over the samples [-].
         model_damping_residual: Max relative error of the ``D_model`` fit over the samples [-].
         stiffness_heldout: Held-out max relative error of the chosen ``K`` degree [-].
+        load: ``None`` for the linearised stiffness, else the compressive load [N] of the secant one.
         definition: The leg-length definition (text).
     """
 
@@ -199,6 +203,7 @@ class LegSpringFit:
     damping_ratio: float
     L: FloatArray
     K: FloatArray
+    K_linear: FloatArray
     D_model: FloatArray
     D: FloatArray
     knee: FloatArray
@@ -211,6 +216,7 @@ class LegSpringFit:
     damping_residual: float
     model_damping_residual: float
     stiffness_heldout: float
+    load: float | None = None
     definition: str = field(default=LEG_LENGTH_DEFINITION)
 
 
@@ -566,6 +572,7 @@ def identify_leg_spring(
     L_range: tuple[float, float] = DEFAULT_L_RANGE,
     max_degree: int = 10,
     fit_tol: float = 1e-3,
+    load: float | None = None,
 ) -> LegSpringFit:
     """Identify the aSLIP leg spring ``K(L)``, ``D(L)`` from the Cassie model.
 
@@ -578,6 +585,10 @@ def identify_leg_spring(
         L_range: Leg-length interval [m] to identify and fit over.
         max_degree: Highest polynomial degree tried for the fits.
         fit_tol: Held-out max relative error that stops the degree search [-].
+        load: ``None`` (default): ``K`` is the linearised stiffness about the undeflected springs.  A force
+            [N] (e.g. ``m g``): ``K`` is the *secant* stiffness ``load / s(load)`` of MuJoCo's static
+            equilibrium under that compressive load (:func:`static_leg_length`); the leg softens with
+            deflection, so this is 10-35 % lower at ``m g``.  ``K_linear`` keeps the linearised values.
 
     Results are cached by a fingerprint of the model's relevant arrays and the arguments, so repeated
     calls are cheap.
@@ -588,13 +599,19 @@ def identify_leg_spring(
         model = load_model()
     if damping_ratio < 0:
         raise ValueError("damping_ratio must be non-negative")
-    key = (_fingerprint(model), n_samples, float(damping_ratio), tuple(L_range), max_degree, fit_tol)
+    if load is not None and not load > 0:
+        raise ValueError("load must be a positive force [N] or None")
+    key = (_fingerprint(model), n_samples, float(damping_ratio), tuple(L_range), max_degree, fit_tol, load)
     hit = _CACHE.get(key)
     if hit is not None:
         return hit
     samples = sample_leg(model, n_samples=n_samples, L_range=L_range)
     L = np.array([s.L for s in samples])
-    K = np.array([s.K for s in samples])
+    K_linear = np.array([s.K for s in samples])
+    if load is None:
+        K = K_linear
+    else:
+        K = np.array([load / (s.L - static_leg_length(model, s, load)) for s in samples])
     D_model = np.array([s.D_model for s in samples])
     mass = float(np.sum(model.body_mass))
     D = 2.0 * damping_ratio * np.sqrt(K * mass)
@@ -612,6 +629,7 @@ def identify_leg_spring(
         damping_ratio=float(damping_ratio),
         L=L,
         K=K,
+        K_linear=K_linear,
         D_model=D_model,
         D=D,
         knee=np.array([s.knee for s in samples]),
@@ -624,34 +642,60 @@ def identify_leg_spring(
         damping_residual=d_res,
         model_damping_residual=m_res,
         stiffness_heldout=k_held,
+        load=None if load is None else float(load),
     )
     _CACHE[key] = fit
     return fit
 
 
-def leg_compliance_static(
-    model: mujoco.MjModel, sample: LegSample, force: float = 20.0, *, tol: float = 1e-11
-) -> float:
-    """Leg stiffness [N/m] at ``sample`` by MuJoCo's own static equilibrium under ``+-force`` [N].
+def static_leg_length(model: mujoco.MjModel, sample: LegSample, force: float, *, tol: float = 1e-11) -> float:
+    """Leg length [m] in MuJoCo's static equilibrium under a compressive ``force`` [N] along the leg.
 
-    Independent of the analytic formula: the actuated joints stay at the sample's values; the passive
-    joints (springs, achilles rod, tarsus, foot crank, plantar rod) are solved with Newton's method so
-    that MuJoCo's spring forces (``qfrc_spring`` from ``mj_forward``), the force applied along the leg
-    at the foot point (``mj_applyFT``) and the equality-constraint forces (MuJoCo's ``efc_J`` rows of
-    the leg's ``connect`` equalities) balance, with MuJoCo's ``efc_pos`` residuals at zero.  Gravity is
-    excluded (massless-leg statics).  The stiffness is the central difference ``2 force / (s(+f) - s(-f))``.
+    The actuated joints stay at the sample's values; the passive joints (springs, achilles rod, tarsus,
+    foot crank, plantar rod) are solved with Newton's method so that MuJoCo's spring forces
+    (``qfrc_spring`` from ``mj_forward``), the force applied at the foot point (``mj_applyFT``; fixed
+    direction, the unloaded leg axis, pointing from the foot to the hip for ``force > 0``) and the
+    equality-constraint forces (MuJoCo's ``efc_J`` rows of the leg's ``connect`` equalities) balance,
+    with MuJoCo's ``efc_pos`` residuals at zero.  Gravity is excluded (massless-leg statics) and joint
+    limits are not enforced.  The secant stiffness is ``force / (sample.L - length)``.
     """
+    return _static_lengths(model, sample, (force,), tol)[0]
+
+
+def leg_compliance_static(
+    model: mujoco.MjModel, sample: LegSample, force: float = 5.0, *, tol: float = 1e-11
+) -> float:
+    """Leg stiffness [N/m] at ``sample`` from MuJoCo static equilibria (:func:`static_leg_length`) under
+    ``+force`` and ``-force`` [N]: the central difference ``2 force / (L(-force) - L(+force))``.
+
+    Independent of the analytic compliance of :func:`sample_leg` (MuJoCo's own constraint rows and
+    spring forces, nonlinear, finite forces); agrees with it up to ``O(force**2)``.
+    """
+    lo, hi = _static_lengths(model, sample, (force, -force), tol)
+    return 2.0 * force / (hi - lo)
+
+
+def _static_lengths(
+    model: mujoco.MjModel, sample: LegSample, forces: Sequence[float], tol: float
+) -> list[float]:
+    return [length for length, _ in _static_solve(model, sample, forces, tol)]
+
+
+def _static_solve(
+    model: mujoco.MjModel, sample: LegSample, forces: Sequence[float], tol: float
+) -> list[tuple[float, FloatArray]]:
+    """(leg length, qpos) of the static equilibrium under each compressive force (see static_leg_length)."""
     leg = _Leg(model)
     d = leg.d
     passive = leg.passive_dofs
-    lengths = []
+    out: list[tuple[float, FloatArray]] = []
     d.qpos[:] = sample.qpos
     leg.forward()
     _, u0, p0, _ = leg.leg_vector()
     # The foot point as a point fixed on the foot body (local coordinates).
     xf, Rf = d.xpos[leg.foot_body].copy(), d.xmat[leg.foot_body].reshape(3, 3).copy()
     p_local = Rf.T @ (p0 - xf)
-    for f in (force, -force):
+    for f in forces:
         d.qpos[:] = sample.qpos
         lam = np.zeros(0)
         for _ in range(100):
@@ -679,6 +723,10 @@ def leg_compliance_static(
             rhs = -np.concatenate([grad, res])
             if np.linalg.norm(rhs) < tol * max(1.0, abs(f)):
                 break
+            if _ == 99:
+                raise RuntimeError(
+                    f"static equilibrium under {f} N did not converge ({np.linalg.norm(rhs):.2e})"
+                )
             step = np.linalg.lstsq(A, rhs, rcond=1e-12)[0]
             dq = np.zeros(model.nv)
             dq[passive] = step[:n]
@@ -689,5 +737,27 @@ def leg_compliance_static(
         p = d.xpos[leg.foot_body] + d.xmat[leg.foot_body].reshape(3, 3) @ p_local
         w = p - h
         w = w - (w @ nrm) * nrm
-        lengths.append(float(np.linalg.norm(w)))
-    return 2.0 * force / (lengths[1] - lengths[0])
+        out.append((float(np.linalg.norm(w)), d.qpos.copy()))
+    return out
+
+
+def leg_damping_static(
+    model: mujoco.MjModel, sample: LegSample, force: float = 1.0, *, tol: float = 1e-11
+) -> float:
+    """Model damping along the leg [N s/m] at ``sample`` from MuJoCo, independent of the analytic formula.
+
+    The quasi-static motion per unit force rate is the difference of the static equilibria under
+    ``+-force`` (:func:`static_leg_length`), divided by ``2 force``.  With that joint velocity, MuJoCo's
+    ``qfrc_damper`` gives the dissipated power ``P``; the leg's velocity is ``r_dot``; the equivalent
+    leg damper dissipates the same power: ``D = P / r_dot**2`` (exact for ``force -> 0``).
+    """
+    (l_plus, q_plus), (l_minus, q_minus) = _static_solve(model, sample, (force, -force), tol)
+    d = mujoco.MjData(model)
+    qvel = np.zeros(model.nv)
+    mujoco.mj_differentiatePos(model, qvel, 2.0 * force, q_plus, q_minus)  # per unit d(-F)/dt
+    d.qpos[:] = sample.qpos
+    d.qvel[:] = qvel
+    mujoco.mj_forward(model, d)
+    power = -float(np.asarray(d.qfrc_damper) @ qvel)
+    r_dot = (l_minus - l_plus) / (2.0 * force)
+    return power / r_dot**2
