@@ -137,6 +137,8 @@ def test_constant_spring() -> None:
 def test_cached(model: mujoco.MjModel, fit) -> None:
     assert identify_leg_spring(model) is fit
     assert identify_leg_spring() is fit  # the default model has the same fingerprint
+    with pytest.raises(ValueError):
+        fit.K[0] = 0.0  # shared arrays are read-only
 
 
 def test_out_of_reach_raises(model: mujoco.MjModel) -> None:

@@ -31,6 +31,12 @@ Damping
     choice*: ``D(L) = 2 zeta sqrt(K(L) m)`` with ``m`` the robot's total mass and ``zeta`` the leg mode's
     damping ratio (default 0.1, the ratio of the authors' later constant leg: 100 N s/m on 8000 N/m with
     32 kg).  The identified model damping stays available as :attr:`LegSpringFit.model_spring`.
+
+Validation
+    :func:`leg_compliance_static` and :func:`leg_damping_static` recompute ``K`` and ``D_model`` from
+    MuJoCo's own static equilibria (``qfrc_spring``, equality rows ``efc_J``/``efc_pos``, ``mj_applyFT``,
+    ``qfrc_damper``), independently of the formulas above.  ``identify_leg_spring(load=...)`` fits the
+    secant stiffness under a finite load instead (the leg softens with deflection).
 """
 
 from __future__ import annotations
@@ -644,6 +650,8 @@ def identify_leg_spring(
         stiffness_heldout=k_held,
         load=None if load is None else float(load),
     )
+    for arr in (fit.L, fit.K, fit.K_linear, fit.D_model, fit.D, fit.knee, fit.foot, fit.ratio_shin):
+        arr.setflags(write=False)  # the result is cached and shared
     _CACHE[key] = fit
     return fit
 
