@@ -1,0 +1,278 @@
+"""aSLIP walking control (seed Sec. III-B/C): leg-length tracking of the optimized gait and H-LIP stepping.
+
+* Leg length: every leg tracks the optimized ``L^d(t)`` of its role in the current domain (SSP: stance /
+  swing; DSP: trailing / leading), indexed by the time since the domain began; if the domain lasts
+  longer than in the gait the leg follows the gait's next domain (or holds the end value, option
+  ``overrun="hold"``; see :class:`GaitReference`). The input is the seed's linear feedback
+  (Sec. III-B)::
+
+      L_ddot_i = L_ddot^d_i - Kp (L_i - L^d_i) - Kd (L_dot_i - L_dot^d_i)
+
+  evaluated by the simulator at every tick (zero-order hold over the tick).
+* Swing foot: the aSLIP swing leg is massless, so its foot is placed directly at the step length
+  (seed Eq. for ``l(t)``, Sec. III-B) ``l(t) = (1 - c(t)) l_0 + c(t) l^d(t)`` measured from the stance foot,
+  where ``l_0`` is the swing foot's position relative to the stance foot at the start of the SSP (minus
+  the previous step length), ``c`` a smoothstep from 0 to 1 over ``smoothing_fraction * T_SSP`` and
+  ``l^d(t)`` the H-LIP step length (seed Theorems 2.1 / 2.2) evaluated continuously from the current
+  ``(x - a_stance, x_dot)`` through the closed-form predicted pre-impact state
+  (:meth:`hlip.stepping.SteppingController.step_length_continuous`).
+* The H-LIP's ``z0``, ``T_SSP``, ``T_DSP`` come from the gait; the aSLIP's durations are set by its events.
+* Command: ``v^d = 0`` (the H-LIP origin) before ``t_command``, then ``velocity`` (optionally ramped at
+  ``ramp`` [m/s^2]); the command of a step is sampled at its SSP start. For P2 the boundary position
+  ``x_minus_left`` applies once the command is non-zero (before, P2 at the origin is used).
+* Optional Raibert-style derivative term (seed Sec. III-C comparison): ``+ K_d (v_i - v_{i-1})`` with
+  ``v_i`` the mean velocity of the last completed step.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from hlip.aslip.trajopt import DomainTrajectory, Gait
+from hlip.errors import InvalidParameter
+from hlip.orbits import Stance
+from hlip.params import HLIPParams
+from hlip.stepping import P1Stepping, P2Stepping, SteppingController
+
+__all__ = [
+    "GaitReference",
+    "LegTrajectory",
+    "WalkingController",
+    "hlip_params_from_gait",
+    "smoothstep",
+]
+
+FloatArray = NDArray[np.float64]
+
+
+def smoothstep(s: ArrayLike) -> FloatArray:
+    """``c = 3 s^2 - 2 s^3`` on ``s`` clipped to [0, 1] (C1, 0 -> 1)."""
+    sa = np.clip(np.asarray(s, float), 0.0, 1.0)
+    return sa * sa * (3.0 - 2.0 * sa)
+
+
+@dataclass(frozen=True)
+class LegTrajectory:
+    """A leg length that is piecewise quadratic in time (constant ``L_ddot`` per interval).
+
+    Attributes:
+        t: knot times (n + 1) [s]; L, L_dot: values at the knots [m], [m/s]; L_ddot: per interval [m/s^2].
+    """
+
+    t: FloatArray
+    L: FloatArray
+    L_dot: FloatArray
+    L_ddot: FloatArray
+
+    def __call__(self, tau: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(L^d, L_dot^d, L_ddot^d) at times ``tau`` [s] since the domain began; held after the end."""
+        ta = np.asarray(tau, float)
+        n = len(self.L_ddot)
+        k = np.clip(np.searchsorted(self.t, ta, side="right") - 1, 0, n - 1)
+        dt = np.clip(ta, self.t[0], None) - self.t[k]
+        a = self.L_ddot[k]
+        L = self.L[k] + self.L_dot[k] * dt + 0.5 * a * dt * dt
+        Ld = self.L_dot[k] + a * dt
+        past = ta >= self.t[-1]
+        L = np.where(past, self.L[-1], L)
+        Ld = np.where(past, 0.0, Ld)
+        a = np.where(past, 0.0, a)
+        return L, Ld, a
+
+
+def _leg_traj(d: DomainTrajectory, leg: int) -> LegTrajectory:
+    # Re-integrate the knots from the first one with the piecewise-constant input, so the reference is
+    # exactly consistent (the collocation already makes it exact up to the solver tolerance).
+    t, U = d.t, d.U[leg]
+    L = np.empty(len(t))
+    Ld = np.empty(len(t))
+    L[0], Ld[0] = d.X[4 + 2 * leg, 0], d.X[5 + 2 * leg, 0]
+    for k in range(len(U)):
+        h = t[k + 1] - t[k]
+        L[k + 1] = L[k] + Ld[k] * h + 0.5 * U[k] * h * h
+        Ld[k + 1] = Ld[k] + U[k] * h
+    return LegTrajectory(t, L, Ld, np.asarray(U, float))
+
+
+@dataclass(frozen=True)
+class GaitReference:
+    """The gait's leg-length references by role: SSP stance/swing, DSP trailing/leading.
+
+    ``overrun`` says what a leg tracks when its domain lasts longer than in the gait: ``"hold"`` keeps
+    the end value (zero rates); ``"continue"`` (default) follows the periodic continuation of the gait,
+    i.e. the next domain's reference of the same leg (SSP stance -> DSP trailing, SSP swing -> DSP
+    leading, DSP trailing -> SSP swing, DSP leading -> SSP stance) and holds after that one ends.
+    Holding the DSP's end value can keep a trailing leg loaded forever (it only unloads by retracting),
+    which is why the continuation is the default (docs/aslip.md).
+    """
+
+    ssp_stance: LegTrajectory
+    ssp_swing: LegTrajectory
+    dsp_trailing: LegTrajectory
+    dsp_leading: LegTrajectory
+    overrun: str = "continue"
+
+    def __post_init__(self) -> None:
+        if self.overrun not in ("hold", "continue"):
+            raise InvalidParameter("overrun", self.overrun, "'hold' or 'continue'")
+
+    @staticmethod
+    def from_gait(gait: Gait, overrun: str = "continue") -> GaitReference:
+        return GaitReference(
+            _leg_traj(gait.ssp, 0),
+            _leg_traj(gait.ssp, 1),
+            _leg_traj(gait.dsp, 0),
+            _leg_traj(gait.dsp, 1),
+            overrun,
+        )
+
+    @staticmethod
+    def _eval(first: LegTrajectory, then: LegTrajectory | None, tau: FloatArray) -> FloatArray:
+        L, Ld, Ldd = first(tau)
+        if then is not None:
+            T = first.t[-1]
+            late = tau > T
+            if np.any(late):
+                L2, Ld2, Ldd2 = then(tau - T)
+                L, Ld, Ldd = np.where(late, L2, L), np.where(late, Ld2, Ld), np.where(late, Ldd2, Ldd)
+        return np.vstack([L, Ld, Ldd])
+
+    def desired(self, domain: str, stance: int, tau: ArrayLike) -> FloatArray:
+        """Desired ``(L, L_dot, L_ddot)`` of physical legs 0 and 1 (6 x n) at domain times ``tau`` [s].
+
+        ``stance`` is the SSP stance leg; in the DSP it is the trailing leg."""
+        ta = np.asarray(tau, float)
+        cont = self.overrun == "continue"
+        if domain == "ssp":
+            a = self._eval(self.ssp_stance, self.dsp_trailing if cont else None, ta)
+            b = self._eval(self.ssp_swing, self.dsp_leading if cont else None, ta)
+        else:
+            a = self._eval(self.dsp_trailing, self.ssp_swing if cont else None, ta)
+            b = self._eval(self.dsp_leading, self.ssp_stance if cont else None, ta)
+        return np.vstack([a, b]) if stance == 0 else np.vstack([b, a])
+
+
+def hlip_params_from_gait(gait: Gait, g: float = 9.81) -> HLIPParams:
+    """H-LIP parameters of the gait: ``z0`` = mean mass height, ``T_SSP``, ``T_DSP`` of the gait."""
+    return HLIPParams(z0=gait.z0, t_ssp=gait.t_ssp, t_dsp=gait.t_dsp, g=g)
+
+
+class WalkingController:
+    """Leg tracking + H-LIP stepping for the aSLIP (module docstring).
+
+    Args:
+        gait: The optimized stepping-in-place gait.
+        orbit: ``"p1"`` or ``"p2"`` (seed Theorem 2.1 or 2.2, deadbeat gain K*, Eq. 15).
+        velocity: Commanded velocity v^d after ``t_command`` [m/s].
+        x_minus_left: P2 left-stance pre-impact position [m] (seed: -0.05 m).
+        t_command: Time the command switches from 0 to ``velocity`` [s].
+        ramp: If given, the command rises at this rate [m/s^2] instead of jumping.
+        kp, kd: Leg-length tracking gains [1/s^2], [1/s].
+        raibert_kd: Derivative gain K_d [s] of the Raibert-style comparison (0: pure H-LIP stepping).
+        smoothing_fraction: ``c(t)`` reaches 1 at this fraction of the gait's T_SSP.
+        overrun: Reference past a domain's gait duration (:class:`GaitReference`).
+        hlip_stepping: False places the swing foot at the stance foot (``l^d = 0``, open-loop stepping
+            in place; used to re-simulate the optimized gait).
+    """
+
+    def __init__(
+        self,
+        gait: Gait,
+        orbit: str = "p1",
+        velocity: float = 0.0,
+        *,
+        x_minus_left: float = -0.05,
+        t_command: float = 2.0,
+        ramp: float | None = None,
+        kp: float = 2500.0,
+        kd: float = 100.0,
+        raibert_kd: float = 0.0,
+        smoothing_fraction: float = 0.8,
+        hlip_stepping: bool = True,
+        overrun: str = "continue",
+        g: float = 9.81,
+    ) -> None:
+        if orbit not in ("p1", "p2"):
+            raise InvalidParameter("orbit", orbit, "'p1' or 'p2'")
+        for name, val in (("velocity", velocity), ("x_minus_left", x_minus_left), ("raibert_kd", raibert_kd)):
+            if not math.isfinite(val):
+                raise InvalidParameter(name, val, "finite")
+        if ramp is not None and not (math.isfinite(ramp) and ramp > 0):
+            raise InvalidParameter("ramp", ramp, "> 0 [m/s^2] or None")
+        if not 0 < smoothing_fraction <= 1:
+            raise InvalidParameter("smoothing_fraction", smoothing_fraction, "in (0, 1]")
+        self.gait = gait
+        self.reference = GaitReference.from_gait(gait, overrun)
+        self.hlip = hlip_params_from_gait(gait, g)
+        self.orbit = orbit
+        self.velocity = float(velocity)
+        self.x_minus_left = float(x_minus_left)
+        self.t_command = float(t_command)
+        self.ramp = ramp
+        self.gains = (float(kp), float(kd))
+        self.raibert_kd = float(raibert_kd)
+        self.smoothing_time = smoothing_fraction * gait.t_ssp
+        self.touchdown_arm_time = 0.5 * gait.t_ssp
+        self.hlip_stepping = bool(hlip_stepping)
+        self._cache: dict[float, SteppingController] = {}
+        self._stepper: SteppingController = self._controller(0.0)
+        self._l0 = 0.0
+        self._raibert = 0.0
+        self.step_velocities: list[float] = []
+
+    def command(self, t: float) -> float:
+        """Commanded velocity v^d(t) [m/s]."""
+        if t < self.t_command:
+            return 0.0
+        if self.ramp is None:
+            return self.velocity
+        magnitude = min(abs(self.velocity), self.ramp * (t - self.t_command))
+        return math.copysign(magnitude, self.velocity)
+
+    def _controller(self, v: float) -> SteppingController:
+        key = round(v, 12)
+        c = self._cache.get(key)
+        if c is None:
+            if self.orbit == "p1":
+                c = P1Stepping(self.hlip, v)
+            else:
+                c = P2Stepping(self.hlip, v, self.x_minus_left if v != 0.0 else 0.0)
+            self._cache[key] = c
+        return c
+
+    @property
+    def stepper(self) -> SteppingController:
+        """The H-LIP stepping controller of the current step."""
+        return self._stepper
+
+    def on_ssp_start(self, t: float, l0: float) -> None:
+        """A new SSP begins at ``t`` [s]; the swing foot is at ``l0`` [m] from the stance foot."""
+        self._stepper = self._controller(self.command(t))
+        self._l0 = float(l0)
+        v = self.step_velocities
+        self._raibert = self.raibert_kd * (v[-1] - v[-2]) if self.raibert_kd and len(v) >= 2 else 0.0
+
+    def on_step_complete(self, mean_velocity: float) -> None:
+        """Record the mean velocity [m/s] of the step that just ended (for the derivative term)."""
+        self.step_velocities.append(float(mean_velocity))
+
+    def desired(self, domain: str, stance: int, tau: ArrayLike) -> FloatArray:
+        """Desired leg trajectories (6 x n) of physical legs 0 and 1; see :meth:`GaitReference.desired`."""
+        return self.reference.desired(domain, stance, tau)
+
+    def step_length_target(
+        self, tau: ArrayLike, x_rel: ArrayLike, x_dot: ArrayLike, stance: int
+    ) -> FloatArray:
+        """Swing-foot position relative to the stance foot, ``l(t)`` [m], at SSP times ``tau`` [s] for the
+        mass state ``(x_rel, x_dot)`` relative to the stance foot (vectorized)."""
+        tau_a = np.asarray(tau, float)
+        if self.hlip_stepping:
+            ld = self._stepper.step_length_continuous(x_rel, x_dot, tau_a, Stance(stance)) + self._raibert
+        else:
+            ld = np.zeros_like(tau_a)
+        c = smoothstep(tau_a / self.smoothing_time)
+        return (1.0 - c) * self._l0 + c * ld

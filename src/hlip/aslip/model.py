@@ -1,0 +1,319 @@
+"""The actuated Spring-loaded Inverted Pendulum (aSLIP), sagittal plane (seed Sec. III-A and Appendix).
+
+A point mass ``m`` [kg] on two massless legs. Leg ``i`` is an actuated length ``L_i`` [m] (input
+``L_ddot_i`` [m/s^2]) in series with a prismatic spring of deflection ``s_i`` [m]; the physical leg
+length from foot to mass is ``r_i = L_i - s_i``. In contact the spring pushes along the leg with
+
+    F_i = K(L_i) s_i + D(L_i) s_dot_i        [N],   unilateral: a leg never pulls (F_i >= 0),
+
+where ``K`` [N/m] and ``D`` [N s/m] are the leg-spring model (seed: "functions of the leg length").
+
+Single source of truth -- the Cartesian form. With mass position ``p = (x, z)`` [m], foot ``f_i = (a_i, 0)``
+and unit leg vector ``u_i = (p - f_i) / r_i``::
+
+    m p_ddot = sum_i c_i F_i u_i - m g e_z,       r_i = |p - f_i|,  s_i = L_i - r_i,
+    s_dot_i = L_dot_i - u_i . p_dot,
+
+with contact flags ``c_i`` (SSP: one leg, DSP: both). ``s_i`` is algebraic (not a state), so the state
+is ``X = [x, z, x_dot, z_dot, L_0, L_dot_0, L_1, L_dot_1]`` with legs indexed physically (0 = left,
+1 = right). These equations are written once, as CasADi symbolic expressions (:func:`rhs_expression`);
+the simulator evaluates the compiled functions numerically and the trajectory optimization uses the
+same expressions symbolically.
+
+Equivalence with the Appendix's polar form (checked in tests/test_aslip_model.py): with the leg angle
+``q_i`` from the vertical (``x - a_i = r_i sin q_i``, ``z = r_i cos q_i``) the Cartesian law gives exactly
+the Appendix's SSP and DSP equations, e.g. ``r_ddot_1 = (F_1 + F_2 cos(q_1 - q_2)) / m - g cos q_1 +
+r_1 q_dot_1^2`` and ``s_ddot_i = L_ddot_i - r_ddot_i``. Two typos of the Appendix: the SSP line
+``r_ddot_1 = ... + r beta_dot_1^2`` means ``r_1``, and the impact map's ``q_dot_2^+ = (q_dot_1 r_dot_1
+cos(q_1 - q_2) + r_dot_1 sin(q_1 - q_2)) / r_2`` must read ``(q_dot_1 r_1 cos(q_1 - q_2) + r_dot_1
+sin(q_1 - q_2)) / r_2`` (the tangential speed of the mass is ``r_1 q_dot_1``; the printed term has units
+m/s^2, not m/s).
+
+Impact map (Appendix): the mass velocity and ``L_dot`` are continuous at touchdown, so ``X`` is
+continuous and the map is the identity on ``X``; the landing leg's spring rate jumps to
+``s_dot_2^+ = L_dot_2 - r_dot_2^+`` (with ``s_2^+ = 0``), which :func:`leg_kinematics` returns.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Protocol, runtime_checkable
+
+import casadi as ca
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from hlip.errors import InvalidParameter
+
+__all__ = [
+    "CASSIE_TOTAL_MASS",
+    "STATE_NAMES",
+    "ASLIPParams",
+    "ConstantLegSpring",
+    "Dynamics",
+    "LegSpringLike",
+    "build_dynamics",
+    "default_leg_spring",
+    "energy",
+    "leg_forces",
+    "leg_kinematics",
+    "polar_accelerations",
+    "rhs_expression",
+]
+
+FloatArray = NDArray[np.float64]
+
+CASSIE_TOTAL_MASS = 33.31  # [kg], total mass of the menagerie Cassie model (docs/aslip.md)
+STATE_NAMES = ("x", "z", "x_dot", "z_dot", "L0", "L_dot0", "L1", "L_dot1")
+NX = 8
+
+
+@runtime_checkable
+class LegSpringLike(Protocol):
+    """Anything with ``stiffness(L)`` [N/m] and ``damping(L)`` [N s/m] that works on floats, numpy arrays
+    and CasADi symbols (plain polynomial arithmetic), e.g. ``hlip.aslip.leg_spring.LegSpring``."""
+
+    def stiffness(self, L: Any) -> Any: ...
+
+    def damping(self, L: Any) -> Any: ...
+
+
+@dataclass(frozen=True)
+class ConstantLegSpring:
+    """Leg spring with constant stiffness ``K`` [N/m] and damping ``D`` [N s/m].
+
+    Defaults are the seed authors' later planar aSLIP values (8000 N/m, 100 N s/m)."""
+
+    K: float = 8000.0
+    D: float = 100.0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.K) and self.K > 0):
+            raise InvalidParameter("K", self.K, "finite and > 0 [N/m]")
+        if not (math.isfinite(self.D) and self.D >= 0):
+            raise InvalidParameter("D", self.D, "finite and >= 0 [N s/m]")
+
+    def stiffness(self, L: Any) -> Any:
+        """K(L) = K [N/m] (broadcast to the shape/type of ``L``)."""
+        return self.K + 0.0 * L
+
+    def damping(self, L: Any) -> Any:
+        """D(L) = D [N s/m] (broadcast to the shape/type of ``L``)."""
+        return self.D + 0.0 * L
+
+
+def default_leg_spring() -> LegSpringLike:
+    """The default leg spring: the identified Cassie leg spring when :mod:`hlip.aslip.leg_spring` is
+    importable and the Cassie model loads, otherwise :class:`ConstantLegSpring` (8000 N/m, 100 N s/m)."""
+    try:
+        from hlip.aslip import leg_spring as ls  # written by the leg-spring identification work
+
+        fit = ls.identify_leg_spring()
+        spring = fit.spring
+        if isinstance(spring, LegSpringLike):
+            return spring
+    except Exception:  # model missing, module not there yet: fall back to the constant spring
+        pass
+    return ConstantLegSpring()
+
+
+@dataclass(frozen=True)
+class ASLIPParams:
+    """Physical parameters of the aSLIP (SI units).
+
+    Attributes:
+        m: Point mass [kg]; default the Cassie model's total mass, 33.31 kg.
+        g: Gravity [m/s^2].
+        spring: Leg spring model (``stiffness(L)`` [N/m], ``damping(L)`` [N s/m]).
+        leg_min, leg_max: Range of the actuated leg length L [m].
+        max_leg_accel: Bound on |L_ddot| [m/s^2] (the input).
+    """
+
+    m: float = CASSIE_TOTAL_MASS
+    g: float = 9.81
+    spring: LegSpringLike = field(default_factory=ConstantLegSpring)
+    leg_min: float = 0.5
+    leg_max: float = 1.05
+    max_leg_accel: float = 500.0
+
+    def __post_init__(self) -> None:
+        for name in ("m", "g", "leg_min", "leg_max", "max_leg_accel"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise InvalidParameter(name, v, "a finite number > 0")
+        if self.leg_min >= self.leg_max:
+            raise InvalidParameter("leg_min", self.leg_min, f"< leg_max = {self.leg_max}")
+        if not isinstance(self.spring, LegSpringLike):
+            raise InvalidParameter("spring", self.spring, "an object with stiffness(L) and damping(L)")
+
+
+def leg_kinematics(X: Any, foot: Any, leg: int) -> tuple[Any, Any, Any, Any, Any, Any]:
+    """Leg ``leg`` (0 or 1) relative to a foot at ground position ``foot`` [m].
+
+    Works on CasADi symbols and numpy arrays (states as rows ``X[k]`` of a column block or vectors).
+    Returns ``(r, ux, uz, r_dot, s, s_dot)``: physical length [m], unit vector foot->mass, its rate
+    [m/s], spring deflection ``s = L - r`` [m] and rate ``s_dot = L_dot - r_dot`` [m/s].
+    """
+    dx = X[0] - foot
+    z = X[1]
+    r = (dx * dx + z * z) ** 0.5
+    ux, uz = dx / r, z / r
+    r_dot = ux * X[2] + uz * X[3]
+    L, L_dot = X[4 + 2 * leg], X[5 + 2 * leg]
+    return r, ux, uz, r_dot, L - r, L_dot - r_dot
+
+
+def _raw_force(params: ASLIPParams, X: Any, foot: Any, leg: int) -> tuple[Any, Any, Any]:
+    _, ux, uz, _, s, s_dot = leg_kinematics(X, foot, leg)
+    L = X[4 + 2 * leg]
+    F = params.spring.stiffness(L) * s + params.spring.damping(L) * s_dot
+    return F, ux, uz
+
+
+def rhs_expression(
+    params: ASLIPParams, X: Any, U: Any, feet: Any, contact: Any, *, clip: bool
+) -> tuple[Any, Any]:
+    """State derivative of the Cartesian aSLIP law (module docstring) as a CasADi expression.
+
+    Args:
+        X: state (8) [m, m, m/s, m/s, m, m/s, m, m/s]; U: inputs (L_ddot_0, L_ddot_1) [m/s^2];
+        feet: foot ground positions (a_0, a_1) [m]; contact: flags (c_0, c_1) in {0, 1}.
+        clip: clip each raw force at 0 (the simulator's unilateral contact); the trajectory
+            optimization uses ``clip=False`` and constrains ``F >= 0`` instead.
+
+    Returns:
+        ``(X_dot, F)`` with the leg forces ``F = (c_0 F_0, c_1 F_1)`` [N] (clipped if ``clip``).
+    """
+    ax = 0.0
+    az = -params.g
+    forces = []
+    for i in range(2):
+        F, ux, uz = _raw_force(params, X, feet[i], i)
+        if clip:
+            F = ca.fmax(F, 0.0)
+        F = contact[i] * F
+        forces.append(F)
+        ax = ax + F * ux / params.m
+        az = az + F * uz / params.m
+    X_dot = ca.vertcat(X[2], X[3], ax, az, X[5], U[0], X[7], U[1])
+    return X_dot, ca.vertcat(*forces)
+
+
+@dataclass(frozen=True)
+class Dynamics:
+    """Compiled CasADi functions of one :class:`ASLIPParams` (the numerical face of the model).
+
+    Attributes:
+        f: ``(X, U, feet, contact) -> (X_dot, F)`` with unilateral (clipped) forces.
+        f_raw: the same without clipping (trajectory optimization).
+        raw_forces: ``(X, feet) -> F_raw`` [N], the unclipped forces of both legs (guards).
+        step: one RK4 tick with the tracking controller (seed Eq. 20) evaluated at its start and held
+            (zero-order hold), one flat argument ``[X (8), des (6), const (7)] -> [X_next (8),
+            F_raw(X_next) (2)]`` with ``des = (L^d_0, L_dot^d_0, L_ddot^d_0, L^d_1, L_dot^d_1,
+            L_ddot^d_1)`` and ``const = (feet (2), contact (2), Kp [1/s^2], Kd [1/s], h [s])``.
+        chunk: ``step`` accumulated over ``n_chunk`` ticks: ``(X0 (8), des (6 x n_chunk), const (7))
+            -> (X (8 x n_chunk), F_raw (2 x n_chunk))``, column k = end of tick k.
+        n_chunk: Ticks per ``chunk`` call.
+    """
+
+    params: ASLIPParams
+    f: ca.Function
+    f_raw: ca.Function
+    raw_forces: ca.Function
+    step: ca.Function
+    chunk: ca.Function
+    n_chunk: int
+
+
+def build_dynamics(params: ASLIPParams, n_chunk: int = 64) -> Dynamics:
+    """Build the CasADi functions of :class:`Dynamics` for ``params`` (SX, evaluated by the VM)."""
+    X = ca.SX.sym("X", NX)
+    U = ca.SX.sym("U", 2)
+    feet = ca.SX.sym("feet", 2)
+    contact = ca.SX.sym("contact", 2)
+    xd, F = rhs_expression(params, X, U, feet, contact, clip=True)
+    xd_raw, F_raw = rhs_expression(params, X, U, feet, contact, clip=False)
+    f = ca.Function("aslip_f", [X, U, feet, contact], [xd, F])
+    f_raw = ca.Function("aslip_f_raw", [X, U, feet, contact], [xd_raw, F_raw])
+    raw = ca.vertcat(*[_raw_force(params, X, feet[i], i)[0] for i in range(2)])
+    raw_forces = ca.Function("aslip_raw_forces", [X, feet], [raw])
+
+    des = ca.SX.sym("des", 6)
+    const = ca.SX.sym("const", 7)  # feet (2), contact (2), Kp, Kd, h
+    feet_c, contact_c, gains, h = const[0:2], const[2:4], const[4:6], const[6]
+    u = []
+    for i in range(2):
+        Ld, Ldd, Lddd = des[3 * i], des[3 * i + 1], des[3 * i + 2]
+        ui = Lddd - gains[0] * (X[4 + 2 * i] - Ld) - gains[1] * (X[5 + 2 * i] - Ldd)
+        u.append(ca.fmin(ca.fmax(ui, -params.max_leg_accel), params.max_leg_accel))
+    Uc = ca.vertcat(*u)
+
+    def rhs(x: Any) -> Any:
+        return rhs_expression(params, x, Uc, feet_c, contact_c, clip=True)[0]
+
+    k1 = rhs(X)
+    k2 = rhs(X + 0.5 * h * k1)
+    k3 = rhs(X + 0.5 * h * k2)
+    k4 = rhs(X + h * k3)
+    Xn = X + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+    Fn = ca.vertcat(*[_raw_force(params, Xn, feet_c[i], i)[0] for i in range(2)])
+    step_s = ca.Function("aslip_rk4", [X, des, const], [Xn, Fn])
+    chunk = step_s.mapaccum("aslip_chunk", n_chunk)
+    flat = ca.SX.sym("flat", NX + 6 + 7)
+    out = step_s(flat[:NX], flat[NX : NX + 6], flat[NX + 6 :])
+    step = ca.Function("aslip_rk4_flat", [flat], [ca.vertcat(*out)])
+    return Dynamics(params, f, f_raw, raw_forces, step, chunk, n_chunk)
+
+
+def leg_forces(params: ASLIPParams, X: ArrayLike, feet: ArrayLike, contact: ArrayLike) -> FloatArray:
+    """Unilateral leg forces [N] of states ``X`` (8 x n or 8) for feet (2) and contact flags (2)."""
+    Xa = np.asarray(X, float)
+    fa, ca_ = np.asarray(feet, float), np.asarray(contact, float)
+    out = []
+    for i in range(2):
+        F, _, _ = _raw_force(params, Xa, fa[i], i)
+        out.append(ca_[i] * np.maximum(F, 0.0))
+    return np.array(out)
+
+
+def energy(params: ASLIPParams, X: ArrayLike, feet: ArrayLike, contact: ArrayLike) -> FloatArray:
+    """Mechanical energy [J]: kinetic + gravity + spring ``K s^2 / 2`` of the legs in contact.
+
+    Conserved by the dynamics when ``D = 0`` and the leg lengths are constant (K(L) then constant) and
+    every contact leg stays compressed (tests/test_aslip_model.py)."""
+    Xa = np.asarray(X, float)
+    fa, ca_ = np.asarray(feet, float), np.asarray(contact, float)
+    E = 0.5 * params.m * (Xa[2] ** 2 + Xa[3] ** 2) + params.m * params.g * Xa[1]
+    for i in range(2):
+        _, _, _, _, s, _ = leg_kinematics(Xa, fa[i], i)
+        E = E + ca_[i] * 0.5 * params.spring.stiffness(Xa[4 + 2 * i]) * s**2
+    return np.asarray(E, float)
+
+
+def polar_accelerations(
+    params: ASLIPParams,
+    r: tuple[float, float],
+    q: tuple[float, float],
+    r_dot: tuple[float, float],
+    q_dot: tuple[float, float],
+    F: tuple[float, float],
+    dsp: bool,
+) -> tuple[float, float, float, float]:
+    """The Appendix's polar equations, written independently of :func:`rhs_expression` (for tests).
+
+    Angles ``q_i`` [rad] from the vertical, positive with the mass ahead of the foot. Returns
+    ``(r_ddot_1, q_ddot_1, r_ddot_2, q_ddot_2)`` (legs 1, 2 = indices 0, 1) [m/s^2, rad/s^2]; in SSP
+    (``dsp=False``) only leg 1 carries force and the leg-2 values are NaN.
+    """
+    m, g = params.m, params.g
+    (r1, r2), (q1, q2), (rd1, rd2), (qd1, qd2), (F1, F2) = r, q, r_dot, q_dot, F
+    if not dsp:
+        rdd1 = F1 / m - g * math.cos(q1) + r1 * qd1**2
+        qdd1 = (-2 * qd1 * rd1 + g * math.sin(q1)) / r1
+        return rdd1, qdd1, math.nan, math.nan
+    rdd1 = (F1 + F2 * math.cos(q1 - q2)) / m - g * math.cos(q1) + r1 * qd1**2
+    qdd1 = (-2 * qd1 * rd1 + g * math.sin(q1) - F2 / m * math.sin(q1 - q2)) / r1
+    rdd2 = (F2 + F1 * math.cos(q1 - q2)) / m - g * math.cos(q2) + r2 * qd2**2
+    qdd2 = (-2 * qd2 * rd2 + g * math.sin(q2) + F1 / m * math.sin(q1 - q2)) / r2
+    return rdd1, qdd1, rdd2, qdd2
