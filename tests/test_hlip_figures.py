@@ -98,3 +98,19 @@ def test_manifest_keeps_other_entries(tmp_path: Path, capsys: pytest.CaptureFixt
     assert "fig3c" in progress and "fig3d" in progress and "done" in progress
     m = json.loads((tmp_path / "manifest.json").read_text())
     assert set(m["figures"]) == {"fig3c", "fig3d"} and m["last_run"] == ["fig3d"]
+
+
+def test_fig2b_curves_follow_the_ssp_flow(quick_out: Path) -> None:
+    """Phase-portrait curves run forward in time (x grows where xdot > 0) at constant E (Eq. 5)."""
+    p = FIGURE_PARAMS
+    curves: dict[str, list[tuple[float, float]]] = defaultdict(list)
+    for r in _rows(quick_out / "fig2b.csv"):
+        curves[r["segment"]].append((float(r["x_m"]), float(r["xdot_mps"])))
+    assert len(curves) >= 8
+    for pts in curves.values():
+        a = np.array(pts)
+        dx, v_mid = np.diff(a[:, 0]), 0.5 * (a[1:, 1] + a[:-1, 1])
+        moving = np.abs(v_mid) > 1e-3
+        assert np.all(np.sign(dx[moving]) == np.sign(v_mid[moving]))
+        e = a[:, 1] ** 2 - p.lam**2 * a[:, 0] ** 2
+        assert np.ptp(e) < 1e-6 * (1 + np.abs(e).max())

@@ -9,6 +9,7 @@ g = 9.81 m/s^2), listed in :data:`FIGURE_PARAMS`.
 from __future__ import annotations
 
 import csv
+import io
 import itertools
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
@@ -18,6 +19,7 @@ from matplotlib.artist import Artist
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
+from PIL import Image
 
 from hlip.dynamics import ssp_flow
 from hlip.orbits import Stance, p1_orbit, p2_orbit
@@ -74,13 +76,17 @@ def _outside_legend(ax: Axes, handles: Sequence[Artist]) -> None:
 
 
 def _dpi(quick: bool) -> int:
-    return 70 if quick else 150
+    return 70 if quick else 120
 
 
 def _save(fig: Figure, out_dir: Path, name: str, quick: bool) -> Path:
     out_dir.mkdir(parents=True, exist_ok=True)
     path = out_dir / f"{name}.png"
-    fig.savefig(path, dpi=_dpi(quick), bbox_inches="tight")
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=_dpi(quick), bbox_inches="tight")
+    # Line art: a 256-colour palette keeps the look and makes the file ~3x smaller.
+    with Image.open(buf) as im:
+        im.convert("RGB").quantize(colors=256, dither=Image.Dither.NONE).save(path, optimize=True)
     return path
 
 
@@ -143,19 +149,19 @@ def make_fig2b(out_dir: Path, *, quick: bool = False) -> list[Path]:
     lam = p.lam
     xlim, vlim = (-0.3, 0.3), (-1.0, 1.0)
     n = 60 if quick else 240
-    t = np.linspace(-1.0, 1.0, n)
     curves: list[Segment] = []
-    # Level sets of the conserved energy E (Eq. 5): hyperbolas through (0, +-v0) and (+-x0, 0).
+    # SSP trajectories (Eq. 3) through (0, +-v0) (E = v0^2 > 0) and (+-x0, 0) (E = -lam^2 x0^2 < 0),
+    # for times t in [-t_max, t_max]: each is a level set of the conserved energy E (Eq. 5), traversed
+    # in the direction of time.
+    t = np.linspace(-2.5 / lam, 2.5 / lam, n)
     for e in np.linspace(0.15, 0.85, 5 if quick else 7):
         for sgn in (1.0, -1.0):
-            v0 = e
-            curves.append((v0 / lam * np.sinh(2.5 * t), sgn * v0 * np.cosh(2.5 * t)))  # E = v0^2 > 0
-            x0 = e * 0.3
-            curves.append((sgn * x0 * np.cosh(2.5 * t), x0 * lam * np.sinh(2.5 * t)))  # E = -lam^2 x0^2 < 0
+            curves.append(ssp_flow(p, 0.0, sgn * e, t))
+            curves.append(ssp_flow(p, sgn * 0.3 * e, 0.0, t))
     fig = Figure(figsize=(7.2, 4.2))
     ax = fig.add_subplot()
     plot_energy_regions(ax, lam, xlim, vlim)
-    plot_phase_curves(ax, curves, color="0.25", linewidth=0.8, label="SSP flow (level sets of $E$)")
+    plot_phase_curves(ax, curves, color="0.4", linewidth=0.7, label="SSP flow (level sets of $E$)")
     # Direction of the flow: arrows at the samples where the curve crosses the middle of its time span.
     for x, v in curves:
         i = len(x) // 2 + len(x) // 8
@@ -163,7 +169,7 @@ def make_fig2b(out_dir: Path, *, quick: bool = False) -> list[Path]:
             "",
             xy=(x[i + 1], v[i + 1]),
             xytext=(x[i], v[i]),
-            arrowprops={"arrowstyle": "->", "color": "0.25", "lw": 0.8},
+            arrowprops={"arrowstyle": "->", "color": "0.4", "lw": 0.8},
         )
     ax.set_xlim(*xlim)
     ax.set_ylim(*vlim)

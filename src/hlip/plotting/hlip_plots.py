@@ -65,9 +65,9 @@ def plot_energy_regions(
     artists: list[Artist] = [cs]
     xa = np.array(xlim)
     (up,) = ax.plot(
-        xa, lam * xa, color="k", linewidth=1.0, linestyle="-.", label=r"asymptotes $\dot{x}=\pm\lambda x$"
+        xa, lam * xa, color="k", linewidth=1.6, linestyle="-", label=r"asymptotes $\dot{x}=\pm\lambda x$"
     )
-    (down,) = ax.plot(xa, -lam * xa, color="k", linewidth=1.0, linestyle="-.")
+    (down,) = ax.plot(xa, -lam * xa, color="k", linewidth=1.6, linestyle="-")
     artists += [up, down]
     ax.set_xlim(*xlim)
     ax.set_ylim(*vlim)
