@@ -1,0 +1,104 @@
+"""Simulator backends behind one interface (upkie style): ``reset() -> Observation``,
+``step(torques) -> Observation``, ``observe() -> Observation``.
+
+:class:`MujocoBackend` simulates the Menagerie model as shipped (compliant springs, the four
+``connect`` loop closures, 0.5 ms timestep). Torques are joint-side [N m]; they are converted to the
+motor-side ``ctrl`` through the gear and clipped to ``ctrlrange`` (joint-side limit = ctrlrange x gear).
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import mujoco
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from hlip.cassie import constants as cst
+from hlip.cassie.observation import Observation
+
+__all__ = ["Backend", "MujocoBackend", "torque_limits_nm"]
+
+FloatArray = NDArray[np.float64]
+
+
+def torque_limits_nm(model: mujoco.MjModel) -> FloatArray:
+    """Joint-side torque limits [N m] per actuator: ``ctrlrange upper x gear``."""
+    return np.abs(model.actuator_ctrlrange[:, 1] * model.actuator_gear[:, 0]).astype(float)
+
+
+class Backend(Protocol):
+    """A simulator or a robot: reset, apply torques for one tick, observe."""
+
+    dt_s: float
+
+    def reset(self) -> Observation: ...
+
+    def step(self, torques_nm: ArrayLike) -> Observation: ...
+
+    def observe(self) -> Observation: ...
+
+
+class MujocoBackend:
+    """MuJoCo simulation of Cassie.
+
+    Args:
+        model: The compiled model (``hlip.cassie.load_model()``); not modified.
+        keyframe: Initial keyframe name (``home``); the pelvis is lowered so that the lower foot
+            capsule touches the floor.
+    """
+
+    def __init__(self, model: mujoco.MjModel, keyframe: str = cst.KEYFRAME_HOME) -> None:
+        self.model = model
+        self.data = mujoco.MjData(model)
+        self.dt_s = float(model.opt.timestep)
+        self._key = model.key(keyframe).id
+        self._gear = model.actuator_gear[:, 0].copy()
+        self._ctrl_lo = model.actuator_ctrlrange[:, 0].copy()
+        self._ctrl_hi = model.actuator_ctrlrange[:, 1].copy()
+        self._adr_quat = model.sensor_adr[model.sensor(cst.SENSOR_PELVIS_QUAT).id]
+        self._adr_gyro = model.sensor_adr[model.sensor(cst.SENSOR_PELVIS_GYRO).id]
+        self._foot_geoms = [cst.foot_collision_geom(model, s) for s in cst.SIDES]
+        self.n_substeps = 1
+
+    def reset(self) -> Observation:
+        """Keyframe ``home`` with the feet put on the floor; returns the first observation."""
+        m, d = self.model, self.data
+        mujoco.mj_resetDataKeyframe(m, d, self._key)
+        mujoco.mj_forward(m, d)
+        z_min = min(float(d.geom_xpos[g, 2]) for g in self._foot_geoms) - cst.FOOT_CAPSULE_RADIUS_M
+        d.qpos[2] -= z_min
+        mujoco.mj_forward(m, d)
+        return self.observe()
+
+    def step(self, torques_nm: ArrayLike) -> Observation:
+        """Apply joint-side torques [N m] (clipped to the limits) for one timestep."""
+        ctrl = np.asarray(torques_nm, float) / self._gear
+        np.clip(ctrl, self._ctrl_lo, self._ctrl_hi, out=self.data.ctrl)
+        mujoco.mj_step(self.model, self.data)
+        return self.observe()
+
+    def observe(self) -> Observation:
+        """Sensor sample of the current state (see :class:`Observation` for what is measured)."""
+        d = self.data
+        quat = d.sensordata[self._adr_quat : self._adr_quat + 4].copy()
+        quat /= np.linalg.norm(quat)
+        return Observation(
+            t_s=float(d.time),
+            q_joints_rad=d.qpos[7:].copy(),
+            qd_joints_rad_s=d.qvel[6:].copy(),
+            quat_pelvis_wxyz=quat,
+            omega_pelvis_in_pelvis_rad_s=d.sensordata[self._adr_gyro : self._adr_gyro + 3].copy(),
+            v_pelvis_in_world_m_s=d.qvel[0:3].copy(),
+        )
+
+    # Ground truth for logging (never passed to the controller).
+    def com_in_world_m(self) -> FloatArray:
+        """Whole-robot COM position [m] (logging only)."""
+        return self.data.subtree_com[1].copy()
+
+    def com_velocity_in_world_m_s(self) -> FloatArray:
+        """Whole-robot COM velocity [m/s] (logging only), from the COM Jacobian."""
+        jac = np.zeros((3, self.model.nv))
+        mujoco.mj_jacSubtreeCom(self.model, self.data, jac, 1)
+        return jac @ self.data.qvel

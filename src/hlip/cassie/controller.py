@@ -1,0 +1,316 @@
+"""The walking controller: ``step(observation) -> command`` at every 0.5 ms tick.
+
+Behaviour: stand in double support (model-based balance through the QP: pelvis over the feet),
+sway toward the first stance foot, then step with H-LIP stepping in both planes; the commanded
+velocity switches from (0, 0) (stepping in place) to (vx, vy) at ``command_time_s``.
+
+Domains (the robot's own detection, no contact lists): SSP -> DSP when the swing leg's heel spring
+deflects past ``touchdown_deflection_rad`` after ``min_ssp_fraction`` of T_SSP (or at a timeout);
+DSP -> SSP after T_DSP, with the leading leg as the new stance leg.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from hlip.cassie import constants as cst
+from hlip.cassie.backend import torque_limits_nm
+from hlip.cassie.gait import GaitParams, StepPlanner, leg_length_targets, smoothstep
+from hlip.cassie.kinematics import I_HEEL, I_TOE, CassieKinematics, KinematicState, spring_dofs
+from hlip.cassie.observation import Command, Observation
+from hlip.cassie.outputs import OutputRows, dsp_outputs, ssp_outputs
+from hlip.cassie.qp import QPInputs, QPResult, QPSolver, QPWeights, build_qp
+from hlip.orbits import Stance
+
+__all__ = ["ControllerConfig", "Domain", "TickInfo", "WalkingController"]
+
+FloatArray = NDArray[np.float64]
+
+
+class Domain:
+    """Domain labels (ints, for logging)."""
+
+    STAND = 0
+    DSP = 1
+    SSP = 2
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Controller settings (SI units)."""
+
+    sagittal: str = "p2"
+    coronal: str = "p2"
+    velocity: tuple[float, float] = (0.0, 0.0)
+    command_time_s: float = 3.5
+    stand_time_s: float = 1.0
+    sway_time_s: float = 0.4
+    gait: GaitParams = field(default_factory=GaitParams)
+    weights: QPWeights = field(default_factory=QPWeights)
+    eps_s: float = 0.12  # CLF convergence parameter of every output
+    touchdown_deflection_rad: float = 0.01
+    touchdown_height_m: float = 0.02
+    min_ssp_fraction: float = 0.5
+    max_ssp_fraction: float = 1.4
+    stance_foot_torque_weight: float = 20.0
+
+
+@dataclass
+class TickInfo:
+    """What one tick did (for logging)."""
+
+    domain: int
+    stance: int  # 0 left, 1 right, -1 none
+    qp: QPResult | None
+    tick_s: float
+    outputs: OutputRows | None
+    step_event: dict[str, float] | None = None
+
+
+def _side(stance: Stance) -> cst.Side:
+    return "left" if stance is Stance.LEFT else "right"
+
+
+class WalkingController:
+    """Pure controller: its only input is the :class:`Observation`."""
+
+    def __init__(self, model: mujoco.MjModel, config: ControllerConfig) -> None:
+        self.cfg = config
+        self.kin = CassieKinematics(model)
+        nv, nu = model.nv, model.nu
+        self.nv, self.nu = nv, nu
+        self.B = np.zeros((nv, nu))
+        for a in range(nu):
+            self.B[model.jnt_dofadr[model.actuator_trnid[a, 0]], a] = 1.0
+        self.tau_max = torque_limits_nm(model)
+        self.spring_dofs = spring_dofs(model)
+        S = np.zeros((len(self.spring_dofs), nv))
+        S[np.arange(len(self.spring_dofs)), self.spring_dofs] = 1.0
+        self.S_spring = S
+        self.heel_qadr = {
+            s: int(model.jnt_qposadr[model.joint(cst.joint(s, "heel-spring")).id]) - 7 for s in cst.SIDES
+        }
+        self.foot_act = {s: cst.ACTUATORS.index(cst.joint(s, cst.FOOT_JOINT)) for s in cst.SIDES}
+        self.solver = QPSolver()
+        self.planner = StepPlanner(config.gait, config.sagittal, config.coronal, (0.0, 0.0))
+        self.commanded = False
+        self.domain = Domain.STAND
+        self.stance = Stance.LEFT
+        self.t_domain = 0.0
+        self.tau_prev = np.zeros(nu)
+        self.swing_start_m = config.gait.leg_length_m
+        self.step0 = np.zeros(2)
+        self.stand_start: dict[str, float] | None = None
+        self.sway: tuple[FloatArray, FloatArray] | None = None
+        self.last_ssp_s = config.gait.t_ssp_s
+        self.n_fail = 0
+        self.last_desired_step = np.zeros(2)
+
+    # ------------------------------------------------------------------ helpers
+    def _contact_rows(self, s: KinematicState, sides: list[cst.Side]) -> tuple[FloatArray, FloatArray, list]:
+        rows, acc, pts = [], [], []
+        off = 0
+        for side in sides:
+            it, ih = I_TOE[side], I_HEEL[side]
+            rows.append(s.jac_points[it])
+            acc.append(s.jdqd_points_m_s2[it])
+            pts.append((off, 3))
+            a = s.p_points_m[it] - s.p_points_m[ih]
+            lat = np.array([-a[1], a[0], 0.0])
+            lat /= np.linalg.norm(lat)
+            P = np.vstack([np.array([0.0, 0.0, 1.0]), lat])
+            rows.append(P @ s.jac_points[ih])
+            acc.append(P @ s.jdqd_points_m_s2[ih])
+            pts.append((off + 3, 2))
+            off += 5
+        return np.vstack(rows), np.concatenate(acc), pts
+
+    def _foot_centre(self, s: KinematicState, side: cst.Side) -> FloatArray:
+        return 0.5 * (s.p_points_m[I_TOE[side]] + s.p_points_m[I_HEEL[side]])
+
+    def _touchdown(self, obs: Observation, s: KinematicState, side: cst.Side) -> bool:
+        """Touchdown of ``side``'s foot as the robot detects it: the heel spring deflects past the
+        threshold while the foot is within ``touchdown_height_m`` of the stance foot's height (leg
+        kinematics), or the foot is level with the stance foot."""
+        other: cst.Side = "right" if side == "left" else "left"
+        h = float(self._foot_centre(s, side)[2] - self._foot_centre(s, other)[2])
+        deflected = abs(float(obs.q_joints_rad[self.heel_qadr[side]])) > self.cfg.touchdown_deflection_rad
+        return (deflected and h < self.cfg.touchdown_height_m) or h < 0.002
+
+    # ------------------------------------------------------------------ main
+    def step(self, obs: Observation) -> tuple[Command, TickInfo]:
+        """One control tick."""
+        t0 = time.perf_counter()
+        cfg, gp = self.cfg, self.cfg.gait
+        t = obs.t_s
+        s = self.kin.update(obs)
+        event = None
+        if not self.commanded and t >= cfg.command_time_s:
+            self.planner.set_velocity(cfg.velocity)
+            self.commanded = True
+        # ---- domain switching
+        if self.domain == Domain.STAND and t >= cfg.stand_time_s:
+            self._start_ssp(s, t, Stance.LEFT)
+        elif self.domain == Domain.SSP:
+            ts = t - self.t_domain
+            swing = _side(self.stance.other)
+            if (ts >= cfg.min_ssp_fraction * gp.t_ssp_s and self._touchdown(obs, s, swing)) or (
+                ts >= cfg.max_ssp_fraction * gp.t_ssp_s
+            ):
+                self.domain = Domain.DSP
+                self.last_ssp_s = ts
+                self.t_domain = t
+        elif self.domain == Domain.DSP and t - self.t_domain >= gp.t_dsp_s:
+            new = self.stance.other
+            st = self._foot_centre(s, _side(self.stance))
+            sw = self._foot_centre(s, _side(new))
+            event = {
+                "t": t,
+                "stance": float(int(self.stance)),
+                "step_length": float(sw[0] - st[0]),
+                "step_width": float(sw[1] - st[1]),
+                "t_ssp": self.last_ssp_s,
+                "t_dsp": t - self.t_domain,
+                "desired_step_length": float(self.last_desired_step[0]),
+                "desired_step_width": float(self.last_desired_step[1]),
+            }
+            self._start_ssp(s, t, new)
+        # ---- outputs and targets
+        if self.domain == Domain.SSP:
+            out, yd, ydd, yddd, sides = self._ssp_targets(s, t)
+        else:
+            out, yd, ydd, yddd, sides = self._dsp_targets(s, t)
+        Jc, jc, pts = self._contact_rows(s, sides)
+        loop_J, loop_jd = s.loop_rows()
+        Jh = np.vstack([loop_J, self.S_spring])
+        jh = np.concatenate([loop_jd, np.zeros(self.S_spring.shape[0])])
+        ny = out.y.shape[0]
+        tw = np.ones(self.nu)
+        if self.domain == Domain.SSP:
+            tw[self.foot_act[_side(self.stance)]] = cfg.stance_foot_torque_weight
+        e = out.y - yd
+        self._yd = yd
+        if self.domain == Domain.SSP or self.domain == Domain.DSP:
+            pass
+        inp = QPInputs(
+            mass_matrix=s.mass_matrix,
+            bias_nm=s.bias_nm,
+            actuation=self.B,
+            jac_holonomic=Jh,
+            jdqd_holonomic=jh,
+            jac_contact=Jc,
+            jdqd_contact=jc,
+            contact_points=pts,
+            jac_outputs=out.jac,
+            jdqd_outputs=out.jdqd,
+            e=e,
+            edot=out.jac @ s.qvel - ydd,
+            yddot_d=yddd,
+            eps=np.full(ny, cfg.eps_s),
+            output_weights=np.ones(ny),
+            torque_limits_nm=self.tau_max,
+            torque_weights=tw,
+            weights=cfg.weights,
+        )
+        problem = build_qp(inp)
+        res = self.solver.solve(problem, fallback_tau_nm=self.tau_prev)
+        if not res.ok:
+            self.n_fail += 1
+        self.tau_prev = res.tau_nm
+        info = TickInfo(
+            domain=self.domain,
+            stance=int(self.stance) if self.domain == Domain.SSP else -1,
+            qp=res,
+            tick_s=time.perf_counter() - t0,
+            outputs=out,
+            step_event=event,
+        )
+        return Command(torques_nm=res.tau_nm), info
+
+    def _start_ssp(self, s: KinematicState, t: float, stance: Stance) -> None:
+        self.domain = Domain.SSP
+        self.stance = stance
+        self.t_domain = t
+        swing = _side(stance.other)
+        from hlip.cassie.outputs import leg_length, step_vector
+
+        self.swing_start_m = float(leg_length(s, swing).y[0])
+        self.step0 = step_vector(s, _side(stance)).y.copy()
+
+    def _ssp_targets(self, s: KinematicState, t: float):
+        gp = self.cfg.gait
+        ts = t - self.t_domain
+        st = _side(self.stance)
+        out = ssp_outputs(s, st)
+        (Ls, Lsd, Lsdd), (Lw, Lwd, Lwdd) = leg_length_targets(gp, ts, self.swing_start_m)
+        fc = self._foot_centre(s, st)
+        x, y = s.p_com_m[0] - fc[0], s.p_com_m[1] - fc[1]
+        vx, vy = s.v_com_m_s[0], s.v_com_m_s[1]
+        lx, ly = self.planner.desired_steps(x, vx, y, vy, ts, self.stance)
+        c, dc, ddc = smoothstep(ts, self.cfg.gait.blend_fraction * gp.t_ssp_s)
+        ld = np.array([lx, ly])
+        self.last_desired_step = ld
+        step = (1 - c) * self.step0 + c * ld
+        dstep = dc * (ld - self.step0)
+        ddstep = ddc * (ld - self.step0)
+        yd = np.array([Ls, Lw, 0.0, 0.0, 0.0, 0.0, 0.0, step[0], step[1]])
+        ydd = np.array([Lsd, Lwd, 0.0, 0.0, 0.0, 0.0, 0.0, dstep[0], dstep[1]])
+        yddd = np.array([Lsdd, Lwdd, 0.0, 0.0, 0.0, 0.0, 0.0, ddstep[0], ddstep[1]])
+        return out, yd, ydd, yddd, [st]
+
+    def _dsp_targets(self, s: KinematicState, t: float):
+        cfg, gp = self.cfg, self.cfg.gait
+        standing = self.domain == Domain.STAND
+        out = dsp_outputs(s, standing=standing)
+        L0 = gp.leg_length_m
+        if standing:
+            if self.stand_start is None:
+                self.stand_start = {"L_left": float(out.y[0]), "L_right": float(out.y[1])}
+            c, dc, ddc = smoothstep(t, 0.6 * cfg.stand_time_s)
+            Ll = (1 - c) * self.stand_start["L_left"] + c * L0
+            Lr = (1 - c) * self.stand_start["L_right"] + c * L0
+            dLl = dc * (L0 - self.stand_start["L_left"])
+            dLr = dc * (L0 - self.stand_start["L_right"])
+            ddLl = ddc * (L0 - self.stand_start["L_left"])
+            ddLr = ddc * (L0 - self.stand_start["L_right"])
+            # COM over the feet: pelvis target = feet centre + (pelvis - COM) + sway
+            com_off = -s.p_com_m[:2]  # pelvis at the origin
+            sway, dsway, ddsway = self._sway(s, t)
+            yd = np.array([Ll, Lr, 0.0, 0.0, 0.0, com_off[0] + sway[0], com_off[1] + sway[1]])
+            ydd = np.array([dLl, dLr, 0.0, 0.0, 0.0, dsway[0], dsway[1]])
+            yddd = np.array([ddLl, ddLr, 0.0, 0.0, 0.0, ddsway[0], ddsway[1]])
+        else:
+            yd = np.array([L0, L0, 0.0, 0.0, 0.0])
+            ydd = np.zeros(5)
+            yddd = np.zeros(5)
+        return out, yd, ydd, yddd, ["left", "right"]
+
+    def _sway(self, s: KinematicState, t: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """COM offset from the feet centre during standing: a cubic from rest to the first left-stance
+        post-impact state of the stepping-in-place orbit (y relative to the left foot) at stand end."""
+        cfg = self.cfg
+        t_sw0 = cfg.stand_time_s - cfg.sway_time_s
+        if t < t_sw0:
+            return np.zeros(2), np.zeros(2), np.zeros(2)
+        if self.sway is None:
+            fl, fr = self._foot_centre(s, "left"), self._foot_centre(s, "right")
+            half = 0.5 * (fl[1] - fr[1])
+            orbit = self.planner.coronal.orbit.stance(Stance.LEFT)
+            y_target = orbit.x_post + self.planner.coronal_offset_m(Stance.LEFT) + half  # rel. centre
+            v_target = orbit.v_post
+            T = cfg.sway_time_s
+            # cubic p(tau) with p(0)=0, p'(0)=0, p(T)=y, p'(T)=v
+            a2 = (3 * y_target - v_target * T) / T**2
+            a3 = (v_target * T - 2 * y_target) / T**3
+            self.sway = (np.array([a2, a3]), np.array([0.0]))
+        a2, a3 = self.sway[0]
+        tau = min(t - t_sw0, cfg.sway_time_s)
+        p = a2 * tau**2 + a3 * tau**3
+        v = 2 * a2 * tau + 3 * a3 * tau**2
+        a = 2 * a2 + 6 * a3 * tau
+        return np.array([0.0, p]), np.array([0.0, v]), np.array([0.0, a])

@@ -1,0 +1,266 @@
+"""The controller's own model evaluation: one ``mj_forward`` per tick on a private ``MjData``.
+
+:class:`CassieKinematics` turns an :class:`~hlip.cassie.observation.Observation` into a full model
+state in a pelvis-centred frame (the pelvis origin is put at the world origin: the controller never
+uses the absolute position, which the robot does not sense), evaluates the mass matrix, the bias
+forces and the point Jacobians it needs (toe and heel of each foot, the hip-pitch joints, the loop
+anchors), with their ``Jdot * qdot`` terms from ``mj_jacDot``.
+
+The controller's copy of the model has contacts and constraints disabled (they would only cost time:
+the controller builds its own contact and loop-closure rows); the simulated model is untouched.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from hlip.cassie import constants as cst
+from hlip.cassie.observation import Observation
+
+__all__ = ["POINTS", "CassieKinematics", "KinematicState", "spring_dofs"]
+
+FloatArray = NDArray[np.float64]
+
+# Named points, in the order of KinematicState.p_points_m / jac_points.
+POINTS: tuple[str, ...] = (
+    "left-toe",
+    "left-heel",
+    "right-toe",
+    "right-heel",
+    "left-hip",
+    "right-hip",
+    "left-loop-plantar-1",
+    "left-loop-plantar-2",
+    "left-loop-achilles-1",
+    "left-loop-achilles-2",
+    "right-loop-plantar-1",
+    "right-loop-plantar-2",
+    "right-loop-achilles-1",
+    "right-loop-achilles-2",
+)
+I_TOE = {"left": 0, "right": 2}
+I_HEEL = {"left": 1, "right": 3}
+I_HIP = {"left": 4, "right": 5}
+I_LOOP_FIRST = 6
+
+
+_LEVI_CIVITA = np.zeros((3, 3, 3))
+for _i, _j, _k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
+    _LEVI_CIVITA[_i, _j, _k], _LEVI_CIVITA[_i, _k, _j] = 1.0, -1.0
+
+
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Row-wise cross product of (n, 3) arrays (faster than np.cross for small n)."""
+    return np.einsum("ijk,nj,nk->ni", _LEVI_CIVITA, a, b)
+
+
+def spring_dofs(model: mujoco.MjModel) -> NDArray[np.int64]:
+    """DOF indices of the four springs (left shin, left heel spring, right shin, right heel spring)."""
+    return np.array(
+        [model.jnt_dofadr[model.joint(cst.joint(s, j)).id] for s in cst.SIDES for j in cst.SPRING_JOINTS],
+        dtype=np.int64,
+    )
+
+
+@dataclass
+class KinematicState:
+    """Model quantities at one tick (pelvis-centred world frame, z up). Arrays are owned by the
+    :class:`CassieKinematics` that produced them and are overwritten at the next update.
+
+    Attributes:
+        qpos, qvel: Full MuJoCo state used [m, rad] / [m/s, rad/s].
+        mass_matrix: M(q), (nv, nv) [kg, kg m^2].
+        bias_nm: ``qfrc_bias - qfrc_passive`` (Coriolis, gravity, minus springs and damping), (nv,).
+        p_points_m: Positions of :data:`POINTS`, (n_points, 3) [m].
+        jac_points: Translational Jacobians of the points, (n_points, 3, nv).
+        jdqd_points_m_s2: ``Jdot qdot`` of the points, (n_points, 3) [m/s^2].
+        rot_pelvis: Pelvis rotation matrix (3, 3).
+        p_com_m, v_com_m_s: Whole-robot COM position [m] and velocity [m/s].
+        jac_com: COM Jacobian (3, nv).
+        plantar_basis: Per side, two unit rows (2, 3) normal to the foot joint axis.
+    """
+
+    qpos: FloatArray
+    qvel: FloatArray
+    mass_matrix: FloatArray
+    bias_nm: FloatArray
+    p_points_m: FloatArray
+    jac_points: FloatArray
+    jdqd_points_m_s2: FloatArray
+    rot_pelvis: FloatArray
+    p_com_m: FloatArray
+    v_com_m_s: FloatArray
+    jac_com: FloatArray
+    plantar_basis: tuple[FloatArray, FloatArray]
+
+    def loop_rows_full(self) -> tuple[FloatArray, FloatArray]:
+        """All 12 loop-closure rows (anchor 1 minus anchor 2, world x, y, z per loop): Jacobian
+        (12, nv) and ``Jdot qdot`` (12,) [m/s^2]."""
+        j = self.jac_points[I_LOOP_FIRST:]
+        jd = self.jdqd_points_m_s2[I_LOOP_FIRST:]
+        jac = (j[0::2] - j[1::2]).reshape(-1, j.shape[-1])
+        jdqd = (jd[0::2] - jd[1::2]).reshape(-1)
+        return jac, jdqd
+
+    def loop_rows(self) -> tuple[FloatArray, FloatArray]:
+        """The 10 independent loop-closure rows used by the QP.
+
+        The plantar-rod loop is a planar four-bar (foot crank, plantar rod, foot, all about parallel
+        axes): its connect row along the foot joint axis is nearly redundant (singular value ~3e-3
+        against ~0.5), so only the two rows normal to that axis are kept; the achilles loop keeps
+        all three. Order per side: plantar (2), achilles (3).
+        """
+        jac, jdqd = self.loop_rows_full()
+        rows, acc = [], []
+        for k in range(4):
+            Jk, ak = jac[3 * k : 3 * k + 3], jdqd[3 * k : 3 * k + 3]
+            basis = self.plantar_basis[k // 2] if k % 2 == 0 else None
+            if basis is None:
+                rows.append(Jk)
+                acc.append(ak)
+            else:
+                rows.append(basis @ Jk)
+                acc.append(basis @ ak)
+        return np.vstack(rows), np.concatenate(acc)
+
+    def loop_residual_m(self) -> FloatArray:
+        """Loop-closure position residual (12,) [m] (anchor 1 minus anchor 2)."""
+        p = self.p_points_m[I_LOOP_FIRST:]
+        return (p[0::2] - p[1::2]).reshape(-1)
+
+
+class CassieKinematics:
+    """Evaluates :class:`KinematicState` from observations (or from a raw ``qpos``/``qvel``)."""
+
+    def __init__(self, model: mujoco.MjModel) -> None:
+        m = copy.copy(model)
+        m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT) | int(
+            mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
+        )
+        self.model = m
+        self.data = mujoco.MjData(m)
+        nv = m.nv
+        self.nv = nv
+        self._foot_geom = {s: cst.foot_collision_geom(m, s) for s in cst.SIDES}
+        self._foot_body = {s: m.body(cst.body(s, cst.FOOT_BODY)).id for s in cst.SIDES}
+        self._hip_joint = {s: m.joint(cst.joint(s, cst.HIP_PITCH_JOINT)).id for s in cst.SIDES}
+        self._foot_joint = {s: m.joint(cst.joint(s, cst.FOOT_JOINT)).id for s in cst.SIDES}
+        self._hip_body = {s: m.body(cst.body(s, cst.HIP_PITCH_BODY)).id for s in cst.SIDES}
+        # Loop anchors: connect equality k: anchor eq_data[0:3] in body1, eq_data[3:6] in body2.
+        self._loops: list[tuple[int, FloatArray, int, FloatArray]] = []
+        for side in cst.SIDES:
+            for b1, b2 in cst.LOOP_BODIES:
+                id1, id2 = m.body(cst.body(side, b1)).id, m.body(cst.body(side, b2)).id
+                k = [e for e in range(m.neq) if m.eq_obj1id[e] == id1 and m.eq_obj2id[e] == id2]
+                if len(k) != 1:
+                    raise LookupError(f"no connect equality between {b1!r} and {b2!r} on the {side}")
+                self._loops.append((id1, m.eq_data[k[0], 0:3].copy(), id2, m.eq_data[k[0], 3:6].copy()))
+        # Every point as (body, offset in the body frame), fixed by the model.
+        bodies: list[int] = []
+        offsets: list[FloatArray] = []
+        h = cst.FOOT_CAPSULE_HALF_LENGTH_M
+        for side in cst.SIDES:
+            g = self._foot_geom[side]
+            rot = np.empty(9)
+            mujoco.mju_quat2Mat(rot, m.geom_quat[g])
+            axis = rot.reshape(3, 3)[:, 2]  # capsule axis, heel -> toe (the model's fromto)
+            for sign in (1.0, -1.0):
+                bodies.append(self._foot_body[side])
+                offsets.append(m.geom_pos[g] + sign * h * axis)
+        for side in cst.SIDES:
+            bodies.append(self._hip_body[side])
+            offsets.append(m.jnt_pos[self._hip_joint[side]].copy())
+        for id1, a1, id2, a2 in self._loops:
+            bodies += [id1, id2]
+            offsets += [a1, a2]
+        self._bodies = np.array(bodies, dtype=np.int64)
+        self._offsets = np.array(offsets)
+        # Ancestry mask: dof i moves point k iff the dof's body is the point's body or an ancestor.
+        anc = np.zeros((m.nbody, nv), dtype=bool)
+        for b in range(m.nbody):
+            x = b
+            while x > 0:
+                anc[b, m.dof_bodyid == x] = True
+                x = m.body_parentid[x]
+        self._mask = anc[self._bodies][:, None, :].astype(float)  # (n_points, 1, nv)
+        self._skew = np.zeros((len(bodies), 3, 3))
+        self._M = np.zeros((nv, nv))
+        self._Jcom = np.zeros((3, nv))
+        self._g = np.asarray(m.opt.gravity, float).copy()
+        self.qpos = np.zeros(m.nq)
+        self.qvel = np.zeros(nv)
+
+    def update(self, obs: Observation) -> KinematicState:
+        """Model state from a sensor sample (pelvis at the origin)."""
+        self.qpos[0:3] = 0.0
+        self.qpos[3:7] = obs.quat_pelvis_wxyz
+        self.qpos[7:] = obs.q_joints_rad
+        q = self.qpos[3:7]
+        rot = np.empty(9)
+        mujoco.mju_quat2Mat(rot, q)
+        # Free-joint qvel: linear velocity in the world frame, angular velocity in the body frame.
+        self.qvel[0:3] = obs.v_pelvis_in_world_m_s
+        self.qvel[3:6] = obs.omega_pelvis_in_pelvis_rad_s
+        self.qvel[6:] = obs.qd_joints_rad_s
+        return self.update_state(self.qpos, self.qvel)
+
+    def update_state(self, qpos: FloatArray, qvel: FloatArray) -> KinematicState:
+        """Model state at an explicit ``qpos``/``qvel`` (used by tests and finite differences)."""
+        m, d = self.model, self.data
+        d.qpos[:] = qpos
+        d.qvel[:] = qvel
+        mujoco.mj_forward(m, d)
+        mujoco.mj_fullM(m, d, self._M)
+        bias = d.qfrc_bias - d.qfrc_passive
+        b = self._bodies
+        xmat = d.xmat[b].reshape(-1, 3, 3)
+        P = d.xpos[b] + np.einsum("kij,kj->ki", xmat, self._offsets)
+        # Point Jacobians from the motion subspaces (as mj_jac does): J = cdof_lin + cdof_ang x r.
+        r = P - d.subtree_com[1]
+        cdof = d.cdof
+        S = self._skew
+        S[:, 0, 1], S[:, 0, 2], S[:, 1, 2] = -r[:, 2], r[:, 1], -r[:, 0]
+        S[:, 1, 0], S[:, 2, 0], S[:, 2, 1] = r[:, 2], -r[:, 1], r[:, 0]
+        # cdof_ang x r = -[r]x cdof_ang
+        J = (cdof[:, 3:].T[None] - S @ cdof[:, :3].T[None]) * self._mask
+        # Jdot qdot = point acceleration at qacc = 0 (mj_rnePostConstraint with zero qacc); the
+        # world's spatial acceleration carries -gravity, removed at the end.
+        d.qacc[:] = 0.0
+        mujoco.mj_rnePostConstraint(m, d)
+        cacc = d.cacc[b]
+        cvel = d.cvel[b]
+        w = cvel[:, :3]
+        # a x r = -[r]x a with the skew matrices S = [r]x built above
+        v_p = cvel[:, 3:] - (S @ w[:, :, None])[:, :, 0]
+        jdqd = cacc[:, 3:] - (S @ cacc[:, :3, None])[:, :, 0] + _cross(w, v_p) + self._g
+        mujoco.mj_jacSubtreeCom(m, d, self._Jcom, 1)
+        bases = []
+        for side in cst.SIDES:
+            ax = d.xaxis[self._foot_joint[side]]
+            # the foot axis is close to world y: e1 = ax x e_x, e2 = ax x e1
+            e1 = np.array([0.0, ax[2], -ax[1]])
+            e1 /= math.sqrt(float(e1 @ e1))
+            e2 = np.array(
+                [ax[1] * e1[2] - ax[2] * e1[1], ax[2] * e1[0] - ax[0] * e1[2], ax[0] * e1[1] - ax[1] * e1[0]]
+            )
+            bases.append(np.array([e1, e2]))
+        return KinematicState(
+            qpos=d.qpos,
+            qvel=d.qvel,
+            mass_matrix=self._M,
+            bias_nm=bias,
+            p_points_m=P,
+            jac_points=J,
+            jdqd_points_m_s2=jdqd,
+            rot_pelvis=d.xmat[1].reshape(3, 3),
+            p_com_m=d.subtree_com[1].copy(),
+            v_com_m_s=self._Jcom @ qvel,
+            jac_com=self._Jcom,
+            plantar_basis=(bases[0], bases[1]),
+        )

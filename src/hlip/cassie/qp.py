@@ -1,0 +1,328 @@
+"""The CLF-QP of one control tick: built as an inspectable :class:`QPProblem`, solved by ProxQP.
+
+Dynamics (MuJoCo's, full model): ``M qdd + h = B tau + Jc^T f + Jh^T lam`` with
+``h = qfrc_bias - qfrc_passive``. The holonomic rows ``Jh`` are the 12 loop-closure rows (the four
+``connect`` equalities) and 4 rows ``qdd_spring = 0``: inside the QP the springs are rigid (the
+outputs would otherwise have relative degree 4 through the springs; dairlib and the seed authors' later
+code do the same), while the simulation keeps them compliant and the outputs are measured with the
+actual spring deflections.
+
+Variable elimination: ``qdd`` and the loop/spring forces ``lam`` are solved in closed form from
+``[[M, -Jh^T], [Jh, 0]] [qdd; lam] = [B tau + Jc^T f - h; -Jhdot qd]``, so both are affine in
+``z = [tau, f, delta]`` and the QP is over the 10 motor torques, the stance contact forces (5 per
+foot: toe x, y, z and heel z, lateral -- the toe-heel pair as a line contact without the redundant
+along-axis heel row) and the CLF slack: 16 variables in SSP, 21 in DSP.
+
+Constraints: stance contact acceleration ``Jc qdd + Jcdot qd = 0`` (no slip, equality); friction
+pyramid ``|f_t| <= mu f_n`` and ``f_n >= 0`` per point; torque limits; CLF decrease
+``LfV + LgV mu <= -c3 sum V_i / eps_i + delta`` with ``mu = yddot - yddot_d``. Cost: torques,
+the slack, tracking of the CLF's own PD law ``mu_pd`` (a light regularization toward the CARE's LQR
+law) and a small weight on the contact forces.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+import proxsuite
+from numpy.typing import NDArray
+
+from hlip.cassie.clf import clf_terms
+
+__all__ = [
+    "QPInputs",
+    "QPProblem",
+    "QPResult",
+    "QPSolver",
+    "QPWeights",
+    "build_qp",
+    "solve_closed_loop_dynamics",
+]
+
+FloatArray = NDArray[np.float64]
+INF = 1e20
+
+
+@dataclass(frozen=True)
+class QPWeights:
+    """Cost weights and constants of the CLF-QP (SI units)."""
+
+    torque: float = 1e-4  # per (N m)^2
+    slack: float = 10.0  # per (CLF slack)^2
+    slack_linear: float = 10.0
+    tracking: float = 1.0  # per (m/s^2)^2 or (rad/s^2)^2, times the per-output weight
+    force: float = 1e-7  # per N^2
+    mu_friction: float = 0.6  # friction coefficient used in the pyramid (the model's is 1.0)
+    min_normal_force_n: float = 0.0
+
+
+@dataclass
+class QPInputs:
+    """Everything one tick of the QP needs (built by the controller from the kinematic state).
+
+    Attributes:
+        mass_matrix, bias_nm: M (nv, nv) and h (nv,).
+        actuation: B (nv, nu), joint-side torques to generalized forces.
+        jac_holonomic, jdqd_holonomic: Jh (nh, nv) and Jhdot qd (nh,) (loops + rigid springs).
+        jac_contact, jdqd_contact: Jc (nc, nv) and Jcdot qd (nc,) of the stance contact rows.
+        contact_points: per contact point ``(row offset, kind)`` with kind 3 (x, y, z rows) or 2
+            (normal z, lateral rows).
+        jac_outputs, jdqd_outputs: Output Jacobian (ny, nv) and Jdot qd (ny,).
+        e, edot: Output errors y - y_d, ydot - ydot_d; yddot_d: desired output accelerations.
+        eps: Per-output CLF convergence parameters [s]; output_weights: tracking weights (ny,).
+        torque_limits_nm: |tau| bounds (nu,); torque_weights: per-torque weight multipliers (nu,).
+    """
+
+    mass_matrix: FloatArray
+    bias_nm: FloatArray
+    actuation: FloatArray
+    jac_holonomic: FloatArray
+    jdqd_holonomic: FloatArray
+    jac_contact: FloatArray
+    jdqd_contact: FloatArray
+    contact_points: list[tuple[int, int]]
+    jac_outputs: FloatArray
+    jdqd_outputs: FloatArray
+    e: FloatArray
+    edot: FloatArray
+    yddot_d: FloatArray
+    eps: FloatArray
+    output_weights: FloatArray
+    torque_limits_nm: FloatArray
+    torque_weights: FloatArray
+    weights: QPWeights = field(default_factory=QPWeights)
+
+
+def solve_closed_loop_dynamics(inp: QPInputs) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Closed-form constrained dynamics: ``qdd = Qz z + q0`` and ``lam = Lz z + l0`` for
+    ``z = [tau, f]`` (no slack column)."""
+    M, Jh = inp.mass_matrix, inp.jac_holonomic
+    nv, nh = M.shape[0], Jh.shape[0]
+    nu, nc = inp.actuation.shape[1], inp.jac_contact.shape[0]
+    K = np.zeros((nv + nh, nv + nh))
+    K[:nv, :nv] = M
+    K[:nv, nv:] = -Jh.T
+    K[nv:, :nv] = Jh
+    rhs = np.zeros((nv + nh, nu + nc + 1))
+    rhs[:nv, :nu] = inp.actuation
+    rhs[:nv, nu : nu + nc] = inp.jac_contact.T
+    rhs[:nv, -1] = -inp.bias_nm
+    rhs[nv:, -1] = -inp.jdqd_holonomic
+    X = np.linalg.solve(K, rhs)
+    return X[:nv, :-1], X[:nv, -1], X[nv:, :-1], X[nv:, -1]
+
+
+@dataclass
+class QPProblem:
+    """``min 1/2 z^T H z + g^T z`` s.t. ``A z = b``, ``lo <= C z <= u``, ``lb <= z <= ub``.
+
+    ``z = [tau (nu), f (nc), delta (1)]``; ``qdd = qdd_map z + qdd_offset`` and
+    ``lam = lam_map z + lam_offset`` recover the eliminated accelerations and holonomic forces.
+    ``clf_row`` is the index of the CLF row in C.
+    """
+
+    H: FloatArray
+    g: FloatArray
+    A: FloatArray
+    b: FloatArray
+    C: FloatArray
+    lo: FloatArray
+    u: FloatArray
+    lb: FloatArray
+    ub: FloatArray
+    nu: int
+    nc: int
+    qdd_map: FloatArray
+    qdd_offset: FloatArray
+    lam_map: FloatArray
+    lam_offset: FloatArray
+    V: float
+    clf_row: int
+    build_s: float
+
+    @property
+    def n(self) -> int:
+        """Number of decision variables."""
+        return self.H.shape[0]
+
+
+@lru_cache(maxsize=16)
+def _friction_rows(
+    contact_points: tuple[tuple[int, int], ...], nu: int, n: int, mu: float
+) -> tuple[FloatArray, NDArray[np.int64]]:
+    """Friction pyramid rows ``+-f_t - mu f_n <= 0`` and the indices of the normal forces."""
+    rows: list[FloatArray] = []
+    normals: list[int] = []
+    for off, kind in contact_points:
+        zn = nu + off + (2 if kind == 3 else 0)
+        normals.append(zn)
+        tangents = [nu + off, nu + off + 1] if kind == 3 else [nu + off + 1]
+        for it in tangents:
+            for sgn in (1.0, -1.0):
+                r = np.zeros(n)
+                r[it] = sgn
+                r[zn] = -mu
+                rows.append(r)
+    F = np.array(rows)
+    F.flags.writeable = False
+    return F, np.array(normals, dtype=np.int64)
+
+
+def build_qp(inp: QPInputs) -> QPProblem:
+    """Assemble the CLF-QP (see the module docstring)."""
+    t0 = time.perf_counter()
+    w = inp.weights
+    nu, nc = inp.actuation.shape[1], inp.jac_contact.shape[0]
+    n = nu + nc + 1
+    Qz, q0, Lz, l0 = solve_closed_loop_dynamics(inp)
+    qdd_map = np.zeros((Qz.shape[0], n))
+    qdd_map[:, :-1] = Qz
+    lam_map = np.zeros((Lz.shape[0], n))
+    lam_map[:, :-1] = Lz
+    # output error accelerations mu = Ay z + by
+    Ay = inp.jac_outputs @ qdd_map
+    by = inp.jac_outputs @ q0 + inp.jdqd_outputs - inp.yddot_d
+    clf = clf_terms(inp.e, inp.edot, inp.eps)
+    # cost
+    Wy = w.tracking * inp.output_weights
+    H = (Ay.T * Wy) @ Ay
+    g = (Ay.T * Wy) @ (by - clf.mu_pd)
+    idx = np.arange(nu)
+    H[idx, idx] += w.torque * inp.torque_weights
+    idx = np.arange(nu, nu + nc)
+    H[idx, idx] += w.force
+    H[-1, -1] += w.slack
+    g[-1] += w.slack_linear
+    # equality: contact accelerations
+    A = inp.jac_contact @ qdd_map
+    b = -(inp.jac_contact @ q0 + inp.jdqd_contact)
+    # inequalities: friction pyramid rows (constant for a contact set) then the CLF row
+    F, normals = _friction_rows(tuple(inp.contact_points), nu, n, w.mu_friction)
+    C = np.empty((F.shape[0] + 1, n))
+    C[:-1] = F
+    C[-1, :] = clf.LgV @ Ay
+    C[-1, -1] = -1.0
+    u = np.zeros(C.shape[0])
+    u[-1] = -clf.decay - clf.LfV - float(clf.LgV @ by)
+    lo = np.full(C.shape[0], -INF)
+    lb = np.full(n, -INF)
+    ub = np.full(n, INF)
+    lb[:nu], ub[:nu] = -inp.torque_limits_nm, inp.torque_limits_nm
+    lb[normals] = w.min_normal_force_n
+    lb[-1] = 0.0
+    return QPProblem(
+        H=H,
+        g=g,
+        A=A,
+        b=b,
+        C=C,
+        lo=lo,
+        u=u,
+        lb=lb,
+        ub=ub,
+        nu=nu,
+        nc=nc,
+        qdd_map=qdd_map,
+        qdd_offset=q0,
+        lam_map=lam_map,
+        lam_offset=l0,
+        V=clf.V,
+        clf_row=C.shape[0] - 1,
+        build_s=time.perf_counter() - t0,
+    )
+
+
+@dataclass(frozen=True)
+class QPResult:
+    """Solution of one tick with its residuals.
+
+    Attributes:
+        ok: Solved to tolerance (else ``tau`` is the fallback).
+        status: Solver status text ("solved", "max-iter", "primal-infeasible", ..., or "fallback:...").
+        z, tau_nm, f_n, delta: Solution, torques [N m], contact forces [N], CLF slack.
+        qdd: Generalized accelerations implied by the solution.
+        eq_residual: max |A z - b| (contact acceleration residual [m/s^2]).
+        ineq_violation: max violation of the friction/CLF rows and of the bounds.
+        iterations, solve_s, build_s: solver iterations and timings [s].
+    """
+
+    ok: bool
+    status: str
+    z: FloatArray
+    tau_nm: FloatArray
+    f_n: FloatArray
+    delta: float
+    qdd: FloatArray
+    eq_residual: float
+    ineq_violation: float
+    iterations: int
+    solve_s: float
+    build_s: float
+
+
+class QPSolver:
+    """ProxQP (dense backend, box constraints) warm-started per problem shape."""
+
+    def __init__(self, eps_abs: float = 1e-6, max_iter: int = 200) -> None:
+        self._qps: dict[tuple[int, int, int], Any] = {}
+        self.eps_abs = eps_abs
+        self.max_iter = max_iter
+
+    def solve(self, p: QPProblem, fallback_tau_nm: FloatArray | None = None) -> QPResult:
+        """Solve ``p``; on failure return ``fallback_tau_nm`` (zeros when None) with ``ok=False``."""
+        t0 = time.perf_counter()
+        key = (p.n, p.A.shape[0], p.C.shape[0])
+        qp: Any = self._qps.get(key)
+        dense = proxsuite.proxqp.dense
+        if qp is None:
+            qp = dense.QP(p.n, p.A.shape[0], p.C.shape[0], True)
+            qp.settings.eps_abs = self.eps_abs
+            qp.settings.eps_rel = 0.0
+            qp.settings.max_iter = self.max_iter
+            qp.settings.verbose = False
+            qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            qp.init(p.H, p.g, p.A, p.b, p.C, p.lo, p.u, p.lb, p.ub)
+            self._qps[key] = qp
+        else:
+            qp.update(p.H, p.g, p.A, p.b, p.C, p.lo, p.u, p.lb, p.ub, update_preconditioner=False)
+        try:
+            qp.solve()
+            res = qp.results
+            status = str(res.info.status).split(".")[-1]
+            z = np.array(res.x)
+            iters = int(res.info.iter)
+        except Exception as exc:  # the solver's own errors: never crash the control loop
+            status, z, iters = f"error:{exc}", np.full(p.n, np.nan), 0
+        ok = status == "PROXQP_SOLVED" and bool(np.all(np.isfinite(z)))
+        solve_s = time.perf_counter() - t0
+        if not ok:
+            tau = np.zeros(p.nu) if fallback_tau_nm is None else np.asarray(fallback_tau_nm, float)
+            z = np.concatenate([np.clip(tau, p.lb[: p.nu], p.ub[: p.nu]), np.zeros(p.nc + 1)])
+            status = f"fallback:{status}"
+        qdd = p.qdd_map @ z + p.qdd_offset
+        eq = float(np.abs(p.A @ z - p.b).max()) if p.A.shape[0] else 0.0
+        cz = p.C @ z
+        viol = max(
+            float(np.max(cz - p.u, initial=0.0)),
+            float(np.max(p.lo - cz, initial=0.0)),
+            float(np.max(z - p.ub, initial=0.0)),
+            float(np.max(p.lb - z, initial=0.0)),
+        )
+        return QPResult(
+            ok=ok,
+            status="solved" if ok else status,
+            z=z,
+            tau_nm=z[: p.nu].copy(),
+            f_n=z[p.nu : p.nu + p.nc].copy(),
+            delta=float(z[-1]),
+            qdd=qdd,
+            eq_residual=eq,
+            ineq_violation=viol,
+            iterations=iters,
+            solve_s=solve_s,
+            build_s=p.build_s,
+        )

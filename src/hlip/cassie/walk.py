@@ -1,0 +1,318 @@
+"""Walking runs: :func:`run_walk` (``WalkConfig`` in, ``WalkLog`` out) and the log's save/load.
+
+Other layers (CLI, videos, figures) build on these names; keep them stable.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from hlip.cassie.backend import MujocoBackend, torque_limits_nm
+from hlip.cassie.controller import ControllerConfig, WalkingController
+from hlip.cassie.gait import GaitParams
+from hlip.cassie.model import load_model
+from hlip.errors import InvalidParameter
+
+__all__ = ["FALL_HEIGHT_M", "Push", "WalkConfig", "WalkLog", "run_walk"]
+
+FloatArray = NDArray[np.float64]
+FALL_HEIGHT_M = 0.55  # pelvis height below which a run counts as a fall (standing: ~0.95 m)
+
+
+@dataclass(frozen=True)
+class Push:
+    """An external force on the pelvis: ``force_n`` (x, y, z) [N] from ``t_s`` for ``duration_s``."""
+
+    t_s: float
+    duration_s: float
+    force_n: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class WalkConfig:
+    """One walking run.
+
+    Attributes:
+        sagittal, coronal: Orbit kind per plane, "p1" or "p2" (seed compositions sPx-cPy).
+        velocity: Commanded (vx, vy) [m/s], applied at ``command_time`` (stepping in place before).
+        duration: Simulated time [s].
+        command_time: When the velocity command starts [s] (seed: about 3.5 s).
+        stand_time: Standing before the first step [s].
+        model: MJCF path overriding the Menagerie model (None: the shipped model).
+        pushes: External pushes on the pelvis.
+        gait_source: "simple" (periodic leg-length profile); "aslip" is reserved for the aSLIP gait.
+        gait: Gait constants (T_SSP, T_DSP, leg length, step width, ...).
+        stop_on_fall: End the run at the first fall.
+    """
+
+    sagittal: Literal["p1", "p2"] = "p2"
+    coronal: Literal["p1", "p2"] = "p2"
+    velocity: tuple[float, float] = (0.0, 0.0)
+    duration: float = 10.0
+    command_time: float = 3.5
+    stand_time: float = 1.0
+    model: str | None = None
+    pushes: tuple[Push, ...] = ()
+    gait_source: Literal["simple", "aslip"] = "simple"
+    gait: GaitParams = field(default_factory=GaitParams)
+    stop_on_fall: bool = True
+
+    def __post_init__(self) -> None:
+        for name in ("sagittal", "coronal"):
+            if getattr(self, name) not in ("p1", "p2"):
+                raise InvalidParameter(name, getattr(self, name), "'p1' or 'p2'")
+        if not (self.duration > 0 and math.isfinite(self.duration)):
+            raise InvalidParameter("duration", self.duration, "a finite number > 0")
+        if not (self.command_time >= 0 and math.isfinite(self.command_time)):
+            raise InvalidParameter("command_time", self.command_time, "a finite number >= 0")
+        v = tuple(float(x) for x in self.velocity)
+        if len(v) != 2 or not all(math.isfinite(x) and abs(x) <= 1.0 for x in v):
+            raise InvalidParameter("velocity", self.velocity, "two numbers in [-1, 1] m/s")
+        object.__setattr__(self, "velocity", v)
+        if self.gait_source not in ("simple", "aslip"):
+            raise InvalidParameter("gait_source", self.gait_source, "'simple' or 'aslip'")
+        if self.gait_source == "aslip":
+            raise InvalidParameter(
+                "gait_source", self.gait_source, "'simple' (the aSLIP gait is not wired yet)"
+            )
+
+    @property
+    def name(self) -> str:
+        """Composition label, e.g. ``sP1-cP2``."""
+        return f"s{self.sagittal.upper()}-c{self.coronal.upper()}"
+
+    def to_json(self) -> dict[str, Any]:
+        """JSON-serialisable dict."""
+        return dataclasses.asdict(self)
+
+    @staticmethod
+    def from_json(d: dict[str, Any]) -> WalkConfig:
+        """Inverse of :meth:`to_json`."""
+        d = dict(d)
+        d["velocity"] = tuple(d["velocity"])
+        d["pushes"] = tuple(Push(p["t_s"], p["duration_s"], tuple(p["force_n"])) for p in d.get("pushes", ()))
+        d["gait"] = GaitParams(**d["gait"]) if "gait" in d else GaitParams()
+        return WalkConfig(**d)
+
+
+_ARRAYS = (
+    "t",
+    "qpos",
+    "qvel",
+    "torques",
+    "domain",
+    "stance",
+    "com_position",
+    "com_velocity",
+    "pelvis_height",
+    "controller_s",
+    "qp_ok",
+    "qp_delta",
+    "clf_value",
+)
+
+
+@dataclass
+class WalkLog:
+    """Record of one run (one row per logged tick).
+
+    Arrays: ``t`` [s], ``qpos``, ``qvel`` (MuJoCo state), ``torques`` [N m] (joint side, actuator
+    order), ``domain`` (0 stand, 1 DSP, 2 SSP), ``stance`` (0 left, 1 right, -1 double support),
+    ``com_position`` [m], ``com_velocity`` [m/s] (ground truth), ``pelvis_height`` [m],
+    ``controller_s`` (controller tick wall time [s]), ``qp_ok`` (QP solved), ``qp_delta`` (CLF slack),
+    ``clf_value`` (CLF value). ``steps``: one dict per support switch (t, stance, step_length, step_width,
+    t_ssp, t_dsp, desired_step_length, desired_step_width). ``wall_s``: wall time of the run [s].
+    """
+
+    config: WalkConfig
+    t: FloatArray
+    qpos: FloatArray
+    qvel: FloatArray
+    torques: FloatArray
+    domain: NDArray[np.int8]
+    stance: NDArray[np.int8]
+    com_position: FloatArray
+    com_velocity: FloatArray
+    pelvis_height: FloatArray
+    controller_s: FloatArray
+    qp_ok: NDArray[np.bool_]
+    qp_delta: FloatArray
+    clf_value: FloatArray
+    steps: list[dict[str, float]]
+    torque_limits: FloatArray
+    wall_s: float
+    qp_failures: list[dict[str, Any]] = field(default_factory=list)
+
+    def fell(self) -> bool:
+        """Whether the pelvis went below :data:`FALL_HEIGHT_M`."""
+        return bool(np.any(self.pelvis_height < FALL_HEIGHT_M))
+
+    def summary(self) -> dict[str, Any]:
+        """Headline numbers (JSON-serialisable)."""
+        t = self.t
+        last = t >= (t[-1] - 2.0) if t.size else np.zeros(0, bool)
+        v = self.com_velocity[last].mean(axis=0) if last.any() else np.zeros(3)
+        sim_s = float(t[-1] - t[0]) if t.size > 1 else 0.0
+        ctl_ms = self.controller_s * 1e3
+        return {
+            "composition": self.config.name,
+            "command": list(self.config.velocity),
+            "fell": self.fell(),
+            "duration_s": sim_s,
+            "final_velocity": [float(v[0]), float(v[1])],
+            "steps": self.steps,
+            "n_steps": len(self.steps),
+            "max_torque_ratio": float(np.max(np.abs(self.torques) / self.torque_limits))
+            if self.torques.size
+            else 0.0,
+            "controller_ms": {
+                "median": float(np.median(ctl_ms)) if ctl_ms.size else 0.0,
+                "p99": float(np.percentile(ctl_ms, 99)) if ctl_ms.size else 0.0,
+            },
+            "realtime_factor": sim_s / self.wall_s if self.wall_s > 0 else 0.0,
+            "pelvis_height_min": float(self.pelvis_height.min()) if self.pelvis_height.size else 0.0,
+            "qp_failures": int(np.sum(~self.qp_ok)),
+        }
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write ``PATH`` (.npz arrays) and ``PATH`` with suffix .json (config, steps, summary)."""
+        p = Path(path)
+        if p.suffix != ".npz":
+            p = p.with_suffix(".npz")
+        p.parent.mkdir(parents=True, exist_ok=True)
+        arrays = {k: getattr(self, k) for k in _ARRAYS}
+        np.savez_compressed(p, torque_limits=self.torque_limits, **arrays)
+        meta = {
+            "config": self.config.to_json(),
+            "steps": self.steps,
+            "wall_s": self.wall_s,
+            "qp_failures": self.qp_failures[:100],
+            "summary": {k: v for k, v in self.summary().items() if k != "steps"},
+        }
+        p.with_suffix(".json").write_text(json.dumps(meta, indent=2))
+        return p
+
+    @staticmethod
+    def load(path: str | os.PathLike[str]) -> WalkLog:
+        """Inverse of :meth:`save`."""
+        p = Path(path)
+        if p.suffix != ".npz":
+            p = p.with_suffix(".npz")
+        meta = json.loads(p.with_suffix(".json").read_text())
+        with np.load(p) as z:
+            arrays = {k: z[k] for k in _ARRAYS}
+            limits = z["torque_limits"]
+        return WalkLog(
+            config=WalkConfig.from_json(meta["config"]),
+            steps=meta["steps"],
+            torque_limits=limits,
+            wall_s=float(meta["wall_s"]),
+            qp_failures=meta.get("qp_failures", []),
+            **arrays,
+        )
+
+
+def run_walk(
+    config: WalkConfig,
+    *,
+    progress: Callable[[float, float], None] | None = None,
+    log_every: int = 1,
+) -> WalkLog:
+    """Simulate ``config``: stand, step in place, then walk at ``config.velocity`` from
+    ``config.command_time``.
+
+    Args:
+        progress: Called about every simulated second with (sim time [s], realtime factor so far).
+        log_every: Log one tick in ``log_every`` (1: every 0.5 ms tick).
+    """
+    model = load_model(config.model)
+    backend = MujocoBackend(model)
+    ctl_cfg = ControllerConfig(
+        sagittal=config.sagittal,
+        coronal=config.coronal,
+        velocity=config.velocity,
+        command_time_s=config.command_time,
+        stand_time_s=config.stand_time,
+        gait=config.gait,
+    )
+    controller = WalkingController(model, ctl_cfg)
+    obs = backend.reset()
+    n = round(config.duration / backend.dt_s)
+    n_log = (n + log_every - 1) // log_every
+    nq, nv, nu = model.nq, model.nv, model.nu
+    rec: dict[str, Any] = {
+        "t": np.zeros(n_log),
+        "qpos": np.zeros((n_log, nq)),
+        "qvel": np.zeros((n_log, nv)),
+        "torques": np.zeros((n_log, nu)),
+        "domain": np.zeros(n_log, np.int8),
+        "stance": np.zeros(n_log, np.int8),
+        "com_position": np.zeros((n_log, 3)),
+        "com_velocity": np.zeros((n_log, 3)),
+        "pelvis_height": np.zeros(n_log),
+        "controller_s": np.zeros(n_log),
+        "qp_ok": np.zeros(n_log, bool),
+        "qp_delta": np.zeros(n_log),
+        "clf_value": np.zeros(n_log),
+    }
+    steps: list[dict[str, float]] = []
+    failures: list[dict[str, Any]] = []
+    pelvis = model.body("cassie-pelvis").id
+    d = backend.data
+    wall0 = time.perf_counter()
+    next_report = 1.0
+    k = 0
+    for i in range(n):
+        cmd, info = controller.step(obs)
+        if info.step_event is not None:
+            steps.append(info.step_event)
+        if info.qp is not None and not info.qp.ok and len(failures) < 1000:
+            failures.append({"t": obs.t_s, "status": info.qp.status})
+        d.xfrc_applied[pelvis] = 0.0
+        for p in config.pushes:
+            if p.t_s <= d.time < p.t_s + p.duration_s:
+                d.xfrc_applied[pelvis, :3] = p.force_n
+        if i % log_every == 0:
+            rec["t"][k] = d.time
+            rec["qpos"][k] = d.qpos
+            rec["qvel"][k] = d.qvel
+            rec["torques"][k] = cmd.torques_nm
+            rec["domain"][k] = info.domain
+            rec["stance"][k] = info.stance
+            rec["com_position"][k] = backend.com_in_world_m()
+            rec["com_velocity"][k] = backend.com_velocity_in_world_m_s()
+            rec["pelvis_height"][k] = d.qpos[2]
+            rec["controller_s"][k] = info.tick_s
+            rec["qp_ok"][k] = info.qp.ok if info.qp is not None else True
+            rec["qp_delta"][k] = info.qp.delta if info.qp is not None else 0.0
+            k += 1
+        obs = backend.step(cmd.torques_nm)
+        if not np.all(np.isfinite(d.qpos)):
+            break
+        if progress is not None and d.time >= next_report:
+            progress(float(d.time), float(d.time) / max(time.perf_counter() - wall0, 1e-9))
+            next_report += 1.0
+        if config.stop_on_fall and d.qpos[2] < FALL_HEIGHT_M:
+            break
+    wall = time.perf_counter() - wall0
+    arrays = {key: val[:k] for key, val in rec.items()}
+
+    return WalkLog(
+        config=config,
+        steps=steps,
+        torque_limits=torque_limits_nm(model),
+        wall_s=wall,
+        qp_failures=failures,
+        **arrays,
+    )

@@ -1,0 +1,89 @@
+"""Output Jacobians and Jdot*qdot of hlip.cassie.outputs against finite differences of h(q)."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from hlip.cassie import load_model
+from hlip.cassie.backend import MujocoBackend
+from hlip.cassie.kinematics import CassieKinematics
+from hlip.cassie.outputs import dsp_outputs, ssp_outputs
+
+
+@pytest.fixture(scope="module")
+def setup():
+    model = load_model()
+    backend = MujocoBackend(model)
+    backend.reset()
+    kin = CassieKinematics(model)
+    rng = np.random.default_rng(0)
+    qpos = backend.data.qpos.copy()
+    qpos[0:3] = 0.0
+    # a generic configuration: perturb every hinge and the pelvis orientation
+    qpos[7:] += 0.05 * rng.standard_normal(model.nq - 7)
+    quat = np.array([1.0, 0.05, -0.04, 0.1])
+    qpos[3:7] = quat / np.linalg.norm(quat)
+    for j in range(model.njnt):
+        if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_BALL:
+            a = model.jnt_qposadr[j]
+            qpos[a : a + 4] /= np.linalg.norm(qpos[a : a + 4])
+    qvel = 0.5 * rng.standard_normal(model.nv)
+    return model, kin, qpos, qvel
+
+
+def _integrate(model, qpos, qvel, h):
+    q = qpos.copy()
+    mujoco.mj_integratePos(model, q, qvel, h)
+    return q
+
+
+def _all_outputs(kin, qpos, qvel):
+    s = kin.update_state(qpos, qvel)
+    return [ssp_outputs(s, "left"), ssp_outputs(s, "right"), dsp_outputs(s, standing=True)]
+
+
+def test_output_jacobians_match_finite_differences(setup):
+    model, kin, qpos, qvel = setup
+    h = 1e-6
+    base = _all_outputs(kin, qpos, qvel)
+    for k, block in enumerate(base):
+        jac, y0 = block.jac.copy(), block.y.copy()
+        fd = np.zeros_like(jac)
+        for i in range(model.nv):
+            e = np.zeros(model.nv)
+            e[i] = 1.0
+            yp = _all_outputs(kin, _integrate(model, qpos, e, h), qvel)[k].y
+            ym = _all_outputs(kin, _integrate(model, qpos, e, -h), qvel)[k].y
+            fd[:, i] = (yp - ym) / (2 * h)
+        assert np.abs(fd - jac).max() < 1e-6, (block.names, np.abs(fd - jac).max(axis=1))
+        assert np.all(np.isfinite(y0))
+
+
+def test_output_jdot_qdot_matches_second_difference(setup):
+    """d^2/dt^2 h(q(t)) along q(t) = q + t qdot (qddot = 0) equals Jdot qdot."""
+    model, kin, qpos, qvel = setup
+    h = 1e-4
+    y0 = [b.y.copy() for b in _all_outputs(kin, qpos, qvel)]
+    jdqd = [b.jdqd.copy() for b in _all_outputs(kin, qpos, qvel)]
+    yp = [b.y.copy() for b in _all_outputs(kin, _integrate(model, qpos, qvel, h), qvel)]
+    ym = [b.y.copy() for b in _all_outputs(kin, _integrate(model, qpos, qvel, -h), qvel)]
+    for a, p, m, jd in zip(y0, yp, ym, jdqd, strict=True):
+        second = (p - 2 * a + m) / h**2
+        assert np.abs(second - jd).max() < 1e-3 * (1 + np.abs(jd).max()), (second, jd)
+
+
+def test_loop_rows_match_finite_differences(setup):
+    model, kin, qpos, qvel = setup
+    s = kin.update_state(qpos, qvel)
+    jac, jdqd = (a.copy() for a in s.loop_rows_full())
+    h = 1e-6
+    rp = kin.update_state(_integrate(model, qpos, qvel, h), qvel).loop_residual_m().copy()
+    rm = kin.update_state(_integrate(model, qpos, qvel, -h), qvel).loop_residual_m().copy()
+    assert np.abs((rp - rm) / (2 * h) - jac @ qvel).max() < 1e-6
+    h2 = 1e-4
+    r0 = kin.update_state(qpos, qvel).loop_residual_m().copy()
+    rp = kin.update_state(_integrate(model, qpos, qvel, h2), qvel).loop_residual_m().copy()
+    rm = kin.update_state(_integrate(model, qpos, qvel, -h2), qvel).loop_residual_m().copy()
+    assert np.abs((rp - 2 * r0 + rm) / h2**2 - jdqd).max() < 1e-3 * (1 + np.abs(jdqd).max())
