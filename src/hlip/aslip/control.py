@@ -217,6 +217,7 @@ class WalkingController:
         self.raibert_kd = float(raibert_kd)
         self.smoothing_time = smoothing_fraction * gait.t_ssp
         self.touchdown_arm_time = 0.5 * gait.t_ssp
+        self.nominal_durations = (gait.t_ssp, gait.t_dsp)
         self.hlip_stepping = bool(hlip_stepping)
         self._cache: dict[float, SteppingController] = {}
         self._stepper: SteppingController = self._controller(0.0)

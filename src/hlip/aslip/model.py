@@ -36,8 +36,14 @@ continuous and the map is the identity on ``X``; the landing leg's spring rate j
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
+import shutil
+import subprocess
+import tempfile
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
 import casadi as ca
@@ -134,7 +140,7 @@ class ASLIPParams:
     g: float = 9.81
     spring: LegSpringLike = field(default_factory=ConstantLegSpring)
     leg_min: float = 0.5
-    leg_max: float = 1.05
+    leg_max: float = 1.0
     max_leg_accel: float = 500.0
 
     def __post_init__(self) -> None:
@@ -212,9 +218,9 @@ class Dynamics:
             (zero-order hold), one flat argument ``[X (8), des (6), const (7)] -> [X_next (8),
             F_raw(X_next) (2)]`` with ``des = (L^d_0, L_dot^d_0, L_ddot^d_0, L^d_1, L_dot^d_1,
             L_ddot^d_1)`` and ``const = (feet (2), contact (2), Kp [1/s^2], Kd [1/s], h [s])``.
-        chunk: ``step`` accumulated over ``n_chunk`` ticks: ``(X0 (8), des (6 x n_chunk), const (7))
-            -> (X (8 x n_chunk), F_raw (2 x n_chunk))``, column k = end of tick k.
-        n_chunk: Ticks per ``chunk`` call.
+        chunks: ``step`` accumulated over ``n`` ticks, for each ``n`` in ``chunk_sizes``:
+            ``(X0 (8), des (6 x n), const (7)) -> (X (8 x n), F_raw (2 x n))``, column k = end of tick k.
+        chunk_sizes: Available chunk lengths (ascending).
     """
 
     params: ASLIPParams
@@ -222,12 +228,52 @@ class Dynamics:
     f_raw: ca.Function
     raw_forces: ca.Function
     step: ca.Function
-    chunk: ca.Function
-    n_chunk: int
+    chunks: dict[int, ca.Function]
+    chunk_sizes: tuple[int, ...]
 
 
-def build_dynamics(params: ASLIPParams, n_chunk: int = 64) -> Dynamics:
-    """Build the CasADi functions of :class:`Dynamics` for ``params`` (SX, evaluated by the VM)."""
+def _compile(fn: ca.Function) -> ca.Function:
+    """``fn`` compiled to C (CasADi code generation + the system C compiler), cached on disk under
+    ``$HLIP_CACHE_DIR`` or ``~/.cache/hlip/codegen`` by a hash of the generated source; ``fn`` itself
+    (CasADi's virtual machine) if ``HLIP_NO_CODEGEN`` is set or no compiler works."""
+    if os.environ.get("HLIP_NO_CODEGEN"):
+        return fn
+    cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
+    if cc is None:
+        return fn
+    try:
+        cg = ca.CodeGenerator(f"{fn.name()}.c", {"with_header": False})
+        cg.add(fn)
+        code = cg.dump()
+        digest = hashlib.sha1(code.encode()).hexdigest()[:16]
+        root = Path(os.environ.get("HLIP_CACHE_DIR", Path.home() / ".cache" / "hlip")) / "codegen"
+        root.mkdir(parents=True, exist_ok=True)
+        so = root / f"{fn.name()}_{digest}.so"
+        if not so.exists():
+            with tempfile.TemporaryDirectory(dir=root) as tmp:
+                c_file = Path(tmp) / f"{fn.name()}.c"
+                c_file.write_text(code)
+                out = Path(tmp) / so.name
+                subprocess.run(
+                    [cc, "-O2", "-shared", "-fPIC", str(c_file), "-o", str(out)],
+                    check=True,
+                    capture_output=True,
+                    timeout=120,
+                )
+                os.replace(out, so)
+        return ca.external(fn.name(), str(so))
+    except (OSError, subprocess.SubprocessError, RuntimeError):
+        return fn
+
+
+def build_dynamics(
+    params: ASLIPParams, chunk_sizes: tuple[int, ...] = (8, 32, 128), *, compile: bool = True
+) -> Dynamics:
+    """Build the CasADi functions of :class:`Dynamics` for ``params``.
+
+    With ``compile`` the simulator's ``step`` and ``chunks`` are compiled to C once and cached
+    (:func:`_compile`, about 4x faster than CasADi's virtual machine); ``f``, ``f_raw`` and
+    ``raw_forces`` stay SX functions (also used symbolically)."""
     X = ca.SX.sym("X", NX)
     U = ca.SX.sym("U", 2)
     feet = ca.SX.sym("feet", 2)
@@ -259,11 +305,18 @@ def build_dynamics(params: ASLIPParams, n_chunk: int = 64) -> Dynamics:
     Xn = X + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
     Fn = ca.vertcat(*[_raw_force(params, Xn, feet_c[i], i)[0] for i in range(2)])
     step_s = ca.Function("aslip_rk4", [X, des, const], [Xn, Fn])
-    chunk = step_s.mapaccum("aslip_chunk", n_chunk)
+    sizes = tuple(sorted({int(n) for n in chunk_sizes}))
+    if not sizes or sizes[0] < 1:
+        raise InvalidParameter("chunk_sizes", chunk_sizes, "positive integers")
+    chunks = {n: step_s.mapaccum(f"aslip_chunk{n}", n) for n in sizes}
+    if compile:
+        chunks = {n: _compile(c) for n, c in chunks.items()}
     flat = ca.SX.sym("flat", NX + 6 + 7)
     out = step_s(flat[:NX], flat[NX : NX + 6], flat[NX + 6 :])
     step = ca.Function("aslip_rk4_flat", [flat], [ca.vertcat(*out)])
-    return Dynamics(params, f, f_raw, raw_forces, step, chunk, n_chunk)
+    if compile:
+        step = _compile(step)
+    return Dynamics(params, f, f_raw, raw_forces, step, chunks, sizes)
 
 
 def leg_forces(params: ASLIPParams, X: ArrayLike, feet: ArrayLike, contact: ArrayLike) -> FloatArray:

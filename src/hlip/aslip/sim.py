@@ -1,8 +1,10 @@
 """Hybrid simulator of the aSLIP walking (seed Sec. III-A, Appendix): SSP <-> DSP with event location.
 
 Integration: fixed-step RK4 (default ``dt`` = 1 ms) of the compiled CasADi model
-(:func:`hlip.aslip.model.build_dynamics`), ``n_chunk`` ticks per call; the leg-length controller is
-evaluated at the start of every tick and held over it (zero-order hold, as a digital controller).
+(:func:`hlip.aslip.model.build_dynamics`), several ticks per call (the chunk length is chosen from the
+controller's nominal domain durations); the leg-length controller is evaluated at the start of every
+tick and held over it (zero-order hold, as a digital controller). Domains start at an event and their
+ticks fall at ``tau = k dt``, so the desired leg trajectories are tabulated once per domain and stance.
 
 Guards (checked at every tick end, vectorized over the chunk, then refined inside the tick by the
 Illinois variant of regula falsi on the sub-step length, to ``event_tol`` seconds):
@@ -51,8 +53,11 @@ class ASLIPController(Protocol):
 
     gains: tuple[float, float]
     touchdown_arm_time: float
+    nominal_durations: tuple[float, float]  # (T_SSP, T_DSP) [s], used to size the chunks
 
-    def desired(self, domain: str, stance: int, tau: ArrayLike) -> FloatArray: ...
+    def desired(self, domain: str, stance: int, tau: ArrayLike) -> FloatArray:
+        """Desired leg trajectories (6 x n); must depend on (domain, stance, tau) only."""
+        ...
 
     def step_length_target(
         self, tau: ArrayLike, x_rel: ArrayLike, x_dot: ArrayLike, stance: int
@@ -238,8 +243,15 @@ class HybridSimulator:
         if stance not in (0, 1):
             raise InvalidParameter("stance", stance, "0 or 1")
         ft = np.array(feet, float)
-        dt, n = self.dt, self.dyn.n_chunk
+        dt = self.dt
+        sizes = self.dyn.chunk_sizes
+        n_max = sizes[-1]
         kp, kd = self.ctrl.gains
+        k_table = int(math.ceil(self.max_domain_time / dt)) + n_max + 2
+        tables = {
+            (d, s): self.ctrl.desired(d, s, dt * np.arange(k_table)) for d in ("ssp", "dsp") for s in (0, 1)
+        }
+        nominal = {"ssp": self.ctrl.nominal_durations[0], "dsp": self.ctrl.nominal_durations[1]}
         rec = _Recorder(record)
         steps: list[StepRecord] = []
         events: list[tuple[float, str]] = []
@@ -249,17 +261,20 @@ class HybridSimulator:
         step_t0, step_x0, t_ssp, l_step, x_pre, v_pre, fmax = 0.0, X[0], 0.0, 0.0, 0.0, 0.0, 0.0
         fell, reason = False, ""
         rec.add(np.array([0.0]), X.reshape(NX, 1), np.zeros((2, 1)), 0, stance, ft)
-        ar = np.arange(n, dtype=float)
+        ar = np.arange(n_max, dtype=float)
         next_progress = 1.0
         while t < t_end - 1e-12:
             if progress is not None and t >= next_progress:
                 progress(t)
                 next_progress += 1.0
-            taus = tau + dt * ar
-            des = self.ctrl.desired(domain, stance, taus)
+            k0 = int(round(tau / dt))
+            need = int(math.ceil((nominal[domain] - tau) / dt)) + 2
+            n = next((c for c in sizes if c >= need), n_max)
+            taus = k0 * dt + dt * ar[:n]
+            des = tables[(domain, stance)][:, k0 : k0 + n]
             contact = (1.0, 1.0) if domain == "dsp" else ((1.0, 0.0) if stance == 0 else (0.0, 1.0))
             const = np.array([ft[0], ft[1], contact[0], contact[1], kp, kd, dt])
-            Xc_dm, Fc_dm = self.dyn.chunk(X, des, const)
+            Xc_dm, Fc_dm = self.dyn.chunks[n](X, des, const)
             Xc, Fc = np.asarray(Xc_dm), np.asarray(Fc_dm)
             tau_end = taus + dt
             m = n

@@ -80,12 +80,13 @@ class TrajOptConfig:
 
     n_ssp: int = 30
     n_dsp: int = 8
-    t_ssp_range: tuple[float, float] = (0.3, 0.4)  # [s]
-    t_dsp_range: tuple[float, float] = (0.05, 0.1)  # [s]
-    z_mean_range: tuple[float, float] = (0.8, 0.9)  # [m]
+    t_ssp_range: tuple[float, float] = (0.3, 0.32)  # [s]
+    t_dsp_range: tuple[float, float] = (0.05, 0.06)  # [s]
+    z_mean_range: tuple[float, float] = (0.96, 0.97)  # [m]
     clearance: float = 0.1  # [m], swing foot height at mid-swing
-    initial_height: float = 0.85  # [m], the crude initial guess: constant mass height
+    initial_height: float = 0.9  # [m], the crude initial guess: constant mass height
     min_ssp_force: float = 0.0  # [-], SSP stance force >= min_ssp_force * m g
+    ssp_force_band: float | None = 0.03  # [-], |F_stance - m g| <= band * m g in SSP (None: free)
     max_height_excursion: float | None = None  # [m], |z - z_mean| bound (None: free)
     max_iter: int = 1000
     tol: float = 1e-8
@@ -267,6 +268,11 @@ def optimize_stepping_in_place(
                 if contact[i]:
                     lo = C.min_ssp_force * P.m * P.g if contact == [1, 0] else 0.0
                     opti.subject_to(Fk[i] >= lo)
+                    if contact == [1, 0] and C.ssp_force_band is not None:
+                        mg = P.m * P.g
+                        opti.subject_to(
+                            opti.bounded(-C.ssp_force_band * mg, Fk[i] - mg, C.ssp_force_band * mg)
+                        )
         opti.subject_to(opti.bounded(P.leg_min, X[4, :], P.leg_max))
         opti.subject_to(opti.bounded(P.leg_min, X[6, :], P.leg_max))
         opti.subject_to(opti.bounded(-P.max_leg_accel, U[:], P.max_leg_accel))

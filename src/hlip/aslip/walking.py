@@ -1,0 +1,375 @@
+"""aSLIP walking experiments: default parameters, the cached gait, re-simulation, walks and sweeps.
+
+The seed's claim (Sec. III-C): one stepping-in-place gait, optimized once, is carried by H-LIP stepping to
+P1 and P2 orbits of any velocity with no gain tuning. :func:`walk` runs one walk (stepping in place, then
+the command), :func:`sweep` many in parallel (one process per core), :func:`converged` summarises the
+last steps.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hlip.aslip.control import WalkingController
+from hlip.aslip.model import ASLIPParams, ConstantLegSpring, Dynamics, LegSpringLike, build_dynamics
+from hlip.aslip.sim import HybridSimulator, SimResult, StepRecord
+from hlip.aslip.trajopt import (
+    Gait,
+    TrajOptConfig,
+    TrajOptResult,
+    default_gait_path,
+    load_gait,
+    optimize_stepping_in_place,
+    swap_legs,
+)
+from hlip.errors import InvalidParameter
+
+__all__ = [
+    "DEFAULT_RAMP",
+    "DEFAULT_T_COMMAND",
+    "Converged",
+    "WalkResult",
+    "converged",
+    "default_duration",
+    "default_params",
+    "dynamics_for",
+    "get_gait",
+    "resimulate_gait",
+    "spring_fingerprint",
+    "sweep",
+    "walk",
+]
+
+DEFAULT_T_COMMAND = 2.0  # [s], stepping in place before the command
+DEFAULT_RAMP = 0.3  # [m/s^2], command ramp (a velocity step makes the deadbeat law step backwards hard)
+
+
+def default_params() -> ASLIPParams:
+    """aSLIP parameters with the leg spring identified from the Cassie model
+    (:func:`hlip.aslip.leg_spring.identify_leg_spring`: K(L), D(L) and the total mass 33.31 kg) when the
+    model loads (set ``MENAGERIE_ROOT``); otherwise the constant 8000 N/m, 100 N s/m spring and 33.31 kg,
+    with a note on stderr."""
+    try:
+        from hlip.aslip.leg_spring import identify_leg_spring
+
+        fit = identify_leg_spring()
+        return ASLIPParams(m=float(fit.mass), spring=fit.spring)
+    except Exception as exc:  # no model available: documented fallback
+        sys.stderr.write(f"hlip: aSLIP uses the constant leg spring (identification unavailable: {exc})\n")
+        return ASLIPParams(spring=ConstantLegSpring())
+
+
+def spring_fingerprint(params: ASLIPParams) -> dict[str, Any]:
+    """Compact description of the model (mass, leg spring sampled at 0.6/0.8/1.0 m, limits) used to
+    decide whether a cached gait belongs to ``params``."""
+    Ls = (0.6, 0.8, 1.0)
+    sp: LegSpringLike = params.spring
+    return {
+        "m": round(params.m, 6),
+        "K": [round(float(sp.stiffness(L)), 3) for L in Ls],
+        "D": [round(float(sp.damping(L)), 3) for L in Ls],
+        "leg": [params.leg_min, params.leg_max, params.max_leg_accel],
+    }
+
+
+def get_gait(
+    params: ASLIPParams | None = None,
+    path: str | os.PathLike[str] | None = None,
+    *,
+    config: TrajOptConfig | None = None,
+    reoptimize: bool = False,
+    progress: Callable[[str], None] | None = None,
+) -> tuple[Gait, TrajOptResult | None]:
+    """The stepping-in-place gait for ``params``: the cached file (``path`` or
+    :func:`hlip.aslip.trajopt.default_gait_path`) when it was optimized for the same model and settings,
+    else a fresh optimization that is then saved there. Returns ``(gait, result or None if cached)``."""
+    P = params if params is not None else default_params()
+    C = config if config is not None else TrajOptConfig()
+    p = Path(path) if path is not None else default_gait_path()
+    fp = spring_fingerprint(P)
+    cfg = {k: getattr(C, k) for k in C.__dataclass_fields__}
+    if p.exists() and not reoptimize:
+        try:
+            g = load_gait(p)
+            same_cfg = json_equal(g.meta.get("config"), cfg)
+            if g.meta.get("model") == fp and same_cfg:
+                return g, None
+        except InvalidParameter:
+            pass
+    if progress is not None:
+        progress("optimizing the stepping-in-place gait (IPOPT)")
+    res = optimize_stepping_in_place(P, C)
+    g = Gait(res.gait.ssp, res.gait.dsp, res.gait.mass, res.gait.cost, {**res.gait.meta, "model": fp})
+    try:
+        g.save(p)
+    except OSError as exc:  # read-only cache: still usable
+        sys.stderr.write(f"hlip: could not cache the gait at {p}: {exc}\n")
+    return g, TrajOptResult(
+        g,
+        res.success,
+        res.solve_time_s,
+        res.build_time_s,
+        res.iterations,
+        res.cost,
+        res.max_constraint_violation,
+        res.status,
+    )
+
+
+def json_equal(a: Any, b: Any) -> bool:
+    """Equality after a JSON round trip (tuples and lists compare equal)."""
+    import json
+
+    return bool(json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True))
+
+
+def resimulate_gait(
+    gait: Gait, params: ASLIPParams, *, steps: int = 10, dt: float = 1e-3
+) -> dict[str, float]:
+    """Re-simulate the optimized gait with the hybrid simulator (leg tracking of L^d, swing foot at the
+    stance foot, events free) and measure how well it repeats.
+
+    Returns:
+        ``defect``: max-norm of ``X(end of step 1) - relabel(X(0))`` [SI units mixed: m, m/s];
+        ``defect_pos`` [m] / ``defect_vel`` [m/s]: the same over positions/lengths and rates;
+        ``t_ssp_error``, ``t_dsp_error``: event-timed durations minus the optimized ones [s] (step 1);
+        ``drift``: the max-norm defect after ``steps`` steps; ``fell``: 1.0 if it fell.
+    """
+    dyn = dynamics_for(params)
+    ctrl = WalkingController(gait, "p1", 0.0, hlip_stepping=False, t_command=math.inf)
+    sim = HybridSimulator(dyn, ctrl, dt=dt)
+    res = sim.run(gait.initial_state, steps * (gait.t_ssp + gait.t_dsp) * 1.5, record=True, max_steps=steps)
+    X0 = gait.initial_state
+    out: dict[str, float] = {"fell": float(res.fell or len(res.steps) < 1)}
+    if not res.steps:
+        out.update(
+            defect=math.inf,
+            defect_pos=math.inf,
+            defect_vel=math.inf,
+            drift=math.inf,
+            t_ssp_error=math.inf,
+            t_dsp_error=math.inf,
+        )
+        return out
+    assert res.log is not None
+    ends = [t for t, kind in res.events if kind == "liftoff"]
+    X_at = {t: res.log.X[:, int(np.argmin(np.abs(res.log.t - t)))] for t in (ends[0], ends[-1])}
+    d = X_at[ends[0]] - swap_legs(X0)  # one step swaps the legs' roles
+    Xn = X_at[ends[-1]]
+    targetn = X0 if len(ends) % 2 == 0 else swap_legs(X0)
+    s0 = res.steps[0]
+    out.update(
+        defect=float(np.max(np.abs(d))),
+        defect_pos=float(np.max(np.abs(d[[0, 1, 4, 6]]))),
+        defect_vel=float(np.max(np.abs(d[[2, 3, 5, 7]]))),
+        drift=float(np.max(np.abs(Xn - targetn))),
+        t_ssp_error=s0.t_ssp - gait.t_ssp,
+        t_dsp_error=s0.t_dsp - gait.t_dsp,
+    )
+    return out
+
+
+def default_duration(
+    gait: Gait,
+    velocity: float,
+    *,
+    t_command: float = DEFAULT_T_COMMAND,
+    ramp: float | None = DEFAULT_RAMP,
+    steps_after: int = 24,
+) -> float:
+    """Walk duration [s] covering the command, its ramp and ``steps_after`` steps of the gait's period."""
+    t_ramp = abs(velocity) / ramp if ramp else 0.0
+    return t_command + t_ramp + steps_after * (gait.t_ssp + gait.t_dsp)
+
+
+@dataclass(frozen=True)
+class Converged:
+    """Averages over the last ``n`` steps: velocity [m/s], T_SSP, T_DSP [s], step length [m], and the
+    relative velocity error ``(v - v^d) / v^d`` (NaN for v^d = 0)."""
+
+    velocity: float
+    t_ssp: float
+    t_dsp: float
+    step_length: float
+    velocity_error: float
+    n: int
+
+
+def converged(steps: Sequence[StepRecord], command: float, n: int = 6) -> Converged:
+    """Average of the last ``n`` steps (use an even ``n`` so P2's two stances weigh equally)."""
+    last = list(steps)[-n:]
+    if not last:
+        nan = math.nan
+        return Converged(nan, nan, nan, nan, nan, 0)
+    v = float(np.mean([s.velocity for s in last]))
+    err = (v - command) / command if command != 0 else math.nan
+    return Converged(
+        v,
+        float(np.mean([s.t_ssp for s in last])),
+        float(np.mean([s.t_dsp for s in last])),
+        float(np.mean([s.step_length for s in last])),
+        err,
+        len(last),
+    )
+
+
+@dataclass
+class WalkResult:
+    """One walk: the simulation, its command and the converged summary."""
+
+    orbit: str
+    velocity: float
+    x_minus_left: float
+    raibert_kd: float
+    sim: SimResult
+    summary: Converged
+    z0: float
+    t_ssp_gait: float
+    t_dsp_gait: float
+
+    def to_json(self) -> dict[str, Any]:
+        s = self.summary
+        return {
+            "orbit": self.orbit,
+            "velocity_command": self.velocity,
+            "x_minus_left": self.x_minus_left if self.orbit == "p2" else None,
+            "raibert_kd": self.raibert_kd,
+            "fell": self.sim.fell,
+            "fall_reason": self.sim.reason or None,
+            "duration": self.sim.t_final,
+            "real_time_factor": self.sim.real_time_factor,
+            "hlip": {"z0": self.z0, "t_ssp": self.t_ssp_gait, "t_dsp": self.t_dsp_gait},
+            "converged": {
+                "velocity": _num(s.velocity),
+                "velocity_error": _num(s.velocity_error),
+                "t_ssp": _num(s.t_ssp),
+                "t_dsp": _num(s.t_dsp),
+                "step_length": _num(s.step_length),
+                "steps_averaged": s.n,
+            },
+            "steps": [
+                {
+                    "t": st.t,
+                    "t_ssp": st.t_ssp,
+                    "t_dsp": st.t_dsp,
+                    "step_length": st.step_length,
+                    "velocity": st.velocity,
+                    "stance": "left" if st.stance == 0 else "right",
+                }
+                for st in self.sim.steps
+            ],
+        }
+
+
+def _num(x: float) -> float | None:
+    return None if not math.isfinite(x) else float(x)
+
+
+def walk(
+    gait: Gait,
+    params: ASLIPParams,
+    orbit: str = "p1",
+    velocity: float = 0.0,
+    *,
+    x_minus_left: float = -0.05,
+    duration: float | None = None,
+    t_command: float = DEFAULT_T_COMMAND,
+    ramp: float | None = DEFAULT_RAMP,
+    raibert_kd: float = 0.0,
+    record: bool = True,
+    dt: float = 1e-3,
+    n_converged: int = 6,
+    progress: Callable[[float], None] | None = None,
+) -> WalkResult:
+    """Step in place until ``t_command`` [s], then walk at ``velocity`` [m/s] (ramped at ``ramp``
+    [m/s^2]) with the H-LIP P1 or P2 stepping, for ``duration`` [s] (default
+    :func:`default_duration`)."""
+    if orbit not in ("p1", "p2"):
+        raise InvalidParameter("orbit", orbit, "'p1' or 'p2'")
+    if not (math.isfinite(velocity) and abs(velocity) <= 2.0):
+        raise InvalidParameter("velocity", velocity, "finite, |v| <= 2 m/s")
+    T = default_duration(gait, velocity, t_command=t_command, ramp=ramp) if duration is None else duration
+    if not (math.isfinite(T) and T > 0):
+        raise InvalidParameter("duration", duration, "> 0 s")
+    ctrl = WalkingController(
+        gait,
+        orbit,
+        velocity,
+        x_minus_left=x_minus_left,
+        t_command=t_command,
+        ramp=ramp,
+        raibert_kd=raibert_kd,
+        g=params.g,
+    )
+    sim = HybridSimulator(dynamics_for(params), ctrl, dt=dt)
+    res = sim.run(gait.initial_state, T, record=record, progress=progress)
+    steps = [s for s in res.steps if s.t >= t_command]
+    summary = converged(steps, velocity, n_converged) if not res.fell else converged([], velocity)
+    return WalkResult(
+        orbit,
+        velocity,
+        x_minus_left,
+        raibert_kd,
+        res,
+        summary,
+        ctrl.hlip.z0,
+        ctrl.hlip.t_ssp,
+        ctrl.hlip.t_dsp,
+    )
+
+
+_DYN_CACHE: dict[Any, Dynamics] = {}
+
+
+def dynamics_for(params: ASLIPParams) -> Dynamics:
+    """:func:`hlip.aslip.model.build_dynamics` memoized per (hashable) parameter set."""
+    try:
+        key: Any = hash(params) and params
+    except TypeError:
+        return build_dynamics(params)
+    dyn = _DYN_CACHE.get(key)
+    if dyn is None:
+        dyn = _DYN_CACHE[key] = build_dynamics(params)
+    return dyn
+
+
+def _walk_job(args: tuple[Gait, ASLIPParams, dict[str, Any]]) -> WalkResult:
+    gait, params, kw = args
+    return walk(gait, params, **kw)
+
+
+def sweep(
+    gait: Gait,
+    params: ASLIPParams,
+    jobs: Sequence[dict[str, Any]],
+    *,
+    processes: int | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> list[WalkResult]:
+    """Run :func:`walk` for each keyword dict in ``jobs`` on all local cores (``processes`` workers,
+    default ``os.cpu_count()``); results in the order of ``jobs``."""
+    n = processes if processes is not None else (os.cpu_count() or 1)
+    payload = [(gait, params, dict(j)) for j in jobs]
+    if n <= 1 or len(payload) <= 1:
+        out = []
+        for i, p in enumerate(payload):
+            out.append(_walk_job(p))
+            if progress is not None:
+                progress(f"walk {i + 1}/{len(payload)} done")
+        return out
+    results: list[WalkResult] = []
+    with ProcessPoolExecutor(max_workers=min(n, len(payload))) as ex:
+        for i, r in enumerate(ex.map(_walk_job, payload)):
+            results.append(r)
+            if progress is not None:
+                progress(f"walk {i + 1}/{len(payload)} done")
+    return results
