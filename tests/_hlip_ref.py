@@ -53,8 +53,11 @@ def solve_conditions(res: Callable[[np.ndarray], list[float]], n: int) -> np.nda
     r0 = np.asarray(res(np.zeros(n)), float)
     J = np.column_stack([np.asarray(res(np.eye(n)[i]), float) - r0 for i in range(n)])
     z = np.linalg.solve(J, -r0)
-    z_polished, _info, ier, _msg = fsolve(res, z, full_output=True, xtol=1e-12)
-    return np.asarray(z_polished if ier == 1 else z, float)
+    try:
+        z_polished, _info, ier, _msg = fsolve(res, z, full_output=True, xtol=1e-12)
+    except ValueError:  # e.g. subnormal inputs: the finite differences of fsolve overflow to inf/nan
+        return z
+    return np.asarray(z_polished if ier == 1 and np.all(np.isfinite(z_polished)) else z, float)
 
 
 def p1_reference(lam: float, t_ssp: float, t_dsp: float, vd: float) -> dict[str, float]:
