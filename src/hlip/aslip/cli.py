@@ -1,0 +1,261 @@
+"""``hlip aslip ...``: the aSLIP layer of the command line (seed Sec. III).
+
+* ``hlip aslip optimize [--out FILE] [--json]`` -- optimize the stepping-in-place gait (IPOPT), save it
+  (default ``~/.cache/hlip/aslip_gait.json``) and re-simulate it with the hybrid simulator.
+* ``hlip aslip walk --orbit p1|p2 --velocity V [--x-minus X] [--duration S] [--gait FILE] [--json]`` --
+  step in place, then walk at V with H-LIP stepping; each step's velocity is its mean forward velocity.
+* ``hlip aslip sweep [--orbit p1|p2] --velocities A:B:STEP [--json]`` -- one walk per velocity, in
+  parallel on all cores, and the converged T_SSP, step length and velocity error.
+
+Without ``--gait`` the cached gait is reused when it was optimized for the same model, else it is
+optimized (about a second). Progress goes to stderr; bad input exits 2 with one line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from typing import Any
+
+import numpy as np
+
+from hlip.aslip.trajopt import Gait, load_gait
+from hlip.cli import emit
+
+__all__ = ["parse_velocity_range", "register"]
+
+MAX_DURATION = 600.0  # [s]
+MAX_SPEED = 2.0  # [m/s]
+
+
+def _real(text: str, valid: str, lo: float = -math.inf, hi: float = math.inf) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid value {text!r}: must be {valid}") from None
+    if not (math.isfinite(v) and lo <= v <= hi):
+        raise argparse.ArgumentTypeError(f"invalid value {text!r}: must be {valid}")
+    return v
+
+
+def _velocity(text: str) -> float:
+    return _real(text, f"a number in [-{MAX_SPEED}, {MAX_SPEED}] m/s", -MAX_SPEED, MAX_SPEED)
+
+
+def _x_minus(text: str) -> float:
+    return _real(text, "a number in [-0.3, 0.3] m", -0.3, 0.3)
+
+
+def _duration(text: str) -> float:
+    v = _real(text, f"a number in (0, {MAX_DURATION}] s", 0.0, MAX_DURATION)
+    if v <= 0:
+        raise argparse.ArgumentTypeError(f"invalid value {text!r}: must be a number in (0, {MAX_DURATION}] s")
+    return v
+
+
+def _kd(text: str) -> float:
+    return _real(text, "a number in [-1, 1] s", -1.0, 1.0)
+
+
+def parse_velocity_range(text: str) -> list[float]:
+    """``A:B:STEP`` (inclusive of B up to rounding) or a comma list ``v1,v2,...`` [m/s]."""
+    valid = f"A:B:STEP with 0 < STEP and A <= B, or v1,v2,... (each in [-{MAX_SPEED}, {MAX_SPEED}] m/s)"
+    try:
+        if ":" in text:
+            a, b, st = (float(p) for p in text.split(":"))
+            if not (all(math.isfinite(x) for x in (a, b, st)) and st > 0 and a <= b):
+                raise ValueError
+            n = int(math.floor((b - a) / st + 1e-9)) + 1
+            if n > 200:
+                raise ValueError
+            vals = [round(a + i * st, 10) for i in range(n)]
+        else:
+            vals = [float(p) for p in text.split(",") if p.strip()]
+        if not vals or not all(math.isfinite(v) and abs(v) <= MAX_SPEED for v in vals):
+            raise ValueError
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid value {text!r}: must be {valid}") from None
+    return vals
+
+
+def _progress(msg: str) -> None:
+    sys.stderr.write(f"hlip aslip: {msg}\n")
+    sys.stderr.flush()
+
+
+def _gait(args: argparse.Namespace) -> tuple[Gait, Any]:
+    from hlip.aslip.walking import default_params, get_gait
+
+    params = default_params()
+    if getattr(args, "gait", None):
+        return load_gait(args.gait), params
+    gait, _ = get_gait(params, progress=_progress)
+    return gait, params
+
+
+def _cmd_optimize(args: argparse.Namespace) -> int:
+    from hlip.aslip.walking import default_params, get_gait, resimulate_gait
+
+    params = default_params()
+    gait, res = get_gait(params, args.out, reoptimize=True, progress=_progress)
+    assert res is not None
+    resim = resimulate_gait(gait, params)
+    payload = {
+        "success": bool(res.success),
+        "status": res.status,
+        "solve_time_s": res.solve_time_s,
+        "build_time_s": res.build_time_s,
+        "iterations": res.iterations,
+        "cost": res.cost,
+        "max_constraint_violation": res.max_constraint_violation,
+        "t_ssp": gait.t_ssp,
+        "t_dsp": gait.t_dsp,
+        "z0": gait.z0,
+        "velocity": float((gait.dsp.X[0, -1] - gait.ssp.X[0, 0]) / (gait.t_ssp + gait.t_dsp)),
+        "resimulation_defect": resim["defect"],
+        "resimulation": resim,
+        "mass": gait.mass,
+        "path": str(args.out) if args.out else str(_default_path()),
+    }
+
+    def text() -> str:
+        return (
+            f"success {payload['success']} ({res.status}), {res.iterations} iterations, "
+            f"solve {res.solve_time_s:.2f} s, cost {res.cost:.3f}\n"
+            f"T_SSP {gait.t_ssp:.4f} s, T_DSP {gait.t_dsp:.4f} s, z0 {gait.z0:.4f} m\n"
+            f"re-simulation defect {resim['defect']:.2e} (positions {resim['defect_pos']:.1e} m, "
+            f"rates {resim['defect_vel']:.1e} m/s)\nsaved to {payload['path']}"
+        )
+
+    emit(payload, args.json, text)
+    return 0 if res.success else 1
+
+
+def _default_path() -> Any:
+    from hlip.aslip.trajopt import default_gait_path
+
+    return default_gait_path()
+
+
+def _cmd_walk(args: argparse.Namespace) -> int:
+    from hlip.aslip.walking import walk
+
+    gait, params = _gait(args)
+    kw: dict[str, Any] = {"x_minus_left": args.x_minus, "duration": args.duration, "raibert_kd": args.kd}
+    if args.duration is not None and args.duration > 30:
+        kw["progress"] = lambda t: _progress(f"t = {t:.0f} s")
+    r = walk(gait, params, args.orbit, args.velocity, record=False, **kw)
+    payload = r.to_json()
+
+    def text() -> str:
+        c = payload["converged"]
+        lines = [
+            f"{args.orbit.upper()} walk at v^d = {args.velocity} m/s: "
+            f"{'FELL (' + str(r.sim.reason) + ')' if r.sim.fell else 'no fall'}, {len(r.sim.steps)} steps"
+        ]
+        if c["velocity"] is not None:
+            err = c["velocity_error"]
+            lines.append(
+                f"converged velocity {c['velocity']:.4f} m/s"
+                + (f" (error {100 * err:+.2f} %)" if err is not None else "")
+                + f", T_SSP {c['t_ssp']:.4f} s, step length {c['step_length']:.4f} m"
+            )
+        return "\n".join(lines)
+
+    emit(payload, args.json, text)
+    return 1 if r.sim.fell else 0
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from hlip.aslip.walking import sweep
+
+    gait, params = _gait(args)
+    jobs = [
+        {"orbit": args.orbit, "velocity": v, "x_minus_left": args.x_minus, "record": False}
+        for v in args.velocities
+    ]
+    _progress(f"{len(jobs)} walks on all cores")
+    res = sweep(gait, params, jobs, progress=_progress)
+    rows = []
+    for r in res:
+        c = r.summary
+        rows.append(
+            {
+                "velocity_command": r.velocity,
+                "fell": r.sim.fell,
+                "velocity": _f(c.velocity),
+                "velocity_error": _f(c.velocity_error),
+                "t_ssp": _f(c.t_ssp),
+                "t_dsp": _f(c.t_dsp),
+                "step_length": _f(c.step_length),
+            }
+        )
+    errs = [abs(r["velocity_error"]) for r in rows if r["velocity_error"] is not None]
+    payload = {
+        "orbit": args.orbit,
+        "x_minus_left": args.x_minus if args.orbit == "p2" else None,
+        "hlip": {"z0": gait.z0, "t_ssp": gait.t_ssp, "t_dsp": gait.t_dsp},
+        "results": rows,
+        "max_abs_velocity_error": max(errs) if errs else None,
+        "any_fell": any(r["fell"] for r in rows),
+    }
+
+    def text() -> str:
+        head = f"{'v^d':>6} {'fell':>5} {'v':>8} {'err %':>7} {'T_SSP':>7} {'l':>7}"
+        body = [
+            f"{r['velocity_command']:6.2f} {str(r['fell']):>5} "
+            + " ".join(
+                "   n/a " if r[k] is None else f"{(100 * r[k] if k == 'velocity_error' else r[k]):7.4f}"
+                for k in ("velocity", "velocity_error", "t_ssp", "step_length")
+            )
+            for r in rows
+        ]
+        return "\n".join([head, *body])
+
+    emit(payload, args.json, text)
+    return 1 if payload["any_fell"] else 0
+
+
+def _f(x: float) -> float | None:
+    return None if not np.isfinite(x) else float(x)
+
+
+def register(subparsers: Any) -> None:
+    """Add ``hlip aslip {optimize, walk, sweep}``."""
+    p = subparsers.add_parser("aslip", help="aSLIP walking via H-LIP stepping (seed Sec. III)")
+    sub = p.add_subparsers(dest="aslip_command", metavar="SUBCOMMAND", parser_class=type(p))
+    sub.required = True
+
+    o = sub.add_parser("optimize", help="optimize the stepping-in-place gait and re-simulate it")
+    o.add_argument("--out", default=None, help="gait JSON to write (default ~/.cache/hlip/aslip_gait.json)")
+    o.add_argument("--json", action="store_true", help="print JSON")
+    o.set_defaults(func=_cmd_optimize)
+
+    w = sub.add_parser("walk", help="step in place, then walk at --velocity with H-LIP stepping")
+    w.add_argument("--orbit", choices=("p1", "p2"), default="p1")
+    w.add_argument("--velocity", type=_velocity, required=True, help="commanded velocity [m/s]")
+    w.add_argument("--x-minus", type=_x_minus, default=-0.05, help="P2 left pre-impact position [m]")
+    w.add_argument(
+        "--duration",
+        type=_duration,
+        default=None,
+        help="simulated time [s] (default: the command, its ramp and 24 steps)",
+    )
+    w.add_argument("--gait", default=None, help="gait JSON (default: cached or optimized)")
+    w.add_argument("--kd", type=_kd, default=0.0, help="Raibert-style derivative gain K_d [s]")
+    w.add_argument("--json", action="store_true", help="print JSON")
+    w.set_defaults(func=_cmd_walk)
+
+    s = sub.add_parser("sweep", help="converged walking over a range of commanded velocities")
+    s.add_argument("--orbit", choices=("p1", "p2"), default="p1")
+    s.add_argument(
+        "--velocities",
+        type=parse_velocity_range,
+        default=parse_velocity_range("0.1:0.9:0.1"),
+        help="A:B:STEP or v1,v2,... [m/s] (default 0.1:0.9:0.1)",
+    )
+    s.add_argument("--x-minus", type=_x_minus, default=-0.05, help="P2 left pre-impact position [m]")
+    s.add_argument("--gait", default=None, help="gait JSON (default: cached or optimized)")
+    s.add_argument("--json", action="store_true", help="print JSON")
+    s.set_defaults(func=_cmd_sweep)
