@@ -217,6 +217,11 @@ def test_gain_inside_range_is_silent(capsys: pytest.CaptureFixture[str]) -> None
         (["stabilize", "p1", "--x0", "0", "--v0", "0", "--steps", "2.5"], "'2.5'"),
         (["stabilize", "p2", "--x0", "0", "--v0", "0", "--gain", "big"], "'big'"),
         (["orbit", "p1", "--t-ssp", "1000"], "350"),
+        (["orbit", "p1", "--velocity", "1e308"], "'1e308'"),
+        (["stabilize", "p1", "--x0", "0", "--v0", "-1e7"], "'-1e7'"),
+        (["orbit", "p1", "--z0", "-1e-3"], "'-1e-3'"),
+        (["orbit", "p1", "--g", "1e308", "--z0", "1e-308"], "350"),
+        (["orbit", "p2", "--x-minus", "0.1", "--step-width", "0.1"], "not allowed with"),
     ],
 )
 def test_bad_input_exits_2_with_one_line(
@@ -234,7 +239,9 @@ def test_bad_input_exits_2_with_one_line(
     assert needle in lines[0]
     assert "Traceback" not in err
     # the valid range or set is named
-    assert any(w in lines[0] for w in (">", "choose from", "integer in", "real number", "<=")), lines[0]
+    assert any(
+        w in lines[0] for w in (">", "choose from", "integer in", "real number", "<=", "not allowed")
+    ), lines[0]
 
 
 def test_human_readable_output(capsys: pytest.CaptureFixture[str]) -> None:
@@ -284,3 +291,27 @@ def test_installed_entry_point_subprocess() -> None:
         timeout=60,
     )
     assert r.returncode == 2 and len(r.stderr.splitlines()) == 1 and "Traceback" not in r.stderr
+
+
+def test_negative_numbers_in_scientific_notation(capsys: pytest.CaptureFixture[str]) -> None:
+    """argparse alone would read '-1e-2' as an option; the H-LIP commands accept it as a number."""
+    d = run_json(capsys, "orbit", "p2", "--velocity", "-1e-1", "--x-minus", "-1e-2")
+    assert d["velocity"] == -0.1 and d["left"]["pre_impact"]["x"] == -0.01
+    d = run_json(
+        capsys, "stabilize", "p1", "--x0", "-2E-2", "--v0", "-5e-1", "--steps", "1", "--gain", "1e-1"
+    )
+    assert d["steps"][0]["x"] == -0.02 and d["steps"][0]["v"] == -0.5 and d["gain"] == 0.1
+
+
+def test_overflowing_rollout_is_one_line_error(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, err = run(
+        capsys, "stabilize", "p1", "--x0", "1", "--v0", "1", "--gain", "1e6", "--steps", "3000"
+    )
+    assert code == 1 and out == ""
+    lines = err.splitlines()
+    assert (
+        len(lines) == 2
+        and "warning" in lines[0]
+        and lines[1].startswith("hlip: error:")
+        and "overflow" in lines[1]
+    )

@@ -16,13 +16,14 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 import sys
 from typing import Any
 
 import numpy as np
 
 from hlip.cli import emit
-from hlip.errors import SimulationError
+from hlip.errors import InvalidParameter, SimulationError
 from hlip.orbits import BoundaryStates, P1Orbit, P2Orbit, Stance, p1_orbit, p2_orbit, p2_orbit_from_step_width
 from hlip.params import DEFAULT_G, DEFAULT_T_DSP, DEFAULT_T_SSP, DEFAULT_Z0, HLIPParams
 from hlip.simulation import rollout
@@ -31,6 +32,14 @@ from hlip.stepping import P1Stepping, P2Stepping, SteppingController
 __all__ = ["MAX_STEPS", "gain_arg", "params_from_args", "register", "steps_arg"]
 
 MAX_STEPS = 100_000
+MAX_ABS = 1e6  # bound on |state|, |velocity|, |gain| arguments (far outside any walking gait)
+# argparse only takes "-3" and "-0.5" as negative numbers; "-1e-3" and "-inf" would be read as options.
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
+
+
+def _accept_negative_numbers(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    parser._negative_number_matcher = _NEGATIVE_NUMBER
+    return parser
 
 
 def _real(text: str, valid: str) -> float:
@@ -44,7 +53,11 @@ def _real(text: str, valid: str) -> float:
 
 
 def _number(text: str) -> float:
-    return _real(text, "a finite real number")
+    valid = f"a finite real number in [-{MAX_ABS:g}, {MAX_ABS:g}]"
+    value = _real(text, valid)
+    if abs(value) > MAX_ABS:
+        raise argparse.ArgumentTypeError(f"invalid value {text!r}: must be {valid}")
+    return value
 
 
 def _positive(text: str) -> float:
@@ -65,7 +78,11 @@ def gain_arg(text: str) -> float | str:
     """argparse type of ``--gain``: the word ``deadbeat`` or a finite real number [s]."""
     if text.strip().lower() == "deadbeat":
         return "deadbeat"
-    return _real(text, "'deadbeat' or a finite real number")
+    valid = f"'deadbeat' or a finite real number in [-{MAX_ABS:g}, {MAX_ABS:g}]"
+    value = _real(text, valid)
+    if abs(value) > MAX_ABS:
+        raise argparse.ArgumentTypeError(f"invalid value {text!r}: must be {valid}")
+    return value
 
 
 def steps_arg(text: str) -> int:
@@ -108,6 +125,20 @@ def _params_parent() -> argparse.ArgumentParser:
 def params_from_args(args: argparse.Namespace) -> HLIPParams:
     """HLIPParams from the ``--z0 --t-ssp --t-dsp --g`` options (validated by HLIPParams)."""
     return HLIPParams(z0=args.z0, t_ssp=args.t_ssp, t_dsp=args.t_dsp, g=args.g)
+
+
+def _check_finite(payload: Any, what: str) -> None:
+    """Raise InvalidParameter if any number in ``payload`` is inf or nan (inputs out of numeric range)."""
+
+    def walk(obj: Any) -> bool:
+        if isinstance(obj, dict):
+            return all(walk(v) for v in obj.values())
+        if isinstance(obj, list | tuple):
+            return all(walk(v) for v in obj)
+        return not isinstance(obj, float) or math.isfinite(obj)
+
+    if not walk(payload):
+        raise InvalidParameter(what, "inputs", "a combination whose results are finite floats")
 
 
 def _state(x: float, v: float) -> dict[str, float]:
@@ -196,16 +227,19 @@ def _p2_text(d: dict[str, Any]) -> str:
 def _cmd_orbit(args: argparse.Namespace) -> int:
     params = params_from_args(args)
     payload: dict[str, Any]
-    if args.orbit == "p1":
-        payload = p1_payload(p1_orbit(params, args.velocity))
-        emit(payload, args.json, lambda: _p1_text(payload))
-    else:
-        if args.step_width is not None:
-            orbit = p2_orbit_from_step_width(params, args.velocity, args.step_width)
+    try:
+        if args.orbit == "p1":
+            payload = p1_payload(p1_orbit(params, args.velocity))
+        elif args.step_width is not None:
+            payload = p2_payload(p2_orbit_from_step_width(params, args.velocity, args.step_width))
         else:
-            orbit = p2_orbit(params, args.velocity, 0.0 if args.x_minus is None else args.x_minus)
-        payload = p2_payload(orbit)
-        emit(payload, args.json, lambda: _p2_text(payload))
+            payload = p2_payload(
+                p2_orbit(params, args.velocity, 0.0 if args.x_minus is None else args.x_minus)
+            )
+    except (OverflowError, ZeroDivisionError):
+        payload = {"overflow": math.inf}
+    _check_finite(payload, f"{args.orbit.upper()} orbit")
+    emit(payload, args.json, lambda: (_p1_text if args.orbit == "p1" else _p2_text)(payload))
     return 0
 
 
@@ -262,6 +296,7 @@ def _cmd_stabilize(args: argparse.Namespace) -> int:
     if args.orbit == "p2":
         payload["x_minus_left"] = args.x_minus
         payload["d2"] = ctrl.orbit.d2  # type: ignore[union-attr]
+    _check_finite(payload, f"{args.orbit.upper()} stabilization")
 
     def text() -> str:
         lines = [
@@ -285,26 +320,32 @@ def register(sub: Any) -> None:
     parent = _params_parent()
     velocity_help = "average (net) walking velocity v_d [m/s] (default 0)"
 
-    orbit = sub.add_parser(
-        "orbit",
-        help="P1 / P2 orbits of the H-LIP (seed Theorems 1.1, 1.2)",
-        description="Boundary states and step lengths of a P1 or P2 H-LIP orbit (seed Sec. II-B).",
+    orbit = _accept_negative_numbers(
+        sub.add_parser(
+            "orbit",
+            help="P1 / P2 orbits of the H-LIP (seed Theorems 1.1, 1.2)",
+            description="Boundary states and step lengths of a P1 or P2 H-LIP orbit (seed Sec. II-B).",
+        )
     )
     osub = orbit.add_subparsers(dest="orbit", metavar="ORBIT", required=True)
-    op1 = osub.add_parser(
-        "p1",
-        parents=[parent],
-        help="the unique P1 orbit of a velocity",
-        description="The unique Period-1 orbit of average velocity V (seed Theorem 1.1, Eq. 9).",
+    op1 = _accept_negative_numbers(
+        osub.add_parser(
+            "p1",
+            parents=[parent],
+            help="the unique P1 orbit of a velocity",
+            description="The unique Period-1 orbit of average velocity V (seed Theorem 1.1, Eq. 9).",
+        )
     )
     op1.add_argument("--velocity", type=_number, default=0.0, help=velocity_help)
     op1.set_defaults(func=_cmd_orbit)
-    op2 = osub.add_parser(
-        "p2",
-        parents=[parent],
-        help="a P2 orbit of a velocity",
-        description="A Period-2 orbit of average velocity V (seed Theorem 1.2, Prop. 1.4 with sech^2 in "
-        "Eq. 12), chosen by its left-stance pre-impact position or by its step width.",
+    op2 = _accept_negative_numbers(
+        osub.add_parser(
+            "p2",
+            parents=[parent],
+            help="a P2 orbit of a velocity",
+            description="A Period-2 orbit of average velocity V (seed Theorem 1.2, Prop. 1.4 with sech^2 in "
+            "Eq. 12), chosen by its left-stance pre-impact position or by its step width.",
+        )
     )
     op2.add_argument("--velocity", type=_number, default=0.0, help=velocity_help)
     which = op2.add_mutually_exclusive_group()
@@ -322,20 +363,24 @@ def register(sub: Any) -> None:
     )
     op2.set_defaults(func=_cmd_orbit)
 
-    stab = sub.add_parser(
-        "stabilize",
-        help="stepping stabilization of an orbit (seed Theorems 2.1, 2.2)",
-        description="Iterate the step-to-step map under the seed's stepping law (Eq. 13 for P1, Eq. 19 "
-        "for P2) from a pre-impact state; prints the pre-impact state and step length of every step.",
+    stab = _accept_negative_numbers(
+        sub.add_parser(
+            "stabilize",
+            help="stepping stabilization of an orbit (seed Theorems 2.1, 2.2)",
+            description="Iterate the step-to-step map under the seed's stepping law (Eq. 13 for P1, Eq. 19 "
+            "for P2) from a pre-impact state; prints the pre-impact state and step length of every step.",
+        )
     )
     ssub = stab.add_subparsers(dest="orbit", metavar="ORBIT", required=True)
     for kind in ("p1", "p2"):
-        sp = ssub.add_parser(
-            kind,
-            parents=[parent],
-            help=f"stabilize a {kind.upper()} orbit",
-            description=f"Stabilize a {kind.upper()} orbit from the pre-impact state (--x0, --v0)"
-            + (" of the left stance." if kind == "p2" else "."),
+        sp = _accept_negative_numbers(
+            ssub.add_parser(
+                kind,
+                parents=[parent],
+                help=f"stabilize a {kind.upper()} orbit",
+                description=f"Stabilize a {kind.upper()} orbit from the pre-impact state (--x0, --v0)"
+                + (" of the left stance." if kind == "p2" else "."),
+            )
         )
         sp.add_argument("--velocity", type=_number, default=0.0, help=velocity_help)
         if kind == "p2":
