@@ -10,7 +10,7 @@ import scipy.linalg
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from _hlip_ref import step_ivp
+from _hlip_ref import ssp_ivp, step_ivp
 from hlip import (
     HLIPParams,
     InvalidParameter,
@@ -229,3 +229,27 @@ def test_gain_arguments_and_factory() -> None:
         make_controller(p, "p3", 0.1)
     with pytest.raises(InvalidParameter):
         LinearStepping(p1_orbit(p, 0.1), [1.0, 2.0, 3.0])
+
+
+@settings(max_examples=15, deadline=None)
+@given(p=params_st, t_frac=st.floats(0.0, 1.0), x=st.floats(-0.2, 0.2), v=st.floats(-1, 1))
+def test_pre_impact_prediction_matches_integration(p: HLIPParams, t_frac: float, x: float, v: float) -> None:
+    """X^- = Phi(T_SSP - t) X(t), the closed form behind the continuous evaluation, vs solve_ivp."""
+    t = t_frac * p.t_ssp
+    xp, vp = P1Stepping(p, 0.3).predict_pre_impact(x, v, t)
+    xr, vr = ssp_ivp(p.lam, x, v, p.t_ssp - t)
+    assert float(xp) == pytest.approx(xr, abs=1e-9) and float(vp) == pytest.approx(vr, abs=1e-9)
+
+
+@pytest.mark.parametrize("orbit_kind", ["p1", "p2"])
+def test_general_deadbeat_law_on_both_orbits(orbit_kind: str) -> None:
+    """u = u* + K_db (X - X*): the whole state is on the orbit after two steps, both stances."""
+    p = HLIPParams(z0=0.95, t_ssp=0.4, t_dsp=0.08)
+    orbit = p1_orbit(p, -0.3) if orbit_kind == "p1" else p2_orbit(p, -0.3, 0.04)
+    ctrl = LinearStepping(orbit)
+    for x0, v0 in _rand_states(11, 10):
+        r = rollout(p, x0, v0, ctrl, 4)
+        for k in (2, 3, 4):
+            b = orbit.stance(Stance(int(r.stance[k])))
+            assert abs(r.x[k] - b.x_pre) < 1e-9 and abs(r.v[k] - b.v_pre) < 1e-9
+            assert abs(r.step_length[k] - b.step_length) < 1e-9
