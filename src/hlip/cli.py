@@ -14,6 +14,7 @@ import argparse
 import importlib
 import json
 import math
+import re
 import sys
 from collections.abc import Callable, Sequence
 from typing import Any, NoReturn
@@ -35,8 +36,18 @@ EXIT_BAD_INPUT = 2
 _COMMAND_MODULES = ("hlip.cli_hlip", "hlip.experiments.cli", "hlip.aslip.cli", "hlip.cassie.cli")
 
 
+# argparse alone reads only "-3" and "-0.5" as negative numbers; "-1e-3" or "-inf" would be taken for
+# options ("expected one argument"). This matcher accepts every float spelling.
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
+
+
 class ArgumentParser(argparse.ArgumentParser):
-    """argparse with one-line errors (no usage dump) and exit code 2."""
+    """argparse with one-line errors (no usage dump), exit code 2, and negative numbers in any float
+    syntax (``--x0 -1e-3``) read as values."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
 
     def error(self, message: str) -> NoReturn:
         sys.stderr.write(f"hlip: error: {message}\n")

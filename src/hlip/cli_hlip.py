@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import re
 import sys
 from typing import Any
 
@@ -33,13 +32,6 @@ __all__ = ["MAX_STEPS", "gain_arg", "params_from_args", "register", "steps_arg"]
 
 MAX_STEPS = 100_000
 MAX_ABS = 1e6  # bound on |state|, |velocity|, |gain| arguments (far outside any walking gait)
-# argparse only takes "-3" and "-0.5" as negative numbers; "-1e-3" and "-inf" would be read as options.
-_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
-
-
-def _accept_negative_numbers(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    parser._negative_number_matcher = _NEGATIVE_NUMBER
-    return parser
 
 
 def _real(text: str, valid: str) -> float:
@@ -320,32 +312,26 @@ def register(sub: Any) -> None:
     parent = _params_parent()
     velocity_help = "average (net) walking velocity v_d [m/s] (default 0)"
 
-    orbit = _accept_negative_numbers(
-        sub.add_parser(
-            "orbit",
-            help="P1 / P2 orbits of the H-LIP (seed Theorems 1.1, 1.2)",
-            description="Boundary states and step lengths of a P1 or P2 H-LIP orbit (seed Sec. II-B).",
-        )
+    orbit = sub.add_parser(
+        "orbit",
+        help="P1 / P2 orbits of the H-LIP (seed Theorems 1.1, 1.2)",
+        description="Boundary states and step lengths of a P1 or P2 H-LIP orbit (seed Sec. II-B).",
     )
     osub = orbit.add_subparsers(dest="orbit", metavar="ORBIT", required=True)
-    op1 = _accept_negative_numbers(
-        osub.add_parser(
-            "p1",
-            parents=[parent],
-            help="the unique P1 orbit of a velocity",
-            description="The unique Period-1 orbit of average velocity V (seed Theorem 1.1, Eq. 9).",
-        )
+    op1 = osub.add_parser(
+        "p1",
+        parents=[parent],
+        help="the unique P1 orbit of a velocity",
+        description="The unique Period-1 orbit of average velocity V (seed Theorem 1.1, Eq. 9).",
     )
     op1.add_argument("--velocity", type=_number, default=0.0, help=velocity_help)
     op1.set_defaults(func=_cmd_orbit)
-    op2 = _accept_negative_numbers(
-        osub.add_parser(
-            "p2",
-            parents=[parent],
-            help="a P2 orbit of a velocity",
-            description="A Period-2 orbit of average velocity V (seed Theorem 1.2, Prop. 1.4 with sech^2 in "
-            "Eq. 12), chosen by its left-stance pre-impact position or by its step width.",
-        )
+    op2 = osub.add_parser(
+        "p2",
+        parents=[parent],
+        help="a P2 orbit of a velocity",
+        description="A Period-2 orbit of average velocity V (seed Theorem 1.2, Prop. 1.4 with sech^2 in "
+        "Eq. 12), chosen by its left-stance pre-impact position or by its step width.",
     )
     op2.add_argument("--velocity", type=_number, default=0.0, help=velocity_help)
     which = op2.add_mutually_exclusive_group()
@@ -363,24 +349,20 @@ def register(sub: Any) -> None:
     )
     op2.set_defaults(func=_cmd_orbit)
 
-    stab = _accept_negative_numbers(
-        sub.add_parser(
-            "stabilize",
-            help="stepping stabilization of an orbit (seed Theorems 2.1, 2.2)",
-            description="Iterate the step-to-step map under the seed's stepping law (Eq. 13 for P1, Eq. 19 "
-            "for P2) from a pre-impact state; prints the pre-impact state and step length of every step.",
-        )
+    stab = sub.add_parser(
+        "stabilize",
+        help="stepping stabilization of an orbit (seed Theorems 2.1, 2.2)",
+        description="Iterate the step-to-step map under the seed's stepping law (Eq. 13 for P1, Eq. 19 "
+        "for P2) from a pre-impact state; prints the pre-impact state and step length of every step.",
     )
     ssub = stab.add_subparsers(dest="orbit", metavar="ORBIT", required=True)
     for kind in ("p1", "p2"):
-        sp = _accept_negative_numbers(
-            ssub.add_parser(
-                kind,
-                parents=[parent],
-                help=f"stabilize a {kind.upper()} orbit",
-                description=f"Stabilize a {kind.upper()} orbit from the pre-impact state (--x0, --v0)"
-                + (" of the left stance." if kind == "p2" else "."),
-            )
+        sp = ssub.add_parser(
+            kind,
+            parents=[parent],
+            help=f"stabilize a {kind.upper()} orbit",
+            description=f"Stabilize a {kind.upper()} orbit from the pre-impact state (--x0, --v0)"
+            + (" of the left stance." if kind == "p2" else "."),
         )
         sp.add_argument("--velocity", type=_number, default=0.0, help=velocity_help)
         if kind == "p2":
