@@ -11,6 +11,7 @@ DSP -> SSP after T_DSP, with the leading leg as the new stance leg.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -20,8 +21,8 @@ from numpy.typing import NDArray
 
 from hlip.cassie import constants as cst
 from hlip.cassie.backend import torque_limits_nm
-from hlip.cassie.gait import GaitParams, StepPlanner, leg_length_targets, smoothstep
-from hlip.cassie.kinematics import I_HEEL, I_TOE, CassieKinematics, KinematicState, spring_dofs
+from hlip.cassie.gait import GaitParams, StepPlanner, leg_length_targets, smoothstep, swing_height_target
+from hlip.cassie.kinematics import I_HEEL, I_HIP, I_TOE, CassieKinematics, KinematicState, spring_dofs
 from hlip.cassie.observation import Command, Observation
 from hlip.cassie.outputs import OutputRows, dsp_outputs, ssp_outputs
 from hlip.cassie.qp import QPInputs, QPResult, QPSolver, QPWeights, build_qp
@@ -52,10 +53,11 @@ class ControllerConfig:
     sway_time_s: float = 0.4
     gait: GaitParams = field(default_factory=GaitParams)
     weights: QPWeights = field(default_factory=QPWeights)
-    eps_s: float = 0.12  # CLF convergence parameter of every output
+    eps_s: float = 0.12  # CLF convergence parameter of the stance-side outputs (legs, pelvis) [s]
+    eps_swing_s: float = 0.05  # ... of the swing-foot outputs (swing leg length, foot angles, steps) [s]
     touchdown_deflection_rad: float = 0.01
     touchdown_height_m: float = 0.02
-    min_ssp_fraction: float = 0.5
+    min_ssp_fraction: float = 0.75
     max_ssp_fraction: float = 1.4
     stance_foot_torque_weight: float = 20.0
 
@@ -110,6 +112,7 @@ class WalkingController:
         self.last_ssp_s = config.gait.t_ssp_s
         self.n_fail = 0
         self.last_desired_step = np.zeros(2)
+        self.swing_z0 = 0.0
 
     # ------------------------------------------------------------------ helpers
     def _contact_rows(self, s: KinematicState, sides: list[cst.Side]) -> tuple[FloatArray, FloatArray, list]:
@@ -211,7 +214,7 @@ class WalkingController:
             e=e,
             edot=out.jac @ s.qvel - ydd,
             yddot_d=yddd,
-            eps=np.full(ny, cfg.eps_s),
+            eps=self._eps(ny),
             output_weights=np.ones(ny),
             torque_limits_nm=self.tau_max,
             torque_weights=tw,
@@ -232,6 +235,12 @@ class WalkingController:
         )
         return Command(torques_nm=res.tau_nm), info
 
+    def _eps(self, ny: int) -> FloatArray:
+        eps = np.full(ny, self.cfg.eps_s)
+        if self.domain == Domain.SSP:
+            eps[[5, 6, 7, 8]] = self.cfg.eps_swing_s
+        return eps
+
     def _start_ssp(self, s: KinematicState, t: float, stance: Stance) -> None:
         self.domain = Domain.SSP
         self.stance = stance
@@ -240,6 +249,7 @@ class WalkingController:
         from hlip.cassie.outputs import leg_length, step_vector
 
         self.swing_start_m = float(leg_length(s, swing).y[0])
+        self.swing_z0 = float(self._foot_centre(s, swing)[2] - self._foot_centre(s, _side(stance))[2])
         self.step0 = step_vector(s, _side(stance)).y.copy()
 
     def _ssp_targets(self, s: KinematicState, t: float):
@@ -248,8 +258,13 @@ class WalkingController:
         st = _side(self.stance)
         out = ssp_outputs(s, st)
         (Ls, Lsd, Lsdd), (Lw, Lwd, Lwdd) = leg_length_targets(gp, ts, self.swing_start_m)
+        if gp.swing_target == "foot-height":
+            Lw, Lwd, Lwdd = self._swing_length_from_height(s, ts)
+        # H-LIP pivot: sagittal, the ankle (foot joint) -- the stance foot torque is kept near zero,
+        # so the ground reaction passes through it; coronal, the foot's contact line (foot centre).
         fc = self._foot_centre(s, st)
-        x, y = s.p_com_m[0] - fc[0], s.p_com_m[1] - fc[1]
+        ankle_x = float(s.p_ankle_m[0 if st == "left" else 1, 0])
+        x, y = s.p_com_m[0] - ankle_x, s.p_com_m[1] - fc[1]
         vx, vy = s.v_com_m_s[0], s.v_com_m_s[1]
         lx, ly = self.planner.desired_steps(x, vx, y, vy, ts, self.stance)
         c, dc, ddc = smoothstep(ts, self.cfg.gait.blend_fraction * gp.t_ssp_s)
@@ -263,10 +278,33 @@ class WalkingController:
         yddd = np.array([Lsdd, Lwdd, 0.0, 0.0, 0.0, 0.0, 0.0, ddstep[0], ddstep[1]])
         return out, yd, ydd, yddd, [st]
 
+    def _swing_length_from_height(self, s: KinematicState, ts: float) -> tuple[float, float, float]:
+        """Swing leg length target that puts the swing foot at the desired height (see gait.py)."""
+        st = _side(self.stance)
+        sw = _side(self.stance.other)
+        z, dz, ddz = swing_height_target(self.cfg.gait, ts, self.swing_z0)
+        it, ih = I_TOE[sw], I_HEEL[sw]
+        jt, jh = I_TOE[st], I_HEEL[st]
+        P, J = s.p_points_m, s.jac_points
+        hip = I_HIP[sw]
+        foot = 0.5 * (P[it] + P[ih])
+        d_h = foot[:2] - P[hip, :2]
+        v_h = (0.5 * (J[it, :2] + J[ih, :2]) - J[hip, :2]) @ s.qvel
+        z_st = 0.5 * (P[jt, 2] + P[jh, 2])
+        vz = (J[hip, 2] - 0.5 * (J[jt, 2] + J[jh, 2])) @ s.qvel
+        dv = P[hip, 2] - z_st - z
+        L = math.sqrt(float(d_h @ d_h) + dv * dv)
+        Ld = (float(d_h @ v_h) + dv * (vz - dz)) / L
+        Ldd = -dv * ddz / L
+        return L, Ld, Ldd
+
     def _dsp_targets(self, s: KinematicState, t: float):
         cfg, gp = self.cfg, self.cfg.gait
         standing = self.domain == Domain.STAND
-        out = dsp_outputs(s, standing=standing)
+        # Walking DSP also carries the pelvis x, y rows, with zero error and zero desired
+        # acceleration: the H-LIP's DSP moves the COM at constant velocity, so the QP is asked not to
+        # accelerate the pelvis horizontally (a cost only: V and LgV of these rows are zero).
+        out = dsp_outputs(s, standing=True)
         L0 = gp.leg_length_m
         if standing:
             if self.stand_start is None:
@@ -285,9 +323,10 @@ class WalkingController:
             ydd = np.array([dLl, dLr, 0.0, 0.0, 0.0, dsway[0], dsway[1]])
             yddd = np.array([ddLl, ddLr, 0.0, 0.0, 0.0, ddsway[0], ddsway[1]])
         else:
-            yd = np.array([L0, L0, 0.0, 0.0, 0.0])
-            ydd = np.zeros(5)
-            yddd = np.zeros(5)
+            yd = np.array([L0, L0, 0.0, 0.0, 0.0, out.y[5], out.y[6]])
+            ydd = np.zeros(7)
+            ydd[5:] = out.jac[5:] @ s.qvel
+            yddd = np.zeros(7)
         return out, yd, ydd, yddd, ["left", "right"]
 
     def _sway(self, s: KinematicState, t: float) -> tuple[FloatArray, FloatArray, FloatArray]:

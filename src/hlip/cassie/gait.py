@@ -5,6 +5,11 @@
   SSP; swing leg retracting by ``swing_retraction_m`` at mid-swing (``sin^2`` bump) and blended from
   its lift-off length to ``L0 + touchdown_extension_m`` at the end of SSP; past the nominal SSP end it
   keeps extending at ``late_extension_m_s`` until touchdown is detected.
+* Swing leg length, default (``swing_target="foot-height"``): the swing leg length is the output, and
+  its target is the length that puts the swing foot at a desired height above the stance foot given
+  the current horizontal hip-to-foot distance, ``L_d = sqrt(d_h^2 + (z_hip - z_d(t))^2)``, so touchdown
+  happens at T_SSP whatever the step size (with a pure length profile a wide step lands late and a
+  narrow one early, which breaks the fixed-duration assumption of the H-LIP).
 * Step length (sagittal, x) and step width (coronal, y): the seed's smoothing construction
   ``l(t) = (1 - c(t)) l0 + c(t) l^d(t)`` with ``c`` a smoothstep from 0 to 1 over the first
   ``blend_fraction`` of SSP, ``l0`` the value at the start of SSP and ``l^d(t)`` the H-LIP stepping
@@ -29,7 +34,7 @@ from hlip.orbits import Stance, p2_orbit_from_step_width
 from hlip.params import HLIPParams
 from hlip.stepping import P1Stepping, P2Stepping, SteppingController
 
-__all__ = ["GaitParams", "StepPlanner", "leg_length_targets", "smoothstep"]
+__all__ = ["GaitParams", "StepPlanner", "leg_length_targets", "smoothstep", "swing_height_target"]
 
 
 @dataclass(frozen=True)
@@ -48,6 +53,11 @@ class GaitParams:
     coronal_step_width_m: float = 0.22  # cP2 nominal step width w (l_L = v T - w, l_R = v T + w)
     sagittal_p2_asymmetry_m: float = 0.05  # sP2 "step width" (l_L = v T - a, l_R = v T + a)
     cp1_virtual_offset_m: float = 0.11
+    swing_target: str = "foot-height"  # "foot-height" or "profile" (see swing_height_target)
+    swing_apex_m: float = 0.12
+    touchdown_height_m: float = 0.0  # swing foot height target at the end of SSP
+    late_descent_m_s: float = 0.3
+    gain_scale: float = 1.0  # stepping gain K = gain_scale * K* (K* deadbeat, seed Eq. 15)
 
     def hlip(self) -> HLIPParams:
         """The H-LIP parameters of both planes."""
@@ -94,12 +104,39 @@ def leg_length_targets(
     return stance, (base - bump, dbase - dbump, ddbase - ddbump)
 
 
-def _plane_controller(kind: str, params: HLIPParams, velocity: float, p2_width: float) -> SteppingController:
+def swing_height_target(gp: GaitParams, t_in_ssp: float, z_start_m: float) -> tuple[float, float, float]:
+    """Swing foot height above the stance foot ``(z, zdot, zddot)`` [m, m/s, m/s^2]: blended from its
+    lift-off value to ``touchdown_height_m`` at T_SSP, plus an ``swing_apex_m`` ``sin^2`` bump; past
+    T_SSP it keeps descending at ``late_descent_m_s`` until touchdown is detected."""
+    T = gp.t_ssp_s
+    z_end = gp.touchdown_height_m
+    if t_in_ssp >= T:
+        return z_end - gp.late_descent_m_s * (t_in_ssp - T), -gp.late_descent_m_s, 0.0
+    c, dc, ddc = smoothstep(t_in_ssp, T)
+    w = math.pi / T
+    h = gp.swing_apex_m
+    sn, cs = math.sin(w * t_in_ssp), math.cos(w * t_in_ssp)
+    # arrival term: g(T) = 0 with g'(T) = -late_descent (the foot meets the floor at T_SSP moving down)
+    v = -gp.late_descent_m_s
+    t = t_in_ssp
+    g = v * (t - T) * t**3 / T**3
+    dg = v * (t**3 + 3 * (t - T) * t**2) / T**3
+    ddg = v * (6 * t**2 + 6 * (t - T) * t) / T**3
+    z = (1 - c) * z_start_m + c * z_end + h * sn * sn + g
+    dz = dc * (z_end - z_start_m) + 2 * h * w * sn * cs + dg
+    ddz = ddc * (z_end - z_start_m) + 2 * h * w * w * (cs * cs - sn * sn) + ddg
+    return z, dz, ddz
+
+
+def _plane_controller(
+    kind: str, params: HLIPParams, velocity: float, p2_width: float, gain_scale: float
+) -> SteppingController:
+    gain = gain_scale * params.deadbeat_gain
     if kind == "p1":
-        return P1Stepping(params, velocity)
+        return P1Stepping(params, velocity, gain)
     if kind == "p2":
         orbit = p2_orbit_from_step_width(params, velocity, p2_width)
-        return P2Stepping(params, velocity, orbit=orbit)
+        return P2Stepping(params, velocity, gain=gain, orbit=orbit)
     raise InvalidParameter("orbit", kind, "'p1' or 'p2'")
 
 
@@ -123,10 +160,10 @@ class StepPlanner:
         self.velocity = (float(velocity[0]), float(velocity[1]))
         gp = self.gp
         self.sagittal = _plane_controller(
-            self.sagittal_kind, self.params, self.velocity[0], gp.sagittal_p2_asymmetry_m
+            self.sagittal_kind, self.params, self.velocity[0], gp.sagittal_p2_asymmetry_m, gp.gain_scale
         )
         self.coronal = _plane_controller(
-            self.coronal_kind, self.params, self.velocity[1], gp.coronal_step_width_m
+            self.coronal_kind, self.params, self.velocity[1], gp.coronal_step_width_m, gp.gain_scale
         )
 
     def coronal_offset_m(self, stance: Stance) -> float:

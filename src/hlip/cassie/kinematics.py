@@ -84,6 +84,8 @@ class KinematicState:
         p_com_m, v_com_m_s: Whole-robot COM position [m] and velocity [m/s].
         jac_com: COM Jacobian (3, nv).
         plantar_basis: Per side, two unit rows (2, 3) normal to the foot joint axis.
+        p_ankle_m: Foot joint anchors (left, right), (2, 3) [m]; with no foot torque the ground
+            reaction passes through the ankle, so its ground projection is the H-LIP pivot.
     """
 
     qpos: FloatArray
@@ -98,6 +100,7 @@ class KinematicState:
     v_com_m_s: FloatArray
     jac_com: FloatArray
     plantar_basis: tuple[FloatArray, FloatArray]
+    p_ankle_m: FloatArray
 
     def loop_rows_full(self) -> tuple[FloatArray, FloatArray]:
         """All 12 loop-closure rows (anchor 1 minus anchor 2, world x, y, z per loop): Jacobian
@@ -263,4 +266,5 @@ class CassieKinematics:
             v_com_m_s=self._Jcom @ qvel,
             jac_com=self._Jcom,
             plantar_basis=(bases[0], bases[1]),
+            p_ankle_m=d.xanchor[[self._foot_joint["left"], self._foot_joint["right"]]],
         )
