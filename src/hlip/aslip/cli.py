@@ -66,7 +66,7 @@ def parse_velocity_range(text: str) -> list[float]:
             a, b, st = (float(p) for p in text.split(":"))
             if not (all(math.isfinite(x) for x in (a, b, st)) and st > 0 and a <= b):
                 raise ValueError
-            n = int(math.floor((b - a) / st + 1e-9)) + 1
+            n = math.floor((b - a) / st + 1e-9) + 1
             if n > 200:
                 raise ValueError
             vals = [round(a + i * st, 10) for i in range(n)]
@@ -204,9 +204,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     def text() -> str:
         head = f"{'v^d':>6} {'fell':>5} {'v':>8} {'err %':>7} {'T_SSP':>7} {'l':>7}"
         body = [
-            f"{r['velocity_command']:6.2f} {str(r['fell']):>5} "
+            f"{r['velocity_command']:6.2f} {r['fell']!s:>5} "
             + " ".join(
-                "   n/a " if r[k] is None else f"{(100 * r[k] if k == 'velocity_error' else r[k]):7.4f}"
+                _cell(r[k], 100.0 if k == "velocity_error" else 1.0)
                 for k in ("velocity", "velocity_error", "t_ssp", "step_length")
             )
             for r in rows
@@ -215,6 +215,10 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
     emit(payload, args.json, text)
     return 1 if payload["any_fell"] else 0
+
+
+def _cell(x: Any, scale: float) -> str:
+    return "   n/a " if x is None else f"{scale * float(x):7.4f}"
 
 
 def _f(x: float) -> float | None:

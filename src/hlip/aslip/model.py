@@ -140,7 +140,7 @@ class ASLIPParams:
     g: float = 9.81
     spring: LegSpringLike = field(default_factory=ConstantLegSpring)
     leg_min: float = 0.5
-    leg_max: float = 1.0
+    leg_max: float = 1.05
     max_leg_accel: float = 500.0
 
     def __post_init__(self) -> None:

@@ -216,8 +216,8 @@ class HybridSimulator:
     # -- guards ---------------------------------------------------------------------------------
     def _touchdown_guard(self, tau: FloatArray, X: FloatArray, feet: FloatArray, stance: int) -> FloatArray:
         a = feet[stance]
-        l = self.ctrl.step_length_target(tau, X[0] - a, X[2], stance)
-        dx = X[0] - (a + l)
+        step = self.ctrl.step_length_target(tau, X[0] - a, X[2], stance)
+        dx = X[0] - (a + step)
         return np.asarray(X[4 + 2 * (1 - stance)] - np.sqrt(dx * dx + X[1] * X[1]), float)
 
     def run(
@@ -247,7 +247,7 @@ class HybridSimulator:
         sizes = self.dyn.chunk_sizes
         n_max = sizes[-1]
         kp, kd = self.ctrl.gains
-        k_table = int(math.ceil(self.max_domain_time / dt)) + n_max + 2
+        k_table = math.ceil(self.max_domain_time / dt) + n_max + 2
         tables = {
             (d, s): self.ctrl.desired(d, s, dt * np.arange(k_table)) for d in ("ssp", "dsp") for s in (0, 1)
         }
@@ -267,8 +267,8 @@ class HybridSimulator:
             if progress is not None and t >= next_progress:
                 progress(t)
                 next_progress += 1.0
-            k0 = int(round(tau / dt))
-            need = int(math.ceil((nominal[domain] - tau) / dt)) + 2
+            k0 = round(tau / dt)
+            need = math.ceil((nominal[domain] - tau) / dt) + 2
             n = next((c for c in sizes if c >= need), n_max)
             taus = k0 * dt + dt * ar[:n]
             des = tables[(domain, stance)][:, k0 : k0 + n]
@@ -278,7 +278,7 @@ class HybridSimulator:
             Xc, Fc = np.asarray(Xc_dm), np.asarray(Fc_dm)
             tau_end = taus + dt
             m = n
-            left = int(math.ceil((t_end - t) / dt - 1e-9))
+            left = math.ceil((t_end - t) / dt - 1e-9)
             if left < n:
                 m = max(left, 1)
             Fclip = np.maximum(Fc, 0.0) * np.array(contact).reshape(2, 1)
@@ -289,7 +289,7 @@ class HybridSimulator:
                 fail = Fc[stance] < 0
             else:
                 g = Fc[stance]
-                prev = np.concatenate([[0.0], g[:-1]])
+                prev = np.concatenate([[g_prev], g[:-1]])
                 hit = g <= 0
                 fail = np.zeros(n, bool)
             bad = fail | (Xc[1] < self.z_min) | ~np.all(np.isfinite(Xc), axis=0)
@@ -335,16 +335,14 @@ class HybridSimulator:
 
             if domain == "ssp":
 
-                def gfun(h: float) -> float:
+                def gfun(h: float, tau_s: float = tau_s, st: int = stance) -> float:
                     Xh, _ = sub(h)
-                    return float(
-                        self._touchdown_guard(np.array([tau_s + h]), Xh.reshape(NX, 1), ft, stance)[0]
-                    )
+                    return float(self._touchdown_guard(np.array([tau_s + h]), Xh.reshape(NX, 1), ft, st)[0])
             else:
 
-                def gfun(h: float) -> float:
+                def gfun(h: float, tau_s: float = tau_s, st: int = stance) -> float:
                     _, Fh = sub(h)
-                    return float(Fh[stance])
+                    return float(Fh[st])
 
             h_e = _illinois(gfun, 0.0, dt, float(prev[k]), float(g[k]), self.event_tol)
             if domain == "dsp" and prev[k] <= 0:  # already unloaded at the DSP start
@@ -368,6 +366,7 @@ class HybridSimulator:
                 t_ssp, x_pre, v_pre = tau_e, float(Xe[0] - a), float(Xe[2])
                 events.append((t, "touchdown"))
                 domain, tau = "dsp", 0.0
+                g_prev = float(np.asarray(self.dyn.raw_forces(Xe, ft)).ravel()[stance])
             else:
                 v_mean = float((Xe[0] - step_x0) / (t - step_t0))
                 steps.append(
@@ -452,8 +451,8 @@ def simulate_reference(
                 ) -> float:
                     tau = tt - t_dom0
                     a = ftc[st]
-                    l = float(controller.step_length_target(np.array(tau), y[0] - a, y[2], st))
-                    r = math.hypot(y[0] - a - l, y[1])
+                    step = float(controller.step_length_target(np.array(tau), y[0] - a, y[2], st))
+                    r = math.hypot(y[0] - a - step, y[1])
                     gv = y[4 + 2 * (1 - st)] - r
                     return gv if tau >= controller.touchdown_arm_time else min(gv, -1e-3)
 

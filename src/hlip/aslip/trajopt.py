@@ -249,8 +249,8 @@ def optimize_stepping_in_place(
     xdot, F = rhs_expression(P, Xsym, Usym, feet, csym, clip=False)
     f = ca.Function("f", [Xsym, Usym, csym], [xdot, F])
 
-    cost = 0
-    z_area = 0
+    cost: Any = 0
+    z_area: Any = 0
     for X, U, T, n, contact in ((Xs, Us, Ts, C.n_ssp, [1, 0]), (Xd, Ud, Td, C.n_dsp, [1, 1])):
         h = T / n
         cvec = ca.DM(contact)
@@ -325,6 +325,7 @@ def optimize_stepping_in_place(
     opti.solver("ipopt", opts, ipopt)
     build_time = time.perf_counter() - t0
     t1 = time.perf_counter()
+    sol: Any
     try:
         sol = opti.solve()
         ok = True

@@ -56,13 +56,15 @@ DEFAULT_RAMP = 0.3  # [m/s^2], command ramp (a velocity step makes the deadbeat 
 def default_params() -> ASLIPParams:
     """aSLIP parameters with the leg spring identified from the Cassie model
     (:func:`hlip.aslip.leg_spring.identify_leg_spring`: K(L), D(L) and the total mass 33.31 kg) when the
-    model loads (set ``MENAGERIE_ROOT``); otherwise the constant 8000 N/m, 100 N s/m spring and 33.31 kg,
-    with a note on stderr."""
+    model loads (set ``MENAGERIE_ROOT``), with the leg-length range limited to the identified one;
+    otherwise the constant 8000 N/m, 100 N s/m spring and 33.31 kg, with a note on stderr."""
     try:
         from hlip.aslip.leg_spring import identify_leg_spring
 
         fit = identify_leg_spring()
-        return ASLIPParams(m=float(fit.mass), spring=fit.spring)
+        # the leg length stays inside the range where K(L), D(L) were identified
+        lo, hi = fit.spring.L_range
+        return ASLIPParams(m=float(fit.mass), spring=fit.spring, leg_min=max(0.5, lo), leg_max=min(1.05, hi))
     except Exception as exc:  # no model available: documented fallback
         sys.stderr.write(f"hlip: aSLIP uses the constant leg spring (identification unavailable: {exc})\n")
         return ASLIPParams(spring=ConstantLegSpring())

@@ -1,0 +1,109 @@
+"""``hlip aslip optimize | walk | sweep``: JSON keys, exit codes, one-line errors."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from hlip.aslip.cli import parse_velocity_range
+from hlip.cli import main
+
+
+@pytest.fixture(scope="module")
+def gait_file(tmp_path_factory):
+    d = tmp_path_factory.mktemp("aslip")
+    mp = pytest.MonkeyPatch()
+    mp.setenv("HLIP_CACHE_DIR", str(d))
+    yield d / "gait.json", mp
+    mp.undo()
+
+
+def _run(capsys, argv):
+    code = main(argv)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_optimize_json(gait_file, capsys):
+    path, _ = gait_file
+    code, out, _ = _run(capsys, ["aslip", "optimize", "--out", str(path), "--json"])
+    assert code == 0
+    d = json.loads(out)
+    for k in (
+        "success",
+        "solve_time_s",
+        "iterations",
+        "cost",
+        "t_ssp",
+        "t_dsp",
+        "velocity",
+        "resimulation_defect",
+    ):
+        assert k in d
+    assert d["success"] is True and abs(d["velocity"]) < 1e-6 and d["resimulation_defect"] < 1e-2
+    assert path.exists()
+
+
+def test_walk_json(gait_file, capsys):
+    path, _ = gait_file
+    code, out, _ = _run(
+        capsys, ["aslip", "walk", "--orbit", "p2", "--velocity", "0.3", "--gait", str(path), "--json"]
+    )
+    assert code == 0
+    d = json.loads(out)
+    assert d["fell"] is False
+    steps = d["steps"]
+    after = [s for s in steps if s["t"] >= 2.0]
+    assert len(after) >= 20
+    assert set(steps[0]) >= {"t", "t_ssp", "t_dsp", "step_length", "velocity"}
+    assert abs(d["converged"]["velocity_error"]) < 0.1
+
+
+def test_walk_uses_cached_gait_and_text_output(gait_file, capsys):
+    code, out, _ = _run(capsys, ["aslip", "walk", "--velocity", "0.4", "--duration", "5"])
+    assert code == 0 and "converged velocity" in out
+
+
+def test_sweep_json(gait_file, capsys):
+    path, _ = gait_file
+    code, out, err = _run(
+        capsys, ["aslip", "sweep", "--velocities", "0.2,0.6", "--gait", str(path), "--json"]
+    )
+    assert code == 0
+    d = json.loads(out)
+    assert [r["velocity_command"] for r in d["results"]] == [0.2, 0.6]
+    assert d["max_abs_velocity_error"] < 0.1 and d["any_fell"] is False
+    assert "walks" in err  # progress on stderr
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["aslip", "walk", "--velocity", "5"],
+        ["aslip", "walk", "--velocity", "nan"],
+        ["aslip", "walk", "--orbit", "p3", "--velocity", "0.1"],
+        ["aslip", "walk", "--velocity", "0.1", "--duration", "-1"],
+        ["aslip", "walk", "--velocity", "0.1", "--x-minus", "2"],
+        ["aslip", "sweep", "--velocities", "0.9:0.1:0.1"],
+        ["aslip", "sweep", "--velocities", "a,b"],
+        ["aslip"],
+    ],
+)
+def test_bad_input_exits_2_with_one_line(capsys, argv):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("hlip: error:")
+
+
+def test_missing_gait_file_exits_2(capsys, tmp_path):
+    code = main(["aslip", "walk", "--velocity", "0.1", "--gait", str(tmp_path / "none.json")])
+    assert code == 2
+    assert "gait file" in capsys.readouterr().err
+
+
+def test_parse_velocity_range():
+    assert parse_velocity_range("0.1:0.9:0.1") == pytest.approx([0.1 * i for i in range(1, 10)])
+    assert parse_velocity_range("0.3") == [0.3]

@@ -1,0 +1,112 @@
+"""aSLIP walking with H-LIP stepping from the single stepping-in-place gait (seed Sec. III-C)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from hlip.aslip.control import GaitReference, LegTrajectory, WalkingController, smoothstep
+from hlip.aslip.trajopt import optimize_stepping_in_place
+from hlip.aslip.walking import converged, default_params, sweep, walk
+from hlip.errors import InvalidParameter
+
+
+@pytest.fixture(scope="module")
+def setup():
+    params = default_params()
+    return optimize_stepping_in_place(params).gait, params
+
+
+@pytest.mark.parametrize("v", [0.2, 0.5, 0.8])
+def test_p1_converges_within_10_percent(setup, v):
+    gait, params = setup
+    r = walk(gait, params, "p1", v, record=False)
+    assert not r.sim.fell
+    assert r.summary.n == 6
+    assert abs(r.summary.velocity_error) < 0.10, r.summary
+    # converged: the last steps agree with each other (a P1 orbit)
+    last = r.sim.steps[-4:]
+    assert np.ptp([s.step_length for s in last]) < 2e-3
+    assert abs(r.summary.step_length - r.summary.velocity * (r.summary.t_ssp + r.summary.t_dsp)) < 2e-3
+
+
+@pytest.mark.parametrize("v", [0.1, 0.3])
+def test_p2_converges_within_10_percent_and_alternates(setup, v):
+    gait, params = setup
+    r = walk(gait, params, "p2", v, x_minus_left=-0.05, record=False)
+    assert not r.sim.fell
+    assert abs(r.summary.velocity_error) < 0.10, r.summary
+    last = r.sim.steps[-4:]
+    left = [s.step_length for s in last if s.stance == 0]
+    right = [s.step_length for s in last if s.stance == 1]
+    assert abs(np.mean(left) - np.mean(right)) > 0.01  # a genuine P2: the two stances differ
+    # the left-stance pre-impact position approaches the commanded boundary -0.05 m
+    x_left = [s.x_pre for s in last if s.stance == 0]
+    assert abs(np.mean(x_left) - (-0.05)) < 0.02
+
+
+def test_trends_with_speed_parallel_sweep(setup):
+    gait, params = setup
+    vs = [0.1, 0.5, 0.9]
+    res = sweep(gait, params, [{"orbit": "p1", "velocity": v, "record": False} for v in vs], processes=2)
+    assert not any(r.sim.fell for r in res)
+    lengths = [r.summary.step_length for r in res]
+    assert lengths[0] < lengths[1] < lengths[2]
+    assert res[2].summary.t_ssp < res[0].summary.t_ssp  # T_SSP shorter at 0.9 than at 0.1 m/s
+    assert all(abs(r.summary.velocity_error) < 0.10 for r in res)
+
+
+def test_stepping_in_place_stays_at_origin(setup):
+    gait, params = setup
+    r = walk(gait, params, "p1", 0.0, duration=3.0, record=False)
+    assert not r.sim.fell
+    assert all(abs(s.step_length) < 1e-6 and abs(s.velocity) < 1e-6 for s in r.sim.steps)
+    assert all(abs(s.t_ssp - gait.t_ssp) < 2e-3 for s in r.sim.steps)
+
+
+def test_leg_trajectory_is_exact_piecewise_quadratic_and_held():
+    t = np.array([0.0, 0.1, 0.2])
+    U = np.array([2.0, -1.0])
+    L = np.array([1.0, 1.0 + 0.5 * 2 * 0.01, 0.0])
+    Ld = np.array([0.0, 0.2, 0.0])
+    L[2] = L[1] + Ld[1] * 0.1 + 0.5 * U[1] * 0.01
+    Ld[2] = 0.2 - 0.1
+    traj = LegTrajectory(t, L, Ld, U)
+    a, b, c = traj(np.array([0.05, 0.15, 0.3]))
+    assert a[0] == pytest.approx(1.0 + 0.5 * 2 * 0.05**2)
+    assert b[1] == pytest.approx(0.2 - 0.05)
+    assert c[1] == -1.0
+    assert a[2] == L[2] and b[2] == 0.0 and c[2] == 0.0  # held after the end
+
+
+def test_reference_continuation_and_hold(setup):
+    gait, _ = setup
+    cont = GaitReference.from_gait(gait, "continue")
+    hold = GaitReference.from_gait(gait, "hold")
+    late = np.array([gait.t_dsp + 0.02])
+    # after the DSP the trailing leg (stance 0 here) follows the SSP swing reference: it retracts
+    d_c = cont.desired("dsp", 0, late)
+    d_h = hold.desired("dsp", 0, late)
+    assert d_c[0, 0] == pytest.approx(cont.ssp_swing(late - gait.t_dsp)[0][0])
+    assert d_h[1, 0] == 0.0 and d_h[0, 0] == pytest.approx(gait.dsp.X[4, -1], abs=1e-9)
+    with pytest.raises(InvalidParameter):
+        GaitReference.from_gait(gait, "bogus")
+
+
+def test_controller_command_ramp_and_smoothing(setup):
+    gait, _ = setup
+    c = WalkingController(gait, "p1", 0.6, t_command=2.0, ramp=0.3)
+    assert c.command(1.0) == 0.0 and c.command(3.0) == pytest.approx(0.3) and c.command(9.0) == 0.6
+    c2 = WalkingController(gait, "p1", -0.6, t_command=0.0, ramp=None)
+    assert c2.command(0.1) == -0.6
+    assert smoothstep(0.0) == 0.0 and smoothstep(1.0) == 1.0 and smoothstep(0.5) == 0.5
+    with pytest.raises(InvalidParameter):
+        WalkingController(gait, "p3")
+    with pytest.raises(InvalidParameter):
+        WalkingController(gait, "p1", math.nan)
+
+
+def test_converged_summary():
+    assert math.isnan(converged([], 0.5).velocity)
