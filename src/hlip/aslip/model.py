@@ -267,7 +267,7 @@ def _compile(fn: ca.Function) -> ca.Function:
 
 
 def build_dynamics(
-    params: ASLIPParams, chunk_sizes: tuple[int, ...] = (8, 32, 128), *, compile: bool = True
+    params: ASLIPParams, chunk_sizes: tuple[int, ...] = (16, 64, 128, 256), *, compile: bool = True
 ) -> Dynamics:
     """Build the CasADi functions of :class:`Dynamics` for ``params``.
 

@@ -328,10 +328,15 @@ class HybridSimulator:
             flat = np.concatenate([Xs, des[:, k], const])
             tau_s = float(taus[k])
 
-            def sub(h: float, flat: FloatArray = flat) -> tuple[FloatArray, FloatArray]:
-                flat[-1] = h
-                out = np.asarray(self.dyn.step(flat)).ravel()
-                return out[:NX], out[NX:]
+            memo: dict[float, tuple[FloatArray, FloatArray]] = {}
+
+            def sub(h: float, flat: FloatArray = flat, memo: dict = memo) -> tuple[FloatArray, FloatArray]:
+                hit = memo.get(h)
+                if hit is None:
+                    flat[-1] = h
+                    out = np.asarray(self.dyn.step(flat)).ravel()
+                    hit = memo[h] = (out[:NX], out[NX:])
+                return hit
 
             if domain == "ssp":
 
