@@ -582,7 +582,16 @@ def make_fig6f(out_dir: Path, *, quick: bool = False) -> list[Path]:
     return [png, *paths, js]
 
 
+def _make_cassie_push(out_dir: Path, *, quick: bool = False) -> list[Path]:
+    from hlip.experiments.cassie_push import make_cassie_push
+
+    return make_cassie_push(out_dir, quick=quick)
+
+
+_make_cassie_push.__doc__ = "Push-robustness table (:func:`hlip.experiments.cassie_push.make_cassie_push`)."
+
 FIGURES: dict[str, Callable[..., list[Path]]] = {
     "fig6": make_fig6,
     "fig6f": make_fig6f,
+    "cassie_push": _make_cassie_push,
 }

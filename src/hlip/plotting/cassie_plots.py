@@ -13,7 +13,8 @@ arcs and DSP segments solid, the support-switch jumps dashed). Per-step panels u
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from matplotlib.artist import Artist
@@ -27,6 +28,7 @@ __all__ = [
     "plot_orbit",
     "plot_phase_segments",
     "plot_positions",
+    "plot_push_bars",
     "plot_step_sizes",
     "plot_velocities",
     "style_cassie_phase_axes",
@@ -256,4 +258,39 @@ def plot_step_sizes(
     ax.set_xlabel("step")
     ax.set_ylabel("step size [m]")
     ax.grid(True, linewidth=0.3, alpha=0.5)
+    return artists
+
+
+def plot_push_bars(
+    ax: Axes, results: Sequence[Mapping[str, Any]], directions: Sequence[str], *, pulse_s: float = 0.1
+) -> list[Artist]:
+    """Grouped bars: largest surviving push [N] per composition (groups) and direction (bars), from
+    result dicts with ``composition``, ``direction``, ``max_survived_n`` [N] and ``censored``;
+    censored values (``max_n`` survived) are hatched and marked with ">=". Returns the bar artists."""
+    comps = list(dict.fromkeys(r["composition"] for r in results))
+    width = 0.8 / max(len(directions), 1)
+    colors = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728")
+    artists: list[Artist] = []
+    for j, d in enumerate(directions):
+        vals, hatches = [], []
+        for c in comps:
+            r = next((r for r in results if r["composition"] == c and r["direction"] == d), None)
+            vals.append(r["max_survived_n"] if r is not None else np.nan)
+            hatches.append("//" if r is not None and r["censored"] else "")
+        x = np.arange(len(comps)) + (j - (len(directions) - 1) / 2) * width
+        bars = ax.bar(x, vals, width=width, color=colors[j % len(colors)], label=d)
+        for b, h, v in zip(bars, hatches, vals, strict=True):
+            b.set_hatch(h)
+            if np.isfinite(v):
+                ax.annotate(
+                    (">=" if h else "") + f"{v:g}",
+                    (b.get_x() + b.get_width() / 2, v),
+                    ha="center",
+                    va="bottom",
+                    fontsize=7,
+                )
+        artists += list(bars)
+    ax.set_xticks(np.arange(len(comps)), comps)
+    ax.set_ylabel(f"largest surviving {pulse_s:g} s push [N]")
+    ax.grid(True, axis="y", linewidth=0.3, alpha=0.5)
     return artists

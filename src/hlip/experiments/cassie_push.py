@@ -1,0 +1,346 @@
+"""Push robustness of the Cassie walking controller: the largest pelvis push each composition survives.
+
+While the robot walks (command at ``command_time``, converged by ``push_time_s``), one force pulse of
+``PUSH_DURATION_S`` = 0.1 s is applied to the pelvis body. The pulse is an **external disturbance**:
+:func:`hlip.cassie.walk.run_walk` writes it into MuJoCo's ``xfrc_applied`` of the pelvis body (world
+frame, at the body's COM) for the ticks with ``t_s <= t < t_s + duration_s``; the controller is not
+told about it and nothing else assists the robot. Directions: ``"forward"`` = +x (world, the walking
+direction), ``"lateral"`` = +y (to the robot's left), ``"backward"`` = -x, ``"right"`` = -y.
+
+A trial survives when the run reaches its end, ``OBSERVE_S`` = 3 s after the pulse, without a fall
+(pelvis above :data:`hlip.cassie.walk.FALL_HEIGHT_M`, see
+:func:`hlip.experiments.cassie_figures.walk_ended_early`). The largest surviving magnitude is searched
+on a ladder of ``step_n`` (25 N) steps up to ``max_n``, either by bisection on the ladder (assumes
+that survival is monotone in the magnitude; 1 + log2(max_n / step_n) trials) or by climbing the
+ladder until the first fall. Every trial is reported, so a non-monotone case is visible.
+
+The push time is a fixed simulated time, so the gait phase at the push differs between compositions;
+the domain and stance at the push are recorded with each trial.
+
+Figure/table ``cassie_push`` (registered through :mod:`hlip.experiments.cassie_figures`):
+``cassie_push.json`` (all trials, the settings) and ``cassie_push.png`` (bars per composition and
+direction).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import json
+import math
+import multiprocessing
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from hlip.cassie.walk import Push, WalkConfig, WalkLog, run_walk
+from hlip.errors import InvalidParameter
+from hlip.plotting.cassie_plots import plot_push_bars
+
+__all__ = [
+    "COMPOSITIONS",
+    "DIRECTIONS",
+    "FIGURES",
+    "OBSERVE_S",
+    "PUSH_DURATION_S",
+    "PushResult",
+    "PushSettings",
+    "PushTrial",
+    "make_cassie_push",
+    "max_survivable_push",
+    "push_config",
+    "push_trial",
+    "push_vector_n",
+    "run_push_table",
+]
+
+Direction = Literal["forward", "lateral", "backward", "right"]
+DIRECTIONS: dict[str, tuple[float, float, float]] = {
+    "forward": (1.0, 0.0, 0.0),
+    "lateral": (0.0, 1.0, 0.0),
+    "backward": (-1.0, 0.0, 0.0),
+    "right": (0.0, -1.0, 0.0),
+}
+PUSH_DURATION_S = 0.1
+OBSERVE_S = 3.0
+COMPOSITIONS: tuple[tuple[str, str], ...] = (("p1", "p2"), ("p2", "p1"), ("p1", "p1"), ("p2", "p2"))
+
+
+@dataclass(frozen=True)
+class PushSettings:
+    """The walk a push is applied to and the search ladder (SI units).
+
+    Attributes:
+        velocity: Commanded (vx, vy) [m/s] from ``command_time_s``.
+        command_time_s: When the command starts [s].
+        push_time_s: Start of the pulse [s].
+        pulse_s: Pulse duration [s].
+        observe_s: Time after the pulse that the robot must stay up [s].
+        step_n: Ladder step [N].
+        max_n: Largest magnitude tried [N].
+        strategy: ``"bisection"`` or ``"ladder"``.
+    """
+
+    velocity: tuple[float, float] = (0.2, 0.0)
+    command_time_s: float = 2.0
+    push_time_s: float = 5.0
+    pulse_s: float = PUSH_DURATION_S
+    observe_s: float = OBSERVE_S
+    step_n: float = 25.0
+    max_n: float = 400.0
+    strategy: Literal["bisection", "ladder"] = "bisection"
+
+    def __post_init__(self) -> None:
+        for name in ("push_time_s", "pulse_s", "observe_s", "step_n", "max_n"):
+            v = float(getattr(self, name))
+            if not (math.isfinite(v) and v > 0):
+                raise InvalidParameter(name, getattr(self, name), "a finite number > 0")
+        if self.max_n < self.step_n:
+            raise InvalidParameter("max_n", self.max_n, f">= step_n = {self.step_n}")
+        if self.max_n / self.step_n > 1000:
+            raise InvalidParameter("max_n / step_n", self.max_n / self.step_n, "<= 1000 ladder rungs")
+        if self.strategy not in ("bisection", "ladder"):
+            raise InvalidParameter("strategy", self.strategy, "'bisection' or 'ladder'")
+        if self.command_time_s > self.push_time_s:
+            raise InvalidParameter(
+                "command_time_s", self.command_time_s, f"<= push_time_s = {self.push_time_s}"
+            )
+
+    @property
+    def duration_s(self) -> float:
+        """Simulated time of one trial [s]: until ``observe_s`` after the end of the pulse."""
+        return self.push_time_s + self.pulse_s + self.observe_s
+
+
+def push_vector_n(direction: str, magnitude_n: float) -> tuple[float, float, float]:
+    """World-frame force [N] of ``magnitude_n`` in ``direction`` (see :data:`DIRECTIONS`)."""
+    if direction not in DIRECTIONS:
+        raise InvalidParameter("direction", direction, " or ".join(repr(d) for d in DIRECTIONS))
+    m = float(magnitude_n)
+    if not (math.isfinite(m) and m >= 0):
+        raise InvalidParameter("magnitude_n", magnitude_n, "a finite number >= 0")
+    ux, uy, uz = DIRECTIONS[direction]
+    return (m * ux, m * uy, m * uz)
+
+
+def push_config(
+    base: WalkConfig, direction: str, magnitude_n: float, *, t_s: float, duration_s: float = PUSH_DURATION_S
+) -> WalkConfig:
+    """``base`` with one more pulse on the pelvis: ``magnitude_n`` [N] in ``direction`` from ``t_s``
+    for ``duration_s`` [s] (impulse ``magnitude_n * duration_s`` [N s])."""
+    if not (math.isfinite(t_s) and t_s >= 0):
+        raise InvalidParameter("t_s", t_s, "a finite number >= 0")
+    if not (math.isfinite(duration_s) and duration_s > 0):
+        raise InvalidParameter("duration_s", duration_s, "a finite number > 0")
+    push = Push(t_s=float(t_s), duration_s=float(duration_s), force_n=push_vector_n(direction, magnitude_n))
+    return replace(base, pushes=(*base.pushes, push))
+
+
+@dataclass(frozen=True)
+class PushTrial:
+    """One run with one pulse."""
+
+    magnitude_n: float
+    survived: bool
+    end_time_s: float
+    min_pelvis_height_m: float
+    domain_at_push: int  # 0 stand, 1 DSP, 2 SSP
+    stance_at_push: int  # 0 left, 1 right, -1 double support
+    wall_s: float
+
+
+@dataclass(frozen=True)
+class PushResult:
+    """The search for one composition and direction."""
+
+    composition: str
+    direction: str
+    max_survived_n: float  # largest magnitude that survived (0: none of the tried ones)
+    censored: bool  # True when max_n itself survived (the limit is at least max_survived_n)
+    trials: tuple[PushTrial, ...] = field(default_factory=tuple)
+
+    @property
+    def max_impulse_ns(self) -> float:
+        """``max_survived_n`` times the pulse duration [N s] (0.1 s pulses: divide by 10)."""
+        return self.max_survived_n * PUSH_DURATION_S
+
+
+def _base_config(sagittal: str, coronal: str, s: PushSettings) -> WalkConfig:
+    return WalkConfig(
+        sagittal=sagittal,  # type: ignore[arg-type]
+        coronal=coronal,  # type: ignore[arg-type]
+        velocity=s.velocity,
+        duration=s.duration_s,
+        command_time=s.command_time_s,
+    )
+
+
+def push_trial(base: WalkConfig, direction: str, magnitude_n: float, settings: PushSettings) -> PushTrial:
+    """Run ``base`` with one pulse (``settings.push_time_s``, ``settings.pulse_s``) and judge it."""
+    from hlip.experiments.cassie_figures import walk_ended_early
+
+    cfg = replace(
+        push_config(base, direction, magnitude_n, t_s=settings.push_time_s, duration_s=settings.pulse_s),
+        duration=settings.duration_s,
+    )
+    log: WalkLog = run_walk(cfg)
+    i = int(np.clip(np.searchsorted(log.t, settings.push_time_s), 0, max(log.t.size - 1, 0)))
+    return PushTrial(
+        magnitude_n=float(magnitude_n),
+        survived=not walk_ended_early(log),
+        end_time_s=float(log.t[-1]) if log.t.size else 0.0,
+        min_pelvis_height_m=float(log.pelvis_height.min()) if log.t.size else 0.0,
+        domain_at_push=int(log.domain[i]) if log.t.size else -1,
+        stance_at_push=int(log.stance[i]) if log.t.size else -1,
+        wall_s=float(log.wall_s),
+    )
+
+
+def max_survivable_push(
+    sagittal: str,
+    coronal: str,
+    direction: str,
+    settings: PushSettings | None = None,
+    *,
+    progress: Callable[[str], None] | None = None,
+) -> PushResult:
+    """The largest ladder magnitude (multiples of ``step_n`` up to ``max_n`` [N]) that the composition
+    survives in ``direction`` (see the module docstring for the search and the criterion)."""
+    s = settings if settings is not None else PushSettings()
+    push_vector_n(direction, 0.0)  # validates the direction
+    base = _base_config(sagittal, coronal, s)
+    n_rungs = math.floor(s.max_n / s.step_n + 1e-9)
+    trials: dict[int, PushTrial] = {}
+
+    def survives(k: int) -> bool:
+        if k not in trials:
+            trials[k] = push_trial(base, direction, k * s.step_n, s)
+            if progress is not None:
+                t = trials[k]
+                progress(
+                    f"{base.name} {direction} {t.magnitude_n:g} N: "
+                    + ("survived" if t.survived else f"fell at {t.end_time_s:.2f} s")
+                )
+        return trials[k].survived
+
+    if s.strategy == "ladder":
+        best = 0
+        for k in range(1, n_rungs + 1):
+            if not survives(k):
+                break
+            best = k
+    else:
+        if survives(n_rungs):
+            best = n_rungs
+        else:
+            lo, hi = 0, n_rungs  # invariant: lo survives (0: no push, assumed), hi falls
+            while hi - lo > 1:
+                mid = (lo + hi) // 2
+                if survives(mid):
+                    lo = mid
+                else:
+                    hi = mid
+            best = lo
+    return PushResult(
+        composition=base.name,
+        direction=direction,
+        max_survived_n=best * s.step_n,
+        censored=best == n_rungs,
+        trials=tuple(trials[k] for k in sorted(trials)),
+    )
+
+
+def _job(sagittal: str, coronal: str, direction: str, settings: dict[str, Any]) -> dict[str, Any]:
+    s = PushSettings(**{**settings, "velocity": tuple(settings["velocity"])})
+    r = max_survivable_push(sagittal, coronal, direction, s, progress=_stderr)
+    return _result_json(r)
+
+
+def _result_json(r: PushResult) -> dict[str, Any]:
+    return {
+        "composition": r.composition,
+        "direction": r.direction,
+        "max_survived_n": r.max_survived_n,
+        "max_impulse_ns": r.max_impulse_ns,
+        "censored": r.censored,
+        "trials": [asdict(t) for t in r.trials],
+    }
+
+
+def _stderr(msg: str) -> None:
+    sys.stderr.write(f"cassie push: {msg}\n")
+    sys.stderr.flush()
+
+
+def run_push_table(
+    compositions: Sequence[tuple[str, str]],
+    directions: Sequence[str],
+    settings: PushSettings,
+    *,
+    workers: int = 2,
+) -> list[dict[str, Any]]:
+    """:func:`max_survivable_push` for every (composition, direction), ``workers`` processes."""
+    jobs = [(sg, cr, d) for sg, cr in compositions for d in directions]
+    sd = asdict(settings)
+    ctx = multiprocessing.get_context("spawn")
+    results: dict[tuple[str, str, str], dict[str, Any]] = {}
+    with cf.ProcessPoolExecutor(max_workers=max(1, min(workers, len(jobs))), mp_context=ctx) as pool:
+        futures = {pool.submit(_job, sg, cr, d, sd): (sg, cr, d) for sg, cr, d in jobs}
+        for fut in cf.as_completed(futures):
+            results[futures[fut]] = fut.result()
+    return [results[j] for j in jobs]
+
+
+def make_cassie_push(out_dir: Path, *, quick: bool = False) -> list[Path]:
+    """Push-robustness table: ``cassie_push.json`` (settings, every trial) and ``cassie_push.png``.
+
+    Full: the four compositions walking at (0.2, 0) m/s, forward and lateral pushes at 5 s, ladder
+    25 N up to 400 N by bisection. Quick (tests): sP1-cP2, lateral, 1 s after the push, ladder of
+    200 N up to 400 N (two trials).
+    """
+    if quick:
+        settings = PushSettings(command_time_s=1.5, push_time_s=2.0, observe_s=1.0, step_n=200.0, max_n=400.0)
+        comps: Sequence[tuple[str, str]] = COMPOSITIONS[:1]
+        directions: Sequence[str] = ("lateral",)
+    else:
+        settings = PushSettings()
+        comps = COMPOSITIONS
+        directions = ("forward", "lateral")
+    results = run_push_table(comps, directions, settings)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    js = out_dir / "cassie_push.json"
+    js.write_text(
+        json.dumps(
+            {
+                "settings": {**asdict(settings), "duration_s": settings.duration_s},
+                "directions": {d: DIRECTIONS[d] for d in directions},
+                "criterion": (
+                    f"no fall (pelvis > 0.55 m, run not ended) for {settings.observe_s:g} s after the pulse"
+                ),
+                "force": "external: MuJoCo xfrc_applied on the pelvis body (world frame, at its COM)",
+                "results": results,
+            },
+            indent=2,
+        )
+    )
+    from hlip.experiments.hlip_figures import _save
+
+    fig = Figure(figsize=(6.4, 3.6), layout="constrained")
+    ax = fig.add_subplot()
+    plot_push_bars(ax, results, directions, pulse_s=settings.pulse_s)
+    vx, vy = settings.velocity
+    ax.set_title(
+        f"Push robustness while walking at ({vx:g}, {vy:g}) m/s: {settings.pulse_s:g} s pulse at "
+        f"t = {settings.push_time_s:g} s, {settings.step_n:g} N resolution",
+        fontsize=8,
+    )
+    ax.legend(fontsize=8)
+    png = _save(fig, out_dir, "cassie_push", quick)
+    return [png, js]
+
+
+FIGURES: dict[str, Callable[..., list[Path]]] = {"cassie_push": make_cassie_push}
