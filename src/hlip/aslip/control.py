@@ -4,18 +4,18 @@
   swing; DSP: trailing / leading), indexed by the time since the domain began; if the domain lasts
   longer than in the gait the leg follows the gait's next domain (or holds the end value, option
   ``overrun="hold"``; see :class:`GaitReference`). The input is the seed's linear feedback
-  (Sec. III-B)::
+  (Sec. III-B, Eq. 20)::
 
       L_ddot_i = L_ddot^d_i - Kp (L_i - L^d_i) - Kd (L_dot_i - L_dot^d_i)
 
   evaluated by the simulator at every tick (zero-order hold over the tick).
 * Swing foot: the aSLIP swing leg is massless, so its foot is placed directly at the step length
-  (seed Eq. for ``l(t)``, Sec. III-B) ``l(t) = (1 - c(t)) l_0 + c(t) l^d(t)`` measured from the stance foot,
+  (seed Eq. 21) ``l(t) = (1 - c(t)) l_0 + c(t) l^d(t)`` measured from the stance foot,
   where ``l_0`` is the swing foot's position relative to the stance foot at the start of the SSP (minus
   the previous step length), ``c`` a smoothstep from 0 to 1 over ``smoothing_fraction * T_SSP`` and
-  ``l^d(t)`` the H-LIP step length (seed Theorems 2.1 / 2.2) evaluated continuously from the current
-  ``(x - a_stance, x_dot)`` through the closed-form predicted pre-impact state
-  (:meth:`hlip.stepping.SteppingController.step_length_continuous`).
+  ``l^d(t)`` the H-LIP step length (seed Theorems 2.1 / 2.2: Eq. 13 for P1, Eq. 19 for P2)
+  evaluated continuously from the current ``(x - a_stance, x_dot)`` through the closed-form
+  predicted pre-impact state (:meth:`hlip.stepping.SteppingController.step_length_continuous`).
 * The H-LIP's ``z0``, ``T_SSP``, ``T_DSP`` come from the gait; the aSLIP's durations are set by its events.
 * Command: ``v^d = 0`` (the H-LIP origin) before ``t_command``, then ``velocity`` (optionally ramped at
   ``ramp`` [m/s^2]); the command of a step is sampled at its SSP start. For P2 the boundary position
