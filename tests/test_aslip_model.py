@@ -140,10 +140,10 @@ def test_unilateral_force_and_compiled_equals_vm():
     X = np.array([0.0, 0.95, 0.0, 0.3, 0.9, 0.0, 0.9, 0.0])  # leg 0 stretched: would pull
     assert leg_forces(P, X, [0.0, 0.0], [1.0, 0.0])[0] == 0.0
     X2 = np.array([0.01, 0.85, 0.1, 0.0, 0.9, 0.0, 0.8, 0.0])
-    des = np.tile(np.array([[0.9], [0.0], [0.0], [0.8], [0.0], [0.0]]), (1, 32))
+    des = np.tile(np.array([[0.9], [0.0], [0.0], [0.8], [0.0], [0.0]]), (1, 64))
     const = np.array([0.0, 0.0, 1.0, 0.0, 400.0, 40.0, 1e-3])
-    a = np.asarray(build_dynamics(P, compile=False).chunks[32](X2, des, const)[0])
-    b = np.asarray(build_dynamics(P, compile=True).chunks[32](X2, des, const)[0])
+    a = np.asarray(build_dynamics(P, compile=False).chunks[64](X2, des, const)[0])
+    b = np.asarray(build_dynamics(P, compile=True).chunks[64](X2, des, const)[0])
     assert np.max(np.abs(a - b)) < 1e-12
 
 

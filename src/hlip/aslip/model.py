@@ -234,7 +234,7 @@ class Dynamics:
 
 def _compile(fn: ca.Function) -> ca.Function:
     """``fn`` compiled to C (CasADi code generation + the system C compiler), cached on disk under
-    ``$HLIP_CACHE_DIR`` or ``~/.cache/hlip/codegen`` by a hash of the generated source; ``fn`` itself
+    ``$HLIP_CODEGEN_DIR`` or ``~/.cache/hlip/codegen`` by a hash of the generated source; ``fn`` itself
     (CasADi's virtual machine) if ``HLIP_NO_CODEGEN`` is set or no compiler works."""
     if os.environ.get("HLIP_NO_CODEGEN"):
         return fn
@@ -246,7 +246,7 @@ def _compile(fn: ca.Function) -> ca.Function:
         cg.add(fn)
         code = cg.dump()
         digest = hashlib.sha1(code.encode()).hexdigest()[:16]
-        root = Path(os.environ.get("HLIP_CACHE_DIR", Path.home() / ".cache" / "hlip")) / "codegen"
+        root = Path(os.environ.get("HLIP_CODEGEN_DIR", Path.home() / ".cache" / "hlip" / "codegen"))
         root.mkdir(parents=True, exist_ok=True)
         so = root / f"{fn.name()}_{digest}.so"
         if not so.exists():
