@@ -154,3 +154,23 @@ def test_params_validation():
         ASLIPParams(leg_min=1.0, leg_max=0.9)
     with pytest.raises(InvalidParameter):
         ConstantLegSpring(K=0.0)
+
+
+def test_default_params_use_the_identified_cassie_leg_spring():
+    pytest.importorskip("mujoco")
+    from hlip.aslip.model import CASSIE_TOTAL_MASS, LegSpringLike
+    from hlip.aslip.walking import default_params
+
+    try:
+        from hlip.aslip.leg_spring import identify_leg_spring
+
+        fit = identify_leg_spring()
+    except Exception as exc:  # no Cassie model on this machine
+        pytest.skip(f"Cassie model unavailable: {exc}")
+    p = default_params()
+    assert isinstance(p.spring, LegSpringLike)
+    assert p.m == pytest.approx(fit.mass) and abs(p.m - CASSIE_TOTAL_MASS) < 0.01
+    assert p.spring.stiffness(0.9) == pytest.approx(fit.spring.stiffness(0.9))
+    assert (p.leg_min, p.leg_max) == (max(0.5, fit.spring.L_range[0]), min(1.05, fit.spring.L_range[1]))
+    # the identified leg stiffens as it straightens (docs/leg_spring.md)
+    assert p.spring.stiffness(1.0) > 2 * p.spring.stiffness(0.7)
