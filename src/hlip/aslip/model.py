@@ -36,6 +36,7 @@ continuous and the map is the identity on ``X``; the landing leg's spring rate j
 
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import math
 import os
@@ -59,6 +60,7 @@ __all__ = [
     "ConstantLegSpring",
     "Dynamics",
     "LegSpringLike",
+    "NativeFunction",
     "build_dynamics",
     "default_leg_spring",
     "energy",
@@ -227,15 +229,78 @@ class Dynamics:
     f: ca.Function
     f_raw: ca.Function
     raw_forces: ca.Function
-    step: ca.Function
-    chunks: dict[int, ca.Function]
+    step: Any
+    chunks: dict[int, Any]
     chunk_sizes: tuple[int, ...]
 
 
-def _compile(fn: ca.Function) -> ca.Function:
+class NativeFunction:
+    """A CasADi-generated C function called through :mod:`ctypes` on numpy buffers.
+
+    Same call convention as the :class:`casadi.Function` it was generated from (dense inputs, any
+    array-like of the right size), but returns numpy arrays (a tuple if several outputs) without the
+    element-by-element DM conversion that dominates small CasADi calls from Python."""
+
+    def __init__(self, so_path: Path, fn: ca.Function) -> None:
+        name = fn.name()
+        lib = ctypes.CDLL(str(so_path))
+        dptr = ctypes.POINTER(ctypes.c_double)
+        self._f = getattr(lib, name)
+        self._f.restype = ctypes.c_int
+        self._f.argtypes = [
+            ctypes.POINTER(dptr),
+            ctypes.POINTER(dptr),
+            ctypes.POINTER(ctypes.c_longlong),
+            dptr,
+            ctypes.c_int,
+        ]
+        sizes = [ctypes.c_longlong() for _ in range(4)]
+        getattr(lib, f"{name}_work")(*[ctypes.byref(v) for v in sizes])
+        sz_arg, sz_res, sz_iw, sz_w = (int(v.value) for v in sizes)
+        for i in range(fn.n_in()):
+            if not fn.sparsity_in(i).is_dense():
+                raise ValueError("only dense inputs are supported")
+        for i in range(fn.n_out()):
+            if not fn.sparsity_out(i).is_dense():
+                raise ValueError("only dense outputs are supported")
+        self.name = name
+        self.shapes_in = [(fn.size1_in(i), fn.size2_in(i)) for i in range(fn.n_in())]
+        self.shapes_out = [(fn.size1_out(i), fn.size2_out(i)) for i in range(fn.n_out())]
+        self._arg = (dptr * max(sz_arg, len(self.shapes_in)))()
+        self._res = (dptr * max(sz_res, len(self.shapes_out)))()
+        self._iw = np.zeros(max(sz_iw, 1), np.int64)
+        self._w = np.zeros(max(sz_w, 1))
+        self._iw_p = self._iw.ctypes.data_as(ctypes.POINTER(ctypes.c_longlong))
+        self._w_p = self._w.ctypes.data_as(dptr)
+        self._dptr = dptr
+        self._lib = lib  # keep the library loaded
+
+    def __call__(self, *args: Any) -> Any:
+        if len(args) != len(self.shapes_in):
+            raise InvalidParameter(f"{self.name} arguments", len(args), f"{len(self.shapes_in)} arrays")
+        keep = []
+        for i, (a, (r, c)) in enumerate(zip(args, self.shapes_in, strict=True)):
+            arr = np.asarray(a, dtype=np.float64)
+            if arr.size == r and c > 1:  # one column repeated, as CasADi broadcasts mapped inputs
+                arr = np.repeat(arr.reshape(r, 1), c, axis=1)
+            if arr.size != r * c:
+                raise InvalidParameter(f"{self.name} argument {i} size", arr.size, f"{r} x {c}")
+            arr = np.asfortranarray(arr.reshape((r, c), order="F") if arr.shape != (r, c) else arr)
+            keep.append(arr)
+            self._arg[i] = arr.ctypes.data_as(self._dptr)
+        outs = [np.empty(shape, order="F") for shape in self.shapes_out]
+        for i, o in enumerate(outs):
+            self._res[i] = o.ctypes.data_as(self._dptr)
+        if self._f(self._arg, self._res, self._iw_p, self._w_p, 0) != 0:
+            raise RuntimeError(f"{self.name} failed")
+        return tuple(outs) if len(outs) > 1 else outs[0]
+
+
+def _compile(fn: ca.Function) -> Any:
     """``fn`` compiled to C (CasADi code generation + the system C compiler), cached on disk under
-    ``$HLIP_CODEGEN_DIR`` or ``~/.cache/hlip/codegen`` by a hash of the generated source; ``fn`` itself
-    (CasADi's virtual machine) if ``HLIP_NO_CODEGEN`` is set or no compiler works."""
+    ``$HLIP_CODEGEN_DIR`` or ``~/.cache/hlip/codegen`` by a hash of the generated source, and wrapped as a
+    :class:`NativeFunction`; ``fn`` itself (CasADi's virtual machine) if ``HLIP_NO_CODEGEN`` is set or
+    no compiler works."""
     if os.environ.get("HLIP_NO_CODEGEN"):
         return fn
     cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
@@ -261,8 +326,8 @@ def _compile(fn: ca.Function) -> ca.Function:
                     timeout=120,
                 )
                 os.replace(out, so)
-        return ca.external(fn.name(), str(so))
-    except (OSError, subprocess.SubprocessError, RuntimeError):
+        return NativeFunction(so, fn)
+    except (OSError, subprocess.SubprocessError, RuntimeError, ValueError, AttributeError):
         return fn
 
 
