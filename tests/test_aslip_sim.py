@@ -104,4 +104,4 @@ def test_real_time_factor_of_stepping_in_place():
     for _ in range(3):
         r = HybridSimulator(dyn, ConstantLegs(0.9, 0.3)).run(X0, 0.6, max_steps=1, record=False)
         best = max(best, r.real_time_factor)
-    assert res.t_final > 0 and best > 20.0
+    assert res.t_final > 0 and best > 30.0
