@@ -42,12 +42,14 @@ def render_frames(
     azimuth: float = 90.0,
     elevation: float = -15.0,
     track_body: int = 1,
+    lookat: Sequence[float] | None = None,
     progress: Progress | None = None,
 ) -> list[NDArray[np.uint8]]:
     """Render one RGB frame per row of ``qpos`` (shape (N, nq)) with a camera following ``track_body``.
 
     The camera looks at the tracked body's position at a fixed ``distance`` [m], ``azimuth`` and
-    ``elevation`` [deg] (azimuth 90 looks along -y at the robot's side).
+    ``elevation`` [deg] (azimuth 90 looks along -y at the robot's side). With ``lookat`` (x, y, z) [m]
+    the camera is fixed and looks at that world point instead (the robot moves through the frame).
     """
     q = np.atleast_2d(np.asarray(qpos, float))
     if q.shape[1] != model.nq:
@@ -59,8 +61,11 @@ def render_frames(
         for i, row in enumerate(q):
             data.qpos[:] = row
             mujoco.mj_kinematics(model, data)
-            cam.lookat[:] = data.xpos[track_body]
-            cam.lookat[2] = max(cam.lookat[2] - 0.3, 0.4)
+            if lookat is not None:
+                cam.lookat[:] = lookat
+            else:
+                cam.lookat[:] = data.xpos[track_body]
+                cam.lookat[2] = max(cam.lookat[2] - 0.3, 0.4)
             renderer.update_scene(data, camera=cam)
             frames.append(renderer.render().copy())
             if progress is not None:
