@@ -7,8 +7,8 @@ in the seed), each simulated for 10 s with :func:`hlip.cassie.walk.run_walk`:
 2. sP2-cP1 to (0, 0.2) m/s (the seed's composition);
 3. to (-0.25, -0.25) m/s and 4. to (0.25, -0.15) m/s: the seed does not name their compositions.
    They are chosen (:data:`GAITS`: sP1-cP1 and sP2-cP2) so that the figure shows all four
-   compositions, each at a velocity where it walks with the current controller; see
-   :data:`GAIT_NOTES`.
+   compositions (:data:`GAIT_NOTES`). Whether a run fell is in ``fig6_config.json`` and in the
+   panel titles ("FELL"): no result is assumed.
 
 The four runs go through a process pool of 2 workers; each :class:`~hlip.cassie.walk.WalkLog` is
 cached under ``out_dir/logs/<gait>.npz`` (+ ``.json``) and reused while its config is unchanged, so
@@ -75,6 +75,7 @@ __all__ = [
     "orbit_pieces",
     "run_logs",
     "stance_relative_states",
+    "timelapse_camera",
     "timelapse_times",
     "walk_ended_early",
 ]
@@ -110,11 +111,8 @@ GAITS: tuple[GaitSpec, ...] = (
 GAIT_NOTES = {
     "gait1": "seed composition sP1-cP2",
     "gait2": "seed composition sP2-cP1",
-    "gait3": (
-        "seed does not name it; sP1-cP1 chosen, the only composition that does not fall at this "
-        "velocity with the current controller (10 s runs: sP2-cP2 falls at 7.1 s, sP1-cP2 at 5.9 s)"
-    ),
-    "gait4": "seed does not name it; sP2-cP2 chosen (the fourth composition; it walks at this velocity)",
+    "gait3": "seed does not name it; sP1-cP1 chosen so that the figure shows all four compositions",
+    "gait4": "seed does not name it; sP2-cP2 chosen so that the figure shows all four compositions",
 }
 DURATION_S = 10.0
 COMMAND_TIME_S = 3.5
@@ -533,7 +531,29 @@ def timelapse_times(log: WalkLog, n_frames: int) -> list[float]:
     return [float(x) for x in np.linspace(t0, float(log.t[-1]), n_frames)]
 
 
-TIMELAPSE_CAMERA = {"distance": 2.6, "azimuth": 120.0, "elevation": -12.0}
+TIMELAPSE_CAMERA = {"distance": 3.4, "elevation": -14.0}
+
+
+def timelapse_camera(log: WalkLog, times: Sequence[float]) -> dict[str, Any]:
+    """A fixed camera for the strip: looking at the middle of the pelvis path over ``times``, from
+    the side of the commanded direction (azimuth 90 deg + the direction's angle), so the robot moves
+    across the frames."""
+    idx = np.clip(np.searchsorted(log.t, np.asarray(times, float)), 0, log.t.size - 1)
+    p = log.qpos[idx, :3]
+    vx, vy = log.config.velocity
+    heading = float(np.degrees(np.arctan2(vy, vx))) if (vx or vy) else 0.0
+    lookat = [
+        float(0.5 * (p[:, 0].min() + p[:, 0].max())),
+        float(0.5 * (p[:, 1].min() + p[:, 1].max())),
+        0.55,
+    ]
+    span = float(np.hypot(np.ptp(p[:, 0]), np.ptp(p[:, 1])))
+    return {
+        **TIMELAPSE_CAMERA,
+        "distance": max(TIMELAPSE_CAMERA["distance"], 1.6 * span + 1.5),
+        "azimuth": 90.0 + heading,
+        "lookat": lookat,
+    }
 
 
 def _quantized_png(rgb: NDArray[np.uint8], path: Path) -> Path:
@@ -546,8 +566,9 @@ def _quantized_png(rgb: NDArray[np.uint8], path: Path) -> Path:
 
 def make_fig6f(out_dir: Path, *, quick: bool = False) -> list[Path]:
     """Seed Fig. 6(f): a time-lapse strip per gait (frames from the command to the end of the run,
-    camera following the pelvis), ``fig6f_<gait>.png`` each, ``fig6f.png`` all stacked with titles,
-    and ``fig6f.json`` (frame times, camera)."""
+    fixed camera from the side of the walking direction, :func:`timelapse_camera`),
+    ``fig6f_<gait>.png`` each, ``fig6f.png`` all stacked with titles, and ``fig6f.json`` (frame
+    times, cameras)."""
     from hlip.sim.video import render_timelapse
 
     logs = _logs(out_dir, quick)
@@ -555,10 +576,11 @@ def make_fig6f(out_dir: Path, *, quick: bool = False) -> list[Path]:
     n_frames, w, h = (3, 120, 140) if quick else (7, 240, 280)
     paths: list[Path] = []
     strips: list[tuple[str, NDArray[np.uint8]]] = []
-    meta: dict[str, Any] = {"camera": TIMELAPSE_CAMERA, "frame_size_px": [w, h], "gaits": {}}
+    meta: dict[str, Any] = {"frame_size_px": [w, h], "gaits": {}}
     for i, (name, log) in enumerate(logs.items()):
         times = timelapse_times(log, n_frames)
-        strip = render_timelapse(model, log.t, log.qpos, times, width=w, height=h, **TIMELAPSE_CAMERA)
+        cam = timelapse_camera(log, times)
+        strip = render_timelapse(model, log.t, log.qpos, times, width=w, height=h, **cam)
         paths.append(_quantized_png(strip, out_dir / f"fig6f_{name}.png"))
         vx, vy = log.config.velocity
         strips.append(
@@ -569,7 +591,7 @@ def make_fig6f(out_dir: Path, *, quick: bool = False) -> list[Path]:
                 strip,
             )
         )
-        meta["gaits"][name] = {"composition": log.config.name, "times_s": times}
+        meta["gaits"][name] = {"composition": log.config.name, "times_s": times, "camera": cam}
     fig = Figure(figsize=(n_frames * w / 100, len(strips) * (h / 100 + 0.35)), layout="constrained")
     axes = fig.subplots(len(strips), 1, squeeze=False)[:, 0]
     for ax, (title, strip) in zip(axes, strips, strict=True):
