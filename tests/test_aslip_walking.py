@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -110,3 +111,17 @@ def test_controller_command_ramp_and_smoothing(setup):
 
 def test_converged_summary():
     assert math.isnan(converged([], 0.5).velocity)
+
+
+def test_full_p1_sweep_and_p2_speeds_within_10_percent(setup):
+    """The acceptance sweep: P1 at 0.1 ... 0.9 m/s and P2 (x^-_L = -0.05 m) at 0.1 ... 0.3 m/s and
+    backwards, all converged within 10 % of the command, no fall."""
+    gait, params = setup
+    jobs = [{"orbit": "p1", "velocity": round(0.1 * k, 1), "record": False} for k in range(1, 10)]
+    jobs += [{"orbit": "p2", "velocity": v, "record": False} for v in (0.1, 0.2, 0.3, -0.1, -0.3)]
+    res = sweep(gait, params, jobs, processes=2)
+    for r in res:
+        assert not r.sim.fell, (r.orbit, r.velocity, r.sim.reason)
+        assert abs(r.summary.velocity_error) < 0.10, (r.orbit, r.velocity, r.summary.velocity_error)
+    p1 = res[:9]
+    assert all(a.summary.step_length < b.summary.step_length for a, b in itertools.pairwise(p1))

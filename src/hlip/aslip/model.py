@@ -62,7 +62,6 @@ __all__ = [
     "LegSpringLike",
     "NativeFunction",
     "build_dynamics",
-    "default_leg_spring",
     "energy",
     "leg_forces",
     "leg_kinematics",
@@ -109,21 +108,6 @@ class ConstantLegSpring:
     def damping(self, L: Any) -> Any:
         """D(L) = D [N s/m] (broadcast to the shape/type of ``L``)."""
         return self.D + 0.0 * L
-
-
-def default_leg_spring() -> LegSpringLike:
-    """The default leg spring: the identified Cassie leg spring when :mod:`hlip.aslip.leg_spring` is
-    importable and the Cassie model loads, otherwise :class:`ConstantLegSpring` (8000 N/m, 100 N s/m)."""
-    try:
-        from hlip.aslip import leg_spring as ls  # written by the leg-spring identification work
-
-        fit = ls.identify_leg_spring()
-        spring = fit.spring
-        if isinstance(spring, LegSpringLike):
-            return spring
-    except Exception:  # model missing, module not there yet: fall back to the constant spring
-        pass
-    return ConstantLegSpring()
 
 
 @dataclass(frozen=True)
