@@ -49,6 +49,7 @@ class ControllerConfig:
     coronal: str = "p2"
     velocity: tuple[float, float] = (0.0, 0.0)
     command_time_s: float = 3.5
+    command_ramp_s: float = 1.0
     stand_time_s: float = 1.0
     sway_time_s: float = 0.4
     gait: GaitParams = field(default_factory=GaitParams)
@@ -60,6 +61,7 @@ class ControllerConfig:
     min_ssp_fraction: float = 0.75
     max_ssp_fraction: float = 1.4
     stance_foot_torque_weight: float = 20.0
+    dsp_pelvis_acceleration_weight: float = 10.0
 
 
 @dataclass
@@ -153,9 +155,6 @@ class WalkingController:
         t = obs.t_s
         s = self.kin.update(obs)
         event = None
-        if not self.commanded and t >= cfg.command_time_s:
-            self.planner.set_velocity(cfg.velocity)
-            self.commanded = True
         # ---- domain switching
         if self.domain == Domain.STAND and t >= cfg.stand_time_s:
             self._start_ssp(s, t, Stance.LEFT)
@@ -215,7 +214,7 @@ class WalkingController:
             edot=out.jac @ s.qvel - ydd,
             yddot_d=yddd,
             eps=self._eps(ny),
-            output_weights=np.ones(ny),
+            output_weights=self._output_weights(ny),
             torque_limits_nm=self.tau_max,
             torque_weights=tw,
             weights=cfg.weights,
@@ -235,13 +234,32 @@ class WalkingController:
         )
         return Command(torques_nm=res.tau_nm), info
 
+    def _output_weights(self, ny: int) -> FloatArray:
+        w = np.ones(ny)
+        if self.domain == Domain.DSP:
+            w[5:7] = self.cfg.dsp_pelvis_acceleration_weight
+        return w
+
     def _eps(self, ny: int) -> FloatArray:
         eps = np.full(ny, self.cfg.eps_s)
         if self.domain == Domain.SSP:
             eps[[5, 6, 7, 8]] = self.cfg.eps_swing_s
         return eps
 
+    def commanded_velocity(self, t: float) -> tuple[float, float]:
+        """Velocity command at ``t`` [s]: 0 before ``command_time_s``, then a smoothstep ramp to
+        ``velocity`` over ``command_ramp_s`` (0: a step)."""
+        cfg = self.cfg
+        if t < cfg.command_time_s:
+            return (0.0, 0.0)
+        c = 1.0 if cfg.command_ramp_s <= 0 else smoothstep(t - cfg.command_time_s, cfg.command_ramp_s)[0]
+        return (c * cfg.velocity[0], c * cfg.velocity[1])
+
     def _start_ssp(self, s: KinematicState, t: float, stance: Stance) -> None:
+        # the orbits follow the (ramped) command, updated once per step
+        v = self.commanded_velocity(t)
+        if v != self.planner.velocity:
+            self.planner.set_velocity(v)
         self.domain = Domain.SSP
         self.stance = stance
         self.t_domain = t

@@ -57,6 +57,8 @@ class GaitParams:
     swing_apex_m: float = 0.12
     touchdown_height_m: float = 0.0  # swing foot height target at the end of SSP
     late_descent_m_s: float = 0.3
+    cp1_mode: str = "virtual-point"  # or "offset-step": state about the real foot, offset on the step only
+    cp1_predict_about_foot: bool = False  # True: predict about the real foot (tried: falls)
     gain_scale: float = 1.0  # stepping gain K = gain_scale * K* (K* deadbeat, seed Eq. 15)
 
     def hlip(self) -> HLIPParams:
@@ -175,6 +177,8 @@ class StepPlanner:
 
     def coronal_state(self, com_y_rel_stance_m: float, stance: Stance) -> float:
         """Coronal H-LIP position (COM minus the (virtual) stance point) [m]."""
+        if self.gp.cp1_mode == "offset-step":
+            return com_y_rel_stance_m
         return com_y_rel_stance_m - self.coronal_offset_m(stance)
 
     def desired_steps(
@@ -189,8 +193,15 @@ class StepPlanner:
         """Desired (step length x, step width y) [m], swing foot minus stance foot, from the COM state
         relative to the stance foot centre (x, y [m]; vx, vy [m/s]) at ``t_in_ssp_s``."""
         lx = float(self.sagittal.step_length_continuous(x_m, vx_m_s, t_in_ssp_s, stance))
-        yv = self.coronal_state(y_m, stance)
-        ly_virtual = float(self.coronal.step_length_continuous(yv, vy_m_s, t_in_ssp_s, stance))
+        if self.coronal_kind == "p1" and self.gp.cp1_predict_about_foot:
+            # predict the pre-impact state with the real pivot (the foot), then apply the P1 law to
+            # it expressed about the virtual stance point
+            yp, vp = self.coronal.predict_pre_impact(y_m, vy_m_s, t_in_ssp_s)
+            yv_pre = self.coronal_state(float(yp), stance)
+            ly_virtual = float(self.coronal.step_length(yv_pre, float(vp), stance))
+        else:
+            yv = self.coronal_state(y_m, stance)
+            ly_virtual = float(self.coronal.step_length_continuous(yv, vy_m_s, t_in_ssp_s, stance))
         # foot-to-foot = virtual-to-virtual + offset(stance) - offset(next stance)
         ly = ly_virtual + self.coronal_offset_m(stance) - self.coronal_offset_m(stance.other)
         return lx, ly

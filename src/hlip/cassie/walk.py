@@ -155,14 +155,39 @@ class WalkLog:
     qp_failures: list[dict[str, Any]] = field(default_factory=list)
 
     def fell(self) -> bool:
-        """Whether the pelvis went below :data:`FALL_HEIGHT_M`."""
-        return bool(np.any(self.pelvis_height < FALL_HEIGHT_M))
+        """Whether the pelvis went below :data:`FALL_HEIGHT_M` or the run ended early."""
+        short = self.t.size == 0 or self.t[-1] < self.config.duration - 0.01
+        return bool(short or np.any(self.pelvis_height < FALL_HEIGHT_M))
+
+    def final_velocity(self, window_s: float = 2.0) -> tuple[float, float]:
+        """Mean COM velocity (vx, vy) [m/s] over the last ``window_s``, trimmed to whole strides.
+
+        A P2 gait oscillates with a period of two steps (the lateral velocity swings by ~0.5 m/s), so
+        a window that is not a whole number of strides is biased; the window is cut at support
+        switches to an even number of steps and the mean is the COM displacement over it divided by
+        its duration. Falls back to the plain mean when fewer than two steps lie in the window.
+        """
+        if self.t.size == 0:
+            return (0.0, 0.0)
+        t_end = float(self.t[-1])
+        ev = [e["t"] for e in self.steps if e["t"] >= t_end - window_s]
+        if len(ev) >= 3:
+            n = (len(ev) - 1) // 2 * 2
+            ta, tb = ev[0], ev[n]
+            ia, ib = np.searchsorted(self.t, [ta, tb])
+            ib = min(int(ib), self.t.size - 1)
+            dt = float(self.t[ib] - self.t[ia])
+            if dt > 0:
+                dp = self.com_position[ib] - self.com_position[ia]
+                return (float(dp[0] / dt), float(dp[1] / dt))
+        last = self.t >= t_end - window_s
+        v = self.com_velocity[last].mean(axis=0)
+        return (float(v[0]), float(v[1]))
 
     def summary(self) -> dict[str, Any]:
         """Headline numbers (JSON-serialisable)."""
         t = self.t
-        last = t >= (t[-1] - 2.0) if t.size else np.zeros(0, bool)
-        v = self.com_velocity[last].mean(axis=0) if last.any() else np.zeros(3)
+        v = self.final_velocity()
         sim_s = float(t[-1] - t[0]) if t.size > 1 else 0.0
         ctl_ms = self.controller_s * 1e3
         return {
@@ -170,7 +195,7 @@ class WalkLog:
             "command": list(self.config.velocity),
             "fell": self.fell(),
             "duration_s": sim_s,
-            "final_velocity": [float(v[0]), float(v[1])],
+            "final_velocity": [v[0], v[1]],
             "steps": self.steps,
             "n_steps": len(self.steps),
             "max_torque_ratio": float(np.max(np.abs(self.torques) / self.torque_limits))
