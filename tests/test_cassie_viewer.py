@@ -1,0 +1,119 @@
+"""``hlip cassie view``: keyboard commands, the no-display exit, and a short run under Xvfb."""
+
+from __future__ import annotations
+
+import io
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from hlip.cassie import viewer
+from hlip.cassie.viewer import KEYS, NO_DISPLAY_MESSAGE, CommandState, has_display
+from hlip.cassie.walk import WalkConfig
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_keys_change_the_command() -> None:
+    s = CommandState()
+    for _ in range(3):
+        s.on_key(KEYS["up"])
+    s.on_key(KEYS["left"])
+    assert s.velocity == pytest.approx((0.15, 0.05), abs=1e-12)
+    s.on_key(KEYS["right"])
+    s.on_key(KEYS["right"])
+    s.on_key(KEYS["down"])
+    assert s.velocity == pytest.approx((0.10, -0.05), abs=1e-12)
+    for _ in range(40):
+        s.on_key(KEYS["up"])
+    assert s.velocity[0] == pytest.approx(viewer.VELOCITY_LIMIT_M_S)  # clamped
+    msg = s.on_key(KEYS["space"])
+    assert s.velocity == (0.0, 0.0) and msg is not None and "(+0.00, +0.00)" in msg
+    s.on_key(KEYS["sagittal"])
+    assert (s.sagittal, s.coronal) == ("p1", "p2")
+    s.on_key(KEYS["coronal"])
+    s.on_key(KEYS["sagittal"])
+    assert (s.sagittal, s.coronal) == ("p2", "p1")
+    assert s.on_key(ord("Q")) is None  # other keys are the viewer's own
+    s.on_key(KEYS["reset"])
+    assert s.snapshot()[3] is True and s.snapshot()[3] is False  # reset is consumed once
+
+
+def test_has_display() -> None:
+    assert not has_display({})
+    assert not has_display({"DISPLAY": ""})
+    assert has_display({"DISPLAY": ":0"})
+    assert has_display({"WAYLAND_DISPLAY": "wayland-0"})
+
+
+def test_view_without_display_exits_2_with_one_line(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    buf = io.StringIO()
+    assert viewer.view(WalkConfig(), stream=buf) == 2
+    lines = buf.getvalue().splitlines()
+    assert lines == [NO_DISPLAY_MESSAGE]
+    assert "--video" in lines[0]
+
+
+def _no_display_env() -> dict[str, str]:
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    env.setdefault("MUJOCO_GL", "egl")
+    return env
+
+
+def test_cli_view_without_display_exits_2_with_one_line() -> None:
+    """Through the ``hlip`` command line when ``hlip cassie view`` is registered."""
+    from hlip.cli import build_parser
+
+    parser = build_parser()
+    try:
+        parser.parse_args(["cassie", "view", "--help"])
+    except SystemExit as exc:
+        if exc.code != 0:
+            pytest.skip("hlip cassie view is not registered in hlip.cassie.cli yet")
+    r = subprocess.run(
+        [sys.executable, "-m", "hlip.cli", "cassie", "view"],
+        env=_no_display_env(),
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=ROOT,
+    )
+    assert r.returncode == 2
+    assert r.stdout == ""
+    assert r.stderr.splitlines() == [NO_DISPLAY_MESSAGE]
+
+
+_SCRIPT = """
+import sys
+from hlip.cassie.viewer import CommandState, KEYS, view
+from hlip.cassie.walk import WalkConfig
+import hlip.cassie.viewer as v
+rc = view(WalkConfig(sagittal="p1", coronal="p2", velocity=(0.1, 0.0)), duration_s=0.2, realtime=False)
+print("VIEW_RC", rc, flush=True)
+"""
+
+
+@pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="xvfb-run not installed (apt-get install xvfb)")
+def test_viewer_runs_under_xvfb() -> None:
+    """The passive viewer opens on a virtual X display, steps 0.2 s and closes.
+
+    Only ``view``'s own return value is checked: the MuJoCo viewer (GLFW on Mesa/Xvfb) sometimes
+    crashes in native code at interpreter exit, after everything ran (seen with a 10-line script on
+    a bare model too), so the process exit status is not asserted.
+    """
+    r = subprocess.run(
+        ["xvfb-run", "-a", "-s", "-screen 0 800x600x24", sys.executable, "-c", _SCRIPT],
+        env=_no_display_env(),
+        capture_output=True,
+        text=True,
+        timeout=240,
+        cwd=ROOT,
+    )
+    assert "VIEW_RC 0" in r.stdout, r.stderr[-2000:]
+    assert "closed after 0.2" in r.stderr
