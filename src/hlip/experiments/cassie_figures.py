@@ -31,6 +31,7 @@ support switch, as the H-LIP does.
 
 from __future__ import annotations
 
+import argparse
 import concurrent.futures as cf
 import json
 import multiprocessing
@@ -68,16 +69,20 @@ __all__ = [
     "GAIT_NOTES",
     "GaitData",
     "GaitSpec",
+    "add_walk_output_arguments",
     "gait_configs",
     "gait_data",
     "make_fig6",
     "make_fig6f",
     "orbit_pieces",
+    "plot_walk",
     "run_logs",
     "stance_relative_states",
     "timelapse_camera",
     "timelapse_times",
+    "video_walk",
     "walk_ended_early",
+    "write_walk_outputs",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -602,6 +607,69 @@ def make_fig6f(out_dir: Path, *, quick: bool = False) -> list[Path]:
     js = out_dir / "fig6f.json"
     js.write_text(json.dumps(_config_json(logs, meta), indent=2))
     return [png, *paths, js]
+
+
+def add_walk_output_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--video FILE.mp4`` and ``--plot FILE.png`` of ``hlip cassie walk`` (for :mod:`hlip.cassie.cli`)."""
+    parser.add_argument(
+        "--video",
+        default=None,
+        metavar="FILE.mp4",
+        help="render an MP4 of the run after the simulation (from the logged qpos, 30 frames/s)",
+    )
+    parser.add_argument(
+        "--plot",
+        default=None,
+        metavar="FILE.png",
+        help="plot the run as in seed Fig. 6 (a)-(e): phase plots with the H-LIP orbit, velocity, position, "
+        "domain durations, step sizes",
+    )
+
+
+def plot_walk(log: WalkLog, path: str | Path, *, name: str = "walk") -> Path:
+    """Fig. 6 (a)-(e) of one run, written to ``path`` (PNG)."""
+    model = load_model(log.config.model)
+    fig = _draw_fig6([gait_data(name, log, model)], quick=False)
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110, bbox_inches="tight")
+    return out
+
+
+def video_walk(
+    log: WalkLog,
+    path: str | Path,
+    *,
+    fps: float = 30.0,
+    width: int = 640,
+    height: int = 480,
+    progress: Callable[[int, int], None] | None = None,
+) -> Path:
+    """MP4 of one run (camera following the pelvis from the side), real-time playback."""
+    from hlip.sim.video import write_video
+
+    model = load_model(log.config.model)
+    return write_video(path, model, log.t, log.qpos, fps=fps, width=width, height=height, progress=progress)
+
+
+def write_walk_outputs(log: WalkLog, args: argparse.Namespace) -> list[Path]:
+    """Write ``args.plot`` and ``args.video`` (when set) for a finished run; progress on stderr."""
+    written: list[Path] = []
+    if getattr(args, "plot", None):
+        written.append(plot_walk(log, args.plot))
+        sys.stderr.write(f"hlip cassie walk: plot written to {written[-1]}\n")
+    if getattr(args, "video", None):
+        step = {"next": 0.0}
+
+        def progress(i: int, n: int) -> None:
+            if i / n >= step["next"] or i == n:
+                sys.stderr.write(f"hlip cassie walk: rendering frame {i}/{n}\n")
+                sys.stderr.flush()
+                step["next"] += 0.1
+
+        written.append(video_walk(log, args.video, progress=progress))
+        sys.stderr.write(f"hlip cassie walk: video written to {written[-1]}\n")
+    return written
 
 
 def _make_cassie_push(out_dir: Path, *, quick: bool = False) -> list[Path]:

@@ -24,6 +24,7 @@ direction).
 
 from __future__ import annotations
 
+import argparse
 import concurrent.futures as cf
 import json
 import math
@@ -50,6 +51,8 @@ __all__ = [
     "PushResult",
     "PushSettings",
     "PushTrial",
+    "add_push_arguments",
+    "cli_push",
     "make_cassie_push",
     "max_survivable_push",
     "push_config",
@@ -162,11 +165,12 @@ class PushResult:
     max_survived_n: float  # largest magnitude that survived (0: none of the tried ones)
     censored: bool  # True when max_n itself survived (the limit is at least max_survived_n)
     trials: tuple[PushTrial, ...] = field(default_factory=tuple)
+    pulse_s: float = PUSH_DURATION_S
 
     @property
     def max_impulse_ns(self) -> float:
-        """``max_survived_n`` times the pulse duration [N s] (0.1 s pulses: divide by 10)."""
-        return self.max_survived_n * PUSH_DURATION_S
+        """``max_survived_n`` times the pulse duration [N s]."""
+        return self.max_survived_n * self.pulse_s
 
 
 def _base_config(sagittal: str, coronal: str, s: PushSettings) -> WalkConfig:
@@ -251,6 +255,7 @@ def max_survivable_push(
         max_survived_n=best * s.step_n,
         censored=best == n_rungs,
         trials=tuple(trials[k] for k in sorted(trials)),
+        pulse_s=s.pulse_s,
     )
 
 
@@ -344,3 +349,89 @@ def make_cassie_push(out_dir: Path, *, quick: bool = False) -> list[Path]:
 
 
 FIGURES: dict[str, Callable[..., list[Path]]] = {"cassie_push": make_cassie_push}
+
+
+def add_push_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``hlip cassie push`` (for :mod:`hlip.cassie.cli`)."""
+    from hlip.cli import finite_float, positive_float
+
+    d = PushSettings()
+    parser.add_argument("--sagittal", choices=("p1", "p2"), default="p1", help="sagittal orbit (default p1)")
+    parser.add_argument("--coronal", choices=("p1", "p2"), default="p2", help="coronal orbit (default p2)")
+    parser.add_argument(
+        "--direction",
+        choices=tuple(DIRECTIONS),
+        default="lateral",
+        help="push direction (default lateral = +y)",
+    )
+    parser.add_argument(
+        "--velocity",
+        nargs=2,
+        type=finite_float,
+        default=d.velocity,
+        metavar=("VX", "VY"),
+        help=f"commanded walking velocity [m/s] (default {d.velocity[0]:g} {d.velocity[1]:g})",
+    )
+    parser.add_argument(
+        "--command-time",
+        type=positive_float,
+        default=d.command_time_s,
+        help=f"command start [s] ({d.command_time_s:g})",
+    )
+    parser.add_argument(
+        "--push-time", type=positive_float, default=d.push_time_s, help=f"pulse start [s] ({d.push_time_s:g})"
+    )
+    parser.add_argument(
+        "--pulse", type=positive_float, default=d.pulse_s, help=f"pulse duration [s] ({d.pulse_s:g})"
+    )
+    parser.add_argument(
+        "--observe",
+        type=positive_float,
+        default=d.observe_s,
+        help=f"time to stay up after the pulse [s] ({d.observe_s:g})",
+    )
+    parser.add_argument(
+        "--step", type=positive_float, default=d.step_n, help=f"ladder step [N] ({d.step_n:g})"
+    )
+    parser.add_argument(
+        "--max", type=positive_float, default=d.max_n, help=f"largest magnitude tried [N] ({d.max_n:g})"
+    )
+    parser.add_argument(
+        "--strategy", choices=("bisection", "ladder"), default=d.strategy, help=f"search ({d.strategy})"
+    )
+    parser.add_argument("--json", action="store_true", help="print the result as JSON on stdout")
+
+
+def cli_push(args: argparse.Namespace) -> int:
+    """Handler of ``hlip cassie push``: the largest surviving pulse for one composition/direction."""
+    from hlip.cli import emit
+
+    vx, vy = args.velocity
+    settings = PushSettings(
+        velocity=(float(vx), float(vy)),
+        command_time_s=args.command_time,
+        push_time_s=args.push_time,
+        pulse_s=args.pulse,
+        observe_s=args.observe,
+        step_n=args.step,
+        max_n=args.max,
+        strategy=args.strategy,
+    )
+    base = _base_config(args.sagittal, args.coronal, settings)  # validates the velocity
+    result = max_survivable_push(base.sagittal, base.coronal, args.direction, settings, progress=_stderr)
+    payload = {**_result_json(result), "settings": {**asdict(settings), "duration_s": settings.duration_s}}
+
+    def text() -> str:
+        bound = ">= " if result.censored else ""
+        lines = [
+            f"{result.composition} {result.direction}: largest surviving {settings.pulse_s:g} s push "
+            f"{bound}{result.max_survived_n:g} N ({bound}{result.max_survived_n * settings.pulse_s:g} N s)"
+        ]
+        lines += [
+            f"  {t.magnitude_n:6g} N: " + ("survived" if t.survived else f"fell at t = {t.end_time_s:.2f} s")
+            for t in result.trials
+        ]
+        return "\n".join(lines)
+
+    emit(payload, args.json, text)
+    return 0
