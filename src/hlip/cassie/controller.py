@@ -25,7 +25,7 @@ from hlip.cassie.gait import GaitParams, StepPlanner, leg_length_targets, smooth
 from hlip.cassie.kinematics import I_HEEL, I_HIP, I_TOE, CassieKinematics, KinematicState, spring_dofs
 from hlip.cassie.observation import Command, Observation
 from hlip.cassie.outputs import OutputRows, dsp_outputs, ssp_outputs
-from hlip.cassie.qp import QPInputs, QPResult, QPSolver, QPWeights, build_qp
+from hlip.cassie.qp import QPInputs, QPProblem, QPResult, QPSolver, QPWeights, build_qp
 from hlip.orbits import Stance
 
 __all__ = ["ControllerConfig", "Domain", "TickInfo", "WalkingController"]
@@ -114,6 +114,8 @@ class WalkingController:
         self.last_ssp_s = config.gait.t_ssp_s
         self.n_fail = 0
         self.last_desired_step = np.zeros(2)
+        self.last_inputs: QPInputs | None = None
+        self.last_problem: QPProblem | None = None
         self.swing_z0 = 0.0
 
     # ------------------------------------------------------------------ helpers
@@ -220,6 +222,7 @@ class WalkingController:
             weights=cfg.weights,
         )
         problem = build_qp(inp)
+        self.last_inputs, self.last_problem = inp, problem  # for inspection and tests
         res = self.solver.solve(problem, fallback_tau_nm=self.tau_prev)
         if not res.ok:
             self.n_fail += 1

@@ -57,6 +57,7 @@ class GaitParams:
     swing_apex_m: float = 0.12
     touchdown_height_m: float = 0.0  # swing foot height target at the end of SSP
     late_descent_m_s: float = 0.3
+    min_step_width_m: float = 0.1
     cp1_mode: str = "virtual-point"  # or "offset-step": state about the real foot, offset on the step only
     cp1_predict_about_foot: bool = False  # True: predict about the real foot (tried: falls)
     gain_scale: float = 1.0  # stepping gain K = gain_scale * K* (K* deadbeat, seed Eq. 15)
@@ -204,4 +205,8 @@ class StepPlanner:
             ly_virtual = float(self.coronal.step_length_continuous(yv, vy_m_s, t_in_ssp_s, stance))
         # foot-to-foot = virtual-to-virtual + offset(stance) - offset(next stance)
         ly = ly_virtual + self.coronal_offset_m(stance) - self.coronal_offset_m(stance.other)
+        # kinematic safety: the swing foot never lands closer than min_step_width_m to the stance
+        # foot's side (legs must not cross); inactive on the converged orbits, it acts in transients
+        w = self.gp.min_step_width_m
+        ly = min(ly, -w) if stance is Stance.LEFT else max(ly, w)
         return lx, ly

@@ -1,0 +1,118 @@
+"""``hlip cassie ...``: walking runs of the Cassie model (``walk``) and, when present, the viewer.
+
+``hlip cassie walk --sagittal p1|p2 --coronal p1|p2 --velocity VX VY [--duration S]
+[--command-time T] [--json] [--log FILE] [--model PATH]`` simulates stand -> step in place -> walk
+and prints the summary (``--json``: one JSON document on stdout). A progress line goes to stderr
+every simulated second (sim time, realtime factor).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from typing import Any
+
+from hlip.cli import ArgumentParser, emit, finite_float, nonnegative_float, positive_float
+
+__all__ = ["add_walk_arguments", "cmd_walk", "register"]
+
+
+def add_walk_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``hlip cassie walk``."""
+    parser.add_argument("--sagittal", choices=("p1", "p2"), default="p2", help="sagittal orbit (default p2)")
+    parser.add_argument("--coronal", choices=("p1", "p2"), default="p2", help="coronal orbit (default p2)")
+    parser.add_argument(
+        "--velocity",
+        nargs=2,
+        type=finite_float,
+        default=(0.0, 0.0),
+        metavar=("VX", "VY"),
+        help="commanded velocity [m/s], |v| <= 1 per axis (default 0 0)",
+    )
+    parser.add_argument("--duration", type=positive_float, default=10.0, help="simulated time [s] (10)")
+    parser.add_argument(
+        "--command-time",
+        type=nonnegative_float,
+        default=3.5,
+        help="when the command starts [s] (3.5; later than --duration: stepping in place only)",
+    )
+    parser.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    parser.add_argument("--log", default=None, metavar="FILE", help="save the WalkLog (FILE.npz + FILE.json)")
+    parser.add_argument(
+        "--model", default=None, metavar="PATH", help="MJCF file instead of the Menagerie model"
+    )
+
+
+def _text(summary: dict[str, Any]) -> str:
+    v = summary["final_velocity"]
+    c = summary["command"]
+    lines = [
+        f"{summary['composition']}: command ({c[0]:+.3f}, {c[1]:+.3f}) m/s, "
+        f"final velocity ({v[0]:+.3f}, {v[1]:+.3f}) m/s, fell: {summary['fell']}",
+        f"steps: {summary['n_steps']}, max torque ratio {summary['max_torque_ratio']:.2f}, "
+        f"min pelvis height {summary['pelvis_height_min']:.3f} m, QP failures {summary['qp_failures']}",
+        f"controller tick median {summary['controller_ms']['median']:.3f} ms, "
+        f"p99 {summary['controller_ms']['p99']:.3f} ms, realtime factor {summary['realtime_factor']:.2f}",
+    ]
+    return "\n".join(lines)
+
+
+def cmd_walk(args: argparse.Namespace) -> int:
+    """Handler of ``hlip cassie walk``."""
+    from hlip.cassie.walk import WalkConfig, run_walk
+
+    vx, vy = args.velocity
+    if not (abs(vx) <= 1.0 and abs(vy) <= 1.0):
+        sys.stderr.write(f"hlip: error: invalid --velocity = ({vx}, {vy}): each must be in [-1, 1] m/s\n")
+        return 2
+    config = WalkConfig(
+        sagittal=args.sagittal,
+        coronal=args.coronal,
+        velocity=(vx, vy),
+        duration=args.duration,
+        command_time=args.command_time,
+        model=args.model,
+    )
+
+    def progress(t: float, rtf: float) -> None:
+        sys.stderr.write(f"hlip cassie walk: t = {t:.1f} s, realtime factor {rtf:.2f}\n")
+        sys.stderr.flush()
+
+    log = run_walk(config, progress=progress)
+    if args.log:
+        path = log.save(args.log)
+        sys.stderr.write(f"hlip cassie walk: log written to {path} (+ {path.with_suffix('.json').name})\n")
+    summary = log.summary()
+    payload = dict(summary)
+    payload["final_velocity"] = [float(x) if math.isfinite(x) else 0.0 for x in payload["final_velocity"]]
+    emit(payload, args.json, lambda: _text(summary))
+    return 0
+
+
+def register(sub: Any) -> None:
+    """Add ``cassie`` (``walk``, and ``view`` when :mod:`hlip.cassie.viewer` is present)."""
+    cassie = sub.add_parser("cassie", help="Cassie in MuJoCo: CLF-QP walking with H-LIP stepping")
+    csub = cassie.add_subparsers(dest="cassie_command", metavar="COMMAND", parser_class=ArgumentParser)
+    csub.required = True
+    walk = csub.add_parser(
+        "walk",
+        help="stand, step in place, then walk at a commanded velocity",
+        description="Simulate Cassie (MuJoCo, compliant model as shipped) under the CLF-QP with H-LIP "
+        "stepping: stand until 1 s, step in place, command (VX, VY) at --command-time.",
+    )
+    add_walk_arguments(walk)
+    walk.set_defaults(func=cmd_walk)
+    try:
+        from hlip.cassie import viewer
+    except ModuleNotFoundError as exc:  # the viewer layer is optional
+        if exc.name is None or not exc.name.startswith("hlip"):
+            raise
+        return
+    view = csub.add_parser(
+        "view",
+        help="the walking controller in MuJoCo's interactive viewer (needs a display)",
+        description="Interactive viewer: arrow keys change the commanded velocity, [ and ] the orbits.",
+    )
+    viewer.add_view_arguments(view)
+    view.set_defaults(func=viewer.cli_view)

@@ -1,0 +1,40 @@
+"""``hlip cassie walk``: argument errors exit 2 with one line; a short run prints the summary JSON."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from hlip.cli import main
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["cassie", "walk", "--sagittal", "p3"],
+        ["cassie", "walk", "--velocity", "0.1"],
+        ["cassie", "walk", "--velocity", "0.1", "3"],
+        ["cassie", "walk", "--duration", "-1"],
+        ["cassie", "walk", "--duration", "nan"],
+    ],
+)
+def test_bad_arguments_exit_2(argv, capsys) -> None:
+    with pytest.raises(SystemExit) as exc:
+        code = main(argv)
+        raise SystemExit(code)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("hlip: error:")
+
+
+def test_short_walk_json_and_log(capsys, tmp_path) -> None:
+    log = tmp_path / "w"
+    code = main(["cassie", "walk", "--duration", "1.1", "--json", "--log", str(log)])
+    assert code == 0
+    out, err = capsys.readouterr()
+    summary = json.loads(out)
+    assert summary["fell"] is False and summary["composition"] == "sP2-cP2"
+    assert len(summary["final_velocity"]) == 2
+    assert "realtime factor" in err  # progress line each simulated second
+    assert (tmp_path / "w.npz").is_file() and (tmp_path / "w.json").is_file()

@@ -1,0 +1,103 @@
+"""The CLF-QP: its solution satisfies the constraints it was built with, and failures fall back."""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+
+import numpy as np
+import pytest
+
+from hlip.cassie import load_model
+from hlip.cassie.backend import MujocoBackend
+from hlip.cassie.clf import care_solution, clf_terms
+from hlip.cassie.controller import ControllerConfig, Domain, WalkingController
+from hlip.cassie.qp import QPSolver, build_qp
+
+TOL_DYN = 1e-6  # generalized-force residual [N m]
+TOL_ACC = 1e-4  # contact acceleration residual [m/s^2]
+
+
+@pytest.fixture(scope="module")
+def ticks():
+    """QP inputs captured in standing (DSP) and in single support (SSP)."""
+    model = load_model()
+    backend = MujocoBackend(model)
+    obs = backend.reset()
+    ctl = WalkingController(model, ControllerConfig(stand_time_s=0.3, sway_time_s=0.2))
+    captured = {}
+    for _ in range(int(0.45 / backend.dt_s)):
+        cmd, info = ctl.step(obs)
+        if info.domain not in captured:
+            # deep copies: the kinematic buffers are reused at the next tick
+            captured[info.domain] = copy.deepcopy((ctl.last_inputs, ctl.last_problem, info.qp))
+        obs = backend.step(cmd.torques_nm)
+    assert Domain.STAND in captured and Domain.SSP in captured
+    return captured
+
+
+@pytest.mark.parametrize("domain", [Domain.STAND, Domain.SSP])
+def test_qp_solution_satisfies_its_constraints(ticks, domain):
+    inp, prob, res = ticks[domain]
+    assert res.ok, res.status
+    nu, nc = prob.nu, prob.nc
+    tau, f = res.tau_nm, res.f_n
+    # torque limits
+    assert np.all(np.abs(tau) <= inp.torque_limits_nm + 1e-6)
+    # friction pyramid and unilateral normal force per contact point
+    mu = inp.weights.mu_friction
+    for off, kind in inp.contact_points:
+        if kind == 3:
+            fx, fy, fz = f[off : off + 3]
+            assert fz >= -1e-6
+            assert abs(fx) <= mu * fz + 1e-5 and abs(fy) <= mu * fz + 1e-5
+        else:
+            fz, ft = f[off : off + 2]
+            assert fz >= -1e-6 and abs(ft) <= mu * fz + 1e-5
+    assert f.sum() != 0.0  # the stance feet carry the robot
+    # equations of motion with the holonomic (loop + rigid spring) forces
+    lam = prob.lam_map @ res.z + prob.lam_offset
+    qdd = res.qdd
+    residual = (
+        inp.mass_matrix @ qdd
+        + inp.bias_nm
+        - inp.actuation @ tau
+        - inp.jac_contact.T @ f
+        - inp.jac_holonomic.T @ lam
+    )
+    assert np.abs(residual).max() < TOL_DYN
+    assert np.abs(inp.jac_holonomic @ qdd + inp.jdqd_holonomic).max() < TOL_ACC
+    # stance contacts do not accelerate (no slip)
+    assert np.abs(inp.jac_contact @ qdd + inp.jdqd_contact).max() < TOL_ACC
+    assert res.eq_residual < TOL_ACC
+    assert res.ineq_violation < 1e-5
+    # CLF decrease condition (with the slack)
+    mu_out = inp.jac_outputs @ qdd + inp.jdqd_outputs - inp.yddot_d
+    clf = clf_terms(inp.e, inp.edot, inp.eps)
+    assert clf.LfV + clf.LgV @ mu_out <= -clf.decay + res.delta + 1e-5
+    assert res.delta >= -1e-5  # solver tolerance
+    assert nu == 10 and nc == (10 if domain == Domain.STAND else 5)
+
+
+def test_care_solution_and_pd_law_satisfy_the_clf():
+    P, c3 = care_solution()
+    F = np.array([[0.0, 1.0], [0.0, 0.0]])
+    G = np.array([[0.0], [1.0]])
+    assert np.abs(F.T @ P + P @ F - P @ G @ G.T @ P + np.eye(2)).max() < 1e-12
+    rng = np.random.default_rng(1)
+    e, ed, eps = rng.standard_normal(6), rng.standard_normal(6), np.full(6, 0.1)
+    t = clf_terms(e, ed, eps)
+    assert t.LfV + t.LgV @ t.mu_pd <= -t.decay + 1e-12
+    assert t.V > 0 and 0 < c3 < 1
+
+
+def test_infeasible_qp_falls_back_without_raising(ticks):
+    inp, _, _ = ticks[Domain.SSP]
+    # zero torque limits cannot hold the robot with the stance foot fixed: infeasible
+    bad = dataclasses.replace(inp, torque_limits_nm=np.zeros_like(inp.torque_limits_nm))
+    prob = build_qp(bad)
+    fallback = np.full(prob.nu, 1.0)
+    res = QPSolver(max_iter=50).solve(prob, fallback_tau_nm=fallback)
+    assert not res.ok
+    assert res.status.startswith("fallback:")
+    np.testing.assert_array_equal(res.tau_nm, np.zeros(prob.nu))  # the fallback clipped to the limits

@@ -1,0 +1,106 @@
+"""Walking runs: a short stand + step-in-place run, the WalkLog API, and (slow) the four compositions."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from hlip.cassie.controller import Domain
+from hlip.cassie.walk import FALL_HEIGHT_M, WalkConfig, WalkLog, run_walk
+from hlip.errors import InvalidParameter
+
+SUMMARY_KEYS = {
+    "fell",
+    "final_velocity",
+    "steps",
+    "max_torque_ratio",
+    "controller_ms",
+    "realtime_factor",
+    "pelvis_height_min",
+}
+
+
+@pytest.fixture(scope="module")
+def short_log() -> WalkLog:
+    # stand until 1 s, then step in place (the command at 3.5 s is never reached)
+    return run_walk(WalkConfig(duration=2.6))
+
+
+def test_short_run_stands_and_steps_in_place(short_log: WalkLog) -> None:
+    log = short_log
+    s = log.summary()
+    assert s.keys() >= SUMMARY_KEYS
+    assert not s["fell"]
+    assert s["pelvis_height_min"] > 0.85  # standing height ~0.95 m
+    assert np.all(log.domain[log.t < 1.0] == Domain.STAND)
+    assert np.any(log.domain == Domain.SSP) and np.any(log.domain == Domain.DSP)
+    assert len(s["steps"]) >= 3
+    for e in s["steps"]:
+        assert 0.25 < e["t_ssp"] < 0.5 and 0.04 < e["t_dsp"] < 0.06
+        # stepping in place: the feet alternate sides with a separation near the nominal width
+        assert 0.08 < abs(e["step_width"]) < 0.4
+        assert abs(e["step_length"]) < 0.2
+    # alternating stance legs
+    stances = [int(e["stance"]) for e in s["steps"]]
+    assert all(a != b for a, b in zip(stances, stances[1:], strict=False))
+    # still in the start-up transient of stepping in place (a few steps): bounded, not yet converged
+    assert abs(s["final_velocity"][0]) < 0.25 and abs(s["final_velocity"][1]) < 0.25
+    assert 0.0 < s["max_torque_ratio"] <= 1.0 + 1e-9
+    assert s["qp_failures"] <= 5
+    assert s["controller_ms"]["median"] > 0
+
+
+def test_walklog_save_load_roundtrip(short_log: WalkLog, tmp_path) -> None:
+    path = short_log.save(tmp_path / "run")
+    assert path.suffix == ".npz" and path.with_suffix(".json").is_file()
+    meta = json.loads(path.with_suffix(".json").read_text())
+    assert meta["config"]["sagittal"] == "p2"
+    log2 = WalkLog.load(path)
+    assert log2.config == short_log.config
+    np.testing.assert_array_equal(log2.qpos, short_log.qpos)
+    np.testing.assert_array_equal(log2.domain, short_log.domain)
+    assert log2.steps == short_log.steps
+    assert log2.summary()["final_velocity"] == short_log.summary()["final_velocity"]
+
+
+def test_walkconfig_validates() -> None:
+    with pytest.raises(InvalidParameter):
+        WalkConfig(sagittal="p3")  # type: ignore[arg-type]
+    with pytest.raises(InvalidParameter):
+        WalkConfig(velocity=(2.0, 0.0))
+    with pytest.raises(InvalidParameter):
+        WalkConfig(duration=-1.0)
+    assert WalkConfig(sagittal="p1", coronal="p2").name == "sP1-cP2"
+    cfg = WalkConfig(velocity=(0.1, -0.2))
+    assert WalkConfig.from_json(json.loads(json.dumps(cfg.to_json()))) == cfg
+
+
+def _within(v: float, target: float) -> bool:
+    return abs(v - target) <= max(0.05, 0.15 * abs(target))
+
+
+# The seed's four gaits (Fig. 6) with all four compositions: (1) and (2) as in the seed, (3) and (4)
+# our choice (docs/cassie.md).
+GAITS = [
+    ("p1", "p2", (0.2, 0.0)),
+    ("p2", "p1", (0.0, 0.2)),
+    ("p2", "p2", (-0.25, -0.25)),
+    ("p1", "p1", (0.25, -0.15)),
+]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("sagittal", "coronal", "velocity"), GAITS)
+def test_composition_reaches_commanded_velocity(sagittal, coronal, velocity) -> None:
+    log = run_walk(WalkConfig(sagittal=sagittal, coronal=coronal, velocity=velocity, duration=10.0))
+    s = log.summary()
+    assert not s["fell"], s
+    assert s["pelvis_height_min"] > FALL_HEIGHT_M + 0.2
+    vx, vy = s["final_velocity"]
+    assert _within(vx, velocity[0]) and _within(vy, velocity[1]), (s["final_velocity"], velocity)
+    # the velocity stays converged: the stride-trimmed mean over the last 4 s agrees too
+    vx4, vy4 = log.final_velocity(window_s=4.0)
+    assert _within(vx4, velocity[0]) and _within(vy4, velocity[1]), ((vx4, vy4), velocity)
+    assert s["max_torque_ratio"] <= 1.0 + 1e-9
