@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 
 import numpy as np
@@ -44,7 +45,7 @@ def test_short_run_stands_and_steps_in_place(short_log: WalkLog) -> None:
         assert abs(e["step_length"]) < 0.2
     # alternating stance legs
     stances = [int(e["stance"]) for e in s["steps"]]
-    assert all(a != b for a, b in zip(stances, stances[1:], strict=False))
+    assert all(a != b for a, b in itertools.pairwise(stances))
     # still in the start-up transient of stepping in place (a few steps): bounded, not yet converged
     assert abs(s["final_velocity"][0]) < 0.25 and abs(s["final_velocity"][1]) < 0.25
     assert 0.0 < s["max_torque_ratio"] <= 1.0 + 1e-9
