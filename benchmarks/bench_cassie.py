@@ -77,8 +77,8 @@ def main(argv: list[str] | None = None) -> int:
         sys.stdout.write("\n")
     else:
         c, s = r["controller"], r["mj_step"]
-        print(f"controller tick: median {c['median_us']:.0f} us, p99 {c['p99_us']:.0f} us")  # type: ignore[index]
-        print(f"mj_step:         median {s['median_us']:.1f} us, p99 {s['p99_us']:.1f} us")  # type: ignore[index]
+        print(f"controller tick: median {c['median_us']:.0f} us, p99 {c['p99_us']:.0f} us")
+        print(f"mj_step:         median {s['median_us']:.1f} us, p99 {s['p99_us']:.1f} us")
         print(f"ratio tick / mj_step (median): {r['ratio_median_tick_over_mj_step']:.1f}")
         print(
             f"closed-loop real-time factor: {r['realtime_factor']:.2f} (budget {r['budget_us']:.0f} us/tick)"
