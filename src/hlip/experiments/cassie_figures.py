@@ -31,7 +31,6 @@ support switch, as the H-LIP does.
 
 from __future__ import annotations
 
-import argparse
 import concurrent.futures as cf
 import json
 import multiprocessing
@@ -69,7 +68,6 @@ __all__ = [
     "GAIT_NOTES",
     "GaitData",
     "GaitSpec",
-    "add_walk_output_arguments",
     "gait_configs",
     "gait_data",
     "make_fig6",
@@ -82,7 +80,6 @@ __all__ = [
     "timelapse_times",
     "video_walk",
     "walk_ended_early",
-    "write_walk_outputs",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -609,23 +606,6 @@ def make_fig6f(out_dir: Path, *, quick: bool = False) -> list[Path]:
     return [png, *paths, js]
 
 
-def add_walk_output_arguments(parser: argparse.ArgumentParser) -> None:
-    """``--video FILE.mp4`` and ``--plot FILE.png`` of ``hlip cassie walk`` (for :mod:`hlip.cassie.cli`)."""
-    parser.add_argument(
-        "--video",
-        default=None,
-        metavar="FILE.mp4",
-        help="render an MP4 of the run after the simulation (from the logged qpos, 30 frames/s)",
-    )
-    parser.add_argument(
-        "--plot",
-        default=None,
-        metavar="FILE.png",
-        help="plot the run as in seed Fig. 6 (a)-(e): phase plots with the H-LIP orbit, velocity, position, "
-        "domain durations, step sizes",
-    )
-
-
 def plot_walk(log: WalkLog, path: str | Path, *, name: str = "walk") -> Path:
     """Fig. 6 (a)-(e) of one run, written to ``path`` (PNG)."""
     model = load_model(log.config.model)
@@ -650,26 +630,6 @@ def video_walk(
 
     model = load_model(log.config.model)
     return write_video(path, model, log.t, log.qpos, fps=fps, width=width, height=height, progress=progress)
-
-
-def write_walk_outputs(log: WalkLog, args: argparse.Namespace) -> list[Path]:
-    """Write ``args.plot`` and ``args.video`` (when set) for a finished run; progress on stderr."""
-    written: list[Path] = []
-    if getattr(args, "plot", None):
-        written.append(plot_walk(log, args.plot))
-        sys.stderr.write(f"hlip cassie walk: plot written to {written[-1]}\n")
-    if getattr(args, "video", None):
-        step = {"next": 0.0}
-
-        def progress(i: int, n: int) -> None:
-            if i / n >= step["next"] or i == n:
-                sys.stderr.write(f"hlip cassie walk: rendering frame {i}/{n}\n")
-                sys.stderr.flush()
-                step["next"] += 0.1
-
-        written.append(video_walk(log, args.video, progress=progress))
-        sys.stderr.write(f"hlip cassie walk: video written to {written[-1]}\n")
-    return written
 
 
 def _make_cassie_push(out_dir: Path, *, quick: bool = False) -> list[Path]:

@@ -36,11 +36,9 @@ from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
-from matplotlib.figure import Figure
 
 from hlip.cassie.walk import Push, WalkConfig, WalkLog, run_walk
 from hlip.errors import InvalidParameter
-from hlip.plotting.cassie_plots import plot_push_bars
 
 __all__ = [
     "COMPOSITIONS",
@@ -332,7 +330,10 @@ def make_cassie_push(out_dir: Path, *, quick: bool = False) -> list[Path]:
             indent=2,
         )
     )
+    from matplotlib.figure import Figure
+
     from hlip.experiments.hlip_figures import _save
+    from hlip.plotting.cassie_plots import plot_push_bars
 
     fig = Figure(figsize=(6.4, 3.6), layout="constrained")
     ax = fig.add_subplot()
