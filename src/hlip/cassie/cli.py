@@ -87,6 +87,9 @@ def cmd_walk(args: argparse.Namespace) -> int:
     payload = dict(summary)
     payload["final_velocity"] = [float(x) if math.isfinite(x) else 0.0 for x in payload["final_velocity"]]
     emit(payload, args.json, lambda: _text(summary))
+    from hlip.cassie.cli_extras import write_walk_outputs
+
+    write_walk_outputs(log, args)  # --plot / --video, rendered from the log
     return 0
 
 
@@ -103,6 +106,10 @@ def register(sub: Any) -> None:
     )
     add_walk_arguments(walk)
     walk.set_defaults(func=cmd_walk)
+    from hlip.cassie import cli_extras
+
+    cli_extras.add_walk_output_arguments(walk)
+    cli_extras.register_push(csub)
     try:
         from hlip.cassie import viewer
     except ModuleNotFoundError as exc:  # the viewer layer is optional
