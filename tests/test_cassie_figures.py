@@ -147,3 +147,28 @@ def test_quick_fig6_and_fig6f_write_their_files(tmp_path: Path) -> None:
     assert arr.reshape(-1, 3).std(axis=0).max() > 10.0  # not a blank render
     meta = json.loads((tmp_path / "fig6f.json").read_text())
     assert len(meta["gaits"]["gait1"]["times_s"]) == 3
+
+
+@pytest.mark.slow
+def test_cli_walk_plot_and_video(tmp_path: Path) -> None:
+    """``hlip cassie walk --plot --video``: both files from a 1 s run, progress on stderr, JSON on stdout."""
+    import os
+    import subprocess
+    import sys
+
+    import imageio_ffmpeg
+
+    png, mp4 = tmp_path / "w.png", tmp_path / "w.mp4"
+    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    argv = ["cassie", "walk", "--duration", "1.0", "--json", "--plot", str(png), "--video", str(mp4)]
+    r = subprocess.run(
+        [sys.executable, "-m", "hlip.cli", *argv], capture_output=True, text=True, timeout=600, env=env
+    )
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert json.loads(r.stdout)["duration_s"] == pytest.approx(1.0, abs=0.01)
+    assert "rendering frame" in r.stderr and "video written" in r.stderr
+    assert png.stat().st_size > 10_000
+    reader = imageio_ffmpeg.read_frames(str(mp4))
+    meta = next(reader)
+    assert meta["size"] == (640, 480)
+    assert sum(1 for _ in reader) == 30  # 1 s at 30 frames/s (t = 0 ... 0.9667 s)

@@ -151,3 +151,39 @@ def test_quick_push_table(tmp_path: Path) -> None:
     for t in res["trials"]:
         if t["survived"]:
             assert t["end_time_s"] >= data["settings"]["duration_s"] - 0.01
+
+
+def test_cli_push_json(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    """``hlip cassie push --json``: one JSON document with the result (trials faked: a 90 N limit)."""
+    from hlip.cli import main
+
+    def fake_trial(base: WalkConfig, direction: str, magnitude_n: float, settings: PushSettings) -> PushTrial:
+        assert base.name == "sP2-cP1" and direction == "forward" and base.velocity == (0.1, 0.0)
+        return PushTrial(magnitude_n, magnitude_n <= 90.0, settings.duration_s, 0.9, 2, 0, 0.0)
+
+    monkeypatch.setattr(cp, "push_trial", fake_trial)
+    argv = ["cassie", "push", "--sagittal", "p2", "--coronal", "p1", "--direction", "forward"]
+    argv += ["--velocity", "0.1", "0", "--step", "30", "--max", "120", "--json"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["max_survived_n"] == 90.0 and out["composition"] == "sP2-cP1" and not out["censored"]
+    assert out["max_impulse_ns"] == pytest.approx(9.0)
+    assert out["settings"]["duration_s"] == pytest.approx(5.0 + 0.1 + 3.0)
+
+
+@pytest.mark.parametrize(
+    "extra",
+    [["--direction", "up"], ["--step", "50", "--max", "25"], ["--push-time", "1", "--command-time", "2"]],
+)
+def test_cli_push_bad_input_exits_2_with_one_line(
+    extra: list[str], capsys: pytest.CaptureFixture[str]
+) -> None:
+    from hlip.cli import main
+
+    try:
+        code = main(["cassie", "push", *extra])
+    except SystemExit as exc:  # argparse choices
+        code = int(exc.code or 0)
+    err = capsys.readouterr().err
+    assert code == 2
+    assert len(err.strip().splitlines()) == 1 and err.startswith("hlip: error:")
