@@ -12,7 +12,8 @@ in the seed), each simulated for 10 s with :func:`hlip.cassie.walk.run_walk`:
 
 The four runs go through a process pool of 2 workers; each :class:`~hlip.cassie.walk.WalkLog` is
 cached under ``out_dir/logs/<gait>.npz`` (+ ``.json``) and reused while its config is unchanged, so
-re-plotting (and ``fig6f``, which renders from the same logs) costs no simulation.
+re-plotting (and ``fig6f``, which renders from the same logs) costs no simulation; a change of the
+controller's source (:func:`controller_source_hash`) invalidates the cache.
 
 Panels per gait (one column each): (a) sagittal (x, xdot) and coronal (y, ydot) phase plots of the COM
 relative to the stance foot with the H-LIP orbit of the commanded velocity in black; (b) COM vx, vy
@@ -68,6 +69,7 @@ __all__ = [
     "GAIT_NOTES",
     "GaitData",
     "GaitSpec",
+    "controller_source_hash",
     "gait_configs",
     "gait_data",
     "make_fig6",
@@ -140,15 +142,45 @@ def gait_configs(quick: bool = False) -> dict[str, WalkConfig]:
     }
 
 
+# Modules of hlip.cassie that shape a run (not the CLI or the viewer): a cached log is reused only
+# when their source is unchanged.
+_SIM_MODULES = (
+    "backend", "clf", "constants", "controller", "gait", "kinematics", "model", "observation", "outputs",
+    "qp", "walk",
+)  # fmt: skip
+
+
+def controller_source_hash() -> str:
+    """SHA-256 (first 16 hex digits) of the source files of the simulation and controller modules."""
+    import hashlib
+
+    import hlip.cassie
+
+    root = Path(hlip.cassie.__file__).parent
+    h = hashlib.sha256()
+    for name in _SIM_MODULES:
+        f = root / f"{name}.py"
+        h.update(name.encode())
+        h.update(f.read_bytes() if f.is_file() else b"")
+    return h.hexdigest()[:16]
+
+
 def _walk_to_file(config_json: dict[str, Any], path: str) -> str:
-    """Process-pool worker: run one walk and save its log to ``path`` (.npz + .json)."""
+    """Process-pool worker: run one walk and save its log to ``path`` (.npz + .json, and the
+    controller source hash in ``.source``)."""
+    source = controller_source_hash()
     log = run_walk(WalkConfig.from_json(config_json))
-    return str(log.save(path))
+    out = log.save(path)
+    out.with_suffix(".source").write_text(source)
+    return str(out)
 
 
 def _cached(path: Path, config: WalkConfig) -> WalkLog | None:
     meta = path.with_suffix(".json")
-    if not (path.is_file() and meta.is_file()):
+    source = path.with_suffix(".source")
+    if not (path.is_file() and meta.is_file() and source.is_file()):
+        return None
+    if source.read_text().strip() != controller_source_hash():
         return None
     try:
         saved = json.loads(meta.read_text())["config"]
@@ -169,7 +201,8 @@ def run_logs(
 ) -> dict[str, WalkLog]:
     """Run (or load from ``log_dir``) one walk per config, ``workers`` processes in parallel.
 
-    A log is reused when ``log_dir/<name>.npz`` exists and was made with the same config.
+    A log is reused when ``log_dir/<name>.npz`` exists and was made with the same config and the same
+    controller source (:func:`controller_source_hash`).
     """
     log_dir.mkdir(parents=True, exist_ok=True)
     logs: dict[str, WalkLog] = {}
@@ -417,6 +450,7 @@ def _logs(out_dir: Path, quick: bool) -> dict[str, WalkLog]:
 def _config_json(logs: dict[str, WalkLog], extra: dict[str, Any]) -> dict[str, Any]:
     gaits = {g.name: g for g in GAITS}
     return {
+        "controller_source_hash": controller_source_hash(),
         "gaits": {
             name: {
                 "composition": log.config.name,
