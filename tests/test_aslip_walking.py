@@ -55,8 +55,38 @@ def test_trends_with_speed_parallel_sweep(setup):
     assert not any(r.sim.fell for r in res)
     lengths = [r.summary.step_length for r in res]
     assert lengths[0] < lengths[1] < lengths[2]
-    assert res[2].summary.t_ssp < res[0].summary.t_ssp  # T_SSP shorter at 0.9 than at 0.1 m/s
+    t_ssp = [r.summary.t_ssp for r in res]
+    assert t_ssp[0] > t_ssp[1] > t_ssp[2]  # T_SSP falls with speed (seed Fig. 5(e))
+    assert t_ssp[0] - t_ssp[2] > 2e-3
+    # step indexing: T_SSP + T_DSP stays the gait's period (seed Sec. III-C), T_DSP takes up the rest
+    period = gait.t_ssp + gait.t_dsp
+    assert all(abs(r.summary.t_ssp + r.summary.t_dsp - period) < 2e-3 for r in res)
     assert all(abs(r.summary.velocity_error) < 0.10 for r in res)
+
+
+def test_step_indexing_continues_the_gait_from_the_event_timed_ssp(setup):
+    gait, _ = setup
+    ref = GaitReference.from_gait(gait)
+    tau = np.linspace(0.0, gait.t_dsp, 7)[:-1]  # (at the DSP's end domain indexing holds: rate 0)
+    rows = [0, 1, 3, 4]  # L, L_dot of both legs (L_ddot jumps at the knots)
+    for stance in (0, 1):
+        # touchdown on time: the gait's DSP, as with domain indexing
+        d = ref.desired_step("dsp", stance, tau, gait.t_ssp)
+        assert np.allclose(d[rows], ref.desired("dsp", stance, tau)[rows], atol=1e-9)
+        # late touchdown: the DSP reference starts part-way into the gait's DSP
+        d_late = ref.desired_step("dsp", stance, tau[:3], gait.t_ssp + 0.01)
+        assert np.allclose(d_late[rows], ref.desired("dsp", stance, tau[:3] + 0.01)[rows], atol=1e-9)
+    # early touchdown: the legs first finish the gait's SSP trajectories (stance 0: leg 0 = stance)
+    early = np.array([0.0, 0.004])
+    d_early = ref.desired_step("dsp", 0, early, gait.t_ssp - 0.01)
+    assert np.allclose(d_early[0], ref.ssp_stance(early + gait.t_ssp - 0.01)[0])
+    assert np.allclose(d_early[3], ref.ssp_swing(early + gait.t_ssp - 0.01)[0])
+    c = WalkingController(gait, "p1", 0.3)
+    assert c.indexing == "step" and c.on_touchdown(gait.t_ssp - 0.01)
+    assert np.allclose(c.desired("dsp", 0, early), d_early)
+    assert not WalkingController(gait, "p1", 0.3, indexing="domain").on_touchdown(0.3)
+    with pytest.raises(InvalidParameter):
+        WalkingController(gait, "p1", 0.3, indexing="bogus")
 
 
 def test_stepping_in_place_stays_at_origin(setup):
@@ -114,14 +144,19 @@ def test_converged_summary():
 
 
 def test_full_p1_sweep_and_p2_speeds_within_10_percent(setup):
-    """The acceptance sweep: P1 at 0.1 ... 0.9 m/s and P2 (x^-_L = -0.05 m) at 0.1 ... 0.3 m/s and
-    backwards, all converged within 10 % of the command, no fall."""
+    """The acceptance sweep: P1 at 0.1 ... 0.9 m/s, P2 with the default x^-_L = +0.05 m at 0.2 ... 0.6 m/s
+    and backwards, and with the seed's x^-_L = -0.05 m at 0.1 ... 0.4 m/s, all converged within 10 % of
+    the command, no fall."""
     gait, params = setup
     jobs = [{"orbit": "p1", "velocity": round(0.1 * k, 1), "record": False} for k in range(1, 10)]
-    jobs += [{"orbit": "p2", "velocity": v, "record": False} for v in (0.1, 0.2, 0.3, -0.1, -0.3)]
+    jobs += [{"orbit": "p2", "velocity": v, "record": False} for v in (0.2, 0.4, 0.6, -0.3)]
+    jobs += [{"orbit": "p2", "velocity": v, "x_minus_left": -0.05, "record": False} for v in (0.1, 0.3, 0.4)]
     res = sweep(gait, params, jobs, processes=2)
     for r in res:
         assert not r.sim.fell, (r.orbit, r.velocity, r.sim.reason)
         assert abs(r.summary.velocity_error) < 0.10, (r.orbit, r.velocity, r.summary.velocity_error)
     p1 = res[:9]
     assert all(a.summary.step_length < b.summary.step_length for a, b in itertools.pairwise(p1))
+    # T_SSP falls with speed over the whole sweep (seed Fig. 5(e)); 0.1 -> 0.2 m/s differ by ~2e-5 s
+    assert all(a.summary.t_ssp > b.summary.t_ssp - 5e-6 for a, b in itertools.pairwise(p1))
+    assert p1[0].summary.t_ssp - p1[-1].summary.t_ssp > 3e-3

@@ -27,6 +27,8 @@ __all__ = ["parse_velocity_range", "register"]
 
 MAX_DURATION = 600.0  # [s]
 MAX_SPEED = 2.0  # [m/s]
+_X_MINUS_HELP = "P2 left pre-impact position [m] (default 0.05; the seed's value is -0.05)"
+_INDEXING_HELP = "leg references indexed by the time in the step (default) or in the domain"
 
 
 def _real(text: str, valid: str, lo: float = -math.inf, hi: float = math.inf) -> float:
@@ -142,7 +144,12 @@ def _cmd_walk(args: argparse.Namespace) -> int:
     from hlip.aslip.walking import walk
 
     gait, params = _gait(args)
-    kw: dict[str, Any] = {"x_minus_left": args.x_minus, "duration": args.duration, "raibert_kd": args.kd}
+    kw: dict[str, Any] = {
+        "x_minus_left": args.x_minus,
+        "duration": args.duration,
+        "raibert_kd": args.kd,
+        "indexing": args.indexing,
+    }
     if args.duration is not None and args.duration > 30:
         kw["progress"] = lambda t: _progress(f"t = {t:.0f} s")
     r = walk(gait, params, args.orbit, args.velocity, record=False, **kw)
@@ -172,7 +179,13 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
     gait, params = _gait(args)
     jobs = [
-        {"orbit": args.orbit, "velocity": v, "x_minus_left": args.x_minus, "record": False}
+        {
+            "orbit": args.orbit,
+            "velocity": v,
+            "x_minus_left": args.x_minus,
+            "indexing": args.indexing,
+            "record": False,
+        }
         for v in args.velocities
     ]
     _progress(f"{len(jobs)} walks on all cores")
@@ -195,6 +208,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     payload = {
         "orbit": args.orbit,
         "x_minus_left": args.x_minus if args.orbit == "p2" else None,
+        "indexing": args.indexing,
         "hlip": {"z0": gait.z0, "t_ssp": gait.t_ssp, "t_dsp": gait.t_dsp},
         "results": rows,
         "max_abs_velocity_error": max(errs) if errs else None,
@@ -239,7 +253,7 @@ def register(subparsers: Any) -> None:
     w = sub.add_parser("walk", help="step in place, then walk at --velocity with H-LIP stepping")
     w.add_argument("--orbit", choices=("p1", "p2"), default="p1")
     w.add_argument("--velocity", type=_velocity, required=True, help="commanded velocity [m/s]")
-    w.add_argument("--x-minus", type=_x_minus, default=-0.05, help="P2 left pre-impact position [m]")
+    w.add_argument("--x-minus", type=_x_minus, default=0.05, help=_X_MINUS_HELP)
     w.add_argument(
         "--duration",
         type=_duration,
@@ -248,6 +262,7 @@ def register(subparsers: Any) -> None:
     )
     w.add_argument("--gait", default=None, help="gait JSON (default: cached or optimized)")
     w.add_argument("--kd", type=_kd, default=0.0, help="Raibert-style derivative gain K_d [s]")
+    w.add_argument("--indexing", choices=("step", "domain"), default="step", help=_INDEXING_HELP)
     w.add_argument("--json", action="store_true", help="print JSON")
     w.set_defaults(func=_cmd_walk)
 
@@ -259,7 +274,8 @@ def register(subparsers: Any) -> None:
         default=parse_velocity_range("0.1:0.9:0.1"),
         help="A:B:STEP or v1,v2,... [m/s] (default 0.1:0.9:0.1)",
     )
-    s.add_argument("--x-minus", type=_x_minus, default=-0.05, help="P2 left pre-impact position [m]")
+    s.add_argument("--x-minus", type=_x_minus, default=0.05, help=_X_MINUS_HELP)
     s.add_argument("--gait", default=None, help="gait JSON (default: cached or optimized)")
+    s.add_argument("--indexing", choices=("step", "domain"), default="step", help=_INDEXING_HELP)
     s.add_argument("--json", action="store_true", help="print JSON")
     s.set_defaults(func=_cmd_sweep)

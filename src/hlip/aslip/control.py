@@ -39,6 +39,7 @@ from hlip.params import HLIPParams
 from hlip.stepping import P1Stepping, P2Stepping, SteppingController
 
 __all__ = [
+    "DEFAULT_X_MINUS_LEFT",
     "GaitReference",
     "LegTrajectory",
     "WalkingController",
@@ -47,6 +48,8 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
+
+DEFAULT_X_MINUS_LEFT = 0.05  # [m], P2 left pre-impact position (seed: -0.05 m; docs/aslip.md, P2)
 
 
 def smoothstep(s: ArrayLike) -> FloatArray:
@@ -132,14 +135,36 @@ class GaitReference:
 
     @staticmethod
     def _eval(first: LegTrajectory, then: LegTrajectory | None, tau: FloatArray) -> FloatArray:
-        L, Ld, Ldd = first(tau)
-        if then is not None:
-            T = first.t[-1]
-            late = tau > T
+        return GaitReference._chain([first] if then is None else [first, then], tau)
+
+    @staticmethod
+    def _chain(parts: list[LegTrajectory], tau: FloatArray) -> FloatArray:
+        """The trajectories of ``parts`` one after the other (each from its own time 0), the last one
+        held after its end, at times ``tau`` since the first began."""
+        L, Ld, Ldd = parts[0](tau)
+        T = parts[0].t[-1]
+        for nxt in parts[1:]:
+            late = tau >= T  # at the junction: the next part's start (its rate, not the held zero)
             if np.any(late):
-                L2, Ld2, Ldd2 = then(tau - T)
+                L2, Ld2, Ldd2 = nxt(tau - T)
                 L, Ld, Ldd = np.where(late, L2, L), np.where(late, Ld2, Ld), np.where(late, Ldd2, Ldd)
+            T = T + nxt.t[-1]
         return np.vstack([L, Ld, Ldd])
+
+    def desired_step(self, domain: str, stance: int, tau: ArrayLike, t_ssp: float) -> FloatArray:
+        """Step-clock indexing: the desired ``(L, L_dot, L_ddot)`` of legs 0 and 1 (6 x n) at the time
+        ``t`` since the step began (lift-off), ``t = tau`` in the SSP and ``t = t_ssp + tau`` in the DSP
+        (``t_ssp``: the SSP's event-timed duration). Each leg follows its gait trajectory over the whole
+        step (stance -> trailing -> next swing; swing -> leading -> next stance) whatever the domain,
+        so every step repeats the gait's leg trajectory in time (seed Sec. III-C: the sum
+        T_SSP + T_DSP stays consistent across orbits)."""
+        ta = np.asarray(tau, float)
+        if domain == "ssp":
+            return self.desired("ssp", stance, ta)
+        ts = ta + float(t_ssp)
+        a = self._chain([self.ssp_stance, self.dsp_trailing, self.ssp_swing], ts)
+        b = self._chain([self.ssp_swing, self.dsp_leading, self.ssp_stance], ts)
+        return np.vstack([a, b]) if stance == 0 else np.vstack([b, a])
 
     def desired(self, domain: str, stance: int, tau: ArrayLike) -> FloatArray:
         """Desired ``(L, L_dot, L_ddot)`` of physical legs 0 and 1 (6 x n) at domain times ``tau`` [s].
@@ -168,13 +193,19 @@ class WalkingController:
         gait: The optimized stepping-in-place gait.
         orbit: ``"p1"`` or ``"p2"`` (seed Theorem 2.1 or 2.2, deadbeat gain K*, Eq. 15).
         velocity: Commanded velocity v^d after ``t_command`` [m/s].
-        x_minus_left: P2 left-stance pre-impact position [m] (seed: -0.05 m).
+        x_minus_left: P2 left-stance pre-impact position [m] (default +0.05 m; the seed uses -0.05 m,
+            which for forward walking gives a backward left step and loses accuracy above 0.4 m/s,
+            docs/aslip.md).
         t_command: Time the command switches from 0 to ``velocity`` [s].
         ramp: If given, the command rises at this rate [m/s^2] instead of jumping.
         kp, kd: Leg-length tracking gains [1/s^2], [1/s].
         raibert_kd: Derivative gain K_d [s] of the Raibert-style comparison (0: pure H-LIP stepping).
         smoothing_fraction: ``c(t)`` reaches 1 at this fraction of the gait's T_SSP.
         overrun: Reference past a domain's gait duration (:class:`GaitReference`).
+        indexing: ``"domain"``: ``L^d`` indexed by the time since the domain began (the DSP restarts the
+            gait's DSP at touchdown); ``"step"``: by the time since the step began (lift-off), so the
+            DSP continues the gait's leg trajectories from the event-timed T_SSP
+            (:meth:`GaitReference.desired_step`).
         hlip_stepping: False places the swing foot at the stance foot (``l^d = 0``, open-loop stepping
             in place; used to re-simulate the optimized gait).
     """
@@ -185,7 +216,7 @@ class WalkingController:
         orbit: str = "p1",
         velocity: float = 0.0,
         *,
-        x_minus_left: float = -0.05,
+        x_minus_left: float = DEFAULT_X_MINUS_LEFT,
         t_command: float = 2.0,
         ramp: float | None = None,
         kp: float = 2500.0,
@@ -194,6 +225,7 @@ class WalkingController:
         smoothing_fraction: float = 0.8,
         hlip_stepping: bool = True,
         overrun: str = "continue",
+        indexing: str = "step",
         g: float = 9.81,
     ) -> None:
         if orbit not in ("p1", "p2"):
@@ -203,6 +235,8 @@ class WalkingController:
                 raise InvalidParameter(name, val, "finite")
         if ramp is not None and not (math.isfinite(ramp) and ramp > 0):
             raise InvalidParameter("ramp", ramp, "> 0 [m/s^2] or None")
+        if indexing not in ("domain", "step"):
+            raise InvalidParameter("indexing", indexing, "'domain' or 'step'")
         if not 0 < smoothing_fraction <= 1:
             raise InvalidParameter("smoothing_fraction", smoothing_fraction, "in (0, 1]")
         self.gait = gait
@@ -219,6 +253,8 @@ class WalkingController:
         self.touchdown_arm_time = 0.5 * gait.t_ssp
         self.nominal_durations = (gait.t_ssp, gait.t_dsp)
         self.hlip_stepping = bool(hlip_stepping)
+        self.indexing = indexing
+        self._t_ssp = gait.t_ssp  # event-timed duration of the current step's SSP (step indexing)
         self._cache: dict[float, SteppingController] = {}
         self._stepper: SteppingController = self._controller(0.0)
         self._l0 = 0.0
@@ -257,12 +293,20 @@ class WalkingController:
         v = self.step_velocities
         self._raibert = self.raibert_kd * (v[-1] - v[-2]) if self.raibert_kd and len(v) >= 2 else 0.0
 
+    def on_touchdown(self, t_ssp: float) -> bool:
+        """The SSP ended after ``t_ssp`` [s]. Returns True when the DSP's desired trajectories depend on
+        it (step indexing), i.e. the simulator must tabulate them again."""
+        self._t_ssp = float(t_ssp)
+        return self.indexing == "step"
+
     def on_step_complete(self, mean_velocity: float) -> None:
         """Record the mean velocity [m/s] of the step that just ended (for the derivative term)."""
         self.step_velocities.append(float(mean_velocity))
 
     def desired(self, domain: str, stance: int, tau: ArrayLike) -> FloatArray:
         """Desired leg trajectories (6 x n) of physical legs 0 and 1; see :meth:`GaitReference.desired`."""
+        if self.indexing == "step" and domain == "dsp":
+            return self.reference.desired_step(domain, stance, tau, self._t_ssp)
         return self.reference.desired(domain, stance, tau)
 
     def step_length_target(

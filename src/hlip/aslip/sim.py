@@ -56,7 +56,9 @@ class ASLIPController(Protocol):
     nominal_durations: tuple[float, float]  # (T_SSP, T_DSP) [s], used to size the chunks
 
     def desired(self, domain: str, stance: int, tau: ArrayLike) -> FloatArray:
-        """Desired leg trajectories (6 x n); must depend on (domain, stance, tau) only."""
+        """Desired leg trajectories (6 x n); must depend on (domain, stance, tau) only, except that the
+        DSP's may change at a touchdown when the optional ``on_touchdown(t_ssp) -> bool`` hook returns
+        True (the simulator then tabulates them again; step indexing of the controller)."""
         ...
 
     def step_length_target(
@@ -370,6 +372,9 @@ class HybridSimulator:
                 ft[1 - stance] = a + l_step
                 t_ssp, x_pre, v_pre = tau_e, float(Xe[0] - a), float(Xe[2])
                 events.append((t, "touchdown"))
+                hook = getattr(self.ctrl, "on_touchdown", None)
+                if hook is not None and hook(t_ssp):  # DSP reference depends on the SSP's duration
+                    tables[("dsp", stance)] = self.ctrl.desired("dsp", stance, dt * np.arange(k_table))
                 domain, tau = "dsp", 0.0
                 g_prev = float(np.asarray(self.dyn.raw_forces(Xe, ft)).ravel()[stance])
             else:
@@ -487,6 +492,9 @@ def simulate_reference(
                 ft[1 - stance] = a + l_step
                 t_ssp, x_pre, v_pre = t - t_dom0, float(X[0] - a), float(X[2])
                 events.append((t, "touchdown"))
+                hook = getattr(controller, "on_touchdown", None)
+                if hook is not None:
+                    hook(t_ssp)
             else:
                 v_mean = (X[0] - step_x0) / (t - step_t0)
                 steps.append(

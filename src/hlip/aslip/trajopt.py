@@ -81,7 +81,7 @@ class TrajOptConfig:
     n_ssp: int = 30
     n_dsp: int = 8
     t_ssp_range: tuple[float, float] = (0.3, 0.32)  # [s]
-    t_dsp_range: tuple[float, float] = (0.05, 0.06)  # [s]
+    t_dsp_range: tuple[float, float] = (0.02, 0.03)  # [s] (short DSP: docs/aslip.md, T_SSP trend)
     z_mean_range: tuple[float, float] = (0.96, 0.97)  # [m]
     clearance: float = 0.1  # [m], swing foot height at mid-swing
     initial_height: float = 0.9  # [m], the crude initial guess: constant mass height

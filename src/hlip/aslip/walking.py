@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from hlip.aslip.control import WalkingController
+from hlip.aslip.control import DEFAULT_X_MINUS_LEFT, WalkingController
 from hlip.aslip.model import ASLIPParams, ConstantLegSpring, Dynamics, LegSpringLike, build_dynamics
 from hlip.aslip.sim import HybridSimulator, SimResult, StepRecord
 from hlip.aslip.trajopt import (
@@ -282,11 +282,12 @@ def walk(
     orbit: str = "p1",
     velocity: float = 0.0,
     *,
-    x_minus_left: float = -0.05,
+    x_minus_left: float = DEFAULT_X_MINUS_LEFT,
     duration: float | None = None,
     t_command: float = DEFAULT_T_COMMAND,
     ramp: float | None = DEFAULT_RAMP,
     raibert_kd: float = 0.0,
+    indexing: str = "step",
     record: bool = True,
     dt: float = 1e-3,
     n_converged: int = 6,
@@ -310,6 +311,7 @@ def walk(
         t_command=t_command,
         ramp=ramp,
         raibert_kd=raibert_kd,
+        indexing=indexing,
         g=params.g,
     )
     sim = HybridSimulator(dynamics_for(params), ctrl, dt=dt)
