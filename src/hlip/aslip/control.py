@@ -27,7 +27,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -86,6 +86,21 @@ class LegTrajectory:
         a = np.where(past, 0.0, a)
         return L, Ld, a
 
+    @staticmethod
+    def concat(parts: list[LegTrajectory]) -> LegTrajectory:
+        """The trajectories one after the other, each from its own start values (each junction knot
+        takes the next part's start; the last part is held after its end)."""
+        T = 0.0
+        ts, Ls, Lds, Us = [], [], [], []
+        for i, p in enumerate(parts):
+            last = i == len(parts) - 1
+            ts.append(T + (p.t if last else p.t[:-1]))
+            Ls.append(p.L if last else p.L[:-1])
+            Lds.append(p.L_dot if last else p.L_dot[:-1])
+            Us.append(p.L_ddot)
+            T += float(p.t[-1])
+        return LegTrajectory(np.concatenate(ts), np.concatenate(Ls), np.concatenate(Lds), np.concatenate(Us))
+
 
 def _leg_traj(d: DomainTrajectory, leg: int) -> LegTrajectory:
     # Re-integrate the knots from the first one with the piecewise-constant input, so the reference is
@@ -118,10 +133,15 @@ class GaitReference:
     dsp_trailing: LegTrajectory
     dsp_leading: LegTrajectory
     overrun: str = "continue"
+    _step_legs: tuple[LegTrajectory, LegTrajectory] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.overrun not in ("hold", "continue"):
             raise InvalidParameter("overrun", self.overrun, "'hold' or 'continue'")
+        # whole-step trajectories of the two legs for step indexing (one evaluation per leg)
+        trailing = LegTrajectory.concat([self.ssp_stance, self.dsp_trailing, self.ssp_swing])
+        leading = LegTrajectory.concat([self.ssp_swing, self.dsp_leading, self.ssp_stance])
+        object.__setattr__(self, "_step_legs", (trailing, leading))
 
     @staticmethod
     def from_gait(gait: Gait, overrun: str = "continue") -> GaitReference:
@@ -162,8 +182,8 @@ class GaitReference:
         if domain == "ssp":
             return self.desired("ssp", stance, ta)
         ts = ta + float(t_ssp)
-        a = self._chain([self.ssp_stance, self.dsp_trailing, self.ssp_swing], ts)
-        b = self._chain([self.ssp_swing, self.dsp_leading, self.ssp_stance], ts)
+        trailing, leading = self._step_legs
+        a, b = np.vstack(trailing(ts)), np.vstack(leading(ts))
         return np.vstack([a, b]) if stance == 0 else np.vstack([b, a])
 
     def desired(self, domain: str, stance: int, tau: ArrayLike) -> FloatArray:
