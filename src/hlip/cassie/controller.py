@@ -62,6 +62,7 @@ class ControllerConfig:
     max_ssp_fraction: float = 1.4
     stance_foot_torque_weight: float = 20.0
     dsp_pelvis_acceleration_weight: float = 10.0
+    velocity_estimate: str = "com"  # "com" or "angular-momentum" (about the stance pivot)
 
 
 @dataclass
@@ -92,6 +93,7 @@ class WalkingController:
         for a in range(nu):
             self.B[model.jnt_dofadr[model.actuator_trnid[a, 0]], a] = 1.0
         self.tau_max = torque_limits_nm(model)
+        self.mass_kg = float(model.body_subtreemass[1])
         self.spring_dofs = spring_dofs(model)
         S = np.zeros((len(self.spring_dofs), nv))
         S[np.arange(len(self.spring_dofs)), self.spring_dofs] = 1.0
@@ -287,6 +289,14 @@ class WalkingController:
         ankle_x = float(s.p_ankle_m[0 if st == "left" else 1, 0])
         x, y = s.p_com_m[0] - ankle_x, s.p_com_m[1] - fc[1]
         vx, vy = s.v_com_m_s[0], s.v_com_m_s[1]
+        if self.cfg.velocity_estimate == "angular-momentum":
+            # H-LIP velocity from the angular momentum about the stance pivot, L = L_com + m r x v:
+            # for the LIP, vx = L_y / (m z0) and vy = -L_x / (m z0). Unlike the COM velocity it is
+            # not moved by internal motions (swing leg, pelvis), only by gravity about the pivot.
+            r = np.array([x, y, s.p_com_m[2] - fc[2]])
+            L = s.angmom_com + self.mass_kg * np.cross(r, s.v_com_m_s)
+            vx = float(L[1] / (self.mass_kg * gp.z0_m))
+            vy = float(-L[0] / (self.mass_kg * gp.z0_m))
         lx, ly = self.planner.desired_steps(x, vx, y, vy, ts, self.stance)
         c, dc, ddc = smoothstep(ts, self.cfg.gait.blend_fraction * gp.t_ssp_s)
         ld = np.array([lx, ly])

@@ -60,6 +60,7 @@ class GaitParams:
     min_step_width_m: float = 0.1
     cp1_mode: str = "virtual-point"  # or "offset-step": state about the real foot, offset on the step only
     cp1_predict_about_foot: bool = False  # True: predict about the real foot (tried: falls)
+    coronal_gain_scale: float = 1.0  # extra factor on the coronal gain
     gain_scale: float = 1.0  # stepping gain K = gain_scale * K* (K* deadbeat, seed Eq. 15)
 
     def hlip(self) -> HLIPParams:
@@ -166,7 +167,11 @@ class StepPlanner:
             self.sagittal_kind, self.params, self.velocity[0], gp.sagittal_p2_asymmetry_m, gp.gain_scale
         )
         self.coronal = _plane_controller(
-            self.coronal_kind, self.params, self.velocity[1], gp.coronal_step_width_m, gp.gain_scale
+            self.coronal_kind,
+            self.params,
+            self.velocity[1],
+            gp.coronal_step_width_m,
+            gp.gain_scale * gp.coronal_gain_scale,
         )
 
     def coronal_offset_m(self, stance: Stance) -> float:

@@ -84,6 +84,7 @@ class KinematicState:
         p_com_m, v_com_m_s: Whole-robot COM position [m] and velocity [m/s].
         jac_com: COM Jacobian (3, nv).
         plantar_basis: Per side, two unit rows (2, 3) normal to the foot joint axis.
+        angmom_com: Whole-robot angular momentum about the COM, world frame [kg m^2/s].
         p_ankle_m: Foot joint anchors (left, right), (2, 3) [m]; with no foot torque the ground
             reaction passes through the ankle, so its ground projection is the H-LIP pivot.
     """
@@ -101,6 +102,7 @@ class KinematicState:
     jac_com: FloatArray
     plantar_basis: tuple[FloatArray, FloatArray]
     p_ankle_m: FloatArray
+    angmom_com: FloatArray
 
     def loop_rows_full(self) -> tuple[FloatArray, FloatArray]:
         """All 12 loop-closure rows (anchor 1 minus anchor 2, world x, y, z per loop): Jacobian
@@ -243,6 +245,7 @@ class CassieKinematics:
         v_p = cvel[:, 3:] - (S @ w[:, :, None])[:, :, 0]
         jdqd = cacc[:, 3:] - (S @ cacc[:, :3, None])[:, :, 0] + _cross(w, v_p) + self._g
         mujoco.mj_jacSubtreeCom(m, d, self._Jcom, 1)
+        mujoco.mj_subtreeVel(m, d)
         bases = []
         for side in cst.SIDES:
             ax = d.xaxis[self._foot_joint[side]]
@@ -267,4 +270,5 @@ class CassieKinematics:
             jac_com=self._Jcom,
             plantar_basis=(bases[0], bases[1]),
             p_ankle_m=d.xanchor[[self._foot_joint["left"], self._foot_joint["right"]]],
+            angmom_com=d.subtree_angmom[1].copy(),
         )
