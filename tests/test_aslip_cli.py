@@ -74,7 +74,21 @@ def test_sweep_json(gait_file, capsys):
     d = json.loads(out)
     assert [r["velocity_command"] for r in d["results"]] == [0.2, 0.6]
     assert d["max_abs_velocity_error"] < 0.1 and d["any_fell"] is False
+    assert d["indexing"] == "step"
     assert "walks" in err  # progress on stderr
+
+
+def test_sweep_domain_indexing_option(gait_file, capsys):
+    path, _ = gait_file
+    argv = ["aslip", "sweep", "--velocities", "0.9", "--gait", str(path), "--json", "--indexing", "domain"]
+    code, out, _ = _run(capsys, argv)
+    assert code == 0
+    d = json.loads(out)
+    (r,) = d["results"]
+    assert d["indexing"] == "domain" and r["fell"] is False
+    # domain indexing restarts the gait's DSP at touchdown: the step period is not held at speed
+    # (0.348 s instead of 0.350 s; step indexing: within 1.2 ms)
+    assert r["t_ssp"] + r["t_dsp"] < d["hlip"]["t_ssp"] + d["hlip"]["t_dsp"] - 2e-3
 
 
 @pytest.mark.parametrize(
@@ -85,6 +99,7 @@ def test_sweep_json(gait_file, capsys):
         ["aslip", "walk", "--orbit", "p3", "--velocity", "0.1"],
         ["aslip", "walk", "--velocity", "0.1", "--duration", "-1"],
         ["aslip", "walk", "--velocity", "0.1", "--x-minus", "2"],
+        ["aslip", "walk", "--velocity", "0.1", "--indexing", "bogus"],
         ["aslip", "sweep", "--velocities", "0.9:0.1:0.1"],
         ["aslip", "sweep", "--velocities", "a,b"],
         ["aslip"],

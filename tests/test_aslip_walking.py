@@ -60,7 +60,7 @@ def test_trends_with_speed_parallel_sweep(setup):
     assert t_ssp[0] - t_ssp[2] > 2e-3
     # step indexing: T_SSP + T_DSP stays the gait's period (seed Sec. III-C), T_DSP takes up the rest
     period = gait.t_ssp + gait.t_dsp
-    assert all(abs(r.summary.t_ssp + r.summary.t_dsp - period) < 2e-3 for r in res)
+    assert all(abs(r.summary.t_ssp + r.summary.t_dsp - period) < 1.5e-3 for r in res)
     assert all(abs(r.summary.velocity_error) < 0.10 for r in res)
 
 
