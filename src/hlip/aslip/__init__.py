@@ -5,7 +5,13 @@ The leg spring identified from the Cassie model lives in :mod:`hlip.aslip.leg_sp
 it needs MuJoCo and the model).
 """
 
-from hlip.aslip.control import GaitReference, LegTrajectory, WalkingController, hlip_params_from_gait
+from hlip.aslip.control import (
+    DEFAULT_X_MINUS_LEFT,
+    GaitReference,
+    LegTrajectory,
+    WalkingController,
+    hlip_params_from_gait,
+)
 from hlip.aslip.model import (
     CASSIE_TOTAL_MASS,
     ASLIPParams,
@@ -39,6 +45,7 @@ from hlip.aslip.walking import (
 
 __all__ = [
     "CASSIE_TOTAL_MASS",
+    "DEFAULT_X_MINUS_LEFT",
     "ASLIPParams",
     "ConstantLegSpring",
     "Converged",

@@ -1,9 +1,12 @@
 """aSLIP walking control (seed Sec. III-B/C): leg-length tracking of the optimized gait and H-LIP stepping.
 
-* Leg length: every leg tracks the optimized ``L^d(t)`` of its role in the current domain (SSP: stance /
-  swing; DSP: trailing / leading), indexed by the time since the domain began; if the domain lasts
-  longer than in the gait the leg follows the gait's next domain (or holds the end value, option
-  ``overrun="hold"``; see :class:`GaitReference`). The input is the seed's linear feedback
+* Leg length: every leg tracks the optimized ``L^d(t)`` of its role (SSP: stance / swing; DSP: trailing /
+  leading). Default ``indexing="step"``: indexed by the time since the step began (lift-off), the DSP
+  continuing the gait from the event-timed T_SSP, so every step replays the gait's leg trajectories and
+  T_SSP + T_DSP stays the gait's period (seed Sec. III-C; :meth:`GaitReference.desired_step`).
+  ``indexing="domain"``: by the time since the domain began. Past the gait's domain duration the leg
+  follows the gait's next domain (or holds the end value, option ``overrun="hold"``, domain indexing;
+  see :class:`GaitReference`). The input is the seed's linear feedback
   (Sec. III-B, Eq. 20)::
 
       L_ddot_i = L_ddot^d_i - Kp (L_i - L^d_i) - Kd (L_dot_i - L_dot^d_i)

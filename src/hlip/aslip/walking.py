@@ -237,6 +237,7 @@ class WalkResult:
     z0: float
     t_ssp_gait: float
     t_dsp_gait: float
+    indexing: str = "step"
 
     def to_json(self) -> dict[str, Any]:
         s = self.summary
@@ -245,6 +246,7 @@ class WalkResult:
             "velocity_command": self.velocity,
             "x_minus_left": self.x_minus_left if self.orbit == "p2" else None,
             "raibert_kd": self.raibert_kd,
+            "indexing": self.indexing,
             "fell": self.sim.fell,
             "fall_reason": self.sim.reason or None,
             "duration": self.sim.t_final,
@@ -328,6 +330,7 @@ def walk(
         ctrl.hlip.z0,
         ctrl.hlip.t_ssp,
         ctrl.hlip.t_dsp,
+        indexing,
     )
 
 
