@@ -623,7 +623,8 @@ def make_fig6f(out_dir: Path, *, quick: bool = False) -> list[Path]:
             (
                 f"({i + 1}) {log.config.name} to ({vx:g}, {vy:g}) m/s, t = "
                 + ", ".join(f"{t:.1f}" for t in times)
-                + " s",
+                + " s"
+                + (f" (FELL at {log.t[-1]:.1f} s)" if walk_ended_early(log) else ""),
                 strip,
             )
         )
