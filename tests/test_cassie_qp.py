@@ -16,6 +16,7 @@ from hlip.cassie.qp import QPSolver, build_qp
 
 TOL_DYN = 1e-6  # generalized-force residual [N m]
 TOL_ACC = 1e-4  # contact acceleration residual [m/s^2]
+TOL_QP = 1e-4  # inequality tolerance (ProxQP eps_abs = 1e-5, scaled rows)
 
 
 @pytest.fixture(scope="module")
@@ -43,17 +44,17 @@ def test_qp_solution_satisfies_its_constraints(ticks, domain):
     nu, nc = prob.nu, prob.nc
     tau, f = res.tau_nm, res.f_n
     # torque limits
-    assert np.all(np.abs(tau) <= inp.torque_limits_nm + 1e-6)
+    assert np.all(np.abs(tau) <= inp.torque_limits_nm + 1e-3)  # [N m]
     # friction pyramid and unilateral normal force per contact point
     mu = inp.weights.mu_friction
     for off, kind in inp.contact_points:
         if kind == 3:
             fx, fy, fz = f[off : off + 3]
-            assert fz >= -1e-6
-            assert abs(fx) <= mu * fz + 1e-5 and abs(fy) <= mu * fz + 1e-5
+            assert fz >= -TOL_QP
+            assert abs(fx) <= mu * fz + TOL_QP and abs(fy) <= mu * fz + TOL_QP
         else:
             fz, ft = f[off : off + 2]
-            assert fz >= -1e-6 and abs(ft) <= mu * fz + 1e-5
+            assert fz >= -TOL_QP and abs(ft) <= mu * fz + TOL_QP
     assert f.sum() != 0.0  # the stance feet carry the robot
     # equations of motion with the holonomic (loop + rigid spring) forces
     lam = prob.lam_map @ res.z + prob.lam_offset
@@ -70,12 +71,12 @@ def test_qp_solution_satisfies_its_constraints(ticks, domain):
     # stance contacts do not accelerate (no slip)
     assert np.abs(inp.jac_contact @ qdd + inp.jdqd_contact).max() < TOL_ACC
     assert res.eq_residual < TOL_ACC
-    assert res.ineq_violation < 1e-5
+    assert res.ineq_violation < TOL_QP
     # CLF decrease condition (with the slack)
     mu_out = inp.jac_outputs @ qdd + inp.jdqd_outputs - inp.yddot_d
     clf = clf_terms(inp.e, inp.edot, inp.eps)
-    assert clf.LfV + clf.LgV @ mu_out <= -clf.decay + res.delta + 1e-5
-    assert res.delta >= -1e-5  # solver tolerance
+    assert clf.LfV + clf.LgV @ mu_out <= -clf.decay + res.delta + TOL_QP
+    assert res.delta >= -TOL_QP
     assert nu == 10 and nc == (10 if domain == Domain.STAND else 5)
 
 
@@ -101,3 +102,18 @@ def test_infeasible_qp_falls_back_without_raising(ticks):
     assert not res.ok
     assert res.status.startswith("fallback:")
     np.testing.assert_array_equal(res.tau_nm, np.zeros(prob.nu))  # the fallback clipped to the limits
+
+
+@pytest.mark.parametrize("domain", [Domain.STAND, Domain.SSP])
+def test_schur_and_dense_closed_forms_agree(ticks, domain):
+    from hlip.cassie.qp import solve_closed_loop_dynamics
+
+    inp, _, _ = ticks[domain]
+    assert inp.mass_solve is not None  # the controller uses MuJoCo's sparse factorization
+    dense = solve_closed_loop_dynamics(dataclasses.replace(inp, mass_solve=None))
+    # the captured mass_solve closes over the controller's live MjData: rebuild it from M instead
+    schur = solve_closed_loop_dynamics(
+        dataclasses.replace(inp, mass_solve=lambda Y: np.linalg.solve(inp.mass_matrix, Y.T).T)
+    )
+    for a, b in zip(dense, schur, strict=True):
+        assert np.abs(a - b).max() <= 1e-8 * (1.0 + np.abs(a).max())

@@ -51,10 +51,12 @@ def clf_terms(e: FloatArray, edot: FloatArray, eps: FloatArray) -> ClfTerms:
     """CLF terms for output errors ``e``, ``edot`` and per-output convergence parameters ``eps`` [s]."""
     P, c3 = care_solution()
     p11, p12, p22 = P[0, 0], P[0, 1], P[1, 1]
-    n1 = e / eps
+    inv_eps = 1.0 / eps
+    n1 = e * inv_eps
     n2 = edot
-    Vi = p11 * n1 * n1 + 2.0 * p12 * n1 * n2 + p22 * n2 * n2
-    LfV = float(np.sum((2.0 * p11 * n1 * n2 + 2.0 * p12 * n2 * n2) / eps))
-    LgV = 2.0 * (p12 * n1 + p22 * n2)
-    mu_pd = -(p12 * n1 + p22 * n2) / eps
-    return ClfTerms(V=float(Vi.sum()), LfV=LfV, LgV=LgV, decay=float(c3 * np.sum(Vi / eps)), mu_pd=mu_pd)
+    a = p12 * n1 + p22 * n2  # (P eta)_2, the G^T P eta term
+    Vi = n1 * (p11 * n1 + p12 * n2) + n2 * a
+    LfV = float((2.0 * n2 * (p11 * n1 + p12 * n2)) @ inv_eps)
+    return ClfTerms(
+        V=float(Vi.sum()), LfV=LfV, LgV=2.0 * a, decay=float(c3 * (Vi @ inv_eps)), mu_pd=-a * inv_eps
+    )

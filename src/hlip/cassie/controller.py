@@ -62,6 +62,7 @@ class ControllerConfig:
     max_ssp_fraction: float = 1.4
     stance_foot_torque_weight: float = 20.0
     dsp_pelvis_acceleration_weight: float = 10.0
+    planner_decimation: int = 4
     velocity_estimate: str = "com"  # "com" or "angular-momentum" (about the stance pivot)
 
 
@@ -116,6 +117,8 @@ class WalkingController:
         self.last_ssp_s = config.gait.t_ssp_s
         self.n_fail = 0
         self.last_desired_step = np.zeros(2)
+        self._plan: tuple[float, float] | None = None
+        self._plan_tick = 0
         self.last_inputs: QPInputs | None = None
         self.last_problem: QPProblem | None = None
         self.swing_z0 = 0.0
@@ -222,6 +225,7 @@ class WalkingController:
             torque_limits_nm=self.tau_max,
             torque_weights=tw,
             weights=cfg.weights,
+            mass_solve=self.kin.solve_mass,
         )
         problem = build_qp(inp)
         self.last_inputs, self.last_problem = inp, problem  # for inspection and tests
@@ -266,6 +270,7 @@ class WalkingController:
         if v != self.planner.velocity:
             self.planner.set_velocity(v)
         self.domain = Domain.SSP
+        self._plan, self._plan_tick = None, 0
         self.stance = stance
         self.t_domain = t
         swing = _side(stance.other)
@@ -297,7 +302,12 @@ class WalkingController:
             L = s.angmom_com + self.mass_kg * np.cross(r, s.v_com_m_s)
             vx = float(L[1] / (self.mass_kg * gp.z0_m))
             vy = float(-L[0] / (self.mass_kg * gp.z0_m))
-        lx, ly = self.planner.desired_steps(x, vx, y, vy, ts, self.stance)
+        # the H-LIP step law is re-evaluated every `planner_decimation` ticks (2 ms): its output is
+        # smooth and the closed-form prediction costs more than the rest of the targets
+        if self._plan_tick % self.cfg.planner_decimation == 0 or self._plan is None:
+            self._plan = self.planner.desired_steps(x, vx, y, vy, ts, self.stance)
+        self._plan_tick += 1
+        lx, ly = self._plan
         c, dc, ddc = smoothstep(ts, self.cfg.gait.blend_fraction * gp.t_ssp_s)
         ld = np.array([lx, ly])
         self.last_desired_step = ld

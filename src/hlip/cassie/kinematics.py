@@ -201,6 +201,13 @@ class CassieKinematics:
         self.qpos = np.zeros(m.nq)
         self.qvel = np.zeros(nv)
 
+    def solve_mass(self, Y: FloatArray) -> FloatArray:
+        """Rows ``Y M^-1`` for rows ``Y`` (k, nv), with MuJoCo's sparse factorization of M at the
+        last update."""
+        X = np.empty_like(Y)
+        mujoco.mj_solveM(self.model, self.data, X, np.ascontiguousarray(Y))
+        return X
+
     def update(self, obs: Observation) -> KinematicState:
         """Model state from a sensor sample (pelvis at the origin)."""
         self.qpos[0:3] = 0.0

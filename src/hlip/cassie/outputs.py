@@ -102,8 +102,8 @@ def pelvis_euler_zyx(s: KinematicState) -> OutputRows:
     roll, pitch, yaw = _euler_zyx(R)
     cy, sy, cp, sp = math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch)
     # omega_world = E [roll_dot, pitch_dot, yaw_dot]
-    E = np.array([[cy * cp, -sy, 0.0], [sy * cp, cy, 0.0], [-sp, 0.0, 1.0]])
-    Einv = np.linalg.inv(E)
+    # its inverse in closed form (valid away from pitch = +-90 deg)
+    Einv = np.array([[cy / cp, sy / cp, 0.0], [-sy, cy, 0.0], [sp * cy / cp, sp * sy / cp, 1.0]])
     nv = s.qvel.shape[0]
     jac = np.zeros((3, nv))
     jac[:, 3:6] = Einv @ R  # qvel[3:6] is the body-frame angular velocity
@@ -126,9 +126,8 @@ def _foot_angles_grad(a: FloatArray) -> tuple[FloatArray, FloatArray]:
     rho2 = ax * ax + ay * ay
     rho = math.sqrt(rho2)
     n2 = rho2 + az * az
-    g_pitch = np.array([az * ax / (rho * n2), az * ay / (rho * n2), -rho / n2])
-    g_yaw = np.array([-ay / rho2, ax / rho2, 0.0])
-    return np.array([math.atan2(-az, rho), math.atan2(ay, ax)]), np.vstack([g_pitch, g_yaw])
+    G = np.array([[az * ax / (rho * n2), az * ay / (rho * n2), -rho / n2], [-ay / rho2, ax / rho2, 0.0]])
+    return np.array([math.atan2(-az, rho), math.atan2(ay, ax)]), G
 
 
 def foot_pitch_yaw(s: KinematicState, side: Side) -> OutputRows:

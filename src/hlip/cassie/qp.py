@@ -23,6 +23,7 @@ law) and a small weight on the contact forces.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Any
@@ -75,6 +76,9 @@ class QPInputs:
         e, edot: Output errors y - y_d, ydot - ydot_d; yddot_d: desired output accelerations.
         eps: Per-output CLF convergence parameters [s]; output_weights: tracking weights (ny,).
         torque_limits_nm: |tau| bounds (nu,); torque_weights: per-torque weight multipliers (nu,).
+        mass_solve: Optional ``Y -> Y M^-1`` on rows (k, nv) (MuJoCo's sparse factorization of M);
+            when given, the closed form uses the Schur complement on the holonomic rows instead of a
+            dense solve of the full KKT matrix.
     """
 
     mass_matrix: FloatArray
@@ -95,6 +99,7 @@ class QPInputs:
     torque_limits_nm: FloatArray
     torque_weights: FloatArray
     weights: QPWeights = field(default_factory=QPWeights)
+    mass_solve: Callable[[FloatArray], FloatArray] | None = None
 
 
 def solve_closed_loop_dynamics(inp: QPInputs) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
@@ -103,6 +108,21 @@ def solve_closed_loop_dynamics(inp: QPInputs) -> tuple[FloatArray, FloatArray, F
     M, Jh = inp.mass_matrix, inp.jac_holonomic
     nv, nh = M.shape[0], Jh.shape[0]
     nu, nc = inp.actuation.shape[1], inp.jac_contact.shape[0]
+    if inp.mass_solve is not None:
+        # Schur complement: qdd = M^-1 (r + Jh^T lam), (Jh M^-1 Jh^T) lam = -Jhdot qd - Jh M^-1 r
+        Y = np.empty((nu + nc + 1 + nh, nv))
+        Y[:nu] = inp.actuation.T
+        Y[nu : nu + nc] = inp.jac_contact
+        Y[nu + nc] = -inp.bias_nm
+        Y[nu + nc + 1 :] = Jh
+        X = inp.mass_solve(Y)
+        Xr, Xh = X[: nu + nc + 1], X[nu + nc + 1 :]
+        S = Jh @ Xh.T
+        rhs_l = -(Jh @ Xr.T)
+        rhs_l[:, -1] -= inp.jdqd_holonomic
+        lam = np.asarray(np.linalg.solve(S, rhs_l), dtype=np.float64)
+        qdd = Xr.T + Xh.T @ lam
+        return qdd[:, :-1], qdd[:, -1], lam[:, :-1], lam[:, -1]
     K = np.zeros((nv + nh, nv + nh))
     K[:nv, :nv] = M
     K[:nv, nv:] = -Jh.T
@@ -267,7 +287,7 @@ class QPResult:
 class QPSolver:
     """ProxQP (dense backend, box constraints) warm-started per problem shape."""
 
-    def __init__(self, eps_abs: float = 1e-6, max_iter: int = 200) -> None:
+    def __init__(self, eps_abs: float = 1e-5, max_iter: int = 200) -> None:
         self._qps: dict[tuple[int, int, int], Any] = {}
         self.eps_abs = eps_abs
         self.max_iter = max_iter
@@ -292,7 +312,7 @@ class QPSolver:
         try:
             qp.solve()
             res = qp.results
-            status = str(res.info.status).split(".")[-1]
+            status = res.info.status.name
             z = np.array(res.x)
             iters = int(res.info.iter)
         except Exception as exc:  # the solver's own errors: never crash the control loop
@@ -305,13 +325,9 @@ class QPSolver:
             status = f"fallback:{status}"
         qdd = p.qdd_map @ z + p.qdd_offset
         eq = float(np.abs(p.A @ z - p.b).max()) if p.A.shape[0] else 0.0
+        # one pass over all inequality and bound rows: max(C z - u, lo - C z, z - ub, lb - z, 0)
         cz = p.C @ z
-        viol = max(
-            float(np.max(cz - p.u, initial=0.0)),
-            float(np.max(p.lo - cz, initial=0.0)),
-            float(np.max(z - p.ub, initial=0.0)),
-            float(np.max(p.lb - z, initial=0.0)),
-        )
+        viol = float(np.max(np.concatenate((cz - p.u, p.lo - cz, z - p.ub, p.lb - z)), initial=0.0))
         return QPResult(
             ok=ok,
             status="solved" if ok else status,
