@@ -90,10 +90,8 @@ def test_cli_view_without_display_exits_2_with_one_line() -> None:
 
 
 _SCRIPT = """
-import sys
-from hlip.cassie.viewer import CommandState, KEYS, view
+from hlip.cassie.viewer import view
 from hlip.cassie.walk import WalkConfig
-import hlip.cassie.viewer as v
 rc = view(WalkConfig(sagittal="p1", coronal="p2", velocity=(0.1, 0.0)), duration_s=0.2, realtime=False)
 print("VIEW_RC", rc, flush=True)
 """
@@ -101,12 +99,8 @@ print("VIEW_RC", rc, flush=True)
 
 @pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="xvfb-run not installed (apt-get install xvfb)")
 def test_viewer_runs_under_xvfb() -> None:
-    """The passive viewer opens on a virtual X display, steps 0.2 s and closes.
-
-    Only ``view``'s own return value is checked: the MuJoCo viewer (GLFW on Mesa/Xvfb) sometimes
-    crashes in native code at interpreter exit, after everything ran (seen with a 10-line script on
-    a bare model too), so the process exit status is not asserted.
-    """
+    """The passive viewer opens on a virtual X display, steps 0.2 s, closes, and the process exits
+    cleanly (``view`` joins the viewer's render thread before returning)."""
     r = subprocess.run(
         ["xvfb-run", "-a", "-s", "-screen 0 800x600x24", sys.executable, "-c", _SCRIPT],
         env=_no_display_env(),
@@ -117,3 +111,47 @@ def test_viewer_runs_under_xvfb() -> None:
     )
     assert "VIEW_RC 0" in r.stdout, r.stderr[-2000:]
     assert "closed after 0.2" in r.stderr
+    assert r.returncode == 0
+
+
+_KEYS_SCRIPT = """
+set -e
+"$PYTHON" -c '
+from hlip.cassie.viewer import view
+from hlip.cassie.walk import WalkConfig
+print("VIEW_RC", view(WalkConfig(), duration_s=1.5, realtime=False), flush=True)
+' &
+pid=$!
+for i in $(seq 1 240); do
+  w=$(xdotool search --name MuJoCo 2>/dev/null | head -1) || true
+  [ -n "$w" ] && break
+  sleep 0.5
+done
+sleep 1
+for k in Up Up Left bracketleft; do xdotool key --window "$w" "$k"; sleep 0.3; done
+wait $pid
+"""
+
+
+@pytest.mark.skipif(
+    shutil.which("xvfb-run") is None or shutil.which("xdotool") is None,
+    reason="needs xvfb-run and xdotool (apt-get install xvfb xdotool)",
+)
+def test_viewer_keys_under_xvfb() -> None:
+    """Real key events (xdotool) reach the viewer's key callback: Up, Up, Left, [ change the command."""
+    r = subprocess.run(
+        ["xvfb-run", "-a", "-s", "-screen 0 1024x768x24", "bash", "-c", _KEYS_SCRIPT],
+        env={**_no_display_env(), "PYTHON": sys.executable},
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=ROOT,
+    )
+    assert "VIEW_RC 0" in r.stdout, r.stderr[-2000:]
+    for line in (
+        "sP2-cP2, command (+0.05, +0.00) m/s",
+        "sP2-cP2, command (+0.10, +0.00) m/s",
+        "sP2-cP2, command (+0.10, +0.05) m/s",
+        "sP1-cP2, command (+0.10, +0.05) m/s",
+    ):
+        assert f"hlip cassie view: {line}" in r.stderr, r.stderr[-2000:]

@@ -201,6 +201,7 @@ def view(
     n_frame = max(1, round(FRAME_S / session.backend.dt_s))
     sim_total = 0.0
     fell_at: float | None = None
+    before = set(threading.enumerate())
     with mujoco.viewer.launch_passive(model, session.backend.data, key_callback=on_key) as handle:
         wall0 = time.perf_counter()
         sim0 = session.backend.data.time
@@ -231,6 +232,10 @@ def view(
                 break
             if not math.isfinite(float(d.qpos[2])):
                 fell_at = d.time
+    # Let the viewer's render thread finish its GL teardown before the model is freed and the
+    # interpreter exits (without this the process sometimes crashed at exit under Xvfb/Mesa).
+    for th in set(threading.enumerate()) - before:
+        th.join(timeout=2.0)
     out.write(f"hlip cassie view: closed after {sim_total:.2f} s simulated\n")
     return 0
 
