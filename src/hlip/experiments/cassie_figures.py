@@ -69,6 +69,7 @@ __all__ = [
     "GAIT_NOTES",
     "GaitData",
     "GaitSpec",
+    "command_function",
     "controller_source_hash",
     "gait_configs",
     "gait_data",
@@ -307,6 +308,30 @@ def orbit_pieces(
     return cont, jumps
 
 
+def command_function(config: WalkConfig, model: mujoco.MjModel) -> Callable[[float], tuple[float, float]]:
+    """The velocity command (vx, vy) [m/s] as a function of time [s] that ``run_walk`` gives the
+    controller: the controller's own ``commanded_velocity`` (a ramp from ``command_time``) when it
+    has one, else a step at ``command_time``."""
+    from hlip.cassie.controller import ControllerConfig, WalkingController
+
+    ctl = WalkingController(
+        model,
+        ControllerConfig(
+            sagittal=config.sagittal,
+            coronal=config.coronal,
+            velocity=config.velocity,
+            command_time_s=config.command_time,
+            stand_time_s=config.stand_time,
+            gait=config.gait,
+        ),
+    )
+    method = getattr(ctl, "commanded_velocity", None)
+    if method is not None:
+        return lambda t: tuple(float(x) for x in method(t))  # type: ignore[return-value]
+    v = (float(config.velocity[0]), float(config.velocity[1]))
+    return lambda t: v if t >= config.command_time else (0.0, 0.0)
+
+
 @dataclass
 class GaitData:
     """Everything Fig. 6 (a)-(e) draws for one gait (SI units)."""
@@ -340,21 +365,25 @@ def gait_data(name: str, log: WalkLog, model: mujoco.MjModel) -> GaitData:
     cfg = log.config
     gp = cfg.gait
     planner = StepPlanner(gp, cfg.sagittal, cfg.coronal, cfg.velocity)
-    zero = StepPlanner(gp, cfg.sagittal, cfg.coronal, (0.0, 0.0))
     phase = stance_relative_states(model, log)
     orbit = {
         "sagittal": orbit_pieces(planner.sagittal.orbit),
         "coronal": orbit_pieces(planner.coronal.orbit, planner.coronal_offset_m),
     }
-    cmd = np.where((log.t >= cfg.command_time)[:, None], np.asarray(cfg.velocity)[None, :], 0.0)
+    command = command_function(log.config, model)
+    cmd = np.array([command(float(t)) for t in log.t]).reshape(-1, 2)
     ev = log.steps
     keys = ("t", "stance", "t_ssp", "t_dsp", "step_length", "step_width")
     steps = {k: np.array([float(e[k]) for e in ev]) for k in keys}
     steps["desired_step_length"] = np.array([float(e.get("desired_step_length", np.nan)) for e in ev])
     steps["desired_step_width"] = np.array([float(e.get("desired_step_width", np.nan)) for e in ev])
     tl, tw = [], []
+    planners: dict[tuple[float, float], StepPlanner] = {}
+    t_start = cfg.stand_time  # the step planner takes the (ramped) command at each SSP start
     for e in ev:
-        p = planner if e["t"] >= cfg.command_time else zero
+        v = command(t_start)
+        p = planners.setdefault(v, StepPlanner(gp, cfg.sagittal, cfg.coronal, v))
+        t_start = float(e["t"])
         s = Stance(int(e["stance"]))
         tl.append(p.sagittal.orbit.stance(s).step_length)
         tw.append(p.coronal.orbit.stance(s).step_length + p.coronal_offset_m(s) - p.coronal_offset_m(s.other))
