@@ -87,7 +87,9 @@ class WalkingController:
 
     def __init__(self, model: mujoco.MjModel, config: ControllerConfig) -> None:
         self.cfg = config
-        self.kin = CassieKinematics(model)
+        self.kin = CassieKinematics(
+            model, with_angular_momentum=config.velocity_estimate == "angular-momentum"
+        )
         nv, nu = model.nv, model.nu
         self.nv, self.nu = nv, nu
         self.B = np.zeros((nv, nu))
@@ -99,6 +101,9 @@ class WalkingController:
         S = np.zeros((len(self.spring_dofs), nv))
         S[np.arange(len(self.spring_dofs)), self.spring_dofs] = 1.0
         self.S_spring = S
+        n_loop = 10  # independent loop rows (kinematics.KinematicState.loop_rows)
+        self._Jh = np.vstack([np.zeros((n_loop, nv)), S])
+        self._jh = np.zeros(n_loop + S.shape[0])
         self.heel_qadr = {
             s: int(model.jnt_qposadr[model.joint(cst.joint(s, "heel-spring")).id]) - 7 for s in cst.SIDES
         }
@@ -106,6 +111,7 @@ class WalkingController:
         self.solver = QPSolver()
         self.planner = StepPlanner(config.gait, config.sagittal, config.coronal, (0.0, 0.0))
         self.commanded = False
+        self._ramp_done = False
         self.domain = Domain.STAND
         self.stance = Stance.LEFT
         self.t_domain = 0.0
@@ -162,6 +168,8 @@ class WalkingController:
         t = obs.t_s
         s = self.kin.update(obs)
         event = None
+        if not self.commanded and t >= cfg.command_time_s:
+            self.commanded = True  # the velocity command is active (ramping, see commanded_velocity)
         # ---- domain switching
         if self.domain == Domain.STAND and t >= cfg.stand_time_s:
             self._start_ssp(s, t, Stance.LEFT)
@@ -196,8 +204,10 @@ class WalkingController:
             out, yd, ydd, yddd, sides = self._dsp_targets(s, t)
         Jc, jc, pts = self._contact_rows(s, sides)
         loop_J, loop_jd = s.loop_rows()
-        Jh = np.vstack([loop_J, self.S_spring])
-        jh = np.concatenate([loop_jd, np.zeros(self.S_spring.shape[0])])
+        nl = loop_J.shape[0]
+        Jh, jh = self._Jh, self._jh  # loop rows on top of the constant spring rows
+        Jh[:nl] = loop_J
+        jh[:nl] = loop_jd
         ny = out.y.shape[0]
         tw = np.ones(self.nu)
         if self.domain == Domain.SSP:
@@ -265,10 +275,13 @@ class WalkingController:
         return (c * cfg.velocity[0], c * cfg.velocity[1])
 
     def _start_ssp(self, s: KinematicState, t: float, stance: Stance) -> None:
-        # the orbits follow the (ramped) command, updated once per step
-        v = self.commanded_velocity(t)
-        if v != self.planner.velocity:
-            self.planner.set_velocity(v)
+        # the orbits follow the (ramped) command, updated once per step until the ramp is complete;
+        # afterwards the planner is left alone (the interactive viewer changes it directly)
+        if not self._ramp_done:
+            v = self.commanded_velocity(t)
+            if v != self.planner.velocity:
+                self.planner.set_velocity(v)
+            self._ramp_done = v == self.cfg.velocity and t >= self.cfg.command_time_s
         self.domain = Domain.SSP
         self._plan, self._plan_tick = None, 0
         self.stance = stance

@@ -13,7 +13,6 @@ the controller builds its own contact and loop-closure rows); the simulated mode
 from __future__ import annotations
 
 import copy
-import math
 from dataclasses import dataclass
 
 import mujoco
@@ -143,7 +142,9 @@ class KinematicState:
 class CassieKinematics:
     """Evaluates :class:`KinematicState` from observations (or from a raw ``qpos``/``qvel``)."""
 
-    def __init__(self, model: mujoco.MjModel) -> None:
+    def __init__(self, model: mujoco.MjModel, *, with_angular_momentum: bool = False) -> None:
+        """``with_angular_momentum``: also evaluate ``angmom_com`` (``mj_subtreeVel``; else zeros)."""
+        self.with_angular_momentum = with_angular_momentum
         m = copy.copy(model)
         m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT) | int(
             mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
@@ -156,6 +157,7 @@ class CassieKinematics:
         self._foot_body = {s: m.body(cst.body(s, cst.FOOT_BODY)).id for s in cst.SIDES}
         self._hip_joint = {s: m.joint(cst.joint(s, cst.HIP_PITCH_JOINT)).id for s in cst.SIDES}
         self._foot_joint = {s: m.joint(cst.joint(s, cst.FOOT_JOINT)).id for s in cst.SIDES}
+        self._foot_joints = np.array([self._foot_joint[s] for s in cst.SIDES])
         self._hip_body = {s: m.body(cst.body(s, cst.HIP_PITCH_BODY)).id for s in cst.SIDES}
         # Loop anchors: connect equality k: anchor eq_data[0:3] in body1, eq_data[3:6] in body2.
         self._loops: list[tuple[int, FloatArray, int, FloatArray]] = []
@@ -213,9 +215,6 @@ class CassieKinematics:
         self.qpos[0:3] = 0.0
         self.qpos[3:7] = obs.quat_pelvis_wxyz
         self.qpos[7:] = obs.q_joints_rad
-        q = self.qpos[3:7]
-        rot = np.empty(9)
-        mujoco.mju_quat2Mat(rot, q)
         # Free-joint qvel: linear velocity in the world frame, angular velocity in the body frame.
         self.qvel[0:3] = obs.v_pelvis_in_world_m_s
         self.qvel[3:6] = obs.omega_pelvis_in_pelvis_rad_s
@@ -252,17 +251,15 @@ class CassieKinematics:
         v_p = cvel[:, 3:] - (S @ w[:, :, None])[:, :, 0]
         jdqd = cacc[:, 3:] - (S @ cacc[:, :3, None])[:, :, 0] + _cross(w, v_p) + self._g
         mujoco.mj_jacSubtreeCom(m, d, self._Jcom, 1)
-        mujoco.mj_subtreeVel(m, d)
-        bases = []
-        for side in cst.SIDES:
-            ax = d.xaxis[self._foot_joint[side]]
-            # the foot axis is close to world y: e1 = ax x e_x, e2 = ax x e1
-            e1 = np.array([0.0, ax[2], -ax[1]])
-            e1 /= math.sqrt(float(e1 @ e1))
-            e2 = np.array(
-                [ax[1] * e1[2] - ax[2] * e1[1], ax[2] * e1[0] - ax[0] * e1[2], ax[0] * e1[1] - ax[1] * e1[0]]
-            )
-            bases.append(np.array([e1, e2]))
+        if self.with_angular_momentum:
+            mujoco.mj_subtreeVel(m, d)
+        # plantar-loop bases for both sides at once; the foot axis is close to world y:
+        # e1 = ax x e_x (normalised), e2 = ax x e1
+        ax = d.xaxis[self._foot_joints]
+        e1 = np.zeros((2, 3))
+        e1[:, 1], e1[:, 2] = ax[:, 2], -ax[:, 1]
+        e1 /= np.sqrt((e1 * e1).sum(axis=1))[:, None]
+        bases = np.stack([e1, _cross(ax, e1)], axis=1)
         return KinematicState(
             qpos=d.qpos,
             qvel=d.qvel,
@@ -276,6 +273,6 @@ class CassieKinematics:
             v_com_m_s=self._Jcom @ qvel,
             jac_com=self._Jcom,
             plantar_basis=(bases[0], bases[1]),
-            p_ankle_m=d.xanchor[[self._foot_joint["left"], self._foot_joint["right"]]],
-            angmom_com=d.subtree_angmom[1].copy(),
+            p_ankle_m=d.xanchor[self._foot_joints],
+            angmom_com=d.subtree_angmom[1].copy() if self.with_angular_momentum else np.zeros(3),
         )
