@@ -6,9 +6,9 @@ in the seed), each simulated for 10 s with :func:`hlip.cassie.walk.run_walk`:
 1. sP1-cP2 to (vx, vy) = (0.2, 0) m/s (the seed's composition);
 2. sP2-cP1 to (0, 0.2) m/s (the seed's composition);
 3. to (-0.25, -0.25) m/s and 4. to (0.25, -0.15) m/s: the seed does not name their compositions.
-   They are chosen (:data:`GAITS`: sP1-cP1 and sP2-cP2) so that the figure shows all four
-   compositions (:data:`GAIT_NOTES`). Whether a run fell is in ``fig6_config.json`` and in the
-   panel titles ("FELL"): no result is assumed.
+   They are chosen (:data:`GAITS`: sP2-cP2 and sP1-cP1, as in docs/cassie.md) so that the figure
+   shows all four compositions (:data:`GAIT_NOTES`). Whether a run fell is in ``fig6_config.json``
+   and in the panel titles ("FELL"): no result is assumed.
 
 The four runs go through a process pool of 2 workers; each :class:`~hlip.cassie.walk.WalkLog` is
 cached under ``out_dir/logs/<gait>.npz`` (+ ``.json``) and reused while its config is unchanged, so
@@ -110,14 +110,17 @@ class GaitSpec:
 GAITS: tuple[GaitSpec, ...] = (
     GaitSpec("gait1", "p1", "p2", (0.2, 0.0)),
     GaitSpec("gait2", "p2", "p1", (0.0, 0.2)),
-    GaitSpec("gait3", "p1", "p1", (-0.25, -0.25)),
-    GaitSpec("gait4", "p2", "p2", (0.25, -0.15)),
+    GaitSpec("gait3", "p2", "p2", (-0.25, -0.25)),
+    GaitSpec("gait4", "p1", "p1", (0.25, -0.15)),
 )
 GAIT_NOTES = {
     "gait1": "seed composition sP1-cP2",
     "gait2": "seed composition sP2-cP1",
-    "gait3": "seed does not name it; sP1-cP1 chosen so that the figure shows all four compositions",
-    "gait4": "seed does not name it; sP2-cP2 chosen so that the figure shows all four compositions",
+    "gait3": (
+        "seed does not name it; sP2-cP2 (with sP1-cP1 for gait 4 the figure shows all four "
+        "compositions); docs/cassie.md: to (-0.25, -0.25) the other three compositions fall"
+    ),
+    "gait4": "seed does not name it; sP1-cP1 (the fourth composition)",
 }
 DURATION_S = 10.0
 COMMAND_TIME_S = 3.5
