@@ -25,7 +25,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from functools import lru_cache
+from functools import cached_property, lru_cache
 from typing import Any
 
 import numpy as np
@@ -276,12 +276,29 @@ class QPResult:
     tau_nm: FloatArray
     f_n: FloatArray
     delta: float
-    qdd: FloatArray
-    eq_residual: float
-    ineq_violation: float
     iterations: int
     solve_s: float
     build_s: float
+    problem: QPProblem
+
+    # The residuals are evaluated on access (they are not needed to apply the torques).
+    @cached_property
+    def qdd(self) -> FloatArray:
+        """Generalized accelerations implied by the solution."""
+        return self.problem.qdd_map @ self.z + self.problem.qdd_offset
+
+    @cached_property
+    def eq_residual(self) -> float:
+        """max |A z - b|: the contact acceleration residual [m/s^2]."""
+        p = self.problem
+        return float(np.abs(p.A @ self.z - p.b).max()) if p.A.shape[0] else 0.0
+
+    @cached_property
+    def ineq_violation(self) -> float:
+        """Largest violation of the friction / CLF rows and of the bounds (0 when feasible)."""
+        p, z = self.problem, self.z
+        cz = p.C @ z
+        return float(np.max(np.concatenate((cz - p.u, p.lo - cz, z - p.ub, p.lb - z)), initial=0.0))
 
 
 class QPSolver:
@@ -323,11 +340,6 @@ class QPSolver:
             tau = np.zeros(p.nu) if fallback_tau_nm is None else np.asarray(fallback_tau_nm, float)
             z = np.concatenate([np.clip(tau, p.lb[: p.nu], p.ub[: p.nu]), np.zeros(p.nc + 1)])
             status = f"fallback:{status}"
-        qdd = p.qdd_map @ z + p.qdd_offset
-        eq = float(np.abs(p.A @ z - p.b).max()) if p.A.shape[0] else 0.0
-        # one pass over all inequality and bound rows: max(C z - u, lo - C z, z - ub, lb - z, 0)
-        cz = p.C @ z
-        viol = float(np.max(np.concatenate((cz - p.u, p.lo - cz, z - p.ub, p.lb - z)), initial=0.0))
         return QPResult(
             ok=ok,
             status="solved" if ok else status,
@@ -335,10 +347,8 @@ class QPSolver:
             tau_nm=z[: p.nu].copy(),
             f_n=z[p.nu : p.nu + p.nc].copy(),
             delta=float(z[-1]),
-            qdd=qdd,
-            eq_residual=eq,
-            ineq_violation=viol,
             iterations=iters,
             solve_s=solve_s,
             build_s=p.build_s,
+            problem=p,
         )
