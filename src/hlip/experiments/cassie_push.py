@@ -313,6 +313,9 @@ def make_cassie_push(out_dir: Path, *, quick: bool = False) -> list[Path]:
         settings = PushSettings()
         comps = COMPOSITIONS
         directions = ("forward", "lateral")
+    from hlip.experiments.cassie_figures import controller_source_hash
+
+    source = controller_source_hash()
     results = run_push_table(comps, directions, settings)
     out_dir.mkdir(parents=True, exist_ok=True)
     js = out_dir / "cassie_push.json"
@@ -320,6 +323,7 @@ def make_cassie_push(out_dir: Path, *, quick: bool = False) -> list[Path]:
         json.dumps(
             {
                 "settings": {**asdict(settings), "duration_s": settings.duration_s},
+                "controller_source_hash": source,
                 "directions": {d: DIRECTIONS[d] for d in directions},
                 "criterion": (
                     f"no fall (pelvis > 0.55 m, run not ended) for {settings.observe_s:g} s after the pulse"
