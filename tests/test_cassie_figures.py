@@ -147,6 +147,15 @@ def test_quick_fig6_and_fig6f_write_their_files(tmp_path: Path) -> None:
     assert arr.reshape(-1, 3).std(axis=0).max() > 10.0  # not a blank render
     meta = json.loads((tmp_path / "fig6f.json").read_text())
     assert len(meta["gaits"]["gait1"]["times_s"]) == 3
+    cam = meta["gaits"]["gait1"]["camera"]
+    assert cam["azimuth"] == pytest.approx(90.0)  # side view of a walk along +x
+    # fixed camera aimed at the middle of the pelvis path over the frame times
+    from hlip.cassie.walk import WalkLog
+
+    log = WalkLog.load(log_npz)
+    idx = np.searchsorted(log.t, meta["gaits"]["gait1"]["times_s"]).clip(0, log.t.size - 1)
+    x = log.qpos[idx, 0]
+    assert cam["lookat"][0] == pytest.approx(0.5 * (x.min() + x.max()), abs=1e-9)
 
 
 @pytest.mark.slow
