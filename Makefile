@@ -1,4 +1,6 @@
 # The README's two commands: `make demo` and `make test`. Both install into .venv/ first if needed.
+# `make demo`: Cassie walks (stand, step in place, then sP1-cP2 to 0.2 m/s at t = 3.5 s) and writes
+# out/demo/cassie_walk.{json,png,mp4,npz}. `make figures`: every figure of the paper into out/figures/.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -8,7 +10,7 @@ export MENAGERIE_ROOT ?= $(if $(wildcard $(SHARED_MENAGERIE)/agility_cassie),$(S
 export MPLBACKEND := Agg
 export MUJOCO_GL ?= egl
 
-.PHONY: install demo test lint typecheck format bench clean
+.PHONY: install demo figures test test-fast lint typecheck format bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -19,6 +21,12 @@ $(STAMP): pyproject.toml
 install: $(STAMP)
 
 demo: $(STAMP)
+	mkdir -p out/demo
+	$(BIN)/hlip cassie walk --sagittal p1 --coronal p2 --velocity 0.2 0 --log out/demo/cassie_walk \
+		--plot out/demo/cassie_walk.png --video out/demo/cassie_walk.mp4 --json > out/demo/cassie_walk_summary.json
+	@echo "wrote out/demo/: cassie_walk_summary.json, cassie_walk.png, cassie_walk.mp4, cassie_walk.npz/.json"
+
+figures: $(STAMP)
 	$(BIN)/hlip figures --out out/figures
 
 test: $(STAMP)
@@ -38,8 +46,13 @@ format: $(STAMP)
 	$(BIN)/ruff format src tests benchmarks
 	$(BIN)/ruff check --fix src tests benchmarks
 
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -n 2 -m "not slow"
+
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_hlip.py
+	$(BIN)/python benchmarks/bench_aslip.py
+	$(BIN)/python benchmarks/bench_cassie.py
 
 clean:
 	rm -rf $(VENV) out
