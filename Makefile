@@ -6,7 +6,11 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 SHARED_MENAGERIE := $(abspath ../shared/menagerie)
-export MENAGERIE_ROOT ?= $(if $(wildcard $(SHARED_MENAGERIE)/agility_cassie),$(SHARED_MENAGERIE),)
+# Use the shared copy of the Cassie model when it is there (CI, development machines); elsewhere
+# mujoco-menagerie downloads the model on first use.
+ifneq ($(wildcard $(SHARED_MENAGERIE)/agility_cassie),)
+export MENAGERIE_ROOT ?= $(SHARED_MENAGERIE)
+endif
 export MPLBACKEND := Agg
 export MUJOCO_GL ?= egl
 
