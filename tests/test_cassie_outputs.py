@@ -87,3 +87,44 @@ def test_loop_rows_match_finite_differences(setup):
     rp = kin.update_state(_integrate(model, qpos, qvel, h2), qvel).loop_residual_m().copy()
     rm = kin.update_state(_integrate(model, qpos, qvel, -h2), qvel).loop_residual_m().copy()
     assert np.abs((rp - 2 * r0 + rm) / h2**2 - jdqd).max() < 1e-3 * (1 + np.abs(jdqd).max())
+
+
+def test_fast_output_blocks_match_the_stacked_reference(setup):
+    """ssp_outputs / dsp_outputs (combined evaluation) equal the stack of the per-output functions."""
+    from hlip.cassie.outputs import dsp_outputs_reference, ssp_outputs_reference
+
+    model, kin, qpos, qvel = setup
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        v = qvel + 0.5 * rng.standard_normal(model.nv)
+        s = kin.update_state(_integrate(model, qpos, rng.standard_normal(model.nv), 0.02), v)
+        pairs = [(ssp_outputs(s, st), ssp_outputs_reference(s, st)) for st in ("left", "right")]
+        pairs += [(dsp_outputs(s, standing=b), dsp_outputs_reference(s, standing=b)) for b in (True, False)]
+        for fast, ref in pairs:
+            assert fast.names == ref.names
+            for a, b in ((fast.y, ref.y), (fast.jac, ref.jac), (fast.jdqd, ref.jdqd)):
+                assert a.shape == b.shape
+                assert np.abs(a - b).max() <= 1e-10 * (1.0 + np.abs(b).max()), fast.names
+
+
+def test_loop_rows_match_the_per_loop_projection(setup):
+    """loop_rows (batched) equals projecting each plantar loop's 3 rows on its basis, per loop."""
+    _model, kin, qpos, qvel = setup
+    s = kin.update_state(qpos, qvel)
+    jac_full, jd_full = s.loop_rows_full()
+    rows, acc = [], []
+    for k in range(4):  # left plantar, left achilles, right plantar, right achilles
+        Jk, ak = jac_full[3 * k : 3 * k + 3], jd_full[3 * k : 3 * k + 3]
+        if k % 2 == 0:
+            Bk = s.plantar_basis[k // 2]
+            np.testing.assert_allclose(Bk @ Bk.T, np.eye(2), atol=1e-12)
+            Jk, ak = Bk @ Jk, Bk @ ak
+        rows.append(Jk)
+        acc.append(ak)
+    jac, jd = s.loop_rows()
+    np.testing.assert_allclose(jac, np.vstack(rows), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(jd, np.concatenate(acc), rtol=0, atol=1e-10)
+    # the plantar bases are normal to the foot joint axis
+    for side, Bk in enumerate(s.plantar_basis):
+        ax = kin.data.xaxis[kin._foot_joints[side]]
+        assert np.abs(Bk @ ax).max() < 1e-12

@@ -117,3 +117,76 @@ def test_schur_and_dense_closed_forms_agree(ticks, domain):
     )
     for a, b in zip(dense, schur, strict=True):
         assert np.abs(a - b).max() <= 1e-8 * (1.0 + np.abs(a).max())
+
+
+def _reference_qp(inp):
+    """The CLF-QP assembled the straightforward way: dense KKT solve of the closed-loop dynamics,
+    explicit maps, rows and bounds (what build_qp computes with the Schur complement and caches)."""
+    w = inp.weights
+    M, Jh = inp.mass_matrix, inp.jac_holonomic
+    nv, nh = M.shape[0], Jh.shape[0]
+    nu, nc = inp.actuation.shape[1], inp.jac_contact.shape[0]
+    n = nu + nc + 1
+    K = np.block([[M, -Jh.T], [Jh, np.zeros((nh, nh))]])
+    rhs = np.zeros((nv + nh, n))
+    rhs[:nv, :nu] = inp.actuation
+    rhs[:nv, nu : nu + nc] = inp.jac_contact.T
+    rhs[:nv, -1] = -inp.bias_nm
+    rhs[nv:, -1] = -inp.jdqd_holonomic
+    X = np.linalg.solve(K, rhs)
+    qdd_map, q0 = X[:nv].copy(), X[:nv, -1].copy()
+    qdd_map[:, -1] = 0.0
+    Ay = inp.jac_outputs @ qdd_map
+    by = inp.jac_outputs @ q0 + inp.jdqd_outputs - inp.yddot_d
+    clf = clf_terms(inp.e, inp.edot, inp.eps)
+    Wy = np.diag(w.tracking * inp.output_weights)
+    H = Ay.T @ Wy @ Ay + np.diag(
+        np.concatenate([w.torque * inp.torque_weights, np.full(nc, w.force), [w.slack]])
+    )
+    g = Ay.T @ Wy @ (by - clf.mu_pd)
+    g[-1] += w.slack_linear
+    A = inp.jac_contact @ qdd_map
+    b = -(inp.jac_contact @ q0 + inp.jdqd_contact)
+    rows, lb, ub = [], np.full(n, -1e20), np.full(n, 1e20)
+    lb[:nu], ub[:nu], lb[-1] = -inp.torque_limits_nm, inp.torque_limits_nm, 0.0
+    for off, kind in inp.contact_points:
+        zn = nu + off + (2 if kind == 3 else 0)
+        lb[zn] = w.min_normal_force_n
+        for it in [nu + off, nu + off + 1] if kind == 3 else [nu + off + 1]:
+            for sgn in (1.0, -1.0):
+                r = np.zeros(n)
+                r[it], r[zn] = sgn, -w.mu_friction
+                rows.append(r)
+    clf_row = clf.LgV @ Ay
+    clf_row[-1] = -1.0
+    C = np.vstack([*rows, clf_row])
+    u = np.zeros(C.shape[0])
+    u[-1] = -clf.decay - clf.LfV - clf.LgV @ by
+    return {
+        "H": H,
+        "g": g,
+        "A": A,
+        "b": b,
+        "C": C,
+        "u": u,
+        "lb": lb,
+        "ub": ub,
+        "qdd_map": qdd_map,
+        "qdd_offset": q0,
+        "lam_offset": X[nv:, -1],
+    }
+
+
+@pytest.mark.parametrize("domain", [Domain.STAND, Domain.SSP])
+@pytest.mark.parametrize("schur", [True, False])
+def test_build_qp_matches_the_dense_reference(ticks, domain, schur):
+    inp, _, _ = ticks[domain]
+    # the captured mass_solve closes over the controller's live MjData: rebuild it from M
+    ms = (lambda Y: np.linalg.solve(inp.mass_matrix, Y.T).T) if schur else None
+    prob = build_qp(dataclasses.replace(inp, mass_solve=ms))
+    ref = _reference_qp(inp)
+    for name, r in ref.items():
+        a = getattr(prob, name)
+        assert a.shape == r.shape, name
+        assert np.abs(a - r).max() <= 1e-7 * (1.0 + np.abs(r).max()), (name, np.abs(a - r).max())
+    assert np.all(prob.lo <= -1e19)

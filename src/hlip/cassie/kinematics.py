@@ -120,18 +120,20 @@ class KinematicState:
         against ~0.5), so only the two rows normal to that axis are kept; the achilles loop keeps
         all three. Order per side: plantar (2), achilles (3).
         """
-        jac, jdqd = self.loop_rows_full()
-        rows, acc = [], []
-        for k in range(4):
-            Jk, ak = jac[3 * k : 3 * k + 3], jdqd[3 * k : 3 * k + 3]
-            basis = self.plantar_basis[k // 2] if k % 2 == 0 else None
-            if basis is None:
-                rows.append(Jk)
-                acc.append(ak)
-            else:
-                rows.append(basis @ Jk)
-                acc.append(basis @ ak)
-        return np.vstack(rows), np.concatenate(acc)
+        nv = self.jac_points.shape[-1]
+        j = self.jac_points[I_LOOP_FIRST:]
+        jd = self.jdqd_points_m_s2[I_LOOP_FIRST:]
+        # per loop k (left plantar, left achilles, right plantar, right achilles): anchor 1 - anchor 2
+        jl = j[0::2] - j[1::2]  # (4, 3, nv)
+        al = jd[0::2] - jd[1::2]  # (4, 3)
+        bases = np.stack(self.plantar_basis)  # (2, 2, 3)
+        jac = np.empty((2, 5, nv))
+        acc = np.empty((2, 5))
+        np.matmul(bases, jl[0::2], out=jac[:, :2])
+        jac[:, 2:] = jl[1::2]
+        np.matmul(bases, al[0::2, :, None], out=acc[:, :2, None])
+        acc[:, 2:] = al[1::2]
+        return jac.reshape(10, nv), acc.reshape(10)
 
     def loop_residual_m(self) -> FloatArray:
         """Loop-closure position residual (12,) [m] (anchor 1 minus anchor 2)."""
@@ -199,6 +201,7 @@ class CassieKinematics:
         self._skew = np.zeros((len(bodies), 3, 3))
         self._M = np.zeros((nv, nv))
         self._Jcom = np.zeros((3, nv))
+        self._J = np.zeros((len(bodies), 3, nv))
         self._g = np.asarray(m.opt.gravity, float).copy()
         self.qpos = np.zeros(m.nq)
         self.qvel = np.zeros(nv)
@@ -226,20 +229,26 @@ class CassieKinematics:
         m, d = self.model, self.data
         d.qpos[:] = qpos
         d.qvel[:] = qvel
-        mujoco.mj_forward(m, d)
+        # mj_forward without the actuation / acceleration / sensor stages (none of them is used):
+        # positions, com, M and its factorization, velocities, passive and bias forces
+        mujoco.mj_fwdPosition(m, d)
+        mujoco.mj_fwdVelocity(m, d)
         mujoco.mj_fullM(m, d, self._M)
         bias = d.qfrc_bias - d.qfrc_passive
         b = self._bodies
-        xmat = d.xmat[b].reshape(-1, 3, 3)
-        P = d.xpos[b] + np.einsum("kij,kj->ki", xmat, self._offsets)
+        xpos, xmat, subtree_com = d.xpos, d.xmat, d.subtree_com
+        P = xpos[b] + (xmat[b].reshape(-1, 3, 3) @ self._offsets[:, :, None])[:, :, 0]
         # Point Jacobians from the motion subspaces (as mj_jac does): J = cdof_lin + cdof_ang x r.
-        r = P - d.subtree_com[1]
+        r = P - subtree_com[1]
         cdof = d.cdof
         S = self._skew
         S[:, 0, 1], S[:, 0, 2], S[:, 1, 2] = -r[:, 2], r[:, 1], -r[:, 0]
         S[:, 1, 0], S[:, 2, 0], S[:, 2, 1] = r[:, 2], -r[:, 1], r[:, 0]
         # cdof_ang x r = -[r]x cdof_ang
-        J = (cdof[:, 3:].T[None] - S @ cdof[:, :3].T[None]) * self._mask
+        J = self._J
+        np.matmul(S, cdof[:, :3].T, out=J)
+        np.subtract(cdof[:, 3:].T, J, out=J)
+        J *= self._mask
         # Jdot qdot = point acceleration at qacc = 0 (mj_rnePostConstraint with zero qacc); the
         # world's spatial acceleration carries -gravity, removed at the end.
         d.qacc[:] = 0.0
@@ -253,13 +262,16 @@ class CassieKinematics:
         mujoco.mj_jacSubtreeCom(m, d, self._Jcom, 1)
         if self.with_angular_momentum:
             mujoco.mj_subtreeVel(m, d)
-        # plantar-loop bases for both sides at once; the foot axis is close to world y:
-        # e1 = ax x e_x (normalised), e2 = ax x e1
-        ax = d.xaxis[self._foot_joints]
-        e1 = np.zeros((2, 3))
-        e1[:, 1], e1[:, 2] = ax[:, 2], -ax[:, 1]
-        e1 /= np.sqrt((e1 * e1).sum(axis=1))[:, None]
-        bases = np.stack([e1, _cross(ax, e1)], axis=1)
+        # plantar-loop bases for both sides at once; the foot axis ax is close to world y:
+        # e1 = ax x e_x / |.| = (0, az, -ay) / n, e2 = ax x e1 = (-(ay^2 + az^2), ax ay, ax az) / n
+        fj = self._foot_joints
+        ax = d.xaxis[fj]
+        n_inv = 1.0 / np.sqrt(ax[:, 1] ** 2 + ax[:, 2] ** 2)
+        bases = np.zeros((2, 2, 3))
+        bases[:, 0, 1] = ax[:, 2] * n_inv
+        bases[:, 0, 2] = -ax[:, 1] * n_inv
+        bases[:, 1, :] = ax * (ax[:, 0] * n_inv)[:, None]
+        bases[:, 1, 0] = -(ax[:, 1] ** 2 + ax[:, 2] ** 2) * n_inv
         return KinematicState(
             qpos=d.qpos,
             qvel=d.qvel,
@@ -268,11 +280,11 @@ class CassieKinematics:
             p_points_m=P,
             jac_points=J,
             jdqd_points_m_s2=jdqd,
-            rot_pelvis=d.xmat[1].reshape(3, 3),
-            p_com_m=d.subtree_com[1].copy(),
+            rot_pelvis=xmat[1].reshape(3, 3),
+            p_com_m=subtree_com[1].copy(),
             v_com_m_s=self._Jcom @ qvel,
             jac_com=self._Jcom,
             plantar_basis=(bases[0], bases[1]),
-            p_ankle_m=d.xanchor[self._foot_joints],
+            p_ankle_m=d.xanchor[fj],
             angmom_com=d.subtree_angmom[1].copy() if self.with_angular_momentum else np.zeros(3),
         )

@@ -30,11 +30,13 @@ from hlip.cassie.kinematics import I_HEEL, I_HIP, I_TOE, KinematicState
 __all__ = [
     "OutputRows",
     "dsp_outputs",
+    "dsp_outputs_reference",
     "foot_pitch_yaw",
     "leg_length",
     "pelvis_euler_zyx",
     "pelvis_over_feet",
     "ssp_outputs",
+    "ssp_outputs_reference",
     "stack",
     "step_vector",
 ]
@@ -173,9 +175,209 @@ def pelvis_over_feet(s: KinematicState) -> OutputRows:
     return OutputRows(("pelvis-x-over-feet", "pelvis-y-over-feet"), p, jac, acc)
 
 
+# ---------------------------------------------------------------- the per-tick blocks (fast path)
+#
+# ssp_outputs / dsp_outputs evaluate the same rows as stacking the functions above, with a handful of
+# array operations: every position-type output is a function of a few linear combinations of the
+# named points ("combos": foot centre - hip per leg, toe - heel, toe - toe, mean of the feet), so
+# the combos' values, Jacobians and bias accelerations come from one matrix product each, the
+# scalar geometry (lengths, angles, gradients) is done on Python floats, and all Jacobian rows are
+# one product of a (rows, combos x 3) projection with the stacked combo Jacobians.
+# tests/test_cassie_outputs.py checks the fast blocks against the stacked reference functions.
+
+
+def _combo_weights(rows: list[dict[int, float]]) -> FloatArray:
+    W = np.zeros((len(rows), 14))
+    for k, row in enumerate(rows):
+        for i, w in row.items():
+            W[k, i] += w
+    W.flags.writeable = False
+    return W
+
+
+def _leg_combo(side: Side) -> dict[int, float]:
+    return {I_TOE[side]: 0.5, I_HEEL[side]: 0.5, I_HIP[side]: -1.0}
+
+
+def _other(side: Side) -> Side:
+    return "right" if side == "left" else "left"
+
+
+# SSP combos: stance leg, swing leg, swing toe - swing heel, swing toe - stance toe
+_SSP_W = {
+    st: _combo_weights(
+        [
+            _leg_combo(st),
+            _leg_combo(_other(st)),
+            {I_TOE[_other(st)]: 1.0, I_HEEL[_other(st)]: -1.0},
+            {I_TOE[_other(st)]: 1.0, I_TOE[st]: -1.0},
+        ]
+    )
+    for st in ("left", "right")
+}
+# DSP combos: left leg, right leg, mean of the four foot points
+_DSP_W = _combo_weights(
+    [
+        _leg_combo("left"),
+        _leg_combo("right"),
+        {I_TOE["left"]: 0.25, I_HEEL["left"]: 0.25, I_TOE["right"]: 0.25, I_HEEL["right"]: 0.25},
+    ]
+)
+_EULER_NAMES = ("pelvis-roll", "pelvis-pitch", "pelvis-yaw")
+_SSP_NAMES = {
+    st: (
+        f"{st}-leg-length",
+        f"{_other(st)}-leg-length",
+        *_EULER_NAMES,
+        f"{_other(st)}-foot-pitch",
+        f"{_other(st)}-foot-yaw",
+        "step-length",
+        "step-width",
+    )
+    for st in ("left", "right")
+}
+_DSP_NAMES = (
+    "left-leg-length",
+    "right-leg-length",
+    *_EULER_NAMES,
+    "pelvis-x-over-feet",
+    "pelvis-y-over-feet",
+)
+
+
+def _combos(
+    s: KinematicState, W: FloatArray
+) -> tuple[list[list[float]], FloatArray, list[list[float]], list[list[float]]]:
+    """Values (as lists), stacked Jacobians (k x 3, nv), velocities and bias accelerations (lists)."""
+    nv = s.qvel.shape[0]
+    D = (W @ s.p_points_m).tolist()
+    DJ = W @ s.jac_points.reshape(W.shape[1], 3 * nv)
+    DJ = DJ.reshape(3 * W.shape[0], nv)
+    DV = (DJ @ s.qvel).reshape(-1, 3).tolist()
+    DA = (W @ s.jdqd_points_m_s2).tolist()
+    return D, DJ, DV, DA
+
+
+def _leg_scalar(d: list[float], v: list[float], a: list[float]) -> tuple[float, list[float], float]:
+    """Length, unit vector and ``Jdot qdot`` of the length of vector ``d`` (velocity v, bias a)."""
+    length = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+    u = [d[0] / length, d[1] / length, d[2] / length]
+    ud = u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+    vv = v[0] * v[0] + v[1] * v[1] + v[2] * v[2]
+    bias = u[0] * a[0] + u[1] * a[1] + u[2] * a[2] + (vv - ud * ud) / length
+    return length, u, bias
+
+
+def _foot_grad_scalar(ax: float, ay: float, az: float) -> tuple[list[float], list[float]]:
+    """Rows of the gradient of (pitch, yaw) of the axis (ax, ay, az), as :func:`_foot_angles_grad`."""
+    rho2 = ax * ax + ay * ay
+    rho = math.sqrt(rho2)
+    n2 = rho2 + az * az
+    return [az * ax / (rho * n2), az * ay / (rho * n2), -rho / n2], [-ay / rho2, ax / rho2, 0.0]
+
+
+def _foot_scalar(
+    a: list[float], v: list[float], acc: list[float]
+) -> tuple[list[float], list[list[float]], list[float]]:
+    """Pitch and yaw of axis ``a``, their gradient G and ``G acc + dG/dt adot`` (as foot_pitch_yaw)."""
+    g1, g2 = _foot_grad_scalar(a[0], a[1], a[2])
+    y = [math.atan2(-a[2], math.sqrt(a[0] * a[0] + a[1] * a[1])), math.atan2(a[1], a[0])]
+    bias = [
+        g1[0] * acc[0] + g1[1] * acc[1] + g1[2] * acc[2],
+        g2[0] * acc[0] + g2[1] * acc[1] + g2[2] * acc[2],
+    ]
+    nrm = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    if nrm > 1e-12:
+        h = 1e-5 / nrm
+        p1, p2 = _foot_grad_scalar(a[0] + h * v[0], a[1] + h * v[1], a[2] + h * v[2])
+        m1, m2 = _foot_grad_scalar(a[0] - h * v[0], a[1] - h * v[1], a[2] - h * v[2])
+        k = 1.0 / (2.0 * h)
+        bias[0] += ((p1[0] - m1[0]) * v[0] + (p1[1] - m1[1]) * v[1] + (p1[2] - m1[2]) * v[2]) * k
+        bias[1] += ((p2[0] - m2[0]) * v[0] + (p2[1] - m2[1]) * v[1] + (p2[2] - m2[2]) * v[2]) * k
+    return y, [g1, g2], bias
+
+
+def _euler_block(s: KinematicState) -> tuple[list[float], FloatArray, list[float]]:
+    """Pelvis roll/pitch/yaw, the (3, 3) block on the angular-velocity columns, and the bias (as
+    :func:`pelvis_euler_zyx`)."""
+    R = s.rot_pelvis
+    roll, pitch, yaw = _euler_zyx(R)
+    cy, sy, cp, sp = math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch)
+    Einv = [[cy / cp, sy / cp, 0.0], [-sy, cy, 0.0], [sp * cy / cp, sp * sy / cp, 1.0]]
+    ER = np.array(Einv) @ R
+    r = (ER @ s.qvel[3:6]).tolist()
+    pd, yd = r[1], r[2]
+    # -E^-1 Edot rates, Edot as in pelvis_euler_zyx
+    w0 = (-sy * cp * yd - cy * sp * pd) * r[0] - cy * yd * r[1]
+    w1 = (cy * cp * yd - sy * sp * pd) * r[0] - sy * yd * r[1]
+    w2 = -cp * pd * r[0]
+    bias = [-(Einv[i][0] * w0 + Einv[i][1] * w1 + Einv[i][2] * w2) for i in range(3)]
+    return [roll, pitch, yaw], ER, bias
+
+
 def ssp_outputs(s: KinematicState, stance: Side) -> OutputRows:
     """SSP outputs (9): stance and swing leg length, pelvis roll/pitch/yaw, swing foot pitch/yaw,
-    step length and step width."""
+    step length and step width (the same rows as stacking :func:`leg_length` (stance, swing),
+    :func:`pelvis_euler_zyx`, :func:`foot_pitch_yaw` (swing) and :func:`step_vector`)."""
+    D, DJ, DV, DA = _combos(s, _SSP_W[stance])
+    L_st, u_st, b_st = _leg_scalar(D[0], DV[0], DA[0])
+    L_sw, u_sw, b_sw = _leg_scalar(D[1], DV[1], DA[1])
+    eul, ER, b_eul = _euler_block(s)
+    y_ft, G, b_ft = _foot_scalar(D[2], DV[2], DA[2])
+    z3 = [0.0, 0.0, 0.0]
+    z12 = z3 * 4
+    proj = np.array(
+        [
+            u_st + z3 * 3,
+            z3 + u_sw + z3 * 2,
+            z12,
+            z12,
+            z12,
+            z3 * 2 + G[0] + z3,
+            z3 * 2 + G[1] + z3,
+            z3 * 3 + [1.0, 0.0, 0.0],
+            z3 * 3 + [0.0, 1.0, 0.0],
+        ]
+    )
+    jac = proj @ DJ
+    jac[2:5, 3:6] = ER  # qvel[3:6] is the body-frame angular velocity
+    return OutputRows(
+        _SSP_NAMES[stance],
+        np.array([L_st, L_sw, *eul, *y_ft, D[3][0], D[3][1]]),
+        jac,
+        np.array([b_st, b_sw, *b_eul, *b_ft, DA[3][0], DA[3][1]]),
+    )
+
+
+def dsp_outputs(s: KinematicState, *, standing: bool) -> OutputRows:
+    """DSP outputs: both leg lengths and pelvis roll/pitch/yaw; standing adds the pelvis x, y over
+    the feet (7 outputs, else 5). The same rows as stacking :func:`leg_length` (left, right),
+    :func:`pelvis_euler_zyx` and :func:`pelvis_over_feet`."""
+    D, DJ, DV, DA = _combos(s, _DSP_W)
+    L_l, u_l, b_l = _leg_scalar(D[0], DV[0], DA[0])
+    L_r, u_r, b_r = _leg_scalar(D[1], DV[1], DA[1])
+    eul, ER, b_eul = _euler_block(s)
+    z3 = [0.0, 0.0, 0.0]
+    z9 = z3 * 3
+    rows = [u_l + z3 * 2, z3 + u_r + z3, z9, z9, z9]
+    y = [L_l, L_r, *eul]
+    bias = [b_l, b_r, *b_eul]
+    if standing:
+        rows += [z3 * 2 + [-1.0, 0.0, 0.0], z3 * 2 + [0.0, -1.0, 0.0]]
+        q = s.qpos
+        y += [float(q[0]) - D[2][0], float(q[1]) - D[2][1]]
+        bias += [-DA[2][0], -DA[2][1]]
+    jac = np.array(rows) @ DJ
+    jac[2:5, 3:6] = ER
+    if standing:
+        jac[5, 0] += 1.0  # qvel[0:3] is the pelvis linear velocity in the world frame
+        jac[6, 1] += 1.0
+    names = _DSP_NAMES if standing else _DSP_NAMES[:5]
+    return OutputRows(names, np.array(y), jac, np.array(bias))
+
+
+def ssp_outputs_reference(s: KinematicState, stance: Side) -> OutputRows:
+    """:func:`ssp_outputs` as the plain stack of the per-output functions (reference for tests)."""
     swing: Side = "right" if stance == "left" else "left"
     return stack(
         leg_length(s, stance),
@@ -186,9 +388,8 @@ def ssp_outputs(s: KinematicState, stance: Side) -> OutputRows:
     )
 
 
-def dsp_outputs(s: KinematicState, *, standing: bool) -> OutputRows:
-    """DSP outputs: both leg lengths and pelvis roll/pitch/yaw; standing adds the pelvis x, y over
-    the feet (7 outputs, else 5)."""
+def dsp_outputs_reference(s: KinematicState, *, standing: bool) -> OutputRows:
+    """:func:`dsp_outputs` as the plain stack of the per-output functions (reference for tests)."""
     blocks = [leg_length(s, "left"), leg_length(s, "right"), pelvis_euler_zyx(s)]
     if standing:
         blocks.append(pelvis_over_feet(s))

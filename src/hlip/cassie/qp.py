@@ -22,6 +22,7 @@ law) and a small weight on the contact forces.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -31,6 +32,7 @@ from typing import Any
 import numpy as np
 import proxsuite
 from numpy.typing import NDArray
+from scipy.linalg.lapack import dposv as _dposv
 
 from hlip.cassie.clf import clf_terms
 
@@ -102,6 +104,36 @@ class QPInputs:
     mass_solve: Callable[[FloatArray], FloatArray] | None = None
 
 
+def _schur_maps(inp: QPInputs) -> tuple[FloatArray, FloatArray]:
+    """Schur complement on the holonomic rows with ``inp.mass_solve``: ``[qdd_z | qdd_0]`` (nv,
+    nu + nc + 1) and ``[lam_z | lam_0]`` (nh, nu + nc + 1), the last column the offset.
+
+    ``qdd = M^-1 (r + Jh^T lam)``, ``(Jh M^-1 Jh^T) lam = -Jhdot qd - Jh M^-1 r`` for the right-hand
+    sides ``r`` = columns of B, of Jc^T and ``-h``; all ``M^-1`` products in one ``mass_solve`` of the
+    stacked rows, the symmetric positive definite Schur system by one Cholesky solve.
+    """
+    assert inp.mass_solve is not None
+    Jh = inp.jac_holonomic
+    nv, nh = Jh.shape[1], Jh.shape[0]
+    nu, nc = inp.actuation.shape[1], inp.jac_contact.shape[0]
+    nr = nu + nc + 1
+    Y = np.empty((nr + nh, nv))
+    Y[:nu] = inp.actuation.T
+    Y[nu : nu + nc] = inp.jac_contact
+    np.negative(inp.bias_nm, out=Y[nu + nc])
+    Y[nr:] = Jh
+    X = inp.mass_solve(Y)
+    Xr, Xh = X[:nr], X[nr:]
+    JX = Jh @ X.T  # (nh, nr + nh): [Jh M^-1 r | Jh M^-1 Jh^T]
+    rhs_l = np.negative(JX[:, :nr])
+    rhs_l[:, -1] -= inp.jdqd_holonomic
+    _c, lam, info = _dposv(JX[:, nr:], rhs_l)
+    if info != 0:  # not positive definite (never seen): general solve
+        lam = np.linalg.solve(JX[:, nr:], rhs_l)
+    qdd = Xr.T + Xh.T @ lam
+    return qdd, np.asarray(lam, dtype=np.float64)
+
+
 def solve_closed_loop_dynamics(inp: QPInputs) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """Closed-form constrained dynamics: ``qdd = Qz z + q0`` and ``lam = Lz z + l0`` for
     ``z = [tau, f]`` (no slack column)."""
@@ -109,19 +141,7 @@ def solve_closed_loop_dynamics(inp: QPInputs) -> tuple[FloatArray, FloatArray, F
     nv, nh = M.shape[0], Jh.shape[0]
     nu, nc = inp.actuation.shape[1], inp.jac_contact.shape[0]
     if inp.mass_solve is not None:
-        # Schur complement: qdd = M^-1 (r + Jh^T lam), (Jh M^-1 Jh^T) lam = -Jhdot qd - Jh M^-1 r
-        Y = np.empty((nu + nc + 1 + nh, nv))
-        Y[:nu] = inp.actuation.T
-        Y[nu : nu + nc] = inp.jac_contact
-        Y[nu + nc] = -inp.bias_nm
-        Y[nu + nc + 1 :] = Jh
-        X = inp.mass_solve(Y)
-        Xr, Xh = X[: nu + nc + 1], X[nu + nc + 1 :]
-        S = Jh @ Xh.T
-        rhs_l = -(Jh @ Xr.T)
-        rhs_l[:, -1] -= inp.jdqd_holonomic
-        lam = np.asarray(np.linalg.solve(S, rhs_l), dtype=np.float64)
-        qdd = Xr.T + Xh.T @ lam
+        qdd, lam = _schur_maps(inp)
         return qdd[:, :-1], qdd[:, -1], lam[:, :-1], lam[:, -1]
     K = np.zeros((nv + nh, nv + nh))
     K[:nv, :nv] = M
@@ -192,48 +212,73 @@ def _friction_rows(
     return F, np.array(normals, dtype=np.int64)
 
 
+@lru_cache(maxsize=16)
+def _constant_rows(
+    contact_points: tuple[tuple[int, int], ...], nu: int, n: int, mu: float, min_normal: float
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """What is constant for a contact set: friction rows F, lower bounds of the rows ``C z``
+    (friction and CLF), upper bounds template (zeros), and the bound templates lb / ub (torque
+    entries to be filled; normal forces >= ``min_normal``, slack >= 0). Read-only."""
+    F, normals = _friction_rows(contact_points, nu, n, mu)
+    lo = np.full(F.shape[0] + 1, -INF)
+    u0 = np.zeros(F.shape[0] + 1)
+    lb = np.full(n, -INF)
+    ub = np.full(n, INF)
+    lb[normals] = min_normal
+    lb[-1] = 0.0
+    for a in (lo, u0, lb, ub):
+        a.flags.writeable = False
+    return F, lo, u0, lb, ub
+
+
 def build_qp(inp: QPInputs) -> QPProblem:
     """Assemble the CLF-QP (see the module docstring)."""
     t0 = time.perf_counter()
     w = inp.weights
     nu, nc = inp.actuation.shape[1], inp.jac_contact.shape[0]
     n = nu + nc + 1
-    Qz, q0, Lz, l0 = solve_closed_loop_dynamics(inp)
-    qdd_map = np.zeros((Qz.shape[0], n))
-    qdd_map[:, :-1] = Qz
-    lam_map = np.zeros((Lz.shape[0], n))
-    lam_map[:, :-1] = Lz
-    # output error accelerations mu = Ay z + by
+    if inp.mass_solve is not None:
+        # [qdd_z | qdd_0]: the offset sits in the slack's column, zeroed below (qdd has no slack term)
+        qdd_full, lam_full = _schur_maps(inp)
+    else:
+        Qz, q0_, Lz, l0_ = solve_closed_loop_dynamics(inp)
+        qdd_full, lam_full = np.column_stack((Qz, q0_)), np.column_stack((Lz, l0_))
+    q0, l0 = qdd_full[:, -1].copy(), lam_full[:, -1].copy()
+    qdd_map, lam_map = qdd_full, lam_full
+    # output error accelerations mu = Ay z + by (one product for the map and the offset)
     Ay = inp.jac_outputs @ qdd_map
-    by = inp.jac_outputs @ q0 + inp.jdqd_outputs - inp.yddot_d
+    by = Ay[:, -1] + inp.jdqd_outputs - inp.yddot_d
+    Ay[:, -1] = 0.0
+    # equality: contact accelerations
+    A = inp.jac_contact @ qdd_full
+    b = -(A[:, -1] + inp.jdqd_contact)
+    A[:, -1] = 0.0
+    qdd_map[:, -1] = 0.0
+    lam_map[:, -1] = 0.0
     clf = clf_terms(inp.e, inp.edot, inp.eps)
     # cost
-    Wy = w.tracking * inp.output_weights
-    H = (Ay.T * Wy) @ Ay
-    g = (Ay.T * Wy) @ (by - clf.mu_pd)
-    idx = np.arange(nu)
-    H[idx, idx] += w.torque * inp.torque_weights
-    idx = np.arange(nu, nu + nc)
-    H[idx, idx] += w.force
-    H[-1, -1] += w.slack
+    AyW = Ay.T * (w.tracking * inp.output_weights)
+    H = AyW @ Ay
+    g = AyW @ (by - clf.mu_pd)
+    diag = np.empty(n)
+    diag[:nu] = w.torque * inp.torque_weights
+    diag[nu : nu + nc] = w.force
+    diag[-1] = w.slack
+    H.flat[:: n + 1] += diag
     g[-1] += w.slack_linear
-    # equality: contact accelerations
-    A = inp.jac_contact @ qdd_map
-    b = -(inp.jac_contact @ q0 + inp.jdqd_contact)
     # inequalities: friction pyramid rows (constant for a contact set) then the CLF row
-    F, normals = _friction_rows(tuple(inp.contact_points), nu, n, w.mu_friction)
+    F, lo, u0, lb0, ub0 = _constant_rows(
+        tuple(inp.contact_points), nu, n, w.mu_friction, w.min_normal_force_n
+    )
     C = np.empty((F.shape[0] + 1, n))
     C[:-1] = F
-    C[-1, :] = clf.LgV @ Ay
+    np.matmul(clf.LgV, Ay, out=C[-1])
     C[-1, -1] = -1.0
-    u = np.zeros(C.shape[0])
+    u = u0.copy()
     u[-1] = -clf.decay - clf.LfV - float(clf.LgV @ by)
-    lo = np.full(C.shape[0], -INF)
-    lb = np.full(n, -INF)
-    ub = np.full(n, INF)
-    lb[:nu], ub[:nu] = -inp.torque_limits_nm, inp.torque_limits_nm
-    lb[normals] = w.min_normal_force_n
-    lb[-1] = 0.0
+    lb, ub = lb0.copy(), ub0.copy()
+    np.negative(inp.torque_limits_nm, out=lb[:nu])
+    ub[:nu] = inp.torque_limits_nm
     return QPProblem(
         H=H,
         g=g,
@@ -314,9 +359,8 @@ class QPSolver:
         t0 = time.perf_counter()
         key = (p.n, p.A.shape[0], p.C.shape[0])
         qp: Any = self._qps.get(key)
-        dense = proxsuite.proxqp.dense
         if qp is None:
-            qp = dense.QP(p.n, p.A.shape[0], p.C.shape[0], True)
+            qp = proxsuite.proxqp.dense.QP(p.n, p.A.shape[0], p.C.shape[0], True)
             qp.settings.eps_abs = self.eps_abs
             qp.settings.eps_rel = 0.0
             qp.settings.max_iter = self.max_iter
@@ -334,7 +378,7 @@ class QPSolver:
             iters = int(res.info.iter)
         except Exception as exc:  # the solver's own errors: never crash the control loop
             status, z, iters = f"error:{exc}", np.full(p.n, np.nan), 0
-        ok = status == "PROXQP_SOLVED" and bool(np.all(np.isfinite(z)))
+        ok = status == "PROXQP_SOLVED" and math.isfinite(float(z.sum()))
         solve_s = time.perf_counter() - t0
         if not ok:
             tau = np.zeros(p.nu) if fallback_tau_nm is None else np.asarray(fallback_tau_nm, float)
