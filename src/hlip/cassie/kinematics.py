@@ -13,6 +13,7 @@ the controller builds its own contact and loop-closure rows); the simulated mode
 from __future__ import annotations
 
 import copy
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -52,6 +53,10 @@ I_LOOP_FIRST = 6
 _LEVI_CIVITA = np.zeros((3, 3, 3))
 for _i, _j, _k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
     _LEVI_CIVITA[_i, _j, _k], _LEVI_CIVITA[_i, _k, _j] = 1.0, -1.0
+
+
+# r (n, 3) @ _SKEW_MAP (3, 9) = the skew matrices [r]x (n, 3, 3) flattened: [r]x_ik = eps_ijk r_j
+_SKEW_MAP = np.ascontiguousarray(_LEVI_CIVITA.transpose(1, 0, 2).reshape(3, 9))
 
 
 def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
@@ -102,6 +107,7 @@ class KinematicState:
     plantar_basis: tuple[FloatArray, FloatArray]
     p_ankle_m: FloatArray
     angmom_com: FloatArray
+    plantar_bases: FloatArray | None = None  # plantar_basis stacked, (2, 2, 3)
 
     def loop_rows_full(self) -> tuple[FloatArray, FloatArray]:
         """All 12 loop-closure rows (anchor 1 minus anchor 2, world x, y, z per loop): Jacobian
@@ -126,7 +132,7 @@ class KinematicState:
         # per loop k (left plantar, left achilles, right plantar, right achilles): anchor 1 - anchor 2
         jl = j[0::2] - j[1::2]  # (4, 3, nv)
         al = jd[0::2] - jd[1::2]  # (4, 3)
-        bases = np.stack(self.plantar_basis)  # (2, 2, 3)
+        bases = np.stack(self.plantar_basis) if self.plantar_bases is None else self.plantar_bases
         jac = np.empty((2, 5, nv))
         acc = np.empty((2, 5))
         np.matmul(bases, jl[0::2], out=jac[:, :2])
@@ -198,7 +204,9 @@ class CassieKinematics:
                 anc[b, m.dof_bodyid == x] = True
                 x = m.body_parentid[x]
         self._mask = anc[self._bodies][:, None, :].astype(float)  # (n_points, 1, nv)
-        self._skew = np.zeros((len(bodies), 3, 3))
+        self._ang = np.zeros((len(bodies), 3, nv + 2))
+        self._lin = np.zeros((len(bodies), 3, nv + 2))
+        self._tmp = np.zeros((len(bodies), 3, nv + 2))
         self._M = np.zeros((nv, nv))
         self._Jcom = np.zeros((3, nv))
         self._J = np.zeros((len(bodies), 3, nv))
@@ -234,44 +242,45 @@ class CassieKinematics:
         mujoco.mj_fwdPosition(m, d)
         mujoco.mj_fwdVelocity(m, d)
         mujoco.mj_fullM(m, d, self._M)
-        bias = d.qfrc_bias - d.qfrc_passive
-        b = self._bodies
-        xpos, xmat, subtree_com = d.xpos, d.xmat, d.subtree_com
-        P = xpos[b] + (xmat[b].reshape(-1, 3, 3) @ self._offsets[:, :, None])[:, :, 0]
-        # Point Jacobians from the motion subspaces (as mj_jac does): J = cdof_lin + cdof_ang x r.
-        r = P - subtree_com[1]
-        cdof = d.cdof
-        S = self._skew
-        S[:, 0, 1], S[:, 0, 2], S[:, 1, 2] = -r[:, 2], r[:, 1], -r[:, 0]
-        S[:, 1, 0], S[:, 2, 0], S[:, 2, 1] = r[:, 2], -r[:, 1], r[:, 0]
-        # cdof_ang x r = -[r]x cdof_ang
-        J = self._J
-        np.matmul(S, cdof[:, :3].T, out=J)
-        np.subtract(cdof[:, 3:].T, J, out=J)
-        J *= self._mask
         # Jdot qdot = point acceleration at qacc = 0 (mj_rnePostConstraint with zero qacc); the
         # world's spatial acceleration carries -gravity, removed at the end.
         d.qacc[:] = 0.0
         mujoco.mj_rnePostConstraint(m, d)
-        cacc = d.cacc[b]
-        cvel = d.cvel[b]
-        w = cvel[:, :3]
-        # a x r = -[r]x a with the skew matrices S = [r]x built above
-        v_p = cvel[:, 3:] - (S @ w[:, :, None])[:, :, 0]
-        jdqd = cacc[:, 3:] - (S @ cacc[:, :3, None])[:, :, 0] + _cross(w, v_p) + self._g
         mujoco.mj_jacSubtreeCom(m, d, self._Jcom, 1)
         if self.with_angular_momentum:
             mujoco.mj_subtreeVel(m, d)
+        bias = d.qfrc_bias - d.qfrc_passive
+        b, nv = self._bodies, self.nv
+        xmat, subtree_com = d.xmat, d.subtree_com
+        P = d.xpos[b] + (xmat[b].reshape(-1, 3, 3) @ self._offsets[:, :, None])[:, :, 0]
+        # Skew matrices [r]x of the points relative to the COM (cdof and cvel/cacc are about it),
+        # as one product with the Levi-Civita symbol: [r]x_ik = eps_ijk r_j.
+        S = ((P - subtree_com[1]) @ _SKEW_MAP).reshape(-1, 3, 3)
+        # One product for the three "angular x r" terms, columns [cdof (nv) | cvel | cacc]:
+        # J = cdof_lin - [r]x cdof_ang (as mj_jac), v = cvel_lin - [r]x w, a = cacc_lin - [r]x cacc_ang
+        ang, lin = self._ang, self._lin
+        cdof = d.cdof
+        ang[:, :, :nv] = cdof[:, :3].T
+        lin[:, :, :nv] = cdof[:, 3:].T
+        cvel, cacc = d.cvel[b], d.cacc[b]
+        ang[:, :, nv] = cvel[:, :3]
+        ang[:, :, nv + 1] = cacc[:, :3]
+        lin[:, :, nv] = cvel[:, 3:]
+        lin[:, :, nv + 1] = cacc[:, 3:]
+        np.matmul(S, ang, out=self._tmp)
+        np.subtract(lin, self._tmp, out=self._tmp)
+        J = np.multiply(self._tmp[:, :, :nv], self._mask, out=self._J)
+        w = cvel[:, :3]
+        jdqd = self._tmp[:, :, nv + 1] + _cross(w, self._tmp[:, :, nv]) + self._g
         # plantar-loop bases for both sides at once; the foot axis ax is close to world y:
         # e1 = ax x e_x / |.| = (0, az, -ay) / n, e2 = ax x e1 = (-(ay^2 + az^2), ax ay, ax az) / n
         fj = self._foot_joints
-        ax = d.xaxis[fj]
-        n_inv = 1.0 / np.sqrt(ax[:, 1] ** 2 + ax[:, 2] ** 2)
-        bases = np.zeros((2, 2, 3))
-        bases[:, 0, 1] = ax[:, 2] * n_inv
-        bases[:, 0, 2] = -ax[:, 1] * n_inv
-        bases[:, 1, :] = ax * (ax[:, 0] * n_inv)[:, None]
-        bases[:, 1, 0] = -(ax[:, 1] ** 2 + ax[:, 2] ** 2) * n_inv
+        rows = []
+        for x, y, z in d.xaxis[fj].tolist():
+            n2 = y * y + z * z
+            k = 1.0 / math.sqrt(n2)
+            rows.append(((0.0, z * k, -y * k), (-n2 * k, x * y * k, x * z * k)))
+        bases = np.array(rows)
         return KinematicState(
             qpos=d.qpos,
             qvel=d.qvel,
@@ -285,6 +294,7 @@ class CassieKinematics:
             v_com_m_s=self._Jcom @ qvel,
             jac_com=self._Jcom,
             plantar_basis=(bases[0], bases[1]),
+            plantar_bases=bases,
             p_ankle_m=d.xanchor[fj],
             angmom_com=d.subtree_angmom[1].copy() if self.with_angular_momentum else np.zeros(3),
         )
