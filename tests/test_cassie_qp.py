@@ -190,3 +190,23 @@ def test_build_qp_matches_the_dense_reference(ticks, domain, schur):
         assert a.shape == r.shape, name
         assert np.abs(a - r).max() <= 1e-7 * (1.0 + np.abs(r).max()), (name, np.abs(a - r).max())
     assert np.all(prob.lo <= -1e19)
+
+
+def test_clf_terms_match_the_matrix_form():
+    """clf_terms (per-output floats) equals V = sum eta^T P eta, LfV = sum (1/eps) eta^T (F^T P + P F) eta,
+    LgV = 2 eta^T P G, decay = c3 sum V_i / eps_i, mu_pd = -(1/eps) G^T P eta."""
+    P, c3 = care_solution()
+    F = np.array([[0.0, 1.0], [0.0, 0.0]])
+    G = np.array([0.0, 1.0])
+    rng = np.random.default_rng(2)
+    e, ed = rng.standard_normal(9), rng.standard_normal(9)
+    eps = rng.uniform(0.03, 0.2, 9)
+    t = clf_terms(e, ed, eps)
+    etas = np.stack([e / eps, ed], axis=1)
+    Vi = np.einsum("ni,ij,nj->n", etas, P, etas)
+    np.testing.assert_allclose(t.V, Vi.sum(), rtol=1e-12)
+    LfV = np.einsum("ni,ij,nj->n", etas, F.T @ P + P @ F, etas) / eps
+    np.testing.assert_allclose(t.LfV, LfV.sum(), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(t.LgV, 2.0 * etas @ P @ G, rtol=1e-12)
+    np.testing.assert_allclose(t.decay, c3 * (Vi / eps).sum(), rtol=1e-12)
+    np.testing.assert_allclose(t.mu_pd, -(etas @ P @ G) / eps, rtol=1e-12)

@@ -50,13 +50,19 @@ class ClfTerms:
 def clf_terms(e: FloatArray, edot: FloatArray, eps: FloatArray) -> ClfTerms:
     """CLF terms for output errors ``e``, ``edot`` and per-output convergence parameters ``eps`` [s]."""
     P, c3 = care_solution()
-    p11, p12, p22 = P[0, 0], P[0, 1], P[1, 1]
-    inv_eps = 1.0 / eps
-    n1 = e * inv_eps
-    n2 = edot
-    a = p12 * n1 + p22 * n2  # (P eta)_2, the G^T P eta term
-    Vi = n1 * (p11 * n1 + p12 * n2) + n2 * a
-    LfV = float((2.0 * n2 * (p11 * n1 + p12 * n2)) @ inv_eps)
-    return ClfTerms(
-        V=float(Vi.sum()), LfV=LfV, LgV=2.0 * a, decay=float(c3 * (Vi @ inv_eps)), mu_pd=-a * inv_eps
-    )
+    p11, p12, p22 = float(P[0, 0]), float(P[0, 1]), float(P[1, 1])
+    # per output on Python floats (a handful of outputs: cheaper than a dozen small array operations)
+    V = LfV = decay = 0.0
+    LgV, mu_pd = [], []
+    for ei, di, epsi in zip(e.tolist(), edot.tolist(), eps.tolist(), strict=True):
+        inv = 1.0 / epsi
+        n1 = ei * inv
+        a = p12 * n1 + p22 * di  # (P eta)_2, the G^T P eta term
+        b = p11 * n1 + p12 * di  # (P eta)_1
+        Vi = n1 * b + di * a
+        V += Vi
+        LfV += 2.0 * di * b * inv
+        decay += Vi * inv
+        LgV.append(2.0 * a)
+        mu_pd.append(-a * inv)
+    return ClfTerms(V=V, LfV=LfV, LgV=np.array(LgV), decay=c3 * decay, mu_pd=np.array(mu_pd))
