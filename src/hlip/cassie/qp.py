@@ -48,6 +48,7 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 INF = 1e20
+_SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
 
 
 @dataclass(frozen=True)
@@ -373,12 +374,14 @@ class QPSolver:
         try:
             qp.solve()
             res = qp.results
-            status = res.info.status.name
+            info = res.info
+            solved = info.status == _SOLVED
+            status = "PROXQP_SOLVED" if solved else info.status.name
             z = np.array(res.x)
-            iters = int(res.info.iter)
+            iters = int(info.iter)
         except Exception as exc:  # the solver's own errors: never crash the control loop
-            status, z, iters = f"error:{exc}", np.full(p.n, np.nan), 0
-        ok = status == "PROXQP_SOLVED" and math.isfinite(float(z.sum()))
+            status, z, iters, solved = f"error:{exc}", np.full(p.n, np.nan), 0, False
+        ok = solved and math.isfinite(float(z.sum()))
         solve_s = time.perf_counter() - t0
         if not ok:
             tau = np.zeros(p.nu) if fallback_tau_nm is None else np.asarray(fallback_tau_nm, float)
