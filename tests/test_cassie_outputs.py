@@ -128,3 +128,24 @@ def test_loop_rows_match_the_per_loop_projection(setup):
     for side, Bk in enumerate(s.plantar_basis):
         ax = kin.data.xaxis[kin._foot_joints[side]]
         assert np.abs(Bk @ ax).max() < 1e-12
+
+
+def test_contact_rows_match_the_per_foot_construction(setup):
+    """KinematicState.contact_rows equals the rows built per foot: toe x, y, z, heel z and lateral."""
+    _model, kin, qpos, qvel = setup
+    from hlip.cassie.kinematics import I_HEEL, I_TOE
+
+    s = kin.update_state(qpos, qvel)
+    for sides in (["left"], ["right"], ["left", "right"]):
+        rows, acc = [], []
+        for side in sides:
+            it, ih = I_TOE[side], I_HEEL[side]
+            a = s.p_points_m[it] - s.p_points_m[ih]
+            lat = np.array([-a[1], a[0], 0.0]) / np.linalg.norm(a[:2])
+            Pm = np.vstack([[0.0, 0.0, 1.0], lat])
+            rows += [s.jac_points[it], Pm @ s.jac_points[ih]]
+            acc += [s.jdqd_points_m_s2[it], Pm @ s.jdqd_points_m_s2[ih]]
+        jac, jd, pts = s.contact_rows(sides)
+        np.testing.assert_allclose(jac, np.vstack(rows), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(jd, np.concatenate(acc), rtol=0, atol=1e-10)
+        assert pts == [(5 * k + o, kind) for k in range(len(sides)) for o, kind in ((0, 3), (3, 2))]

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import copy
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import mujoco
@@ -48,6 +49,7 @@ I_TOE = {"left": 0, "right": 2}
 I_HEEL = {"left": 1, "right": 3}
 I_HIP = {"left": 4, "right": 5}
 I_LOOP_FIRST = 6
+_CONTACT_PROJ: dict[tuple[str, ...], FloatArray] = {}  # constant part per stance set
 
 
 _LEVI_CIVITA = np.zeros((3, 3, 3))
@@ -140,6 +142,35 @@ class KinematicState:
         np.matmul(bases, al[0::2, :, None], out=acc[:, :2, None])
         acc[:, 2:] = al[1::2]
         return jac.reshape(10, nv), acc.reshape(10)
+
+    def contact_rows(self, sides: Sequence[str]) -> tuple[FloatArray, FloatArray, list[tuple[int, int]]]:
+        """Stance contact rows of the feet ``sides``: per foot the toe's x, y, z rows (kind 3) and the
+        heel's normal (world z) and lateral rows (kind 2; lateral = horizontal normal of the heel ->
+        toe axis). Returns the Jacobian (5 per foot, nv), ``Jdot qdot`` and ``(row offset, kind)``
+        per contact point. All rows are one projection of the stacked point rows."""
+        key = tuple(sides)
+        base = _CONTACT_PROJ.get(key)
+        if base is None:
+            base = np.zeros((5 * len(key), 3 * len(POINTS)))
+            for k, side in enumerate(key):
+                it, ih = I_TOE[side], I_HEEL[side]
+                for c in range(3):
+                    base[5 * k + c, 3 * it + c] = 1.0
+                base[5 * k + 3, 3 * ih + 2] = 1.0
+            _CONTACT_PROJ[key] = base
+        proj = base.copy()
+        P = self.p_points_m
+        for k, side in enumerate(key):
+            it, ih = I_TOE[side], I_HEEL[side]
+            ax, ay = (P[it, :2] - P[ih, :2]).tolist()
+            n = math.sqrt(ax * ax + ay * ay)
+            proj[5 * k + 4, 3 * ih] = -ay / n
+            proj[5 * k + 4, 3 * ih + 1] = ax / n
+        nv = self.jac_points.shape[-1]
+        jac = proj @ self.jac_points.reshape(-1, nv)
+        jdqd = proj @ self.jdqd_points_m_s2.reshape(-1)
+        pts = [(5 * k + off, kind) for k in range(len(key)) for off, kind in ((0, 3), (3, 2))]
+        return jac, jdqd, pts
 
     def loop_residual_m(self) -> FloatArray:
         """Loop-closure position residual (12,) [m] (anchor 1 minus anchor 2)."""

@@ -299,20 +299,27 @@ def _foot_scalar(
 
 def _euler_block(s: KinematicState) -> tuple[list[float], FloatArray, list[float]]:
     """Pelvis roll/pitch/yaw, the (3, 3) block on the angular-velocity columns, and the bias (as
-    :func:`pelvis_euler_zyx`)."""
-    R = s.rot_pelvis
-    roll, pitch, yaw = _euler_zyx(R)
+    :func:`pelvis_euler_zyx`, on Python floats)."""
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = s.rot_pelvis.tolist()
+    roll = math.atan2(r21, r22)
+    pitch = math.asin(max(-1.0, min(1.0, -r20)))
+    yaw = math.atan2(r10, r00)
     cy, sy, cp, sp = math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch)
-    Einv = [[cy / cp, sy / cp, 0.0], [-sy, cy, 0.0], [sp * cy / cp, sp * sy / cp, 1.0]]
-    ER = np.array(Einv) @ R
-    r = (ER @ s.qvel[3:6]).tolist()
-    pd, yd = r[1], r[2]
+    # Einv = [[cy / cp, sy / cp, 0], [-sy, cy, 0], [sp cy / cp, sp sy / cp, 1]]; rows of Einv @ R
+    a0, a1 = cy / cp, sy / cp
+    c0, c1 = sp * a0, sp * a1
+    e0 = [a0 * r00 + a1 * r10, a0 * r01 + a1 * r11, a0 * r02 + a1 * r12]
+    e1 = [-sy * r00 + cy * r10, -sy * r01 + cy * r11, -sy * r02 + cy * r12]
+    e2 = [c0 * r00 + c1 * r10 + r20, c0 * r01 + c1 * r11 + r21, c0 * r02 + c1 * r12 + r22]
+    w0, w1, w2 = s.qvel[3:6].tolist()
+    rates = [e[0] * w0 + e[1] * w1 + e[2] * w2 for e in (e0, e1, e2)]
+    rd, pd, yd = rates
     # -E^-1 Edot rates, Edot as in pelvis_euler_zyx
-    w0 = (-sy * cp * yd - cy * sp * pd) * r[0] - cy * yd * r[1]
-    w1 = (cy * cp * yd - sy * sp * pd) * r[0] - sy * yd * r[1]
-    w2 = -cp * pd * r[0]
-    bias = [-(Einv[i][0] * w0 + Einv[i][1] * w1 + Einv[i][2] * w2) for i in range(3)]
-    return [roll, pitch, yaw], ER, bias
+    v0 = (-sy * cp * yd - cy * sp * pd) * rd - cy * yd * pd
+    v1 = (cy * cp * yd - sy * sp * pd) * rd - sy * yd * pd
+    v2 = -cp * pd * rd
+    bias = [-(a0 * v0 + a1 * v1), -(-sy * v0 + cy * v1), -(c0 * v0 + c1 * v1 + v2)]
+    return [roll, pitch, yaw], np.array([e0, e1, e2]), bias
 
 
 def ssp_outputs(s: KinematicState, stance: Side) -> OutputRows:
