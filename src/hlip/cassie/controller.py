@@ -131,22 +131,7 @@ class WalkingController:
 
     # ------------------------------------------------------------------ helpers
     def _contact_rows(self, s: KinematicState, sides: list[cst.Side]) -> tuple[FloatArray, FloatArray, list]:
-        rows, acc, pts = [], [], []
-        off = 0
-        for side in sides:
-            it, ih = I_TOE[side], I_HEEL[side]
-            rows.append(s.jac_points[it])
-            acc.append(s.jdqd_points_m_s2[it])
-            pts.append((off, 3))
-            a = s.p_points_m[it] - s.p_points_m[ih]
-            lat = np.array([-a[1], a[0], 0.0])
-            lat /= np.linalg.norm(lat)
-            P = np.vstack([np.array([0.0, 0.0, 1.0]), lat])
-            rows.append(P @ s.jac_points[ih])
-            acc.append(P @ s.jdqd_points_m_s2[ih])
-            pts.append((off + 3, 2))
-            off += 5
-        return np.vstack(rows), np.concatenate(acc), pts
+        return s.contact_rows(sides)  # toe x, y, z and heel z, lateral per stance foot
 
     def _foot_centre(self, s: KinematicState, side: cst.Side) -> FloatArray:
         return 0.5 * (s.p_points_m[I_TOE[side]] + s.p_points_m[I_HEEL[side]])
