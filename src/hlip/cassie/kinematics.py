@@ -61,11 +61,6 @@ for _i, _j, _k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
 _SKEW_MAP = np.ascontiguousarray(_LEVI_CIVITA.transpose(1, 0, 2).reshape(3, 9))
 
 
-def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
-    """Row-wise cross product of (n, 3) arrays (faster than np.cross for small n)."""
-    return np.einsum("ijk,nj,nk->ni", _LEVI_CIVITA, a, b)
-
-
 def spring_dofs(model: mujoco.MjModel) -> NDArray[np.int64]:
     """DOF indices of the four springs (left shin, left heel spring, right shin, right heel spring)."""
     return np.array(
@@ -227,6 +222,7 @@ class CassieKinematics:
             offsets += [a1, a2]
         self._bodies = np.array(bodies, dtype=np.int64)
         self._offsets = np.array(offsets)
+        self._offsets9 = np.tile(self._offsets, 3)  # (n_points, 9): the offset once per row of xmat
         # Ancestry mask: dof i moves point k iff the dof's body is the point's body or an ancestor.
         anc = np.zeros((m.nbody, nv), dtype=bool)
         for b in range(m.nbody):
@@ -283,7 +279,8 @@ class CassieKinematics:
         bias = d.qfrc_bias - d.qfrc_passive
         b, nv = self._bodies, self.nv
         xmat, subtree_com = d.xmat, d.subtree_com
-        P = d.xpos[b] + (xmat[b].reshape(-1, 3, 3) @ self._offsets[:, :, None])[:, :, 0]
+        # P = xpos + xmat @ offset, as an elementwise product with the offsets tiled per matrix row
+        P = d.xpos[b] + (xmat[b] * self._offsets9).reshape(-1, 3, 3).sum(axis=2)
         # Skew matrices [r]x of the points relative to the COM (cdof and cvel/cacc are about it),
         # as one product with the Levi-Civita symbol: [r]x_ik = eps_ijk r_j.
         S = ((P - subtree_com[1]) @ _SKEW_MAP).reshape(-1, 3, 3)
@@ -302,7 +299,8 @@ class CassieKinematics:
         np.subtract(lin, self._tmp, out=self._tmp)
         J = np.multiply(self._tmp[:, :, :nv], self._mask, out=self._J)
         w = cvel[:, :3]
-        jdqd = self._tmp[:, :, nv + 1] + _cross(w, self._tmp[:, :, nv]) + self._g
+        wxv = ((w @ _SKEW_MAP).reshape(-1, 3, 3) @ self._tmp[:, :, nv : nv + 1])[:, :, 0]  # w x v
+        jdqd = self._tmp[:, :, nv + 1] + wxv + self._g
         # plantar-loop bases for both sides at once; the foot axis ax is close to world y:
         # e1 = ax x e_x / |.| = (0, az, -ay) / n, e2 = ax x e1 = (-(ay^2 + az^2), ax ay, ax az) / n
         fj = self._foot_joints
