@@ -21,7 +21,14 @@ from numpy.typing import NDArray
 
 from hlip.cassie import constants as cst
 from hlip.cassie.backend import torque_limits_nm
-from hlip.cassie.gait import GaitParams, StepPlanner, leg_length_targets, smoothstep, swing_height_target
+from hlip.cassie.gait import (
+    AslipLegProfile,
+    GaitParams,
+    StepPlanner,
+    leg_length_targets,
+    smoothstep,
+    swing_height_target,
+)
 from hlip.cassie.kinematics import I_HEEL, I_HIP, I_TOE, CassieKinematics, KinematicState, spring_dofs
 from hlip.cassie.observation import Command, Observation
 from hlip.cassie.outputs import OutputRows, dsp_outputs, ssp_outputs
@@ -64,6 +71,7 @@ class ControllerConfig:
     dsp_pelvis_acceleration_weight: float = 10.0
     planner_decimation: int = 4
     velocity_estimate: str = "com"  # "com" or "angular-momentum" (about the stance pivot)
+    leg_profile: AslipLegProfile | None = None  # stance / DSP leg lengths from the aSLIP gait (None: L0)
 
 
 @dataclass
@@ -167,6 +175,7 @@ class WalkingController:
                 self.domain = Domain.DSP
                 self.last_ssp_s = ts
                 self.t_domain = t
+                self._record_touchdown(s)
         elif self.domain == Domain.DSP and t - self.t_domain >= gp.t_dsp_s:
             new = self.stance.other
             st = self._foot_centre(s, _side(self.stance))
@@ -180,6 +189,8 @@ class WalkingController:
                 "t_dsp": t - self.t_domain,
                 "desired_step_length": float(self.last_desired_step[0]),
                 "desired_step_width": float(self.last_desired_step[1]),
+                "correction_x": float(self.planner.correction(self.stance)[0]),
+                "correction_y": float(self.planner.correction(self.stance)[1]),
             }
             self._start_ssp(s, t, new)
         # ---- outputs and targets
@@ -278,14 +289,22 @@ class WalkingController:
         self.swing_z0 = float(self._foot_centre(s, swing)[2] - self._foot_centre(s, _side(stance))[2])
         self.step0 = step_vector(s, _side(stance)).y.copy()
 
-    def _ssp_targets(self, s: KinematicState, t: float):
+    def _record_touchdown(self, s: KinematicState) -> None:
+        """Touchdown of the swing foot: the measured pre-impact H-LIP state, the realised step (new
+        pivot minus old) and the commanded one go to the planner's model-error estimate."""
+        st, sw = _side(self.stance), _side(self.stance.other)
+        i_st, i_sw = (0, 1) if st == "left" else (1, 0)
+        realised = (
+            float(s.p_ankle_m[i_sw, 0] - s.p_ankle_m[i_st, 0]),
+            float(self._foot_centre(s, sw)[1] - self._foot_centre(s, st)[1]),
+        )
+        commanded = (float(self.last_desired_step[0]), float(self.last_desired_step[1]))
+        self.planner.record_touchdown(self.stance, self._hlip_state(s), realised, commanded)
+
+    def _hlip_state(self, s: KinematicState) -> tuple[float, float, float, float]:
+        """H-LIP state (x, vx, y, vy) of the current stance."""
         gp = self.cfg.gait
-        ts = t - self.t_domain
         st = _side(self.stance)
-        out = ssp_outputs(s, st)
-        (Ls, Lsd, Lsdd), (Lw, Lwd, Lwdd) = leg_length_targets(gp, ts, self.swing_start_m)
-        if gp.swing_target == "foot-height":
-            Lw, Lwd, Lwdd = self._swing_length_from_height(s, ts)
         # H-LIP pivot: sagittal, the ankle (foot joint) -- the stance foot torque is kept near zero,
         # so the ground reaction passes through it; coronal, the foot's contact line (foot centre).
         fc = self._foot_centre(s, st)
@@ -300,9 +319,22 @@ class WalkingController:
             L = s.angmom_com + self.mass_kg * np.cross(r, s.v_com_m_s)
             vx = float(L[1] / (self.mass_kg * gp.z0_m))
             vy = float(-L[0] / (self.mass_kg * gp.z0_m))
+        return float(x), float(vx), float(y), float(vy)
+
+    def _ssp_targets(self, s: KinematicState, t: float):
+        gp = self.cfg.gait
+        ts = t - self.t_domain
+        st = _side(self.stance)
+        out = ssp_outputs(s, st)
+        (Ls, Lsd, Lsdd), (Lw, Lwd, Lwdd) = leg_length_targets(gp, ts, self.swing_start_m)
+        if gp.swing_target == "foot-height":
+            Lw, Lwd, Lwdd = self._swing_length_from_height(s, ts)
+        if self.cfg.leg_profile is not None:
+            Ls, Lsd, Lsdd = self.cfg.leg_profile.stance(gp, ts)
         # the H-LIP step law is re-evaluated every `planner_decimation` ticks (2 ms): its output is
         # smooth and the closed-form prediction costs more than the rest of the targets
         if self._plan_tick % self.cfg.planner_decimation == 0 or self._plan is None:
+            x, vx, y, vy = self._hlip_state(s)
             self._plan = self.planner.desired_steps(x, vx, y, vy, ts, self.stance)
         self._plan_tick += 1
         lx, ly = self._plan
@@ -364,8 +396,14 @@ class WalkingController:
         else:
             yd = np.array([L0, L0, 0.0, 0.0, 0.0, out.y[5], out.y[6]])
             ydd = np.zeros(7)
-            ydd[5:] = out.jac[5:] @ s.qvel
             yddd = np.zeros(7)
+            if cfg.leg_profile is not None:
+                # trailing = the stance leg of the SSP that ended (self.stance until the next SSP)
+                trail, lead = cfg.leg_profile.dsp(gp, t - self.t_domain)
+                i_tr, i_ld = (0, 1) if self.stance is Stance.LEFT else (1, 0)
+                yd[i_tr], ydd[i_tr], yddd[i_tr] = trail
+                yd[i_ld], ydd[i_ld], yddd[i_ld] = lead
+            ydd[5:] = out.jac[5:] @ s.qvel
         return out, yd, ydd, yddd, ["left", "right"]
 
     def _sway(self, s: KinematicState, t: float) -> tuple[FloatArray, FloatArray, FloatArray]:

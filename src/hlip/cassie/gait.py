@@ -27,14 +27,32 @@
 from __future__ import annotations
 
 import math
+from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
+import numpy as np
+
+from hlip.dynamics import step_to_step_matrices
 from hlip.errors import InvalidParameter
 from hlip.orbits import Stance, p2_orbit_from_step_width
 from hlip.params import HLIPParams
 from hlip.stepping import P1Stepping, P2Stepping, SteppingController
 
-__all__ = ["GaitParams", "StepPlanner", "leg_length_targets", "smoothstep", "swing_height_target"]
+if TYPE_CHECKING:
+    from hlip.aslip.trajopt import Gait
+
+_Traj = Callable[[float], tuple[float, float, float]]
+
+__all__ = [
+    "AslipLegProfile",
+    "GaitParams",
+    "StepPlanner",
+    "leg_length_targets",
+    "smoothstep",
+    "swing_height_target",
+]
 
 
 @dataclass(frozen=True)
@@ -62,10 +80,73 @@ class GaitParams:
     cp1_predict_about_foot: bool = False  # True: predict about the real foot (tried: falls)
     coronal_gain_scale: float = 1.0  # extra factor on the coronal gain
     gain_scale: float = 1.0  # stepping gain K = gain_scale * K* (K* deadbeat, seed Eq. 15)
+    # step-to-step model-error compensation (StepPlanner.record_touchdown): "off", "w" (dynamics
+    # residual w per stance) or "w+step" (w and the swing-foot placement error d per stance)
+    model_error: str = "w+step"
+    model_error_window: int = 3  # residuals averaged per stance (the last N steps of each stance)
 
     def hlip(self) -> HLIPParams:
         """The H-LIP parameters of both planes."""
         return HLIPParams(z0=self.z0_m, t_ssp=self.t_ssp_s, t_dsp=self.t_dsp_s)
+
+
+@dataclass(frozen=True)
+class AslipLegProfile:
+    """The aSLIP optimized gait's leg-length trajectories, mapped onto Cassie's leg length.
+
+    The aSLIP leg runs from a point mass at ~0.96-0.97 m to the ground contact point; Cassie's output
+    is hip-pitch joint to foot centre with nominal ``L0`` ~0.84 m. The map keeps the *variation* of the
+    trajectory around the time mean of the aSLIP SSP stance leg: ``L = L0 + scale (L_aslip(tau) -
+    mean)`` (``scale`` 1: offset only), and the time is scaled to the controller's domain durations
+    (``tau = t T_gait / T``; identity when the H-LIP timing is the gait's). Used for the SSP stance
+    leg (``stance``) and both DSP legs (``dsp``: trailing = the SSP stance leg that ends, leading =
+    the leg that landed); the swing leg keeps the foot-height target.
+    """
+
+    ssp_stance: _Traj
+    dsp_trailing: _Traj
+    dsp_leading: _Traj
+    mean_m: float
+    t_ssp_s: float
+    t_dsp_s: float
+    scale: float = 1.0
+
+    @staticmethod
+    def from_gait(gait: Gait, scale: float = 1.0) -> AslipLegProfile:
+        """The profile of an optimized gait (:func:`hlip.aslip.get_gait` / :func:`hlip.aslip.load_gait`)."""
+        from hlip.aslip.control import GaitReference
+
+        ref = GaitReference.from_gait(gait, overrun="hold")
+        st = ref.ssp_stance
+        mean = float(np.trapezoid(st(st.t)[0], st.t) / st.t[-1])
+
+        def wrap(tr: Callable[..., tuple[np.ndarray, np.ndarray, np.ndarray]]) -> _Traj:
+            def f(tau: float) -> tuple[float, float, float]:
+                L, Ld, Ldd = tr(np.array([tau]))
+                return float(L[0]), float(Ld[0]), float(Ldd[0])
+
+            return f
+
+        return AslipLegProfile(
+            wrap(st), wrap(ref.dsp_trailing), wrap(ref.dsp_leading), mean, gait.t_ssp, gait.t_dsp, scale
+        )
+
+    def _map(self, tr: _Traj, L0: float, t: float, k: float) -> tuple[float, float, float]:
+        L, Ld, Ldd = tr(t * k)
+        a = self.scale
+        return L0 + a * (L - self.mean_m), a * Ld * k, a * Ldd * k * k
+
+    def stance(self, gp: GaitParams, t_in_ssp: float) -> tuple[float, float, float]:
+        """SSP stance leg ``(L, Ldot, Lddot)`` at ``t_in_ssp`` [s] (held after the end)."""
+        return self._map(self.ssp_stance, gp.leg_length_m, t_in_ssp, self.t_ssp_s / gp.t_ssp_s)
+
+    def dsp(
+        self, gp: GaitParams, t_in_dsp: float
+    ) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """DSP (trailing, leading) leg ``(L, Ldot, Lddot)`` at ``t_in_dsp`` [s]."""
+        k = self.t_dsp_s / gp.t_dsp_s
+        L0 = gp.leg_length_m
+        return self._map(self.dsp_trailing, L0, t_in_dsp, k), self._map(self.dsp_leading, L0, t_in_dsp, k)
 
 
 def smoothstep(s: float, duration: float) -> tuple[float, float, float]:
@@ -157,6 +238,18 @@ class StepPlanner:
         self.sagittal_kind = sagittal
         self.coronal_kind = coronal
         self.params = gp.hlip()
+        if gp.model_error not in ("off", "w", "w+step"):
+            raise InvalidParameter("model_error", gp.model_error, "'off', 'w' or 'w+step'")
+        A, B = step_to_step_matrices(self.params)
+        self._A, self._B = A, B[:, 0]
+        eye = np.eye(2)
+        # period-2 fixed-point shift: [X_L; X_R] with X_R = A X_L + B u_L + w_R, X_L = A X_R + B u_R + w_L
+        self._M = np.block([[-A, eye], [eye, -A]])
+        n = max(int(gp.model_error_window), 1)
+        self._w: dict[Stance, deque[np.ndarray]] = {s: deque(maxlen=n) for s in Stance}
+        self._d: dict[Stance, deque[np.ndarray]] = {s: deque(maxlen=n) for s in Stance}
+        self._last_td: tuple[Stance, np.ndarray, np.ndarray] | None = None
+        self._corr = {s: np.zeros(2) for s in Stance}
         self.set_velocity(velocity)
 
     def set_velocity(self, velocity: tuple[float, float]) -> None:
@@ -173,6 +266,97 @@ class StepPlanner:
             gp.coronal_step_width_m,
             gp.gain_scale * gp.coronal_gain_scale,
         )
+        # the laws are affine in the pre-impact state: u = u*_s + Kv (X - X*_s); Kv per plane
+        self._kv = np.array(
+            [
+                [
+                    float(c.step_length(1.0, 0.0) - c.step_length(0.0, 0.0)),
+                    float(c.step_length(0.0, 1.0) - c.step_length(0.0, 0.0)),
+                ]
+                for c in (self.sagittal, self.coronal)
+            ]
+        )
+
+    # ------------------------------------------------------------ model-error compensation
+    def record_touchdown(
+        self,
+        stance: Stance,
+        state: tuple[float, float, float, float],
+        realised_step: tuple[float, float],
+        commanded_step: tuple[float, float],
+    ) -> None:
+        """Feed one touchdown (end of ``stance``'s SSP) to the model-error estimate.
+
+        ``state`` = (x, vx, y, vy): the measured pre-impact H-LIP state (as :meth:`desired_steps` takes
+        it, y about the stance foot centre); ``realised_step``: the new pivot minus the old one (x: ankle
+        to ankle, y: foot centre to foot centre) at touchdown; ``commanded_step``: the desired step of
+        the swing-foot output at touchdown. Both steps foot to foot [m].
+
+        The robot's step-to-step map is the H-LIP's plus an error (Xiong & Ames 2021):
+        ``X_{k+1} = A X_k + B u_k + w``. The residual ``w = X_{k+1} - A X_k - B u_k`` (realised u_k) is
+        kept per plane and per stance of the SSP that produced ``X_{k+1}``; ``d = realised -
+        commanded`` per stance of the step. See :meth:`correction`.
+        """
+        off = self.coronal_offset_m(stance) - self.coronal_offset_m(stance.other)
+        X = np.array([[state[0], state[1]], [self.coronal_state(state[2], stance), state[3]]])
+        u = np.array([realised_step[0], realised_step[1] - off])  # coronal: virtual to virtual
+        uc = np.array([commanded_step[0], commanded_step[1] - off])
+        last = self._last_td
+        if last is not None and last[0] is stance.other:
+            _, X0, u0 = last
+            w = X - X0 @ self._A.T - np.outer(u0, self._B)
+            self._w[stance].append(w)
+        self._d[stance].append(u - uc)
+        self._last_td = (stance, X, u)
+        self._corr = {s: self._correction(s) for s in Stance}
+
+    def reset_model_error(self) -> None:
+        """Forget the model-error estimates."""
+        for q in (*self._w.values(), *self._d.values()):
+            q.clear()
+        self._last_td = None
+        self._corr = {s: np.zeros(2) for s in Stance}
+
+    def model_error(self) -> dict[str, list[float]]:
+        """Current estimates (for logging): w per stance (per plane: [position, velocity]) and d."""
+        out: dict[str, list[float]] = {}
+        for st in Stance:
+            name = "left" if st is Stance.LEFT else "right"
+            w = np.mean(self._w[st], axis=0) if self._w[st] else np.zeros((2, 2))
+            d = np.mean(self._d[st], axis=0) if self._d[st] else np.zeros(2)
+            out[f"w_{name}"] = [float(x) for x in w.ravel()]
+            out[f"d_{name}"] = [float(x) for x in d]
+        return out
+
+    def correction(self, stance: Stance) -> np.ndarray:
+        """The current step correction (x, y) [m] for a step from ``stance`` (see :meth:`_correction`;
+        updated at each :meth:`record_touchdown`)."""
+        return self._corr[stance]
+
+    def _correction(self, stance: Stance) -> np.ndarray:
+        """Step correction (x, y) [m] of the model-error compensation for a step from ``stance``.
+
+        With the per-stance mean residuals ``w_L, w_R`` the robot's period-2 fixed point under the
+        H-LIP orbit steps ``u*_L, u*_R`` moves by ``dX`` solving ``dX_R = A dX_L + w_R``,
+        ``dX_L = A dX_R + w_L``; the stepping law about the moved fixed point is
+        ``u = u*_s + Kv (X - X*_s - dX_s) = law(X) - Kv dX_s``, which makes the realised steps (hence the
+        mean velocity, = sum of steps / time) those of the orbit. ``"w+step"`` also subtracts the mean
+        placement error ``d_s`` so that the realised step, not the commanded one, is ``u``.
+        Zero until both stances have two residuals.
+        """
+        mode = self.gp.model_error
+        if mode == "off" or len(self._w[Stance.LEFT]) < 2 or len(self._w[Stance.RIGHT]) < 2:
+            return np.zeros(2)
+        wl = np.mean(self._w[Stance.LEFT], axis=0)
+        wr = np.mean(self._w[Stance.RIGHT], axis=0)
+        corr = np.zeros(2)
+        for p in range(2):
+            z = np.linalg.solve(self._M, np.concatenate([wr[p], wl[p]]))
+            dX = z[:2] if stance is Stance.LEFT else z[2:]
+            corr[p] = -float(self._kv[p] @ dX)
+        if mode == "w+step" and self._d[stance]:
+            corr -= np.mean(self._d[stance], axis=0)
+        return corr
 
     def coronal_offset_m(self, stance: Stance) -> float:
         """Virtual stance point minus the stance foot centre in y [m] (0 for cP2)."""
@@ -208,6 +392,9 @@ class StepPlanner:
         else:
             yv = self.coronal_state(y_m, stance)
             ly_virtual = float(self.coronal.step_length_continuous(yv, vy_m_s, t_in_ssp_s, stance))
+        corr = self.correction(stance)
+        lx += float(corr[0])
+        ly_virtual += float(corr[1])
         # foot-to-foot = virtual-to-virtual + offset(stance) - offset(next stance)
         ly = ly_virtual + self.coronal_offset_m(stance) - self.coronal_offset_m(stance.other)
         # kinematic safety: the swing foot never lands closer than min_step_width_m to the stance
