@@ -5,8 +5,11 @@ the controller (``WalkingController.step``: one ``mj_forward`` on the controller
 QP build, ProxQP solve) and the simulator's ``mj_step`` of the same tick. Reports the median and p99
 of both, their ratio, and the closed-loop real-time factor (simulated time / wall time of the whole
 loop). The ratio tick / mj_step is the load-independent number (the machine is shared).
+``--stages`` adds the median per stage of the tick (kinematics, outputs + targets, contact and loop
+rows, QP build, ProxQP solve; each wrapped with a timer, which adds about 1 us per stage).
 
-    MENAGERIE_ROOT=../shared/menagerie .venv/bin/python benchmarks/bench_cassie.py [--duration 3] [--json]
+    MENAGERIE_ROOT=../shared/menagerie .venv/bin/python benchmarks/bench_cassie.py \
+        [--duration 3] [--velocity VX VY] [--json] [--stages]
 """
 
 from __future__ import annotations
@@ -15,20 +18,64 @@ import argparse
 import json
 import sys
 import time
+from collections.abc import Callable
 from typing import Any
 
 import mujoco
 import numpy as np
 
+from hlip.cassie import controller as controller_module
 from hlip.cassie import load_model
 from hlip.cassie.backend import MujocoBackend
 from hlip.cassie.controller import ControllerConfig, Domain, WalkingController
+from hlip.cassie.kinematics import KinematicState
 
 
-def run(duration_s: float, velocity: tuple[float, float]) -> dict[str, Any]:
+def _timed(fn: Callable[..., Any], sink: list[float]) -> Callable[..., Any]:
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        t0 = time.perf_counter()
+        out = fn(*args, **kwargs)
+        sink.append(time.perf_counter() - t0)
+        return out
+
+    return wrapper
+
+
+def _instrument(ctl: WalkingController) -> tuple[dict[str, list[float]], Callable[[], None]]:
+    """Wrap the tick's stages with timers; returns the samples and an undo function."""
+    stages: dict[str, list[float]] = {
+        k: []
+        for k in ("kinematics", "outputs", "targets", "contact_rows", "loop_rows", "qp_build", "qp_solve")
+    }
+    saved = {name: getattr(controller_module, name) for name in ("ssp_outputs", "dsp_outputs", "build_qp")}
+    loop_rows = KinematicState.loop_rows
+    wrap: list[tuple[object, str, str]] = [
+        (ctl.kin, "update", "kinematics"),
+        (controller_module, "ssp_outputs", "outputs"),
+        (controller_module, "dsp_outputs", "outputs"),
+        (controller_module, "build_qp", "qp_build"),
+        (ctl, "_ssp_targets", "targets"),
+        (ctl, "_dsp_targets", "targets"),
+        (ctl, "_contact_rows", "contact_rows"),
+        (KinematicState, "loop_rows", "loop_rows"),
+        (ctl.solver, "solve", "qp_solve"),
+    ]
+    for obj, attr, stage in wrap:
+        setattr(obj, attr, _timed(getattr(obj, attr), stages[stage]))
+
+    def undo() -> None:
+        for name, fn in saved.items():
+            setattr(controller_module, name, fn)
+        setattr(KinematicState, "loop_rows", loop_rows)  # noqa: B010 (mypy: no method assignment)
+
+    return stages, undo
+
+
+def run(duration_s: float, velocity: tuple[float, float], stages: bool = False) -> dict[str, Any]:
     model = load_model()
     backend = MujocoBackend(model)
     ctl = WalkingController(model, ControllerConfig(velocity=velocity, command_time_s=2.0))
+    samples, undo = _instrument(ctl) if stages else ({}, lambda: None)
     obs = backend.reset()
     d = backend.data
     gear = model.actuator_gear[:, 0]
@@ -48,6 +95,7 @@ def run(duration_s: float, velocity: tuple[float, float]) -> dict[str, Any]:
         obs = backend.observe()
         tick[i], step[i], dom[i] = t1 - t0, t2 - t1, info.domain
     wall = time.perf_counter() - wall0
+    undo()
     walking = dom != Domain.STAND
 
     def stats(a: np.ndarray) -> dict[str, float]:
@@ -62,6 +110,8 @@ def run(duration_s: float, velocity: tuple[float, float]) -> dict[str, Any]:
         "realtime_factor": float(n * backend.dt_s / wall),
         "budget_us": backend.dt_s * 1e6,
         "pelvis_height_min_m": float(d.qpos[2]),
+        # per-stage medians [us] (targets include the outputs; the walking ticks' second half)
+        "stages_median_us": {k: float(np.median(v[len(v) // 2 :]) * 1e6) for k, v in samples.items() if v},
     }
 
 
@@ -70,8 +120,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--duration", type=float, default=3.0, help="simulated seconds (default 3)")
     p.add_argument("--velocity", type=float, nargs=2, default=(0.0, 0.0), metavar=("VX", "VY"))
     p.add_argument("--json", action="store_true")
+    p.add_argument("--stages", action="store_true", help="also time the stages of the tick")
     a = p.parse_args(argv)
-    r = run(a.duration, tuple(a.velocity))
+    r = run(a.duration, tuple(a.velocity), stages=a.stages)
     if a.json:
         json.dump(r, sys.stdout, indent=2)
         sys.stdout.write("\n")
@@ -83,6 +134,8 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"closed-loop real-time factor: {r['realtime_factor']:.2f} (budget {r['budget_us']:.0f} us/tick)"
         )
+        for k, v in r["stages_median_us"].items():
+            print(f"  stage {k:13s} median {v:6.1f} us")
     return 0
 
 
