@@ -67,15 +67,7 @@ def _no_display_env() -> dict[str, str]:
 
 
 def test_cli_view_without_display_exits_2_with_one_line() -> None:
-    """Through the ``hlip`` command line when ``hlip cassie view`` is registered."""
-    from hlip.cli import build_parser
-
-    parser = build_parser()
-    try:
-        parser.parse_args(["cassie", "view", "--help"])
-    except SystemExit as exc:
-        if exc.code != 0:
-            pytest.skip("hlip cassie view is not registered in hlip.cassie.cli yet")
+    """Through the ``hlip`` command line (``hlip cassie view`` is registered by hlip.cassie.cli)."""
     r = subprocess.run(
         [sys.executable, "-m", "hlip.cli", "cassie", "view"],
         env=_no_display_env(),
