@@ -49,6 +49,29 @@ I_TOE = {"left": 0, "right": 2}
 I_HEEL = {"left": 1, "right": 3}
 I_HIP = {"left": 4, "right": 5}
 I_LOOP_FIRST = 6
+
+
+def _loop_projection() -> tuple[FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
+    """Constant part of the loop-row projection (rows: per side plantar (2), achilles (3); columns:
+    x, y, z of the 8 anchor points, loop k's anchors at 2k and 2k + 1) and the indices of the
+    plantar entries in the order of ``plantar_bases`` (side, row, axis)."""
+    T = np.zeros((10, 24))
+    rows, c1, c2 = [], [], []
+    for side in range(2):
+        ka, kp = 2 * side + 1, 2 * side  # achilles, plantar loop
+        for c in range(3):
+            T[5 * side + 2 + c, 3 * (2 * ka) + c] = 1.0
+            T[5 * side + 2 + c, 3 * (2 * ka + 1) + c] = -1.0
+        for i in range(2):
+            for c in range(3):
+                rows.append(5 * side + i)
+                c1.append(3 * (2 * kp) + c)
+                c2.append(3 * (2 * kp + 1) + c)
+    T.flags.writeable = False
+    return T, np.array(rows), np.array(c1), np.array(c2)
+
+
+_LOOP_TEMPLATE, _LOOP_ROWS, _LOOP_COLS1, _LOOP_COLS2 = _loop_projection()
 _CONTACT_PROJ: dict[tuple[str, ...], FloatArray] = {}  # constant part per stance set
 
 
@@ -124,19 +147,16 @@ class KinematicState:
         all three. Order per side: plantar (2), achilles (3).
         """
         nv = self.jac_points.shape[-1]
-        j = self.jac_points[I_LOOP_FIRST:]
-        jd = self.jdqd_points_m_s2[I_LOOP_FIRST:]
-        # per loop k (left plantar, left achilles, right plantar, right achilles): anchor 1 - anchor 2
-        jl = j[0::2] - j[1::2]  # (4, 3, nv)
-        al = jd[0::2] - jd[1::2]  # (4, 3)
         bases = np.stack(self.plantar_basis) if self.plantar_bases is None else self.plantar_bases
-        jac = np.empty((2, 5, nv))
-        acc = np.empty((2, 5))
-        np.matmul(bases, jl[0::2], out=jac[:, :2])
-        jac[:, 2:] = jl[1::2]
-        np.matmul(bases, al[0::2, :, None], out=acc[:, :2, None])
-        acc[:, 2:] = al[1::2]
-        return jac.reshape(10, nv), acc.reshape(10)
+        # one projection (10, 24) of the 8 anchor points' rows: achilles rows +-1 (constant), plantar
+        # rows the basis on anchor 1 and minus it on anchor 2
+        proj = _LOOP_TEMPLATE.copy()
+        b = bases.reshape(-1)
+        proj[_LOOP_ROWS, _LOOP_COLS1] = b
+        proj[_LOOP_ROWS, _LOOP_COLS2] = -b
+        jac = proj @ self.jac_points[I_LOOP_FIRST:].reshape(-1, nv)
+        acc = proj @ self.jdqd_points_m_s2[I_LOOP_FIRST:].reshape(-1)
+        return jac, acc
 
     def contact_rows(self, sides: Sequence[str]) -> tuple[FloatArray, FloatArray, list[tuple[int, int]]]:
         """Stance contact rows of the feet ``sides``: per foot the toe's x, y, z rows (kind 3) and the
