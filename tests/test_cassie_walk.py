@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from hlip.cassie.controller import Domain
-from hlip.cassie.walk import FALL_HEIGHT_M, WalkConfig, WalkLog, run_walk
+from hlip.cassie.walk import FALL_HEIGHT_M, WalkConfig, WalkLog, effective_gait, run_walk
 from hlip.errors import InvalidParameter
 
 SUMMARY_KEYS = {
@@ -74,9 +74,32 @@ def test_walkconfig_validates() -> None:
         WalkConfig(velocity=(2.0, 0.0))
     with pytest.raises(InvalidParameter):
         WalkConfig(duration=-1.0)
+    with pytest.raises(InvalidParameter):
+        WalkConfig(gait_timing="aslip")  # the aSLIP timing needs the aSLIP gait
+    with pytest.raises(InvalidParameter):
+        WalkConfig(gait_source="other")  # type: ignore[arg-type]
     assert WalkConfig(sagittal="p1", coronal="p2").name == "sP1-cP2"
     cfg = WalkConfig(velocity=(0.1, -0.2))
     assert WalkConfig.from_json(json.loads(json.dumps(cfg.to_json()))) == cfg
+
+
+def test_aslip_gait_profile_maps_onto_cassie_leg() -> None:
+    """gait_source="aslip": the stance / DSP leg lengths vary around Cassie's L0 as the aSLIP gait's do
+    around their mean; gait_timing="aslip" takes T_SSP / T_DSP from the gait (z0 stays Cassie's)."""
+    gp, prof = effective_gait(WalkConfig(gait_source="aslip"))
+    assert prof is not None and gp == WalkConfig().gait
+    L0 = gp.leg_length_m
+    ts = np.linspace(0.0, gp.t_ssp_s, 50)
+    L = np.array([prof.stance(gp, t)[0] for t in ts])
+    assert np.all(np.abs(L - L0) < 0.05) and np.ptp(L) > 1e-3  # follows the gait, not a constant
+    assert abs(np.trapezoid(L, ts) / gp.t_ssp_s - L0) < 0.005  # mean preserved (offset map)
+    trail, lead = prof.dsp(gp, 0.0)
+    # continuity: the DSP trailing leg starts where the SSP stance leg ends
+    assert trail[0] == pytest.approx(prof.stance(gp, gp.t_ssp_s)[0], abs=1e-9)
+    assert abs(lead[0] - L0) < 0.05
+    gp2, _ = effective_gait(WalkConfig(gait_source="aslip", gait_timing="aslip"))
+    assert 0.25 < gp2.t_ssp_s < 0.35 and 0.0 < gp2.t_dsp_s < 0.05 and gp2.z0_m == gp.z0_m
+    assert effective_gait(WalkConfig()) == (WalkConfig().gait, None)
 
 
 def _within(v: float, target: float) -> bool:

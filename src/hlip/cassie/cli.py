@@ -37,6 +37,18 @@ def add_walk_arguments(parser: argparse.ArgumentParser) -> None:
         default=3.5,
         help="when the command starts [s] (3.5; later than --duration: stepping in place only)",
     )
+    parser.add_argument(
+        "--gait",
+        choices=("simple", "aslip"),
+        default="simple",
+        help="stance/DSP leg lengths: nominal (simple, default) or the aSLIP optimized gait's (aslip)",
+    )
+    parser.add_argument(
+        "--gait-timing",
+        choices=("cassie", "aslip"),
+        default="cassie",
+        help="H-LIP T_SSP/T_DSP: Cassie's 0.35/0.05 s (default) or the aSLIP gait's (with --gait aslip)",
+    )
     parser.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     parser.add_argument("--log", default=None, metavar="FILE", help="save the WalkLog (FILE.npz + FILE.json)")
     parser.add_argument(
@@ -63,6 +75,9 @@ def cmd_walk(args: argparse.Namespace) -> int:
     from hlip.cassie.walk import WalkConfig, run_walk
 
     vx, vy = args.velocity
+    if getattr(args, "gait_timing", "cassie") == "aslip" and getattr(args, "gait", "simple") != "aslip":
+        sys.stderr.write("hlip: error: --gait-timing aslip needs --gait aslip\n")
+        return 2
     if not (abs(vx) <= 1.0 and abs(vy) <= 1.0):
         sys.stderr.write(f"hlip: error: invalid --velocity = ({vx}, {vy}): each must be in [-1, 1] m/s\n")
         return 2
@@ -73,6 +88,8 @@ def cmd_walk(args: argparse.Namespace) -> int:
         duration=args.duration,
         command_time=args.command_time,
         model=args.model,
+        gait_source=getattr(args, "gait", "simple"),
+        gait_timing=getattr(args, "gait_timing", "cassie"),
     )
 
     def progress(t: float, rtf: float) -> None:

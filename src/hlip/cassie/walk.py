@@ -20,11 +20,11 @@ from numpy.typing import NDArray
 
 from hlip.cassie.backend import MujocoBackend, torque_limits_nm
 from hlip.cassie.controller import ControllerConfig, WalkingController
-from hlip.cassie.gait import GaitParams
+from hlip.cassie.gait import AslipLegProfile, GaitParams
 from hlip.cassie.model import load_model
 from hlip.errors import InvalidParameter
 
-__all__ = ["FALL_HEIGHT_M", "Push", "WalkConfig", "WalkLog", "run_walk"]
+__all__ = ["FALL_HEIGHT_M", "Push", "WalkConfig", "WalkLog", "effective_gait", "run_walk"]
 
 FloatArray = NDArray[np.float64]
 FALL_HEIGHT_M = 0.55  # pelvis height below which a run counts as a fall (standing: ~0.95 m)
@@ -51,7 +51,12 @@ class WalkConfig:
         stand_time: Standing before the first step [s].
         model: MJCF path overriding the Menagerie model (None: the shipped model).
         pushes: External pushes on the pelvis.
-        gait_source: "simple" (periodic leg-length profile); "aslip" is reserved for the aSLIP gait.
+        gait_source: "simple" (stance and DSP legs at the nominal length) or "aslip" (their lengths
+            follow the aSLIP optimized gait, :class:`hlip.cassie.gait.AslipLegProfile`; the gait comes
+            from :func:`hlip.aslip.get_gait`, optimized once and cached).
+        gait_timing: "cassie" (T_SSP, T_DSP of ``gait``) or "aslip" (T_SSP, T_DSP of the aSLIP gait,
+            :func:`hlip.aslip.hlip_params_from_gait`, replace those of ``gait`` at run time; z0 stays
+            Cassie's). Only with ``gait_source="aslip"``.
         gait: Gait constants (T_SSP, T_DSP, leg length, step width, ...).
         stop_on_fall: End the run at the first fall.
     """
@@ -65,6 +70,7 @@ class WalkConfig:
     model: str | None = None
     pushes: tuple[Push, ...] = ()
     gait_source: Literal["simple", "aslip"] = "simple"
+    gait_timing: Literal["cassie", "aslip"] = "cassie"
     gait: GaitParams = field(default_factory=GaitParams)
     stop_on_fall: bool = True
 
@@ -82,10 +88,10 @@ class WalkConfig:
         object.__setattr__(self, "velocity", v)
         if self.gait_source not in ("simple", "aslip"):
             raise InvalidParameter("gait_source", self.gait_source, "'simple' or 'aslip'")
-        if self.gait_source == "aslip":
-            raise InvalidParameter(
-                "gait_source", self.gait_source, "'simple' (the aSLIP gait is not wired yet)"
-            )
+        if self.gait_timing not in ("cassie", "aslip"):
+            raise InvalidParameter("gait_timing", self.gait_timing, "'cassie' or 'aslip'")
+        if self.gait_timing == "aslip" and self.gait_source != "aslip":
+            raise InvalidParameter("gait_timing", self.gait_timing, "'cassie' unless gait_source='aslip'")
 
     @property
     def name(self) -> str:
@@ -248,6 +254,20 @@ class WalkLog:
         )
 
 
+def effective_gait(config: WalkConfig) -> tuple[GaitParams, AslipLegProfile | None]:
+    """The gait constants the controller runs with and the aSLIP leg profile (None: ``simple``)."""
+    if config.gait_source != "aslip":
+        return config.gait, None
+    from hlip.aslip import get_gait, hlip_params_from_gait
+
+    gait, _ = get_gait()  # cached after the first optimization (default_gait_path)
+    gp = config.gait
+    if config.gait_timing == "aslip":
+        hp = hlip_params_from_gait(gait)
+        gp = dataclasses.replace(gp, t_ssp_s=hp.t_ssp, t_dsp_s=hp.t_dsp)
+    return gp, AslipLegProfile.from_gait(gait)
+
+
 def run_walk(
     config: WalkConfig,
     *,
@@ -263,13 +283,15 @@ def run_walk(
     """
     model = load_model(config.model)
     backend = MujocoBackend(model)
+    gait, profile = effective_gait(config)
     ctl_cfg = ControllerConfig(
         sagittal=config.sagittal,
         coronal=config.coronal,
         velocity=config.velocity,
         command_time_s=config.command_time,
         stand_time_s=config.stand_time,
-        gait=config.gait,
+        gait=gait,
+        leg_profile=profile,
     )
     controller = WalkingController(model, ctl_cfg)
     obs = backend.reset()
