@@ -112,13 +112,7 @@ GAIT3 = ("p2", "p2", (-0.25, -0.25))
 GAITS = [
     ("p1", "p2", (0.2, 0.0)),
     ("p2", "p1", (0.0, 0.2)),
-    pytest.param(
-        *GAIT3,
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="known lateral velocity shortfall: vy ~ -0.19 for -0.25 (docs/cassie.md, Results)",
-        ),
-    ),
+    GAIT3,
     ("p1", "p1", (0.25, -0.15)),
 ]
 
@@ -131,24 +125,50 @@ def _run(sagittal: str, coronal: str, velocity: tuple[float, float]) -> WalkLog:
 @pytest.mark.slow
 @pytest.mark.parametrize(("sagittal", "coronal", "velocity"), GAITS)
 def test_composition_reaches_commanded_velocity(sagittal, coronal, velocity) -> None:
+    """No fall, torques within limits, and the final velocity (stride-trimmed mean over the last 2 s)
+    within max(0.05 m/s, 15 %) of the command on both axes."""
     log = _run(sagittal, coronal, velocity)
     s = log.summary()
     assert not s["fell"], s
     assert s["pelvis_height_min"] > FALL_HEIGHT_M + 0.2
     vx, vy = s["final_velocity"]
     assert _within(vx, velocity[0]) and _within(vy, velocity[1]), (s["final_velocity"], velocity)
-    # the velocity stays converged: the stride-trimmed mean over the last 4 s agrees too
+    assert s["max_torque_ratio"] <= 1.0 + 1e-9
+    # the model-error compensation is active and bounded (a few cm at most)
+    corr = [abs(e["correction_y"]) for e in s["steps"][-6:]]
+    assert max(corr) < 0.1
+
+
+STAY = [
+    ("p1", "p2", (0.2, 0.0)),
+    ("p2", "p1", (0.0, 0.2)),
+    pytest.param(
+        *GAIT3,
+        marks=pytest.mark.xfail(
+            strict=False,
+            reason="gait 3: the 6-10 s window still holds the post-ramp dip at ~6.3 s (vy ~ -0.20 for "
+            "-0.25; docs/cassie.md, Results)",
+        ),
+    ),
+    ("p1", "p1", (0.25, -0.15)),
+]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("sagittal", "coronal", "velocity"), STAY)
+def test_composition_stays_converged(sagittal, coronal, velocity) -> None:
+    """The stride-trimmed mean over the last 4 s (6-10 s) agrees with the command too."""
+    log = _run(sagittal, coronal, velocity)
     vx4, vy4 = log.final_velocity(window_s=4.0)
     assert _within(vx4, velocity[0]) and _within(vy4, velocity[1]), ((vx4, vy4), velocity)
-    assert s["max_torque_ratio"] <= 1.0 + 1e-9
 
 
 @pytest.mark.slow
 def test_diagonal_gait_walks_with_bounded_lateral_shortfall() -> None:
-    """Gait (3): no fall, vx converged, vy in the commanded direction and within 35 % of it."""
+    """Gait (3) over the last 4 s, post-ramp dip included: no fall, vx within tolerance, vy in the
+    commanded direction and within 35 % of it."""
     log = _run(*GAIT3)
-    s = log.summary()
-    assert not s["fell"]
-    vx, vy = s["final_velocity"]
-    assert _within(vx, GAIT3[2][0])
-    assert 0.65 * abs(GAIT3[2][1]) <= -vy <= 1.15 * abs(GAIT3[2][1]), vy
+    assert not log.fell()
+    vx4, vy4 = log.final_velocity(window_s=4.0)
+    assert _within(vx4, GAIT3[2][0]), vx4
+    assert 0.65 * abs(GAIT3[2][1]) <= -vy4 <= 1.15 * abs(GAIT3[2][1]), vy4
