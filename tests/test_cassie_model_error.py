@@ -10,22 +10,32 @@ from hlip.dynamics import step_to_step_matrices
 from hlip.orbits import Stance
 
 
-def _walk(mode: str, w: dict[Stance, np.ndarray], d: float, velocity=(0.2, -0.25), n: int = 40):
+def _walk(
+    mode: str,
+    w: dict[Stance, np.ndarray],
+    d: float,
+    velocity=(0.2, -0.25),
+    n: int = 40,
+    average: str = "mean",
+    kick: tuple[int, float] | None = None,
+):
     """H-LIP in both planes plus an error ``w`` (per stance of the SSP, rows x / y, [pos, vel]) and a
     swing-foot placement error ``d`` [m]; returns the mean velocity over the last 10 steps."""
-    gp = GaitParams(model_error=mode)
+    gp = GaitParams(model_error=mode, model_error_average=average)
     planner = StepPlanner(gp, "p1", "p2", velocity)
     A, B = step_to_step_matrices(gp.hlip())
     B = B[:, 0]
     X = np.zeros((2, 2))  # rows: sagittal, coronal; columns: position, velocity (pre-impact)
     stance = Stance.LEFT
     steps = []
-    for _ in range(n):
+    for k in range(n):
         lx, ly = planner.desired_steps(X[0, 0], X[0, 1], X[1, 0], X[1, 1], gp.t_ssp_s, stance)
         u = np.array([lx, ly]) + d
         planner.record_touchdown(stance, (X[0, 0], X[0, 1], X[1, 0], X[1, 1]), (u[0], u[1]), (lx, ly))
         stance = stance.other
         X = X @ A.T + np.outer(u, B) + w[stance]
+        if kick is not None and k == kick[0]:
+            X[1, 1] += kick[1]  # a lateral push: one large residual
         steps.append(u)
     return np.mean(steps[-10:], axis=0) / gp.hlip().period
 
@@ -57,3 +67,28 @@ def test_step_placement_error_needs_the_step_term() -> None:
     assert abs(v[0] - 0.2) > 0.01 or abs(v[1] + 0.25) > 0.005
     planner = StepPlanner(GaitParams(), "p1", "p2", (0.0, 0.0))
     assert planner.model_error()["w_left"] == [0.0] * 4
+
+
+@pytest.mark.parametrize("average", ["mean", "median"])
+def test_compensation_recovers_after_a_push(average: str) -> None:
+    v = _walk("w+step", W, 0.01, n=60, average=average, kick=(30, 0.3))
+    np.testing.assert_allclose(v, (0.2, -0.25), atol=2e-3)
+
+
+def test_median_ignores_a_single_outlier() -> None:
+    gp = GaitParams(model_error_average="median")
+    planner = StepPlanner(gp, "p1", "p2", (0.0, 0.0))
+    X = np.zeros(4)
+    stance = Stance.LEFT
+    for k in range(8):  # zero-error H-LIP steps, one of them with a large lateral velocity residual
+        planner.record_touchdown(stance, (X[0], X[1], X[2], X[3]), (0.0, 0.0), (0.0, 0.0))
+        X = np.zeros(4)
+        if k == 4:
+            X[3] = 0.5
+        stance = stance.other
+    median = np.concatenate([planner.correction(Stance.LEFT), planner.correction(Stance.RIGHT)])
+    mean_planner = StepPlanner(GaitParams(model_error_average="mean"), "p1", "p2", (0.0, 0.0))
+    mean_planner._w = planner._w
+    mean_planner._d = planner._d
+    assert np.allclose(median, 0.0)
+    assert np.abs(mean_planner._correction(Stance.RIGHT)).max() > 0.01

@@ -146,8 +146,8 @@ STAY = [
         *GAIT3,
         marks=pytest.mark.xfail(
             strict=False,
-            reason="gait 3: the 6-10 s window still holds the post-ramp dip at ~6.3 s (vy ~ -0.20 for "
-            "-0.25; docs/cassie.md, Results)",
+            reason="gait 3 is not reliably converged over 6-10 s: post-ramp dip at ~6.3 s and +-0.08 m/s "
+            "stride scatter; passes on some commits / command times, not others (docs/cassie.md, Results)",
         ),
     ),
     ("p1", "p1", (0.25, -0.15)),

@@ -84,6 +84,7 @@ class GaitParams:
     # residual w per stance) or "w+step" (w and the swing-foot placement error d per stance)
     model_error: str = "w+step"
     model_error_window: int = 3  # residuals averaged per stance (the last N steps of each stance)
+    model_error_average: str = "median"  # or "mean", over the window (the median ignores one push)
 
     def hlip(self) -> HLIPParams:
         """The H-LIP parameters of both planes."""
@@ -240,6 +241,8 @@ class StepPlanner:
         self.params = gp.hlip()
         if gp.model_error not in ("off", "w", "w+step"):
             raise InvalidParameter("model_error", gp.model_error, "'off', 'w' or 'w+step'")
+        if gp.model_error_average not in ("mean", "median"):
+            raise InvalidParameter("model_error_average", gp.model_error_average, "'mean' or 'median'")
         A, B = step_to_step_matrices(self.params)
         self._A, self._B = A, B[:, 0]
         eye = np.eye(2)
@@ -336,26 +339,28 @@ class StepPlanner:
     def _correction(self, stance: Stance) -> np.ndarray:
         """Step correction (x, y) [m] of the model-error compensation for a step from ``stance``.
 
-        With the per-stance mean residuals ``w_L, w_R`` the robot's period-2 fixed point under the
-        H-LIP orbit steps ``u*_L, u*_R`` moves by ``dX`` solving ``dX_R = A dX_L + w_R``,
-        ``dX_L = A dX_R + w_L``; the stepping law about the moved fixed point is
-        ``u = u*_s + Kv (X - X*_s - dX_s) = law(X) - Kv dX_s``, which makes the realised steps (hence the
-        mean velocity, = sum of steps / time) those of the orbit. ``"w+step"`` also subtracts the mean
-        placement error ``d_s`` so that the realised step, not the commanded one, is ``u``.
+        With the per-stance window averages (``model_error_average``) of the residuals ``w_L, w_R``
+        the robot's period-2 fixed point under the H-LIP orbit steps ``u*_L, u*_R`` moves by ``dX``
+        solving ``dX_R = A dX_L + w_R``, ``dX_L = A dX_R + w_L``; the stepping law about the moved
+        fixed point is ``u = u*_s + Kv (X - X*_s - dX_s) = law(X) - Kv dX_s``, which makes the
+        realised steps (hence the mean velocity, = sum of steps / time) those of the orbit.
+        ``"w+step"`` also subtracts the average placement error ``d_s`` so that the realised step,
+        not the commanded one, is ``u``.
         Zero until both stances have two residuals.
         """
         mode = self.gp.model_error
         if mode == "off" or len(self._w[Stance.LEFT]) < 2 or len(self._w[Stance.RIGHT]) < 2:
             return np.zeros(2)
-        wl = np.mean(self._w[Stance.LEFT], axis=0)
-        wr = np.mean(self._w[Stance.RIGHT], axis=0)
+        avg = np.median if self.gp.model_error_average == "median" else np.mean
+        wl = avg(np.array(self._w[Stance.LEFT]), axis=0)
+        wr = avg(np.array(self._w[Stance.RIGHT]), axis=0)
         corr = np.zeros(2)
         for p in range(2):
             z = np.linalg.solve(self._M, np.concatenate([wr[p], wl[p]]))
             dX = z[:2] if stance is Stance.LEFT else z[2:]
             corr[p] = -float(self._kv[p] @ dX)
         if mode == "w+step" and self._d[stance]:
-            corr -= np.mean(self._d[stance], axis=0)
+            corr -= avg(np.array(self._d[stance]), axis=0)
         return corr
 
     def coronal_offset_m(self, stance: Stance) -> float:
