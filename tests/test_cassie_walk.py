@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from hlip.cassie.controller import Domain
-from hlip.cassie.walk import FALL_HEIGHT_M, WalkConfig, WalkLog, effective_gait, run_walk
+from hlip.cassie.walk import FALL_HEIGHT_M, Push, WalkConfig, WalkLog, effective_gait, run_walk
 from hlip.errors import InvalidParameter
 
 SUMMARY_KEYS = {
@@ -172,3 +172,20 @@ def test_diagonal_gait_walks_with_bounded_lateral_shortfall() -> None:
     vx4, vy4 = log.final_velocity(window_s=4.0)
     assert _within(vx4, GAIT3[2][0]), vx4
     assert 0.65 * abs(GAIT3[2][1]) <= -vy4 <= 1.15 * abs(GAIT3[2][1]), vy4
+
+
+def test_fall_is_detected_at_every_tick_not_only_logged_rows() -> None:
+    """A hard lateral shove while standing knocks Cassie over: the run records the first tick with
+    the pelvis below FALL_HEIGHT_M (the logged rows may stop just above it) and reports the fall."""
+    cfg = WalkConfig(
+        sagittal="p1",
+        coronal="p2",
+        velocity=(0.0, 0.0),
+        duration=2.5,
+        pushes=(Push(t_s=0.5, duration_s=0.1, force_n=(0.0, 2500.0, 0.0)),),
+    )
+    log = run_walk(cfg)
+    assert log.fall_time_s is not None and 0.5 < log.fall_time_s < 2.5
+    assert log.fell() and log.summary()["fell"]
+    assert log.t[-1] <= log.fall_time_s + 1e-9  # stop_on_fall ends the run at that tick
+    assert log.pelvis_height.min() >= FALL_HEIGHT_M - 0.05

@@ -159,11 +159,13 @@ class WalkLog:
     torque_limits: FloatArray
     wall_s: float
     qp_failures: list[dict[str, Any]] = field(default_factory=list)
+    fall_time_s: float | None = None  # first simulated time with the pelvis below FALL_HEIGHT_M [s]
 
     def fell(self) -> bool:
-        """Whether the pelvis went below :data:`FALL_HEIGHT_M` or the run ended early."""
+        """Whether the pelvis went below :data:`FALL_HEIGHT_M` at any tick (logged or not) or the run
+        ended early."""
         short = self.t.size == 0 or self.t[-1] < self.config.duration - 0.01
-        return bool(short or np.any(self.pelvis_height < FALL_HEIGHT_M))
+        return bool(self.fall_time_s is not None or short or np.any(self.pelvis_height < FALL_HEIGHT_M))
 
     def final_velocity(self, window_s: float = 2.0) -> tuple[float, float]:
         """Mean COM velocity (vx, vy) [m/s] over the last ``window_s``, trimmed to whole strides.
@@ -229,6 +231,7 @@ class WalkLog:
             "steps": self.steps,
             "wall_s": self.wall_s,
             "qp_failures": self.qp_failures[:100],
+            "fall_time_s": self.fall_time_s,
             "summary": {k: v for k, v in self.summary().items() if k != "steps"},
         }
         p.with_suffix(".json").write_text(json.dumps(meta, indent=2))
@@ -250,6 +253,7 @@ class WalkLog:
             torque_limits=limits,
             wall_s=float(meta["wall_s"]),
             qp_failures=meta.get("qp_failures", []),
+            fall_time_s=meta.get("fall_time_s"),
             **arrays,
         )
 
@@ -317,6 +321,7 @@ def run_walk(
     failures: list[dict[str, Any]] = []
     pelvis = model.body("cassie-pelvis").id
     d = backend.data
+    fall_time_s: float | None = None
     wall0 = time.perf_counter()
     next_report = 1.0
     k = 0
@@ -350,8 +355,11 @@ def run_walk(
         if progress is not None and d.time >= next_report:
             progress(float(d.time), float(d.time) / max(time.perf_counter() - wall0, 1e-9))
             next_report += 1.0
-        if config.stop_on_fall and d.qpos[2] < FALL_HEIGHT_M:
-            break
+        if d.qpos[2] < FALL_HEIGHT_M:
+            if fall_time_s is None:
+                fall_time_s = float(d.time)
+            if config.stop_on_fall:
+                break
     wall = time.perf_counter() - wall0
     arrays = {key: val[:k] for key, val in rec.items()}
 
@@ -361,5 +369,6 @@ def run_walk(
         torque_limits=torque_limits_nm(model),
         wall_s=wall,
         qp_failures=failures,
+        fall_time_s=fall_time_s,
         **arrays,
     )
