@@ -17,24 +17,22 @@ the paths; ``quick=True`` shortens the walks and thins the sweeps (for tests). S
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 import os
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
-from PIL import Image
 
 from hlip.aslip.model import ASLIPParams
 from hlip.aslip.sim import SimLog
 from hlip.aslip.trajopt import Gait
 from hlip.aslip.walking import WalkResult, default_params, get_gait, sweep
 from hlip.dynamics import ssp_flow
+from hlip.experiments.output import save_png, write_csv
 from hlip.orbits import Stance, p1_orbit, p2_orbit
 from hlip.params import HLIPParams
 from hlip.plotting.aslip_plots import (
@@ -75,31 +73,6 @@ P1_SWEEP = tuple(round(0.1 * k, 1) for k in range(1, 10))  # [m/s]
 RAIBERT_KD = (-0.04, -0.02, 0.0, 0.02, 0.04)  # [s]
 RAIBERT_V = 0.3  # [m/s]
 _COLORS = ("C0", "C1", "C2", "C3", "C4", "C5")
-
-
-def _dpi(quick: bool) -> int:
-    return 70 if quick else 120
-
-
-def _save(fig: Figure, out_dir: Path, name: str, quick: bool) -> Path:
-    out_dir.mkdir(parents=True, exist_ok=True)
-    path = out_dir / f"{name}.png"
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=_dpi(quick), bbox_inches="tight")
-    with Image.open(buf) as im:
-        im.convert("RGB").quantize(colors=256, dither=Image.Dither.NONE).save(path, optimize=True)
-    return path
-
-
-def _write_csv(out_dir: Path, name: str, header: Sequence[str], rows: Iterable[Sequence[object]]) -> Path:
-    out_dir.mkdir(parents=True, exist_ok=True)
-    path = out_dir / f"{name}.csv"
-    with path.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(header)
-        for row in rows:
-            w.writerow([f"{c:.10g}" if isinstance(c, float) else c for c in row])
-    return path
 
 
 def _setup() -> tuple[Gait, ASLIPParams]:
@@ -177,9 +150,9 @@ def make_fig4b(out_dir: Path, *, quick: bool = False) -> list[Path]:
         f"cost {gait.cost:.1f}",
         fontsize=9,
     )
-    png = _save(fig, out_dir, "fig4b", quick)
+    png = save_png(fig, out_dir, "fig4b", quick)
     rows = zip(*(d[k] for k in ("t", "L0", "L1", "F0", "F1", "z", "x")), strict=True)
-    csv_ = _write_csv(
+    csv_ = write_csv(
         out_dir, "fig4b", ["t", "L1", "L2", "F1", "F2", "z", "x"], ([float(c) for c in r] for r in rows)
     )
     return [png, csv_]
@@ -254,8 +227,8 @@ def make_fig5a(out_dir: Path, *, quick: bool = False) -> list[Path]:
                     int(contact[j, 1]),
                 ]
             )
-    png = _save(fig, out_dir, "fig5a", quick)
-    csv_ = _write_csv(out_dir, "fig5a", ["orbit", "v_d", "t", "x", "z", "foot0", "foot1", "c0", "c1"], rows)
+    png = save_png(fig, out_dir, "fig5a", quick)
+    csv_ = write_csv(out_dir, "fig5a", ["orbit", "v_d", "t", "x", "z", "foot0", "foot1", "c0", "c1"], rows)
     return [png, csv_]
 
 
@@ -289,8 +262,8 @@ def make_fig5b(out_dir: Path, *, quick: bool = False) -> list[Path]:
         )
         ax.grid(True, lw=0.3, alpha=0.5)
         ax.legend(fontsize=7, loc="upper left")
-    png = _save(fig, out_dir, "fig5b", quick)
-    csv_ = _write_csv(out_dir, "fig5b", ["orbit", "v_d", "source", "segment", "stance", "x", "xdot"], rows)
+    png = save_png(fig, out_dir, "fig5b", quick)
+    csv_ = write_csv(out_dir, "fig5b", ["orbit", "v_d", "source", "segment", "stance", "x", "xdot"], rows)
     return [png, csv_]
 
 
@@ -323,8 +296,8 @@ def make_fig5c(out_dir: Path, *, quick: bool = False) -> list[Path]:
         ]
     axs[0].legend(fontsize=7, loc="upper right")
     axs[2].set_xlabel("time [s] (dotted: command)")
-    png = _save(fig, out_dir, "fig5c", quick)
-    csv_ = _write_csv(out_dir, "fig5c", ["orbit", "v_d", "t", "F_left", "F_right", "xdot"], rows)
+    png = save_png(fig, out_dir, "fig5c", quick)
+    csv_ = write_csv(out_dir, "fig5c", ["orbit", "v_d", "t", "F_left", "F_right", "xdot"], rows)
     return [png, csv_]
 
 
@@ -348,8 +321,8 @@ def make_fig5d(out_dir: Path, *, quick: bool = False) -> list[Path]:
         ]
     axs[0].legend(fontsize=7)
     axs[1].set_xlabel("step")
-    png = _save(fig, out_dir, "fig5d", quick)
-    csv_ = _write_csv(
+    png = save_png(fig, out_dir, "fig5d", quick)
+    csv_ = write_csv(
         out_dir, "fig5d", ["orbit", "v_d", "step", "t", "t_ssp", "t_dsp", "step_length", "velocity"], rows
     )
     return [png, csv_]
@@ -373,7 +346,7 @@ def make_fig5e(out_dir: Path, *, quick: bool = False) -> list[Path]:
         axs[2], v, [100 * r.summary.velocity_error for r in res], ylabel="velocity error [%]", band=(-10, 10)
     )
     axs[2].set_xlabel("$v^d$ [m/s]")
-    png = _save(fig, out_dir, "fig5e", quick)
+    png = save_png(fig, out_dir, "fig5e", quick)
     rows = [
         [
             r.velocity,
@@ -386,7 +359,7 @@ def make_fig5e(out_dir: Path, *, quick: bool = False) -> list[Path]:
         ]
         for r in res
     ]
-    csv_ = _write_csv(
+    csv_ = write_csv(
         out_dir, "fig5e", ["v_d", "fell", "velocity", "velocity_error", "t_ssp", "t_dsp", "step_length"], rows
     )
     return [png, csv_]
@@ -428,8 +401,8 @@ def make_fig5f(out_dir: Path, *, quick: bool = False) -> list[Path]:
     ax.set_title(f"P1 at {RAIBERT_V} m/s, H-LIP $K^*$ = {K:.4f} s plus $K_d (v_i - v_{{i-1}})$", fontsize=9)
     ax.set_xlabel("step")
     ax.legend(fontsize=7)
-    png = _save(fig, out_dir, "fig5f", quick)
-    csv_ = _write_csv(out_dir, "fig5f", ["K_d", "step", "t", "step_length", "velocity"], rows)
+    png = save_png(fig, out_dir, "fig5f", quick)
+    csv_ = write_csv(out_dir, "fig5f", ["K_d", "step", "t", "step_length", "velocity"], rows)
     return [png, csv_]
 
 
@@ -442,7 +415,7 @@ def make_aslip_leg_spring(out_dir: Path, *, quick: bool = False) -> list[Path]:
     fig = Figure(figsize=(8.0, 3.2))
     ax_k, ax_d = fig.subplots(1, 2)
     plot_leg_spring(fit, ax_k, ax_d)
-    png = _save(fig, out_dir, "aslip_leg_spring", quick)
+    png = save_png(fig, out_dir, "aslip_leg_spring", quick)
     data = {
         "L": fit.L.tolist(),
         "K": fit.K.tolist(),

@@ -51,7 +51,7 @@ from hlip.cassie.gait import GaitParams, StepPlanner
 from hlip.cassie.model import load_model
 from hlip.cassie.walk import WalkConfig, WalkLog, run_walk
 from hlip.dynamics import ssp_flow
-from hlip.experiments.hlip_figures import _save, _write_csv
+from hlip.experiments.output import save_png, write_csv
 from hlip.orbits import Orbit, Stance
 from hlip.plotting.cassie_plots import (
     plot_domain_durations,
@@ -505,7 +505,7 @@ def make_fig6(out_dir: Path, *, quick: bool = False) -> list[Path]:
     model = load_model(next(iter(logs.values())).config.model)
     data = [gait_data(name, log, model) for name, log in logs.items()]
     fig = _draw_fig6(data, quick)
-    png = _save(fig, out_dir, "fig6", quick)
+    png = save_png(fig, out_dir, "fig6", quick)
     ts_rows: list[list[object]] = []
     step_rows: list[list[object]] = []
     orbit_rows: list[list[object]] = []
@@ -554,13 +554,13 @@ def make_fig6(out_dir: Path, *, quick: bool = False) -> list[Path]:
                 ]
     out = [
         png,
-        _write_csv(
+        write_csv(
             out_dir,
             "fig6_timeseries",
             ("gait", "t_s", "com_x_m", "com_y_m", "vx_mps", "vy_mps", "cmd_vx_mps", "cmd_vy_mps"),
             ts_rows,
         ),
-        _write_csv(
+        write_csv(
             out_dir,
             "fig6_steps",
             (
@@ -579,7 +579,7 @@ def make_fig6(out_dir: Path, *, quick: bool = False) -> list[Path]:
             ),
             step_rows,
         ),
-        _write_csv(
+        write_csv(
             out_dir,
             "fig6_phase",
             ("gait", "plane", "source", "kind", "segment", "pos_m", "vel_mps"),
@@ -667,7 +667,7 @@ def make_fig6f(out_dir: Path, *, quick: bool = False) -> list[Path]:
         ax.imshow(strip)
         ax.set_axis_off()
         ax.set_title(title, fontsize=8)
-    png = _save(fig, out_dir, "fig6f", quick)
+    png = save_png(fig, out_dir, "fig6f", quick)
     js = out_dir / "fig6f.json"
     js.write_text(json.dumps(_config_json(logs, meta), indent=2))
     return [png, *paths, js]

@@ -336,7 +336,7 @@ def make_cassie_push(out_dir: Path, *, quick: bool = False) -> list[Path]:
     )
     from matplotlib.figure import Figure
 
-    from hlip.experiments.hlip_figures import _save
+    from hlip.experiments.output import save_png
     from hlip.plotting.cassie_plots import plot_push_bars
 
     fig = Figure(figsize=(6.4, 3.6), layout="constrained")
@@ -349,7 +349,7 @@ def make_cassie_push(out_dir: Path, *, quick: bool = False) -> list[Path]:
         fontsize=8,
     )
     ax.legend(fontsize=8)
-    png = _save(fig, out_dir, "cassie_push", quick)
+    png = save_png(fig, out_dir, "cassie_push", quick)
     return [png, js]
 
 

@@ -8,10 +8,8 @@ g = 9.81 m/s^2), listed in :data:`FIGURE_PARAMS`.
 
 from __future__ import annotations
 
-import csv
-import io
 import itertools
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -19,9 +17,9 @@ from matplotlib.artist import Artist
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
-from PIL import Image
 
 from hlip.dynamics import ssp_flow
+from hlip.experiments.output import save_png, write_csv
 from hlip.orbits import Stance, p1_orbit, p2_orbit
 from hlip.params import HLIPParams
 from hlip.plotting.hlip_plots import (
@@ -73,32 +71,6 @@ COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e3
 
 def _outside_legend(ax: Axes, handles: Sequence[Artist]) -> None:
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7, frameon=False)
-
-
-def _dpi(quick: bool) -> int:
-    return 70 if quick else 120
-
-
-def _save(fig: Figure, out_dir: Path, name: str, quick: bool) -> Path:
-    out_dir.mkdir(parents=True, exist_ok=True)
-    path = out_dir / f"{name}.png"
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=_dpi(quick), bbox_inches="tight")
-    # Line art: a 256-colour palette keeps the look and makes the file ~3x smaller.
-    with Image.open(buf) as im:
-        im.convert("RGB").quantize(colors=256, dither=Image.Dither.NONE).save(path, optimize=True)
-    return path
-
-
-def _write_csv(out_dir: Path, name: str, header: Sequence[str], rows: Iterable[Sequence[object]]) -> Path:
-    out_dir.mkdir(parents=True, exist_ok=True)
-    path = out_dir / f"{name}.csv"
-    with path.open("w", newline="") as fh:
-        writer = csv.writer(fh)
-        writer.writerow(header)
-        for row in rows:
-            writer.writerow([f"{c:.10g}" if isinstance(c, float) else c for c in row])
-    return path
 
 
 def _segment_rows(series: str, kind: str, segments: Sequence[Segment]) -> list[list[object]]:
@@ -176,8 +148,8 @@ def make_fig2b(out_dir: Path, *, quick: bool = False) -> list[Path]:
     style_phase_axes(ax, title=rf"(b) SSP phase portrait, $\lambda$ = {lam:.3f} 1/s")
     handles, _ = ax.get_legend_handles_labels()
     ax.legend(handles=handles + energy_legend_handles(), loc="lower right", fontsize=8)
-    png = _save(fig, out_dir, "fig2b", quick)
-    data = _write_csv(out_dir, "fig2b", PHASE_HEADER, _segment_rows("ssp_flow", "ssp", curves))
+    png = save_png(fig, out_dir, "fig2b", quick)
+    data = write_csv(out_dir, "fig2b", PHASE_HEADER, _segment_rows("ssp_flow", "ssp", curves))
     return [png, data]
 
 
@@ -207,8 +179,8 @@ def make_fig2c(out_dir: Path, *, quick: bool = False) -> list[Path]:
     style_phase_axes(ax, title="(c) P1 orbits (SSP solid, support switch dashed)")
     handles, _ = ax.get_legend_handles_labels()
     _outside_legend(ax, handles + energy_legend_handles())
-    png = _save(fig, out_dir, "fig2c", quick)
-    return [png, _write_csv(out_dir, "fig2c", PHASE_HEADER, rows)]
+    png = save_png(fig, out_dir, "fig2c", quick)
+    return [png, write_csv(out_dir, "fig2c", PHASE_HEADER, rows)]
 
 
 def make_fig2d(out_dir: Path, *, quick: bool = False) -> list[Path]:
@@ -247,8 +219,8 @@ def make_fig2d(out_dir: Path, *, quick: bool = False) -> list[Path]:
     )
     handles, _ = ax.get_legend_handles_labels()
     _outside_legend(ax, handles + energy_legend_handles())
-    png = _save(fig, out_dir, "fig2d", quick)
-    return [png, _write_csv(out_dir, "fig2d", PHASE_HEADER, rows)]
+    png = save_png(fig, out_dir, "fig2d", quick)
+    return [png, write_csv(out_dir, "fig2d", PHASE_HEADER, rows)]
 
 
 def _random_initial_states(rng: np.random.Generator, count: int) -> list[tuple[float, float]]:
@@ -297,8 +269,8 @@ def _stabilization_phase(
     ax.set_ylim(*vlim)
     style_phase_axes(ax, title=title)
     _outside_legend(ax, ax.get_legend_handles_labels()[0])
-    png = _save(fig, out_dir, name, quick)
-    return [png, _write_csv(out_dir, name, PHASE_HEADER, rows)]
+    png = save_png(fig, out_dir, name, quick)
+    return [png, write_csv(out_dir, name, PHASE_HEADER, rows)]
 
 
 def make_fig3a(out_dir: Path, *, quick: bool = False) -> list[Path]:
@@ -369,9 +341,9 @@ def _gain_study(
         ax.set_ylim(lo - pad, hi + pad)
     ax_x.set_title(title + rf", $K^*$ = {p.deadbeat_gain:.4f} s")
     _outside_legend(ax_x, ax_x.get_legend_handles_labels()[0])
-    png = _save(fig, out_dir, name, quick)
+    png = save_png(fig, out_dir, name, quick)
     header = ("gain_factor", "gain_s", "step", "x_pre_m", "v_pre_mps", "step_length_m", "stance")
-    return [png, _write_csv(out_dir, name, header, rows)]
+    return [png, write_csv(out_dir, name, header, rows)]
 
 
 def make_fig3c(out_dir: Path, *, quick: bool = False) -> list[Path]:
