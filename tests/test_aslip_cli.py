@@ -19,6 +19,18 @@ def gait_file(tmp_path_factory):
     mp.undo()
 
 
+@pytest.fixture
+def optimized_gait(gait_file):
+    """The gait file, optimized here when no earlier test wrote it (pytest-xdist may run the tests of
+    this module on different workers, so ``test_optimize_json`` need not have run first)."""
+    path, _ = gait_file
+    if not path.exists():
+        from hlip.aslip import get_gait
+
+        get_gait(path=path)
+    return path
+
+
 def _run(capsys, argv):
     code = main(argv)
     out, err = capsys.readouterr()
@@ -45,8 +57,8 @@ def test_optimize_json(gait_file, capsys):
     assert path.exists()
 
 
-def test_walk_json(gait_file, capsys):
-    path, _ = gait_file
+def test_walk_json(optimized_gait, capsys):
+    path = optimized_gait
     code, out, _ = _run(
         capsys, ["aslip", "walk", "--orbit", "p2", "--velocity", "0.3", "--gait", str(path), "--json"]
     )
@@ -65,8 +77,8 @@ def test_walk_uses_cached_gait_and_text_output(gait_file, capsys):
     assert code == 0 and "converged velocity" in out
 
 
-def test_sweep_json(gait_file, capsys):
-    path, _ = gait_file
+def test_sweep_json(optimized_gait, capsys):
+    path = optimized_gait
     code, out, err = _run(
         capsys, ["aslip", "sweep", "--velocities", "0.2,0.6", "--gait", str(path), "--json"]
     )
@@ -78,8 +90,8 @@ def test_sweep_json(gait_file, capsys):
     assert "walks" in err  # progress on stderr
 
 
-def test_sweep_domain_indexing_option(gait_file, capsys):
-    path, _ = gait_file
+def test_sweep_domain_indexing_option(optimized_gait, capsys):
+    path = optimized_gait
     argv = ["aslip", "sweep", "--velocities", "0.9", "--gait", str(path), "--json", "--indexing", "domain"]
     code, out, _ = _run(capsys, argv)
     assert code == 0
