@@ -30,6 +30,7 @@ __all__ = [
     "main",
     "nonnegative_float",
     "positive_float",
+    "real_number",
 ]
 
 EXIT_BAD_INPUT = 2
@@ -54,30 +55,35 @@ class ArgumentParser(argparse.ArgumentParser):
         raise SystemExit(EXIT_BAD_INPUT)
 
 
-def finite_float(text: str) -> float:
-    """argparse type: a finite real number."""
+def real_number(text: str, valid: str) -> float:
+    """Parse a finite real number; on failure raise the argparse error naming ``text`` and ``valid``."""
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        raise argparse.ArgumentTypeError(f"invalid value {text!r}: must be {valid}") from None
     if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"{text!r} must be finite")
+        raise argparse.ArgumentTypeError(f"invalid value {text!r}: must be {valid}")
     return value
+
+
+def finite_float(text: str) -> float:
+    """argparse type: a finite real number."""
+    return real_number(text, "a finite real number")
 
 
 def positive_float(text: str) -> float:
     """argparse type: a finite number > 0."""
-    value = finite_float(text)
+    value = real_number(text, "a finite real number > 0")
     if value <= 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be > 0")
+        raise argparse.ArgumentTypeError(f"invalid value {text!r}: must be a finite real number > 0")
     return value
 
 
 def nonnegative_float(text: str) -> float:
     """argparse type: a finite number >= 0."""
-    value = finite_float(text)
+    value = real_number(text, "a finite real number >= 0")
     if value < 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be >= 0")
+        raise argparse.ArgumentTypeError(f"invalid value {text!r}: must be a finite real number >= 0")
     return value
 
 

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from hlip.cli import emit
+from hlip.cli import emit, real_number
 from hlip.errors import InvalidParameter, SimulationError
 from hlip.orbits import BoundaryStates, P1Orbit, P2Orbit, Stance, p1_orbit, p2_orbit, p2_orbit_from_step_width
 from hlip.params import DEFAULT_G, DEFAULT_T_DSP, DEFAULT_T_SSP, DEFAULT_Z0, HLIPParams
@@ -34,33 +34,23 @@ MAX_STEPS = 100_000
 MAX_ABS = 1e6  # bound on |state|, |velocity|, |gain| arguments (far outside any walking gait)
 
 
-def _real(text: str, valid: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"invalid value {text!r}: must be {valid}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"invalid value {text!r}: must be {valid}")
-    return value
-
-
 def _number(text: str) -> float:
     valid = f"a finite real number in [-{MAX_ABS:g}, {MAX_ABS:g}]"
-    value = _real(text, valid)
+    value = real_number(text, valid)
     if abs(value) > MAX_ABS:
         raise argparse.ArgumentTypeError(f"invalid value {text!r}: must be {valid}")
     return value
 
 
 def _positive(text: str) -> float:
-    value = _real(text, "a finite real number > 0")
+    value = real_number(text, "a finite real number > 0")
     if value <= 0.0:
         raise argparse.ArgumentTypeError(f"invalid value {text!r}: must be a finite real number > 0")
     return value
 
 
 def _nonnegative(text: str) -> float:
-    value = _real(text, "a finite real number >= 0")
+    value = real_number(text, "a finite real number >= 0")
     if value < 0.0:
         raise argparse.ArgumentTypeError(f"invalid value {text!r}: must be a finite real number >= 0")
     return value
@@ -71,7 +61,7 @@ def gain_arg(text: str) -> float | str:
     if text.strip().lower() == "deadbeat":
         return "deadbeat"
     valid = f"'deadbeat' or a finite real number in [-{MAX_ABS:g}, {MAX_ABS:g}]"
-    value = _real(text, valid)
+    value = real_number(text, valid)
     if abs(value) > MAX_ABS:
         raise argparse.ArgumentTypeError(f"invalid value {text!r}: must be {valid}")
     return value

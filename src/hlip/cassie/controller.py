@@ -210,8 +210,6 @@ class WalkingController:
             tw[self.foot_act[_side(self.stance)]] = cfg.stance_foot_torque_weight
         e = out.y - yd
         self._yd = yd
-        if self.domain == Domain.SSP or self.domain == Domain.DSP:
-            pass
         inp = QPInputs(
             mass_matrix=s.mass_matrix,
             bias_nm=s.bias_nm,
