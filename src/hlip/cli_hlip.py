@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from hlip.cli import emit, real_number
+from hlip.cli import emit, nonnegative_float, positive_float, real_number
 from hlip.errors import InvalidParameter, SimulationError
 from hlip.orbits import BoundaryStates, P1Orbit, P2Orbit, Stance, p1_orbit, p2_orbit, p2_orbit_from_step_width
 from hlip.params import DEFAULT_G, DEFAULT_T_DSP, DEFAULT_T_SSP, DEFAULT_Z0, HLIPParams
@@ -39,20 +39,6 @@ def _number(text: str) -> float:
     value = real_number(text, valid)
     if abs(value) > MAX_ABS:
         raise argparse.ArgumentTypeError(f"invalid value {text!r}: must be {valid}")
-    return value
-
-
-def _positive(text: str) -> float:
-    value = real_number(text, "a finite real number > 0")
-    if value <= 0.0:
-        raise argparse.ArgumentTypeError(f"invalid value {text!r}: must be a finite real number > 0")
-    return value
-
-
-def _nonnegative(text: str) -> float:
-    value = real_number(text, "a finite real number >= 0")
-    if value < 0.0:
-        raise argparse.ArgumentTypeError(f"invalid value {text!r}: must be a finite real number >= 0")
     return value
 
 
@@ -83,22 +69,22 @@ def _params_parent() -> argparse.ArgumentParser:
     parent = argparse.ArgumentParser(add_help=False)
     group = parent.add_argument_group("H-LIP parameters")
     group.add_argument(
-        "--z0", type=_positive, default=DEFAULT_Z0, help=f"COM height z0 [m], > 0 (default {DEFAULT_Z0})"
+        "--z0", type=positive_float, default=DEFAULT_Z0, help=f"COM height z0 [m], > 0 (default {DEFAULT_Z0})"
     )
     group.add_argument(
         "--t-ssp",
-        type=_positive,
+        type=positive_float,
         default=DEFAULT_T_SSP,
         help=f"single-support duration T_SSP [s], > 0 (default {DEFAULT_T_SSP})",
     )
     group.add_argument(
         "--t-dsp",
-        type=_nonnegative,
+        type=nonnegative_float,
         default=DEFAULT_T_DSP,
         help=f"double-support duration T_DSP [s], >= 0 (default {DEFAULT_T_DSP})",
     )
     group.add_argument(
-        "--g", type=_positive, default=DEFAULT_G, help=f"gravity g [m/s^2], > 0 (default {DEFAULT_G})"
+        "--g", type=positive_float, default=DEFAULT_G, help=f"gravity g [m/s^2], > 0 (default {DEFAULT_G})"
     )
     parent.add_argument("--json", action="store_true", help="print one JSON document on stdout")
     return parent

@@ -15,11 +15,11 @@ from typing import Any
 
 from hlip.cli import ArgumentParser, emit, finite_float, nonnegative_float, positive_float
 
-__all__ = ["add_walk_arguments", "cmd_walk", "register"]
+__all__ = ["add_orbit_arguments", "add_walk_arguments", "cmd_walk", "register"]
 
 
-def add_walk_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``hlip cassie walk``."""
+def add_orbit_arguments(parser: argparse.ArgumentParser, *, velocity_help: str) -> None:
+    """``--sagittal``, ``--coronal`` and ``--velocity VX VY``, shared by ``walk`` and ``view``."""
     parser.add_argument("--sagittal", choices=("p1", "p2"), default="p2", help="sagittal orbit (default p2)")
     parser.add_argument("--coronal", choices=("p1", "p2"), default="p2", help="coronal orbit (default p2)")
     parser.add_argument(
@@ -28,8 +28,13 @@ def add_walk_arguments(parser: argparse.ArgumentParser) -> None:
         type=finite_float,
         default=(0.0, 0.0),
         metavar=("VX", "VY"),
-        help="commanded velocity [m/s], |v| <= 1 per axis (default 0 0)",
+        help=velocity_help,
     )
+
+
+def add_walk_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``hlip cassie walk``."""
+    add_orbit_arguments(parser, velocity_help="commanded velocity [m/s], |v| <= 1 per axis (default 0 0)")
     parser.add_argument("--duration", type=positive_float, default=10.0, help="simulated time [s] (10)")
     parser.add_argument(
         "--command-time",

@@ -242,17 +242,11 @@ def view(
 
 def add_view_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``hlip cassie view`` (for :mod:`hlip.cassie.cli`)."""
-    from hlip.cli import finite_float, positive_float
+    from hlip.cassie.cli import add_orbit_arguments
+    from hlip.cli import positive_float
 
-    parser.add_argument("--sagittal", choices=("p1", "p2"), default="p2", help="sagittal orbit (default p2)")
-    parser.add_argument("--coronal", choices=("p1", "p2"), default="p2", help="coronal orbit (default p2)")
-    parser.add_argument(
-        "--velocity",
-        nargs=2,
-        type=finite_float,
-        default=(0.0, 0.0),
-        metavar=("VX", "VY"),
-        help="initial commanded velocity [m/s] (default 0 0); arrow keys change it",
+    add_orbit_arguments(
+        parser, velocity_help="initial commanded velocity [m/s] (default 0 0); arrow keys change it"
     )
     parser.add_argument("--model", default=None, help="MJCF file to load instead of the Menagerie model")
     parser.add_argument(
