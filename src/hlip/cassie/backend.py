@@ -8,6 +8,7 @@ motor-side ``ctrl`` through the gear and clipped to ``ctrlrange`` (joint-side li
 
 from __future__ import annotations
 
+import math
 from typing import Protocol
 
 import mujoco
@@ -73,8 +74,8 @@ class MujocoBackend:
 
     def step(self, torques_nm: ArrayLike) -> Observation:
         """Apply joint-side torques [N m] (clipped to the limits) for one timestep."""
-        ctrl = np.asarray(torques_nm, float) / self._gear
-        np.clip(ctrl, self._ctrl_lo, self._ctrl_hi, out=self.data.ctrl)
+        ctrl = np.divide(torques_nm, self._gear)
+        np.minimum(np.maximum(ctrl, self._ctrl_lo, out=ctrl), self._ctrl_hi, out=self.data.ctrl)
         mujoco.mj_step(self.model, self.data)
         return self.observe()
 
@@ -82,7 +83,7 @@ class MujocoBackend:
         """Sensor sample of the current state (see :class:`Observation` for what is measured)."""
         d = self.data
         quat = d.sensordata[self._adr_quat : self._adr_quat + 4].copy()
-        quat /= np.linalg.norm(quat)
+        quat /= math.sqrt(float(quat @ quat))
         return Observation(
             t_s=float(d.time),
             q_joints_rad=d.qpos[7:].copy(),

@@ -136,6 +136,7 @@ class WalkingController:
         self.last_inputs: QPInputs | None = None
         self.last_problem: QPProblem | None = None
         self.swing_z0 = 0.0
+        self._weight_cache: dict[tuple[int, int, int], tuple[FloatArray, FloatArray, FloatArray]] = {}
 
     # ------------------------------------------------------------------ helpers
     def _contact_rows(self, s: KinematicState, sides: list[cst.Side]) -> tuple[FloatArray, FloatArray, list]:
@@ -205,9 +206,7 @@ class WalkingController:
         Jh[:nl] = loop_J
         jh[:nl] = loop_jd
         ny = out.y.shape[0]
-        tw = np.ones(self.nu)
-        if self.domain == Domain.SSP:
-            tw[self.foot_act[_side(self.stance)]] = cfg.stance_foot_torque_weight
+        eps, w_out, tw = self._weights(ny)
         e = out.y - yd
         self._yd = yd
         inp = QPInputs(
@@ -224,8 +223,8 @@ class WalkingController:
             e=e,
             edot=out.jac @ s.qvel - ydd,
             yddot_d=yddd,
-            eps=self._eps(ny),
-            output_weights=self._output_weights(ny),
+            eps=eps,
+            output_weights=w_out,
             torque_limits_nm=self.tau_max,
             torque_weights=tw,
             weights=cfg.weights,
@@ -247,17 +246,25 @@ class WalkingController:
         )
         return Command(torques_nm=res.tau_nm), info
 
-    def _output_weights(self, ny: int) -> FloatArray:
-        w = np.ones(ny)
-        if self.domain == Domain.DSP:
-            w[5:7] = self.cfg.dsp_pelvis_acceleration_weight
-        return w
-
-    def _eps(self, ny: int) -> FloatArray:
-        eps = np.full(ny, self.cfg.eps_s)
-        if self.domain == Domain.SSP:
-            eps[[5, 6, 7, 8]] = self.cfg.eps_swing_s
-        return eps
+    def _weights(self, ny: int) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Per-output CLF parameters eps [s], tracking weights and per-torque weights of the current
+        domain (and stance), built once per combination (read-only)."""
+        key = (self.domain, ny, int(self.stance) if self.domain == Domain.SSP else -1)
+        cached = self._weight_cache.get(key)
+        if cached is None:
+            cfg = self.cfg
+            eps = np.full(ny, cfg.eps_s)
+            w = np.ones(ny)
+            tw = np.ones(self.nu)
+            if self.domain == Domain.SSP:
+                eps[[5, 6, 7, 8]] = cfg.eps_swing_s  # swing leg, swing foot angles, step length, width
+                tw[self.foot_act[_side(self.stance)]] = cfg.stance_foot_torque_weight
+            elif self.domain == Domain.DSP:
+                w[5:7] = cfg.dsp_pelvis_acceleration_weight
+            for a in (eps, w, tw):
+                a.flags.writeable = False
+            cached = self._weight_cache[key] = (eps, w, tw)
+        return cached
 
     def commanded_velocity(self, t: float) -> tuple[float, float]:
         """Velocity command at ``t`` [s]: 0 before ``command_time_s``, then a smoothstep ramp to
@@ -352,18 +359,19 @@ class WalkingController:
         st = _side(self.stance)
         sw = _side(self.stance.other)
         z, dz, ddz = swing_height_target(self.cfg.gait, ts, self.swing_z0)
-        it, ih = I_TOE[sw], I_HEEL[sw]
-        jt, jh = I_TOE[st], I_HEEL[st]
-        P, J = s.p_points_m, s.jac_points
-        hip = I_HIP[sw]
-        foot = 0.5 * (P[it] + P[ih])
-        d_h = foot[:2] - P[hip, :2]
-        v_h = (0.5 * (J[it, :2] + J[ih, :2]) - J[hip, :2]) @ s.qvel
-        z_st = 0.5 * (P[jt, 2] + P[jh, 2])
-        vz = (J[hip, 2] - 0.5 * (J[jt, 2] + J[jh, 2])) @ s.qvel
-        dv = P[hip, 2] - z_st - z
-        L = math.sqrt(float(d_h @ d_h) + dv * dv)
-        Ld = (float(d_h @ v_h) + dv * (vz - dz)) / L
+        # on Python floats: points P and their velocities V (= J qdot) from the kinematic state
+        P = s.p_points_m.tolist()
+        V = s.v_points_m_s.tolist() if s.v_points_m_s is not None else (s.jac_points @ s.qvel).tolist()
+        (tx, ty, _), (hx, hy, _) = P[I_TOE[sw]], P[I_HEEL[sw]]
+        (vtx, vty, _), (vhx, vhy, _) = V[I_TOE[sw]], V[I_HEEL[sw]]
+        (px, py, pz), (vpx, vpy, vpz) = P[I_HIP[sw]], V[I_HIP[sw]]
+        z_st = 0.5 * (P[I_TOE[st]][2] + P[I_HEEL[st]][2])
+        vz = vpz - 0.5 * (V[I_TOE[st]][2] + V[I_HEEL[st]][2])
+        dx, dy = 0.5 * (tx + hx) - px, 0.5 * (ty + hy) - py  # foot centre - hip, horizontal
+        vx, vy = 0.5 * (vtx + vhx) - vpx, 0.5 * (vty + vhy) - vpy
+        dv = pz - z_st - z
+        L = math.sqrt(dx * dx + dy * dy + dv * dv)
+        Ld = (dx * vx + dy * vy + dv * (vz - dz)) / L
         Ldd = -dv * ddz / L
         return L, Ld, Ldd
 

@@ -13,7 +13,6 @@ the controller builds its own contact and loop-closure rows); the simulated mode
 from __future__ import annotations
 
 import copy
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -22,6 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hlip.cassie import constants as cst
+from hlip.cassie import kernels
 from hlip.cassie.observation import Observation
 
 __all__ = ["POINTS", "CassieKinematics", "KinematicState", "spring_dofs"]
@@ -51,39 +51,6 @@ I_HIP = {"left": 4, "right": 5}
 I_LOOP_FIRST = 6
 
 
-def _loop_projection() -> tuple[FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
-    """Constant part of the loop-row projection (rows: per side plantar (2), achilles (3); columns:
-    x, y, z of the 8 anchor points, loop k's anchors at 2k and 2k + 1) and the indices of the
-    plantar entries in the order of ``plantar_bases`` (side, row, axis)."""
-    T = np.zeros((10, 24))
-    rows, c1, c2 = [], [], []
-    for side in range(2):
-        ka, kp = 2 * side + 1, 2 * side  # achilles, plantar loop
-        for c in range(3):
-            T[5 * side + 2 + c, 3 * (2 * ka) + c] = 1.0
-            T[5 * side + 2 + c, 3 * (2 * ka + 1) + c] = -1.0
-        for i in range(2):
-            for c in range(3):
-                rows.append(5 * side + i)
-                c1.append(3 * (2 * kp) + c)
-                c2.append(3 * (2 * kp + 1) + c)
-    T.flags.writeable = False
-    return T, np.array(rows), np.array(c1), np.array(c2)
-
-
-_LOOP_TEMPLATE, _LOOP_ROWS, _LOOP_COLS1, _LOOP_COLS2 = _loop_projection()
-_CONTACT_PROJ: dict[tuple[str, ...], FloatArray] = {}  # constant part per stance set
-
-
-_LEVI_CIVITA = np.zeros((3, 3, 3))
-for _i, _j, _k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
-    _LEVI_CIVITA[_i, _j, _k], _LEVI_CIVITA[_i, _k, _j] = 1.0, -1.0
-
-
-# r (n, 3) @ _SKEW_MAP (3, 9) = the skew matrices [r]x (n, 3, 3) flattened: [r]x_ik = eps_ijk r_j
-_SKEW_MAP = np.ascontiguousarray(_LEVI_CIVITA.transpose(1, 0, 2).reshape(3, 9))
-
-
 def spring_dofs(model: mujoco.MjModel) -> NDArray[np.int64]:
     """DOF indices of the four springs (left shin, left heel spring, right shin, right heel spring)."""
     return np.array(
@@ -104,6 +71,7 @@ class KinematicState:
         p_points_m: Positions of :data:`POINTS`, (n_points, 3) [m].
         jac_points: Translational Jacobians of the points, (n_points, 3, nv).
         jdqd_points_m_s2: ``Jdot qdot`` of the points, (n_points, 3) [m/s^2].
+        v_points_m_s: Velocities ``J qdot`` of the points, (n_points, 3) [m/s].
         rot_pelvis: Pelvis rotation matrix (3, 3).
         p_com_m, v_com_m_s: Whole-robot COM position [m] and velocity [m/s].
         jac_com: COM Jacobian (3, nv).
@@ -128,6 +96,7 @@ class KinematicState:
     p_ankle_m: FloatArray
     angmom_com: FloatArray
     plantar_bases: FloatArray | None = None  # plantar_basis stacked, (2, 2, 3)
+    v_points_m_s: FloatArray | None = None
 
     def loop_rows_full(self) -> tuple[FloatArray, FloatArray]:
         """All 12 loop-closure rows (anchor 1 minus anchor 2, world x, y, z per loop): Jacobian
@@ -148,14 +117,8 @@ class KinematicState:
         """
         nv = self.jac_points.shape[-1]
         bases = np.stack(self.plantar_basis) if self.plantar_bases is None else self.plantar_bases
-        # one projection (10, 24) of the 8 anchor points' rows: achilles rows +-1 (constant), plantar
-        # rows the basis on anchor 1 and minus it on anchor 2
-        proj = _LOOP_TEMPLATE.copy()
-        b = bases.reshape(-1)
-        proj[_LOOP_ROWS, _LOOP_COLS1] = b
-        proj[_LOOP_ROWS, _LOOP_COLS2] = -b
-        jac = proj @ self.jac_points[I_LOOP_FIRST:].reshape(-1, nv)
-        acc = proj @ self.jdqd_points_m_s2[I_LOOP_FIRST:].reshape(-1)
+        jac, acc = np.empty((10, nv)), np.empty(10)
+        kernels.loop_rows(self.jac_points, self.jdqd_points_m_s2, bases, jac, acc)
         return jac, acc
 
     def contact_rows(self, sides: Sequence[str]) -> tuple[FloatArray, FloatArray, list[tuple[int, int]]]:
@@ -163,28 +126,11 @@ class KinematicState:
         heel's normal (world z) and lateral rows (kind 2; lateral = horizontal normal of the heel ->
         toe axis). Returns the Jacobian (5 per foot, nv), ``Jdot qdot`` and ``(row offset, kind)``
         per contact point. All rows are one projection of the stacked point rows."""
-        key = tuple(sides)
-        base = _CONTACT_PROJ.get(key)
-        if base is None:
-            base = np.zeros((5 * len(key), 3 * len(POINTS)))
-            for k, side in enumerate(key):
-                it, ih = I_TOE[side], I_HEEL[side]
-                for c in range(3):
-                    base[5 * k + c, 3 * it + c] = 1.0
-                base[5 * k + 3, 3 * ih + 2] = 1.0
-            _CONTACT_PROJ[key] = base
-        proj = base.copy()
-        P = self.p_points_m
-        for k, side in enumerate(key):
-            it, ih = I_TOE[side], I_HEEL[side]
-            ax, ay = (P[it, :2] - P[ih, :2]).tolist()
-            n = math.sqrt(ax * ax + ay * ay)
-            proj[5 * k + 4, 3 * ih] = -ay / n
-            proj[5 * k + 4, 3 * ih + 1] = ax / n
+        feet = np.array([0 if side == "left" else 1 for side in sides], dtype=np.int64)
         nv = self.jac_points.shape[-1]
-        jac = proj @ self.jac_points.reshape(-1, nv)
-        jdqd = proj @ self.jdqd_points_m_s2.reshape(-1)
-        pts = [(5 * k + off, kind) for k in range(len(key)) for off, kind in ((0, 3), (3, 2))]
+        jac, jdqd = np.empty((5 * len(feet), nv)), np.empty(5 * len(feet))
+        kernels.contact_rows(self.p_points_m, self.jac_points, self.jdqd_points_m_s2, feet, jac, jdqd)
+        pts = [(5 * k + off, kind) for k in range(len(feet)) for off, kind in ((0, 3), (3, 2))]
         return jac, jdqd, pts
 
     def loop_residual_m(self) -> FloatArray:
@@ -242,7 +188,6 @@ class CassieKinematics:
             offsets += [a1, a2]
         self._bodies = np.array(bodies, dtype=np.int64)
         self._offsets = np.array(offsets)
-        self._offsets9 = np.tile(self._offsets, 3)  # (n_points, 9): the offset once per row of xmat
         # Ancestry mask: dof i moves point k iff the dof's body is the point's body or an ancestor.
         anc = np.zeros((m.nbody, nv), dtype=bool)
         for b in range(m.nbody):
@@ -250,10 +195,11 @@ class CassieKinematics:
             while x > 0:
                 anc[b, m.dof_bodyid == x] = True
                 x = m.body_parentid[x]
-        self._mask = anc[self._bodies][:, None, :].astype(float)  # (n_points, 1, nv)
-        self._ang = np.zeros((len(bodies), 3, nv + 2))
-        self._lin = np.zeros((len(bodies), 3, nv + 2))
-        self._tmp = np.zeros((len(bodies), 3, nv + 2))
+        self._mask = np.ascontiguousarray(anc[self._bodies])  # (n_points, nv)
+        self._P = np.zeros((len(bodies), 3))
+        self._jdqd = np.zeros((len(bodies), 3))
+        self._V = np.zeros((len(bodies), 3))
+        self._bases = np.zeros((2, 2, 3))
         self._M = np.zeros((nv, nv))
         self._Jcom = np.zeros((3, nv))
         self._J = np.zeros((len(bodies), 3, nv))
@@ -297,39 +243,16 @@ class CassieKinematics:
         if self.with_angular_momentum:
             mujoco.mj_subtreeVel(m, d)
         bias = d.qfrc_bias - d.qfrc_passive
-        b, nv = self._bodies, self.nv
-        xmat, subtree_com = d.xmat, d.subtree_com
-        # P = xpos + xmat @ offset, as an elementwise product with the offsets tiled per matrix row
-        P = d.xpos[b] + (xmat[b] * self._offsets9).reshape(-1, 3, 3).sum(axis=2)
-        # Skew matrices [r]x of the points relative to the COM (cdof and cvel/cacc are about it),
-        # as one product with the Levi-Civita symbol: [r]x_ik = eps_ijk r_j.
-        S = ((P - subtree_com[1]) @ _SKEW_MAP).reshape(-1, 3, 3)
-        # One product for the three "angular x r" terms, columns [cdof (nv) | cvel | cacc]:
-        # J = cdof_lin - [r]x cdof_ang (as mj_jac), v = cvel_lin - [r]x w, a = cacc_lin - [r]x cacc_ang
-        ang, lin = self._ang, self._lin
-        cdof = d.cdof
-        ang[:, :, :nv] = cdof[:, :3].T
-        lin[:, :, :nv] = cdof[:, 3:].T
-        cvel, cacc = d.cvel[b], d.cacc[b]
-        ang[:, :, nv] = cvel[:, :3]
-        ang[:, :, nv + 1] = cacc[:, :3]
-        lin[:, :, nv] = cvel[:, 3:]
-        lin[:, :, nv + 1] = cacc[:, 3:]
-        np.matmul(S, ang, out=self._tmp)
-        np.subtract(lin, self._tmp, out=self._tmp)
-        J = np.multiply(self._tmp[:, :, :nv], self._mask, out=self._J)
-        w = cvel[:, :3]
-        wxv = ((w @ _SKEW_MAP).reshape(-1, 3, 3) @ self._tmp[:, :, nv : nv + 1])[:, :, 0]  # w x v
-        jdqd = self._tmp[:, :, nv + 1] + wxv + self._g
-        # plantar-loop bases for both sides at once; the foot axis ax is close to world y:
-        # e1 = ax x e_x / |.| = (0, az, -ay) / n, e2 = ax x e1 = (-(ay^2 + az^2), ax ay, ax az) / n
+        # points, their Jacobians and Jdot qdot from cdof / cvel / cacc (compiled, see kernels.py)
+        P, J, jdqd = self._P, self._J, self._jdqd
+        kernels.point_kinematics(
+            d.xpos, d.xmat, d.subtree_com[1], d.cdof, d.cvel, d.cacc,
+            self._bodies, self._offsets, self._mask, self._g, P, J, self._V, jdqd,
+        )  # fmt: skip
         fj = self._foot_joints
-        rows = []
-        for x, y, z in d.xaxis[fj].tolist():
-            n2 = y * y + z * z
-            k = 1.0 / math.sqrt(n2)
-            rows.append(((0.0, z * k, -y * k), (-n2 * k, x * y * k, x * z * k)))
-        bases = np.array(rows)
+        bases = self._bases
+        kernels.plantar_bases(d.xaxis[fj], bases)
+        xmat = d.xmat
         return KinematicState(
             qpos=d.qpos,
             qvel=d.qvel,
@@ -339,11 +262,12 @@ class CassieKinematics:
             jac_points=J,
             jdqd_points_m_s2=jdqd,
             rot_pelvis=xmat[1].reshape(3, 3),
-            p_com_m=subtree_com[1].copy(),
+            p_com_m=d.subtree_com[1].copy(),
             v_com_m_s=self._Jcom @ qvel,
             jac_com=self._Jcom,
             plantar_basis=(bases[0], bases[1]),
             plantar_bases=bases,
+            v_points_m_s=self._V,
             p_ankle_m=d.xanchor[fj],
             angmom_com=d.subtree_angmom[1].copy() if self.with_angular_momentum else np.zeros(3),
         )

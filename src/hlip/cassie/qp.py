@@ -32,9 +32,9 @@ from typing import Any
 import numpy as np
 import proxsuite
 from numpy.typing import NDArray
-from scipy.linalg.lapack import dposv as _dposv
 
-from hlip.cassie.clf import clf_terms
+from hlip.cassie import kernels
+from hlip.cassie.clf import care_solution
 
 __all__ = [
     "QPInputs",
@@ -115,24 +115,16 @@ def _schur_maps(inp: QPInputs) -> tuple[FloatArray, FloatArray]:
     """
     assert inp.mass_solve is not None
     Jh = inp.jac_holonomic
-    nv, nh = Jh.shape[1], Jh.shape[0]
+    nv = Jh.shape[1]
     nu, nc = inp.actuation.shape[1], inp.jac_contact.shape[0]
     nr = nu + nc + 1
-    Y = np.empty((nr + nh, nv))
+    Y = np.empty((nr + Jh.shape[0], nv))
     Y[:nu] = inp.actuation.T
     Y[nu : nu + nc] = inp.jac_contact
     np.negative(inp.bias_nm, out=Y[nu + nc])
     Y[nr:] = Jh
     X = inp.mass_solve(Y)
-    Xr, Xh = X[:nr], X[nr:]
-    JX = Jh @ X.T  # (nh, nr + nh): [Jh M^-1 r | Jh M^-1 Jh^T]
-    rhs_l = np.negative(JX[:, :nr])
-    rhs_l[:, -1] -= inp.jdqd_holonomic
-    _c, lam, info = _dposv(JX[:, nr:], rhs_l)
-    if info != 0:  # not positive definite (never seen): general solve
-        lam = np.linalg.solve(JX[:, nr:], rhs_l)
-    qdd = Xr.T + Xh.T @ lam
-    return qdd, np.asarray(lam, dtype=np.float64)
+    return kernels.schur_maps(X, np.ascontiguousarray(Jh), inp.jdqd_holonomic, nr)
 
 
 def solve_closed_loop_dynamics(inp: QPInputs) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
@@ -244,39 +236,24 @@ def build_qp(inp: QPInputs) -> QPProblem:
     else:
         Qz, q0_, Lz, l0_ = solve_closed_loop_dynamics(inp)
         qdd_full, lam_full = np.column_stack((Qz, q0_)), np.column_stack((Lz, l0_))
-    q0, l0 = qdd_full[:, -1].copy(), lam_full[:, -1].copy()
-    qdd_map, lam_map = qdd_full, lam_full
-    # output error accelerations mu = Ay z + by (one product for the map and the offset)
-    Ay = inp.jac_outputs @ qdd_map
-    by = Ay[:, -1] + inp.jdqd_outputs - inp.yddot_d
-    Ay[:, -1] = 0.0
-    # equality: contact accelerations
-    A = inp.jac_contact @ qdd_full
-    b = -(A[:, -1] + inp.jdqd_contact)
-    A[:, -1] = 0.0
-    qdd_map[:, -1] = 0.0
-    lam_map[:, -1] = 0.0
-    clf = clf_terms(inp.e, inp.edot, inp.eps)
-    # cost
-    AyW = Ay.T * (w.tracking * inp.output_weights)
-    H = AyW @ Ay
-    g = AyW @ (by - clf.mu_pd)
+    qdd_full, lam_full = np.ascontiguousarray(qdd_full), np.ascontiguousarray(lam_full)
+    P, c3 = care_solution()
     diag = np.empty(n)
     diag[:nu] = w.torque * inp.torque_weights
     diag[nu : nu + nc] = w.force
     diag[-1] = w.slack
-    H.flat[:: n + 1] += diag
-    g[-1] += w.slack_linear
-    # inequalities: friction pyramid rows (constant for a contact set) then the CLF row
     F, lo, u0, lb0, ub0 = _constant_rows(
         tuple(inp.contact_points), nu, n, w.mu_friction, w.min_normal_force_n
     )
-    C = np.empty((F.shape[0] + 1, n))
-    C[:-1] = F
-    np.matmul(clf.LgV, Ay, out=C[-1])
-    C[-1, -1] = -1.0
+    H, g, A, b, C, u_clf, q0, l0, V = kernels.qp_assemble(
+        qdd_full, lam_full, np.ascontiguousarray(inp.jac_outputs), inp.jdqd_outputs, inp.yddot_d,
+        np.ascontiguousarray(inp.jac_contact), inp.jdqd_contact,
+        inp.e, inp.edot, inp.eps, w.tracking * inp.output_weights, diag, w.slack_linear,
+        P[0, 0], P[0, 1], P[1, 1], c3, F,
+    )  # fmt: skip
+    qdd_map, lam_map = qdd_full, lam_full  # the kernel zeroed their offset (slack) columns in place
     u = u0.copy()
-    u[-1] = -clf.decay - clf.LfV - float(clf.LgV @ by)
+    u[-1] = u_clf
     lb, ub = lb0.copy(), ub0.copy()
     np.negative(inp.torque_limits_nm, out=lb[:nu])
     ub[:nu] = inp.torque_limits_nm
@@ -296,7 +273,7 @@ def build_qp(inp: QPInputs) -> QPProblem:
         qdd_offset=q0,
         lam_map=lam_map,
         lam_offset=l0,
-        V=clf.V,
+        V=float(V),
         clf_row=C.shape[0] - 1,
         build_s=time.perf_counter() - t0,
     )

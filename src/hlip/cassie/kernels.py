@@ -1,0 +1,385 @@
+"""Compiled (numba) kernels of the controller tick.
+
+Every 0.5 ms tick evaluates the same small dense algebra: point Jacobians from MuJoCo's ``cdof``,
+loop-closure and contact rows, the output rows, the Schur complement of the holonomic constraints
+and the CLF-QP matrices. Written with numpy, the tick is dominated by the per-call overhead of a few
+hundred small array operations (a microsecond each); these kernels do the same arithmetic in loops
+compiled by numba (``cache=True``: compiled once per machine, then loaded from ``__pycache__``).
+
+Each kernel is checked against the numpy / per-output reference implementations in the tests
+(tests/test_cassie_outputs.py, tests/test_cassie_qp.py, tests/test_cassie_kernels.py). Conventions
+follow MuJoCo: ``cdof`` and ``cvel`` / ``cacc`` are spatial vectors ``[angular; linear]`` about the
+root subtree's COM ``subtree_com[root]``; a point ``p`` of body ``b`` with ``r = p - com`` has
+
+    J_p = cdof_lin + cdof_ang x r,    v_p = cvel_lin + w x r,
+    Jdot_p qdot = cacc_lin + cacc_ang x r + w x v_p + g   (cacc at qacc = 0 carries -g).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+__all__ = [
+    "contact_rows",
+    "dsp_outputs",
+    "loop_rows",
+    "point_kinematics",
+    "qp_assemble",
+    "schur_maps",
+    "ssp_outputs",
+]
+
+FloatArray = NDArray[np.float64]
+
+# Point indices of the kinematics module (kinematics.POINTS), repeated here for the compiled code.
+_TOE = (0, 2)
+_HEEL = (1, 3)
+_HIP = (4, 5)
+_LOOP_FIRST = 6
+
+
+@njit(cache=True)
+def point_kinematics(xpos, xmat, com, cdof, cvel, cacc, bodies, offsets, mask, g, P, J, V, jdqd):
+    """Positions ``P`` (n, 3), Jacobians ``J`` (n, 3, nv), velocities ``V = J qdot`` (n, 3) and
+    ``Jdot qdot`` (n, 3) of the points
+    ``offsets[k]`` (body frame) of bodies ``bodies[k]``; ``mask[k, i]``: dof i moves point k."""
+    n, nv = bodies.shape[0], cdof.shape[0]
+    for k in range(n):
+        b = bodies[k]
+        o0, o1, o2 = offsets[k, 0], offsets[k, 1], offsets[k, 2]
+        for c in range(3):
+            P[k, c] = xpos[b, c] + xmat[b, 3 * c] * o0 + xmat[b, 3 * c + 1] * o1 + xmat[b, 3 * c + 2] * o2
+        r0, r1, r2 = P[k, 0] - com[0], P[k, 1] - com[1], P[k, 2] - com[2]
+        for i in range(nv):
+            if mask[k, i]:
+                a0, a1, a2 = cdof[i, 0], cdof[i, 1], cdof[i, 2]
+                J[k, 0, i] = cdof[i, 3] + a1 * r2 - a2 * r1
+                J[k, 1, i] = cdof[i, 4] + a2 * r0 - a0 * r2
+                J[k, 2, i] = cdof[i, 5] + a0 * r1 - a1 * r0
+            else:
+                J[k, 0, i] = 0.0
+                J[k, 1, i] = 0.0
+                J[k, 2, i] = 0.0
+        w0, w1, w2 = cvel[b, 0], cvel[b, 1], cvel[b, 2]
+        v0 = cvel[b, 3] + w1 * r2 - w2 * r1
+        v1 = cvel[b, 4] + w2 * r0 - w0 * r2
+        v2 = cvel[b, 5] + w0 * r1 - w1 * r0
+        V[k, 0], V[k, 1], V[k, 2] = v0, v1, v2
+        c0, c1, c2 = cacc[b, 0], cacc[b, 1], cacc[b, 2]
+        jdqd[k, 0] = cacc[b, 3] + c1 * r2 - c2 * r1 + w1 * v2 - w2 * v1 + g[0]
+        jdqd[k, 1] = cacc[b, 4] + c2 * r0 - c0 * r2 + w2 * v0 - w0 * v2 + g[1]
+        jdqd[k, 2] = cacc[b, 5] + c0 * r1 - c1 * r0 + w0 * v1 - w1 * v0 + g[2]
+
+
+@njit(cache=True)
+def plantar_bases(axes, out):
+    """Per foot-joint axis ``ax`` (rows of ``axes``, close to world y) two unit rows normal to it:
+    ``e1 = ax x e_x / |.| = (0, az, -ay) / n``, ``e2 = ax x e1``; ``out`` (2, 2, 3)."""
+    for s in range(2):
+        x, y, z = axes[s, 0], axes[s, 1], axes[s, 2]
+        n2 = y * y + z * z
+        k = 1.0 / math.sqrt(n2)
+        out[s, 0, 0] = 0.0
+        out[s, 0, 1] = z * k
+        out[s, 0, 2] = -y * k
+        out[s, 1, 0] = -n2 * k
+        out[s, 1, 1] = x * y * k
+        out[s, 1, 2] = x * z * k
+
+
+@njit(cache=True)
+def loop_rows(J, jdqd, bases, out_J, out_jd):
+    """The 10 independent loop-closure rows (per side: plantar loop along ``bases[side]`` (2), achilles
+    loop x, y, z (3)), anchor 1 minus anchor 2; loop k's anchors are points 6 + 2k and 7 + 2k with
+    loops ordered (left plantar, left achilles, right plantar, right achilles)."""
+    nv = J.shape[2]
+    for side in range(2):
+        p1, p2 = _LOOP_FIRST + 4 * side, _LOOP_FIRST + 4 * side + 1
+        a1, a2 = p1 + 2, p2 + 2
+        for r in range(2):
+            e0, e1, e2 = bases[side, r, 0], bases[side, r, 1], bases[side, r, 2]
+            row = 5 * side + r
+            for i in range(nv):
+                out_J[row, i] = (
+                    e0 * (J[p1, 0, i] - J[p2, 0, i])
+                    + e1 * (J[p1, 1, i] - J[p2, 1, i])
+                    + e2 * (J[p1, 2, i] - J[p2, 2, i])
+                )
+            out_jd[row] = (
+                e0 * (jdqd[p1, 0] - jdqd[p2, 0])
+                + e1 * (jdqd[p1, 1] - jdqd[p2, 1])
+                + e2 * (jdqd[p1, 2] - jdqd[p2, 2])
+            )
+        for c in range(3):
+            row = 5 * side + 2 + c
+            for i in range(nv):
+                out_J[row, i] = J[a1, c, i] - J[a2, c, i]
+            out_jd[row] = jdqd[a1, c] - jdqd[a2, c]
+
+
+@njit(cache=True)
+def contact_rows(P, J, jdqd, feet, out_J, out_jd):
+    """Stance rows of the feet ``feet`` (0 left, 1 right): per foot the toe's x, y, z rows and the
+    heel's z and lateral rows (lateral: horizontal normal of the heel -> toe axis)."""
+    nv = J.shape[2]
+    for k in range(feet.shape[0]):
+        it, ih = _TOE[feet[k]], _HEEL[feet[k]]
+        ax, ay = P[it, 0] - P[ih, 0], P[it, 1] - P[ih, 1]
+        n = math.sqrt(ax * ax + ay * ay)
+        nx, ny = -ay / n, ax / n
+        o = 5 * k
+        for c in range(3):
+            for i in range(nv):
+                out_J[o + c, i] = J[it, c, i]
+            out_jd[o + c] = jdqd[it, c]
+        for i in range(nv):
+            out_J[o + 3, i] = J[ih, 2, i]
+            out_J[o + 4, i] = nx * J[ih, 0, i] + ny * J[ih, 1, i]
+        out_jd[o + 3] = jdqd[ih, 2]
+        out_jd[o + 4] = nx * jdqd[ih, 0] + ny * jdqd[ih, 1]
+
+
+# ------------------------------------------------------------------ outputs
+@njit(cache=True)
+def _combo(P, J, jdqd, qvel, i_plus, w_plus, i_minus, w_minus, d, DJ, dv, da):
+    """``d = sum w+ p[i+] - sum w- p[i-]`` with its Jacobian rows (3, nv), velocity and bias."""
+    nv = J.shape[2]
+    for c in range(3):
+        d[c] = 0.0
+        da[c] = 0.0
+        for i in range(nv):
+            DJ[c, i] = 0.0
+        for t in range(i_plus.shape[0]):
+            p, w = i_plus[t], w_plus[t]
+            d[c] += w * P[p, c]
+            da[c] += w * jdqd[p, c]
+            for i in range(nv):
+                DJ[c, i] += w * J[p, c, i]
+        for t in range(i_minus.shape[0]):
+            p, w = i_minus[t], w_minus[t]
+            d[c] -= w * P[p, c]
+            da[c] -= w * jdqd[p, c]
+            for i in range(nv):
+                DJ[c, i] -= w * J[p, c, i]
+        s = 0.0
+        for i in range(nv):
+            s += DJ[c, i] * qvel[i]
+        dv[c] = s
+
+
+@njit(cache=True)
+def _length_row(d, DJ, v, a, row, jac):
+    """|d| into ``jac[row]`` (its gradient row); returns (length, Jdot qdot)."""
+    L = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+    u0, u1, u2 = d[0] / L, d[1] / L, d[2] / L
+    for i in range(DJ.shape[1]):
+        jac[row, i] = u0 * DJ[0, i] + u1 * DJ[1, i] + u2 * DJ[2, i]
+    ud = u0 * v[0] + u1 * v[1] + u2 * v[2]
+    vv = v[0] * v[0] + v[1] * v[1] + v[2] * v[2]
+    return L, u0 * a[0] + u1 * a[1] + u2 * a[2] + (vv - ud * ud) / L
+
+
+@njit(cache=True)
+def _foot_grad(ax, ay, az):
+    """Gradient rows of (pitch, yaw) = (atan2(-az, rho), atan2(ay, ax)) of the axis (ax, ay, az)."""
+    rho2 = ax * ax + ay * ay
+    rho = math.sqrt(rho2)
+    n2 = rho2 + az * az
+    return az * ax / (rho * n2), az * ay / (rho * n2), -rho / n2, -ay / rho2, ax / rho2
+
+
+@njit(cache=True)
+def _euler_rows(R, qvel, row, jac, y, bias):
+    """Pelvis roll, pitch, yaw (ZYX) of ``R`` (3, 3) into ``y[row:row+3]``, their rows on the
+    body-frame angular velocity (``qvel[3:6]``) and ``Jdot qdot`` (``-E^-1 Edot`` rates)."""
+    r00, r01, r02 = R[0, 0], R[0, 1], R[0, 2]
+    r10, r11, r12 = R[1, 0], R[1, 1], R[1, 2]
+    r20, r21, r22 = R[2, 0], R[2, 1], R[2, 2]
+    roll = math.atan2(r21, r22)
+    pitch = math.asin(max(-1.0, min(1.0, -r20)))
+    yaw = math.atan2(r10, r00)
+    cy, sy, cp, sp = math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch)
+    a0, a1 = cy / cp, sy / cp
+    c0, c1 = sp * a0, sp * a1
+    E = np.empty((3, 3))
+    E[0, 0], E[0, 1], E[0, 2] = a0 * r00 + a1 * r10, a0 * r01 + a1 * r11, a0 * r02 + a1 * r12
+    E[1, 0], E[1, 1], E[1, 2] = -sy * r00 + cy * r10, -sy * r01 + cy * r11, -sy * r02 + cy * r12
+    E[2, 0] = c0 * r00 + c1 * r10 + r20
+    E[2, 1] = c0 * r01 + c1 * r11 + r21
+    E[2, 2] = c0 * r02 + c1 * r12 + r22
+    w0, w1, w2 = qvel[3], qvel[4], qvel[5]
+    rd = E[0, 0] * w0 + E[0, 1] * w1 + E[0, 2] * w2
+    pd = E[1, 0] * w0 + E[1, 1] * w1 + E[1, 2] * w2
+    yd = E[2, 0] * w0 + E[2, 1] * w1 + E[2, 2] * w2
+    v0 = (-sy * cp * yd - cy * sp * pd) * rd - cy * yd * pd
+    v1 = (cy * cp * yd - sy * sp * pd) * rd - sy * yd * pd
+    v2 = -cp * pd * rd
+    for k in range(3):
+        for i in range(jac.shape[1]):
+            jac[row + k, i] = 0.0
+        for c in range(3):
+            jac[row + k, 3 + c] = E[k, c]
+    y[row], y[row + 1], y[row + 2] = roll, pitch, yaw
+    bias[row] = -(a0 * v0 + a1 * v1)
+    bias[row + 1] = -(-sy * v0 + cy * v1)
+    bias[row + 2] = -(c0 * v0 + c1 * v1 + v2)
+
+
+@njit(cache=True)
+def ssp_outputs(P, J, jdqd, R, qvel, stance, y, jac, bias):
+    """SSP outputs (9): stance and swing leg length (hip-pitch joint to foot centre), pelvis roll,
+    pitch, yaw, swing foot pitch and yaw (heel -> toe axis), step length and width (swing toe minus
+    stance toe, world x and y); values ``y``, Jacobian ``jac`` (9, nv), ``Jdot qdot`` ``bias``."""
+    nv = J.shape[2]
+    sw = 1 - stance
+    d = np.empty(3)
+    dv = np.empty(3)
+    da = np.empty(3)
+    DJ = np.empty((3, nv))
+    half = np.array([0.5, 0.5])
+    one = np.array([1.0])
+    # legs: foot centre - hip
+    for k, side in ((0, stance), (1, sw)):
+        ip = np.array([_TOE[side], _HEEL[side]])
+        im = np.array([_HIP[side]])
+        _combo(P, J, jdqd, qvel, ip, half, im, one, d, DJ, dv, da)
+        y[k], bias[k] = _length_row(d, DJ, dv, da, k, jac)
+    _euler_rows(R, qvel, 2, jac, y, bias)
+    # swing foot axis: toe - heel
+    _combo(P, J, jdqd, qvel, np.array([_TOE[sw]]), one, np.array([_HEEL[sw]]), one, d, DJ, dv, da)
+    ax, ay, az = d[0], d[1], d[2]
+    g = _foot_grad(ax, ay, az)
+    y[5] = math.atan2(-az, math.sqrt(ax * ax + ay * ay))
+    y[6] = math.atan2(ay, ax)
+    b5 = g[0] * da[0] + g[1] * da[1] + g[2] * da[2]
+    b6 = g[3] * da[0] + g[4] * da[1]
+    nrm = math.sqrt(dv[0] * dv[0] + dv[1] * dv[1] + dv[2] * dv[2])
+    if nrm > 1e-12:
+        # dG/dt adot by a central difference of the gradient along the axis velocity
+        h = 1e-5 / nrm
+        p = _foot_grad(ax + h * dv[0], ay + h * dv[1], az + h * dv[2])
+        m = _foot_grad(ax - h * dv[0], ay - h * dv[1], az - h * dv[2])
+        kk = 1.0 / (2.0 * h)
+        b5 += ((p[0] - m[0]) * dv[0] + (p[1] - m[1]) * dv[1] + (p[2] - m[2]) * dv[2]) * kk
+        b6 += ((p[3] - m[3]) * dv[0] + (p[4] - m[4]) * dv[1]) * kk
+    bias[5], bias[6] = b5, b6
+    for i in range(nv):
+        jac[5, i] = g[0] * DJ[0, i] + g[1] * DJ[1, i] + g[2] * DJ[2, i]
+        jac[6, i] = g[3] * DJ[0, i] + g[4] * DJ[1, i]
+    # step: swing toe - stance toe
+    _combo(P, J, jdqd, qvel, np.array([_TOE[sw]]), one, np.array([_TOE[stance]]), one, d, DJ, dv, da)
+    for c in range(2):
+        y[7 + c] = d[c]
+        bias[7 + c] = da[c]
+        for i in range(nv):
+            jac[7 + c, i] = DJ[c, i]
+
+
+@njit(cache=True)
+def dsp_outputs(P, J, jdqd, R, qvel, pelvis_xy, standing, y, jac, bias):
+    """DSP outputs: left and right leg length, pelvis roll, pitch, yaw and, when ``standing``, the
+    pelvis x, y over the mean of the four foot points (7 rows, else 5)."""
+    nv = J.shape[2]
+    d = np.empty(3)
+    dv = np.empty(3)
+    da = np.empty(3)
+    DJ = np.empty((3, nv))
+    half = np.array([0.5, 0.5])
+    one = np.array([1.0])
+    for side in range(2):
+        ip = np.array([_TOE[side], _HEEL[side]])
+        _combo(P, J, jdqd, qvel, ip, half, np.array([_HIP[side]]), one, d, DJ, dv, da)
+        y[side], bias[side] = _length_row(d, DJ, dv, da, side, jac)
+    _euler_rows(R, qvel, 2, jac, y, bias)
+    if standing:
+        feet = np.array([_TOE[0], _HEEL[0], _TOE[1], _HEEL[1]])
+        _combo(P, J, jdqd, qvel, feet, np.full(4, 0.25), feet[:0], one[:0], d, DJ, dv, da)
+        for c in range(2):
+            y[5 + c] = pelvis_xy[c] - d[c]
+            bias[5 + c] = -da[c]
+            for i in range(nv):
+                jac[5 + c, i] = -DJ[c, i]
+            jac[5 + c, c] += 1.0  # qvel[0:3] is the pelvis linear velocity in the world frame
+
+
+# ------------------------------------------------------------------ QP
+@njit(cache=True)
+def schur_maps(X, Jh, jdqd_h, nr):
+    """Schur complement on the holonomic rows: from ``X = Y M^-1`` with ``Y = [R; Jh]`` (``R`` the nr
+    right-hand-side rows) returns ``qdd`` (nv, nr) and ``lam`` (nh, nr) with
+    ``(Jh M^-1 Jh^T) lam = -Jh M^-1 R^T - Jhdot qd e_last`` and ``qdd = M^-1 (R^T + Jh^T lam)``."""
+    Xr = np.ascontiguousarray(X[:nr])
+    Xh = np.ascontiguousarray(X[nr:])
+    JX = Jh @ X.T  # (nh, nr + nh): [Jh M^-1 R^T | Jh M^-1 Jh^T]
+    S = np.ascontiguousarray(JX[:, nr:])
+    rhs = -np.ascontiguousarray(JX[:, :nr])
+    rhs[:, nr - 1] -= jdqd_h
+    lam = np.linalg.solve(S, rhs)
+    qdd = np.ascontiguousarray(Xr.T) + Xh.T @ lam
+    return qdd, lam
+
+
+@njit(cache=True)
+def qp_assemble(
+    qdd, lam, Jy, jdqd_y, yddd, Jc, jdqd_c, e, edot, eps, w_out, diag, slack_linear, P11, P12, P22, c3, F
+):
+    """CLF-QP matrices from the affine maps ``qdd = qdd[:, :-1] z + qdd[:, -1]`` (and ``lam``) of
+    ``z = [tau, f, delta]`` (the slack column holds the offsets; zeroed on return).
+
+    Output error accelerations ``mu = Ay z + by`` (``Ay = Jy qdd``, ``by = Jy q0 + Jdot_y qd - yddot_d``);
+    contact rows ``A z = b`` (``Jc qdd = -Jdot_c qd``); the CLF (see clf.py) per output
+    ``eta_i = [e_i / eps_i, edot_i]``, ``V = sum eta^T P eta``, ``LfV = sum 2 edot_i (P eta)_1 / eps_i``,
+    ``LgV_i = 2 (P eta)_2``, decay ``c3 sum V_i / eps_i``, PD reference ``mu_pd = -(P eta)_2 / eps_i``;
+    cost ``|W^1/2 (mu - mu_pd)|^2 + z^T diag z`` (+ ``slack_linear`` delta); inequality rows
+    ``C = [F; LgV Ay - e_delta]`` with the CLF row's upper bound ``u_clf``.
+
+    Returns (H, g, A, b, C, u_clf, q0, l0, V).
+    """
+    n = qdd.shape[1]
+    q0 = qdd[:, n - 1].copy()
+    l0 = lam[:, n - 1].copy()
+    Ay = Jy @ qdd
+    ny = Ay.shape[0]
+    by = Ay[:, n - 1] + jdqd_y - yddd
+    Ay[:, n - 1] = 0.0
+    A = Jc @ qdd
+    b = -(A[:, n - 1] + jdqd_c)
+    A[:, n - 1] = 0.0
+    qdd[:, n - 1] = 0.0
+    lam[:, n - 1] = 0.0
+    V = 0.0
+    LfV = 0.0
+    decay = 0.0
+    LgV = np.empty(ny)
+    r = np.empty(ny)  # by - mu_pd
+    for i in range(ny):
+        inv = 1.0 / eps[i]
+        n1 = e[i] * inv
+        di = edot[i]
+        a = P12 * n1 + P22 * di
+        bb = P11 * n1 + P12 * di
+        Vi = n1 * bb + di * a
+        V += Vi
+        LfV += 2.0 * di * bb * inv
+        decay += Vi * inv
+        LgV[i] = 2.0 * a
+        r[i] = by[i] + a * inv
+    AyW = np.ascontiguousarray(Ay.T)
+    for i in range(ny):
+        AyW[:, i] *= w_out[i]
+    H = AyW @ Ay
+    g = AyW @ r
+    for j in range(n):
+        H[j, j] += diag[j]
+    g[n - 1] += slack_linear
+    nf = F.shape[0]
+    C = np.empty((nf + 1, n))
+    C[:nf] = F
+    C[nf] = LgV @ Ay
+    C[nf, n - 1] = -1.0
+    u_clf = -c3 * decay - LfV - LgV @ by
+    return H, g, A, b, C, u_clf, q0, l0, V

@@ -1,0 +1,66 @@
+"""The compiled point kinematics (hlip.cassie.kernels.point_kinematics via CassieKinematics) against
+MuJoCo's own point Jacobians (mj_jac), their time derivative (mj_jacDot) and the body velocities."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from hlip.cassie import load_model
+from hlip.cassie.backend import MujocoBackend
+from hlip.cassie.kinematics import POINTS, CassieKinematics
+
+
+@pytest.fixture(scope="module")
+def state():
+    model = load_model()
+    backend = MujocoBackend(model)
+    backend.reset()
+    rng = np.random.default_rng(3)
+    qpos = backend.data.qpos.copy()
+    qpos[0:3] = 0.0
+    # a generic configuration and velocity (hinges perturbed, ball joints and pelvis renormalised)
+    qpos[7:] += 0.05 * rng.standard_normal(model.nq - 7)
+    quat = np.array([1.0, -0.03, 0.06, 0.2])
+    qpos[3:7] = quat / np.linalg.norm(quat)
+    for j in range(model.njnt):
+        if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_BALL:
+            a = model.jnt_qposadr[j]
+            qpos[a : a + 4] /= np.linalg.norm(qpos[a : a + 4])
+    qvel = 0.7 * rng.standard_normal(model.nv)
+    kin = CassieKinematics(model)
+    s = kin.update_state(qpos, qvel)
+    # reference: a plain MjData at the same state, full mj_forward
+    d = mujoco.MjData(model)
+    d.qpos[:], d.qvel[:] = qpos, qvel
+    mujoco.mj_forward(model, d)
+    return model, kin, s, d
+
+
+def _reference_point(model, d, k, kin):
+    b = int(kin._bodies[k])
+    p = d.xpos[b] + d.xmat[b].reshape(3, 3) @ kin._offsets[k]
+    jp, jr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+    mujoco.mj_jac(model, d, jp, jr, p, b)
+    jdp, jdr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+    mujoco.mj_jacDot(model, d, jdp, jdr, p, b)
+    return p, jp, jdp
+
+
+def test_point_positions_jacobians_and_velocities_match_mujoco(state):
+    model, kin, s, d = state
+    assert s.v_points_m_s is not None
+    for k, name in enumerate(POINTS):
+        p, jp, _ = _reference_point(model, d, k, kin)
+        np.testing.assert_allclose(s.p_points_m[k], p, atol=1e-12, err_msg=name)
+        np.testing.assert_allclose(s.jac_points[k], jp, atol=1e-12, err_msg=name)
+        np.testing.assert_allclose(s.v_points_m_s[k], jp @ d.qvel, atol=1e-11, err_msg=name)
+
+
+def test_point_bias_accelerations_match_mj_jac_dot(state):
+    """Jdot qdot of every point equals MuJoCo's mj_jacDot @ qvel (zero joint acceleration)."""
+    model, kin, s, d = state
+    for k, name in enumerate(POINTS):
+        _, _, jdp = _reference_point(model, d, k, kin)
+        np.testing.assert_allclose(s.jdqd_points_m_s2[k], jdp @ d.qvel, atol=1e-9, err_msg=name)
