@@ -27,7 +27,7 @@ import numpy as np
 from hlip.cassie import controller as controller_module
 from hlip.cassie import load_model
 from hlip.cassie.backend import MujocoBackend
-from hlip.cassie.controller import ControllerConfig, Domain, WalkingController
+from hlip.cassie.controller import ControllerConfig, Domain, WalkingController, warm_up
 from hlip.cassie.kinematics import KinematicState
 
 
@@ -73,6 +73,7 @@ def _instrument(ctl: WalkingController) -> tuple[dict[str, list[float]], Callabl
 
 def run(duration_s: float, velocity: tuple[float, float], stages: bool = False) -> dict[str, Any]:
     model = load_model()
+    warm_up(model)  # numba: compile or load the kernels before timing
     backend = MujocoBackend(model)
     ctl = WalkingController(model, ControllerConfig(velocity=velocity, command_time_s=2.0))
     samples, undo = _instrument(ctl) if stages else ({}, lambda: None)

@@ -101,7 +101,11 @@ def cmd_walk(args: argparse.Namespace) -> int:
         sys.stderr.write(f"hlip cassie walk: t = {t:.1f} s, realtime factor {rtf:.2f}\n")
         sys.stderr.flush()
 
-    log = run_walk(config, progress=progress)
+    def notice(message: str) -> None:
+        sys.stderr.write(f"hlip cassie walk: {message}\n")
+        sys.stderr.flush()
+
+    log = run_walk(config, progress=progress, notice=notice)
     if args.log:
         path = log.save(args.log)
         sys.stderr.write(f"hlip cassie walk: log written to {path} (+ {path.with_suffix('.json').name})\n")

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hlip.cassie import constants as cst
-from hlip.cassie.backend import torque_limits_nm
+from hlip.cassie.backend import MujocoBackend, torque_limits_nm
 from hlip.cassie.gait import (
     AslipLegProfile,
     GaitParams,
@@ -35,7 +35,7 @@ from hlip.cassie.outputs import OutputRows, dsp_outputs, ssp_outputs
 from hlip.cassie.qp import QPInputs, QPProblem, QPResult, QPSolver, QPWeights, build_qp
 from hlip.orbits import Stance
 
-__all__ = ["ControllerConfig", "Domain", "TickInfo", "WalkingController"]
+__all__ = ["ControllerConfig", "Domain", "TickInfo", "WalkingController", "warm_up"]
 
 FloatArray = NDArray[np.float64]
 
@@ -436,3 +436,28 @@ class WalkingController:
         v = 2 * a2 * tau + 3 * a3 * tau**2
         a = 2 * a2 + 6 * a3 * tau
         return np.array([0.0, p]), np.array([0.0, v]), np.array([0.0, a])
+
+
+_warmed_up = False
+
+
+def warm_up(model: mujoco.MjModel) -> float:
+    """Run every compiled kernel of the tick once, so that numba compiles them (first run on a
+    machine, tens of seconds) or loads them from its cache (``__pycache__``) before a timed loop.
+
+    A throwaway controller and simulator go through two standing ticks and one SSP tick (every
+    kernel with the argument types of the real ticks). Once per process; returns the seconds taken
+    (0 when already done).
+    """
+    global _warmed_up
+    if _warmed_up:
+        return 0.0
+    t0 = time.perf_counter()
+    backend = MujocoBackend(model)
+    ctl = WalkingController(model, ControllerConfig(stand_time_s=0.001, sway_time_s=0.0005))
+    obs = backend.reset()
+    for _ in range(3):
+        cmd, _info = ctl.step(obs)
+        obs = backend.step(cmd.torques_nm)
+    _warmed_up = True
+    return time.perf_counter() - t0

@@ -18,12 +18,15 @@ root subtree's COM ``subtree_com[root]``; a point ``p`` of body ``b`` with ``r =
 from __future__ import annotations
 
 import math
+import os
+from typing import Any
 
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
 __all__ = [
+    "cached_on_disk",
     "contact_rows",
     "dsp_outputs",
     "loop_rows",
@@ -34,6 +37,20 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
+
+
+def cached_on_disk() -> bool | None:
+    """Whether numba's on-disk cache holds every kernel (None when it cannot tell). A False means
+    the first call compiles them (tens of seconds)."""
+    kernels: tuple[Any, ...] = (
+        point_kinematics, plantar_bases, loop_rows, contact_rows,
+        ssp_outputs, dsp_outputs, schur_maps, qp_assemble,
+    )  # fmt: skip
+    try:
+        return all(os.path.exists(f._cache._cache_file._index_path) for f in kernels)
+    except AttributeError:  # numba internals changed
+        return None
+
 
 # Point indices of the kinematics module (kinematics.POINTS), repeated here for the compiled code.
 _TOE = (0, 2)

@@ -59,6 +59,10 @@ def spring_dofs(model: mujoco.MjModel) -> NDArray[np.int64]:
     )
 
 
+# per stance set (sides): the feet indices for the contact kernel and the (row offset, kind) list
+_CONTACT_LAYOUT: dict[tuple[str, ...], tuple[NDArray[np.int64], list[tuple[int, int]]]] = {}
+
+
 @dataclass
 class KinematicState:
     """Model quantities at one tick (pelvis-centred world frame, z up). Arrays are owned by the
@@ -126,12 +130,17 @@ class KinematicState:
         heel's normal (world z) and lateral rows (kind 2; lateral = horizontal normal of the heel ->
         toe axis). Returns the Jacobian (5 per foot, nv), ``Jdot qdot`` and ``(row offset, kind)``
         per contact point. All rows are one projection of the stacked point rows."""
-        feet = np.array([0 if side == "left" else 1 for side in sides], dtype=np.int64)
+        key = tuple(sides)
+        layout = _CONTACT_LAYOUT.get(key)
+        if layout is None:
+            feet = np.array([0 if side == "left" else 1 for side in key], dtype=np.int64)
+            pts = [(5 * k + off, kind) for k in range(len(key)) for off, kind in ((0, 3), (3, 2))]
+            layout = _CONTACT_LAYOUT[key] = (feet, pts)
+        feet, pts = layout
         nv = self.jac_points.shape[-1]
         jac, jdqd = np.empty((5 * len(feet), nv)), np.empty(5 * len(feet))
         kernels.contact_rows(self.p_points_m, self.jac_points, self.jdqd_points_m_s2, feet, jac, jdqd)
-        pts = [(5 * k + off, kind) for k in range(len(feet)) for off, kind in ((0, 3), (3, 2))]
-        return jac, jdqd, pts
+        return jac, jdqd, list(pts)
 
     def loop_residual_m(self) -> FloatArray:
         """Loop-closure position residual (12,) [m] (anchor 1 minus anchor 2)."""

@@ -129,8 +129,9 @@ class _Session:
 
     def __init__(self, model: Any, config: WalkConfig, backend: Any = None) -> None:
         from hlip.cassie.backend import MujocoBackend
-        from hlip.cassie.controller import ControllerConfig, WalkingController
+        from hlip.cassie.controller import ControllerConfig, WalkingController, warm_up
 
+        warm_up(model)  # compile / load the controller's kernels before the paced loop
         # reusing the backend keeps its MjData, which the viewer renders
         self.backend = backend if backend is not None else MujocoBackend(model)
         # The command starts with the stepping (the keyboard drives it from then on).

@@ -18,8 +18,9 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from hlip.cassie import kernels
 from hlip.cassie.backend import MujocoBackend, torque_limits_nm
-from hlip.cassie.controller import ControllerConfig, WalkingController
+from hlip.cassie.controller import ControllerConfig, WalkingController, warm_up
 from hlip.cassie.gait import AslipLegProfile, GaitParams
 from hlip.cassie.model import load_model
 from hlip.errors import InvalidParameter
@@ -277,6 +278,7 @@ def run_walk(
     *,
     progress: Callable[[float, float], None] | None = None,
     log_every: int = 1,
+    notice: Callable[[str], None] | None = None,
 ) -> WalkLog:
     """Simulate ``config``: stand, step in place, then walk at ``config.velocity`` from
     ``config.command_time``.
@@ -284,8 +286,16 @@ def run_walk(
     Args:
         progress: Called about every simulated second with (sim time [s], realtime factor so far).
         log_every: Log one tick in ``log_every`` (1: every 0.5 ms tick).
+        notice: Called with a one-line message before a long preparation (the first run on a
+            machine compiles the controller's kernels).
+
+    The controller's compiled kernels are run once (:func:`~hlip.cassie.controller.warm_up`)
+    before the timed loop, so ``wall_s`` and the real-time factor never include compilation.
     """
     model = load_model(config.model)
+    if notice is not None and kernels.cached_on_disk() is False:
+        notice("compiling the controller's kernels (first run on this machine only, about 30 s)")
+    warm_up(model)
     backend = MujocoBackend(model)
     gait, profile = effective_gait(config)
     ctl_cfg = ControllerConfig(
