@@ -1,34 +1,41 @@
 """Benchmark of the Cassie CLF-QP controller against MuJoCo's own step, timed side by side.
 
 One closed-loop run (stand 1 s, then stepping in place, optionally walking): every 0.5 ms tick times
-the controller (``WalkingController.step``: one ``mj_forward`` on the controller's MjData, outputs,
-QP build, ProxQP solve) and the simulator's ``mj_step`` of the same tick. Reports the median and p99
-of both, their ratio, and the closed-loop real-time factor (simulated time / wall time of the whole
-loop). The ratio tick / mj_step is the load-independent number (the machine is shared).
-``--stages`` adds the median per stage of the tick (kinematics, outputs + targets, contact and loop
-rows, QP build, ProxQP solve; each wrapped with a timer, which adds about 1 us per stage).
+the controller (``WalkingController.step``: the controller's own model evaluation, outputs, targets,
+QP build in compiled kernels, ProxQP solve) and the simulator's ``mj_step`` of the same tick. Reports
+the median and p99 of both, their ratio, and the closed-loop real-time factor (simulated time / wall
+time of the whole loop). The ratio tick / mj_step is the load-independent number (the machine is
+shared). The process is pinned to one core with single-threaded BLAS (``--all-cores`` lifts the
+pin), and the 1-minute load average is printed with the figures. ``--stages`` adds the median per
+stage of the tick (kinematics, outputs + targets, contact and loop rows, QP build, ProxQP solve;
+each wrapped with a timer, which adds about 1 us per stage).
 
     MENAGERIE_ROOT=../shared/menagerie .venv/bin/python benchmarks/bench_cassie.py \
-        [--duration 3] [--velocity VX VY] [--json] [--stages]
+        [--duration 3] [--velocity VX VY] [--json] [--stages] [--all-cores]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from collections.abc import Callable
 from typing import Any
 
-import mujoco
-import numpy as np
+# one core: single-threaded BLAS / numba (set before numpy loads them); the process is pinned in main()
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
-from hlip.cassie import controller as controller_module
-from hlip.cassie import load_model
-from hlip.cassie.backend import MujocoBackend
-from hlip.cassie.controller import ControllerConfig, Domain, WalkingController, warm_up
-from hlip.cassie.kinematics import KinematicState
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from hlip.cassie import controller as controller_module  # noqa: E402
+from hlip.cassie import load_model  # noqa: E402
+from hlip.cassie.backend import MujocoBackend  # noqa: E402
+from hlip.cassie.controller import ControllerConfig, Domain, WalkingController, warm_up  # noqa: E402
+from hlip.cassie.kinematics import KinematicState  # noqa: E402
 
 
 def _timed(fn: Callable[..., Any], sink: list[float]) -> Callable[..., Any]:
@@ -122,8 +129,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--velocity", type=float, nargs=2, default=(0.0, 0.0), metavar=("VX", "VY"))
     p.add_argument("--json", action="store_true")
     p.add_argument("--stages", action="store_true", help="also time the stages of the tick")
+    p.add_argument(
+        "--all-cores", action="store_true", help="do not pin the process to one core (default: pinned)"
+    )
     a = p.parse_args(argv)
+    if not a.all_cores and hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
     r = run(a.duration, tuple(a.velocity), stages=a.stages)
+    r["cores"] = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None
+    r["load_average_1min"] = os.getloadavg()[0]
     if a.json:
         json.dump(r, sys.stdout, indent=2)
         sys.stdout.write("\n")
@@ -135,6 +149,7 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"closed-loop real-time factor: {r['realtime_factor']:.2f} (budget {r['budget_us']:.0f} us/tick)"
         )
+        print(f"cores used: {r['cores']}, load average (1 min) at the end: {r['load_average_1min']:.2f}")
         for k, v in r["stages_median_us"].items():
             print(f"  stage {k:13s} median {v:6.1f} us")
     return 0

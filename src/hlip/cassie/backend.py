@@ -61,6 +61,7 @@ class MujocoBackend:
         self._adr_gyro = model.sensor_adr[model.sensor(cst.SENSOR_PELVIS_GYRO).id]
         self._foot_geoms = [cst.foot_collision_geom(model, s) for s in cst.SIDES]
         self.n_substeps = 1
+        self._jac_com = np.zeros((3, model.nv))
 
     def reset(self) -> Observation:
         """Keyframe ``home`` with the feet put on the floor; returns the first observation."""
@@ -100,6 +101,6 @@ class MujocoBackend:
 
     def com_velocity_in_world_m_s(self) -> FloatArray:
         """Whole-robot COM velocity [m/s] (logging only), from the COM Jacobian."""
-        jac = np.zeros((3, self.model.nv))
+        jac = self._jac_com
         mujoco.mj_jacSubtreeCom(self.model, self.data, jac, 1)
         return jac @ self.data.qvel
