@@ -33,6 +33,7 @@ from hlip.cassie.kinematics import I_HEEL, I_HIP, I_TOE, CassieKinematics, Kinem
 from hlip.cassie.observation import Command, Observation
 from hlip.cassie.outputs import OutputRows, dsp_outputs, ssp_outputs
 from hlip.cassie.qp import QPInputs, QPProblem, QPResult, QPSolver, QPWeights, build_qp
+from hlip.errors import InvalidParameter
 from hlip.orbits import Stance
 
 __all__ = ["ControllerConfig", "Domain", "TickInfo", "WalkingController"]
@@ -62,7 +63,7 @@ class ControllerConfig:
     gait: GaitParams = field(default_factory=GaitParams)
     weights: QPWeights = field(default_factory=QPWeights)
     eps_s: float = 0.12  # CLF convergence parameter of the stance-side outputs (legs, pelvis) [s]
-    eps_swing_s: float = 0.05  # ... of the swing-foot outputs (swing leg length, foot angles, steps) [s]
+    eps_swing_s: float = 0.05  # ... of the swing-foot outputs (foot angles, step length / width) [s]
     touchdown_deflection_rad: float = 0.01
     touchdown_height_m: float = 0.02
     min_ssp_fraction: float = 0.75
@@ -70,7 +71,12 @@ class ControllerConfig:
     stance_foot_torque_weight: float = 20.0
     dsp_pelvis_acceleration_weight: float = 10.0
     planner_decimation: int = 4
-    velocity_estimate: str = "com"  # "com" or "angular-momentum" (about the stance pivot)
+    # feed-forward of the desired step's rate past the nominal end of SSP (StepPlanner.desired_step_rates):
+    # on a late touchdown the law follows the falling COM and the swing foot is told how fast
+    step_rate_feedforward: bool = True
+    # H-LIP velocity: "angular-momentum" (about the stance pivot, L / (m z0)) or "com" (COM velocity,
+    # moved by the swing leg's own motion: the planned step drifted by 6-7 cm within each SSP)
+    velocity_estimate: str = "angular-momentum"
     leg_profile: AslipLegProfile | None = None  # stance / DSP leg lengths from the aSLIP gait (None: L0)
 
 
@@ -95,6 +101,10 @@ class WalkingController:
 
     def __init__(self, model: mujoco.MjModel, config: ControllerConfig) -> None:
         self.cfg = config
+        if config.velocity_estimate not in ("angular-momentum", "com"):
+            raise InvalidParameter(
+                "velocity_estimate", config.velocity_estimate, "'angular-momentum' or 'com'"
+            )
         self.kin = CassieKinematics(
             model, with_angular_momentum=config.velocity_estimate == "angular-momentum"
         )
@@ -133,9 +143,13 @@ class WalkingController:
         self.last_desired_step = np.zeros(2)
         self._plan: tuple[float, float] | None = None
         self._plan_tick = 0
+        self._plan_ts = 0.0
+        self._plan_rate = np.zeros(2)
         self.last_inputs: QPInputs | None = None
         self.last_problem: QPProblem | None = None
         self.swing_z0 = 0.0
+        self._pre_impact = (0.0, 0.0, 0.0, 0.0)
+        self._realised_td = (0.0, 0.0)
 
     # ------------------------------------------------------------------ helpers
     def _contact_rows(self, s: KinematicState, sides: list[cst.Side]) -> tuple[FloatArray, FloatArray, list]:
@@ -191,6 +205,14 @@ class WalkingController:
                 "desired_step_width": float(self.last_desired_step[1]),
                 "correction_x": float(self.planner.correction(self.stance)[0]),
                 "correction_y": float(self.planner.correction(self.stance)[1]),
+                # measured pre-impact H-LIP state of the SSP that ended (planner coordinates)
+                "x_pre": self._pre_impact[0],
+                "vx_pre": self._pre_impact[1],
+                "y_pre": self._pre_impact[2],
+                "vy_pre": self._pre_impact[3],
+                # realised step at touchdown (x ankle to ankle, y foot centre to foot centre)
+                "step_length_td": self._realised_td[0],
+                "step_width_td": self._realised_td[1],
             }
             self._start_ssp(s, t, new)
         # ---- outputs and targets
@@ -278,6 +300,7 @@ class WalkingController:
             self._ramp_done = v == self.cfg.velocity and t >= self.cfg.command_time_s
         self.domain = Domain.SSP
         self._plan, self._plan_tick = None, 0
+        self._plan_rate = np.zeros(2)
         self.stance = stance
         self.t_domain = t
         swing = _side(stance.other)
@@ -297,7 +320,9 @@ class WalkingController:
             float(self._foot_centre(s, sw)[1] - self._foot_centre(s, st)[1]),
         )
         commanded = (float(self.last_desired_step[0]), float(self.last_desired_step[1]))
-        self.planner.record_touchdown(self.stance, self._hlip_state(s), realised, commanded)
+        self._pre_impact = self._hlip_state(s)
+        self._realised_td = realised
+        self.planner.record_touchdown(self.stance, self._pre_impact, realised, commanded)
 
     def _hlip_state(self, s: KinematicState) -> tuple[float, float, float, float]:
         """H-LIP state (x, vx, y, vy) of the current stance."""
@@ -334,14 +359,19 @@ class WalkingController:
         if self._plan_tick % self.cfg.planner_decimation == 0 or self._plan is None:
             x, vx, y, vy = self._hlip_state(s)
             self._plan = self.planner.desired_steps(x, vx, y, vy, ts, self.stance)
+            self._plan_ts = ts
+            if self.cfg.step_rate_feedforward:
+                r = self.planner.desired_step_rates(x, vx, y, vy, ts, self.stance, self._plan)
+                self._plan_rate = np.array(r)
         self._plan_tick += 1
-        lx, ly = self._plan
         c, dc, ddc = smoothstep(ts, self.cfg.gait.blend_fraction * gp.t_ssp_s)
-        ld = np.array([lx, ly])
+        # between evaluations the plan moves on at its rate (zero unless step_rate_feedforward)
+        rate = self._plan_rate
+        ld = np.asarray(self._plan) + rate * (ts - self._plan_ts)
         self.last_desired_step = ld
         step = (1 - c) * self.step0 + c * ld
-        dstep = dc * (ld - self.step0)
-        ddstep = ddc * (ld - self.step0)
+        dstep = dc * (ld - self.step0) + c * rate
+        ddstep = ddc * (ld - self.step0) + 2 * dc * rate
         yd = np.array([Ls, Lw, 0.0, 0.0, 0.0, 0.0, 0.0, step[0], step[1]])
         ydd = np.array([Lsd, Lwd, 0.0, 0.0, 0.0, 0.0, 0.0, dstep[0], dstep[1]])
         yddd = np.array([Lsdd, Lwdd, 0.0, 0.0, 0.0, 0.0, 0.0, ddstep[0], ddstep[1]])

@@ -376,6 +376,36 @@ class StepPlanner:
             return com_y_rel_stance_m
         return com_y_rel_stance_m - self.coronal_offset_m(stance)
 
+    def desired_step_rates(
+        self,
+        x_m: float,
+        vx_m_s: float,
+        y_m: float,
+        vy_m_s: float,
+        t_in_ssp_s: float,
+        stance: Stance,
+        steps: tuple[float, float] | None = None,
+    ) -> tuple[float, float]:
+        """Time derivative (x, y) [m/s] of :meth:`desired_steps` along the H-LIP flow (seed Eq. 3).
+
+        Before the nominal end of SSP the law is evaluated on the closed-form pre-impact prediction,
+        which is constant along the LIP flow: rate 0. Past it (a late touchdown) the law is evaluated
+        on the current state, ``u = u*_s + Kv (X - X*_s)``, whose derivative along the flow
+        ``Xdot = (v, lambda^2 p)`` is ``Kv (v, lambda^2 p)`` per plane, in the law's own coordinates
+        (x about the ankle, y about the (virtual) stance point: the H-LIP the law assumes; for cP1 the
+        real COM falls about the foot, but that rate made gait sP2-cP1 fall, docs/cassie.md).
+        ``steps``: the value of :meth:`desired_steps` at the same state; a plane whose step sits on
+        the leg-crossing limit gets rate 0.
+        """
+        if t_in_ssp_s < self.params.t_ssp:
+            return 0.0, 0.0
+        lam2 = self.params.lam**2
+        rx = float(self._kv[0] @ (vx_m_s, lam2 * x_m))
+        ry = float(self._kv[1] @ (vy_m_s, lam2 * self.coronal_state(y_m, stance)))
+        if steps is not None and abs(abs(steps[1]) - self.gp.min_step_width_m) < 1e-12:
+            ry = 0.0
+        return rx, ry
+
     def desired_steps(
         self,
         x_m: float,

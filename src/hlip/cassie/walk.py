@@ -59,6 +59,10 @@ class WalkConfig:
             Cassie's). Only with ``gait_source="aslip"``.
         gait: Gait constants (T_SSP, T_DSP, leg length, step width, ...).
         stop_on_fall: End the run at the first fall.
+        velocity_estimate: The planner's H-LIP velocity: "angular-momentum" (whole-robot angular
+            momentum about the stance pivot over m z0) or "com" (COM velocity; see docs/cassie.md).
+        step_rate_feedforward: Feed the step law's rate past the nominal end of SSP forward to the
+            swing foot (:meth:`hlip.cassie.gait.StepPlanner.desired_step_rates`).
     """
 
     sagittal: Literal["p1", "p2"] = "p2"
@@ -73,6 +77,8 @@ class WalkConfig:
     gait_timing: Literal["cassie", "aslip"] = "cassie"
     gait: GaitParams = field(default_factory=GaitParams)
     stop_on_fall: bool = True
+    velocity_estimate: Literal["angular-momentum", "com"] = "angular-momentum"
+    step_rate_feedforward: bool = True
 
     def __post_init__(self) -> None:
         for name in ("sagittal", "coronal"):
@@ -92,6 +98,8 @@ class WalkConfig:
             raise InvalidParameter("gait_timing", self.gait_timing, "'cassie' or 'aslip'")
         if self.gait_timing == "aslip" and self.gait_source != "aslip":
             raise InvalidParameter("gait_timing", self.gait_timing, "'cassie' unless gait_source='aslip'")
+        if self.velocity_estimate not in ("angular-momentum", "com"):
+            raise InvalidParameter("velocity_estimate", self.velocity_estimate, "'angular-momentum' or 'com'")
 
     @property
     def name(self) -> str:
@@ -296,6 +304,8 @@ def run_walk(
         stand_time_s=config.stand_time,
         gait=gait,
         leg_profile=profile,
+        velocity_estimate=config.velocity_estimate,
+        step_rate_feedforward=config.step_rate_feedforward,
     )
     controller = WalkingController(model, ctl_cfg)
     obs = backend.reset()
