@@ -78,6 +78,8 @@ def test_walkconfig_validates() -> None:
         WalkConfig(gait_timing="aslip")  # the aSLIP timing needs the aSLIP gait
     with pytest.raises(InvalidParameter):
         WalkConfig(gait_source="other")  # type: ignore[arg-type]
+    with pytest.raises(InvalidParameter):
+        WalkConfig(velocity_estimate="imu")  # type: ignore[arg-type]
     assert WalkConfig(sagittal="p1", coronal="p2").name == "sP1-cP2"
     cfg = WalkConfig(velocity=(0.1, -0.2))
     assert WalkConfig.from_json(json.loads(json.dumps(cfg.to_json()))) == cfg
@@ -139,23 +141,8 @@ def test_composition_reaches_commanded_velocity(sagittal, coronal, velocity) -> 
     assert max(corr) < 0.1
 
 
-STAY = [
-    ("p1", "p2", (0.2, 0.0)),
-    ("p2", "p1", (0.0, 0.2)),
-    pytest.param(
-        *GAIT3,
-        marks=pytest.mark.xfail(
-            strict=False,
-            reason="gait 3 is not reliably converged over 6-10 s: post-ramp dip at ~6.3 s and +-0.08 m/s "
-            "stride scatter; passes on some commits / command times, not others (docs/cassie.md, Results)",
-        ),
-    ),
-    ("p1", "p1", (0.25, -0.15)),
-]
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize(("sagittal", "coronal", "velocity"), STAY)
+@pytest.mark.parametrize(("sagittal", "coronal", "velocity"), GAITS)
 def test_composition_stays_converged(sagittal, coronal, velocity) -> None:
     """The stride-trimmed mean over the last 4 s (6-10 s) agrees with the command too."""
     log = _run(sagittal, coronal, velocity)
@@ -163,15 +150,26 @@ def test_composition_stays_converged(sagittal, coronal, velocity) -> None:
     assert _within(vx4, velocity[0]) and _within(vy4, velocity[1]), ((vx4, vy4), velocity)
 
 
+@functools.cache
+def _run_at(command_time: float) -> WalkLog:
+    sagittal, coronal, velocity = GAIT3
+    cfg = WalkConfig(sagittal=sagittal, coronal=coronal, velocity=velocity, command_time=command_time)  # type: ignore[arg-type]
+    return run_walk(cfg)
+
+
 @pytest.mark.slow
-def test_diagonal_gait_walks_with_bounded_lateral_shortfall() -> None:
-    """Gait (3) over the last 4 s, post-ramp dip included: no fall, vx within tolerance, vy in the
-    commanded direction and within 35 % of it."""
-    log = _run(*GAIT3)
-    assert not log.fell()
-    vx4, vy4 = log.final_velocity(window_s=4.0)
-    assert _within(vx4, GAIT3[2][0]), vx4
-    assert 0.65 * abs(GAIT3[2][1]) <= -vy4 <= 1.15 * abs(GAIT3[2][1]), vy4
+@pytest.mark.parametrize("command_time", [3.4, 3.6])
+def test_diagonal_gait_is_robust_to_the_command_time(command_time: float) -> None:
+    """Gait (3), the most sensitive one, with the command moved by -+0.1 s (the 10 s run kept): no
+    fall, torques within limits, and both the last 2 s and the last 4 s within tolerance."""
+    log = _run_at(command_time)
+    s = log.summary()
+    assert not s["fell"], s
+    assert s["max_torque_ratio"] <= 1.0 + 1e-9
+    velocity = GAIT3[2]
+    for window in (2.0, 4.0):
+        vx, vy = log.final_velocity(window_s=window)
+        assert _within(vx, velocity[0]) and _within(vy, velocity[1]), (window, (vx, vy), velocity)
 
 
 def test_fall_is_detected_at_every_tick_not_only_logged_rows() -> None:
