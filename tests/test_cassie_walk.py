@@ -54,6 +54,15 @@ def test_short_run_stands_and_steps_in_place(short_log: WalkLog) -> None:
     assert s["controller_ms"]["median"] > 0
 
 
+def test_short_run_places_the_swing_foot_where_commanded(short_log: WalkLog) -> None:
+    """Realised step at touchdown vs the commanded one (docs/cassie.md, *Phase-robust foot placement*):
+    within 1.5 cm here (measured 1.5 / 1.1 cm max in y / x; 4.1 / 2.1 cm with the COM velocity and no
+    step-rate feed-forward)."""
+    for e in short_log.steps:
+        assert abs(e["step_width_td"] - e["desired_step_width"]) < 0.025, e
+        assert abs(e["step_length_td"] - e["desired_step_length"]) < 0.02, e
+
+
 def test_walklog_save_load_roundtrip(short_log: WalkLog, tmp_path) -> None:
     path = short_log.save(tmp_path / "run")
     assert path.suffix == ".npz" and path.with_suffix(".json").is_file()
@@ -148,6 +157,19 @@ def test_composition_stays_converged(sagittal, coronal, velocity) -> None:
     log = _run(sagittal, coronal, velocity)
     vx4, vy4 = log.final_velocity(window_s=4.0)
     assert _within(vx4, velocity[0]) and _within(vy4, velocity[1]), ((vx4, vy4), velocity)
+
+
+@pytest.mark.slow
+def test_diagonal_gait_places_the_swing_foot_where_commanded() -> None:
+    """Gait (3), 5-10 s: rms placement error at touchdown (realised minus commanded step) below 1 cm
+    per axis (measured 0.5 cm; 1.5 / 1.4 cm in y / x with the COM velocity and no step-rate
+    feed-forward, the source of the earlier +-0.08 m/s stride scatter)."""
+    log = _run(*GAIT3)
+    ev = [e for e in log.steps if e["t"] > 5.0]
+    dy = np.array([e["step_width_td"] - e["desired_step_width"] for e in ev])
+    dx = np.array([e["step_length_td"] - e["desired_step_length"] for e in ev])
+    assert len(ev) >= 10
+    assert np.sqrt(np.mean(dy**2)) < 0.01 and np.sqrt(np.mean(dx**2)) < 0.01, (dy, dx)
 
 
 @functools.cache

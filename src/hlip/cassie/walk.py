@@ -145,8 +145,11 @@ class WalkLog:
     order), ``domain`` (0 stand, 1 DSP, 2 SSP), ``stance`` (0 left, 1 right, -1 double support),
     ``com_position`` [m], ``com_velocity`` [m/s] (ground truth), ``pelvis_height`` [m],
     ``controller_s`` (controller tick wall time [s]), ``qp_ok`` (QP solved), ``qp_delta`` (CLF slack),
-    ``clf_value`` (CLF value). ``steps``: one dict per support switch (t, stance, step_length, step_width,
-    t_ssp, t_dsp, desired_step_length, desired_step_width). ``wall_s``: wall time of the run [s].
+    ``clf_value`` (CLF value). ``steps``: one dict per support switch (t, stance, step_length, step_width
+    (foot centres at the end of DSP), t_ssp, t_dsp, desired_step_length, desired_step_width (commanded
+    at touchdown), correction_x, correction_y (model-error compensation), x_pre, vx_pre, y_pre, vy_pre
+    (the measured pre-impact H-LIP state of the SSP that ended), step_length_td, step_width_td (the
+    realised step at touchdown, in the planner's pivots)). ``wall_s``: wall time of the run [s].
     """
 
     config: WalkConfig
