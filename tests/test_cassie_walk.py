@@ -54,6 +54,15 @@ def test_short_run_stands_and_steps_in_place(short_log: WalkLog) -> None:
     assert s["controller_ms"]["median"] > 0
 
 
+def test_short_run_places_the_swing_foot_where_commanded(short_log: WalkLog) -> None:
+    """Realised step at touchdown vs the commanded one (docs/cassie.md, *Phase-robust foot placement*):
+    within 1.5 cm here (measured 1.5 / 1.1 cm max in y / x; 4.1 / 2.1 cm with the COM velocity and no
+    step-rate feed-forward)."""
+    for e in short_log.steps:
+        assert abs(e["step_width_td"] - e["desired_step_width"]) < 0.025, e
+        assert abs(e["step_length_td"] - e["desired_step_length"]) < 0.02, e
+
+
 def test_walklog_save_load_roundtrip(short_log: WalkLog, tmp_path) -> None:
     path = short_log.save(tmp_path / "run")
     assert path.suffix == ".npz" and path.with_suffix(".json").is_file()
@@ -78,6 +87,8 @@ def test_walkconfig_validates() -> None:
         WalkConfig(gait_timing="aslip")  # the aSLIP timing needs the aSLIP gait
     with pytest.raises(InvalidParameter):
         WalkConfig(gait_source="other")  # type: ignore[arg-type]
+    with pytest.raises(InvalidParameter):
+        WalkConfig(velocity_estimate="imu")  # type: ignore[arg-type]
     assert WalkConfig(sagittal="p1", coronal="p2").name == "sP1-cP2"
     cfg = WalkConfig(velocity=(0.1, -0.2))
     assert WalkConfig.from_json(json.loads(json.dumps(cfg.to_json()))) == cfg
@@ -139,23 +150,8 @@ def test_composition_reaches_commanded_velocity(sagittal, coronal, velocity) -> 
     assert max(corr) < 0.1
 
 
-STAY = [
-    ("p1", "p2", (0.2, 0.0)),
-    ("p2", "p1", (0.0, 0.2)),
-    pytest.param(
-        *GAIT3,
-        marks=pytest.mark.xfail(
-            strict=False,
-            reason="gait 3 is not reliably converged over 6-10 s: post-ramp dip at ~6.3 s and +-0.08 m/s "
-            "stride scatter; passes on some commits / command times, not others (docs/cassie.md, Results)",
-        ),
-    ),
-    ("p1", "p1", (0.25, -0.15)),
-]
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize(("sagittal", "coronal", "velocity"), STAY)
+@pytest.mark.parametrize(("sagittal", "coronal", "velocity"), GAITS)
 def test_composition_stays_converged(sagittal, coronal, velocity) -> None:
     """The stride-trimmed mean over the last 4 s (6-10 s) agrees with the command too."""
     log = _run(sagittal, coronal, velocity)
@@ -164,14 +160,38 @@ def test_composition_stays_converged(sagittal, coronal, velocity) -> None:
 
 
 @pytest.mark.slow
-def test_diagonal_gait_walks_with_bounded_lateral_shortfall() -> None:
-    """Gait (3) over the last 4 s, post-ramp dip included: no fall, vx within tolerance, vy in the
-    commanded direction and within 35 % of it."""
+def test_diagonal_gait_places_the_swing_foot_where_commanded() -> None:
+    """Gait (3), 5-10 s: rms placement error at touchdown (realised minus commanded step) below 1 cm
+    per axis (measured 0.5 cm; 1.5 / 1.4 cm in y / x with the COM velocity and no step-rate
+    feed-forward, the source of the earlier +-0.08 m/s stride scatter)."""
     log = _run(*GAIT3)
-    assert not log.fell()
-    vx4, vy4 = log.final_velocity(window_s=4.0)
-    assert _within(vx4, GAIT3[2][0]), vx4
-    assert 0.65 * abs(GAIT3[2][1]) <= -vy4 <= 1.15 * abs(GAIT3[2][1]), vy4
+    ev = [e for e in log.steps if e["t"] > 5.0]
+    dy = np.array([e["step_width_td"] - e["desired_step_width"] for e in ev])
+    dx = np.array([e["step_length_td"] - e["desired_step_length"] for e in ev])
+    assert len(ev) >= 10
+    assert np.sqrt(np.mean(dy**2)) < 0.01 and np.sqrt(np.mean(dx**2)) < 0.01, (dy, dx)
+
+
+@functools.cache
+def _run_at(command_time: float) -> WalkLog:
+    sagittal, coronal, velocity = GAIT3
+    cfg = WalkConfig(sagittal=sagittal, coronal=coronal, velocity=velocity, command_time=command_time)  # type: ignore[arg-type]
+    return run_walk(cfg)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("command_time", [3.4, 3.6])
+def test_diagonal_gait_is_robust_to_the_command_time(command_time: float) -> None:
+    """Gait (3), the most sensitive one, with the command moved by -+0.1 s (the 10 s run kept): no
+    fall, torques within limits, and both the last 2 s and the last 4 s within tolerance."""
+    log = _run_at(command_time)
+    s = log.summary()
+    assert not s["fell"], s
+    assert s["max_torque_ratio"] <= 1.0 + 1e-9
+    velocity = GAIT3[2]
+    for window in (2.0, 4.0):
+        vx, vy = log.final_velocity(window_s=window)
+        assert _within(vx, velocity[0]) and _within(vy, velocity[1]), (window, (vx, vy), velocity)
 
 
 def test_fall_is_detected_at_every_tick_not_only_logged_rows() -> None:

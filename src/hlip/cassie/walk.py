@@ -60,6 +60,10 @@ class WalkConfig:
             Cassie's). Only with ``gait_source="aslip"``.
         gait: Gait constants (T_SSP, T_DSP, leg length, step width, ...).
         stop_on_fall: End the run at the first fall.
+        velocity_estimate: The planner's H-LIP velocity: "angular-momentum" (whole-robot angular
+            momentum about the stance pivot over m z0) or "com" (COM velocity; see docs/cassie.md).
+        step_rate_feedforward: Feed the step law's rate past the nominal end of SSP forward to the
+            swing foot (:meth:`hlip.cassie.gait.StepPlanner.desired_step_rates`).
     """
 
     sagittal: Literal["p1", "p2"] = "p2"
@@ -74,6 +78,8 @@ class WalkConfig:
     gait_timing: Literal["cassie", "aslip"] = "cassie"
     gait: GaitParams = field(default_factory=GaitParams)
     stop_on_fall: bool = True
+    velocity_estimate: Literal["angular-momentum", "com"] = "angular-momentum"
+    step_rate_feedforward: bool = True
 
     def __post_init__(self) -> None:
         for name in ("sagittal", "coronal"):
@@ -93,6 +99,8 @@ class WalkConfig:
             raise InvalidParameter("gait_timing", self.gait_timing, "'cassie' or 'aslip'")
         if self.gait_timing == "aslip" and self.gait_source != "aslip":
             raise InvalidParameter("gait_timing", self.gait_timing, "'cassie' unless gait_source='aslip'")
+        if self.velocity_estimate not in ("angular-momentum", "com"):
+            raise InvalidParameter("velocity_estimate", self.velocity_estimate, "'angular-momentum' or 'com'")
 
     @property
     def name(self) -> str:
@@ -138,8 +146,11 @@ class WalkLog:
     order), ``domain`` (0 stand, 1 DSP, 2 SSP), ``stance`` (0 left, 1 right, -1 double support),
     ``com_position`` [m], ``com_velocity`` [m/s] (ground truth), ``pelvis_height`` [m],
     ``controller_s`` (controller tick wall time [s]), ``qp_ok`` (QP solved), ``qp_delta`` (CLF slack),
-    ``clf_value`` (CLF value). ``steps``: one dict per support switch (t, stance, step_length, step_width,
-    t_ssp, t_dsp, desired_step_length, desired_step_width). ``wall_s``: wall time of the run [s].
+    ``clf_value`` (CLF value). ``steps``: one dict per support switch (t, stance, step_length, step_width
+    (foot centres at the end of DSP), t_ssp, t_dsp, desired_step_length, desired_step_width (commanded
+    at touchdown), correction_x, correction_y (model-error compensation), x_pre, vx_pre, y_pre, vy_pre
+    (the measured pre-impact H-LIP state of the SSP that ended), step_length_td, step_width_td (the
+    realised step at touchdown, in the planner's pivots)). ``wall_s``: wall time of the run [s].
     """
 
     config: WalkConfig
@@ -306,6 +317,8 @@ def run_walk(
         stand_time_s=config.stand_time,
         gait=gait,
         leg_profile=profile,
+        velocity_estimate=config.velocity_estimate,
+        step_rate_feedforward=config.step_rate_feedforward,
     )
     controller = WalkingController(model, ctl_cfg)
     obs = backend.reset()
