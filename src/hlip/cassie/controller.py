@@ -125,6 +125,7 @@ class WalkingController:
         self.t_domain = 0.0
         self.tau_prev = np.zeros(nu)
         self.swing_start_m = config.gait.leg_length_m
+        self.stance_start_m = config.gait.leg_length_m
         self.step0 = np.zeros(2)
         self.stand_start: dict[str, float] | None = None
         self.sway: tuple[FloatArray, FloatArray] | None = None
@@ -284,6 +285,7 @@ class WalkingController:
         from hlip.cassie.outputs import leg_length, step_vector
 
         self.swing_start_m = float(leg_length(s, swing).y[0])
+        self.stance_start_m = float(leg_length(s, _side(stance)).y[0])
         self.swing_z0 = float(self._foot_centre(s, swing)[2] - self._foot_centre(s, _side(stance))[2])
         self.step0 = step_vector(s, _side(stance)).y.copy()
 
@@ -328,7 +330,7 @@ class WalkingController:
         if gp.swing_target == "foot-height":
             Lw, Lwd, Lwdd = self._swing_length_from_height(s, ts)
         if self.cfg.leg_profile is not None:
-            Ls, Lsd, Lsdd = self.cfg.leg_profile.stance(gp, ts)
+            Ls, Lsd, Lsdd = self.cfg.leg_profile.stance(gp, ts, self.stance_start_m, self.last_ssp_s)
         # the H-LIP step law is re-evaluated every `planner_decimation` ticks (2 ms): its output is
         # smooth and the closed-form prediction costs more than the rest of the targets
         if self._plan_tick % self.cfg.planner_decimation == 0 or self._plan is None:

@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 
 from hlip.cassie.backend import MujocoBackend, torque_limits_nm
 from hlip.cassie.controller import ControllerConfig, WalkingController
-from hlip.cassie.gait import AslipLegProfile, GaitParams
+from hlip.cassie.gait import AslipLegProfile, AslipMapping, GaitParams
 from hlip.cassie.model import load_model
 from hlip.errors import InvalidParameter
 
@@ -72,6 +72,7 @@ class WalkConfig:
     gait_source: Literal["simple", "aslip"] = "simple"
     gait_timing: Literal["cassie", "aslip"] = "cassie"
     gait: GaitParams = field(default_factory=GaitParams)
+    aslip_mapping: AslipMapping = field(default_factory=AslipMapping)
     stop_on_fall: bool = True
 
     def __post_init__(self) -> None:
@@ -109,6 +110,7 @@ class WalkConfig:
         d["velocity"] = tuple(d["velocity"])
         d["pushes"] = tuple(Push(p["t_s"], p["duration_s"], tuple(p["force_n"])) for p in d.get("pushes", ()))
         d["gait"] = GaitParams(**d["gait"]) if "gait" in d else GaitParams()
+        d["aslip_mapping"] = AslipMapping(**d["aslip_mapping"]) if "aslip_mapping" in d else AslipMapping()
         return WalkConfig(**d)
 
 
@@ -269,7 +271,7 @@ def effective_gait(config: WalkConfig) -> tuple[GaitParams, AslipLegProfile | No
     if config.gait_timing == "aslip":
         hp = hlip_params_from_gait(gait)
         gp = dataclasses.replace(gp, t_ssp_s=hp.t_ssp, t_dsp_s=hp.t_dsp)
-    return gp, AslipLegProfile.from_gait(gait)
+    return gp, AslipLegProfile.from_gait(gait, mapping=config.aslip_mapping)
 
 
 def run_walk(
