@@ -54,6 +54,12 @@ def add_walk_arguments(parser: argparse.ArgumentParser) -> None:
         default="cassie",
         help="H-LIP T_SSP/T_DSP: Cassie's 0.35/0.05 s (default) or the aSLIP gait's (with --gait aslip)",
     )
+    parser.add_argument(
+        "--aslip-leg",
+        choices=("physical", "actuated"),
+        default="physical",
+        help="with --gait aslip: map the aSLIP's physical leg r = L - s (default) or its actuated length L",
+    )
     parser.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     parser.add_argument("--log", default=None, metavar="FILE", help="save the WalkLog (FILE.npz + FILE.json)")
     parser.add_argument(
@@ -77,6 +83,7 @@ def _text(summary: dict[str, Any]) -> str:
 
 def cmd_walk(args: argparse.Namespace) -> int:
     """Handler of ``hlip cassie walk``."""
+    from hlip.cassie.gait import AslipMapping
     from hlip.cassie.walk import WalkConfig, run_walk
 
     vx, vy = args.velocity
@@ -95,6 +102,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
         model=args.model,
         gait_source=getattr(args, "gait", "simple"),
         gait_timing=getattr(args, "gait_timing", "cassie"),
+        aslip_mapping=AslipMapping(leg=getattr(args, "aslip_leg", "physical")),
     )
 
     def progress(t: float, rtf: float) -> None:

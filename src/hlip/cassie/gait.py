@@ -110,13 +110,16 @@ class AslipMapping:
             L_map(t)`` (the seed's smoothing, Eq. 16's construction; 0: the mapped profile from the start).
         retime: "nominal" (the aSLIP SSP time is scaled to T_SSP) or "measured" (to the previous SSP's
             measured duration, so the profile ends when the robot's SSP does).
+        anchor: which aSLIP value maps onto Cassie's ``L0``: "ssp-mean" (the time mean of the SSP stance
+            leg) or "touchdown" (the SSP stance leg at its start, i.e. the DSP end).
     """
 
-    leg: str = "actuated"
+    leg: str = "physical"
     scale: float = 1.0
     dsp: str = "gait"
     touchdown_blend: float = 0.0
     retime: str = "nominal"
+    anchor: str = "ssp-mean"
 
     def __post_init__(self) -> None:
         if self.leg not in ("actuated", "physical"):
@@ -125,6 +128,8 @@ class AslipMapping:
             raise InvalidParameter("dsp", self.dsp, "'gait' or 'constant'")
         if self.retime not in ("nominal", "measured"):
             raise InvalidParameter("retime", self.retime, "'nominal' or 'measured'")
+        if self.anchor not in ("ssp-mean", "touchdown"):
+            raise InvalidParameter("anchor", self.anchor, "'ssp-mean' or 'touchdown'")
         if not (0.0 <= self.scale <= 2.0):
             raise InvalidParameter("scale", self.scale, "a number in [0, 2]")
         if not (0.0 <= self.touchdown_blend <= 1.0):
@@ -201,7 +206,10 @@ class AslipLegProfile:
         else:
             st_f, tr_f, ld_f = ref.ssp_stance, ref.dsp_trailing, ref.dsp_leading
         ts = np.asarray(gait.ssp.t, float)
-        mean = float(np.trapezoid(st_f(ts)[0], ts) / ts[-1])
+        if m.anchor == "touchdown":
+            mean = float(st_f(ts[:1])[0][0])
+        else:
+            mean = float(np.trapezoid(st_f(ts)[0], ts) / ts[-1])
 
         def wrap(tr: Callable[..., tuple[np.ndarray, np.ndarray, np.ndarray]]) -> _Traj:
             def f(tau: float) -> tuple[float, float, float]:
