@@ -104,8 +104,27 @@ def test_measured_retiming_stretches_the_profile_to_the_last_ssp() -> None:
     assert prof.stance(GP, 0.1, t_ssp_measured_s=0.05) == base.stance(GP, 0.1)
 
 
+@pytest.mark.parametrize("leg", ["actuated", "physical"])
+def test_touchdown_anchor_puts_the_ssp_start_at_L0(leg: str) -> None:
+    """anchor="touchdown": the aSLIP SSP stance leg's start (= the DSP end) maps onto L0; the shape is
+    the same as with the SSP-mean anchor, shifted by the difference of the two anchors."""
+    td, mean = _profile(leg=leg, anchor="touchdown"), _profile(leg=leg)
+    assert td.stance(GP, 0.0)[0] == pytest.approx(GP.leg_length_m, abs=1e-12)
+    shift = mean.mean_m - td.mean_m
+    np.testing.assert_allclose(_stance(td, TS)[:, 0], _stance(mean, TS)[:, 0] + shift, atol=1e-12)
+    assert abs(shift) < 0.01
+
+
 def test_mapping_validates() -> None:
-    for kw in ({"leg": "x"}, {"dsp": "x"}, {"retime": "x"}, {"scale": -1.0}, {"touchdown_blend": 2.0}):
+    bad = (
+        {"leg": "x"},
+        {"dsp": "x"},
+        {"retime": "x"},
+        {"anchor": "x"},
+        {"scale": -1.0},
+        {"touchdown_blend": 2.0},
+    )
+    for kw in bad:
         with pytest.raises(InvalidParameter):
             AslipMapping(**kw)
-    assert dataclasses.asdict(AslipMapping())["leg"] in ("actuated", "physical")
+    assert dataclasses.asdict(AslipMapping())["leg"] == "physical"  # the default: Cassie's output is physical

@@ -17,6 +17,7 @@ from hlip.cli import main
         ["cassie", "walk", "--velocity", "0.1", "3"],
         ["cassie", "walk", "--duration", "-1"],
         ["cassie", "walk", "--duration", "nan"],
+        ["cassie", "walk", "--aslip-leg", "rigid"],
     ],
 )
 def test_bad_arguments_exit_2(argv, capsys) -> None:
@@ -38,3 +39,13 @@ def test_short_walk_json_and_log(capsys, tmp_path) -> None:
     assert len(summary["final_velocity"]) == 2
     assert "realtime factor" in err  # progress line each simulated second
     assert (tmp_path / "w.npz").is_file() and (tmp_path / "w.json").is_file()
+
+
+def test_aslip_leg_option_reaches_the_walk_config(capsys, tmp_path) -> None:
+    """--gait aslip maps the aSLIP's physical leg by default; --aslip-leg actuated selects L."""
+    log = tmp_path / "a"
+    argv = ["cassie", "walk", "--duration", "1.1", "--gait", "aslip", "--aslip-leg", "actuated"]
+    assert main([*argv, "--json", "--log", str(log)]) == 0
+    capsys.readouterr()
+    config = json.loads((tmp_path / "a.json").read_text())["config"]
+    assert config["gait_source"] == "aslip" and config["aslip_mapping"]["leg"] == "actuated"

@@ -1,10 +1,11 @@
 """Desired output trajectories of the walking gait and the H-LIP step planner (seed Sec. IV-B, IV-C).
 
-* Leg lengths: a simple periodic profile (the fallback of the brief; the aSLIP optimized gait is not
-  used yet). Stance leg at the nominal length ``L0`` with a small push-off extension at the end of
-  SSP; swing leg retracting by ``swing_retraction_m`` at mid-swing (``sin^2`` bump) and blended from
-  its lift-off length to ``L0 + touchdown_extension_m`` at the end of SSP; past the nominal SSP end it
-  keeps extending at ``late_extension_m_s`` until touchdown is detected.
+* Leg lengths (default, ``gait_source="simple"``): a simple periodic profile (the aSLIP optimized
+  gait's leg lengths, :class:`AslipLegProfile`, are selectable; measured in docs/cassie.md). Stance
+  leg at the nominal length ``L0`` with a small push-off extension at the end of SSP; swing leg
+  retracting by ``swing_retraction_m`` at mid-swing (``sin^2`` bump) and blended from its lift-off
+  length to ``L0 + touchdown_extension_m`` at the end of SSP; past the nominal SSP end it keeps
+  extending at ``late_extension_m_s`` until touchdown is detected.
 * Swing leg length, default (``swing_target="foot-height"``): the swing leg length is the output, and
   its target is the length that puts the swing foot at a desired height above the stance foot given
   the current horizontal hip-to-foot distance, ``L_d = sqrt(d_h^2 + (z_hip - z_d(t))^2)``, so touchdown
@@ -107,7 +108,7 @@ class AslipMapping:
             value of the next SSP stance leg: continuous with the SSP targets, no DSP length change).
         touchdown_blend: fraction of T_SSP over which the SSP stance target blends from the leg's
             measured length at the start of SSP into the mapped profile, ``L = (1 - c) L_start + c
-            L_map(t)`` (the seed's smoothing, Eq. 16's construction; 0: the mapped profile from the start).
+            L_map(t)`` (the seed's smoothing, Eq. 21's construction; 0: the mapped profile from the start).
         retime: "nominal" (the aSLIP SSP time is scaled to T_SSP) or "measured" (to the previous SSP's
             measured duration, so the profile ends when the robot's SSP does).
         anchor: which aSLIP value maps onto Cassie's ``L0``: "ssp-mean" (the time mean of the SSP stance
@@ -165,15 +166,18 @@ def _spline_traj(t: np.ndarray, r: np.ndarray) -> Callable[..., tuple[np.ndarray
 class AslipLegProfile:
     """The aSLIP optimized gait's leg-length trajectories, mapped onto Cassie's leg length.
 
-    The aSLIP leg runs from a point mass at ~0.96-0.97 m to the ground contact point; Cassie's output
-    is hip-pitch joint to foot centre with nominal ``L0`` ~0.84 m. The map keeps the *variation* of the
-    trajectory around the time mean of the aSLIP SSP stance leg: ``L = L0 + scale (L_aslip(tau) -
-    mean)`` (``scale`` 1: offset only), and the time is scaled to the controller's domain durations
-    (``tau = t T_gait / T``; identity when the H-LIP timing is the gait's). Used for the SSP stance
-    leg (``stance``) and both DSP legs (``dsp``: trailing = the SSP stance leg that ends, leading =
-    the leg that landed); the swing leg keeps the foot-height target. ``mapping`` selects the aSLIP
-    leg (actuated or physical), the DSP treatment, the touchdown blend and the re-timing
-    (:class:`AslipMapping`).
+    The aSLIP leg runs from a point mass at ~0.97 m to the ground contact point; Cassie's output is
+    hip-pitch joint to foot centre, springs deflected, with nominal ``L0`` ~0.84 m. The map keeps the
+    *variation* of the trajectory around an anchor value of the aSLIP SSP stance leg (``mean_m``: its
+    time mean, or its start value): ``L = L0 + scale (l_aslip(tau) - mean_m)`` (``scale`` 1: offset
+    only), the time scaled to the controller's domain durations (``tau = t T_gait / T``; identity when
+    the H-LIP timing is the gait's). ``l_aslip`` is by default the aSLIP's physical leg ``r = L - s``
+    (seed Appendix: ``r_i = |p - f_i|``, ``s`` the spring compression), the counterpart of Cassie's
+    output; the actuated ``L`` (the seed's "leg length actuation", Sec. III-B, tracked by Eq. 20 on the
+    aSLIP) is selectable. Used for the SSP stance leg (``stance``) and both DSP legs (``dsp``:
+    trailing = the SSP stance leg that ends, leading = the leg that landed); the swing leg keeps the
+    foot-height target. ``mapping`` selects the leg, the anchor, the DSP treatment, the touchdown blend
+    (seed Eq. 21's smoothing) and the re-timing (:class:`AslipMapping`).
     """
 
     ssp_stance: _Traj
