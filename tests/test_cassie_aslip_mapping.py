@@ -128,3 +128,18 @@ def test_mapping_validates() -> None:
         with pytest.raises(InvalidParameter):
             AslipMapping(**kw)
     assert dataclasses.asdict(AslipMapping())["leg"] == "physical"  # the default: Cassie's output is physical
+
+
+def test_spline_scalar_evaluation_equals_the_scipy_spline() -> None:
+    """The per-tick float evaluation of the physical-leg spline (value, first and second derivative,
+    held past the end, clipped before the start) equals scipy's CubicSpline to 1e-12."""
+    from hlip.cassie.gait import _physical_leg, _SplineTraj
+
+    for dom in (_gait().ssp, _gait().dsp):
+        tr = _SplineTraj(*_physical_leg(dom))
+        taus = np.concatenate([[-0.01], np.linspace(0.0, tr.T, 997), [tr.T + 0.01]])
+        vector = np.array(tr(taus)).T
+        scalar = np.array([tr.scalar(float(t)) for t in taus])
+        assert np.abs(vector - scalar).max() < 1e-12
+        assert scalar[-1, 1] == 0.0 and scalar[-1, 2] == 0.0  # held after the end
+        assert np.ptp(scalar[:, 0]) > 1e-4  # the leg does vary (a wrong index would flatten it)

@@ -10,6 +10,8 @@ import mujoco
 import numpy as np
 import pytest
 
+from hlip.cassie import load_model
+from hlip.cassie.controller import warm_up
 from hlip.cassie.walk import WalkConfig, run_walk
 from hlip.errors import InvalidParameter
 from hlip.experiments import cassie_push as cp
@@ -52,6 +54,7 @@ def _record_xfrc(monkeypatch: pytest.MonkeyPatch) -> list[np.ndarray]:
 def test_pulse_impulse_is_force_times_duration(monkeypatch: pytest.MonkeyPatch) -> None:
     """Sum over the simulator's steps of xfrc_applied * dt equals F * 0.1 s (to one tick's rounding:
     an off-by-one tick would be 0.5 % of the impulse, the tolerance is 1e-9 relative)."""
+    warm_up(load_model())  # its throwaway simulator's steps happen before the spy
     seen = _record_xfrc(monkeypatch)
     force = (30.0, -40.0, 0.0)
     base = WalkConfig(duration=0.35, stand_time=5.0, command_time=5.0)

@@ -84,7 +84,7 @@ def test_walkconfig_validates() -> None:
     with pytest.raises(InvalidParameter):
         WalkConfig(duration=-1.0)
     with pytest.raises(InvalidParameter):
-        WalkConfig(gait_timing="aslip")  # the aSLIP timing needs the aSLIP gait
+        WalkConfig(gait_source="simple", gait_timing="aslip")  # the aSLIP timing needs the aSLIP gait
     with pytest.raises(InvalidParameter):
         WalkConfig(gait_source="other")  # type: ignore[arg-type]
     with pytest.raises(InvalidParameter):
@@ -110,7 +110,8 @@ def test_aslip_gait_profile_maps_onto_cassie_leg() -> None:
     assert abs(lead[0] - L0) < 0.05
     gp2, _ = effective_gait(WalkConfig(gait_source="aslip", gait_timing="aslip"))
     assert 0.25 < gp2.t_ssp_s < 0.35 and 0.0 < gp2.t_dsp_s < 0.05 and gp2.z0_m == gp.z0_m
-    assert effective_gait(WalkConfig()) == (WalkConfig().gait, None)
+    assert effective_gait(WalkConfig(gait_source="simple")) == (WalkConfig().gait, None)
+    assert WalkConfig().gait_source == "aslip"  # the default: the optimized gait's leg lengths
 
 
 def _within(v: float, target: float) -> bool:

@@ -44,9 +44,9 @@ def add_walk_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--gait",
-        choices=("simple", "aslip"),
-        default="simple",
-        help="stance/DSP leg lengths: nominal (simple, default) or the aSLIP optimized gait's (aslip)",
+        choices=("aslip", "simple"),
+        default="aslip",
+        help="stance/DSP leg lengths: the aSLIP optimized gait's (aslip, default) or nominal (simple)",
     )
     parser.add_argument(
         "--gait-timing",
@@ -87,7 +87,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
     from hlip.cassie.walk import WalkConfig, run_walk
 
     vx, vy = args.velocity
-    if getattr(args, "gait_timing", "cassie") == "aslip" and getattr(args, "gait", "simple") != "aslip":
+    if getattr(args, "gait_timing", "cassie") == "aslip" and getattr(args, "gait", "aslip") != "aslip":
         sys.stderr.write("hlip: error: --gait-timing aslip needs --gait aslip\n")
         return 2
     if not (abs(vx) <= 1.0 and abs(vy) <= 1.0):
@@ -100,7 +100,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
         duration=args.duration,
         command_time=args.command_time,
         model=args.model,
-        gait_source=getattr(args, "gait", "simple"),
+        gait_source=getattr(args, "gait", "aslip"),
         gait_timing=getattr(args, "gait_timing", "cassie"),
         aslip_mapping=AslipMapping(leg=getattr(args, "aslip_leg", "physical")),
     )

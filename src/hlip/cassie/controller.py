@@ -347,10 +347,15 @@ class WalkingController:
             # H-LIP velocity from the angular momentum about the stance pivot, L = L_com + m r x v:
             # for the LIP, vx = L_y / (m z0) and vy = -L_x / (m z0). Unlike the COM velocity it is
             # not moved by internal motions (swing leg, pelvis), only by gravity about the pivot.
-            r = np.array([x, y, s.p_com_m[2] - fc[2]])
-            L = s.angmom_com + self.mass_kg * np.cross(r, s.v_com_m_s)
-            vx = float(L[1] / (self.mass_kg * gp.z0_m))
-            vy = float(-L[0] / (self.mass_kg * gp.z0_m))
+            # on floats: only the horizontal components of L are needed
+            rx, ry, rz = float(x), float(y), float(s.p_com_m[2] - fc[2])
+            cvx, cvy, cvz = s.v_com_m_s.tolist()
+            Lx_com, Ly_com, _ = s.angmom_com.tolist()
+            m = self.mass_kg
+            Lx = Lx_com + m * (ry * cvz - rz * cvy)
+            Ly = Ly_com + m * (rz * cvx - rx * cvz)
+            vx = Ly / (m * gp.z0_m)
+            vy = -Lx / (m * gp.z0_m)
         return float(x), float(vx), float(y), float(vy)
 
     def _ssp_targets(self, s: KinematicState, t: float):

@@ -1,7 +1,8 @@
 """Desired output trajectories of the walking gait and the H-LIP step planner (seed Sec. IV-B, IV-C).
 
-* Leg lengths (default, ``gait_source="simple"``): a simple periodic profile (the aSLIP optimized
-  gait's leg lengths, :class:`AslipLegProfile`, are selectable; measured in docs/cassie.md). Stance
+* Leg lengths: by default (``WalkConfig.gait_source="aslip"``) the stance and DSP legs follow the
+  aSLIP optimized gait's physical leg (:class:`AslipLegProfile`; measured in docs/cassie.md); with
+  ``gait_source="simple"`` (and for a bare ``ControllerConfig``) a simple periodic profile. Stance
   leg at the nominal length ``L0`` with a small push-off extension at the end of SSP; swing leg
   retracting by ``swing_retraction_m`` at mid-swing (``sin^2`` bump) and blended from its lift-off
   length to ``L0 + touchdown_extension_m`` at the end of SSP; past the nominal SSP end it keeps
@@ -27,6 +28,7 @@
 
 from __future__ import annotations
 
+import bisect
 import dataclasses
 import math
 from collections import deque
@@ -147,19 +149,38 @@ def _physical_leg(d: DomainTrajectory) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(d.t, float), np.hypot(X[0], X[1])
 
 
-def _spline_traj(t: np.ndarray, r: np.ndarray) -> Callable[..., tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """``(r, r_dot, r_ddot)`` of a natural cubic spline through the knots, held after the end."""
-    from scipy.interpolate import CubicSpline
+class _SplineTraj:
+    """``(r, r_dot, r_ddot)`` of a natural cubic spline through the knots, held after the end.
 
-    cs = CubicSpline(t, r, bc_type="natural")
-    T = float(t[-1])
+    Called with an array it evaluates the scipy spline; :meth:`scalar` evaluates the same piecewise
+    cubic on Python floats (the controller calls it at every tick: ~1 us instead of ~40 us)."""
 
-    def f(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        ta = np.clip(np.asarray(tau, float), 0.0, T)
-        past = np.asarray(tau, float) >= T
+    def __init__(self, t: np.ndarray, r: np.ndarray) -> None:
+        from scipy.interpolate import CubicSpline
+
+        self._cs = CubicSpline(t, r, bc_type="natural")
+        self._x: list[float] = self._cs.x.tolist()
+        self._c: list[list[float]] = self._cs.c.T.tolist()  # per interval: h^3, h^2, h, 1 coefficients
+        self.T = float(t[-1])
+        a, b, c, d = self._c[-1]
+        h = self._x[-1] - self._x[-2]
+        self._end = ((a * h + b) * h + c) * h + d
+
+    def __call__(self, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        cs = self._cs
+        ta = np.clip(np.asarray(tau, float), 0.0, self.T)
+        past = np.asarray(tau, float) >= self.T
         return cs(ta), np.where(past, 0.0, cs(ta, 1)), np.where(past, 0.0, cs(ta, 2))
 
-    return f
+    def scalar(self, tau: float) -> tuple[float, float, float]:
+        """The same at one time ``tau`` [s]."""
+        if tau >= self.T:
+            return self._end, 0.0, 0.0
+        ta = max(tau, 0.0)
+        i = min(max(bisect.bisect_right(self._x, ta) - 1, 0), len(self._c) - 1)
+        h = ta - self._x[i]
+        a, b, c, d = self._c[i]
+        return ((a * h + b) * h + c) * h + d, (3.0 * a * h + 2.0 * b) * h + c, 6.0 * a * h + 2.0 * b
 
 
 @dataclass(frozen=True)
@@ -203,10 +224,12 @@ class AslipLegProfile:
             m = dataclasses.replace(m, scale=float(scale))
         ref = GaitReference.from_gait(gait, overrun="hold")
         st_f: Callable[..., tuple[np.ndarray, np.ndarray, np.ndarray]]
+        tr_f: Callable[..., tuple[np.ndarray, np.ndarray, np.ndarray]]
+        ld_f: Callable[..., tuple[np.ndarray, np.ndarray, np.ndarray]]
         if m.leg == "physical":
             # stepping in place both legs have the same r: the SSP stance leg's and both DSP legs'
-            st_f = _spline_traj(*_physical_leg(gait.ssp))
-            tr_f = ld_f = _spline_traj(*_physical_leg(gait.dsp))
+            st_f = _SplineTraj(*_physical_leg(gait.ssp))
+            tr_f = ld_f = _SplineTraj(*_physical_leg(gait.dsp))
         else:
             st_f, tr_f, ld_f = ref.ssp_stance, ref.dsp_trailing, ref.dsp_leading
         ts = np.asarray(gait.ssp.t, float)
@@ -216,6 +239,9 @@ class AslipLegProfile:
             mean = float(np.trapezoid(st_f(ts)[0], ts) / ts[-1])
 
         def wrap(tr: Callable[..., tuple[np.ndarray, np.ndarray, np.ndarray]]) -> _Traj:
+            if isinstance(tr, _SplineTraj):
+                return tr.scalar
+
             def f(tau: float) -> tuple[float, float, float]:
                 L, Ld, Ldd = tr(np.array([tau]))
                 return float(np.ravel(L)[0]), float(np.ravel(Ld)[0]), float(np.ravel(Ldd)[0])

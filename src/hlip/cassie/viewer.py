@@ -129,20 +129,14 @@ class _Session:
 
     def __init__(self, model: Any, config: WalkConfig, backend: Any = None) -> None:
         from hlip.cassie.backend import MujocoBackend
-        from hlip.cassie.controller import ControllerConfig, WalkingController, warm_up
+        from hlip.cassie.controller import WalkingController, warm_up
+        from hlip.cassie.walk import controller_config
 
         warm_up(model)  # compile / load the controller's kernels before the paced loop
         # reusing the backend keeps its MjData, which the viewer renders
         self.backend = backend if backend is not None else MujocoBackend(model)
         # The command starts with the stepping (the keyboard drives it from then on).
-        ctl_cfg = ControllerConfig(
-            sagittal=config.sagittal,
-            coronal=config.coronal,
-            velocity=config.velocity,
-            command_time_s=min(config.command_time, config.stand_time),
-            stand_time_s=config.stand_time,
-            gait=config.gait,
-        )
+        ctl_cfg = controller_config(config, command_time_s=min(config.command_time, config.stand_time))
         self.controller = WalkingController(model, ctl_cfg)
         self.obs = self.backend.reset()
 

@@ -25,7 +25,15 @@ from hlip.cassie.gait import AslipLegProfile, AslipMapping, GaitParams
 from hlip.cassie.model import load_model
 from hlip.errors import InvalidParameter
 
-__all__ = ["FALL_HEIGHT_M", "Push", "WalkConfig", "WalkLog", "effective_gait", "run_walk"]
+__all__ = [
+    "FALL_HEIGHT_M",
+    "Push",
+    "WalkConfig",
+    "WalkLog",
+    "controller_config",
+    "effective_gait",
+    "run_walk",
+]
 
 FloatArray = NDArray[np.float64]
 FALL_HEIGHT_M = 0.55  # pelvis height below which a run counts as a fall (standing: ~0.95 m)
@@ -52,9 +60,10 @@ class WalkConfig:
         stand_time: Standing before the first step [s].
         model: MJCF path overriding the Menagerie model (None: the shipped model).
         pushes: External pushes on the pelvis.
-        gait_source: "simple" (stance and DSP legs at the nominal length) or "aslip" (their lengths
-            follow the aSLIP optimized gait, :class:`hlip.cassie.gait.AslipLegProfile`; the gait comes
-            from :func:`hlip.aslip.get_gait`, optimized once and cached).
+        gait_source: "aslip" (default: the stance and DSP leg lengths follow the aSLIP optimized
+            gait's physical leg, :class:`hlip.cassie.gait.AslipLegProfile`; the gait comes from
+            :func:`hlip.aslip.get_gait`, optimized once, about 2 s, and cached) or "simple" (the legs
+            at the nominal length, with a small push-off).
         gait_timing: "cassie" (T_SSP, T_DSP of ``gait``) or "aslip" (T_SSP, T_DSP of the aSLIP gait,
             :func:`hlip.aslip.hlip_params_from_gait`, replace those of ``gait`` at run time; z0 stays
             Cassie's). Only with ``gait_source="aslip"``.
@@ -74,7 +83,7 @@ class WalkConfig:
     stand_time: float = 1.0
     model: str | None = None
     pushes: tuple[Push, ...] = ()
-    gait_source: Literal["simple", "aslip"] = "simple"
+    gait_source: Literal["simple", "aslip"] = "aslip"
     gait_timing: Literal["cassie", "aslip"] = "cassie"
     gait: GaitParams = field(default_factory=GaitParams)
     aslip_mapping: AslipMapping = field(default_factory=AslipMapping)
@@ -286,6 +295,24 @@ def effective_gait(config: WalkConfig) -> tuple[GaitParams, AslipLegProfile | No
     return gp, AslipLegProfile.from_gait(gait, mapping=config.aslip_mapping)
 
 
+def controller_config(config: WalkConfig, **overrides: Any) -> ControllerConfig:
+    """The :class:`ControllerConfig` of a walk (orbits, command, timing, the effective gait and leg
+    profile, the planner's options); ``overrides`` replace fields of the result."""
+    gait, profile = effective_gait(config)
+    cfg = ControllerConfig(
+        sagittal=config.sagittal,
+        coronal=config.coronal,
+        velocity=config.velocity,
+        command_time_s=config.command_time,
+        stand_time_s=config.stand_time,
+        gait=gait,
+        leg_profile=profile,
+        velocity_estimate=config.velocity_estimate,
+        step_rate_feedforward=config.step_rate_feedforward,
+    )
+    return dataclasses.replace(cfg, **overrides) if overrides else cfg
+
+
 def run_walk(
     config: WalkConfig,
     *,
@@ -310,19 +337,7 @@ def run_walk(
         notice("compiling the controller's kernels (first run on this machine only, about 30 s)")
     warm_up(model)
     backend = MujocoBackend(model)
-    gait, profile = effective_gait(config)
-    ctl_cfg = ControllerConfig(
-        sagittal=config.sagittal,
-        coronal=config.coronal,
-        velocity=config.velocity,
-        command_time_s=config.command_time,
-        stand_time_s=config.stand_time,
-        gait=gait,
-        leg_profile=profile,
-        velocity_estimate=config.velocity_estimate,
-        step_rate_feedforward=config.step_rate_feedforward,
-    )
-    controller = WalkingController(model, ctl_cfg)
+    controller = WalkingController(model, controller_config(config))
     obs = backend.reset()
     n = round(config.duration / backend.dt_s)
     n_log = (n + log_every - 1) // log_every

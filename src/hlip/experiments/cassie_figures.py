@@ -315,19 +315,10 @@ def command_function(config: WalkConfig, model: mujoco.MjModel) -> Callable[[flo
     """The velocity command (vx, vy) [m/s] as a function of time [s] that ``run_walk`` gives the
     controller: the controller's own ``commanded_velocity`` (a ramp from ``command_time``) when it
     has one, else a step at ``command_time``."""
-    from hlip.cassie.controller import ControllerConfig, WalkingController
+    from hlip.cassie.controller import WalkingController
+    from hlip.cassie.walk import controller_config
 
-    ctl = WalkingController(
-        model,
-        ControllerConfig(
-            sagittal=config.sagittal,
-            coronal=config.coronal,
-            velocity=config.velocity,
-            command_time_s=config.command_time,
-            stand_time_s=config.stand_time,
-            gait=config.gait,
-        ),
-    )
+    ctl = WalkingController(model, controller_config(config))
     method = getattr(ctl, "commanded_velocity", None)
     if method is not None:
         return lambda t: tuple(float(x) for x in method(t))  # type: ignore[return-value]
