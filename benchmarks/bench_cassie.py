@@ -34,8 +34,9 @@ import numpy as np  # noqa: E402
 from hlip.cassie import controller as controller_module  # noqa: E402
 from hlip.cassie import load_model  # noqa: E402
 from hlip.cassie.backend import MujocoBackend  # noqa: E402
-from hlip.cassie.controller import ControllerConfig, Domain, WalkingController, warm_up  # noqa: E402
+from hlip.cassie.controller import Domain, WalkingController, warm_up  # noqa: E402
 from hlip.cassie.kinematics import KinematicState  # noqa: E402
+from hlip.cassie.walk import WalkConfig, controller_config  # noqa: E402
 
 
 def _timed(fn: Callable[..., Any], sink: list[float]) -> Callable[..., Any]:
@@ -82,7 +83,8 @@ def run(duration_s: float, velocity: tuple[float, float], stages: bool = False) 
     model = load_model()
     warm_up(model)  # numba: compile or load the kernels before timing
     backend = MujocoBackend(model)
-    ctl = WalkingController(model, ControllerConfig(velocity=velocity, command_time_s=2.0))
+    # the walking controller as `hlip cassie walk` runs it (defaults: sP2-cP2, aSLIP leg lengths)
+    ctl = WalkingController(model, controller_config(WalkConfig(velocity=velocity, command_time=2.0)))
     samples, undo = _instrument(ctl) if stages else ({}, lambda: None)
     obs = backend.reset()
     d = backend.data
