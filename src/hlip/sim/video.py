@@ -48,8 +48,9 @@ def render_frames(
     """Render one RGB frame per row of ``qpos`` (shape (N, nq)) with a camera following ``track_body``.
 
     The camera looks at the tracked body's position at a fixed ``distance`` [m], ``azimuth`` and
-    ``elevation`` [deg] (azimuth 90 looks along -y at the robot's side). With ``lookat`` (x, y, z) [m]
-    the camera is fixed and looks at that world point instead (the robot moves through the frame).
+    ``elevation`` [deg] (azimuth 90 looks along +y, from the robot's right side). With ``lookat``
+    (x, y, z) [m] the camera is fixed and looks at that world point instead (the robot moves through
+    the frame).
     """
     q = np.atleast_2d(np.asarray(qpos, float))
     if q.shape[1] != model.nq:
