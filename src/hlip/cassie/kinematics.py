@@ -4,7 +4,9 @@
 state in a pelvis-centred frame (the pelvis origin is put at the world origin: the controller never
 uses the absolute position, which the robot does not sense), evaluates the mass matrix, the bias
 forces and the point Jacobians it needs (toe and heel of each foot, the hip-pitch joints, the loop
-anchors), with their ``Jdot * qdot`` terms from ``mj_jacDot``.
+anchors), their velocities and ``Jdot * qdot`` terms, from MuJoCo's motion subspaces ``cdof`` and
+the bodies' ``cvel`` / ``cacc`` at zero joint acceleration (:func:`hlip.cassie.kernels.point_kinematics`;
+tests/test_cassie_kernels.py checks them against ``mj_jac`` / ``mj_jacDot``).
 
 The controller's copy of the model has contacts and constraints disabled (they would only cost time:
 the controller builds its own contact and loop-closure rows); the simulated model is untouched.
