@@ -106,12 +106,15 @@ def test_viewer_runs_under_xvfb() -> None:
     assert r.returncode == 0
 
 
+# The viewer runs paced to the wall clock for 4 s so that the keys (sent over ~1.2 s, 1 s after the
+# window appears) arrive before it closes, however fast the controller is (unpaced, a 1.5 s run ended
+# before the last key once the tick got faster).
 _KEYS_SCRIPT = """
 set -e
 "$PYTHON" -c '
 from hlip.cassie.viewer import view
 from hlip.cassie.walk import WalkConfig
-print("VIEW_RC", view(WalkConfig(), duration_s=1.5, realtime=False), flush=True)
+print("VIEW_RC", view(WalkConfig(), duration_s=4.0, realtime=True), flush=True)
 ' &
 pid=$!
 for i in $(seq 1 240); do
