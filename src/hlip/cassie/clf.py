@@ -21,6 +21,8 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
 
+from hlip.cassie import kernels
+
 __all__ = ["ClfTerms", "care_solution", "clf_terms"]
 
 FloatArray = NDArray[np.float64]
@@ -50,19 +52,8 @@ class ClfTerms:
 def clf_terms(e: FloatArray, edot: FloatArray, eps: FloatArray) -> ClfTerms:
     """CLF terms for output errors ``e``, ``edot`` and per-output convergence parameters ``eps`` [s]."""
     P, c3 = care_solution()
-    p11, p12, p22 = float(P[0, 0]), float(P[0, 1]), float(P[1, 1])
-    # per output on Python floats (a handful of outputs: cheaper than a dozen small array operations)
-    V = LfV = decay = 0.0
-    LgV, mu_pd = [], []
-    for ei, di, epsi in zip(e.tolist(), edot.tolist(), eps.tolist(), strict=True):
-        inv = 1.0 / epsi
-        n1 = ei * inv
-        a = p12 * n1 + p22 * di  # (P eta)_2, the G^T P eta term
-        b = p11 * n1 + p12 * di  # (P eta)_1
-        Vi = n1 * b + di * a
-        V += Vi
-        LfV += 2.0 * di * b * inv
-        decay += Vi * inv
-        LgV.append(2.0 * a)
-        mu_pd.append(-a * inv)
-    return ClfTerms(V=V, LfV=LfV, LgV=np.array(LgV), decay=c3 * decay, mu_pd=np.array(mu_pd))
+    V, LfV, decay, LgV, mu_pd = kernels.clf_rows(
+        np.asarray(e, float), np.asarray(edot, float), np.asarray(eps, float),
+        float(P[0, 0]), float(P[0, 1]), float(P[1, 1]), c3,
+    )  # fmt: skip
+    return ClfTerms(V=float(V), LfV=float(LfV), LgV=LgV, decay=float(decay), mu_pd=mu_pd)

@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 
 __all__ = [
     "cached_on_disk",
+    "clf_rows",
     "contact_rows",
     "dsp_outputs",
     "loop_rows",
@@ -44,7 +45,7 @@ def cached_on_disk() -> bool | None:
     the first call compiles them (tens of seconds)."""
     kernels: tuple[Any, ...] = (
         point_kinematics, plantar_bases, loop_rows, contact_rows,
-        ssp_outputs, dsp_outputs, schur_maps, qp_assemble,
+        ssp_outputs, dsp_outputs, schur_maps, clf_rows, qp_assemble,
     )  # fmt: skip
     try:
         return all(os.path.exists(f._cache._cache_file._index_path) for f in kernels)
@@ -52,7 +53,7 @@ def cached_on_disk() -> bool | None:
         return None
 
 
-# Point indices of the kinematics module (kinematics.POINTS), repeated here for the compiled code.
+# Point indices (left, right) in the order of kinematics.POINTS, which builds its name maps from them.
 _TOE = (0, 2)
 _HEEL = (1, 3)
 _HIP = (4, 5)
@@ -341,6 +342,34 @@ def schur_maps(X, Jh, jdqd_h, nr):
 
 
 @njit(cache=True)
+def clf_rows(e, edot, eps, P11, P12, P22, c3):
+    """RES-CLF terms of the outputs (clf.py): per output ``eta_i = [e_i / eps_i, edot_i]``,
+    ``V = sum eta^T P eta``, ``LfV = sum 2 edot_i (P eta)_1 / eps_i``, ``LgV_i = 2 (P eta)_2``, the decay
+    ``c3 sum V_i / eps_i`` and the PD reference ``mu_pd_i = -(P eta)_2 / eps_i``.
+
+    Returns (V, LfV, decay, LgV, mu_pd)."""
+    ny = e.shape[0]
+    V = 0.0
+    LfV = 0.0
+    decay = 0.0
+    LgV = np.empty(ny)
+    mu_pd = np.empty(ny)
+    for i in range(ny):
+        inv = 1.0 / eps[i]
+        n1 = e[i] * inv
+        di = edot[i]
+        a = P12 * n1 + P22 * di  # (P eta)_2
+        bb = P11 * n1 + P12 * di  # (P eta)_1
+        Vi = n1 * bb + di * a
+        V += Vi
+        LfV += 2.0 * di * bb * inv
+        decay += Vi * inv
+        LgV[i] = 2.0 * a
+        mu_pd[i] = -a * inv
+    return V, LfV, c3 * decay, LgV, mu_pd
+
+
+@njit(cache=True)
 def qp_assemble(
     qdd, lam, Jy, jdqd_y, yddd, Jc, jdqd_c, e, edot, eps, w_out, diag, slack_linear, P11, P12, P22, c3, F
 ):
@@ -348,9 +377,7 @@ def qp_assemble(
     ``z = [tau, f, delta]`` (the slack column holds the offsets; zeroed on return).
 
     Output error accelerations ``mu = Ay z + by`` (``Ay = Jy qdd``, ``by = Jy q0 + Jdot_y qd - yddot_d``);
-    contact rows ``A z = b`` (``Jc qdd = -Jdot_c qd``); the CLF (see clf.py) per output
-    ``eta_i = [e_i / eps_i, edot_i]``, ``V = sum eta^T P eta``, ``LfV = sum 2 edot_i (P eta)_1 / eps_i``,
-    ``LgV_i = 2 (P eta)_2``, decay ``c3 sum V_i / eps_i``, PD reference ``mu_pd = -(P eta)_2 / eps_i``;
+    contact rows ``A z = b`` (``Jc qdd = -Jdot_c qd``); the CLF terms from :func:`clf_rows`;
     cost ``|W^1/2 (mu - mu_pd)|^2 + z^T diag z`` (+ ``slack_linear`` delta); inequality rows
     ``C = [F; LgV Ay - e_delta]`` with the CLF row's upper bound ``u_clf``.
 
@@ -368,23 +395,8 @@ def qp_assemble(
     A[:, n - 1] = 0.0
     qdd[:, n - 1] = 0.0
     lam[:, n - 1] = 0.0
-    V = 0.0
-    LfV = 0.0
-    decay = 0.0
-    LgV = np.empty(ny)
-    r = np.empty(ny)  # by - mu_pd
-    for i in range(ny):
-        inv = 1.0 / eps[i]
-        n1 = e[i] * inv
-        di = edot[i]
-        a = P12 * n1 + P22 * di
-        bb = P11 * n1 + P12 * di
-        Vi = n1 * bb + di * a
-        V += Vi
-        LfV += 2.0 * di * bb * inv
-        decay += Vi * inv
-        LgV[i] = 2.0 * a
-        r[i] = by[i] + a * inv
+    V, LfV, decay, LgV, mu_pd = clf_rows(e, edot, eps, P11, P12, P22, c3)
+    r = by - mu_pd
     AyW = np.ascontiguousarray(Ay.T)
     for i in range(ny):
         AyW[:, i] *= w_out[i]
@@ -398,5 +410,5 @@ def qp_assemble(
     C[:nf] = F
     C[nf] = LgV @ Ay
     C[nf, n - 1] = -1.0
-    u_clf = -c3 * decay - LfV - LgV @ by
+    u_clf = -decay - LfV - LgV @ by
     return H, g, A, b, C, u_clf, q0, l0, V
