@@ -64,3 +64,15 @@ def test_point_bias_accelerations_match_mj_jac_dot(state):
     for k, name in enumerate(POINTS):
         _, _, jdp = _reference_point(model, d, k, kin)
         np.testing.assert_allclose(s.jdqd_points_m_s2[k], jdp @ d.qvel, atol=1e-9, err_msg=name)
+
+
+def test_point_index_maps_name_the_points_the_kernels_use():
+    """kinematics' I_TOE / I_HEEL / I_HIP / I_LOOP_FIRST (taken from the kernels' indices) name the
+    points of POINTS they stand for."""
+    from hlip.cassie.kinematics import I_HEEL, I_HIP, I_LOOP_FIRST, I_TOE
+
+    for side in ("left", "right"):
+        assert POINTS[I_TOE[side]] == f"{side}-toe"
+        assert POINTS[I_HEEL[side]] == f"{side}-heel"
+        assert POINTS[I_HIP[side]] == f"{side}-hip"
+    assert POINTS[I_LOOP_FIRST] == "left-loop-plantar-1"

@@ -47,10 +47,11 @@ POINTS: tuple[str, ...] = (
     "right-loop-achilles-1",
     "right-loop-achilles-2",
 )
-I_TOE = {"left": 0, "right": 2}
-I_HEEL = {"left": 1, "right": 3}
-I_HIP = {"left": 4, "right": 5}
-I_LOOP_FIRST = 6
+# the compiled kernels index the points by these (kernels._TOE etc.): one source for both
+I_TOE = dict(zip(cst.SIDES, kernels._TOE, strict=True))
+I_HEEL = dict(zip(cst.SIDES, kernels._HEEL, strict=True))
+I_HIP = dict(zip(cst.SIDES, kernels._HIP, strict=True))
+I_LOOP_FIRST = kernels._LOOP_FIRST
 
 
 def spring_dofs(model: mujoco.MjModel) -> NDArray[np.int64]:
