@@ -222,7 +222,6 @@ class AslipLegProfile:
         m = mapping if mapping is not None else AslipMapping()
         if scale is not None:
             m = dataclasses.replace(m, scale=float(scale))
-        ref = GaitReference.from_gait(gait, overrun="hold")
         st_f: Callable[..., tuple[np.ndarray, np.ndarray, np.ndarray]]
         tr_f: Callable[..., tuple[np.ndarray, np.ndarray, np.ndarray]]
         ld_f: Callable[..., tuple[np.ndarray, np.ndarray, np.ndarray]]
@@ -231,6 +230,7 @@ class AslipLegProfile:
             st_f = _SplineTraj(*_physical_leg(gait.ssp))
             tr_f = ld_f = _SplineTraj(*_physical_leg(gait.dsp))
         else:
+            ref = GaitReference.from_gait(gait, overrun="hold")
             st_f, tr_f, ld_f = ref.ssp_stance, ref.dsp_trailing, ref.dsp_leading
         ts = np.asarray(gait.ssp.t, float)
         if m.anchor == "touchdown":
