@@ -7,6 +7,7 @@ family with one ``except``. Messages name the bad value and say what would be va
 from __future__ import annotations
 
 __all__ = [
+    "ConfigError",
     "HLIPError",
     "InfeasibleOrbit",
     "InvalidParameter",
@@ -29,6 +30,17 @@ class InvalidParameter(HLIPError, ValueError):
         self.value = value
         self.valid = valid
         super().__init__(f"invalid {name} = {value!r}: must be {valid}")
+
+
+class ConfigError(InvalidParameter):
+    """A config tree, file or dotted key is invalid: an unknown key, a wrong type, a value outside the
+    choices (the message names the dotted key, the value and what is valid; fix the file or the
+    ``--set KEY=VALUE``). ``message`` replaces the default ``invalid KEY = VALUE: must be VALID`` text."""
+
+    def __init__(self, name: str, value: object, valid: str, *, message: str | None = None) -> None:
+        super().__init__(name, value, valid)
+        if message is not None:
+            self.args = (message,)
 
 
 class InfeasibleOrbit(HLIPError):
