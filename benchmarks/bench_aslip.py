@@ -29,7 +29,8 @@ from hlip.aslip.control import WalkingController
 from hlip.aslip.model import build_dynamics
 from hlip.aslip.sim import HybridSimulator, SimResult, simulate_reference
 from hlip.aslip.trajopt import optimize_stepping_in_place
-from hlip.aslip.walking import default_params, resimulate_gait
+from hlip.aslip.walking import resimulate_gait
+from hlip.robots.cassie.leg_spring import cassie_aslip_params
 
 __all__ = ["main", "run_benchmarks"]
 
@@ -49,7 +50,7 @@ def _best(fn: Any, repeat: int) -> SimResult:
 
 
 def run_benchmarks(duration: float, baseline_duration: float, velocity: float, repeat: int) -> dict[str, Any]:
-    params = default_params()
+    params = cassie_aslip_params()
     t0 = time.perf_counter()
     opt = optimize_stepping_in_place(params)
     opt_wall = time.perf_counter() - t0

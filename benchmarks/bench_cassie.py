@@ -1,7 +1,7 @@
 """Benchmark of the Cassie CLF-QP controller against MuJoCo's own step, timed side by side.
 
 One closed-loop run (stand 1 s, then stepping in place, optionally walking): every 0.5 ms tick times
-the controller (``WalkingController.step``: the controller's own model evaluation, outputs, targets,
+the controller (``CassieController.step``: the controller's own model evaluation, outputs, targets,
 QP build in compiled kernels, ProxQP solve) and the simulator's ``mj_step`` of the same tick. Reports
 the median and p99 of both, their ratio, and the closed-loop real-time factor (simulated time / wall
 time of the whole loop). The ratio tick / mj_step is the load-independent number (the machine is
@@ -31,12 +31,14 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMB
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from hlip.cassie import controller as controller_module  # noqa: E402
-from hlip.cassie import load_model  # noqa: E402
-from hlip.cassie.backend import MujocoBackend  # noqa: E402
-from hlip.cassie.controller import Domain, WalkingController, warm_up  # noqa: E402
-from hlip.cassie.kinematics import KinematicState  # noqa: E402
-from hlip.cassie.walk import WalkConfig, controller_config  # noqa: E402
+from hlip.domain import Domain  # noqa: E402
+from hlip.robots.cassie import controller as controller_module  # noqa: E402
+from hlip.robots.cassie import load_model  # noqa: E402
+from hlip.robots.cassie.controller import CassieController  # noqa: E402
+from hlip.robots.cassie.kinematics import KinematicState  # noqa: E402
+from hlip.sim.backend import MujocoBackend  # noqa: E402
+from hlip.sim.loop import warm_up  # noqa: E402
+from hlip.sim.walk import WalkConfig, controller_config  # noqa: E402
 
 
 def _timed(fn: Callable[..., Any], sink: list[float]) -> Callable[..., Any]:
@@ -49,7 +51,7 @@ def _timed(fn: Callable[..., Any], sink: list[float]) -> Callable[..., Any]:
     return wrapper
 
 
-def _instrument(ctl: WalkingController) -> tuple[dict[str, list[float]], Callable[[], None]]:
+def _instrument(ctl: CassieController) -> tuple[dict[str, list[float]], Callable[[], None]]:
     """Wrap the tick's stages with timers; returns the samples and an undo function."""
     stages: dict[str, list[float]] = {
         k: []
@@ -84,7 +86,7 @@ def run(duration_s: float, velocity: tuple[float, float], stages: bool = False) 
     warm_up(model)  # numba: compile or load the kernels before timing
     backend = MujocoBackend(model)
     # the walking controller as `hlip cassie walk` runs it (defaults: sP2-cP2, aSLIP leg lengths)
-    ctl = WalkingController(model, controller_config(WalkConfig(velocity=velocity, command_time=2.0)))
+    ctl = CassieController(model, controller_config(WalkConfig(velocity=velocity, command_time=2.0)))
     samples, undo = _instrument(ctl) if stages else ({}, lambda: None)
     obs = backend.reset()
     d = backend.data

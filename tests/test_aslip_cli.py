@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from hlip.aslip.cli import parse_velocity_range
+from hlip.apps.aslip_cli import parse_velocity_range
 from hlip.cli import main
 
 
@@ -26,8 +26,9 @@ def optimized_gait(gait_file):
     path, _ = gait_file
     if not path.exists():
         from hlip.aslip import get_gait
+        from hlip.robots.cassie.leg_spring import cassie_aslip_params
 
-        get_gait(path=path)
+        get_gait(cassie_aslip_params(), path=path)
     return path
 
 

@@ -156,18 +156,21 @@ def test_params_validation():
         ConstantLegSpring(K=0.0)
 
 
-def test_default_params_use_the_identified_cassie_leg_spring():
+def test_cassie_aslip_params_use_the_identified_cassie_leg_spring():
     pytest.importorskip("mujoco")
     from hlip.aslip.model import CASSIE_TOTAL_MASS, LegSpringLike
+    from hlip.aslip.model import ConstantLegSpring as Constant
     from hlip.aslip.walking import default_params
+    from hlip.robots.cassie.leg_spring import cassie_aslip_params
 
     try:
-        from hlip.aslip.leg_spring import identify_leg_spring
+        from hlip.robots.cassie.leg_spring import identify_leg_spring
 
         fit = identify_leg_spring()
     except Exception as exc:  # no Cassie model on this machine
         pytest.skip(f"Cassie model unavailable: {exc}")
-    p = default_params()
+    assert isinstance(default_params().spring, Constant)  # the aSLIP alone knows no robot
+    p = cassie_aslip_params()
     assert isinstance(p.spring, LegSpringLike)
     assert p.m == pytest.approx(fit.mass) and abs(p.m - CASSIE_TOTAL_MASS) < 0.01
     assert p.spring.stiffness(0.9) == pytest.approx(fit.spring.stiffness(0.9))

@@ -15,15 +15,16 @@ from hlip.aslip.trajopt import (
     optimize_stepping_in_place,
     swap_legs,
 )
-from hlip.aslip.walking import default_params, get_gait, resimulate_gait
+from hlip.aslip.walking import get_gait, resimulate_gait
 from hlip.errors import InvalidParameter
+from hlip.robots.cassie.leg_spring import cassie_aslip_params
 
 TOL = 1e-6
 
 
 @pytest.fixture(scope="module")
 def solved():
-    params = default_params()
+    params = cassie_aslip_params()
     return params, optimize_stepping_in_place(params)
 
 

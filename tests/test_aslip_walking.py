@@ -10,13 +10,14 @@ import pytest
 
 from hlip.aslip.control import GaitReference, LegTrajectory, WalkingController, smoothstep
 from hlip.aslip.trajopt import optimize_stepping_in_place
-from hlip.aslip.walking import converged, default_params, sweep, walk
+from hlip.aslip.walking import converged, sweep, walk
 from hlip.errors import InvalidParameter
+from hlip.robots.cassie.leg_spring import cassie_aslip_params
 
 
 @pytest.fixture(scope="module")
 def setup():
-    params = default_params()
+    params = cassie_aslip_params()
     return optimize_stepping_in_place(params).gait, params
 
 

@@ -1,4 +1,4 @@
-"""The aSLIP gait's leg lengths mapped onto Cassie (hlip.cassie.gait.AslipLegProfile / AslipMapping):
+"""The aSLIP gait's leg lengths mapped onto Cassie (hlip.planner.step_planner.AslipLegProfile / AslipMapping):
 mean, endpoints, continuity across the domains, the touchdown blend and the re-timing, with explicit
 tolerances. Fast (no simulation); the gait is the cached stepping-in-place optimization."""
 
@@ -10,8 +10,8 @@ import functools
 import numpy as np
 import pytest
 
-from hlip.cassie.gait import AslipLegProfile, AslipMapping, GaitParams
 from hlip.errors import InvalidParameter
+from hlip.planner import AslipLegProfile, AslipMapping, GaitParams
 
 GP = GaitParams()
 
@@ -19,8 +19,9 @@ GP = GaitParams()
 @functools.cache
 def _gait():
     from hlip.aslip import get_gait
+    from hlip.robots.cassie.leg_spring import cassie_aslip_params
 
-    return get_gait()[0]
+    return get_gait(cassie_aslip_params())[0]
 
 
 def _profile(**kw) -> AslipLegProfile:
@@ -133,7 +134,7 @@ def test_mapping_validates() -> None:
 def test_spline_scalar_evaluation_equals_the_scipy_spline() -> None:
     """The per-tick float evaluation of the physical-leg spline (value, first and second derivative,
     held past the end, clipped before the start) equals scipy's CubicSpline to 1e-12."""
-    from hlip.cassie.gait import _physical_leg, _SplineTraj
+    from hlip.planner import _physical_leg, _SplineTraj
 
     for dom in (_gait().ssp, _gait().dsp):
         tr = _SplineTraj(*_physical_leg(dom))

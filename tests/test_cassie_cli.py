@@ -48,4 +48,5 @@ def test_aslip_leg_option_reaches_the_walk_config(capsys, tmp_path) -> None:
     assert main([*argv, "--json", "--log", str(log)]) == 0
     capsys.readouterr()
     config = json.loads((tmp_path / "a.json").read_text())["config"]
-    assert config["gait_source"] == "aslip" and config["aslip_mapping"]["leg"] == "actuated"
+    planner = config["planner"]
+    assert planner["gait_source"] == "aslip" and planner["aslip_mapping"]["leg"] == "actuated"

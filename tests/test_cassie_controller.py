@@ -1,14 +1,15 @@
-"""The controller's H-LIP state estimate (WalkingController._hlip_state) on states with a known answer."""
+"""The controller's H-LIP state estimate (CassieController._hlip_state) on states with a known answer."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from hlip.cassie import load_model
-from hlip.cassie.backend import MujocoBackend
-from hlip.cassie.controller import ControllerConfig, WalkingController
 from hlip.orbits import Stance
+from hlip.planner import PlannerConfig
+from hlip.robots.cassie import load_model
+from hlip.robots.cassie.controller import CassieController, ControllerConfig
+from hlip.sim.backend import MujocoBackend
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +26,7 @@ def test_rigid_translation_gives_the_lip_velocity(model_and_qpos, estimate: str)
     the angular-momentum estimate about the stance pivot is L / (m z0) with L = m r x v, i.e.
     (vx h - x vz, vy h - y vz) / z0 with h the COM height above the pivot, (x, y) the COM offset."""
     model, qpos = model_and_qpos
-    ctl = WalkingController(model, ControllerConfig(velocity_estimate=estimate))
+    ctl = CassieController(model, ControllerConfig(planner=PlannerConfig(velocity_estimate=estimate)))  # type: ignore[arg-type]
     ctl.stance = Stance.LEFT
     v = np.array([0.3, -0.2, 0.05])
     qvel = np.zeros(model.nv)
@@ -38,7 +39,7 @@ def test_rigid_translation_gives_the_lip_velocity(model_and_qpos, estimate: str)
     else:
         fc = 0.5 * (s.p_points_m[0] + s.p_points_m[1])  # left toe / heel: the stance foot centre
         h = s.p_com_m[2] - fc[2]
-        z0 = ctl.cfg.gait.z0_m
+        z0 = ctl.cfg.planner.gait.z0_m
         assert vx == pytest.approx((v[0] * h - x * v[2]) / z0, abs=1e-9)
         assert vy == pytest.approx((v[1] * h - y * v[2]) / z0, abs=1e-9)
         assert abs(h / z0 - 1.0) > 0.01  # the test distinguishes the two estimates

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from hlip.cassie.gait import GaitParams, StepPlanner
 from hlip.experiments.cassie_figures import FIGURES, gait_configs, orbit_pieces
 from hlip.orbits import Stance
+from hlip.planner import GaitParams, StepPlanner
 from hlip.plotting.cassie_plots import (
     plot_domain_durations,
     plot_orbit,
@@ -27,10 +27,13 @@ from hlip.plotting.cassie_plots import (
 
 def test_registry_lists_the_cassie_figures() -> None:
     from hlip.experiments import figure_registry
+    from hlip.experiments.cassie_push import FIGURES as PUSH
 
     reg = figure_registry()
-    for name in ("fig6", "fig6f", "cassie_push"):
+    for name in ("fig6", "fig6f"):
         assert reg[name] is FIGURES[name]
+    assert reg["cassie_push"] is PUSH["cassie_push"]
+    assert list(reg)[-3:] == ["fig6", "fig6f", "cassie_push"]  # paper order, the study last
 
 
 def test_plot_functions_return_their_artists() -> None:
@@ -150,7 +153,7 @@ def test_quick_fig6_and_fig6f_write_their_files(tmp_path: Path) -> None:
     cam = meta["gaits"]["gait1"]["camera"]
     assert cam["azimuth"] == pytest.approx(90.0)  # side view of a walk along +x
     # fixed camera aimed at the middle of the pelvis path over the frame times
-    from hlip.cassie.walk import WalkLog
+    from hlip.sim.walk import WalkLog
 
     log = WalkLog.load(log_npz)
     idx = np.searchsorted(log.t, meta["gaits"]["gait1"]["times_s"]).clip(0, log.t.size - 1)

@@ -1,4 +1,4 @@
-"""The compiled point kinematics (hlip.cassie.kernels.point_kinematics via CassieKinematics) against
+"""The compiled point kinematics (hlip.robots.cassie.kernels.point_kinematics via CassieKinematics) against
 MuJoCo's own point Jacobians (mj_jac), their time derivative (mj_jacDot) and the body velocities."""
 
 from __future__ import annotations
@@ -7,9 +7,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from hlip.cassie import load_model
-from hlip.cassie.backend import MujocoBackend
-from hlip.cassie.kinematics import POINTS, CassieKinematics
+from hlip.robots.cassie import load_model
+from hlip.robots.cassie.kinematics import POINTS, CassieKinematics
+from hlip.sim.backend import MujocoBackend
 
 
 @pytest.fixture(scope="module")
@@ -69,7 +69,7 @@ def test_point_bias_accelerations_match_mj_jac_dot(state):
 def test_point_index_maps_name_the_points_the_kernels_use():
     """kinematics' I_TOE / I_HEEL / I_HIP / I_LOOP_FIRST (taken from the kernels' indices) name the
     points of POINTS they stand for."""
-    from hlip.cassie.kinematics import I_HEEL, I_HIP, I_LOOP_FIRST, I_TOE
+    from hlip.robots.cassie.kinematics import I_HEEL, I_HIP, I_LOOP_FIRST, I_TOE
 
     for side in ("left", "right"):
         assert POINTS[I_TOE[side]] == f"{side}-toe"

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hlip.cassie.gait import GaitParams, StepPlanner
 from hlip.dynamics import step_to_step_matrices
 from hlip.orbits import Stance
+from hlip.planner import GaitParams, StepPlanner
 
 
 def _walk(

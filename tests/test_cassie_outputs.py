@@ -1,4 +1,4 @@
-"""Output Jacobians and Jdot*qdot of hlip.cassie.outputs against finite differences of h(q)."""
+"""Output Jacobians and Jdot*qdot of hlip.robots.cassie.outputs against finite differences of h(q)."""
 
 from __future__ import annotations
 
@@ -6,10 +6,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from hlip.cassie import load_model
-from hlip.cassie.backend import MujocoBackend
-from hlip.cassie.kinematics import CassieKinematics
-from hlip.cassie.outputs import dsp_outputs, ssp_outputs
+from hlip.robots.cassie import load_model
+from hlip.robots.cassie.kinematics import CassieKinematics
+from hlip.robots.cassie.outputs import dsp_outputs, ssp_outputs
+from hlip.sim.backend import MujocoBackend
 
 
 @pytest.fixture(scope="module")
@@ -91,7 +91,7 @@ def test_loop_rows_match_finite_differences(setup):
 
 def test_fast_output_blocks_match_the_stacked_reference(setup):
     """ssp_outputs / dsp_outputs (combined evaluation) equal the stack of the per-output functions."""
-    from hlip.cassie.outputs import dsp_outputs_reference, ssp_outputs_reference
+    from hlip.robots.cassie.outputs import dsp_outputs_reference, ssp_outputs_reference
 
     model, kin, qpos, qvel = setup
     rng = np.random.default_rng(3)
@@ -133,7 +133,7 @@ def test_loop_rows_match_the_per_loop_projection(setup):
 def test_contact_rows_match_the_per_foot_construction(setup):
     """KinematicState.contact_rows equals the rows built per foot: toe x, y, z, heel z and lateral."""
     _model, kin, qpos, qvel = setup
-    from hlip.cassie.kinematics import I_HEEL, I_TOE
+    from hlip.robots.cassie.kinematics import I_HEEL, I_TOE
 
     s = kin.update_state(qpos, qvel)
     for sides in (["left"], ["right"], ["left", "right"]):

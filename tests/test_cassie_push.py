@@ -10,12 +10,14 @@ import mujoco
 import numpy as np
 import pytest
 
-from hlip.cassie import load_model
-from hlip.cassie.controller import warm_up
-from hlip.cassie.walk import WalkConfig, run_walk
+from hlip.config import dumps, from_dict, to_dict
 from hlip.errors import InvalidParameter
 from hlip.experiments import cassie_push as cp
 from hlip.experiments.cassie_push import PushSettings, PushTrial, push_config, push_vector_n
+from hlip.robots.cassie import load_model
+from hlip.robots.config import RobotConfig
+from hlip.sim.loop import warm_up
+from hlip.sim.walk import WalkConfig, run_walk
 
 MENAGERIE = Path(__file__).resolve().parents[1].parent / "shared" / "menagerie" / "agility_cassie"
 
@@ -35,7 +37,7 @@ def test_push_vectors_and_validation() -> None:
     assert len(cfg.pushes) == 1
     p = cfg.pushes[0]
     assert (p.t_s, p.duration_s, p.force_n) == (0.5, 0.1, (0.0, 120.0, 0.0))
-    assert WalkConfig.from_json(json.loads(json.dumps(cfg.to_json()))).pushes == cfg.pushes
+    assert from_dict(WalkConfig, json.loads(dumps(cfg))).pushes == cfg.pushes
 
 
 def _record_xfrc(monkeypatch: pytest.MonkeyPatch) -> list[np.ndarray]:
@@ -59,8 +61,8 @@ def test_pulse_impulse_is_force_times_duration(monkeypatch: pytest.MonkeyPatch) 
     force = (30.0, -40.0, 0.0)
     base = WalkConfig(duration=0.35, stand_time=5.0, command_time=5.0)
     cfg = push_config(base, "forward", 0.0, t_s=0.1, duration_s=0.1)
-    cfg = WalkConfig.from_json(
-        {**cfg.to_json(), "pushes": [{"t_s": 0.1, "duration_s": 0.1, "force_n": force}]}
+    cfg = from_dict(
+        WalkConfig, {**to_dict(cfg), "pushes": [{"t_s": 0.1, "duration_s": 0.1, "force_n": force}]}
     )
     log = run_walk(cfg)
     dt = 0.0005
@@ -102,9 +104,11 @@ def test_pulse_momentum_on_a_free_floating_robot(tmp_path: Path) -> None:
     """M * (v_com(end) - v_com(0)) = F * 0.1 s while the controller runs (internal torques only)."""
     path = _free_floating_model(tmp_path)
     force = (60.0, -30.0, 20.0)
-    cfg = WalkConfig(model=str(path), duration=0.3, stand_time=5.0, command_time=5.0, stop_on_fall=False)
-    cfg = WalkConfig.from_json(
-        {**cfg.to_json(), "pushes": [{"t_s": 0.1, "duration_s": 0.1, "force_n": force}]}
+    cfg = WalkConfig(
+        robot=RobotConfig(model=str(path)), duration=0.3, stand_time=5.0, command_time=5.0, stop_on_fall=False
+    )
+    cfg = from_dict(
+        WalkConfig, {**to_dict(cfg), "pushes": [{"t_s": 0.1, "duration_s": 0.1, "force_n": force}]}
     )
     log = run_walk(cfg)
     model = mujoco.MjModel.from_xml_path(str(path))

@@ -8,11 +8,13 @@ import dataclasses
 import numpy as np
 import pytest
 
-from hlip.cassie import load_model
-from hlip.cassie.backend import MujocoBackend
-from hlip.cassie.clf import care_solution, clf_terms
-from hlip.cassie.controller import ControllerConfig, Domain, WalkingController
-from hlip.cassie.qp import QPSolver, build_qp
+from hlip.domain import Domain
+from hlip.robots.cassie import load_model
+from hlip.robots.cassie.controller import CassieController, ControllerConfig
+from hlip.sim.backend import MujocoBackend
+from hlip.wbc.clf import care_solution, clf_terms
+from hlip.wbc.qp import build_qp
+from hlip.wbc.solvers.proxqp import ProxQPSolver
 
 TOL_DYN = 1e-6  # generalized-force residual [N m]
 TOL_ACC = 1e-4  # contact acceleration residual [m/s^2]
@@ -25,7 +27,7 @@ def ticks():
     model = load_model()
     backend = MujocoBackend(model)
     obs = backend.reset()
-    ctl = WalkingController(model, ControllerConfig(stand_time_s=0.3, sway_time_s=0.2))
+    ctl = CassieController(model, ControllerConfig(stand_time_s=0.3, sway_time_s=0.2))
     captured = {}
     for _ in range(int(0.45 / backend.dt_s)):
         cmd, info = ctl.step(obs)
@@ -98,7 +100,7 @@ def test_infeasible_qp_falls_back_without_raising(ticks):
     bad = dataclasses.replace(inp, torque_limits_nm=np.zeros_like(inp.torque_limits_nm))
     prob = build_qp(bad)
     fallback = np.full(prob.nu, 1.0)
-    res = QPSolver(max_iter=50).solve(prob, fallback_tau_nm=fallback)
+    res = ProxQPSolver(max_iter=50).solve(prob, fallback_tau_nm=fallback)
     assert not res.ok
     assert res.status.startswith("fallback:")
     np.testing.assert_array_equal(res.tau_nm, np.zeros(prob.nu))  # the fallback clipped to the limits
@@ -106,7 +108,7 @@ def test_infeasible_qp_falls_back_without_raising(ticks):
 
 @pytest.mark.parametrize("domain", [Domain.STAND, Domain.SSP])
 def test_schur_and_dense_closed_forms_agree(ticks, domain):
-    from hlip.cassie.qp import solve_closed_loop_dynamics
+    from hlip.wbc.qp import solve_closed_loop_dynamics
 
     inp, _, _ = ticks[domain]
     assert inp.mass_solve is not None  # the controller uses MuJoCo's sparse factorization

@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from hlip.cassie.gait import GaitParams, StepPlanner
 from hlip.orbits import Stance
+from hlip.planner import GaitParams, StepPlanner
 
 
 def _flow(lam: float, p: float, v: float, dt: float) -> tuple[float, float]:

@@ -11,9 +11,9 @@ from pathlib import Path
 
 import pytest
 
-from hlip.cassie import viewer
-from hlip.cassie.viewer import KEYS, NO_DISPLAY_MESSAGE, CommandState, has_display
-from hlip.cassie.walk import WalkConfig
+from hlip.apps import viewer
+from hlip.apps.viewer import KEYS, NO_DISPLAY_MESSAGE, CommandState, has_display
+from hlip.sim.walk import WalkConfig
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -67,7 +67,7 @@ def _no_display_env() -> dict[str, str]:
 
 
 def test_cli_view_without_display_exits_2_with_one_line() -> None:
-    """Through the ``hlip`` command line (``hlip cassie view`` is registered by hlip.cassie.cli)."""
+    """Through the ``hlip`` command line (``hlip cassie view`` is registered by hlip.apps.cassie_cli)."""
     r = subprocess.run(
         [sys.executable, "-m", "hlip.cli", "cassie", "view"],
         env=_no_display_env(),
@@ -82,8 +82,8 @@ def test_cli_view_without_display_exits_2_with_one_line() -> None:
 
 
 _SCRIPT = """
-from hlip.cassie.viewer import view
-from hlip.cassie.walk import WalkConfig
+from hlip.apps.viewer import view
+from hlip.sim.walk import WalkConfig
 rc = view(WalkConfig(sagittal="p1", coronal="p2", velocity=(0.1, 0.0)), duration_s=0.2, realtime=False)
 print("VIEW_RC", rc, flush=True)
 """
@@ -112,8 +112,8 @@ def test_viewer_runs_under_xvfb() -> None:
 _KEYS_SCRIPT = """
 set -e
 "$PYTHON" -c '
-from hlip.cassie.viewer import view
-from hlip.cassie.walk import WalkConfig
+from hlip.apps.viewer import view
+from hlip.sim.walk import WalkConfig
 print("VIEW_RC", view(WalkConfig(), duration_s=4.0, realtime=True), flush=True)
 ' &
 pid=$!

@@ -9,9 +9,11 @@ import json
 import numpy as np
 import pytest
 
-from hlip.cassie.controller import Domain
-from hlip.cassie.walk import FALL_HEIGHT_M, Push, WalkConfig, WalkLog, effective_gait, run_walk
+from hlip.config import dumps, from_dict
+from hlip.domain import Domain
 from hlip.errors import InvalidParameter
+from hlip.planner import PlannerConfig
+from hlip.sim.walk import FALL_HEIGHT_M, Push, WalkConfig, WalkLog, effective_gait, run_walk
 
 SUMMARY_KEYS = {
     "fell",
@@ -45,8 +47,11 @@ def test_short_run_stands_and_steps_in_place(short_log: WalkLog) -> None:
         assert 0.08 < abs(e["step_width"]) < 0.4
         assert abs(e["step_length"]) < 0.2
     # alternating stance legs
-    stances = [int(e["stance"]) for e in s["steps"]]
-    assert all(a != b for a, b in itertools.pairwise(stances))
+    stances = [e["stance"] for e in s["steps"]]
+    assert set(stances) <= {"left", "right"} and all(a != b for a, b in itertools.pairwise(stances))
+    # the summary records the resolved config tree it ran with
+    assert from_dict(WalkConfig, s["config"]) == log.config and len(s["config_hash"]) == 16
+    assert np.all(log.clf_value[log.t > 1.0] >= 0.0) and np.any(log.clf_value > 0.0)  # V of each tick
     # still in the start-up transient of stepping in place (a few steps): bounded, not yet converged
     assert abs(s["final_velocity"][0]) < 0.25 and abs(s["final_velocity"][1]) < 0.25
     assert 0.0 < s["max_torque_ratio"] <= 1.0 + 1e-9
@@ -84,21 +89,21 @@ def test_walkconfig_validates() -> None:
     with pytest.raises(InvalidParameter):
         WalkConfig(duration=-1.0)
     with pytest.raises(InvalidParameter):
-        WalkConfig(gait_source="simple", gait_timing="aslip")  # the aSLIP timing needs the aSLIP gait
+        PlannerConfig(gait_source="simple", gait_timing="aslip")  # the aSLIP timing needs the aSLIP gait
     with pytest.raises(InvalidParameter):
-        WalkConfig(gait_source="other")  # type: ignore[arg-type]
+        PlannerConfig(gait_source="other")  # type: ignore[arg-type]
     with pytest.raises(InvalidParameter):
-        WalkConfig(velocity_estimate="imu")  # type: ignore[arg-type]
+        PlannerConfig(velocity_estimate="imu")  # type: ignore[arg-type]
     assert WalkConfig(sagittal="p1", coronal="p2").name == "sP1-cP2"
     cfg = WalkConfig(velocity=(0.1, -0.2))
-    assert WalkConfig.from_json(json.loads(json.dumps(cfg.to_json()))) == cfg
+    assert from_dict(WalkConfig, json.loads(dumps(cfg))) == cfg
 
 
 def test_aslip_gait_profile_maps_onto_cassie_leg() -> None:
     """gait_source="aslip": the stance / DSP leg lengths vary around Cassie's L0 as the aSLIP gait's do
     around their mean; gait_timing="aslip" takes T_SSP / T_DSP from the gait (z0 stays Cassie's)."""
-    gp, prof = effective_gait(WalkConfig(gait_source="aslip"))
-    assert prof is not None and gp == WalkConfig().gait
+    gp, prof = effective_gait(WalkConfig(planner=PlannerConfig(gait_source="aslip")))
+    assert prof is not None and gp == WalkConfig().planner.gait
     L0 = gp.leg_length_m
     ts = np.linspace(0.0, gp.t_ssp_s, 50)
     L = np.array([prof.stance(gp, t)[0] for t in ts])
@@ -108,10 +113,11 @@ def test_aslip_gait_profile_maps_onto_cassie_leg() -> None:
     # continuity: the DSP trailing leg starts where the SSP stance leg ends
     assert trail[0] == pytest.approx(prof.stance(gp, gp.t_ssp_s)[0], abs=1e-9)
     assert abs(lead[0] - L0) < 0.05
-    gp2, _ = effective_gait(WalkConfig(gait_source="aslip", gait_timing="aslip"))
+    gp2, _ = effective_gait(WalkConfig(planner=PlannerConfig(gait_source="aslip", gait_timing="aslip")))
     assert 0.25 < gp2.t_ssp_s < 0.35 and 0.0 < gp2.t_dsp_s < 0.05 and gp2.z0_m == gp.z0_m
-    assert effective_gait(WalkConfig(gait_source="simple")) == (WalkConfig().gait, None)
-    assert WalkConfig().gait_source == "aslip"  # the default: the optimized gait's leg lengths
+    simple = WalkConfig(planner=PlannerConfig(gait_source="simple"))
+    assert effective_gait(simple) == (WalkConfig().planner.gait, None)
+    assert WalkConfig().planner.gait_source == "aslip"  # the default: the optimized gait's leg lengths
 
 
 def _within(v: float, target: float) -> bool:

@@ -411,10 +411,10 @@ def test_cli_bad_config_exits_2_with_one_line(
 
 def test_walk_config_is_a_config_tree() -> None:
     """The existing Cassie WalkConfig (nested GaitParams, a tuple of Push) goes through the tree API."""
-    from hlip.cassie.walk import Push, WalkConfig
+    from hlip.sim.walk import Push, WalkConfig
 
     cfg = WalkConfig(velocity=(0.2, 0.0), pushes=(Push(4.0, 0.1, (50.0, 0.0, 0.0)),))
     assert config.from_dict(WalkConfig, json.loads(config.dumps(cfg))) == cfg
-    moved = config.set_dotted(cfg, "gait.t_ssp_s", "0.4")
-    assert moved.gait.t_ssp_s == 0.4 and config.config_hash(moved) != config.config_hash(cfg)
+    moved = config.set_dotted(cfg, "planner.gait.t_ssp_s", "0.4")
+    assert moved.planner.gait.t_ssp_s == 0.4 and config.config_hash(moved) != config.config_hash(cfg)
     assert _error(config.set_dotted, cfg, "velocity", "2,0").startswith("invalid velocity = (2.0, 0.0)")

@@ -1,4 +1,4 @@
-"""The aSLIP leg spring identified from the Cassie model (hlip.aslip.leg_spring)."""
+"""The aSLIP leg spring identified from the Cassie model (hlip.robots.cassie.leg_spring)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from hlip.aslip.leg_spring import (
+from hlip.robots.cassie import load_model
+from hlip.robots.cassie.leg_spring import (
     DEFAULT_L_RANGE,
     LegSpring,
     identify_leg_spring,
@@ -18,7 +19,6 @@ from hlip.aslip.leg_spring import (
     sample_leg,
     static_leg_length,
 )
-from hlip.cassie import load_model
 
 
 @pytest.fixture(scope="module")

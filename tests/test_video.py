@@ -14,7 +14,7 @@ from hlip.sim.video import render_timelapse, write_video
 
 @pytest.fixture(scope="module")
 def model() -> mujoco.MjModel:
-    from hlip.cassie import load_model
+    from hlip.robots.cassie import load_model
 
     return load_model()
 

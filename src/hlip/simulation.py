@@ -14,16 +14,14 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from hlip.domain import Domain
 from hlip.dynamics import dsp_flow, ssp_flow, step_to_step
 from hlip.errors import InvalidParameter
 from hlip.orbits import Stance
 from hlip.params import HLIPParams
 from hlip.stepping import SteppingController
 
-__all__ = ["DOMAIN_DSP", "DOMAIN_SSP", "HLIPTrajectory", "StepRollout", "rollout", "simulate"]
-
-DOMAIN_SSP = 0
-DOMAIN_DSP = 1
+__all__ = ["HLIPTrajectory", "StepRollout", "rollout", "simulate"]
 
 Policy = SteppingController | Callable[[float, float, Stance, int], float]
 FloatArray = NDArray[np.float64]
@@ -97,7 +95,7 @@ def simulate(
         tau = np.linspace(0.0, params.t_ssp, n_ssp + 1)
         xx, vv = ssp_flow(params, x, v, tau)
         ts.append(t0 + tau)
-        doms.append(np.full(tau.size, DOMAIN_SSP))
+        doms.append(np.full(tau.size, Domain.SSP))
         sts.append(np.full(tau.size, int(stance)))
         xs.append(xx)
         vs.append(vv)
@@ -109,7 +107,7 @@ def simulate(
             tau = np.linspace(0.0, params.t_dsp, n_dsp + 1)[1:]
             xx, vv = dsp_flow(x, v, tau)
             ts.append(t0 + tau)
-            doms.append(np.full(tau.size, DOMAIN_DSP))
+            doms.append(np.full(tau.size, Domain.DSP))
             sts.append(np.full(tau.size, int(stance)))
             xs.append(xx)
             vs.append(vv)

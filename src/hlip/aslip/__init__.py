@@ -1,8 +1,8 @@
 """The aSLIP walking layer (seed Sec. III, Appendix): model, hybrid simulator, stepping-in-place
 trajectory optimization, leg tracking + H-LIP stepping, walks and sweeps. See docs/aslip.md.
 
-The leg spring identified from the Cassie model lives in :mod:`hlip.aslip.leg_spring` (imported lazily:
-it needs MuJoCo and the model).
+The aSLIP knows no robot: a robot spec supplies its leg spring (Cassie's identification:
+:func:`hlip.robots.cassie.leg_spring.cassie_aslip_params`).
 """
 
 from hlip.aslip.control import (

@@ -79,7 +79,7 @@ NX = 8
 @runtime_checkable
 class LegSpringLike(Protocol):
     """Anything with ``stiffness(L)`` [N/m] and ``damping(L)`` [N s/m] that works on floats, numpy arrays
-    and CasADi symbols (plain polynomial arithmetic), e.g. ``hlip.aslip.leg_spring.LegSpring``."""
+    and CasADi symbols (plain polynomial arithmetic), e.g. ``hlip.robots.cassie.leg_spring.LegSpring``."""
 
     def stiffness(self, L: Any) -> Any: ...
 

@@ -53,21 +53,21 @@ DEFAULT_T_COMMAND = 2.0  # [s], stepping in place before the command
 DEFAULT_RAMP = 0.3  # [m/s^2], command ramp (a velocity step makes the deadbeat law step backwards hard)
 
 
-def default_params() -> ASLIPParams:
-    """aSLIP parameters with the leg spring identified from the Cassie model
-    (:func:`hlip.aslip.leg_spring.identify_leg_spring`: K(L), D(L) and the total mass 33.31 kg) when the
-    model loads (set ``MENAGERIE_ROOT``), with the leg-length range limited to the identified one;
-    otherwise the constant 8000 N/m, 100 N s/m spring and 33.31 kg, with a note on stderr."""
-    try:
-        from hlip.aslip.leg_spring import identify_leg_spring
-
-        fit = identify_leg_spring()
-        # the leg length stays inside the range where K(L), D(L) were identified
-        lo, hi = fit.spring.L_range
-        return ASLIPParams(m=float(fit.mass), spring=fit.spring, leg_min=max(0.5, lo), leg_max=min(1.05, hi))
-    except Exception as exc:  # no model available: documented fallback
-        sys.stderr.write(f"hlip: aSLIP uses the constant leg spring (identification unavailable: {exc})\n")
+def default_params(
+    spring: LegSpringLike | None = None,
+    mass_kg: float | None = None,
+    leg_range_m: tuple[float, float] | None = None,
+) -> ASLIPParams:
+    """aSLIP parameters: with ``spring`` (e.g. the one identified from a robot model,
+    :func:`hlip.robots.cassie.leg_spring.cassie_aslip_params`) its ``mass_kg`` and the leg-length range
+    limited to ``leg_range_m`` (where the spring was identified, within [0.5, 1.05] m); without, the
+    constant 8000 N/m, 100 N s/m spring and 33.31 kg. The aSLIP knows no robot: a robot spec supplies
+    its leg spring."""
+    if spring is None:
         return ASLIPParams(spring=ConstantLegSpring())
+    lo, hi = leg_range_m if leg_range_m is not None else (0.5, 1.05)
+    m = {} if mass_kg is None else {"m": float(mass_kg)}
+    return ASLIPParams(spring=spring, leg_min=max(0.5, lo), leg_max=min(1.05, hi), **m)
 
 
 def spring_fingerprint(params: ASLIPParams) -> dict[str, Any]:
@@ -91,9 +91,9 @@ def get_gait(
     reoptimize: bool = False,
     progress: Callable[[str], None] | None = None,
 ) -> tuple[Gait, TrajOptResult | None]:
-    """The stepping-in-place gait for ``params``: the cached file (``path`` or
-    :func:`hlip.aslip.trajopt.default_gait_path`) when it was optimized for the same model and settings,
-    else a fresh optimization that is then saved there. Returns ``(gait, result or None if cached)``."""
+    """The stepping-in-place gait for ``params`` (default :func:`default_params`): the cached file
+    (``path`` or :func:`hlip.aslip.trajopt.default_gait_path`) when it was optimized for the same model
+    and settings, else a fresh optimization that is then saved there. Returns ``(gait, result or None if cached)``."""
     P = params if params is not None else default_params()
     C = config if config is not None else TrajOptConfig()
     p = Path(path) if path is not None else default_gait_path()

@@ -19,6 +19,7 @@ FIGURE_MODULES = (
     "hlip.experiments.hlip_figures",
     "hlip.experiments.aslip_figures",
     "hlip.experiments.cassie_figures",
+    "hlip.experiments.cassie_push",
 )
 
 

@@ -12,7 +12,7 @@ the paths; ``quick=True`` shortens the walks and thins the sweeps (for tests). S
 * ``fig5d``: T_SSP and step length per step of the same walks.
 * ``fig5e``: P1 sweep v^d = 0.1 ... 0.9 m/s: converged T_SSP, step length and velocity error.
 * ``fig5f``: Raibert-style derivative term K_d (v_i - v_{i-1}), K_d in [-0.04, 0.04] s, at 0.3 m/s.
-* ``aslip_leg_spring``: the identified K(L), D(L) (:mod:`hlip.aslip.leg_spring`).
+* ``aslip_leg_spring``: the identified K(L), D(L) (:mod:`hlip.robots.cassie.leg_spring`).
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 from hlip.aslip.model import ASLIPParams
 from hlip.aslip.sim import SimLog
 from hlip.aslip.trajopt import Gait
-from hlip.aslip.walking import WalkResult, default_params, get_gait, sweep
+from hlip.aslip.walking import WalkResult, get_gait, sweep
 from hlip.dynamics import ssp_flow
 from hlip.experiments.output import save_png, write_csv
 from hlip.orbits import Stance, p1_orbit, p2_orbit
@@ -46,6 +46,7 @@ from hlip.plotting.aslip_plots import (
     plot_time_lapse,
     plot_time_series,
 )
+from hlip.robots.cassie.leg_spring import cassie_aslip_params
 
 __all__ = [
     "FIGURES",
@@ -76,7 +77,7 @@ _COLORS = ("C0", "C1", "C2", "C3", "C4", "C5")
 
 
 def _setup() -> tuple[Gait, ASLIPParams]:
-    params = default_params()
+    params = cassie_aslip_params()
     gait, _ = get_gait(params)
     return gait, params
 
@@ -408,8 +409,8 @@ def make_fig5f(out_dir: Path, *, quick: bool = False) -> list[Path]:
 
 def make_aslip_leg_spring(out_dir: Path, *, quick: bool = False) -> list[Path]:
     """The identified leg spring K(L), D(L) used by the aSLIP (needs the Cassie model)."""
-    from hlip.aslip.leg_spring import identify_leg_spring
     from hlip.plotting.leg_spring_plots import plot_leg_spring
+    from hlip.robots.cassie.leg_spring import identify_leg_spring
 
     fit = identify_leg_spring()
     fig = Figure(figsize=(8.0, 3.2))

@@ -1,7 +1,7 @@
 """The Cassie walking figure of the seed: Fig. 6 (a)-(e) (``fig6``) and the time-lapse (``fig6f``).
 
 Four gaits start from stepping in place and are commanded a velocity at ``command_time`` (3.5 s, as
-in the seed), each simulated for 10 s with :func:`hlip.cassie.walk.run_walk`:
+in the seed), each simulated for 10 s with :func:`hlip.sim.walk.run_walk`:
 
 1. sP1-cP2 to (vx, vy) = (0.2, 0) m/s (the seed's composition);
 2. sP2-cP1 to (0, 0.2) m/s (the seed's composition);
@@ -10,20 +10,20 @@ in the seed), each simulated for 10 s with :func:`hlip.cassie.walk.run_walk`:
    shows all four compositions (:data:`GAIT_NOTES`). Whether a run fell is in ``fig6_config.json``
    and in the panel titles ("FELL"): no result is assumed.
 
-The four runs go through a process pool of 2 workers; each :class:`~hlip.cassie.walk.WalkLog` is
+The four runs go through a process pool of 2 workers; each :class:`~hlip.sim.walk.WalkLog` is
 cached under ``out_dir/logs/<gait>.npz`` (+ ``.json``) and reused while its config is unchanged, so
-re-plotting (and ``fig6f``, which renders from the same logs) costs no simulation; a change of the
-controller's source (:func:`controller_source_hash`) invalidates the cache.
+re-plotting (and ``fig6f``, which renders from the same logs) costs no simulation; the cache is keyed
+on the config tree's hash and the package version (:func:`hlip.experiments.cassie_runs.run_key`).
 
 Panels per gait (one column each): (a) sagittal (x, xdot) and coronal (y, ydot) phase plots of the COM
 relative to the stance foot with the H-LIP orbit of the commanded velocity in black; (b) COM vx, vy
 vs time with the command; (c) COM x, y vs time; (d) T_SSP (red) and T_DSP (blue) per step; (e) step
 length and step width per step with the H-LIP orbit's targets.
 
-The H-LIP state is the controller's (:mod:`hlip.cassie.controller`): sagittal x is the COM minus the
+The H-LIP state is the controller's (:mod:`hlip.robots.cassie.controller`): sagittal x is the COM minus the
 stance foot's ankle (foot joint) in x, coronal y the COM minus the stance foot centre in y. For cP1
 the controller's orbit lives about a virtual stance point offset by ``cp1_virtual_offset_m`` (see
-:mod:`hlip.cassie.gait`); the black orbit is shifted by that offset so that both curves are drawn
+:mod:`hlip.planner.step_planner`); the black orbit is shifted by that offset so that both curves are drawn
 relative to the real stance foot. The DSP keeps the previous stance foot as reference until the
 support switch, as the H-LIP does.
 
@@ -32,9 +32,7 @@ support switch, as the H-LIP does.
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import json
-import multiprocessing
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -46,13 +44,13 @@ import numpy as np
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
-from hlip.cassie import constants as cst
-from hlip.cassie.gait import GaitParams, StepPlanner
-from hlip.cassie.model import load_model
-from hlip.cassie.walk import WalkConfig, WalkLog, run_walk
+from hlip.config import to_dict
+from hlip.domain import Domain
 from hlip.dynamics import ssp_flow
+from hlip.experiments.cassie_runs import run_key, run_logs, walk_ended_early
 from hlip.experiments.output import save_png, write_csv
 from hlip.orbits import Orbit, Stance
+from hlip.planner import GaitParams, StepPlanner
 from hlip.plotting.cassie_plots import (
     plot_domain_durations,
     plot_orbit,
@@ -62,6 +60,9 @@ from hlip.plotting.cassie_plots import (
     plot_velocities,
     style_cassie_phase_axes,
 )
+from hlip.robots.cassie import spec as cst
+from hlip.robots.cassie.model import load_model
+from hlip.sim.walk import WalkConfig, WalkLog
 
 __all__ = [
     "FIGURES",
@@ -70,26 +71,21 @@ __all__ = [
     "GaitData",
     "GaitSpec",
     "command_function",
-    "controller_source_hash",
     "gait_configs",
     "gait_data",
     "make_fig6",
     "make_fig6f",
     "orbit_pieces",
     "plot_walk",
-    "run_logs",
     "stance_relative_states",
     "timelapse_camera",
     "timelapse_times",
     "video_walk",
-    "walk_ended_early",
 ]
 
 FloatArray = NDArray[np.float64]
 Segment = tuple[FloatArray, FloatArray]
 
-DOMAIN_STAND, DOMAIN_DSP, DOMAIN_SSP = 0, 1, 2
-WORKERS = 2
 COLORS = ("#2ca02c", "#9467bd", "#8c564b", "#e377c2")
 
 
@@ -146,100 +142,6 @@ def gait_configs(quick: bool = False) -> dict[str, WalkConfig]:
     }
 
 
-# Modules of hlip.cassie that shape a run (not the CLI or the viewer): a cached log is reused only
-# when their source is unchanged.
-_SIM_MODULES = (
-    "backend", "clf", "constants", "controller", "gait", "kinematics", "model", "observation", "outputs",
-    "qp", "walk",
-)  # fmt: skip
-
-
-def controller_source_hash() -> str:
-    """SHA-256 (first 16 hex digits) of the source files of the simulation and controller modules."""
-    import hashlib
-
-    import hlip.cassie
-
-    root = Path(hlip.cassie.__file__).parent
-    h = hashlib.sha256()
-    for name in _SIM_MODULES:
-        f = root / f"{name}.py"
-        h.update(name.encode())
-        h.update(f.read_bytes() if f.is_file() else b"")
-    return h.hexdigest()[:16]
-
-
-def _walk_to_file(config_json: dict[str, Any], path: str) -> str:
-    """Process-pool worker: run one walk and save its log to ``path`` (.npz + .json, and the
-    controller source hash in ``.source``)."""
-    source = controller_source_hash()
-    log = run_walk(WalkConfig.from_json(config_json))
-    out = log.save(path)
-    out.with_suffix(".source").write_text(source)
-    return str(out)
-
-
-def _cached(path: Path, config: WalkConfig) -> WalkLog | None:
-    meta = path.with_suffix(".json")
-    source = path.with_suffix(".source")
-    if not (path.is_file() and meta.is_file() and source.is_file()):
-        return None
-    if source.read_text().strip() != controller_source_hash():
-        return None
-    try:
-        saved = json.loads(meta.read_text())["config"]
-    except (ValueError, KeyError):
-        return None
-    # compare through a JSON round trip (tuples vs lists)
-    if json.loads(json.dumps(config.to_json())) != saved:
-        return None
-    return WalkLog.load(path)
-
-
-def run_logs(
-    configs: dict[str, WalkConfig],
-    log_dir: Path,
-    *,
-    workers: int = WORKERS,
-    progress: Callable[[str], None] | None = None,
-) -> dict[str, WalkLog]:
-    """Run (or load from ``log_dir``) one walk per config, ``workers`` processes in parallel.
-
-    A log is reused when ``log_dir/<name>.npz`` exists and was made with the same config and the same
-    controller source (:func:`controller_source_hash`).
-    """
-    log_dir.mkdir(parents=True, exist_ok=True)
-    logs: dict[str, WalkLog] = {}
-    todo: dict[str, WalkConfig] = {}
-    for name, cfg in configs.items():
-        cached = _cached(log_dir / f"{name}.npz", cfg)
-        if cached is not None:
-            logs[name] = cached
-        else:
-            todo[name] = cfg
-    if todo:
-        ctx = multiprocessing.get_context("spawn")
-        with cf.ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx) as pool:
-            futures = {
-                pool.submit(_walk_to_file, cfg.to_json(), str(log_dir / f"{name}.npz")): name
-                for name, cfg in todo.items()
-            }
-            for fut in cf.as_completed(futures):
-                name = futures[fut]
-                logs[name] = WalkLog.load(fut.result())
-                if progress is not None:
-                    progress(f"{name}: simulated ({logs[name].wall_s:.0f} s wall)")
-    return {name: logs[name] for name in configs}
-
-
-def walk_ended_early(log: WalkLog) -> bool:
-    """Whether the run fell: pelvis below the fall height, or the log stops before ``duration``
-    (``run_walk`` ends a run at a fall)."""
-    if log.fell() or log.t.size == 0:
-        return True
-    return bool(log.t[-1] < log.config.duration - 10 * (log.t[1] - log.t[0] if log.t.size > 1 else 0.0))
-
-
 # --------------------------------------------------------------------------- data
 def stance_relative_states(
     model: mujoco.MjModel, log: WalkLog, stride: int = PHASE_STRIDE
@@ -251,7 +153,7 @@ def stance_relative_states(
     belongs to), ``x`` (COM minus stance ankle, [m]), ``y`` (COM minus stance foot centre, [m]),
     ``vx``, ``vy`` [m/s] (COM velocity).
     """
-    walking = np.flatnonzero(log.domain != DOMAIN_STAND)
+    walking = np.flatnonzero(log.domain != Domain.STAND)
     empty = np.zeros(0)
     if walking.size == 0:
         return {k: empty for k in ("t", "stance", "step", "x", "y", "vx", "vy")}
@@ -315,10 +217,10 @@ def command_function(config: WalkConfig, model: mujoco.MjModel) -> Callable[[flo
     """The velocity command (vx, vy) [m/s] as a function of time [s] that ``run_walk`` gives the
     controller: the controller's own ``commanded_velocity`` (a ramp from ``command_time``) when it
     has one, else a step at ``command_time``."""
-    from hlip.cassie.controller import WalkingController
-    from hlip.cassie.walk import controller_config
+    from hlip.robots.cassie.controller import CassieController
+    from hlip.sim.walk import controller_config
 
-    ctl = WalkingController(model, controller_config(config))
+    ctl = CassieController(model, controller_config(config))
     method = getattr(ctl, "commanded_velocity", None)
     if method is not None:
         return lambda t: tuple(float(x) for x in method(t))  # type: ignore[return-value]
@@ -357,7 +259,7 @@ def _segments(phase: dict[str, FloatArray], xk: str, vk: str) -> list[Segment]:
 def gait_data(name: str, log: WalkLog, model: mujoco.MjModel) -> GaitData:
     """Turn a walk log into the arrays of Fig. 6 (a)-(e) (orbits of the commanded velocity)."""
     cfg = log.config
-    gp = cfg.gait
+    gp = cfg.planner.gait
     planner = StepPlanner(gp, cfg.sagittal, cfg.coronal, cfg.velocity)
     phase = stance_relative_states(model, log)
     orbit = {
@@ -367,8 +269,9 @@ def gait_data(name: str, log: WalkLog, model: mujoco.MjModel) -> GaitData:
     command = command_function(log.config, model)
     cmd = np.array([command(float(t)) for t in log.t]).reshape(-1, 2)
     ev = log.steps
-    keys = ("t", "stance", "t_ssp", "t_dsp", "step_length", "step_width")
+    keys = ("t", "t_ssp", "t_dsp", "step_length", "step_width")
     steps = {k: np.array([float(e[k]) for e in ev]) for k in keys}
+    steps["stance"] = np.array([float(Stance[e["stance"].upper()]) for e in ev])  # Stance values
     steps["desired_step_length"] = np.array([float(e.get("desired_step_length", np.nan)) for e in ev])
     steps["desired_step_width"] = np.array([float(e.get("desired_step_width", np.nan)) for e in ev])
     tl, tw = [], []
@@ -378,7 +281,7 @@ def gait_data(name: str, log: WalkLog, model: mujoco.MjModel) -> GaitData:
         v = command(t_start)
         p = planners.setdefault(v, StepPlanner(gp, cfg.sagittal, cfg.coronal, v))
         t_start = float(e["t"])
-        s = Stance(int(e["stance"]))
+        s = Stance[e["stance"].upper()]
         tl.append(p.sagittal.orbit.stance(s).step_length)
         tw.append(p.coronal.orbit.stance(s).step_length + p.coronal_offset_m(s) - p.coronal_offset_m(s.other))
     steps["target_step_length"] = np.array(tl)
@@ -473,13 +376,13 @@ def _logs(out_dir: Path, quick: bool) -> dict[str, WalkLog]:
 def _config_json(logs: dict[str, WalkLog], extra: dict[str, Any]) -> dict[str, Any]:
     gaits = {g.name: g for g in GAITS}
     return {
-        "controller_source_hash": controller_source_hash(),
         "gaits": {
             name: {
                 "composition": log.config.name,
                 "note": GAIT_NOTES.get(name, ""),
-                "config": log.config.to_json(),
-                "summary": {k: v for k, v in log.summary().items() if k != "steps"},
+                "config": to_dict(log.config),
+                "run_key": run_key(log.config),
+                "summary": {k: v for k, v in log.summary().items() if k not in ("steps", "config")},
                 "fell": walk_ended_early(log),
                 "spec": {"sagittal": gaits[name].sagittal, "coronal": gaits[name].coronal},
             }
@@ -493,7 +396,7 @@ def make_fig6(out_dir: Path, *, quick: bool = False) -> list[Path]:
     """Seed Fig. 6 (a)-(e) for the four gaits: ``fig6.png``, ``fig6_timeseries.csv``,
     ``fig6_steps.csv``, ``fig6_orbits.csv`` and ``fig6_config.json`` (configs, choices, summaries)."""
     logs = _logs(out_dir, quick)
-    model = load_model(next(iter(logs.values())).config.model)
+    model = load_model(next(iter(logs.values())).config.robot.model)
     data = [gait_data(name, log, model) for name, log in logs.items()]
     fig = _draw_fig6(data, quick)
     png = save_png(fig, out_dir, "fig6", quick)
@@ -518,7 +421,7 @@ def make_fig6(out_dir: Path, *, quick: bool = False) -> list[Path]:
                 g.name,
                 int(st["index"][k]),
                 float(st["t"][k]),
-                int(st["stance"][k]),
+                Stance(int(st["stance"][k])).name.lower(),
                 float(st["t_ssp"][k]),
                 float(st["t_dsp"][k]),
                 float(st["step_length"][k]),
@@ -631,7 +534,7 @@ def make_fig6f(out_dir: Path, *, quick: bool = False) -> list[Path]:
     from hlip.sim.video import render_timelapse
 
     logs = _logs(out_dir, quick)
-    model = load_model(next(iter(logs.values())).config.model)
+    model = load_model(next(iter(logs.values())).config.robot.model)
     n_frames, w, h = (3, 120, 140) if quick else (7, 240, 280)
     paths: list[Path] = []
     strips: list[tuple[str, NDArray[np.uint8]]] = []
@@ -666,7 +569,7 @@ def make_fig6f(out_dir: Path, *, quick: bool = False) -> list[Path]:
 
 def plot_walk(log: WalkLog, path: str | Path, *, name: str = "walk") -> Path:
     """Fig. 6 (a)-(e) of one run, written to ``path`` (PNG)."""
-    model = load_model(log.config.model)
+    model = load_model(log.config.robot.model)
     fig = _draw_fig6([gait_data(name, log, model)], quick=False)
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -686,20 +589,11 @@ def video_walk(
     """MP4 of one run (camera following the pelvis from the side), real-time playback."""
     from hlip.sim.video import write_video
 
-    model = load_model(log.config.model)
+    model = load_model(log.config.robot.model)
     return write_video(path, model, log.t, log.qpos, fps=fps, width=width, height=height, progress=progress)
 
-
-def _make_cassie_push(out_dir: Path, *, quick: bool = False) -> list[Path]:
-    from hlip.experiments.cassie_push import make_cassie_push
-
-    return make_cassie_push(out_dir, quick=quick)
-
-
-_make_cassie_push.__doc__ = "Push-robustness table (:func:`hlip.experiments.cassie_push.make_cassie_push`)."
 
 FIGURES: dict[str, Callable[..., list[Path]]] = {
     "fig6": make_fig6,
     "fig6f": make_fig6f,
-    "cassie_push": _make_cassie_push,
 }

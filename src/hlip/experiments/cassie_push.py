@@ -2,14 +2,15 @@
 
 While the robot walks (command at ``command_time``, converged by ``push_time_s``), one force pulse of
 ``PUSH_DURATION_S`` = 0.1 s is applied to the pelvis body. The pulse is an **external disturbance**:
-:func:`hlip.cassie.walk.run_walk` writes it into MuJoCo's ``xfrc_applied`` of the pelvis body (world
+:func:`hlip.sim.walk.run_walk` writes it into MuJoCo's ``xfrc_applied`` of the pelvis body (world
 frame, at the body's COM) for the ticks with ``t_s <= t < t_s + duration_s``; the controller is not
 told about it and nothing else assists the robot. Directions: ``"forward"`` = +x (world, the walking
 direction), ``"lateral"`` = +y (to the robot's left), ``"backward"`` = -x, ``"right"`` = -y.
 
 A trial survives when the run reaches its end, ``OBSERVE_S`` = 3 s after the pulse, without a fall
-(pelvis above :data:`hlip.cassie.walk.FALL_HEIGHT_M`, see
-:func:`hlip.experiments.cassie_figures.walk_ended_early`). The largest surviving magnitude is searched
+(pelvis above :data:`hlip.sim.walk.FALL_HEIGHT_M`, see
+
+:func:`hlip.experiments.cassie_runs.walk_ended_early`). The largest surviving magnitude is searched
 on a ladder of ``step_n`` (25 N) steps up to ``max_n``, either by bisection on the ladder (assumes
 that survival is monotone in the magnitude; 1 + log2(max_n / step_n) trials) or by climbing the
 ladder until the first fall. Every trial is reported, so a non-monotone case is visible.
@@ -17,14 +18,13 @@ ladder until the first fall. Every trial is reported, so a non-monotone case is 
 The push time is a fixed simulated time, so the gait phase at the push differs between compositions;
 the domain and stance at the push are recorded with each trial.
 
-Figure/table ``cassie_push`` (registered through :mod:`hlip.experiments.cassie_figures`):
+Figure/table ``cassie_push`` (in :data:`hlip.experiments.FIGURE_MODULES`):
 ``cassie_push.json`` (all trials, the settings) and ``cassie_push.png`` (bars per composition and
 direction).
 """
 
 from __future__ import annotations
 
-import argparse
 import concurrent.futures as cf
 import json
 import math
@@ -37,8 +37,13 @@ from typing import Any, Literal
 
 import numpy as np
 
-from hlip.cassie.walk import Push, WalkConfig, WalkLog, run_walk
+from hlip import __version__
+from hlip.config import to_dict
+from hlip.domain import Domain
 from hlip.errors import InvalidParameter
+from hlip.experiments.cassie_runs import walk_ended_early
+from hlip.orbits import Stance
+from hlip.sim.walk import Push, WalkConfig, WalkLog, run_walk
 
 __all__ = [
     "COMPOSITIONS",
@@ -49,13 +54,13 @@ __all__ = [
     "PushResult",
     "PushSettings",
     "PushTrial",
-    "add_push_arguments",
-    "cli_push",
     "make_cassie_push",
     "max_survivable_push",
+    "push_base_config",
     "push_config",
     "push_trial",
     "push_vector_n",
+    "result_json",
     "run_push_table",
 ]
 
@@ -149,8 +154,8 @@ class PushTrial:
     survived: bool
     end_time_s: float
     min_pelvis_height_m: float
-    domain_at_push: int  # 0 stand, 1 DSP, 2 SSP
-    stance_at_push: int  # 0 left, 1 right, -1 double support
+    domain_at_push: str  # "stand", "dsp" or "ssp"
+    stance_at_push: str  # "left", "right" (SSP) or "none"
     wall_s: float
 
 
@@ -171,8 +176,13 @@ class PushResult:
         return self.max_survived_n * self.pulse_s
 
 
-def _base_config(sagittal: str, coronal: str, s: PushSettings) -> WalkConfig:
-    return WalkConfig(
+def push_base_config(
+    sagittal: str, coronal: str, s: PushSettings, tree: WalkConfig | None = None
+) -> WalkConfig:
+    """The walk of a push trial: ``tree`` (default: the default config tree) with the composition,
+    the command and the duration of ``s``."""
+    return replace(
+        tree if tree is not None else WalkConfig(),
         sagittal=sagittal,  # type: ignore[arg-type]
         coronal=coronal,  # type: ignore[arg-type]
         velocity=s.velocity,
@@ -181,10 +191,12 @@ def _base_config(sagittal: str, coronal: str, s: PushSettings) -> WalkConfig:
     )
 
 
+def _stance_label(code: int) -> str:
+    return Stance(code).name.lower() if code >= 0 else "none"
+
+
 def push_trial(base: WalkConfig, direction: str, magnitude_n: float, settings: PushSettings) -> PushTrial:
     """Run ``base`` with one pulse (``settings.push_time_s``, ``settings.pulse_s``) and judge it."""
-    from hlip.experiments.cassie_figures import walk_ended_early
-
     cfg = replace(
         push_config(base, direction, magnitude_n, t_s=settings.push_time_s, duration_s=settings.pulse_s),
         duration=settings.duration_s,
@@ -196,8 +208,8 @@ def push_trial(base: WalkConfig, direction: str, magnitude_n: float, settings: P
         survived=not walk_ended_early(log),
         end_time_s=float(log.t[-1]) if log.t.size else 0.0,
         min_pelvis_height_m=float(log.pelvis_height.min()) if log.t.size else 0.0,
-        domain_at_push=int(log.domain[i]) if log.t.size else -1,
-        stance_at_push=int(log.stance[i]) if log.t.size else -1,
+        domain_at_push=Domain(int(log.domain[i])).label if log.t.size else "none",
+        stance_at_push=_stance_label(int(log.stance[i])) if log.t.size else "none",
         wall_s=float(log.wall_s),
     )
 
@@ -209,12 +221,14 @@ def max_survivable_push(
     settings: PushSettings | None = None,
     *,
     progress: Callable[[str], None] | None = None,
+    tree: WalkConfig | None = None,
 ) -> PushResult:
     """The largest ladder magnitude (multiples of ``step_n`` up to ``max_n`` [N]) that the composition
-    survives in ``direction`` (see the module docstring for the search and the criterion)."""
+    survives in ``direction`` (see the module docstring for the search and the criterion); ``tree``:
+    the config tree of the walks (default: the defaults)."""
     s = settings if settings is not None else PushSettings()
     push_vector_n(direction, 0.0)  # validates the direction
-    base = _base_config(sagittal, coronal, s)
+    base = push_base_config(sagittal, coronal, s, tree)
     n_rungs = math.floor(s.max_n / s.step_n + 1e-9)
     trials: dict[int, PushTrial] = {}
 
@@ -260,10 +274,10 @@ def max_survivable_push(
 def _job(sagittal: str, coronal: str, direction: str, settings: dict[str, Any]) -> dict[str, Any]:
     s = PushSettings(**{**settings, "velocity": tuple(settings["velocity"])})
     r = max_survivable_push(sagittal, coronal, direction, s, progress=_stderr)
-    return _result_json(r)
+    return result_json(r)
 
 
-def _result_json(r: PushResult) -> dict[str, Any]:
+def result_json(r: PushResult) -> dict[str, Any]:
     return {
         "composition": r.composition,
         "direction": r.direction,
@@ -313,9 +327,6 @@ def make_cassie_push(out_dir: Path, *, quick: bool = False) -> list[Path]:
         settings = PushSettings()
         comps = COMPOSITIONS
         directions = ("forward", "lateral")
-    from hlip.experiments.cassie_figures import controller_source_hash
-
-    source = controller_source_hash()
     results = run_push_table(comps, directions, settings)
     out_dir.mkdir(parents=True, exist_ok=True)
     js = out_dir / "cassie_push.json"
@@ -323,7 +334,8 @@ def make_cassie_push(out_dir: Path, *, quick: bool = False) -> list[Path]:
         json.dumps(
             {
                 "settings": {**asdict(settings), "duration_s": settings.duration_s},
-                "controller_source_hash": source,
+                "base_config": to_dict(push_base_config(*comps[0], settings)),
+                "version": __version__,
                 "directions": {d: DIRECTIONS[d] for d in directions},
                 "criterion": (
                     f"no fall (pelvis > 0.55 m, run not ended) for {settings.observe_s:g} s after the pulse"
@@ -354,89 +366,3 @@ def make_cassie_push(out_dir: Path, *, quick: bool = False) -> list[Path]:
 
 
 FIGURES: dict[str, Callable[..., list[Path]]] = {"cassie_push": make_cassie_push}
-
-
-def add_push_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``hlip cassie push`` (for :mod:`hlip.cassie.cli`)."""
-    from hlip.cli import finite_float, positive_float
-
-    d = PushSettings()
-    parser.add_argument("--sagittal", choices=("p1", "p2"), default="p1", help="sagittal orbit (default p1)")
-    parser.add_argument("--coronal", choices=("p1", "p2"), default="p2", help="coronal orbit (default p2)")
-    parser.add_argument(
-        "--direction",
-        choices=tuple(DIRECTIONS),
-        default="lateral",
-        help="push direction (default lateral = +y)",
-    )
-    parser.add_argument(
-        "--velocity",
-        nargs=2,
-        type=finite_float,
-        default=d.velocity,
-        metavar=("VX", "VY"),
-        help=f"commanded walking velocity [m/s] (default {d.velocity[0]:g} {d.velocity[1]:g})",
-    )
-    parser.add_argument(
-        "--command-time",
-        type=positive_float,
-        default=d.command_time_s,
-        help=f"command start [s] ({d.command_time_s:g})",
-    )
-    parser.add_argument(
-        "--push-time", type=positive_float, default=d.push_time_s, help=f"pulse start [s] ({d.push_time_s:g})"
-    )
-    parser.add_argument(
-        "--pulse", type=positive_float, default=d.pulse_s, help=f"pulse duration [s] ({d.pulse_s:g})"
-    )
-    parser.add_argument(
-        "--observe",
-        type=positive_float,
-        default=d.observe_s,
-        help=f"time to stay up after the pulse [s] ({d.observe_s:g})",
-    )
-    parser.add_argument(
-        "--step", type=positive_float, default=d.step_n, help=f"ladder step [N] ({d.step_n:g})"
-    )
-    parser.add_argument(
-        "--max", type=positive_float, default=d.max_n, help=f"largest magnitude tried [N] ({d.max_n:g})"
-    )
-    parser.add_argument(
-        "--strategy", choices=("bisection", "ladder"), default=d.strategy, help=f"search ({d.strategy})"
-    )
-    parser.add_argument("--json", action="store_true", help="print the result as JSON on stdout")
-
-
-def cli_push(args: argparse.Namespace) -> int:
-    """Handler of ``hlip cassie push``: the largest surviving pulse for one composition/direction."""
-    from hlip.cli import emit
-
-    vx, vy = args.velocity
-    settings = PushSettings(
-        velocity=(float(vx), float(vy)),
-        command_time_s=args.command_time,
-        push_time_s=args.push_time,
-        pulse_s=args.pulse,
-        observe_s=args.observe,
-        step_n=args.step,
-        max_n=args.max,
-        strategy=args.strategy,
-    )
-    base = _base_config(args.sagittal, args.coronal, settings)  # validates the velocity
-    result = max_survivable_push(base.sagittal, base.coronal, args.direction, settings, progress=_stderr)
-    payload = {**_result_json(result), "settings": {**asdict(settings), "duration_s": settings.duration_s}}
-
-    def text() -> str:
-        bound = ">= " if result.censored else ""
-        lines = [
-            f"{result.composition} {result.direction}: largest surviving {settings.pulse_s:g} s push "
-            f"{bound}{result.max_survived_n:g} N ({bound}{result.max_survived_n * settings.pulse_s:g} N s)"
-        ]
-        lines += [
-            f"  {t.magnitude_n:6g} N: " + ("survived" if t.survived else f"fell at t = {t.end_time_s:.2f} s")
-            for t in result.trials
-        ]
-        return "\n".join(lines)
-
-    emit(payload, args.json, text)
-    return 0

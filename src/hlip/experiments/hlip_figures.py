@@ -18,6 +18,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
+from hlip.domain import Domain
 from hlip.dynamics import ssp_flow
 from hlip.experiments.output import save_png, write_csv
 from hlip.orbits import Stance, p1_orbit, p2_orbit
@@ -32,7 +33,7 @@ from hlip.plotting.hlip_plots import (
     plot_pre_impact_series,
     style_phase_axes,
 )
-from hlip.simulation import DOMAIN_SSP, HLIPTrajectory, rollout, simulate
+from hlip.simulation import HLIPTrajectory, rollout, simulate
 from hlip.stepping import P1Stepping, P2Stepping, SteppingController
 
 __all__ = [
@@ -92,7 +93,7 @@ def hybrid_segments(traj: HLIPTrajectory) -> tuple[list[Segment], list[Segment]]
     step = np.cumsum(np.r_[0, np.diff(traj.stance) != 0])
     arcs: list[Segment] = []
     for k in range(int(step[-1]) + 1):
-        m = (step == k) & (traj.domain == DOMAIN_SSP)
+        m = (step == k) & (traj.domain == Domain.SSP)
         if m.any():
             arcs.append((traj.x[m], traj.v[m]))
     jumps: list[Segment] = [

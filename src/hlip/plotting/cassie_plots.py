@@ -2,7 +2,7 @@
 
 Every function draws precomputed data on a given :class:`matplotlib.axes.Axes` and returns the artists
 it created; none of them runs a simulation, creates a figure or calls ``show()``. The data come from
-:mod:`hlip.experiments.cassie_figures` (which turns a :class:`~hlip.cassie.walk.WalkLog` into arrays).
+:mod:`hlip.experiments.cassie_figures` (which turns a :class:`~hlip.sim.walk.WalkLog` into arrays).
 
 Conventions (SI units): phase planes show the COM position relative to the stance foot [m] against
 the COM velocity [m/s]; the robot's curves are split at the support switches (one segment per step,

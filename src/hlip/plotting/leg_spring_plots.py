@@ -1,4 +1,4 @@
-"""Plotting primitive for the identified aSLIP leg spring (:mod:`hlip.aslip.leg_spring`).
+"""Plotting primitive for the identified aSLIP leg spring (:mod:`hlip.robots.cassie.leg_spring`).
 
 Draws precomputed data on given axes and returns the artists; creates no figure, never calls ``show()``.
 """
@@ -12,7 +12,7 @@ from matplotlib.artist import Artist
 from matplotlib.axes import Axes
 
 if TYPE_CHECKING:
-    from hlip.aslip.leg_spring import LegSpringFit
+    from hlip.robots.cassie.leg_spring import LegSpringFit
 
 __all__ = ["plot_leg_spring"]
 

@@ -21,7 +21,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
 
-from hlip.cassie import kernels
+from hlip.wbc import kernels
 
 __all__ = ["ClfTerms", "care_solution", "clf_terms"]
 

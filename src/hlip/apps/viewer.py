@@ -28,7 +28,20 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any, TextIO
 
-from hlip.cassie.walk import FALL_HEIGHT_M, WalkConfig
+from hlip.apps.cassie_args import (
+    add_model_argument,
+    add_orbit_arguments,
+    add_solver_argument,
+    resolve_walk_config,
+)
+from hlip.apps.cli_common import positive_float
+from hlip.cli_config import add_config_arguments, print_config_if_asked
+from hlip.robots.cassie.controller import CassieController
+from hlip.robots.cassie.model import load_model
+from hlip.sim.backend import MujocoBackend
+from hlip.sim.estimators import make_estimator
+from hlip.sim.loop import run_loop, warm_up
+from hlip.sim.walk import FALL_HEIGHT_M, WalkConfig, controller_config
 
 __all__ = [
     "KEYS",
@@ -128,36 +141,23 @@ class _Session:
     """Backend + controller of one viewer run (recreated on reset)."""
 
     def __init__(self, model: Any, config: WalkConfig, backend: Any = None) -> None:
-        from hlip.cassie.backend import MujocoBackend
-        from hlip.cassie.controller import WalkingController, warm_up
-        from hlip.cassie.walk import controller_config
-
         warm_up(model)  # compile / load the controller's kernels before the paced loop
         # reusing the backend keeps its MjData, which the viewer renders
         self.backend = backend if backend is not None else MujocoBackend(model)
         # The command starts with the stepping (the keyboard drives it from then on).
         ctl_cfg = controller_config(config, command_time_s=min(config.command_time, config.stand_time))
-        self.controller = WalkingController(model, ctl_cfg)
-        self.obs = self.backend.reset()
+        self.controller = CassieController(model, ctl_cfg)
+        self.estimator = make_estimator(config.estimator.name)
+        self.obs = self.estimator.reset(self.backend.reset())
 
     def apply(self, velocity: tuple[float, float], sagittal: str, coronal: str) -> None:
         """Push the keyboard's command into the step planner (once the controller is commanded)."""
-        ctl = self.controller
-        if not ctl.commanded:
-            return
-        planner = ctl.planner
-        if (
-            planner.sagittal_kind != sagittal
-            or planner.coronal_kind != coronal
-            or planner.velocity != velocity
-        ):
-            planner.sagittal_kind = sagittal
-            planner.coronal_kind = coronal
-            planner.set_velocity(velocity)
+        if self.controller.commanded:
+            self.controller.planner.set_command(sagittal, coronal, velocity)
 
-    def tick(self) -> None:
-        cmd, _ = self.controller.step(self.obs)
-        self.obs = self.backend.step(cmd.torques_nm)
+    def ticks(self, n: int) -> None:
+        """``n`` control ticks on the shared loop (:func:`hlip.sim.loop.run_loop`)."""
+        _, self.obs = run_loop(self.backend, self.estimator, self.controller, n, first=self.obs)
 
 
 def view(
@@ -176,9 +176,7 @@ def view(
     import mujoco
     import mujoco.viewer
 
-    from hlip.cassie.model import load_model
-
-    model = load_model(config.model)
+    model = load_model(config.robot.model)
     state = CommandState(velocity=config.velocity, sagittal=config.sagittal, coronal=config.coronal)
     session = _Session(model, config)
 
@@ -211,8 +209,7 @@ def view(
                 wall0, sim0 = time.perf_counter(), d.time
             session.apply(velocity, sagittal, coronal)
             with handle.lock():
-                for _ in range(n_frame):
-                    session.tick()
+                session.ticks(n_frame)
             sim_total += n_frame * session.backend.dt_s
             if fell_at is None and d.qpos[2] < FALL_HEIGHT_M:
                 fell_at = d.time
@@ -236,14 +233,14 @@ def view(
 
 
 def add_view_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``hlip cassie view`` (for :mod:`hlip.cassie.cli`)."""
-    from hlip.cassie.cli import add_orbit_arguments
-    from hlip.cli import positive_float
-
+    """Options of ``hlip cassie view``: the orbit / command shortcuts, ``--model``, the config tree
+    options (``--config``, ``--set``, ``--print-config``, ``--solver``), ``--duration``, ``--no-realtime``."""
     add_orbit_arguments(
         parser, velocity_help="initial commanded velocity [m/s] (default 0 0); arrow keys change it"
     )
-    parser.add_argument("--model", default=None, help="MJCF file to load instead of the Menagerie model")
+    add_model_argument(parser)
+    add_config_arguments(parser)
+    add_solver_argument(parser)
     parser.add_argument(
         "--duration",
         type=positive_float,
@@ -260,11 +257,7 @@ def cli_view(args: argparse.Namespace) -> int:
     if not has_display():  # before loading anything
         sys.stderr.write(NO_DISPLAY_MESSAGE + "\n")
         return 2
-    config = WalkConfig(
-        sagittal=args.sagittal,
-        coronal=args.coronal,
-        velocity=tuple(args.velocity),
-        duration=1.0,
-        model=args.model,
-    )
+    config = resolve_walk_config(args, WalkConfig(duration=1.0))
+    if print_config_if_asked(config, args):
+        return 0
     return view(config, duration_s=args.duration, realtime=not args.no_realtime)

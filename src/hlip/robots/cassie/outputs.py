@@ -2,7 +2,7 @@
 
 Every output is a function of the configuration only, ``y = h(q)``, so
 ``ydot = J(q) qdot`` and ``yddot = J(q) qddot + Jdot qdot``. All rows are evaluated from one
-:class:`~hlip.cassie.kinematics.KinematicState` (point Jacobians from the model's motion subspaces,
+:class:`~hlip.robots.cassie.kinematics.KinematicState` (point Jacobians from the model's motion subspaces,
 point bias accelerations from MuJoCo's recursive Newton-Euler at zero joint acceleration).
 
 Definitions (all in the pelvis-centred world frame; the commanded heading is yaw = 0, so the
@@ -19,17 +19,18 @@ sagittal plane is world x and the coronal plane world y):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from hlip.cassie import kernels
-from hlip.cassie.constants import Side
-from hlip.cassie.kinematics import I_HEEL, I_HIP, I_TOE, KinematicState
+from hlip.robots.cassie import kernels
+from hlip.robots.cassie.kinematics import I_HEEL, I_HIP, I_TOE, KinematicState
+from hlip.robots.cassie.spec import Side
+from hlip.wbc.tasks import OutputRows, stack
 
 __all__ = [
-    "OutputRows",
+    "DSP_OUTPUTS",
+    "SSP_OUTPUTS",
     "dsp_outputs",
     "dsp_outputs_reference",
     "foot_pitch_yaw",
@@ -38,35 +39,10 @@ __all__ = [
     "pelvis_over_feet",
     "ssp_outputs",
     "ssp_outputs_reference",
-    "stack",
     "step_vector",
 ]
 
 FloatArray = NDArray[np.float64]
-
-
-@dataclass(frozen=True)
-class OutputRows:
-    """A block of outputs: names, values ``y``, Jacobian ``jac`` (n, nv) and ``jdqd`` (n,)."""
-
-    names: tuple[str, ...]
-    y: FloatArray
-    jac: FloatArray
-    jdqd: FloatArray
-
-    def ydot(self, qvel: FloatArray) -> FloatArray:
-        """Output velocities ``J qdot``."""
-        return self.jac @ qvel
-
-
-def stack(*blocks: OutputRows) -> OutputRows:
-    """Concatenate output blocks (in order)."""
-    return OutputRows(
-        names=tuple(n for b in blocks for n in b.names),
-        y=np.concatenate([b.y for b in blocks]),
-        jac=np.vstack([b.jac for b in blocks]),
-        jdqd=np.concatenate([b.jdqd for b in blocks]),
-    )
 
 
 def _foot_centre(s: KinematicState, side: Side) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -189,7 +165,8 @@ def _other(side: Side) -> Side:
 
 
 _EULER_NAMES = ("pelvis-roll", "pelvis-pitch", "pelvis-yaw")
-_SSP_NAMES = {
+# the output set, by name, in the row order of the compiled kernels (per SSP stance leg; DSP)
+SSP_OUTPUTS: dict[str, tuple[str, ...]] = {
     st: (
         f"{st}-leg-length",
         f"{_other(st)}-leg-length",
@@ -201,7 +178,7 @@ _SSP_NAMES = {
     )
     for st in ("left", "right")
 }
-_DSP_NAMES = (
+DSP_OUTPUTS: tuple[str, ...] = (
     "left-leg-length",
     "right-leg-length",
     *_EULER_NAMES,
@@ -220,7 +197,7 @@ def ssp_outputs(s: KinematicState, stance: Side) -> OutputRows:
         s.p_points_m, s.jac_points, s.jdqd_points_m_s2, s.rot_pelvis, s.qvel,
         0 if stance == "left" else 1, y, jac, bias,
     )  # fmt: skip
-    return OutputRows(_SSP_NAMES[stance], y, jac, bias)
+    return OutputRows(SSP_OUTPUTS[stance], y, jac, bias)
 
 
 def dsp_outputs(s: KinematicState, *, standing: bool) -> OutputRows:
@@ -234,7 +211,7 @@ def dsp_outputs(s: KinematicState, *, standing: bool) -> OutputRows:
         s.p_points_m, s.jac_points, s.jdqd_points_m_s2, s.rot_pelvis, s.qvel, s.qpos[0:2],
         standing, y, jac, bias,
     )  # fmt: skip
-    return OutputRows(_DSP_NAMES if standing else _DSP_NAMES[:5], y, jac, bias)
+    return OutputRows(DSP_OUTPUTS if standing else DSP_OUTPUTS[:5], y, jac, bias)
 
 
 def ssp_outputs_reference(s: KinematicState, stance: Side) -> OutputRows:

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from hlip.cli import emit, nonnegative_float, positive_float, real_number
+from hlip.apps.cli_common import emit, nonnegative_float, positive_float, real_number
 from hlip.errors import InvalidParameter, SimulationError
 from hlip.orbits import BoundaryStates, P1Orbit, P2Orbit, Stance, p1_orbit, p2_orbit, p2_orbit_from_step_width
 from hlip.params import DEFAULT_G, DEFAULT_T_DSP, DEFAULT_T_SSP, DEFAULT_Z0, HLIPParams

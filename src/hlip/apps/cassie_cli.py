@@ -1,9 +1,11 @@
-"""``hlip cassie ...``: walking runs of the Cassie model (``walk``) and, when present, the viewer.
+"""``hlip cassie ...``: walking runs of the Cassie model (``walk``), ``push`` and the viewer (``view``).
 
 ``hlip cassie walk --sagittal p1|p2 --coronal p1|p2 --velocity VX VY [--duration S]
-[--command-time T] [--json] [--log FILE] [--model PATH]`` simulates stand -> step in place -> walk
-and prints the summary (``--json``: one JSON document on stdout). A progress line goes to stderr
-every simulated second (sim time, realtime factor).
+[--command-time T] [--json] [--log FILE] [--model PATH] [--solver proxqp|osqp] [--config FILE]
+[--set KEY=VALUE ...] [--print-config]`` simulates stand -> step in place -> walk and prints the
+summary (``--json``: one JSON document on stdout, with the resolved config tree under ``"config"``).
+A progress line goes to stderr every simulated second (sim time, realtime factor). The flags are
+shortcuts of config tree keys (:mod:`hlip.apps.cassie_args`).
 """
 
 from __future__ import annotations
@@ -13,58 +15,55 @@ import math
 import sys
 from typing import Any
 
-from hlip.cli import ArgumentParser, emit, finite_float, nonnegative_float, positive_float
+from hlip.apps import viewer
+from hlip.apps.cassie_args import (
+    add_model_argument,
+    add_orbit_arguments,
+    add_solver_argument,
+    resolve_walk_config,
+)
+from hlip.apps.cassie_outputs import add_walk_output_arguments, write_walk_outputs
+from hlip.apps.cassie_push_cli import register_push
+from hlip.apps.cli_common import ArgumentParser, emit, nonnegative_float, positive_float
+from hlip.cli_config import add_config_arguments, print_config_if_asked
+from hlip.sim.walk import run_walk
 
-__all__ = ["add_orbit_arguments", "add_walk_arguments", "cmd_walk", "register"]
-
-
-def add_orbit_arguments(parser: argparse.ArgumentParser, *, velocity_help: str) -> None:
-    """``--sagittal``, ``--coronal`` and ``--velocity VX VY``, shared by ``walk`` and ``view``."""
-    parser.add_argument("--sagittal", choices=("p1", "p2"), default="p2", help="sagittal orbit (default p2)")
-    parser.add_argument("--coronal", choices=("p1", "p2"), default="p2", help="coronal orbit (default p2)")
-    parser.add_argument(
-        "--velocity",
-        nargs=2,
-        type=finite_float,
-        default=(0.0, 0.0),
-        metavar=("VX", "VY"),
-        help=velocity_help,
-    )
+__all__ = ["add_walk_arguments", "cmd_walk", "register"]
 
 
 def add_walk_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``hlip cassie walk``."""
     add_orbit_arguments(parser, velocity_help="commanded velocity [m/s], |v| <= 1 per axis (default 0 0)")
-    parser.add_argument("--duration", type=positive_float, default=10.0, help="simulated time [s] (10)")
+    parser.add_argument("--duration", type=positive_float, default=None, help="simulated time [s] (10)")
     parser.add_argument(
         "--command-time",
         type=nonnegative_float,
-        default=3.5,
+        default=None,
         help="when the command starts [s] (3.5; later than --duration: stepping in place only)",
     )
     parser.add_argument(
         "--gait",
         choices=("aslip", "simple"),
-        default="aslip",
+        default=None,
         help="stance/DSP leg lengths: the aSLIP optimized gait's (aslip, default) or nominal (simple)",
     )
     parser.add_argument(
         "--gait-timing",
         choices=("cassie", "aslip"),
-        default="cassie",
+        default=None,
         help="H-LIP T_SSP/T_DSP: Cassie's 0.35/0.05 s (default) or the aSLIP gait's (with --gait aslip)",
     )
     parser.add_argument(
         "--aslip-leg",
         choices=("physical", "actuated"),
-        default="physical",
+        default=None,
         help="with --gait aslip: map the aSLIP's physical leg r = L - s (default) or its actuated length L",
     )
     parser.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     parser.add_argument("--log", default=None, metavar="FILE", help="save the WalkLog (FILE.npz + FILE.json)")
-    parser.add_argument(
-        "--model", default=None, metavar="PATH", help="MJCF file instead of the Menagerie model"
-    )
+    add_model_argument(parser)
+    add_config_arguments(parser)
+    add_solver_argument(parser)
 
 
 def _text(summary: dict[str, Any]) -> str:
@@ -83,27 +82,17 @@ def _text(summary: dict[str, Any]) -> str:
 
 def cmd_walk(args: argparse.Namespace) -> int:
     """Handler of ``hlip cassie walk``."""
-    from hlip.cassie.gait import AslipMapping
-    from hlip.cassie.walk import WalkConfig, run_walk
-
-    vx, vy = args.velocity
-    if getattr(args, "gait_timing", "cassie") == "aslip" and getattr(args, "gait", "aslip") != "aslip":
+    if args.velocity is not None:
+        vx, vy = args.velocity
+        if not (abs(vx) <= 1.0 and abs(vy) <= 1.0):
+            sys.stderr.write(f"hlip: error: invalid --velocity = ({vx}, {vy}): each must be in [-1, 1] m/s\n")
+            return 2
+    if args.gait_timing == "aslip" and args.gait not in (None, "aslip"):
         sys.stderr.write("hlip: error: --gait-timing aslip needs --gait aslip\n")
         return 2
-    if not (abs(vx) <= 1.0 and abs(vy) <= 1.0):
-        sys.stderr.write(f"hlip: error: invalid --velocity = ({vx}, {vy}): each must be in [-1, 1] m/s\n")
-        return 2
-    config = WalkConfig(
-        sagittal=args.sagittal,
-        coronal=args.coronal,
-        velocity=(vx, vy),
-        duration=args.duration,
-        command_time=args.command_time,
-        model=args.model,
-        gait_source=getattr(args, "gait", "aslip"),
-        gait_timing=getattr(args, "gait_timing", "cassie"),
-        aslip_mapping=AslipMapping(leg=getattr(args, "aslip_leg", "physical")),
-    )
+    config = resolve_walk_config(args)
+    if print_config_if_asked(config, args):
+        return 0
 
     def progress(t: float, rtf: float) -> None:
         sys.stderr.write(f"hlip cassie walk: t = {t:.1f} s, realtime factor {rtf:.2f}\n")
@@ -121,14 +110,12 @@ def cmd_walk(args: argparse.Namespace) -> int:
     payload = dict(summary)
     payload["final_velocity"] = [float(x) if math.isfinite(x) else 0.0 for x in payload["final_velocity"]]
     emit(payload, args.json, lambda: _text(summary))
-    from hlip.cassie.cli_extras import write_walk_outputs
-
     write_walk_outputs(log, args)  # --plot / --video, rendered from the log
     return 0
 
 
 def register(sub: Any) -> None:
-    """Add ``cassie`` (``walk``, and ``view`` when :mod:`hlip.cassie.viewer` is present)."""
+    """Add ``cassie`` (``walk``, ``push`` and ``view``)."""
     cassie = sub.add_parser("cassie", help="Cassie in MuJoCo: CLF-QP walking with H-LIP stepping")
     csub = cassie.add_subparsers(dest="cassie_command", metavar="COMMAND", parser_class=ArgumentParser)
     csub.required = True
@@ -136,20 +123,13 @@ def register(sub: Any) -> None:
         "walk",
         help="stand, step in place, then walk at a commanded velocity",
         description="Simulate Cassie (MuJoCo, compliant model as shipped) under the CLF-QP with H-LIP "
-        "stepping: stand until 1 s, step in place, command (VX, VY) at --command-time.",
+        "stepping: stand until 1 s, step in place, command (VX, VY) at --command-time. Settings: the "
+        "config tree (--config, --set, --print-config; the flags are shortcuts of its keys).",
     )
     add_walk_arguments(walk)
     walk.set_defaults(func=cmd_walk)
-    from hlip.cassie import cli_extras
-
-    cli_extras.add_walk_output_arguments(walk)
-    cli_extras.register_push(csub)
-    try:
-        from hlip.cassie import viewer
-    except ModuleNotFoundError as exc:  # the viewer layer is optional
-        if exc.name is None or not exc.name.startswith("hlip"):
-            raise
-        return
+    add_walk_output_arguments(walk)
+    register_push(csub)
     view = csub.add_parser(
         "view",
         help="the walking controller in MuJoCo's interactive viewer (needs a display)",

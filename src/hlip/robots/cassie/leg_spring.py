@@ -37,12 +37,18 @@ Validation
     MuJoCo's own static equilibria (``qfrc_spring``, equality rows ``efc_J``/``efc_pos``, ``mj_applyFT``,
     ``qfrc_damper``), independently of the formulas above.  ``identify_leg_spring(load=...)`` fits the
     secant stiffness under a finite load instead (the leg softens with deflection).
+
+Size: about 790 lines, over the ~600 guideline: the closed-chain leg model, the sampling along the
+constraint manifold, the polynomial fits and the two independent static validations are one
+identification pipeline whose parts share the private leg model (``_Leg``); splitting them would
+export that model only to re-import it.
 """
 
 from __future__ import annotations
 
 import hashlib
 import math
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, Final, TypeVar
@@ -51,7 +57,9 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from hlip.cassie.constants import FOOT_BODY, HIP_PITCH_BODY, KEYFRAME_HOME, Side, body, joint
+from hlip.aslip.model import ASLIPParams
+from hlip.aslip.walking import default_params
+from hlip.robots.cassie.spec import FOOT_BODY, HIP_PITCH_BODY, KEYFRAME_HOME, Side, body, joint
 
 __all__ = [
     "DEFAULT_DAMPING_RATIO",
@@ -60,6 +68,7 @@ __all__ = [
     "LegSample",
     "LegSpring",
     "LegSpringFit",
+    "cassie_aslip_params",
     "identify_leg_spring",
     "leg_compliance_static",
     "leg_damping_static",
@@ -506,7 +515,7 @@ def sample_leg(
     """Leg length, stiffness and model damping at knee angles evenly spread between the knee angles that
     give ``L_range`` [m]; sorted by leg length."""
     if model is None:
-        from hlip.cassie import load_model
+        from hlip.robots.cassie.model import load_model
 
         model = load_model()
     if n_samples < 4:
@@ -600,7 +609,7 @@ def identify_leg_spring(
     calls are cheap.
     """
     if model is None:
-        from hlip.cassie import load_model
+        from hlip.robots.cassie.model import load_model
 
         model = load_model()
     if damping_ratio < 0:
@@ -769,3 +778,16 @@ def leg_damping_static(
     power = -float(np.asarray(d.qfrc_damper) @ qvel)
     r_dot = (l_minus - l_plus) / (2.0 * force)
     return power / r_dot**2
+
+
+def cassie_aslip_params() -> ASLIPParams:
+    """aSLIP parameters with Cassie's identified leg spring (:func:`identify_leg_spring`: K(L), D(L),
+    the total mass 33.31 kg, the leg-length range of the identification) when the model loads (set
+    ``MENAGERIE_ROOT``); otherwise the aSLIP's constant spring
+    (:func:`hlip.aslip.walking.default_params`), with a note on stderr."""
+    try:
+        fit = identify_leg_spring()
+    except Exception as exc:  # no model available: documented fallback
+        sys.stderr.write(f"hlip: aSLIP uses the constant leg spring (identification unavailable: {exc})\n")
+        return default_params()
+    return default_params(fit.spring, float(fit.mass), fit.spring.L_range)

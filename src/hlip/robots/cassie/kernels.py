@@ -1,10 +1,12 @@
-"""Compiled (numba) kernels of the controller tick.
+"""Compiled (numba) kinematics kernels of Cassie's controller tick.
 
 Every 0.5 ms tick evaluates the same small dense algebra: point Jacobians from MuJoCo's ``cdof``,
-loop-closure and contact rows, the output rows, the Schur complement of the holonomic constraints
-and the CLF-QP matrices. Written with numpy, the tick is dominated by the per-call overhead of a few
-hundred small array operations (a microsecond each); these kernels do the same arithmetic in loops
-compiled by numba (``cache=True``: compiled once per machine, then loaded from ``__pycache__``).
+loop-closure and contact rows and the output rows (this module, Cassie's points and output set);
+the Schur complement of the holonomic constraints and the CLF-QP matrices are the robot-agnostic
+kernels of :mod:`hlip.wbc.kernels`. Written with numpy, the tick is dominated by the per-call
+overhead of a few hundred small array operations (a microsecond each); these kernels do the same
+arithmetic in loops compiled by numba (``cache=True``: compiled once per machine, then loaded from
+``__pycache__``).
 
 Each kernel is checked against the numpy / per-output reference implementations in the tests
 (tests/test_cassie_outputs.py, tests/test_cassie_qp.py, tests/test_cassie_kernels.py). Conventions
@@ -26,14 +28,15 @@ from numba import njit
 from numpy.typing import NDArray
 
 __all__ = [
+    "HEEL",
+    "HIP",
+    "LOOP_FIRST",
+    "TOE",
     "cached_on_disk",
-    "clf_rows",
     "contact_rows",
     "dsp_outputs",
     "loop_rows",
     "point_kinematics",
-    "qp_assemble",
-    "schur_maps",
     "ssp_outputs",
 ]
 
@@ -45,7 +48,7 @@ def cached_on_disk() -> bool | None:
     the first call compiles them (tens of seconds)."""
     kernels: tuple[Any, ...] = (
         point_kinematics, plantar_bases, loop_rows, contact_rows,
-        ssp_outputs, dsp_outputs, schur_maps, clf_rows, qp_assemble,
+        ssp_outputs, dsp_outputs,
     )  # fmt: skip
     try:
         return all(os.path.exists(f._cache._cache_file._index_path) for f in kernels)
@@ -54,10 +57,10 @@ def cached_on_disk() -> bool | None:
 
 
 # Point indices (left, right) in the order of kinematics.POINTS, which builds its name maps from them.
-_TOE = (0, 2)
-_HEEL = (1, 3)
-_HIP = (4, 5)
-_LOOP_FIRST = 6
+TOE = (0, 2)
+HEEL = (1, 3)
+HIP = (4, 5)
+LOOP_FIRST = 6
 
 
 @njit(cache=True)
@@ -116,7 +119,7 @@ def loop_rows(J, jdqd, bases, out_J, out_jd):
     loops ordered (left plantar, left achilles, right plantar, right achilles)."""
     nv = J.shape[2]
     for side in range(2):
-        p1, p2 = _LOOP_FIRST + 4 * side, _LOOP_FIRST + 4 * side + 1
+        p1, p2 = LOOP_FIRST + 4 * side, LOOP_FIRST + 4 * side + 1
         a1, a2 = p1 + 2, p2 + 2
         for r in range(2):
             e0, e1, e2 = bases[side, r, 0], bases[side, r, 1], bases[side, r, 2]
@@ -145,7 +148,7 @@ def contact_rows(P, J, jdqd, feet, out_J, out_jd):
     heel's z and lateral rows (lateral: horizontal normal of the heel -> toe axis)."""
     nv = J.shape[2]
     for k in range(feet.shape[0]):
-        it, ih = _TOE[feet[k]], _HEEL[feet[k]]
+        it, ih = TOE[feet[k]], HEEL[feet[k]]
         ax, ay = P[it, 0] - P[ih, 0], P[it, 1] - P[ih, 1]
         n = math.sqrt(ax * ax + ay * ay)
         nx, ny = -ay / n, ax / n
@@ -262,13 +265,13 @@ def ssp_outputs(P, J, jdqd, R, qvel, stance, y, jac, bias):
     one = np.array([1.0])
     # legs: foot centre - hip
     for k, side in ((0, stance), (1, sw)):
-        ip = np.array([_TOE[side], _HEEL[side]])
-        im = np.array([_HIP[side]])
+        ip = np.array([TOE[side], HEEL[side]])
+        im = np.array([HIP[side]])
         _combo(P, J, jdqd, qvel, ip, half, im, one, d, DJ, dv, da)
         y[k], bias[k] = _length_row(d, DJ, dv, da, k, jac)
     _euler_rows(R, qvel, 2, jac, y, bias)
     # swing foot axis: toe - heel
-    _combo(P, J, jdqd, qvel, np.array([_TOE[sw]]), one, np.array([_HEEL[sw]]), one, d, DJ, dv, da)
+    _combo(P, J, jdqd, qvel, np.array([TOE[sw]]), one, np.array([HEEL[sw]]), one, d, DJ, dv, da)
     ax, ay, az = d[0], d[1], d[2]
     g = _foot_grad(ax, ay, az)
     y[5] = math.atan2(-az, math.sqrt(ax * ax + ay * ay))
@@ -289,7 +292,7 @@ def ssp_outputs(P, J, jdqd, R, qvel, stance, y, jac, bias):
         jac[5, i] = g[0] * DJ[0, i] + g[1] * DJ[1, i] + g[2] * DJ[2, i]
         jac[6, i] = g[3] * DJ[0, i] + g[4] * DJ[1, i]
     # step: swing toe - stance toe
-    _combo(P, J, jdqd, qvel, np.array([_TOE[sw]]), one, np.array([_TOE[stance]]), one, d, DJ, dv, da)
+    _combo(P, J, jdqd, qvel, np.array([TOE[sw]]), one, np.array([TOE[stance]]), one, d, DJ, dv, da)
     for c in range(2):
         y[7 + c] = d[c]
         bias[7 + c] = da[c]
@@ -309,12 +312,12 @@ def dsp_outputs(P, J, jdqd, R, qvel, pelvis_xy, standing, y, jac, bias):
     half = np.array([0.5, 0.5])
     one = np.array([1.0])
     for side in range(2):
-        ip = np.array([_TOE[side], _HEEL[side]])
-        _combo(P, J, jdqd, qvel, ip, half, np.array([_HIP[side]]), one, d, DJ, dv, da)
+        ip = np.array([TOE[side], HEEL[side]])
+        _combo(P, J, jdqd, qvel, ip, half, np.array([HIP[side]]), one, d, DJ, dv, da)
         y[side], bias[side] = _length_row(d, DJ, dv, da, side, jac)
     _euler_rows(R, qvel, 2, jac, y, bias)
     if standing:
-        feet = np.array([_TOE[0], _HEEL[0], _TOE[1], _HEEL[1]])
+        feet = np.array([TOE[0], HEEL[0], TOE[1], HEEL[1]])
         _combo(P, J, jdqd, qvel, feet, np.full(4, 0.25), feet[:0], one[:0], d, DJ, dv, da)
         for c in range(2):
             y[5 + c] = pelvis_xy[c] - d[c]
@@ -322,93 +325,3 @@ def dsp_outputs(P, J, jdqd, R, qvel, pelvis_xy, standing, y, jac, bias):
             for i in range(nv):
                 jac[5 + c, i] = -DJ[c, i]
             jac[5 + c, c] += 1.0  # qvel[0:3] is the pelvis linear velocity in the world frame
-
-
-# ------------------------------------------------------------------ QP
-@njit(cache=True)
-def schur_maps(X, Jh, jdqd_h, nr):
-    """Schur complement on the holonomic rows: from ``X = Y M^-1`` with ``Y = [R; Jh]`` (``R`` the nr
-    right-hand-side rows) returns ``qdd`` (nv, nr) and ``lam`` (nh, nr) with
-    ``(Jh M^-1 Jh^T) lam = -Jh M^-1 R^T - Jhdot qd e_last`` and ``qdd = M^-1 (R^T + Jh^T lam)``."""
-    Xr = np.ascontiguousarray(X[:nr])
-    Xh = np.ascontiguousarray(X[nr:])
-    JX = Jh @ X.T  # (nh, nr + nh): [Jh M^-1 R^T | Jh M^-1 Jh^T]
-    S = np.ascontiguousarray(JX[:, nr:])
-    rhs = -np.ascontiguousarray(JX[:, :nr])
-    rhs[:, nr - 1] -= jdqd_h
-    lam = np.linalg.solve(S, rhs)
-    qdd = np.ascontiguousarray(Xr.T) + Xh.T @ lam
-    return qdd, lam
-
-
-@njit(cache=True)
-def clf_rows(e, edot, eps, P11, P12, P22, c3):
-    """RES-CLF terms of the outputs (clf.py): per output ``eta_i = [e_i / eps_i, edot_i]``,
-    ``V = sum eta^T P eta``, ``LfV = sum 2 edot_i (P eta)_1 / eps_i``, ``LgV_i = 2 (P eta)_2``, the decay
-    ``c3 sum V_i / eps_i`` and the PD reference ``mu_pd_i = -(P eta)_2 / eps_i``.
-
-    Returns (V, LfV, decay, LgV, mu_pd)."""
-    ny = e.shape[0]
-    V = 0.0
-    LfV = 0.0
-    decay = 0.0
-    LgV = np.empty(ny)
-    mu_pd = np.empty(ny)
-    for i in range(ny):
-        inv = 1.0 / eps[i]
-        n1 = e[i] * inv
-        di = edot[i]
-        a = P12 * n1 + P22 * di  # (P eta)_2
-        bb = P11 * n1 + P12 * di  # (P eta)_1
-        Vi = n1 * bb + di * a
-        V += Vi
-        LfV += 2.0 * di * bb * inv
-        decay += Vi * inv
-        LgV[i] = 2.0 * a
-        mu_pd[i] = -a * inv
-    return V, LfV, c3 * decay, LgV, mu_pd
-
-
-@njit(cache=True)
-def qp_assemble(
-    qdd, lam, Jy, jdqd_y, yddd, Jc, jdqd_c, e, edot, eps, w_out, diag, slack_linear, P11, P12, P22, c3, F
-):
-    """CLF-QP matrices from the affine maps ``qdd = qdd[:, :-1] z + qdd[:, -1]`` (and ``lam``) of
-    ``z = [tau, f, delta]`` (the slack column holds the offsets; zeroed on return).
-
-    Output error accelerations ``mu = Ay z + by`` (``Ay = Jy qdd``, ``by = Jy q0 + Jdot_y qd - yddot_d``);
-    contact rows ``A z = b`` (``Jc qdd = -Jdot_c qd``); the CLF terms from :func:`clf_rows`;
-    cost ``|W^1/2 (mu - mu_pd)|^2 + z^T diag z`` (+ ``slack_linear`` delta); inequality rows
-    ``C = [F; LgV Ay - e_delta]`` with the CLF row's upper bound ``u_clf``.
-
-    Returns (H, g, A, b, C, u_clf, q0, l0, V).
-    """
-    n = qdd.shape[1]
-    q0 = qdd[:, n - 1].copy()
-    l0 = lam[:, n - 1].copy()
-    Ay = Jy @ qdd
-    ny = Ay.shape[0]
-    by = Ay[:, n - 1] + jdqd_y - yddd
-    Ay[:, n - 1] = 0.0
-    A = Jc @ qdd
-    b = -(A[:, n - 1] + jdqd_c)
-    A[:, n - 1] = 0.0
-    qdd[:, n - 1] = 0.0
-    lam[:, n - 1] = 0.0
-    V, LfV, decay, LgV, mu_pd = clf_rows(e, edot, eps, P11, P12, P22, c3)
-    r = by - mu_pd
-    AyW = np.ascontiguousarray(Ay.T)
-    for i in range(ny):
-        AyW[:, i] *= w_out[i]
-    H = AyW @ Ay
-    g = AyW @ r
-    for j in range(n):
-        H[j, j] += diag[j]
-    g[n - 1] += slack_linear
-    nf = F.shape[0]
-    C = np.empty((nf + 1, n))
-    C[:nf] = F
-    C[nf] = LgV @ Ay
-    C[nf, n - 1] = -1.0
-    u_clf = -decay - LfV - LgV @ by
-    return H, g, A, b, C, u_clf, q0, l0, V

@@ -1,4 +1,5 @@
-"""Loading the Cassie model through mujoco-menagerie (``MENAGERIE_ROOT`` honoured) or from a path."""
+"""Loading the Cassie model through mujoco-menagerie (``MENAGERIE_ROOT`` honoured) or from a path,
+and its actuator torque limits."""
 
 from __future__ import annotations
 
@@ -6,11 +7,13 @@ import os
 from pathlib import Path
 
 import mujoco
+import numpy as np
+from numpy.typing import NDArray
 
-from hlip.cassie.constants import MENAGERIE_NAME
 from hlip.errors import ModelLoadError
+from hlip.robots.cassie.spec import MENAGERIE_NAME
 
-__all__ = ["load_model"]
+__all__ = ["load_model", "torque_limits_nm"]
 
 
 def load_model(path: str | os.PathLike[str] | None = None) -> mujoco.MjModel:
@@ -40,3 +43,8 @@ def load_model(path: str | os.PathLike[str] | None = None) -> mujoco.MjModel:
             f"cannot load {MENAGERIE_NAME!r} via mujoco-menagerie ({exc}); set MENAGERIE_ROOT to a "
             "folder holding agility_cassie/ or pass --model PATH"
         ) from None
+
+
+def torque_limits_nm(model: mujoco.MjModel) -> NDArray[np.float64]:
+    """Joint-side torque limits [N m] per actuator: ``ctrlrange upper x gear``."""
+    return np.abs(model.actuator_ctrlrange[:, 1] * model.actuator_gear[:, 0]).astype(float)

@@ -1,4 +1,6 @@
-"""The CLF-QP of one control tick: built as an inspectable :class:`QPProblem`, solved by ProxQP.
+"""The CLF-QP of one control tick: built as an inspectable, solver-neutral :class:`QPProblem`.
+
+Solved by any :class:`hlip.wbc.solvers.QPSolver` (ProxQP by default, OSQP; :mod:`hlip.wbc.solvers`).
 
 Dynamics (MuJoCo's, full model): ``M qdd + h = B tau + Jc^T f + Jh^T lam`` with
 ``h = qfrc_bias - qfrc_passive``. The holonomic rows ``Jh`` are the 12 loop-closure rows (the four
@@ -27,28 +29,25 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property, lru_cache
-from typing import Any
 
 import numpy as np
-import proxsuite
 from numpy.typing import NDArray
 
-from hlip.cassie import kernels
-from hlip.cassie.clf import care_solution
+from hlip.wbc import kernels
+from hlip.wbc.clf import care_solution
 
 __all__ = [
     "QPInputs",
     "QPProblem",
     "QPResult",
-    "QPSolver",
     "QPWeights",
     "build_qp",
+    "make_result",
     "solve_closed_loop_dynamics",
 ]
 
 FloatArray = NDArray[np.float64]
 INF = 1e20
-_SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
 
 
 @dataclass(frozen=True)
@@ -324,55 +323,32 @@ class QPResult:
         return float(np.max(np.concatenate((cz - p.u, p.lo - cz, z - p.ub, p.lb - z)), initial=0.0))
 
 
-class QPSolver:
-    """ProxQP (dense backend, box constraints) warm-started per problem shape."""
-
-    def __init__(self, eps_abs: float = 1e-5, max_iter: int = 200) -> None:
-        self._qps: dict[tuple[int, int, int], Any] = {}
-        self.eps_abs = eps_abs
-        self.max_iter = max_iter
-
-    def solve(self, p: QPProblem, fallback_tau_nm: FloatArray | None = None) -> QPResult:
-        """Solve ``p``; on failure return ``fallback_tau_nm`` (zeros when None) with ``ok=False``."""
-        t0 = time.perf_counter()
-        key = (p.n, p.A.shape[0], p.C.shape[0])
-        qp: Any = self._qps.get(key)
-        if qp is None:
-            qp = proxsuite.proxqp.dense.QP(p.n, p.A.shape[0], p.C.shape[0], True)
-            qp.settings.eps_abs = self.eps_abs
-            qp.settings.eps_rel = 0.0
-            qp.settings.max_iter = self.max_iter
-            qp.settings.verbose = False
-            qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
-            qp.init(p.H, p.g, p.A, p.b, p.C, p.lo, p.u, p.lb, p.ub)
-            self._qps[key] = qp
-        else:
-            qp.update(p.H, p.g, p.A, p.b, p.C, p.lo, p.u, p.lb, p.ub, update_preconditioner=False)
-        try:
-            qp.solve()
-            res = qp.results
-            info = res.info
-            solved = info.status == _SOLVED
-            status = "PROXQP_SOLVED" if solved else info.status.name
-            z = np.array(res.x)
-            iters = int(info.iter)
-        except Exception as exc:  # the solver's own errors: never crash the control loop
-            status, z, iters, solved = f"error:{exc}", np.full(p.n, np.nan), 0, False
-        ok = solved and math.isfinite(float(z.sum()))
-        solve_s = time.perf_counter() - t0
-        if not ok:
-            tau = np.zeros(p.nu) if fallback_tau_nm is None else np.asarray(fallback_tau_nm, float)
-            z = np.concatenate([np.clip(tau, p.lb[: p.nu], p.ub[: p.nu]), np.zeros(p.nc + 1)])
-            status = f"fallback:{status}"
-        return QPResult(
-            ok=ok,
-            status="solved" if ok else status,
-            z=z,
-            tau_nm=z[: p.nu].copy(),
-            f_n=z[p.nu : p.nu + p.nc].copy(),
-            delta=float(z[-1]),
-            iterations=iters,
-            solve_s=solve_s,
-            build_s=p.build_s,
-            problem=p,
-        )
+def make_result(
+    p: QPProblem,
+    z: FloatArray,
+    solved: bool,
+    status: str,
+    iterations: int,
+    solve_s: float,
+    fallback_tau_nm: FloatArray | None,
+) -> QPResult:
+    """The :class:`QPResult` of a solver's answer ``z``; when not ``solved`` (or ``z`` not finite)
+    the torques are ``fallback_tau_nm`` (zeros when None) clipped to the limits, ``ok=False`` and the
+    status is prefixed ``fallback:``. Shared by every solver adapter so that they agree."""
+    ok = solved and math.isfinite(float(z.sum()))
+    if not ok:
+        tau = np.zeros(p.nu) if fallback_tau_nm is None else np.asarray(fallback_tau_nm, float)
+        z = np.concatenate([np.clip(tau, p.lb[: p.nu], p.ub[: p.nu]), np.zeros(p.nc + 1)])
+        status = f"fallback:{status}"
+    return QPResult(
+        ok=ok,
+        status="solved" if ok else status,
+        z=z,
+        tau_nm=z[: p.nu].copy(),
+        f_n=z[p.nu : p.nu + p.nc].copy(),
+        delta=float(z[-1]),
+        iterations=iterations,
+        solve_s=solve_s,
+        build_s=p.build_s,
+        problem=p,
+    )

@@ -1,8 +1,7 @@
-"""Additions to ``hlip cassie`` kept out of :mod:`hlip.cassie.cli` (which calls them): the
-``--video`` / ``--plot`` outputs of ``hlip cassie walk`` and the ``hlip cassie push`` subcommand.
+"""The ``--video`` / ``--plot`` outputs of ``hlip cassie walk``, rendered from the run's log.
 
 Imports are light (no matplotlib at parser-build time); the work is delegated to
-:mod:`hlip.experiments.cassie_figures` (plots, videos) and :mod:`hlip.experiments.cassie_push`.
+:mod:`hlip.experiments.cassie_figures` (plots, videos).
 """
 
 from __future__ import annotations
@@ -10,12 +9,12 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from hlip.cassie.walk import WalkLog
+    from hlip.sim.walk import WalkLog
 
-__all__ = ["add_walk_output_arguments", "register_push", "write_walk_outputs"]
+__all__ = ["add_walk_output_arguments", "write_walk_outputs"]
 
 
 def add_walk_output_arguments(parser: argparse.ArgumentParser) -> None:
@@ -60,18 +59,3 @@ def write_walk_outputs(log: WalkLog, args: argparse.Namespace) -> list[Path]:
         written.append(video_walk(log, video, progress=progress))
         sys.stderr.write(f"hlip cassie walk: video written to {written[-1]}\n")
     return written
-
-
-def register_push(csub: Any) -> None:
-    """Add ``hlip cassie push`` to the ``cassie`` subparsers."""
-    from hlip.experiments.cassie_push import add_push_arguments, cli_push
-
-    push = csub.add_parser(
-        "push",
-        help="largest 0.1 s pelvis push a composition survives while walking",
-        description="Walk, apply one force pulse to the pelvis (external, MuJoCo xfrc_applied) at "
-        "--push-time, and search the largest magnitude (multiples of --step up to --max) after which "
-        "the robot stays up for --observe seconds.",
-    )
-    add_push_arguments(push)
-    push.set_defaults(func=cli_push)

@@ -15,17 +15,12 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from hlip.cassie import constants as cst
-from hlip.cassie.observation import Observation
+from hlip.robots.cassie import spec as cst
+from hlip.robots.observation import Observation
 
-__all__ = ["Backend", "MujocoBackend", "torque_limits_nm"]
+__all__ = ["Backend", "MujocoBackend"]
 
 FloatArray = NDArray[np.float64]
-
-
-def torque_limits_nm(model: mujoco.MjModel) -> FloatArray:
-    """Joint-side torque limits [N m] per actuator: ``ctrlrange upper x gear``."""
-    return np.abs(model.actuator_ctrlrange[:, 1] * model.actuator_gear[:, 0]).astype(float)
 
 
 class Backend(Protocol):

@@ -1,11 +1,12 @@
 """The controller's own model evaluation: one ``mj_forward`` per tick on a private ``MjData``.
 
-:class:`CassieKinematics` turns an :class:`~hlip.cassie.observation.Observation` into a full model
+:class:`CassieKinematics` turns an :class:`~hlip.robots.observation.Observation` into a full model
 state in a pelvis-centred frame (the pelvis origin is put at the world origin: the controller never
 uses the absolute position, which the robot does not sense), evaluates the mass matrix, the bias
 forces and the point Jacobians it needs (toe and heel of each foot, the hip-pitch joints, the loop
 anchors), their velocities and ``Jdot * qdot`` terms, from MuJoCo's motion subspaces ``cdof`` and
-the bodies' ``cvel`` / ``cacc`` at zero joint acceleration (:func:`hlip.cassie.kernels.point_kinematics`;
+the bodies' ``cvel`` / ``cacc`` at zero joint acceleration
+(:func:`hlip.robots.cassie.kernels.point_kinematics`;
 tests/test_cassie_kernels.py checks them against ``mj_jac`` / ``mj_jacDot``).
 
 The controller's copy of the model has contacts and constraints disabled (they would only cost time:
@@ -22,9 +23,9 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from hlip.cassie import constants as cst
-from hlip.cassie import kernels
-from hlip.cassie.observation import Observation
+from hlip.robots.cassie import kernels
+from hlip.robots.cassie import spec as cst
+from hlip.robots.observation import Observation
 
 __all__ = ["POINTS", "CassieKinematics", "KinematicState", "spring_dofs"]
 
@@ -47,11 +48,11 @@ POINTS: tuple[str, ...] = (
     "right-loop-achilles-1",
     "right-loop-achilles-2",
 )
-# the compiled kernels index the points by these (kernels._TOE etc.): one source for both
-I_TOE = dict(zip(cst.SIDES, kernels._TOE, strict=True))
-I_HEEL = dict(zip(cst.SIDES, kernels._HEEL, strict=True))
-I_HIP = dict(zip(cst.SIDES, kernels._HIP, strict=True))
-I_LOOP_FIRST = kernels._LOOP_FIRST
+# the compiled kernels index the points by these (kernels.TOE etc.): one source for both
+I_TOE = dict(zip(cst.SIDES, kernels.TOE, strict=True))
+I_HEEL = dict(zip(cst.SIDES, kernels.HEEL, strict=True))
+I_HIP = dict(zip(cst.SIDES, kernels.HIP, strict=True))
+I_LOOP_FIRST = kernels.LOOP_FIRST
 
 
 def spring_dofs(model: mujoco.MjModel) -> NDArray[np.int64]:

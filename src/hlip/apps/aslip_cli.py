@@ -20,8 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from hlip.apps.cli_common import emit
 from hlip.aslip.trajopt import Gait, load_gait
-from hlip.cli import emit
 
 __all__ = ["parse_velocity_range", "register"]
 
@@ -87,9 +87,10 @@ def _progress(msg: str) -> None:
 
 
 def _gait(args: argparse.Namespace) -> tuple[Gait, Any]:
-    from hlip.aslip.walking import default_params, get_gait
+    from hlip.aslip.walking import get_gait
+    from hlip.robots.cassie.leg_spring import cassie_aslip_params
 
-    params = default_params()
+    params = cassie_aslip_params()
     if getattr(args, "gait", None):
         return load_gait(args.gait), params
     gait, _ = get_gait(params, progress=_progress)
@@ -97,9 +98,10 @@ def _gait(args: argparse.Namespace) -> tuple[Gait, Any]:
 
 
 def _cmd_optimize(args: argparse.Namespace) -> int:
-    from hlip.aslip.walking import default_params, get_gait, resimulate_gait
+    from hlip.aslip.walking import get_gait, resimulate_gait
+    from hlip.robots.cassie.leg_spring import cassie_aslip_params
 
-    params = default_params()
+    params = cassie_aslip_params()
     gait, res = get_gait(params, args.out, reoptimize=True, progress=_progress)
     assert res is not None
     resim = resimulate_gait(gait, params)

@@ -19,39 +19,63 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from hlip.cassie import constants as cst
-from hlip.cassie.backend import MujocoBackend, torque_limits_nm
-from hlip.cassie.gait import (
-    AslipLegProfile,
-    GaitParams,
-    StepPlanner,
-    leg_length_targets,
-    smoothstep,
-    swing_height_target,
-)
-from hlip.cassie.kinematics import I_HEEL, I_HIP, I_TOE, CassieKinematics, KinematicState, spring_dofs
-from hlip.cassie.observation import Command, Observation
-from hlip.cassie.outputs import OutputRows, dsp_outputs, ssp_outputs
-from hlip.cassie.qp import QPInputs, QPProblem, QPResult, QPSolver, QPWeights, build_qp
+from hlip.domain import Domain
 from hlip.errors import InvalidParameter
 from hlip.orbits import Stance
+from hlip.planner import (
+    AslipLegProfile,
+    PlannerConfig,
+    StepPlanner,
+    leg_length_targets,
+    smooth_blend,
+    swing_height_target,
+)
+from hlip.robots.cassie import spec as cst
+from hlip.robots.cassie.kinematics import I_HEEL, I_HIP, I_TOE, CassieKinematics, KinematicState, spring_dofs
+from hlip.robots.cassie.model import torque_limits_nm
+from hlip.robots.cassie.outputs import (
+    DSP_OUTPUTS,
+    SSP_OUTPUTS,
+    dsp_outputs,
+    leg_length,
+    ssp_outputs,
+    step_vector,
+)
+from hlip.robots.observation import Command, Observation
+from hlip.wbc.config import WbcConfig
+from hlip.wbc.qp import QPInputs, QPProblem, QPResult, build_qp
+from hlip.wbc.solvers import QPSolver, make_solver
+from hlip.wbc.tasks import OutputRows, indices
 
-__all__ = ["ControllerConfig", "Domain", "TickInfo", "WalkingController", "warm_up"]
+__all__ = ["CassieController", "ControllerConfig", "TickInfo"]
 
 FloatArray = NDArray[np.float64]
 
 
-class Domain:
-    """Domain labels (ints, for logging)."""
+def swing_eps_outputs(swing: cst.Side) -> tuple[str, ...]:
+    """The SSP outputs that converge with ``eps_swing_s``: swing foot pitch and yaw, step length and
+    width (the swing leg length keeps ``eps_s``)."""
+    return (f"{swing}-foot-pitch", f"{swing}-foot-yaw", "step-length", "step-width")
 
-    STAND = 0
-    DSP = 1
-    SSP = 2
+
+# the walking-DSP rows weighted by dsp_pelvis_acceleration_weight (hlip.robots.cassie.outputs names)
+DSP_PELVIS_OUTPUTS = ("pelvis-x-over-feet", "pelvis-y-over-feet")
 
 
 @dataclass(frozen=True)
 class ControllerConfig:
-    """Controller settings (SI units)."""
+    """What the controller runs with (SI units): the run's command and timing, the planner and the
+    whole-body controller nodes of the config tree (``planner.gait`` the effective gait, see
+    :func:`hlip.sim.walk.controller_config`) and the aSLIP leg profile built from them.
+
+    Attributes:
+        sagittal, coronal: Orbit kind per plane, "p1" or "p2".
+        velocity: Commanded (vx, vy) [m/s], from ``command_time_s``, ramped over ``command_ramp_s``.
+        stand_time_s, sway_time_s: Standing before the first step, the last ``sway_time_s`` of it
+            moving the COM toward the first stance foot [s].
+        planner, wbc: The ``planner.*`` and ``wbc.*`` nodes of the config tree.
+        leg_profile: Stance / DSP leg lengths from the aSLIP gait (None: ``L0``).
+    """
 
     sagittal: str = "p2"
     coronal: str = "p2"
@@ -60,53 +84,46 @@ class ControllerConfig:
     command_ramp_s: float = 1.0
     stand_time_s: float = 1.0
     sway_time_s: float = 0.4
-    gait: GaitParams = field(default_factory=GaitParams)
-    weights: QPWeights = field(default_factory=QPWeights)
-    eps_s: float = 0.12  # CLF convergence parameter of the stance-side outputs (legs, pelvis) [s]
-    eps_swing_s: float = 0.05  # ... of the swing-foot outputs (foot angles, step length / width) [s]
-    touchdown_deflection_rad: float = 0.01
-    touchdown_height_m: float = 0.02
-    min_ssp_fraction: float = 0.75
-    max_ssp_fraction: float = 1.4
-    stance_foot_torque_weight: float = 20.0
-    dsp_pelvis_acceleration_weight: float = 10.0
-    planner_decimation: int = 4
-    # feed-forward of the desired step's rate past the nominal end of SSP (StepPlanner.desired_step_rates):
-    # on a late touchdown the law follows the falling COM and the swing foot is told how fast
-    step_rate_feedforward: bool = True
-    # H-LIP velocity: "angular-momentum" (about the stance pivot, L / (m z0)) or "com" (COM velocity,
-    # moved by the swing leg's own motion: the planned step drifted by 6-7 cm within each SSP)
-    velocity_estimate: str = "angular-momentum"
-    leg_profile: AslipLegProfile | None = None  # stance / DSP leg lengths from the aSLIP gait (None: L0)
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    wbc: WbcConfig = field(default_factory=WbcConfig)
+    leg_profile: AslipLegProfile | None = None
 
 
 @dataclass
 class TickInfo:
     """What one tick did (for logging)."""
 
-    domain: int
-    stance: int  # 0 left, 1 right, -1 none
+    domain: Domain
+    stance: Stance | None  # the SSP stance leg (None outside SSP)
     qp: QPResult | None
     tick_s: float
     outputs: OutputRows | None
-    step_event: dict[str, float] | None = None
+    step_event: dict[str, float | str] | None = None
 
 
 def _side(stance: Stance) -> cst.Side:
     return "left" if stance is Stance.LEFT else "right"
 
 
-class WalkingController:
-    """Pure controller: its only input is the :class:`Observation`."""
+class CassieController:
+    """Pure controller: its only input is the :class:`Observation`.
 
-    def __init__(self, model: mujoco.MjModel, config: ControllerConfig) -> None:
+    Args:
+        model: The Cassie model (the controller's own copy of the dynamics).
+        config: Settings; ``config.wbc.solver`` names the QP solver unless ``solver`` is given.
+        solver: A ready :class:`hlip.wbc.solvers.QPSolver` (e.g. a test double).
+    """
+
+    def __init__(
+        self, model: mujoco.MjModel, config: ControllerConfig, solver: QPSolver | None = None
+    ) -> None:
         self.cfg = config
-        if config.velocity_estimate not in ("angular-momentum", "com"):
+        if config.planner.velocity_estimate not in ("angular-momentum", "com"):
             raise InvalidParameter(
-                "velocity_estimate", config.velocity_estimate, "'angular-momentum' or 'com'"
+                "velocity_estimate", config.planner.velocity_estimate, "'angular-momentum' or 'com'"
             )
         self.kin = CassieKinematics(
-            model, with_angular_momentum=config.velocity_estimate == "angular-momentum"
+            model, with_angular_momentum=config.planner.velocity_estimate == "angular-momentum"
         )
         nv, nu = model.nv, model.nu
         self.nv, self.nu = nv, nu
@@ -126,20 +143,31 @@ class WalkingController:
             s: int(model.jnt_qposadr[model.joint(cst.joint(s, "heel-spring")).id]) - 7 for s in cst.SIDES
         }
         self.foot_act = {s: cst.ACTUATORS.index(cst.joint(s, cst.FOOT_JOINT)) for s in cst.SIDES}
-        self.solver = QPSolver()
-        self.planner = StepPlanner(config.gait, config.sagittal, config.coronal, (0.0, 0.0))
+        if solver is None:
+            sc = config.wbc.solver
+            settings: dict[str, float | int] = {"eps_abs": sc.eps_abs}
+            if sc.max_iter > 0:
+                settings["max_iter"] = sc.max_iter
+            solver = make_solver(sc.name, **settings)
+        self.solver = solver
+        self._swing_eps_rows = {
+            st: indices(SSP_OUTPUTS[st], swing_eps_outputs("right" if st == "left" else "left"))
+            for st in cst.SIDES
+        }
+        self._dsp_pelvis_rows = indices(DSP_OUTPUTS, DSP_PELVIS_OUTPUTS)
+        self.planner = StepPlanner(config.planner.gait, config.sagittal, config.coronal, (0.0, 0.0))
         self.commanded = False
         self._ramp_done = False
         self.domain = Domain.STAND
         self.stance = Stance.LEFT
         self.t_domain = 0.0
         self.tau_prev = np.zeros(nu)
-        self.swing_start_m = config.gait.leg_length_m
-        self.stance_start_m = config.gait.leg_length_m
+        self.swing_start_m = config.planner.gait.leg_length_m
+        self.stance_start_m = config.planner.gait.leg_length_m
         self.step0 = np.zeros(2)
         self.stand_start: dict[str, float] | None = None
         self.sway: tuple[FloatArray, FloatArray] | None = None
-        self.last_ssp_s = config.gait.t_ssp_s
+        self.last_ssp_s = config.planner.gait.t_ssp_s
         self.n_fail = 0
         self.last_desired_step = np.zeros(2)
         self._plan: tuple[float, float] | None = None
@@ -149,7 +177,9 @@ class WalkingController:
         self.last_inputs: QPInputs | None = None
         self.last_problem: QPProblem | None = None
         self.swing_z0 = 0.0
-        self._weight_cache: dict[tuple[int, int, int], tuple[FloatArray, FloatArray, FloatArray]] = {}
+        self._weight_cache: dict[
+            tuple[Domain, int, Stance | None], tuple[FloatArray, FloatArray, FloatArray]
+        ] = {}
         self._pre_impact = (0.0, 0.0, 0.0, 0.0)
         self._realised_td = (0.0, 0.0)
 
@@ -162,21 +192,23 @@ class WalkingController:
 
     def _touchdown(self, obs: Observation, s: KinematicState, side: cst.Side) -> bool:
         """Touchdown of ``side``'s foot as the robot detects it: the heel spring deflects past the
-        threshold while the foot is within ``touchdown_height_m`` of the stance foot's height (leg
+        threshold while the foot is within ``touchdown_detect_height_m`` of the stance foot's height (leg
         kinematics), or the foot is level with the stance foot."""
         other: cst.Side = "right" if side == "left" else "left"
         h = float(self._foot_centre(s, side)[2] - self._foot_centre(s, other)[2])
-        deflected = abs(float(obs.q_joints_rad[self.heel_qadr[side]])) > self.cfg.touchdown_deflection_rad
-        return (deflected and h < self.cfg.touchdown_height_m) or h < 0.002
+        deflected = (
+            abs(float(obs.q_joints_rad[self.heel_qadr[side]])) > self.cfg.wbc.domain.touchdown_deflection_rad
+        )
+        return (deflected and h < self.cfg.wbc.domain.touchdown_detect_height_m) or h < 0.002
 
     # ------------------------------------------------------------------ main
     def step(self, obs: Observation) -> tuple[Command, TickInfo]:
         """One control tick."""
         t0 = time.perf_counter()
-        cfg, gp = self.cfg, self.cfg.gait
+        cfg, gp = self.cfg, self.cfg.planner.gait
         t = obs.t_s
         s = self.kin.update(obs)
-        event = None
+        event: dict[str, float | str] | None = None
         if not self.commanded and t >= cfg.command_time_s:
             self.commanded = True  # the velocity command is active (ramping, see commanded_velocity)
         # ---- domain switching
@@ -185,8 +217,8 @@ class WalkingController:
         elif self.domain == Domain.SSP:
             ts = t - self.t_domain
             swing = _side(self.stance.other)
-            if (ts >= cfg.min_ssp_fraction * gp.t_ssp_s and self._touchdown(obs, s, swing)) or (
-                ts >= cfg.max_ssp_fraction * gp.t_ssp_s
+            if (ts >= cfg.wbc.domain.min_ssp_fraction * gp.t_ssp_s and self._touchdown(obs, s, swing)) or (
+                ts >= cfg.wbc.domain.max_ssp_fraction * gp.t_ssp_s
             ):
                 self.domain = Domain.DSP
                 self.last_ssp_s = ts
@@ -198,7 +230,7 @@ class WalkingController:
             sw = self._foot_centre(s, _side(new))
             event = {
                 "t": t,
-                "stance": float(int(self.stance)),
+                "stance": self.stance.name.lower(),
                 "step_length": float(sw[0] - st[0]),
                 "step_width": float(sw[1] - st[1]),
                 "t_ssp": self.last_ssp_s,
@@ -250,7 +282,7 @@ class WalkingController:
             output_weights=w_out,
             torque_limits_nm=self.tau_max,
             torque_weights=tw,
-            weights=cfg.weights,
+            weights=cfg.wbc.weights,
             mass_solve=self.kin.solve_mass,
         )
         problem = build_qp(inp)
@@ -261,7 +293,7 @@ class WalkingController:
         self.tau_prev = res.tau_nm
         info = TickInfo(
             domain=self.domain,
-            stance=int(self.stance) if self.domain == Domain.SSP else -1,
+            stance=self.stance if self.domain == Domain.SSP else None,
             qp=res,
             tick_s=time.perf_counter() - t0,
             outputs=out,
@@ -272,18 +304,18 @@ class WalkingController:
     def _weights(self, ny: int) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Per-output CLF parameters eps [s], tracking weights and per-torque weights of the current
         domain (and stance), built once per combination (read-only)."""
-        key = (self.domain, ny, int(self.stance) if self.domain == Domain.SSP else -1)
+        key = (self.domain, ny, self.stance if self.domain == Domain.SSP else None)
         cached = self._weight_cache.get(key)
         if cached is None:
             cfg = self.cfg
-            eps = np.full(ny, cfg.eps_s)
+            eps = np.full(ny, cfg.wbc.eps_s)
             w = np.ones(ny)
             tw = np.ones(self.nu)
             if self.domain == Domain.SSP:
-                eps[[5, 6, 7, 8]] = cfg.eps_swing_s  # swing leg, swing foot angles, step length, width
-                tw[self.foot_act[_side(self.stance)]] = cfg.stance_foot_torque_weight
+                eps[self._swing_eps_rows[_side(self.stance)]] = cfg.wbc.eps_swing_s
+                tw[self.foot_act[_side(self.stance)]] = cfg.wbc.stance_foot_torque_weight
             elif self.domain == Domain.DSP:
-                w[5:7] = cfg.dsp_pelvis_acceleration_weight
+                w[self._dsp_pelvis_rows] = cfg.wbc.dsp_pelvis_acceleration_weight
             for a in (eps, w, tw):
                 a.flags.writeable = False
             cached = self._weight_cache[key] = (eps, w, tw)
@@ -295,7 +327,7 @@ class WalkingController:
         cfg = self.cfg
         if t < cfg.command_time_s:
             return (0.0, 0.0)
-        c = 1.0 if cfg.command_ramp_s <= 0 else smoothstep(t - cfg.command_time_s, cfg.command_ramp_s)[0]
+        c = 1.0 if cfg.command_ramp_s <= 0 else smooth_blend(t - cfg.command_time_s, cfg.command_ramp_s)[0]
         return (c * cfg.velocity[0], c * cfg.velocity[1])
 
     def _start_ssp(self, s: KinematicState, t: float, stance: Stance) -> None:
@@ -312,8 +344,6 @@ class WalkingController:
         self.stance = stance
         self.t_domain = t
         swing = _side(stance.other)
-        from hlip.cassie.outputs import leg_length, step_vector
-
         self.swing_start_m = float(leg_length(s, swing).y[0])
         self.stance_start_m = float(leg_length(s, _side(stance)).y[0])
         self.swing_z0 = float(self._foot_centre(s, swing)[2] - self._foot_centre(s, _side(stance))[2])
@@ -335,7 +365,7 @@ class WalkingController:
 
     def _hlip_state(self, s: KinematicState) -> tuple[float, float, float, float]:
         """H-LIP state (x, vx, y, vy) of the current stance."""
-        gp = self.cfg.gait
+        gp = self.cfg.planner.gait
         st = _side(self.stance)
         # H-LIP pivot: sagittal, the ankle (foot joint) -- the stance foot torque is kept near zero,
         # so the ground reaction passes through it; coronal, the foot's contact line (foot centre).
@@ -343,7 +373,7 @@ class WalkingController:
         ankle_x = float(s.p_ankle_m[0 if st == "left" else 1, 0])
         x, y = s.p_com_m[0] - ankle_x, s.p_com_m[1] - fc[1]
         vx, vy = s.v_com_m_s[0], s.v_com_m_s[1]
-        if self.cfg.velocity_estimate == "angular-momentum":
+        if self.cfg.planner.velocity_estimate == "angular-momentum":
             # H-LIP velocity from the angular momentum about the stance pivot, L = L_com + m r x v:
             # for the LIP, vx = L_y / (m z0) and vy = -L_x / (m z0). Unlike the COM velocity it is
             # not moved by internal motions (swing leg, pelvis), only by gravity about the pivot.
@@ -359,7 +389,7 @@ class WalkingController:
         return float(x), float(vx), float(y), float(vy)
 
     def _ssp_targets(self, s: KinematicState, t: float):
-        gp = self.cfg.gait
+        gp = self.cfg.planner.gait
         ts = t - self.t_domain
         st = _side(self.stance)
         out = ssp_outputs(s, st)
@@ -370,15 +400,15 @@ class WalkingController:
             Ls, Lsd, Lsdd = self.cfg.leg_profile.stance(gp, ts, self.stance_start_m, self.last_ssp_s)
         # the H-LIP step law is re-evaluated every `planner_decimation` ticks (2 ms): its output is
         # smooth and the closed-form prediction costs more than the rest of the targets
-        if self._plan_tick % self.cfg.planner_decimation == 0 or self._plan is None:
+        if self._plan_tick % self.cfg.planner.decimation == 0 or self._plan is None:
             x, vx, y, vy = self._hlip_state(s)
             self._plan = self.planner.desired_steps(x, vx, y, vy, ts, self.stance)
             self._plan_ts = ts
-            if self.cfg.step_rate_feedforward:
+            if self.cfg.planner.step_rate_feedforward:
                 r = self.planner.desired_step_rates(x, vx, y, vy, ts, self.stance, self._plan)
                 self._plan_rate = np.array(r)
         self._plan_tick += 1
-        c, dc, ddc = smoothstep(ts, self.cfg.gait.blend_fraction * gp.t_ssp_s)
+        c, dc, ddc = smooth_blend(ts, self.cfg.planner.gait.blend_fraction * gp.t_ssp_s)
         # between evaluations the plan moves on at its rate (zero unless step_rate_feedforward)
         rate = self._plan_rate
         ld = np.asarray(self._plan) + rate * (ts - self._plan_ts)
@@ -395,7 +425,7 @@ class WalkingController:
         """Swing leg length target that puts the swing foot at the desired height (see gait.py)."""
         st = _side(self.stance)
         sw = _side(self.stance.other)
-        z, dz, ddz = swing_height_target(self.cfg.gait, ts, self.swing_z0)
+        z, dz, ddz = swing_height_target(self.cfg.planner.gait, ts, self.swing_z0)
         # on Python floats: points P and their velocities V (= J qdot) from the kinematic state
         P = s.p_points_m.tolist()
         V = s.v_points_m_s.tolist() if s.v_points_m_s is not None else (s.jac_points @ s.qvel).tolist()
@@ -413,7 +443,7 @@ class WalkingController:
         return L, Ld, Ldd
 
     def _dsp_targets(self, s: KinematicState, t: float):
-        cfg, gp = self.cfg, self.cfg.gait
+        cfg, gp = self.cfg, self.cfg.planner.gait
         standing = self.domain == Domain.STAND
         # Walking DSP also carries the pelvis x, y rows, with zero error and zero desired
         # acceleration: the H-LIP's DSP moves the COM at constant velocity, so the QP is asked not to
@@ -423,7 +453,7 @@ class WalkingController:
         if standing:
             if self.stand_start is None:
                 self.stand_start = {"L_left": float(out.y[0]), "L_right": float(out.y[1])}
-            c, dc, ddc = smoothstep(t, 0.6 * cfg.stand_time_s)
+            c, dc, ddc = smooth_blend(t, 0.6 * cfg.stand_time_s)
             Ll = (1 - c) * self.stand_start["L_left"] + c * L0
             Lr = (1 - c) * self.stand_start["L_right"] + c * L0
             dLl = dc * (L0 - self.stand_start["L_left"])
@@ -473,28 +503,3 @@ class WalkingController:
         v = 2 * a2 * tau + 3 * a3 * tau**2
         a = 2 * a2 + 6 * a3 * tau
         return np.array([0.0, p]), np.array([0.0, v]), np.array([0.0, a])
-
-
-_warmed_up = False
-
-
-def warm_up(model: mujoco.MjModel) -> float:
-    """Run every compiled kernel of the tick once, so that numba compiles them (first run on a
-    machine, tens of seconds) or loads them from its cache (``__pycache__``) before a timed loop.
-
-    A throwaway controller and simulator go through two standing ticks and one SSP tick (every
-    kernel with the argument types of the real ticks). Once per process; returns the seconds taken
-    (0 when already done).
-    """
-    global _warmed_up
-    if _warmed_up:
-        return 0.0
-    t0 = time.perf_counter()
-    backend = MujocoBackend(model)
-    ctl = WalkingController(model, ControllerConfig(stand_time_s=0.001, sway_time_s=0.0005))
-    obs = backend.reset()
-    for _ in range(3):
-        cmd, _info = ctl.step(obs)
-        obs = backend.step(cmd.torques_nm)
-    _warmed_up = True
-    return time.perf_counter() - t0

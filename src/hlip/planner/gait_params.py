@@ -1,0 +1,53 @@
+"""Gait constants of the planner and of the swing / leg-length trajectories (SI units).
+
+Durations T_SSP, T_DSP and the H-LIP height z0 (seed Sec. II), the leg-length and swing-foot
+trajectory shape (seed Sec. IV-C, Eq. 21's smoothing), the orbit choices per plane and the stepping
+gain scale (seed Eq. 15: K = gain_scale K*), and the step-to-step model-error compensation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+from hlip.params import HLIPParams
+
+__all__ = ["GaitParams"]
+
+
+@dataclass(frozen=True)
+class GaitParams:
+    """Gait constants (SI units). Defaults: T_SSP 0.35 s, T_DSP 0.05 s (peer values)."""
+
+    t_ssp_s: float = 0.35
+    t_dsp_s: float = 0.05
+    leg_length_m: float = 0.84  # nominal leg length L0 (hip-pitch joint to foot centre)
+    z0_m: float = 0.8  # H-LIP height (COM height at L0, measured ~0.80 m)
+    swing_retraction_m: float = 0.13
+    push_off_m: float = 0.0
+    touchdown_extension_m: float = 0.04
+    late_extension_m_s: float = 0.4
+    blend_fraction: float = 0.85
+    coronal_step_width_m: float = 0.22  # cP2 nominal step width w (l_L = v T - w, l_R = v T + w)
+    sagittal_p2_asymmetry_m: float = 0.05  # sP2 "step width" (l_L = v T - a, l_R = v T + a)
+    cp1_virtual_offset_m: float = 0.11
+    swing_target: Literal["foot-height", "profile"] = "foot-height"  # see swing_height_target
+    swing_apex_m: float = 0.12
+    swing_touchdown_height_m: float = 0.0  # swing foot height target at the end of SSP
+    late_descent_m_s: float = 0.3
+    min_step_width_m: float = 0.1
+    # "offset-step": the state about the real foot, the offset on the step only
+    cp1_mode: Literal["virtual-point", "offset-step"] = "virtual-point"
+    cp1_predict_about_foot: bool = False  # True: predict about the real foot (tried: falls)
+    coronal_gain_scale: float = 1.0  # extra factor on the coronal gain
+    gain_scale: float = 1.0  # stepping gain K = gain_scale * K* (K* deadbeat, seed Eq. 15)
+    # step-to-step model-error compensation (StepPlanner.record_touchdown): "off", "w" (dynamics
+    # residual w per stance) or "w+step" (w and the swing-foot placement error d per stance)
+    model_error: Literal["off", "w", "w+step"] = "w+step"
+    model_error_window: int = 3  # residuals averaged per stance (the last N steps of each stance)
+    # over the window (the median ignores one push)
+    model_error_average: Literal["median", "mean"] = "median"
+
+    def hlip(self) -> HLIPParams:
+        """The H-LIP parameters of both planes."""
+        return HLIPParams(z0=self.z0_m, t_ssp=self.t_ssp_s, t_dsp=self.t_dsp_s)

@@ -1,0 +1,266 @@
+"""The H-LIP step planner in both planes (seed Sec. IV-B): desired step length and width.
+
+* Step length (sagittal, x) and step width (coronal, y): the seed's smoothing construction
+  ``l(t) = (1 - c(t)) l0 + c(t) l^d(t)`` with ``c`` a smoothstep from 0 to 1 over the first
+  ``blend_fraction`` of SSP, ``l0`` the value at the start of SSP and ``l^d(t)`` the H-LIP stepping
+  law evaluated continuously on the predicted pre-impact state.
+* Coronal P1 (``cP1``): the P1 orbit has equal step widths ``v_y T`` on both stances (zero when
+  stepping in place), which would put the feet on one line and make the legs collide. The cP1 law is
+  applied to the coronal H-LIP state taken about a *virtual stance point* offset by
+  ``cp1_virtual_offset_m`` toward the other foot (left stance: the left foot minus the offset in y);
+  the actual foot placement adds the offset back on both ends, so the feet keep a nominal separation
+  of twice the offset. The real COM dynamics pivot about the real foot, so the H-LIP model is off by
+  a constant lateral acceleration ``lambda^2 * offset`` alternating with the stance; the deadbeat P1
+  feedback absorbs it (measured: see docs/cassie.md).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+
+from hlip.dynamics import step_to_step_matrices
+from hlip.errors import InvalidParameter
+from hlip.orbits import Stance, p2_orbit_from_step_width
+from hlip.params import HLIPParams
+from hlip.planner.gait_params import GaitParams
+from hlip.stepping import P1Stepping, P2Stepping, SteppingController
+
+__all__ = ["StepPlanner"]
+
+
+def _plane_controller(
+    kind: str, params: HLIPParams, velocity: float, p2_width: float, gain_scale: float
+) -> SteppingController:
+    gain = gain_scale * params.deadbeat_gain
+    if kind == "p1":
+        return P1Stepping(params, velocity, gain)
+    if kind == "p2":
+        orbit = p2_orbit_from_step_width(params, velocity, p2_width)
+        return P2Stepping(params, velocity, gain=gain, orbit=orbit)
+    raise InvalidParameter("orbit", kind, "'p1' or 'p2'")
+
+
+class StepPlanner:
+    """H-LIP stepping in both planes: desired step length (x) and step width (y) from the COM state.
+
+    The sagittal state is ``x = COM_x - stance foot centre_x``; the coronal one is
+    ``y = COM_y - stance point_y`` with the stance point the foot centre (cP2) or the virtual stance
+    point (cP1, see the module docstring).
+    """
+
+    def __init__(self, gp: GaitParams, sagittal: str, coronal: str, velocity: tuple[float, float]) -> None:
+        self.gp = gp
+        self.sagittal_kind = sagittal
+        self.coronal_kind = coronal
+        self.params = gp.hlip()
+        if gp.model_error not in ("off", "w", "w+step"):
+            raise InvalidParameter("model_error", gp.model_error, "'off', 'w' or 'w+step'")
+        if gp.model_error_average not in ("mean", "median"):
+            raise InvalidParameter("model_error_average", gp.model_error_average, "'mean' or 'median'")
+        A, B = step_to_step_matrices(self.params)
+        self._A, self._B = A, B[:, 0]
+        eye = np.eye(2)
+        # period-2 fixed-point shift: [X_L; X_R] with X_R = A X_L + B u_L + w_R, X_L = A X_R + B u_R + w_L
+        self._M = np.block([[-A, eye], [eye, -A]])
+        n = max(int(gp.model_error_window), 1)
+        self._w: dict[Stance, deque[np.ndarray]] = {s: deque(maxlen=n) for s in Stance}
+        self._d: dict[Stance, deque[np.ndarray]] = {s: deque(maxlen=n) for s in Stance}
+        self._last_td: tuple[Stance, np.ndarray, np.ndarray] | None = None
+        self._corr = {s: np.zeros(2) for s in Stance}
+        self.set_velocity(velocity)
+
+    def set_velocity(self, velocity: tuple[float, float]) -> None:
+        """Switch both planes to the orbits of ``velocity`` = (vx, vy) [m/s]."""
+        self.velocity = (float(velocity[0]), float(velocity[1]))
+        gp = self.gp
+        self.sagittal = _plane_controller(
+            self.sagittal_kind, self.params, self.velocity[0], gp.sagittal_p2_asymmetry_m, gp.gain_scale
+        )
+        self.coronal = _plane_controller(
+            self.coronal_kind,
+            self.params,
+            self.velocity[1],
+            gp.coronal_step_width_m,
+            gp.gain_scale * gp.coronal_gain_scale,
+        )
+        # the laws are affine in the pre-impact state: u = u*_s + Kv (X - X*_s); Kv per plane
+        self._kv = np.array(
+            [
+                [
+                    float(c.step_length(1.0, 0.0) - c.step_length(0.0, 0.0)),
+                    float(c.step_length(0.0, 1.0) - c.step_length(0.0, 0.0)),
+                ]
+                for c in (self.sagittal, self.coronal)
+            ]
+        )
+
+    def set_command(self, sagittal: str, coronal: str, velocity: tuple[float, float]) -> None:
+        """Switch the orbit kinds ("p1" / "p2" per plane) and the velocity at once (e.g. the
+        interactive viewer's keys); a no-op when nothing changes."""
+        if (sagittal, coronal, tuple(velocity)) == (self.sagittal_kind, self.coronal_kind, self.velocity):
+            return
+        for name, kind in (("sagittal", sagittal), ("coronal", coronal)):
+            if kind not in ("p1", "p2"):
+                raise InvalidParameter(name, kind, "'p1' or 'p2'")
+        self.sagittal_kind, self.coronal_kind = sagittal, coronal
+        self.set_velocity(velocity)
+
+    # ------------------------------------------------------------ model-error compensation
+    def record_touchdown(
+        self,
+        stance: Stance,
+        state: tuple[float, float, float, float],
+        realised_step: tuple[float, float],
+        commanded_step: tuple[float, float],
+    ) -> None:
+        """Feed one touchdown (end of ``stance``'s SSP) to the model-error estimate.
+
+        ``state`` = (x, vx, y, vy): the measured pre-impact H-LIP state (as :meth:`desired_steps` takes
+        it, y about the stance foot centre); ``realised_step``: the new pivot minus the old one (x: ankle
+        to ankle, y: foot centre to foot centre) at touchdown; ``commanded_step``: the desired step of
+        the swing-foot output at touchdown. Both steps foot to foot [m].
+
+        The robot's step-to-step map is the H-LIP's plus an error (Xiong & Ames 2021):
+        ``X_{k+1} = A X_k + B u_k + w``. The residual ``w = X_{k+1} - A X_k - B u_k`` (realised u_k) is
+        kept per plane and per stance of the SSP that produced ``X_{k+1}``; ``d = realised -
+        commanded`` per stance of the step. See :meth:`correction`.
+        """
+        off = self.coronal_offset_m(stance) - self.coronal_offset_m(stance.other)
+        X = np.array([[state[0], state[1]], [self.coronal_state(state[2], stance), state[3]]])
+        u = np.array([realised_step[0], realised_step[1] - off])  # coronal: virtual to virtual
+        uc = np.array([commanded_step[0], commanded_step[1] - off])
+        last = self._last_td
+        if last is not None and last[0] is stance.other:
+            _, X0, u0 = last
+            w = X - X0 @ self._A.T - np.outer(u0, self._B)
+            self._w[stance].append(w)
+        self._d[stance].append(u - uc)
+        self._last_td = (stance, X, u)
+        self._corr = {s: self._correction(s) for s in Stance}
+
+    def reset_model_error(self) -> None:
+        """Forget the model-error estimates."""
+        for q in (*self._w.values(), *self._d.values()):
+            q.clear()
+        self._last_td = None
+        self._corr = {s: np.zeros(2) for s in Stance}
+
+    def model_error(self) -> dict[str, list[float]]:
+        """Current estimates (for logging): w per stance (per plane: [position, velocity]) and d."""
+        out: dict[str, list[float]] = {}
+        for st in Stance:
+            name = "left" if st is Stance.LEFT else "right"
+            w = np.mean(self._w[st], axis=0) if self._w[st] else np.zeros((2, 2))
+            d = np.mean(self._d[st], axis=0) if self._d[st] else np.zeros(2)
+            out[f"w_{name}"] = [float(x) for x in w.ravel()]
+            out[f"d_{name}"] = [float(x) for x in d]
+        return out
+
+    def correction(self, stance: Stance) -> np.ndarray:
+        """The current step correction (x, y) [m] for a step from ``stance`` (see :meth:`_correction`;
+        updated at each :meth:`record_touchdown`)."""
+        return self._corr[stance]
+
+    def _correction(self, stance: Stance) -> np.ndarray:
+        """Step correction (x, y) [m] of the model-error compensation for a step from ``stance``.
+
+        With the per-stance window averages (``model_error_average``) of the residuals ``w_L, w_R``
+        the robot's period-2 fixed point under the H-LIP orbit steps ``u*_L, u*_R`` moves by ``dX``
+        solving ``dX_R = A dX_L + w_R``, ``dX_L = A dX_R + w_L``; the stepping law about the moved
+        fixed point is ``u = u*_s + Kv (X - X*_s - dX_s) = law(X) - Kv dX_s``, which makes the
+        realised steps (hence the mean velocity, = sum of steps / time) those of the orbit.
+        ``"w+step"`` also subtracts the average placement error ``d_s`` so that the realised step,
+        not the commanded one, is ``u``.
+        Zero until both stances have two residuals.
+        """
+        mode = self.gp.model_error
+        if mode == "off" or len(self._w[Stance.LEFT]) < 2 or len(self._w[Stance.RIGHT]) < 2:
+            return np.zeros(2)
+        avg = np.median if self.gp.model_error_average == "median" else np.mean
+        wl = avg(np.array(self._w[Stance.LEFT]), axis=0)
+        wr = avg(np.array(self._w[Stance.RIGHT]), axis=0)
+        corr = np.zeros(2)
+        for p in range(2):
+            z = np.linalg.solve(self._M, np.concatenate([wr[p], wl[p]]))
+            dX = z[:2] if stance is Stance.LEFT else z[2:]
+            corr[p] = -float(self._kv[p] @ dX)
+        if mode == "w+step" and self._d[stance]:
+            corr -= avg(np.array(self._d[stance]), axis=0)
+        return corr
+
+    def coronal_offset_m(self, stance: Stance) -> float:
+        """Virtual stance point minus the stance foot centre in y [m] (0 for cP2)."""
+        if self.coronal_kind != "p1":
+            return 0.0
+        sgn = 1.0 if stance is Stance.LEFT else -1.0
+        return -sgn * self.gp.cp1_virtual_offset_m
+
+    def coronal_state(self, com_y_rel_stance_m: float, stance: Stance) -> float:
+        """Coronal H-LIP position (COM minus the (virtual) stance point) [m]."""
+        if self.gp.cp1_mode == "offset-step":
+            return com_y_rel_stance_m
+        return com_y_rel_stance_m - self.coronal_offset_m(stance)
+
+    def desired_step_rates(
+        self,
+        x_m: float,
+        vx_m_s: float,
+        y_m: float,
+        vy_m_s: float,
+        t_in_ssp_s: float,
+        stance: Stance,
+        steps: tuple[float, float] | None = None,
+    ) -> tuple[float, float]:
+        """Time derivative (x, y) [m/s] of :meth:`desired_steps` along the H-LIP flow (seed Eq. 3).
+
+        Before the nominal end of SSP the law is evaluated on the closed-form pre-impact prediction,
+        which is constant along the LIP flow: rate 0. Past it (a late touchdown) the law is evaluated
+        on the current state, ``u = u*_s + Kv (X - X*_s)``, whose derivative along the flow
+        ``Xdot = (v, lambda^2 p)`` is ``Kv (v, lambda^2 p)`` per plane, in the law's own coordinates
+        (x about the ankle, y about the (virtual) stance point: the H-LIP the law assumes; for cP1 the
+        real COM falls about the foot, but that rate made gait sP2-cP1 fall, docs/cassie.md).
+        ``steps``: the value of :meth:`desired_steps` at the same state; a plane whose step sits on
+        the leg-crossing limit gets rate 0.
+        """
+        if t_in_ssp_s < self.params.t_ssp:
+            return 0.0, 0.0
+        lam2 = self.params.lam**2
+        rx = float(self._kv[0] @ (vx_m_s, lam2 * x_m))
+        ry = float(self._kv[1] @ (vy_m_s, lam2 * self.coronal_state(y_m, stance)))
+        if steps is not None and abs(abs(steps[1]) - self.gp.min_step_width_m) < 1e-12:
+            ry = 0.0
+        return rx, ry
+
+    def desired_steps(
+        self,
+        x_m: float,
+        vx_m_s: float,
+        y_m: float,
+        vy_m_s: float,
+        t_in_ssp_s: float,
+        stance: Stance,
+    ) -> tuple[float, float]:
+        """Desired (step length x, step width y) [m], swing foot minus stance foot, from the COM state
+        relative to the stance foot centre (x, y [m]; vx, vy [m/s]) at ``t_in_ssp_s``."""
+        lx = float(self.sagittal.step_length_continuous(x_m, vx_m_s, t_in_ssp_s, stance))
+        if self.coronal_kind == "p1" and self.gp.cp1_predict_about_foot:
+            # predict the pre-impact state with the real pivot (the foot), then apply the P1 law to
+            # it expressed about the virtual stance point
+            yp, vp = self.coronal.predict_pre_impact(y_m, vy_m_s, t_in_ssp_s)
+            yv_pre = self.coronal_state(float(yp), stance)
+            ly_virtual = float(self.coronal.step_length(yv_pre, float(vp), stance))
+        else:
+            yv = self.coronal_state(y_m, stance)
+            ly_virtual = float(self.coronal.step_length_continuous(yv, vy_m_s, t_in_ssp_s, stance))
+        corr = self.correction(stance)
+        lx += float(corr[0])
+        ly_virtual += float(corr[1])
+        # foot-to-foot = virtual-to-virtual + offset(stance) - offset(next stance)
+        ly = ly_virtual + self.coronal_offset_m(stance) - self.coronal_offset_m(stance.other)
+        # kinematic safety: the swing foot never lands closer than min_step_width_m to the stance
+        # foot's side (legs must not cross); inactive on the converged orbits, it acts in transients
+        w = self.gp.min_step_width_m
+        ly = min(ly, -w) if stance is Stance.LEFT else max(ly, w)
+        return lx, ly

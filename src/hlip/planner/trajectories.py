@@ -1,0 +1,86 @@
+"""Swing-foot and leg-length trajectories of one step (seed Sec. IV-C), robot-agnostic.
+
+* Leg lengths (``gait_source="simple"``, and a bare controller config): stance leg at the nominal
+  length ``L0`` with a small push-off extension at the end of SSP; swing leg retracting by
+  ``swing_retraction_m`` at mid-swing (``sin^2`` bump) and blended from its lift-off length to
+  ``L0 + touchdown_extension_m`` at the end of SSP; past the nominal SSP end it keeps extending at
+  ``late_extension_m_s`` until touchdown is detected.
+* Swing foot height (``swing_target="foot-height"``, default): the height above the stance foot
+  that the swing leg length is servoed to, so that touchdown happens at T_SSP whatever the step
+  size (with a pure length profile a wide step lands late and a narrow one early, which breaks the
+  fixed-duration assumption of the H-LIP).
+* :func:`smooth_blend`: the quintic blend ``c(t)`` of the seed's smoothing construction
+  ``l(t) = (1 - c(t)) l0 + c(t) l^d(t)``.
+"""
+
+from __future__ import annotations
+
+import math
+
+from hlip.planner.gait_params import GaitParams
+
+__all__ = ["leg_length_targets", "smooth_blend", "swing_height_target"]
+
+
+def smooth_blend(s: float, duration: float) -> tuple[float, float, float]:
+    """Quintic smoothstep c(s) from 0 at s=0 to 1 at s=duration, and dc/ds, d^2c/ds^2."""
+    if s <= 0.0:
+        return 0.0, 0.0, 0.0
+    if s >= duration:
+        return 1.0, 0.0, 0.0
+    x = s / duration
+    c = x**3 * (10 - 15 * x + 6 * x * x)
+    dc = 30 * x * x * (1 - x) ** 2 / duration
+    ddc = 60 * x * (1 - x) * (1 - 2 * x) / duration**2
+    return c, dc, ddc
+
+
+def leg_length_targets(
+    gp: GaitParams, t_in_ssp: float, swing_start_m: float
+) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """Stance and swing leg length targets ``(L, Ldot, Lddot)`` at ``t_in_ssp`` [s]."""
+    T = gp.t_ssp_s
+    L0 = gp.leg_length_m
+    # stance: push-off over the last 30 % of SSP
+    c, dc, ddc = smooth_blend(t_in_ssp - 0.7 * T, 0.3 * T)
+    stance = (L0 + gp.push_off_m * c, gp.push_off_m * dc, gp.push_off_m * ddc)
+    if t_in_ssp >= T:
+        late = t_in_ssp - T
+        L_end = L0 + gp.touchdown_extension_m
+        return stance, (L_end + gp.late_extension_m_s * late, gp.late_extension_m_s, 0.0)
+    c, dc, ddc = smooth_blend(t_in_ssp, T)
+    L_end = L0 + gp.touchdown_extension_m
+    base = (1 - c) * swing_start_m + c * L_end
+    dbase = dc * (L_end - swing_start_m)
+    ddbase = ddc * (L_end - swing_start_m)
+    w = math.pi / T
+    h = gp.swing_retraction_m
+    sn, cs = math.sin(w * t_in_ssp), math.cos(w * t_in_ssp)
+    bump = h * sn * sn
+    dbump = 2 * h * w * sn * cs
+    ddbump = 2 * h * w * w * (cs * cs - sn * sn)
+    return stance, (base - bump, dbase - dbump, ddbase - ddbump)
+
+
+def swing_height_target(gp: GaitParams, t_in_ssp: float, z_start_m: float) -> tuple[float, float, float]:
+    """Swing foot height above the stance foot ``(z, zdot, zddot)`` [m, m/s, m/s^2]: blended from its
+    lift-off value to ``swing_touchdown_height_m`` at T_SSP, plus an ``swing_apex_m`` ``sin^2`` bump; past
+    T_SSP it keeps descending at ``late_descent_m_s`` until touchdown is detected."""
+    T = gp.t_ssp_s
+    z_end = gp.swing_touchdown_height_m
+    if t_in_ssp >= T:
+        return z_end - gp.late_descent_m_s * (t_in_ssp - T), -gp.late_descent_m_s, 0.0
+    c, dc, ddc = smooth_blend(t_in_ssp, T)
+    w = math.pi / T
+    h = gp.swing_apex_m
+    sn, cs = math.sin(w * t_in_ssp), math.cos(w * t_in_ssp)
+    # arrival term: g(T) = 0 with g'(T) = -late_descent (the foot meets the floor at T_SSP moving down)
+    v = -gp.late_descent_m_s
+    t = t_in_ssp
+    g = v * (t - T) * t**3 / T**3
+    dg = v * (t**3 + 3 * (t - T) * t**2) / T**3
+    ddg = v * (6 * t**2 + 6 * (t - T) * t) / T**3
+    z = (1 - c) * z_start_m + c * z_end + h * sn * sn + g
+    dz = dc * (z_end - z_start_m) + 2 * h * w * sn * cs + dg
+    ddz = ddc * (z_end - z_start_m) + 2 * h * w * w * (cs * cs - sn * sn) + ddg
+    return z, dz, ddz

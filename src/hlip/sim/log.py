@@ -1,0 +1,245 @@
+"""The record of a walking run: :class:`WalkLog` (arrays per tick, one event per step, the config
+tree it ran with), its save / load, and :class:`WalkRecorder`, which fills it from the loop."""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from hlip.config import config_hash, from_dict, to_dict
+from hlip.robots.cassie.controller import TickInfo
+from hlip.robots.observation import Command, Observation
+from hlip.sim.backend import MujocoBackend
+from hlip.sim.walk_config import FALL_HEIGHT_M, WalkConfig
+
+__all__ = ["WalkLog", "WalkRecorder"]
+
+FloatArray = NDArray[np.float64]
+
+_ARRAYS = (
+    "t",
+    "qpos",
+    "qvel",
+    "torques",
+    "domain",
+    "stance",
+    "com_position",
+    "com_velocity",
+    "pelvis_height",
+    "controller_s",
+    "qp_ok",
+    "qp_delta",
+    "clf_value",
+)
+
+
+@dataclass
+class WalkLog:
+    """Record of one run (one row per logged tick).
+
+    Arrays: ``t`` [s], ``qpos``, ``qvel`` (MuJoCo state), ``torques`` [N m] (joint side, actuator
+    order), ``domain`` (:class:`hlip.domain.Domain` values: 0 SSP, 1 DSP, 2 stand), ``stance``
+    (:class:`hlip.orbits.Stance` values in SSP: 0 left, 1 right; -1 outside SSP),
+    ``com_position`` [m], ``com_velocity`` [m/s] (ground truth), ``pelvis_height`` [m],
+    ``controller_s`` (controller tick wall time [s]), ``qp_ok`` (QP solved), ``qp_delta`` (CLF slack),
+    ``clf_value`` (the CLF V of the tick's QP). ``steps``: one dict per support switch (t, stance
+    ("left" / "right", the stance leg of the SSP that ended), step_length, step_width
+    (foot centres at the end of DSP), t_ssp, t_dsp, desired_step_length, desired_step_width (commanded
+    at touchdown), correction_x, correction_y (model-error compensation), x_pre, vx_pre, y_pre, vy_pre
+    (the measured pre-impact H-LIP state of the SSP that ended), step_length_td, step_width_td (the
+    realised step at touchdown, in the planner's pivots)). ``wall_s``: wall time of the run [s].
+    """
+
+    config: WalkConfig
+    t: FloatArray
+    qpos: FloatArray
+    qvel: FloatArray
+    torques: FloatArray
+    domain: NDArray[np.int8]
+    stance: NDArray[np.int8]
+    com_position: FloatArray
+    com_velocity: FloatArray
+    pelvis_height: FloatArray
+    controller_s: FloatArray
+    qp_ok: NDArray[np.bool_]
+    qp_delta: FloatArray
+    clf_value: FloatArray
+    steps: list[dict[str, Any]]
+    torque_limits: FloatArray
+    wall_s: float
+    qp_failures: list[dict[str, Any]] = field(default_factory=list)
+    fall_time_s: float | None = None  # first simulated time with the pelvis below FALL_HEIGHT_M [s]
+
+    def fell(self) -> bool:
+        """Whether the pelvis went below :data:`FALL_HEIGHT_M` at any tick (logged or not) or the run
+        ended early."""
+        short = self.t.size == 0 or self.t[-1] < self.config.duration - 0.01
+        return bool(self.fall_time_s is not None or short or np.any(self.pelvis_height < FALL_HEIGHT_M))
+
+    def final_velocity(self, window_s: float = 2.0) -> tuple[float, float]:
+        """Mean COM velocity (vx, vy) [m/s] over the last ``window_s``, trimmed to whole strides.
+
+        A P2 gait oscillates with a period of two steps (the lateral velocity swings by ~0.5 m/s), so
+        a window that is not a whole number of strides is biased; the window is cut at support
+        switches to an even number of steps and the mean is the COM displacement over it divided by
+        its duration. Falls back to the plain mean when fewer than two steps lie in the window.
+        """
+        if self.t.size == 0:
+            return (0.0, 0.0)
+        t_end = float(self.t[-1])
+        ev = [e["t"] for e in self.steps if e["t"] >= t_end - window_s]
+        if len(ev) >= 3:
+            n = (len(ev) - 1) // 2 * 2
+            ta, tb = ev[0], ev[n]
+            ia, ib = np.searchsorted(self.t, [ta, tb])
+            ib = min(int(ib), self.t.size - 1)
+            dt = float(self.t[ib] - self.t[ia])
+            if dt > 0:
+                dp = self.com_position[ib] - self.com_position[ia]
+                return (float(dp[0] / dt), float(dp[1] / dt))
+        last = self.t >= t_end - window_s
+        v = self.com_velocity[last].mean(axis=0)
+        return (float(v[0]), float(v[1]))
+
+    def summary(self) -> dict[str, Any]:
+        """Headline numbers (JSON-serialisable)."""
+        t = self.t
+        v = self.final_velocity()
+        sim_s = float(t[-1] - t[0]) if t.size > 1 else 0.0
+        ctl_ms = self.controller_s * 1e3
+        return {
+            "config": to_dict(self.config),
+            "config_hash": config_hash(self.config),
+            "composition": self.config.name,
+            "command": list(self.config.velocity),
+            "fell": self.fell(),
+            "duration_s": sim_s,
+            "final_velocity": [v[0], v[1]],
+            "steps": self.steps,
+            "n_steps": len(self.steps),
+            "max_torque_ratio": float(np.max(np.abs(self.torques) / self.torque_limits))
+            if self.torques.size
+            else 0.0,
+            "controller_ms": {
+                "median": float(np.median(ctl_ms)) if ctl_ms.size else 0.0,
+                "p99": float(np.percentile(ctl_ms, 99)) if ctl_ms.size else 0.0,
+            },
+            "realtime_factor": sim_s / self.wall_s if self.wall_s > 0 else 0.0,
+            "pelvis_height_min": float(self.pelvis_height.min()) if self.pelvis_height.size else 0.0,
+            "qp_failures": int(np.sum(~self.qp_ok)),
+        }
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write ``PATH`` (.npz arrays) and ``PATH`` with suffix .json (config, steps, summary)."""
+        p = Path(path)
+        if p.suffix != ".npz":
+            p = p.with_suffix(".npz")
+        p.parent.mkdir(parents=True, exist_ok=True)
+        arrays = {k: getattr(self, k) for k in _ARRAYS}
+        np.savez_compressed(p, torque_limits=self.torque_limits, **arrays)
+        meta = {
+            "config": to_dict(self.config),
+            "config_hash": config_hash(self.config),
+            "steps": self.steps,
+            "wall_s": self.wall_s,
+            "qp_failures": self.qp_failures[:100],
+            "fall_time_s": self.fall_time_s,
+            "summary": {k: v for k, v in self.summary().items() if k not in ("steps", "config")},
+        }
+        p.with_suffix(".json").write_text(json.dumps(meta, indent=2))
+        return p
+
+    @staticmethod
+    def load(path: str | os.PathLike[str]) -> WalkLog:
+        """Inverse of :meth:`save`."""
+        p = Path(path)
+        if p.suffix != ".npz":
+            p = p.with_suffix(".npz")
+        meta = json.loads(p.with_suffix(".json").read_text())
+        with np.load(p) as z:
+            arrays = {k: z[k] for k in _ARRAYS}
+            limits = z["torque_limits"]
+        return WalkLog(
+            config=from_dict(WalkConfig, meta["config"]),
+            steps=meta["steps"],
+            torque_limits=limits,
+            wall_s=float(meta["wall_s"]),
+            qp_failures=meta.get("qp_failures", []),
+            fall_time_s=meta.get("fall_time_s"),
+            **arrays,
+        )
+
+
+class WalkRecorder:
+    """Fills the arrays of a :class:`WalkLog` from the loop's ticks (one row every ``log_every``)."""
+
+    def __init__(
+        self, model: mujoco.MjModel, backend: MujocoBackend, n_ticks: int, log_every: int = 1
+    ) -> None:
+        n_log = (n_ticks + log_every - 1) // log_every
+        nq, nv, nu = model.nq, model.nv, model.nu
+        self.backend, self.log_every, self.k = backend, log_every, 0
+        self.rec: dict[str, Any] = {
+            "t": np.zeros(n_log),
+            "qpos": np.zeros((n_log, nq)),
+            "qvel": np.zeros((n_log, nv)),
+            "torques": np.zeros((n_log, nu)),
+            "domain": np.zeros(n_log, np.int8),
+            "stance": np.zeros(n_log, np.int8),
+            "com_position": np.zeros((n_log, 3)),
+            "com_velocity": np.zeros((n_log, 3)),
+            "pelvis_height": np.zeros(n_log),
+            "controller_s": np.zeros(n_log),
+            "qp_ok": np.zeros(n_log, bool),
+            "qp_delta": np.zeros(n_log),
+            "clf_value": np.zeros(n_log),
+        }
+        self.steps: list[dict[str, Any]] = []
+        self.failures: list[dict[str, Any]] = []
+
+    def tick(self, i: int, obs: Observation, cmd: Command, info: TickInfo) -> None:
+        """Record tick ``i`` (after the controller, before the physics step)."""
+        if info.step_event is not None:
+            self.steps.append(info.step_event)
+        if info.qp is not None and not info.qp.ok and len(self.failures) < 1000:
+            self.failures.append({"t": obs.t_s, "status": info.qp.status})
+        if i % self.log_every:
+            return
+        rec, k, b = self.rec, self.k, self.backend
+        d = b.data
+        rec["t"][k] = d.time
+        rec["qpos"][k] = d.qpos
+        rec["qvel"][k] = d.qvel
+        rec["torques"][k] = cmd.torques_nm
+        rec["domain"][k] = info.domain
+        rec["stance"][k] = -1 if info.stance is None else int(info.stance)
+        rec["com_position"][k] = b.com_in_world_m()
+        rec["com_velocity"][k] = b.com_velocity_in_world_m_s()
+        rec["pelvis_height"][k] = d.qpos[2]
+        rec["controller_s"][k] = info.tick_s
+        rec["qp_ok"][k] = info.qp.ok if info.qp is not None else True
+        rec["qp_delta"][k] = info.qp.delta if info.qp is not None else 0.0
+        rec["clf_value"][k] = info.qp.problem.V if info.qp is not None else 0.0
+        self.k = k + 1
+
+    def log(
+        self, config: WalkConfig, torque_limits: FloatArray, wall_s: float, fall_time_s: float | None
+    ) -> WalkLog:
+        """The :class:`WalkLog` of the rows recorded so far."""
+        arrays = {key: val[: self.k] for key, val in self.rec.items()}
+        return WalkLog(
+            config=config,
+            steps=self.steps,
+            torque_limits=torque_limits,
+            wall_s=wall_s,
+            qp_failures=self.failures,
+            fall_time_s=fall_time_s,
+            **arrays,
+        )

@@ -1,0 +1,98 @@
+"""The one simulation loop: backend -> estimator -> controller -> backend, for every caller.
+
+``run_loop(backend, estimator, controller, n_ticks, hooks)`` is what ``hlip cassie walk``
+(:func:`hlip.sim.walk.run_walk`), the interactive viewer, the push experiments (through
+``run_walk``), :func:`warm_up` and ``benchmarks/bench_cassie.py`` run. Per tick: the controller maps
+the estimator's observation to torques; ``hooks.on_tick`` sees them before the physics step (logging,
+external forces), the backend steps, ``hooks.after_step`` may end the run (a fall, a non-finite
+state).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import mujoco
+
+from hlip.robots.cassie.controller import CassieController, ControllerConfig
+from hlip.robots.observation import Command, Observation
+from hlip.sim.backend import Backend, MujocoBackend
+from hlip.sim.estimators import Estimator, TruthEstimator
+
+__all__ = ["Controller", "LoopHooks", "run_loop", "warm_up"]
+
+
+class Controller(Protocol):
+    """A controller of the loop: one observation in, torques and a tick record out."""
+
+    def step(self, obs: Observation) -> tuple[Command, Any]:
+        """One control tick."""
+        ...
+
+
+@dataclass(frozen=True)
+class LoopHooks:
+    """Callbacks of :func:`run_loop` (each optional).
+
+    Attributes:
+        on_tick: ``(i, obs, command, info)`` after the controller, before the physics step.
+        after_step: ``(i, obs) -> stop`` after the physics step; True ends the loop.
+    """
+
+    on_tick: Callable[[int, Observation, Command, Any], None] | None = None
+    after_step: Callable[[int, Observation], bool] | None = None
+
+
+def run_loop(
+    backend: Backend,
+    estimator: Estimator,
+    controller: Controller,
+    n_ticks: int,
+    hooks: LoopHooks | None = None,
+    *,
+    first: Observation | None = None,
+) -> tuple[int, Observation]:
+    """Run ``n_ticks`` control ticks (fewer when ``hooks.after_step`` stops the loop).
+
+    Args:
+        first: The observation to start from (default: ``backend.reset()`` through
+            ``estimator.reset``); continuing a run passes the last one back.
+
+    Returns:
+        (ticks run, the last observation).
+    """
+    obs = estimator.reset(backend.reset()) if first is None else first
+    on_tick = hooks.on_tick if hooks is not None else None
+    after_step = hooks.after_step if hooks is not None else None
+    for i in range(n_ticks):
+        cmd, info = controller.step(obs)
+        if on_tick is not None:
+            on_tick(i, obs, cmd, info)
+        obs = estimator.update(backend.step(cmd.torques_nm))
+        if after_step is not None and after_step(i, obs):
+            return i + 1, obs
+    return n_ticks, obs
+
+
+_warmed_up = False
+
+
+def warm_up(model: mujoco.MjModel) -> float:
+    """Run every compiled kernel of the tick once, so that numba compiles them (first run on a
+    machine, tens of seconds) or loads them from its cache (``__pycache__``) before a timed loop.
+
+    A throwaway controller and simulator go through two standing ticks and one SSP tick (every
+    kernel with the argument types of the real ticks). Once per process; returns the seconds taken
+    (0 when already done).
+    """
+    global _warmed_up
+    if _warmed_up:
+        return 0.0
+    t0 = time.perf_counter()
+    ctl = CassieController(model, ControllerConfig(stand_time_s=0.001, sway_time_s=0.0005))
+    run_loop(MujocoBackend(model), TruthEstimator(), ctl, 3)
+    _warmed_up = True
+    return time.perf_counter() - t0

@@ -1,0 +1,90 @@
+"""The whole-body controller's node of the config tree (``wbc.*``).
+
+Keys (dotted, under ``wbc.``): ``weights.*`` (:class:`~hlip.wbc.qp.QPWeights`: QP cost weights,
+friction), ``eps_s``, ``eps_swing_s`` (RES-CLF convergence, seed Eq. (16)), the per-output and
+per-torque weights, ``domain.*`` (touchdown detection and SSP duration bounds) and ``solver.*``
+(which QP solver, its tolerance and iteration limit).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+from hlip.errors import InvalidParameter
+from hlip.wbc.qp import QPWeights
+
+__all__ = ["DomainConfig", "SolverConfig", "WbcConfig"]
+
+
+@dataclass(frozen=True)
+class SolverConfig:
+    """The QP solver (:mod:`hlip.wbc.solvers`).
+
+    Attributes:
+        name: "proxqp" (default) or "osqp".
+        eps_abs: Absolute tolerance of the solver's residuals.
+        max_iter: Iteration limit per tick (0: the solver's own default, ProxQP 200, OSQP 4000).
+    """
+
+    name: Literal["proxqp", "osqp"] = "proxqp"
+    eps_abs: float = 1e-5
+    max_iter: int = 0
+
+    def __post_init__(self) -> None:
+        if not (self.eps_abs > 0):
+            raise InvalidParameter("eps_abs", self.eps_abs, "a number > 0")
+        if not (isinstance(self.max_iter, int) and self.max_iter >= 0):
+            raise InvalidParameter("max_iter", self.max_iter, "an integer >= 0")
+
+
+@dataclass(frozen=True)
+class DomainConfig:
+    """Domain switching (the robot's own detection, no contact lists).
+
+    SSP -> DSP when the swing leg's heel spring deflects past ``touchdown_deflection_rad`` while the
+    swing foot is within ``touchdown_detect_height_m`` of the stance foot's height, after
+    ``min_ssp_fraction`` of T_SSP, or at ``max_ssp_fraction`` of T_SSP (a timeout).
+    """
+
+    touchdown_deflection_rad: float = 0.01
+    touchdown_detect_height_m: float = 0.02
+    min_ssp_fraction: float = 0.75
+    max_ssp_fraction: float = 1.4
+
+    def __post_init__(self) -> None:
+        if not (0.0 < self.min_ssp_fraction <= self.max_ssp_fraction):
+            raise InvalidParameter(
+                "min_ssp_fraction",
+                self.min_ssp_fraction,
+                f"a number in (0, max_ssp_fraction = {self.max_ssp_fraction}]",
+            )
+
+
+@dataclass(frozen=True)
+class WbcConfig:
+    """CLF-QP settings (SI units).
+
+    Attributes:
+        weights: QP cost weights and friction (:class:`~hlip.wbc.qp.QPWeights`).
+        eps_s: CLF convergence parameter of the stance-side outputs (legs, pelvis) [s].
+        eps_swing_s: ... of the swing-foot outputs (foot angles, step length / width) [s].
+        stance_foot_torque_weight: Factor on the stance foot motor's torque weight (keeps the ankle
+            torque near zero: the H-LIP pivot).
+        dsp_pelvis_acceleration_weight: Tracking weight of the pelvis x, y rows in walking DSP.
+        domain: Domain switching thresholds.
+        solver: The QP solver.
+    """
+
+    weights: QPWeights = field(default_factory=QPWeights)
+    eps_s: float = 0.12
+    eps_swing_s: float = 0.05
+    stance_foot_torque_weight: float = 20.0
+    dsp_pelvis_acceleration_weight: float = 10.0
+    domain: DomainConfig = field(default_factory=DomainConfig)
+    solver: SolverConfig = field(default_factory=SolverConfig)
+
+    def __post_init__(self) -> None:
+        for name in ("eps_s", "eps_swing_s"):
+            if not (getattr(self, name) > 0):
+                raise InvalidParameter(name, getattr(self, name), "a number > 0 [s]")

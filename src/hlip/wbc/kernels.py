@@ -1,0 +1,117 @@
+"""Compiled (numba) kernels of the whole-body QP: robot-agnostic dense algebra of one tick.
+
+The Schur complement of the holonomic constraints (:func:`schur_maps`), the RES-CLF rows of the
+outputs (:func:`clf_rows`, seed Eq. (15)-(16)) and the CLF-QP matrices (:func:`qp_assemble`). Written
+with numpy the tick is dominated by per-call overhead; these loops are compiled by numba
+(``cache=True``: once per machine, then loaded from ``__pycache__``). Checked against the numpy
+reference paths in tests/test_cassie_qp.py and tests/test_cassie_kernels.py.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+__all__ = ["cached_on_disk", "clf_rows", "qp_assemble", "schur_maps"]
+
+
+def cached_on_disk() -> bool | None:
+    """Whether numba's on-disk cache holds every kernel of this module (None when it cannot tell)."""
+    kernels: tuple[Any, ...] = (schur_maps, clf_rows, qp_assemble)
+    try:
+        return all(os.path.exists(f._cache._cache_file._index_path) for f in kernels)
+    except AttributeError:  # numba internals changed
+        return None
+
+
+# ------------------------------------------------------------------ QP
+@njit(cache=True)
+def schur_maps(X, Jh, jdqd_h, nr):
+    """Schur complement on the holonomic rows: from ``X = Y M^-1`` with ``Y = [R; Jh]`` (``R`` the nr
+    right-hand-side rows) returns ``qdd`` (nv, nr) and ``lam`` (nh, nr) with
+    ``(Jh M^-1 Jh^T) lam = -Jh M^-1 R^T - Jhdot qd e_last`` and ``qdd = M^-1 (R^T + Jh^T lam)``."""
+    Xr = np.ascontiguousarray(X[:nr])
+    Xh = np.ascontiguousarray(X[nr:])
+    JX = Jh @ X.T  # (nh, nr + nh): [Jh M^-1 R^T | Jh M^-1 Jh^T]
+    S = np.ascontiguousarray(JX[:, nr:])
+    rhs = -np.ascontiguousarray(JX[:, :nr])
+    rhs[:, nr - 1] -= jdqd_h
+    lam = np.linalg.solve(S, rhs)
+    qdd = np.ascontiguousarray(Xr.T) + Xh.T @ lam
+    return qdd, lam
+
+
+@njit(cache=True)
+def clf_rows(e, edot, eps, P11, P12, P22, c3):
+    """RES-CLF terms of the outputs (clf.py): per output ``eta_i = [e_i / eps_i, edot_i]``,
+    ``V = sum eta^T P eta``, ``LfV = sum 2 edot_i (P eta)_1 / eps_i``, ``LgV_i = 2 (P eta)_2``, the decay
+    ``c3 sum V_i / eps_i`` and the PD reference ``mu_pd_i = -(P eta)_2 / eps_i``.
+
+    Returns (V, LfV, decay, LgV, mu_pd)."""
+    ny = e.shape[0]
+    V = 0.0
+    LfV = 0.0
+    decay = 0.0
+    LgV = np.empty(ny)
+    mu_pd = np.empty(ny)
+    for i in range(ny):
+        inv = 1.0 / eps[i]
+        n1 = e[i] * inv
+        di = edot[i]
+        a = P12 * n1 + P22 * di  # (P eta)_2
+        bb = P11 * n1 + P12 * di  # (P eta)_1
+        Vi = n1 * bb + di * a
+        V += Vi
+        LfV += 2.0 * di * bb * inv
+        decay += Vi * inv
+        LgV[i] = 2.0 * a
+        mu_pd[i] = -a * inv
+    return V, LfV, c3 * decay, LgV, mu_pd
+
+
+@njit(cache=True)
+def qp_assemble(
+    qdd, lam, Jy, jdqd_y, yddd, Jc, jdqd_c, e, edot, eps, w_out, diag, slack_linear, P11, P12, P22, c3, F
+):
+    """CLF-QP matrices from the affine maps ``qdd = qdd[:, :-1] z + qdd[:, -1]`` (and ``lam``) of
+    ``z = [tau, f, delta]`` (the slack column holds the offsets; zeroed on return).
+
+    Output error accelerations ``mu = Ay z + by`` (``Ay = Jy qdd``, ``by = Jy q0 + Jdot_y qd - yddot_d``);
+    contact rows ``A z = b`` (``Jc qdd = -Jdot_c qd``); the CLF terms from :func:`clf_rows`;
+    cost ``|W^1/2 (mu - mu_pd)|^2 + z^T diag z`` (+ ``slack_linear`` delta); inequality rows
+    ``C = [F; LgV Ay - e_delta]`` with the CLF row's upper bound ``u_clf``.
+
+    Returns (H, g, A, b, C, u_clf, q0, l0, V).
+    """
+    n = qdd.shape[1]
+    q0 = qdd[:, n - 1].copy()
+    l0 = lam[:, n - 1].copy()
+    Ay = Jy @ qdd
+    ny = Ay.shape[0]
+    by = Ay[:, n - 1] + jdqd_y - yddd
+    Ay[:, n - 1] = 0.0
+    A = Jc @ qdd
+    b = -(A[:, n - 1] + jdqd_c)
+    A[:, n - 1] = 0.0
+    qdd[:, n - 1] = 0.0
+    lam[:, n - 1] = 0.0
+    V, LfV, decay, LgV, mu_pd = clf_rows(e, edot, eps, P11, P12, P22, c3)
+    r = by - mu_pd
+    AyW = np.ascontiguousarray(Ay.T)
+    for i in range(ny):
+        AyW[:, i] *= w_out[i]
+    H = AyW @ Ay
+    g = AyW @ r
+    for j in range(n):
+        H[j, j] += diag[j]
+    g[n - 1] += slack_linear
+    nf = F.shape[0]
+    C = np.empty((nf + 1, n))
+    C[:nf] = F
+    C[nf] = LgV @ Ay
+    C[nf, n - 1] = -1.0
+    u_clf = -decay - LfV - LgV @ by
+    return H, g, A, b, C, u_clf, q0, l0, V
