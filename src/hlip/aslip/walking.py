@@ -93,7 +93,8 @@ def get_gait(
 ) -> tuple[Gait, TrajOptResult | None]:
     """The stepping-in-place gait for ``params`` (default :func:`default_params`): the cached file
     (``path`` or :func:`hlip.aslip.trajopt.default_gait_path`) when it was optimized for the same model
-    and settings, else a fresh optimization that is then saved there. Returns ``(gait, result or None if cached)``."""
+    and settings, else a fresh optimization that is then saved there. Returns ``(gait, result or None
+    if cached)``."""
     P = params if params is not None else default_params()
     C = config if config is not None else TrajOptConfig()
     p = Path(path) if path is not None else default_gait_path()
