@@ -212,3 +212,48 @@ def test_clf_terms_match_the_matrix_form():
     np.testing.assert_allclose(t.LgV, 2.0 * etas @ P @ G, rtol=1e-12)
     np.testing.assert_allclose(t.decay, c3 * (Vi / eps).sum(), rtol=1e-12)
     np.testing.assert_allclose(t.mu_pd, -(etas @ P @ G) / eps, rtol=1e-12)
+
+
+@pytest.mark.parametrize("domain", [Domain.STAND, Domain.SSP])
+def test_osqp_agrees_with_proxqp(ticks, domain):
+    """The second solver behind the protocol: OSQP (fresh, then updated in place with the same
+    problem, the warm path of every later tick) reaches ProxQP's optimal cost on the captured QPs.
+
+    OSQP is first order (ADMM, eps 1e-5 on scaled residuals): the cost agrees to 1e-4 relative
+    (measured <= 3e-5 over a standing and stepping sequence) and the residuals are at OSQP's accuracy
+    (measured <= 1e-3 m/s^2 and 2e-3); the torques may differ by a few N m along directions where the
+    cost is flat (the torque weight is 1e-4 per (N m)^2)."""
+    from hlip.wbc.solvers import make_solver
+
+    inp, prob, res = ticks[domain]
+    osqp = make_solver("osqp")
+    assert osqp.name == "osqp"
+
+    def cost(z: np.ndarray) -> float:
+        return float(0.5 * z @ prob.H @ z + prob.g @ z)
+
+    for _ in range(2):  # setup, then the update path
+        r = osqp.solve(prob)
+        assert r.ok, r.status
+        assert abs(cost(r.z) - cost(res.z)) <= 1e-4 * max(1.0, abs(cost(res.z)))
+        assert r.eq_residual < 5e-3 and r.ineq_violation < 1e-2
+
+
+def test_solver_names_are_checked():
+    from hlip.errors import InvalidParameter
+    from hlip.wbc.solvers import SOLVERS, make_solver
+
+    assert set(SOLVERS) == {"proxqp", "osqp"}
+    with pytest.raises(InvalidParameter, match="'proxqp' or 'osqp'"):
+        make_solver("cvxopt")
+
+
+def test_infeasible_qp_falls_back_with_osqp(ticks):
+    """OSQP follows the same fallback rule (previous torques, clipped; ok False)."""
+    from hlip.wbc.solvers import make_solver
+
+    inp, _, _ = ticks[Domain.SSP]
+    bad = dataclasses.replace(inp, torque_limits_nm=np.zeros_like(inp.torque_limits_nm))
+    res = make_solver("osqp", max_iter=200).solve(build_qp(bad), fallback_tau_nm=np.full(10, 1.0))
+    assert not res.ok and res.status.startswith("fallback:")
+    np.testing.assert_array_equal(res.tau_nm, np.zeros(10))
