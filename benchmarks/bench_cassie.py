@@ -1,8 +1,10 @@
 """Benchmark of the Cassie CLF-QP controller against MuJoCo's own step, timed side by side.
 
-One closed-loop run (stand 1 s, then stepping in place, optionally walking): every 0.5 ms tick times
-the controller (``CassieController.step``: the controller's own model evaluation, outputs, targets,
-QP build in compiled kernels, ProxQP solve) and the simulator's ``mj_step`` of the same tick. Reports
+One closed-loop run on the shared loop (:func:`hlip.sim.loop.run_loop`; stand 1 s, then stepping in
+place, optionally walking): every 0.5 ms tick times the controller (``CassieController.step``: the
+controller's own model evaluation, outputs, targets, QP build in compiled kernels, the QP solve by
+``--solver``, ProxQP by default) and the backend's step of the same tick (``mj_step`` plus the sensor
+copy). Reports
 the median and p99 of both, their ratio, and the closed-loop real-time factor (simulated time / wall
 time of the whole loop). The ratio tick / mj_step is the load-independent number (the machine is
 shared). The process is pinned to one core with single-threaded BLAS (``--all-cores`` lifts the
@@ -11,7 +13,10 @@ stage of the tick (kinematics, outputs + targets, contact and loop rows, QP buil
 each wrapped with a timer, which adds about 1 us per stage).
 
     MENAGERIE_ROOT=../shared/menagerie .venv/bin/python benchmarks/bench_cassie.py \
-        [--duration 3] [--velocity VX VY] [--json] [--stages] [--all-cores]
+        [--duration 3] [--velocity VX VY] [--json] [--stages] [--all-cores] [--solver proxqp|osqp]
+
+``benchmarks/bench_before_after.py`` runs this benchmark alternately on a baseline checkout and on
+this tree (and with each solver) and prints the side-by-side table.
 """
 
 from __future__ import annotations
@@ -28,16 +33,17 @@ from typing import Any
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
+from hlip.config import set_dotted  # noqa: E402
 from hlip.domain import Domain  # noqa: E402
 from hlip.robots.cassie import controller as controller_module  # noqa: E402
 from hlip.robots.cassie import load_model  # noqa: E402
 from hlip.robots.cassie.controller import CassieController  # noqa: E402
 from hlip.robots.cassie.kinematics import KinematicState  # noqa: E402
 from hlip.sim.backend import MujocoBackend  # noqa: E402
-from hlip.sim.loop import warm_up  # noqa: E402
+from hlip.sim.estimators import TruthEstimator  # noqa: E402
+from hlip.sim.loop import LoopHooks, run_loop, warm_up  # noqa: E402
 from hlip.sim.walk import WalkConfig, controller_config  # noqa: E402
 
 
@@ -81,31 +87,47 @@ def _instrument(ctl: CassieController) -> tuple[dict[str, list[float]], Callable
     return stages, undo
 
 
-def run(duration_s: float, velocity: tuple[float, float], stages: bool = False) -> dict[str, Any]:
+class _TimedController:
+    """The controller with its ``step`` timed from outside (call and return included)."""
+
+    def __init__(self, ctl: CassieController) -> None:
+        self.ctl, self.last_s = ctl, 0.0
+
+    def step(self, obs: Any) -> tuple[Any, Any]:
+        t0 = time.perf_counter()
+        out = self.ctl.step(obs)
+        self.last_s = time.perf_counter() - t0
+        return out
+
+
+def run(
+    duration_s: float, velocity: tuple[float, float], stages: bool = False, solver: str = "proxqp"
+) -> dict[str, Any]:
     model = load_model()
     warm_up(model)  # numba: compile or load the kernels before timing
     backend = MujocoBackend(model)
     # the walking controller as `hlip cassie walk` runs it (defaults: sP2-cP2, aSLIP leg lengths)
-    ctl = CassieController(model, controller_config(WalkConfig(velocity=velocity, command_time=2.0)))
+    tree = set_dotted(WalkConfig(velocity=velocity, command_time=2.0), "wbc.solver.name", solver)
+    ctl = CassieController(model, controller_config(tree))
     samples, undo = _instrument(ctl) if stages else ({}, lambda: None)
-    obs = backend.reset()
-    d = backend.data
-    gear = model.actuator_gear[:, 0]
-    lo, hi = model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]
     n = round(duration_s / backend.dt_s)
     tick = np.zeros(n)
     step = np.zeros(n)
     dom = np.zeros(n, np.int8)
+    mark = [0.0]
+    timed = _TimedController(ctl)
+
+    def on_tick(i: int, obs: Any, cmd: Any, info: Any) -> None:
+        tick[i], dom[i] = timed.last_s, info.domain
+        mark[0] = time.perf_counter()
+
+    def after_step(i: int, obs: Any) -> bool:
+        step[i] = time.perf_counter() - mark[0]
+        return False
+
     wall0 = time.perf_counter()
-    for i in range(n):
-        t0 = time.perf_counter()
-        cmd, info = ctl.step(obs)
-        t1 = time.perf_counter()
-        np.clip(cmd.torques_nm / gear, lo, hi, out=d.ctrl)
-        mujoco.mj_step(model, d)
-        t2 = time.perf_counter()
-        obs = backend.observe()
-        tick[i], step[i], dom[i] = t1 - t0, t2 - t1, info.domain
+    run_loop(backend, TruthEstimator(), timed, n, LoopHooks(on_tick, after_step))
+    d = backend.data
     wall = time.perf_counter() - wall0
     undo()
     walking = dom != Domain.STAND
@@ -134,12 +156,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--json", action="store_true")
     p.add_argument("--stages", action="store_true", help="also time the stages of the tick")
     p.add_argument(
+        "--solver", choices=("proxqp", "osqp"), default="proxqp", help="QP solver (wbc.solver.name)"
+    )
+    p.add_argument(
         "--all-cores", action="store_true", help="do not pin the process to one core (default: pinned)"
     )
     a = p.parse_args(argv)
     if not a.all_cores and hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
-    r = run(a.duration, tuple(a.velocity), stages=a.stages)
+    r = run(a.duration, tuple(a.velocity), stages=a.stages, solver=a.solver)
+    r["solver"] = a.solver
     r["cores"] = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None
     r["load_average_1min"] = os.getloadavg()[0]
     if a.json:

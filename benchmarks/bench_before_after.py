@@ -1,0 +1,81 @@
+"""The controller tick before and after a change, side by side: ``bench_cassie.py`` alternately on a
+baseline checkout and on this tree (and this tree with each QP solver), ``--repeats`` times each.
+
+    git worktree add /tmp/arch-before 245f629
+    MENAGERIE_ROOT=../shared/menagerie .venv/bin/python benchmarks/bench_before_after.py \\
+        --before /tmp/arch-before [--repeats 3] [--duration 3] [--velocity 0.2 0] [--solvers proxqp,osqp]
+
+Each run is a fresh process (``python BENCH --json``, pinned to one core by the benchmark) with
+``PYTHONPATH`` set to the checkout's ``src``; the runs alternate (before, after, after+osqp, before,
+...) so that a change of machine load hits all of them alike. Prints, per variant, the controller
+tick median / p99 over the runs (min-max of the medians), the backend step, the ratio tick / step
+(load-independent) and the real-time factor; ``--json`` prints all runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+HERE = Path(__file__).resolve().parent
+
+
+def _run(root: Path, bench: Path, args: list[str]) -> dict[str, Any]:
+    env = dict(os.environ, PYTHONPATH=str(root / "src"))
+    out = subprocess.run(
+        [sys.executable, str(bench), "--json", *args], env=env, cwd=root, capture_output=True, text=True
+    )
+    if out.returncode != 0:
+        raise SystemExit(f"{bench} failed in {root}:\n{out.stderr[-2000:]}")
+    return json.loads(out.stdout)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--before", type=Path, required=True, help="a checkout of the baseline commit")
+    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--duration", type=float, default=3.0)
+    p.add_argument("--velocity", type=float, nargs=2, default=(0.2, 0.0))
+    p.add_argument("--solvers", default="proxqp,osqp", help="solvers of this tree (comma separated)")
+    p.add_argument("--json", action="store_true")
+    a = p.parse_args(argv)
+    common = ["--duration", str(a.duration), "--velocity", *map(str, a.velocity)]
+    after_root = HERE.parent
+    variants: list[tuple[str, Path, Path, list[str]]] = [
+        ("before", a.before, a.before / "benchmarks" / "bench_cassie.py", common)
+    ]
+    for s in a.solvers.split(","):
+        variants.append((f"after ({s})", after_root, HERE / "bench_cassie.py", [*common, "--solver", s]))
+    runs: dict[str, list[dict[str, Any]]] = {name: [] for name, *_ in variants}
+    for rep in range(a.repeats):
+        for name, root, bench, args in variants:
+            r = _run(root, bench, args)
+            runs[name].append(r)
+            sys.stderr.write(f"repeat {rep + 1}: {name}: tick median {r['controller']['median_us']:.0f} us\n")
+    if a.json:
+        json.dump(runs, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+        return 0
+    print(f"{'variant':16s} tick median [us] (runs)      p99 [us]   step [us]  tick/step  RTF")
+    for name, rs in runs.items():
+        med = [r["controller"]["median_us"] for r in rs]
+        p99 = [r["controller"]["p99_us"] for r in rs]
+        stp = [r["mj_step"]["median_us"] for r in rs]
+        ratio = [r["ratio_median_tick_over_mj_step"] for r in rs]
+        rtf = [r["realtime_factor"] for r in rs]
+        runs_txt = ", ".join(f"{m:.0f}" for m in med)
+        print(
+            f"{name:16s} {sorted(med)[len(med) // 2]:6.0f} ({runs_txt:18s})  {max(p99):7.0f}   "
+            f"{sorted(stp)[len(stp) // 2]:7.1f}   {sorted(ratio)[len(ratio) // 2]:6.1f}   "
+            f"{sorted(rtf)[len(rtf) // 2]:.2f}"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
