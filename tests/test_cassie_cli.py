@@ -18,6 +18,14 @@ from hlip.cli import main
         ["cassie", "walk", "--duration", "-1"],
         ["cassie", "walk", "--duration", "nan"],
         ["cassie", "walk", "--aslip-leg", "rigid"],
+        ["cassie", "walk", "--set", "wbc.weights.torgue=1e-3"],  # unknown key
+        ["cassie", "walk", "--set", "wbc.solver.name=cvxopt"],  # not a choice
+        ["cassie", "walk", "--set", "wbc.eps_s=-1"],  # the node's own validation
+        ["cassie", "walk", "--set", "planner.gait.t_ssp_s=fast"],  # not a number
+        ["cassie", "walk", "--set", "duration"],  # no '='
+        ["cassie", "walk", "--solver", "cvxopt"],
+        ["cassie", "push", "--set", "nope=1"],
+        ["cassie", "walk", "--config", "/nonexistent/tree.toml"],
     ],
 )
 def test_bad_arguments_exit_2(argv, capsys) -> None:
@@ -27,6 +35,46 @@ def test_bad_arguments_exit_2(argv, capsys) -> None:
     assert exc.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("hlip: error:")
+
+
+def test_unknown_key_names_the_key_and_the_valid_ones(capsys) -> None:
+    assert main(["cassie", "walk", "--set", "wbc.weights.torgue=1e-3"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "wbc.weights.torgue" in err and "torque" in err, err
+
+
+def test_print_config_prints_the_resolved_tree(capsys, tmp_path) -> None:
+    """--print-config: the tree as JSON, exit 0, nothing simulated; flags, the file and --set land in it
+    (file, then the flags given, then each --set)."""
+    from hlip.config import from_dict
+    from hlip.sim.walk import WalkConfig
+
+    toml = tmp_path / "tree.toml"
+    toml.write_text('coronal = "p1"\nduration = 4.0\n[wbc.weights]\ntorque = 3e-4\n')
+    argv = ["cassie", "walk", "--sagittal", "p1", "--coronal", "p2", "--velocity", "0.2", "0"]
+    assert main([*argv, "--config", str(toml), "--set", "wbc.eps_s=0.1", "--print-config"]) == 0
+    out, err = capsys.readouterr()
+    tree = json.loads(out)
+    cfg = from_dict(WalkConfig, tree)
+    assert (cfg.sagittal, cfg.coronal, cfg.velocity, cfg.duration) == ("p1", "p2", (0.2, 0.0), 4.0)
+    assert cfg.wbc.weights.torque == 3e-4 and cfg.wbc.eps_s == 0.1 and cfg.wbc.solver.name == "proxqp"
+    assert set(tree) >= {"planner", "wbc", "robot", "estimator"} and "realtime factor" not in err
+    assert main(["cassie", "walk", "--solver", "osqp", "--print-config"]) == 0
+    assert json.loads(capsys.readouterr().out)["wbc"]["solver"]["name"] == "osqp"
+
+
+def test_set_of_a_qp_weight_changes_the_run_and_its_config(capsys) -> None:
+    """The same short walk with the torque weight x100: other torques (the cost changed), and the
+    "config" of its --json summary says so."""
+    argv = ["cassie", "walk", "--duration", "1.05", "--gait", "simple", "--json"]
+    assert main(argv) == 0
+    base = json.loads(capsys.readouterr().out)
+    assert main([*argv, "--set", "wbc.weights.torque=1e-2"]) == 0
+    heavy = json.loads(capsys.readouterr().out)
+    assert base["config"]["wbc"]["weights"]["torque"] == 1e-4
+    assert heavy["config"]["wbc"]["weights"]["torque"] == 1e-2
+    assert base["config_hash"] != heavy["config_hash"]
+    assert abs(heavy["max_torque_ratio"] - base["max_torque_ratio"]) > 1e-3
 
 
 def test_short_walk_json_and_log(capsys, tmp_path) -> None:
