@@ -225,7 +225,7 @@ def test_osqp_agrees_with_proxqp(ticks, domain):
     cost is flat (the torque weight is 1e-4 per (N m)^2)."""
     from hlip.wbc.solvers import make_solver
 
-    inp, prob, res = ticks[domain]
+    _, prob, res = ticks[domain]
     osqp = make_solver("osqp")
     assert osqp.name == "osqp"
 

@@ -31,7 +31,15 @@ from hlip.planner import (
     swing_height_target,
 )
 from hlip.robots.cassie import spec as cst
-from hlip.robots.cassie.kinematics import I_HEEL, I_HIP, I_TOE, CassieKinematics, KinematicState, spring_dofs
+from hlip.robots.cassie.kinematics import (
+    I_HEEL,
+    I_HIP,
+    I_TOE,
+    N_LOOP_ROWS,
+    CassieKinematics,
+    KinematicState,
+    spring_dofs,
+)
 from hlip.robots.cassie.model import torque_limits_nm
 from hlip.robots.cassie.outputs import (
     DSP_OUTPUTS,
@@ -43,6 +51,7 @@ from hlip.robots.cassie.outputs import (
 )
 from hlip.robots.observation import Command, Observation
 from hlip.wbc.config import WbcConfig
+from hlip.wbc.domain import DomainMachine, SwitchKind
 from hlip.wbc.qp import QPInputs, QPProblem, QPResult, build_qp
 from hlip.wbc.solvers import QPSolver, make_solver
 from hlip.wbc.tasks import OutputRows, indices
@@ -136,7 +145,7 @@ class CassieController:
         S = np.zeros((len(self.spring_dofs), nv))
         S[np.arange(len(self.spring_dofs)), self.spring_dofs] = 1.0
         self.S_spring = S
-        n_loop = 10  # independent loop rows (kinematics.KinematicState.loop_rows)
+        n_loop = N_LOOP_ROWS  # independent loop rows (kinematics.KinematicState.loop_rows)
         self._Jh = np.vstack([np.zeros((n_loop, nv)), S])
         self._jh = np.zeros(n_loop + S.shape[0])
         self.heel_qadr = {
@@ -158,16 +167,14 @@ class CassieController:
         self.planner = StepPlanner(config.planner.gait, config.sagittal, config.coronal, (0.0, 0.0))
         self.commanded = False
         self._ramp_done = False
-        self.domain = Domain.STAND
-        self.stance = Stance.LEFT
-        self.t_domain = 0.0
+        gp0 = config.planner.gait
+        self.phases = DomainMachine(config.wbc.domain, gp0.t_ssp_s, gp0.t_dsp_s, config.stand_time_s)
         self.tau_prev = np.zeros(nu)
         self.swing_start_m = config.planner.gait.leg_length_m
         self.stance_start_m = config.planner.gait.leg_length_m
         self.step0 = np.zeros(2)
         self.stand_start: dict[str, float] | None = None
         self.sway: tuple[FloatArray, FloatArray] | None = None
-        self.last_ssp_s = config.planner.gait.t_ssp_s
         self.n_fail = 0
         self.last_desired_step = np.zeros(2)
         self._plan: tuple[float, float] | None = None
@@ -182,6 +189,31 @@ class CassieController:
         ] = {}
         self._pre_impact = (0.0, 0.0, 0.0, 0.0)
         self._realised_td = (0.0, 0.0)
+
+    # ------------------------------------------------------------------ domain state (hlip.wbc.domain)
+    @property
+    def domain(self) -> Domain:
+        """The current domain."""
+        return self.phases.domain
+
+    @property
+    def stance(self) -> Stance:
+        """The stance leg (of the current SSP, or of the SSP that ended in DSP)."""
+        return self.phases.stance
+
+    @stance.setter
+    def stance(self, value: Stance) -> None:
+        self.phases.stance = value
+
+    @property
+    def t_domain(self) -> float:
+        """Start of the current domain [s]."""
+        return self.phases.t_domain
+
+    @property
+    def last_ssp_s(self) -> float:
+        """Duration of the last completed SSP [s]."""
+        return self.phases.last_ssp_s
 
     # ------------------------------------------------------------------ helpers
     def _contact_rows(self, s: KinematicState, sides: list[cst.Side]) -> tuple[FloatArray, FloatArray, list]:
@@ -205,40 +237,31 @@ class CassieController:
     def step(self, obs: Observation) -> tuple[Command, TickInfo]:
         """One control tick."""
         t0 = time.perf_counter()
-        cfg, gp = self.cfg, self.cfg.planner.gait
+        cfg = self.cfg
         t = obs.t_s
         s = self.kin.update(obs)
         event: dict[str, float | str] | None = None
         if not self.commanded and t >= cfg.command_time_s:
             self.commanded = True  # the velocity command is active (ramping, see commanded_velocity)
-        # ---- domain switching
-        if self.domain == Domain.STAND and t >= cfg.stand_time_s:
-            self._start_ssp(s, t, Stance.LEFT)
-        elif self.domain == Domain.SSP:
-            ts = t - self.t_domain
-            swing = _side(self.stance.other)
-            if (ts >= cfg.wbc.domain.min_ssp_fraction * gp.t_ssp_s and self._touchdown(obs, s, swing)) or (
-                ts >= cfg.wbc.domain.max_ssp_fraction * gp.t_ssp_s
-            ):
-                self.domain = Domain.DSP
-                self.last_ssp_s = ts
-                self.t_domain = t
-                self._record_touchdown(s)
-        elif self.domain == Domain.DSP and t - self.t_domain >= gp.t_dsp_s:
-            new = self.stance.other
-            st = self._foot_centre(s, _side(self.stance))
-            sw = self._foot_centre(s, _side(new))
+        # ---- domain switching (hlip.wbc.domain), then what each switch means for the planner
+        switch = self.phases.update(t, lambda: self._touchdown(obs, s, _side(self.stance.other)))
+        if switch is not None and switch.kind is SwitchKind.TOUCHDOWN:
+            self._record_touchdown(s)
+        elif switch is not None and switch.kind is SwitchKind.LIFTOFF:
+            old = switch.previous_stance
+            st = self._foot_centre(s, _side(old))
+            sw = self._foot_centre(s, _side(self.stance))
             event = {
                 "t": t,
-                "stance": self.stance.name.lower(),
+                "stance": old.name.lower(),
                 "step_length": float(sw[0] - st[0]),
                 "step_width": float(sw[1] - st[1]),
                 "t_ssp": self.last_ssp_s,
-                "t_dsp": t - self.t_domain,
+                "t_dsp": switch.ended_s,
                 "desired_step_length": float(self.last_desired_step[0]),
                 "desired_step_width": float(self.last_desired_step[1]),
-                "correction_x": float(self.planner.correction(self.stance)[0]),
-                "correction_y": float(self.planner.correction(self.stance)[1]),
+                "correction_x": float(self.planner.correction(old)[0]),
+                "correction_y": float(self.planner.correction(old)[1]),
                 # measured pre-impact H-LIP state of the SSP that ended (planner coordinates)
                 "x_pre": self._pre_impact[0],
                 "vx_pre": self._pre_impact[1],
@@ -248,7 +271,8 @@ class CassieController:
                 "step_length_td": self._realised_td[0],
                 "step_width_td": self._realised_td[1],
             }
-            self._start_ssp(s, t, new)
+        if switch is not None and switch.kind is not SwitchKind.TOUCHDOWN:
+            self._start_ssp(s, t)
         # ---- outputs and targets
         if self.domain == Domain.SSP:
             out, yd, ydd, yddd, sides = self._ssp_targets(s, t)
@@ -330,7 +354,9 @@ class CassieController:
         c = 1.0 if cfg.command_ramp_s <= 0 else smooth_blend(t - cfg.command_time_s, cfg.command_ramp_s)[0]
         return (c * cfg.velocity[0], c * cfg.velocity[1])
 
-    def _start_ssp(self, s: KinematicState, t: float, stance: Stance) -> None:
+    def _start_ssp(self, s: KinematicState, t: float) -> None:
+        """A new SSP began (the domain machine switched): update the planner's command, reset the
+        plan, measure the legs and the step at lift-off."""
         # the orbits follow the (ramped) command, updated once per step until the ramp is complete;
         # afterwards the planner is left alone (the interactive viewer changes it directly)
         if not self._ramp_done:
@@ -338,11 +364,9 @@ class CassieController:
             if v != self.planner.velocity:
                 self.planner.set_velocity(v)
             self._ramp_done = v == self.cfg.velocity and t >= self.cfg.command_time_s
-        self.domain = Domain.SSP
         self._plan, self._plan_tick = None, 0
         self._plan_rate = np.zeros(2)
-        self.stance = stance
-        self.t_domain = t
+        stance = self.stance
         swing = _side(stance.other)
         self.swing_start_m = float(leg_length(s, swing).y[0])
         self.stance_start_m = float(leg_length(s, _side(stance)).y[0])

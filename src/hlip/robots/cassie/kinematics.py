@@ -27,7 +27,17 @@ from hlip.robots.cassie import kernels
 from hlip.robots.cassie import spec as cst
 from hlip.robots.observation import Observation
 
-__all__ = ["POINTS", "CassieKinematics", "KinematicState", "spring_dofs"]
+__all__ = [
+    "I_HEEL",
+    "I_HIP",
+    "I_LOOP_FIRST",
+    "I_TOE",
+    "N_LOOP_ROWS",
+    "POINTS",
+    "CassieKinematics",
+    "KinematicState",
+    "spring_dofs",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -53,6 +63,8 @@ I_TOE = dict(zip(cst.SIDES, kernels.TOE, strict=True))
 I_HEEL = dict(zip(cst.SIDES, kernels.HEEL, strict=True))
 I_HIP = dict(zip(cst.SIDES, kernels.HIP, strict=True))
 I_LOOP_FIRST = kernels.LOOP_FIRST
+# independent loop-closure rows: per side the plantar loop (2 rows) and the achilles loop (3)
+N_LOOP_ROWS = 2 * (2 + 3)
 
 
 def spring_dofs(model: mujoco.MjModel) -> NDArray[np.int64]:
@@ -116,7 +128,7 @@ class KinematicState:
         return jac, jdqd
 
     def loop_rows(self) -> tuple[FloatArray, FloatArray]:
-        """The 10 independent loop-closure rows used by the QP.
+        """The :data:`N_LOOP_ROWS` (10) independent loop-closure rows used by the QP.
 
         The plantar-rod loop is a planar four-bar (foot crank, plantar rod, foot, all about parallel
         axes): its connect row along the foot joint axis is nearly redundant (singular value ~3e-3
@@ -125,7 +137,7 @@ class KinematicState:
         """
         nv = self.jac_points.shape[-1]
         bases = np.stack(self.plantar_basis) if self.plantar_bases is None else self.plantar_bases
-        jac, acc = np.empty((10, nv)), np.empty(10)
+        jac, acc = np.empty((N_LOOP_ROWS, nv)), np.empty(N_LOOP_ROWS)
         kernels.loop_rows(self.jac_points, self.jdqd_points_m_s2, bases, jac, acc)
         return jac, acc
 

@@ -1,0 +1,82 @@
+"""The walking domain state machine, separate from the QP: stand -> SSP -> DSP -> SSP -> ...
+
+Robot-agnostic: the robot says when its swing foot touched down (a callable, evaluated only when the
+SSP is old enough); the machine keeps the domain, the stance leg and the domain's start time
+(seed Sec. II: SSP of T_SSP, DSP of T_DSP, the leading leg becomes the stance leg).
+
+* STAND -> SSP (left stance) at ``stand_time_s``;
+* SSP -> DSP at touchdown after ``min_ssp_fraction`` of T_SSP, or at ``max_ssp_fraction`` of T_SSP;
+* DSP -> SSP after T_DSP, the other leg in stance.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from enum import Enum
+
+from hlip.domain import Domain
+from hlip.orbits import Stance
+from hlip.wbc.config import DomainConfig
+
+__all__ = ["DomainMachine", "Switch", "SwitchKind"]
+
+
+class SwitchKind(Enum):
+    """What a domain switch was."""
+
+    FIRST_STEP = "first-step"  # STAND -> SSP
+    TOUCHDOWN = "touchdown"  # SSP -> DSP
+    LIFTOFF = "liftoff"  # DSP -> SSP (support switch)
+
+
+@dataclass(frozen=True)
+class Switch:
+    """A switch at ``t_s``: its kind, the stance leg before it and how long the ended domain lasted [s]."""
+
+    kind: SwitchKind
+    t_s: float
+    previous_stance: Stance
+    ended_s: float
+
+
+class DomainMachine:
+    """Domain and stance of a walking controller.
+
+    Args:
+        config: Touchdown and SSP-duration thresholds (``wbc.domain.*``).
+        t_ssp_s, t_dsp_s: The gait's nominal SSP and DSP durations [s].
+        stand_time_s: Standing time before the first step [s].
+    """
+
+    def __init__(self, config: DomainConfig, t_ssp_s: float, t_dsp_s: float, stand_time_s: float) -> None:
+        self.cfg = config
+        self.t_ssp_s, self.t_dsp_s, self.stand_time_s = t_ssp_s, t_dsp_s, stand_time_s
+        self.domain = Domain.STAND
+        self.stance = Stance.LEFT
+        self.t_domain = 0.0  # start of the current domain [s]
+        self.last_ssp_s = t_ssp_s  # duration of the last completed SSP [s]
+
+    def update(self, t: float, swing_touched_down: Callable[[], bool]) -> Switch | None:
+        """Advance to time ``t`` [s]; returns the switch that happened (None: none)."""
+        if self.domain == Domain.STAND:
+            if t < self.stand_time_s:
+                return None
+            return self._enter_ssp(t, Stance.LEFT, SwitchKind.FIRST_STEP)
+        ts = t - self.t_domain
+        if self.domain == Domain.SSP:
+            c = self.cfg
+            if (ts >= c.min_ssp_fraction * self.t_ssp_s and swing_touched_down()) or (
+                ts >= c.max_ssp_fraction * self.t_ssp_s
+            ):
+                self.domain, self.last_ssp_s, self.t_domain = Domain.DSP, ts, t
+                return Switch(SwitchKind.TOUCHDOWN, t, self.stance, ts)
+            return None
+        if ts >= self.t_dsp_s:  # DSP over: the leading leg takes the stance
+            return self._enter_ssp(t, self.stance.other, SwitchKind.LIFTOFF)
+        return None
+
+    def _enter_ssp(self, t: float, stance: Stance, kind: SwitchKind) -> Switch:
+        previous, ended = self.stance, t - self.t_domain
+        self.domain, self.stance, self.t_domain = Domain.SSP, stance, t
+        return Switch(kind, t, previous, ended)
