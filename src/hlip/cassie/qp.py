@@ -30,11 +30,11 @@ from functools import cached_property, lru_cache
 from typing import Any
 
 import numpy as np
-import proxsuite
 from numpy.typing import NDArray
 
 from hlip.cassie import kernels
 from hlip.cassie.clf import care_solution
+from hlip.cassie.proxqp_build import import_portable_proxsuite
 
 __all__ = [
     "QPInputs",
@@ -48,6 +48,8 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 INF = 1e20
+# the portable build: its results do not depend on heap addresses (proxqp_build.py, issue 15)
+proxsuite = import_portable_proxsuite()
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
 
 
@@ -325,7 +327,7 @@ class QPResult:
 
 
 class QPSolver:
-    """ProxQP (dense backend, box constraints) warm-started per problem shape."""
+    """ProxQP (dense backend, box constraints, portable build) warm-started per problem shape."""
 
     def __init__(self, eps_abs: float = 1e-5, max_iter: int = 200) -> None:
         self._qps: dict[tuple[int, int, int], Any] = {}
