@@ -1,4 +1,5 @@
-"""ProxQP (proxsuite, dense backend with box constraints) behind :class:`hlip.wbc.solvers.QPSolver`.
+"""ProxQP (proxsuite, dense backend with box constraints, portable build) behind
+:class:`hlip.wbc.solvers.QPSolver`.
 
 The default solver: one dense ProxQP object per problem shape (SSP and DSP have different numbers
 of contact forces), warm-started from the previous tick's solution, the preconditioner kept.
@@ -10,13 +11,15 @@ import time
 from typing import Any
 
 import numpy as np
-import proxsuite
 from numpy.typing import NDArray
 
 from hlip.wbc.qp import QPProblem, QPResult, make_result
+from hlip.wbc.solvers.proxqp_build import import_portable_proxsuite
 
 __all__ = ["ProxQPSolver"]
 
+# the portable build: its results do not depend on heap addresses (proxqp_build.py, issue 15)
+proxsuite = import_portable_proxsuite()
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
 
 
