@@ -134,7 +134,7 @@ def test_mapping_validates() -> None:
 def test_spline_scalar_evaluation_equals_the_scipy_spline() -> None:
     """The per-tick float evaluation of the physical-leg spline (value, first and second derivative,
     held past the end, clipped before the start) equals scipy's CubicSpline to 1e-12."""
-    from hlip.planner import _physical_leg, _SplineTraj
+    from hlip.planner.leg_profile import _physical_leg, _SplineTraj
 
     for dom in (_gait().ssp, _gait().dsp):
         tr = _SplineTraj(*_physical_leg(dom))
