@@ -254,10 +254,10 @@ def add_view_arguments(parser: argparse.ArgumentParser) -> None:
 
 def cli_view(args: argparse.Namespace) -> int:
     """Handler of ``hlip cassie view``."""
-    if not has_display():  # before loading anything
-        sys.stderr.write(NO_DISPLAY_MESSAGE + "\n")
-        return 2
     config = resolve_walk_config(args, WalkConfig(duration=1.0))
     if print_config_if_asked(config, args):
         return 0
+    if not has_display():  # before loading the model
+        sys.stderr.write(NO_DISPLAY_MESSAGE + "\n")
+        return 2
     return view(config, duration_s=args.duration, realtime=not args.no_realtime)
