@@ -105,7 +105,7 @@ def test_energy_conserved_without_damping_at_constant_leg_length(contact):
     feet = np.array([-0.08, 0.08]) if contact[1] else np.array([0.0, 0.0])
     L = 0.9 if contact[1] else 0.93
     X = np.array([0.0 if contact[1] else 0.02, 0.88, 0.05, -0.1, L, 0.0, L, 0.0])
-    const = np.array([feet[0], feet[1], contact[0], contact[1], 0.0, 0.0, 1e-3])
+    const = np.array([feet[0], feet[1], contact[0], contact[1], 0.0, 0.0, 0.0, 0.0, 1e-3])
     des = np.zeros((6, 128))
     des[0], des[3] = X[4], X[6]
     E0 = float(energy(params, X, feet, contact))
@@ -141,7 +141,7 @@ def test_unilateral_force_and_compiled_equals_vm():
     assert leg_forces(P, X, [0.0, 0.0], [1.0, 0.0])[0] == 0.0
     X2 = np.array([0.01, 0.85, 0.1, 0.0, 0.9, 0.0, 0.8, 0.0])
     des = np.tile(np.array([[0.9], [0.0], [0.0], [0.8], [0.0], [0.0]]), (1, 64))
-    const = np.array([0.0, 0.0, 1.0, 0.0, 400.0, 40.0, 1e-3])
+    const = np.array([0.0, 0.0, 1.0, 0.0, 400.0, 40.0, 0.0, 0.0, 1e-3])
     a = np.asarray(build_dynamics(P, compile=False).chunks[64](X2, des, const)[0])
     b = np.asarray(build_dynamics(P, compile=True).chunks[64](X2, des, const)[0])
     assert np.max(np.abs(a - b)) < 1e-12

@@ -12,6 +12,7 @@ from hlip.aslip.control import (
     WalkingController,
     hlip_params_from_gait,
 )
+from hlip.aslip.matching import GaitLinearization, MatchedStepping
 from hlip.aslip.model import (
     CASSIE_TOTAL_MASS,
     ASLIPParams,
@@ -52,10 +53,12 @@ __all__ = [
     "DomainTrajectory",
     "Dynamics",
     "Gait",
+    "GaitLinearization",
     "GaitReference",
     "HybridSimulator",
     "LegSpringLike",
     "LegTrajectory",
+    "MatchedStepping",
     "SimLog",
     "SimResult",
     "StepRecord",

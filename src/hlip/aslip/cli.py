@@ -29,6 +29,8 @@ MAX_DURATION = 600.0  # [s]
 MAX_SPEED = 2.0  # [m/s]
 _X_MINUS_HELP = "P2 left pre-impact position [m] (default 0.05; the seed's value is -0.05)"
 _INDEXING_HELP = "leg references indexed by the time in the step (default) or in the domain"
+_HLIP_HELP = "stepping model: the aSLIP map linearised about the gait (default) or the gait's H-LIP"
+_PUSHOFF_HELP = "DSP trailing leg tracks its vertical length (default) or its actuated length"
 
 
 def _real(text: str, valid: str, lo: float = -math.inf, hi: float = math.inf) -> float:
@@ -149,6 +151,8 @@ def _cmd_walk(args: argparse.Namespace) -> int:
         "duration": args.duration,
         "raibert_kd": args.kd,
         "indexing": args.indexing,
+        "hlip": args.hlip,
+        "pushoff": args.pushoff,
     }
     if args.duration is not None and args.duration > 30:
         kw["progress"] = lambda t: _progress(f"t = {t:.0f} s")
@@ -184,6 +188,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             "velocity": v,
             "x_minus_left": args.x_minus,
             "indexing": args.indexing,
+            "hlip": args.hlip,
+            "pushoff": args.pushoff,
             "record": False,
         }
         for v in args.velocities
@@ -209,6 +215,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         "orbit": args.orbit,
         "x_minus_left": args.x_minus if args.orbit == "p2" else None,
         "indexing": args.indexing,
+        "hlip_model": args.hlip,
+        "pushoff": args.pushoff,
         "hlip": {"z0": gait.z0, "t_ssp": gait.t_ssp, "t_dsp": gait.t_dsp},
         "results": rows,
         "max_abs_velocity_error": max(errs) if errs else None,
@@ -263,6 +271,8 @@ def register(subparsers: Any) -> None:
     w.add_argument("--gait", default=None, help="gait JSON (default: cached or optimized)")
     w.add_argument("--kd", type=_kd, default=0.0, help="Raibert-style derivative gain K_d [s]")
     w.add_argument("--indexing", choices=("step", "domain"), default="step", help=_INDEXING_HELP)
+    w.add_argument("--hlip", choices=("matched", "gait"), default="matched", help=_HLIP_HELP)
+    w.add_argument("--pushoff", choices=("vertical", "length"), default="vertical", help=_PUSHOFF_HELP)
     w.add_argument("--json", action="store_true", help="print JSON")
     w.set_defaults(func=_cmd_walk)
 
@@ -277,5 +287,7 @@ def register(subparsers: Any) -> None:
     s.add_argument("--x-minus", type=_x_minus, default=0.05, help=_X_MINUS_HELP)
     s.add_argument("--gait", default=None, help="gait JSON (default: cached or optimized)")
     s.add_argument("--indexing", choices=("step", "domain"), default="step", help=_INDEXING_HELP)
+    s.add_argument("--hlip", choices=("matched", "gait"), default="matched", help=_HLIP_HELP)
+    s.add_argument("--pushoff", choices=("vertical", "length"), default="vertical", help=_PUSHOFF_HELP)
     s.add_argument("--json", action="store_true", help="print JSON")
     s.set_defaults(func=_cmd_sweep)

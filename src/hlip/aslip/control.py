@@ -11,7 +11,12 @@
 
       L_ddot_i = L_ddot^d_i - Kp (L_i - L^d_i) - Kd (L_dot_i - L_dot^d_i)
 
-  evaluated by the simulator at every tick (zero-order hold over the tick).
+  evaluated by the simulator at every tick (zero-order hold over the tick). With ``pushoff="vertical"``
+  (default) the *trailing* leg of the DSP (the push-off leg) tracks ``L^d`` with its vertical length
+  ``L - (r - z)`` instead of ``L`` (:func:`hlip.aslip.model._tracked_output`): in place ``r = z`` and
+  nothing changes; walking, the inclined push-off leg is extended by its excess ``r - z`` over the mass
+  height, so its spring deflection and push-off force follow the gait's instead of unloading early
+  (docs/aslip.md, *Mismatch*). ``pushoff="length"`` is the plain replay of the actuated length.
 * Swing foot: the aSLIP swing leg is massless, so its foot is placed directly at the step length
   (seed Eq. 21) ``l(t) = (1 - c(t)) l_0 + c(t) l^d(t)`` measured from the stance foot,
   where ``l_0`` is the swing foot's position relative to the stance foot at the start of the SSP (minus
@@ -23,6 +28,10 @@
 * Command: ``v^d = 0`` (the H-LIP origin) before ``t_command``, then ``velocity`` (optionally ramped at
   ``ramp`` [m/s^2]); the command of a step is sampled at its SSP start. For P2 the boundary position
   ``x_minus_left`` applies once the command is non-zero (before, P2 at the origin is used).
+* H-LIP: ``hlip="matched"`` (default) uses the aSLIP's step-to-step map linearised about the gait
+  (:class:`hlip.aslip.matching.GaitLinearization`, its P1/P2 orbits and deadbeat gain,
+  :class:`hlip.aslip.matching.MatchedStepping`); ``hlip="gait"`` the H-LIP with the gait's z0, T_SSP,
+  T_DSP (:func:`hlip_params_from_gait`, seed Eqs. 13, 19).
 * Optional Raibert-style derivative term (seed Sec. III-C comparison): ``+ K_d (v_i - v_{i-1})`` with
   ``v_i`` the mean velocity of the last completed step.
 """
@@ -35,6 +44,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from hlip.aslip.matching import GaitLinearization, MatchedStepping
 from hlip.aslip.trajopt import DomainTrajectory, Gait
 from hlip.errors import InvalidParameter
 from hlip.orbits import Stance
@@ -229,6 +239,10 @@ class WalkingController:
             gait's DSP at touchdown); ``"step"``: by the time since the step began (lift-off), so the
             DSP continues the gait's leg trajectories from the event-timed T_SSP
             (:meth:`GaitReference.desired_step`).
+        hlip: ``"matched"``: the stepping law on the gait's linearised step-to-step map;
+            ``"gait"``: the H-LIP with the gait's z0, T_SSP, T_DSP (module docstring).
+        pushoff: ``"vertical"``: the DSP's trailing leg tracks its vertical length; ``"length"``: its
+            actuated length (module docstring).
         hlip_stepping: False places the swing foot at the stance foot (``l^d = 0``, open-loop stepping
             in place; used to re-simulate the optimized gait).
     """
@@ -249,6 +263,8 @@ class WalkingController:
         hlip_stepping: bool = True,
         overrun: str = "continue",
         indexing: str = "step",
+        hlip: str = "matched",
+        pushoff: str = "vertical",
         g: float = 9.81,
     ) -> None:
         if orbit not in ("p1", "p2"):
@@ -277,9 +293,16 @@ class WalkingController:
         self.nominal_durations = (gait.t_ssp, gait.t_dsp)
         self.hlip_stepping = bool(hlip_stepping)
         self.indexing = indexing
+        if hlip not in ("matched", "gait"):
+            raise InvalidParameter("hlip", hlip, "'matched' or 'gait'")
+        self.hlip_model = hlip
+        self.linearization = GaitLinearization.from_gait(gait) if hlip == "matched" else None
+        if pushoff not in ("vertical", "length"):
+            raise InvalidParameter("pushoff", pushoff, "'vertical' or 'length'")
+        self.pushoff = pushoff
         self._t_ssp = gait.t_ssp  # event-timed duration of the current step's SSP (step indexing)
-        self._cache: dict[float, SteppingController] = {}
-        self._stepper: SteppingController = self._controller(0.0)
+        self._cache: dict[float, SteppingController | MatchedStepping] = {}
+        self._stepper: SteppingController | MatchedStepping = self._controller(0.0)
         self._l0 = 0.0
         self._raibert = 0.0
         self.step_velocities: list[float] = []
@@ -293,11 +316,14 @@ class WalkingController:
         magnitude = min(abs(self.velocity), self.ramp * (t - self.t_command))
         return math.copysign(magnitude, self.velocity)
 
-    def _controller(self, v: float) -> SteppingController:
+    def _controller(self, v: float) -> SteppingController | MatchedStepping:
         key = round(v, 12)
-        c = self._cache.get(key)
+        c: SteppingController | MatchedStepping | None = self._cache.get(key)
         if c is None:
-            if self.orbit == "p1":
+            if self.linearization is not None:
+                xm = self.x_minus_left if (self.orbit == "p2" and v != 0.0) else 0.0
+                c = MatchedStepping(self.linearization, self.orbit, v, xm)
+            elif self.orbit == "p1":
                 c = P1Stepping(self.hlip, v)
             else:
                 c = P2Stepping(self.hlip, v, self.x_minus_left if v != 0.0 else 0.0)
@@ -305,7 +331,7 @@ class WalkingController:
         return c
 
     @property
-    def stepper(self) -> SteppingController:
+    def stepper(self) -> SteppingController | MatchedStepping:
         """The H-LIP stepping controller of the current step."""
         return self._stepper
 
@@ -325,6 +351,14 @@ class WalkingController:
     def on_step_complete(self, mean_velocity: float) -> None:
         """Record the mean velocity [m/s] of the step that just ended (for the derivative term)."""
         self.step_velocities.append(float(mean_velocity))
+
+    def output_weights(self, domain: str, stance: int) -> tuple[float, float]:
+        """Weights (legs 0, 1) of the vertical correction of the tracked output in ``domain`` with
+        ``stance`` the SSP stance / DSP trailing leg: 1 for the DSP's trailing leg with
+        ``pushoff="vertical"``, else 0."""
+        if domain != "dsp" or self.pushoff != "vertical":
+            return (0.0, 0.0)
+        return (1.0, 0.0) if stance == 0 else (0.0, 1.0)
 
     def desired(self, domain: str, stance: int, tau: ArrayLike) -> FloatArray:
         """Desired leg trajectories (6 x n) of physical legs 0 and 1; see :meth:`GaitReference.desired`."""

@@ -74,6 +74,7 @@ FloatArray = NDArray[np.float64]
 CASSIE_TOTAL_MASS = 33.31  # [kg], total mass of the menagerie Cassie model (docs/aslip.md)
 STATE_NAMES = ("x", "z", "x_dot", "z_dot", "L0", "L_dot0", "L1", "L_dot1")
 NX = 8
+NCONST = 9  # simulator constants of a tick: feet (2), contact (2), Kp, Kd, output weights (2), h
 
 
 @runtime_checkable
@@ -201,11 +202,13 @@ class Dynamics:
         f_raw: the same without clipping (trajectory optimization).
         raw_forces: ``(X, feet) -> F_raw`` [N], the unclipped forces of both legs (guards).
         step: one RK4 tick with the tracking controller (seed Eq. 20) evaluated at its start and held
-            (zero-order hold), one flat argument ``[X (8), des (6), const (7)] -> [X_next (8),
+            (zero-order hold), one flat argument ``[X (8), des (6), const (9)] -> [X_next (8),
             F_raw(X_next) (2)]`` with ``des = (L^d_0, L_dot^d_0, L_ddot^d_0, L^d_1, L_dot^d_1,
-            L_ddot^d_1)`` and ``const = (feet (2), contact (2), Kp [1/s^2], Kd [1/s], h [s])``.
+            L_ddot^d_1)`` and ``const = (feet (2), contact (2), Kp [1/s^2], Kd [1/s], w (2), h [s])``;
+            ``w_i`` in [0, 1] weighs the vertical correction of leg i's tracked output (applied only
+            in contact; :func:`_tracked_output`).
         chunks: ``step`` accumulated over ``n`` ticks, for each ``n`` in ``chunk_sizes``:
-            ``(X0 (8), des (6 x n), const (7)) -> (X (8 x n), F_raw (2 x n))``, column k = end of tick k.
+            ``(X0 (8), des (6 x n), const (9)) -> (X (8 x n), F_raw (2 x n))``, column k = end of tick k.
         chunk_sizes: Available chunk lengths (ascending).
     """
 
@@ -315,6 +318,24 @@ def _compile(fn: ca.Function) -> Any:
         return fn
 
 
+def _tracked_output(X: Any, acc: Any, foot: Any, leg: int, w: Any) -> tuple[Any, Any, Any]:
+    """The output of leg ``leg`` that the tracking law (seed Eq. 20) drives to ``L^d``, its rate, and the
+    feed-forward that makes the output's second derivative equal ``L_ddot^d``.
+
+    ``y = L - w (r - z)``: ``w = 0`` is the actuated length; ``w = 1`` the *vertical* length, i.e. the
+    actuated length less the leg's excess over the mass height (``r - z``, 0 with the foot under the
+    mass, as in the stepping-in-place gait). Then ``y_dot = L_dot - w (r_dot - z_dot)`` and
+    ``L_ddot = y_ddot + w (r_ddot - z_ddot)``, where ``r_ddot = u . p_ddot + (|p_dot|^2 - r_dot^2) / r``
+    follows from the mass acceleration ``acc`` (which does not depend on ``L_ddot``). Units: m, m/s,
+    m/s^2."""
+    r, ux, uz, r_dot, _, _ = leg_kinematics(X, foot, leg)
+    v2 = X[2] * X[2] + X[3] * X[3]
+    r_ddot = ux * acc[2] + uz * acc[3] + (v2 - r_dot * r_dot) / r
+    y = X[4 + 2 * leg] - w * (r - X[1])
+    yd = X[5 + 2 * leg] - w * (r_dot - X[3])
+    return y, yd, w * (r_ddot - acc[3])
+
+
 def build_dynamics(
     params: ASLIPParams, chunk_sizes: tuple[int, ...] = (16, 64, 128, 256), *, compile: bool = True
 ) -> Dynamics:
@@ -335,12 +356,14 @@ def build_dynamics(
     raw_forces = ca.Function("aslip_raw_forces", [X, feet], [raw])
 
     des = ca.SX.sym("des", 6)
-    const = ca.SX.sym("const", 7)  # feet (2), contact (2), Kp, Kd, h
-    feet_c, contact_c, gains, h = const[0:2], const[2:4], const[4:6], const[6]
+    const = ca.SX.sym("const", NCONST)  # feet (2), contact (2), Kp, Kd, output weights (2), h
+    feet_c, contact_c, gains, vert, h = const[0:2], const[2:4], const[4:6], const[6:8], const[8]
+    acc = rhs_expression(params, X, ca.DM.zeros(2), feet_c, contact_c, clip=True)[0]
     u = []
     for i in range(2):
         Ld, Ldd, Lddd = des[3 * i], des[3 * i + 1], des[3 * i + 2]
-        ui = Lddd - gains[0] * (X[4 + 2 * i] - Ld) - gains[1] * (X[5 + 2 * i] - Ldd)
+        y, yd, ydd_ff = _tracked_output(X, acc, feet_c[i], i, vert[i] * contact_c[i])
+        ui = Lddd + ydd_ff - gains[0] * (y - Ld) - gains[1] * (yd - Ldd)
         u.append(ca.fmin(ca.fmax(ui, -params.max_leg_accel), params.max_leg_accel))
     Uc = ca.vertcat(*u)
 
@@ -360,7 +383,7 @@ def build_dynamics(
     chunks = {n: step_s.mapaccum(f"aslip_chunk{n}", n) for n in sizes}
     if compile:
         chunks = {n: _compile(c) for n, c in chunks.items()}
-    flat = ca.SX.sym("flat", NX + 6 + 7)
+    flat = ca.SX.sym("flat", NX + 6 + NCONST)
     out = step_s(flat[:NX], flat[NX : NX + 6], flat[NX + 6 :])
     step = ca.Function("aslip_rk4_flat", [flat], [ca.vertcat(*out)])
     if compile:

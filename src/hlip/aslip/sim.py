@@ -69,6 +69,10 @@ class ASLIPController(Protocol):
 
     def on_step_complete(self, mean_velocity: float) -> None: ...
 
+    # Optional: ``output_weights(domain, stance) -> (w_0, w_1)``, the weights of the vertical correction
+    # of each physical leg's tracked output in that domain (:func:`hlip.aslip.model._tracked_output`);
+    # without it both are 0 (every leg tracks its actuated length).
+
 
 @dataclass(frozen=True)
 class StepRecord:
@@ -249,6 +253,12 @@ class HybridSimulator:
         sizes = self.dyn.chunk_sizes
         n_max = sizes[-1]
         kp, kd = self.ctrl.gains
+        weights = getattr(self.ctrl, "output_weights", None)
+        out_w = {
+            (d, s): (tuple(weights(d, s)) if weights is not None else (0.0, 0.0))
+            for d in ("ssp", "dsp")
+            for s in (0, 1)
+        }
         k_table = math.ceil(self.max_domain_time / dt) + n_max + 2
         tables = {
             (d, s): self.ctrl.desired(d, s, dt * np.arange(k_table)) for d in ("ssp", "dsp") for s in (0, 1)
@@ -275,7 +285,7 @@ class HybridSimulator:
             taus = k0 * dt + dt * ar[:n]
             des = tables[(domain, stance)][:, k0 : k0 + n]
             contact = (1.0, 1.0) if domain == "dsp" else ((1.0, 0.0) if stance == 0 else (0.0, 1.0))
-            const = np.array([ft[0], ft[1], contact[0], contact[1], kp, kd, dt])
+            const = np.array([ft[0], ft[1], contact[0], contact[1], kp, kd, *out_w[(domain, stance)], dt])
             Xc_dm, Fc_dm = self.dyn.chunks[n](X, des, const)
             Xc, Fc = np.asarray(Xc_dm), np.asarray(Fc_dm)
             tau_end = taus + dt

@@ -35,7 +35,9 @@ from hlip.errors import InvalidParameter
 
 __all__ = [
     "DEFAULT_RAMP",
+    "DEFAULT_TIME_AFTER",
     "DEFAULT_T_COMMAND",
+    "N_CONVERGED",
     "Converged",
     "WalkResult",
     "converged",
@@ -51,6 +53,8 @@ __all__ = [
 
 DEFAULT_T_COMMAND = 2.0  # [s], stepping in place before the command
 DEFAULT_RAMP = 0.3  # [m/s^2], command ramp (a velocity step makes the deadbeat law step backwards hard)
+DEFAULT_TIME_AFTER = 10.0  # [s] walked at the command after the ramp
+N_CONVERGED = {"p1": 3, "p2": 4}  # steps averaged: P1 the last 3, P2 the last 4 (two of each stance)
 
 
 def default_params() -> ASLIPParams:
@@ -186,11 +190,14 @@ def default_duration(
     *,
     t_command: float = DEFAULT_T_COMMAND,
     ramp: float | None = DEFAULT_RAMP,
-    steps_after: int = 24,
+    time_after: float = DEFAULT_TIME_AFTER,
 ) -> float:
-    """Walk duration [s] covering the command, its ramp and ``steps_after`` steps of the gait's period."""
+    """Walk duration [s]: stepping in place until ``t_command``, the command ramp, then ``time_after``
+    [s] at the command (issue 14's evaluation: 10 s after the ramp). ``gait`` is unused (kept for the
+    call signature)."""
+    del gait
     t_ramp = abs(velocity) / ramp if ramp else 0.0
-    return t_command + t_ramp + steps_after * (gait.t_ssp + gait.t_dsp)
+    return t_command + t_ramp + time_after
 
 
 @dataclass(frozen=True)
@@ -238,6 +245,8 @@ class WalkResult:
     t_ssp_gait: float
     t_dsp_gait: float
     indexing: str = "step"
+    hlip: str = "matched"
+    pushoff: str = "vertical"
 
     def to_json(self) -> dict[str, Any]:
         s = self.summary
@@ -247,6 +256,8 @@ class WalkResult:
             "x_minus_left": self.x_minus_left if self.orbit == "p2" else None,
             "raibert_kd": self.raibert_kd,
             "indexing": self.indexing,
+            "hlip_model": self.hlip,
+            "pushoff": self.pushoff,
             "fell": self.sim.fell,
             "fall_reason": self.sim.reason or None,
             "duration": self.sim.t_final,
@@ -290,14 +301,18 @@ def walk(
     ramp: float | None = DEFAULT_RAMP,
     raibert_kd: float = 0.0,
     indexing: str = "step",
+    hlip: str = "matched",
+    pushoff: str = "vertical",
     record: bool = True,
     dt: float = 1e-3,
-    n_converged: int = 6,
+    n_converged: int | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> WalkResult:
     """Step in place until ``t_command`` [s], then walk at ``velocity`` [m/s] (ramped at ``ramp``
     [m/s^2]) with the H-LIP P1 or P2 stepping, for ``duration`` [s] (default
-    :func:`default_duration`)."""
+    :func:`default_duration`: 10 s after the ramp). ``hlip``, ``pushoff``: see
+    :class:`hlip.aslip.control.WalkingController`; the summary averages the last ``n_converged`` steps
+    (default :data:`N_CONVERGED`)."""
     if orbit not in ("p1", "p2"):
         raise InvalidParameter("orbit", orbit, "'p1' or 'p2'")
     if not (math.isfinite(velocity) and abs(velocity) <= 2.0):
@@ -314,12 +329,15 @@ def walk(
         ramp=ramp,
         raibert_kd=raibert_kd,
         indexing=indexing,
+        hlip=hlip,
+        pushoff=pushoff,
         g=params.g,
     )
     sim = HybridSimulator(dynamics_for(params), ctrl, dt=dt)
     res = sim.run(gait.initial_state, T, record=record, progress=progress)
     steps = [s for s in res.steps if s.t >= t_command]
-    summary = converged(steps, velocity, n_converged) if not res.fell else converged([], velocity)
+    n = N_CONVERGED[orbit] if n_converged is None else n_converged
+    summary = converged(steps, velocity, n) if not res.fell else converged([], velocity)
     return WalkResult(
         orbit,
         velocity,
@@ -331,6 +349,8 @@ def walk(
         ctrl.hlip.t_ssp,
         ctrl.hlip.t_dsp,
         indexing,
+        hlip,
+        pushoff,
     )
 
 

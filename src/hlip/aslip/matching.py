@@ -1,0 +1,233 @@
+"""The H-LIP matched to the aSLIP gait: the aSLIP's step-to-step map linearised about stepping in place.
+
+The H-LIP stepping (seed Sec. II-C) assumes ``x_ddot = lam^2 x`` with a constant ``lam^2 = g / z0`` in
+the SSP and a constant velocity in the DSP. The aSLIP's horizontal dynamics are (model.py)::
+
+    x_ddot = sum_i c_i F_i (x - a_i) / (m r_i).
+
+About the stepping-in-place gait (``x = a_i``, forces ``F_i^g(t)``, lengths ``r_i^g(t)``) the first-order
+perturbation of the horizontal motion is *exactly* linear and time-varying: a force perturbation
+multiplies ``x - a_i = 0`` and the leg-length/height perturbations are of second order by the fore-aft
+symmetry, so are the domain durations (touchdown at ``L_swing = r_stance``, lift-off at ``F = 0``).
+With ``xi`` the mass relative to the stance (SSP) or trailing (DSP) foot and ``u`` the step length::
+
+    SSP:  xi_ddot = lam_s^2(t) xi,                          lam_s^2 = F_stance^g / (m r_stance^g)
+    DSP:  xi_ddot = lam_t^2(t) xi + lam_l^2(t) (xi - u),    lam_t^2, lam_l^2 of the trailing / leading leg
+
+over the gait's T_SSP and T_DSP, the support switching to the leading foot at lift-off (``xi -> xi - u``).
+The step-to-step map of pre-impact states ``X = (x, v)`` is then ``X_{k+1} = A X_k + B u_k`` with ``A``,
+``B`` from the two transition matrices (:class:`GaitLinearization`). With ``lam_s^2 = g / z0`` and no DSP
+forces it is the H-LIP's map (seed Eqs. 2-4; tests/test_aslip_matching.py).
+
+:class:`MatchedStepping` is the seed's stepping law on that map: the P1 / P2 orbits of the matched map
+with the commanded mean velocity (P1: ``u* = v^d T``; P2: the 2-periodic orbit with the left pre-impact
+position ``x^-_L`` and ``u_L + u_R = 2 v^d T``), the deadbeat gain of ``(A, B)`` (both eigenvalues of
+``A + B K`` at 0; the H-LIP's K* when the map is the H-LIP's) and ``u = u* + K (X^- - X^-*)``, evaluated
+continuously with the pre-impact state predicted by the matched SSP flow ``Phi_s(T_SSP, t)``. Nothing
+depends on the command except the orbit (the rule above); the map is computed once from the gait.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from hlip.aslip.trajopt import DomainTrajectory, Gait
+from hlip.errors import InvalidParameter
+from hlip.orbits import Stance
+
+__all__ = ["GaitLinearization", "MatchedStepping", "lam2_profile"]
+
+FloatArray = NDArray[np.float64]
+
+_SUBSTEP = 2e-4  # [s], RK4 step of the transition-matrix integration (error ~1e-12 per knot interval)
+
+
+def lam2_profile(domain: DomainTrajectory, leg: int, mass: float) -> FloatArray:
+    """``F_i / (m r_i)`` [1/s^2] of gait leg ``leg`` at the domain's knots (the foot under the mass in
+    place, so ``r_i`` is the distance from the knot's foot position; the gait's feet are at x = 0)."""
+    X = domain.X
+    r = np.hypot(X[0], X[1])
+    return np.asarray(domain.F[leg] / (mass * r), float)
+
+
+def _transition(t: FloatArray, a: FloatArray, b: FloatArray, grid: FloatArray) -> FloatArray:
+    """Transition matrices (3 x 3 per grid time) of ``[xi, v, u]`` under ``xi_ddot = a(t) xi + b(t) u``
+    (``a``, ``b`` piecewise linear on the knots ``t``), from 0 to each time of ``grid`` (ascending)."""
+
+    def f(tt: float, M: FloatArray) -> FloatArray:
+        ai = float(np.interp(tt, t, a))
+        bi = float(np.interp(tt, t, b))
+        return np.array([M[1], ai * M[0] + bi * M[2], np.zeros(3)])
+
+    out = np.empty((len(grid), 3, 3))
+    M = np.eye(3)
+    tt = 0.0
+    for k, tg in enumerate(grid):
+        while tt < tg - 1e-15:
+            h = min(_SUBSTEP, tg - tt)
+            k1 = f(tt, M)
+            k2 = f(tt + h / 2, M + h / 2 * k1)
+            k3 = f(tt + h / 2, M + h / 2 * k2)
+            k4 = f(tt + h, M + h * k3)
+            M = M + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            tt += h
+        out[k] = M
+    return out
+
+
+@dataclass(frozen=True)
+class GaitLinearization:
+    """The aSLIP's horizontal step-to-step map linearised about the stepping-in-place gait (module doc).
+
+    Attributes:
+        t_ssp, t_dsp: the gait's domain durations [s].
+        A (2 x 2), B (2,): ``X_{k+1} = A X_k + B u_k`` on pre-impact states ``X = (x [m], v [m/s])``.
+        ssp_grid: times [s] of ``ssp_phi``; ssp_phi: ``Phi_s(T_SSP, t)`` (n x 2 x 2), the SSP transition
+            from ``t`` to the end of the SSP (continuous evaluation of the stepping law).
+        dsp_map: ``(xi^+, v^+) = dsp_map @ (x^-, v^-, u)`` (2 x 3), the DSP with the support switch.
+        lam2_ssp: mean of ``lam_s^2`` over the SSP [1/s^2] (``g / lam2_ssp``: the effective height).
+    """
+
+    t_ssp: float
+    t_dsp: float
+    A: FloatArray
+    B: FloatArray
+    ssp_grid: FloatArray
+    ssp_phi: FloatArray
+    dsp_map: FloatArray
+    lam2_ssp: float
+
+    @staticmethod
+    def from_profiles(
+        t_ssp_knots: ArrayLike,
+        lam2_stance: ArrayLike,
+        t_dsp_knots: ArrayLike,
+        lam2_trailing: ArrayLike,
+        lam2_leading: ArrayLike,
+        dt: float = 1e-3,
+    ) -> GaitLinearization:
+        """Build the map from ``lam^2`` profiles [1/s^2] at knot times [s] (each domain from 0)."""
+        ts, ls = np.asarray(t_ssp_knots, float), np.asarray(lam2_stance, float)
+        td = np.asarray(t_dsp_knots, float)
+        lt, ll = np.asarray(lam2_trailing, float), np.asarray(lam2_leading, float)
+        bad_dsp = td.shape != lt.shape or td.shape != ll.shape
+        if ts.ndim != 1 or ts.shape != ls.shape or len(ts) < 2 or bad_dsp:
+            raise InvalidParameter("lam2 profiles", (ts.shape, ls.shape, td.shape), "matching 1-D knots")
+        if not (np.all(np.isfinite(ls)) and np.all(np.isfinite(lt)) and np.all(np.isfinite(ll))):
+            raise InvalidParameter("lam2 profiles", "non-finite", "finite")
+        T_s, T_d = float(ts[-1] - ts[0]), float(td[-1] - td[0]) if len(td) else 0.0
+        if T_s <= 0:
+            raise InvalidParameter("t_ssp", T_s, "> 0 s")
+        ts, td = ts - ts[0], td - (td[0] if len(td) else 0.0)
+        grid = np.append(np.arange(0.0, T_s, dt), T_s)
+        Ms = _transition(ts, ls, np.zeros_like(ls), grid)
+        Phi_T = Ms[-1][:2, :2]
+        ssp_phi = np.array([Phi_T @ np.linalg.inv(M[:2, :2]) for M in Ms])
+        Md = _transition(td, lt + ll, -ll, np.array([T_d]))[0] if T_d > 0 else np.eye(3)
+        shift = np.array([[1.0, 0.0, -1.0], [0.0, 1.0, 0.0]])  # xi -> xi - u at the support switch
+        dsp_map = shift @ Md
+        full = Phi_T @ dsp_map
+        lam2 = float(np.trapezoid(ls, ts) / T_s)
+        return GaitLinearization(T_s, T_d, full[:, :2], full[:, 2], grid, ssp_phi, dsp_map, lam2)
+
+    @staticmethod
+    def from_gait(gait: Gait, dt: float = 1e-3) -> GaitLinearization:
+        """The map of the optimized gait (gait leg 0 = SSP stance / DSP trailing, leg 1 = leading)."""
+        m = gait.mass
+        return GaitLinearization.from_profiles(
+            gait.ssp.t,
+            lam2_profile(gait.ssp, 0, m),
+            gait.dsp.t,
+            lam2_profile(gait.dsp, 0, m),
+            lam2_profile(gait.dsp, 1, m),
+            dt,
+        )
+
+    @property
+    def period(self) -> float:
+        """T_SSP + T_DSP [s]."""
+        return self.t_ssp + self.t_dsp
+
+    def deadbeat_gain(self) -> FloatArray:
+        """K (2,) placing both eigenvalues of ``A + B K`` at 0 (Ackermann's formula)."""
+        A, B = self.A, self.B.reshape(2, 1)
+        ctrb = np.hstack([B, A @ B])
+        return -(np.array([[0.0, 1.0]]) @ np.linalg.solve(ctrb, A @ A)).ravel()
+
+    def phi_to_end(self, t_in_ssp: ArrayLike) -> FloatArray:
+        """``Phi_s(T_SSP, t)`` (... x 2 x 2) at SSP times ``t`` [s] (identity at and past T_SSP)."""
+        ta = np.clip(np.asarray(t_in_ssp, float), 0.0, self.t_ssp)
+        out = np.empty((*ta.shape, 2, 2))
+        for i in range(2):
+            for j in range(2):
+                out[..., i, j] = np.interp(ta, self.ssp_grid, self.ssp_phi[:, i, j])
+        return out
+
+    def step(self, X: ArrayLike, u: float) -> FloatArray:
+        """Next pre-impact state of the linear map."""
+        return np.asarray(self.A @ np.asarray(X, float) + self.B * float(u), float)
+
+
+class MatchedStepping:
+    """The seed's P1 / P2 stepping law on the matched map (module docstring).
+
+    Args:
+        lin: The gait's linearised step-to-step map.
+        orbit: ``"p1"`` or ``"p2"``.
+        velocity: Commanded mean velocity v^d [m/s].
+        x_minus_left: P2 left pre-impact position [m] (P2 only).
+    """
+
+    def __init__(
+        self, lin: GaitLinearization, orbit: str, velocity: float, x_minus_left: float = 0.0
+    ) -> None:
+        if orbit not in ("p1", "p2"):
+            raise InvalidParameter("orbit", orbit, "'p1' or 'p2'")
+        if not (math.isfinite(velocity) and math.isfinite(x_minus_left)):
+            raise InvalidParameter("velocity, x_minus_left", (velocity, x_minus_left), "finite")
+        self.lin = lin
+        self.kind = orbit
+        self.velocity = float(velocity)
+        self.gain = lin.deadbeat_gain()
+        A, B, T = lin.A, lin.B, lin.period
+        eye = np.eye(2)
+        if orbit == "p1":
+            u = self.velocity * T
+            X = np.linalg.solve(eye - A, B * u)
+            self.targets = {Stance.LEFT: (X, u), Stance.RIGHT: (X, u)}
+        else:
+            # unknowns [X_L (2), X_R (2), u_L, u_R]: X_R = A X_L + B u_L, X_L = A X_R + B u_R,
+            # x_L = x^-_L, u_L + u_R = 2 v^d T
+            M = np.zeros((6, 6))
+            rhs = np.zeros(6)
+            M[0:2, 0:2], M[0:2, 2:4], M[0:2, 4] = A, -eye, B
+            M[2:4, 2:4], M[2:4, 0:2], M[2:4, 5] = A, -eye, B
+            M[4, 0], rhs[4] = 1.0, float(x_minus_left)
+            M[5, 4:6], rhs[5] = 1.0, 2.0 * self.velocity * T
+            s = np.linalg.solve(M, rhs)
+            self.targets = {Stance.LEFT: (s[0:2], float(s[4])), Stance.RIGHT: (s[2:4], float(s[5]))}
+
+    def desired_pre_impact(self, stance: Stance = Stance.LEFT) -> tuple[float, float]:
+        """Target pre-impact state (x*, v*) of ``stance`` on the matched orbit."""
+        X, _ = self.targets[Stance(stance)]
+        return float(X[0]), float(X[1])
+
+    def step_length(self, x: ArrayLike, v: ArrayLike, stance: Stance = Stance.LEFT) -> FloatArray:
+        """``u = u* + K (X^- - X^-*)`` [m] from the pre-impact state (x [m], v [m/s])."""
+        X, u = self.targets[Stance(stance)]
+        xa, va = np.asarray(x, float), np.asarray(v, float)
+        return np.asarray(u + self.gain[0] * (xa - X[0]) + self.gain[1] * (va - X[1]), float)
+
+    def step_length_continuous(
+        self, x: ArrayLike, v: ArrayLike, t_in_ssp: ArrayLike, stance: Stance = Stance.LEFT
+    ) -> FloatArray:
+        """The law on the pre-impact state predicted by the matched SSP flow from time ``t_in_ssp``."""
+        P = self.lin.phi_to_end(t_in_ssp)
+        xa, va = np.asarray(x, float), np.asarray(v, float)
+        xp = P[..., 0, 0] * xa + P[..., 0, 1] * va
+        vp = P[..., 1, 0] * xa + P[..., 1, 1] * va
+        return self.step_length(xp, vp, stance)
