@@ -16,7 +16,9 @@
   ``L - (r - z)`` instead of ``L`` (:func:`hlip.aslip.model._tracked_output`): in place ``r = z`` and
   nothing changes; walking, the inclined push-off leg is extended by its excess ``r - z`` over the mass
   height, so its spring deflection and push-off force follow the gait's instead of unloading early
-  (docs/aslip.md, *Mismatch*). ``pushoff="length"`` is the plain replay of the actuated length.
+  (docs/aslip.md, *Mismatch*); the corrected target is limited to the leg range (``leg_max``: the leg
+  is held there, :func:`hlip.aslip.model.build_dynamics`). ``pushoff="length"`` is the plain replay of
+  the actuated length.
 * Swing foot: the aSLIP swing leg is massless, so its foot is placed directly at the step length
   (seed Eq. 21) ``l(t) = (1 - c(t)) l_0 + c(t) l^d(t)`` measured from the stance foot,
   where ``l_0`` is the swing foot's position relative to the stance foot at the start of the SSP (minus

@@ -87,7 +87,8 @@ class GaitLinearization:
         t_ssp, t_dsp: the gait's domain durations [s].
         A (2 x 2), B (2,): ``X_{k+1} = A X_k + B u_k`` on pre-impact states ``X = (x [m], v [m/s])``.
         ssp_grid: times [s] of ``ssp_phi``; ssp_phi: ``Phi_s(T_SSP, t)`` (n x 2 x 2), the SSP transition
-            from ``t`` to the end of the SSP (continuous evaluation of the stepping law).
+            from ``t`` to the end of the SSP (continuous evaluation of the stepping law); ssp_phi0:
+            ``Phi_s(t, 0)`` (n x 2 x 2), from the SSP start to ``t``.
         dsp_map: ``(xi^+, v^+) = dsp_map @ (x^-, v^-, u)`` (2 x 3), the DSP with the support switch.
         lam2_ssp: mean of ``lam_s^2`` over the SSP [1/s^2] (``g / lam2_ssp``: the effective height).
     """
@@ -98,8 +99,10 @@ class GaitLinearization:
     B: FloatArray
     ssp_grid: FloatArray
     ssp_phi: FloatArray
+    ssp_phi0: FloatArray
     dsp_map: FloatArray
     lam2_ssp: float
+    lam2_end: float
 
     @staticmethod
     def from_profiles(
@@ -132,7 +135,19 @@ class GaitLinearization:
         dsp_map = shift @ Md
         full = Phi_T @ dsp_map
         lam2 = float(np.trapezoid(ls, ts) / T_s)
-        return GaitLinearization(T_s, T_d, full[:, :2], full[:, 2], grid, ssp_phi, dsp_map, lam2)
+        phi0 = np.array([M[:2, :2] for M in Ms])
+        return GaitLinearization(
+            T_s, T_d, full[:, :2], full[:, 2], grid, ssp_phi, phi0, dsp_map, lam2, float(ls[-1])
+        )
+
+    @staticmethod
+    def hlip(z0: float, t_ssp: float, t_dsp: float, g: float = 9.81, dt: float = 1e-3) -> GaitLinearization:
+        """The H-LIP (constant ``lam^2 = g / z0`` in the SSP, no DSP force) in the same form: its ``A``,
+        ``B`` equal :func:`hlip.dynamics.step_to_step_matrices` (seed Eqs. 2-4)."""
+        lam2 = g / z0
+        return GaitLinearization.from_profiles(
+            [0.0, t_ssp], [lam2, lam2], [0.0, t_dsp], [0.0, 0.0], [0.0, 0.0], dt
+        )
 
     @staticmethod
     def from_gait(gait: Gait, dt: float = 1e-3) -> GaitLinearization:
@@ -166,6 +181,23 @@ class GaitLinearization:
             for j in range(2):
                 out[..., i, j] = np.interp(ta, self.ssp_grid, self.ssp_phi[:, i, j])
         return out
+
+    def ssp_transition(self, t: float) -> FloatArray:
+        """``Phi_s(t, 0)`` (2 x 2) for an SSP of duration ``t`` [s]; past T_SSP the flow continues with
+        the last knot's ``lam^2`` (for measured SSPs longer than the gait's)."""
+        if t <= self.t_ssp:
+            return np.array(
+                [[np.interp(t, self.ssp_grid, self.ssp_phi0[:, i, j]) for j in range(2)] for i in range(2)]
+            )
+        lam = math.sqrt(max(self.lam2_end, 1e-12))
+        h = t - self.t_ssp
+        c, sh = math.cosh(lam * h), math.sinh(lam * h)
+        return np.array([[c, sh / lam], [lam * sh, c]]) @ self.ssp_phi0[-1]
+
+    def dsp(self, X: ArrayLike, u: float) -> FloatArray:
+        """State relative to the new stance foot at lift-off, ``(xi^+, v^+)``, from a pre-impact state."""
+        Xa = np.asarray(X, float)
+        return np.asarray(self.dsp_map @ np.array([Xa[0], Xa[1], float(u)]), float)
 
     def step(self, X: ArrayLike, u: float) -> FloatArray:
         """Next pre-impact state of the linear map."""

@@ -362,8 +362,14 @@ def build_dynamics(
     u = []
     for i in range(2):
         Ld, Ldd, Lddd = des[3 * i], des[3 * i + 1], des[3 * i + 2]
-        y, yd, ydd_ff = _tracked_output(X, acc, feet_c[i], i, vert[i] * contact_c[i])
+        w = vert[i] * contact_c[i]
+        y, yd, ydd_ff = _tracked_output(X, acc, feet_c[i], i, w)
         ui = Lddd + ydd_ff - gains[0] * (y - Ld) - gains[1] * (yd - Ldd)
+        # the corrected length target L^d + w (r - z) is limited to the leg's range: beyond leg_max the
+        # leg is held at leg_max (the gait itself stays inside it, trajopt constraint)
+        over = ca.logic_and(w > 0, Ld + (X[4 + 2 * i] - y) > params.leg_max)
+        u_max = -gains[0] * (X[4 + 2 * i] - params.leg_max) - gains[1] * X[5 + 2 * i]
+        ui = ca.if_else(over, u_max, ui)
         u.append(ca.fmin(ca.fmax(ui, -params.max_leg_accel), params.max_leg_accel))
     Uc = ca.vertcat(*u)
 

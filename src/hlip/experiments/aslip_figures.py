@@ -10,8 +10,13 @@ the paths; ``quick=True`` shortens the walks and thins the sweeps (for tests). S
 * ``fig5b``: phase plots ``(x - stance foot, x_dot)`` of P1 and P2 walks over the H-LIP's orbits.
 * ``fig5c``: leg forces and mass velocity vs time of a P1 and a P2 walk.
 * ``fig5d``: T_SSP and step length per step of the same walks.
-* ``fig5e``: P1 sweep v^d = 0.1 ... 0.9 m/s: converged T_SSP, step length and velocity error.
+* ``fig5e``: P1 sweep v^d = 0.1 ... 0.9 m/s: converged T_SSP, step length and velocity error, with the
+  default controller (matched H-LIP, vertical push-off) and the plain one (the gait's H-LIP, the replayed
+  leg length).
 * ``fig5f``: Raibert-style derivative term K_d (v_i - v_{i-1}), K_d in [-0.04, 0.04] s, at 0.3 m/s.
+* ``aslip_mismatch``: the P1 velocity error carried by each step-to-step mismatch term (DSP, SSP timing,
+  SSP flow, period; :mod:`hlip.aslip.mismatch`) for the four combinations of the stepping model (H-LIP
+  of the gait / matched) and the push-off leg output (length / vertical).
 * ``aslip_leg_spring``: the identified K(L), D(L) (:mod:`hlip.aslip.leg_spring`).
 """
 
@@ -27,15 +32,26 @@ import numpy as np
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
+from hlip.aslip.matching import GaitLinearization
+from hlip.aslip.mismatch import step_mismatch, velocity_error_terms
 from hlip.aslip.model import ASLIPParams
 from hlip.aslip.sim import SimLog
 from hlip.aslip.trajopt import Gait
-from hlip.aslip.walking import WalkResult, default_params, get_gait, sweep
+from hlip.aslip.walking import (
+    DEFAULT_RAMP,
+    DEFAULT_T_COMMAND,
+    DEFAULT_TIME_AFTER,
+    WalkResult,
+    default_params,
+    get_gait,
+    sweep,
+)
 from hlip.dynamics import ssp_flow
 from hlip.experiments.output import save_png, write_csv
 from hlip.orbits import Stance, p1_orbit, p2_orbit
 from hlip.params import HLIPParams
 from hlip.plotting.aslip_plots import (
+    plot_error_terms,
     plot_gait_forces,
     plot_gait_height,
     plot_gait_legs,
@@ -55,6 +71,7 @@ __all__ = [
     "RAIBERT_KD",
     "hlip_orbit_segments",
     "make_aslip_leg_spring",
+    "make_aslip_mismatch",
     "make_fig4b",
     "make_fig5a",
     "make_fig5b",
@@ -82,7 +99,8 @@ def _setup() -> tuple[Gait, ASLIPParams]:
 
 
 def _duration(quick: bool, v: float) -> float | None:
-    return 2.0 + abs(v) / 0.3 + (3.0 if quick else 8.0)
+    # the evaluation of docs/aslip.md: 10 s after the command ramp (quick: 3 s)
+    return DEFAULT_T_COMMAND + abs(v) / DEFAULT_RAMP + (3.0 if quick else DEFAULT_TIME_AFTER)
 
 
 def _walks(gait: Gait, params: ASLIPParams, jobs: list[dict[str, Any]]) -> list[WalkResult]:
@@ -332,36 +350,110 @@ def make_fig5e(out_dir: Path, *, quick: bool = False) -> list[Path]:
     """Seed Fig. 5(e): P1 walks at v^d = 0.1 ... 0.9 m/s: converged T_SSP, step length, velocity error."""
     gait, params = _setup()
     vs = P1_SWEEP[::4] if quick else P1_SWEEP
-    res = _walks(
-        gait,
-        params,
-        [{"orbit": "p1", "velocity": v, "record": False, "duration": _duration(False, v)} for v in vs],
-    )
-    fig = Figure(figsize=(5.0, 6.0))
-    axs = fig.subplots(3, 1, sharex=True)
-    v = np.array([r.velocity for r in res])
-    plot_sweep(axs[0], v, [r.summary.t_ssp for r in res], ylabel="converged $T_{SSP}$ [s]")
-    plot_sweep(axs[1], v, [r.summary.step_length for r in res], ylabel="converged $l$ [m]")
-    plot_sweep(
-        axs[2], v, [100 * r.summary.velocity_error for r in res], ylabel="velocity error [%]", band=(-10, 10)
-    )
-    axs[2].set_xlabel("$v^d$ [m/s]")
-    png = save_png(fig, out_dir, "fig5e", quick)
-    rows = [
-        [
-            r.velocity,
-            r.sim.fell,
-            r.summary.velocity,
-            r.summary.velocity_error,
-            r.summary.t_ssp,
-            r.summary.t_dsp,
-            r.summary.step_length,
-        ]
-        for r in res
+    variants = (("matched", "vertical"), ("gait", "length"))
+    jobs = [
+        {
+            "orbit": "p1",
+            "velocity": v,
+            "hlip": hl,
+            "pushoff": po,
+            "record": False,
+            "duration": _duration(False, v),
+        }
+        for hl, po in variants
+        for v in vs
     ]
-    csv_ = write_csv(
-        out_dir, "fig5e", ["v_d", "fell", "velocity", "velocity_error", "t_ssp", "t_dsp", "step_length"], rows
-    )
+    res_all = _walks(gait, params, jobs)
+    fig = Figure(figsize=(5.0, 6.4))
+    axs = fig.subplots(3, 1, sharex=True)
+    rows: list[list[object]] = []
+    for i, (hl, po) in enumerate(variants):
+        res = [r for r in res_all if r.hlip == hl and r.pushoff == po]
+        v = np.array([r.velocity for r in res])
+        label = f"H-LIP {hl}, push-off {po}" + (" (default)" if i == 0 else "")
+        c = _COLORS[i]
+        plot_sweep(axs[0], v, [r.summary.t_ssp for r in res], ylabel="converged $T_{SSP}$ [s]", color=c)
+        plot_sweep(axs[1], v, [r.summary.step_length for r in res], ylabel="converged $l$ [m]", color=c)
+        plot_sweep(
+            axs[2],
+            v,
+            [100 * r.summary.velocity_error for r in res],
+            ylabel="velocity error [%]",
+            band=(-2, 2) if i == 0 else None,
+            color=c,
+            label=label,
+        )
+        rows += [
+            [
+                hl,
+                po,
+                r.velocity,
+                r.sim.fell,
+                r.summary.velocity,
+                r.summary.velocity_error,
+                r.summary.t_ssp,
+                r.summary.t_dsp,
+                r.summary.step_length,
+            ]
+            for r in res
+        ]
+    axs[2].legend(fontsize=7)
+    axs[2].set_xlabel("$v^d$ [m/s]")
+    axs[0].set_title("P1, 10 s after the ramp, last 3 steps (band: $\\pm$2 %)", fontsize=8)
+    png = save_png(fig, out_dir, "fig5e", quick)
+    header = ["hlip", "pushoff", "v_d", "fell", "velocity", "velocity_error", "t_ssp", "t_dsp", "step_length"]
+    csv_ = write_csv(out_dir, "fig5e", header, rows)
+    return [png, csv_]
+
+
+MISMATCH_VARIANTS = (("gait", "length"), ("matched", "length"), ("gait", "vertical"), ("matched", "vertical"))
+
+
+def make_aslip_mismatch(out_dir: Path, *, quick: bool = False) -> list[Path]:
+    """P1 velocity error carried by each step-to-step mismatch term (:mod:`hlip.aslip.mismatch`), per
+    speed, for the stepping model (gait's H-LIP / matched) x push-off output (length / vertical)."""
+    gait, params = _setup()
+    vs = P1_SWEEP[::4] if quick else P1_SWEEP
+    models = {
+        "gait": GaitLinearization.hlip(gait.z0, gait.t_ssp, gait.t_dsp, params.g),
+        "matched": GaitLinearization.from_gait(gait),
+    }
+    jobs = [
+        {"orbit": "p1", "velocity": v, "hlip": hl, "pushoff": po, "duration": _duration(quick, v)}
+        for hl, po in MISMATCH_VARIANTS
+        for v in vs
+    ]
+    res = _walks(gait, params, jobs)
+    fig = Figure(figsize=(9.0, 6.4))
+    axs = fig.subplots(2, 2, sharex=True, sharey=True).ravel()
+    rows: list[list[object]] = []
+    names = ("dsp", "timing", "ssp", "period")
+    for ax, (hl, po) in zip(axs, MISMATCH_VARIANTS, strict=True):
+        mine = [r for r in res if r.hlip == hl and r.pushoff == po and not r.sim.fell]
+        terms: dict[str, list[float]] = {n: [] for n in names}
+        meas = []
+        for r in mine:
+            mm = step_mismatch(r.sim, models[hl])
+            te = velocity_error_terms(mm, models[hl], r.velocity)
+            for n in names:
+                terms[n].append(100 * te[n])
+            meas.append(100 * r.summary.velocity_error)
+            w = mm.total
+            errs = [te[n] for n in (*names, "predicted")]
+            rows.append([hl, po, r.velocity, r.summary.velocity_error, *errs, w[0], w[1], mm.t_ssp, mm.t_dsp])
+        labels = {"dsp": "DSP flow", "timing": "SSP timing", "ssp": "SSP flow", "period": "period"}
+        plot_error_terms(
+            ax,
+            [r.velocity for r in mine],
+            {labels[n]: terms[n] for n in names},
+            meas,
+            title=f"stepping model: {'H-LIP of the gait' if hl == 'gait' else 'matched'}; push-off: {po}",
+        )
+    axs[0].legend(fontsize=7)
+    png = save_png(fig, out_dir, "aslip_mismatch", quick)
+    header = ["hlip", "pushoff", "v_d", "velocity_error", *(f"err_{n}" for n in names), "err_predicted"]
+    header += ["w_x", "w_v", "t_ssp", "t_dsp"]
+    csv_ = write_csv(out_dir, "aslip_mismatch", header, rows)
     return [png, csv_]
 
 
@@ -397,8 +489,12 @@ def make_fig5f(out_dir: Path, *, quick: bool = False) -> list[Path]:
             ylabel="step length $l$ [m]",
         )
         rows += [[r.raibert_kd, s.index, s.t, s.step_length, s.velocity] for s in r.sim.steps]
-    K = _hlip(gait, params).deadbeat_gain
-    ax.set_title(f"P1 at {RAIBERT_V} m/s, H-LIP $K^*$ = {K:.4f} s plus $K_d (v_i - v_{{i-1}})$", fontsize=9)
+    K = GaitLinearization.from_gait(gait).deadbeat_gain()
+    ax.set_title(
+        f"P1 at {RAIBERT_V} m/s, matched deadbeat K = ({K[0]:.3f}, {K[1]:.3f} s)"
+        " plus $K_d (v_i - v_{i-1})$",
+        fontsize=8,
+    )
     ax.set_xlabel("step")
     ax.legend(fontsize=7)
     png = save_png(fig, out_dir, "fig5f", quick)
@@ -431,6 +527,7 @@ def make_aslip_leg_spring(out_dir: Path, *, quick: bool = False) -> list[Path]:
 
 FIGURES: dict[str, Callable[..., list[Path]]] = {
     "aslip_leg_spring": make_aslip_leg_spring,
+    "aslip_mismatch": make_aslip_mismatch,
     "fig4b": make_fig4b,
     "fig5a": make_fig5a,
     "fig5b": make_fig5b,

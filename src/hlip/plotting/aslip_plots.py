@@ -15,6 +15,7 @@ from matplotlib.axes import Axes
 from numpy.typing import ArrayLike
 
 __all__ = [
+    "plot_error_terms",
     "plot_gait_forces",
     "plot_gait_height",
     "plot_gait_legs",
@@ -152,6 +153,34 @@ def plot_sweep(
     arts += ax.plot(v, y, "o-", color=color, ms=4, lw=1.0, label=label)
     ax.set_ylabel(ylabel)
     ax.grid(True, lw=0.3, alpha=0.5)
+    return arts
+
+
+def plot_error_terms(
+    ax: Axes,
+    v: ArrayLike,
+    terms: dict[str, ArrayLike],
+    measured: ArrayLike,
+    *,
+    title: str | None = None,
+) -> list[Artist]:
+    """Velocity-error contributions [%] of the step-to-step mismatch terms vs the commanded velocity
+    ``v`` [m/s] (one line per entry of ``terms``), their sum (dashed) and the measured error (black
+    markers)."""
+    va = np.asarray(v, float)
+    arts: list[Artist] = [ax.axhline(0.0, color="k", lw=0.6)]
+    total = np.zeros_like(va)
+    for i, (name, y) in enumerate(terms.items()):
+        ya = np.asarray(y, float)
+        total = total + ya
+        arts += ax.plot(va, ya, "o-", ms=3, lw=0.9, color=f"C{i}", label=name)
+    arts += ax.plot(va, total, "--", lw=1.0, color="0.4", label="sum (first order)")
+    arts += ax.plot(va, np.asarray(measured, float), "ks", ms=4, mfc="none", label="measured")
+    ax.set_xlabel("$v^d$ [m/s]")
+    ax.set_ylabel("velocity error [%]")
+    ax.grid(True, lw=0.3, alpha=0.5)
+    if title:
+        ax.set_title(title, fontsize=8)
     return arts
 
 
