@@ -93,6 +93,7 @@ def test_sweep_json(optimized_gait, capsys):
 def test_sweep_domain_indexing_option(optimized_gait, capsys):
     path = optimized_gait
     argv = ["aslip", "sweep", "--velocities", "0.9", "--gait", str(path), "--json", "--indexing", "domain"]
+    argv += ["--hlip", "gait", "--pushoff", "length"]  # the plain replay, whose period this checks
     code, out, _ = _run(capsys, argv)
     assert code == 0
     d = json.loads(out)

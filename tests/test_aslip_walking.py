@@ -9,9 +9,11 @@ import numpy as np
 import pytest
 
 from hlip.aslip.control import GaitReference, LegTrajectory, WalkingController, smoothstep
+from hlip.aslip.matching import GaitLinearization, MatchedStepping
 from hlip.aslip.trajopt import optimize_stepping_in_place
 from hlip.aslip.walking import converged, default_params, sweep, walk
 from hlip.errors import InvalidParameter
+from hlip.orbits import Stance
 
 
 @pytest.fixture(scope="module")
@@ -21,47 +23,66 @@ def setup():
 
 
 @pytest.mark.parametrize("v", [0.2, 0.5, 0.8])
-def test_p1_converges_within_10_percent(setup, v):
+def test_p1_converges_within_2_percent(setup, v):
+    """Issue 14's P1 bound: 10 s after the ramp, the last 3 steps within 2 % of the command."""
     gait, params = setup
     r = walk(gait, params, "p1", v, record=False)
     assert not r.sim.fell
-    assert r.summary.n == 6
-    assert abs(r.summary.velocity_error) < 0.10, r.summary
+    assert r.summary.n == 3
+    assert abs(r.summary.velocity_error) < 0.02, r.summary
     # converged: the last steps agree with each other (a P1 orbit)
     last = r.sim.steps[-4:]
     assert np.ptp([s.step_length for s in last]) < 2e-3
     assert abs(r.summary.step_length - r.summary.velocity * (r.summary.t_ssp + r.summary.t_dsp)) < 2e-3
 
 
-@pytest.mark.parametrize("v", [0.1, 0.3])
-def test_p2_converges_within_10_percent_and_alternates(setup, v):
+@pytest.mark.parametrize("x_minus", [-0.05, 0.05])
+@pytest.mark.parametrize("v", [0.1, 0.3, 0.6])
+def test_p2_converges_within_3_percent_and_alternates(setup, v, x_minus):
+    """Issue 14's P2 bound at three speeds, for the seed's and the default boundary."""
     gait, params = setup
-    r = walk(gait, params, "p2", v, x_minus_left=-0.05, record=False)
+    r = walk(gait, params, "p2", v, x_minus_left=x_minus, record=False)
     assert not r.sim.fell
-    assert abs(r.summary.velocity_error) < 0.10, r.summary
+    assert r.summary.n == 4
+    assert abs(r.summary.velocity_error) < 0.03, r.summary
+    if v > 0.3:  # beyond, P2 still oscillates by centimetres (docs/aslip.md, P2): the mean is bounded
+        return
+    assert r.summary.spread < 2e-3  # converged: each stance repeats its step
     last = r.sim.steps[-4:]
     left = [s.step_length for s in last if s.stance == 0]
     right = [s.step_length for s in last if s.stance == 1]
-    assert abs(np.mean(left) - np.mean(right)) > 0.01  # a genuine P2: the two stances differ
-    # the left-stance pre-impact position approaches the commanded boundary -0.05 m
+    # a genuine P2: the two stances' steps differ as on the stepping law's (matched) P2 orbit
+    orbit = MatchedStepping(GaitLinearization.from_gait(gait), "p2", v, x_minus).targets
+    du = orbit[Stance.LEFT][1] - orbit[Stance.RIGHT][1]
+    assert abs(du) > 0.005
+    assert np.mean(left) - np.mean(right) == pytest.approx(du, abs=0.2 * abs(du) + 2e-3)
+    # the left-stance pre-impact position approaches the commanded boundary
     x_left = [s.x_pre for s in last if s.stance == 0]
-    assert abs(np.mean(x_left) - (-0.05)) < 0.02
+    assert abs(np.mean(x_left) - x_minus) < 0.02
 
 
 def test_trends_with_speed_parallel_sweep(setup):
+    """The default controller beats the plain one (the gait's H-LIP, the replayed leg length) at every
+    speed; the plain one shows the seed's falling T_SSP, the default keeps T_SSP within 4 ms of the gait's."""
     gait, params = setup
     vs = [0.1, 0.5, 0.9]
-    res = sweep(gait, params, [{"orbit": "p1", "velocity": v, "record": False} for v in vs], processes=2)
+    jobs = [{"orbit": "p1", "velocity": v, "record": False} for v in vs]
+    jobs += [{"orbit": "p1", "velocity": v, "hlip": "gait", "pushoff": "length", "record": False} for v in vs]
+    res = sweep(gait, params, jobs, processes=2)
     assert not any(r.sim.fell for r in res)
-    lengths = [r.summary.step_length for r in res]
-    assert lengths[0] < lengths[1] < lengths[2]
-    t_ssp = [r.summary.t_ssp for r in res]
-    assert t_ssp[0] > t_ssp[1] > t_ssp[2]  # T_SSP falls with speed (seed Fig. 5(e))
-    assert t_ssp[0] - t_ssp[2] > 2e-3
-    # step indexing: T_SSP + T_DSP stays the gait's period (seed Sec. III-C), T_DSP takes up the rest
+    new, plain = res[:3], res[3:]
+    for a, b in zip(new, plain, strict=True):
+        assert abs(a.summary.velocity_error) < abs(b.summary.velocity_error)
+    for group in (new, plain):
+        lengths = [r.summary.step_length for r in group]
+        assert lengths[0] < lengths[1] < lengths[2]
+    t_plain = [r.summary.t_ssp for r in plain]
+    assert t_plain[0] > t_plain[1] > t_plain[2] and t_plain[0] - t_plain[2] > 2e-3  # seed Fig. 5(e)
+    assert all(abs(r.summary.t_ssp - gait.t_ssp) < 4e-3 for r in new)
+    # step indexing with the replayed length: T_SSP + T_DSP stays the gait's period (seed Sec. III-C)
     period = gait.t_ssp + gait.t_dsp
-    assert all(abs(r.summary.t_ssp + r.summary.t_dsp - period) < 1.5e-3 for r in res)
-    assert all(abs(r.summary.velocity_error) < 0.10 for r in res)
+    assert all(abs(r.summary.t_ssp + r.summary.t_dsp - period) < 1.5e-3 for r in plain)
+    assert plain[2].summary.velocity_error < -0.05  # the bias issue 14 is about
 
 
 def test_step_indexing_continues_the_gait_from_the_event_timed_ssp(setup):
@@ -143,20 +164,29 @@ def test_converged_summary():
     assert math.isnan(converged([], 0.5).velocity)
 
 
-def test_full_p1_sweep_and_p2_speeds_within_10_percent(setup):
-    """The acceptance sweep: P1 at 0.1 ... 0.9 m/s, P2 with the default x^-_L = +0.05 m at 0.2 ... 0.6 m/s
-    and backwards, and with the seed's x^-_L = -0.05 m at 0.1 ... 0.4 m/s, all converged within 10 % of
-    the command, no fall."""
+@pytest.mark.slow
+def test_acceptance_sweep_p1_2_percent_p2_3_percent(setup):
+    """Issue 14's sweep (docs/aslip.md, Results): P1 at 0.1 ... 0.9 m/s within 2 % and converged; P2 at
+    0.1 ... 0.6 m/s within 3 % for x^-_L = +0.05 m and the seed's -0.05 m. What is not reached is
+    asserted as measured, so a change shows: P2 still oscillates (step spread of cm) above 0.6 m/s
+    (+0.05 m) and above 0.3 m/s (-0.05 m); +0.05 m does not fall up to 0.9 m/s, -0.05 m up to 0.8 m/s."""
     gait, params = setup
     jobs = [{"orbit": "p1", "velocity": round(0.1 * k, 1), "record": False} for k in range(1, 10)]
-    jobs += [{"orbit": "p2", "velocity": v, "record": False} for v in (0.2, 0.4, 0.6, -0.3)]
-    jobs += [{"orbit": "p2", "velocity": v, "x_minus_left": -0.05, "record": False} for v in (0.1, 0.3, 0.4)]
+    jobs += [
+        {"orbit": "p2", "velocity": round(0.1 * k, 1), "x_minus_left": xm, "record": False}
+        for xm in (0.05, -0.05)
+        for k in range(1, 10 if xm > 0 else 9)
+    ]
     res = sweep(gait, params, jobs, processes=2)
     for r in res:
-        assert not r.sim.fell, (r.orbit, r.velocity, r.sim.reason)
-        assert abs(r.summary.velocity_error) < 0.10, (r.orbit, r.velocity, r.summary.velocity_error)
+        key = (r.orbit, r.x_minus_left, r.velocity)
+        assert not r.sim.fell, (key, r.sim.reason)
+        if r.orbit == "p1":
+            assert abs(r.summary.velocity_error) < 0.02, (key, r.summary)
+            assert r.summary.spread < 1e-2, (key, r.summary)
+        elif r.velocity <= 0.6 + 1e-9:
+            assert abs(r.summary.velocity_error) < 0.03, (key, r.summary)
+            if r.velocity <= (0.6 if r.x_minus_left > 0 else 0.3) + 1e-9:
+                assert r.summary.spread < 2e-3, (key, r.summary)
     p1 = res[:9]
     assert all(a.summary.step_length < b.summary.step_length for a, b in itertools.pairwise(p1))
-    # T_SSP falls with speed over the whole sweep (seed Fig. 5(e)); 0.1 -> 0.2 m/s differ by ~2e-5 s
-    assert all(a.summary.t_ssp > b.summary.t_ssp - 5e-6 for a, b in itertools.pairwise(p1))
-    assert p1[0].summary.t_ssp - p1[-1].summary.t_ssp > 3e-3

@@ -208,6 +208,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
                 "t_ssp": _f(c.t_ssp),
                 "t_dsp": _f(c.t_dsp),
                 "step_length": _f(c.step_length),
+                "step_length_spread": _f(c.spread),
             }
         )
     errs = [abs(r["velocity_error"]) for r in rows if r["velocity_error"] is not None]
@@ -224,12 +225,12 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     }
 
     def text() -> str:
-        head = f"{'v^d':>6} {'fell':>5} {'v':>8} {'err %':>7} {'T_SSP':>7} {'l':>7}"
+        head = f"{'v^d':>6} {'fell':>5} {'v':>8} {'err %':>7} {'T_SSP':>7} {'l':>7} {'spread':>7}"
         body = [
             f"{r['velocity_command']:6.2f} {r['fell']!s:>5} "
             + " ".join(
                 _cell(r[k], 100.0 if k == "velocity_error" else 1.0)
-                for k in ("velocity", "velocity_error", "t_ssp", "step_length")
+                for k in ("velocity", "velocity_error", "t_ssp", "step_length", "step_length_spread")
             )
             for r in rows
         ]

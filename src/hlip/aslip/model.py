@@ -74,6 +74,7 @@ FloatArray = NDArray[np.float64]
 CASSIE_TOTAL_MASS = 33.31  # [kg], total mass of the menagerie Cassie model (docs/aslip.md)
 STATE_NAMES = ("x", "z", "x_dot", "z_dot", "L0", "L_dot0", "L1", "L_dot1")
 NX = 8
+LEG_LIMIT_SMOOTHING = 1e-2  # [m], half-width of the rounding of the push-off extension's limit at leg_max
 NCONST = 9  # simulator constants of a tick: feet (2), contact (2), Kp, Kd, output weights (2), h
 
 
@@ -318,22 +319,50 @@ def _compile(fn: ca.Function) -> Any:
         return fn
 
 
-def _tracked_output(X: Any, acc: Any, foot: Any, leg: int, w: Any) -> tuple[Any, Any, Any]:
+def _limited_extension_function() -> ca.Function:
+    """``(c, m) -> (e, grad e, Hessian e)``: the extension ``c`` limited to the margin ``m``, i.e.
+    ``min(c, m)`` rounded by a quadratic blend over ``+-h`` around the corner with ``h = min(eps, m / 2)``
+    (``eps`` = :data:`LEG_LIMIT_SMOOTHING`; ``e = c`` exactly for ``c <= m - h``, so a small extension,
+    and the in-place ``c = 0``, is never altered). Derivatives by CasADi's AD."""
+    c, m = ca.SX.sym("c"), ca.SX.sym("m")
+    h = ca.fmin(LEG_LIMIT_SMOOTHING, 0.5 * ca.fmax(m, 1e-6))
+    q = c - m + h
+    e = ca.if_else(q <= 0.0, c, ca.if_else(q >= 2.0 * h, m, c - q * q / (4.0 * h)))
+    cm = ca.vertcat(c, m)
+    H, g = ca.hessian(e, cm)
+    return ca.Function("limited_extension", [c, m], [e, g, H])
+
+
+_LIMITED_EXTENSION = _limited_extension_function()
+
+
+def _tracked_output(
+    X: Any, acc: Any, foot: Any, leg: int, w: Any, ref: tuple[Any, Any, Any], leg_max: float
+) -> tuple[Any, Any, Any]:
     """The output of leg ``leg`` that the tracking law (seed Eq. 20) drives to ``L^d``, its rate, and the
     feed-forward that makes the output's second derivative equal ``L_ddot^d``.
 
-    ``y = L - w (r - z)``: ``w = 0`` is the actuated length; ``w = 1`` the *vertical* length, i.e. the
-    actuated length less the leg's excess over the mass height (``r - z``, 0 with the foot under the
-    mass, as in the stepping-in-place gait). Then ``y_dot = L_dot - w (r_dot - z_dot)`` and
-    ``L_ddot = y_ddot + w (r_ddot - z_ddot)``, where ``r_ddot = u . p_ddot + (|p_dot|^2 - r_dot^2) / r``
-    follows from the mass acceleration ``acc`` (which does not depend on ``L_ddot``). Units: m, m/s,
-    m/s^2."""
+    ``y = L - w c``: ``w = 0`` is the actuated length; ``w = 1`` the *vertical* length, the actuated
+    length less the leg's excess over the mass height ``c = r - z`` (0 with the foot under the mass, as
+    in the stepping-in-place gait), so the leg is extended by ``c``. The extension is limited to the
+    leg range: ``c`` is replaced by ``e = min(c, leg_max - L^d)``, rounded (C1,
+    :func:`_limited_extension_function`; exact ``c`` below the rounding), so the target ``L^d + e``
+    stays below ``leg_max``. Rates follow by the chain rule: ``y_dot = L_dot - w e_dot``,
+    ``L_ddot = y_ddot + w e_ddot`` with ``r_ddot = u . p_ddot + (|p_dot|^2 - r_dot^2) / r``
+    from the mass acceleration ``acc`` (independent of ``L_ddot``). ``ref = (L^d, L_dot^d, L_ddot^d)``.
+    Units: m, m/s, m/s^2."""
     r, ux, uz, r_dot, _, _ = leg_kinematics(X, foot, leg)
     v2 = X[2] * X[2] + X[3] * X[3]
     r_ddot = ux * acc[2] + uz * acc[3] + (v2 - r_dot * r_dot) / r
-    y = X[4 + 2 * leg] - w * (r - X[1])
-    yd = X[5 + 2 * leg] - w * (r_dot - X[3])
-    return y, yd, w * (r_ddot - acc[3])
+    c, c_d, c_dd = r - X[1], r_dot - X[3], r_ddot - acc[3]
+    Ld, Ldd, Lddd = ref
+    m, m_d, m_dd = leg_max - Ld, -Ldd, -Lddd  # margin of the target to the leg's upper limit
+    e, e_c, H = _LIMITED_EXTENSION(c, m)  # value, gradient and Hessian in (c, m)
+    e_d = e_c[0] * c_d + e_c[1] * m_d
+    e_dd = e_c[0] * c_dd + e_c[1] * m_dd + H[0, 0] * c_d**2 + 2 * H[0, 1] * c_d * m_d + H[1, 1] * m_d**2
+    y = X[4 + 2 * leg] - w * e
+    yd = X[5 + 2 * leg] - w * e_d
+    return y, yd, w * e_dd
 
 
 def build_dynamics(
@@ -363,13 +392,8 @@ def build_dynamics(
     for i in range(2):
         Ld, Ldd, Lddd = des[3 * i], des[3 * i + 1], des[3 * i + 2]
         w = vert[i] * contact_c[i]
-        y, yd, ydd_ff = _tracked_output(X, acc, feet_c[i], i, w)
+        y, yd, ydd_ff = _tracked_output(X, acc, feet_c[i], i, w, (Ld, Ldd, Lddd), params.leg_max)
         ui = Lddd + ydd_ff - gains[0] * (y - Ld) - gains[1] * (yd - Ldd)
-        # the corrected length target L^d + w (r - z) is limited to the leg's range: beyond leg_max the
-        # leg is held at leg_max (the gait itself stays inside it, trajopt constraint)
-        over = ca.logic_and(w > 0, Ld + (X[4 + 2 * i] - y) > params.leg_max)
-        u_max = -gains[0] * (X[4 + 2 * i] - params.leg_max) - gains[1] * X[5 + 2 * i]
-        ui = ca.if_else(over, u_max, ui)
         u.append(ca.fmin(ca.fmax(ui, -params.max_leg_accel), params.max_leg_accel))
     Uc = ca.vertcat(*u)
 

@@ -203,7 +203,9 @@ def default_duration(
 @dataclass(frozen=True)
 class Converged:
     """Averages over the last ``n`` steps: velocity [m/s], T_SSP, T_DSP [s], step length [m], and the
-    relative velocity error ``(v - v^d) / v^d`` (NaN for v^d = 0)."""
+    relative velocity error ``(v - v^d) / v^d`` (NaN for v^d = 0). ``spread`` [m]: the largest
+    peak-to-peak step length among the steps of one stance over the last 8 steps (0 on a converged P1
+    or P2 orbit; a few cm when the walk still oscillates)."""
 
     velocity: float
     t_ssp: float
@@ -211,6 +213,7 @@ class Converged:
     step_length: float
     velocity_error: float
     n: int
+    spread: float = math.nan
 
 
 def converged(steps: Sequence[StepRecord], command: float, n: int = 6) -> Converged:
@@ -221,6 +224,8 @@ def converged(steps: Sequence[StepRecord], command: float, n: int = 6) -> Conver
         return Converged(nan, nan, nan, nan, nan, 0)
     v = float(np.mean([s.velocity for s in last]))
     err = (v - command) / command if command != 0 else math.nan
+    tail = list(steps)[-8:]
+    spread = max(float(np.ptp([s.step_length for s in tail if s.stance == k] or [0.0])) for k in (0, 1))
     return Converged(
         v,
         float(np.mean([s.t_ssp for s in last])),
@@ -228,6 +233,7 @@ def converged(steps: Sequence[StepRecord], command: float, n: int = 6) -> Conver
         float(np.mean([s.step_length for s in last])),
         err,
         len(last),
+        spread,
     )
 
 
@@ -269,6 +275,7 @@ class WalkResult:
                 "t_ssp": _num(s.t_ssp),
                 "t_dsp": _num(s.t_dsp),
                 "step_length": _num(s.step_length),
+                "step_length_spread": _num(s.spread),
                 "steps_averaged": s.n,
             },
             "steps": [

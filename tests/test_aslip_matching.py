@@ -1,0 +1,106 @@
+"""The H-LIP matched to the aSLIP gait (hlip.aslip.matching) and the mismatch split (hlip.aslip.mismatch)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from hlip.aslip.matching import GaitLinearization, MatchedStepping
+from hlip.aslip.mismatch import leg_energy_per_step, step_mismatch, velocity_error_terms
+from hlip.aslip.trajopt import optimize_stepping_in_place
+from hlip.aslip.walking import default_params, walk
+from hlip.dynamics import step_to_step_matrices
+from hlip.errors import InvalidParameter
+from hlip.orbits import Stance
+from hlip.params import HLIPParams
+from hlip.stepping import P1Stepping, P2Stepping
+
+Z0, TS, TD, G = 0.97, 0.32, 0.03, 9.81
+
+
+def test_synthetic_hlip_gait_gives_the_hlip_map_gain_and_laws():
+    """Known answer: a gait with lam^2 = g / z0 in SSP and no DSP force is the H-LIP."""
+    lin = GaitLinearization.from_profiles([0.0, 0.1, TS], [G / Z0] * 3, [0.0, TD], [0.0, 0.0], [0.0, 0.0])
+    H = HLIPParams(Z0, TS, TD, G)
+    A, B = step_to_step_matrices(H)
+    assert np.allclose(lin.A, A, atol=1e-11) and np.allclose(lin.B, B.ravel(), atol=1e-11)
+    # deadbeat gain on (x, v): the seed's l = x + T_DSP v + v / sigma1 + K* (v - v*)
+    K = lin.deadbeat_gain()
+    assert pytest.approx([1.0, TD + 1.0 / H.sigma1 + H.deadbeat_gain], abs=1e-9) == K
+    rng = np.random.default_rng(0)
+    x, v, tau = rng.uniform(-0.1, 0.2, 5), rng.uniform(0.0, 1.0, 5), rng.uniform(0.0, TS, 5)
+    for vd in (0.0, 0.4, 0.9):
+        m1, h1 = MatchedStepping(lin, "p1", vd), P1Stepping(H, vd)
+        assert np.allclose(m1.step_length(x, v), h1.step_length(x, v), atol=1e-9)
+        # Phi_s(T, t) is interpolated linearly on a 1 ms grid: ~1e-6 m
+        assert np.allclose(
+            m1.step_length_continuous(x, v, tau), h1.step_length_continuous(x, v, tau), atol=2e-6
+        )
+        for xm in (-0.05, 0.05):
+            m2, h2 = MatchedStepping(lin, "p2", vd, xm), P2Stepping(H, vd, xm)
+            for st in (Stance.LEFT, Stance.RIGHT):
+                assert np.allclose(m2.desired_pre_impact(st), h2.desired_pre_impact(st), atol=1e-9)
+                assert np.allclose(m2.step_length(x, v, st), h2.step_length(x, v, st), atol=1e-9)
+    assert pytest.approx(A, abs=1e-11) == GaitLinearization.hlip(Z0, TS, TD, G).A
+
+
+def test_synthetic_dsp_forces_closed_form():
+    """Constant lam_t^2 = a, lam_l^2 = b in the DSP: xi'' = (a + b) xi - b u in closed form."""
+    a, b, T = 4.0, 6.0, 0.05
+    lin = GaitLinearization.from_profiles([0.0, TS], [G / Z0] * 2, [0.0, T], [a, a], [b, b])
+    c = math.sqrt(a + b)
+    xi0, v0, u = 0.08, 0.6, 0.25
+    p = b / (a + b) * u  # particular solution
+    xi = p + (xi0 - p) * math.cosh(c * T) + v0 * math.sinh(c * T) / c
+    vT = (xi0 - p) * c * math.sinh(c * T) + v0 * math.cosh(c * T)
+    assert lin.dsp([xi0, v0], u) == pytest.approx([xi - u, vT], abs=1e-10)
+
+
+def test_invalid_profiles_and_orbit():
+    with pytest.raises(InvalidParameter):
+        GaitLinearization.from_profiles([0.0, TS], [1.0], [0.0, TD], [0.0, 0.0], [0.0, 0.0])
+    with pytest.raises(InvalidParameter):
+        GaitLinearization.from_profiles([0.0, TS], [1.0, math.nan], [0.0, TD], [0.0, 0.0], [0.0, 0.0])
+    with pytest.raises(InvalidParameter):
+        MatchedStepping(GaitLinearization.hlip(Z0, TS, TD), "p3", 0.1)
+
+
+@pytest.fixture(scope="module")
+def setup():
+    params = default_params()
+    return optimize_stepping_in_place(params).gait, params
+
+
+def test_gait_linearization_predicts_the_slow_aslip_step(setup):
+    """First-order exact: at 0.1 m/s the matched map's step-to-step residual is a few percent of the
+    H-LIP's (which misses the DSP forces and the SSP's lam^2 profile), and both split exactly."""
+    gait, params = setup
+    matched = GaitLinearization.from_gait(gait)
+    hlip = GaitLinearization.hlip(gait.z0, gait.t_ssp, gait.t_dsp, params.g)
+    r = walk(gait, params, "p1", 0.1, hlip="matched")
+    w_m = step_mismatch(r.sim, matched)
+    w_h = step_mismatch(r.sim, hlip)
+    assert abs(w_m.total[1]) < 0.2 * abs(w_h.total[1])
+    assert abs(w_m.total[1]) < 3e-4 and abs(w_m.total[0]) < 1e-4  # [m/s], [m]
+    # the split is exact: the terms add up to X_{k+1} - (A X_k + B u_k) (last step)
+    s, s2 = r.sim.steps[-2], r.sim.steps[-1]
+    one = step_mismatch(r.sim, matched, last=1)
+    resid = np.array([s2.x_pre, s2.v_pre]) - matched.step(np.array([s.x_pre, s.v_pre]), s.step_length)
+    assert one.total == pytest.approx(resid, abs=1e-12)
+    # the first-order velocity-error attribution reproduces the measured error at low speed
+    te = velocity_error_terms(w_m, matched, 0.1)
+    assert te["predicted"] == pytest.approx(r.summary.velocity_error, abs=2e-3)
+    e = leg_energy_per_step(r.sim, params)
+    assert e["actuator"] > 0 and e["damping"] > 0
+
+
+def test_vertical_pushoff_changes_nothing_in_place(setup):
+    """In place the foot is under the mass (r = z): the vertical output is the actuated length."""
+    gait, params = setup
+    a = walk(gait, params, "p1", 0.0, duration=2.0, pushoff="vertical", record=False)
+    b = walk(gait, params, "p1", 0.0, duration=2.0, pushoff="length", record=False)
+    assert len(a.sim.steps) == len(b.sim.steps) > 3
+    for sa, sb in zip(a.sim.steps, b.sim.steps, strict=True):
+        assert sa.t_ssp == pytest.approx(sb.t_ssp, abs=1e-9) and sa.t_dsp == pytest.approx(sb.t_dsp, abs=1e-9)
