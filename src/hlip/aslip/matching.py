@@ -29,6 +29,7 @@ depends on the command except the orbit (the rule above); the map is computed on
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass
 
@@ -151,7 +152,18 @@ class GaitLinearization:
 
     @staticmethod
     def from_gait(gait: Gait, dt: float = 1e-3) -> GaitLinearization:
-        """The map of the optimized gait (gait leg 0 = SSP stance / DSP trailing, leg 1 = leading)."""
+        """The map of the optimized gait (gait leg 0 = SSP stance / DSP trailing, leg 1 = leading);
+        memoized by the gait's knot data (building it integrates the transition matrices, ~0.2 s)."""
+        key = hashlib.sha1(
+            b"".join(np.ascontiguousarray(a, float).tobytes() for a in _gait_arrays(gait)) + repr(dt).encode()
+        ).hexdigest()
+        hit = _FROM_GAIT_CACHE.get(key)
+        if hit is None:
+            hit = _FROM_GAIT_CACHE[key] = GaitLinearization._build(gait, dt)
+        return hit
+
+    @staticmethod
+    def _build(gait: Gait, dt: float) -> GaitLinearization:
         m = gait.mass
         return GaitLinearization.from_profiles(
             gait.ssp.t,
@@ -202,6 +214,13 @@ class GaitLinearization:
     def step(self, X: ArrayLike, u: float) -> FloatArray:
         """Next pre-impact state of the linear map."""
         return np.asarray(self.A @ np.asarray(X, float) + self.B * float(u), float)
+
+
+_FROM_GAIT_CACHE: dict[str, GaitLinearization] = {}
+
+
+def _gait_arrays(gait: Gait) -> tuple[FloatArray, ...]:
+    return (gait.ssp.t, gait.ssp.X, gait.ssp.F, gait.dsp.t, gait.dsp.X, gait.dsp.F, np.array([gait.mass]))
 
 
 class MatchedStepping:
