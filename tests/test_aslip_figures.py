@@ -23,7 +23,17 @@ def outputs(tmp_path_factory):
 
 def test_registered():
     reg = figure_registry()
-    for name in ("fig4b", "fig5a", "fig5b", "fig5c", "fig5d", "fig5e", "fig5f", "aslip_leg_spring"):
+    for name in (
+        "fig4b",
+        "fig5a",
+        "fig5b",
+        "fig5c",
+        "fig5d",
+        "fig5e",
+        "fig5f",
+        "aslip_leg_spring",
+        "aslip_mismatch",
+    ):
         assert name in reg
 
 
@@ -37,10 +47,30 @@ def test_png_and_data_written(outputs, name):
     assert any(p.suffix in (".csv", ".json") and p.stat().st_size > 100 for p in paths)
 
 
-def test_sweep_data_is_within_10_percent(outputs):
+def test_sweep_data_default_within_2_percent_plain_biased(outputs):
     (csv_path,) = [p for p in outputs["fig5e"] if p.suffix == ".csv"]
     with csv_path.open() as fh:
         rows = list(csv.DictReader(fh))
-    assert len(rows) >= 3
+    default = [r for r in rows if r["hlip"] == "matched" and r["pushoff"] == "vertical"]
+    plain = [r for r in rows if r["hlip"] == "gait" and r["pushoff"] == "length"]
+    assert len(default) >= 3 and len(plain) == len(default)
+    for r in default:
+        assert r["fell"] == "False" and abs(float(r["velocity_error"])) < 0.02
+    assert float(plain[-1]["velocity_error"]) < -0.05  # 0.9 m/s: the plain controller's bias
+
+
+def test_mismatch_terms_add_up_to_the_first_order_prediction(outputs):
+    (csv_path,) = [p for p in outputs["aslip_mismatch"] if p.suffix == ".csv"]
+    with csv_path.open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert {(r["hlip"], r["pushoff"]) for r in rows} == {
+        ("gait", "length"),
+        ("matched", "length"),
+        ("gait", "vertical"),
+        ("matched", "vertical"),
+    }
     for r in rows:
-        assert r["fell"] == "False" and abs(float(r["velocity_error"])) < 0.10
+        terms = sum(float(r[f"err_{n}"]) for n in ("dsp", "timing", "ssp", "period"))
+        assert terms == pytest.approx(float(r["err_predicted"]), abs=1e-9)  # CSV: 10 digits
+        if float(r["v_d"]) < 0.15:  # first order is exact at low speed
+            assert float(r["err_predicted"]) == pytest.approx(float(r["velocity_error"]), abs=2e-3)
