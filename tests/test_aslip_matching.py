@@ -8,7 +8,12 @@ import numpy as np
 import pytest
 
 from hlip.aslip.matching import GaitLinearization, MatchedStepping
-from hlip.aslip.mismatch import leg_energy_per_step, step_mismatch, velocity_error_terms
+from hlip.aslip.mismatch import (
+    finite_difference_step_map,
+    leg_energy_per_step,
+    step_mismatch,
+    velocity_error_terms,
+)
 from hlip.aslip.trajopt import optimize_stepping_in_place
 from hlip.aslip.walking import default_params, walk
 from hlip.dynamics import step_to_step_matrices
@@ -104,3 +109,20 @@ def test_vertical_pushoff_changes_nothing_in_place(setup):
     assert len(a.sim.steps) == len(b.sim.steps) > 3
     for sa, sb in zip(a.sim.steps, b.sim.steps, strict=True):
         assert sa.t_ssp == pytest.approx(sb.t_ssp, abs=1e-9) and sa.t_dsp == pytest.approx(sb.t_dsp, abs=1e-9)
+
+
+def test_finite_difference_step_map_in_place_is_the_gait_linearization(setup):
+    """The simulated step map, linearised by finite differences about stepping in place, is the
+    matched map (to the finite-difference and continuous-evaluation error), not the H-LIP's."""
+    gait, params = setup
+    matched = GaitLinearization.from_gait(gait)
+    hlip = GaitLinearization.hlip(gait.z0, gait.t_ssp, gait.t_dsp, params.g)
+    r = walk(gait, params, "p1", 0.0, duration=3.0)
+    sm = finite_difference_step_map(r, gait, params, matched)
+    assert pytest.approx(sm.A_model, rel=0.01, abs=0.005) == sm.A
+    assert pytest.approx(sm.B_model, rel=0.01, abs=0.005) == sm.B
+    sh = finite_difference_step_map(r, gait, params, hlip)
+    assert (
+        abs(sh.A[1, 0] - sh.A_model[1, 0]) > 0.3 and abs(sh.B[1] - sh.B_model[1]) > 0.15
+    )  # the H-LIP misses
+    assert max(abs(sm.closed_loop)) < 0.5 * max(abs(sh.closed_loop))

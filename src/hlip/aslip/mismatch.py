@@ -26,6 +26,7 @@ P1 orbit with the deadbeat law ``u = u* + K (X - X*)`` a constant residual ``w``
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -33,8 +34,19 @@ from numpy.typing import NDArray
 from hlip.aslip.matching import GaitLinearization
 from hlip.aslip.model import ASLIPParams, leg_kinematics
 from hlip.aslip.sim import SimResult
+from hlip.aslip.trajopt import Gait
 
-__all__ = ["StepMismatch", "leg_energy_per_step", "step_mismatch", "velocity_error_terms"]
+if TYPE_CHECKING:
+    from hlip.aslip.walking import WalkResult
+
+__all__ = [
+    "StepMap",
+    "StepMismatch",
+    "finite_difference_step_map",
+    "leg_energy_per_step",
+    "step_mismatch",
+    "velocity_error_terms",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -132,3 +144,99 @@ def leg_energy_per_step(sim: SimResult, params: ASLIPParams, last: int = 3) -> d
         loss += np.where(on, params.spring.damping(X[4 + 2 * i]) * s_dot**2, 0.0)
     n = len(steps)
     return {"actuator": float(np.trapezoid(work, t)) / n, "damping": float(np.trapezoid(loss, t)) / n}
+
+
+@dataclass(frozen=True)
+class StepMap:
+    """The aSLIP's step-to-step map on lift-off states ``X^+ = (xi, v)`` (relative to the stance foot),
+    linearised about a converged walk by finite differences: ``dX^+_{k+1} = A dX^+_k + B du_k``.
+
+    Attributes:
+        A (2 x 2), B (2,): measured; A_model, B_model: the stepping model's (``D_X Phi``, ``D_u``);
+        closed_loop: eigenvalues of ``A + B K Phi`` with the law's gain ``K`` on the pre-impact state
+        ``Phi X^+`` (all 0 if the model were exact: the deadbeat law); closed_loop_model: the model's.
+    """
+
+    A: FloatArray
+    B: FloatArray
+    A_model: FloatArray
+    B_model: FloatArray
+    closed_loop: NDArray[np.complex128]
+    closed_loop_model: NDArray[np.complex128]
+
+
+def finite_difference_step_map(
+    walk_result: WalkResult,
+    gait: Gait,
+    params: ASLIPParams,
+    model: GaitLinearization,
+    *,
+    dx: float = 1e-3,
+    dv: float = 1e-2,
+    du: float = 1e-3,
+) -> StepMap:
+    """Linearise the simulated step map about the last complete step of a recorded P1 walk: from its
+    lift-off state, one step with the mass moved by ``dx`` [m], sped up by ``dv`` [m/s], or the step
+    lengthened by ``du`` [m] (the law's own response to dx, dv is measured and separated). ``gait``,
+    ``params``: those of the walk; ``model``: the stepping law's model (its deadbeat gain is the law's
+    gain on the pre-impact state for both ``hlip`` choices)."""
+    from hlip.aslip.control import WalkingController
+    from hlip.aslip.sim import HybridSimulator
+    from hlip.aslip.walking import dynamics_for
+
+    sim = walk_result.sim
+    s = sim.steps[-2]
+    X0, feet = _state_at(sim, s.t)
+
+    class _Offset(WalkingController):
+        offset = 0.0
+
+        def step_length_target(self, tau: Any, x_rel: Any, x_dot: Any, stance: int) -> FloatArray:
+            return np.asarray(super().step_length_target(tau, x_rel, x_dot, stance) + self.offset, float)
+
+    dyn = dynamics_for(params)
+
+    def one(d: tuple[float, float, float]) -> tuple[FloatArray, float]:
+        ctrl = _Offset(
+            gait,
+            walk_result.orbit,
+            walk_result.velocity,
+            x_minus_left=walk_result.x_minus_left,
+            t_command=-1.0,
+            hlip=walk_result.hlip,
+            pushoff=walk_result.pushoff,
+            indexing=walk_result.indexing,
+        )
+        ctrl.offset = d[2]
+        X = X0.copy()
+        X[0] += d[0]
+        X[2] += d[1]
+        r = HybridSimulator(dyn, ctrl).run(
+            X, 2.0, feet=(float(feet[0]), float(feet[1])), stance=s.stance, max_steps=1
+        )
+        st = r.steps[0]
+        Xe, fe = _state_at(r, st.t + st.t_ssp + st.t_dsp)
+        return np.array([Xe[0] - fe[1 - s.stance], Xe[2]]), st.step_length
+
+    base, u0 = one((0.0, 0.0, 0.0))
+    cols, us = [], []
+    for d in ((dx, 0.0, 0.0), (0.0, dv, 0.0), (0.0, 0.0, du)):
+        Xn, u = one(d)
+        cols.append(Xn - base)
+        us.append(u - u0)
+    dX = np.array(cols).T  # 2 x 3
+    M = np.array([[dx, 0.0, 0.0], [0.0, dv, 0.0], us])
+    AB = dX @ np.linalg.inv(M)
+    A, B = AB[:, :2], AB[:, 2]
+    phi = model.ssp_transition(model.t_ssp)
+    Dm = model.dsp_map
+    A_m, B_m = Dm[:, :2] @ phi, Dm[:, 2]
+    K = model.deadbeat_gain()
+    return StepMap(
+        A,
+        B,
+        A_m,
+        B_m,
+        np.asarray(np.linalg.eigvals(A + np.outer(B, K) @ phi), complex),
+        np.asarray(np.linalg.eigvals(A_m + np.outer(B_m, K) @ phi), complex),
+    )
