@@ -104,6 +104,20 @@ def test_sweep_domain_indexing_option(optimized_gait, capsys):
     assert r["t_ssp"] + r["t_dsp"] < d["hlip"]["t_ssp"] + d["hlip"]["t_dsp"] - 2e-3
 
 
+def test_walk_records_the_controller_and_the_plain_options_are_biased(optimized_gait, capsys):
+    """The JSON names the stepping model and push-off output it ran with; the plain pair (the gait's
+    H-LIP, replayed length) converges slower than the command at 0.6 m/s, the default within 2 %."""
+    base = ["aslip", "walk", "--velocity", "0.6", "--gait", str(optimized_gait), "--json"]
+    code, out, _ = _run(capsys, base)
+    d = json.loads(out)
+    assert code == 0 and d["hlip_model"] == "matched" and d["pushoff"] == "vertical"
+    assert abs(d["converged"]["velocity_error"]) < 0.02 and d["converged"]["step_length_spread"] < 1e-3
+    code, out, _ = _run(capsys, [*base, "--hlip", "gait", "--pushoff", "length"])
+    d = json.loads(out)
+    assert code == 0 and d["hlip_model"] == "gait" and d["pushoff"] == "length"
+    assert d["converged"]["velocity_error"] < -0.03
+
+
 @pytest.mark.parametrize(
     "argv",
     [
@@ -113,6 +127,8 @@ def test_sweep_domain_indexing_option(optimized_gait, capsys):
         ["aslip", "walk", "--velocity", "0.1", "--duration", "-1"],
         ["aslip", "walk", "--velocity", "0.1", "--x-minus", "2"],
         ["aslip", "walk", "--velocity", "0.1", "--indexing", "bogus"],
+        ["aslip", "walk", "--velocity", "0.1", "--hlip", "bogus"],
+        ["aslip", "sweep", "--velocities", "0.1", "--pushoff", "bogus"],
         ["aslip", "sweep", "--velocities", "0.9:0.1:0.1"],
         ["aslip", "sweep", "--velocities", "a,b"],
         ["aslip"],
