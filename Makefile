@@ -17,9 +17,10 @@ export MUJOCO_GL ?= egl
 .PHONY: install demo figures test test-fast lint typecheck format bench clean
 
 $(STAMP): pyproject.toml
+	@echo "make install: creating $(VENV)/ and installing hlip with its dependencies (about 1 min)"
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -m pip install --progress-bar off -e '.[dev]'
 	touch $(STAMP)
 
 install: $(STAMP)

@@ -4,6 +4,7 @@ quick table."""
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import mujoco
@@ -17,7 +18,14 @@ from hlip.errors import InvalidParameter
 from hlip.experiments import cassie_push as cp
 from hlip.experiments.cassie_push import PushSettings, PushTrial, push_config, push_vector_n
 
-MENAGERIE = Path(__file__).resolve().parents[1].parent / "shared" / "menagerie" / "agility_cassie"
+# The model folder: $MENAGERIE_ROOT/agility_cassie (conftest.py points MENAGERIE_ROOT at
+# ../shared/menagerie when that exists and the variable is unset).
+MENAGERIE = (
+    Path(
+        os.environ.get("MENAGERIE_ROOT", Path(__file__).resolve().parents[1].parent / "shared" / "menagerie")
+    )
+    / "agility_cassie"
+)
 
 
 def test_push_vectors_and_validation() -> None:
@@ -97,7 +105,7 @@ def _free_floating_model(tmp_path: Path, joint_damping: float = 100.0) -> Path:
     return path
 
 
-@pytest.mark.skipif(not MENAGERIE.is_dir(), reason="needs the Menagerie files next to the repository")
+@pytest.mark.skipif(not MENAGERIE.is_dir(), reason="needs $MENAGERIE_ROOT/agility_cassie")
 def test_pulse_momentum_on_a_free_floating_robot(tmp_path: Path) -> None:
     """M * (v_com(end) - v_com(0)) = F * 0.1 s while the controller runs (internal torques only)."""
     path = _free_floating_model(tmp_path)

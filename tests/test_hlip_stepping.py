@@ -19,7 +19,7 @@ from hlip import (
     P2Stepping,
     Stance,
     closed_loop_matrix,
-    deadbeat_gain,
+    deadbeat_gain_vector,
     lqr_gain,
     make_controller,
     p1_orbit,
@@ -147,7 +147,7 @@ def test_range_boundaries_are_marginal(f: float) -> None:
 @given(p=params_st)
 def test_seed_laws_at_optimal_gain_equal_deadbeat_vector(p: HLIPParams) -> None:
     """K_vec(P1, K*) = K_vec(P2, K*) = the unique deadbeat 2-vector (1/sigma1 + K* = 1/sigma2 - K*)."""
-    kd = deadbeat_gain(p)
+    kd = deadbeat_gain_vector(p)
     assert np.allclose(seed_gain_as_vector(p, "p1", p.deadbeat_gain), kd, atol=1e-9)
     assert np.allclose(seed_gain_as_vector(p, "p2", p.deadbeat_gain), kd, atol=1e-9)
     M = closed_loop_matrix(p, kd)
@@ -184,7 +184,7 @@ def test_lqr_gain_stabilizes_and_is_optimal(p: HLIPParams) -> None:
     assert abs(r.x[-1] - o.x_pre) < 1e-8 and abs(r.v[-1] - o.v_pre) < 1e-8
     e0 = np.array([0.2, -0.5])
     j = _lqr_cost(p, K, Q, R, e0)
-    assert j <= _lqr_cost(p, deadbeat_gain(p), Q, R, e0) + 1e-12
+    assert j <= _lqr_cost(p, deadbeat_gain_vector(p), Q, R, e0) + 1e-12
     rng = np.random.default_rng(5)
     for _ in range(10):
         Kp = K + 0.02 * rng.normal(size=2)

@@ -54,6 +54,10 @@ class HLIPTrajectory:
     step_length: FloatArray
     p_stance: FloatArray
 
+    def __repr__(self) -> str:
+        span = f"t = {self.t[0]:.6g}..{self.t[-1]:.6g} s" if self.t.size else "empty"
+        return f"HLIPTrajectory({self.t.size} samples, {span}, {self.step_length.size} steps)"
+
     @property
     def p_com(self) -> FloatArray:
         """COM position in the world [m] (stance-foot positions added back)."""
@@ -142,6 +146,10 @@ class StepRollout:
     v: FloatArray
     step_length: FloatArray
     stance: NDArray[np.int_]
+
+    def __repr__(self) -> str:
+        n = self.x.size - 1
+        return f"StepRollout({n} steps, final pre-impact x = {self.x[-1]:.6g} m, v = {self.v[-1]:.6g} m/s)"
 
 
 def rollout(

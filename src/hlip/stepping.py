@@ -8,11 +8,12 @@ l [m] taken at the end of that stance:
   ``l2 = x + T_DSP v + (v - d2) / sigma2``. Note the minus sign: on a P2 orbit the step-to-step
   velocity error map is ``e+ = -(1 - K lam sinh(lam T_SSP)) e``.
 * :class:`LinearStepping` -- the general form ``u = u* + K (X - X*)`` with a 2-vector gain on the
-  pre-impact state ``X = [x, v]``; :func:`deadbeat_gain` places both eigenvalues of ``A + B K`` at 0
+  pre-impact state ``X = [x, v]``; :func:`deadbeat_gain_vector` places both eigenvalues of ``A + B K`` at 0
   and :func:`lqr_gain` solves the discrete-time LQR of the step-to-step model.
 
 For scalar K both seed laws are stabilizing iff ``0 < K < 2 csch(lam T_SSP) / lam`` (Eq. 14) and
-deadbeat at ``K* = csch(lam T_SSP) / lam`` (Eq. 15); at K* both equal the general deadbeat law.
+deadbeat at ``K* = csch(lam T_SSP) / lam`` (Eq. 15, the scalar :attr:`HLIPParams.deadbeat_gain`);
+at K* both equal the general deadbeat law (the 2-vector :func:`deadbeat_gain_vector`).
 
 Each controller has two evaluations: :meth:`SteppingController.step_length` once per step from the
 pre-impact state, and :meth:`SteppingController.step_length_continuous` at any time during SSP, which
@@ -22,6 +23,7 @@ predicts the pre-impact state in closed form, ``X^- = Phi(T_SSP - t) X(t)``, and
 from __future__ import annotations
 
 import math
+import warnings
 from abc import ABC, abstractmethod
 from typing import Literal
 
@@ -41,6 +43,7 @@ __all__ = [
     "SteppingController",
     "closed_loop_matrix",
     "deadbeat_gain",
+    "deadbeat_gain_vector",
     "lqr_gain",
     "make_controller",
     "seed_gain_as_vector",
@@ -75,6 +78,19 @@ class SteppingController(ABC):
     @abstractmethod
     def step_length(self, x: ArrayLike, v: ArrayLike, stance: Stance = Stance.LEFT) -> FloatArray:
         """Step length [m] from the pre-impact state (x [m], v [m/s]) of ``stance``."""
+
+    def _repr_gain(self) -> str:
+        return f"gain={float(getattr(self, 'gain', math.nan)):.6g} s"
+
+    def __repr__(self) -> str:
+        p = self.params
+        extra = ""
+        if isinstance(self.orbit, P2Orbit):
+            extra = f", x_minus_left={self.orbit.left.x_pre:.6g} m"
+        return (
+            f"{type(self).__name__}({type(self.orbit).__name__[:2]}, velocity={self.orbit.velocity:.6g} m/s"
+            f"{extra}, {self._repr_gain()}, z0={p.z0:g} m, t_ssp={p.t_ssp:g} s, t_dsp={p.t_dsp:g} s)"
+        )
 
     def desired_pre_impact(self, stance: Stance = Stance.LEFT) -> tuple[float, float]:
         """Target pre-impact state (x*, v*) of ``stance`` on the orbit."""
@@ -146,12 +162,26 @@ def closed_loop_matrix(params: HLIPParams, gain_vector: ArrayLike) -> FloatArray
     return A + B @ K
 
 
-def deadbeat_gain(params: HLIPParams) -> FloatArray:
-    """2-vector K with both eigenvalues of ``A + B K`` at zero (Ackermann's formula)."""
+def deadbeat_gain_vector(params: HLIPParams) -> FloatArray:
+    """2-vector K [1, s] on ``X = [x, v]`` with both eigenvalues of ``A + B K`` at zero (Ackermann's
+    formula). Not the scalar K* [s] of the seed's laws (Eq. 15), which is
+    :attr:`HLIPParams.deadbeat_gain`."""
     A, B = step_to_step_matrices(params)
     ctrb = np.hstack([B, A @ B])
     k_ack = np.array([[0.0, 1.0]]) @ np.linalg.solve(ctrb, A @ A)
     return -k_ack.ravel()
+
+
+def deadbeat_gain(params: HLIPParams) -> FloatArray:
+    """Deprecated name of :func:`deadbeat_gain_vector` (the 2-vector K); it was easily confused with
+    the scalar K* [s], :attr:`HLIPParams.deadbeat_gain`. Warns with :class:`DeprecationWarning`."""
+    warnings.warn(
+        "hlip.deadbeat_gain(params) is the 2-vector gain and is renamed deadbeat_gain_vector; "
+        "the scalar K* [s] is HLIPParams.deadbeat_gain",
+        DeprecationWarning,
+        stacklevel=2,
+    )
+    return deadbeat_gain_vector(params)
 
 
 def lqr_gain(params: HLIPParams, Q: ArrayLike | None = None, R: float = 1.0) -> FloatArray:
@@ -189,10 +219,14 @@ class LinearStepping(SteppingController):
     def __init__(self, orbit: Orbit, gain_vector: ArrayLike | None = None) -> None:
         self.params = orbit.params
         self.orbit = orbit
-        K = deadbeat_gain(self.params) if gain_vector is None else np.asarray(gain_vector, float)
+        K = deadbeat_gain_vector(self.params) if gain_vector is None else np.asarray(gain_vector, float)
         if K.shape != (2,) or not np.all(np.isfinite(K)):
             raise InvalidParameter("gain_vector", K.tolist(), "two finite numbers")
         self.gain_vector = K
+
+    def _repr_gain(self) -> str:
+        k1, k2 = self.gain_vector
+        return f"gain_vector=[{k1:.6g}, {k2:.6g} s]"
 
     def step_length(self, x: ArrayLike, v: ArrayLike, stance: Stance = Stance.LEFT) -> FloatArray:
         b = self.orbit.stance(Stance(stance))

@@ -284,6 +284,12 @@ class WalkingController:
         self._raibert = 0.0
         self.step_velocities: list[float] = []
 
+    def __repr__(self) -> str:
+        return (
+            f"WalkingController(orbit={self.orbit!r}, velocity={self.velocity:g} m/s from "
+            f"t = {self.t_command:g} s, x_minus_left={self.x_minus_left:g} m, indexing={self.indexing!r})"
+        )
+
     def command(self, t: float) -> float:
         """Commanded velocity v^d(t) [m/s]."""
         if t < self.t_command:

@@ -126,6 +126,13 @@ class SimResult:
         """Simulated seconds per wall-clock second."""
         return self.t_final / self.wall_time_s if self.wall_time_s > 0 else math.inf
 
+    def __repr__(self) -> str:
+        end = f"fell ({self.reason})" if self.fell else "no fall"
+        return (
+            f"SimResult({len(self.steps)} steps, t_final = {self.t_final:.3f} s, {end}, "
+            f"{self.real_time_factor:.0f}x real time, log {'kept' if self.log is not None else 'not kept'})"
+        )
+
 
 class _Recorder:
     def __init__(self, enabled: bool) -> None:

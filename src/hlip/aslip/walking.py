@@ -239,6 +239,18 @@ class WalkResult:
     t_dsp_gait: float
     indexing: str = "step"
 
+    def __repr__(self) -> str:
+        c = self.summary
+        conv = "not converged"
+        if math.isfinite(c.velocity):
+            conv = f"converged {c.velocity:.4g} m/s over {c.n} steps"
+        if math.isfinite(c.velocity_error):
+            conv += f" (error {100 * c.velocity_error:+.2f} %)"
+        return (
+            f"WalkResult({self.orbit.upper()} at {self.velocity:g} m/s, {conv}, "
+            f"{'fell' if self.sim.fell else 'no fall'}, {len(self.sim.steps)} steps)"
+        )
+
     def to_json(self) -> dict[str, Any]:
         s = self.summary
         return {

@@ -18,7 +18,6 @@ root subtree's COM ``subtree_com[root]``; a point ``p`` of body ``b`` with ``r =
 from __future__ import annotations
 
 import math
-import os
 from typing import Any
 
 import numpy as np
@@ -26,6 +25,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 __all__ = [
+    "cache_dir",
     "cached_on_disk",
     "clf_rows",
     "contact_rows",
@@ -40,16 +40,34 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 
 
-def cached_on_disk() -> bool | None:
-    """Whether numba's on-disk cache holds every kernel (None when it cannot tell). A False means
-    the first call compiles them (tens of seconds)."""
-    kernels: tuple[Any, ...] = (
+def _kernels() -> tuple[Any, ...]:
+    return (
         point_kinematics, plantar_bases, loop_rows, contact_rows,
         ssp_outputs, dsp_outputs, schur_maps, clf_rows, qp_assemble,
     )  # fmt: skip
+
+
+def cache_dir() -> str | None:
+    """The folder of numba's on-disk cache of these kernels (``__pycache__`` next to this file, or
+    under ``NUMBA_CACHE_DIR`` when that is set); None when numba does not say."""
     try:
-        return all(os.path.exists(f._cache._cache_file._index_path) for f in kernels)
+        return str(getattr(point_kinematics, "_cache")._cache_path)  # noqa: B009 (private, untyped)
     except AttributeError:  # numba internals changed
+        return None
+
+
+def cached_on_disk() -> bool | None:
+    """Whether numba's on-disk cache holds every kernel compiled for this source, this numba and
+    this CPU (None when it cannot tell). A False means the first call compiles them (tens of
+    seconds); a True that they are loaded from :func:`cache_dir` (about a second)."""
+    try:
+        magic = getattr(point_kinematics.targetctx, "codegen")().magic_tuple()  # noqa: B009
+        for f in _kernels():
+            index = f._cache._cache_file._load_index()  # {} when missing, stale or another numba
+            if not any(len(key) > 1 and key[1] == magic for key in index):
+                return False
+        return True
+    except (AttributeError, TypeError, ValueError, OSError):  # numba internals changed
         return None
 
 

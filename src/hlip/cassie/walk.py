@@ -334,7 +334,10 @@ def run_walk(
     """
     model = load_model(config.model)
     if notice is not None and kernels.cached_on_disk() is False:
-        notice("compiling the controller's kernels (first run on this machine only, about 30 s)")
+        notice(
+            "compiling the controller's kernels (about 30 s, once per install and CPU; cached in "
+            f"{kernels.cache_dir() or 'numba cache'})"
+        )
     warm_up(model)
     backend = MujocoBackend(model)
     controller = WalkingController(model, controller_config(config))
