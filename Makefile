@@ -14,7 +14,7 @@ endif
 export MPLBACKEND := Agg
 export MUJOCO_GL ?= egl
 
-.PHONY: install demo figures test test-fast lint typecheck format bench clean
+.PHONY: install demo figures test test-fast test-min lint typecheck format bench clean
 
 $(STAMP): pyproject.toml
 	@echo "make install: creating $(VENV)/ and installing hlip with its dependencies (about 1 min)"
@@ -54,10 +54,20 @@ format: $(STAMP)
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest -n 2 -m "not slow"
 
+# The fast tests at the lowest versions pyproject.toml allows for its direct dependencies (uv's
+# lowest-direct resolution), in a separate venv with its own numba cache.
+MIN_VENV := .venv-min
+test-min:
+	test -x $(MIN_VENV)/bin/python || $(PYTHON) -m venv $(MIN_VENV)
+	$(MIN_VENV)/bin/python -m pip install --quiet --upgrade uv
+	$(MIN_VENV)/bin/uv pip install --python $(MIN_VENV)/bin/python --resolution lowest-direct --reinstall-package hlip -e '.[dev]'
+	$(MIN_VENV)/bin/python -m pip list 2>/dev/null | grep -i -E '^(numpy|scipy|matplotlib|casadi|mujoco|mujoco-menagerie|proxsuite|numba|pillow|imageio|imageio-ffmpeg) '
+	NUMBA_CACHE_DIR=$(abspath $(MIN_VENV))/numba-cache $(MIN_VENV)/bin/python -m pytest -n 2 -m "not slow" -p no:cacheprovider
+
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_hlip.py
 	$(BIN)/python benchmarks/bench_aslip.py
 	$(BIN)/python benchmarks/bench_cassie.py
 
 clean:
-	rm -rf $(VENV) out
+	rm -rf $(VENV) $(MIN_VENV) out

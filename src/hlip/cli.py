@@ -14,6 +14,7 @@ import argparse
 import importlib
 import json
 import math
+import os
 import re
 import sys
 from collections.abc import Callable, Sequence
@@ -23,7 +24,10 @@ from hlip.errors import HLIPError, InvalidParameter
 
 __all__ = [
     "EXIT_BAD_INPUT",
+    "EXIT_BROKEN_PIPE",
+    "MAX_SIM_TIME_S",
     "ArgumentParser",
+    "bounded_float",
     "build_parser",
     "emit",
     "finite_float",
@@ -34,6 +38,8 @@ __all__ = [
 ]
 
 EXIT_BAD_INPUT = 2
+EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE, what a C tool killed by the closed pipe reports
+MAX_SIM_TIME_S = 600.0  # [s] largest simulated time of one run (Cassie logs every 0.5 ms tick: ~1 GB)
 _COMMAND_MODULES = ("hlip.cli_hlip", "hlip.experiments.cli", "hlip.aslip.cli", "hlip.cassie.cli")
 
 
@@ -87,6 +93,21 @@ def nonnegative_float(text: str) -> float:
     return value
 
 
+def bounded_float(lo: float, hi: float, unit: str, *, open_lo: bool = False) -> Callable[[str], float]:
+    """argparse type: a finite number in ``[lo, hi]`` (``(lo, hi]`` with ``open_lo``) in ``unit``;
+    the error names the value and the range."""
+    valid = f"a number in {'(' if open_lo else '['}{lo:g}, {hi:g}] {unit}".rstrip()
+
+    def parse(text: str) -> float:
+        value = real_number(text, valid)
+        if not (lo < value <= hi if open_lo else lo <= value <= hi):
+            raise argparse.ArgumentTypeError(f"invalid value {text!r}: must be {valid}")
+        return value
+
+    parse.__name__ = "number"
+    return parse
+
+
 def emit(payload: Any, as_json: bool, text: Callable[[], str] | None = None) -> None:
     """Print ``payload`` as JSON (``as_json``) or as the human-readable ``text()``."""
     if as_json:
@@ -129,16 +150,33 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     try:
         code = func(args)
+        sys.stdout.flush()
     except InvalidParameter as exc:
         sys.stderr.write(f"hlip: error: {exc}\n")
         return EXIT_BAD_INPUT
     except HLIPError as exc:
         sys.stderr.write(f"hlip: error: {exc}\n")
         return 1
+    except BrokenPipeError:  # stdout closed early (``hlip ... | head``): end quietly
+        _silence_stdout()
+        return EXIT_BROKEN_PIPE
+    except OSError as exc:  # a file that could not be read or written during the run
+        name = f" {exc.filename!r}" if exc.filename else ""
+        sys.stderr.write(f"hlip: error: cannot access{name}: {exc.strerror or exc}\n")
+        return 1
     except KeyboardInterrupt:
         sys.stderr.write("hlip: interrupted\n")
         return 130
     return int(code or 0)
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null, so the interpreter's final flush does not report the broken pipe."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -21,11 +21,11 @@ from typing import Any
 import numpy as np
 
 from hlip.aslip.trajopt import Gait, load_gait
-from hlip.cli import emit
+from hlip.cli import MAX_SIM_TIME_S, bounded_float, emit
 
 __all__ = ["parse_velocity_range", "register"]
 
-MAX_DURATION = 600.0  # [s]
+MAX_DURATION = MAX_SIM_TIME_S  # [s]
 MAX_SPEED = 2.0  # [m/s]
 _X_MINUS_HELP = "P2 left pre-impact position [m] (default 0.05; the seed's value is -0.05)"
 _INDEXING_HELP = "leg references indexed by the time in the step (default) or in the domain"
@@ -49,11 +49,7 @@ def _x_minus(text: str) -> float:
     return _real(text, "a number in [-0.3, 0.3] m", -0.3, 0.3)
 
 
-def _duration(text: str) -> float:
-    v = _real(text, f"a number in (0, {MAX_DURATION}] s", 0.0, MAX_DURATION)
-    if v <= 0:
-        raise argparse.ArgumentTypeError(f"invalid value {text!r}: must be a number in (0, {MAX_DURATION}] s")
-    return v
+_duration = bounded_float(0.0, MAX_DURATION, "s", open_lo=True)
 
 
 def _kd(text: str) -> float:
@@ -98,9 +94,11 @@ def _gait(args: argparse.Namespace) -> tuple[Gait, Any]:
 
 def _cmd_optimize(args: argparse.Namespace) -> int:
     from hlip.aslip.walking import default_params, get_gait, resimulate_gait
+    from hlip.cli_outputs import check_output_file
 
+    out = check_output_file(args.out if args.out else _default_path(), "--out")
     params = default_params()
-    gait, res = get_gait(params, args.out, reoptimize=True, progress=_progress)
+    gait, res = get_gait(params, out, reoptimize=True, progress=_progress, must_save=True)
     assert res is not None
     resim = resimulate_gait(gait, params)
     payload = {
@@ -118,7 +116,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
         "resimulation_defect": resim["defect"],
         "resimulation": resim,
         "mass": gait.mass,
-        "path": str(args.out) if args.out else str(_default_path()),
+        "path": str(out),
     }
 
     def text() -> str:

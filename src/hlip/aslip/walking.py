@@ -90,10 +90,13 @@ def get_gait(
     config: TrajOptConfig | None = None,
     reoptimize: bool = False,
     progress: Callable[[str], None] | None = None,
+    must_save: bool = False,
 ) -> tuple[Gait, TrajOptResult | None]:
     """The stepping-in-place gait for ``params``: the cached file (``path`` or
     :func:`hlip.aslip.trajopt.default_gait_path`) when it was optimized for the same model and settings,
-    else a fresh optimization that is then saved there. Returns ``(gait, result or None if cached)``."""
+    else a fresh optimization that is then saved there. Returns ``(gait, result or None if cached)``.
+    A failed save is reported on stderr (the cache is optional) unless ``must_save``, when the
+    ``OSError`` propagates."""
     P = params if params is not None else default_params()
     C = config if config is not None else TrajOptConfig()
     p = Path(path) if path is not None else default_gait_path()
@@ -114,6 +117,8 @@ def get_gait(
     try:
         g.save(p)
     except OSError as exc:  # read-only cache: still usable
+        if must_save:
+            raise
         sys.stderr.write(f"hlip: could not cache the gait at {p}: {exc}\n")
     return g, TrajOptResult(
         g,

@@ -13,7 +13,7 @@ import math
 import sys
 from typing import Any
 
-from hlip.cli import ArgumentParser, emit, finite_float, nonnegative_float, positive_float
+from hlip.cli import MAX_SIM_TIME_S, ArgumentParser, bounded_float, emit, finite_float
 
 __all__ = ["add_orbit_arguments", "add_walk_arguments", "cmd_walk", "register"]
 
@@ -35,10 +35,15 @@ def add_orbit_arguments(parser: argparse.ArgumentParser, *, velocity_help: str) 
 def add_walk_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``hlip cassie walk``."""
     add_orbit_arguments(parser, velocity_help="commanded velocity [m/s], |v| <= 1 per axis (default 0 0)")
-    parser.add_argument("--duration", type=positive_float, default=10.0, help="simulated time [s] (10)")
+    parser.add_argument(
+        "--duration",
+        type=bounded_float(0.0, MAX_SIM_TIME_S, "s", open_lo=True),
+        default=10.0,
+        help=f"simulated time [s], at most {MAX_SIM_TIME_S:g} (10)",
+    )
     parser.add_argument(
         "--command-time",
-        type=nonnegative_float,
+        type=bounded_float(0.0, MAX_SIM_TIME_S, "s"),
         default=3.5,
         help="when the command starts [s] (3.5; later than --duration: stepping in place only)",
     )
@@ -113,16 +118,17 @@ def cmd_walk(args: argparse.Namespace) -> int:
         sys.stderr.write(f"hlip cassie walk: {message}\n")
         sys.stderr.flush()
 
+    from hlip.cassie.cli_extras import check_walk_outputs, save_log, write_walk_outputs
+
+    check_walk_outputs(args)  # every output path is writable, before the run
     log = run_walk(config, progress=progress, notice=notice)
     if args.log:
-        path = log.save(args.log)
+        path = save_log(log, args.log)
         sys.stderr.write(f"hlip cassie walk: log written to {path} (+ {path.with_suffix('.json').name})\n")
     summary = log.summary()
     payload = dict(summary)
     payload["final_velocity"] = [float(x) if math.isfinite(x) else 0.0 for x in payload["final_velocity"]]
     emit(payload, args.json, lambda: _text(summary))
-    from hlip.cassie.cli_extras import write_walk_outputs
-
     write_walk_outputs(log, args)  # --plot / --video, rendered from the log
     return 0
 

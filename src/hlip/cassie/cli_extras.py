@@ -15,7 +15,13 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from hlip.cassie.walk import WalkLog
 
-__all__ = ["add_walk_output_arguments", "register_push", "write_walk_outputs"]
+__all__ = [
+    "add_walk_output_arguments",
+    "check_walk_outputs",
+    "register_push",
+    "save_log",
+    "write_walk_outputs",
+]
 
 
 def add_walk_output_arguments(parser: argparse.ArgumentParser) -> None:
@@ -36,6 +42,33 @@ def add_walk_output_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def check_walk_outputs(args: argparse.Namespace) -> None:
+    """Check ``--log`` (FILE.npz + FILE.json), ``--plot``, ``--video`` before the run (exit 2 on a
+    path that cannot be written, see :mod:`hlip.cli_outputs`)."""
+    from hlip.cli_outputs import check_output_file
+
+    if getattr(args, "log", None):
+        base = Path(args.log)
+        base = base if base.suffix == ".npz" else base.with_suffix(".npz")
+        check_output_file(base, "--log")
+        check_output_file(base.with_suffix(".json"), "--log")
+    for option in ("plot", "video"):
+        if getattr(args, option, None):
+            check_output_file(getattr(args, option), f"--{option}")
+
+
+def save_log(log: WalkLog, path: str) -> Path:
+    """:meth:`WalkLog.save` to ``path`` (FILE.npz + FILE.json), both files renamed into place only
+    once both are written."""
+    from hlip.cli_outputs import atomic_outputs
+
+    base = Path(path)
+    base = base if base.suffix == ".npz" else base.with_suffix(".npz")
+    with atomic_outputs([base, base.with_suffix(".json")]) as (tmp_npz, _tmp_json):
+        log.save(tmp_npz)  # writes tmp_npz and tmp_npz.with_suffix(".json") == _tmp_json
+    return base
+
+
 def write_walk_outputs(log: WalkLog, args: argparse.Namespace) -> list[Path]:
     """Write ``args.plot`` and ``args.video`` (when set) for a finished run; progress on stderr."""
     written: list[Path] = []
@@ -43,10 +76,13 @@ def write_walk_outputs(log: WalkLog, args: argparse.Namespace) -> list[Path]:
     video = getattr(args, "video", None)
     if not plot and not video:
         return written
+    from hlip.cli_outputs import atomic_output
     from hlip.experiments.cassie_figures import plot_walk, video_walk
 
     if plot:
-        written.append(plot_walk(log, plot))
+        with atomic_output(plot) as tmp:
+            plot_walk(log, tmp)
+        written.append(Path(plot))
         sys.stderr.write(f"hlip cassie walk: plot written to {written[-1]}\n")
     if video:
         state = {"next": 0.0}
@@ -57,7 +93,9 @@ def write_walk_outputs(log: WalkLog, args: argparse.Namespace) -> list[Path]:
                 sys.stderr.flush()
                 state["next"] += 0.1
 
-        written.append(video_walk(log, video, progress=progress))
+        with atomic_output(video) as tmp:
+            video_walk(log, tmp, progress=progress)
+        written.append(Path(video))
         sys.stderr.write(f"hlip cassie walk: video written to {written[-1]}\n")
     return written
 

@@ -44,6 +44,7 @@ __all__ = [
     "COMPOSITIONS",
     "DIRECTIONS",
     "FIGURES",
+    "MAX_PULSE_S",
     "OBSERVE_S",
     "PUSH_DURATION_S",
     "PushResult",
@@ -67,6 +68,7 @@ DIRECTIONS: dict[str, tuple[float, float, float]] = {
     "right": (0.0, -1.0, 0.0),
 }
 PUSH_DURATION_S = 0.1
+MAX_PULSE_S = 10.0  # [s] longest pulse of ``hlip cassie push`` (a push, not a constant force)
 OBSERVE_S = 3.0
 COMPOSITIONS: tuple[tuple[str, str], ...] = (("p1", "p2"), ("p2", "p1"), ("p1", "p1"), ("p2", "p2"))
 
@@ -358,7 +360,9 @@ FIGURES: dict[str, Callable[..., list[Path]]] = {"cassie_push": make_cassie_push
 
 def add_push_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``hlip cassie push`` (for :mod:`hlip.cassie.cli`)."""
-    from hlip.cli import finite_float, positive_float
+    from hlip.cli import MAX_SIM_TIME_S, bounded_float, finite_float, positive_float
+
+    seconds = bounded_float(0.0, MAX_SIM_TIME_S, "s", open_lo=True)
 
     d = PushSettings()
     parser.add_argument("--sagittal", choices=("p1", "p2"), default="p1", help="sagittal orbit (default p1)")
@@ -379,19 +383,22 @@ def add_push_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--command-time",
-        type=positive_float,
+        type=seconds,
         default=d.command_time_s,
         help=f"command start [s] ({d.command_time_s:g})",
     )
     parser.add_argument(
-        "--push-time", type=positive_float, default=d.push_time_s, help=f"pulse start [s] ({d.push_time_s:g})"
+        "--push-time", type=seconds, default=d.push_time_s, help=f"pulse start [s] ({d.push_time_s:g})"
     )
     parser.add_argument(
-        "--pulse", type=positive_float, default=d.pulse_s, help=f"pulse duration [s] ({d.pulse_s:g})"
+        "--pulse",
+        type=bounded_float(0.0, MAX_PULSE_S, "s", open_lo=True),
+        default=d.pulse_s,
+        help=f"pulse duration [s], at most {MAX_PULSE_S:g} ({d.pulse_s:g})",
     )
     parser.add_argument(
         "--observe",
-        type=positive_float,
+        type=seconds,
         default=d.observe_s,
         help=f"time to stay up after the pulse [s] ({d.observe_s:g})",
     )
@@ -409,7 +416,7 @@ def add_push_arguments(parser: argparse.ArgumentParser) -> None:
 
 def cli_push(args: argparse.Namespace) -> int:
     """Handler of ``hlip cassie push``: the largest surviving pulse for one composition/direction."""
-    from hlip.cli import emit
+    from hlip.cli import MAX_SIM_TIME_S, emit
 
     vx, vy = args.velocity
     settings = PushSettings(
@@ -422,6 +429,10 @@ def cli_push(args: argparse.Namespace) -> int:
         max_n=args.max,
         strategy=args.strategy,
     )
+    if settings.duration_s > MAX_SIM_TIME_S:
+        raise InvalidParameter(
+            "--push-time + --pulse + --observe", round(settings.duration_s, 6), f"<= {MAX_SIM_TIME_S:g} s"
+        )
     base = _base_config(args.sagittal, args.coronal, settings)  # validates the velocity
     result = max_survivable_push(base.sagittal, base.coronal, args.direction, settings, progress=_stderr)
     payload = {**_result_json(result), "settings": {**asdict(settings), "duration_s": settings.duration_s}}

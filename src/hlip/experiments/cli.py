@@ -92,7 +92,10 @@ def run_figures(names: list[str], out_dir: Path, *, quick: bool = False) -> dict
         "last_run": selected,
         "figures": {k: figures[k] for k in sorted(figures)},
     }
-    manifest_path.write_text(json.dumps(manifest, indent=2) + "\n")
+    from hlip.cli_outputs import atomic_output
+
+    with atomic_output(manifest_path) as tmp:
+        tmp.write_text(json.dumps(manifest, indent=2) + "\n")
     return manifest
 
 
@@ -101,7 +104,9 @@ def _cmd_figures(args: argparse.Namespace) -> int:
         for name in figure_registry():
             print(name)
         return 0
-    out = Path(args.out)
+    from hlip.cli_outputs import check_output_dir
+
+    out = check_output_dir(args.out, "--out")
     run_figures(list(args.names), out, quick=args.quick)
     sys.stderr.write(f"wrote {out / MANIFEST_NAME}\n")
     return 0
