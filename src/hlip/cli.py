@@ -11,6 +11,7 @@ input exits with code 2 and one line ``hlip: error: ...`` naming the value and i
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import json
 import math
@@ -35,6 +36,7 @@ __all__ = [
     "nonnegative_float",
     "positive_float",
     "real_number",
+    "run",
 ]
 
 EXIT_BAD_INPUT = 2
@@ -135,8 +137,41 @@ def build_parser() -> ArgumentParser:
     return parser
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``hlip`` command; returns the exit code."""
+def run() -> NoReturn:
+    """The ``hlip`` executable: :func:`main` on ``sys.argv``, then exit. After an interrupt the
+    process ends at once (:func:`hlip.interrupts.exit_now`: the pools' workers are already killed,
+    outputs are renamed into place only when complete, so the interpreter's shutdown, which joins
+    threads and children, has nothing left to do)."""
+    raise SystemExit(main(None, _command=True))
+
+
+def main(argv: Sequence[str] | None = None, *, _command: bool = False) -> int:
+    """Run the ``hlip`` command line on ``argv`` (default ``sys.argv[1:]``); returns the exit code.
+
+    SIGINT / SIGTERM at any moment (imports included) end it with one line ``hlip: interrupted``
+    and exit code 130 (143 for SIGTERM), see :mod:`hlip.interrupts`. Called from Python (not
+    through :func:`run`), the caller's signal handlers are restored on return."""
+    from hlip import interrupts
+
+    previous = interrupts.install_cli_handlers()
+    interrupted = False
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        interrupted = True
+        code = interrupts.exit_code()
+        with contextlib.suppress(OSError, ValueError):
+            sys.stderr.write(interrupts.interrupt_message() + "\n")
+            sys.stderr.flush()
+        if _command:
+            interrupts.exit_now(code)
+        return code
+    finally:
+        if not (_command and interrupted):
+            interrupts.restore_handlers(previous)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.version:
@@ -164,9 +199,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         name = f" {exc.filename!r}" if exc.filename else ""
         sys.stderr.write(f"hlip: error: cannot access{name}: {exc.strerror or exc}\n")
         return 1
-    except KeyboardInterrupt:
-        sys.stderr.write("hlip: interrupted\n")
-        return 130
     return int(code or 0)
 
 
@@ -180,4 +212,4 @@ def _silence_stdout() -> None:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    raise SystemExit(main())
+    run()

@@ -12,7 +12,6 @@ import math
 import os
 import sys
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -32,6 +31,7 @@ from hlip.aslip.trajopt import (
     swap_legs,
 )
 from hlip.errors import InvalidParameter
+from hlip.interrupts import completed, submit_all, worker_pool
 
 __all__ = [
     "DEFAULT_RAMP",
@@ -391,8 +391,9 @@ def sweep(
                 progress(f"walk {i + 1}/{len(payload)} done")
         return out
     results: list[WalkResult] = []
-    with ProcessPoolExecutor(max_workers=min(n, len(payload))) as ex:
-        for i, r in enumerate(ex.map(_walk_job, payload)):
+    with worker_pool(min(n, len(payload))) as ex:
+        for i, fut in enumerate(completed(submit_all(ex, _walk_job, [(p,) for p in payload]))):
+            r = fut.result()
             results.append(r)
             if progress is not None:
                 progress(f"walk {i + 1}/{len(payload)} done")

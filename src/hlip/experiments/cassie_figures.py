@@ -32,7 +32,6 @@ support switch, as the H-LIP does.
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import json
 import multiprocessing
 import sys
@@ -52,6 +51,7 @@ from hlip.cassie.model import load_model
 from hlip.cassie.walk import WalkConfig, WalkLog, run_walk
 from hlip.dynamics import ssp_flow
 from hlip.experiments.output import save_png, write_csv
+from hlip.interrupts import completed, submit_all, worker_pool
 from hlip.orbits import Orbit, Stance
 from hlip.plotting.cassie_plots import (
     plot_domain_durations,
@@ -173,6 +173,8 @@ def _walk_to_file(config_json: dict[str, Any], path: str) -> str:
     """Process-pool worker: run one walk and save its log to ``path`` (.npz + .json, and the
     controller source hash in ``.source``)."""
     source = controller_source_hash()
+    marker = Path(path).with_suffix(".source")
+    marker.unlink(missing_ok=True)  # written last: a worker killed while saving leaves no valid entry
     log = run_walk(WalkConfig.from_json(config_json))
     out = log.save(path)
     out.with_suffix(".source").write_text(source)
@@ -219,12 +221,13 @@ def run_logs(
             todo[name] = cfg
     if todo:
         ctx = multiprocessing.get_context("spawn")
-        with cf.ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx) as pool:
-            futures = {
-                pool.submit(_walk_to_file, cfg.to_json(), str(log_dir / f"{name}.npz")): name
-                for name, cfg in todo.items()
-            }
-            for fut in cf.as_completed(futures):
+        with worker_pool(min(workers, len(todo)), mp_context=ctx) as pool:
+            names = list(todo)
+            submitted = submit_all(
+                pool, _walk_to_file, [(todo[n].to_json(), str(log_dir / f"{n}.npz")) for n in names]
+            )
+            futures = dict(zip(submitted, names, strict=True))
+            for fut in completed(futures, ordered=False):
                 name = futures[fut]
                 logs[name] = WalkLog.load(fut.result())
                 if progress is not None:

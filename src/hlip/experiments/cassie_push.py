@@ -25,7 +25,6 @@ direction).
 from __future__ import annotations
 
 import argparse
-import concurrent.futures as cf
 import json
 import math
 import multiprocessing
@@ -39,6 +38,7 @@ import numpy as np
 
 from hlip.cassie.walk import Push, WalkConfig, WalkLog, run_walk
 from hlip.errors import InvalidParameter
+from hlip.interrupts import completed, submit_all, worker_pool
 
 __all__ = [
     "COMPOSITIONS",
@@ -293,9 +293,10 @@ def run_push_table(
     sd = asdict(settings)
     ctx = multiprocessing.get_context("spawn")
     results: dict[tuple[str, str, str], dict[str, Any]] = {}
-    with cf.ProcessPoolExecutor(max_workers=max(1, min(workers, len(jobs))), mp_context=ctx) as pool:
-        futures = {pool.submit(_job, sg, cr, d, sd): (sg, cr, d) for sg, cr, d in jobs}
-        for fut in cf.as_completed(futures):
+    with worker_pool(max(1, min(workers, len(jobs))), mp_context=ctx) as pool:
+        submitted = submit_all(pool, _job, [(sg, cr, d, sd) for sg, cr, d in jobs])
+        futures = dict(zip(submitted, jobs, strict=True))
+        for fut in completed(futures, ordered=False):
             results[futures[fut]] = fut.result()
     return [results[j] for j in jobs]
 
