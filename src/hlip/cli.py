@@ -172,6 +172,13 @@ def main(argv: Sequence[str] | None = None, *, _command: bool = False) -> int:
 
 
 def _main(argv: Sequence[str] | None) -> int:
+    from hlip.headless import choose_gl_backend
+
+    try:
+        choose_gl_backend()  # before any command module imports mujoco
+    except InvalidParameter as exc:
+        sys.stderr.write(f"hlip: error: {exc}\n")
+        return EXIT_BAD_INPUT
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.version:

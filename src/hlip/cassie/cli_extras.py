@@ -31,7 +31,7 @@ def add_walk_output_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         metavar="FILE.mp4",
         help="render an MP4 of the run after the simulation (from the logged qpos, 30 frames/s, "
-        "camera following the pelvis; MUJOCO_GL=egl without a display)",
+        "camera following the pelvis; without a display EGL, else OSMesa, is chosen by itself)",
     )
     parser.add_argument(
         "--plot",
@@ -55,6 +55,10 @@ def check_walk_outputs(args: argparse.Namespace) -> None:
     for option in ("plot", "video"):
         if getattr(args, option, None):
             check_output_file(getattr(args, option), f"--{option}")
+    if getattr(args, "video", None):
+        from hlip.headless import check_offscreen_rendering
+
+        check_offscreen_rendering()  # one line now, not a traceback after the run
 
 
 def save_log(log: WalkLog, path: str) -> Path:

@@ -1,8 +1,8 @@
 """Headless rendering of logged MuJoCo trajectories: MP4 videos and time-lapse strips.
 
-Rendering runs offscreen (set ``MUJOCO_GL=egl`` on machines without a display; on CPU-only machines
-Mesa renders a frame in a few tenths of a second, so videos are rendered after the simulation from
-the logged ``qpos``, never inside the control loop).
+Rendering runs offscreen (without a display the CLI picks EGL, else OSMesa: :mod:`hlip.headless`;
+on CPU-only machines Mesa renders a frame in a few tenths of a second, so videos are rendered after
+the simulation from the logged ``qpos``, never inside the control loop).
 """
 
 from __future__ import annotations
