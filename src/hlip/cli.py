@@ -21,7 +21,7 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import Any, NoReturn
 
-from hlip.errors import HLIPError, InvalidParameter
+from hlip.errors import HLIPError, InvalidParameter, ModelLoadError
 
 __all__ = [
     "EXIT_BAD_INPUT",
@@ -193,7 +193,7 @@ def _main(argv: Sequence[str] | None) -> int:
     try:
         code = func(args)
         sys.stdout.flush()
-    except InvalidParameter as exc:
+    except (InvalidParameter, ModelLoadError) as exc:  # bad input, or a model that is not there
         sys.stderr.write(f"hlip: error: {exc}\n")
         return EXIT_BAD_INPUT
     except HLIPError as exc:

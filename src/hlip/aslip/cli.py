@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from hlip.aslip.trajopt import Gait, load_gait
+from hlip.aslip.walking import SPRINGS
 from hlip.cli import MAX_SIM_TIME_S, bounded_float, emit
 
 __all__ = ["parse_velocity_range", "register"]
@@ -28,6 +29,10 @@ __all__ = ["parse_velocity_range", "register"]
 MAX_DURATION = MAX_SIM_TIME_S  # [s]
 MAX_SPEED = 2.0  # [m/s]
 _X_MINUS_HELP = "P2 left pre-impact position [m] (default 0.05; the seed's value is -0.05)"
+_SPRING_HELP = (
+    "leg spring: K(L), D(L) identified from the Cassie model (identified, default; needs MENAGERIE_ROOT "
+    "or the download) or the constant 8000 N/m, 100 N s/m one (constant)"
+)
 _INDEXING_HELP = "leg references indexed by the time in the step (default) or in the domain"
 
 
@@ -85,7 +90,7 @@ def _progress(msg: str) -> None:
 def _gait(args: argparse.Namespace) -> tuple[Gait, Any]:
     from hlip.aslip.walking import default_params, get_gait
 
-    params = default_params()
+    params = default_params(args.spring)
     if getattr(args, "gait", None):
         return load_gait(args.gait), params
     gait, _ = get_gait(params, progress=_progress)
@@ -97,11 +102,12 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     from hlip.cli_outputs import check_output_file
 
     out = check_output_file(args.out if args.out else _default_path(), "--out")
-    params = default_params()
+    params = default_params(args.spring)
     gait, res = get_gait(params, out, reoptimize=True, progress=_progress, must_save=True)
     assert res is not None
     resim = resimulate_gait(gait, params)
     payload = {
+        "spring": args.spring,
         "success": bool(res.success),
         "status": res.status,
         "solve_time_s": res.solve_time_s,
@@ -151,7 +157,7 @@ def _cmd_walk(args: argparse.Namespace) -> int:
     if args.duration is not None and args.duration > 30:
         kw["progress"] = lambda t: _progress(f"t = {t:.0f} s")
     r = walk(gait, params, args.orbit, args.velocity, record=False, **kw)
-    payload = r.to_json()
+    payload = {"spring": args.spring, **r.to_json()}
 
     def text() -> str:
         c = payload["converged"]
@@ -204,6 +210,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         )
     errs = [abs(r["velocity_error"]) for r in rows if r["velocity_error"] is not None]
     payload = {
+        "spring": args.spring,
         "orbit": args.orbit,
         "x_minus_left": args.x_minus if args.orbit == "p2" else None,
         "indexing": args.indexing,
@@ -245,6 +252,7 @@ def register(subparsers: Any) -> None:
 
     o = sub.add_parser("optimize", help="optimize the stepping-in-place gait and re-simulate it")
     o.add_argument("--out", default=None, help="gait JSON to write (default ~/.cache/hlip/aslip_gait.json)")
+    o.add_argument("--spring", choices=SPRINGS, default="identified", help=_SPRING_HELP)
     o.add_argument("--json", action="store_true", help="print JSON")
     o.set_defaults(func=_cmd_optimize)
 
@@ -261,6 +269,7 @@ def register(subparsers: Any) -> None:
     w.add_argument("--gait", default=None, help="gait JSON (default: cached or optimized)")
     w.add_argument("--kd", type=_kd, default=0.0, help="Raibert-style derivative gain K_d [s]")
     w.add_argument("--indexing", choices=("step", "domain"), default="step", help=_INDEXING_HELP)
+    w.add_argument("--spring", choices=SPRINGS, default="identified", help=_SPRING_HELP)
     w.add_argument("--json", action="store_true", help="print JSON")
     w.set_defaults(func=_cmd_walk)
 
@@ -275,5 +284,6 @@ def register(subparsers: Any) -> None:
     s.add_argument("--x-minus", type=_x_minus, default=0.05, help=_X_MINUS_HELP)
     s.add_argument("--gait", default=None, help="gait JSON (default: cached or optimized)")
     s.add_argument("--indexing", choices=("step", "domain"), default="step", help=_INDEXING_HELP)
+    s.add_argument("--spring", choices=SPRINGS, default="identified", help=_SPRING_HELP)
     s.add_argument("--json", action="store_true", help="print JSON")
     s.set_defaults(func=_cmd_sweep)

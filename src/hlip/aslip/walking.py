@@ -30,12 +30,13 @@ from hlip.aslip.trajopt import (
     optimize_stepping_in_place,
     swap_legs,
 )
-from hlip.errors import InvalidParameter
+from hlip.errors import InvalidParameter, ModelLoadError
 from hlip.interrupts import completed, submit_all, worker_pool
 
 __all__ = [
     "DEFAULT_RAMP",
     "DEFAULT_T_COMMAND",
+    "SPRINGS",
     "Converged",
     "WalkResult",
     "converged",
@@ -53,21 +54,36 @@ DEFAULT_T_COMMAND = 2.0  # [s], stepping in place before the command
 DEFAULT_RAMP = 0.3  # [m/s^2], command ramp (a velocity step makes the deadbeat law step backwards hard)
 
 
-def default_params() -> ASLIPParams:
-    """aSLIP parameters with the leg spring identified from the Cassie model
-    (:func:`hlip.aslip.leg_spring.identify_leg_spring`: K(L), D(L) and the total mass 33.31 kg) when the
-    model loads (set ``MENAGERIE_ROOT``), with the leg-length range limited to the identified one;
-    otherwise the constant 8000 N/m, 100 N s/m spring and 33.31 kg, with a note on stderr."""
+SPRINGS = ("identified", "constant")
+
+
+def default_params(spring: str = "identified") -> ASLIPParams:
+    """aSLIP parameters with the leg spring ``spring``:
+
+    * ``"identified"`` (default): K(L), D(L) and the total mass 33.31 kg identified from the Cassie
+      model (:func:`hlip.aslip.leg_spring.identify_leg_spring`), the leg-length range limited to the
+      identified one. Without the model (``MENAGERIE_ROOT`` unset and no download) this raises
+      :class:`~hlip.errors.ModelLoadError` instead of changing the physics silently.
+    * ``"constant"``: the constant 8000 N/m, 100 N s/m spring and 33.31 kg (the authors' later
+      planar aSLIP; needs no model).
+    """
+    if spring == "constant":
+        return ASLIPParams(spring=ConstantLegSpring())
+    if spring != "identified":
+        raise InvalidParameter("spring", spring, " or ".join(repr(s) for s in SPRINGS))
     try:
         from hlip.aslip.leg_spring import identify_leg_spring
 
         fit = identify_leg_spring()
-        # the leg length stays inside the range where K(L), D(L) were identified
-        lo, hi = fit.spring.L_range
-        return ASLIPParams(m=float(fit.mass), spring=fit.spring, leg_min=max(0.5, lo), leg_max=min(1.05, hi))
-    except Exception as exc:  # no model available: documented fallback
-        sys.stderr.write(f"hlip: aSLIP uses the constant leg spring (identification unavailable: {exc})\n")
-        return ASLIPParams(spring=ConstantLegSpring())
+    except Exception as exc:  # the model did not load (ModelLoadError, or the package's own errors)
+        cause = " ".join(str(exc).split()).split("; set MENAGERIE_ROOT")[0][:300]  # without its --model hint
+        raise ModelLoadError(
+            f"the identified aSLIP leg spring needs the Cassie model: {cause}; set MENAGERIE_ROOT to a "
+            "folder holding agility_cassie/, or pass --spring constant"
+        ) from None
+    # the leg length stays inside the range where K(L), D(L) were identified
+    lo, hi = fit.spring.L_range
+    return ASLIPParams(m=float(fit.mass), spring=fit.spring, leg_min=max(0.5, lo), leg_max=min(1.05, hi))
 
 
 def spring_fingerprint(params: ASLIPParams) -> dict[str, Any]:
