@@ -157,6 +157,8 @@ def _cmd_walk(args: argparse.Namespace) -> int:
     if args.duration is not None and args.duration > 30:
         kw["progress"] = lambda t: _progress(f"t = {t:.0f} s")
     r = walk(gait, params, args.orbit, args.velocity, record=False, **kw)
+    for w in r.warnings:
+        sys.stderr.write(f"hlip: warning: {w}\n")
     payload = {"spring": args.spring, **r.to_json()}
 
     def text() -> str:
@@ -168,7 +170,8 @@ def _cmd_walk(args: argparse.Namespace) -> int:
         if c["velocity"] is not None:
             err = c["velocity_error"]
             lines.append(
-                f"converged velocity {c['velocity']:.4f} m/s"
+                ("converged" if not r.warnings else "NOT converged (run too short), last-steps")
+                + f" velocity {c['velocity']:.4f} m/s"
                 + (f" (error {100 * err:+.2f} %)" if err is not None else "")
                 + f", T_SSP {c['t_ssp']:.4f} s, step length {c['step_length']:.4f} m"
             )

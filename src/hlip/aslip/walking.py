@@ -48,6 +48,7 @@ __all__ = [
     "spring_fingerprint",
     "sweep",
     "walk",
+    "window_warnings",
 ]
 
 DEFAULT_T_COMMAND = 2.0  # [s], stepping in place before the command
@@ -259,6 +260,7 @@ class WalkResult:
     t_ssp_gait: float
     t_dsp_gait: float
     indexing: str = "step"
+    warnings: tuple[str, ...] = ()
 
     def __repr__(self) -> str:
         c = self.summary
@@ -280,6 +282,7 @@ class WalkResult:
             "x_minus_left": self.x_minus_left if self.orbit == "p2" else None,
             "raibert_kd": self.raibert_kd,
             "indexing": self.indexing,
+            "warnings": list(self.warnings),
             "fell": self.sim.fell,
             "fall_reason": self.sim.reason or None,
             "duration": self.sim.t_final,
@@ -353,6 +356,7 @@ def walk(
     res = sim.run(gait.initial_state, T, record=record, progress=progress)
     steps = [s for s in res.steps if s.t >= t_command]
     summary = converged(steps, velocity, n_converged) if not res.fell else converged([], velocity)
+    warnings = () if res.fell else window_warnings(gait, velocity, steps, n_converged, t_command, ramp)
     return WalkResult(
         orbit,
         velocity,
@@ -364,6 +368,31 @@ def walk(
         ctrl.hlip.t_ssp,
         ctrl.hlip.t_dsp,
         indexing,
+        warnings,
+    )
+
+
+def window_warnings(
+    gait: Gait,
+    velocity: float,
+    steps: Sequence[StepRecord],
+    n: int,
+    t_command: float = DEFAULT_T_COMMAND,
+    ramp: float | None = DEFAULT_RAMP,
+) -> tuple[str, ...]:
+    """Why the converged values of a walk are not converged ones: fewer than ``n`` steps after the
+    command, or some of the last ``n`` steps begun before the command reached ``velocity`` (at
+    ``t_command + |velocity| / ramp`` [s]). Empty when the averaging window is whole."""
+    t_full = t_command + (abs(velocity) / ramp if ramp else 0.0)
+    last = list(steps)[-n:]
+    settled = sum(1 for s in last if s.t >= t_full)
+    if len(last) == n and settled == n:
+        return ()
+    need = default_duration(gait, velocity, t_command=t_command, ramp=ramp)
+    return (
+        f"run too short for its averaging window: the converged values average the last {n} steps, "
+        f"but only {settled} of {len(last)} began after the command reached {velocity:g} m/s at "
+        f"t = {t_full:.2f} s; simulate at least {need:.1f} s (the default duration)",
     )
 
 

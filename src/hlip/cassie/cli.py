@@ -118,15 +118,19 @@ def cmd_walk(args: argparse.Namespace) -> int:
         sys.stderr.write(f"hlip cassie walk: {message}\n")
         sys.stderr.flush()
 
-    from hlip.cassie.cli_extras import check_walk_outputs, save_log, write_walk_outputs
+    from hlip.cassie.cli_extras import check_walk_outputs, save_log, window_warnings, write_walk_outputs
 
     check_walk_outputs(args)  # every output path is writable, before the run
+    warnings = window_warnings(config)
+    for w in warnings:
+        sys.stderr.write(f"hlip: warning: {w}\n")
     log = run_walk(config, progress=progress, notice=notice)
     if args.log:
         path = save_log(log, args.log)
         sys.stderr.write(f"hlip cassie walk: log written to {path} (+ {path.with_suffix('.json').name})\n")
     summary = log.summary()
     payload = dict(summary)
+    payload["warnings"] = list(warnings)
     payload["final_velocity"] = [float(x) if math.isfinite(x) else 0.0 for x in payload["final_velocity"]]
     emit(payload, args.json, lambda: _text(summary))
     write_walk_outputs(log, args)  # --plot / --video, rendered from the log

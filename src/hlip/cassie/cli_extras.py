@@ -13,13 +13,14 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from hlip.cassie.walk import WalkLog
+    from hlip.cassie.walk import WalkConfig, WalkLog
 
 __all__ = [
     "add_walk_output_arguments",
     "check_walk_outputs",
     "register_push",
     "save_log",
+    "window_warnings",
     "write_walk_outputs",
 ]
 
@@ -39,6 +40,28 @@ def add_walk_output_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="FILE.png",
         help="plot the run as in seed Fig. 6 (a)-(e): phase plots with the H-LIP orbit, velocity, "
         "position, domain durations, step sizes",
+    )
+
+
+FINAL_WINDOW_S = 2.0  # [s] the window of WalkLog.final_velocity (its default; a test checks they agree)
+
+
+def window_warnings(config: WalkConfig) -> tuple[str, ...]:
+    """Why the run's final velocity will not be a converged one: its averaging window (the last
+    :data:`FINAL_WINDOW_S`) begins before the velocity command has finished ramping
+    (``command_time + command_ramp_s``). Empty for a zero command or a long enough run."""
+    from hlip.cassie.walk import controller_config
+
+    if not any(config.velocity):
+        return ()
+    ramp_end = config.command_time + controller_config(config).command_ramp_s
+    window_start = config.duration - FINAL_WINDOW_S
+    if window_start >= ramp_end:
+        return ()
+    return (
+        f"run too short for its averaging window: the final velocity averages the last "
+        f"{FINAL_WINDOW_S:g} s (from t = {window_start:g} s), but the command ramps until "
+        f"t = {ramp_end:g} s; use --duration >= {ramp_end + FINAL_WINDOW_S:g} s",
     )
 
 
