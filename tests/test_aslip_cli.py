@@ -50,10 +50,11 @@ def test_optimize_json(gait_file, capsys):
         "t_ssp",
         "t_dsp",
         "velocity",
-        "resimulation_defect",
+        "resimulation",
     ):
         assert k in d
-    assert d["success"] is True and abs(d["velocity"]) < 1e-6 and d["resimulation_defect"] < 1e-2
+    assert d["success"] is True and abs(d["velocity"]) < 1e-6 and d["resimulation"]["defect"] < 1e-2
+    assert d["resimulation"]["fell"] is False
     assert path.exists()
 
 
@@ -73,8 +74,9 @@ def test_walk_json(optimized_gait, capsys):
 
 
 def test_walk_uses_cached_gait_and_text_output(gait_file, capsys):
-    code, out, _ = _run(capsys, ["aslip", "walk", "--velocity", "0.4", "--duration", "5"])
-    assert code == 0 and "converged velocity" in out
+    code, out, err = _run(capsys, ["aslip", "walk", "--velocity", "0.4", "--duration", "5"])
+    # 5 s ends 1.7 s after the ramp: the last 6 steps are not all past it, so the text says so
+    assert code == 0 and "NOT converged (run too short)" in out and "hlip: warning: run too short" in err
 
 
 def test_sweep_json(optimized_gait, capsys):

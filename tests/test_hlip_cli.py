@@ -60,7 +60,7 @@ def test_orbit_p1_json_matches_independent_solution(capsys: pytest.CaptureFixtur
     d = run_json(capsys, "orbit", "p1", "--velocity", repr(q["velocity"]), *_param_args(q))
     lam = lam_of(q["z0"], q["g"])
     ref = p1_reference(lam, q["t_ssp"], q["t_dsp"], q["velocity"])
-    assert d["orbit"] == "P1"
+    assert d["orbit"] == "p1"
     assert d["velocity"] == pytest.approx(q["velocity"], abs=1e-15)
     assert d["lambda"] == pytest.approx(lam, abs=TOL)
     assert d["pre_impact"]["x"] == pytest.approx(ref["x_pre"], abs=TOL)
@@ -88,7 +88,7 @@ def test_orbit_p2_json_matches_independent_solution(capsys: pytest.CaptureFixtur
     )
     lam = lam_of(q["z0"], q["g"])
     ref = p2_reference(lam, q["t_ssp"], q["t_dsp"], q["velocity"], q["x_minus"])
-    assert d["orbit"] == "P2"
+    assert d["orbit"] == "p2"
     L, R = d["left"], d["right"]
     assert L["pre_impact"]["x"] == pytest.approx(q["x_minus"], abs=1e-15)
     assert L["pre_impact"]["v"] == pytest.approx(ref["vl"], abs=TOL)

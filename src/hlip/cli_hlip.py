@@ -129,7 +129,7 @@ def p1_payload(orbit: P1Orbit) -> dict[str, Any]:
     """JSON document of a P1 orbit (keys documented in docs/cli.md)."""
     p, b = orbit.params, orbit.states
     return {
-        "orbit": "P1",
+        "orbit": "p1",
         "params": _params_json(p),
         "lambda": p.lam,
         "sigma1": p.sigma1,
@@ -146,7 +146,7 @@ def p2_payload(orbit: P2Orbit) -> dict[str, Any]:
     """JSON document of a P2 orbit (keys documented in docs/cli.md)."""
     p = orbit.params
     return {
-        "orbit": "P2",
+        "orbit": "p2",
         "params": _params_json(p),
         "lambda": p.lam,
         "sigma1": p.sigma1,
@@ -243,7 +243,7 @@ def _cmd_stabilize(args: argparse.Namespace) -> int:
         for s in (Stance.LEFT, Stance.RIGHT)
     }
     payload: dict[str, Any] = {
-        "orbit": args.orbit.upper(),
+        "orbit": args.orbit,
         "params": _params_json(params),
         "velocity": args.velocity,
         "gain": gain,
@@ -268,7 +268,7 @@ def _cmd_stabilize(args: argparse.Namespace) -> int:
 
     def text() -> str:
         lines = [
-            f"{payload['orbit']} stabilization, velocity {args.velocity:+.6g} m/s, gain K = {gain:.6g} s "
+            f"{args.orbit.upper()} stabilization, velocity {args.velocity:+.6g} m/s, gain K = {gain:.6g} s "
             f"(deadbeat K* = {params.deadbeat_gain:.6g} s, stable for {lo:g} < K < {hi:.6g} s)",
             f"  velocity error factor per step: {factor:+.6f}",
             f"  {'step':>5} {'stance':>6} {'x- [m]':>12} {'v- [m/s]':>12} {'l [m]':>12}",

@@ -119,7 +119,6 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
         "t_dsp": gait.t_dsp,
         "z0": gait.z0,
         "velocity": float((gait.dsp.X[0, -1] - gait.ssp.X[0, 0]) / (gait.t_ssp + gait.t_dsp)),
-        "resimulation_defect": resim["defect"],
         "resimulation": resim,
         "mass": gait.mass,
         "path": str(out),

@@ -158,7 +158,7 @@ def json_equal(a: Any, b: Any) -> bool:
 
 def resimulate_gait(
     gait: Gait, params: ASLIPParams, *, steps: int = 10, dt: float = 1e-3
-) -> dict[str, float]:
+) -> dict[str, float | bool]:
     """Re-simulate the optimized gait with the hybrid simulator (leg tracking of L^d, swing foot at the
     stance foot, events free) and measure how well it repeats.
 
@@ -166,14 +166,14 @@ def resimulate_gait(
         ``defect``: max-norm of ``X(end of step 1) - relabel(X(0))`` [SI units mixed: m, m/s];
         ``defect_pos`` [m] / ``defect_vel`` [m/s]: the same over positions/lengths and rates;
         ``t_ssp_error``, ``t_dsp_error``: event-timed durations minus the optimized ones [s] (step 1);
-        ``drift``: the max-norm defect after ``steps`` steps; ``fell``: 1.0 if it fell.
+        ``drift``: the max-norm defect after ``steps`` steps; ``fell``: whether it fell (a bool).
     """
     dyn = dynamics_for(params)
     ctrl = WalkingController(gait, "p1", 0.0, hlip_stepping=False, t_command=math.inf)
     sim = HybridSimulator(dyn, ctrl, dt=dt)
     res = sim.run(gait.initial_state, steps * (gait.t_ssp + gait.t_dsp) * 1.5, record=True, max_steps=steps)
     X0 = gait.initial_state
-    out: dict[str, float] = {"fell": float(res.fell or len(res.steps) < 1)}
+    out: dict[str, float | bool] = {"fell": bool(res.fell or len(res.steps) < 1)}
     if not res.steps:
         out.update(
             defect=math.inf,
@@ -285,8 +285,8 @@ class WalkResult:
             "warnings": list(self.warnings),
             "fell": self.sim.fell,
             "fall_reason": self.sim.reason or None,
-            "duration": self.sim.t_final,
-            "real_time_factor": self.sim.real_time_factor,
+            "duration_s": self.sim.t_final,
+            "realtime_factor": self.sim.real_time_factor,
             "hlip": {"z0": self.z0, "t_ssp": self.t_ssp_gait, "t_dsp": self.t_dsp_gait},
             "converged": {
                 "velocity": _num(s.velocity),
