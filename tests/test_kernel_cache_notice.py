@@ -1,0 +1,30 @@
+"""The "compiling the controller's kernels" notice appears only when numba's cache lacks them, and
+names where the cache lives."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from hlip.cassie import kernels, load_model
+from hlip.cassie.controller import warm_up
+
+
+def test_cached_after_compiling_and_the_folder_exists() -> None:
+    warm_up(load_model())
+    assert kernels.cached_on_disk() is True
+    folder = kernels.cache_dir()
+    assert folder is not None and Path(folder).is_dir()
+    assert any(p.suffix == ".nbi" for p in Path(folder).iterdir())
+
+
+def test_an_empty_cache_is_reported_with_its_folder(tmp_path: Path) -> None:
+    code = "from hlip.cassie import kernels; print(kernels.cached_on_disk(), kernels.cache_dir())"
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, env=env)
+    assert r.returncode == 0, r.stderr
+    cached, folder = r.stdout.split()
+    assert cached == "False"
+    assert folder.startswith(str(tmp_path))
