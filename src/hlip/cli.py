@@ -156,8 +156,16 @@ def main(argv: Sequence[str] | None = None, *, _command: bool = False) -> int:
     previous = interrupts.install_cli_handlers()
     interrupted = False
     try:
-        return _main(argv)
-    except KeyboardInterrupt:
+        code = _main(argv)
+        if not interrupts.was_interrupted():
+            return code
+        raise KeyboardInterrupt  # the signal was turned into another outcome on its way up
+    except BaseException as exc:
+        # A KeyboardInterrupt raised inside a C extension's import or call can surface as another
+        # exception (e.g. ImportError "initialization failed" from import mujoco): after a signal,
+        # any exception is the interrupt.
+        if not (isinstance(exc, KeyboardInterrupt) or interrupts.was_interrupted()):
+            raise
         interrupted = True
         code = interrupts.exit_code()
         with contextlib.suppress(OSError, ValueError):
@@ -172,6 +180,7 @@ def main(argv: Sequence[str] | None = None, *, _command: bool = False) -> int:
 
 
 def _main(argv: Sequence[str] | None) -> int:
+    from hlip import interrupts
     from hlip.headless import choose_gl_backend
 
     try:
@@ -193,20 +202,29 @@ def _main(argv: Sequence[str] | None) -> int:
     try:
         code = func(args)
         sys.stdout.flush()
-    except (InvalidParameter, ModelLoadError) as exc:  # bad input, or a model that is not there
+    except Exception as exc:
+        if interrupts.was_interrupted():  # not an error of its own: report the interrupt instead
+            raise KeyboardInterrupt from None
+        return _report(exc)
+    return int(code or 0)
+
+
+def _report(exc: Exception) -> int:
+    """One stderr line for a failed command and its exit code; unexpected exceptions propagate."""
+    if isinstance(exc, InvalidParameter | ModelLoadError):  # bad input, or a model that is not there
         sys.stderr.write(f"hlip: error: {exc}\n")
         return EXIT_BAD_INPUT
-    except HLIPError as exc:
+    if isinstance(exc, HLIPError):
         sys.stderr.write(f"hlip: error: {exc}\n")
         return 1
-    except BrokenPipeError:  # stdout closed early (``hlip ... | head``): end quietly
+    if isinstance(exc, BrokenPipeError):  # stdout closed early (``hlip ... | head``): end quietly
         _silence_stdout()
         return EXIT_BROKEN_PIPE
-    except OSError as exc:  # a file that could not be read or written during the run
+    if isinstance(exc, OSError):  # a file that could not be read or written during the run
         name = f" {exc.filename!r}" if exc.filename else ""
         sys.stderr.write(f"hlip: error: cannot access{name}: {exc.strerror or exc}\n")
         return 1
-    return int(code or 0)
+    raise exc
 
 
 def _silence_stdout() -> None:

@@ -44,6 +44,7 @@ __all__ = [
     "interrupt_message",
     "restore_handlers",
     "submit_all",
+    "was_interrupted",
     "worker_pool",
 ]
 
@@ -54,6 +55,11 @@ _state: dict[str, int] = {"signum": 0, "announced": 0}
 def exit_code() -> int:
     """128 + the number of the signal that interrupted the command (130 when none was recorded)."""
     return 128 + (_state["signum"] or int(signal.SIGINT))
+
+
+def was_interrupted() -> bool:
+    """Whether SIGINT / SIGTERM arrived since :func:`install_cli_handlers`."""
+    return bool(_state["signum"])
 
 
 def interrupt_message() -> str:
