@@ -4,6 +4,7 @@ quick table."""
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import mujoco
@@ -19,7 +20,14 @@ from hlip.robots.config import RobotConfig
 from hlip.sim.loop import warm_up
 from hlip.sim.walk import WalkConfig, run_walk
 
-MENAGERIE = Path(__file__).resolve().parents[1].parent / "shared" / "menagerie" / "agility_cassie"
+# The model folder: $MENAGERIE_ROOT/agility_cassie (conftest.py points MENAGERIE_ROOT at
+# ../shared/menagerie when that exists and the variable is unset).
+MENAGERIE = (
+    Path(
+        os.environ.get("MENAGERIE_ROOT", Path(__file__).resolve().parents[1].parent / "shared" / "menagerie")
+    )
+    / "agility_cassie"
+)
 
 
 def test_push_vectors_and_validation() -> None:
@@ -99,7 +107,7 @@ def _free_floating_model(tmp_path: Path, joint_damping: float = 100.0) -> Path:
     return path
 
 
-@pytest.mark.skipif(not MENAGERIE.is_dir(), reason="needs the Menagerie files next to the repository")
+@pytest.mark.skipif(not MENAGERIE.is_dir(), reason="needs $MENAGERIE_ROOT/agility_cassie")
 def test_pulse_momentum_on_a_free_floating_robot(tmp_path: Path) -> None:
     """M * (v_com(end) - v_com(0)) = F * 0.1 s while the controller runs (internal torques only)."""
     path = _free_floating_model(tmp_path)

@@ -20,14 +20,19 @@ from typing import Any
 
 import numpy as np
 
-from hlip.apps.cli_common import emit
+from hlip.apps.cli_common import MAX_SIM_TIME_S, bounded_float, emit
 from hlip.aslip.trajopt import Gait, load_gait
+from hlip.robots.cassie.leg_spring import SPRINGS
 
 __all__ = ["parse_velocity_range", "register"]
 
-MAX_DURATION = 600.0  # [s]
+MAX_DURATION = MAX_SIM_TIME_S  # [s]
 MAX_SPEED = 2.0  # [m/s]
 _X_MINUS_HELP = "P2 left pre-impact position [m] (default 0.05; the seed's value is -0.05)"
+_SPRING_HELP = (
+    "leg spring: K(L), D(L) identified from the Cassie model (identified, default; needs MENAGERIE_ROOT "
+    "or the download) or the constant 8000 N/m, 100 N s/m one (constant)"
+)
 _INDEXING_HELP = "leg references indexed by the time in the step (default) or in the domain"
 _HLIP_HELP = "stepping model: the aSLIP map linearised about the gait (default) or the gait's H-LIP"
 _PUSHOFF_HELP = "DSP trailing leg tracks its vertical length (default) or its actuated length"
@@ -51,11 +56,7 @@ def _x_minus(text: str) -> float:
     return _real(text, "a number in [-0.3, 0.3] m", -0.3, 0.3)
 
 
-def _duration(text: str) -> float:
-    v = _real(text, f"a number in (0, {MAX_DURATION}] s", 0.0, MAX_DURATION)
-    if v <= 0:
-        raise argparse.ArgumentTypeError(f"invalid value {text!r}: must be a number in (0, {MAX_DURATION}] s")
-    return v
+_duration = bounded_float(0.0, MAX_DURATION, "s", open_lo=True)
 
 
 def _kd(text: str) -> float:
@@ -92,7 +93,7 @@ def _gait(args: argparse.Namespace) -> tuple[Gait, Any]:
     from hlip.aslip.walking import get_gait
     from hlip.robots.cassie.leg_spring import cassie_aslip_params
 
-    params = cassie_aslip_params()
+    params = cassie_aslip_params(args.spring)
     if getattr(args, "gait", None):
         return load_gait(args.gait), params
     gait, _ = get_gait(params, progress=_progress)
@@ -101,13 +102,16 @@ def _gait(args: argparse.Namespace) -> tuple[Gait, Any]:
 
 def _cmd_optimize(args: argparse.Namespace) -> int:
     from hlip.aslip.walking import get_gait, resimulate_gait
+    from hlip.cli_outputs import check_output_file
     from hlip.robots.cassie.leg_spring import cassie_aslip_params
 
-    params = cassie_aslip_params()
-    gait, res = get_gait(params, args.out, reoptimize=True, progress=_progress)
+    out = check_output_file(args.out if args.out else _default_path(), "--out")
+    params = cassie_aslip_params(args.spring)
+    gait, res = get_gait(params, out, reoptimize=True, progress=_progress, must_save=True)
     assert res is not None
     resim = resimulate_gait(gait, params)
     payload = {
+        "spring": args.spring,
         "success": bool(res.success),
         "status": res.status,
         "solve_time_s": res.solve_time_s,
@@ -119,10 +123,9 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
         "t_dsp": gait.t_dsp,
         "z0": gait.z0,
         "velocity": float((gait.dsp.X[0, -1] - gait.ssp.X[0, 0]) / (gait.t_ssp + gait.t_dsp)),
-        "resimulation_defect": resim["defect"],
         "resimulation": resim,
         "mass": gait.mass,
-        "path": str(args.out) if args.out else str(_default_path()),
+        "path": str(out),
     }
 
     def text() -> str:
@@ -159,7 +162,9 @@ def _cmd_walk(args: argparse.Namespace) -> int:
     if args.duration is not None and args.duration > 30:
         kw["progress"] = lambda t: _progress(f"t = {t:.0f} s")
     r = walk(gait, params, args.orbit, args.velocity, record=False, **kw)
-    payload = r.to_json()
+    for w in r.warnings:
+        sys.stderr.write(f"hlip: warning: {w}\n")
+    payload = {"spring": args.spring, **r.to_json()}
 
     def text() -> str:
         c = payload["converged"]
@@ -170,7 +175,8 @@ def _cmd_walk(args: argparse.Namespace) -> int:
         if c["velocity"] is not None:
             err = c["velocity_error"]
             lines.append(
-                f"converged velocity {c['velocity']:.4f} m/s"
+                ("converged" if not r.warnings else "NOT converged (run too short), last-steps")
+                + f" velocity {c['velocity']:.4f} m/s"
                 + (f" (error {100 * err:+.2f} %)" if err is not None else "")
                 + f", T_SSP {c['t_ssp']:.4f} s, step length {c['step_length']:.4f} m"
             )
@@ -215,6 +221,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         )
     errs = [abs(r["velocity_error"]) for r in rows if r["velocity_error"] is not None]
     payload = {
+        "spring": args.spring,
         "orbit": args.orbit,
         "x_minus_left": args.x_minus if args.orbit == "p2" else None,
         "indexing": args.indexing,
@@ -258,6 +265,7 @@ def register(subparsers: Any) -> None:
 
     o = sub.add_parser("optimize", help="optimize the stepping-in-place gait and re-simulate it")
     o.add_argument("--out", default=None, help="gait JSON to write (default ~/.cache/hlip/aslip_gait.json)")
+    o.add_argument("--spring", choices=SPRINGS, default="identified", help=_SPRING_HELP)
     o.add_argument("--json", action="store_true", help="print JSON")
     o.set_defaults(func=_cmd_optimize)
 
@@ -276,6 +284,7 @@ def register(subparsers: Any) -> None:
     w.add_argument("--indexing", choices=("step", "domain"), default="step", help=_INDEXING_HELP)
     w.add_argument("--hlip", choices=("matched", "gait"), default="matched", help=_HLIP_HELP)
     w.add_argument("--pushoff", choices=("vertical", "length"), default="vertical", help=_PUSHOFF_HELP)
+    w.add_argument("--spring", choices=SPRINGS, default="identified", help=_SPRING_HELP)
     w.add_argument("--json", action="store_true", help="print JSON")
     w.set_defaults(func=_cmd_walk)
 
@@ -292,5 +301,6 @@ def register(subparsers: Any) -> None:
     s.add_argument("--indexing", choices=("step", "domain"), default="step", help=_INDEXING_HELP)
     s.add_argument("--hlip", choices=("matched", "gait"), default="matched", help=_HLIP_HELP)
     s.add_argument("--pushoff", choices=("vertical", "length"), default="vertical", help=_PUSHOFF_HELP)
+    s.add_argument("--spring", choices=SPRINGS, default="identified", help=_SPRING_HELP)
     s.add_argument("--json", action="store_true", help="print JSON")
     s.set_defaults(func=_cmd_sweep)

@@ -22,9 +22,15 @@ from hlip.apps.cassie_args import (
     add_solver_argument,
     resolve_walk_config,
 )
-from hlip.apps.cassie_outputs import add_walk_output_arguments, write_walk_outputs
+from hlip.apps.cassie_outputs import (
+    add_walk_output_arguments,
+    check_walk_outputs,
+    save_log,
+    window_warnings,
+    write_walk_outputs,
+)
 from hlip.apps.cassie_push_cli import register_push
-from hlip.apps.cli_common import ArgumentParser, emit, nonnegative_float, positive_float
+from hlip.apps.cli_common import MAX_SIM_TIME_S, ArgumentParser, bounded_float, emit
 from hlip.cli_config import add_config_arguments, print_config_if_asked
 from hlip.sim.walk import run_walk
 
@@ -34,10 +40,15 @@ __all__ = ["add_walk_arguments", "cmd_walk", "register"]
 def add_walk_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``hlip cassie walk``."""
     add_orbit_arguments(parser, velocity_help="commanded velocity [m/s], |v| <= 1 per axis (default 0 0)")
-    parser.add_argument("--duration", type=positive_float, default=None, help="simulated time [s] (10)")
+    parser.add_argument(
+        "--duration",
+        type=bounded_float(0.0, MAX_SIM_TIME_S, "s", open_lo=True),
+        default=None,
+        help=f"simulated time [s], at most {MAX_SIM_TIME_S:g} (10)",
+    )
     parser.add_argument(
         "--command-time",
-        type=nonnegative_float,
+        type=bounded_float(0.0, MAX_SIM_TIME_S, "s"),
         default=None,
         help="when the command starts [s] (3.5; later than --duration: stepping in place only)",
     )
@@ -102,12 +113,17 @@ def cmd_walk(args: argparse.Namespace) -> int:
         sys.stderr.write(f"hlip cassie walk: {message}\n")
         sys.stderr.flush()
 
+    check_walk_outputs(args)  # every output path is writable, before the run
+    warnings = window_warnings(config)
+    for w in warnings:
+        sys.stderr.write(f"hlip: warning: {w}\n")
     log = run_walk(config, progress=progress, notice=notice)
     if args.log:
-        path = log.save(args.log)
+        path = save_log(log, args.log)
         sys.stderr.write(f"hlip cassie walk: log written to {path} (+ {path.with_suffix('.json').name})\n")
     summary = log.summary()
     payload = dict(summary)
+    payload["warnings"] = list(warnings)
     payload["final_velocity"] = [float(x) if math.isfinite(x) else 0.0 for x in payload["final_velocity"]]
     emit(payload, args.json, lambda: _text(summary))
     write_walk_outputs(log, args)  # --plot / --video, rendered from the log

@@ -12,7 +12,6 @@ import math
 import os
 import sys
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -32,6 +31,7 @@ from hlip.aslip.trajopt import (
     swap_legs,
 )
 from hlip.errors import InvalidParameter
+from hlip.interrupts import completed, submit_all, worker_pool
 
 __all__ = [
     "DEFAULT_RAMP",
@@ -49,6 +49,7 @@ __all__ = [
     "spring_fingerprint",
     "sweep",
     "walk",
+    "window_warnings",
 ]
 
 DEFAULT_T_COMMAND = 2.0  # [s], stepping in place before the command
@@ -94,11 +95,13 @@ def get_gait(
     config: TrajOptConfig | None = None,
     reoptimize: bool = False,
     progress: Callable[[str], None] | None = None,
+    must_save: bool = False,
 ) -> tuple[Gait, TrajOptResult | None]:
     """The stepping-in-place gait for ``params`` (default :func:`default_params`): the cached file
     (``path`` or :func:`hlip.aslip.trajopt.default_gait_path`) when it was optimized for the same model
     and settings, else a fresh optimization that is then saved there. Returns ``(gait, result or None
-    if cached)``."""
+    if cached)``. A failed save is reported on stderr (the cache is optional) unless ``must_save``, when the
+    ``OSError`` propagates."""
     P = params if params is not None else default_params()
     C = config if config is not None else TrajOptConfig()
     p = Path(path) if path is not None else default_gait_path()
@@ -119,6 +122,8 @@ def get_gait(
     try:
         g.save(p)
     except OSError as exc:  # read-only cache: still usable
+        if must_save:
+            raise
         sys.stderr.write(f"hlip: could not cache the gait at {p}: {exc}\n")
     return g, TrajOptResult(
         g,
@@ -141,7 +146,7 @@ def json_equal(a: Any, b: Any) -> bool:
 
 def resimulate_gait(
     gait: Gait, params: ASLIPParams, *, steps: int = 10, dt: float = 1e-3
-) -> dict[str, float]:
+) -> dict[str, float | bool]:
     """Re-simulate the optimized gait with the hybrid simulator (leg tracking of L^d, swing foot at the
     stance foot, events free) and measure how well it repeats.
 
@@ -149,14 +154,14 @@ def resimulate_gait(
         ``defect``: max-norm of ``X(end of step 1) - relabel(X(0))`` [SI units mixed: m, m/s];
         ``defect_pos`` [m] / ``defect_vel`` [m/s]: the same over positions/lengths and rates;
         ``t_ssp_error``, ``t_dsp_error``: event-timed durations minus the optimized ones [s] (step 1);
-        ``drift``: the max-norm defect after ``steps`` steps; ``fell``: 1.0 if it fell.
+        ``drift``: the max-norm defect after ``steps`` steps; ``fell``: whether it fell (a bool).
     """
     dyn = dynamics_for(params)
     ctrl = WalkingController(gait, "p1", 0.0, hlip_stepping=False, t_command=math.inf)
     sim = HybridSimulator(dyn, ctrl, dt=dt)
     res = sim.run(gait.initial_state, steps * (gait.t_ssp + gait.t_dsp) * 1.5, record=True, max_steps=steps)
     X0 = gait.initial_state
-    out: dict[str, float] = {"fell": float(res.fell or len(res.steps) < 1)}
+    out: dict[str, float | bool] = {"fell": bool(res.fell or len(res.steps) < 1)}
     if not res.steps:
         out.update(
             defect=math.inf,
@@ -254,6 +259,19 @@ class WalkResult:
     indexing: str = "step"
     hlip: str = "matched"
     pushoff: str = "vertical"
+    warnings: tuple[str, ...] = ()
+
+    def __repr__(self) -> str:
+        c = self.summary
+        conv = "not converged"
+        if math.isfinite(c.velocity):
+            conv = f"converged {c.velocity:.4g} m/s over {c.n} steps"
+        if math.isfinite(c.velocity_error):
+            conv += f" (error {100 * c.velocity_error:+.2f} %)"
+        return (
+            f"WalkResult({self.orbit.upper()} at {self.velocity:g} m/s, {conv}, "
+            f"{'fell' if self.sim.fell else 'no fall'}, {len(self.sim.steps)} steps)"
+        )
 
     def to_json(self) -> dict[str, Any]:
         s = self.summary
@@ -265,10 +283,11 @@ class WalkResult:
             "indexing": self.indexing,
             "hlip_model": self.hlip,
             "pushoff": self.pushoff,
+            "warnings": list(self.warnings),
             "fell": self.sim.fell,
             "fall_reason": self.sim.reason or None,
-            "duration": self.sim.t_final,
-            "real_time_factor": self.sim.real_time_factor,
+            "duration_s": self.sim.t_final,
+            "realtime_factor": self.sim.real_time_factor,
             "hlip": {"z0": self.z0, "t_ssp": self.t_ssp_gait, "t_dsp": self.t_dsp_gait},
             "converged": {
                 "velocity": _num(s.velocity),
@@ -346,6 +365,7 @@ def walk(
     steps = [s for s in res.steps if s.t >= t_command]
     n = N_CONVERGED[orbit] if n_converged is None else n_converged
     summary = converged(steps, velocity, n) if not res.fell else converged([], velocity)
+    warnings = () if res.fell else window_warnings(gait, velocity, steps, n, t_command, ramp)
     return WalkResult(
         orbit,
         velocity,
@@ -359,6 +379,31 @@ def walk(
         indexing,
         hlip,
         pushoff,
+        warnings,
+    )
+
+
+def window_warnings(
+    gait: Gait,
+    velocity: float,
+    steps: Sequence[StepRecord],
+    n: int,
+    t_command: float = DEFAULT_T_COMMAND,
+    ramp: float | None = DEFAULT_RAMP,
+) -> tuple[str, ...]:
+    """Why the converged values of a walk are not converged ones: fewer than ``n`` steps after the
+    command, or some of the last ``n`` steps begun before the command reached ``velocity`` (at
+    ``t_command + |velocity| / ramp`` [s]). Empty when the averaging window is whole."""
+    t_full = t_command + (abs(velocity) / ramp if ramp else 0.0)
+    last = list(steps)[-n:]
+    settled = sum(1 for s in last if s.t >= t_full)
+    if len(last) == n and settled == n:
+        return ()
+    need = default_duration(gait, velocity, t_command=t_command, ramp=ramp)
+    return (
+        f"run too short for its averaging window: the converged values average the last {n} steps, "
+        f"but only {settled} of {len(last)} began after the command reached {velocity:g} m/s at "
+        f"t = {t_full:.2f} s; simulate at least {need:.1f} s (the default duration)",
     )
 
 
@@ -402,8 +447,9 @@ def sweep(
                 progress(f"walk {i + 1}/{len(payload)} done")
         return out
     results: list[WalkResult] = []
-    with ProcessPoolExecutor(max_workers=min(n, len(payload))) as ex:
-        for i, r in enumerate(ex.map(_walk_job, payload)):
+    with worker_pool(min(n, len(payload))) as ex:
+        for i, fut in enumerate(completed(submit_all(ex, _walk_job, [(p,) for p in payload]))):
+            r = fut.result()
             results.append(r)
             if progress is not None:
                 progress(f"walk {i + 1}/{len(payload)} done")

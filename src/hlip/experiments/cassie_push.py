@@ -25,7 +25,6 @@ direction).
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import json
 import math
 import multiprocessing
@@ -42,6 +41,7 @@ from hlip.config import to_dict
 from hlip.domain import Domain
 from hlip.errors import InvalidParameter
 from hlip.experiments.cassie_runs import walk_ended_early
+from hlip.interrupts import completed, submit_all, worker_pool
 from hlip.orbits import Stance
 from hlip.sim.walk import Push, WalkConfig, WalkLog, run_walk
 
@@ -49,6 +49,7 @@ __all__ = [
     "COMPOSITIONS",
     "DIRECTIONS",
     "FIGURES",
+    "MAX_PULSE_S",
     "OBSERVE_S",
     "PUSH_DURATION_S",
     "PushResult",
@@ -72,6 +73,7 @@ DIRECTIONS: dict[str, tuple[float, float, float]] = {
     "right": (0.0, -1.0, 0.0),
 }
 PUSH_DURATION_S = 0.1
+MAX_PULSE_S = 10.0  # [s] longest pulse of ``hlip cassie push`` (a push, not a constant force)
 OBSERVE_S = 3.0
 COMPOSITIONS: tuple[tuple[str, str], ...] = (("p1", "p2"), ("p2", "p1"), ("p1", "p1"), ("p2", "p2"))
 
@@ -305,9 +307,10 @@ def run_push_table(
     sd = asdict(settings)
     ctx = multiprocessing.get_context("spawn")
     results: dict[tuple[str, str, str], dict[str, Any]] = {}
-    with cf.ProcessPoolExecutor(max_workers=max(1, min(workers, len(jobs))), mp_context=ctx) as pool:
-        futures = {pool.submit(_job, sg, cr, d, sd): (sg, cr, d) for sg, cr, d in jobs}
-        for fut in cf.as_completed(futures):
+    with worker_pool(max(1, min(workers, len(jobs))), mp_context=ctx) as pool:
+        submitted = submit_all(pool, _job, [(sg, cr, d, sd) for sg, cr, d in jobs])
+        futures = dict(zip(submitted, jobs, strict=True))
+        for fut in completed(futures, ordered=False):
             results[futures[fut]] = fut.result()
     return [results[j] for j in jobs]
 

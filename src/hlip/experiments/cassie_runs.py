@@ -7,13 +7,13 @@ the runs go through a process pool (``spawn``).
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import multiprocessing
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from hlip.config import config_hash, from_dict, to_dict
+from hlip.interrupts import completed, submit_all, worker_pool
 from hlip.sim.walk import WalkConfig, WalkLog, run_walk
 
 __all__ = ["WORKERS", "run_key", "run_logs", "walk_ended_early"]
@@ -70,12 +70,13 @@ def run_logs(
             todo[name] = cfg
     if todo:
         ctx = multiprocessing.get_context("spawn")
-        with cf.ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx) as pool:
-            futures = {
-                pool.submit(_walk_to_file, to_dict(cfg), str(log_dir / f"{name}.npz")): name
-                for name, cfg in todo.items()
-            }
-            for fut in cf.as_completed(futures):
+        with worker_pool(min(workers, len(todo)), mp_context=ctx) as pool:  # killed on Ctrl-C
+            names = list(todo)
+            submitted = submit_all(
+                pool, _walk_to_file, [(to_dict(todo[n]), str(log_dir / f"{n}.npz")) for n in names]
+            )
+            futures = dict(zip(submitted, names, strict=True))
+            for fut in completed(futures, ordered=False):
                 name = futures[fut]
                 logs[name] = WalkLog.load(fut.result())
                 if progress is not None:

@@ -95,7 +95,10 @@ def run_walk(
     if notice is not None and (
         robot_kernels.cached_on_disk() is False or qp_kernels.cached_on_disk() is False
     ):
-        notice("compiling the controller's kernels (first run on this machine only, about 30 s)")
+        notice(
+            "compiling the controller's kernels (about 30 s, once per install and CPU; cached in "
+            f"{robot_kernels.cache_dir() or 'numba cache'})"
+        )
     warm_up(model)
     backend = MujocoBackend(model)
     controller = CassieController(model, controller_config(config))

@@ -9,22 +9,18 @@ reference paths in tests/test_cassie_qp.py and tests/test_cassie_kernels.py.
 
 from __future__ import annotations
 
-import os
-from typing import Any
-
 import numpy as np
 from numba import njit
+
+from hlip import numba_cache
 
 __all__ = ["cached_on_disk", "clf_rows", "qp_assemble", "schur_maps"]
 
 
 def cached_on_disk() -> bool | None:
-    """Whether numba's on-disk cache holds every kernel of this module (None when it cannot tell)."""
-    kernels: tuple[Any, ...] = (schur_maps, clf_rows, qp_assemble)
-    try:
-        return all(os.path.exists(f._cache._cache_file._index_path) for f in kernels)
-    except AttributeError:  # numba internals changed
-        return None
+    """Whether numba's on-disk cache holds every kernel of this module compiled for this source,
+    numba and CPU (None when it cannot tell; :func:`hlip.numba_cache.cached_on_disk`)."""
+    return numba_cache.cached_on_disk((schur_maps, clf_rows, qp_assemble))
 
 
 # ------------------------------------------------------------------ QP

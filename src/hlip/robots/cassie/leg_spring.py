@@ -48,7 +48,6 @@ from __future__ import annotations
 
 import hashlib
 import math
-import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, Final, TypeVar
@@ -59,12 +58,14 @@ from numpy.typing import NDArray
 
 from hlip.aslip.model import ASLIPParams
 from hlip.aslip.walking import default_params
+from hlip.errors import InvalidParameter, ModelLoadError
 from hlip.robots.cassie.spec import FOOT_BODY, HIP_PITCH_BODY, KEYFRAME_HOME, Side, body, joint
 
 __all__ = [
     "DEFAULT_DAMPING_RATIO",
     "DEFAULT_L_RANGE",
     "LEG_LENGTH_DEFINITION",
+    "SPRINGS",
     "LegSample",
     "LegSpring",
     "LegSpringFit",
@@ -780,14 +781,29 @@ def leg_damping_static(
     return power / r_dot**2
 
 
-def cassie_aslip_params() -> ASLIPParams:
-    """aSLIP parameters with Cassie's identified leg spring (:func:`identify_leg_spring`: K(L), D(L),
-    the total mass 33.31 kg, the leg-length range of the identification) when the model loads (set
-    ``MENAGERIE_ROOT``); otherwise the aSLIP's constant spring
-    (:func:`hlip.aslip.walking.default_params`), with a note on stderr."""
+SPRINGS: Final = ("identified", "constant")  # the aSLIP leg springs a command line can choose
+
+
+def cassie_aslip_params(spring: str = "identified") -> ASLIPParams:
+    """aSLIP parameters with the leg spring ``spring``:
+
+    * ``"identified"`` (default): Cassie's K(L), D(L) and total mass 33.31 kg
+      (:func:`identify_leg_spring`), the leg-length range limited to the identified one. Without the
+      model (``MENAGERIE_ROOT`` unset and no download) this raises
+      :class:`~hlip.errors.ModelLoadError` instead of changing the physics silently.
+    * ``"constant"``: the aSLIP's constant 8000 N/m, 100 N s/m spring and 33.31 kg
+      (:func:`hlip.aslip.walking.default_params`; the authors' later planar aSLIP; needs no model).
+    """
+    if spring == "constant":
+        return default_params()
+    if spring != "identified":
+        raise InvalidParameter("spring", spring, " or ".join(repr(s) for s in SPRINGS))
     try:
         fit = identify_leg_spring()
-    except Exception as exc:  # no model available: documented fallback
-        sys.stderr.write(f"hlip: aSLIP uses the constant leg spring (identification unavailable: {exc})\n")
-        return default_params()
+    except Exception as exc:  # the model did not load (ModelLoadError, or the package's own errors)
+        cause = " ".join(str(exc).split()).split("; set MENAGERIE_ROOT")[0][:300]  # without its --model hint
+        raise ModelLoadError(
+            f"the identified aSLIP leg spring needs the Cassie model: {cause}; set MENAGERIE_ROOT to a "
+            "folder holding agility_cassie/, or pass --spring constant"
+        ) from None
     return default_params(fit.spring, float(fit.mass), fit.spring.L_range)
