@@ -18,6 +18,8 @@ from hlip.cli import main
         ["cassie", "walk", "--duration", "-1"],
         ["cassie", "walk", "--duration", "nan"],
         ["cassie", "walk", "--aslip-leg", "rigid"],
+        ["cassie", "walk", "--qp", "lqr"],
+        ["cassie", "walk", "--model-error", "on"],
     ],
 )
 def test_bad_arguments_exit_2(argv, capsys) -> None:
@@ -49,3 +51,15 @@ def test_aslip_leg_option_reaches_the_walk_config(capsys, tmp_path) -> None:
     capsys.readouterr()
     config = json.loads((tmp_path / "a.json").read_text())["config"]
     assert config["gait_source"] == "aslip" and config["aslip_mapping"]["leg"] == "actuated"
+
+
+def test_qp_and_model_error_options_reach_the_walk_config(capsys, tmp_path) -> None:
+    """--qp clf and --model-error off are recorded in the log's config; the JSON has the issue-9 keys."""
+    log = tmp_path / "q"
+    argv = ["cassie", "walk", "--duration", "1.1", "--qp", "clf", "--model-error", "off"]
+    assert main([*argv, "--json", "--log", str(log)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert set(summary["placement_error_rms"]) == {"step_length", "step_width"}
+    assert 0.0 <= summary["clf_active_fraction"] <= 1.0 and 0.0 <= summary["saturation_fraction"] <= 1.0
+    config = json.loads((tmp_path / "q.json").read_text())["config"]
+    assert config["qp"] == "clf" and config["gait"]["model_error"] == "off"

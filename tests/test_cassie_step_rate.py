@@ -18,12 +18,15 @@ def _flow(lam: float, p: float, v: float, dt: float) -> tuple[float, float]:
 
 @pytest.mark.parametrize(("sagittal", "coronal"), [("p1", "p2"), ("p2", "p1"), ("p2", "p2"), ("p1", "p1")])
 @pytest.mark.parametrize("stance", [Stance.LEFT, Stance.RIGHT])
-def test_rate_is_the_derivative_along_the_lip_flow(sagittal: str, coronal: str, stance: Stance) -> None:
-    gp = GaitParams()
+@pytest.mark.parametrize("pivot", ["foot", "virtual"])
+def test_rate_is_the_derivative_along_the_lip_flow(
+    sagittal: str, coronal: str, stance: Stance, pivot: str
+) -> None:
+    gp = GaitParams(cp1_pivot=pivot)
     planner = StepPlanner(gp, sagittal, coronal, (0.2, -0.15))
     lam = gp.hlip().lam
     # past the nominal end of SSP (a late touchdown); the law's H-LIP pivots about the ankle (x) and
-    # the (virtual, cP1) stance point (y)
+    # in y about the foot (cP2; cP1 with cp1_pivot="foot") or the virtual stance point
     t = gp.t_ssp_s + 0.02
     x, vx = 0.05, 0.3
     y, vy = (-0.12, -0.3) if stance is Stance.LEFT else (0.12, 0.25)
@@ -31,7 +34,7 @@ def test_rate_is_the_derivative_along_the_lip_flow(sagittal: str, coronal: str, 
     rate = planner.desired_step_rates(x, vx, y, vy, t, stance, steps)
     dt = 1e-6
     x1, vx1 = _flow(lam, x, vx, dt)
-    off = planner.coronal_offset_m(stance)
+    off = 0.0 if pivot == "foot" else planner.coronal_offset_m(stance)
     yv1, vy1 = _flow(lam, y - off, vy, dt)
     steps1 = planner.desired_steps(x1, vx1, yv1 + off, vy1, t + dt, stance)
     for i in range(2):

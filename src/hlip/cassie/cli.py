@@ -1,7 +1,8 @@
 """``hlip cassie ...``: walking runs of the Cassie model (``walk``) and, when present, the viewer.
 
 ``hlip cassie walk --sagittal p1|p2 --coronal p1|p2 --velocity VX VY [--duration S]
-[--command-time T] [--json] [--log FILE] [--model PATH]`` simulates stand -> step in place -> walk
+[--command-time T] [--model-error off|w|w+step] [--qp tracking|clf] [--json] [--log FILE]
+[--model PATH]`` simulates stand -> step in place -> walk
 and prints the summary (``--json``: one JSON document on stdout). A progress line goes to stderr
 every simulated second (sim time, realtime factor).
 """
@@ -60,6 +61,20 @@ def add_walk_arguments(parser: argparse.ArgumentParser) -> None:
         default="physical",
         help="with --gait aslip: map the aSLIP's physical leg r = L - s (default) or its actuated length L",
     )
+    parser.add_argument(
+        "--model-error",
+        choices=("off", "w", "w+step"),
+        default="w+step",
+        help="step-to-step model-error compensation: off, w (dynamics residual) or w+step (and the "
+        "placement error; default)",
+    )
+    parser.add_argument(
+        "--qp",
+        choices=("tracking", "clf"),
+        default="tracking",
+        help="whole-body QP: tracking (cost tracks the CLF's LQR law; default) or clf (the seed's "
+        "CLF-QP: the CLF decrease row drives the outputs)",
+    )
     parser.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     parser.add_argument("--log", default=None, metavar="FILE", help="save the WalkLog (FILE.npz + FILE.json)")
     parser.add_argument(
@@ -77,13 +92,19 @@ def _text(summary: dict[str, Any]) -> str:
         f"min pelvis height {summary['pelvis_height_min']:.3f} m, QP failures {summary['qp_failures']}",
         f"controller tick median {summary['controller_ms']['median']:.3f} ms, "
         f"p99 {summary['controller_ms']['p99']:.3f} ms, realtime factor {summary['realtime_factor']:.2f}",
+        f"placement error rms (length, width) ({summary['placement_error_rms']['step_length']:.4f}, "
+        f"{summary['placement_error_rms']['step_width']:.4f}) m, CLF row active on "
+        f"{100 * summary['clf_active_fraction']:.1f} % of SSP ticks, torques saturated on "
+        f"{100 * summary['saturation_fraction']:.2f} % of ticks",
     ]
     return "\n".join(lines)
 
 
 def cmd_walk(args: argparse.Namespace) -> int:
     """Handler of ``hlip cassie walk``."""
-    from hlip.cassie.gait import AslipMapping
+    import dataclasses
+
+    from hlip.cassie.gait import AslipMapping, GaitParams
     from hlip.cassie.walk import WalkConfig, run_walk
 
     vx, vy = args.velocity
@@ -103,6 +124,8 @@ def cmd_walk(args: argparse.Namespace) -> int:
         gait_source=getattr(args, "gait", "aslip"),
         gait_timing=getattr(args, "gait_timing", "cassie"),
         aslip_mapping=AslipMapping(leg=getattr(args, "aslip_leg", "physical")),
+        gait=dataclasses.replace(GaitParams(), model_error=getattr(args, "model_error", "w+step")),
+        qp=getattr(args, "qp", "tracking"),
     )
 
     def progress(t: float, rtf: float) -> None:

@@ -152,6 +152,8 @@ class WalkingController:
         self._weight_cache: dict[tuple[int, int, int], tuple[FloatArray, FloatArray, FloatArray]] = {}
         self._pre_impact = (0.0, 0.0, 0.0, 0.0)
         self._realised_td = (0.0, 0.0)
+        self._tracked_td = (0.0, 0.0)
+        self._yd = np.zeros(9)
 
     # ------------------------------------------------------------------ helpers
     def _contact_rows(self, s: KinematicState, sides: list[cst.Side]) -> tuple[FloatArray, FloatArray, list]:
@@ -215,6 +217,9 @@ class WalkingController:
                 # realised step at touchdown (x ankle to ankle, y foot centre to foot centre)
                 "step_length_td": self._realised_td[0],
                 "step_width_td": self._realised_td[1],
+                # the step target the QP tracked on the last SSP tick (the blended output target)
+                "tracked_step_length": self._tracked_td[0],
+                "tracked_step_width": self._tracked_td[1],
             }
             self._start_ssp(s, t, new)
         # ---- outputs and targets
@@ -331,6 +336,7 @@ class WalkingController:
         commanded = (float(self.last_desired_step[0]), float(self.last_desired_step[1]))
         self._pre_impact = self._hlip_state(s)
         self._realised_td = realised
+        self._tracked_td = (float(self._yd[7]), float(self._yd[8]))  # last SSP tick's step target
         self.planner.record_touchdown(self.stance, self._pre_impact, realised, commanded)
 
     def _hlip_state(self, s: KinematicState) -> tuple[float, float, float, float]:
@@ -374,7 +380,7 @@ class WalkingController:
             x, vx, y, vy = self._hlip_state(s)
             self._plan = self.planner.desired_steps(x, vx, y, vy, ts, self.stance)
             self._plan_ts = ts
-            if self.cfg.step_rate_feedforward:
+            if self.cfg.step_rate_feedforward or gp.step_rate_model == "pivot":
                 r = self.planner.desired_step_rates(x, vx, y, vy, ts, self.stance, self._plan)
                 self._plan_rate = np.array(r)
         self._plan_tick += 1
@@ -462,6 +468,11 @@ class WalkingController:
             orbit = self.planner.coronal.orbit.stance(Stance.LEFT)
             y_target = orbit.x_post + self.planner.coronal_offset_m(Stance.LEFT) + half  # rel. centre
             v_target = orbit.v_post
+            # the fixed point moved by the known pivot bias (cp1_pivot="foot"; zero otherwise): the
+            # left post-impact state is the right pre-impact one carried through the DSP
+            dy, dv = self.planner.fixed_point_shift(Stance.RIGHT)
+            y_target += dy + dv * self.cfg.gait.t_dsp_s
+            v_target += dv
             T = cfg.sway_time_s
             # cubic p(tau) with p(0)=0, p'(0)=0, p(T)=y, p'(T)=v
             a2 = (3 * y_target - v_target * T) / T**2

@@ -83,6 +83,10 @@ class GaitParams:
     min_step_width_m: float = 0.1
     cp1_mode: str = "virtual-point"  # or "offset-step": state about the real foot, offset on the step only
     cp1_predict_about_foot: bool = False  # True: predict about the real foot (tried: falls)
+    # cP1 pivot model: "virtual" (the law's H-LIP pivots about the virtual stance point) or "foot"
+    # (the COM pivots about the real foot: the prediction is about the foot and the known pivot bias
+    # moves the law's fixed point, StepPlanner.pivot_bias; see docs/cassie.md)
+    cp1_pivot: str = "foot"
     coronal_gain_scale: float = 1.0  # extra factor on the coronal gain
     gain_scale: float = 1.0  # stepping gain K = gain_scale * K* (K* deadbeat, seed Eq. 15)
     # step-to-step model-error compensation (StepPlanner.record_touchdown): "off", "w" (dynamics
@@ -90,6 +94,10 @@ class GaitParams:
     model_error: str = "w+step"
     model_error_window: int = 3  # residuals averaged per stance (the last N steps of each stance)
     model_error_average: str = "median"  # or "mean", over the window (the median ignores one push)
+    # rate of the planned step fed forward to the swing foot before T_SSP (StepPlanner.desired_step_rates):
+    # "hlip" (the law's own model: 0) or "pivot" (cp1_pivot="virtual" only: the drift of the virtual-
+    # point prediction along the flow about the real foot; a diagnosis variant: gait 2 falls, docs)
+    step_rate_model: str = "hlip"
 
     def hlip(self) -> HLIPParams:
         """The H-LIP parameters of both planes."""
@@ -384,6 +392,10 @@ class StepPlanner:
             raise InvalidParameter("model_error", gp.model_error, "'off', 'w' or 'w+step'")
         if gp.model_error_average not in ("mean", "median"):
             raise InvalidParameter("model_error_average", gp.model_error_average, "'mean' or 'median'")
+        if gp.cp1_pivot not in ("virtual", "foot"):
+            raise InvalidParameter("cp1_pivot", gp.cp1_pivot, "'virtual' or 'foot'")
+        if gp.step_rate_model not in ("hlip", "pivot"):
+            raise InvalidParameter("step_rate_model", gp.step_rate_model, "'hlip' or 'pivot'")
         A, B = step_to_step_matrices(self.params)
         self._A, self._B = A, B[:, 0]
         eye = np.eye(2)
@@ -394,6 +406,7 @@ class StepPlanner:
         self._d: dict[Stance, deque[np.ndarray]] = {s: deque(maxlen=n) for s in Stance}
         self._last_td: tuple[Stance, np.ndarray, np.ndarray] | None = None
         self._corr = {s: np.zeros(2) for s in Stance}
+        self._shift = {s: np.zeros(2) for s in Stance}
         self.set_velocity(velocity)
 
     def set_velocity(self, velocity: tuple[float, float]) -> None:
@@ -420,6 +433,7 @@ class StepPlanner:
                 for c in (self.sagittal, self.coronal)
             ]
         )
+        self._corr = {s: self._correction(s) for s in Stance}
 
     # ------------------------------------------------------------ model-error compensation
     def record_touchdown(
@@ -459,7 +473,7 @@ class StepPlanner:
         for q in (*self._w.values(), *self._d.values()):
             q.clear()
         self._last_td = None
-        self._corr = {s: np.zeros(2) for s in Stance}
+        self._corr = {s: self._correction(s) for s in Stance}
 
     def model_error(self) -> dict[str, list[float]]:
         """Current estimates (for logging): w per stance (per plane: [position, velocity]) and d."""
@@ -471,6 +485,29 @@ class StepPlanner:
             out[f"w_{name}"] = [float(x) for x in w.ravel()]
             out[f"d_{name}"] = [float(x) for x in d]
         return out
+
+    @property
+    def foot_pivot(self) -> bool:
+        """Whether the cP1 law accounts for the COM pivoting about the real foot (``cp1_pivot="foot"``)."""
+        return self.coronal_kind == "p1" and self.gp.cp1_pivot == "foot"
+
+    def pivot_bias(self, stance: Stance) -> np.ndarray:
+        """Known coronal step-to-step bias (y [m], vy [m/s]) of ``stance``'s SSP in the law's (virtual
+        point) coordinates: the COM falls about the real foot, ``y = y_v + o`` with ``o`` the virtual
+        point minus the foot (:meth:`coronal_offset_m`), so ``yddot_v = lam^2 (y_v + o)`` and over T_SSP
+        the pre-impact state gains
+        ``w = o (cosh(lam T) - 1, lam sinh(lam T))`` (seed Eq. 3 with a constant forcing). Zero for cP2
+        and for ``cp1_pivot="virtual"``."""
+        if not self.foot_pivot:
+            return np.zeros(2)
+        lam, T = self.params.lam, self.params.t_ssp
+        o = self.coronal_offset_m(stance)
+        return o * np.array([math.cosh(lam * T) - 1.0, lam * math.sinh(lam * T)])
+
+    def fixed_point_shift(self, stance: Stance) -> np.ndarray:
+        """(dy, dvy) of the coronal pre-impact fixed point of ``stance`` moved by the known pivot bias
+        (:meth:`pivot_bias`) and, when the compensation is on, the estimated residuals."""
+        return self._shift[stance]
 
     def correction(self, stance: Stance) -> np.ndarray:
         """The current step correction (x, y) [m] for a step from ``stance`` (see :meth:`_correction`;
@@ -490,17 +527,25 @@ class StepPlanner:
         Zero until both stances have two residuals.
         """
         mode = self.gp.model_error
-        if mode == "off" or len(self._w[Stance.LEFT]) < 2 or len(self._w[Stance.RIGHT]) < 2:
-            return np.zeros(2)
         avg = np.median if self.gp.model_error_average == "median" else np.mean
-        wl = avg(np.array(self._w[Stance.LEFT]), axis=0)
-        wr = avg(np.array(self._w[Stance.RIGHT]), axis=0)
+        # prior: the known pivot bias (zero unless cp1_pivot="foot"); the measured residuals include it
+        wl = np.zeros((2, 2))
+        wr = np.zeros((2, 2))
+        wl[1], wr[1] = self.pivot_bias(Stance.LEFT), self.pivot_bias(Stance.RIGHT)
+        estimated = mode != "off" and len(self._w[Stance.LEFT]) >= 2 and len(self._w[Stance.RIGHT]) >= 2
+        if estimated:
+            wl = avg(np.array(self._w[Stance.LEFT]), axis=0)
+            wr = avg(np.array(self._w[Stance.RIGHT]), axis=0)
+        elif not self.foot_pivot:
+            return np.zeros(2)
         corr = np.zeros(2)
         for p in range(2):
             z = np.linalg.solve(self._M, np.concatenate([wr[p], wl[p]]))
             dX = z[:2] if stance is Stance.LEFT else z[2:]
             corr[p] = -float(self._kv[p] @ dX)
-        if mode == "w+step" and self._d[stance]:
+            if p == 1:
+                self._shift[stance] = dX.copy()
+        if estimated and mode == "w+step" and self._d[stance]:
             corr -= avg(np.array(self._d[stance]), axis=0)
         return corr
 
@@ -530,19 +575,32 @@ class StepPlanner:
         """Time derivative (x, y) [m/s] of :meth:`desired_steps` along the H-LIP flow (seed Eq. 3).
 
         Before the nominal end of SSP the law is evaluated on the closed-form pre-impact prediction,
-        which is constant along the LIP flow: rate 0. Past it (a late touchdown) the law is evaluated
-        on the current state, ``u = u*_s + Kv (X - X*_s)``, whose derivative along the flow
-        ``Xdot = (v, lambda^2 p)`` is ``Kv (v, lambda^2 p)`` per plane, in the law's own coordinates
-        (x about the ankle, y about the (virtual) stance point: the H-LIP the law assumes; for cP1 the
-        real COM falls about the foot, but that rate made gait sP2-cP1 fall, docs/cassie.md).
+        which is constant along the LIP flow it predicts with: rate 0 (``step_rate_model="pivot"``
+        with ``cp1_pivot="virtual"``: the drift of the virtual-point prediction along the flow about
+        the real foot, ``Kv Phi(T - t) (0, lambda^2 o)``). Past it (a late touchdown) the law is
+        evaluated on the current state, ``u = u*_s + Kv (X - X*_s)``, whose derivative along the flow
+        ``Xdot = (v, lambda^2 p)`` is ``Kv (v, lambda^2 p)`` per plane, p about the pivot the COM falls
+        about in the law's model: x about the ankle; y about the foot centre (cP2, and cP1 with
+        ``cp1_pivot="foot"``) or the virtual stance point (``cp1_pivot="virtual"``).
         ``steps``: the value of :meth:`desired_steps` at the same state; a plane whose step sits on
         the leg-crossing limit gets rate 0.
         """
-        if t_in_ssp_s < self.params.t_ssp:
-            return 0.0, 0.0
         lam2 = self.params.lam**2
+        if t_in_ssp_s < self.params.t_ssp:
+            if self.gp.step_rate_model != "pivot" or self.foot_pivot:
+                return 0.0, 0.0
+            # the law's prediction assumes the COM falls about the (virtual) stance point; it falls
+            # about the real foot, so the prediction drifts at Phi(T - t) (0, lam^2 (p - p_virtual))
+            a = lam2 * (y_m - self.coronal_state(y_m, stance))
+            tau = self.params.t_ssp - t_in_ssp_s
+            lam = self.params.lam
+            ry = float(self._kv[1] @ (math.sinh(lam * tau) / lam * a, math.cosh(lam * tau) * a))
+            if steps is not None and abs(abs(steps[1]) - self.gp.min_step_width_m) < 1e-12:
+                ry = 0.0
+            return 0.0, ry
         rx = float(self._kv[0] @ (vx_m_s, lam2 * x_m))
-        ry = float(self._kv[1] @ (vy_m_s, lam2 * self.coronal_state(y_m, stance)))
+        yl = y_m if self.foot_pivot else self.coronal_state(y_m, stance)
+        ry = float(self._kv[1] @ (vy_m_s, lam2 * yl))
         if steps is not None and abs(abs(steps[1]) - self.gp.min_step_width_m) < 1e-12:
             ry = 0.0
         return rx, ry
@@ -559,7 +617,7 @@ class StepPlanner:
         """Desired (step length x, step width y) [m], swing foot minus stance foot, from the COM state
         relative to the stance foot centre (x, y [m]; vx, vy [m/s]) at ``t_in_ssp_s``."""
         lx = float(self.sagittal.step_length_continuous(x_m, vx_m_s, t_in_ssp_s, stance))
-        if self.coronal_kind == "p1" and self.gp.cp1_predict_about_foot:
+        if self.foot_pivot or (self.coronal_kind == "p1" and self.gp.cp1_predict_about_foot):
             # predict the pre-impact state with the real pivot (the foot), then apply the P1 law to
             # it expressed about the virtual stance point
             yp, vp = self.coronal.predict_pre_impact(y_m, vy_m_s, t_in_ssp_s)

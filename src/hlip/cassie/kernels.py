@@ -371,15 +371,34 @@ def clf_rows(e, edot, eps, P11, P12, P22, c3):
 
 @njit(cache=True)
 def qp_assemble(
-    qdd, lam, Jy, jdqd_y, yddd, Jc, jdqd_c, e, edot, eps, w_out, diag, slack_linear, P11, P12, P22, c3, F
+    qdd,
+    lam,
+    Jy,
+    jdqd_y,
+    yddd,
+    Jc,
+    jdqd_c,
+    e,
+    edot,
+    eps,
+    w_out,
+    diag,
+    slack_linear,
+    P11,
+    P12,
+    P22,
+    c3,
+    F,
+    pd_reference,
 ):
     """CLF-QP matrices from the affine maps ``qdd = qdd[:, :-1] z + qdd[:, -1]`` (and ``lam``) of
     ``z = [tau, f, delta]`` (the slack column holds the offsets; zeroed on return).
 
     Output error accelerations ``mu = Ay z + by`` (``Ay = Jy qdd``, ``by = Jy q0 + Jdot_y qd - yddot_d``);
     contact rows ``A z = b`` (``Jc qdd = -Jdot_c qd``); the CLF terms from :func:`clf_rows`;
-    cost ``|W^1/2 (mu - mu_pd)|^2 + z^T diag z`` (+ ``slack_linear`` delta); inequality rows
-    ``C = [F; LgV Ay - e_delta]`` with the CLF row's upper bound ``u_clf``.
+    cost ``|W^1/2 (mu - pd_reference mu_pd)|^2 + z^T diag z`` (+ ``slack_linear`` delta; ``pd_reference``
+    1: tracking of the CLF's own LQR law, 0: output effort ``|W^1/2 mu|^2``, the CLF row drives the
+    outputs); inequality rows ``C = [F; LgV Ay - e_delta]`` with the CLF row's upper bound ``u_clf``.
 
     Returns (H, g, A, b, C, u_clf, q0, l0, V).
     """
@@ -396,7 +415,7 @@ def qp_assemble(
     qdd[:, n - 1] = 0.0
     lam[:, n - 1] = 0.0
     V, LfV, decay, LgV, mu_pd = clf_rows(e, edot, eps, P11, P12, P22, c3)
-    r = by - mu_pd
+    r = by - pd_reference * mu_pd
     AyW = np.ascontiguousarray(Ay.T)
     for i in range(ny):
         AyW[:, i] *= w_out[i]

@@ -35,8 +35,10 @@ from numpy.typing import NDArray
 
 from hlip.cassie import kernels
 from hlip.cassie.clf import care_solution
+from hlip.errors import InvalidParameter
 
 __all__ = [
+    "CLF_ACTIVE_TOL",
     "QPInputs",
     "QPProblem",
     "QPResult",
@@ -48,6 +50,7 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 INF = 1e20
+CLF_ACTIVE_TOL = 1e-4  # margin (relative to max(1, |bound|)) below which the CLF row is active
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
 
 
@@ -62,6 +65,25 @@ class QPWeights:
     force: float = 1e-7  # per N^2
     mu_friction: float = 0.6  # friction coefficient used in the pyramid (the model's is 1.0)
     min_normal_force_n: float = 0.0
+    # "tracking": the cost tracks the CLF's own LQR law mu_pd (which meets the CLF decrease by
+    # construction, so the CLF row is inert: an inverse-dynamics tracking QP); "clf": the seed's
+    # CLF-QP, cost on the output effort |W^1/2 mu|^2 (W_i = tracking * w_i * eps_i / eps_max, so the
+    # min-norm direction is the LQR law's), torques and slack: the CLF decrease row drives the outputs
+    formulation: str = "tracking"
+    # "clf" only: the required decrease c3 clf_rate sum V_i / eps_i (c3 = 0.366 alone is 3-6x slower
+    # than the LQR law's own decrease, 1.15 / eps for a pure position error, 2.31 / eps for a pure
+    # velocity error: the outputs lagged and gait 1 fell; 4 puts it at 1.46 / eps, between the two)
+    # and the slack weight (10 let the QP buy slack instead of effort)
+    clf_rate: float = 4.0
+    clf_slack: float = 1000.0
+
+    def __post_init__(self) -> None:
+        if self.formulation not in ("tracking", "clf"):
+            raise InvalidParameter("qp", self.formulation, "'clf' or 'tracking'")
+        for name in ("clf_rate", "clf_slack"):
+            x = getattr(self, name)
+            if not (x > 0 and math.isfinite(x)):
+                raise InvalidParameter(name, x, "a finite number > 0")
 
 
 @dataclass
@@ -241,15 +263,20 @@ def build_qp(inp: QPInputs) -> QPProblem:
     diag = np.empty(n)
     diag[:nu] = w.torque * inp.torque_weights
     diag[nu : nu + nc] = w.force
-    diag[-1] = w.slack
+    diag[-1] = w.clf_slack if w.formulation == "clf" else w.slack
     F, lo, u0, lb0, ub0 = _constant_rows(
         tuple(inp.contact_points), nu, n, w.mu_friction, w.min_normal_force_n
     )
+    if w.formulation == "clf":
+        w_out = w.tracking * inp.output_weights * (inp.eps / float(np.max(inp.eps)))
+        pd_ref = 0.0
+    else:
+        w_out, pd_ref = w.tracking * inp.output_weights, 1.0
     H, g, A, b, C, u_clf, q0, l0, V = kernels.qp_assemble(
         qdd_full, lam_full, np.ascontiguousarray(inp.jac_outputs), inp.jdqd_outputs, inp.yddot_d,
         np.ascontiguousarray(inp.jac_contact), inp.jdqd_contact,
-        inp.e, inp.edot, inp.eps, w.tracking * inp.output_weights, diag, w.slack_linear,
-        P[0, 0], P[0, 1], P[1, 1], c3, F,
+        inp.e, inp.edot, inp.eps, w_out, diag, w.slack_linear,
+        P[0, 0], P[0, 1], P[1, 1], c3 * (w.clf_rate if w.formulation == "clf" else 1.0), F, pd_ref,
     )  # fmt: skip
     qdd_map, lam_map = qdd_full, lam_full  # the kernel zeroed their offset (slack) columns in place
     u = u0.copy()
@@ -309,6 +336,19 @@ class QPResult:
     def qdd(self) -> FloatArray:
         """Generalized accelerations implied by the solution."""
         return self.problem.qdd_map @ self.z + self.problem.qdd_offset
+
+    @cached_property
+    def clf_margin(self) -> float:
+        """Upper bound minus value of the CLF row (0 when the row is active, > 0 when slack)."""
+        p = self.problem
+        return float(p.u[p.clf_row] - p.C[p.clf_row] @ self.z)
+
+    @property
+    def clf_active(self) -> bool:
+        """Whether the CLF decrease row is active (margin within CLF_ACTIVE_TOL of the row's scale; the
+        solver's eps_abs is 1e-5)."""
+        u = float(self.problem.u[self.problem.clf_row])
+        return self.ok and self.clf_margin <= CLF_ACTIVE_TOL * max(1.0, abs(u))
 
     @cached_property
     def eq_residual(self) -> float:

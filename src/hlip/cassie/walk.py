@@ -23,10 +23,12 @@ from hlip.cassie.backend import MujocoBackend, torque_limits_nm
 from hlip.cassie.controller import ControllerConfig, WalkingController, warm_up
 from hlip.cassie.gait import AslipLegProfile, AslipMapping, GaitParams
 from hlip.cassie.model import load_model
+from hlip.cassie.qp import QPWeights
 from hlip.errors import InvalidParameter
 
 __all__ = [
     "FALL_HEIGHT_M",
+    "SATURATION_RATIO",
     "Push",
     "WalkConfig",
     "WalkLog",
@@ -73,6 +75,9 @@ class WalkConfig:
             momentum about the stance pivot over m z0) or "com" (COM velocity; see docs/cassie.md).
         step_rate_feedforward: Feed the step law's rate past the nominal end of SSP forward to the
             swing foot (:meth:`hlip.cassie.gait.StepPlanner.desired_step_rates`).
+        qp: The whole-body QP's formulation (:class:`hlip.cassie.qp.QPWeights`): "tracking" (the
+            cost tracks the CLF's own LQR law; the CLF row is inert) or "clf" (the seed's CLF-QP: cost
+            on output effort, torques and slack; the CLF decrease row drives the outputs).
     """
 
     sagittal: Literal["p1", "p2"] = "p2"
@@ -90,6 +95,7 @@ class WalkConfig:
     stop_on_fall: bool = True
     velocity_estimate: Literal["angular-momentum", "com"] = "angular-momentum"
     step_rate_feedforward: bool = True
+    qp: Literal["tracking", "clf"] = "tracking"
 
     def __post_init__(self) -> None:
         for name in ("sagittal", "coronal"):
@@ -111,6 +117,8 @@ class WalkConfig:
             raise InvalidParameter("gait_timing", self.gait_timing, "'cassie' unless gait_source='aslip'")
         if self.velocity_estimate not in ("angular-momentum", "com"):
             raise InvalidParameter("velocity_estimate", self.velocity_estimate, "'angular-momentum' or 'com'")
+        if self.qp not in ("tracking", "clf"):
+            raise InvalidParameter("qp", self.qp, "'clf' or 'tracking'")
 
     @property
     def name(self) -> str:
@@ -146,7 +154,9 @@ _ARRAYS = (
     "qp_ok",
     "qp_delta",
     "clf_value",
+    "clf_active",
 )
+SATURATION_RATIO = 0.99  # |tau| / limit at or above which a torque counts as saturated
 
 
 @dataclass
@@ -157,11 +167,13 @@ class WalkLog:
     order), ``domain`` (0 stand, 1 DSP, 2 SSP), ``stance`` (0 left, 1 right, -1 double support),
     ``com_position`` [m], ``com_velocity`` [m/s] (ground truth), ``pelvis_height`` [m],
     ``controller_s`` (controller tick wall time [s]), ``qp_ok`` (QP solved), ``qp_delta`` (CLF slack),
-    ``clf_value`` (CLF value). ``steps``: one dict per support switch (t, stance, step_length, step_width
+    ``clf_value`` (CLF value V), ``clf_active`` (the CLF decrease row active). ``steps``: one dict
+    per support switch (t, stance, step_length, step_width
     (foot centres at the end of DSP), t_ssp, t_dsp, desired_step_length, desired_step_width (commanded
     at touchdown), correction_x, correction_y (model-error compensation), x_pre, vx_pre, y_pre, vy_pre
     (the measured pre-impact H-LIP state of the SSP that ended), step_length_td, step_width_td (the
-    realised step at touchdown, in the planner's pivots)). ``wall_s``: wall time of the run [s].
+    realised step at touchdown, in the planner's pivots), tracked_step_length, tracked_step_width (the
+    step target the QP tracked on the last SSP tick)). ``wall_s``: wall time of the run [s].
     """
 
     config: WalkConfig
@@ -178,6 +190,7 @@ class WalkLog:
     qp_ok: NDArray[np.bool_]
     qp_delta: FloatArray
     clf_value: FloatArray
+    clf_active: NDArray[np.bool_]
     steps: list[dict[str, float]]
     torque_limits: FloatArray
     wall_s: float
@@ -215,6 +228,36 @@ class WalkLog:
         v = self.com_velocity[last].mean(axis=0)
         return (float(v[0]), float(v[1]))
 
+    def placement_error_rms(self, after_s: float | None = None) -> dict[str, float]:
+        """Touchdown placement error (issue 9): realised step (new pivot minus old at touchdown)
+        minus the step target the QP tracked at that moment, rms [m] over the steps from ``after_s``
+        (default ``command_time + 2`` s) for step length and step width (0 when no step)."""
+        t0 = self.config.command_time + 2.0 if after_s is None else after_s
+        ev = [e for e in self.steps if e["t"] >= t0 and "step_length_td" in e]
+        if not ev:
+            return {"step_length": 0.0, "step_width": 0.0}
+
+        def rms(real: str, tracked: str, desired: str) -> float:
+            d = [e[real] - e.get(tracked, e[desired]) for e in ev]
+            return float(np.sqrt(np.mean(np.square(d))))
+
+        return {
+            "step_length": rms("step_length_td", "tracked_step_length", "desired_step_length"),
+            "step_width": rms("step_width_td", "tracked_step_width", "desired_step_width"),
+        }
+
+    def clf_active_fraction(self) -> float:
+        """Share of the logged SSP ticks with the CLF decrease row active."""
+        ssp = self.domain == 2
+        return float(np.mean(self.clf_active[ssp])) if np.any(ssp) else 0.0
+
+    def saturation_fraction(self) -> float:
+        """Share of the logged ticks with some torque at or above :data:`SATURATION_RATIO` of its
+        limit."""
+        if not self.torques.size:
+            return 0.0
+        return float(np.mean(np.max(np.abs(self.torques) / self.torque_limits, axis=1) >= SATURATION_RATIO))
+
     def summary(self) -> dict[str, Any]:
         """Headline numbers (JSON-serialisable)."""
         t = self.t
@@ -239,6 +282,9 @@ class WalkLog:
             "realtime_factor": sim_s / self.wall_s if self.wall_s > 0 else 0.0,
             "pelvis_height_min": float(self.pelvis_height.min()) if self.pelvis_height.size else 0.0,
             "qp_failures": int(np.sum(~self.qp_ok)),
+            "placement_error_rms": self.placement_error_rms(),
+            "clf_active_fraction": self.clf_active_fraction(),
+            "saturation_fraction": self.saturation_fraction(),
         }
 
     def save(self, path: str | os.PathLike[str]) -> Path:
@@ -268,7 +314,8 @@ class WalkLog:
             p = p.with_suffix(".npz")
         meta = json.loads(p.with_suffix(".json").read_text())
         with np.load(p) as z:
-            arrays = {k: z[k] for k in _ARRAYS}
+            arrays = {k: z[k] for k in _ARRAYS if k in z}
+            arrays.setdefault("clf_active", np.zeros(arrays["t"].shape, bool))  # logs before issue 9
             limits = z["torque_limits"]
         return WalkLog(
             config=WalkConfig.from_json(meta["config"]),
@@ -309,6 +356,7 @@ def controller_config(config: WalkConfig, **overrides: Any) -> ControllerConfig:
         leg_profile=profile,
         velocity_estimate=config.velocity_estimate,
         step_rate_feedforward=config.step_rate_feedforward,
+        weights=QPWeights(formulation=config.qp),
     )
     return dataclasses.replace(cfg, **overrides) if overrides else cfg
 
@@ -356,6 +404,7 @@ def run_walk(
         "qp_ok": np.zeros(n_log, bool),
         "qp_delta": np.zeros(n_log),
         "clf_value": np.zeros(n_log),
+        "clf_active": np.zeros(n_log, bool),
     }
     steps: list[dict[str, float]] = []
     failures: list[dict[str, Any]] = []
@@ -388,6 +437,9 @@ def run_walk(
             rec["controller_s"][k] = info.tick_s
             rec["qp_ok"][k] = info.qp.ok if info.qp is not None else True
             rec["qp_delta"][k] = info.qp.delta if info.qp is not None else 0.0
+            if info.qp is not None:
+                rec["clf_value"][k] = info.qp.problem.V
+                rec["clf_active"][k] = info.qp.clf_active
             k += 1
         obs = backend.step(cmd.torques_nm)
         if not np.all(np.isfinite(d.qpos)):
