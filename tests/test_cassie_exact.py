@@ -171,3 +171,40 @@ def test_placement_within_1cm_with_the_compensation_off(sagittal, coronal, veloc
     assert not log.fell()
     p = log.placement_error_rms()
     assert p["step_length"] <= 0.01 and p["step_width"] <= 0.01, p
+
+
+def _within(v: float, target: float) -> bool:
+    return abs(v - target) <= max(0.05, 0.15 * abs(target))
+
+
+@pytest.mark.slow
+def test_forward_gait_with_the_compensation_off() -> None:
+    """Gait 1 (sP1-cP2 to (0.2, 0)) with model_error="off" is within tolerance on the last 2 s and
+    4 s (measured (0.191, 0.000) both). Gaits 2-4 are not (docs/cassie.md, diagnosis (c): the
+    step-to-step residual w, not the placement)."""
+    log = _run_off(*SEED_GAITS[0])
+    assert not log.fell()
+    for window in (2.0, 4.0):
+        vx, vy = log.final_velocity(window)
+        assert _within(vx, 0.2) and _within(vy, 0.0), (window, vx, vy)
+
+
+@functools.cache
+def _run_clf(sagittal: str, coronal: str, velocity: tuple[float, float]) -> WalkLog:
+    return run_walk(WalkConfig(sagittal=sagittal, coronal=coronal, velocity=velocity, qp="clf"))  # type: ignore[arg-type]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("sagittal", "coronal", "velocity"), SEED_GAITS)
+def test_seed_gaits_with_the_clf_qp(sagittal, coronal, velocity) -> None:
+    """--qp clf: the four seed gaits within tolerance on the last 2 s and 4 s, no fall, with the CLF
+    row active on most SSP ticks (measured 100 %) and placement within 1 cm."""
+    log = _run_clf(sagittal, coronal, velocity)
+    s = log.summary()
+    assert not s["fell"], s
+    assert s["clf_active_fraction"] > 0.9
+    for window in (2.0, 4.0):
+        vx, vy = log.final_velocity(window)
+        assert _within(vx, velocity[0]) and _within(vy, velocity[1]), (window, (vx, vy), velocity)
+    p = s["placement_error_rms"]
+    assert p["step_length"] <= 0.01 and p["step_width"] <= 0.01, p

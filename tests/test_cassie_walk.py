@@ -173,6 +173,16 @@ def test_diagonal_gait_places_the_swing_foot_where_commanded() -> None:
     assert np.sqrt(np.mean(dy**2)) < 0.01 and np.sqrt(np.mean(dx**2)) < 0.01, (dy, dx)
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize(("sagittal", "coronal", "velocity"), GAITS)
+def test_placement_within_1cm_per_composition(sagittal, coronal, velocity) -> None:
+    """Issue 9: touchdown placement error rms (realised step minus the step target the QP tracked,
+    from command_time + 2 s) <= 1 cm in length and width on every composition at its seed command
+    (measured 0.2-0.7 cm; cP1 was 5.1-5.3 cm in width with the virtual-point law)."""
+    p = _run(sagittal, coronal, velocity).placement_error_rms()
+    assert p["step_length"] <= 0.01 and p["step_width"] <= 0.01, p
+
+
 @functools.cache
 def _run_at(command_time: float) -> WalkLog:
     sagittal, coronal, velocity = GAIT3
