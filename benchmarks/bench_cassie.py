@@ -11,7 +11,7 @@ stage of the tick (kinematics, outputs + targets, contact and loop rows, QP buil
 each wrapped with a timer, which adds about 1 us per stage).
 
     MENAGERIE_ROOT=../shared/menagerie .venv/bin/python benchmarks/bench_cassie.py \
-        [--duration 3] [--velocity VX VY] [--json] [--stages] [--all-cores]
+        [--duration 3] [--velocity VX VY] [--qp tracking|clf] [--json] [--stages] [--all-cores]
 """
 
 from __future__ import annotations
@@ -79,12 +79,15 @@ def _instrument(ctl: WalkingController) -> tuple[dict[str, list[float]], Callabl
     return stages, undo
 
 
-def run(duration_s: float, velocity: tuple[float, float], stages: bool = False) -> dict[str, Any]:
+def run(
+    duration_s: float, velocity: tuple[float, float], stages: bool = False, qp: str = "tracking"
+) -> dict[str, Any]:
     model = load_model()
     warm_up(model)  # numba: compile or load the kernels before timing
     backend = MujocoBackend(model)
     # the walking controller as `hlip cassie walk` runs it (defaults: sP2-cP2, aSLIP leg lengths)
-    ctl = WalkingController(model, controller_config(WalkConfig(velocity=velocity, command_time=2.0)))
+    cfg = WalkConfig(velocity=velocity, command_time=2.0, qp=qp)  # type: ignore[arg-type]
+    ctl = WalkingController(model, controller_config(cfg))
     samples, undo = _instrument(ctl) if stages else ({}, lambda: None)
     obs = backend.reset()
     d = backend.data
@@ -131,13 +134,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--velocity", type=float, nargs=2, default=(0.0, 0.0), metavar=("VX", "VY"))
     p.add_argument("--json", action="store_true")
     p.add_argument("--stages", action="store_true", help="also time the stages of the tick")
+    p.add_argument("--qp", choices=("tracking", "clf"), default="tracking", help="QP formulation")
     p.add_argument(
         "--all-cores", action="store_true", help="do not pin the process to one core (default: pinned)"
     )
     a = p.parse_args(argv)
     if not a.all_cores and hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
-    r = run(a.duration, tuple(a.velocity), stages=a.stages)
+    r = run(a.duration, tuple(a.velocity), stages=a.stages, qp=a.qp)
+    r["qp"] = a.qp
     r["cores"] = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None
     r["load_average_1min"] = os.getloadavg()[0]
     if a.json:
