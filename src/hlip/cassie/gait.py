@@ -524,7 +524,9 @@ class StepPlanner:
         realised steps (hence the mean velocity, = sum of steps / time) those of the orbit.
         ``"w+step"`` also subtracts the average placement error ``d_s`` so that the realised step,
         not the commanded one, is ``u``.
-        Zero until both stances have two residuals.
+        Zero until both stances have two residuals, except for cP1 with ``cp1_pivot="foot"``, where
+        the known pivot bias (:meth:`pivot_bias`) stands in for w before that and with ``"off"`` (it
+        is the law's model of the real pivot, not an estimate).
         """
         mode = self.gp.model_error
         avg = np.median if self.gp.model_error_average == "median" else np.mean
@@ -537,6 +539,7 @@ class StepPlanner:
             wl = avg(np.array(self._w[Stance.LEFT]), axis=0)
             wr = avg(np.array(self._w[Stance.RIGHT]), axis=0)
         elif not self.foot_pivot:
+            self._shift[stance] = np.zeros(2)
             return np.zeros(2)
         corr = np.zeros(2)
         for p in range(2):
