@@ -183,6 +183,21 @@ def test_placement_within_1cm_per_composition(sagittal, coronal, velocity) -> No
     assert p["step_length"] <= 0.01 and p["step_width"] <= 0.01, p
 
 
+@pytest.mark.slow
+def test_lateral_command_and_its_mirror_walk_alike() -> None:
+    """Issue 9 mirror check: sP2-cP1 at (0, +0.2) and at its mirror (0, -0.2) both walk, within
+    tolerance, with mirrored results (vx, vy) vs (vx, -vy) within 0.03 m/s on the last 2 s and 4 s
+    (measured: 0.013 / 0.005 and 0.012 / 0.007 m/s)."""
+    sagittal, coronal, velocity = GAITS[1]
+    a = _run(sagittal, coronal, velocity)
+    b = _run(sagittal, coronal, (velocity[0], -velocity[1]))
+    assert not a.fell() and not b.fell()
+    for window in (2.0, 4.0):
+        (ax, ay), (bx, by) = a.final_velocity(window), b.final_velocity(window)
+        assert _within(by, -velocity[1]) and _within(bx, velocity[0]), (window, bx, by)
+        assert abs(ax - bx) <= 0.03 and abs(ay + by) <= 0.03, (window, (ax, ay), (bx, by))
+
+
 @functools.cache
 def _run_at(command_time: float) -> WalkLog:
     sagittal, coronal, velocity = GAIT3
