@@ -11,14 +11,17 @@ import math
 import numpy as np
 import pytest
 
-from hlip.cassie import load_model
-from hlip.cassie.backend import MujocoBackend
-from hlip.cassie.clf import clf_terms
-from hlip.cassie.controller import ControllerConfig, Domain, WalkingController
-from hlip.cassie.gait import GaitParams, StepPlanner
-from hlip.cassie.qp import QPSolver, QPWeights, build_qp
-from hlip.cassie.walk import WalkConfig, WalkLog, run_walk
+from hlip.config import set_dotted
+from hlip.domain import Domain
 from hlip.orbits import Stance
+from hlip.planner import GaitParams, StepPlanner
+from hlip.robots.cassie import load_model
+from hlip.robots.cassie.controller import CassieController, ControllerConfig
+from hlip.sim.backend import MujocoBackend
+from hlip.sim.walk import WalkConfig, WalkLog, run_walk
+from hlip.wbc.clf import clf_terms
+from hlip.wbc.qp import QPWeights, build_qp
+from hlip.wbc.solvers.proxqp import ProxQPSolver
 
 
 def _lip_about_the_foot(cp1_pivot: str, velocity_y: float, n_steps: int = 12) -> list[float]:
@@ -81,7 +84,7 @@ def ssp_tick():
     model = load_model()
     backend = MujocoBackend(model)
     obs = backend.reset()
-    ctl = WalkingController(model, ControllerConfig(stand_time_s=0.3, sway_time_s=0.2))
+    ctl = CassieController(model, ControllerConfig(stand_time_s=0.3, sway_time_s=0.2))
     for _ in range(int(0.45 / backend.dt_s)):
         cmd, info = ctl.step(obs)
         if info.domain == Domain.SSP:
@@ -95,7 +98,7 @@ def test_clf_formulation_drives_the_outputs_by_the_clf_row(ssp_tick) -> None:
     c3 clf_rate sum V_i / eps_i (slack ~0); --qp tracking at the same tick: the row is slack."""
     inp = ssp_tick
     w = QPWeights(formulation="clf")
-    res = QPSolver().solve(build_qp(dataclasses.replace(inp, weights=w)))
+    res = ProxQPSolver().solve(build_qp(dataclasses.replace(inp, weights=w)))
     assert res.ok and res.clf_active and res.clf_margin == pytest.approx(0.0, abs=1e-3)
     mu = inp.jac_outputs @ res.qdd + inp.jdqd_outputs - inp.yddot_d
     t = clf_terms(inp.e, inp.edot, inp.eps)
@@ -103,13 +106,13 @@ def test_clf_formulation_drives_the_outputs_by_the_clf_row(ssp_tick) -> None:
     vdot = t.LfV + t.LgV @ mu
     assert vdot <= -w.clf_rate * t.decay + res.delta + 1e-3 * max(1.0, abs(vdot))
     assert res.delta < 1e-3 * t.decay
-    tracking = QPSolver().solve(build_qp(dataclasses.replace(inp, weights=QPWeights())))
+    tracking = ProxQPSolver().solve(build_qp(dataclasses.replace(inp, weights=QPWeights())))
     assert tracking.ok and not tracking.clf_active and tracking.clf_margin > 1.0
 
 
 @functools.cache
 def _short(qp: str) -> WalkLog:
-    return run_walk(WalkConfig(duration=2.6, qp=qp))  # type: ignore[arg-type]
+    return run_walk(set_dotted(WalkConfig(duration=2.6), "wbc.weights.formulation", qp))
 
 
 def test_clf_row_is_active_in_qp_clf_and_inert_in_tracking() -> None:
@@ -135,7 +138,8 @@ def test_walklog_placement_and_saturation_figures() -> None:
     log = WalkLog(
         config=cfg, t=np.arange(n) * 0.5, qpos=np.zeros((n, 35)), qvel=np.zeros((n, 32)),
         torques=np.array([[1.0, 0.0], [0.995, 0.0], [0.0, -1.0], [0.5, 0.5]]),
-        domain=np.array([2, 2, 1, 2], np.int8), stance=np.zeros(n, np.int8),
+        domain=np.array([Domain.SSP, Domain.SSP, Domain.DSP, Domain.SSP], np.int8),
+        stance=np.zeros(n, np.int8),
         com_position=np.zeros((n, 3)), com_velocity=np.zeros((n, 3)), pelvis_height=np.ones(n),
         controller_s=np.zeros(n), qp_ok=np.ones(n, bool), qp_delta=np.zeros(n), clf_value=np.zeros(n),
         clf_active=np.array([True, False, True, True]), steps=steps, torque_limits=np.array([1.0, 1.0]),
@@ -157,8 +161,8 @@ SEED_GAITS = [
 
 @functools.cache
 def _run_off(sagittal: str, coronal: str, velocity: tuple[float, float]) -> WalkLog:
-    gait = GaitParams(model_error="off")
-    return run_walk(WalkConfig(sagittal=sagittal, coronal=coronal, velocity=velocity, gait=gait))  # type: ignore[arg-type]
+    cfg = WalkConfig(sagittal=sagittal, coronal=coronal, velocity=velocity)  # type: ignore[arg-type]
+    return run_walk(set_dotted(cfg, "planner.gait.model_error", "off"))
 
 
 @pytest.mark.slow
@@ -191,7 +195,8 @@ def test_forward_gait_with_the_compensation_off() -> None:
 
 @functools.cache
 def _run_clf(sagittal: str, coronal: str, velocity: tuple[float, float]) -> WalkLog:
-    return run_walk(WalkConfig(sagittal=sagittal, coronal=coronal, velocity=velocity, qp="clf"))  # type: ignore[arg-type]
+    cfg = WalkConfig(sagittal=sagittal, coronal=coronal, velocity=velocity)  # type: ignore[arg-type]
+    return run_walk(set_dotted(cfg, "wbc.weights.formulation", "clf"))
 
 
 @pytest.mark.slow

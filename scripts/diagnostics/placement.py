@@ -9,29 +9,29 @@ touchdown, minus the step target tracked at that moment; rms over the steps from
 on) and the quantities that explain it.
 
     .venv/bin/python scripts/diagnostics/placement.py --gaits 2 4 --model-error off
-    .venv/bin/python scripts/diagnostics/placement.py --gaits 1 --set eps_swing_s=0.035
+    .venv/bin/python scripts/diagnostics/placement.py --gaits 2 --set planner.gait.cp1_pivot=virtual
 
-``--set NAME=VALUE`` overrides a ``ControllerConfig`` field; ``--gait-set NAME=VALUE`` a ``GaitParams``
-field (experimental patches). Output: one JSON line per run on stdout (``--out`` writes the per-tick
-probe arrays as .npz).
+``--set KEY=VALUE`` sets a dotted key of the run's config tree (:class:`hlip.sim.walk.WalkConfig`,
+docs/config.md; experimental patches). Output: one JSON line per run on stdout (``--out`` writes the
+per-tick probe arrays as .npz).
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import sys
 from typing import Any
 
 import numpy as np
 
-import hlip.cassie.walk as walk_mod
-from hlip.cassie.clf import care_solution
-from hlip.cassie.controller import Domain, WalkingController
-from hlip.cassie.gait import GaitParams
-from hlip.cassie.qp import QPWeights
-from hlip.cassie.walk import WalkConfig, controller_config
+import hlip.sim.walk as walk_mod
+from hlip.cli_config import parse_assignment
+from hlip.config import set_dotted
+from hlip.domain import Domain
+from hlip.robots.cassie.controller import CassieController
+from hlip.sim.walk import WalkConfig
+from hlip.wbc.clf import care_solution
 
 __all__ = ["SEED_GAITS", "ProbeController", "analyse", "main"]
 
@@ -43,7 +43,7 @@ SEED_GAITS: dict[int, tuple[str, str, tuple[float, float]]] = {
 }
 
 
-class ProbeController(WalkingController):
+class ProbeController(CassieController):
     """The walking controller plus a per-tick record of the step rows and the CLF row."""
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
@@ -66,7 +66,7 @@ class ProbeController(WalkingController):
         r["t"].append(obs.t_s)
         r["ts"].append(obs.t_s - self.t_domain)
         r["domain"].append(info.domain)
-        r["stance"].append(info.stance)
+        r["stance"].append(-1 if info.stance is None else int(info.stance))
         r["V"].append(prob.V)
         r["delta"].append(res.delta)
         r["tau"].append(res.tau_nm.copy())
@@ -108,7 +108,7 @@ def analyse(log: walk_mod.WalkLog, ctl: ProbeController, t_from: float) -> dict[
     if steps:
         el = np.array([e["step_length_td"] - e["desired_step_length"] for e in steps])
         ew = np.array([e["step_width_td"] - e["desired_step_width"] for e in steps])
-        st = np.array([e["stance"] for e in steps])
+        st = np.array([0 if e["stance"] in (0, "left") else 1 for e in steps])
         res["n_steps"] = len(steps)
         res["placement_rms"] = [float(np.sqrt(np.mean(el**2))), float(np.sqrt(np.mean(ew**2)))]
         res["placement_mean_by_stance"] = {
@@ -162,35 +162,19 @@ def analyse(log: walk_mod.WalkLog, ctl: ProbeController, t_from: float) -> dict[
     return res
 
 
-def _parse_sets(items: list[str]) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for it in items:
-        k, _, v = it.partition("=")
-        try:
-            out[k] = json.loads(v)
-        except json.JSONDecodeError:
-            out[k] = v
-    return out
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--gaits", type=int, nargs="+", default=[1, 2, 3, 4])
     ap.add_argument("--duration", type=float, default=10.0)
     ap.add_argument("--command-time", type=float, default=3.5)
     ap.add_argument("--model-error", default=None, choices=["off", "w", "w+step"])
-    ap.add_argument("--set", action="append", default=[], help="ControllerConfig NAME=VALUE")
-    ap.add_argument("--gait-set", action="append", default=[], help="GaitParams NAME=VALUE")
-    ap.add_argument("--qp-set", action="append", default=[], help="QPWeights NAME=VALUE")
+    ap.add_argument("--set", action="append", default=[], help="config tree KEY=VALUE (dotted)")
     ap.add_argument("--label", default="")
     ap.add_argument("--out", default=None)
     a = ap.parse_args(argv)
-    ctl_sets, gait_sets = _parse_sets(a.set), _parse_sets(a.gait_set)
-    qp_sets = _parse_sets(a.qp_set)
-    if qp_sets:
-        ctl_sets["weights"] = QPWeights(**qp_sets)
+    sets = [parse_assignment(item) for item in a.set]
     if a.model_error is not None:
-        gait_sets["model_error"] = a.model_error
+        sets.append(("planner.gait.model_error", a.model_error))
     for g in a.gaits:
         sag, cor, v = SEED_GAITS[g]
         wc = WalkConfig(
@@ -199,16 +183,17 @@ def main(argv: list[str] | None = None) -> int:
             velocity=v,
             duration=a.duration,
             command_time=a.command_time,
-            gait=dataclasses.replace(GaitParams(), **gait_sets),
         )
+        for k, x in sets:
+            wc = set_dotted(wc, k, x)
         holder: dict[str, ProbeController] = {}
 
-        def make(model, cfg, _sets=ctl_sets, _h=holder):  # type: ignore[no-untyped-def]
-            c = ProbeController(model, dataclasses.replace(cfg, **_sets))
+        def make(model, cfg, _h=holder):  # type: ignore[no-untyped-def]
+            c = ProbeController(model, cfg)
             _h["c"] = c
             return c
 
-        walk_mod.WalkingController = make  # type: ignore[assignment,misc]
+        walk_mod.CassieController = make  # type: ignore[assignment,misc]
         log = walk_mod.run_walk(wc)
         s = log.summary()
         row = {
@@ -222,11 +207,7 @@ def main(argv: list[str] | None = None) -> int:
             "max_torque_ratio": s["max_torque_ratio"],
             "qp_failures": s["qp_failures"],
             "controller_ms_median": s["controller_ms"]["median"],
-            "sets": {
-                **{k: x for k, x in ctl_sets.items() if k != "weights"},
-                **{f"gait.{k}": x for k, x in gait_sets.items()},
-                **{f"qp.{k}": x for k, x in qp_sets.items()},
-            },
+            "sets": dict(sets),
         }
         row["fall_time_s"] = log.fall_time_s
         row.update(analyse(log, holder["c"], min(a.command_time + 2.0, 0.5 * a.duration)))
@@ -234,7 +215,6 @@ def main(argv: list[str] | None = None) -> int:
         if a.out:
             arrays = {k: np.asarray(x) for k, x in holder["c"].rec.items()}
             np.savez_compressed(f"{a.out}_gait{g}.npz", **arrays)
-    _ = controller_config
     return 0
 
 

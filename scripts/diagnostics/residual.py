@@ -18,7 +18,6 @@ Means per stance over the steps from command_time + 2 s, printed as one JSON lin
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import math
 import sys
@@ -26,10 +25,10 @@ from typing import Any
 
 import numpy as np
 
-import hlip.cassie.walk as walk_mod
-from hlip.cassie.controller import WalkingController
-from hlip.cassie.gait import GaitParams
-from hlip.cassie.walk import WalkConfig
+import hlip.sim.walk as walk_mod
+from hlip.config import set_dotted
+from hlip.robots.cassie.controller import CassieController
+from hlip.sim.walk import WalkConfig
 
 __all__ = ["main"]
 
@@ -41,16 +40,16 @@ SEED_GAITS: dict[int, tuple[str, str, tuple[float, float]]] = {
 }
 
 
-class _Probe(WalkingController):
+class _Probe(CassieController):
     """Records the measured H-LIP state at every SSP start."""
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         self.starts: list[tuple[float, int, tuple[float, float, float, float]]] = []
 
-    def _start_ssp(self, s, t, stance):  # type: ignore[no-untyped-def]
-        super()._start_ssp(s, t, stance)
-        self.starts.append((t, int(stance), self._hlip_state(s)))
+    def _start_ssp(self, s, t):  # type: ignore[no-untyped-def]
+        super()._start_ssp(s, t)
+        self.starts.append((t, int(self.stance), self._hlip_state(s)))
 
 
 def _flow(lam: float, p: float, v: float, T: float) -> tuple[float, float]:
@@ -67,19 +66,19 @@ def main(argv: list[str] | None = None) -> int:
     sag, cor, v = SEED_GAITS[a.gait]
     if a.velocity is not None:
         v = (a.velocity[0], a.velocity[1])
-    gp = dataclasses.replace(GaitParams(), model_error=a.model_error)
-    wc = WalkConfig(sagittal=sag, coronal=cor, velocity=v, gait=gp)  # type: ignore[arg-type]
+    wc = WalkConfig(sagittal=sag, coronal=cor, velocity=v)  # type: ignore[arg-type]
+    wc = set_dotted(wc, "planner.gait.model_error", a.model_error)
     holder: dict[str, _Probe] = {}
 
     def make(model, cfg, _h=holder):  # type: ignore[no-untyped-def]
         _h["c"] = _Probe(model, cfg)
         return _h["c"]
 
-    walk_mod.WalkingController = make  # type: ignore[assignment,misc]
+    walk_mod.CassieController = make  # type: ignore[assignment,misc]
     log = walk_mod.run_walk(wc)
     ctl = holder["c"]
-    lam, t_dsp = ctl.cfg.gait.hlip().lam, ctl.cfg.gait.t_dsp_s
-    t_nom = ctl.cfg.gait.t_ssp_s
+    gait = ctl.cfg.planner.gait
+    lam, t_dsp, t_nom = gait.hlip().lam, gait.t_dsp_s, gait.t_ssp_s
     # step events are emitted at the DSP end, right before the next SSP start (same tick)
     starts = {round(t, 6): (st, X) for t, st, X in ctl.starts}
     rows: dict[str, list[list[float]]] = {"ssp_T": [], "ssp_nominal": [], "dsp": []}
@@ -104,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
                 for i, p in enumerate((0, 2)):
                     d += [Xp[p] - (Xm[p] + Xm[p + 1] * t_dsp - u[i]), Xp[p + 1] - Xm[p + 1]]
                 rows["dsp"].append(d)
-                stances.append(int(e["stance"]))
+                stances.append(0 if e["stance"] in (0, "left") else 1)
         prev_start = start[1] if start is not None else None
     out: dict[str, Any] = {
         "gait": a.gait,

@@ -1,0 +1,540 @@
+"""The walking controller: ``step(observation) -> command`` at every 0.5 ms tick.
+
+Behaviour: stand in double support (model-based balance through the QP: pelvis over the feet),
+sway toward the first stance foot, then step with H-LIP stepping in both planes; the commanded
+velocity switches from (0, 0) (stepping in place) to (vx, vy) at ``command_time_s``.
+
+Domains (the robot's own detection, no contact lists): SSP -> DSP when the swing leg's heel spring
+deflects past ``touchdown_deflection_rad`` after ``min_ssp_fraction`` of T_SSP (or at a timeout);
+DSP -> SSP after T_DSP, with the leading leg as the new stance leg.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from hlip.domain import Domain
+from hlip.errors import InvalidParameter
+from hlip.orbits import Stance
+from hlip.planner import (
+    AslipLegProfile,
+    PlannerConfig,
+    StepPlanner,
+    leg_length_targets,
+    smooth_blend,
+    swing_height_target,
+)
+from hlip.robots.cassie import spec as cst
+from hlip.robots.cassie.kinematics import (
+    I_HEEL,
+    I_HIP,
+    I_TOE,
+    N_LOOP_ROWS,
+    CassieKinematics,
+    KinematicState,
+    spring_dofs,
+)
+from hlip.robots.cassie.model import torque_limits_nm
+from hlip.robots.cassie.outputs import (
+    DSP_OUTPUTS,
+    SSP_OUTPUTS,
+    dsp_outputs,
+    leg_length,
+    ssp_outputs,
+    step_vector,
+)
+from hlip.robots.observation import Command, Observation
+from hlip.wbc.config import WbcConfig
+from hlip.wbc.domain import DomainMachine, SwitchKind
+from hlip.wbc.qp import QPInputs, QPProblem, QPResult, build_qp
+from hlip.wbc.solvers import QPSolver, make_solver
+from hlip.wbc.tasks import OutputRows, indices
+
+__all__ = ["CassieController", "ControllerConfig", "TickInfo"]
+
+FloatArray = NDArray[np.float64]
+
+
+def swing_eps_outputs(swing: cst.Side) -> tuple[str, ...]:
+    """The SSP outputs that converge with ``eps_swing_s``: swing foot pitch and yaw, step length and
+    width (the swing leg length keeps ``eps_s``)."""
+    return (f"{swing}-foot-pitch", f"{swing}-foot-yaw", "step-length", "step-width")
+
+
+# the walking-DSP rows weighted by dsp_pelvis_acceleration_weight (hlip.robots.cassie.outputs names)
+DSP_PELVIS_OUTPUTS = ("pelvis-x-over-feet", "pelvis-y-over-feet")
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """What the controller runs with (SI units): the run's command and timing, the planner and the
+    whole-body controller nodes of the config tree (``planner.gait`` the effective gait, see
+    :func:`hlip.sim.walk.controller_config`) and the aSLIP leg profile built from them.
+
+    Attributes:
+        sagittal, coronal: Orbit kind per plane, "p1" or "p2".
+        velocity: Commanded (vx, vy) [m/s], from ``command_time_s``, ramped over ``command_ramp_s``.
+        stand_time_s, sway_time_s: Standing before the first step, the last ``sway_time_s`` of it
+            moving the COM toward the first stance foot [s].
+        planner, wbc: The ``planner.*`` and ``wbc.*`` nodes of the config tree.
+        leg_profile: Stance / DSP leg lengths from the aSLIP gait (None: ``L0``).
+    """
+
+    sagittal: str = "p2"
+    coronal: str = "p2"
+    velocity: tuple[float, float] = (0.0, 0.0)
+    command_time_s: float = 3.5
+    command_ramp_s: float = 1.0
+    stand_time_s: float = 1.0
+    sway_time_s: float = 0.4
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    wbc: WbcConfig = field(default_factory=WbcConfig)
+    leg_profile: AslipLegProfile | None = None
+
+
+@dataclass
+class TickInfo:
+    """What one tick did (for logging)."""
+
+    domain: Domain
+    stance: Stance | None  # the SSP stance leg (None outside SSP)
+    qp: QPResult | None
+    tick_s: float
+    outputs: OutputRows | None
+    step_event: dict[str, float | str] | None = None
+
+
+def _side(stance: Stance) -> cst.Side:
+    return "left" if stance is Stance.LEFT else "right"
+
+
+class CassieController:
+    """Pure controller: its only input is the :class:`Observation`.
+
+    Args:
+        model: The Cassie model (the controller's own copy of the dynamics).
+        config: Settings; ``config.wbc.solver`` names the QP solver unless ``solver`` is given.
+        solver: A ready :class:`hlip.wbc.solvers.QPSolver` (e.g. a test double).
+    """
+
+    def __init__(
+        self, model: mujoco.MjModel, config: ControllerConfig, solver: QPSolver | None = None
+    ) -> None:
+        self.cfg = config
+        if config.planner.velocity_estimate not in ("angular-momentum", "com"):
+            raise InvalidParameter(
+                "velocity_estimate", config.planner.velocity_estimate, "'angular-momentum' or 'com'"
+            )
+        self.kin = CassieKinematics(
+            model, with_angular_momentum=config.planner.velocity_estimate == "angular-momentum"
+        )
+        nv, nu = model.nv, model.nu
+        self.nv, self.nu = nv, nu
+        self.B = np.zeros((nv, nu))
+        for a in range(nu):
+            self.B[model.jnt_dofadr[model.actuator_trnid[a, 0]], a] = 1.0
+        self.tau_max = torque_limits_nm(model)
+        self.mass_kg = float(model.body_subtreemass[1])
+        self.spring_dofs = spring_dofs(model)
+        S = np.zeros((len(self.spring_dofs), nv))
+        S[np.arange(len(self.spring_dofs)), self.spring_dofs] = 1.0
+        self.S_spring = S
+        n_loop = N_LOOP_ROWS  # independent loop rows (kinematics.KinematicState.loop_rows)
+        self._Jh = np.vstack([np.zeros((n_loop, nv)), S])
+        self._jh = np.zeros(n_loop + S.shape[0])
+        self.heel_qadr = {
+            s: int(model.jnt_qposadr[model.joint(cst.joint(s, "heel-spring")).id]) - 7 for s in cst.SIDES
+        }
+        self.foot_act = {s: cst.ACTUATORS.index(cst.joint(s, cst.FOOT_JOINT)) for s in cst.SIDES}
+        if solver is None:
+            sc = config.wbc.solver
+            settings: dict[str, float | int] = {"eps_abs": sc.eps_abs}
+            if sc.max_iter > 0:
+                settings["max_iter"] = sc.max_iter
+            solver = make_solver(sc.name, **settings)
+        self.solver = solver
+        self._swing_eps_rows = {
+            st: indices(SSP_OUTPUTS[st], swing_eps_outputs("right" if st == "left" else "left"))
+            for st in cst.SIDES
+        }
+        self._dsp_pelvis_rows = indices(DSP_OUTPUTS, DSP_PELVIS_OUTPUTS)
+        self.planner = StepPlanner(config.planner.gait, config.sagittal, config.coronal, (0.0, 0.0))
+        self.commanded = False
+        self._ramp_done = False
+        gp0 = config.planner.gait
+        self.phases = DomainMachine(config.wbc.domain, gp0.t_ssp_s, gp0.t_dsp_s, config.stand_time_s)
+        self.tau_prev = np.zeros(nu)
+        self.swing_start_m = config.planner.gait.leg_length_m
+        self.stance_start_m = config.planner.gait.leg_length_m
+        self.step0 = np.zeros(2)
+        self.stand_start: dict[str, float] | None = None
+        self.sway: tuple[FloatArray, FloatArray] | None = None
+        self.n_fail = 0
+        self.last_desired_step = np.zeros(2)
+        self._plan: tuple[float, float] | None = None
+        self._plan_tick = 0
+        self._plan_ts = 0.0
+        self._plan_rate = np.zeros(2)
+        self.last_inputs: QPInputs | None = None
+        self.last_problem: QPProblem | None = None
+        self.swing_z0 = 0.0
+        self._weight_cache: dict[
+            tuple[Domain, int, Stance | None], tuple[FloatArray, FloatArray, FloatArray]
+        ] = {}
+        self._pre_impact = (0.0, 0.0, 0.0, 0.0)
+        self._realised_td = (0.0, 0.0)
+        self._tracked_td = (0.0, 0.0)
+        self._yd = np.zeros(9)
+
+    # ------------------------------------------------------------------ domain state (hlip.wbc.domain)
+    @property
+    def domain(self) -> Domain:
+        """The current domain."""
+        return self.phases.domain
+
+    @property
+    def stance(self) -> Stance:
+        """The stance leg (of the current SSP, or of the SSP that ended in DSP)."""
+        return self.phases.stance
+
+    @stance.setter
+    def stance(self, value: Stance) -> None:
+        self.phases.stance = value
+
+    @property
+    def t_domain(self) -> float:
+        """Start of the current domain [s]."""
+        return self.phases.t_domain
+
+    @property
+    def last_ssp_s(self) -> float:
+        """Duration of the last completed SSP [s]."""
+        return self.phases.last_ssp_s
+
+    # ------------------------------------------------------------------ helpers
+    def _contact_rows(self, s: KinematicState, sides: list[cst.Side]) -> tuple[FloatArray, FloatArray, list]:
+        return s.contact_rows(sides)  # toe x, y, z and heel z, lateral per stance foot
+
+    def _foot_centre(self, s: KinematicState, side: cst.Side) -> FloatArray:
+        return 0.5 * (s.p_points_m[I_TOE[side]] + s.p_points_m[I_HEEL[side]])
+
+    def _touchdown(self, obs: Observation, s: KinematicState, side: cst.Side) -> bool:
+        """Touchdown of ``side``'s foot as the robot detects it: the heel spring deflects past the
+        threshold while the foot is within ``touchdown_detect_height_m`` of the stance foot's height (leg
+        kinematics), or the foot is level with the stance foot."""
+        other: cst.Side = "right" if side == "left" else "left"
+        h = float(self._foot_centre(s, side)[2] - self._foot_centre(s, other)[2])
+        deflected = (
+            abs(float(obs.q_joints_rad[self.heel_qadr[side]])) > self.cfg.wbc.domain.touchdown_deflection_rad
+        )
+        return (deflected and h < self.cfg.wbc.domain.touchdown_detect_height_m) or h < 0.002
+
+    # ------------------------------------------------------------------ main
+    def step(self, obs: Observation) -> tuple[Command, TickInfo]:
+        """One control tick."""
+        t0 = time.perf_counter()
+        cfg = self.cfg
+        t = obs.t_s
+        s = self.kin.update(obs)
+        event: dict[str, float | str] | None = None
+        if not self.commanded and t >= cfg.command_time_s:
+            self.commanded = True  # the velocity command is active (ramping, see commanded_velocity)
+        # ---- domain switching (hlip.wbc.domain), then what each switch means for the planner
+        switch = self.phases.update(t, lambda: self._touchdown(obs, s, _side(self.stance.other)))
+        if switch is not None and switch.kind is SwitchKind.TOUCHDOWN:
+            self._record_touchdown(s)
+        elif switch is not None and switch.kind is SwitchKind.LIFTOFF:
+            old = switch.previous_stance
+            st = self._foot_centre(s, _side(old))
+            sw = self._foot_centre(s, _side(self.stance))
+            event = {
+                "t": t,
+                "stance": old.name.lower(),
+                "step_length": float(sw[0] - st[0]),
+                "step_width": float(sw[1] - st[1]),
+                "t_ssp": self.last_ssp_s,
+                "t_dsp": switch.ended_s,
+                "desired_step_length": float(self.last_desired_step[0]),
+                "desired_step_width": float(self.last_desired_step[1]),
+                "correction_x": float(self.planner.correction(old)[0]),
+                "correction_y": float(self.planner.correction(old)[1]),
+                # measured pre-impact H-LIP state of the SSP that ended (planner coordinates)
+                "x_pre": self._pre_impact[0],
+                "vx_pre": self._pre_impact[1],
+                "y_pre": self._pre_impact[2],
+                "vy_pre": self._pre_impact[3],
+                # realised step at touchdown (x ankle to ankle, y foot centre to foot centre)
+                "step_length_td": self._realised_td[0],
+                "step_width_td": self._realised_td[1],
+                # the step target the QP tracked on the last SSP tick (the blended output target)
+                "tracked_step_length": self._tracked_td[0],
+                "tracked_step_width": self._tracked_td[1],
+            }
+        if switch is not None and switch.kind is not SwitchKind.TOUCHDOWN:
+            self._start_ssp(s, t)
+        # ---- outputs and targets
+        if self.domain == Domain.SSP:
+            out, yd, ydd, yddd, sides = self._ssp_targets(s, t)
+        else:
+            out, yd, ydd, yddd, sides = self._dsp_targets(s, t)
+        Jc, jc, pts = self._contact_rows(s, sides)
+        loop_J, loop_jd = s.loop_rows()
+        nl = loop_J.shape[0]
+        Jh, jh = self._Jh, self._jh  # loop rows on top of the constant spring rows
+        Jh[:nl] = loop_J
+        jh[:nl] = loop_jd
+        ny = out.y.shape[0]
+        eps, w_out, tw = self._weights(ny)
+        e = out.y - yd
+        self._yd = yd
+        inp = QPInputs(
+            mass_matrix=s.mass_matrix,
+            bias_nm=s.bias_nm,
+            actuation=self.B,
+            jac_holonomic=Jh,
+            jdqd_holonomic=jh,
+            jac_contact=Jc,
+            jdqd_contact=jc,
+            contact_points=pts,
+            jac_outputs=out.jac,
+            jdqd_outputs=out.jdqd,
+            e=e,
+            edot=out.jac @ s.qvel - ydd,
+            yddot_d=yddd,
+            eps=eps,
+            output_weights=w_out,
+            torque_limits_nm=self.tau_max,
+            torque_weights=tw,
+            weights=cfg.wbc.weights,
+            mass_solve=self.kin.solve_mass,
+        )
+        problem = build_qp(inp)
+        self.last_inputs, self.last_problem = inp, problem  # for inspection and tests
+        res = self.solver.solve(problem, fallback_tau_nm=self.tau_prev)
+        if not res.ok:
+            self.n_fail += 1
+        self.tau_prev = res.tau_nm
+        info = TickInfo(
+            domain=self.domain,
+            stance=self.stance if self.domain == Domain.SSP else None,
+            qp=res,
+            tick_s=time.perf_counter() - t0,
+            outputs=out,
+            step_event=event,
+        )
+        return Command(torques_nm=res.tau_nm), info
+
+    def _weights(self, ny: int) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Per-output CLF parameters eps [s], tracking weights and per-torque weights of the current
+        domain (and stance), built once per combination (read-only)."""
+        key = (self.domain, ny, self.stance if self.domain == Domain.SSP else None)
+        cached = self._weight_cache.get(key)
+        if cached is None:
+            cfg = self.cfg
+            eps = np.full(ny, cfg.wbc.eps_s)
+            w = np.ones(ny)
+            tw = np.ones(self.nu)
+            if self.domain == Domain.SSP:
+                eps[self._swing_eps_rows[_side(self.stance)]] = cfg.wbc.eps_swing_s
+                tw[self.foot_act[_side(self.stance)]] = cfg.wbc.stance_foot_torque_weight
+            elif self.domain == Domain.DSP:
+                w[self._dsp_pelvis_rows] = cfg.wbc.dsp_pelvis_acceleration_weight
+            for a in (eps, w, tw):
+                a.flags.writeable = False
+            cached = self._weight_cache[key] = (eps, w, tw)
+        return cached
+
+    def commanded_velocity(self, t: float) -> tuple[float, float]:
+        """Velocity command at ``t`` [s]: 0 before ``command_time_s``, then a smoothstep ramp to
+        ``velocity`` over ``command_ramp_s`` (0: a step)."""
+        cfg = self.cfg
+        if t < cfg.command_time_s:
+            return (0.0, 0.0)
+        c = 1.0 if cfg.command_ramp_s <= 0 else smooth_blend(t - cfg.command_time_s, cfg.command_ramp_s)[0]
+        return (c * cfg.velocity[0], c * cfg.velocity[1])
+
+    def _start_ssp(self, s: KinematicState, t: float) -> None:
+        """A new SSP began (the domain machine switched): update the planner's command, reset the
+        plan, measure the legs and the step at lift-off."""
+        # the orbits follow the (ramped) command, updated once per step until the ramp is complete;
+        # afterwards the planner is left alone (the interactive viewer changes it directly)
+        if not self._ramp_done:
+            v = self.commanded_velocity(t)
+            if v != self.planner.velocity:
+                self.planner.set_velocity(v)
+            self._ramp_done = v == self.cfg.velocity and t >= self.cfg.command_time_s
+        self._plan, self._plan_tick = None, 0
+        self._plan_rate = np.zeros(2)
+        stance = self.stance
+        swing = _side(stance.other)
+        self.swing_start_m = float(leg_length(s, swing).y[0])
+        self.stance_start_m = float(leg_length(s, _side(stance)).y[0])
+        self.swing_z0 = float(self._foot_centre(s, swing)[2] - self._foot_centre(s, _side(stance))[2])
+        self.step0 = step_vector(s, _side(stance)).y.copy()
+
+    def _record_touchdown(self, s: KinematicState) -> None:
+        """Touchdown of the swing foot: the measured pre-impact H-LIP state, the realised step (new
+        pivot minus old) and the commanded one go to the planner's model-error estimate."""
+        st, sw = _side(self.stance), _side(self.stance.other)
+        i_st, i_sw = (0, 1) if st == "left" else (1, 0)
+        realised = (
+            float(s.p_ankle_m[i_sw, 0] - s.p_ankle_m[i_st, 0]),
+            float(self._foot_centre(s, sw)[1] - self._foot_centre(s, st)[1]),
+        )
+        commanded = (float(self.last_desired_step[0]), float(self.last_desired_step[1]))
+        self._pre_impact = self._hlip_state(s)
+        self._realised_td = realised
+        self._tracked_td = (float(self._yd[7]), float(self._yd[8]))  # last SSP tick's step target
+        self.planner.record_touchdown(self.stance, self._pre_impact, realised, commanded)
+
+    def _hlip_state(self, s: KinematicState) -> tuple[float, float, float, float]:
+        """H-LIP state (x, vx, y, vy) of the current stance."""
+        gp = self.cfg.planner.gait
+        st = _side(self.stance)
+        # H-LIP pivot: sagittal, the ankle (foot joint) -- the stance foot torque is kept near zero,
+        # so the ground reaction passes through it; coronal, the foot's contact line (foot centre).
+        fc = self._foot_centre(s, st)
+        ankle_x = float(s.p_ankle_m[0 if st == "left" else 1, 0])
+        x, y = s.p_com_m[0] - ankle_x, s.p_com_m[1] - fc[1]
+        vx, vy = s.v_com_m_s[0], s.v_com_m_s[1]
+        if self.cfg.planner.velocity_estimate == "angular-momentum":
+            # H-LIP velocity from the angular momentum about the stance pivot, L = L_com + m r x v:
+            # for the LIP, vx = L_y / (m z0) and vy = -L_x / (m z0). Unlike the COM velocity it is
+            # not moved by internal motions (swing leg, pelvis), only by gravity about the pivot.
+            # on floats: only the horizontal components of L are needed
+            rx, ry, rz = float(x), float(y), float(s.p_com_m[2] - fc[2])
+            cvx, cvy, cvz = s.v_com_m_s.tolist()
+            Lx_com, Ly_com, _ = s.angmom_com.tolist()
+            m = self.mass_kg
+            Lx = Lx_com + m * (ry * cvz - rz * cvy)
+            Ly = Ly_com + m * (rz * cvx - rx * cvz)
+            vx = Ly / (m * gp.z0_m)
+            vy = -Lx / (m * gp.z0_m)
+        return float(x), float(vx), float(y), float(vy)
+
+    def _ssp_targets(self, s: KinematicState, t: float):
+        gp = self.cfg.planner.gait
+        ts = t - self.t_domain
+        st = _side(self.stance)
+        out = ssp_outputs(s, st)
+        (Ls, Lsd, Lsdd), (Lw, Lwd, Lwdd) = leg_length_targets(gp, ts, self.swing_start_m)
+        if gp.swing_target == "foot-height":
+            Lw, Lwd, Lwdd = self._swing_length_from_height(s, ts)
+        if self.cfg.leg_profile is not None:
+            Ls, Lsd, Lsdd = self.cfg.leg_profile.stance(gp, ts, self.stance_start_m, self.last_ssp_s)
+        # the H-LIP step law is re-evaluated every `planner_decimation` ticks (2 ms): its output is
+        # smooth and the closed-form prediction costs more than the rest of the targets
+        if self._plan_tick % self.cfg.planner.decimation == 0 or self._plan is None:
+            x, vx, y, vy = self._hlip_state(s)
+            self._plan = self.planner.desired_steps(x, vx, y, vy, ts, self.stance)
+            self._plan_ts = ts
+            if self.cfg.planner.step_rate_feedforward or gp.step_rate_model == "pivot":
+                r = self.planner.desired_step_rates(x, vx, y, vy, ts, self.stance, self._plan)
+                self._plan_rate = np.array(r)
+        self._plan_tick += 1
+        c, dc, ddc = smooth_blend(ts, self.cfg.planner.gait.blend_fraction * gp.t_ssp_s)
+        # between evaluations the plan moves on at its rate (zero unless step_rate_feedforward)
+        rate = self._plan_rate
+        ld = np.asarray(self._plan) + rate * (ts - self._plan_ts)
+        self.last_desired_step = ld
+        step = (1 - c) * self.step0 + c * ld
+        dstep = dc * (ld - self.step0) + c * rate
+        ddstep = ddc * (ld - self.step0) + 2 * dc * rate
+        yd = np.array([Ls, Lw, 0.0, 0.0, 0.0, 0.0, 0.0, step[0], step[1]])
+        ydd = np.array([Lsd, Lwd, 0.0, 0.0, 0.0, 0.0, 0.0, dstep[0], dstep[1]])
+        yddd = np.array([Lsdd, Lwdd, 0.0, 0.0, 0.0, 0.0, 0.0, ddstep[0], ddstep[1]])
+        return out, yd, ydd, yddd, [st]
+
+    def _swing_length_from_height(self, s: KinematicState, ts: float) -> tuple[float, float, float]:
+        """Swing leg length target that puts the swing foot at the desired height (see gait.py)."""
+        st = _side(self.stance)
+        sw = _side(self.stance.other)
+        z, dz, ddz = swing_height_target(self.cfg.planner.gait, ts, self.swing_z0)
+        # on Python floats: points P and their velocities V (= J qdot) from the kinematic state
+        P = s.p_points_m.tolist()
+        V = s.v_points_m_s.tolist() if s.v_points_m_s is not None else (s.jac_points @ s.qvel).tolist()
+        (tx, ty, _), (hx, hy, _) = P[I_TOE[sw]], P[I_HEEL[sw]]
+        (vtx, vty, _), (vhx, vhy, _) = V[I_TOE[sw]], V[I_HEEL[sw]]
+        (px, py, pz), (vpx, vpy, vpz) = P[I_HIP[sw]], V[I_HIP[sw]]
+        z_st = 0.5 * (P[I_TOE[st]][2] + P[I_HEEL[st]][2])
+        vz = vpz - 0.5 * (V[I_TOE[st]][2] + V[I_HEEL[st]][2])
+        dx, dy = 0.5 * (tx + hx) - px, 0.5 * (ty + hy) - py  # foot centre - hip, horizontal
+        vx, vy = 0.5 * (vtx + vhx) - vpx, 0.5 * (vty + vhy) - vpy
+        dv = pz - z_st - z
+        L = math.sqrt(dx * dx + dy * dy + dv * dv)
+        Ld = (dx * vx + dy * vy + dv * (vz - dz)) / L
+        Ldd = -dv * ddz / L
+        return L, Ld, Ldd
+
+    def _dsp_targets(self, s: KinematicState, t: float):
+        cfg, gp = self.cfg, self.cfg.planner.gait
+        standing = self.domain == Domain.STAND
+        # Walking DSP also carries the pelvis x, y rows, with zero error and zero desired
+        # acceleration: the H-LIP's DSP moves the COM at constant velocity, so the QP is asked not to
+        # accelerate the pelvis horizontally (a cost only: V and LgV of these rows are zero).
+        out = dsp_outputs(s, standing=True)
+        L0 = gp.leg_length_m
+        if standing:
+            if self.stand_start is None:
+                self.stand_start = {"L_left": float(out.y[0]), "L_right": float(out.y[1])}
+            c, dc, ddc = smooth_blend(t, 0.6 * cfg.stand_time_s)
+            Ll = (1 - c) * self.stand_start["L_left"] + c * L0
+            Lr = (1 - c) * self.stand_start["L_right"] + c * L0
+            dLl = dc * (L0 - self.stand_start["L_left"])
+            dLr = dc * (L0 - self.stand_start["L_right"])
+            ddLl = ddc * (L0 - self.stand_start["L_left"])
+            ddLr = ddc * (L0 - self.stand_start["L_right"])
+            # COM over the feet: pelvis target = feet centre + (pelvis - COM) + sway
+            com_off = -s.p_com_m[:2]  # pelvis at the origin
+            sway, dsway, ddsway = self._sway(s, t)
+            yd = np.array([Ll, Lr, 0.0, 0.0, 0.0, com_off[0] + sway[0], com_off[1] + sway[1]])
+            ydd = np.array([dLl, dLr, 0.0, 0.0, 0.0, dsway[0], dsway[1]])
+            yddd = np.array([ddLl, ddLr, 0.0, 0.0, 0.0, ddsway[0], ddsway[1]])
+        else:
+            yd = np.array([L0, L0, 0.0, 0.0, 0.0, out.y[5], out.y[6]])
+            ydd = np.zeros(7)
+            yddd = np.zeros(7)
+            if cfg.leg_profile is not None:
+                # trailing = the stance leg of the SSP that ended (self.stance until the next SSP)
+                trail, lead = cfg.leg_profile.dsp(gp, t - self.t_domain)
+                i_tr, i_ld = (0, 1) if self.stance is Stance.LEFT else (1, 0)
+                yd[i_tr], ydd[i_tr], yddd[i_tr] = trail
+                yd[i_ld], ydd[i_ld], yddd[i_ld] = lead
+            ydd[5:] = out.jac[5:] @ s.qvel
+        return out, yd, ydd, yddd, ["left", "right"]
+
+    def _sway(self, s: KinematicState, t: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """COM offset from the feet centre during standing: a cubic from rest to the first left-stance
+        post-impact state of the stepping-in-place orbit (y relative to the left foot) at stand end."""
+        cfg = self.cfg
+        t_sw0 = cfg.stand_time_s - cfg.sway_time_s
+        if t < t_sw0:
+            return np.zeros(2), np.zeros(2), np.zeros(2)
+        if self.sway is None:
+            fl, fr = self._foot_centre(s, "left"), self._foot_centre(s, "right")
+            half = 0.5 * (fl[1] - fr[1])
+            orbit = self.planner.coronal.orbit.stance(Stance.LEFT)
+            y_target = orbit.x_post + self.planner.coronal_offset_m(Stance.LEFT) + half  # rel. centre
+            v_target = orbit.v_post
+            # the fixed point moved by the known pivot bias (cp1_pivot="foot"; zero otherwise): the
+            # left post-impact state is the right pre-impact one carried through the DSP
+            dy, dv = self.planner.fixed_point_shift(Stance.RIGHT)
+            y_target += dy + dv * cfg.planner.gait.t_dsp_s
+            v_target += dv
+            T = cfg.sway_time_s
+            # cubic p(tau) with p(0)=0, p'(0)=0, p(T)=y, p'(T)=v
+            a2 = (3 * y_target - v_target * T) / T**2
+            a3 = (v_target * T - 2 * y_target) / T**3
+            self.sway = (np.array([a2, a3]), np.array([0.0]))
+        a2, a3 = self.sway[0]
+        tau = min(t - t_sw0, cfg.sway_time_s)
+        p = a2 * tau**2 + a3 * tau**3
+        v = 2 * a2 * tau + 3 * a3 * tau**2
+        a = 2 * a2 + 6 * a3 * tau
+        return np.array([0.0, p]), np.array([0.0, v]), np.array([0.0, a])

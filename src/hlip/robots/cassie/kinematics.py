@@ -1,0 +1,298 @@
+"""The controller's own model evaluation: one ``mj_forward`` per tick on a private ``MjData``.
+
+:class:`CassieKinematics` turns an :class:`~hlip.robots.observation.Observation` into a full model
+state in a pelvis-centred frame (the pelvis origin is put at the world origin: the controller never
+uses the absolute position, which the robot does not sense), evaluates the mass matrix, the bias
+forces and the point Jacobians it needs (toe and heel of each foot, the hip-pitch joints, the loop
+anchors), their velocities and ``Jdot * qdot`` terms, from MuJoCo's motion subspaces ``cdof`` and
+the bodies' ``cvel`` / ``cacc`` at zero joint acceleration
+(:func:`hlip.robots.cassie.kernels.point_kinematics`;
+tests/test_cassie_kernels.py checks them against ``mj_jac`` / ``mj_jacDot``).
+
+The controller's copy of the model has contacts and constraints disabled (they would only cost time:
+the controller builds its own contact and loop-closure rows); the simulated model is untouched.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from hlip.robots.cassie import kernels
+from hlip.robots.cassie import spec as cst
+from hlip.robots.observation import Observation
+
+__all__ = [
+    "I_HEEL",
+    "I_HIP",
+    "I_LOOP_FIRST",
+    "I_TOE",
+    "N_LOOP_ROWS",
+    "POINTS",
+    "CassieKinematics",
+    "KinematicState",
+    "spring_dofs",
+]
+
+FloatArray = NDArray[np.float64]
+
+# Named points, in the order of KinematicState.p_points_m / jac_points.
+POINTS: tuple[str, ...] = (
+    "left-toe",
+    "left-heel",
+    "right-toe",
+    "right-heel",
+    "left-hip",
+    "right-hip",
+    "left-loop-plantar-1",
+    "left-loop-plantar-2",
+    "left-loop-achilles-1",
+    "left-loop-achilles-2",
+    "right-loop-plantar-1",
+    "right-loop-plantar-2",
+    "right-loop-achilles-1",
+    "right-loop-achilles-2",
+)
+# the compiled kernels index the points by these (kernels.TOE etc.): one source for both
+I_TOE = dict(zip(cst.SIDES, kernels.TOE, strict=True))
+I_HEEL = dict(zip(cst.SIDES, kernels.HEEL, strict=True))
+I_HIP = dict(zip(cst.SIDES, kernels.HIP, strict=True))
+I_LOOP_FIRST = kernels.LOOP_FIRST
+# independent loop-closure rows: per side the plantar loop (2 rows) and the achilles loop (3)
+N_LOOP_ROWS = 2 * (2 + 3)
+
+
+def spring_dofs(model: mujoco.MjModel) -> NDArray[np.int64]:
+    """DOF indices of the four springs (left shin, left heel spring, right shin, right heel spring)."""
+    return np.array(
+        [model.jnt_dofadr[model.joint(cst.joint(s, j)).id] for s in cst.SIDES for j in cst.SPRING_JOINTS],
+        dtype=np.int64,
+    )
+
+
+# per stance set (sides): the feet indices for the contact kernel and the (row offset, kind) list
+_CONTACT_LAYOUT: dict[tuple[str, ...], tuple[NDArray[np.int64], list[tuple[int, int]]]] = {}
+
+
+@dataclass
+class KinematicState:
+    """Model quantities at one tick (pelvis-centred world frame, z up). Arrays are owned by the
+    :class:`CassieKinematics` that produced them and are overwritten at the next update.
+
+    Attributes:
+        qpos, qvel: Full MuJoCo state used [m, rad] / [m/s, rad/s].
+        mass_matrix: M(q), (nv, nv) [kg, kg m^2].
+        bias_nm: ``qfrc_bias - qfrc_passive`` (Coriolis, gravity, minus springs and damping), (nv,).
+        p_points_m: Positions of :data:`POINTS`, (n_points, 3) [m].
+        jac_points: Translational Jacobians of the points, (n_points, 3, nv).
+        jdqd_points_m_s2: ``Jdot qdot`` of the points, (n_points, 3) [m/s^2].
+        v_points_m_s: Velocities ``J qdot`` of the points, (n_points, 3) [m/s].
+        rot_pelvis: Pelvis rotation matrix (3, 3).
+        p_com_m, v_com_m_s: Whole-robot COM position [m] and velocity [m/s].
+        jac_com: COM Jacobian (3, nv).
+        plantar_basis: Per side, two unit rows (2, 3) normal to the foot joint axis.
+        angmom_com: Whole-robot angular momentum about the COM, world frame [kg m^2/s].
+        p_ankle_m: Foot joint anchors (left, right), (2, 3) [m]; with no foot torque the ground
+            reaction passes through the ankle, so its ground projection is the H-LIP pivot.
+    """
+
+    qpos: FloatArray
+    qvel: FloatArray
+    mass_matrix: FloatArray
+    bias_nm: FloatArray
+    p_points_m: FloatArray
+    jac_points: FloatArray
+    jdqd_points_m_s2: FloatArray
+    rot_pelvis: FloatArray
+    p_com_m: FloatArray
+    v_com_m_s: FloatArray
+    jac_com: FloatArray
+    plantar_basis: tuple[FloatArray, FloatArray]
+    p_ankle_m: FloatArray
+    angmom_com: FloatArray
+    plantar_bases: FloatArray | None = None  # plantar_basis stacked, (2, 2, 3)
+    v_points_m_s: FloatArray | None = None
+
+    def loop_rows_full(self) -> tuple[FloatArray, FloatArray]:
+        """All 12 loop-closure rows (anchor 1 minus anchor 2, world x, y, z per loop): Jacobian
+        (12, nv) and ``Jdot qdot`` (12,) [m/s^2]."""
+        j = self.jac_points[I_LOOP_FIRST:]
+        jd = self.jdqd_points_m_s2[I_LOOP_FIRST:]
+        jac = (j[0::2] - j[1::2]).reshape(-1, j.shape[-1])
+        jdqd = (jd[0::2] - jd[1::2]).reshape(-1)
+        return jac, jdqd
+
+    def loop_rows(self) -> tuple[FloatArray, FloatArray]:
+        """The :data:`N_LOOP_ROWS` (10) independent loop-closure rows used by the QP.
+
+        The plantar-rod loop is a planar four-bar (foot crank, plantar rod, foot, all about parallel
+        axes): its connect row along the foot joint axis is nearly redundant (singular value ~3e-3
+        against ~0.5), so only the two rows normal to that axis are kept; the achilles loop keeps
+        all three. Order per side: plantar (2), achilles (3).
+        """
+        nv = self.jac_points.shape[-1]
+        bases = np.stack(self.plantar_basis) if self.plantar_bases is None else self.plantar_bases
+        jac, acc = np.empty((N_LOOP_ROWS, nv)), np.empty(N_LOOP_ROWS)
+        kernels.loop_rows(self.jac_points, self.jdqd_points_m_s2, bases, jac, acc)
+        return jac, acc
+
+    def contact_rows(self, sides: Sequence[str]) -> tuple[FloatArray, FloatArray, list[tuple[int, int]]]:
+        """Stance contact rows of the feet ``sides``: per foot the toe's x, y, z rows (kind 3) and the
+        heel's normal (world z) and lateral rows (kind 2; lateral = horizontal normal of the heel ->
+        toe axis). Returns the Jacobian (5 per foot, nv), ``Jdot qdot`` and ``(row offset, kind)``
+        per contact point. All rows are one projection of the stacked point rows."""
+        key = tuple(sides)
+        layout = _CONTACT_LAYOUT.get(key)
+        if layout is None:
+            feet = np.array([0 if side == "left" else 1 for side in key], dtype=np.int64)
+            pts = [(5 * k + off, kind) for k in range(len(key)) for off, kind in ((0, 3), (3, 2))]
+            layout = _CONTACT_LAYOUT[key] = (feet, pts)
+        feet, pts = layout
+        nv = self.jac_points.shape[-1]
+        jac, jdqd = np.empty((5 * len(feet), nv)), np.empty(5 * len(feet))
+        kernels.contact_rows(self.p_points_m, self.jac_points, self.jdqd_points_m_s2, feet, jac, jdqd)
+        return jac, jdqd, list(pts)
+
+    def loop_residual_m(self) -> FloatArray:
+        """Loop-closure position residual (12,) [m] (anchor 1 minus anchor 2)."""
+        p = self.p_points_m[I_LOOP_FIRST:]
+        return (p[0::2] - p[1::2]).reshape(-1)
+
+
+class CassieKinematics:
+    """Evaluates :class:`KinematicState` from observations (or from a raw ``qpos``/``qvel``)."""
+
+    def __init__(self, model: mujoco.MjModel, *, with_angular_momentum: bool = False) -> None:
+        """``with_angular_momentum``: also evaluate ``angmom_com`` (``mj_subtreeVel``; else zeros)."""
+        self.with_angular_momentum = with_angular_momentum
+        m = copy.copy(model)
+        m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT) | int(
+            mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
+        )
+        self.model = m
+        self.data = mujoco.MjData(m)
+        nv = m.nv
+        self.nv = nv
+        self._foot_geom = {s: cst.foot_collision_geom(m, s) for s in cst.SIDES}
+        self._foot_body = {s: m.body(cst.body(s, cst.FOOT_BODY)).id for s in cst.SIDES}
+        self._hip_joint = {s: m.joint(cst.joint(s, cst.HIP_PITCH_JOINT)).id for s in cst.SIDES}
+        self._foot_joint = {s: m.joint(cst.joint(s, cst.FOOT_JOINT)).id for s in cst.SIDES}
+        self._foot_joints = np.array([self._foot_joint[s] for s in cst.SIDES])
+        self._hip_body = {s: m.body(cst.body(s, cst.HIP_PITCH_BODY)).id for s in cst.SIDES}
+        # Loop anchors: connect equality k: anchor eq_data[0:3] in body1, eq_data[3:6] in body2.
+        self._loops: list[tuple[int, FloatArray, int, FloatArray]] = []
+        for side in cst.SIDES:
+            for b1, b2 in cst.LOOP_BODIES:
+                id1, id2 = m.body(cst.body(side, b1)).id, m.body(cst.body(side, b2)).id
+                k = [e for e in range(m.neq) if m.eq_obj1id[e] == id1 and m.eq_obj2id[e] == id2]
+                if len(k) != 1:
+                    raise LookupError(f"no connect equality between {b1!r} and {b2!r} on the {side}")
+                self._loops.append((id1, m.eq_data[k[0], 0:3].copy(), id2, m.eq_data[k[0], 3:6].copy()))
+        # Every point as (body, offset in the body frame), fixed by the model.
+        bodies: list[int] = []
+        offsets: list[FloatArray] = []
+        h = cst.FOOT_CAPSULE_HALF_LENGTH_M
+        for side in cst.SIDES:
+            g = self._foot_geom[side]
+            rot = np.empty(9)
+            mujoco.mju_quat2Mat(rot, m.geom_quat[g])
+            axis = rot.reshape(3, 3)[:, 2]  # capsule axis, heel -> toe (the model's fromto)
+            for sign in (1.0, -1.0):
+                bodies.append(self._foot_body[side])
+                offsets.append(m.geom_pos[g] + sign * h * axis)
+        for side in cst.SIDES:
+            bodies.append(self._hip_body[side])
+            offsets.append(m.jnt_pos[self._hip_joint[side]].copy())
+        for id1, a1, id2, a2 in self._loops:
+            bodies += [id1, id2]
+            offsets += [a1, a2]
+        self._bodies = np.array(bodies, dtype=np.int64)
+        self._offsets = np.array(offsets)
+        # Ancestry mask: dof i moves point k iff the dof's body is the point's body or an ancestor.
+        anc = np.zeros((m.nbody, nv), dtype=bool)
+        for b in range(m.nbody):
+            x = b
+            while x > 0:
+                anc[b, m.dof_bodyid == x] = True
+                x = m.body_parentid[x]
+        self._mask = np.ascontiguousarray(anc[self._bodies])  # (n_points, nv)
+        self._P = np.zeros((len(bodies), 3))
+        self._jdqd = np.zeros((len(bodies), 3))
+        self._V = np.zeros((len(bodies), 3))
+        self._bases = np.zeros((2, 2, 3))
+        self._M = np.zeros((nv, nv))
+        self._Jcom = np.zeros((3, nv))
+        self._J = np.zeros((len(bodies), 3, nv))
+        self._g = np.asarray(m.opt.gravity, float).copy()
+        self.qpos = np.zeros(m.nq)
+        self.qvel = np.zeros(nv)
+
+    def solve_mass(self, Y: FloatArray) -> FloatArray:
+        """Rows ``Y M^-1`` for rows ``Y`` (k, nv), with MuJoCo's sparse factorization of M at the
+        last update."""
+        X = np.empty_like(Y)
+        mujoco.mj_solveM(self.model, self.data, X, np.ascontiguousarray(Y))
+        return X
+
+    def update(self, obs: Observation) -> KinematicState:
+        """Model state from a sensor sample (pelvis at the origin)."""
+        self.qpos[0:3] = 0.0
+        self.qpos[3:7] = obs.quat_pelvis_wxyz
+        self.qpos[7:] = obs.q_joints_rad
+        # Free-joint qvel: linear velocity in the world frame, angular velocity in the body frame.
+        self.qvel[0:3] = obs.v_pelvis_in_world_m_s
+        self.qvel[3:6] = obs.omega_pelvis_in_pelvis_rad_s
+        self.qvel[6:] = obs.qd_joints_rad_s
+        return self.update_state(self.qpos, self.qvel)
+
+    def update_state(self, qpos: FloatArray, qvel: FloatArray) -> KinematicState:
+        """Model state at an explicit ``qpos``/``qvel`` (used by tests and finite differences)."""
+        m, d = self.model, self.data
+        d.qpos[:] = qpos
+        d.qvel[:] = qvel
+        # mj_forward without the actuation / acceleration / sensor stages (none of them is used):
+        # positions, com, M and its factorization, velocities, passive and bias forces
+        mujoco.mj_fwdPosition(m, d)
+        mujoco.mj_fwdVelocity(m, d)
+        mujoco.mj_fullM(m, d, self._M)
+        # Jdot qdot = point acceleration at qacc = 0 (mj_rnePostConstraint with zero qacc); the
+        # world's spatial acceleration carries -gravity, removed at the end.
+        d.qacc[:] = 0.0
+        mujoco.mj_rnePostConstraint(m, d)
+        mujoco.mj_jacSubtreeCom(m, d, self._Jcom, 1)
+        if self.with_angular_momentum:
+            mujoco.mj_subtreeVel(m, d)
+        bias = d.qfrc_bias - d.qfrc_passive
+        # points, their Jacobians and Jdot qdot from cdof / cvel / cacc (compiled, see kernels.py)
+        P, J, jdqd = self._P, self._J, self._jdqd
+        kernels.point_kinematics(
+            d.xpos, d.xmat, d.subtree_com[1], d.cdof, d.cvel, d.cacc,
+            self._bodies, self._offsets, self._mask, self._g, P, J, self._V, jdqd,
+        )  # fmt: skip
+        fj = self._foot_joints
+        bases = self._bases
+        kernels.plantar_bases(d.xaxis[fj], bases)
+        xmat = d.xmat
+        return KinematicState(
+            qpos=d.qpos,
+            qvel=d.qvel,
+            mass_matrix=self._M,
+            bias_nm=bias,
+            p_points_m=P,
+            jac_points=J,
+            jdqd_points_m_s2=jdqd,
+            rot_pelvis=xmat[1].reshape(3, 3),
+            p_com_m=d.subtree_com[1].copy(),
+            v_com_m_s=self._Jcom @ qvel,
+            jac_com=self._Jcom,
+            plantar_basis=(bases[0], bases[1]),
+            plantar_bases=bases,
+            v_points_m_s=self._V,
+            p_ankle_m=d.xanchor[fj],
+            angmom_com=d.subtree_angmom[1].copy() if self.with_angular_momentum else np.zeros(3),
+        )
