@@ -39,6 +39,10 @@ class GaitParams:
     # "offset-step": the state about the real foot, the offset on the step only
     cp1_mode: Literal["virtual-point", "offset-step"] = "virtual-point"
     cp1_predict_about_foot: bool = False  # True: predict about the real foot (tried: falls)
+    # cP1 pivot model: "virtual" (the law's H-LIP pivots about the virtual stance point) or "foot"
+    # (the COM pivots about the real foot: the prediction is about the foot and the known pivot bias
+    # moves the law's fixed point, StepPlanner.pivot_bias; docs/cassie.md, issue 9's diagnosis)
+    cp1_pivot: Literal["virtual", "foot"] = "foot"
     coronal_gain_scale: float = 1.0  # extra factor on the coronal gain
     gain_scale: float = 1.0  # stepping gain K = gain_scale * K* (K* deadbeat, seed Eq. 15)
     # step-to-step model-error compensation (StepPlanner.record_touchdown): "off", "w" (dynamics
@@ -47,6 +51,10 @@ class GaitParams:
     model_error_window: int = 3  # residuals averaged per stance (the last N steps of each stance)
     # over the window (the median ignores one push)
     model_error_average: Literal["median", "mean"] = "median"
+    # rate of the planned step fed forward before T_SSP (StepPlanner.desired_step_rates): "hlip" (the
+    # law's own model: 0) or "pivot" (cp1_pivot="virtual" only: the drift of the virtual-point
+    # prediction along the flow about the real foot; a diagnosis variant: gait 2 falls, docs)
+    step_rate_model: Literal["hlip", "pivot"] = "hlip"
 
     def hlip(self) -> HLIPParams:
         """The H-LIP parameters of both planes."""
