@@ -34,7 +34,13 @@ __all__ = [
 ]
 
 EXIT_BAD_INPUT = 2
-_COMMAND_MODULES = ("hlip.cli_hlip", "hlip.experiments.cli", "hlip.aslip.cli", "hlip.cassie.cli")
+_COMMAND_MODULES = (
+    "hlip.cli_hlip",
+    "hlip.experiments.cli",
+    "hlip.aslip.cli",
+    "hlip.cassie.cli",
+    "hlip.sweep.cli",
+)
 
 
 # argparse alone reads only "-3" and "-0.5" as negative numbers; "-1e-3" or "-inf" would be taken for

@@ -1,0 +1,217 @@
+"""Where the cases of a sweep run: the executor interface and the local process pool.
+
+An :class:`Executor` maps a picklable function over items and yields each :class:`Outcome` as it
+finishes, in completion order. A case that runs past ``timeout_s`` (counted from its dispatch to
+a free worker) or whose worker dies (a crash in compiled code, the OOM killer) comes back as an
+outcome with a :class:`TaskFailure`, never as an exception: the other cases go on.
+
+:class:`ProcessPool` (the default backend) keeps ``jobs`` worker processes (``spawn`` start method:
+fresh interpreters, no state forked from the driver), hands each a case as soon as it is free, and
+enforces the timeout from the driver by killing the worker (which also stops a case stuck inside
+compiled code) and starting a fresh one. Workers ignore SIGINT (the driver handles Ctrl-C and
+stops them) and, on Linux, are killed when the driver dies (``PR_SET_PDEATHSIG``), so a SIGKILL of
+the sweep leaves no orphans computing. The Ray backend is :mod:`hlip.sweep.ray_backend`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import multiprocessing
+import multiprocessing.connection
+import os
+import signal
+import sys
+import time
+from abc import ABC, abstractmethod
+from collections import deque
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from types import TracebackType
+from typing import Any, Literal
+
+from hlip.errors import InvalidParameter
+
+__all__ = ["Executor", "Outcome", "ProcessPool", "TaskFailure", "default_jobs"]
+
+
+def default_jobs() -> int:
+    """The CPU cores this process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+@dataclass(frozen=True)
+class TaskFailure:
+    """Why an item has no result: ``"timeout"`` (killed at the limit) or ``"crash"`` (the worker
+    died, or the function raised in a way the worker could not report)."""
+
+    kind: Literal["timeout", "crash"]
+    message: str
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """One finished item: its index in the input, the function's value or a failure, and the
+    driver-side time from dispatch to result [s]."""
+
+    index: int
+    value: Any
+    failure: TaskFailure | None
+    latency_s: float
+
+
+class Executor(ABC):
+    """Runs ``fn(item)`` for every item, in parallel, yielding outcomes as they finish."""
+
+    name: str = "executor"
+
+    @abstractmethod
+    def imap_unordered(
+        self, fn: Callable[[Any], Any], items: Sequence[Any], timeout_s: float | None
+    ) -> Iterator[Outcome]:
+        """Yield one :class:`Outcome` per item, in completion order."""
+
+    @property
+    @abstractmethod
+    def workers(self) -> int:
+        """How many items run at once."""
+
+    def close(self) -> None:  # noqa: B027 - a backend without resources need not override it
+        """Release the backend's resources (idempotent)."""
+
+    def __enter__(self) -> Executor:
+        return self
+
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
+        self.close()
+
+
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent() -> None:
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError):  # no glibc: the workers still end at EOF on their pipe
+            ctypes.CDLL("libc.so.6", use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+
+
+def _worker_main(conn: multiprocessing.connection.Connection) -> None:
+    """A pool worker: receive ``(index, fn, item)``, send back ``(index, ok, value_or_message)``."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _die_with_parent()
+    while True:
+        try:
+            message = conn.recv()
+        except (EOFError, OSError):
+            return
+        if message is None:
+            return
+        index, fn, item = message
+        try:
+            reply = (index, True, fn(item))
+        except Exception as exc:
+            reply = (index, False, f"{type(exc).__name__}: {exc}")
+        try:
+            conn.send(reply)
+        except (BrokenPipeError, OSError):
+            return
+
+
+class _Worker:
+    def __init__(self, ctx: Any) -> None:
+        self.conn, child = ctx.Pipe()
+        self.process = ctx.Process(target=_worker_main, args=(child,), daemon=True)
+        self.process.start()
+        child.close()
+
+    def stop(self, grace_s: float = 5.0) -> None:
+        with contextlib.suppress(OSError):  # already gone
+            self.conn.send(None)
+        self.process.join(grace_s)
+        self.kill()
+
+    def kill(self) -> None:
+        if self.process.is_alive():
+            self.process.kill()
+        self.process.join()
+        self.conn.close()
+
+
+class ProcessPool(Executor):
+    """``jobs`` local worker processes (default: the cores, :func:`default_jobs`)."""
+
+    name = "pool"
+
+    def __init__(self, jobs: int | None = None, *, start_method: str = "spawn") -> None:
+        jobs = default_jobs() if jobs is None else jobs
+        if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+            raise InvalidParameter("--jobs", jobs, "an integer >= 1")
+        self._jobs = jobs
+        self._ctx = multiprocessing.get_context(start_method)
+
+    @property
+    def workers(self) -> int:
+        return self._jobs
+
+    def imap_unordered(
+        self, fn: Callable[[Any], Any], items: Sequence[Any], timeout_s: float | None
+    ) -> Iterator[Outcome]:
+        pending = deque(enumerate(items))
+        idle = [_Worker(self._ctx) for _ in range(min(self._jobs, len(pending)))]
+        busy: dict[_Worker, tuple[int, float]] = {}
+        try:
+            while pending or busy:
+                while pending and idle:
+                    worker = idle.pop()
+                    index, item = pending.popleft()
+                    worker.conn.send((index, fn, item))
+                    busy[worker] = (index, time.monotonic())
+                wait_s = None
+                if timeout_s is not None:
+                    wait_s = max(0.0, min(t0 for _, t0 in busy.values()) + timeout_s - time.monotonic())
+                handles: list[Any] = [w.conn for w in busy] + [w.process.sentinel for w in busy]
+                multiprocessing.connection.wait(handles, timeout=wait_s)
+                for worker in list(busy):
+                    index, t0 = busy[worker]
+                    outcome = self._collect(worker, index, t0, timeout_s)
+                    if outcome is None:
+                        continue
+                    del busy[worker]
+                    if outcome.failure is None or outcome.value is not None:
+                        idle.append(worker)
+                    else:
+                        worker.kill()
+                        if pending:
+                            idle.append(_Worker(self._ctx))
+                    yield outcome
+        finally:
+            for worker in [*idle, *busy]:
+                worker.stop(grace_s=0.0 if worker in busy else 5.0)
+
+    @staticmethod
+    def _collect(worker: _Worker, index: int, t0: float, timeout_s: float | None) -> Outcome | None:
+        """The outcome of ``worker``'s item if it has one now (a reply, a death or a timeout). A
+        failure with ``value`` None means the worker must be replaced."""
+        latency = time.monotonic() - t0
+        if worker.conn.poll():
+            try:
+                _, ok, value = worker.conn.recv()
+            except (EOFError, OSError):  # the pipe closed: the worker is exiting
+                worker.process.join(5.0)
+                code = worker.process.exitcode
+                return Outcome(index, None, TaskFailure("crash", f"worker died (exit code {code})"), latency)
+            if ok:
+                return Outcome(index, value, None, latency)
+            return Outcome(index, value, TaskFailure("crash", str(value)), latency)
+        if not worker.process.is_alive():
+            code = worker.process.exitcode
+            return Outcome(index, None, TaskFailure("crash", f"worker died (exit code {code})"), latency)
+        if timeout_s is not None and latency >= timeout_s:
+            message = f"ran past the per-case timeout of {timeout_s:g} s (worker killed)"
+            return Outcome(index, None, TaskFailure("timeout", message), latency)
+        return None
