@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 from hlip import cli
@@ -141,6 +142,33 @@ def test_bad_spec_exits_2_with_one_line_before_anything_runs(
         capsys.readouterr().err
         == "hlip: error: argument --jobs: invalid value '0': must be an integer >= 1\n"
     )
+
+
+def test_study_specs_cover_their_grids(capsys: pytest.CaptureFixture[str]) -> None:
+    studies = TESTS.parent / "studies"
+    env = load_spec(studies / "envelope.toml")
+    assert len(env.cases) >= 40
+    assert {(c.config.sagittal, c.config.coronal) for c in env.cases} == {
+        ("p1", "p1"), ("p1", "p2"), ("p2", "p1"), ("p2", "p2")
+    }  # fmt: skip
+    v = [c.config.velocity for c in env.cases]
+    assert min(x for x, _ in v) == -0.6 and max(x for x, _ in v) == 1.0
+    assert min(y for _, y in v) == -0.3 and max(y for _, y in v) == 0.3
+    diagonals = [(x, y) for x, y in v if x != 0 and y != 0]
+    assert diagonals and all(abs(x) <= 0.6 and abs(y) <= 0.2 for x, y in diagonals)
+    assert all(c.config.duration == 10.0 and c.config.command_time == 3.5 for c in env.cases)
+    push = load_spec(studies / "push.toml")
+    assert all(c.config.velocity == (0.2, 0.0) and len(c.config.pushes) == 1 for c in push.cases)
+    directions = {tuple(float(np.sign(f)) for f in c.config.pushes[0].force_n) for c in push.cases}
+    assert directions == {(1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (-1.0, 0.0, 0.0), (0.0, -1.0, 0.0)}
+    assert sorted({max(abs(f) for f in c.config.pushes[0].force_n) for c in push.cases}) == [
+        100.0,
+        200.0,
+        300.0,
+    ]
+    assert cli.main(["sweep", str(studies / "envelope.toml"), "--dry-run", "--json"]) == 0
+    listed = json.loads(capsys.readouterr().out)
+    assert listed["n_cases"] == len(env.cases) and listed["cases"][0]["hash"] == env.cases[0].hash
 
 
 # --- the pool ------------------------------------------------------------------------------------

@@ -26,7 +26,7 @@ __all__ = ["register"]
 
 _USAGE = (
     "hlip sweep SPEC.toml --out DIR [--jobs N] [--ray auto|ADDRESS] [--resume] [--timeout S] [--json] "
-    "[--verbose]\n       hlip sweep report DIR [--figure PATH] [--json]"
+    "[--verbose] [--dry-run]\n       hlip sweep report DIR [--figure PATH] [--json]"
 )
 
 
@@ -54,11 +54,22 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from hlip.sweep.run import check_out_dir, run_sweep
     from hlip.sweep.spec import load_spec
 
-    if args.out is None:
-        raise InvalidParameter("--out", None, "the results directory of the sweep (--out DIR)")
     spec = load_spec(args.spec)
+    if args.out is None and not args.dry_run:
+        raise InvalidParameter("--out", None, "the results directory of the sweep (--out DIR)")
     if args.timeout is not None:
         spec = dataclasses.replace(spec, timeout_s=args.timeout)
+    if args.dry_run:
+        cases = [{"case": c.index, "hash": c.hash, "axes": c.axes} for c in spec.cases]
+        emit(
+            {"name": spec.name, "n_cases": len(cases), "cases": cases},
+            args.json,
+            lambda: (
+                f"{spec.name}: {len(cases)} cases, all valid\n"
+                + "\n".join(f"{c['case']:>4} {c['hash']} {c['axes']}" for c in cases)
+            ),
+        )
+        return 0
     check_out_dir(args.out, args.resume)
     executor: Executor
     if args.ray is not None:
@@ -137,6 +148,7 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("--resume", action="store_true", help="skip the cases already recorded in --out")
     p.add_argument("--timeout", type=positive_float, default=None, help="per-case limit [s] (default: spec)")
+    p.add_argument("--dry-run", action="store_true", help="validate the spec and list its cases; run nothing")
     p.add_argument("--verbose", action="store_true", help="one line per finished case on stderr")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.add_argument("--figure", default=None, metavar="PATH", help="report: the pass-map PNG")
