@@ -1,0 +1,154 @@
+"""Benchmark of ``hlip sweep``: parallel efficiency of the local pool, Ray overhead per case, resume cost.
+
+Ten walks (sP2-cP2, commands vx = -0.2 ... 0.7 m/s, ``--duration`` s each, default 10) run three times:
+
+1. the local pool with one worker (``T1``, the serial reference, worker start-up included);
+2. the local pool with ``--jobs`` workers (default 2; ``T2``): parallel efficiency ``T1 / (jobs T2)``,
+   and the pool's utilisation ``sum(case wall) / (jobs T2)`` (how busy the workers were);
+3. Ray (a local instance with ``--jobs`` CPUs, when Ray is installed): overhead per case =
+   mean(driver latency - the case's wall time in its worker), as a share of the mean case wall time;
+   plus the instance's start-up time and the sweep's wall time against the pool's.
+
+The per-case overhead of the pool is reported the same way. Resume cost: ``--resume`` of the finished
+10-case sweep (spec load + reading the results + nothing to run), and reading a synthetic
+10,000-row results file. The machine may be shared: the 1-minute load average is printed before
+and after each phase; repeat and report ranges.
+
+    MENAGERIE_ROOT=../shared/menagerie .venv/bin/python benchmarks/bench_sweep.py \
+        [--duration 10] [--jobs 2] [--no-ray] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+from hlip.sweep import ProcessPool, load_spec, parse_spec, read_rows, results_path, run_sweep
+from hlip.sweep.executor import Executor
+from hlip.sweep.ray_backend import RayExecutor, ray_available
+
+
+def _spec(duration: float) -> dict[str, Any]:
+    return {
+        "name": "bench",
+        "base": {"duration": duration, "command_time": min(3.5, duration / 2)},
+        "cases": [{"velocity": [round(-0.2 + 0.1 * i, 3), 0.0]} for i in range(10)],
+    }
+
+
+def _load() -> float:
+    return os.getloadavg()[0]
+
+
+def _phase(name: str, executor: Executor, spec: Any, out: Path) -> dict[str, Any]:
+    load0 = _load()
+    t0 = time.perf_counter()
+    with executor:
+        outcome = run_sweep(spec, out, executor, progress=False)
+    wall = time.perf_counter() - t0
+    rows = read_rows(out)
+    case_wall = [r["wall_s"] for r in rows]
+    overhead = [r["latency_s"] - r["wall_s"] for r in rows]
+    result = {
+        "phase": name,
+        "workers": executor.workers,
+        "sweep_wall_s": wall,
+        "case_wall_s_mean": statistics.fmean(case_wall),
+        "case_wall_s_sum": sum(case_wall),
+        "overhead_per_case_s": statistics.fmean(overhead),
+        "overhead_share": statistics.fmean(overhead) / statistics.fmean(case_wall),
+        "statuses": outcome.counts,
+        "load_before": load0,
+        "load_after": _load(),
+    }
+    print(
+        f"{name:<5} x{executor.workers}: sweep {wall:6.1f} s, "
+        f"case wall mean {result['case_wall_s_mean']:5.1f} s, "
+        f"overhead/case {result['overhead_per_case_s']:5.2f} s ({100 * result['overhead_share']:4.1f} %), "
+        f"load {load0:.1f} -> {result['load_after']:.1f}",
+        flush=True,
+    )
+    return result
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--duration", type=float, default=10.0, help="simulated time per walk [s]")
+    ap.add_argument("--jobs", type=int, default=2, help="workers of the parallel phases")
+    ap.add_argument("--no-ray", action="store_true", help="skip the Ray phase")
+    ap.add_argument("--json", action="store_true", help="print the figures as JSON at the end")
+    args = ap.parse_args()
+
+    spec = parse_spec(_spec(args.duration), where="bench")
+    results: dict[str, Any] = {
+        "duration_s": args.duration,
+        "n_cases": len(spec.cases),
+        "cpus": os.cpu_count(),
+    }
+    with tempfile.TemporaryDirectory(prefix="bench_sweep_") as tmp:
+        root = Path(tmp)
+        serial = _phase("pool", ProcessPool(1), spec, root / "serial")
+        parallel = _phase("pool", ProcessPool(args.jobs), spec, root / "parallel")
+        results["pool_1"], results["pool_n"] = serial, parallel
+        results["parallel_efficiency"] = serial["sweep_wall_s"] / (args.jobs * parallel["sweep_wall_s"])
+        results["pool_utilisation"] = parallel["case_wall_s_sum"] / (args.jobs * parallel["sweep_wall_s"])
+        print(
+            f"parallel efficiency T1 / ({args.jobs} T{args.jobs}) = "
+            f"{100 * results['parallel_efficiency']:.1f} %, "
+            f"pool utilisation = {100 * results['pool_utilisation']:.1f} %",
+            flush=True,
+        )
+        if not args.no_ray and ray_available():
+            t0 = time.perf_counter()
+            ray_exec = RayExecutor("auto", jobs=args.jobs)
+            startup = time.perf_counter() - t0
+            ray_res = _phase("ray", ray_exec, spec, root / "ray")
+            ray_res["startup_s"] = startup
+            ray_res["extra_wall_per_case_s"] = (ray_res["sweep_wall_s"] - parallel["sweep_wall_s"]) / len(
+                spec.cases
+            )
+            results["ray"] = ray_res
+            print(
+                f"ray start-up {startup:.1f} s; sweep wall vs pool: "
+                f"{ray_res['extra_wall_per_case_s']:+.2f} s per case",
+                flush=True,
+            )
+
+        spec_path = root / "bench.toml"
+        spec_path.write_text(
+            f"name = 'bench'\n[base]\nduration = {args.duration}\n"
+            f"command_time = {min(3.5, args.duration / 2)}\n"
+            + "".join(f"[[cases]]\nvelocity = [{round(-0.2 + 0.1 * i, 3)}, 0.0]\n" for i in range(10))
+        )
+        t0 = time.perf_counter()
+        again = run_sweep(
+            load_spec(spec_path), root / "parallel", ProcessPool(args.jobs), resume=True, progress=False
+        )
+        resume_s = time.perf_counter() - t0
+        assert again.n_run == 0, "the resumed sweep must have nothing left to run"
+        big = root / "big"
+        big.mkdir()
+        row = read_rows(root / "parallel")[0]
+        with results_path(big).open("w") as fh:  # written at once: the cost measured is the reading
+            fh.writelines(json.dumps({**row, "hash": f"{i:016x}"}) + "\n" for i in range(10_000))
+        t0 = time.perf_counter()
+        n = len(read_rows(big))
+        read_s = time.perf_counter() - t0
+        results["resume_10_done_s"] = resume_s
+        results["read_10000_rows_s"] = read_s
+        print(
+            f"resume of the finished 10-case sweep: {resume_s:.2f} s; reading {n} rows: {read_s:.2f} s",
+            flush=True,
+        )
+    if args.json:
+        print(json.dumps(results, indent=2))
+
+
+if __name__ == "__main__":
+    main()
