@@ -240,6 +240,21 @@ def test_resume_skips_recorded_cases_and_refuses_a_full_dir_without_it(tmp_path:
     assert sorted(r["axes"]["x"] for r in rows) == [0.0, 1.0, 2.0, 3.0, 4.0]
 
 
+def test_an_interrupted_sweep_stops_its_workers_and_keeps_its_rows(tmp_path: Path, on_path: None) -> None:
+    spec = parse_spec(_fake_spec(axes={"x": [float(x) for x in range(8)]}, base={"sleep_s": 0.3}))
+
+    def interrupt(row: dict[str, Any], done: int, total: int) -> None:
+        if done == 2:
+            raise KeyboardInterrupt
+
+    with ProcessPool(2) as pool, pytest.raises(KeyboardInterrupt):
+        run_sweep(spec, tmp_path, pool, progress=False, on_row=interrupt)
+    rows = read_rows(tmp_path)
+    assert len(rows) == 2
+    time.sleep(0.5)
+    assert not any(_alive(r["summary"]["pid"]) for r in rows)
+
+
 def test_torn_last_line_is_skipped_and_cut_before_appending(tmp_path: Path) -> None:
     with ResultsWriter(tmp_path) as w:
         w.append({"hash": "a", "status": "pass"})

@@ -25,7 +25,7 @@ import sys
 import time
 from abc import ABC, abstractmethod
 from collections import deque
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Generator, Sequence
 from dataclasses import dataclass
 from types import TracebackType
 from typing import Any, Literal
@@ -71,7 +71,7 @@ class Executor(ABC):
     @abstractmethod
     def imap_unordered(
         self, fn: Callable[[Any], Any], items: Sequence[Any], timeout_s: float | None
-    ) -> Iterator[Outcome]:
+    ) -> Generator[Outcome, None, None]:
         """Yield one :class:`Outcome` per item, in completion order."""
 
     @property
@@ -160,7 +160,7 @@ class ProcessPool(Executor):
 
     def imap_unordered(
         self, fn: Callable[[Any], Any], items: Sequence[Any], timeout_s: float | None
-    ) -> Iterator[Outcome]:
+    ) -> Generator[Outcome, None, None]:
         pending = deque(enumerate(items))
         idle = [_Worker(self._ctx) for _ in range(min(self._jobs, len(pending)))]
         busy: dict[_Worker, tuple[int, float]] = {}

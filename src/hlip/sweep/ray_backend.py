@@ -16,7 +16,7 @@ from __future__ import annotations
 import logging
 import time
 from collections import deque
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Generator, Sequence
 from typing import Any
 
 from hlip.errors import InvalidParameter
@@ -91,7 +91,7 @@ class RayExecutor(Executor):
 
     def imap_unordered(
         self, fn: Callable[[Any], Any], items: Sequence[Any], timeout_s: float | None
-    ) -> Iterator[Outcome]:
+    ) -> Generator[Outcome, None, None]:
         ray = self._ray
         pending = deque(enumerate(items))
         running: dict[Any, tuple[int, float]] = {}

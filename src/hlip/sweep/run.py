@@ -18,6 +18,7 @@ import socket
 import sys
 import time
 from collections.abc import Callable
+from contextlib import ExitStack, closing
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -152,9 +153,14 @@ def run_sweep(
     with (
         ResultsWriter(out) as writer,
         tqdm(total=len(todo), unit="case", file=sys.stderr, disable=not progress, desc=spec.name) as bar,
+        ExitStack() as stack,
     ):
         payloads = [(spec.runner, c.config) for c in todo]
-        for n, outcome in enumerate(executor.imap_unordered(execute_case, payloads, spec.timeout_s), 1):
+        # closing(): on Ctrl-C or any error the executor stops its workers at once
+        outcomes = stack.enter_context(
+            closing(executor.imap_unordered(execute_case, payloads, spec.timeout_s))
+        )
+        for n, outcome in enumerate(outcomes, 1):
             row = make_row(spec, todo[outcome.index], outcome)
             writer.append(row)
             counts[row["status"]] = counts.get(row["status"], 0) + 1
