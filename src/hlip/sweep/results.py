@@ -70,7 +70,7 @@ class ResultsWriter:
 
     def append(self, row: dict[str, Any]) -> None:
         """Write ``row`` as one line and make it durable before returning."""
-        line = json.dumps(row, sort_keys=True, allow_nan=True).encode() + b"\n"
+        line = json.dumps(row, allow_nan=True).encode() + b"\n"  # key order kept: axes as in the spec
         self._fh.write(line)
         self._fh.flush()
         os.fsync(self._fh.fileno())
