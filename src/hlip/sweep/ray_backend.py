@@ -1,7 +1,9 @@
 """The Ray backend of a sweep (``pip install 'hlip[ray]'``): the same cases on a Ray cluster.
 
 ``RayExecutor("auto")`` starts a private local Ray instance (``ray.init(address="local")``, with
-``jobs`` CPUs, default the cores; it never joins a cluster someone else started on this machine);
+``jobs`` CPUs, default the cores; it never joins a cluster someone else started on this machine).
+Its workers run at niceness 0, like the pool's: Ray's default (15) starved them on a shared machine
+(measured: about 4.5 % of a core per worker at load 19, a 10 s walk took 290 s instead of ~55 s);
 ``RayExecutor(ADDRESS)`` joins an existing cluster (``HOST:6379`` of a head started with
 ``ray start --head``, or ``ray://HOST:10001`` through Ray Client). Every case is one Ray task with
 one CPU and no retries (a case is recorded once, failed or not). At most as many tasks as the
@@ -25,6 +27,7 @@ from hlip.sweep.executor import Executor, Outcome, TaskFailure, default_jobs
 __all__ = ["RayExecutor", "ray_available"]
 
 _OBJECT_STORE_BYTES = 200 * 1024**2  # a local instance's object store: rows are small
+_POLL_S = 1.0  # longest single ray.wait [s]
 
 
 def ray_available() -> bool:
@@ -68,6 +71,7 @@ class RayExecutor(Executor):
                     address="local",
                     num_cpus=jobs or default_jobs(),
                     object_store_memory=_OBJECT_STORE_BYTES,
+                    _system_config={"worker_niceness": 0},
                     **options,
                 )
             else:
@@ -103,6 +107,8 @@ class RayExecutor(Executor):
                 wait_s = None
                 if timeout_s is not None:
                     wait_s = max(0.0, min(t0 for _, t0 in running.values()) + timeout_s - time.monotonic())
+                # short waits: Ctrl-C (KeyboardInterrupt) is seen between them
+                wait_s = _POLL_S if wait_s is None else min(wait_s, _POLL_S)
                 ready, _ = ray.wait(list(running), num_returns=1, timeout=wait_s)
                 for ref in ready:
                     index, t0 = running.pop(ref)
