@@ -31,6 +31,7 @@ from hlip.sweep import (
     summarize,
     write_pass_map,
 )
+from hlip.sweep.executor import call_with_timeout
 from hlip.sweep.ray_backend import RayExecutor, ray_available
 
 TESTS = Path(__file__).resolve().parent
@@ -192,16 +193,14 @@ def test_pool_records_every_case_whatever_happens(tmp_path: Path, on_path: None)
                 {"x": 2.0, "mode": "raise"},
                 {"x": 3.0, "mode": "fall"},
                 {"x": 4.0, "mode": "die"},
-                {"x": 5.0, "sleep_s": 30.0},
+                {"x": 5.0, "sleep_s": 120.0},
                 {"x": 6.0, "sleep_s": 0.2},
                 {"x": 7.0},
             ],
         }
     )
-    t0 = time.monotonic()
     with ProcessPool(2) as pool:
         outcome = run_sweep(spec, tmp_path, pool, progress=False)
-    assert time.monotonic() - t0 < 25.0  # the 30 s case was cut at its 3 s timeout
     rows = {r["axes"]["x"]: r for r in read_rows(tmp_path)}
     assert sorted(rows) == [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]
     assert {x: r["status"] for x, r in rows.items()} == {
@@ -216,12 +215,32 @@ def test_pool_records_every_case_whatever_happens(tmp_path: Path, on_path: None)
     assert rows[1.0]["summary"]["value"] == 3.0 and rows[1.0]["error"] is None
     assert rows[2.0]["error"] == "RuntimeError: boom at x=2.0"
     assert "worker died (exit code 3)" in rows[4.0]["error"]
-    assert "timeout of 3 s" in rows[5.0]["error"] and 3.0 <= rows[5.0]["latency_s"] < 10.0
+    # the 120 s case was stopped by its alarm at 3 s (plus, at most, a fresh worker's start-up)
+    assert (
+        rows[5.0]["error"] == "ran past the per-case timeout of 3 s" and 3.0 <= rows[5.0]["latency_s"] < 60.0
+    )
     assert rows[7.0]["config"] == {"x": 7.0, "y": 0.0, "mode": "ok", "sleep_s": 0.0}
     assert {r["hash"] for r in rows.values()} == {c.hash for c in spec.cases}
     assert len({r["summary"]["pid"] for r in rows.values() if "pid" in r["summary"]}) >= 2
     assert outcome.counts == {"pass": 3, "miss": 0, "fall": 1, "error": 2, "timeout": 1}
     assert json.loads((tmp_path / "spec.json").read_text())["n_cases"] == 7
+
+
+def test_call_with_timeout_interrupts_the_case_not_the_worker() -> None:
+    def swallowing(x: float) -> float:
+        try:
+            time.sleep(x)
+        except Exception:  # a runner's own broad except cannot swallow the timeout
+            return -1.0
+        return x
+
+    t0 = time.monotonic()
+    assert call_with_timeout(swallowing, 30.0, 0.2) == ("timeout", "ran past the per-case timeout of 0.2 s")
+    assert time.monotonic() - t0 < 5.0
+    assert call_with_timeout(swallowing, 0.01, 5.0) == ("ok", 0.01)
+    assert call_with_timeout(lambda x: 1 / x, 0, 5.0) == ("error", "ZeroDivisionError: division by zero")
+    assert call_with_timeout(swallowing, 0.01, None) == ("ok", 0.01)
+    time.sleep(0.3)  # the alarm was disarmed: nothing fires later
 
 
 def test_resume_skips_recorded_cases_and_refuses_a_full_dir_without_it(tmp_path: Path, on_path: None) -> None:

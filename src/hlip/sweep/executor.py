@@ -1,14 +1,19 @@
 """Where the cases of a sweep run: the executor interface and the local process pool.
 
 An :class:`Executor` maps a picklable function over items and yields each :class:`Outcome` as it
-finishes, in completion order. A case that runs past ``timeout_s`` (counted from its dispatch to
-a free worker) or whose worker dies (a crash in compiled code, the OOM killer) comes back as an
-outcome with a :class:`TaskFailure`, never as an exception: the other cases go on.
+finishes, in completion order. A case that raises, runs past ``timeout_s`` or whose worker dies (a
+crash in compiled code, the OOM killer) comes back as an outcome with a :class:`TaskFailure`, never
+as an exception: the other cases go on.
+
+The timeout has two layers. In the worker, :func:`call_with_timeout` arms an alarm when the case
+starts, so ``timeout_s`` counts the case's own run time (not a fresh worker's start-up, which under
+load took longer than short cases); the case is interrupted and the worker takes the next one. In
+the driver, a hard limit of ``timeout_s +`` :data:`START_GRACE_S` from dispatch kills a worker that
+does not answer (stuck inside compiled code, where the alarm cannot interrupt it).
 
 :class:`ProcessPool` (the default backend) keeps ``jobs`` worker processes (``spawn`` start method:
-fresh interpreters, no state forked from the driver), hands each a case as soon as it is free, and
-enforces the timeout from the driver by killing the worker (which also stops a case stuck inside
-compiled code) and starting a fresh one. Workers ignore SIGINT (the driver handles Ctrl-C and
+fresh interpreters, no state forked from the driver) and hands each a case as soon as it is free; a
+killed or dead worker is replaced by a fresh one. Workers ignore SIGINT (the driver handles Ctrl-C and
 stops them) and, on Linux, are killed when the driver dies (``PR_SET_PDEATHSIG``), so a SIGKILL of
 the sweep leaves no orphans computing. The Ray backend is :mod:`hlip.sweep.ray_backend`.
 """
@@ -22,6 +27,7 @@ import multiprocessing.connection
 import os
 import signal
 import sys
+import threading
 import time
 from abc import ABC, abstractmethod
 from collections import deque
@@ -32,7 +38,17 @@ from typing import Any, Literal
 
 from hlip.errors import InvalidParameter
 
-__all__ = ["Executor", "Outcome", "ProcessPool", "TaskFailure", "default_jobs"]
+__all__ = [
+    "START_GRACE_S",
+    "CaseTimeout",
+    "Executor",
+    "Outcome",
+    "ProcessPool",
+    "TaskFailure",
+    "call_with_timeout",
+    "default_jobs",
+    "hard_limit_s",
+]
 
 
 def default_jobs() -> int:
@@ -92,6 +108,7 @@ class Executor(ABC):
 
 
 _PR_SET_PDEATHSIG = 1
+START_GRACE_S = 120.0  # allowance for a fresh worker's start-up (interpreter, imports) [s]
 
 
 def _die_with_parent() -> None:
@@ -100,8 +117,50 @@ def _die_with_parent() -> None:
             ctypes.CDLL("libc.so.6", use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
 
 
+class CaseTimeout(BaseException):
+    """Raised in a worker by the per-case alarm. A BaseException, so the ``except Exception`` of a
+    runner (or of :func:`hlip.sweep.run.execute_case`) cannot swallow it."""
+
+
+def call_with_timeout(fn: Callable[[Any], Any], item: Any, timeout_s: float | None) -> tuple[str, Any]:
+    """``fn(item)`` in this process, stopped by an alarm (``SIGALRM``) after ``timeout_s``:
+    ``("ok", value)``, ``("error", "Type: message")`` or ``("timeout", message)``. The alarm works in
+    the main thread of a Unix process (pool workers, Ray's task executor); elsewhere only the
+    driver's hard limit applies."""
+    alarm = (
+        timeout_s is not None
+        and hasattr(signal, "setitimer")
+        and threading.current_thread() is threading.main_thread()
+    )
+    previous: Any = None
+    if alarm:
+
+        def on_alarm(signum: int, frame: Any) -> None:
+            raise CaseTimeout
+
+        previous = signal.signal(signal.SIGALRM, on_alarm)
+        signal.setitimer(signal.ITIMER_REAL, float(timeout_s or 0.0))
+    try:
+        return ("ok", fn(item))
+    except CaseTimeout:
+        return ("timeout", f"ran past the per-case timeout of {timeout_s:g} s")
+    except Exception as exc:
+        return ("error", f"{type(exc).__name__}: {exc}")
+    finally:
+        if alarm:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, previous)
+
+
+def hard_limit_s(timeout_s: float | None) -> float | None:
+    """The driver's limit from dispatch to result [s]: the per-case timeout plus
+    :data:`START_GRACE_S` for a fresh worker's start-up; past it the worker is killed."""
+    return None if timeout_s is None else timeout_s + START_GRACE_S
+
+
 def _worker_main(conn: multiprocessing.connection.Connection) -> None:
-    """A pool worker: receive ``(index, fn, item)``, send back ``(index, ok, value_or_message)``."""
+    """A pool worker: receive ``(index, fn, item, timeout_s)``, reply ``(index, kind, value)``
+    (:func:`call_with_timeout`)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _die_with_parent()
     while True:
@@ -111,11 +170,11 @@ def _worker_main(conn: multiprocessing.connection.Connection) -> None:
             return
         if message is None:
             return
-        index, fn, item = message
+        index, fn, item, timeout_s = message
         try:
-            reply = (index, True, fn(item))
-        except Exception as exc:
-            reply = (index, False, f"{type(exc).__name__}: {exc}")
+            reply = (index, *call_with_timeout(fn, item, timeout_s))
+        except CaseTimeout:  # the alarm fired between the case's end and its reset
+            reply = (index, "timeout", f"ran past the per-case timeout of {timeout_s:g} s")
         try:
             conn.send(reply)
         except (BrokenPipeError, OSError):
@@ -164,25 +223,27 @@ class ProcessPool(Executor):
         pending = deque(enumerate(items))
         idle = [_Worker(self._ctx) for _ in range(min(self._jobs, len(pending)))]
         busy: dict[_Worker, tuple[int, float]] = {}
+        limit = hard_limit_s(timeout_s)
         try:
             while pending or busy:
                 while pending and idle:
                     worker = idle.pop()
                     index, item = pending.popleft()
-                    worker.conn.send((index, fn, item))
+                    worker.conn.send((index, fn, item, timeout_s))
                     busy[worker] = (index, time.monotonic())
                 wait_s = None
-                if timeout_s is not None:
-                    wait_s = max(0.0, min(t0 for _, t0 in busy.values()) + timeout_s - time.monotonic())
+                if limit is not None:
+                    wait_s = max(0.0, min(t0 for _, t0 in busy.values()) + limit - time.monotonic())
                 handles: list[Any] = [w.conn for w in busy] + [w.process.sentinel for w in busy]
                 multiprocessing.connection.wait(handles, timeout=wait_s)
                 for worker in list(busy):
                     index, t0 = busy[worker]
-                    outcome = self._collect(worker, index, t0, timeout_s)
-                    if outcome is None:
+                    collected = self._collect(worker, index, t0, limit)
+                    if collected is None:
                         continue
+                    outcome, reusable = collected
                     del busy[worker]
-                    if outcome.failure is None or outcome.value is not None:
+                    if reusable:
                         idle.append(worker)
                     else:
                         worker.kill()
@@ -194,24 +255,30 @@ class ProcessPool(Executor):
                 worker.stop(grace_s=0.0 if worker in busy else 5.0)
 
     @staticmethod
-    def _collect(worker: _Worker, index: int, t0: float, timeout_s: float | None) -> Outcome | None:
-        """The outcome of ``worker``'s item if it has one now (a reply, a death or a timeout). A
-        failure with ``value`` None means the worker must be replaced."""
+    def _collect(worker: _Worker, index: int, t0: float, limit: float | None) -> tuple[Outcome, bool] | None:
+        """The outcome of ``worker``'s item if it has one now (a reply, a death or the hard limit),
+        and whether the worker can take another item."""
         latency = time.monotonic() - t0
         if worker.conn.poll():
             try:
-                _, ok, value = worker.conn.recv()
+                _, kind, value = worker.conn.recv()
             except (EOFError, OSError):  # the pipe closed: the worker is exiting
                 worker.process.join(5.0)
                 code = worker.process.exitcode
-                return Outcome(index, None, TaskFailure("crash", f"worker died (exit code {code})"), latency)
-            if ok:
-                return Outcome(index, value, None, latency)
-            return Outcome(index, value, TaskFailure("crash", str(value)), latency)
+                return Outcome(
+                    index, None, TaskFailure("crash", f"worker died (exit code {code})"), latency
+                ), False
+            if kind == "ok":
+                return Outcome(index, value, None, latency), True
+            failure = TaskFailure("timeout" if kind == "timeout" else "crash", str(value))
+            return Outcome(index, None, failure, latency), True
         if not worker.process.is_alive():
             code = worker.process.exitcode
-            return Outcome(index, None, TaskFailure("crash", f"worker died (exit code {code})"), latency)
-        if timeout_s is not None and latency >= timeout_s:
-            message = f"ran past the per-case timeout of {timeout_s:g} s (worker killed)"
-            return Outcome(index, None, TaskFailure("timeout", message), latency)
+            return Outcome(
+                index, None, TaskFailure("crash", f"worker died (exit code {code})"), latency
+            ), False
+        if limit is not None and latency >= limit:
+            message = f"no result {limit:g} s after dispatch (timeout + {START_GRACE_S:g} s start-up)"
+            message += ": worker killed"
+            return Outcome(index, None, TaskFailure("timeout", message), latency), False
         return None

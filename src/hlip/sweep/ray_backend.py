@@ -7,10 +7,12 @@ Its workers run at niceness 0, like the pool's: Ray's default (15) starved them 
 ``RayExecutor(ADDRESS)`` joins an existing cluster (``HOST:6379`` of a head started with
 ``ray start --head``, or ``ray://HOST:10001`` through Ray Client). Every case is one Ray task with
 one CPU and no retries (a case is recorded once, failed or not). At most as many tasks as the
-cluster has CPUs are in flight, so a case's timeout counts from about when it starts; a case past
-its timeout is cancelled with ``ray.cancel(force=True)`` (its worker process is killed) and recorded
-as a timeout. Every node needs hlip installed (same version) and the Cassie model
-(``MENAGERIE_ROOT``); see docs/sweeps.md.
+cluster has CPUs are in flight. The timeout works as in the pool: an alarm in the task
+(:func:`~hlip.sweep.executor.call_with_timeout`) from the case's start, and a hard limit of
+``timeout_s +`` :data:`~hlip.sweep.executor.START_GRACE_S` from submission, past which the task is
+cancelled with ``ray.cancel(force=True)`` (its worker process is killed).
+Every node needs hlip installed (same version) and the Cassie model (``MENAGERIE_ROOT``); see
+docs/sweeps.md.
 """
 
 from __future__ import annotations
@@ -22,7 +24,15 @@ from collections.abc import Callable, Generator, Sequence
 from typing import Any
 
 from hlip.errors import InvalidParameter
-from hlip.sweep.executor import Executor, Outcome, TaskFailure, default_jobs
+from hlip.sweep.executor import (
+    START_GRACE_S,
+    Executor,
+    Outcome,
+    TaskFailure,
+    call_with_timeout,
+    default_jobs,
+    hard_limit_s,
+)
 
 __all__ = ["RayExecutor", "ray_available"]
 
@@ -41,6 +51,10 @@ def ray_available() -> bool:
 
 def _call(fn: Callable[[Any], Any], item: Any) -> Any:
     return fn(item)
+
+
+def _call_limited(fn: Callable[[Any], Any], item: Any, timeout_s: float | None) -> tuple[str, Any]:
+    return call_with_timeout(fn, item, timeout_s)
 
 
 class RayExecutor(Executor):
@@ -87,7 +101,7 @@ class RayExecutor(Executor):
             self.startup_s = 0.0
         cpus = int(ray.cluster_resources().get("CPU", 1))
         self._capacity = max(1, min(cpus, jobs) if jobs is not None else cpus)
-        self._remote = ray.remote(num_cpus=1, max_retries=0)(_call)
+        self._remote = ray.remote(num_cpus=1, max_retries=0)(_call_limited)
 
     @property
     def workers(self) -> int:
@@ -99,34 +113,41 @@ class RayExecutor(Executor):
         ray = self._ray
         pending = deque(enumerate(items))
         running: dict[Any, tuple[int, float]] = {}
+        limit = hard_limit_s(timeout_s)
         try:
             while pending or running:
                 while pending and len(running) < self._capacity:
                     index, item = pending.popleft()
-                    running[self._remote.remote(fn, item)] = (index, time.monotonic())
-                wait_s = None
-                if timeout_s is not None:
-                    wait_s = max(0.0, min(t0 for _, t0 in running.values()) + timeout_s - time.monotonic())
-                # short waits: Ctrl-C (KeyboardInterrupt) is seen between them
-                wait_s = _POLL_S if wait_s is None else min(wait_s, _POLL_S)
+                    running[self._remote.remote(fn, item, timeout_s)] = (index, time.monotonic())
+                wait_s = _POLL_S  # short waits: Ctrl-C (KeyboardInterrupt) is seen between them
+                if limit is not None:
+                    next_limit = min(t0 for _, t0 in running.values()) + limit - time.monotonic()
+                    wait_s = max(0.0, min(wait_s, next_limit))
                 ready, _ = ray.wait(list(running), num_returns=1, timeout=wait_s)
                 for ref in ready:
                     index, t0 = running.pop(ref)
                     latency = time.monotonic() - t0
                     try:
-                        value = ray.get(ref)
+                        kind, value = ray.get(ref)
                     except Exception as exc:  # RayTaskError, WorkerCrashedError, ...
                         message = f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"
                         yield Outcome(index, None, TaskFailure("crash", message), latency)
-                    else:
+                        continue
+                    if kind == "ok":
                         yield Outcome(index, value, None, latency)
-                if timeout_s is not None:
+                    else:
+                        failure = TaskFailure("timeout" if kind == "timeout" else "crash", str(value))
+                        yield Outcome(index, None, failure, latency)
+                if limit is not None:
                     now = time.monotonic()
                     for ref, (index, t0) in list(running.items()):
-                        if now - t0 >= timeout_s:
+                        if now - t0 >= limit:
                             ray.cancel(ref, force=True)
                             del running[ref]
-                            message = f"ran past the per-case timeout of {timeout_s:g} s (task cancelled)"
+                            message = (
+                                f"no result {limit:g} s after submission (timeout + {START_GRACE_S:g} s "
+                                "start-up): task cancelled"
+                            )
                             yield Outcome(index, None, TaskFailure("timeout", message), now - t0)
         finally:
             for ref in running:
