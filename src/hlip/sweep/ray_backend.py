@@ -49,10 +49,6 @@ def ray_available() -> bool:
     return True
 
 
-def _call(fn: Callable[[Any], Any], item: Any) -> Any:
-    return fn(item)
-
-
 def _call_limited(fn: Callable[[Any], Any], item: Any, timeout_s: float | None) -> tuple[str, Any]:
     return call_with_timeout(fn, item, timeout_s)
 
