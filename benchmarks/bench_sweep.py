@@ -143,7 +143,8 @@ def main() -> None:
         results["resume_10_done_s"] = resume_s
         results["read_10000_rows_s"] = read_s
         print(
-            f"resume of the finished 10-case sweep: {resume_s:.2f} s; reading {n} rows: {read_s:.2f} s",
+            f"resume of the finished 10-case sweep: {1e3 * resume_s:.1f} ms; "
+            f"reading {n} rows: {read_s:.2f} s",
             flush=True,
         )
     if args.json:
