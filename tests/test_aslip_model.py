@@ -105,7 +105,7 @@ def test_energy_conserved_without_damping_at_constant_leg_length(contact):
     feet = np.array([-0.08, 0.08]) if contact[1] else np.array([0.0, 0.0])
     L = 0.9 if contact[1] else 0.93
     X = np.array([0.0 if contact[1] else 0.02, 0.88, 0.05, -0.1, L, 0.0, L, 0.0])
-    const = np.array([feet[0], feet[1], contact[0], contact[1], 0.0, 0.0, 1e-3])
+    const = np.array([feet[0], feet[1], contact[0], contact[1], 0.0, 0.0, 0.0, 0.0, 1e-3])
     des = np.zeros((6, 128))
     des[0], des[3] = X[4], X[6]
     E0 = float(energy(params, X, feet, contact))
@@ -141,7 +141,7 @@ def test_unilateral_force_and_compiled_equals_vm():
     assert leg_forces(P, X, [0.0, 0.0], [1.0, 0.0])[0] == 0.0
     X2 = np.array([0.01, 0.85, 0.1, 0.0, 0.9, 0.0, 0.8, 0.0])
     des = np.tile(np.array([[0.9], [0.0], [0.0], [0.8], [0.0], [0.0]]), (1, 64))
-    const = np.array([0.0, 0.0, 1.0, 0.0, 400.0, 40.0, 1e-3])
+    const = np.array([0.0, 0.0, 1.0, 0.0, 400.0, 40.0, 0.0, 0.0, 1e-3])
     a = np.asarray(build_dynamics(P, compile=False).chunks[64](X2, des, const)[0])
     b = np.asarray(build_dynamics(P, compile=True).chunks[64](X2, des, const)[0])
     assert np.max(np.abs(a - b)) < 1e-12
@@ -156,18 +156,21 @@ def test_params_validation():
         ConstantLegSpring(K=0.0)
 
 
-def test_default_params_use_the_identified_cassie_leg_spring():
+def test_cassie_aslip_params_use_the_identified_cassie_leg_spring():
     pytest.importorskip("mujoco")
     from hlip.aslip.model import CASSIE_TOTAL_MASS, LegSpringLike
+    from hlip.aslip.model import ConstantLegSpring as Constant
     from hlip.aslip.walking import default_params
+    from hlip.robots.cassie.leg_spring import cassie_aslip_params
 
     try:
-        from hlip.aslip.leg_spring import identify_leg_spring
+        from hlip.robots.cassie.leg_spring import identify_leg_spring
 
         fit = identify_leg_spring()
     except Exception as exc:  # no Cassie model on this machine
         pytest.skip(f"Cassie model unavailable: {exc}")
-    p = default_params()
+    assert isinstance(default_params().spring, Constant)  # the aSLIP alone knows no robot
+    p = cassie_aslip_params()
     assert isinstance(p.spring, LegSpringLike)
     assert p.m == pytest.approx(fit.mass) and abs(p.m - CASSIE_TOTAL_MASS) < 0.01
     assert p.spring.stiffness(0.9) == pytest.approx(fit.spring.stiffness(0.9))

@@ -78,12 +78,12 @@ def test_product_of_axes_times_listed_cases() -> None:
 
 def test_toml_dotted_and_quoted_keys_are_the_same_axis(tmp_path: Path) -> None:
     a = tmp_path / "a.toml"
-    a.write_text("[axes]\ngait.t_ssp_s = [0.3, 0.4]\n[base]\nduration = 2.0\n")
+    a.write_text("[axes]\nplanner.gait.t_ssp_s = [0.3, 0.4]\n[base]\nduration = 2.0\n")
     b = tmp_path / "b.toml"
-    b.write_text('[axes]\n"gait.t_ssp_s" = [0.3, 0.4]\n[base]\nduration = 2.0\n')
+    b.write_text('[axes]\n"planner.gait.t_ssp_s" = [0.3, 0.4]\n[base]\nduration = 2.0\n')
     sa, sb = load_spec(a), load_spec(b)
     assert [c.hash for c in sa.cases] == [c.hash for c in sb.cases]
-    assert [c.config.gait.t_ssp_s for c in sa.cases] == [0.3, 0.4]
+    assert [c.config.planner.gait.t_ssp_s for c in sa.cases] == [0.3, 0.4]
     assert all(c.config.duration == 2.0 for c in sa.cases)
 
 
@@ -96,16 +96,19 @@ def test_toml_dotted_and_quoted_keys_are_the_same_axis(tmp_path: Path) -> None:
         ),
         ({"axes": {"sagital": ["p1"]}}, ["unknown config key 'sagital'", "sagittal, coronal"]),
         ({"axes": {"sagittal": ["p1", "p3"]}}, ["invalid sagittal = 'p3'", "one of 'p1', 'p2'"]),
-        ({"axes": {"gait.t_ssp_s": []}}, ["axis 'gait.t_ssp_s' is empty"]),
+        ({"axes": {"planner.gait.t_ssp_s": []}}, ["axis 'planner.gait.t_ssp_s' is empty"]),
         ({"axes": {"duration": 10.0}}, ["axis 'duration' = 10.0", "must be a list"]),
         ({"axes": {"velocity": [[0.2, 0.0], [2.0, 0.0]]}}, ["velocity=[2.0, 0.0]", "two numbers in [-1, 1]"]),
         (
-            {"base": {"gait": {"t_sp_s": 1}}, "axes": {"x": [1]}},
-            ["[base]", "unknown config key 'gait.t_sp_s'"],
+            {"base": {"planner": {"gait": {"t_sp_s": 1}}}, "axes": {"x": [1]}},
+            ["[base]", "unknown config key 'planner.gait.t_sp_s'"],
         ),
         (
-            {"base": {"gait_source": "simple"}, "axes": {"gait_timing": ["cassie", "aslip"]}},
-            ["gait_timing='aslip'", "'cassie' unless gait_source='aslip'"],
+            {
+                "base": {"planner": {"gait_source": "simple"}},
+                "axes": {"planner.gait_timing": ["cassie", "aslip"]},
+            },
+            ["planner.gait_timing='aslip'", "'cassie' unless gait_source='aslip'"],
         ),
         (
             {"axes": {"duration": [1.0]}, "keep": ["fell", "speed"]},

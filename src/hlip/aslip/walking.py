@@ -35,7 +35,9 @@ from hlip.errors import InvalidParameter
 
 __all__ = [
     "DEFAULT_RAMP",
+    "DEFAULT_TIME_AFTER",
     "DEFAULT_T_COMMAND",
+    "N_CONVERGED",
     "Converged",
     "WalkResult",
     "converged",
@@ -51,23 +53,25 @@ __all__ = [
 
 DEFAULT_T_COMMAND = 2.0  # [s], stepping in place before the command
 DEFAULT_RAMP = 0.3  # [m/s^2], command ramp (a velocity step makes the deadbeat law step backwards hard)
+DEFAULT_TIME_AFTER = 10.0  # [s] walked at the command after the ramp
+N_CONVERGED = {"p1": 3, "p2": 4}  # steps averaged: P1 the last 3, P2 the last 4 (two of each stance)
 
 
-def default_params() -> ASLIPParams:
-    """aSLIP parameters with the leg spring identified from the Cassie model
-    (:func:`hlip.aslip.leg_spring.identify_leg_spring`: K(L), D(L) and the total mass 33.31 kg) when the
-    model loads (set ``MENAGERIE_ROOT``), with the leg-length range limited to the identified one;
-    otherwise the constant 8000 N/m, 100 N s/m spring and 33.31 kg, with a note on stderr."""
-    try:
-        from hlip.aslip.leg_spring import identify_leg_spring
-
-        fit = identify_leg_spring()
-        # the leg length stays inside the range where K(L), D(L) were identified
-        lo, hi = fit.spring.L_range
-        return ASLIPParams(m=float(fit.mass), spring=fit.spring, leg_min=max(0.5, lo), leg_max=min(1.05, hi))
-    except Exception as exc:  # no model available: documented fallback
-        sys.stderr.write(f"hlip: aSLIP uses the constant leg spring (identification unavailable: {exc})\n")
+def default_params(
+    spring: LegSpringLike | None = None,
+    mass_kg: float | None = None,
+    leg_range_m: tuple[float, float] | None = None,
+) -> ASLIPParams:
+    """aSLIP parameters: with ``spring`` (e.g. the one identified from a robot model,
+    :func:`hlip.robots.cassie.leg_spring.cassie_aslip_params`) its ``mass_kg`` and the leg-length range
+    limited to ``leg_range_m`` (where the spring was identified, within [0.5, 1.05] m); without, the
+    constant 8000 N/m, 100 N s/m spring and 33.31 kg. The aSLIP knows no robot: a robot spec supplies
+    its leg spring."""
+    if spring is None:
         return ASLIPParams(spring=ConstantLegSpring())
+    lo, hi = leg_range_m if leg_range_m is not None else (0.5, 1.05)
+    m = {} if mass_kg is None else {"m": float(mass_kg)}
+    return ASLIPParams(spring=spring, leg_min=max(0.5, lo), leg_max=min(1.05, hi), **m)
 
 
 def spring_fingerprint(params: ASLIPParams) -> dict[str, Any]:
@@ -91,9 +95,10 @@ def get_gait(
     reoptimize: bool = False,
     progress: Callable[[str], None] | None = None,
 ) -> tuple[Gait, TrajOptResult | None]:
-    """The stepping-in-place gait for ``params``: the cached file (``path`` or
-    :func:`hlip.aslip.trajopt.default_gait_path`) when it was optimized for the same model and settings,
-    else a fresh optimization that is then saved there. Returns ``(gait, result or None if cached)``."""
+    """The stepping-in-place gait for ``params`` (default :func:`default_params`): the cached file
+    (``path`` or :func:`hlip.aslip.trajopt.default_gait_path`) when it was optimized for the same model
+    and settings, else a fresh optimization that is then saved there. Returns ``(gait, result or None
+    if cached)``."""
     P = params if params is not None else default_params()
     C = config if config is not None else TrajOptConfig()
     p = Path(path) if path is not None else default_gait_path()
@@ -186,17 +191,22 @@ def default_duration(
     *,
     t_command: float = DEFAULT_T_COMMAND,
     ramp: float | None = DEFAULT_RAMP,
-    steps_after: int = 24,
+    time_after: float = DEFAULT_TIME_AFTER,
 ) -> float:
-    """Walk duration [s] covering the command, its ramp and ``steps_after`` steps of the gait's period."""
+    """Walk duration [s]: stepping in place until ``t_command``, the command ramp, then ``time_after``
+    [s] at the command (issue 14's evaluation: 10 s after the ramp). ``gait`` is unused (kept for the
+    call signature)."""
+    del gait
     t_ramp = abs(velocity) / ramp if ramp else 0.0
-    return t_command + t_ramp + steps_after * (gait.t_ssp + gait.t_dsp)
+    return t_command + t_ramp + time_after
 
 
 @dataclass(frozen=True)
 class Converged:
     """Averages over the last ``n`` steps: velocity [m/s], T_SSP, T_DSP [s], step length [m], and the
-    relative velocity error ``(v - v^d) / v^d`` (NaN for v^d = 0)."""
+    relative velocity error ``(v - v^d) / v^d`` (NaN for v^d = 0). ``spread`` [m]: the largest
+    peak-to-peak step length among the steps of one stance over the last 8 steps (0 on a converged P1
+    or P2 orbit; a few cm when the walk still oscillates)."""
 
     velocity: float
     t_ssp: float
@@ -204,6 +214,7 @@ class Converged:
     step_length: float
     velocity_error: float
     n: int
+    spread: float = math.nan
 
 
 def converged(steps: Sequence[StepRecord], command: float, n: int = 6) -> Converged:
@@ -214,6 +225,8 @@ def converged(steps: Sequence[StepRecord], command: float, n: int = 6) -> Conver
         return Converged(nan, nan, nan, nan, nan, 0)
     v = float(np.mean([s.velocity for s in last]))
     err = (v - command) / command if command != 0 else math.nan
+    tail = list(steps)[-8:]
+    spread = max(float(np.ptp([s.step_length for s in tail if s.stance == k] or [0.0])) for k in (0, 1))
     return Converged(
         v,
         float(np.mean([s.t_ssp for s in last])),
@@ -221,6 +234,7 @@ def converged(steps: Sequence[StepRecord], command: float, n: int = 6) -> Conver
         float(np.mean([s.step_length for s in last])),
         err,
         len(last),
+        spread,
     )
 
 
@@ -238,6 +252,8 @@ class WalkResult:
     t_ssp_gait: float
     t_dsp_gait: float
     indexing: str = "step"
+    hlip: str = "matched"
+    pushoff: str = "vertical"
 
     def to_json(self) -> dict[str, Any]:
         s = self.summary
@@ -247,6 +263,8 @@ class WalkResult:
             "x_minus_left": self.x_minus_left if self.orbit == "p2" else None,
             "raibert_kd": self.raibert_kd,
             "indexing": self.indexing,
+            "hlip_model": self.hlip,
+            "pushoff": self.pushoff,
             "fell": self.sim.fell,
             "fall_reason": self.sim.reason or None,
             "duration": self.sim.t_final,
@@ -258,6 +276,7 @@ class WalkResult:
                 "t_ssp": _num(s.t_ssp),
                 "t_dsp": _num(s.t_dsp),
                 "step_length": _num(s.step_length),
+                "step_length_spread": _num(s.spread),
                 "steps_averaged": s.n,
             },
             "steps": [
@@ -290,14 +309,18 @@ def walk(
     ramp: float | None = DEFAULT_RAMP,
     raibert_kd: float = 0.0,
     indexing: str = "step",
+    hlip: str = "matched",
+    pushoff: str = "vertical",
     record: bool = True,
     dt: float = 1e-3,
-    n_converged: int = 6,
+    n_converged: int | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> WalkResult:
     """Step in place until ``t_command`` [s], then walk at ``velocity`` [m/s] (ramped at ``ramp``
     [m/s^2]) with the H-LIP P1 or P2 stepping, for ``duration`` [s] (default
-    :func:`default_duration`)."""
+    :func:`default_duration`: 10 s after the ramp). ``hlip``, ``pushoff``: see
+    :class:`hlip.aslip.control.WalkingController`; the summary averages the last ``n_converged`` steps
+    (default :data:`N_CONVERGED`)."""
     if orbit not in ("p1", "p2"):
         raise InvalidParameter("orbit", orbit, "'p1' or 'p2'")
     if not (math.isfinite(velocity) and abs(velocity) <= 2.0):
@@ -314,12 +337,15 @@ def walk(
         ramp=ramp,
         raibert_kd=raibert_kd,
         indexing=indexing,
+        hlip=hlip,
+        pushoff=pushoff,
         g=params.g,
     )
     sim = HybridSimulator(dynamics_for(params), ctrl, dt=dt)
     res = sim.run(gait.initial_state, T, record=record, progress=progress)
     steps = [s for s in res.steps if s.t >= t_command]
-    summary = converged(steps, velocity, n_converged) if not res.fell else converged([], velocity)
+    n = N_CONVERGED[orbit] if n_converged is None else n_converged
+    summary = converged(steps, velocity, n) if not res.fell else converged([], velocity)
     return WalkResult(
         orbit,
         velocity,
@@ -331,6 +357,8 @@ def walk(
         ctrl.hlip.t_ssp,
         ctrl.hlip.t_dsp,
         indexing,
+        hlip,
+        pushoff,
     )
 
 

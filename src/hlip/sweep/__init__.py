@@ -3,7 +3,7 @@
 A spec (:mod:`hlip.sweep.spec`) names a base config and the axes or cases to vary; every case is
 resolved and validated before anything runs. An executor (:mod:`hlip.sweep.executor`: the local
 :class:`~hlip.sweep.executor.ProcessPool`; :mod:`hlip.sweep.ray_backend`: Ray) runs each case through
-a case runner (:mod:`hlip.sweep.runner`, default one :func:`hlip.cassie.walk.run_walk`), and
+a case runner (:mod:`hlip.sweep.runner`, default one :func:`hlip.sim.walk.run_walk`), and
 :func:`~hlip.sweep.run.run_sweep` appends one durable row per finished case to
 ``DIR/results.jsonl`` (:mod:`hlip.sweep.results`); ``--resume`` skips the recorded config hashes.
 :mod:`hlip.sweep.report` prints the status table and draws the pass map. See docs/sweeps.md.

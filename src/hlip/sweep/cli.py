@@ -19,7 +19,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from hlip.cli import emit, positive_float
+from hlip.apps.cli_common import emit, positive_float
 from hlip.errors import InvalidParameter
 
 __all__ = ["register"]

@@ -6,11 +6,11 @@ config tree it takes (``config_type``, ``default_config()``), which summary keys
 (``summary_keys``, for validating a spec's ``keep``) and how a summary is judged (``status``).
 
 :class:`WalkRunner` (the default, ``runner = "walk"`` in a spec) runs
-:func:`hlip.cassie.walk.run_walk` on a :class:`~hlip.cassie.walk.WalkConfig`. Its verdict per case:
+:func:`hlip.sim.walk.run_walk` on a :class:`~hlip.sim.walk.WalkConfig`. Its verdict per case:
 
-- ``"fall"``: the walk fell (:meth:`~hlip.cassie.walk.WalkLog.fell`: pelvis below
-  :data:`~hlip.cassie.walk.FALL_HEIGHT_M` or the run ended early);
-- ``"miss"``: it stayed up but the final velocity (:meth:`~hlip.cassie.walk.WalkLog.final_velocity`,
+- ``"fall"``: the walk fell (:meth:`~hlip.sim.log.WalkLog.fell`: pelvis below
+  :data:`~hlip.sim.walk.FALL_HEIGHT_M` or the run ended early);
+- ``"miss"``: it stayed up but the final velocity (:meth:`~hlip.sim.log.WalkLog.final_velocity`,
   last 2 s, whole strides) is off the command by more than ``max(abs_tol_m_s, rel_tol * |command|)``
   on an axis (defaults 0.05 m/s and 15 %, the tolerance of the envelope study, issue 9);
 - ``"pass"`` otherwise.
@@ -83,7 +83,7 @@ _WALK_KEYS = (
 
 @dataclass(frozen=True)
 class WalkRunner:
-    """One :func:`~hlip.cassie.walk.run_walk` per case, judged by fall and velocity tolerance.
+    """One :func:`~hlip.sim.walk.run_walk` per case, judged by fall and velocity tolerance.
 
     Attributes:
         abs_tol_m_s: Absolute velocity tolerance per axis [m/s].
@@ -101,7 +101,7 @@ class WalkRunner:
 
     @property
     def config_type(self) -> type:
-        from hlip.cassie.walk import WalkConfig
+        from hlip.sim.walk import WalkConfig
 
         return WalkConfig
 
@@ -117,7 +117,7 @@ class WalkRunner:
         return self.config_type()
 
     def __call__(self, config: Any) -> dict[str, Any]:
-        from hlip.cassie.walk import run_walk
+        from hlip.sim.walk import run_walk
 
         summary = run_walk(config).summary()
         summary.pop("steps", None)
