@@ -19,7 +19,9 @@ from hlip.interrupts import submit_all, worker_pool
 EXIT_WITHIN_S = 5.0
 _HLIP = Path(sys.executable).with_name("hlip")
 _CMD = [str(_HLIP)] if _HLIP.is_file() else [sys.executable, "-m", "hlip.cli"]
-SWEEP = ["aslip", "sweep", "--velocities", "0.1:0.9:0.1"]
+# 161 walks: about 10 s of pool work on 2 cores, so every moment up to 4 s falls inside the run (the
+# compiled aSLIP simulator walks 10 s in about 0.1 s, and nine walks ended before 2.8 s).
+SWEEP = ["aslip", "sweep", "--velocities", "0.1:0.9:0.005"]
 
 
 def _children(pid: int) -> set[int]:
@@ -74,7 +76,7 @@ def test_sigint_at_ten_random_moments_of_a_pooled_sweep() -> None:
     running in the pool). Each ends within 5 s with exit 130, the one line, no traceback, and no
     live worker. A moment that falls before hlip's first line (Python's own start-up, see
     :func:`_before_hlip`) is counted apart and redrawn; at most 5 of those are allowed."""
-    rng = np.random.default_rng()
+    rng = np.random.default_rng(20261216)  # seeded: a failure names its moment and repeats
     done, early = 0, []
     while done < 10:
         delay = float(rng.uniform(0.05, 4.0))
