@@ -52,8 +52,8 @@ def import_portable_proxsuite() -> types.ModuleType:
     build = proxsuite_build(module)
     if build != PORTABLE_MODULE:
         warnings.warn(
-            f"proxsuite was imported before hlip.wbc.solvers.proxqp with its {build} extension: QP results depend "
-            "on heap addresses and runs are not bit-identical across processes",
+            f"proxsuite was imported before hlip.wbc.solvers.proxqp with its {build} extension: QP "
+            "results depend on heap addresses and runs are not bit-identical across processes",
             RuntimeWarning,
             stacklevel=2,
         )
