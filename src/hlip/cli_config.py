@@ -36,7 +36,7 @@ def add_config_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="KEY=VALUE",
         action="append",
         default=[],
-        help="set one dotted config key, e.g. --set gait.t_ssp_s=0.4 (repeatable, applied in order)",
+        help="set one dotted config key, e.g. --set planner.gait.t_ssp_s=0.4 (repeatable, applied in order)",
     )
     group.add_argument(
         "--print-config",
@@ -49,7 +49,7 @@ def parse_assignment(text: str) -> tuple[str, str]:
     """``"KEY=VALUE"`` as ``(KEY, VALUE)`` (split at the first ``=``; spaces around KEY dropped)."""
     key, sep, value = text.partition("=")
     if not sep or not key.strip():
-        raise ConfigError("--set", text, "KEY=VALUE with a dotted config key, e.g. gait.t_ssp_s=0.4")
+        raise ConfigError("--set", text, "KEY=VALUE with a dotted config key, e.g. planner.gait.t_ssp_s=0.4")
     return key.strip(), value
 
 
