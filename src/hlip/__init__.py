@@ -1,7 +1,8 @@
 """hlip: Hybrid passive Linear Inverted Pendulum walking (Xiong & Ames, IROS 2019).
 
-The reduced-order core is importable from the top level; the aSLIP (:mod:`hlip.aslip`) and Cassie
-(:mod:`hlip.cassie`) layers are subpackages imported on demand.
+The reduced-order core is importable from the top level; the aSLIP (:mod:`hlip.aslip`) and the
+Cassie layers (:mod:`hlip.planner`, :mod:`hlip.wbc`, :mod:`hlip.robots.cassie`, :mod:`hlip.sim`,
+docs/architecture.md) are subpackages imported on demand.
 """
 
 from hlip.dynamics import (

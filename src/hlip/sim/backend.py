@@ -39,7 +39,7 @@ class MujocoBackend:
     """MuJoCo simulation of Cassie.
 
     Args:
-        model: The compiled model (``hlip.cassie.load_model()``); not modified.
+        model: The compiled model (``hlip.robots.cassie.load_model()``); not modified.
         keyframe: Initial keyframe name (``home``); the pelvis is lowered so that the lower foot
             capsule touches the floor.
     """
