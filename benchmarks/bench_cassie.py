@@ -14,6 +14,7 @@ each wrapped with a timer, which adds about 1 us per stage).
 
     MENAGERIE_ROOT=../shared/menagerie .venv/bin/python benchmarks/bench_cassie.py \
         [--duration 3] [--velocity VX VY] [--json] [--stages] [--all-cores] [--solver proxqp|osqp]
+        [--qp tracking|clf]
 
 ``benchmarks/bench_before_after.py`` runs this benchmark alternately on a baseline checkout and on
 this tree (and with each solver) and prints the side-by-side table.
@@ -101,13 +102,18 @@ class _TimedController:
 
 
 def run(
-    duration_s: float, velocity: tuple[float, float], stages: bool = False, solver: str = "proxqp"
+    duration_s: float,
+    velocity: tuple[float, float],
+    stages: bool = False,
+    solver: str = "proxqp",
+    qp: str = "tracking",
 ) -> dict[str, Any]:
     model = load_model()
     warm_up(model)  # numba: compile or load the kernels before timing
     backend = MujocoBackend(model)
     # the walking controller as `hlip cassie walk` runs it (defaults: sP2-cP2, aSLIP leg lengths)
     tree = set_dotted(WalkConfig(velocity=velocity, command_time=2.0), "wbc.solver.name", solver)
+    tree = set_dotted(tree, "wbc.weights.formulation", qp)
     ctl = CassieController(model, controller_config(tree))
     samples, undo = _instrument(ctl) if stages else ({}, lambda: None)
     n = round(duration_s / backend.dt_s)
@@ -159,13 +165,17 @@ def main(argv: list[str] | None = None) -> int:
         "--solver", choices=("proxqp", "osqp"), default="proxqp", help="QP solver (wbc.solver.name)"
     )
     p.add_argument(
+        "--qp", choices=("tracking", "clf"), default="tracking", help="QP cost (wbc.weights.formulation)"
+    )
+    p.add_argument(
         "--all-cores", action="store_true", help="do not pin the process to one core (default: pinned)"
     )
     a = p.parse_args(argv)
     if not a.all_cores and hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
-    r = run(a.duration, tuple(a.velocity), stages=a.stages, solver=a.solver)
+    r = run(a.duration, tuple(a.velocity), stages=a.stages, solver=a.solver, qp=a.qp)
     r["solver"] = a.solver
+    r["qp"] = a.qp
     r["cores"] = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None
     r["load_average_1min"] = os.getloadavg()[0]
     if a.json:

@@ -3,7 +3,8 @@
 Every ``hlip cassie`` command builds one :class:`~hlip.sim.walk_config.WalkConfig` tree in this
 order (later wins): the command's defaults, then ``--config FILE.toml|json``, then the shortcut flags
 given on the command line (``--sagittal``, ``--coronal``, ``--velocity``, ``--duration``,
-``--command-time``, ``--gait``, ``--gait-timing``, ``--aslip-leg``, ``--model``, ``--solver``; each
+``--command-time``, ``--gait``, ``--gait-timing``, ``--aslip-leg``, ``--model``, ``--solver``,
+``--model-error``, ``--qp``; each
 sets one tree key, :data:`SHORTCUTS`), then each ``--set KEY=VALUE`` in order. A shortcut left out
 leaves the key as the file (or the default) has it.
 """
@@ -37,6 +38,8 @@ SHORTCUTS: dict[str, str] = {
     "aslip_leg": "planner.aslip_mapping.leg",
     "model": "robot.model",
     "solver": "wbc.solver.name",
+    "model_error": "planner.gait.model_error",
+    "qp": "wbc.weights.formulation",
 }
 
 

@@ -1,7 +1,8 @@
 """``hlip cassie ...``: walking runs of the Cassie model (``walk``), ``push`` and the viewer (``view``).
 
 ``hlip cassie walk --sagittal p1|p2 --coronal p1|p2 --velocity VX VY [--duration S]
-[--command-time T] [--json] [--log FILE] [--model PATH] [--solver proxqp|osqp] [--config FILE]
+[--command-time T] [--model-error off|w|w+step] [--qp tracking|clf] [--json] [--log FILE]
+[--model PATH] [--solver proxqp|osqp] [--config FILE]
 [--set KEY=VALUE ...] [--print-config]`` simulates stand -> step in place -> walk and prints the
 summary (``--json``: one JSON document on stdout, with the resolved config tree under ``"config"``).
 A progress line goes to stderr every simulated second (sim time, realtime factor). The flags are
@@ -22,9 +23,15 @@ from hlip.apps.cassie_args import (
     add_solver_argument,
     resolve_walk_config,
 )
-from hlip.apps.cassie_outputs import add_walk_output_arguments, write_walk_outputs
+from hlip.apps.cassie_outputs import (
+    add_walk_output_arguments,
+    check_walk_outputs,
+    save_log,
+    window_warnings,
+    write_walk_outputs,
+)
 from hlip.apps.cassie_push_cli import register_push
-from hlip.apps.cli_common import ArgumentParser, emit, nonnegative_float, positive_float
+from hlip.apps.cli_common import MAX_SIM_TIME_S, ArgumentParser, bounded_float, emit
 from hlip.cli_config import add_config_arguments, print_config_if_asked
 from hlip.sim.walk import run_walk
 
@@ -34,10 +41,15 @@ __all__ = ["add_walk_arguments", "cmd_walk", "register"]
 def add_walk_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``hlip cassie walk``."""
     add_orbit_arguments(parser, velocity_help="commanded velocity [m/s], |v| <= 1 per axis (default 0 0)")
-    parser.add_argument("--duration", type=positive_float, default=None, help="simulated time [s] (10)")
+    parser.add_argument(
+        "--duration",
+        type=bounded_float(0.0, MAX_SIM_TIME_S, "s", open_lo=True),
+        default=None,
+        help=f"simulated time [s], at most {MAX_SIM_TIME_S:g} (10)",
+    )
     parser.add_argument(
         "--command-time",
-        type=nonnegative_float,
+        type=bounded_float(0.0, MAX_SIM_TIME_S, "s"),
         default=None,
         help="when the command starts [s] (3.5; later than --duration: stepping in place only)",
     )
@@ -59,6 +71,20 @@ def add_walk_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="with --gait aslip: map the aSLIP's physical leg r = L - s (default) or its actuated length L",
     )
+    parser.add_argument(
+        "--model-error",
+        choices=("off", "w", "w+step"),
+        default=None,
+        help="step-to-step model-error compensation (planner.gait.model_error): off, w (dynamics "
+        "residual) or w+step (and the placement error; default)",
+    )
+    parser.add_argument(
+        "--qp",
+        choices=("tracking", "clf"),
+        default=None,
+        help="whole-body QP (wbc.weights.formulation): tracking (cost tracks the CLF's LQR law; "
+        "default) or clf (the seed's CLF-QP: the CLF decrease row drives the outputs)",
+    )
     parser.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     parser.add_argument("--log", default=None, metavar="FILE", help="save the WalkLog (FILE.npz + FILE.json)")
     add_model_argument(parser)
@@ -76,6 +102,10 @@ def _text(summary: dict[str, Any]) -> str:
         f"min pelvis height {summary['pelvis_height_min']:.3f} m, QP failures {summary['qp_failures']}",
         f"controller tick median {summary['controller_ms']['median']:.3f} ms, "
         f"p99 {summary['controller_ms']['p99']:.3f} ms, realtime factor {summary['realtime_factor']:.2f}",
+        f"placement error rms (length, width) ({summary['placement_error_rms']['step_length']:.4f}, "
+        f"{summary['placement_error_rms']['step_width']:.4f}) m, CLF row active on "
+        f"{100 * summary['clf_active_fraction']:.1f} % of SSP ticks, torques saturated on "
+        f"{100 * summary['saturation_fraction']:.2f} % of ticks",
     ]
     return "\n".join(lines)
 
@@ -102,12 +132,17 @@ def cmd_walk(args: argparse.Namespace) -> int:
         sys.stderr.write(f"hlip cassie walk: {message}\n")
         sys.stderr.flush()
 
+    check_walk_outputs(args)  # every output path is writable, before the run
+    warnings = window_warnings(config)
+    for w in warnings:
+        sys.stderr.write(f"hlip: warning: {w}\n")
     log = run_walk(config, progress=progress, notice=notice)
     if args.log:
-        path = log.save(args.log)
+        path = save_log(log, args.log)
         sys.stderr.write(f"hlip cassie walk: log written to {path} (+ {path.with_suffix('.json').name})\n")
     summary = log.summary()
     payload = dict(summary)
+    payload["warnings"] = list(warnings)
     payload["final_velocity"] = [float(x) if math.isfinite(x) else 0.0 for x in payload["final_velocity"]]
     emit(payload, args.json, lambda: _text(summary))
     write_walk_outputs(log, args)  # --plot / --video, rendered from the log

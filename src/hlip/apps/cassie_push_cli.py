@@ -13,10 +13,12 @@ from dataclasses import asdict, replace
 from typing import Any
 
 from hlip.apps.cassie_args import add_solver_argument
-from hlip.apps.cli_common import emit, finite_float, positive_float
+from hlip.apps.cli_common import MAX_SIM_TIME_S, bounded_float, emit, finite_float, positive_float
 from hlip.cli_config import add_config_arguments, print_config_if_asked, resolve_config
+from hlip.errors import InvalidParameter
 from hlip.experiments.cassie_push import (
     DIRECTIONS,
+    MAX_PULSE_S,
     PushSettings,
     max_survivable_push,
     push_base_config,
@@ -48,6 +50,7 @@ def register_push(csub: Any) -> None:
 
 def add_push_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``hlip cassie push``."""
+    seconds = bounded_float(0.0, MAX_SIM_TIME_S, "s", open_lo=True)
     d = PushSettings()
     parser.add_argument("--sagittal", choices=("p1", "p2"), default="p1", help="sagittal orbit (default p1)")
     parser.add_argument("--coronal", choices=("p1", "p2"), default="p2", help="coronal orbit (default p2)")
@@ -67,19 +70,22 @@ def add_push_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--command-time",
-        type=positive_float,
+        type=seconds,
         default=d.command_time_s,
         help=f"command start [s] ({d.command_time_s:g})",
     )
     parser.add_argument(
-        "--push-time", type=positive_float, default=d.push_time_s, help=f"pulse start [s] ({d.push_time_s:g})"
+        "--push-time", type=seconds, default=d.push_time_s, help=f"pulse start [s] ({d.push_time_s:g})"
     )
     parser.add_argument(
-        "--pulse", type=positive_float, default=d.pulse_s, help=f"pulse duration [s] ({d.pulse_s:g})"
+        "--pulse",
+        type=bounded_float(0.0, MAX_PULSE_S, "s", open_lo=True),
+        default=d.pulse_s,
+        help=f"pulse duration [s], at most {MAX_PULSE_S:g} ({d.pulse_s:g})",
     )
     parser.add_argument(
         "--observe",
-        type=positive_float,
+        type=seconds,
         default=d.observe_s,
         help=f"time to stay up after the pulse [s] ({d.observe_s:g})",
     )
@@ -108,6 +114,10 @@ def cli_push(args: argparse.Namespace) -> int:
         max_n=args.max,
         strategy=args.strategy,
     )
+    if settings.duration_s > MAX_SIM_TIME_S:
+        raise InvalidParameter(
+            "--push-time + --pulse + --observe", round(settings.duration_s, 6), f"<= {MAX_SIM_TIME_S:g} s"
+        )
     base = push_base_config(args.sagittal, args.coronal, settings)  # validates the velocity
     tree = resolve_config(replace(base, velocity=settings.velocity), args)
     if print_config_if_asked(push_base_config(args.sagittal, args.coronal, settings, tree), args):

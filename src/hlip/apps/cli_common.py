@@ -17,7 +17,10 @@ from typing import Any, NoReturn
 
 __all__ = [
     "EXIT_BAD_INPUT",
+    "EXIT_BROKEN_PIPE",
+    "MAX_SIM_TIME_S",
     "ArgumentParser",
+    "bounded_float",
     "emit",
     "finite_float",
     "nonnegative_float",
@@ -26,6 +29,8 @@ __all__ = [
 ]
 
 EXIT_BAD_INPUT = 2
+EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE, what a C tool killed by the closed pipe reports
+MAX_SIM_TIME_S = 600.0  # [s] largest simulated time of one run (Cassie logs every 0.5 ms tick: ~1 GB)
 
 
 # argparse alone reads only "-3" and "-0.5" as negative numbers; "-1e-3" or "-inf" would be taken for
@@ -76,6 +81,21 @@ def nonnegative_float(text: str) -> float:
     if value < 0:
         raise argparse.ArgumentTypeError(f"invalid value {text!r}: must be a finite real number >= 0")
     return value
+
+
+def bounded_float(lo: float, hi: float, unit: str, *, open_lo: bool = False) -> Callable[[str], float]:
+    """argparse type: a finite number in ``[lo, hi]`` (``(lo, hi]`` with ``open_lo``) in ``unit``;
+    the error names the value and the range."""
+    valid = f"a number in {'(' if open_lo else '['}{lo:g}, {hi:g}] {unit}".rstrip()
+
+    def parse(text: str) -> float:
+        value = real_number(text, valid)
+        if not (lo < value <= hi if open_lo else lo <= value <= hi):
+            raise argparse.ArgumentTypeError(f"invalid value {text!r}: must be {valid}")
+        return value
+
+    parse.__name__ = "number"
+    return parse
 
 
 def emit(payload: Any, as_json: bool, text: Callable[[], str] | None = None) -> None:

@@ -14,12 +14,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hlip.config import config_hash, from_dict, to_dict
+from hlip.domain import Domain
 from hlip.robots.cassie.controller import TickInfo
 from hlip.robots.observation import Command, Observation
 from hlip.sim.backend import MujocoBackend
 from hlip.sim.walk_config import FALL_HEIGHT_M, WalkConfig
 
-__all__ = ["WalkLog", "WalkRecorder"]
+__all__ = ["SATURATION_RATIO", "WalkLog", "WalkRecorder"]
 
 FloatArray = NDArray[np.float64]
 
@@ -37,7 +38,9 @@ _ARRAYS = (
     "qp_ok",
     "qp_delta",
     "clf_value",
+    "clf_active",
 )
+SATURATION_RATIO = 0.99  # |tau| / limit at or above which a torque counts as saturated
 
 
 @dataclass
@@ -49,12 +52,14 @@ class WalkLog:
     (:class:`hlip.orbits.Stance` values in SSP: 0 left, 1 right; -1 outside SSP),
     ``com_position`` [m], ``com_velocity`` [m/s] (ground truth), ``pelvis_height`` [m],
     ``controller_s`` (controller tick wall time [s]), ``qp_ok`` (QP solved), ``qp_delta`` (CLF slack),
-    ``clf_value`` (the CLF V of the tick's QP). ``steps``: one dict per support switch (t, stance
+    ``clf_value`` (the CLF V of the tick's QP), ``clf_active`` (its CLF decrease row active).
+    ``steps``: one dict per support switch (t, stance
     ("left" / "right", the stance leg of the SSP that ended), step_length, step_width
     (foot centres at the end of DSP), t_ssp, t_dsp, desired_step_length, desired_step_width (commanded
     at touchdown), correction_x, correction_y (model-error compensation), x_pre, vx_pre, y_pre, vy_pre
     (the measured pre-impact H-LIP state of the SSP that ended), step_length_td, step_width_td (the
-    realised step at touchdown, in the planner's pivots)). ``wall_s``: wall time of the run [s].
+    realised step at touchdown, in the planner's pivots), tracked_step_length, tracked_step_width (the
+    step target the QP tracked on the last SSP tick)). ``wall_s``: wall time of the run [s].
     """
 
     config: WalkConfig
@@ -71,6 +76,7 @@ class WalkLog:
     qp_ok: NDArray[np.bool_]
     qp_delta: FloatArray
     clf_value: FloatArray
+    clf_active: NDArray[np.bool_]
     steps: list[dict[str, Any]]
     torque_limits: FloatArray
     wall_s: float
@@ -108,6 +114,36 @@ class WalkLog:
         v = self.com_velocity[last].mean(axis=0)
         return (float(v[0]), float(v[1]))
 
+    def placement_error_rms(self, after_s: float | None = None) -> dict[str, float]:
+        """Touchdown placement error (issue 9): realised step (new pivot minus old at touchdown)
+        minus the step target the QP tracked at that moment, rms [m] over the steps from ``after_s``
+        (default ``command_time + 2`` s) for step length and step width (0 when no step)."""
+        t0 = self.config.command_time + 2.0 if after_s is None else after_s
+        ev = [e for e in self.steps if e["t"] >= t0 and "step_length_td" in e]
+        if not ev:
+            return {"step_length": 0.0, "step_width": 0.0}
+
+        def rms(real: str, tracked: str, desired: str) -> float:
+            d = [e[real] - e.get(tracked, e[desired]) for e in ev]
+            return float(np.sqrt(np.mean(np.square(d))))
+
+        return {
+            "step_length": rms("step_length_td", "tracked_step_length", "desired_step_length"),
+            "step_width": rms("step_width_td", "tracked_step_width", "desired_step_width"),
+        }
+
+    def clf_active_fraction(self) -> float:
+        """Share of the logged SSP ticks with the CLF decrease row active."""
+        ssp = self.domain == int(Domain.SSP)
+        return float(np.mean(self.clf_active[ssp])) if np.any(ssp) else 0.0
+
+    def saturation_fraction(self) -> float:
+        """Share of the logged ticks with some torque at or above :data:`SATURATION_RATIO` of its
+        limit."""
+        if not self.torques.size:
+            return 0.0
+        return float(np.mean(np.max(np.abs(self.torques) / self.torque_limits, axis=1) >= SATURATION_RATIO))
+
     def summary(self) -> dict[str, Any]:
         """Headline numbers (JSON-serialisable)."""
         t = self.t
@@ -134,6 +170,9 @@ class WalkLog:
             "realtime_factor": sim_s / self.wall_s if self.wall_s > 0 else 0.0,
             "pelvis_height_min": float(self.pelvis_height.min()) if self.pelvis_height.size else 0.0,
             "qp_failures": int(np.sum(~self.qp_ok)),
+            "placement_error_rms": self.placement_error_rms(),
+            "clf_active_fraction": self.clf_active_fraction(),
+            "saturation_fraction": self.saturation_fraction(),
         }
 
     def save(self, path: str | os.PathLike[str]) -> Path:
@@ -164,7 +203,8 @@ class WalkLog:
             p = p.with_suffix(".npz")
         meta = json.loads(p.with_suffix(".json").read_text())
         with np.load(p) as z:
-            arrays = {k: z[k] for k in _ARRAYS}
+            arrays = {k: z[k] for k in _ARRAYS if k in z}
+            arrays.setdefault("clf_active", np.zeros(arrays["t"].shape, bool))  # logs before issue 9
             limits = z["torque_limits"]
         return WalkLog(
             config=from_dict(WalkConfig, meta["config"]),
@@ -200,6 +240,7 @@ class WalkRecorder:
             "qp_ok": np.zeros(n_log, bool),
             "qp_delta": np.zeros(n_log),
             "clf_value": np.zeros(n_log),
+            "clf_active": np.zeros(n_log, bool),
         }
         self.steps: list[dict[str, Any]] = []
         self.failures: list[dict[str, Any]] = []
@@ -227,6 +268,7 @@ class WalkRecorder:
         rec["qp_ok"][k] = info.qp.ok if info.qp is not None else True
         rec["qp_delta"][k] = info.qp.delta if info.qp is not None else 0.0
         rec["clf_value"][k] = info.qp.problem.V if info.qp is not None else 0.0
+        rec["clf_active"][k] = info.qp.clf_active if info.qp is not None else False
         self.k = k + 1
 
     def log(

@@ -20,18 +20,20 @@ root subtree's COM ``subtree_com[root]``; a point ``p`` of body ``b`` with ``r =
 from __future__ import annotations
 
 import math
-import os
 from typing import Any
 
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from hlip import numba_cache
+
 __all__ = [
     "HEEL",
     "HIP",
     "LOOP_FIRST",
     "TOE",
+    "cache_dir",
     "cached_on_disk",
     "contact_rows",
     "dsp_outputs",
@@ -43,17 +45,23 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 
 
-def cached_on_disk() -> bool | None:
-    """Whether numba's on-disk cache holds every kernel (None when it cannot tell). A False means
-    the first call compiles them (tens of seconds)."""
-    kernels: tuple[Any, ...] = (
+def _kernels() -> tuple[Any, ...]:
+    return (
         point_kinematics, plantar_bases, loop_rows, contact_rows,
         ssp_outputs, dsp_outputs,
     )  # fmt: skip
-    try:
-        return all(os.path.exists(f._cache._cache_file._index_path) for f in kernels)
-    except AttributeError:  # numba internals changed
-        return None
+
+
+def cache_dir() -> str | None:
+    """The folder of numba's on-disk cache of these kernels (``__pycache__`` next to this file, or
+    under ``NUMBA_CACHE_DIR`` when that is set); None when numba does not say."""
+    return numba_cache.cache_dir(point_kinematics)
+
+
+def cached_on_disk() -> bool | None:
+    """Whether numba's on-disk cache holds every kernel of this module compiled for this source,
+    numba and CPU (None when it cannot tell; :func:`hlip.numba_cache.cached_on_disk`)."""
+    return numba_cache.cached_on_disk(_kernels())
 
 
 # Point indices (left, right) in the order of kinematics.POINTS, which builds its name maps from them.
