@@ -106,8 +106,10 @@ def test_orbit_p2_json_matches_independent_solution(capsys: pytest.CaptureFixtur
     assert d["d2"] == pytest.approx(ref["vl"] - d["sigma2"] * ref["xl"], abs=TOL)
 
 
-def test_orbit_p2_step_width(capsys: pytest.CaptureFixture[str]) -> None:
-    d = run_json(capsys, "orbit", "p2", "--velocity", "0.2", "--step-width", "0.15")
+@pytest.mark.parametrize("flag", ["--step-asymmetry", "--step-width"])
+def test_orbit_p2_step_asymmetry(capsys: pytest.CaptureFixture[str], flag: str) -> None:
+    d = run_json(capsys, "orbit", "p2", "--velocity", "0.2", flag, "0.15")
+    assert d["step_asymmetry"] == pytest.approx(0.15, abs=1e-12)
     assert d["right"]["step_length"] - d["left"]["step_length"] == pytest.approx(0.3, abs=1e-12)
     assert d["left"]["step_length"] + d["right"]["step_length"] == pytest.approx(2 * 0.2 * 0.4, abs=1e-12)
 
@@ -221,7 +223,7 @@ def test_gain_inside_range_is_silent(capsys: pytest.CaptureFixture[str]) -> None
         (["stabilize", "p1", "--x0", "0", "--v0", "-1e7"], "'-1e7'"),
         (["orbit", "p1", "--z0", "-1e-3"], "'-1e-3'"),
         (["orbit", "p1", "--g", "1e308", "--z0", "1e-308"], "350"),
-        (["orbit", "p2", "--x-minus", "0.1", "--step-width", "0.1"], "not allowed with"),
+        (["orbit", "p2", "--x-minus", "0.1", "--step-asymmetry", "0.1"], "not allowed with"),
     ],
 )
 def test_bad_input_exits_2_with_one_line(

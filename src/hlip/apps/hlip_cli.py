@@ -1,7 +1,7 @@
 """``hlip orbit`` and ``hlip stabilize``: the H-LIP layer of the command line (seed Sec. II).
 
 * ``hlip orbit p1 --velocity V`` -- the unique P1 orbit of average velocity V (Theorem 1.1, Eq. 9).
-* ``hlip orbit p2 --velocity V [--x-minus X | --step-width W]`` -- a P2 orbit (Theorem 1.2, Prop. 1.4
+* ``hlip orbit p2 --velocity V [--x-minus X | --step-asymmetry W]`` -- a P2 orbit (Theorem 1.2, Prop. 1.4
   with the corrected Eq. 12).
 * ``hlip stabilize p1|p2 --velocity V --x0 X0 --v0 V0 [--gain deadbeat|K] [--steps N]`` -- the seed's
   stepping laws (Eq. 13 for P1, Eq. 19 for P2) iterated on the step-to-step map from a pre-impact
@@ -153,7 +153,7 @@ def p2_payload(orbit: P2Orbit) -> dict[str, Any]:
         "sigma2": p.sigma2,
         "d2": orbit.d2,
         "velocity": orbit.velocity,
-        "step_width": orbit.step_width,
+        "step_asymmetry": orbit.step_width,
         "left": _stance_json(orbit.left),
         "right": _stance_json(orbit.right),
     }
@@ -307,7 +307,8 @@ def register(sub: Any) -> None:
         parents=[parent],
         help="a P2 orbit of a velocity",
         description="A Period-2 orbit of average velocity V (seed Theorem 1.2, Prop. 1.4 with sech^2 in "
-        "Eq. 12), chosen by its left-stance pre-impact position or by its step width.",
+        "Eq. 12), chosen by its left-stance pre-impact position or by its step asymmetry (half the "
+        "step-length difference).",
     )
     op2.add_argument("--velocity", type=_number, default=0.0, help=velocity_help)
     which = op2.add_mutually_exclusive_group()
@@ -318,7 +319,9 @@ def register(sub: Any) -> None:
         help="left-stance pre-impact position x^-_L [m] (default 0)",
     )
     which.add_argument(
-        "--step-width",
+        "--step-asymmetry",
+        "--step-width",  # its old name (the Cassie JSON's step_width is a lateral foot placement)
+        dest="step_width",
         type=_number,
         default=None,
         help="half step-length difference w = (l_R - l_L)/2 [m], instead of --x-minus",
