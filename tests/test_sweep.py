@@ -218,9 +218,10 @@ def test_pool_records_every_case_whatever_happens(tmp_path: Path, on_path: None)
     assert rows[1.0]["summary"]["value"] == 3.0 and rows[1.0]["error"] is None
     assert rows[2.0]["error"] == "RuntimeError: boom at x=2.0"
     assert "worker died (exit code 3)" in rows[4.0]["error"]
-    # the 120 s case was stopped by its alarm at 3 s (plus, at most, a fresh worker's start-up)
+    # the 120 s case was stopped by its alarm at 3 s (plus, at most, a fresh worker's start-up); the
+    # alarm's clock and the latency's differ by up to a few ms (measured 2.9991 s once)
     assert (
-        rows[5.0]["error"] == "ran past the per-case timeout of 3 s" and 3.0 <= rows[5.0]["latency_s"] < 60.0
+        rows[5.0]["error"] == "ran past the per-case timeout of 3 s" and 2.9 <= rows[5.0]["latency_s"] < 60.0
     )
     assert rows[7.0]["config"] == {"x": 7.0, "y": 0.0, "mode": "ok", "sleep_s": 0.0}
     assert {r["hash"] for r in rows.values()} == {c.hash for c in spec.cases}
