@@ -149,3 +149,26 @@ def test_closed_stdout_pipe_ends_quietly() -> None:
     err = proc.stderr.read().decode()
     assert proc.wait(timeout=60) == EXIT_BROKEN_PIPE, err
     assert err == ""
+
+
+def test_figure_files_are_complete_or_absent(tmp_path: Path) -> None:
+    """A figure's PNG and CSV appear only once written whole: an exception while writing the CSV
+    rows leaves neither the CSV nor a temporary file behind."""
+    from matplotlib.figure import Figure
+
+    from hlip.experiments.output import save_png, write_csv
+
+    fig = Figure()
+    fig.add_subplot().plot([0, 1], [0, 1])
+    png = save_png(fig, tmp_path, "f", quick=True)
+    assert png.is_file() and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+    def rows():
+        yield (1.0, 2.0)
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        write_csv(tmp_path, "d", ("a", "b"), rows())
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f.png"]
+    path = write_csv(tmp_path, "d", ("a", "b"), [(1.0, 2.0)])
+    assert path.read_text().splitlines() == ["a,b", "1,2"]
