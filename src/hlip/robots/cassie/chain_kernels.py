@@ -1,0 +1,150 @@
+"""Compiled (numba) arithmetic of the closed-chain solver (:mod:`hlip.robots.cassie.closed_chain`).
+
+After ``mj_kinematics`` has placed the bodies, :func:`chain_terms` evaluates the loop-closure residuals
+and the translational Jacobians of the loop anchors and the foot points, column by column from the
+joint axes (a hinge column is ``a x (p - anchor)`` with the world axis ``a = xaxis``; a ball joint's
+three columns use the child body's frame axes, MuJoCo's convention for ball velocities), only for
+the leg DOFs and only where the joint is an ancestor of the point's body. tests/test_cassie_closed_chain.py
+checks them against ``mj_jac``. ``cache=True``: compiled once per machine.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+__all__ = ["chain_outputs", "chain_terms", "dls_operator"]
+
+FloatArray = NDArray[np.float64]
+
+
+@njit(cache=True)
+def chain_terms(
+    xpos: FloatArray,
+    xmat: FloatArray,
+    xanchor: FloatArray,
+    xaxis: FloatArray,
+    pt_body: NDArray[np.int64],
+    pt_local: FloatArray,
+    col_kind: NDArray[np.int64],
+    col_jnt: NDArray[np.int64],
+    col_body: NDArray[np.int64],
+    col_axis: NDArray[np.int64],
+    anc: NDArray[np.bool_],
+    n_loop: int,
+    pts: FloatArray,
+    jac: FloatArray,
+    res: FloatArray,
+    jac_loop: FloatArray,
+) -> float:
+    """Points ``pts`` (n_pt, 3) [m], their Jacobians ``jac`` (n_pt, 3, n_col) over the columns, and
+    for the first ``2 n_loop`` points (anchor pairs) the residuals ``res`` (3 n_loop,) [m] and rows
+    ``jac_loop`` (3 n_loop, n_col). Returns ``max |res|`` [m]."""
+    n_pt = pt_body.shape[0]
+    n_col = col_kind.shape[0]
+    for i in range(n_pt):
+        b = pt_body[i]
+        for r in range(3):
+            s = xpos[b, r]
+            for c in range(3):
+                s += xmat[b, 3 * r + c] * pt_local[i, c]
+            pts[i, r] = s
+        for k in range(n_col):
+            if not anc[b, k]:
+                jac[i, 0, k] = 0.0
+                jac[i, 1, k] = 0.0
+                jac[i, 2, k] = 0.0
+                continue
+            j = col_jnt[k]
+            if col_kind[k] == 0:
+                a0, a1, a2 = xaxis[j, 0], xaxis[j, 1], xaxis[j, 2]
+            else:
+                bb, ax = col_body[k], col_axis[k]
+                a0, a1, a2 = xmat[bb, ax], xmat[bb, 3 + ax], xmat[bb, 6 + ax]
+            d0 = pts[i, 0] - xanchor[j, 0]
+            d1 = pts[i, 1] - xanchor[j, 1]
+            d2 = pts[i, 2] - xanchor[j, 2]
+            jac[i, 0, k] = a1 * d2 - a2 * d1
+            jac[i, 1, k] = a2 * d0 - a0 * d2
+            jac[i, 2, k] = a0 * d1 - a1 * d0
+    worst = 0.0
+    for e in range(n_loop):
+        for r in range(3):
+            v = pts[2 * e, r] - pts[2 * e + 1, r]
+            res[3 * e + r] = v
+            worst = max(worst, abs(v))
+            for k in range(n_col):
+                jac_loop[3 * e + r, k] = jac[2 * e, r, k] - jac[2 * e + 1, r, k]
+    return worst
+
+
+@njit(cache=True)
+def dls_operator(jac_loop: FloatArray, n_x: int, damping: float) -> FloatArray:
+    """``(Jx^T Jx + mu I)^-1 Jx^T`` for the first ``n_x`` columns ``Jx`` of ``jac_loop`` (Cholesky)."""
+    m = jac_loop.shape[0]
+    a = np.zeros((n_x, n_x))
+    for i in range(n_x):
+        for j in range(i + 1):
+            s = 0.0
+            for r in range(m):
+                s += jac_loop[r, i] * jac_loop[r, j]
+            a[i, j] = s
+        a[i, i] += damping
+    # a = L L^T in place (lower triangle)
+    for j in range(n_x):
+        s = a[j, j]
+        for k in range(j):
+            s -= a[j, k] * a[j, k]
+        a[j, j] = np.sqrt(s)
+        for i in range(j + 1, n_x):
+            s = a[i, j]
+            for k in range(j):
+                s -= a[i, k] * a[j, k]
+            a[i, j] = s / a[j, j]
+    out = np.empty((n_x, m))
+    for c in range(m):
+        y = np.empty(n_x)
+        for i in range(n_x):  # L y = Jx^T e_c
+            s = jac_loop[c, i]
+            for k in range(i):
+                s -= a[i, k] * y[k]
+            y[i] = s / a[i, i]
+        for i in range(n_x - 1, -1, -1):  # L^T x = y
+            s = y[i]
+            for k in range(i + 1, n_x):
+                s -= a[k, i] * out[k, c]
+            out[i, c] = s / a[i, i]
+    return out
+
+
+@njit(cache=True)
+def chain_outputs(
+    op: FloatArray,
+    jac_loop: FloatArray,
+    jac: FloatArray,
+    n_x: int,
+    qd_meas: FloatArray,
+    foot_pts: NDArray[np.int64],
+    n_meas_leg: int,
+    heel_x: NDArray[np.int64],
+    qd_x: FloatArray,
+    foot_jac: FloatArray,
+    heel_jac: FloatArray,
+) -> None:
+    """Passive velocities ``qd_x = -op J_m qd_m``, the foot Jacobians over the measured joints
+    (loops included, per leg: ``J_m + J_x dx/dq_m``) and the heel springs' sensitivities."""
+    jm = np.ascontiguousarray(jac_loop[:, n_x:])
+    dxdm = -(op @ jm)
+    qd_x[:] = dxdm @ qd_meas
+    for leg in range(foot_pts.shape[0]):
+        i = foot_pts[leg]
+        c0 = n_meas_leg * leg
+        for r in range(3):
+            for c in range(n_meas_leg):
+                s = jac[i, r, n_x + c0 + c]
+                for x in range(n_x):
+                    s += jac[i, r, x] * dxdm[x, c0 + c]
+                foot_jac[leg, r, c] = s
+        for c in range(n_meas_leg):
+            heel_jac[leg, c] = dxdm[heel_x[leg], c0 + c]

@@ -1,0 +1,209 @@
+"""Cassie's passive joints from its measured ones: Newton on the ``connect`` loop-closure residuals.
+
+Each leg has two closed loops (the Menagerie model's ``<equality><connect>``): the achilles rod (a ball
+joint on the hip-pitch body) closes on the heel spring, and the plantar rod (foot crank, plantar rod)
+closes on the foot. The robot measures the motors (hip roll, yaw, pitch, knee, foot), the shin (knee
+spring) and the tarsus; the achilles ball, heel spring, foot crank and plantar rod follow from the
+loops, as on the robot (the heel spring has no encoder).
+
+Unknowns ``x`` (12: per leg the achilles ball's three rotation DOFs, heel spring, foot crank, plantar
+rod); residual ``r(x)`` (12: anchor on body 1 minus anchor on body 2, per loop) in the pelvis frame.
+Newton steps ``dx = -(J^T J + mu I)^-1 J^T r`` with ``J = dr/dx`` (a damped least-squares step: the
+loops have 10 independent rows; the achilles rod's spin about its own axis moves no anchor and keeps
+its previous value, and the plantar loop is planar), started from the previous tick's solution, with
+the previous Jacobian while it converges (chord method), until ``max |r| < tol``. Velocities follow
+from ``J_x xdot = -J_m qdot_m``. The arithmetic is compiled (:mod:`hlip.robots.cassie.chain_kernels`);
+``mj_kinematics`` places the bodies.
+
+The simulated model's loops are soft (``solref 0.005 1``): under load MuJoCo lets the anchors drift
+apart by millimetres, so the rigid solution differs from the simulator's passive joints by that
+violation (docs/estimation.md has the figures); on configurations that close the loops the
+solution agrees to well below 1e-6 rad (tests/test_cassie_closed_chain.py).
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from hlip.cassie import constants as cst
+from hlip.robots.cassie import chain_kernels as ck
+
+__all__ = ["MEASURED_JOINTS", "PASSIVE_JOINTS", "ChainSolution", "ClosedChainSolver"]
+
+FloatArray = NDArray[np.float64]
+
+# per leg, the joints the robot measures (motor encoders, then the shin and tarsus joint encoders)
+MEASURED_JOINTS: tuple[str, ...] = ("hip-roll", "hip-yaw", "hip-pitch", "knee", "foot", "shin", "tarsus")
+PASSIVE_JOINTS: tuple[str, ...] = ("achilles-rod", "heel-spring", "foot-crank", "plantar-rod")
+
+
+@dataclass
+class ChainSolution:
+    """The closed chain at one tick (arrays owned by the solver, overwritten at the next solve).
+
+    Attributes:
+        q_joints_rad: All leg joint positions, MuJoCo qpos order after the free joint (28,).
+        qd_joints_rad_s: All leg joint velocities, qvel order after the free joint (26,).
+        foot_in_pelvis_m: Foot contact points (capsule centres) relative to the IMU site, pelvis
+            axes, (2, 3) [m].
+        foot_jac_measured: d foot_in_pelvis / d q_measured (2, 3, 7) per leg (loops included).
+        heel_jac_measured: d q_heel / d q_measured (2, 7) per leg.
+        heel_spring_rad: Heel-spring deflections (left, right) [rad].
+        residual_m: Largest loop-closure residual left [m].
+        iterations: Newton iterations this tick.
+    """
+
+    q_joints_rad: FloatArray
+    qd_joints_rad_s: FloatArray
+    foot_in_pelvis_m: FloatArray
+    foot_jac_measured: FloatArray
+    heel_jac_measured: FloatArray
+    heel_spring_rad: FloatArray
+    residual_m: float
+    iterations: int
+
+
+class ClosedChainSolver:
+    """Solve the four loops for the passive joints (both legs at once, on a private ``MjData``).
+
+    Args:
+        model: The Cassie model (copied; the copy is only used for kinematics).
+        tol_m: Residual tolerance [m] (1e-10 m: below 1e-8 rad on the joints).
+        max_iterations: Newton iterations per solve at most.
+        damping: ``mu`` of the damped least-squares step [m^2].
+    """
+
+    def __init__(
+        self, model: mujoco.MjModel, tol_m: float = 1e-10, max_iterations: int = 20, damping: float = 1e-12
+    ) -> None:
+        self.m = copy.copy(model)
+        self.d = mujoco.MjData(self.m)
+        self.tol_m, self.max_iterations, self.damping = tol_m, max_iterations, damping
+        m = self.m
+        jid = {
+            s: {n: m.joint(cst.joint(s, n)).id for n in MEASURED_JOINTS + PASSIVE_JOINTS} for s in cst.SIDES
+        }
+        self.meas_qadr = np.array([m.jnt_qposadr[jid[s][n]] for s in cst.SIDES for n in MEASURED_JOINTS])
+        self.meas_dof = np.array([m.jnt_dofadr[jid[s][n]] for s in cst.SIDES for n in MEASURED_JOINTS])
+        pas: list[int] = []
+        for s in cst.SIDES:
+            for n in PASSIVE_JOINTS:
+                j = jid[s][n]
+                width = 3 if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_BALL else 1
+                pas.extend(range(m.jnt_dofadr[j], m.jnt_dofadr[j] + width))
+        self.pas_dof = np.array(pas)
+        self.n_x = len(pas)
+        self.heel_x = np.array(
+            [int(np.where(self.pas_dof == m.jnt_dofadr[jid[s]["heel-spring"]])[0][0]) for s in cst.SIDES]
+        )
+        self.heel_qadr = np.array([m.jnt_qposadr[jid[s]["heel-spring"]] for s in cst.SIDES])
+        # columns: passive DOFs, then measured DOFs
+        cols = np.concatenate([self.pas_dof, self.meas_dof])
+        self.col_jnt = m.dof_jntid[cols].astype(np.int64)
+        self.col_body = m.dof_bodyid[cols].astype(np.int64)
+        self.col_kind = np.array(
+            [0 if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE else 1 for j in self.col_jnt], dtype=np.int64
+        )
+        self.col_axis = (cols - m.jnt_dofadr[self.col_jnt]).astype(np.int64)
+        # ancestor table: does column k move body b?
+        anc = np.zeros((m.nbody, cols.size), dtype=bool)
+        for b in range(m.nbody):
+            chain = set()
+            x = b
+            while x > 0:
+                chain.add(x)
+                x = int(m.body_parentid[x])
+            anc[b] = [int(cb) in chain for cb in self.col_body]
+        self.anc = anc
+        # points: loop anchor pairs, then the foot capsule centres
+        eqs = [e for e in range(m.neq) if m.eq_type[e] == mujoco.mjtEq.mjEQ_CONNECT]
+        self.n_loop = len(eqs)
+        bodies: list[int] = []
+        local: list[FloatArray] = []
+        for e in eqs:
+            bodies += [int(m.eq_obj1id[e]), int(m.eq_obj2id[e])]
+            local += [m.eq_data[e, 0:3].copy(), m.eq_data[e, 3:6].copy()]
+        foot_geoms = [cst.foot_collision_geom(m, s) for s in cst.SIDES]
+        self.foot_pts = np.arange(len(bodies), len(bodies) + 2, dtype=np.int64)
+        for g in foot_geoms:
+            bodies.append(int(m.geom_bodyid[g]))
+            local.append(m.geom_pos[g].copy())
+        self.pt_body = np.array(bodies, dtype=np.int64)
+        self.pt_local = np.array(local)
+        self.imu_site = m.site(cst.IMU_SITE).id
+        d = self.d
+        mujoco.mj_resetDataKeyframe(m, d, m.key(cst.KEYFRAME_HOME).id)
+        d.qpos[:7] = (0, 0, 0, 1, 0, 0, 0)
+        n_pt, n_col = self.pt_body.size, cols.size
+        self._pts = np.zeros((n_pt, 3))
+        self._jac = np.zeros((n_pt, 3, n_col))
+        self._res = np.zeros(3 * self.n_loop)
+        self._jl = np.zeros((3 * self.n_loop, n_col))
+        self._op = np.zeros((self.n_x, 3 * self.n_loop))
+        self._have_op = False
+        self._dv = np.zeros(m.nv)
+        self._qd_x = np.zeros(self.n_x)
+        n_leg = len(MEASURED_JOINTS)
+        self.sol = ChainSolution(
+            q_joints_rad=np.zeros(m.nq - 7),
+            qd_joints_rad_s=np.zeros(m.nv - 6),
+            foot_in_pelvis_m=np.zeros((2, 3)),
+            foot_jac_measured=np.zeros((2, 3, n_leg)),
+            heel_jac_measured=np.zeros((2, n_leg)),
+            heel_spring_rad=np.zeros(2),
+            residual_m=0.0,
+            iterations=0,
+        )
+
+    def _terms(self) -> float:
+        m, d = self.m, self.d
+        mujoco.mj_kinematics(m, d)
+        return float(
+            ck.chain_terms(
+                d.xpos, d.xmat, d.xanchor, d.xaxis, self.pt_body, self.pt_local, self.col_kind, self.col_jnt,
+                self.col_body, self.col_axis, self.anc, self.n_loop,
+                self._pts, self._jac, self._res, self._jl,
+            )
+        )  # fmt: skip
+
+    def solve(self, q_measured_rad: FloatArray, qd_measured_rad_s: FloatArray) -> ChainSolution:
+        """Passive joints, all velocities and the foot kinematics for the measured joints.
+
+        Args:
+            q_measured_rad: (14,) left then right leg, :data:`MEASURED_JOINTS` order [rad].
+            qd_measured_rad_s: (14,) their velocities [rad/s].
+        """
+        m, d = self.m, self.d
+        d.qpos[self.meas_qadr] = q_measured_rad
+        it = 0
+        res = self._terms()
+        while res > self.tol_m and it < self.max_iterations:
+            if not self._have_op or it >= 2:  # chord steps with the last operator, fresh if slow
+                self._op = ck.dls_operator(self._jl, self.n_x, self.damping)
+                self._have_op = True
+            self._dv[self.pas_dof] = -(self._op @ self._res)
+            mujoco.mj_integratePos(m, d.qpos, self._dv, 1.0)
+            res = self._terms()
+            it += 1
+        self._op = ck.dls_operator(self._jl, self.n_x, self.damping)
+        sol = self.sol
+        ck.chain_outputs(
+            self._op, self._jl, self._jac, self.n_x, np.ascontiguousarray(qd_measured_rad_s, dtype=float),
+            self.foot_pts, len(MEASURED_JOINTS), self.heel_x, self._qd_x, sol.foot_jac_measured,
+            sol.heel_jac_measured,
+        )  # fmt: skip
+        sol.q_joints_rad[:] = d.qpos[7:]
+        qd = self._dv
+        qd[self.meas_dof] = qd_measured_rad_s
+        qd[self.pas_dof] = self._qd_x
+        sol.qd_joints_rad_s[:] = qd[6:]
+        qd[:] = 0.0
+        sol.foot_in_pelvis_m[:] = self._pts[self.foot_pts] - d.site_xpos[self.imu_site]
+        sol.heel_spring_rad[:] = d.qpos[self.heel_qadr]
+        sol.residual_m, sol.iterations = res, it
+        return sol
