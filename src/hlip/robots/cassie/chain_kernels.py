@@ -14,7 +14,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-__all__ = ["chain_outputs", "chain_terms", "dls_operator"]
+__all__ = ["chain_outputs", "chain_terms", "dls_operator", "newton_step"]
 
 FloatArray = NDArray[np.float64]
 
@@ -148,3 +148,38 @@ def chain_outputs(
                 foot_jac[leg, r, c] = s
         for c in range(n_meas_leg):
             heel_jac[leg, c] = dxdm[heel_x[leg], c0 + c]
+
+
+@njit(cache=True)
+def newton_step(
+    op: FloatArray, res: FloatArray, qpos: FloatArray, x_qadr: NDArray[np.int64], x_ball: NDArray[np.bool_]
+) -> None:
+    """``dx = -op res`` applied to ``qpos`` in place: a hinge adds its entry; a ball joint (three
+    consecutive entries, local-frame rotation vector ``w``) multiplies its quaternion by
+    ``exp(w / 2)`` on the right, as ``mj_integratePos``. ``x_qadr[i]`` is the qpos address of the
+    joint of unknown ``i``; ``x_ball[i]`` marks the first unknown of a ball joint."""
+    dx = -(op @ res)
+    i = 0
+    n = dx.shape[0]
+    while i < n:
+        a = x_qadr[i]
+        if x_ball[i]:
+            w0, w1, w2 = dx[i], dx[i + 1], dx[i + 2]
+            t = np.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+            if t > 0.0:
+                s = np.sin(0.5 * t) / t
+                c = np.cos(0.5 * t)
+            else:
+                s, c = 0.5, 1.0
+            e0, e1, e2, e3 = c, s * w0, s * w1, s * w2
+            q0, q1, q2, q3 = qpos[a], qpos[a + 1], qpos[a + 2], qpos[a + 3]
+            r0 = q0 * e0 - q1 * e1 - q2 * e2 - q3 * e3
+            r1 = q0 * e1 + q1 * e0 + q2 * e3 - q3 * e2
+            r2 = q0 * e2 - q1 * e3 + q2 * e0 + q3 * e1
+            r3 = q0 * e3 + q1 * e2 - q2 * e1 + q3 * e0
+            nrm = np.sqrt(r0 * r0 + r1 * r1 + r2 * r2 + r3 * r3)
+            qpos[a], qpos[a + 1], qpos[a + 2], qpos[a + 3] = r0 / nrm, r1 / nrm, r2 / nrm, r3 / nrm
+            i += 3
+        else:
+            qpos[a] += dx[i]
+            i += 1

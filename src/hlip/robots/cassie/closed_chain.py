@@ -73,13 +73,13 @@ class ClosedChainSolver:
 
     Args:
         model: The Cassie model (copied; the copy is only used for kinematics).
-        tol_m: Residual tolerance [m] (1e-10 m: below 1e-8 rad on the joints).
+        tol_m: Residual tolerance [m] (1e-8 m: about 1e-7 rad on the joints).
         max_iterations: Newton iterations per solve at most.
         damping: ``mu`` of the damped least-squares step [m^2].
     """
 
     def __init__(
-        self, model: mujoco.MjModel, tol_m: float = 1e-10, max_iterations: int = 20, damping: float = 1e-12
+        self, model: mujoco.MjModel, tol_m: float = 1e-8, max_iterations: int = 20, damping: float = 1e-12
     ) -> None:
         self.m = copy.copy(model)
         self.d = mujoco.MjData(self.m)
@@ -91,12 +91,18 @@ class ClosedChainSolver:
         self.meas_qadr = np.array([m.jnt_qposadr[jid[s][n]] for s in cst.SIDES for n in MEASURED_JOINTS])
         self.meas_dof = np.array([m.jnt_dofadr[jid[s][n]] for s in cst.SIDES for n in MEASURED_JOINTS])
         pas: list[int] = []
+        x_qadr: list[int] = []
+        x_ball: list[bool] = []
         for s in cst.SIDES:
             for n in PASSIVE_JOINTS:
                 j = jid[s][n]
                 width = 3 if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_BALL else 1
                 pas.extend(range(m.jnt_dofadr[j], m.jnt_dofadr[j] + width))
+                x_qadr.extend([int(m.jnt_qposadr[j])] * width)
+                x_ball.extend([width == 3] + [False] * (width - 1))
         self.pas_dof = np.array(pas)
+        self.x_qadr = np.array(x_qadr, dtype=np.int64)
+        self.x_ball = np.array(x_ball, dtype=bool)
         self.n_x = len(pas)
         self.heel_x = np.array(
             [int(np.where(self.pas_dof == m.jnt_dofadr[jid[s]["heel-spring"]])[0][0]) for s in cst.SIDES]
@@ -178,7 +184,7 @@ class ClosedChainSolver:
             q_measured_rad: (14,) left then right leg, :data:`MEASURED_JOINTS` order [rad].
             qd_measured_rad_s: (14,) their velocities [rad/s].
         """
-        m, d = self.m, self.d
+        d = self.d
         d.qpos[self.meas_qadr] = q_measured_rad
         it = 0
         res = self._terms()
@@ -186,8 +192,7 @@ class ClosedChainSolver:
             if not self._have_op or it >= 2:  # chord steps with the last operator, fresh if slow
                 self._op = ck.dls_operator(self._jl, self.n_x, self.damping)
                 self._have_op = True
-            self._dv[self.pas_dof] = -(self._op @ self._res)
-            mujoco.mj_integratePos(m, d.qpos, self._dv, 1.0)
+            ck.newton_step(self._op, self._res, d.qpos, self.x_qadr, self.x_ball)
             res = self._terms()
             it += 1
         self._op = ck.dls_operator(self._jl, self.n_x, self.damping)

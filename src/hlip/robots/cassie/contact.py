@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from hlip.cassie import constants as cst
@@ -54,9 +55,9 @@ class ContactConfig:
         liftoff_debounce_s: Time below ``load_off`` before a lift-off is declared.
     """
 
-    load_on_weight: float = 0.12
+    load_on_weight: float = 0.2
     load_off_weight: float = 0.05
-    impact_on_weight: float = 0.35
+    impact_on_weight: float = 0.2
     min_air_s: float = 0.1
     liftoff_debounce_s: float = 0.01
 
@@ -75,6 +76,37 @@ class ContactConfig:
             raise InvalidParameter(
                 "load_off_weight", self.load_off_weight, f"<= load_on_weight ({self.load_on_weight})"
             )
+
+
+@njit(cache=True)
+def _spring_loads(
+    foot_jac: FloatArray,
+    heel_jac: FloatArray,
+    heel: FloatArray,
+    q: FloatArray,
+    k_shin: FloatArray,
+    k_heel: FloatArray,
+    up: FloatArray,
+    out: FloatArray,
+) -> None:
+    """Per leg: ``F = J_u (J_u^T J_u)^-1 tau_u`` (minimum norm), ``out = up . F`` [N]."""
+    n = foot_jac.shape[2]
+    for leg in range(foot_jac.shape[0]):
+        t0 = k_heel[leg] * heel[leg] * heel_jac[leg, _SHIN] + k_shin[leg] * q[n * leg + _SHIN]
+        t1 = k_heel[leg] * heel[leg] * heel_jac[leg, _TARSUS]
+        a00 = a01 = a11 = 0.0
+        for r in range(3):
+            j0, j1 = foot_jac[leg, r, _SHIN], foot_jac[leg, r, _TARSUS]
+            a00 += j0 * j0
+            a01 += j0 * j1
+            a11 += j1 * j1
+        det = a00 * a11 - a01 * a01
+        x0 = (a11 * t0 - a01 * t1) / det
+        x1 = (a00 * t1 - a01 * t0) / det
+        s = 0.0
+        for r in range(3):
+            s += up[r] * (foot_jac[leg, r, _SHIN] * x0 + foot_jac[leg, r, _TARSUS] * x1)
+        out[leg] = s
 
 
 class ContactDetector:
@@ -118,15 +150,11 @@ class ContactDetector:
     def vertical_load_n(self, sol: ChainSolution, q_measured: FloatArray, rotation: FloatArray) -> FloatArray:
         """Quasi-static vertical ground reaction per leg from the springs [N] (world z, up > 0)."""
         out = np.zeros(2)
-        n = len(MEASURED_JOINTS)
-        u = [_SHIN, _TARSUS]
-        for leg in range(2):
-            q_shin = float(q_measured[n * leg + _SHIN])
-            tau = self.k_heel[leg] * sol.heel_spring_rad[leg] * sol.heel_jac_measured[leg, u]
-            tau[0] += self.k_shin[leg] * q_shin
-            Ju = sol.foot_jac_measured[leg][:, u]  # (3, 2): J_u^T F = tau
-            F = Ju @ np.linalg.solve(Ju.T @ Ju, tau)  # minimum-norm F in span(J_u)
-            out[leg] = float(rotation[2] @ F)
+        _spring_loads(
+            sol.foot_jac_measured, sol.heel_jac_measured, sol.heel_spring_rad,
+            np.ascontiguousarray(q_measured, dtype=float), self.k_shin, self.k_heel,
+            np.ascontiguousarray(rotation[2], dtype=float), out,
+        )  # fmt: skip
         return out
 
     def update(

@@ -152,6 +152,9 @@ class CassieSensors:
         }
         self.imu_adr = {k: int(model.sensor_adr[i]) for k, i in imu.items()}
         self.imu_std = {k: float(model.sensor_noise[i]) for k, i in imu.items()}
+        for k in ("quat", "mag"):
+            if self.imu_std[k] != 0.0:  # read() adds noise to the gyro and accelerometer only
+                raise InvalidParameter(f"{k} sensor noise", self.imu_std[k], "0 (not modelled)")
         # joint-side variance of each encoder and its velocity-filter gains
         if self.noisy:
             var = (self.std**2 + self.step**2 / 12.0) / self.gear**2
@@ -181,24 +184,24 @@ class CassieSensors:
         """Restart the velocity filters (the next sample initialises them at zero velocity)."""
         self._started = False
 
-    def _vec(self, sd: FloatArray, key: str, n: int) -> FloatArray:
-        a = self.imu_adr[key]
-        v = sd[a : a + n].copy()
-        if self.noisy and self.imu_std[key] > 0.0:
-            v += self.rng.normal(0.0, self.imu_std[key], n)
-        return v
-
     def read(self, data: mujoco.MjData) -> SensorFrame:
         """The sample of ``data``'s current ``sensordata`` (call once per tick, after ``mj_step``)."""
         sd = data.sensordata
         f = self.frame
         shaft = sd[self.adr]
         foot = sd[self.foot_adr]
+        ia = self.imu_adr
+        gyro = sd[ia["gyro"] : ia["gyro"] + 3].copy()
+        accel = sd[ia["accel"] : ia["accel"] + 3].copy()
         if self.noisy:
-            shaft = shaft + self.std * self.rng.standard_normal(shaft.size)
-            shaft = np.round(shaft / self.step) * self.step
-            foot = foot + self.foot_std * self.rng.standard_normal(2)
-            foot = np.round(foot / self.foot_step) * self.foot_step
+            w = self.rng.standard_normal(shaft.size + 8)
+            shaft = np.rint((shaft + self.std * w[: shaft.size]) / self.step) * self.step
+            foot = (
+                np.round((foot + self.foot_std * w[shaft.size : shaft.size + 2]) / self.foot_step)
+                * self.foot_step
+            )
+            gyro += self.imu_std["gyro"] * w[-6:-3]
+            accel += self.imu_std["accel"] * w[-3:]
         q = shaft / self.gear
         if not self._started:
             self._x[:] = q
@@ -213,9 +216,9 @@ class CassieSensors:
         f.q_measured_rad[:] = q
         f.qd_measured_rad_s[:] = self._xd
         f.foot_output_rad[:] = foot
-        quat = self._vec(sd, "quat", 4)
+        quat = sd[ia["quat"] : ia["quat"] + 4]  # no declared noise (nor on the magnetometer)
         f.quat_wxyz[:] = quat / math.sqrt(float(quat @ quat))
-        f.gyro_rad_s[:] = self._vec(sd, "gyro", 3)
-        f.accel_m_s2[:] = self._vec(sd, "accel", 3)
-        f.magnetometer[:] = self._vec(sd, "mag", 3)
+        f.gyro_rad_s[:] = gyro
+        f.accel_m_s2[:] = accel
+        f.magnetometer[:] = sd[ia["mag"] : ia["mag"] + 3]
         return f

@@ -30,7 +30,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hlip.errors import InvalidParameter
-from hlip.sim.estimators.lie import exp_sek3, exp_so3, skew
+from hlip.sim.estimators import inekf_kernels as kern
+from hlip.sim.estimators.lie import exp_sek3
 
 __all__ = ["InEKF", "InEKFConfig"]
 
@@ -112,44 +113,17 @@ class InEKF:
         self.P[_V, _V] = np.eye(3) * config.init_velocity_std_m_s**2
         self.P[_P, _P] = np.eye(3) * config.init_position_std_m**2
         self.g = np.array(config.gravity_m_s2, dtype=float)
-        self._gx = skew(self.g)
-        self._phi = np.eye(DIM)
 
     # ------------------------------------------------------------------ propagation
     def propagate(self, gyro_rad_s: FloatArray, accel_m_s2: FloatArray, dt_s: float) -> None:
         """Integrate one IMU sample over ``dt_s`` [s] (mean: eq. 19 with constant body-frame inputs
-        over the sample; covariance: eq. 25)."""
-        cfg, R, v, p = self.cfg, self.R, self.v, self.p
-        # covariance first (linearised about the prior mean)
-        phi = self._phi
-        phi[_V, _R] = self._gx * dt_s
-        phi[_P, _R] = 0.5 * dt_s * dt_s * self._gx
-        phi[_P, _V] = np.eye(3) * dt_s
-        # Ad_X applied to the noise: rows (R, v, p, d_j) of columns (n_g, n_a, n_d)
-        sg2 = cfg.gyro_noise_rad_s**2 * dt_s  # per-sample std -> density: sigma^2 dt
-        sa2 = cfg.accel_noise_m_s2**2 * dt_s
-        sd2 = cfg.contact_velocity_noise_m_s**2
-        G = np.zeros((DIM, 6 + 3 * N_FEET))
-        G[_R, 0:3] = R
-        G[_V, 0:3] = skew(v) @ R
-        G[_V, 3:6] = R
-        G[_P, 0:3] = skew(p) @ R
-        qc = np.empty(6 + 3 * N_FEET)
-        qc[0:3] = sg2
-        qc[3:6] = sa2
-        for j in range(N_FEET):
-            if self.active[j]:
-                G[_foot(j), 0:3] = skew(self.d[j]) @ R
-                G[_foot(j), 6 + 3 * j : 9 + 3 * j] = R
-            qc[6 + 3 * j : 9 + 3 * j] = sd2
-        PG = phi @ G
-        self.P = phi @ self.P @ phi.T + (PG * qc) @ PG.T * dt_s
-        self._clear_inactive()
-        # mean
-        acc_w = R @ accel_m_s2 + self.g
-        self.p = p + v * dt_s + 0.5 * dt_s * dt_s * acc_w
-        self.v = v + acc_w * dt_s
-        self.R = R @ exp_so3(np.asarray(gyro_rad_s) * dt_s)
+        over the sample; covariance: eq. 25). Per-sample noise stds become densities ``sigma^2 dt``."""
+        cfg = self.cfg
+        kern.propagate(
+            self.R, self.v, self.p, self.d, self.active, self.P,
+            np.asarray(gyro_rad_s, dtype=float), np.asarray(accel_m_s2, dtype=float), dt_s, self.g,
+            cfg.gyro_noise_rad_s**2 * dt_s, cfg.accel_noise_m_s2**2 * dt_s, cfg.contact_velocity_noise_m_s**2,
+        )  # fmt: skip
 
     # ------------------------------------------------------------------ contacts
     def update(
@@ -166,9 +140,9 @@ class InEKF:
         k2 = self.cfg.kinematics_noise_m**2
         rows: list[int] = []
         for j in range(N_FEET):
-            cov_w = self.R @ (foot_cov_body[j] + np.eye(3) * k2) @ self.R.T
-            if contact[j] and not self.active[j]:
-                self._augment(j, foot_in_body_m[j], cov_w)  # the touchdown sample defines d_j
+            if contact[j] and not self.active[j]:  # the touchdown sample defines d_j
+                cov_w = self.R @ (foot_cov_body[j] + np.eye(3) * k2) @ self.R.T
+                self._augment(j, foot_in_body_m[j], cov_w)
             elif not contact[j] and self.active[j]:
                 self.active[j] = False
                 self._clear_inactive()
@@ -176,23 +150,13 @@ class InEKF:
                 rows.append(j)
         if not rows:
             return
-        m = 3 * len(rows)
-        H = np.zeros((m, DIM))
-        z = np.empty(m)
-        N = np.zeros((m, m))
-        for i, j in enumerate(rows):
-            s = slice(3 * i, 3 * i + 3)
-            H[s, _P] = -np.eye(3)
-            H[s, _foot(j)] = np.eye(3)
-            z[s] = self.R @ foot_in_body_m[j] + self.p - self.d[j]
-            N[s, s] = self.R @ (foot_cov_body[j] + np.eye(3) * k2) @ self.R.T
-        PHt = self.P @ H.T
-        S = H @ PHt + N
-        K = np.linalg.solve(S, PHt.T).T
-        self._apply(K @ z)
-        IKH = np.eye(DIM) - K @ H
-        self.P = IKH @ self.P @ IKH.T + K @ N @ K.T
-        self._clear_inactive()
+        mask = np.zeros(N_FEET, dtype=bool)
+        mask[rows] = True
+        kern.update(
+            self.R, self.v, self.p, self.d, self.active, self.P, mask,
+            np.ascontiguousarray(foot_in_body_m, dtype=float),
+            np.ascontiguousarray(foot_cov_body, dtype=float), k2,
+        )  # fmt: skip
 
     def _augment(self, j: int, h_body: FloatArray, cov_w: FloatArray) -> None:
         """New contact: ``d_j = p + R h_j``; right-invariant error ``xi_dj = xi_p + R dh``
