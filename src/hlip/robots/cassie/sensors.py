@@ -25,6 +25,7 @@ from typing import Literal
 
 import mujoco
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from hlip.cassie import constants as cst
@@ -107,6 +108,53 @@ def alpha_beta_gains(dt_s: float, accel_density: float, meas_var: float) -> tupl
     return float(K[0]), float(K[1])
 
 
+@njit(cache=True)
+def _encoders(
+    sd: FloatArray,
+    adr: NDArray[np.int64],
+    gear: FloatArray,
+    std: FloatArray,
+    step: FloatArray,
+    foot_adr: NDArray[np.int64],
+    foot_std: FloatArray,
+    foot_step: FloatArray,
+    w: FloatArray,
+    noisy: bool,
+    started: bool,
+    x: FloatArray,
+    xd: FloatArray,
+    alpha: FloatArray,
+    beta: FloatArray,
+    dt: float,
+    q_out: FloatArray,
+    qd_out: FloatArray,
+    foot_out: FloatArray,
+) -> None:
+    """Encoder readings (shaft side, noise ``std w`` then quantised to ``step``, divided by the gear)
+    and their alpha-beta filter (predict, correct with the innovation); ``w`` standard normal."""
+    n = adr.shape[0]
+    for i in range(n):
+        v = sd[adr[i]]
+        if noisy:
+            v = np.rint((v + std[i] * w[i]) / step[i]) * step[i]
+        q = v / gear[i]
+        q_out[i] = q
+        if not started:
+            x[i] = q
+            xd[i] = 0.0
+        else:
+            xp = x[i] + dt * xd[i]
+            e = q - xp
+            x[i] = xp + alpha[i] * e
+            xd[i] = xd[i] + beta[i] * e
+        qd_out[i] = xd[i]
+    for k in range(foot_adr.shape[0]):
+        v = sd[foot_adr[k]]
+        if noisy:
+            v = np.rint((v + foot_std[k] * w[n + k]) / foot_step[k]) * foot_step[k]
+        foot_out[k] = v
+
+
 class CassieSensors:
     """Reads ``data.sensordata`` and returns :class:`SensorFrame` samples.
 
@@ -133,12 +181,12 @@ class CassieSensors:
                 scale.append(gear)
                 std.append(float(model.sensor_noise[sid]))
                 step.append(2.0 * math.pi / 2.0 ** float(model.sensor_user[sid, 0]))
-        self.adr = np.array(adr)
+        self.adr = np.array(adr, dtype=np.int64)
         self.gear = np.array(scale)  # shaft-side = gear x joint-side
         self.std = np.array(std)  # shaft side [rad]
         self.step = np.array(step)  # shaft side [rad]
         foot = [model.sensor(f"{s}-foot-output").id for s in cst.SIDES]
-        self.foot_adr = np.array([model.sensor_adr[i] for i in foot])
+        self.foot_adr = np.array([model.sensor_adr[i] for i in foot], dtype=np.int64)
         self.foot_std = np.array([model.sensor_noise[i] for i in foot])
         self.foot_step = np.array([2.0 * math.pi / 2.0 ** float(model.sensor_user[i, 0]) for i in foot])
         imu = {
@@ -167,6 +215,8 @@ class CassieSensors:
         self._x = np.zeros(self.adr.size)
         self._xd = np.zeros(self.adr.size)
         self._started = False
+        self._n_noise = self.adr.size + 8  # encoders, foot joint encoders, gyro, accelerometer
+        self._zeros = np.zeros(self._n_noise)
         n = self.adr.size
         self.frame = SensorFrame(
             t_s=0.0,
@@ -188,34 +238,17 @@ class CassieSensors:
         """The sample of ``data``'s current ``sensordata`` (call once per tick, after ``mj_step``)."""
         sd = data.sensordata
         f = self.frame
-        shaft = sd[self.adr]
-        foot = sd[self.foot_adr]
         ia = self.imu_adr
-        gyro = sd[ia["gyro"] : ia["gyro"] + 3].copy()
-        accel = sd[ia["accel"] : ia["accel"] + 3].copy()
-        if self.noisy:
-            w = self.rng.standard_normal(shaft.size + 8)
-            shaft = np.rint((shaft + self.std * w[: shaft.size]) / self.step) * self.step
-            foot = (
-                np.round((foot + self.foot_std * w[shaft.size : shaft.size + 2]) / self.foot_step)
-                * self.foot_step
-            )
-            gyro += self.imu_std["gyro"] * w[-6:-3]
-            accel += self.imu_std["accel"] * w[-3:]
-        q = shaft / self.gear
-        if not self._started:
-            self._x[:] = q
-            self._xd[:] = 0.0
-            self._started = True
-        else:  # alpha-beta filter: predict, correct with the innovation
-            xp = self._x + self.dt_s * self._xd
-            e = q - xp
-            self._x = xp + self.alpha * e
-            self._xd = self._xd + self.beta * e
+        w = self.rng.standard_normal(self._n_noise) if self.noisy else self._zeros
+        _encoders(
+            sd, self.adr, self.gear, self.std, self.step, self.foot_adr, self.foot_std, self.foot_step,
+            w, self.noisy, self._started, self._x, self._xd, self.alpha, self.beta, self.dt_s,
+            f.q_measured_rad, f.qd_measured_rad_s, f.foot_output_rad,
+        )  # fmt: skip
+        self._started = True
+        gyro = sd[ia["gyro"] : ia["gyro"] + 3] + self.imu_std["gyro"] * w[-6:-3]
+        accel = sd[ia["accel"] : ia["accel"] + 3] + self.imu_std["accel"] * w[-3:]
         f.t_s = float(data.time)
-        f.q_measured_rad[:] = q
-        f.qd_measured_rad_s[:] = self._xd
-        f.foot_output_rad[:] = foot
         quat = sd[ia["quat"] : ia["quat"] + 4]  # no declared noise (nor on the magnetometer)
         f.quat_wxyz[:] = quat / math.sqrt(float(quat @ quat))
         f.gyro_rad_s[:] = gyro

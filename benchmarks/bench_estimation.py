@@ -1,0 +1,118 @@
+"""Benchmark of Cassie's estimation stack (sensors, closed chain, contact detection, InEKF) against
+MuJoCo's own step and the walking controller's tick, timed side by side in one run.
+
+One closed-loop run of the truth-fed controller (stand 1 s, step in place, walk from 3.5 s) with the
+estimator ticking alongside (:class:`hlip.robots.cassie.estimation.CassieEstimator`); every 0.5 ms tick
+times each stage of the estimator, the controller's tick and ``mj_step``. Reports medians and p99 and
+the load-independent ratios to ``mj_step`` (the machine is shared). Pinned to one core with
+single-threaded BLAS (``--all-cores`` lifts the pin); the 1-minute load average is printed.
+
+    MENAGERIE_ROOT=../shared/menagerie .venv/bin/python benchmarks/bench_estimation.py \
+        [--duration 5] [--sensors noisy|ideal] [--json] [--all-cores]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from typing import Any
+
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from hlip.cassie import constants as cst  # noqa: E402
+from hlip.cassie import load_model  # noqa: E402
+from hlip.cassie.backend import MujocoBackend  # noqa: E402
+from hlip.cassie.controller import WalkingController, warm_up  # noqa: E402
+from hlip.cassie.walk import WalkConfig, controller_config  # noqa: E402
+from hlip.robots.cassie.estimation import CassieEstimator, EstimatorConfig  # noqa: E402
+from hlip.robots.cassie.sensors import SensorConfig  # noqa: E402
+
+STAGES = ("sensors", "closed_chain", "contact", "inekf_update", "inekf_propagate", "estimator_total")
+
+
+def run(duration: float, sensors: str) -> dict[str, Any]:
+    model = load_model()
+    warm_up(model)
+    backend = MujocoBackend(model)
+    ctl = WalkingController(
+        model, controller_config(WalkConfig(sagittal="p1", coronal="p2", velocity=(0.2, 0.0)))
+    )
+    obs = backend.reset()
+    d = backend.data
+    mujoco.mj_forward(model, d)
+    cfg = EstimatorConfig(sensors=SensorConfig(mode=sensors))  # type: ignore[arg-type]
+    est = CassieEstimator(model, cfg, d, d.qpos[0:3].copy())
+    foot_act = [cst.ACTUATORS.index(cst.joint(s, cst.FOOT_JOINT)) for s in cst.SIDES]
+    n = round(duration / backend.dt_s)
+    t = {k: np.zeros(n) for k in (*STAGES, "controller", "mj_step")}
+    pc = time.perf_counter
+    for i in range(n):
+        t0 = pc()
+        cmd, _ = ctl.step(obs)
+        t1 = pc()
+        mujoco.mj_step(model, d)
+        t2 = pc()
+        obs = backend.observe()
+        # the estimator's tick, stage by stage (CassieEstimator.tick without the Observation copy)
+        s0 = pc()
+        f = est.sensors.read(d)
+        s1 = pc()
+        sol = est.chain.solve(f.q_measured_rad, f.qd_measured_rad_s)
+        s2 = pc()
+        contact = est.contact.update(sol, f.q_measured_rad, est.filter.R, cmd.torques_nm[foot_act])
+        for leg in range(2):
+            J = sol.foot_jac_measured[leg]
+            est._cov[leg] = (J * f.var_measured_rad2[est._leg[leg]]) @ J.T
+        s3 = pc()
+        est.filter.update(contact, sol.foot_in_pelvis_m, est._cov)
+        s4 = pc()
+        est.filter.propagate(f.gyro_rad_s, f.accel_m_s2, est.dt_s)
+        s5 = pc()
+        for k, v in zip(STAGES, (s1 - s0, s2 - s1, s3 - s2, s4 - s3, s5 - s4, s5 - s0), strict=True):
+            t[k][i] = v
+        t["controller"][i] = t1 - t0
+        t["mj_step"][i] = t2 - t1
+    skip = min(200, n // 10)
+    med = {k: float(np.median(v[skip:]) * 1e6) for k, v in t.items()}
+    p99 = {k: float(np.percentile(v[skip:], 99) * 1e6) for k, v in t.items()}
+    return {
+        "sensors_mode": sensors,
+        "duration_s": duration,
+        "median_us": med,
+        "p99_us": p99,
+        "ratio_to_mj_step": {k: med[k] / med["mj_step"] for k in med},
+        "tick_with_estimator_median_us": med["controller"] + med["estimator_total"],
+        "load_average_1min": os.getloadavg()[0],
+    }
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--duration", type=float, default=5.0)
+    p.add_argument("--sensors", default="noisy", choices=("ideal", "noisy"))
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--all-cores", action="store_true")
+    a = p.parse_args()
+    if not a.all_cores and hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
+    res = run(a.duration, a.sensors)
+    if a.json:
+        print(json.dumps(res, indent=2))
+    else:
+        print(f"load average (1 min): {res['load_average_1min']:.2f}", file=sys.stderr)
+        for k in res["median_us"]:
+            m, q, r = res["median_us"][k], res["p99_us"][k], res["ratio_to_mj_step"][k]
+            print(f"{k:18s} median {m:8.1f} us  p99 {q:8.1f} us  x mj_step {r:5.2f}")
+        print(f"controller + estimator median: {res['tick_with_estimator_median_us']:.1f} us")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

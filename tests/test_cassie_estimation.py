@@ -1,0 +1,97 @@
+"""Cassie's estimation stack running alongside the truth-fed controller: the uneven-ground scene, the
+open-loop evaluation (velocity error, drift, touchdown delays against MuJoCo's contacts)."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from hlip.cassie import load_model
+from hlip.cassie.walk import WalkConfig
+from hlip.errors import InvalidParameter
+from hlip.experiments.estimation import EstimationEval, evaluate
+from hlip.robots.cassie.contact import ContactConfig
+from hlip.robots.cassie.terrain import TerrainConfig, uneven_ground_model
+
+
+def test_uneven_ground_adds_boxes_to_the_scene_only() -> None:
+    flat = load_model()
+    m, tops = uneven_ground_model(TerrainConfig(max_step_m=0.05, seed=2))
+    assert (m.nq, m.nv, m.nu, m.nbody, m.njnt, m.nsensor, m.neq) == (
+        flat.nq, flat.nv, flat.nu, flat.nbody, flat.njnt, flat.nsensor, flat.neq,
+    )  # fmt: skip
+    assert np.array_equal(m.body_mass, flat.body_mass)
+    assert np.array_equal(m.jnt_stiffness, flat.jnt_stiffness)
+    assert max(abs(t) for t in tops) <= 0.05 and max(tops) - min(tops) > 0.05
+    new = [g for g in range(m.ngeom) if m.geom(g).name.startswith("terrain-")]
+    assert len(new) == len(tops) + 1 and all(m.geom_bodyid[g] == 0 for g in new)
+    # each tile's top is at its drawn height
+    for i, top in enumerate(tops):
+        g = m.geom(f"terrain-tile-{i}")
+        assert abs(g.pos[2] + g.size[2] - top) < 1e-12
+    with pytest.raises(InvalidParameter, match="max_step_m"):
+        TerrainConfig(max_step_m=0.0)
+
+
+def test_contact_config_errors() -> None:
+    with pytest.raises(InvalidParameter, match="load_off_weight"):
+        ContactConfig(load_on_weight=0.1, load_off_weight=0.2)
+
+
+def _check_touchdowns(td: dict, min_within: float) -> None:
+    assert td["steps"] >= 4
+    assert td["missed"] == []
+    assert td["within_5ms"] >= min_within * td["steps"], td["delays_ms"]
+
+
+def test_noisy_walk_estimation_on_flat_ground() -> None:
+    """4 s (stand, step in place, sP1-cP2 at 0.2 m/s from 2 s) with noisy sensors: velocity rms error
+    <= 0.05 m/s (measured 0.006), yaw drift < 0.01 rad, every step's touchdown detected, nearly
+    all within 5 ms of MuJoCo's first foot contact."""
+    walk = WalkConfig(sagittal="p1", coronal="p2", velocity=(0.2, 0.0), duration=4.0, command_time=2.0)
+    rep = evaluate(EstimationEval(walk=walk))
+    assert not rep.fell
+    assert rep.velocity_rms_error_m_s <= 0.05
+    assert abs(rep.yaw_drift_rad) < 0.01
+    assert rep.position_drift_m < 0.1
+    _check_touchdowns(rep.touchdown, 0.8)
+    assert rep.config["estimator"]["sensors"]["mode"] == "noisy"
+
+
+@pytest.mark.slow
+def test_touchdown_on_uneven_ground() -> None:
+    """10 s walk over +-5 cm tiles (the controller on truth; the detector knows nothing of the
+    ground's height): every step detected within 20 ms and at least 80 % within 5 ms of MuJoCo's
+    first foot contact; the velocity estimate stays within 0.05 m/s rms."""
+    walk = WalkConfig(sagittal="p1", coronal="p2", velocity=(0.2, 0.0), duration=10.0, stop_on_fall=True)
+    rep = evaluate(EstimationEval(walk=walk, terrain=TerrainConfig()))
+    assert rep.duration_s > 8.0
+    assert rep.velocity_rms_error_m_s <= 0.05
+    _check_touchdowns(rep.touchdown, 0.8)
+
+
+def test_estimator_observation_matches_the_simulator_with_ideal_sensors() -> None:
+    """With ideal sensors the estimator's joint angles are the simulator's (measured ones exactly,
+    passive ones up to the soft-loop violation) and its velocity error stays small while standing."""
+    from hlip.cassie.backend import MujocoBackend
+    from hlip.robots.cassie.estimation import CassieEstimator, EstimatorConfig
+    from hlip.robots.cassie.sensors import SensorConfig
+
+    m = load_model()
+    b = MujocoBackend(m)
+    b.reset()
+    d = b.data
+    mujoco.mj_forward(m, d)
+    est = CassieEstimator(m, EstimatorConfig(sensors=SensorConfig(mode="ideal")), d, d.qpos[0:3].copy())
+    qpos_prev = d.qpos.copy()
+    obs = None
+    for _ in range(400):
+        qpos_prev = d.qpos.copy()
+        mujoco.mj_step(m, d)
+        obs = est.tick(d, np.zeros(2))
+    assert obs is not None
+    meas = est.chain.meas_qadr
+    # sensordata after mj_step is the sample of the state the step started from
+    assert np.allclose(obs.q_joints_rad[meas - 7], qpos_prev[meas], atol=1e-9)
+    assert np.linalg.norm(obs.v_pelvis_in_world_m_s - d.qvel[0:3]) < 0.02
