@@ -31,6 +31,7 @@ from hlip.cassie import load_model  # noqa: E402
 from hlip.cassie.backend import MujocoBackend  # noqa: E402
 from hlip.cassie.controller import WalkingController, warm_up  # noqa: E402
 from hlip.cassie.walk import WalkConfig, controller_config  # noqa: E402
+from hlip.robots.cassie.chain_kernels import foot_covariances  # noqa: E402
 from hlip.robots.cassie.estimation import CassieEstimator, EstimatorConfig  # noqa: E402
 from hlip.robots.cassie.sensors import SensorConfig  # noqa: E402
 
@@ -67,9 +68,7 @@ def run(duration: float, sensors: str) -> dict[str, Any]:
         sol = est.chain.solve(f.q_measured_rad, f.qd_measured_rad_s)
         s2 = pc()
         contact = est.contact.update(sol, f.q_measured_rad, est.filter.R, cmd.torques_nm[foot_act])
-        for leg in range(2):
-            J = sol.foot_jac_measured[leg]
-            est._cov[leg] = (J * f.var_measured_rad2[est._leg[leg]]) @ J.T
+        foot_covariances(sol.foot_jac_measured, f.var_measured_rad2, est._cov)
         s3 = pc()
         est.filter.update(contact, sol.foot_in_pelvis_m, est._cov)
         s4 = pc()

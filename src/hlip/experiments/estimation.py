@@ -1,7 +1,9 @@
 """Open-loop evaluation of Cassie's state estimation: the walking controller runs on simulator truth
 (as ``hlip cassie walk`` does today) while the sensors, the closed-chain reconstruction, the contact
 detector and the InEKF (:class:`~hlip.robots.cassie.estimation.CassieEstimator`) run alongside on the
-same simulation; nothing they compute reaches the controller.
+same simulation; nothing they compute reaches the controller. (``closed_loop=True``,
+``--closed-loop``: an experiment in this harness only, the controller reads the estimator's
+observation instead; the walk CLI is unchanged.)
 
 Reported (:class:`EstimationReport`): the pelvis velocity error rms [m/s] (world frame, estimate
 against ``qvel[0:3]``), the yaw drift (final and largest yaw of ``R_hat R^T``) [rad], the position
@@ -49,6 +51,7 @@ class EstimationEval:
     estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
     min_air_s: float = 0.1
     match_window_s: float = 0.02
+    closed_loop: bool = False  # feed the estimator's observation to the controller (an experiment)
 
 
 @dataclass
@@ -110,6 +113,8 @@ def evaluate(ev: EstimationEval, *, progress: bool = False) -> EstimationReport:
         t0 = time.perf_counter()
         eo = est.tick(d, cmd.torques_nm[foot_act])
         tick[i] = time.perf_counter() - t0
+        if ev.closed_loop:
+            obs = eo
         t[i] = d.time
         verr[i] = eo.v_pelvis_in_world_m_s - d.qvel[0:3]
         R = np.zeros(9)
@@ -140,6 +145,7 @@ def evaluate(ev: EstimationEval, *, progress: bool = False) -> EstimationReport:
             "estimator": dataclasses.asdict(ev.estimator),
             "min_air_s": ev.min_air_s,
             "match_window_s": ev.match_window_s,
+            "closed_loop": ev.closed_loop,
         },
         duration_s=float(t[-1]) if k else 0.0,
         fell=fell,
@@ -195,7 +201,7 @@ def _touchdowns(
         "mean_delay_ms": float(ms.mean()) if ms.size else float("nan"),
         "max_delay_ms": float(ms.max()) if ms.size else float("nan"),
         "min_delay_ms": float(ms.min()) if ms.size else float("nan"),
-        "within_5ms": int(np.sum((ms <= 5.0) & (ms >= -5.0))),
+        "within_5ms": int(np.sum(np.abs(ms) <= 5.0 + 1e-6)),  # |delay| <= 5 ms (ticks of 0.5 ms)
         "delays_ms": [round(float(x), 2) for x in ms],
     }
 
@@ -225,6 +231,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--sensors", default="noisy", choices=("ideal", "noisy"))
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--uneven", action="store_true", help="the +-5 cm stepping-stone world")
+    p.add_argument(
+        "--closed-loop", action="store_true", help="the controller reads the estimator's observation"
+    )
     p.add_argument("--json", action="store_true")
     a = p.parse_args(argv)
     sensors: Literal["ideal", "noisy"] = a.sensors

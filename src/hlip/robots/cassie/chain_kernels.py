@@ -14,7 +14,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-__all__ = ["chain_outputs", "chain_terms", "dls_operator", "newton_step"]
+__all__ = ["chain_outputs", "chain_terms", "dls_operator", "foot_covariances", "newton_step"]
 
 FloatArray = NDArray[np.float64]
 
@@ -183,3 +183,17 @@ def newton_step(
         else:
             qpos[a] += dx[i]
             i += 1
+
+
+@njit(cache=True)
+def foot_covariances(foot_jac: FloatArray, var: FloatArray, out: FloatArray) -> None:
+    """Per leg ``J diag(var_leg) J^T`` (3, 3): the foot point's covariance from independent encoder
+    variances ``var`` (2 x n_meas_leg,) [m^2]."""
+    n = foot_jac.shape[2]
+    for leg in range(foot_jac.shape[0]):
+        for r in range(3):
+            for c in range(3):
+                s = 0.0
+                for k in range(n):
+                    s += foot_jac[leg, r, k] * var[n * leg + k] * foot_jac[leg, c, k]
+                out[leg, r, c] = s

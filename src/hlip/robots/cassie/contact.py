@@ -109,6 +109,56 @@ def _spring_loads(
         out[leg] = s
 
 
+@njit(cache=True)
+def _detector_step(
+    foot_jac: FloatArray,
+    heel_jac: FloatArray,
+    heel: FloatArray,
+    q: FloatArray,
+    k_shin: FloatArray,
+    k_heel: FloatArray,
+    up: FloatArray,
+    tau_foot: FloatArray,
+    i_foot: FloatArray,
+    b_foot: FloatArray,
+    hist: FloatArray,
+    tau_hist: FloatArray,
+    state: FloatArray,
+    dt: float,
+    params: FloatArray,
+    load: FloatArray,
+    impact: FloatArray,
+    contact: NDArray[np.bool_],
+) -> None:
+    """One tick of both legs' state machines (see the module docstring); ``params`` = (load_on,
+    load_off, impact_on, min_air_s, liftoff_debounce_s); ``state[leg]`` = (time in state, time below
+    load_off, samples seen)."""
+    _spring_loads(foot_jac, heel_jac, heel, q, k_shin, k_heel, up, load)
+    n = foot_jac.shape[2]
+    load_on, load_off, impact_on, min_air, debounce = params[0], params[1], params[2], params[3], params[4]
+    for leg in range(2):
+        hist[leg, 2] = hist[leg, 1]
+        hist[leg, 1] = hist[leg, 0]
+        hist[leg, 0] = q[n * leg + _FOOT]
+        tau_hist[leg, 1] = tau_hist[leg, 0]
+        tau_hist[leg, 0] = tau_foot[leg]
+        state[leg, 2] += 1.0
+        if state[leg, 2] >= 3.0:
+            acc = (hist[leg, 0] - 2.0 * hist[leg, 1] + hist[leg, 2]) / (dt * dt)
+            vel = (hist[leg, 0] - hist[leg, 1]) / dt
+            impact[leg] = i_foot[leg] * acc + b_foot[leg] * vel - 0.5 * (tau_hist[leg, 0] + tau_hist[leg, 1])
+        state[leg, 0] += dt
+        if contact[leg]:
+            state[leg, 1] = state[leg, 1] + dt if load[leg] < load_off else 0.0
+            if state[leg, 1] >= debounce:
+                contact[leg] = False
+                state[leg, 0] = 0.0
+        elif state[leg, 0] >= min_air and (load[leg] > load_on or abs(impact[leg]) > impact_on):
+            contact[leg] = True
+            state[leg, 0] = 0.0
+            state[leg, 1] = 0.0
+
+
 class ContactDetector:
     """Per-leg contact state machine (left, right).
 
@@ -140,10 +190,13 @@ class ContactDetector:
         self.load_off = config.load_off_weight * weight
         self.impact_on = config.impact_on_weight * weight * cst.FOOT_CAPSULE_HALF_LENGTH_M
         self.contact = np.full(2, in_contact)
-        self._since = np.zeros(2)  # time in the current state [s]
-        self._below = np.zeros(2)  # time below load_off while in contact [s]
-        self._foot_hist = np.full((2, 3), np.nan)  # q_foot at k, k-1, k-2
+        # per leg: time in the current state [s], time below load_off while in contact [s], samples
+        self._state = np.zeros((2, 3))
+        self._foot_hist = np.zeros((2, 3))  # q_foot at k, k-1, k-2
         self._tau_hist = np.zeros((2, 2))  # commanded foot torque of the last two ticks
+        self._params = np.array(
+            [self.load_on, self.load_off, self.impact_on, config.min_air_s, config.liftoff_debounce_s]
+        )
         self.load_n = np.zeros(2)
         self.impact_nm = np.zeros(2)
 
@@ -168,31 +221,11 @@ class ContactDetector:
             rotation: IMU orientation (body to world), (3, 3).
             foot_torque_nm: (2,) foot torques commanded for the tick that just ended [N m].
         """
-        dt, cfg = self.dt_s, self.cfg
-        n = len(MEASURED_JOINTS)
-        self.load_n = self.vertical_load_n(sol, q_measured, rotation)
-        h = self._foot_hist
-        h[:, 2] = h[:, 1]
-        h[:, 1] = h[:, 0]
-        h[:, 0] = [q_measured[_FOOT], q_measured[n + _FOOT]]
-        th = self._tau_hist
-        th[:, 1] = th[:, 0]
-        th[:, 0] = foot_torque_nm
-        if np.all(np.isfinite(h)):
-            acc = (h[:, 0] - 2.0 * h[:, 1] + h[:, 2]) / (dt * dt)
-            vel = (h[:, 0] - h[:, 1]) / dt
-            self.impact_nm = self.i_foot * acc + self.b_foot * vel - 0.5 * (th[:, 0] + th[:, 1])
-        for leg in range(2):
-            self._since[leg] += dt
-            if self.contact[leg]:
-                self._below[leg] = self._below[leg] + dt if self.load_n[leg] < self.load_off else 0.0
-                if self._below[leg] >= cfg.liftoff_debounce_s:
-                    self.contact[leg] = False
-                    self._since[leg] = 0.0
-            elif self._since[leg] >= cfg.min_air_s and (
-                self.load_n[leg] > self.load_on or abs(self.impact_nm[leg]) > self.impact_on
-            ):
-                self.contact[leg] = True
-                self._since[leg] = 0.0
-                self._below[leg] = 0.0
+        _detector_step(
+            sol.foot_jac_measured, sol.heel_jac_measured, sol.heel_spring_rad,
+            np.ascontiguousarray(q_measured, dtype=float), self.k_shin, self.k_heel,
+            np.ascontiguousarray(rotation[2], dtype=float), np.ascontiguousarray(foot_torque_nm, dtype=float),
+            self.i_foot, self.b_foot, self._foot_hist, self._tau_hist, self._state, self.dt_s,
+            self._params, self.load_n, self.impact_nm, self.contact,
+        )  # fmt: skip
         return self.contact

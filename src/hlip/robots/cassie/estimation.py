@@ -23,7 +23,8 @@ from numpy.typing import NDArray
 
 from hlip.cassie import constants as cst
 from hlip.cassie.observation import Observation
-from hlip.robots.cassie.closed_chain import MEASURED_JOINTS, ClosedChainSolver
+from hlip.robots.cassie.chain_kernels import foot_covariances
+from hlip.robots.cassie.closed_chain import ClosedChainSolver
 from hlip.robots.cassie.contact import ContactConfig, ContactDetector
 from hlip.robots.cassie.sensors import CassieSensors, SensorConfig
 from hlip.sim.estimators.inekf import InEKF, InEKFConfig
@@ -76,8 +77,6 @@ class CassieEstimator:
         self.filter = InEKF(config.inekf, R, np.zeros(3), np.asarray(position_m) + R @ self.r_imu)
         self._cov = np.zeros((2, 3, 3))
         self.q_joints_rad = self.chain.sol.q_joints_rad
-        n = len(MEASURED_JOINTS)
-        self._leg = [slice(0, n), slice(n, 2 * n)]
 
     def tick(self, data: mujoco.MjData, foot_torques_nm: FloatArray) -> Observation:
         """One tick: the observation at ``data.time`` (call right after ``mj_step``).
@@ -89,9 +88,7 @@ class CassieEstimator:
         sol = self.chain.solve(f.q_measured_rad, f.qd_measured_rad_s)
         ekf = self.filter
         contact = self.contact.update(sol, f.q_measured_rad, ekf.R, foot_torques_nm)
-        for leg in range(2):
-            J = sol.foot_jac_measured[leg]
-            self._cov[leg] = (J * f.var_measured_rad2[self._leg[leg]]) @ J.T
+        foot_covariances(sol.foot_jac_measured, f.var_measured_rad2, self._cov)
         ekf.update(contact, sol.foot_in_pelvis_m, self._cov)
         ekf.propagate(f.gyro_rad_s, f.accel_m_s2, self.dt_s)
         R = ekf.R
