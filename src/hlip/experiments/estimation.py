@@ -6,7 +6,8 @@ same simulation; nothing they compute reaches the controller. (``closed_loop=Tru
 observation instead; the walk CLI is unchanged.)
 
 Reported (:class:`EstimationReport`): the pelvis velocity error rms [m/s] (world frame, estimate
-against ``qvel[0:3]``), the yaw drift (final and largest yaw of ``R_hat R^T``) [rad], the position
+against ``qvel[0:3]``), the mean true pelvis velocity (x, y) over the last 2 s [m/s],
+the yaw drift (final and largest yaw of ``R_hat R^T``) [rad], the position
 drift (final and largest |p_hat - p|) [m], and the touchdown detection delays against MuJoCo's
 contacts (ground truth, used only here): a *step* is the first contact of a foot after at least
 ``min_air_s`` without one; it is detected if the detector's touchdown falls within
@@ -69,6 +70,7 @@ class EstimationReport:
     position_drift_max_m: float
     touchdown: dict[str, Any]
     tick_us: dict[str, float]
+    final_velocity_m_s: list[float]
     velocity_error_series: list[float] = field(default_factory=list, repr=False)
 
     def to_json(self) -> dict[str, Any]:
@@ -99,6 +101,7 @@ def evaluate(ev: EstimationEval, *, progress: bool = False) -> EstimationReport:
     foot_act = [cst.ACTUATORS.index(cst.joint(s, cst.FOOT_JOINT)) for s in cst.SIDES]
     n = round(ev.walk.duration / backend.dt_s)
     verr = np.zeros((n, 3))
+    vtrue = np.zeros((n, 2))
     yaw = np.zeros(n)
     perr = np.zeros(n)
     truth_c = np.zeros((n, 2), bool)
@@ -117,6 +120,7 @@ def evaluate(ev: EstimationEval, *, progress: bool = False) -> EstimationReport:
             obs = eo
         t[i] = d.time
         verr[i] = eo.v_pelvis_in_world_m_s - d.qvel[0:3]
+        vtrue[i] = d.qvel[0:2]
         R = np.zeros(9)
         mujoco.mju_quat2Mat(R, d.qpos[3:7])
         dR = est.pelvis_rotation() @ R.reshape(3, 3).T
@@ -160,6 +164,7 @@ def evaluate(ev: EstimationEval, *, progress: bool = False) -> EstimationReport:
             "median": float(np.median(tick) * 1e6),
             "p99": float(np.percentile(tick, 99) * 1e6),
         },
+        final_velocity_m_s=[float(x) for x in vtrue[max(0, k - 4000) : k].mean(axis=0)] if k else [0.0, 0.0],
         velocity_error_series=[float(x) for x in np.linalg.norm(verr, axis=1)[::20]],
     )
 
@@ -216,6 +221,7 @@ _SUMMARY_KEYS = (
     "position_drift_m",
     "position_drift_max_m",
     "tick_us",
+    "final_velocity_m_s",
 )
 
 

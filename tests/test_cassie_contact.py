@@ -1,0 +1,133 @@
+"""The contact detector: the spring-load estimate against MuJoCo's contact forces, and the
+hysteresis state machine on synthetic loads."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from hlip.cassie import constants as cst
+from hlip.cassie import load_model
+from hlip.cassie.backend import MujocoBackend
+from hlip.cassie.controller import WalkingController, warm_up
+from hlip.cassie.walk import WalkConfig, controller_config
+from hlip.robots.cassie.closed_chain import MEASURED_JOINTS, ChainSolution, ClosedChainSolver
+from hlip.robots.cassie.contact import ContactConfig, ContactDetector
+
+SHIN = MEASURED_JOINTS.index("shin")
+TARSUS = MEASURED_JOINTS.index("tarsus")
+
+
+@pytest.fixture(scope="module")
+def model() -> mujoco.MjModel:
+    return load_model()
+
+
+def test_spring_load_matches_mujoco_contact_forces_standing(model: mujoco.MjModel) -> None:
+    """Standing in double support (controller on truth, 2 s into a 3 s stand): the per-foot vertical loads from the
+    springs are within 25 % of MuJoCo's foot contact forces (world z)."""
+    warm_up(model)
+    b = MujocoBackend(model)
+    ctl = WalkingController(model, controller_config(WalkConfig(duration=3.0, stand_time=3.0)))
+    obs = b.reset()
+    for _ in range(4000):
+        cmd, _ = ctl.step(obs)
+        obs = b.step(cmd.torques_nm)
+    d = b.data
+    mujoco.mj_forward(model, d)
+    cc = ClosedChainSolver(model)
+    sol = cc.solve(d.qpos[cc.meas_qadr], d.qvel[cc.meas_dof])
+    det = ContactDetector(model, ContactConfig())
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, d.qpos[3:7])
+    load = det.vertical_load_n(sol, d.qpos[cc.meas_qadr], R.reshape(3, 3))
+    f6 = np.zeros(6)
+    fz = np.zeros(2)
+    for k in range(d.ncon):
+        for leg, g in enumerate(cst.foot_collision_geom(model, s) for s in cst.SIDES):
+            if g in (d.contact[k].geom1, d.contact[k].geom2):
+                mujoco.mj_contactForce(model, d, k, f6)  # contact frame -> world, z component
+                fz[leg] += (d.contact[k].frame.reshape(3, 3).T @ f6[:3])[2]
+    assert np.all(fz > 50.0)  # both feet loaded
+    assert np.all(np.abs(load - fz) < 0.25 * fz), (load, fz)
+
+
+def _solution_with_load(
+    det: ContactDetector, load_n: tuple[float, float]
+) -> tuple[ChainSolution, np.ndarray]:
+    """A synthetic chain solution whose spring-load estimate is ``load_n``: the shin column of the
+    foot Jacobian points up with a 0.5 m arm, the tarsus column along x, no heel spring."""
+    n = len(MEASURED_JOINTS)
+    jac = np.zeros((2, 3, n))
+    jac[:, 2, SHIN] = 0.5
+    jac[:, 0, TARSUS] = 0.5
+    q = np.zeros(2 * n)
+    for leg in range(2):
+        q[n * leg + SHIN] = load_n[leg] * 0.5 / det.k_shin[leg]
+    sol = ChainSolution(
+        q_joints_rad=np.zeros(28),
+        qd_joints_rad_s=np.zeros(26),
+        foot_in_pelvis_m=np.zeros((2, 3)),
+        foot_jac_measured=jac,
+        heel_jac_measured=np.zeros((2, n)),
+        heel_spring_rad=np.zeros(2),
+        residual_m=0.0,
+        iterations=0,
+    )
+    return sol, q
+
+
+def test_hysteresis_debounce_and_minimum_air_time(model: mujoco.MjModel) -> None:
+    cfg = ContactConfig()
+    det = ContactDetector(model, cfg, in_contact=True)
+    dt = det.dt_s
+    eye = np.eye(3)
+    tau = np.zeros(2)
+    sol, q = _solution_with_load(det, (2.0 * det.load_on, 0.5 * (det.load_on + det.load_off)))
+    assert np.allclose(
+        det.vertical_load_n(sol, q, eye), [2.0 * det.load_on, 0.5 * (det.load_on + det.load_off)]
+    )
+    for _ in range(100):  # between the thresholds: stays in contact (hysteresis)
+        det.update(sol, q, eye, tau)
+    assert det.contact.tolist() == [True, True]
+    sol, q = _solution_with_load(det, (2.0 * det.load_on, 0.5 * det.load_off))
+    n_deb = round(cfg.liftoff_debounce_s / dt)
+    for _ in range(n_deb - 1):
+        det.update(sol, q, eye, tau)
+    assert det.contact.tolist() == [True, True]  # not yet: the debounce
+    det.update(sol, q, eye, tau)
+    assert det.contact.tolist() == [True, False]
+    # a load above load_on right after lift-off is ignored until min_air_s has passed
+    sol, q = _solution_with_load(det, (2.0 * det.load_on, 2.0 * det.load_on))
+    n_air = round(cfg.min_air_s / dt)
+    for _ in range(n_air - 2):
+        det.update(sol, q, eye, tau)
+    assert not det.contact[1]
+    for _ in range(3):
+        det.update(sol, q, eye, tau)
+    assert det.contact[1]
+
+
+def test_foot_impact_cue_fires_on_an_unexplained_foot_torque(model: mujoco.MjModel) -> None:
+    """In the air with no spring load, a foot acceleration that the commanded torque does not
+    explain (tau_res above 0.2 m g l_foot) is a touchdown; one that it explains is not."""
+    det = ContactDetector(model, ContactConfig(min_air_s=0.0), in_contact=False)
+    eye = np.eye(3)
+    sol, q = _solution_with_load(det, (0.0, 0.0))
+    n = len(MEASURED_JOINTS)
+    foot = MEASURED_JOINTS.index("foot")
+    dt = det.dt_s
+    acc = 2.0 * det.impact_on / det.i_foot[0]  # joint acceleration of twice the threshold torque
+    for k in range(6):  # constant acceleration, explained by the commanded torque
+        qq = q.copy()
+        qq[foot] = qq[n + foot] = 0.5 * acc * (k * dt) ** 2
+        tau = np.full(2, det.i_foot[0] * acc + det.b_foot[0] * acc * k * dt)
+        det.update(sol, qq, eye, tau)
+    assert det.contact.tolist() == [False, False]
+    k = 6  # both feet continue, the left with an unexplained extra displacement
+    qq[foot] = qq[n + foot] = 0.5 * acc * (k * dt) ** 2
+    qq[foot] += 0.5 * acc * dt * dt * 4
+    tau = np.full(2, det.i_foot[0] * acc + det.b_foot[0] * acc * k * dt)
+    det.update(sol, qq, eye, tau)
+    assert det.contact.tolist() == [True, False]
