@@ -25,8 +25,8 @@ def model() -> mujoco.MjModel:
 
 
 def test_spring_load_matches_mujoco_contact_forces_standing(model: mujoco.MjModel) -> None:
-    """Standing in double support (controller on truth, 2 s into a 3 s stand): the per-foot vertical loads from the
-    springs are within 25 % of MuJoCo's foot contact forces (world z)."""
+    """Standing in double support (controller on truth, 2 s into a 3 s stand): the per-foot
+    vertical loads from the springs are within 25 % of MuJoCo's foot contact forces (world z)."""
     warm_up(model)
     b = MujocoBackend(model)
     ctl = WalkingController(model, controller_config(WalkConfig(duration=3.0, stand_time=3.0)))
