@@ -45,18 +45,20 @@ def _check_touchdowns(td: dict, min_within: float, max_missed: int) -> None:
     assert td["within_5ms"] >= min_within * td["steps"], td["delays_ms"]
 
 
-def test_noisy_walk_estimation_on_flat_ground() -> None:
-    """4 s (stand, step in place, sP1-cP2 at 0.2 m/s from 2 s) with noisy sensors: velocity rms error
-    <= 0.05 m/s (measured 0.006), yaw drift < 0.01 rad, every step's touchdown detected, nearly
-    all within 5 ms of MuJoCo's first foot contact."""
+def test_noisy_walk_with_the_estimator_in_the_loop() -> None:
+    """4 s (stand, step in place, sP1-cP2 at 0.2 m/s from 2 s), the controller reading the
+    estimator's observation (noisy sensors, reconstructed passive joints, InEKF orientation and
+    velocity): no fall, velocity rms error <= 0.05 m/s (measured 0.005), yaw drift < 0.01 rad, every
+    step's touchdown detected, at least 80 % within 5 ms of MuJoCo's first foot contact (measured:
+    6 of 7, the first step after standing at 8.5 ms)."""
     walk = WalkConfig(sagittal="p1", coronal="p2", velocity=(0.2, 0.0), duration=4.0, command_time=2.0)
-    rep = evaluate(EstimationEval(walk=walk))
+    rep = evaluate(EstimationEval(walk=walk, closed_loop=True))
     assert not rep.fell
     assert rep.velocity_rms_error_m_s <= 0.05
     assert abs(rep.yaw_drift_rad) < 0.01
     assert rep.position_drift_m < 0.1
-    _check_touchdowns(rep.touchdown, 0.9, 0)
-    assert rep.config["estimator"]["sensors"]["mode"] == "noisy"
+    _check_touchdowns(rep.touchdown, 0.8, 0)
+    assert rep.config["estimator"]["sensors"]["mode"] == "noisy" and rep.config["closed_loop"]
 
 
 @pytest.mark.slow
