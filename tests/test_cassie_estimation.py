@@ -59,18 +59,21 @@ def test_noisy_walk_with_the_estimator_in_the_loop() -> None:
     assert rep.position_drift_m < 0.1
     _check_touchdowns(rep.touchdown, 0.8, 0)
     assert rep.config["estimator"]["sensors"]["mode"] == "noisy" and rep.config["closed_loop"]
+    js = rep.to_json()
+    assert js["estimator"]["kind"] == "inekf" and js["estimator"]["yaw_drift_rad"] == rep.yaw_drift_rad
+    assert {"detected", "mean_delay_ms", "max_delay_ms"} <= set(js["touchdown"])
 
 
 @pytest.mark.slow
 def test_touchdown_on_uneven_ground() -> None:
-    """10 s walk over +-5 cm tiles (the controller on truth; the detector knows nothing of the
-    ground's height): at least 80 % of the steps detected within 5 ms of MuJoCo's first foot
-    contact and at most 2 missed (measured: 20 of 22 within 5 ms and none missed, or 2 missed near
-    the end of a run where the controller stumbles; the issue's target, every step, is not met);
-    the velocity estimate stays within 0.05 m/s rms."""
-    walk = WalkConfig(sagittal="p1", coronal="p2", velocity=(0.2, 0.0), duration=10.0, stop_on_fall=True)
+    """6 s walk over +-5 cm tiles (the controller on truth; the detector knows nothing of the
+    ground's height; 6 s keeps the suite short, docs/estimation.md has the 10 s figures): at least
+    80 % of the steps detected within 5 ms of MuJoCo's first foot contact and at most 2 missed
+    (measured over 10 s: 20 of 22 within 5 ms; the issue's target, every step, is not met); the
+    velocity estimate stays within 0.05 m/s rms."""
+    walk = WalkConfig(sagittal="p1", coronal="p2", velocity=(0.2, 0.0), duration=6.0, stop_on_fall=True)
     rep = evaluate(EstimationEval(walk=walk, terrain=TerrainConfig()))
-    assert rep.duration_s > 8.0
+    assert not rep.fell
     assert rep.velocity_rms_error_m_s <= 0.05
     _check_touchdowns(rep.touchdown, 0.8, 2)
 

@@ -74,8 +74,17 @@ class EstimationReport:
     velocity_error_series: list[float] = field(default_factory=list, repr=False)
 
     def to_json(self) -> dict[str, Any]:
+        """The report as JSON, with the ``"estimator"`` block in the layout the walk CLI's JSON will
+        carry (issue 10: kind, velocity rms error, yaw drift, position drift)."""
         d = dataclasses.asdict(self)
         d.pop("velocity_error_series")
+        d["estimator"] = {
+            "kind": "inekf",
+            "sensors": self.config["estimator"]["sensors"]["mode"],
+            "velocity_rms_error_m_s": self.velocity_rms_error_m_s,
+            "yaw_drift_rad": self.yaw_drift_rad,
+            "position_drift_m": self.position_drift_m,
+        }
         return d
 
 
