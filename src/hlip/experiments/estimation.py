@@ -260,6 +260,7 @@ def main(argv: list[str] | None = None) -> int:
         estimator=EstimatorConfig(
             sensors=dataclasses.replace(EstimatorConfig().sensors, mode=sensors, seed=a.seed)
         ),
+        closed_loop=a.closed_loop,
     )
     rep = evaluate(ev, progress=not a.json)
     out = rep.to_json()
