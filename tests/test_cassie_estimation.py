@@ -118,6 +118,6 @@ def test_harness_command_line_passes_its_options(capsys: pytest.CaptureFixture[s
     assert out["config"]["estimator"]["sensors"] == {
         "mode": "ideal",
         "seed": 4,
-        "velocity_filter_accel_density": 300.0,
+        "velocity_filter_accel_density": 60.0,
     }
     assert out["estimator"]["sensors"] == "ideal" and out["duration_s"] == pytest.approx(0.3, abs=1e-3)

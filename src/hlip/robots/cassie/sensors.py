@@ -51,7 +51,7 @@ class SensorConfig:
 
     mode: Literal["ideal", "noisy"] = "noisy"
     seed: int = 0
-    velocity_filter_accel_density: float = 300.0
+    velocity_filter_accel_density: float = 60.0
 
     def __post_init__(self) -> None:
         if self.mode not in ("ideal", "noisy"):
