@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from hlip.aslip.cli import parse_velocity_range
+from hlip.apps.aslip_cli import parse_velocity_range
 from hlip.cli import main
 
 
@@ -26,8 +26,9 @@ def optimized_gait(gait_file):
     path, _ = gait_file
     if not path.exists():
         from hlip.aslip import get_gait
+        from hlip.robots.cassie.leg_spring import cassie_aslip_params
 
-        get_gait(path=path)
+        get_gait(cassie_aslip_params(), path=path)
     return path
 
 
@@ -50,10 +51,11 @@ def test_optimize_json(gait_file, capsys):
         "t_ssp",
         "t_dsp",
         "velocity",
-        "resimulation_defect",
+        "resimulation",
     ):
         assert k in d
-    assert d["success"] is True and abs(d["velocity"]) < 1e-6 and d["resimulation_defect"] < 1e-2
+    assert d["success"] is True and abs(d["velocity"]) < 1e-6 and d["resimulation"]["defect"] < 1e-2
+    assert d["resimulation"]["fell"] is False
     assert path.exists()
 
 
@@ -73,8 +75,10 @@ def test_walk_json(optimized_gait, capsys):
 
 
 def test_walk_uses_cached_gait_and_text_output(gait_file, capsys):
-    code, out, _ = _run(capsys, ["aslip", "walk", "--velocity", "0.4", "--duration", "5"])
-    assert code == 0 and "converged velocity" in out
+    code, out, err = _run(capsys, ["aslip", "walk", "--velocity", "0.4", "--duration", "3.8"])
+    # the ramp ends at 2 + 0.4 / 0.3 = 3.33 s: of the last 3 steps (P1) before 3.8 s, some began
+    # before it, so the text says so
+    assert code == 0 and "NOT converged (run too short)" in out and "hlip: warning: run too short" in err
 
 
 def test_sweep_json(optimized_gait, capsys):
@@ -93,6 +97,7 @@ def test_sweep_json(optimized_gait, capsys):
 def test_sweep_domain_indexing_option(optimized_gait, capsys):
     path = optimized_gait
     argv = ["aslip", "sweep", "--velocities", "0.9", "--gait", str(path), "--json", "--indexing", "domain"]
+    argv += ["--hlip", "gait", "--pushoff", "length"]  # the plain replay, whose period this checks
     code, out, _ = _run(capsys, argv)
     assert code == 0
     d = json.loads(out)
@@ -101,6 +106,20 @@ def test_sweep_domain_indexing_option(optimized_gait, capsys):
     # domain indexing restarts the gait's DSP at touchdown: the step period is not held at speed
     # (0.348 s instead of 0.350 s; step indexing: within 1.2 ms)
     assert r["t_ssp"] + r["t_dsp"] < d["hlip"]["t_ssp"] + d["hlip"]["t_dsp"] - 2e-3
+
+
+def test_walk_records_the_controller_and_the_plain_options_are_biased(optimized_gait, capsys):
+    """The JSON names the stepping model and push-off output it ran with; the plain pair (the gait's
+    H-LIP, replayed length) converges slower than the command at 0.6 m/s, the default within 2 %."""
+    base = ["aslip", "walk", "--velocity", "0.6", "--gait", str(optimized_gait), "--json"]
+    code, out, _ = _run(capsys, base)
+    d = json.loads(out)
+    assert code == 0 and d["hlip_model"] == "matched" and d["pushoff"] == "vertical"
+    assert abs(d["converged"]["velocity_error"]) < 0.02 and d["converged"]["step_length_spread"] < 1e-3
+    code, out, _ = _run(capsys, [*base, "--hlip", "gait", "--pushoff", "length"])
+    d = json.loads(out)
+    assert code == 0 and d["hlip_model"] == "gait" and d["pushoff"] == "length"
+    assert d["converged"]["velocity_error"] < -0.03
 
 
 @pytest.mark.parametrize(
@@ -112,6 +131,8 @@ def test_sweep_domain_indexing_option(optimized_gait, capsys):
         ["aslip", "walk", "--velocity", "0.1", "--duration", "-1"],
         ["aslip", "walk", "--velocity", "0.1", "--x-minus", "2"],
         ["aslip", "walk", "--velocity", "0.1", "--indexing", "bogus"],
+        ["aslip", "walk", "--velocity", "0.1", "--hlip", "bogus"],
+        ["aslip", "sweep", "--velocities", "0.1", "--pushoff", "bogus"],
         ["aslip", "sweep", "--velocities", "0.9:0.1:0.1"],
         ["aslip", "sweep", "--velocities", "a,b"],
         ["aslip"],

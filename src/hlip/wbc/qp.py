@@ -1,0 +1,395 @@
+"""The CLF-QP of one control tick: built as an inspectable, solver-neutral :class:`QPProblem`.
+
+Solved by any :class:`hlip.wbc.solvers.QPSolver` (ProxQP by default, OSQP; :mod:`hlip.wbc.solvers`).
+
+Dynamics (MuJoCo's, full model): ``M qdd + h = B tau + Jc^T f + Jh^T lam`` with
+``h = qfrc_bias - qfrc_passive``. The holonomic rows ``Jh`` are the 12 loop-closure rows (the four
+``connect`` equalities) and 4 rows ``qdd_spring = 0``: inside the QP the springs are rigid (the
+outputs would otherwise have relative degree 4 through the springs; dairlib and the seed authors' later
+code do the same), while the simulation keeps them compliant and the outputs are measured with the
+actual spring deflections.
+
+Variable elimination: ``qdd`` and the loop/spring forces ``lam`` are solved in closed form from
+``[[M, -Jh^T], [Jh, 0]] [qdd; lam] = [B tau + Jc^T f - h; -Jhdot qd]``, so both are affine in
+``z = [tau, f, delta]`` and the QP is over the 10 motor torques, the stance contact forces (5 per
+foot: toe x, y, z and heel z, lateral -- the toe-heel pair as a line contact without the redundant
+along-axis heel row) and the CLF slack: 16 variables in SSP, 21 in DSP.
+
+Constraints: stance contact acceleration ``Jc qdd + Jcdot qd = 0`` (no slip, equality); friction
+pyramid ``|f_t| <= mu f_n`` and ``f_n >= 0`` per point; torque limits; CLF decrease
+``LfV + LgV mu <= -c3 sum V_i / eps_i + delta`` with ``mu = yddot - yddot_d``. Cost: torques,
+the slack, tracking of the CLF's own PD law ``mu_pd`` (a light regularization toward the CARE's LQR
+law) and a small weight on the contact forces.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from functools import cached_property, lru_cache
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from hlip.errors import InvalidParameter
+from hlip.wbc import kernels
+from hlip.wbc.clf import care_solution
+
+__all__ = [
+    "CLF_ACTIVE_TOL",
+    "QPInputs",
+    "QPProblem",
+    "QPResult",
+    "QPWeights",
+    "build_qp",
+    "make_result",
+    "solve_closed_loop_dynamics",
+]
+
+FloatArray = NDArray[np.float64]
+INF = 1e20
+CLF_ACTIVE_TOL = 1e-4  # margin (relative to max(1, |bound|)) below which the CLF row is active
+
+
+@dataclass(frozen=True)
+class QPWeights:
+    """Cost weights and constants of the CLF-QP (SI units)."""
+
+    torque: float = 1e-4  # per (N m)^2
+    slack: float = 10.0  # per (CLF slack)^2
+    slack_linear: float = 10.0
+    tracking: float = 1.0  # per (m/s^2)^2 or (rad/s^2)^2, times the per-output weight
+    force: float = 1e-7  # per N^2
+    mu_friction: float = 0.6  # friction coefficient used in the pyramid (the model's is 1.0)
+    min_normal_force_n: float = 0.0
+    # "tracking": the cost tracks the CLF's own LQR law mu_pd (which meets the CLF decrease by
+    # construction, so the CLF row is inert: an inverse-dynamics tracking QP); "clf": the seed's
+    # CLF-QP, cost on the output effort |W^1/2 mu|^2 (W_i = tracking * w_i * eps_i / eps_max, so the
+    # min-norm direction is the LQR law's), torques and slack: the CLF decrease row drives the outputs
+    formulation: Literal["tracking", "clf"] = "tracking"
+    # "clf" only: the required decrease c3 clf_rate sum V_i / eps_i (c3 = 0.366 alone is 3-6x slower
+    # than the LQR law's own decrease, 1.15 / eps for a pure position error, 2.31 / eps for a pure
+    # velocity error: the outputs lagged and gait 1 fell; 4 puts it at 1.46 / eps, between the two)
+    # and the slack weight (10 let the QP buy slack instead of effort)
+    clf_rate: float = 4.0
+    clf_slack: float = 1000.0
+
+    def __post_init__(self) -> None:
+        if self.formulation not in ("tracking", "clf"):
+            raise InvalidParameter("qp", self.formulation, "'clf' or 'tracking'")
+        for name in ("clf_rate", "clf_slack"):
+            x = getattr(self, name)
+            if not (x > 0 and math.isfinite(x)):
+                raise InvalidParameter(name, x, "a finite number > 0")
+
+
+@dataclass
+class QPInputs:
+    """Everything one tick of the QP needs (built by the controller from the kinematic state).
+
+    Attributes:
+        mass_matrix, bias_nm: M (nv, nv) and h (nv,).
+        actuation: B (nv, nu), joint-side torques to generalized forces.
+        jac_holonomic, jdqd_holonomic: Jh (nh, nv) and Jhdot qd (nh,) (loops + rigid springs).
+        jac_contact, jdqd_contact: Jc (nc, nv) and Jcdot qd (nc,) of the stance contact rows.
+        contact_points: per contact point ``(row offset, kind)`` with kind 3 (x, y, z rows) or 2
+            (normal z, lateral rows).
+        jac_outputs, jdqd_outputs: Output Jacobian (ny, nv) and Jdot qd (ny,).
+        e, edot: Output errors y - y_d, ydot - ydot_d; yddot_d: desired output accelerations.
+        eps: Per-output CLF convergence parameters [s]; output_weights: tracking weights (ny,).
+        torque_limits_nm: |tau| bounds (nu,); torque_weights: per-torque weight multipliers (nu,).
+        mass_solve: Optional ``Y -> Y M^-1`` on rows (k, nv) (MuJoCo's sparse factorization of M);
+            when given, the closed form uses the Schur complement on the holonomic rows instead of a
+            dense solve of the full KKT matrix.
+    """
+
+    mass_matrix: FloatArray
+    bias_nm: FloatArray
+    actuation: FloatArray
+    jac_holonomic: FloatArray
+    jdqd_holonomic: FloatArray
+    jac_contact: FloatArray
+    jdqd_contact: FloatArray
+    contact_points: list[tuple[int, int]]
+    jac_outputs: FloatArray
+    jdqd_outputs: FloatArray
+    e: FloatArray
+    edot: FloatArray
+    yddot_d: FloatArray
+    eps: FloatArray
+    output_weights: FloatArray
+    torque_limits_nm: FloatArray
+    torque_weights: FloatArray
+    weights: QPWeights = field(default_factory=QPWeights)
+    mass_solve: Callable[[FloatArray], FloatArray] | None = None
+
+
+def _schur_maps(inp: QPInputs) -> tuple[FloatArray, FloatArray]:
+    """Schur complement on the holonomic rows with ``inp.mass_solve``: ``[qdd_z | qdd_0]`` (nv,
+    nu + nc + 1) and ``[lam_z | lam_0]`` (nh, nu + nc + 1), the last column the offset.
+
+    ``qdd = M^-1 (r + Jh^T lam)``, ``(Jh M^-1 Jh^T) lam = -Jhdot qd - Jh M^-1 r`` for the right-hand
+    sides ``r`` = columns of B, of Jc^T and ``-h``; all ``M^-1`` products in one ``mass_solve`` of the
+    stacked rows, the symmetric positive definite Schur system by one Cholesky solve.
+    """
+    assert inp.mass_solve is not None
+    Jh = inp.jac_holonomic
+    nv = Jh.shape[1]
+    nu, nc = inp.actuation.shape[1], inp.jac_contact.shape[0]
+    nr = nu + nc + 1
+    Y = np.empty((nr + Jh.shape[0], nv))
+    Y[:nu] = inp.actuation.T
+    Y[nu : nu + nc] = inp.jac_contact
+    np.negative(inp.bias_nm, out=Y[nu + nc])
+    Y[nr:] = Jh
+    X = inp.mass_solve(Y)
+    return kernels.schur_maps(X, np.ascontiguousarray(Jh), inp.jdqd_holonomic, nr)
+
+
+def solve_closed_loop_dynamics(inp: QPInputs) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Closed-form constrained dynamics: ``qdd = Qz z + q0`` and ``lam = Lz z + l0`` for
+    ``z = [tau, f]`` (no slack column)."""
+    M, Jh = inp.mass_matrix, inp.jac_holonomic
+    nv, nh = M.shape[0], Jh.shape[0]
+    nu, nc = inp.actuation.shape[1], inp.jac_contact.shape[0]
+    if inp.mass_solve is not None:
+        qdd, lam = _schur_maps(inp)
+        return qdd[:, :-1], qdd[:, -1], lam[:, :-1], lam[:, -1]
+    K = np.zeros((nv + nh, nv + nh))
+    K[:nv, :nv] = M
+    K[:nv, nv:] = -Jh.T
+    K[nv:, :nv] = Jh
+    rhs = np.zeros((nv + nh, nu + nc + 1))
+    rhs[:nv, :nu] = inp.actuation
+    rhs[:nv, nu : nu + nc] = inp.jac_contact.T
+    rhs[:nv, -1] = -inp.bias_nm
+    rhs[nv:, -1] = -inp.jdqd_holonomic
+    X = np.linalg.solve(K, rhs)
+    return X[:nv, :-1], X[:nv, -1], X[nv:, :-1], X[nv:, -1]
+
+
+@dataclass
+class QPProblem:
+    """``min 1/2 z^T H z + g^T z`` s.t. ``A z = b``, ``lo <= C z <= u``, ``lb <= z <= ub``.
+
+    ``z = [tau (nu), f (nc), delta (1)]``; ``qdd = qdd_map z + qdd_offset`` and
+    ``lam = lam_map z + lam_offset`` recover the eliminated accelerations and holonomic forces.
+    ``clf_row`` is the index of the CLF row in C.
+    """
+
+    H: FloatArray
+    g: FloatArray
+    A: FloatArray
+    b: FloatArray
+    C: FloatArray
+    lo: FloatArray
+    u: FloatArray
+    lb: FloatArray
+    ub: FloatArray
+    nu: int
+    nc: int
+    qdd_map: FloatArray
+    qdd_offset: FloatArray
+    lam_map: FloatArray
+    lam_offset: FloatArray
+    V: float
+    clf_row: int
+    build_s: float
+
+    @property
+    def n(self) -> int:
+        """Number of decision variables."""
+        return self.H.shape[0]
+
+
+@lru_cache(maxsize=16)
+def _friction_rows(
+    contact_points: tuple[tuple[int, int], ...], nu: int, n: int, mu: float
+) -> tuple[FloatArray, NDArray[np.int64]]:
+    """Friction pyramid rows ``+-f_t - mu f_n <= 0`` and the indices of the normal forces."""
+    rows: list[FloatArray] = []
+    normals: list[int] = []
+    for off, kind in contact_points:
+        zn = nu + off + (2 if kind == 3 else 0)
+        normals.append(zn)
+        tangents = [nu + off, nu + off + 1] if kind == 3 else [nu + off + 1]
+        for it in tangents:
+            for sgn in (1.0, -1.0):
+                r = np.zeros(n)
+                r[it] = sgn
+                r[zn] = -mu
+                rows.append(r)
+    F = np.array(rows)
+    F.flags.writeable = False
+    return F, np.array(normals, dtype=np.int64)
+
+
+@lru_cache(maxsize=16)
+def _constant_rows(
+    contact_points: tuple[tuple[int, int], ...], nu: int, n: int, mu: float, min_normal: float
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """What is constant for a contact set: friction rows F, lower bounds of the rows ``C z``
+    (friction and CLF), upper bounds template (zeros), and the bound templates lb / ub (torque
+    entries to be filled; normal forces >= ``min_normal``, slack >= 0). Read-only."""
+    F, normals = _friction_rows(contact_points, nu, n, mu)
+    lo = np.full(F.shape[0] + 1, -INF)
+    u0 = np.zeros(F.shape[0] + 1)
+    lb = np.full(n, -INF)
+    ub = np.full(n, INF)
+    lb[normals] = min_normal
+    lb[-1] = 0.0
+    for a in (lo, u0, lb, ub):
+        a.flags.writeable = False
+    return F, lo, u0, lb, ub
+
+
+def build_qp(inp: QPInputs) -> QPProblem:
+    """Assemble the CLF-QP (see the module docstring)."""
+    t0 = time.perf_counter()
+    w = inp.weights
+    nu, nc = inp.actuation.shape[1], inp.jac_contact.shape[0]
+    n = nu + nc + 1
+    if inp.mass_solve is not None:
+        # [qdd_z | qdd_0]: the offset sits in the slack's column, zeroed below (qdd has no slack term)
+        qdd_full, lam_full = _schur_maps(inp)
+    else:
+        Qz, q0_, Lz, l0_ = solve_closed_loop_dynamics(inp)
+        qdd_full, lam_full = np.column_stack((Qz, q0_)), np.column_stack((Lz, l0_))
+    qdd_full, lam_full = np.ascontiguousarray(qdd_full), np.ascontiguousarray(lam_full)
+    P, c3 = care_solution()
+    diag = np.empty(n)
+    diag[:nu] = w.torque * inp.torque_weights
+    diag[nu : nu + nc] = w.force
+    diag[-1] = w.clf_slack if w.formulation == "clf" else w.slack
+    F, lo, u0, lb0, ub0 = _constant_rows(
+        tuple(inp.contact_points), nu, n, w.mu_friction, w.min_normal_force_n
+    )
+    if w.formulation == "clf":
+        w_out = w.tracking * inp.output_weights * (inp.eps / float(np.max(inp.eps)))
+        pd_ref = 0.0
+    else:
+        w_out, pd_ref = w.tracking * inp.output_weights, 1.0
+    H, g, A, b, C, u_clf, q0, l0, V = kernels.qp_assemble(
+        qdd_full, lam_full, np.ascontiguousarray(inp.jac_outputs), inp.jdqd_outputs, inp.yddot_d,
+        np.ascontiguousarray(inp.jac_contact), inp.jdqd_contact,
+        inp.e, inp.edot, inp.eps, w_out, diag, w.slack_linear,
+        P[0, 0], P[0, 1], P[1, 1], c3 * (w.clf_rate if w.formulation == "clf" else 1.0), F, pd_ref,
+    )  # fmt: skip
+    qdd_map, lam_map = qdd_full, lam_full  # the kernel zeroed their offset (slack) columns in place
+    u = u0.copy()
+    u[-1] = u_clf
+    lb, ub = lb0.copy(), ub0.copy()
+    np.negative(inp.torque_limits_nm, out=lb[:nu])
+    ub[:nu] = inp.torque_limits_nm
+    return QPProblem(
+        H=H,
+        g=g,
+        A=A,
+        b=b,
+        C=C,
+        lo=lo,
+        u=u,
+        lb=lb,
+        ub=ub,
+        nu=nu,
+        nc=nc,
+        qdd_map=qdd_map,
+        qdd_offset=q0,
+        lam_map=lam_map,
+        lam_offset=l0,
+        V=float(V),
+        clf_row=C.shape[0] - 1,
+        build_s=time.perf_counter() - t0,
+    )
+
+
+@dataclass(frozen=True)
+class QPResult:
+    """Solution of one tick with its residuals.
+
+    Attributes:
+        ok: Solved to tolerance (else ``tau`` is the fallback).
+        status: Solver status text ("solved", "max-iter", "primal-infeasible", ..., or "fallback:...").
+        z, tau_nm, f_n, delta: Solution, torques [N m], contact forces [N], CLF slack.
+        qdd: Generalized accelerations implied by the solution.
+        eq_residual: max |A z - b| (contact acceleration residual [m/s^2]).
+        ineq_violation: max violation of the friction/CLF rows and of the bounds.
+        iterations, solve_s, build_s: solver iterations and timings [s].
+    """
+
+    ok: bool
+    status: str
+    z: FloatArray
+    tau_nm: FloatArray
+    f_n: FloatArray
+    delta: float
+    iterations: int
+    solve_s: float
+    build_s: float
+    problem: QPProblem
+
+    # The residuals are evaluated on access (they are not needed to apply the torques).
+    @cached_property
+    def qdd(self) -> FloatArray:
+        """Generalized accelerations implied by the solution."""
+        return self.problem.qdd_map @ self.z + self.problem.qdd_offset
+
+    @cached_property
+    def clf_margin(self) -> float:
+        """Upper bound minus value of the CLF row (0 when the row is active, > 0 when slack)."""
+        p = self.problem
+        return float(p.u[p.clf_row] - p.C[p.clf_row] @ self.z)
+
+    @property
+    def clf_active(self) -> bool:
+        """Whether the CLF decrease row is active (margin within CLF_ACTIVE_TOL of the row's scale; the
+        solver's eps_abs is 1e-5)."""
+        u = float(self.problem.u[self.problem.clf_row])
+        return self.ok and self.clf_margin <= CLF_ACTIVE_TOL * max(1.0, abs(u))
+
+    @cached_property
+    def eq_residual(self) -> float:
+        """max |A z - b|: the contact acceleration residual [m/s^2]."""
+        p = self.problem
+        return float(np.abs(p.A @ self.z - p.b).max()) if p.A.shape[0] else 0.0
+
+    @cached_property
+    def ineq_violation(self) -> float:
+        """Largest violation of the friction / CLF rows and of the bounds (0 when feasible)."""
+        p, z = self.problem, self.z
+        cz = p.C @ z
+        return float(np.max(np.concatenate((cz - p.u, p.lo - cz, z - p.ub, p.lb - z)), initial=0.0))
+
+
+def make_result(
+    p: QPProblem,
+    z: FloatArray,
+    solved: bool,
+    status: str,
+    iterations: int,
+    solve_s: float,
+    fallback_tau_nm: FloatArray | None,
+) -> QPResult:
+    """The :class:`QPResult` of a solver's answer ``z``; when not ``solved`` (or ``z`` not finite)
+    the torques are ``fallback_tau_nm`` (zeros when None) clipped to the limits, ``ok=False`` and the
+    status is prefixed ``fallback:``. Shared by every solver adapter so that they agree."""
+    ok = solved and math.isfinite(float(z.sum()))
+    if not ok:
+        tau = np.zeros(p.nu) if fallback_tau_nm is None else np.asarray(fallback_tau_nm, float)
+        z = np.concatenate([np.clip(tau, p.lb[: p.nu], p.ub[: p.nu]), np.zeros(p.nc + 1)])
+        status = f"fallback:{status}"
+    return QPResult(
+        ok=ok,
+        status="solved" if ok else status,
+        z=z,
+        tau_nm=z[: p.nu].copy(),
+        f_n=z[p.nu : p.nu + p.nc].copy(),
+        delta=float(z[-1]),
+        iterations=iterations,
+        solve_s=solve_s,
+        build_s=p.build_s,
+        problem=p,
+    )
