@@ -2,7 +2,7 @@
 MuJoCo's own step and the walking controller's tick, timed side by side in one run.
 
 One closed-loop run of the truth-fed controller (stand 1 s, step in place, walk from 3.5 s) with the
-estimator ticking alongside (:class:`hlip.robots.cassie.estimation.CassieEstimator`); every 0.5 ms tick
+estimator ticking alongside (:class:`hlip.sim.estimators.cassie_inekf.CassieEstimator`); every 0.5 ms tick
 times each stage of the estimator, the controller's tick and ``mj_step``. Reports medians and p99 and
 the load-independent ratios to ``mj_step`` (the machine is shared). Pinned to one core with
 single-threaded BLAS (``--all-cores`` lifts the pin); the 1-minute load average is printed.
@@ -26,14 +26,15 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMB
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from hlip.cassie import constants as cst  # noqa: E402
-from hlip.cassie import load_model  # noqa: E402
-from hlip.cassie.backend import MujocoBackend  # noqa: E402
-from hlip.cassie.controller import WalkingController, warm_up  # noqa: E402
-from hlip.cassie.walk import WalkConfig, controller_config  # noqa: E402
+from hlip.robots.cassie import spec as cst  # noqa: E402
 from hlip.robots.cassie.chain_kernels import foot_covariances  # noqa: E402
-from hlip.robots.cassie.estimation import CassieEstimator, EstimatorConfig  # noqa: E402
+from hlip.robots.cassie.controller import CassieController  # noqa: E402
+from hlip.robots.cassie.model import load_model  # noqa: E402
 from hlip.robots.cassie.sensors import SensorConfig  # noqa: E402
+from hlip.sim.backend import MujocoBackend  # noqa: E402
+from hlip.sim.estimators.cassie_inekf import CassieEstimator, EstimatorConfig  # noqa: E402
+from hlip.sim.loop import warm_up  # noqa: E402
+from hlip.sim.walk import WalkConfig, controller_config  # noqa: E402
 
 STAGES = ("sensors", "closed_chain", "contact", "inekf_update", "inekf_propagate", "estimator_total")
 
@@ -42,7 +43,7 @@ def run(duration: float, sensors: str) -> dict[str, Any]:
     model = load_model()
     warm_up(model)
     backend = MujocoBackend(model)
-    ctl = WalkingController(
+    ctl = CassieController(
         model, controller_config(WalkConfig(sagittal="p1", coronal="p2", velocity=(0.2, 0.0)))
     )
     obs = backend.reset()

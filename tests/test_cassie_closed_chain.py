@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from scipy.optimize import least_squares
 
-from hlip.cassie import constants as cst
-from hlip.cassie import load_model
+from hlip.robots.cassie import spec as cst
 from hlip.robots.cassie.closed_chain import ClosedChainSolver
+from hlip.robots.cassie.model import load_model
 
 PASSIVE_HINGES = ("heel-spring", "foot-crank", "plantar-rod")
 

@@ -7,13 +7,14 @@ import mujoco
 import numpy as np
 import pytest
 
-from hlip.cassie import constants as cst
-from hlip.cassie import load_model
-from hlip.cassie.backend import MujocoBackend
-from hlip.cassie.controller import WalkingController, warm_up
-from hlip.cassie.walk import WalkConfig, controller_config
+from hlip.robots.cassie import spec as cst
 from hlip.robots.cassie.closed_chain import MEASURED_JOINTS, ChainSolution, ClosedChainSolver
 from hlip.robots.cassie.contact import ContactConfig, ContactDetector
+from hlip.robots.cassie.controller import CassieController
+from hlip.robots.cassie.model import load_model
+from hlip.sim.backend import MujocoBackend
+from hlip.sim.loop import warm_up
+from hlip.sim.walk import WalkConfig, controller_config
 
 SHIN = MEASURED_JOINTS.index("shin")
 TARSUS = MEASURED_JOINTS.index("tarsus")
@@ -29,7 +30,7 @@ def test_spring_load_matches_mujoco_contact_forces_standing(model: mujoco.MjMode
     vertical loads from the springs are within 25 % of MuJoCo's foot contact forces (world z)."""
     warm_up(model)
     b = MujocoBackend(model)
-    ctl = WalkingController(model, controller_config(WalkConfig(duration=3.0, stand_time=3.0)))
+    ctl = CassieController(model, controller_config(WalkConfig(duration=3.0, stand_time=3.0)))
     obs = b.reset()
     for _ in range(4000):
         cmd, _ = ctl.step(obs)

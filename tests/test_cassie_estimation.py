@@ -7,12 +7,12 @@ import mujoco
 import numpy as np
 import pytest
 
-from hlip.cassie import load_model
-from hlip.cassie.walk import WalkConfig
 from hlip.errors import InvalidParameter
 from hlip.experiments.estimation import EstimationEval, evaluate
 from hlip.robots.cassie.contact import ContactConfig
+from hlip.robots.cassie.model import load_model
 from hlip.robots.cassie.terrain import TerrainConfig, uneven_ground_model
+from hlip.sim.walk import WalkConfig
 
 
 def test_uneven_ground_adds_boxes_to_the_scene_only() -> None:
@@ -83,9 +83,9 @@ def test_touchdown_on_uneven_ground() -> None:
 def test_estimator_observation_matches_the_simulator_with_ideal_sensors() -> None:
     """With ideal sensors the estimator's joint angles are the simulator's (measured ones exactly,
     passive ones up to the soft-loop violation) and its velocity error stays small while standing."""
-    from hlip.cassie.backend import MujocoBackend
-    from hlip.robots.cassie.estimation import CassieEstimator, EstimatorConfig
     from hlip.robots.cassie.sensors import SensorConfig
+    from hlip.sim.backend import MujocoBackend
+    from hlip.sim.estimators.cassie_inekf import CassieEstimator, EstimatorConfig
 
     m = load_model()
     b = MujocoBackend(m)

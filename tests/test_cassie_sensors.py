@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 from scipy.linalg import solve_discrete_are
 
-from hlip.cassie import constants as cst
-from hlip.cassie import load_model
 from hlip.errors import InvalidParameter
+from hlip.robots.cassie import spec as cst
 from hlip.robots.cassie.closed_chain import MEASURED_JOINTS
+from hlip.robots.cassie.model import load_model
 from hlip.robots.cassie.sensors import CassieSensors, SensorConfig, alpha_beta_gains
 
 

@@ -1,6 +1,6 @@
 """Open-loop evaluation of Cassie's state estimation: the walking controller runs on simulator truth
 (as ``hlip cassie walk`` does today) while the sensors, the closed-chain reconstruction, the contact
-detector and the InEKF (:class:`~hlip.robots.cassie.estimation.CassieEstimator`) run alongside on the
+detector and the InEKF (:class:`~hlip.sim.estimators.cassie_inekf.CassieEstimator`) run alongside on the
 same simulation; nothing they compute reaches the controller. (``closed_loop=True``,
 ``--closed-loop``: an experiment in this harness only, the controller reads the estimator's
 observation instead; the walk CLI is unchanged.)
@@ -29,14 +29,16 @@ from typing import Any, Literal
 import mujoco
 import numpy as np
 
-from hlip.cassie import constants as cst
-from hlip.cassie.backend import MujocoBackend
-from hlip.cassie.controller import WalkingController, warm_up
-from hlip.cassie.model import load_model
-from hlip.cassie.walk import FALL_HEIGHT_M, WalkConfig, controller_config
-from hlip.robots.cassie.estimation import CassieEstimator, EstimatorConfig
+from hlip.config import to_dict
+from hlip.robots.cassie import spec as cst
+from hlip.robots.cassie.controller import CassieController
+from hlip.robots.cassie.model import load_model
 from hlip.robots.cassie.terrain import TerrainConfig, uneven_ground_model
+from hlip.sim.backend import MujocoBackend
+from hlip.sim.estimators.cassie_inekf import CassieEstimator, EstimatorConfig
 from hlip.sim.estimators.lie import log_so3
+from hlip.sim.loop import warm_up
+from hlip.sim.walk import FALL_HEIGHT_M, WalkConfig, controller_config
 
 __all__ = ["EstimationEval", "EstimationReport", "evaluate", "main"]
 
@@ -95,12 +97,12 @@ def _yaw(R: np.ndarray) -> float:
 def evaluate(ev: EstimationEval, *, progress: bool = False) -> EstimationReport:
     """Run ``ev`` and return its report."""
     if ev.terrain is None:
-        model = load_model(ev.walk.model)
+        model = load_model(ev.walk.robot.model)
     else:
         model, _ = uneven_ground_model(ev.terrain)
     warm_up(model)
     backend = MujocoBackend(model)
-    controller = WalkingController(model, controller_config(ev.walk))
+    controller = CassieController(model, controller_config(ev.walk))
     obs = backend.reset()
     d = backend.data
     mujoco.mj_forward(model, d)
@@ -153,7 +155,7 @@ def evaluate(ev: EstimationEval, *, progress: bool = False) -> EstimationReport:
     touch = _touchdowns(t, truth_c, det_c, ev.min_air_s, ev.match_window_s, ev.walk.stand_time)
     return EstimationReport(
         config={
-            "walk": ev.walk.to_json(),
+            "walk": to_dict(ev.walk),
             "terrain": dataclasses.asdict(ev.terrain) if ev.terrain else None,
             "estimator": dataclasses.asdict(ev.estimator),
             "min_air_s": ev.min_air_s,

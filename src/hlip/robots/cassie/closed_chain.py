@@ -30,8 +30,8 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from hlip.cassie import constants as cst
 from hlip.robots.cassie import chain_kernels as ck
+from hlip.robots.cassie import spec as cst
 
 __all__ = ["MEASURED_JOINTS", "PASSIVE_JOINTS", "ChainSolution", "ClosedChainSolver"]
 

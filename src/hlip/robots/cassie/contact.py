@@ -30,8 +30,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from hlip.cassie import constants as cst
 from hlip.errors import InvalidParameter
+from hlip.robots.cassie import spec as cst
 from hlip.robots.cassie.closed_chain import MEASURED_JOINTS, ChainSolution
 
 __all__ = ["ContactConfig", "ContactDetector"]

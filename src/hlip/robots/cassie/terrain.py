@@ -14,8 +14,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from hlip.cassie import constants as cst
 from hlip.errors import InvalidParameter
+from hlip.robots.cassie import spec as cst
 
 __all__ = ["TerrainConfig", "uneven_ground_model"]
 

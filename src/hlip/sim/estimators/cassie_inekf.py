@@ -1,11 +1,12 @@
-"""Cassie's state estimation from its sensors: sensors -> closed chain -> contact -> InEKF, per tick.
+"""Cassie's state estimation from its sensors: sensors -> closed chain -> contact -> InEKF, per tick
+(in ``sim`` rather than ``robots.cassie``: the layers let ``sim`` use the robot, not the reverse).
 
 :class:`CassieEstimator` is what would sit behind the estimator seam: ``tick(data, foot_torques)``
 reads ``data.sensordata`` only (:class:`~hlip.robots.cassie.sensors.CassieSensors`), reconstructs the
 passive joints (:class:`~hlip.robots.cassie.closed_chain.ClosedChainSolver`), detects contact
 (:class:`~hlip.robots.cassie.contact.ContactDetector`) and runs the contact-aided InEKF
 (:class:`~hlip.sim.estimators.inekf.InEKF`) on the IMU site; it returns an
-:class:`~hlip.cassie.observation.Observation` whose pelvis orientation and velocity are the filter's.
+:class:`~hlip.robots.observation.Observation` whose pelvis orientation and velocity are the filter's.
 
 Timing: after ``mj_step`` MuJoCo's ``sensordata`` holds the sample of the state the step started from
 (time ``t - dt``), and its accelerometer the acceleration that carried that state to ``t``. A tick
@@ -21,12 +22,12 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from hlip.cassie import constants as cst
-from hlip.cassie.observation import Observation
+from hlip.robots.cassie import spec as cst
 from hlip.robots.cassie.chain_kernels import foot_covariances
 from hlip.robots.cassie.closed_chain import ClosedChainSolver
 from hlip.robots.cassie.contact import ContactConfig, ContactDetector
 from hlip.robots.cassie.sensors import CassieSensors, SensorConfig
+from hlip.robots.observation import Observation
 from hlip.sim.estimators.inekf import InEKF, InEKFConfig
 from hlip.sim.estimators.lie import skew
 
