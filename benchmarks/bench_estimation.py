@@ -32,7 +32,8 @@ from hlip.robots.cassie.controller import CassieController  # noqa: E402
 from hlip.robots.cassie.model import load_model  # noqa: E402
 from hlip.robots.cassie.sensors import SensorConfig  # noqa: E402
 from hlip.sim.backend import MujocoBackend  # noqa: E402
-from hlip.sim.estimators.cassie_inekf import CassieEstimator, EstimatorConfig  # noqa: E402
+from hlip.sim.estimators.cassie_inekf import CassieEstimator  # noqa: E402
+from hlip.sim.estimators.config import EstimatorConfig  # noqa: E402
 from hlip.sim.loop import warm_up  # noqa: E402
 from hlip.sim.walk import WalkConfig, controller_config  # noqa: E402
 

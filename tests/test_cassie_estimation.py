@@ -85,7 +85,8 @@ def test_estimator_observation_matches_the_simulator_with_ideal_sensors() -> Non
     passive ones up to the soft-loop violation) and its velocity error stays small while standing."""
     from hlip.robots.cassie.sensors import SensorConfig
     from hlip.sim.backend import MujocoBackend
-    from hlip.sim.estimators.cassie_inekf import CassieEstimator, EstimatorConfig
+    from hlip.sim.estimators.cassie_inekf import CassieEstimator
+    from hlip.sim.estimators.config import EstimatorConfig
 
     m = load_model()
     b = MujocoBackend(m)

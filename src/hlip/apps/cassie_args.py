@@ -4,7 +4,7 @@ Every ``hlip cassie`` command builds one :class:`~hlip.sim.walk_config.WalkConfi
 order (later wins): the command's defaults, then ``--config FILE.toml|json``, then the shortcut flags
 given on the command line (``--sagittal``, ``--coronal``, ``--velocity``, ``--duration``,
 ``--command-time``, ``--gait``, ``--gait-timing``, ``--aslip-leg``, ``--model``, ``--solver``,
-``--model-error``, ``--qp``; each
+``--model-error``, ``--qp``, ``--estimator``, ``--sensors``; each
 sets one tree key, :data:`SHORTCUTS`), then each ``--set KEY=VALUE`` in order. A shortcut left out
 leaves the key as the file (or the default) has it.
 """
@@ -20,6 +20,7 @@ from hlip.sim.walk_config import WalkConfig
 
 __all__ = [
     "SHORTCUTS",
+    "add_estimator_arguments",
     "add_model_argument",
     "add_orbit_arguments",
     "add_solver_argument",
@@ -40,6 +41,8 @@ SHORTCUTS: dict[str, str] = {
     "solver": "wbc.solver.name",
     "model_error": "planner.gait.model_error",
     "qp": "wbc.weights.formulation",
+    "estimator": "estimator.name",
+    "sensors": "estimator.sensors.mode",
 }
 
 
@@ -71,6 +74,25 @@ def add_solver_argument(parser: argparse.ArgumentParser) -> None:
         choices=("proxqp", "osqp"),
         default=None,
         help="QP solver (wbc.solver.name; default proxqp)",
+    )
+
+
+def add_estimator_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--estimator truth|inekf`` (``estimator.name``) and ``--sensors ideal|noisy``
+    (``estimator.sensors.mode``)."""
+    parser.add_argument(
+        "--estimator",
+        choices=("truth", "inekf"),
+        default=None,
+        help="state estimator the controller reads (estimator.name): truth (the simulator's pelvis "
+        "velocity, default) or inekf (sensors -> closed chain -> contact -> InEKF; docs/estimation.md)",
+    )
+    parser.add_argument(
+        "--sensors",
+        choices=("ideal", "noisy"),
+        default=None,
+        help="sensor model of --estimator inekf (estimator.sensors.mode): ideal (exact sensordata, "
+        "default) or noisy (declared noise, encoder quantisation; seed estimator.sensors.seed)",
     )
 
 

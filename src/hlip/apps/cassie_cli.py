@@ -2,7 +2,7 @@
 
 ``hlip cassie walk --sagittal p1|p2 --coronal p1|p2 --velocity VX VY [--duration S]
 [--command-time T] [--model-error off|w|w+step] [--qp tracking|clf] [--json] [--log FILE]
-[--model PATH] [--solver proxqp|osqp] [--config FILE]
+[--model PATH] [--solver proxqp|osqp] [--estimator truth|inekf] [--sensors ideal|noisy] [--config FILE]
 [--set KEY=VALUE ...] [--print-config]`` simulates stand -> step in place -> walk and prints the
 summary (``--json``: one JSON document on stdout, with the resolved config tree under ``"config"``).
 A progress line goes to stderr every simulated second (sim time, realtime factor). The flags are
@@ -18,6 +18,7 @@ from typing import Any
 
 from hlip.apps import viewer
 from hlip.apps.cassie_args import (
+    add_estimator_arguments,
     add_model_argument,
     add_orbit_arguments,
     add_solver_argument,
@@ -90,6 +91,7 @@ def add_walk_arguments(parser: argparse.ArgumentParser) -> None:
     add_model_argument(parser)
     add_config_arguments(parser)
     add_solver_argument(parser)
+    add_estimator_arguments(parser)
 
 
 def _text(summary: dict[str, Any]) -> str:
@@ -107,7 +109,20 @@ def _text(summary: dict[str, Any]) -> str:
         f"{100 * summary['clf_active_fraction']:.1f} % of SSP ticks, torques saturated on "
         f"{100 * summary['saturation_fraction']:.2f} % of ticks",
     ]
+    if "estimator" in summary:
+        e, td = summary["estimator"], summary["touchdown"]
+        lines.append(
+            f"estimator {e['kind']} ({e['sensors']} sensors): velocity rms error "
+            f"{_num(e['velocity_rms_error_m_s'], 4)} m/s, yaw drift {_num(e['yaw_drift_rad'], 5)} rad, "
+            f"position drift {_num(e['position_drift_m'], 3)} m; touchdowns detected "
+            f"{td['detected']}/{td['steps']}, delay mean {_num(td['mean_delay_ms'], 1)} ms, "
+            f"max {_num(td['max_delay_ms'], 1)} ms"
+        )
     return "\n".join(lines)
+
+
+def _num(x: float | None, digits: int) -> str:
+    return "n/a" if x is None else f"{x:.{digits}f}"
 
 
 def cmd_walk(args: argparse.Namespace) -> int:

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any, TextIO
 
 from hlip.apps.cassie_args import (
+    add_estimator_arguments,
     add_model_argument,
     add_orbit_arguments,
     add_solver_argument,
@@ -147,7 +148,7 @@ class _Session:
         # The command starts with the stepping (the keyboard drives it from then on).
         ctl_cfg = controller_config(config, command_time_s=min(config.command_time, config.stand_time))
         self.controller = CassieController(model, ctl_cfg)
-        self.estimator = make_estimator(config.estimator.name)
+        self.estimator = make_estimator(config.estimator, self.backend)
         self.obs = self.estimator.reset(self.backend.reset())
 
     def apply(self, velocity: tuple[float, float], sagittal: str, coronal: str) -> None:
@@ -241,6 +242,7 @@ def add_view_arguments(parser: argparse.ArgumentParser) -> None:
     add_model_argument(parser)
     add_config_arguments(parser)
     add_solver_argument(parser)
+    add_estimator_arguments(parser)
     parser.add_argument(
         "--duration",
         type=positive_float,

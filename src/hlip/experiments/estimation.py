@@ -35,8 +35,9 @@ from hlip.robots.cassie.controller import CassieController
 from hlip.robots.cassie.model import load_model
 from hlip.robots.cassie.terrain import TerrainConfig, uneven_ground_model
 from hlip.sim.backend import MujocoBackend
-from hlip.sim.estimators.cassie_inekf import CassieEstimator, EstimatorConfig
-from hlip.sim.estimators.lie import log_so3
+from hlip.sim.estimators.cassie_inekf import CassieEstimator
+from hlip.sim.estimators.config import EstimatorConfig
+from hlip.sim.estimators.evaluation import EstimationMonitor
 from hlip.sim.loop import warm_up
 from hlip.sim.walk import FALL_HEIGHT_M, WalkConfig, controller_config
 
@@ -90,10 +91,6 @@ class EstimationReport:
         return d
 
 
-def _yaw(R: np.ndarray) -> float:
-    return float(np.arctan2(R[1, 0], R[0, 0]))
-
-
 def evaluate(ev: EstimationEval, *, progress: bool = False) -> EstimationReport:
     """Run ``ev`` and return its report."""
     if ev.terrain is None:
@@ -107,18 +104,11 @@ def evaluate(ev: EstimationEval, *, progress: bool = False) -> EstimationReport:
     d = backend.data
     mujoco.mj_forward(model, d)
     est = CassieEstimator(model, ev.estimator, d, d.qpos[0:3].copy())
-    foot_geoms = [cst.foot_collision_geom(model, s) for s in cst.SIDES]
-    robot_bodies = set(range(1, model.nbody))
     foot_act = [cst.ACTUATORS.index(cst.joint(s, cst.FOOT_JOINT)) for s in cst.SIDES]
     n = round(ev.walk.duration / backend.dt_s)
-    verr = np.zeros((n, 3))
+    mon = EstimationMonitor(model, d, n)
     vtrue = np.zeros((n, 2))
-    yaw = np.zeros(n)
-    perr = np.zeros(n)
-    truth_c = np.zeros((n, 2), bool)
-    det_c = np.zeros((n, 2), bool)
     tick = np.zeros(n)
-    t = np.zeros(n)
     fell = False
     k = 0
     for i in range(n):
@@ -129,30 +119,16 @@ def evaluate(ev: EstimationEval, *, progress: bool = False) -> EstimationReport:
         tick[i] = time.perf_counter() - t0
         if ev.closed_loop:
             obs = eo
-        t[i] = d.time
-        verr[i] = eo.v_pelvis_in_world_m_s - d.qvel[0:3]
         vtrue[i] = d.qvel[0:2]
-        R = np.zeros(9)
-        mujoco.mju_quat2Mat(R, d.qpos[3:7])
-        dR = est.pelvis_rotation() @ R.reshape(3, 3).T
-        yaw[i] = _yaw(dR) if abs(log_so3(dR)[2]) < np.pi else np.nan
-        perr[i] = float(np.linalg.norm(est.pelvis_position_m() - d.qpos[0:3]))
-        for c in range(d.ncon):
-            con = d.contact[c]
-            for leg, g in enumerate(foot_geoms):
-                other = con.geom2 if con.geom1 == g else con.geom1 if con.geom2 == g else -1
-                if other >= 0 and int(model.geom_bodyid[other]) not in robot_bodies:
-                    truth_c[i, leg] = True
-        det_c[i] = est.contact.contact
+        mon.record(est, eo)
         k = i + 1
         if progress and i % 2000 == 0:
-            print(f"t = {d.time:5.1f} s  |v err| = {np.linalg.norm(verr[i]):.3f}", file=sys.stderr)
+            print(f"t = {d.time:5.1f} s  |v err| = {np.linalg.norm(mon.verr[i]):.3f}", file=sys.stderr)
         if d.qpos[2] < FALL_HEIGHT_M or not np.all(np.isfinite(d.qpos)):
             fell = True
             break
-    verr, yaw, perr, truth_c, det_c, tick, t = (a[:k] for a in (verr, yaw, perr, truth_c, det_c, tick, t))
-    skip = np.ones(k, bool)  # the whole run counts (standing, stepping in place, walking)
-    touch = _touchdowns(t, truth_c, det_c, ev.min_air_s, ev.match_window_s, ev.walk.stand_time)
+    tick = tick[:k]
+    fig = mon.summary(ev.walk.stand_time, ev.min_air_s, ev.match_window_s)
     return EstimationReport(
         config={
             "walk": to_dict(ev.walk),
@@ -162,64 +138,16 @@ def evaluate(ev: EstimationEval, *, progress: bool = False) -> EstimationReport:
             "match_window_s": ev.match_window_s,
             "closed_loop": ev.closed_loop,
         },
-        duration_s=float(t[-1]) if k else 0.0,
+        duration_s=float(mon.t[k - 1]) if k else 0.0,
         fell=fell,
-        velocity_rms_error_m_s=float(np.sqrt(np.mean(np.sum(verr[skip] ** 2, axis=1)))),
-        velocity_rms_error_xyz_m_s=[float(x) for x in np.sqrt(np.mean(verr[skip] ** 2, axis=0))],
-        yaw_drift_rad=float(yaw[-1]),
-        yaw_drift_max_rad=float(np.nanmax(np.abs(yaw))),
-        position_drift_m=float(perr[-1]),
-        position_drift_max_m=float(perr.max()),
-        touchdown=touch,
+        **fig,
         tick_us={
             "median": float(np.median(tick) * 1e6),
             "p99": float(np.percentile(tick, 99) * 1e6),
         },
         final_velocity_m_s=[float(x) for x in vtrue[max(0, k - 4000) : k].mean(axis=0)] if k else [0.0, 0.0],
-        velocity_error_series=[float(x) for x in np.linalg.norm(verr, axis=1)[::20]],
+        velocity_error_series=[float(x) for x in np.linalg.norm(mon.verr[:k], axis=1)[::20]],
     )
-
-
-def _touchdowns(
-    t: np.ndarray, truth: np.ndarray, det: np.ndarray, min_air_s: float, window_s: float, t_min: float
-) -> dict[str, Any]:
-    """Match the true steps (first contact after ``min_air_s`` in the air) with detected touchdowns."""
-    delays: list[float] = []
-    missed: list[dict[str, float]] = []
-    n_false = 0
-    n_steps = 0
-    dt = float(t[1] - t[0]) if t.size > 1 else 5e-4
-    for leg in range(2):
-        tc, dc = truth[:, leg], det[:, leg]
-        air = 0.0
-        steps = []
-        for i in range(1, t.size):
-            if tc[i] and not tc[i - 1] and air >= min_air_s and t[i] > t_min:
-                steps.append(float(t[i]))
-            air = 0.0 if tc[i] else air + dt
-        rises = [float(t[i]) for i in range(1, t.size) if dc[i] and not dc[i - 1]]
-        used: set[int] = set()
-        for ts in steps:
-            n_steps += 1
-            cand = [j for j, tr in enumerate(rises) if abs(tr - ts) <= window_s and j not in used]
-            if cand:
-                used.add(cand[0])
-                delays.append(rises[cand[0]] - ts)
-            else:
-                missed.append({"leg": float(leg), "t": ts})
-        n_false += len(rises) - len(used)
-    ms = np.array(delays) * 1e3
-    return {
-        "steps": n_steps,
-        "detected": len(delays),
-        "missed": missed,
-        "false_touchdowns": n_false,
-        "mean_delay_ms": float(ms.mean()) if ms.size else float("nan"),
-        "max_delay_ms": float(ms.max()) if ms.size else float("nan"),
-        "min_delay_ms": float(ms.min()) if ms.size else float("nan"),
-        "within_5ms": int(np.sum(np.abs(ms) <= 5.0 + 1e-6)),  # |delay| <= 5 ms (ticks of 0.5 ms)
-        "delays_ms": [round(float(x), 2) for x in ms],
-    }
 
 
 _SUMMARY_KEYS = (

@@ -82,6 +82,8 @@ class WalkLog:
     wall_s: float
     qp_failures: list[dict[str, Any]] = field(default_factory=list)
     fall_time_s: float | None = None  # first simulated time with the pelvis below FALL_HEIGHT_M [s]
+    # estimator scores against the simulator (EstimationMonitor.summary; None with estimator "truth")
+    estimation: dict[str, Any] | None = None
 
     def fell(self) -> bool:
         """Whether the pelvis went below :data:`FALL_HEIGHT_M` at any tick (logged or not) or the run
@@ -173,6 +175,36 @@ class WalkLog:
             "placement_error_rms": self.placement_error_rms(),
             "clf_active_fraction": self.clf_active_fraction(),
             "saturation_fraction": self.saturation_fraction(),
+            **self._estimation_summary(),
+        }
+
+    def _estimation_summary(self) -> dict[str, Any]:
+        """``estimator`` and ``touchdown`` blocks when an estimator was scored (delays [ms] null
+        when no touchdown was paired)."""
+        e = self.estimation
+        if e is None:
+            return {}
+
+        def num(x: float) -> float | None:
+            return float(x) if np.isfinite(x) else None
+
+        td = e["touchdown"]
+        return {
+            "estimator": {
+                "kind": self.config.estimator.name,
+                "sensors": self.config.estimator.sensors.mode,
+                "velocity_rms_error_m_s": num(e["velocity_rms_error_m_s"]),
+                "yaw_drift_rad": num(e["yaw_drift_rad"]),
+                "position_drift_m": num(e["position_drift_m"]),
+            },
+            "touchdown": {
+                "steps": int(td["steps"]),
+                "detected": int(td["detected"]),
+                "within_5ms": int(td["within_5ms"]),
+                "false_touchdowns": int(td["false_touchdowns"]),
+                "mean_delay_ms": num(td["mean_delay_ms"]),
+                "max_delay_ms": num(td["max_delay_ms"]),
+            },
         }
 
     def save(self, path: str | os.PathLike[str]) -> Path:
@@ -190,6 +222,7 @@ class WalkLog:
             "wall_s": self.wall_s,
             "qp_failures": self.qp_failures[:100],
             "fall_time_s": self.fall_time_s,
+            "estimation": self.estimation,
             "summary": {k: v for k, v in self.summary().items() if k not in ("steps", "config")},
         }
         p.with_suffix(".json").write_text(json.dumps(meta, indent=2))
@@ -213,6 +246,7 @@ class WalkLog:
             wall_s=float(meta["wall_s"]),
             qp_failures=meta.get("qp_failures", []),
             fall_time_s=meta.get("fall_time_s"),
+            estimation=meta.get("estimation"),
             **arrays,
         )
 
@@ -272,7 +306,12 @@ class WalkRecorder:
         self.k = k + 1
 
     def log(
-        self, config: WalkConfig, torque_limits: FloatArray, wall_s: float, fall_time_s: float | None
+        self,
+        config: WalkConfig,
+        torque_limits: FloatArray,
+        wall_s: float,
+        fall_time_s: float | None,
+        estimation: dict[str, Any] | None = None,
     ) -> WalkLog:
         """The :class:`WalkLog` of the rows recorded so far."""
         arrays = {key: val[: self.k] for key, val in self.rec.items()}
@@ -283,5 +322,6 @@ class WalkRecorder:
             wall_s=wall_s,
             qp_failures=self.failures,
             fall_time_s=fall_time_s,
+            estimation=estimation,
             **arrays,
         )

@@ -19,7 +19,8 @@ from hlip.robots.cassie.controller import CassieController, ControllerConfig, Ti
 from hlip.robots.cassie.model import load_model, torque_limits_nm
 from hlip.robots.observation import Command, Observation
 from hlip.sim.backend import MujocoBackend
-from hlip.sim.estimators import make_estimator
+from hlip.sim.estimators import InekfEstimator, make_estimator
+from hlip.sim.estimators.evaluation import EstimationMonitor
 from hlip.sim.log import WalkLog, WalkRecorder
 from hlip.sim.loop import LoopHooks, run_loop, warm_up
 from hlip.sim.walk_config import FALL_HEIGHT_M, Push, WalkConfig
@@ -100,6 +101,11 @@ def run_walk(
             f"{robot_kernels.cache_dir() or 'numba cache'})"
         )
     warm_up(model)
+    if config.estimator.name != "truth":  # its kernels compile (or load) outside the timed loop too
+        wb = MujocoBackend(model)
+        we = make_estimator(config.estimator, wb)
+        we.reset(wb.reset())
+        we.update(wb.step(np.zeros(model.nu)))
     backend = MujocoBackend(model)
     controller = CassieController(model, controller_config(config))
     n = round(config.duration / backend.dt_s)
@@ -107,6 +113,9 @@ def run_walk(
     pelvis = model.body("cassie-pelvis").id
     d = backend.data
     fall: list[float] = []
+    estimator = make_estimator(config.estimator, backend)
+    # an estimator other than truth is scored against the simulator (never fed back to it)
+    monitor = EstimationMonitor(model, d, n) if isinstance(estimator, InekfEstimator) else None
     wall0 = time.perf_counter()
     next_report = [1.0]
 
@@ -118,6 +127,8 @@ def run_walk(
                 d.xfrc_applied[pelvis, :3] = p.force_n
 
     def after_step(i: int, obs: Observation) -> bool:
+        if monitor is not None and isinstance(estimator, InekfEstimator) and estimator.core is not None:
+            monitor.record(estimator.core, obs)
         if not np.all(np.isfinite(d.qpos)):
             return True
         if progress is not None and d.time >= next_report[0]:
@@ -129,6 +140,7 @@ def run_walk(
             return config.stop_on_fall
         return False
 
-    run_loop(backend, make_estimator(config.estimator.name), controller, n, LoopHooks(on_tick, after_step))
+    run_loop(backend, estimator, controller, n, LoopHooks(on_tick, after_step))
     wall = time.perf_counter() - wall0
-    return rec.log(config, torque_limits_nm(model), wall, fall[0] if fall else None)
+    scores = monitor.summary(config.stand_time) if monitor is not None else None
+    return rec.log(config, torque_limits_nm(model), wall, fall[0] if fall else None, scores)

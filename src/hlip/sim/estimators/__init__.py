@@ -2,9 +2,12 @@
 
 An :class:`Estimator` turns the backend's :class:`~hlip.robots.observation.Observation` into the
 observation the controller runs on (same type, the estimated fields filled in). ``truth``
-(:class:`TruthEstimator`, the default) passes the simulator's pelvis velocity through unchanged.
-Chosen by name (config key ``estimator.name``); to add one: a module here, a line in
-:data:`ESTIMATORS`.
+(:class:`TruthEstimator`, the default) passes the simulator's pelvis velocity through unchanged;
+``inekf`` (:class:`~hlip.sim.estimators.cassie_inekf.InekfEstimator`) estimates from the backend's
+sensordata (docs/estimation.md). Chosen by name (config key ``estimator.name``) and made by
+:func:`make_estimator` from the tree's ``estimator`` node and the run's backend (an estimator that
+reads raw sensors takes them from the backend; ``update``'s sample is the backend's observation).
+To add one: a module here, a line in :data:`ESTIMATORS`.
 """
 
 from __future__ import annotations
@@ -14,9 +17,12 @@ from typing import Protocol
 
 from hlip.errors import InvalidParameter
 from hlip.robots.observation import Observation
+from hlip.sim.backend import MujocoBackend
+from hlip.sim.estimators.cassie_inekf import InekfEstimator
+from hlip.sim.estimators.config import EstimatorConfig
 from hlip.sim.estimators.truth import TruthEstimator
 
-__all__ = ["ESTIMATORS", "Estimator", "TruthEstimator", "make_estimator"]
+__all__ = ["ESTIMATORS", "Estimator", "EstimatorConfig", "InekfEstimator", "TruthEstimator", "make_estimator"]
 
 
 class Estimator(Protocol):
@@ -33,11 +39,18 @@ class Estimator(Protocol):
         ...
 
 
-ESTIMATORS: dict[str, Callable[[], Estimator]] = {"truth": TruthEstimator}
+def _truth(config: EstimatorConfig, backend: MujocoBackend) -> Estimator:
+    return TruthEstimator()
 
 
-def make_estimator(name: str = "truth") -> Estimator:
-    """A new estimator ``name`` (one of :data:`ESTIMATORS`)."""
-    if name not in ESTIMATORS:
-        raise InvalidParameter("estimator", name, " or ".join(repr(k) for k in ESTIMATORS))
-    return ESTIMATORS[name]()
+ESTIMATORS: dict[str, Callable[[EstimatorConfig, MujocoBackend], Estimator]] = {
+    "truth": _truth,
+    "inekf": InekfEstimator,
+}
+
+
+def make_estimator(config: EstimatorConfig, backend: MujocoBackend) -> Estimator:
+    """A new estimator ``config.name`` (one of :data:`ESTIMATORS`) for a run on ``backend``."""
+    if config.name not in ESTIMATORS:
+        raise InvalidParameter("estimator", config.name, " or ".join(repr(k) for k in ESTIMATORS))
+    return ESTIMATORS[config.name](config, backend)

@@ -1,12 +1,14 @@
 """Cassie's state estimation from its sensors: sensors -> closed chain -> contact -> InEKF, per tick
 (in ``sim`` rather than ``robots.cassie``: the layers let ``sim`` use the robot, not the reverse).
 
-:class:`CassieEstimator` is what would sit behind the estimator seam: ``tick(data, foot_torques)``
+:class:`CassieEstimator`: ``tick(data, foot_torques)``
 reads ``data.sensordata`` only (:class:`~hlip.robots.cassie.sensors.CassieSensors`), reconstructs the
 passive joints (:class:`~hlip.robots.cassie.closed_chain.ClosedChainSolver`), detects contact
 (:class:`~hlip.robots.cassie.contact.ContactDetector`) and runs the contact-aided InEKF
 (:class:`~hlip.sim.estimators.inekf.InEKF`) on the IMU site; it returns an
-:class:`~hlip.robots.observation.Observation` whose pelvis orientation and velocity are the filter's.
+:class:`~hlip.robots.observation.Observation` whose pelvis orientation and velocity are the filter's,
+and whose joints are the sensed ones with the passive joints reconstructed.
+:class:`InekfEstimator` puts it behind the loop's estimator seam (``estimator.name = "inekf"``).
 
 Timing: after ``mj_step`` MuJoCo's ``sensordata`` holds the sample of the state the step started from
 (time ``t - dt``), and its accelerometer the acceleration that carried that state to ``t``. A tick
@@ -16,8 +18,6 @@ sample's IMU over ``dt``: the estimate is for ``data.time``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
@@ -25,24 +25,17 @@ from numpy.typing import NDArray
 from hlip.robots.cassie import spec as cst
 from hlip.robots.cassie.chain_kernels import foot_covariances
 from hlip.robots.cassie.closed_chain import ClosedChainSolver
-from hlip.robots.cassie.contact import ContactConfig, ContactDetector
-from hlip.robots.cassie.sensors import CassieSensors, SensorConfig
+from hlip.robots.cassie.contact import ContactDetector
+from hlip.robots.cassie.sensors import CassieSensors
 from hlip.robots.observation import Observation
-from hlip.sim.estimators.inekf import InEKF, InEKFConfig
+from hlip.sim.backend import MujocoBackend
+from hlip.sim.estimators.config import EstimatorConfig
+from hlip.sim.estimators.inekf import InEKF
 from hlip.sim.estimators.lie import skew
 
-__all__ = ["CassieEstimator", "EstimatorConfig", "quat_to_matrix"]
+__all__ = ["CassieEstimator", "EstimatorConfig", "InekfEstimator", "quat_to_matrix"]
 
 FloatArray = NDArray[np.float64]
-
-
-@dataclass(frozen=True)
-class EstimatorConfig:
-    """Sensors, contact detection and filter settings of :class:`CassieEstimator`."""
-
-    sensors: SensorConfig = field(default_factory=SensorConfig)
-    contact: ContactConfig = field(default_factory=ContactConfig)
-    inekf: InEKFConfig = field(default_factory=InEKFConfig)
 
 
 def quat_to_matrix(q: FloatArray) -> FloatArray:
@@ -74,6 +67,7 @@ class CassieEstimator:
         self.r_imu = model.site_pos[model.site(cst.IMU_SITE).id].copy()  # in the pelvis frame
         f = self.sensors.read(data)
         self.chain.solve(f.q_measured_rad, f.qd_measured_rad_s)
+        self.gyro0_rad_s = f.gyro_rad_s.copy()  # the first sample's gyro (the first observation)
         R = quat_to_matrix(f.quat_wxyz)
         self.filter = InEKF(config.inekf, R, np.zeros(3), np.asarray(position_m) + R @ self.r_imu)
         self._cov = np.zeros((2, 3, 3))
@@ -92,16 +86,22 @@ class CassieEstimator:
         foot_covariances(sol.foot_jac_measured, f.var_measured_rad2, self._cov)
         ekf.update(contact, sol.foot_in_pelvis_m, self._cov)
         ekf.propagate(f.gyro_rad_s, f.accel_m_s2, self.dt_s)
-        R = ekf.R
+        return self.observation(float(data.time), f.gyro_rad_s)
+
+    def observation(self, t_s: float, gyro_rad_s: FloatArray) -> Observation:
+        """The estimate as an observation: the last chain solution's joints, the filter's pelvis
+        orientation, the IMU velocity moved to the pelvis origin (v_pelvis = v_imu - R (w x r_imu))."""
+        sol = self.chain.sol
+        R = self.filter.R
         quat = np.zeros(4)
         mujoco.mju_mat2Quat(quat, R.reshape(-1))
         return Observation(
-            t_s=float(data.time),
+            t_s=t_s,
             q_joints_rad=sol.q_joints_rad.copy(),
             qd_joints_rad_s=sol.qd_joints_rad_s.copy(),
             quat_pelvis_wxyz=quat,
-            omega_pelvis_in_pelvis_rad_s=f.gyro_rad_s.copy(),
-            v_pelvis_in_world_m_s=ekf.v - R @ (skew(f.gyro_rad_s) @ self.r_imu),
+            omega_pelvis_in_pelvis_rad_s=np.array(gyro_rad_s, dtype=float),
+            v_pelvis_in_world_m_s=self.filter.v - R @ (skew(np.asarray(gyro_rad_s)) @ self.r_imu),
         )
 
     def pelvis_position_m(self) -> FloatArray:
@@ -111,3 +111,42 @@ class CassieEstimator:
     def pelvis_rotation(self) -> FloatArray:
         """Estimated pelvis orientation (body to world)."""
         return self.filter.R.copy()
+
+
+class InekfEstimator:
+    """The ``inekf`` estimator of the loop's seam (:class:`~hlip.sim.estimators.Estimator`).
+
+    Made with the backend it estimates (``make_estimator(config, backend)``): each tick it reads the
+    backend's ``data.sensordata`` (through :class:`CassieSensors`; never ``qpos`` / ``qvel``) and the
+    last command as the actuators applied it (``data.ctrl`` x gear, joint side [N m]: the foot
+    torques of the step just taken, which the contact detector's impact cue uses). The backend's
+    own sample (``update``'s argument) is not read. ``reset`` anchors the estimate's world frame at
+    the pelvis position of the reset state (the robot's start frame) and starts from zero velocity.
+
+    Args:
+        config: The tree's ``estimator`` node (``sensors``, ``contact``, ``inekf``).
+        backend: The MuJoCo backend of the run.
+    """
+
+    name = "inekf"
+
+    def __init__(self, config: EstimatorConfig, backend: MujocoBackend) -> None:
+        self.config = config
+        self.backend = backend
+        model = backend.model
+        self._foot_act = np.array([cst.ACTUATORS.index(cst.joint(s, cst.FOOT_JOINT)) for s in cst.SIDES])
+        self._foot_gear = model.actuator_gear[self._foot_act, 0].copy()
+        self.core: CassieEstimator | None = None
+
+    def reset(self, first: Observation) -> Observation:
+        """A new filter on the backend's reset state; the controller's first observation."""
+        d = self.backend.data
+        self.core = CassieEstimator(self.backend.model, self.config, d, d.qpos[0:3].copy())
+        return self.core.observation(first.t_s, self.core.gyro0_rad_s)
+
+    def update(self, sample: Observation) -> Observation:
+        """One tick after the backend's step: the estimate at ``sample.t_s``."""
+        if self.core is None:
+            raise RuntimeError("InekfEstimator.update before reset")
+        d = self.backend.data
+        return self.core.tick(d, d.ctrl[self._foot_act] * self._foot_gear)

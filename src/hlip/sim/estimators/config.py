@@ -1,15 +1,39 @@
-"""The estimator's node of the config tree (``estimator.*``): which state estimator the loop runs."""
+"""The estimator's node of the config tree (``estimator.*``): which state estimator the loop runs,
+and the sensor, contact and filter settings of the ``inekf`` one.
+
+Keys: ``estimator.name`` (``truth`` | ``inekf``; CLI ``--estimator``), ``estimator.sensors.*``
+(:class:`~hlip.robots.cassie.sensors.SensorConfig`: ``mode`` ``ideal`` | ``noisy``, CLI
+``--sensors``; ``seed``; ``velocity_filter_accel_density``), ``estimator.contact.*``
+(:class:`~hlip.robots.cassie.contact.ContactConfig`) and ``estimator.inekf.*``
+(:class:`~hlip.sim.estimators.inekf.InEKFConfig`). ``truth`` reads none of the sub-nodes.
+Defaults: ``truth`` with ``ideal`` sensors (docs/estimation.md: why the InEKF is not the default yet).
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
+
+from hlip.robots.cassie.contact import ContactConfig
+from hlip.robots.cassie.sensors import SensorConfig
+from hlip.sim.estimators.inekf import InEKFConfig
 
 __all__ = ["EstimatorConfig"]
 
 
+def _ideal_sensors() -> SensorConfig:
+    return SensorConfig(mode="ideal")
+
+
 @dataclass(frozen=True)
 class EstimatorConfig:
-    """``name``: "truth" (the simulator's pelvis velocity, :class:`~hlip.sim.estimators.TruthEstimator`)."""
+    """``name``: "truth" (the simulator's pelvis velocity, :class:`~hlip.sim.estimators.TruthEstimator`)
+    or "inekf" (sensors -> closed chain -> contact -> InEKF,
+    :class:`~hlip.sim.estimators.cassie_inekf.InekfEstimator`); ``sensors``, ``contact``, ``inekf``:
+    the settings of the latter (``sensors.mode`` defaults to "ideal" in the tree; the class's own
+    default, "noisy", is the sensor model's)."""
 
-    name: Literal["truth"] = "truth"
+    name: Literal["truth", "inekf"] = "truth"
+    sensors: SensorConfig = field(default_factory=_ideal_sensors)
+    contact: ContactConfig = field(default_factory=ContactConfig)
+    inekf: InEKFConfig = field(default_factory=InEKFConfig)

@@ -1,0 +1,140 @@
+"""Scoring an estimator against the simulator (ground truth used only here, never by the estimator).
+
+:class:`EstimationMonitor` records, after each physics step, the pelvis velocity error (estimate
+minus ``qvel[0:3]``, world frame) [m/s], the yaw of ``R_hat R^T`` [rad], the position error
+``|p_hat - p|`` [m], MuJoCo's foot contacts (a foot geom touching a non-robot geom) and the
+detector's contact state. :func:`match_touchdowns` pairs the true steps (a foot's first contact
+after at least ``min_air_s`` without one, after ``t_min``) with the detector's touchdowns within
+``+-window_s``; unpaired detections count as false. Used by ``hlip cassie walk --estimator inekf``
+(``run_walk``) and the evaluation harness (:mod:`hlip.experiments.estimation`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from hlip.robots.cassie import spec as cst
+from hlip.robots.observation import Observation
+from hlip.sim.estimators.cassie_inekf import CassieEstimator
+from hlip.sim.estimators.lie import log_so3
+
+__all__ = ["EstimationMonitor", "match_touchdowns"]
+
+FloatArray = NDArray[np.float64]
+
+
+def _yaw(R: FloatArray) -> float:
+    return float(np.arctan2(R[1, 0], R[0, 0]))
+
+
+class EstimationMonitor:
+    """Per-tick errors of a :class:`CassieEstimator` on a run of ``n`` ticks at most.
+
+    Args:
+        model, data: The simulation (read only).
+        n: Most ticks recorded.
+    """
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, n: int) -> None:
+        self.model, self.data = model, data
+        self._feet = [cst.foot_collision_geom(model, s) for s in cst.SIDES]
+        self.verr = np.zeros((n, 3))
+        self.yaw = np.zeros(n)
+        self.perr = np.zeros(n)
+        self.truth_contact = np.zeros((n, 2), bool)
+        self.detected_contact = np.zeros((n, 2), bool)
+        self.t = np.zeros(n)
+        self.k = 0
+        self._R = np.zeros(9)
+
+    def record(self, est: CassieEstimator, obs: Observation) -> None:
+        """One tick: ``obs`` is the estimator's observation after the step."""
+        i, m, d = self.k, self.model, self.data
+        if i >= self.t.size:
+            return
+        self.t[i] = d.time
+        self.verr[i] = obs.v_pelvis_in_world_m_s - d.qvel[0:3]
+        mujoco.mju_quat2Mat(self._R, d.qpos[3:7])
+        dR = est.pelvis_rotation() @ self._R.reshape(3, 3).T
+        self.yaw[i] = _yaw(dR) if abs(log_so3(dR)[2]) < np.pi else np.nan
+        self.perr[i] = float(np.linalg.norm(est.pelvis_position_m() - d.qpos[0:3]))
+        for c in range(d.ncon):
+            con = d.contact[c]
+            for leg, g in enumerate(self._feet):
+                other = con.geom2 if con.geom1 == g else con.geom1 if con.geom2 == g else -1
+                if other >= 0 and int(m.geom_bodyid[other]) == 0:  # the world body: floor, terrain
+                    self.truth_contact[i, leg] = True
+        self.detected_contact[i] = est.contact.contact
+        self.k = i + 1
+
+    def summary(self, t_min_s: float, min_air_s: float = 0.1, window_s: float = 0.02) -> dict[str, Any]:
+        """Figures of the ticks recorded: velocity rms error (norm and per axis) [m/s], final and
+        largest |yaw drift| [rad], final and largest position drift [m], ``touchdown``
+        (:func:`match_touchdowns` of the steps after ``t_min_s``)."""
+        k = self.k
+        verr, yaw, perr = self.verr[:k], self.yaw[:k], self.perr[:k]
+        touch = match_touchdowns(
+            self.t[:k], self.truth_contact[:k], self.detected_contact[:k], min_air_s, window_s, t_min_s
+        )
+        nan = float("nan")
+        return {
+            "velocity_rms_error_m_s": float(np.sqrt(np.mean(np.sum(verr**2, axis=1)))) if k else nan,
+            "velocity_rms_error_xyz_m_s": [float(x) for x in np.sqrt(np.mean(verr**2, axis=0))] if k else [],
+            "yaw_drift_rad": float(yaw[-1]) if k else nan,
+            "yaw_drift_max_rad": float(np.nanmax(np.abs(yaw))) if k else nan,
+            "position_drift_m": float(perr[-1]) if k else nan,
+            "position_drift_max_m": float(perr.max()) if k else nan,
+            "touchdown": touch,
+        }
+
+
+def match_touchdowns(
+    t: FloatArray,
+    truth: NDArray[np.bool_],
+    det: NDArray[np.bool_],
+    min_air_s: float,
+    window_s: float,
+    t_min: float,
+) -> dict[str, Any]:
+    """Pair the true steps with detected touchdowns (see the module docstring); delays in [ms]."""
+    delays: list[float] = []
+    missed: list[dict[str, float]] = []
+    n_false = 0
+    n_steps = 0
+    dt = float(t[1] - t[0]) if t.size > 1 else 5e-4
+    for leg in range(2):
+        tc, dc = truth[:, leg], det[:, leg]
+        air = 0.0
+        steps = []
+        for i in range(1, t.size):
+            if tc[i] and not tc[i - 1] and air >= min_air_s and t[i] > t_min:
+                steps.append(float(t[i]))
+            air = 0.0 if tc[i] else air + dt
+        rises = [float(t[i]) for i in range(1, t.size) if dc[i] and not dc[i - 1]]
+        used: set[int] = set()
+        for ts in steps:
+            n_steps += 1
+            cand = [j for j, tr in enumerate(rises) if abs(tr - ts) <= window_s and j not in used]
+            if cand:
+                used.add(cand[0])
+                delays.append(rises[cand[0]] - ts)
+            else:
+                missed.append({"leg": float(leg), "t": ts})
+        n_false += len(rises) - len(used)
+    ms = np.array(delays) * 1e3
+    nan = float("nan")
+    return {
+        "steps": n_steps,
+        "detected": len(delays),
+        "missed": missed,
+        "false_touchdowns": n_false,
+        "mean_delay_ms": float(ms.mean()) if ms.size else nan,
+        "max_delay_ms": float(ms.max()) if ms.size else nan,
+        "min_delay_ms": float(ms.min()) if ms.size else nan,
+        "within_5ms": int(np.sum(np.abs(ms) <= 5.0 + 1e-6)),  # |delay| <= 5 ms (ticks of 0.5 ms)
+        "delays_ms": [round(float(x), 2) for x in ms],
+    }
