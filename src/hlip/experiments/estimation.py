@@ -33,6 +33,7 @@ from hlip.config import to_dict
 from hlip.robots.cassie import spec as cst
 from hlip.robots.cassie.controller import CassieController
 from hlip.robots.cassie.model import load_model
+from hlip.robots.cassie.sensors import SensorConfig
 from hlip.robots.cassie.terrain import TerrainConfig, uneven_ground_model
 from hlip.sim.backend import MujocoBackend
 from hlip.sim.estimators.cassie_inekf import CassieEstimator
@@ -52,7 +53,10 @@ class EstimationEval:
         default_factory=lambda: WalkConfig(sagittal="p1", coronal="p2", velocity=(0.2, 0.0))
     )
     terrain: TerrainConfig | None = None
-    estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
+    # the harness studies the noisy sensor model by default (the walk tree's default is ideal)
+    estimator: EstimatorConfig = field(
+        default_factory=lambda: EstimatorConfig(name="inekf", sensors=SensorConfig(mode="noisy"))
+    )
     min_air_s: float = 0.1
     match_window_s: float = 0.02
     closed_loop: bool = False  # feed the estimator's observation to the controller (an experiment)
