@@ -27,6 +27,13 @@ EXAMPLES: dict[tuple[str, ...], list[str]] = {
     ("aslip", "walk"): ["--velocity", "0.3", "--orbit", "p2", "--duration", "4"],
     ("aslip", "sweep"): ["--velocities", "0.2,0.4"],
     ("cassie", "walk"): ["--velocity", "0.2", "0", "--duration", "1.5"],
+    ("sweep",): [
+        str(Path(__file__).parent / "data" / "sweep_tiny.toml"),
+        "--out",
+        "{tmp}/sweep",
+        "--jobs",
+        "1",
+    ],
     ("cassie", "push"): [
         "--command-time",
         "0.5",
