@@ -10,7 +10,7 @@ import pytest
 
 from hlip.errors import InvalidParameter
 from hlip.robots.observation import Command, Observation
-from hlip.sim.estimators import ESTIMATORS, TruthEstimator, make_estimator
+from hlip.sim.estimators import ESTIMATORS, EstimatorConfig, TruthEstimator, make_estimator
 from hlip.sim.loop import LoopHooks, run_loop
 
 
@@ -81,6 +81,12 @@ def test_the_controller_sees_the_estimate() -> None:
 
 
 def test_estimators_by_name() -> None:
-    assert set(ESTIMATORS) == {"truth"} and make_estimator("truth").name == "truth"
+    from hlip.robots.cassie.model import load_model
+    from hlip.sim.backend import MujocoBackend
+
+    backend = MujocoBackend(load_model())
+    assert set(ESTIMATORS) == {"truth", "inekf"}
+    for name in ESTIMATORS:
+        assert make_estimator(EstimatorConfig(name=name), backend).name == name  # type: ignore[arg-type]
     with pytest.raises(InvalidParameter, match="'truth'"):
-        make_estimator("ekf")
+        make_estimator(EstimatorConfig(name="ekf"), backend)  # type: ignore[arg-type]
