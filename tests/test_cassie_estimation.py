@@ -1,0 +1,126 @@
+"""Cassie's estimation stack running alongside the truth-fed controller: the uneven-ground scene, the
+open-loop evaluation (velocity error, drift, touchdown delays against MuJoCo's contacts)."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from hlip.errors import InvalidParameter
+from hlip.experiments.estimation import EstimationEval, evaluate
+from hlip.robots.cassie.contact import ContactConfig
+from hlip.robots.cassie.model import load_model
+from hlip.robots.cassie.terrain import TerrainConfig, uneven_ground_model
+from hlip.sim.walk import WalkConfig
+
+
+def test_uneven_ground_adds_boxes_to_the_scene_only() -> None:
+    flat = load_model()
+    m, tops = uneven_ground_model(TerrainConfig(max_step_m=0.05, seed=2))
+    assert (m.nq, m.nv, m.nu, m.nbody, m.njnt, m.nsensor, m.neq) == (
+        flat.nq, flat.nv, flat.nu, flat.nbody, flat.njnt, flat.nsensor, flat.neq,
+    )  # fmt: skip
+    assert np.array_equal(m.body_mass, flat.body_mass)
+    assert np.array_equal(m.jnt_stiffness, flat.jnt_stiffness)
+    assert max(abs(t) for t in tops) <= 0.05 and max(tops) - min(tops) > 0.05
+    new = [g for g in range(m.ngeom) if m.geom(g).name.startswith("terrain-")]
+    assert len(new) == len(tops) + 1 and all(m.geom_bodyid[g] == 0 for g in new)
+    # each tile's top is at its drawn height
+    for i, top in enumerate(tops):
+        g = m.geom(f"terrain-tile-{i}")
+        assert abs(g.pos[2] + g.size[2] - top) < 1e-12
+    with pytest.raises(InvalidParameter, match="max_step_m"):
+        TerrainConfig(max_step_m=0.0)
+
+
+def test_contact_config_errors() -> None:
+    with pytest.raises(InvalidParameter, match="load_off_weight"):
+        ContactConfig(load_on_weight=0.1, load_off_weight=0.2)
+
+
+def _check_touchdowns(td: dict, min_within: float, max_missed: int) -> None:
+    assert td["steps"] >= 4
+    assert len(td["missed"]) <= max_missed, td["missed"]
+    assert td["within_5ms"] >= min_within * td["steps"], td["delays_ms"]
+
+
+def test_noisy_walk_with_the_estimator_in_the_loop() -> None:
+    """4 s (stand, step in place, sP1-cP2 at 0.2 m/s from 2 s), the controller reading the
+    estimator's observation (noisy sensors, reconstructed passive joints, InEKF orientation and
+    velocity): no fall, velocity rms error <= 0.05 m/s (measured 0.005), yaw drift < 0.01 rad, every
+    step's touchdown detected (within 20 ms), at least half within 5 ms of MuJoCo's first foot
+    contact (measured 5 and 6 of 7 in two runs: the first steps after standing are light touches
+    detected 8-10 ms late; runs differ slightly because the controller's QP is not bit-reproducible
+    on this branch)."""
+    walk = WalkConfig(sagittal="p1", coronal="p2", velocity=(0.2, 0.0), duration=4.0, command_time=2.0)
+    rep = evaluate(EstimationEval(walk=walk, closed_loop=True))
+    assert not rep.fell
+    assert rep.velocity_rms_error_m_s <= 0.05
+    assert abs(rep.yaw_drift_rad) < 0.01
+    assert rep.position_drift_m < 0.1
+    _check_touchdowns(rep.touchdown, 0.5, 0)
+    assert rep.config["estimator"]["sensors"]["mode"] == "noisy" and rep.config["closed_loop"]
+    js = rep.to_json()
+    assert js["estimator"]["kind"] == "inekf" and js["estimator"]["yaw_drift_rad"] == rep.yaw_drift_rad
+    assert {"detected", "mean_delay_ms", "max_delay_ms"} <= set(js["touchdown"])
+
+
+@pytest.mark.slow
+def test_touchdown_on_uneven_ground() -> None:
+    """6 s walk over +-5 cm tiles (the controller on truth; the detector knows nothing of the
+    ground's height; 6 s keeps the suite short, docs/estimation.md has the 10 s figures): at least
+    70 % of the steps detected within 5 ms of MuJoCo's first foot contact and at most 2 missed; the
+    velocity estimate stays within 0.05 m/s rms. Measured on the layered tree (runs are
+    bit-identical): 12 of 12 detected, 9 within 5 ms, 2 false; before the merge of issues 8/9 (a
+    different controller, which walked the tiles better) 20 of 22 within 5 ms over 10 s. The issue's
+    target, every step within 5 ms, is not met."""
+    walk = WalkConfig(sagittal="p1", coronal="p2", velocity=(0.2, 0.0), duration=6.0, stop_on_fall=True)
+    rep = evaluate(EstimationEval(walk=walk, terrain=TerrainConfig()))
+    assert not rep.fell
+    assert rep.velocity_rms_error_m_s <= 0.05
+    _check_touchdowns(rep.touchdown, 0.7, 2)
+
+
+def test_estimator_observation_matches_the_simulator_with_ideal_sensors() -> None:
+    """With ideal sensors the estimator's joint angles are the simulator's (measured ones exactly,
+    passive ones up to the soft-loop violation) and its velocity error stays small while standing."""
+    from hlip.robots.cassie.sensors import SensorConfig
+    from hlip.sim.backend import MujocoBackend
+    from hlip.sim.estimators.cassie_inekf import CassieEstimator
+    from hlip.sim.estimators.config import EstimatorConfig
+
+    m = load_model()
+    b = MujocoBackend(m)
+    b.reset()
+    d = b.data
+    mujoco.mj_forward(m, d)
+    est = CassieEstimator(m, EstimatorConfig(sensors=SensorConfig(mode="ideal")), d, d.qpos[0:3].copy())
+    qpos_prev = d.qpos.copy()
+    obs = None
+    for _ in range(400):
+        qpos_prev = d.qpos.copy()
+        mujoco.mj_step(m, d)
+        obs = est.tick(d, np.zeros(2))
+    assert obs is not None
+    meas = est.chain.meas_qadr
+    # sensordata after mj_step is the sample of the state the step started from
+    assert np.allclose(obs.q_joints_rad[meas - 7], qpos_prev[meas], atol=1e-9)
+    assert np.linalg.norm(obs.v_pelvis_in_world_m_s - d.qvel[0:3]) < 0.02
+
+
+def test_harness_command_line_passes_its_options(capsys: pytest.CaptureFixture[str]) -> None:
+    """``python -m hlip.experiments.estimation``: the flags reach the run's recorded config."""
+    import json
+
+    from hlip.experiments.estimation import main
+
+    assert main(["--duration", "0.3", "--closed-loop", "--sensors", "ideal", "--seed", "4", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["config"]["closed_loop"] is True
+    assert out["config"]["estimator"]["sensors"] == {
+        "mode": "ideal",
+        "seed": 4,
+        "velocity_filter_accel_density": 60.0,
+    }
+    assert out["estimator"]["sensors"] == "ideal" and out["duration_s"] == pytest.approx(0.3, abs=1e-3)
