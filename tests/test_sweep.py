@@ -225,7 +225,8 @@ def test_pool_records_every_case_whatever_happens(tmp_path: Path, on_path: None)
     )
     assert rows[7.0]["config"] == {"x": 7.0, "y": 0.0, "mode": "ok", "sleep_s": 0.0}
     assert {r["hash"] for r in rows.values()} == {c.hash for c in spec.cases}
-    assert len({r["summary"]["pid"] for r in rows.values() if "pid" in r["summary"]}) >= 2
+    # (which worker ran which case is the scheduler's choice: on a loaded machine one worker ran all
+    # three passing cases, so the rows' workers are not asserted here)
     assert outcome.counts == {"pass": 3, "miss": 0, "fall": 1, "error": 2, "timeout": 1}
     assert json.loads((tmp_path / "spec.json").read_text())["n_cases"] == 7
 

@@ -127,6 +127,7 @@ def _main(argv: Sequence[str] | None) -> int:
         return EXIT_BAD_INPUT
     parser = build_parser()
     args = parser.parse_args(argv)
+    interrupts.check_interrupted()  # a signal during the imports whose exception a library swallowed
     if args.version:
         from hlip import __version__
 

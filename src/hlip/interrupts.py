@@ -37,6 +37,7 @@ from types import FrameType
 from typing import Any, NoReturn
 
 __all__ = [
+    "check_interrupted",
     "completed",
     "exit_code",
     "exit_now",
@@ -60,6 +61,14 @@ def exit_code() -> int:
 def was_interrupted() -> bool:
     """Whether SIGINT / SIGTERM arrived since :func:`install_cli_handlers`."""
     return bool(_state["signum"])
+
+
+def check_interrupted() -> None:
+    """Raise ``KeyboardInterrupt`` when a signal was recorded (:func:`was_interrupted`) but its
+    exception was lost on the way (swallowed by a library); called at the safe points of long
+    commands."""
+    if _state["signum"]:
+        raise KeyboardInterrupt
 
 
 def interrupt_message() -> str:
@@ -185,11 +194,17 @@ def completed(futures: Iterable[Future[Any]], *, ordered: bool = True) -> Iterat
 
     The wait is cut into 0.1 s slices: a signal delivered to another thread of the process (numpy's
     BLAS threads, the pool's own) does not wake a blocked lock in the main thread, so a plain
-    ``result()`` would handle Ctrl-C only when the next job finishes."""
+    ``result()`` would handle Ctrl-C only when the next job finishes.
+
+    Each slice also checks :func:`was_interrupted`: a ``KeyboardInterrupt`` raised inside a C
+    extension's import can reach a library's ``except ImportError`` fallback and be swallowed (a
+    SIGINT 0.24 s into ``hlip aslip sweep`` was, and the sweep ran on for 5.8 s); the recorded signal
+    still ends the command at the next slice."""
     pending = list(futures)
     if ordered:
         for f in pending:
             while True:
+                check_interrupted()
                 try:
                     f.exception(timeout=_POLL_S)
                     break
@@ -198,6 +213,7 @@ def completed(futures: Iterable[Future[Any]], *, ordered: bool = True) -> Iterat
             yield f
         return
     while pending:
+        check_interrupted()
         done, _ = wait(pending, timeout=_POLL_S, return_when=FIRST_COMPLETED)
         for f in done:
             pending.remove(f)
