@@ -48,6 +48,20 @@ def _exp_so3(phi: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 
 @njit(cache=True)
+def _store_covariance(P: FloatArray, Pn: FloatArray, active: np.ndarray) -> None:
+    """``P = sym(Pn)`` with the rows and columns of every inactive foot (state block
+    ``9 + 3 f : 12 + 3 f``) zeroed: a foot out of contact carries no covariance."""
+    n = Pn.shape[0]
+    for f in range(active.shape[0]):
+        if not active[f]:
+            for i in range(9 + 3 * f, 12 + 3 * f):
+                for j in range(n):
+                    Pn[i, j] = 0.0
+                    Pn[j, i] = 0.0
+    P[:, :] = 0.5 * (Pn + Pn.T)
+
+
+@njit(cache=True)
 def propagate(
     R: FloatArray,
     v: FloatArray,
@@ -99,13 +113,7 @@ def propagate(
     PG = phi @ G
     PGq = PG * qc
     Pn = phi @ P @ phi.T + (PGq @ PG.T) * dt
-    for f in range(nf):
-        if not active[f]:
-            for i in range(9 + 3 * f, 12 + 3 * f):
-                for j in range(n):
-                    Pn[i, j] = 0.0
-                    Pn[j, i] = 0.0
-    P[:, :] = 0.5 * (Pn + Pn.T)
+    _store_covariance(P, Pn, active)
     acc_w = R @ accel + g
     for i in range(3):
         p[i] += v[i] * dt + 0.5 * dt * dt * acc_w[i]
@@ -169,10 +177,4 @@ def update(
             d[f] = dR @ d[f] + J @ delta[9 + 3 * f : 12 + 3 * f]
     IKH = np.eye(n) - K @ H
     Pn = IKH @ P @ IKH.T + K @ N @ K.T
-    for f in range(nf):
-        if not active[f]:
-            for i in range(9 + 3 * f, 12 + 3 * f):
-                for j in range(n):
-                    Pn[i, j] = 0.0
-                    Pn[j, i] = 0.0
-    P[:, :] = 0.5 * (Pn + Pn.T)
+    _store_covariance(P, Pn, active)
