@@ -280,15 +280,17 @@ class StepPlanner:
             tau = self.params.t_ssp - t_in_ssp_s
             lam = self.params.lam
             ry = float(self._kv[1] @ (math.sinh(lam * tau) / lam * a, math.cosh(lam * tau) * a))
-            if steps is not None and abs(abs(steps[1]) - self.gp.min_step_width_m) < 1e-12:
-                ry = 0.0
-            return 0.0, ry
+            return 0.0, self._unless_on_width_limit(ry, steps)
         rx = float(self._kv[0] @ (vx_m_s, lam2 * x_m))
         yl = y_m if self.foot_pivot else self.coronal_state(y_m, stance)
         ry = float(self._kv[1] @ (vy_m_s, lam2 * yl))
+        return rx, self._unless_on_width_limit(ry, steps)
+
+    def _unless_on_width_limit(self, ry: float, steps: tuple[float, float] | None) -> float:
+        """``ry``, or 0 when the step width of ``steps`` sits on the leg-crossing limit."""
         if steps is not None and abs(abs(steps[1]) - self.gp.min_step_width_m) < 1e-12:
-            ry = 0.0
-        return rx, ry
+            return 0.0
+        return ry
 
     def desired_steps(
         self,
