@@ -22,7 +22,9 @@ class GaitParams:
     t_ssp_s: float = 0.35
     t_dsp_s: float = 0.05
     leg_length_m: float = 0.84  # nominal leg length L0 (hip-pitch joint to foot centre)
-    z0_m: float = 0.8  # H-LIP height (COM height at L0, measured ~0.80 m)
+    z0_m: float = (
+        0.82  # H-LIP height: the mean COM height above the stance foot while walking (measured 0.820-0.827 m)
+    )
     swing_retraction_m: float = 0.13
     push_off_m: float = 0.0
     touchdown_extension_m: float = 0.04
@@ -55,6 +57,13 @@ class GaitParams:
     # law's own model: 0) or "pivot" (cp1_pivot="virtual" only: the drift of the virtual-point
     # prediction along the flow about the real foot; a diagnosis variant: gait 2 falls, docs)
     step_rate_model: Literal["hlip", "pivot"] = "hlip"
+    # the horizon the step law predicts the pre-impact state to (StepPlanner.expected_ssp_s):
+    # "nominal" (T_SSP), "realised" (per stance, min(T_SSP, median of the last touchdown_window
+    # realised SSP durations of that stance)) or "auto" (realised with model_error="off", nominal
+    # with the compensation, whose residual w already holds the timing; measured: docs/cassie.md,
+    # issue 9 (c))
+    touchdown_time: Literal["nominal", "realised", "auto"] = "auto"
+    touchdown_window: int = 3
 
     def hlip(self) -> HLIPParams:
         """The H-LIP parameters of both planes."""

@@ -67,6 +67,10 @@ class StepPlanner:
             raise InvalidParameter("cp1_pivot", gp.cp1_pivot, "'virtual' or 'foot'")
         if gp.step_rate_model not in ("hlip", "pivot"):
             raise InvalidParameter("step_rate_model", gp.step_rate_model, "'hlip' or 'pivot'")
+        if gp.touchdown_time not in ("nominal", "realised", "auto"):
+            raise InvalidParameter("touchdown_time", gp.touchdown_time, "'nominal', 'realised' or 'auto'")
+        if not (isinstance(gp.touchdown_window, int) and gp.touchdown_window >= 1):
+            raise InvalidParameter("touchdown_window", gp.touchdown_window, "an integer >= 1")
         A, B = step_to_step_matrices(self.params)
         self._A, self._B = A, B[:, 0]
         eye = np.eye(2)
@@ -76,6 +80,8 @@ class StepPlanner:
         self._w: dict[Stance, deque[np.ndarray]] = {s: deque(maxlen=n) for s in Stance}
         self._d: dict[Stance, deque[np.ndarray]] = {s: deque(maxlen=n) for s in Stance}
         self._last_td: tuple[Stance, np.ndarray, np.ndarray] | None = None
+        self._t_ssp: dict[Stance, deque[float]] = {s: deque(maxlen=gp.touchdown_window) for s in Stance}
+        self._t_end = {s: self.params.t_ssp for s in Stance}
         self._corr = {s: np.zeros(2) for s in Stance}
         self._shift = {s: np.zeros(2) for s in Stance}
         self.set_velocity(velocity)
@@ -124,13 +130,15 @@ class StepPlanner:
         state: tuple[float, float, float, float],
         realised_step: tuple[float, float],
         commanded_step: tuple[float, float],
+        ssp_duration_s: float | None = None,
     ) -> None:
         """Feed one touchdown (end of ``stance``'s SSP) to the model-error estimate.
 
         ``state`` = (x, vx, y, vy): the measured pre-impact H-LIP state (as :meth:`desired_steps` takes
         it, y about the stance foot centre); ``realised_step``: the new pivot minus the old one (x: ankle
         to ankle, y: foot centre to foot centre) at touchdown; ``commanded_step``: the desired step of
-        the swing-foot output at touchdown. Both steps foot to foot [m].
+        the swing-foot output at touchdown. Both steps foot to foot [m]. ``ssp_duration_s``: how long
+        the SSP that ended lasted [s] (for :meth:`expected_ssp_s`; None: not recorded).
 
         The robot's step-to-step map is the H-LIP's plus an error (Xiong & Ames 2021):
         ``X_{k+1} = A X_k + B u_k + w``. The residual ``w = X_{k+1} - A X_k - B u_k`` (realised u_k) is
@@ -148,12 +156,20 @@ class StepPlanner:
             self._w[stance].append(w)
         self._d[stance].append(u - uc)
         self._last_td = (stance, X, u)
+        if ssp_duration_s is not None:
+            self._t_ssp[stance].append(float(ssp_duration_s))
+            d = self._t_ssp[stance]
+            if self.realised_horizon and len(d) == d.maxlen:
+                self._t_end[stance] = min(float(np.median(np.asarray(d))), self.params.t_ssp)
         self._corr = {s: self._correction(s) for s in Stance}
 
     def reset_model_error(self) -> None:
         """Forget the model-error estimates."""
         for q in (*self._w.values(), *self._d.values()):
             q.clear()
+        for t in self._t_ssp.values():
+            t.clear()
+        self._t_end = {s: self.params.t_ssp for s in Stance}
         self._last_td = None
         self._corr = {s: self._correction(s) for s in Stance}
 
@@ -167,6 +183,43 @@ class StepPlanner:
             out[f"w_{name}"] = [float(x) for x in w.ravel()]
             out[f"d_{name}"] = [float(x) for x in d]
         return out
+
+    @property
+    def realised_horizon(self) -> bool:
+        """Whether the step law predicts to the realised touchdown (``touchdown_time="realised"``, or
+        ``"auto"`` with ``model_error="off"``; :meth:`expected_ssp_s`)."""
+        tt = self.gp.touchdown_time
+        return tt == "realised" or (tt == "auto" and self.gp.model_error == "off")
+
+    def expected_ssp_s(self, stance: Stance) -> float:
+        """When ``stance``'s SSP is expected to end [s]: the horizon the step law predicts the
+        pre-impact state to (:meth:`desired_steps`).
+
+        ``touchdown_time="nominal"``: T_SSP. ``"realised"``: ``min(T_SSP, median of the
+        last touchdown_window realised durations of this stance's SSP)``, T_SSP until the window is
+        full (the first steps from standing last up to 0.41 s). The stepping law is a law on the
+        *pre-impact* state (seed Eq. 15): the foot lands where the law says for the state predicted
+        at the horizon, and the touchdown comes when the swing foot reaches the floor, 5-25 ms off
+        T_SSP on Cassie and differently per stance (docs/cassie.md, issue 9 (c)). A touchdown
+        *before* the horizon applies the law to a state the robot does not have (on the H-LIP, SSPs
+        of 0.335 s instead of 0.35 s give (0.173, -0.216) m/s for the command (0.2, -0.25) with the
+        T_SSP horizon, (0.196, -0.245) with the realised one: tests/test_cassie_touchdown_time.py).
+        A touchdown *after* T_SSP needs no horizon: past T_SSP the law acts on the current state,
+        hence the cap (a horizon beyond the touchdown also destabilises: the closed-loop stride map's
+        spectral radius grows from 0 to 0.85 for a horizon 40 ms past the touchdown). ``"auto"``
+        (default): realised with ``model_error="off"``, nominal with the compensation (measured on
+        gait 3: the compensation with the realised horizon overshoots the lateral command by 20-50 %,
+        with the nominal one it is within 0.01 m/s; docs/cassie.md).
+        """
+        return self._t_end[stance]
+
+    def _predict(self, x: float, v: float, t_in_ssp_s: float, stance: Stance) -> tuple[float, float]:
+        """Pre-impact (position, velocity) predicted along the LIP flow (seed Eq. 3) from the state at
+        ``t_in_ssp_s`` to :meth:`expected_ssp_s` (the current state past it)."""
+        tau = max(self.expected_ssp_s(stance) - t_in_ssp_s, 0.0)
+        lam = self.params.lam
+        c, sh = math.cosh(lam * tau), math.sinh(lam * tau)
+        return c * x + sh / lam * v, lam * sh * x + c * v
 
     @property
     def foot_pivot(self) -> bool:
@@ -271,13 +324,14 @@ class StepPlanner:
         the leg-crossing limit gets rate 0.
         """
         lam2 = self.params.lam**2
-        if t_in_ssp_s < self.params.t_ssp:
+        t_end = self.expected_ssp_s(stance)
+        if t_in_ssp_s < t_end:
             if self.gp.step_rate_model != "pivot" or self.foot_pivot:
                 return 0.0, 0.0
             # the law's prediction assumes the COM falls about the (virtual) stance point; it falls
             # about the real foot, so the prediction drifts at Phi(T - t) (0, lam^2 (p - p_virtual))
             a = lam2 * (y_m - self.coronal_state(y_m, stance))
-            tau = self.params.t_ssp - t_in_ssp_s
+            tau = t_end - t_in_ssp_s
             lam = self.params.lam
             ry = float(self._kv[1] @ (math.sinh(lam * tau) / lam * a, math.cosh(lam * tau) * a))
             return 0.0, self._unless_on_width_limit(ry, steps)
@@ -303,16 +357,17 @@ class StepPlanner:
     ) -> tuple[float, float]:
         """Desired (step length x, step width y) [m], swing foot minus stance foot, from the COM state
         relative to the stance foot centre (x, y [m]; vx, vy [m/s]) at ``t_in_ssp_s``."""
-        lx = float(self.sagittal.step_length_continuous(x_m, vx_m_s, t_in_ssp_s, stance))
+        xp, vxp = self._predict(x_m, vx_m_s, t_in_ssp_s, stance)
+        lx = float(self.sagittal.step_length(xp, vxp, stance))
         if self.foot_pivot or (self.coronal_kind == "p1" and self.gp.cp1_predict_about_foot):
             # predict the pre-impact state with the real pivot (the foot), then apply the P1 law to
             # it expressed about the virtual stance point
-            yp, vp = self.coronal.predict_pre_impact(y_m, vy_m_s, t_in_ssp_s)
+            yp, vp = self._predict(y_m, vy_m_s, t_in_ssp_s, stance)
             yv_pre = self.coronal_state(float(yp), stance)
             ly_virtual = float(self.coronal.step_length(yv_pre, float(vp), stance))
         else:
-            yv = self.coronal_state(y_m, stance)
-            ly_virtual = float(self.coronal.step_length_continuous(yv, vy_m_s, t_in_ssp_s, stance))
+            yvp, vyp = self._predict(self.coronal_state(y_m, stance), vy_m_s, t_in_ssp_s, stance)
+            ly_virtual = float(self.coronal.step_length(yvp, vyp, stance))
         corr = self.correction(stance)
         lx += float(corr[0])
         ly_virtual += float(corr[1])

@@ -391,7 +391,7 @@ class CassieController:
         self._pre_impact = self._hlip_state(s)
         self._realised_td = realised
         self._tracked_td = (float(self._yd[7]), float(self._yd[8]))  # last SSP tick's step target
-        self.planner.record_touchdown(self.stance, self._pre_impact, realised, commanded)
+        self.planner.record_touchdown(self.stance, self._pre_impact, realised, commanded, self.last_ssp_s)
 
     def _hlip_state(self, s: KinematicState) -> tuple[float, float, float, float]:
         """H-LIP state (x, vx, y, vy) of the current stance."""
