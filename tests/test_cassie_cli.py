@@ -66,6 +66,20 @@ def test_print_config_prints_the_resolved_tree(capsys, tmp_path) -> None:
     assert json.loads(capsys.readouterr().out)["wbc"]["solver"]["name"] == "osqp"
 
 
+@pytest.mark.parametrize(
+    ("velocity", "warned"),
+    [(("0.2", "0"), False), (("1.0", "0"), False), (("0", "-0.3"), False), (("0.6", "0.2"), False),
+     (("1.0", "0.1"), True), (("0", "0.5"), True), (("-0.8", "0"), True), (("0.6", "-0.3"), True)],
+)  # fmt: skip
+def test_a_command_outside_the_measured_envelope_warns(capsys, velocity, warned) -> None:
+    """Inside [-1, 1] per axis every command runs; outside the measured envelope's polygon one warning
+    line goes to stderr (here with --print-config: nothing simulated)."""
+    assert main(["cassie", "walk", "--velocity", *velocity, "--print-config"]) == 0
+    err = capsys.readouterr().err
+    assert ("outside the measured envelope" in err) is warned, err
+    assert err.count("\n") == (1 if warned else 0)
+
+
 def test_set_of_a_qp_weight_changes_the_run_and_its_config(capsys) -> None:
     """The same short walk with the torque weight x100: other torques (the cost changed), and the
     "config" of its --json summary says so."""

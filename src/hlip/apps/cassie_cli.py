@@ -36,7 +36,24 @@ from hlip.apps.cli_common import MAX_SIM_TIME_S, ArgumentParser, bounded_float, 
 from hlip.cli_config import add_config_arguments, print_config_if_asked
 from hlip.sim.walk import run_walk
 
-__all__ = ["add_walk_arguments", "cmd_walk", "register"]
+__all__ = ["MEASURED_ENVELOPE_M_S", "add_walk_arguments", "cmd_walk", "inside_measured_envelope", "register"]
+
+# The commands the envelope study measured (studies/envelope.toml, docs/cassie.md *Envelope*), as the
+# convex polygon (vx, vy) [m/s] of its grid: forward -0.6 ... +1.0, lateral +-0.3, diagonals
+# |vx| <= 0.6 with |vy| <= 0.2. A command outside it is allowed (up to 1 m/s per axis) but unmeasured.
+MEASURED_ENVELOPE_M_S: tuple[tuple[float, float], ...] = (
+    (1.0, 0.0), (0.6, 0.2), (0.0, 0.3), (-0.6, 0.2), (-0.6, -0.2), (0.0, -0.3), (0.6, -0.2),
+)  # fmt: skip
+
+
+def inside_measured_envelope(vx: float, vy: float, tol: float = 1e-9) -> bool:
+    """Whether the command (vx, vy) [m/s] lies in :data:`MEASURED_ENVELOPE_M_S` (counter-clockwise,
+    convex: inside = left of every edge)."""
+    poly = MEASURED_ENVELOPE_M_S
+    for (x0, y0), (x1, y1) in zip(poly, poly[1:] + poly[:1], strict=True):
+        if (x1 - x0) * (vy - y0) - (y1 - y0) * (vx - x0) < -tol:
+            return False
+    return True
 
 
 def add_walk_arguments(parser: argparse.ArgumentParser) -> None:
@@ -132,6 +149,11 @@ def cmd_walk(args: argparse.Namespace) -> int:
         if not (abs(vx) <= 1.0 and abs(vy) <= 1.0):
             sys.stderr.write(f"hlip: error: invalid --velocity = ({vx}, {vy}): each must be in [-1, 1] m/s\n")
             return 2
+        if not inside_measured_envelope(vx, vy):
+            sys.stderr.write(
+                f"hlip: warning: --velocity ({vx}, {vy}) is outside the measured envelope (forward -0.6 ... "
+                "+1.0 m/s, lateral +-0.3 m/s, diagonals |vx| <= 0.6 with |vy| <= 0.2; docs/cassie.md)\n"
+            )
     if args.gait_timing == "aslip" and args.gait not in (None, "aslip"):
         sys.stderr.write("hlip: error: --gait-timing aslip needs --gait aslip\n")
         return 2
