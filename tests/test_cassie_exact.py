@@ -182,15 +182,19 @@ def _within(v: float, target: float) -> bool:
 
 
 @pytest.mark.slow
-def test_forward_gait_with_the_compensation_off() -> None:
-    """Gait 1 (sP1-cP2 to (0.2, 0)) with model_error="off" is within tolerance on the last 2 s and
-    4 s (measured (0.191, 0.000) both). Gaits 2-4 are not (docs/cassie.md, diagnosis (c): the
-    step-to-step residual w, not the placement)."""
-    log = _run_off(*SEED_GAITS[0])
+@pytest.mark.parametrize(("sagittal", "coronal", "velocity"), SEED_GAITS)
+def test_seed_gaits_with_the_compensation_off(sagittal, coronal, velocity) -> None:
+    """The four seed gaits with model_error="off" (the step law predicting to the realised touchdown,
+    touchdown_time="auto", and z0 the measured COM height) are within tolerance on the last 2 s
+    (measured (0.206, -0.000), (0.009, 0.173), (-0.239, -0.224), (0.249, -0.130)) and, except gait 3,
+    on the last 4 s (gait 3: (-0.216, -0.173), vy 0.027 m/s outside: docs/cassie.md, (d)). Before:
+    1 of 4 on both windows."""
+    log = _run_off(sagittal, coronal, velocity)
     assert not log.fell()
-    for window in (2.0, 4.0):
+    windows = (2.0,) if (sagittal, coronal) == ("p2", "p2") else (2.0, 4.0)
+    for window in windows:
         vx, vy = log.final_velocity(window)
-        assert _within(vx, 0.2) and _within(vy, 0.0), (window, vx, vy)
+        assert _within(vx, velocity[0]) and _within(vy, velocity[1]), (window, vx, vy)
 
 
 @functools.cache
