@@ -185,10 +185,9 @@ def _within(v: float, target: float) -> bool:
 @pytest.mark.parametrize(("sagittal", "coronal", "velocity"), SEED_GAITS)
 def test_seed_gaits_with_the_compensation_off(sagittal, coronal, velocity) -> None:
     """The four seed gaits with model_error="off" (the step law predicting to the realised touchdown,
-    touchdown_time="auto", and z0 the measured COM height) are within tolerance on the last 2 s
-    (measured (0.206, -0.000), (0.009, 0.173), (-0.239, -0.224), (0.249, -0.130)) and, except gait 3,
-    on the last 4 s (gait 3: (-0.216, -0.173), vy 0.027 m/s outside: docs/cassie.md, (d)). Before:
-    1 of 4 on both windows."""
+    touchdown_time="auto") are within tolerance on the last 2 s (measured (0.194, 0.000), (0.009,
+    0.162), (-0.223, -0.207), (0.236, -0.123)) and, except gait 3, on the last 4 s (gait 3: (-0.201,
+    -0.158), vy 0.04 m/s outside: docs/cassie.md, (d)). Before: 1 of 4 on both windows."""
     log = _run_off(sagittal, coronal, velocity)
     assert not log.fell()
     windows = (2.0,) if (sagittal, coronal) == ("p2", "p2") else (2.0, 4.0)

@@ -22,9 +22,9 @@ class GaitParams:
     t_ssp_s: float = 0.35
     t_dsp_s: float = 0.05
     leg_length_m: float = 0.84  # nominal leg length L0 (hip-pitch joint to foot centre)
-    z0_m: float = (
-        0.82  # H-LIP height: the mean COM height above the stance foot while walking (measured 0.820-0.827 m)
-    )
+    # H-LIP height (the COM sits at 0.820-0.827 m while walking; z0 = 0.82 helps the compensation-off
+    # seed gaits but makes the -0.6 m/s envelope commands miss: kept at 0.8, docs/cassie.md (d))
+    z0_m: float = 0.8
     swing_retraction_m: float = 0.13
     push_off_m: float = 0.0
     touchdown_extension_m: float = 0.04
