@@ -14,7 +14,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-__all__ = ["chain_outputs", "chain_terms", "dls_operator", "foot_covariances", "newton_step"]
+__all__ = ["chain_outputs", "chain_terms", "compliant_loops", "dls_operator", "foot_covariances", "newton_step"]
 
 FloatArray = NDArray[np.float64]
 
@@ -197,3 +197,75 @@ def foot_covariances(foot_jac: FloatArray, var: FloatArray, out: FloatArray) -> 
                 for k in range(n):
                     s += foot_jac[leg, r, k] * var[n * leg + k] * foot_jac[leg, c, k]
                 out[leg, r, c] = s
+
+
+@njit(cache=True)
+def _impedance(r: float, solimp: FloatArray) -> float:
+    """MuJoCo's constraint impedance ``d(|r|)`` of ``solimp = (d0, dwidth, width, mid, power)``."""
+    d0, dw, width, mid, power = solimp[0], solimp[1], solimp[2], solimp[3], solimp[4]
+    x = abs(r) / width
+    if x >= 1.0 or width <= 0.0:
+        return dw
+    if x <= mid:
+        y = x**power / mid ** (power - 1.0)
+    else:
+        y = 1.0 - (1.0 - x) ** power / (1.0 - mid) ** (power - 1.0)
+    return d0 + y * (dw - d0)
+
+
+@njit(cache=True)
+def compliant_loops(
+    pts: FloatArray,
+    xanchor: FloatArray,
+    qpos: FloatArray,
+    loop: NDArray[np.int64],
+    ball_jnt: NDArray[np.int64],
+    heel_col: NDArray[np.int64],
+    heel_qadr: NDArray[np.int64],
+    k_heel: FloatArray,
+    heel_ref: FloatArray,
+    weight: FloatArray,
+    stiffness: float,
+    solimp: FloatArray,
+    res: FloatArray,
+    jac_loop: FloatArray,
+) -> float:
+    """The achilles loops as the model's soft ``connect`` equalities hold them (quasi-static): the
+    residuals become ``g = r + c lambda u`` and the heel columns ``dr/dq_h + c (k_h / a) u``.
+
+    Per leg ``i``: ``u`` is the achilles rod's unit axis (ball centre -> rod anchor; the ball's balance
+    makes the rod a two-force member), ``a = u . dr/dq_h`` the heel spring's moment arm [m], the rod
+    force ``lambda = k_h (q_h - q_ref) / a`` [N] (the heel spring's balance
+    ``(dr/dq_h)^T f = k_h (q_h - q_ref)``, ``q_ref`` = ``heel_ref``) and the
+    constraint's compliance ``c = (1 - d) / (d k b)`` [m/N] from MuJoCo's steady state of a soft
+    constraint (``K r = -R f``, ``R = (1 - d) / d  diagApprox``): ``stiffness`` = ``K``, ``weight[i]`` =
+    ``b`` (the two bodies' translational inverse weights), ``d`` the impedance at the stretch
+    ``c |lambda|`` (three fixed-point passes). Returns ``max |g|`` over all loop rows [m]."""
+    for i in range(loop.shape[0]):
+        e = loop[i]
+        p = pts[2 * e]
+        b = ball_jnt[i]
+        u0, u1, u2 = p[0] - xanchor[b, 0], p[1] - xanchor[b, 1], p[2] - xanchor[b, 2]
+        n = np.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
+        u0, u1, u2 = u0 / n, u1 / n, u2 / n
+        hc = heel_col[i]
+        r0 = 3 * e
+        a = jac_loop[r0, hc] * u0 + jac_loop[r0 + 1, hc] * u1 + jac_loop[r0 + 2, hc] * u2
+        lam = k_heel[i] * (qpos[heel_qadr[i]] - heel_ref[i]) / a
+        stretch = 0.0
+        c = 0.0
+        for _ in range(3):
+            d = _impedance(stretch, solimp)
+            c = (1.0 - d) / d * weight[i] / stiffness
+            stretch = c * abs(lam)
+        g = c * k_heel[i] / a
+        res[r0] += c * lam * u0
+        res[r0 + 1] += c * lam * u1
+        res[r0 + 2] += c * lam * u2
+        jac_loop[r0, hc] += g * u0
+        jac_loop[r0 + 1, hc] += g * u1
+        jac_loop[r0 + 2, hc] += g * u2
+    worst = 0.0
+    for r in range(res.shape[0]):
+        worst = max(worst, abs(res[r]))
+    return worst

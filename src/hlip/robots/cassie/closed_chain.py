@@ -76,10 +76,19 @@ class ClosedChainSolver:
         tol_m: Residual tolerance [m] (1e-8 m: about 1e-7 rad on the joints).
         max_iterations: Newton iterations per solve at most.
         damping: ``mu`` of the damped least-squares step [m^2].
+        compliant: Solve the achilles loops as the model's soft ``connect`` equalities hold them under
+            the heel spring's load (:func:`~hlip.robots.cassie.chain_kernels.compliant_loops`: the rod
+            stretches by ``c lambda``) instead of rigidly; the plantar loops, which carry no spring
+            load, stay rigid.
     """
 
     def __init__(
-        self, model: mujoco.MjModel, tol_m: float = 1e-8, max_iterations: int = 20, damping: float = 1e-12
+        self,
+        model: mujoco.MjModel,
+        tol_m: float = 1e-8,
+        max_iterations: int = 20,
+        damping: float = 1e-12,
+        compliant: bool = False,
     ) -> None:
         self.m = copy.copy(model)
         self.d = mujoco.MjData(self.m)
@@ -142,6 +151,27 @@ class ClosedChainSolver:
         self.pt_body = np.array(bodies, dtype=np.int64)
         self.pt_local = np.array(local)
         self.imu_site = m.site(cst.IMU_SITE).id
+        # the achilles loops' soft-constraint model (used when ``compliant``)
+        self.compliant = compliant
+        ach = [k for k, e in enumerate(eqs) if m.body(int(m.eq_obj1id[e])).name.endswith("achilles-rod")]
+        self.ach_loop = np.array(ach, dtype=np.int64)
+        self.ach_ball = np.array(
+            [m.joint(cst.joint(s, "achilles-rod")).id for s in cst.SIDES], dtype=np.int64
+        )
+        self.ach_heel_k = np.array([m.jnt_stiffness[jid[s]["heel-spring"]] for s in cst.SIDES])
+        self.ach_heel_ref = np.array([m.qpos_spring[m.jnt_qposadr[jid[s]["heel-spring"]]] for s in cst.SIDES])
+        self.ach_weight = np.array(
+            [m.body_invweight0[m.eq_obj1id[eqs[k]], 0] + m.body_invweight0[m.eq_obj2id[eqs[k]], 0] for k in ach]
+        )
+        solref, solimp = m.eq_solref[eqs[ach[0]]], m.eq_solimp[eqs[ach[0]]]
+        for k in ach:  # one soft-constraint setting for both loops (the model's)
+            if not (np.array_equal(m.eq_solref[eqs[k]], solref) and np.array_equal(m.eq_solimp[eqs[k]], solimp)):
+                raise ValueError("the achilles loops have different solref/solimp")
+        if solref[0] <= 0:
+            raise ValueError(f"achilles loop solref {solref}: only the (timeconst, dampratio) form is modelled")
+        # MuJoCo's reference stiffness K = 1 / (dmax^2 timeconst^2 dampratio^2)
+        self.ach_stiffness = 1.0 / (solimp[1] ** 2 * solref[0] ** 2 * solref[1] ** 2)
+        self.ach_solimp = np.array(solimp[:5], dtype=float)
         d = self.d
         mujoco.mj_resetDataKeyframe(m, d, m.key(cst.KEYFRAME_HOME).id)
         d.qpos[:7] = (0, 0, 0, 1, 0, 0, 0)
@@ -169,11 +199,19 @@ class ClosedChainSolver:
     def _terms(self) -> float:
         m, d = self.m, self.d
         mujoco.mj_kinematics(m, d)
-        return float(
+        worst = float(
             ck.chain_terms(
                 d.xpos, d.xmat, d.xanchor, d.xaxis, self.pt_body, self.pt_local, self.col_kind, self.col_jnt,
                 self.col_body, self.col_axis, self.anc, self.n_loop,
                 self._pts, self._jac, self._res, self._jl,
+            )
+        )  # fmt: skip
+        if not self.compliant:
+            return worst
+        return float(
+            ck.compliant_loops(
+                self._pts, d.xanchor, d.qpos, self.ach_loop, self.ach_ball, self.heel_x, self.heel_qadr,
+                self.ach_heel_k, self.ach_heel_ref, self.ach_weight, self.ach_stiffness, self.ach_solimp, self._res, self._jl,
             )
         )  # fmt: skip
 

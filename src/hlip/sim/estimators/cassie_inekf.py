@@ -62,7 +62,7 @@ class CassieEstimator:
         self.cfg = config
         self.dt_s = float(model.opt.timestep)
         self.sensors = CassieSensors(model, config.sensors)
-        self.chain = ClosedChainSolver(model)
+        self.chain = ClosedChainSolver(model, compliant=config.loops == "compliant")
         self.contact = ContactDetector(model, config.contact, in_contact=True)
         self.r_imu = model.site_pos[model.site(cst.IMU_SITE).id].copy()  # in the pelvis frame
         f = self.sensors.read(data)

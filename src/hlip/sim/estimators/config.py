@@ -5,7 +5,8 @@ Keys: ``estimator.name`` (``truth`` | ``inekf``; CLI ``--estimator``), ``estimat
 (:class:`~hlip.robots.cassie.sensors.SensorConfig`: ``mode`` ``ideal`` | ``noisy``, CLI
 ``--sensors``; ``seed``; ``velocity_filter_accel_density``), ``estimator.contact.*``
 (:class:`~hlip.robots.cassie.contact.ContactConfig`) and ``estimator.inekf.*``
-(:class:`~hlip.sim.estimators.inekf.InEKFConfig`). ``truth`` reads none of the sub-nodes.
+(:class:`~hlip.sim.estimators.inekf.InEKFConfig`) and ``estimator.loops`` (how the closed chain
+reconstructs the passive joints). ``truth`` reads none of the sub-nodes.
 Defaults: ``truth`` with ``ideal`` sensors (docs/estimation.md: why the InEKF is not the default yet).
 """
 
@@ -14,6 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal
 
+from hlip.errors import InvalidParameter
 from hlip.robots.cassie.contact import ContactConfig
 from hlip.robots.cassie.sensors import SensorConfig
 from hlip.sim.estimators.inekf import InEKFConfig
@@ -31,9 +33,16 @@ class EstimatorConfig:
     or "inekf" (sensors -> closed chain -> contact -> InEKF,
     :class:`~hlip.sim.estimators.cassie_inekf.InekfEstimator`); ``sensors``, ``contact``, ``inekf``:
     the settings of the latter (``sensors.mode`` defaults to "ideal" in the tree; the class's own
-    default, "noisy", is the sensor model's)."""
+    default, "noisy", is the sensor model's); ``loops``: "compliant" (the achilles loops stretch
+    under the heel spring's load as the model's soft equalities do, docs/estimation.md *Closed
+    chain*) or "rigid" (the robot's rods, for hardware)."""
 
     name: Literal["truth", "inekf"] = "truth"
     sensors: SensorConfig = field(default_factory=_ideal_sensors)
     contact: ContactConfig = field(default_factory=ContactConfig)
     inekf: InEKFConfig = field(default_factory=InEKFConfig)
+    loops: Literal["compliant", "rigid"] = "compliant"
+
+    def __post_init__(self) -> None:
+        if self.loops not in ("compliant", "rigid"):
+            raise InvalidParameter("estimator.loops", self.loops, "'compliant' or 'rigid'")
