@@ -66,6 +66,18 @@ def test_print_config_prints_the_resolved_tree(capsys, tmp_path) -> None:
     assert json.loads(capsys.readouterr().out)["wbc"]["solver"]["name"] == "osqp"
 
 
+def test_push_takes_the_solver_and_estimator_shortcuts(capsys) -> None:
+    """``hlip cassie push`` applies --solver, --estimator and --sensors to the trials' tree, and a --set
+    after them wins (file, shortcuts, then --set, as for ``walk``)."""
+    argv = ["cassie", "push", "--solver", "osqp", "--estimator", "inekf", "--sensors", "noisy"]
+    assert main([*argv, "--print-config"]) == 0
+    tree = json.loads(capsys.readouterr().out)
+    assert tree["wbc"]["solver"]["name"] == "osqp"
+    assert tree["estimator"]["name"] == "inekf" and tree["estimator"]["sensors"]["mode"] == "noisy"
+    assert main([*argv, "--set", "estimator.name=truth", "--print-config"]) == 0
+    assert json.loads(capsys.readouterr().out)["estimator"]["name"] == "truth"
+
+
 def test_set_of_a_qp_weight_changes_the_run_and_its_config(capsys) -> None:
     """The same short walk with the torque weight x100: other torques (the cost changed), and the
     "config" of its --json summary says so."""

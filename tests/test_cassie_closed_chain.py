@@ -122,6 +122,36 @@ def test_reconstruction_matches_the_simulator_where_its_loops_close() -> None:
     assert np.max(np.abs(sol.qd_joints_rad_s[vidx] - d.qvel[6:][vidx])) < 1e-4
 
 
+def test_compliant_loops_match_the_simulator_under_load() -> None:
+    """Under load MuJoCo's soft achilles loops stretch (here 0.8 mm): the robot floating without
+    gravity, tarsus torques of (-40, -15) N m held for 4 s load the heel springs. The compliant
+    reconstruction (``compliant=True``: the rod stretches by the soft constraint's quasi-static
+    compliance under the heel spring's force) gives the simulator's heel springs to 1e-4 rad; the rigid
+    one is off by more than 1e-2 rad (the loop's compliance, not the heel spring, takes most of the
+    motion)."""
+    spec = mujoco_menagerie.get(cst.MENAGERIE_NAME).spec()
+    spec.option.gravity = [0.0, 0.0, 0.0]
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key(cst.KEYFRAME_HOME).id)
+    d.qpos[2] += 1.0
+    for s, tau in zip(cst.SIDES, (-40.0, -15.0), strict=True):
+        d.qfrc_applied[m.jnt_dofadr[m.joint(cst.joint(s, "tarsus")).id]] = tau
+    for _ in range(8000):
+        mujoco.mj_step(m, d)
+    mujoco.mj_forward(m, d)
+    eq_rows = d.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY
+    assert np.max(np.abs(d.efc_pos[eq_rows])) > 5e-4  # the loops are stretched
+    assert np.max(np.abs(d.efc_vel[eq_rows])) < 1e-5  # and settled
+    errors = {}
+    for compliant in (False, True):
+        cc = ClosedChainSolver(m, compliant=compliant)
+        sol = cc.solve(d.qpos[cc.meas_qadr], d.qvel[cc.meas_dof])
+        errors[compliant] = np.abs(sol.heel_spring_rad - d.qpos[cc.heel_qadr])
+    assert np.all(errors[True] < 1e-4), errors
+    assert np.all(errors[False] > 1e-2), errors
+
+
 def test_velocities_satisfy_the_loop_constraints(model: mujoco.MjModel) -> None:
     """``J_x qd_x + J_m qd_m = 0``: the reconstructed velocities keep the loops closed (finite
     difference of two solves)."""

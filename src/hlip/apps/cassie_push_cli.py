@@ -1,7 +1,8 @@
 """``hlip cassie push``: the largest pelvis push one composition survives while walking.
 
 The study itself is :mod:`hlip.experiments.cassie_push`; this module is its command line. The walks
-take the config tree's settings (``--config``, ``--set``, ``--solver``), with the composition,
+take the config tree's settings (``--config``, the shortcuts ``--solver``, ``--estimator``,
+``--sensors``, then ``--set``, in that order as for ``hlip cassie walk``), with the composition,
 command and duration of the push settings; ``--print-config`` prints that tree.
 """
 
@@ -12,9 +13,9 @@ import sys
 from dataclasses import asdict, replace
 from typing import Any
 
-from hlip.apps.cassie_args import add_solver_argument
+from hlip.apps.cassie_args import add_estimator_arguments, add_solver_argument, resolve_walk_config
 from hlip.apps.cli_common import MAX_SIM_TIME_S, bounded_float, emit, finite_float, positive_float
-from hlip.cli_config import add_config_arguments, print_config_if_asked, resolve_config
+from hlip.cli_config import add_config_arguments, print_config_if_asked
 from hlip.errors import InvalidParameter
 from hlip.experiments.cassie_push import (
     DIRECTIONS,
@@ -45,6 +46,7 @@ def register_push(csub: Any) -> None:
     add_push_arguments(push)
     add_config_arguments(push)
     add_solver_argument(push)
+    add_estimator_arguments(push)
     push.set_defaults(func=cli_push)
 
 
@@ -119,7 +121,8 @@ def cli_push(args: argparse.Namespace) -> int:
             "--push-time + --pulse + --observe", round(settings.duration_s, 6), f"<= {MAX_SIM_TIME_S:g} s"
         )
     base = push_base_config(args.sagittal, args.coronal, settings)  # validates the velocity
-    tree = resolve_config(replace(base, velocity=settings.velocity), args)
+    # file, shortcuts (the push's own composition and command, --solver, --estimator, --sensors), --set
+    tree = resolve_walk_config(args, replace(base, velocity=settings.velocity))
     if print_config_if_asked(push_base_config(args.sagittal, args.coronal, settings, tree), args):
         return 0
     result = max_survivable_push(
