@@ -126,7 +126,7 @@ def test_compliant_loops_match_the_simulator_under_load() -> None:
     """Under load MuJoCo's soft achilles loops stretch (here 0.8 mm): the robot floating without
     gravity, tarsus torques of (-40, -15) N m held for 4 s load the heel springs. The compliant
     reconstruction (``compliant=True``: the rod stretches by the soft constraint's quasi-static
-    compliance under the heel spring's force) gives the simulator's heel springs to 1e-4 rad; the rigid
+    compliance under the heel spring's force) gives the simulator's heel springs to 1e-6 rad; the rigid
     one is off by more than 1e-2 rad (the loop's compliance, not the heel spring, takes most of the
     motion)."""
     spec = mujoco_menagerie.get(cst.MENAGERIE_NAME).spec()
@@ -148,7 +148,7 @@ def test_compliant_loops_match_the_simulator_under_load() -> None:
         cc = ClosedChainSolver(m, compliant=compliant)
         sol = cc.solve(d.qpos[cc.meas_qadr], d.qvel[cc.meas_dof])
         errors[compliant] = np.abs(sol.heel_spring_rad - d.qpos[cc.heel_qadr])
-    assert np.all(errors[True] < 1e-4), errors
+    assert np.all(errors[True] < 1e-6), errors
     assert np.all(errors[False] > 1e-2), errors
 
 

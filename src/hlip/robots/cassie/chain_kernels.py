@@ -214,6 +214,14 @@ def _impedance(r: float, solimp: FloatArray) -> float:
 
 
 @njit(cache=True)
+def _compliance(stretch: float, weight: float, stiffness: float, solimp: FloatArray) -> float:
+    """``c = (1 - d) b / (d^2 K)`` [m/N] of a soft constraint at ``stretch`` [m] (see
+    :func:`compliant_loops`)."""
+    d = _impedance(stretch, solimp)
+    return (1.0 - d) / (d * d) * weight / stiffness
+
+
+@njit(cache=True)
 def compliant_loops(
     pts: FloatArray,
     xanchor: FloatArray,
@@ -237,10 +245,13 @@ def compliant_loops(
     makes the rod a two-force member), ``a = u . dr/dq_h`` the heel spring's moment arm [m], the rod
     force ``lambda = k_h (q_h - q_ref) / a`` [N] (the heel spring's balance
     ``(dr/dq_h)^T f = k_h (q_h - q_ref)``, ``q_ref`` = ``heel_ref``) and the
-    constraint's compliance ``c = (1 - d) / (d k b)`` [m/N] from MuJoCo's steady state of a soft
-    constraint (``K r = -R f``, ``R = (1 - d) / d  diagApprox``): ``stiffness`` = ``K``, ``weight[i]`` =
-    ``b`` (the two bodies' translational inverse weights), ``d`` the impedance at the stretch
-    ``c |lambda|`` (three fixed-point passes). Returns ``max |g|`` over all loop rows [m]."""
+    constraint's compliance ``c = (1 - d) b / (d^2 K)`` [m/N] from MuJoCo's steady state of a soft
+    constraint (``a = a_ref - R f = 0`` with ``a_ref = -B v - K d r``, ``v = 0``, and ``R = (1 - d) / d
+    diagApprox``, so ``r = -R f / (K d)``): ``stiffness`` = ``K``, ``weight[i]`` =
+    ``b`` (the two bodies' translational inverse weights), ``d`` the impedance at the stretch ``s``,
+    which solves ``s = c(s) |lambda|`` (bisection); the heel column's term uses ``ds/d|lambda| =
+    c / (1 - |lambda| dc/ds)`` so that Newton converges quadratically. Returns ``max |g|`` over all
+    loop rows [m]."""
     for i in range(loop.shape[0]):
         e = loop[i]
         p = pts[2 * e]
@@ -252,13 +263,24 @@ def compliant_loops(
         r0 = 3 * e
         a = jac_loop[r0, hc] * u0 + jac_loop[r0 + 1, hc] * u1 + jac_loop[r0 + 2, hc] * u2
         lam = k_heel[i] * (qpos[heel_qadr[i]] - heel_ref[i]) / a
-        stretch = 0.0
-        c = 0.0
-        for _ in range(3):
-            d = _impedance(stretch, solimp)
-            c = (1.0 - d) / d * weight[i] / stiffness
-            stretch = c * abs(lam)
-        g = c * k_heel[i] / a
+        # the stretch s solves s = c(s) |lambda| (s - c(s) |lambda| increases with s: bisection)
+        f = abs(lam)
+        lo, hi = 0.0, _compliance(0.0, weight[i], stiffness, solimp) * f
+        for _ in range(40):
+            mid = 0.5 * (lo + hi)
+            if mid - _compliance(mid, weight[i], stiffness, solimp) * f > 0.0:
+                hi = mid
+            else:
+                lo = mid
+        stretch = 0.5 * (lo + hi)
+        c = _compliance(stretch, weight[i], stiffness, solimp)
+        # ds/d|lambda| = c / (1 - |lambda| dc/ds) (implicit), dc/ds by a central difference
+        h = 1e-7
+        dcds = (
+            _compliance(stretch + h, weight[i], stiffness, solimp)
+            - _compliance(max(stretch - h, 0.0), weight[i], stiffness, solimp)
+        ) / (stretch + h - max(stretch - h, 0.0))
+        g = c / (1.0 - f * dcds) * k_heel[i] / a
         res[r0] += c * lam * u0
         res[r0 + 1] += c * lam * u1
         res[r0 + 2] += c * lam * u2
