@@ -124,3 +124,38 @@ def test_harness_command_line_passes_its_options(capsys: pytest.CaptureFixture[s
         "velocity_filter_accel_density": 60.0,
     }
     assert out["estimator"]["sensors"] == "ideal" and out["duration_s"] == pytest.approx(0.3, abs=1e-3)
+
+
+def test_loop_model_is_a_validated_config_choice() -> None:
+    """``estimator.loops``: "compliant" (default) or "rigid"; anything else names the valid values."""
+    from hlip.sim.estimators.config import EstimatorConfig
+
+    assert EstimatorConfig().loops == "compliant"
+    with pytest.raises(InvalidParameter, match="'compliant' or 'rigid'"):
+        EstimatorConfig(loops="soft")  # type: ignore[arg-type]
+
+
+@pytest.mark.slow
+def test_gait_3_keeps_its_lateral_speed_with_the_estimator_in_the_loop() -> None:
+    """Seed gait 3 (sP2-cP2, (-0.25, -0.25) m/s, 10 s) through ``run_walk`` with noisy sensors and the
+    InEKF in the loop: no fall and the final velocity (simulator truth, whole strides of the last 2 s)
+    within ``max(0.05, 0.15 |v|)`` per axis. With the rigid loop reconstruction the controller saw
+    heel springs 0.038 rad rms off the simulator's and vy ended at -0.190 (docs/estimation.md);
+    measured with the compliant loops: (-0.242, -0.253)."""
+    from hlip.robots.cassie.sensors import SensorConfig
+    from hlip.sim.estimators.config import EstimatorConfig
+    from hlip.sim.walk import run_walk
+
+    v = (-0.25, -0.25)
+    cfg = WalkConfig(
+        sagittal="p2",
+        coronal="p2",
+        velocity=v,
+        duration=10.0,
+        estimator=EstimatorConfig(name="inekf", sensors=SensorConfig(mode="noisy")),
+    )
+    log = run_walk(cfg)
+    assert not log.fell()
+    final = log.final_velocity()
+    for axis in range(2):
+        assert abs(final[axis] - v[axis]) <= max(0.05, 0.15 * abs(v[axis])), final
