@@ -27,7 +27,8 @@ def model() -> mujoco.MjModel:
 
 def test_spring_load_matches_mujoco_contact_forces_standing(model: mujoco.MjModel) -> None:
     """Standing in double support (controller on truth, 2 s into a 3 s stand): the per-foot
-    vertical loads from the springs are within 25 % of MuJoCo's foot contact forces (world z)."""
+    vertical loads from the springs are within 25 % of MuJoCo's foot contact forces (world z), with
+    either loop model (measured: rigid 301 N, compliant 217 N, MuJoCo 252 N per foot)."""
     warm_up(model)
     b = MujocoBackend(model)
     ctl = CassieController(model, controller_config(WalkConfig(duration=3.0, stand_time=3.0)))
@@ -37,12 +38,14 @@ def test_spring_load_matches_mujoco_contact_forces_standing(model: mujoco.MjMode
         obs = b.step(cmd.torques_nm)
     d = b.data
     mujoco.mj_forward(model, d)
-    cc = ClosedChainSolver(model)
-    sol = cc.solve(d.qpos[cc.meas_qadr], d.qvel[cc.meas_dof])
     det = ContactDetector(model, ContactConfig())
     R = np.zeros(9)
     mujoco.mju_quat2Mat(R, d.qpos[3:7])
-    load = det.vertical_load_n(sol, d.qpos[cc.meas_qadr], R.reshape(3, 3))
+    loads = {}
+    for compliant in (False, True):
+        cc = ClosedChainSolver(model, compliant=compliant)
+        sol = cc.solve(d.qpos[cc.meas_qadr], d.qvel[cc.meas_dof])
+        loads[compliant] = det.vertical_load_n(sol, d.qpos[cc.meas_qadr], R.reshape(3, 3))
     f6 = np.zeros(6)
     fz = np.zeros(2)
     for k in range(d.ncon):
@@ -51,7 +54,8 @@ def test_spring_load_matches_mujoco_contact_forces_standing(model: mujoco.MjMode
                 mujoco.mj_contactForce(model, d, k, f6)  # contact frame -> world, z component
                 fz[leg] += (d.contact[k].frame.reshape(3, 3).T @ f6[:3])[2]
     assert np.all(fz > 50.0)  # both feet loaded
-    assert np.all(np.abs(load - fz) < 0.25 * fz), (load, fz)
+    for load in loads.values():
+        assert np.all(np.abs(load - fz) < 0.25 * fz), (loads, fz)
 
 
 def _solution_with_load(

@@ -14,7 +14,14 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-__all__ = ["chain_outputs", "chain_terms", "compliant_loops", "dls_operator", "foot_covariances", "newton_step"]
+__all__ = [
+    "chain_outputs",
+    "chain_terms",
+    "compliant_loops",
+    "dls_operator",
+    "foot_covariances",
+    "newton_step",
+]
 
 FloatArray = NDArray[np.float64]
 

@@ -160,15 +160,15 @@ class ClosedChainSolver:
         )
         self.ach_heel_k = np.array([m.jnt_stiffness[jid[s]["heel-spring"]] for s in cst.SIDES])
         self.ach_heel_ref = np.array([m.qpos_spring[m.jnt_qposadr[jid[s]["heel-spring"]]] for s in cst.SIDES])
-        self.ach_weight = np.array(
-            [m.body_invweight0[m.eq_obj1id[eqs[k]], 0] + m.body_invweight0[m.eq_obj2id[eqs[k]], 0] for k in ach]
-        )
+        iw = m.body_invweight0
+        self.ach_weight = np.array([iw[m.eq_obj1id[eqs[k]], 0] + iw[m.eq_obj2id[eqs[k]], 0] for k in ach])
         solref, solimp = m.eq_solref[eqs[ach[0]]], m.eq_solimp[eqs[ach[0]]]
         for k in ach:  # one soft-constraint setting for both loops (the model's)
-            if not (np.array_equal(m.eq_solref[eqs[k]], solref) and np.array_equal(m.eq_solimp[eqs[k]], solimp)):
+            same = np.array_equal(m.eq_solref[eqs[k]], solref) and np.array_equal(m.eq_solimp[eqs[k]], solimp)
+            if not same:
                 raise ValueError("the achilles loops have different solref/solimp")
         if solref[0] <= 0:
-            raise ValueError(f"achilles loop solref {solref}: only the (timeconst, dampratio) form is modelled")
+            raise ValueError(f"achilles loop solref {solref}: only the (timeconst, dampratio) form")
         # MuJoCo's reference stiffness K = 1 / (dmax^2 timeconst^2 dampratio^2)
         self.ach_stiffness = 1.0 / (solimp[1] ** 2 * solref[0] ** 2 * solref[1] ** 2)
         self.ach_solimp = np.array(solimp[:5], dtype=float)
@@ -211,7 +211,8 @@ class ClosedChainSolver:
         return float(
             ck.compliant_loops(
                 self._pts, d.xanchor, d.qpos, self.ach_loop, self.ach_ball, self.heel_x, self.heel_qadr,
-                self.ach_heel_k, self.ach_heel_ref, self.ach_weight, self.ach_stiffness, self.ach_solimp, self._res, self._jl,
+                self.ach_heel_k, self.ach_heel_ref, self.ach_weight, self.ach_stiffness, self.ach_solimp,
+                self._res, self._jl,
             )
         )  # fmt: skip
 
