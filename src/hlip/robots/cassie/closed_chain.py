@@ -18,7 +18,10 @@ from ``J_x xdot = -J_m qdot_m``. The arithmetic is compiled (:mod:`hlip.robots.c
 The simulated model's loops are soft (``solref 0.005 1``): under load MuJoCo lets the anchors drift
 apart by millimetres, so the rigid solution differs from the simulator's passive joints by that
 violation (docs/estimation.md has the figures); on configurations that close the loops the
-solution agrees to well below 1e-6 rad (tests/test_cassie_closed_chain.py).
+solution agrees to well below 1e-6 rad (tests/test_cassie_closed_chain.py). ``compliant=True``
+(the estimator's default, ``estimator.loops``) solves the achilles loops with that softness under the
+heel spring's load (:func:`~hlip.robots.cassie.chain_kernels.compliant_loops`), which matches the
+simulator under load to 1e-6 rad at rest and 4e-3 rad rms while walking.
 """
 
 from __future__ import annotations
