@@ -36,6 +36,14 @@ _SPRING_HELP = (
 _INDEXING_HELP = "leg references indexed by the time in the step (default) or in the domain"
 _HLIP_HELP = "stepping model: the aSLIP map linearised about the gait (default) or the gait's H-LIP"
 _PUSHOFF_HELP = "DSP trailing leg tracks its vertical length (default) or its actuated length"
+_SWING_HELP = (
+    "swing leg (and the DSP's leading leg) tracks its vertical extent, touching down where the gait's "
+    "length reaches the ground below the mass (default), or its actuated length"
+)
+_X_MINUS_RULE_HELP = (
+    "P2 boundary: moved toward P1 just enough for the orbit to stay within the leg's reach "
+    "(reach, default) or used as given (fixed)"
+)
 
 
 def _real(text: str, valid: str, lo: float = -math.inf, hi: float = math.inf) -> float:
@@ -158,6 +166,8 @@ def _cmd_walk(args: argparse.Namespace) -> int:
         "indexing": args.indexing,
         "hlip": args.hlip,
         "pushoff": args.pushoff,
+        "swing": args.swing,
+        "x_minus_rule": args.x_minus_rule,
     }
     if args.duration is not None and args.duration > 30:
         kw["progress"] = lambda t: _progress(f"t = {t:.0f} s")
@@ -198,6 +208,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             "indexing": args.indexing,
             "hlip": args.hlip,
             "pushoff": args.pushoff,
+            "swing": args.swing,
+            "x_minus_rule": args.x_minus_rule,
             "record": False,
         }
         for v in args.velocities
@@ -217,6 +229,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
                 "t_dsp": _f(c.t_dsp),
                 "step_length": _f(c.step_length),
                 "step_length_spread": _f(c.spread),
+                "x_minus_left_used": _f(r.x_minus_left_used) if args.orbit == "p2" else None,
             }
         )
     errs = [abs(r["velocity_error"]) for r in rows if r["velocity_error"] is not None]
@@ -227,6 +240,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         "indexing": args.indexing,
         "hlip_model": args.hlip,
         "pushoff": args.pushoff,
+        "swing": args.swing,
+        "x_minus_rule": args.x_minus_rule if args.orbit == "p2" else None,
         "hlip": {"z0": gait.z0, "t_ssp": gait.t_ssp, "t_dsp": gait.t_dsp},
         "results": rows,
         "max_abs_velocity_error": max(errs) if errs else None,
@@ -284,6 +299,8 @@ def register(subparsers: Any) -> None:
     w.add_argument("--indexing", choices=("step", "domain"), default="step", help=_INDEXING_HELP)
     w.add_argument("--hlip", choices=("matched", "gait"), default="matched", help=_HLIP_HELP)
     w.add_argument("--pushoff", choices=("vertical", "length"), default="vertical", help=_PUSHOFF_HELP)
+    w.add_argument("--swing", choices=("vertical", "length"), default="vertical", help=_SWING_HELP)
+    w.add_argument("--x-minus-rule", choices=("reach", "fixed"), default="reach", help=_X_MINUS_RULE_HELP)
     w.add_argument("--spring", choices=SPRINGS, default="identified", help=_SPRING_HELP)
     w.add_argument("--json", action="store_true", help="print JSON")
     w.set_defaults(func=_cmd_walk)
@@ -301,6 +318,8 @@ def register(subparsers: Any) -> None:
     s.add_argument("--indexing", choices=("step", "domain"), default="step", help=_INDEXING_HELP)
     s.add_argument("--hlip", choices=("matched", "gait"), default="matched", help=_HLIP_HELP)
     s.add_argument("--pushoff", choices=("vertical", "length"), default="vertical", help=_PUSHOFF_HELP)
+    s.add_argument("--swing", choices=("vertical", "length"), default="vertical", help=_SWING_HELP)
+    s.add_argument("--x-minus-rule", choices=("reach", "fixed"), default="reach", help=_X_MINUS_RULE_HELP)
     s.add_argument("--spring", choices=SPRINGS, default="identified", help=_SPRING_HELP)
     s.add_argument("--json", action="store_true", help="print JSON")
     s.set_defaults(func=_cmd_sweep)

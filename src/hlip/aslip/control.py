@@ -46,7 +46,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from hlip.aslip.matching import GaitLinearization, MatchedStepping
+from hlip.aslip.matching import GaitLinearization, MatchedStepping, reach_limit, reachable_x_minus_left
 from hlip.aslip.trajopt import DomainTrajectory, Gait
 from hlip.errors import InvalidParameter
 from hlip.orbits import Stance
@@ -267,6 +267,9 @@ class WalkingController:
         indexing: str = "step",
         hlip: str = "matched",
         pushoff: str = "vertical",
+        swing: str = "vertical",
+        x_minus_rule: str = "reach",
+        leg_max: float | None = None,
         g: float = 9.81,
     ) -> None:
         if orbit not in ("p1", "p2"):
@@ -302,6 +305,16 @@ class WalkingController:
         if pushoff not in ("vertical", "length"):
             raise InvalidParameter("pushoff", pushoff, "'vertical' or 'length'")
         self.pushoff = pushoff
+        if swing not in ("vertical", "length"):
+            raise InvalidParameter("swing", swing, "'vertical' or 'length'")
+        self.swing_output = swing  # read by the simulator (touchdown guard, leg state at the events)
+        if x_minus_rule not in ("reach", "fixed"):
+            raise InvalidParameter("x_minus_rule", x_minus_rule, "'reach' or 'fixed'")
+        self.x_minus_rule = x_minus_rule
+        if leg_max is None:
+            leg_max = float(gait.meta.get("model", {}).get("leg", [0.5, 1.05])[1])
+        self.reach = reach_limit(gait, leg_max)
+        self._reach_map = self.linearization or GaitLinearization.hlip(gait.z0, gait.t_ssp, gait.t_dsp, g)
         self._t_ssp = gait.t_ssp  # event-timed duration of the current step's SSP (step indexing)
         self._cache: dict[float, SteppingController | MatchedStepping] = {}
         self._stepper: SteppingController | MatchedStepping = self._controller(0.0)
@@ -328,15 +341,25 @@ class WalkingController:
         key = round(v, 12)
         c: SteppingController | MatchedStepping | None = self._cache.get(key)
         if c is None:
+            xm = self.p2_boundary(v)
             if self.linearization is not None:
-                xm = self.x_minus_left if (self.orbit == "p2" and v != 0.0) else 0.0
                 c = MatchedStepping(self.linearization, self.orbit, v, xm)
             elif self.orbit == "p1":
                 c = P1Stepping(self.hlip, v)
             else:
-                c = P2Stepping(self.hlip, v, self.x_minus_left if v != 0.0 else 0.0)
+                c = P2Stepping(self.hlip, v, xm)
             self._cache[key] = c
         return c
+
+    def p2_boundary(self, v: float) -> float:
+        """The P2 left boundary ``x^-_L`` [m] used at command ``v`` [m/s]: 0 at ``v = 0`` (P2 at the origin),
+        else ``x_minus_left``, moved toward the P1 boundary just enough for the orbit to stay within the
+        leg's reach when ``x_minus_rule="reach"`` (:func:`hlip.aslip.matching.reachable_x_minus_left`)."""
+        if self.orbit != "p2" or v == 0.0:
+            return 0.0
+        if self.x_minus_rule == "fixed":
+            return self.x_minus_left
+        return reachable_x_minus_left(self._reach_map, v, self.x_minus_left, self.reach)
 
     @property
     def stepper(self) -> SteppingController | MatchedStepping:
@@ -363,10 +386,13 @@ class WalkingController:
     def output_weights(self, domain: str, stance: int) -> tuple[float, float]:
         """Weights (legs 0, 1) of the vertical correction of the tracked output in ``domain`` with
         ``stance`` the SSP stance / DSP trailing leg: 1 for the DSP's trailing leg with
-        ``pushoff="vertical"``, else 0."""
-        if domain != "dsp" or self.pushoff != "vertical":
+        ``pushoff="vertical"`` and for its leading leg with ``swing="vertical"`` (the landing leg keeps
+        the vertical output it had as a swing leg), else 0."""
+        if domain != "dsp":
             return (0.0, 0.0)
-        return (1.0, 0.0) if stance == 0 else (0.0, 1.0)
+        trailing = 1.0 if self.pushoff == "vertical" else 0.0
+        leading = 1.0 if self.swing_output == "vertical" else 0.0
+        return (trailing, leading) if stance == 0 else (leading, trailing)
 
     def desired(self, domain: str, stance: int, tau: ArrayLike) -> FloatArray:
         """Desired leg trajectories (6 x n) of physical legs 0 and 1; see :meth:`GaitReference.desired`."""

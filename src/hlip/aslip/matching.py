@@ -40,7 +40,14 @@ from hlip.aslip.trajopt import DomainTrajectory, Gait
 from hlip.errors import InvalidParameter
 from hlip.orbits import Stance
 
-__all__ = ["GaitLinearization", "MatchedStepping", "lam2_profile"]
+__all__ = [
+    "GaitLinearization",
+    "MatchedStepping",
+    "lam2_profile",
+    "orbit_reach",
+    "reach_limit",
+    "reachable_x_minus_left",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -282,3 +289,41 @@ class MatchedStepping:
         xp = P[..., 0, 0] * xa + P[..., 0, 1] * va
         vp = P[..., 1, 0] * xa + P[..., 1, 1] * va
         return self.step_length(xp, vp, stance)
+
+
+def reach_limit(gait: Gait, leg_max: float) -> float:
+    """The leg's horizontal reach [m]: the foot-to-mass distance at which a leg at its longest,
+    ``leg_max`` [m], touches the ground from the gait's mean height ``z0``: ``sqrt(leg_max^2 - z0^2)``
+    (0.243 m for the identified leg, 1.0 m, z0 = 0.970 m)."""
+    if not (math.isfinite(leg_max) and leg_max > gait.z0):
+        raise InvalidParameter("leg_max", leg_max, f"> the gait's z0 = {gait.z0:.4f} m")
+    return math.sqrt(leg_max * leg_max - gait.z0 * gait.z0)
+
+
+def orbit_reach(lin: GaitLinearization, velocity: float, x_minus_left: float) -> float:
+    """The largest foot-to-mass distance [m] of the P2 orbit of ``lin`` at ``velocity`` [m/s] with left
+    boundary ``x_minus_left`` [m]: over both stances, the stance foot at the pre-impact ``|x^-|`` and the
+    landing foot at ``|u - x^-|`` (the mass relative to the new foot at touchdown)."""
+    m = MatchedStepping(lin, "p2", velocity, x_minus_left)
+    return max(max(abs(float(X[0])), abs(u - float(X[0]))) for X, u in m.targets.values())
+
+
+def reachable_x_minus_left(lin: GaitLinearization, velocity: float, x_minus_left: float, reach: float) -> float:
+    """The P2 boundary rule (issue 14): ``x_minus_left`` [m] if its orbit stays within ``reach`` [m]
+    (:func:`orbit_reach`), else the boundary between it and the P1 boundary ``x^-*_P1(v)`` (the P2
+    orbit that degenerates to P1, the most compact) closest to ``x_minus_left`` whose orbit's reach is
+    ``reach`` (bisection to 1e-9 m). If even P1 exceeds ``reach``, the P1 boundary. The command changes
+    the orbit only through this rule."""
+    if orbit_reach(lin, velocity, x_minus_left) <= reach:
+        return float(x_minus_left)
+    x_p1 = float(MatchedStepping(lin, "p1", velocity).targets[Stance.LEFT][0][0])
+    lo, hi = float(x_minus_left), x_p1  # lo: beyond the reach; hi: the P1 boundary
+    if orbit_reach(lin, velocity, hi) > reach:
+        return hi
+    while abs(hi - lo) > 1e-9:
+        mid = 0.5 * (lo + hi)
+        if orbit_reach(lin, velocity, mid) <= reach:
+            hi = mid
+        else:
+            lo = mid
+    return hi

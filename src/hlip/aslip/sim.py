@@ -33,7 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
-from hlip.aslip.model import NX, Dynamics, leg_kinematics
+from hlip.aslip.model import _LIMITED_EXTENSION, NX, Dynamics, leg_kinematics
 from hlip.errors import InvalidParameter
 
 __all__ = [
@@ -225,13 +225,37 @@ class HybridSimulator:
         self.event_tol = float(event_tol)
         self.z_min = float(z_min)
         self.max_domain_time = float(max_domain_time)
+        self._swing_vertical = getattr(controller, "swing_output", "length") == "vertical"
 
     # -- guards ---------------------------------------------------------------------------------
     def _touchdown_guard(self, tau: FloatArray, X: FloatArray, feet: FloatArray, stance: int) -> FloatArray:
         a = feet[stance]
         step = self.ctrl.step_length_target(tau, X[0] - a, X[2], stance)
         dx = X[0] - (a + step)
-        return np.asarray(X[4 + 2 * (1 - stance)] - np.sqrt(dx * dx + X[1] * X[1]), float)
+        r = np.sqrt(dx * dx + X[1] * X[1])
+        L = X[4 + 2 * (1 - stance)]
+        if self._swing_vertical:
+            # the swing state is the leg's vertical extent y; its length y + (r - z), at most leg_max
+            return np.asarray(np.minimum(L - X[1], self.dyn.params.leg_max - r), float)
+        return np.asarray(L - r, float)
+
+    def _to_length(self, X: FloatArray, foot: float, leg: int) -> None:
+        """Touchdown of a vertical-output swing leg: its state becomes the actual length ``r`` (the
+        vertical extent plus ``c = r - z``) and rate ``L_dot + c_dot`` (0 when held at ``leg_max``)."""
+        r, _, _, r_dot, _, _ = leg_kinematics(X, foot, leg)
+        i = 4 + 2 * leg
+        held = X[i] + (r - X[1]) > self.dyn.params.leg_max + 1e-9
+        X[i], X[i + 1] = r, (0.0 if held else X[i + 1] + r_dot - X[3])
+
+    def _to_vertical(self, X: FloatArray, foot: float, leg: int, Ld: float, Ld_dot: float) -> None:
+        """Lift-off of a vertical-output leg: its state becomes the tracked output ``y = L - e`` with
+        ``e`` the limited excess (:func:`hlip.aslip.model._tracked_output`) and rate ``y_dot``."""
+        r, _, _, r_dot, _, _ = leg_kinematics(X, foot, leg)
+        e, grad, _ = _LIMITED_EXTENSION(r - X[1], self.dyn.params.leg_max - Ld)
+        ge = np.asarray(grad).ravel()
+        i = 4 + 2 * leg
+        X[i] -= float(e)
+        X[i + 1] -= float(ge[0] * (r_dot - X[3]) - ge[1] * Ld_dot)
 
     def run(
         self,
@@ -387,6 +411,9 @@ class HybridSimulator:
                 a = ft[stance]
                 l_step = float(self.ctrl.step_length_target(np.array(tau_e), Xe[0] - a, Xe[2], stance))
                 ft[1 - stance] = a + l_step
+                if self._swing_vertical:
+                    X = Xe = Xe.copy()
+                    self._to_length(Xe, float(ft[1 - stance]), 1 - stance)
                 t_ssp, x_pre, v_pre = tau_e, float(Xe[0] - a), float(Xe[2])
                 events.append((t, "touchdown"))
                 hook = getattr(self.ctrl, "on_touchdown", None)
@@ -401,6 +428,10 @@ class HybridSimulator:
                 )
                 events.append((t, "liftoff"))
                 self.ctrl.on_step_complete(v_mean)
+                if self._swing_vertical:
+                    X = Xe = Xe.copy()
+                    Ld, Ld_dot = float(des[3 * stance, k]), float(des[3 * stance + 1, k])
+                    self._to_vertical(Xe, float(ft[stance]), stance, Ld, Ld_dot)
                 stance = 1 - stance
                 domain, tau = "ssp", 0.0
                 step_t0, step_x0, fmax = t, float(Xe[0]), 0.0

@@ -260,6 +260,9 @@ class WalkResult:
     hlip: str = "matched"
     pushoff: str = "vertical"
     warnings: tuple[str, ...] = ()
+    swing: str = "vertical"
+    x_minus_rule: str = "reach"
+    x_minus_left_used: float = math.nan
 
     def __repr__(self) -> str:
         c = self.summary
@@ -283,6 +286,9 @@ class WalkResult:
             "indexing": self.indexing,
             "hlip_model": self.hlip,
             "pushoff": self.pushoff,
+            "swing": self.swing,
+            "x_minus_rule": self.x_minus_rule if self.orbit == "p2" else None,
+            "x_minus_left_used": _num(self.x_minus_left_used) if self.orbit == "p2" else None,
             "warnings": list(self.warnings),
             "fell": self.sim.fell,
             "fall_reason": self.sim.reason or None,
@@ -330,6 +336,8 @@ def walk(
     indexing: str = "step",
     hlip: str = "matched",
     pushoff: str = "vertical",
+    swing: str = "vertical",
+    x_minus_rule: str = "reach",
     record: bool = True,
     dt: float = 1e-3,
     n_converged: int | None = None,
@@ -337,7 +345,7 @@ def walk(
 ) -> WalkResult:
     """Step in place until ``t_command`` [s], then walk at ``velocity`` [m/s] (ramped at ``ramp``
     [m/s^2]) with the H-LIP P1 or P2 stepping, for ``duration`` [s] (default
-    :func:`default_duration`: 10 s after the ramp). ``hlip``, ``pushoff``: see
+    :func:`default_duration`: 10 s after the ramp). ``hlip``, ``pushoff``, ``swing``, ``x_minus_rule``: see
     :class:`hlip.aslip.control.WalkingController`; the summary averages the last ``n_converged`` steps
     (default :data:`N_CONVERGED`)."""
     if orbit not in ("p1", "p2"):
@@ -358,6 +366,9 @@ def walk(
         indexing=indexing,
         hlip=hlip,
         pushoff=pushoff,
+        swing=swing,
+        x_minus_rule=x_minus_rule,
+        leg_max=params.leg_max,
         g=params.g,
     )
     sim = HybridSimulator(dynamics_for(params), ctrl, dt=dt)
@@ -380,6 +391,9 @@ def walk(
         hlip,
         pushoff,
         warnings,
+        swing,
+        x_minus_rule,
+        ctrl.p2_boundary(velocity) if orbit == "p2" else math.nan,
     )
 
 
