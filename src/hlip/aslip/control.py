@@ -269,7 +269,6 @@ class WalkingController:
         pushoff: str = "vertical",
         swing: str = "vertical",
         x_minus_rule: str = "reach",
-        leg_max: float | None = None,
         g: float = 9.81,
     ) -> None:
         if orbit not in ("p1", "p2"):
@@ -311,9 +310,7 @@ class WalkingController:
         if x_minus_rule not in ("reach", "fixed"):
             raise InvalidParameter("x_minus_rule", x_minus_rule, "'reach' or 'fixed'")
         self.x_minus_rule = x_minus_rule
-        if leg_max is None:
-            leg_max = float(gait.meta.get("model", {}).get("leg", [0.5, 1.05])[1])
-        self.reach = reach_limit(gait, leg_max)
+        self.reach = reach_limit(gait)
         self._reach_map = self.linearization or GaitLinearization.hlip(gait.z0, gait.t_ssp, gait.t_dsp, g)
         self._t_ssp = gait.t_ssp  # event-timed duration of the current step's SSP (step indexing)
         self._cache: dict[float, SteppingController | MatchedStepping] = {}

@@ -291,13 +291,16 @@ class MatchedStepping:
         return self.step_length(xp, vp, stance)
 
 
-def reach_limit(gait: Gait, leg_max: float) -> float:
-    """The leg's horizontal reach [m]: the foot-to-mass distance at which a leg at its longest,
-    ``leg_max`` [m], touches the ground from the gait's mean height ``z0``: ``sqrt(leg_max^2 - z0^2)``
-    (0.243 m for the identified leg, 1.0 m, z0 = 0.970 m)."""
-    if not (math.isfinite(leg_max) and leg_max > gait.z0):
-        raise InvalidParameter("leg_max", leg_max, f"> the gait's z0 = {gait.z0:.4f} m")
-    return math.sqrt(leg_max * leg_max - gait.z0 * gait.z0)
+def reach_limit(gait: Gait) -> float:
+    """The gait leg's horizontal reach [m]: the foot-to-mass distance at which a leg at the longest
+    length the gait uses, ``L_g`` (both legs, both domains), touches the ground from the gait's mean
+    height ``z0``: ``sqrt(L_g^2 - z0^2)`` (0.225 m for the identified leg: L_g = 0.9957 m, z0 = 0.970 m).
+    Beyond it a leg reaches the ground only by an extension the gait never used (the vertical outputs'
+    extension is limited to the leg range, docs/aslip.md, P2)."""
+    L_g = max(float(np.max(d.X[[4, 6]])) for d in (gait.ssp, gait.dsp))
+    if not L_g > gait.z0:
+        raise InvalidParameter("gait", f"longest leg {L_g:.4f} m", f"> its mean height z0 = {gait.z0:.4f} m")
+    return math.sqrt(L_g * L_g - gait.z0 * gait.z0)
 
 
 def orbit_reach(lin: GaitLinearization, velocity: float, x_minus_left: float) -> float:

@@ -368,7 +368,6 @@ def walk(
         pushoff=pushoff,
         swing=swing,
         x_minus_rule=x_minus_rule,
-        leg_max=params.leg_max,
         g=params.g,
     )
     sim = HybridSimulator(dynamics_for(params), ctrl, dt=dt)
