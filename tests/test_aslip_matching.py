@@ -7,7 +7,13 @@ import math
 import numpy as np
 import pytest
 
-from hlip.aslip.matching import GaitLinearization, MatchedStepping
+from hlip.aslip.matching import (
+    GaitLinearization,
+    MatchedStepping,
+    orbit_reach,
+    reach_limit,
+    reachable_x_minus_left,
+)
 from hlip.aslip.mismatch import (
     finite_difference_step_map,
     leg_energy_per_step,
@@ -110,6 +116,60 @@ def test_vertical_pushoff_changes_nothing_in_place(setup):
     assert len(a.sim.steps) == len(b.sim.steps) > 3
     for sa, sb in zip(a.sim.steps, b.sim.steps, strict=True):
         assert sa.t_ssp == pytest.approx(sb.t_ssp, abs=1e-9) and sa.t_dsp == pytest.approx(sb.t_dsp, abs=1e-9)
+
+
+def test_vertical_swing_changes_nothing_in_place(setup):
+    """In place the swing foot lands under the mass (r = z): the vertical swing/landing output is the
+    actuated length, so the steps are the same; walking, touchdown comes earlier (T_SSP falls)."""
+    gait, params = setup
+    a = walk(gait, params, "p1", 0.0, duration=2.0, swing="vertical", record=False)
+    b = walk(gait, params, "p1", 0.0, duration=2.0, swing="length", record=False)
+    assert len(a.sim.steps) == len(b.sim.steps) > 3
+    for sa, sb in zip(a.sim.steps, b.sim.steps, strict=True):
+        assert sa.t_ssp == pytest.approx(sb.t_ssp, abs=1e-9) and sa.t_dsp == pytest.approx(sb.t_dsp, abs=1e-9)
+    dur = 6.0
+    fast = walk(gait, params, "p1", 0.6, duration=dur, swing="vertical", record=True)
+    slow = walk(gait, params, "p1", 0.6, duration=dur, swing="length", record=False)
+    assert fast.sim.steps[-1].t_ssp < slow.sim.steps[-1].t_ssp - 3e-3
+    # at every touchdown the landing leg's state is its physical length (spring deflection 0)
+    log = fast.sim.log
+    assert log is not None
+    tds = [t for t, kind in fast.sim.events if kind == "touchdown"][-4:]
+    for t in tds:
+        k = int(np.flatnonzero(np.isclose(log.t, t, atol=1e-12))[-1])
+        k = min(k + 1, len(log.t) - 1)  # the first sample after the event (DSP)
+        X, feet = log.X[:, k], log.feet[:, k]
+        r = [float(np.hypot(X[0] - feet[i], X[1])) for i in (0, 1)]
+        s = [X[4] - r[0], X[6] - r[1]]
+        assert min(abs(s[0]), abs(s[1])) < 2e-3  # the landing leg: barely compressed one tick later
+
+
+def test_p2_reach_rule_on_the_hlip_map():
+    """The P2 boundary rule (reachable_x_minus_left) on the H-LIP map (z0 0.97, T 0.32/0.03 s)."""
+    lin = GaitLinearization.hlip(0.97, 0.32, 0.03)
+    reach = 0.2
+    # within reach: the commanded boundary
+    assert reachable_x_minus_left(lin, 0.3, -0.05, reach) == -0.05
+    assert orbit_reach(lin, 0.3, -0.05) < reach
+    # beyond: the boundary moved toward P1 until the orbit's reach is the limit
+    assert orbit_reach(lin, 0.7, -0.05) > reach
+    x = reachable_x_minus_left(lin, 0.7, -0.05, reach)
+    x_p1 = MatchedStepping(lin, "p1", 0.7).targets[Stance.LEFT][0][0]
+    assert -0.05 < x < x_p1
+    assert orbit_reach(lin, 0.7, x) == pytest.approx(reach, abs=1e-6)
+    assert orbit_reach(lin, 0.7, x - 1e-3) > reach  # the closest such boundary
+    # from the other side (+0.3 m beyond P1) it comes down to the same limit
+    y = reachable_x_minus_left(lin, 0.7, 0.3, reach)
+    assert x_p1 < y < 0.3 and orbit_reach(lin, 0.7, y) == pytest.approx(reach, abs=1e-6)
+    # P1 itself beyond the reach: the P1 boundary
+    assert reachable_x_minus_left(lin, 0.7, -0.05, 0.01) == pytest.approx(x_p1, abs=1e-12)
+
+
+def test_reach_limit_of_the_gait(setup):
+    gait, _ = setup
+    L_g = max(float(np.max(d.X[[4, 6]])) for d in (gait.ssp, gait.dsp))
+    assert reach_limit(gait) == pytest.approx(math.sqrt(L_g**2 - gait.z0**2), rel=1e-12)
+    assert 0.15 < reach_limit(gait) < 0.3
 
 
 def test_finite_difference_step_map_in_place_is_the_gait_linearization(setup):

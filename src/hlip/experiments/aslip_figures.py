@@ -350,27 +350,28 @@ def make_fig5e(out_dir: Path, *, quick: bool = False) -> list[Path]:
     """Seed Fig. 5(e): P1 walks at v^d = 0.1 ... 0.9 m/s: converged T_SSP, step length, velocity error."""
     gait, params = _setup()
     vs = P1_SWEEP[::4] if quick else P1_SWEEP
-    variants = (("matched", "vertical"), ("gait", "length"))
+    variants = FIG5E_VARIANTS
     jobs = [
         {
             "orbit": "p1",
             "velocity": v,
             "hlip": hl,
             "pushoff": po,
+            "swing": sw,
             "record": False,
             "duration": _duration(False, v),
         }
-        for hl, po in variants
+        for hl, po, sw in variants
         for v in vs
     ]
     res_all = _walks(gait, params, jobs)
     fig = Figure(figsize=(5.0, 6.4))
     axs = fig.subplots(3, 1, sharex=True)
     rows: list[list[object]] = []
-    for i, (hl, po) in enumerate(variants):
-        res = [r for r in res_all if r.hlip == hl and r.pushoff == po]
+    for i, (hl, po, sw) in enumerate(variants):
+        res = [r for r in res_all if r.hlip == hl and r.pushoff == po and r.swing == sw]
         v = np.array([r.velocity for r in res])
-        label = f"H-LIP {hl}, push-off {po}" + (" (default)" if i == 0 else "")
+        label = f"H-LIP {hl}, push-off {po}, swing {sw}" + (" (default)" if i == 0 else "")
         c = _COLORS[i]
         plot_sweep(axs[0], v, [r.summary.t_ssp for r in res], ylabel="converged $T_{SSP}$ [s]", color=c)
         plot_sweep(axs[1], v, [r.summary.step_length for r in res], ylabel="converged $l$ [m]", color=c)
@@ -387,6 +388,7 @@ def make_fig5e(out_dir: Path, *, quick: bool = False) -> list[Path]:
             [
                 hl,
                 po,
+                sw,
                 r.velocity,
                 r.sim.fell,
                 r.summary.velocity,
@@ -401,11 +403,14 @@ def make_fig5e(out_dir: Path, *, quick: bool = False) -> list[Path]:
     axs[2].set_xlabel("$v^d$ [m/s]")
     axs[0].set_title("P1, 10 s after the ramp, last 3 steps (band: $\\pm$2 %)", fontsize=8)
     png = save_png(fig, out_dir, "fig5e", quick)
-    header = ["hlip", "pushoff", "v_d", "fell", "velocity", "velocity_error", "t_ssp", "t_dsp", "step_length"]
+    header = ["hlip", "pushoff", "swing", "v_d", "fell", "velocity", "velocity_error", "t_ssp", "t_dsp", "step_length"]
     csv_ = write_csv(out_dir, "fig5e", header, rows)
     return [png, csv_]
 
 
+# fig5e: the default (vertical swing and push-off), the previous default (vertical push-off only), plain
+FIG5E_VARIANTS = (("matched", "vertical", "vertical"), ("matched", "vertical", "length"), ("gait", "length", "length"))
+# the mismatch analysis was measured with the actuated swing leg (``swing="length"``, docs/aslip.md)
 MISMATCH_VARIANTS = (("gait", "length"), ("matched", "length"), ("gait", "vertical"), ("matched", "vertical"))
 
 
@@ -419,7 +424,7 @@ def make_aslip_mismatch(out_dir: Path, *, quick: bool = False) -> list[Path]:
         "matched": GaitLinearization.from_gait(gait),
     }
     jobs = [
-        {"orbit": "p1", "velocity": v, "hlip": hl, "pushoff": po, "duration": _duration(quick, v)}
+        {"orbit": "p1", "velocity": v, "hlip": hl, "pushoff": po, "swing": "length", "duration": _duration(quick, v)}
         for hl, po in MISMATCH_VARIANTS
         for v in vs
     ]
