@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import itertools
 
 import pytest
 from PIL import Image
@@ -51,13 +52,15 @@ def test_sweep_data_default_within_2_percent_plain_biased(outputs):
     (csv_path,) = [p for p in outputs["fig5e"] if p.suffix == ".csv"]
     with csv_path.open() as fh:
         rows = list(csv.DictReader(fh))
-    default = [r for r in rows if (r["hlip"], r["pushoff"], r["swing"]) == ("matched", "vertical", "vertical")]
+    default = [
+        r for r in rows if (r["hlip"], r["pushoff"], r["swing"]) == ("matched", "vertical", "vertical")
+    ]
     plain = [r for r in rows if (r["hlip"], r["pushoff"], r["swing"]) == ("gait", "length", "length")]
     assert len(default) >= 3 and len(plain) == len(default) and len(rows) == 3 * len(default)
     for r in default:
         assert r["fell"] == "False" and abs(float(r["velocity_error"])) < 0.02
     t_ssp = [float(r["t_ssp"]) for r in default]  # seed Fig. 5(e): T_SSP falls with the speed
-    assert all(a > b for a, b in zip(t_ssp, t_ssp[1:])) and t_ssp[0] - t_ssp[-1] > 5e-3
+    assert all(a > b for a, b in itertools.pairwise(t_ssp)) and t_ssp[0] - t_ssp[-1] > 5e-3
     assert float(plain[-1]["velocity_error"]) < -0.05  # 0.9 m/s: the plain controller's bias
 
 

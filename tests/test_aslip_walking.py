@@ -73,7 +73,14 @@ def test_trends_with_speed_parallel_sweep(setup):
     vs = [0.1, 0.5, 0.9]
     jobs = [{"orbit": "p1", "velocity": v, "record": False} for v in vs]
     jobs += [
-        {"orbit": "p1", "velocity": v, "hlip": "gait", "pushoff": "length", "swing": "length", "record": False}
+        {
+            "orbit": "p1",
+            "velocity": v,
+            "hlip": "gait",
+            "pushoff": "length",
+            "swing": "length",
+            "record": False,
+        }
         for v in vs
     ]
     jobs += [{"orbit": "p1", "velocity": v, "swing": "length", "record": False} for v in vs]
@@ -186,7 +193,9 @@ def test_acceptance_sweep_p1_2_percent_p2_3_percent(setup):
     vs = [round(0.1 * k, 1) for k in range(1, 10)]
     jobs = [{"orbit": "p1", "velocity": v, "record": False} for v in vs]
     jobs += [
-        {"orbit": "p2", "velocity": v, "x_minus_left": xm, "record": False} for xm in (0.05, -0.05) for v in vs
+        {"orbit": "p2", "velocity": v, "x_minus_left": xm, "record": False}
+        for xm in (0.05, -0.05)
+        for v in vs
     ]
     res = sweep(gait, params, jobs, processes=2)
     for r in res:

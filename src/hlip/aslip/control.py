@@ -19,6 +19,15 @@
   (docs/aslip.md, *Mismatch*); the corrected target is limited to the leg range (``leg_max``: the leg
   is held there, :func:`hlip.aslip.model.build_dynamics`). ``pushoff="length"`` is the plain replay of
   the actuated length.
+* Swing/landing leg: with ``swing="vertical"`` (default) the swing leg tracks ``L^d`` with its vertical
+  extent (its length is ``L^d + r_sw - z`` to the planned foot point, limited to the leg range), so it
+  touches down when the gait's swing length reaches the ground below the mass, and the DSP's leading
+  leg keeps the vertical output; the simulator reads ``swing_output`` (touchdown guard, the leg state at
+  the events, :class:`hlip.aslip.sim.HybridSimulator`). T_SSP then falls with speed (seed Fig. 5(e);
+  docs/aslip.md). ``swing="length"``: the actuated length (touchdown at ``L_sw = |p - foot|``).
+* P2 boundary: ``x_minus_rule="reach"`` (default) replaces an orbit beyond the gait leg's reach by the
+  nearest reachable P2 orbit (:func:`hlip.aslip.matching.reachable_x_minus_left`); ``"fixed"`` uses
+  ``x_minus_left`` as given.
 * Swing foot: the aSLIP swing leg is massless, so its foot is placed directly at the step length
   (seed Eq. 21) ``l(t) = (1 - c(t)) l_0 + c(t) l^d(t)`` measured from the stance foot,
   where ``l_0`` is the swing foot's position relative to the stance foot at the start of the SSP (minus
@@ -245,6 +254,10 @@ class WalkingController:
             ``"gait"``: the H-LIP with the gait's z0, T_SSP, T_DSP (module docstring).
         pushoff: ``"vertical"``: the DSP's trailing leg tracks its vertical length; ``"length"``: its
             actuated length (module docstring).
+        swing: ``"vertical"``: the swing and DSP leading leg track their vertical extent; ``"length"``:
+            the actuated length (module docstring).
+        x_minus_rule: ``"reach"``: the P2 boundary moved toward P1 within the gait leg's reach;
+            ``"fixed"``: as given (:meth:`p2_boundary`).
         hlip_stepping: False places the swing foot at the stance foot (``l^d = 0``, open-loop stepping
             in place; used to re-simulate the optimized gait).
     """

@@ -311,7 +311,9 @@ def orbit_reach(lin: GaitLinearization, velocity: float, x_minus_left: float) ->
     return max(max(abs(float(X[0])), abs(u - float(X[0]))) for X, u in m.targets.values())
 
 
-def reachable_x_minus_left(lin: GaitLinearization, velocity: float, x_minus_left: float, reach: float) -> float:
+def reachable_x_minus_left(
+    lin: GaitLinearization, velocity: float, x_minus_left: float, reach: float
+) -> float:
     """The P2 boundary rule (issue 14): ``x_minus_left`` [m] if its orbit stays within ``reach`` [m]
     (:func:`orbit_reach`), else the boundary between it and the P1 boundary ``x^-*_P1(v)`` (the P2
     orbit that degenerates to P1, the most compact) closest to ``x_minus_left`` whose orbit's reach is

@@ -403,13 +403,28 @@ def make_fig5e(out_dir: Path, *, quick: bool = False) -> list[Path]:
     axs[2].set_xlabel("$v^d$ [m/s]")
     axs[0].set_title("P1, 10 s after the ramp, last 3 steps (band: $\\pm$2 %)", fontsize=8)
     png = save_png(fig, out_dir, "fig5e", quick)
-    header = ["hlip", "pushoff", "swing", "v_d", "fell", "velocity", "velocity_error", "t_ssp", "t_dsp", "step_length"]
+    header = [
+        "hlip",
+        "pushoff",
+        "swing",
+        "v_d",
+        "fell",
+        "velocity",
+        "velocity_error",
+        "t_ssp",
+        "t_dsp",
+        "step_length",
+    ]
     csv_ = write_csv(out_dir, "fig5e", header, rows)
     return [png, csv_]
 
 
 # fig5e: the default (vertical swing and push-off), the previous default (vertical push-off only), plain
-FIG5E_VARIANTS = (("matched", "vertical", "vertical"), ("matched", "vertical", "length"), ("gait", "length", "length"))
+FIG5E_VARIANTS = (
+    ("matched", "vertical", "vertical"),
+    ("matched", "vertical", "length"),
+    ("gait", "length", "length"),
+)
 # the mismatch analysis was measured with the actuated swing leg (``swing="length"``, docs/aslip.md)
 MISMATCH_VARIANTS = (("gait", "length"), ("matched", "length"), ("gait", "vertical"), ("matched", "vertical"))
 
@@ -424,7 +439,14 @@ def make_aslip_mismatch(out_dir: Path, *, quick: bool = False) -> list[Path]:
         "matched": GaitLinearization.from_gait(gait),
     }
     jobs = [
-        {"orbit": "p1", "velocity": v, "hlip": hl, "pushoff": po, "swing": "length", "duration": _duration(quick, v)}
+        {
+            "orbit": "p1",
+            "velocity": v,
+            "hlip": hl,
+            "pushoff": po,
+            "swing": "length",
+            "duration": _duration(quick, v),
+        }
         for hl, po in MISMATCH_VARIANTS
         for v in vs
     ]
