@@ -65,6 +65,7 @@ __all__ = [
     "energy",
     "leg_forces",
     "leg_kinematics",
+    "limited_extension",
     "polar_accelerations",
     "rhs_expression",
 ]
@@ -334,6 +335,14 @@ def _limited_extension_function() -> ca.Function:
 
 
 _LIMITED_EXTENSION = _limited_extension_function()
+
+
+def limited_extension(c: float, margin: float) -> tuple[float, float, float]:
+    """The vertical output's extension ``c`` [m] limited to ``margin`` [m] (:func:`_tracked_output`, the
+    same rounded ``min``) and its partial derivatives ``(e, de/dc, de/dmargin)`` (numbers)."""
+    e, g, _ = _LIMITED_EXTENSION(float(c), float(margin))
+    ge = np.asarray(g, float).ravel()
+    return float(e), float(ge[0]), float(ge[1])
 
 
 def _tracked_output(

@@ -33,7 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
-from hlip.aslip.model import _LIMITED_EXTENSION, NX, Dynamics, leg_kinematics
+from hlip.aslip.model import NX, Dynamics, leg_kinematics, limited_extension
 from hlip.errors import InvalidParameter
 
 __all__ = [
@@ -251,11 +251,10 @@ class HybridSimulator:
         """Lift-off of a vertical-output leg: its state becomes the tracked output ``y = L - e`` with
         ``e`` the limited excess (:func:`hlip.aslip.model._tracked_output`) and rate ``y_dot``."""
         r, _, _, r_dot, _, _ = leg_kinematics(X, foot, leg)
-        e, grad, _ = _LIMITED_EXTENSION(r - X[1], self.dyn.params.leg_max - Ld)
-        ge = np.asarray(grad).ravel()
+        e, de_dc, de_dm = limited_extension(r - X[1], self.dyn.params.leg_max - Ld)
         i = 4 + 2 * leg
-        X[i] -= float(e)
-        X[i + 1] -= float(ge[0] * (r_dot - X[3]) - ge[1] * Ld_dot)
+        X[i] -= e
+        X[i + 1] -= de_dc * (r_dot - X[3]) - de_dm * Ld_dot
 
     def run(
         self,
