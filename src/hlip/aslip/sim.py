@@ -12,7 +12,12 @@ Illinois variant of regula falsi on the sub-step length, to ``event_tol`` second
 * SSP -> DSP (touchdown): the swing foot, placed at ``a_stance + l(t)`` by the controller, reaches the
   ground: ``g = L_swing - |p - (a_stance + l(t), 0)|`` crosses 0 upwards (armed after
   ``controller.touchdown_arm_time`` into the SSP). The impact map is the identity on the state (mass
-  velocity and L_dot continuous; the new spring rate ``s_dot^+ = L_dot - r_dot^+`` follows).
+  velocity and L_dot continuous; the new spring rate ``s_dot^+ = L_dot - r_dot^+`` follows). With a
+  controller whose ``swing_output`` is ``"vertical"`` the swing leg's state is its vertical extent ``y``
+  (its length is ``y + r - z``, at most ``leg_max``): ``g = min(L_swing - z, leg_max - r)``, and the
+  events change the leg's coordinates, continuous in the physical leg: at touchdown ``L := r``,
+  ``L_dot := L_dot + r_dot - z_dot``; at lift-off the trailing leg's ``L := L - e``, ``L_dot := L_dot -
+  e_dot`` (``e`` the limited extension, :func:`hlip.aslip.model.limited_extension`).
 * DSP -> SSP (lift-off): the trailing leg's (unclipped) force ``K s + D s_dot`` reaches 0.
 * Failure ("fell"): the stance leg's force reaches 0 in SSP (flight, not modelled), the mass height drops
   below ``z_min``, a domain lasts longer than ``max_domain_time`` or the state is not finite.
