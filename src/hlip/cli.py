@@ -52,7 +52,7 @@ _COMMAND_MODULES = (
     "hlip.apps.figures_cli",
     "hlip.apps.aslip_cli",
     "hlip.apps.cassie_cli",
-    "hlip.sweep.cli",
+    "hlip.apps.sweep_cli",
 )
 
 

@@ -20,6 +20,7 @@ FIGURE_MODULES = (
     "hlip.experiments.aslip_figures",
     "hlip.experiments.cassie_figures",
     "hlip.experiments.cassie_push",
+    "hlip.experiments.envelope",
 )
 
 

@@ -18,6 +18,16 @@ ladder until the first fall. Every trial is reported, so a non-monotone case is 
 The push time is a fixed simulated time, so the gait phase at the push differs between compositions;
 the domain and stance at the push are recorded with each trial.
 
+Every trial is one case of the sweep runner: a :class:`PushCase` run by :data:`TRIAL_RUNNER` (a
+:class:`hlip.sweep.runner.CaseRunner`) through :func:`hlip.sweep.run.execute_case` on an
+:class:`hlip.sweep.executor.Executor`. :func:`run_push_searches` advances all searches in rounds:
+each round submits the next trial of every unfinished search at once (the searches are
+independent; within one the next magnitude depends on the last result), so a table of 8 searches
+keeps a pool busy. :func:`run_push_table` uses a :class:`~hlip.sweep.executor.ProcessPool`;
+:func:`max_survivable_push` (one search: nothing to run in parallel) runs in the calling process
+(:class:`~hlip.sweep.executor.Inline`). A trial that raises or dies ends the search with an error
+naming it (a push study has no "error" verdict).
+
 Figure/table ``cassie_push`` (in :data:`hlip.experiments.FIGURE_MODULES`):
 ``cassie_push.json`` (all trials, the settings) and ``cassie_push.png`` (bars per composition and
 direction).
@@ -27,10 +37,9 @@ from __future__ import annotations
 
 import json
 import math
-import multiprocessing
 import sys
-from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field, replace
+from collections.abc import Callable, Generator, Mapping, Sequence
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -41,9 +50,10 @@ from hlip.config import to_dict
 from hlip.domain import Domain
 from hlip.errors import InvalidParameter
 from hlip.experiments.cassie_runs import walk_ended_early
-from hlip.interrupts import completed, submit_all, worker_pool
 from hlip.orbits import Stance
 from hlip.sim.walk import Push, WalkConfig, WalkLog, run_walk
+from hlip.sweep.executor import Executor, Inline, ProcessPool
+from hlip.sweep.run import execute_case
 
 __all__ = [
     "COMPOSITIONS",
@@ -52,9 +62,12 @@ __all__ = [
     "MAX_PULSE_S",
     "OBSERVE_S",
     "PUSH_DURATION_S",
+    "TRIAL_RUNNER",
+    "PushCase",
     "PushResult",
     "PushSettings",
     "PushTrial",
+    "PushTrialRunner",
     "make_cassie_push",
     "max_survivable_push",
     "push_base_config",
@@ -62,6 +75,7 @@ __all__ = [
     "push_trial",
     "push_vector_n",
     "result_json",
+    "run_push_searches",
     "run_push_table",
 ]
 
@@ -216,6 +230,142 @@ def push_trial(base: WalkConfig, direction: str, magnitude_n: float, settings: P
     )
 
 
+@dataclass(frozen=True)
+class PushCase:
+    """One trial as a sweep case: the walk ``base``, the push ``direction`` and ``magnitude_n`` [N],
+    and the settings (push time, pulse, observation)."""
+
+    base: WalkConfig = field(default_factory=WalkConfig)
+    direction: str = "lateral"
+    magnitude_n: float = 0.0
+    settings: PushSettings = field(default_factory=PushSettings)
+
+
+_TRIAL_KEYS = tuple(f.name for f in fields(PushTrial))
+
+
+@dataclass(frozen=True)
+class PushTrialRunner:
+    """The :class:`hlip.sweep.runner.CaseRunner` of a push trial: :func:`push_trial` of a
+    :class:`PushCase`; its summary is the :class:`PushTrial` as a dict, status ``"pass"`` when the
+    robot survived, ``"fall"`` otherwise."""
+
+    @property
+    def config_type(self) -> type:
+        return PushCase
+
+    @property
+    def summary_keys(self) -> tuple[str, ...]:
+        return _TRIAL_KEYS
+
+    @property
+    def default_keep(self) -> tuple[str, ...]:
+        return _TRIAL_KEYS
+
+    def default_config(self) -> PushCase:
+        return PushCase()
+
+    def __call__(self, case: PushCase) -> dict[str, Any]:
+        return asdict(push_trial(case.base, case.direction, case.magnitude_n, case.settings))
+
+    def status(self, summary: Mapping[str, Any]) -> str:
+        return "pass" if summary["survived"] else "fall"
+
+
+TRIAL_RUNNER = PushTrialRunner()
+
+
+def _search(n_rungs: int, strategy: str) -> Generator[int, bool, int]:
+    """The ladder search as a coroutine: yields the next rung k to try (magnitude k * step_n), is
+    sent whether it survived, returns the largest surviving rung (0: none)."""
+    if strategy == "ladder":
+        best = 0
+        for k in range(1, n_rungs + 1):
+            if not (yield k):
+                break
+            best = k
+        return best
+    if (yield n_rungs):
+        return n_rungs
+    lo, hi = 0, n_rungs  # invariant: lo survives (0: no push, assumed), hi falls
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if (yield mid):
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+@dataclass
+class _Search:
+    """The state of one search (mutable: the driver's bookkeeping, never shared)."""
+
+    base: WalkConfig
+    direction: str
+    coroutine: Generator[int, bool, int]
+    rung: int | None
+    trials: dict[int, PushTrial] = field(default_factory=dict)
+    best: int = 0
+
+
+def run_push_searches(
+    searches: Sequence[tuple[str, str, str]],
+    settings: PushSettings | None = None,
+    executor: Executor | None = None,
+    *,
+    progress: Callable[[str], None] | None = None,
+    tree: WalkConfig | None = None,
+) -> list[PushResult]:
+    """:func:`max_survivable_push` for every ``(sagittal, coronal, direction)`` of ``searches``,
+    their trials run as sweep cases on ``executor`` (default: :class:`~hlip.sweep.executor.Inline`),
+    one round of next trials at a time (see the module docstring). Results in input order."""
+    s = settings if settings is not None else PushSettings()
+    ex = executor if executor is not None else Inline()
+    n_rungs = math.floor(s.max_n / s.step_n + 1e-9)
+    state: list[_Search] = []
+    for sagittal, coronal, direction in searches:
+        push_vector_n(direction, 0.0)  # validates the direction
+        coroutine = _search(n_rungs, s.strategy)
+        base = push_base_config(sagittal, coronal, s, tree)
+        state.append(_Search(base, direction, coroutine, next(coroutine)))
+    while active := [st for st in state if st.rung is not None]:
+        payloads = [
+            (TRIAL_RUNNER, PushCase(st.base, st.direction, (st.rung or 0) * s.step_n, s)) for st in active
+        ]
+        for outcome in ex.imap_unordered(execute_case, payloads, None):
+            st = active[outcome.index]
+            case = payloads[outcome.index][1]
+            value: dict[str, Any] = outcome.value if outcome.failure is None else {}
+            if outcome.failure is not None or value["error"] is not None:
+                why = outcome.failure.message if outcome.failure is not None else value["error"]
+                raise RuntimeError(
+                    f"push trial {st.base.name} {st.direction} {case.magnitude_n:g} N failed: {why}"
+                )
+            trial = PushTrial(**value["summary"])
+            st.trials[st.rung or 0] = trial
+            if progress is not None:
+                progress(
+                    f"{st.base.name} {st.direction} {trial.magnitude_n:g} N: "
+                    + ("survived" if trial.survived else f"fell at {trial.end_time_s:.2f} s")
+                )
+            try:
+                st.rung = st.coroutine.send(trial.survived)
+            except StopIteration as stop:
+                st.rung, st.best = None, int(stop.value)
+    return [
+        PushResult(
+            composition=st.base.name,
+            direction=st.direction,
+            max_survived_n=st.best * s.step_n,
+            censored=st.best == n_rungs,
+            trials=tuple(st.trials[k] for k in sorted(st.trials)),
+            pulse_s=s.pulse_s,
+        )
+        for st in state
+    ]
+
+
 def max_survivable_push(
     sagittal: str,
     coronal: str,
@@ -224,59 +374,16 @@ def max_survivable_push(
     *,
     progress: Callable[[str], None] | None = None,
     tree: WalkConfig | None = None,
+    executor: Executor | None = None,
 ) -> PushResult:
     """The largest ladder magnitude (multiples of ``step_n`` up to ``max_n`` [N]) that the composition
     survives in ``direction`` (see the module docstring for the search and the criterion); ``tree``:
-    the config tree of the walks (default: the defaults)."""
-    s = settings if settings is not None else PushSettings()
-    push_vector_n(direction, 0.0)  # validates the direction
-    base = push_base_config(sagittal, coronal, s, tree)
-    n_rungs = math.floor(s.max_n / s.step_n + 1e-9)
-    trials: dict[int, PushTrial] = {}
-
-    def survives(k: int) -> bool:
-        if k not in trials:
-            trials[k] = push_trial(base, direction, k * s.step_n, s)
-            if progress is not None:
-                t = trials[k]
-                progress(
-                    f"{base.name} {direction} {t.magnitude_n:g} N: "
-                    + ("survived" if t.survived else f"fell at {t.end_time_s:.2f} s")
-                )
-        return trials[k].survived
-
-    if s.strategy == "ladder":
-        best = 0
-        for k in range(1, n_rungs + 1):
-            if not survives(k):
-                break
-            best = k
-    else:
-        if survives(n_rungs):
-            best = n_rungs
-        else:
-            lo, hi = 0, n_rungs  # invariant: lo survives (0: no push, assumed), hi falls
-            while hi - lo > 1:
-                mid = (lo + hi) // 2
-                if survives(mid):
-                    lo = mid
-                else:
-                    hi = mid
-            best = lo
-    return PushResult(
-        composition=base.name,
-        direction=direction,
-        max_survived_n=best * s.step_n,
-        censored=best == n_rungs,
-        trials=tuple(trials[k] for k in sorted(trials)),
-        pulse_s=s.pulse_s,
+    the config tree of the walks (default: the defaults); ``executor``: where the trials run
+    (default: in this process, one after the other)."""
+    (result,) = run_push_searches(
+        [(sagittal, coronal, direction)], settings, executor, progress=progress, tree=tree
     )
-
-
-def _job(sagittal: str, coronal: str, direction: str, settings: dict[str, Any]) -> dict[str, Any]:
-    s = PushSettings(**{**settings, "velocity": tuple(settings["velocity"])})
-    r = max_survivable_push(sagittal, coronal, direction, s, progress=_stderr)
-    return result_json(r)
+    return result
 
 
 def result_json(r: PushResult) -> dict[str, Any]:
@@ -301,18 +408,18 @@ def run_push_table(
     settings: PushSettings,
     *,
     workers: int = 2,
+    executor: Executor | None = None,
 ) -> list[dict[str, Any]]:
-    """:func:`max_survivable_push` for every (composition, direction), ``workers`` processes."""
+    """:func:`max_survivable_push` for every (composition, direction) (:func:`result_json` each, in
+    that order), the trials on ``executor`` (default: a process pool of ``workers`` processes, at
+    most one per search); progress lines on stderr."""
     jobs = [(sg, cr, d) for sg, cr in compositions for d in directions]
-    sd = asdict(settings)
-    ctx = multiprocessing.get_context("spawn")
-    results: dict[tuple[str, str, str], dict[str, Any]] = {}
-    with worker_pool(max(1, min(workers, len(jobs))), mp_context=ctx) as pool:
-        submitted = submit_all(pool, _job, [(sg, cr, d, sd) for sg, cr, d in jobs])
-        futures = dict(zip(submitted, jobs, strict=True))
-        for fut in completed(futures, ordered=False):
-            results[futures[fut]] = fut.result()
-    return [results[j] for j in jobs]
+    if executor is not None:
+        results = run_push_searches(jobs, settings, executor, progress=_stderr)
+    else:
+        with ProcessPool(max(1, min(workers, len(jobs)))) as pool:
+            results = run_push_searches(jobs, settings, pool, progress=_stderr)
+    return [result_json(r) for r in results]
 
 
 def make_cassie_push(out_dir: Path, *, quick: bool = False) -> list[Path]:

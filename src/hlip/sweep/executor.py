@@ -15,7 +15,13 @@ does not answer (stuck inside compiled code, where the alarm cannot interrupt it
 fresh interpreters, no state forked from the driver) and hands each a case as soon as it is free; a
 killed or dead worker is replaced by a fresh one. Workers ignore SIGINT (the driver handles Ctrl-C and
 stops them) and, on Linux, are killed when the driver dies (``PR_SET_PDEATHSIG``), so a SIGKILL of
-the sweep leaves no orphans computing. The Ray backend is :mod:`hlip.sweep.ray_backend`.
+the sweep leaves no orphans computing. Each worker starts with one BLAS/OpenMP thread
+(:data:`WORKER_THREAD_ENV`, unless the variable is set already): the pool is the parallelism, and
+``jobs`` processes each running a threaded OpenBLAS would oversubscribe the cores (2 workers x 2
+OpenBLAS threads on 2 cores). The Ray backend is :mod:`hlip.sweep.ray_backend`.
+
+:class:`Inline` runs the items one after the other in the calling process (no start-up, no
+pickling): for a single search that cannot run in parallel (``hlip cassie push``) and for tests.
 """
 
 from __future__ import annotations
@@ -40,8 +46,10 @@ from hlip.errors import InvalidParameter
 
 __all__ = [
     "START_GRACE_S",
+    "WORKER_THREAD_ENV",
     "CaseTimeout",
     "Executor",
+    "Inline",
     "Outcome",
     "ProcessPool",
     "TaskFailure",
@@ -107,7 +115,56 @@ class Executor(ABC):
         self.close()
 
 
+class Inline(Executor):
+    """Runs the items one after the other in this process, in input order (one worker). The
+    per-case alarm of :func:`call_with_timeout` applies when called from the main thread; a crash
+    in compiled code ends the caller too (no process boundary)."""
+
+    name = "inline"
+
+    @property
+    def workers(self) -> int:
+        return 1
+
+    def imap_unordered(
+        self, fn: Callable[[Any], Any], items: Sequence[Any], timeout_s: float | None
+    ) -> Generator[Outcome, None, None]:
+        for index, item in enumerate(items):
+            t0 = time.monotonic()
+            kind, value = call_with_timeout(fn, item, timeout_s)
+            latency = time.monotonic() - t0
+            if kind == "ok":
+                yield Outcome(index, value, None, latency)
+            else:
+                failure = TaskFailure("timeout" if kind == "timeout" else "crash", str(value))
+                yield Outcome(index, None, failure, latency)
+
+
 _PR_SET_PDEATHSIG = 1
+# One thread per BLAS / OpenMP runtime in each pool worker (set at spawn, before numpy loads).
+WORKER_THREAD_ENV: dict[str, str] = {
+    "OMP_NUM_THREADS": "1",
+    "OPENBLAS_NUM_THREADS": "1",
+    "MKL_NUM_THREADS": "1",
+    "NUMEXPR_NUM_THREADS": "1",
+}
+_ENV_LOCK = threading.Lock()
+
+
+@contextlib.contextmanager
+def _worker_environment() -> Generator[None, None, None]:
+    """:data:`WORKER_THREAD_ENV` in ``os.environ`` (the variables not set already) while a worker
+    is spawned (it inherits the environment), restored afterwards."""
+    with _ENV_LOCK:
+        added = {k: v for k, v in WORKER_THREAD_ENV.items() if k not in os.environ}
+        os.environ.update(added)
+        try:
+            yield
+        finally:
+            for key in added:
+                os.environ.pop(key, None)
+
+
 START_GRACE_S = 120.0  # allowance for a fresh worker's start-up (interpreter, imports) [s]
 
 
@@ -185,7 +242,8 @@ class _Worker:
     def __init__(self, ctx: Any) -> None:
         self.conn, child = ctx.Pipe()
         self.process = ctx.Process(target=_worker_main, args=(child,), daemon=True)
-        self.process.start()
+        with _worker_environment():
+            self.process.start()
         child.close()
 
     def stop(self, grace_s: float = 5.0) -> None:

@@ -6,6 +6,11 @@ tables: ``velocity[0]``, ``pushes[0].force_n[1]``). A *group* is one combination
 leaves; the pass map draws one panel per group with the first two numeric leaves that vary across
 the sweep as x and y (one varying leaf: y = 0; none: x = the case index).
 
+When the two numeric leaves of the map are the commanded velocity (``velocity[0]``, ``velocity[1]``
+of a :class:`~hlip.sim.walk.WalkConfig`, both in m/s) and a row's summary has ``final_velocity``
+(same units), the panel also carries the achieved velocity of that case (not of falls, whose final
+velocity means nothing), drawn as an arrow from the commanded to the achieved point.
+
 Worst cases: ordered by status (error, timeout, fall, miss, pass), then by the largest velocity
 error magnitude of the summary when it has ``velocity_error``.
 """
@@ -17,11 +22,14 @@ from collections import Counter
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from hlip.sweep.runner import STATUSES
 
-__all__ = ["Panel", "format_report", "pass_map_panels", "summarize", "write_pass_map"]
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+__all__ = ["Panel", "format_report", "pass_map_figure", "pass_map_panels", "summarize", "write_pass_map"]
 
 _SEVERITY = {"error": 0, "timeout": 1, "fall": 2, "miss": 3, "pass": 4}
 
@@ -112,12 +120,26 @@ def format_report(report: Mapping[str, Any]) -> str:
 
 @dataclass(frozen=True)
 class Panel:
-    """One pass-map panel: a group's cases as ``(x, y, status)`` points."""
+    """One pass-map panel: a group's cases as ``(x, y, status)`` points and, per point, the
+    achieved ``(vx, vy)`` [m/s] or None (see the module docstring)."""
 
     title: str
     xlabel: str
     ylabel: str
     points: tuple[tuple[float, float, str], ...]
+    achieved: tuple[tuple[float, float] | None, ...] = ()
+
+
+_VELOCITY_AXES = ("velocity[0]", "velocity[1]")
+
+
+def _achieved(row: Mapping[str, Any]) -> tuple[float, float] | None:
+    final = row.get("summary", {}).get("final_velocity")
+    if row.get("status") == "fall" or not isinstance(final, list) or len(final) < 2:
+        return None
+    if not all(isinstance(v, int | float) and math.isfinite(v) for v in final[:2]):
+        return None
+    return (float(final[0]), float(final[1]))
 
 
 def pass_map_panels(rows: Sequence[Mapping[str, Any]]) -> list[Panel]:
@@ -129,33 +151,57 @@ def pass_map_panels(rows: Sequence[Mapping[str, Any]]) -> list[Panel]:
     varying = [k for k in labels if len({num.get(k) for _, num in split}) > 1][:2]
     xlabel = varying[0] if varying else "case"
     ylabel = varying[1] if len(varying) > 1 else ""
-    by_group: dict[tuple[str, ...], list[tuple[float, float, str]]] = {}
+    velocity_map = tuple(varying) == _VELOCITY_AXES
+    by_group: dict[tuple[str, ...], list[tuple[tuple[float, float, str], tuple[float, float] | None]]] = {}
     for row, (cat, num) in zip(rows, split, strict=True):
         x = num.get(varying[0], math.nan) if varying else float(row.get("case", 0))
         y = num.get(varying[1], math.nan) if len(varying) > 1 else 0.0
-        by_group.setdefault(cat, []).append((x, y, str(row.get("status", "error"))))
-    return [Panel(" ".join(g) or "all", xlabel, ylabel, tuple(p)) for g, p in sorted(by_group.items())]
+        point = (x, y, str(row.get("status", "error")))
+        by_group.setdefault(cat, []).append((point, _achieved(row) if velocity_map else None))
+    return [
+        Panel(
+            " ".join(g) or "all",
+            xlabel,
+            ylabel,
+            tuple(p for p, _ in entries),
+            tuple(a for _, a in entries) if velocity_map else (),
+        )
+        for g, entries in sorted(by_group.items())
+    ]
 
 
-def write_pass_map(rows: Sequence[Mapping[str, Any]], path: str | Path, *, title: str = "") -> Path:
-    """Draw :func:`pass_map_panels` (one subplot per group) into ``path`` (PNG)."""
-    import matplotlib.pyplot as plt
+def pass_map_figure(rows: Sequence[Mapping[str, Any]], *, title: str = "") -> Figure:
+    """The pass map of ``rows``: one subplot per group (:func:`pass_map_panels`, two columns),
+    each drawn by :func:`hlip.plotting.sweep_plots.plot_pass_map`. A matplotlib Figure (no pyplot
+    state); the caller saves it."""
+    from matplotlib.figure import Figure
 
     from hlip.plotting.sweep_plots import plot_pass_map
 
     panels = pass_map_panels(rows)
     ncol = min(len(panels), 2) or 1
     nrow = max(1, math.ceil(len(panels) / ncol))
-    fig, axes = plt.subplots(nrow, ncol, figsize=(5.0 * ncol, 4.0 * nrow), squeeze=False)
+    fig = Figure(figsize=(5.0 * ncol, 4.0 * nrow), layout="constrained")
+    axes = fig.subplots(nrow, ncol, squeeze=False)
     for ax, panel in zip(axes.flat, panels, strict=False):
-        plot_pass_map(ax, panel.points, xlabel=panel.xlabel, ylabel=panel.ylabel, title=panel.title)
+        plot_pass_map(
+            ax,
+            panel.points,
+            achieved=panel.achieved or None,
+            xlabel=panel.xlabel,
+            ylabel=panel.ylabel,
+            title=panel.title,
+        )
     for ax in list(axes.flat)[len(panels) :]:
         ax.set_visible(False)
     if title:
         fig.suptitle(title)
-    fig.tight_layout()
+    return fig
+
+
+def write_pass_map(rows: Sequence[Mapping[str, Any]], path: str | Path, *, title: str = "") -> Path:
+    """Save :func:`pass_map_figure` of ``rows`` as the PNG ``path``."""
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(p, dpi=110)
-    plt.close(fig)
+    pass_map_figure(rows, title=title).savefig(p, dpi=110)
     return p
