@@ -33,7 +33,7 @@ def test_registry_lists_the_cassie_figures() -> None:
     for name in ("fig6", "fig6f"):
         assert reg[name] is FIGURES[name]
     assert reg["cassie_push"] is PUSH["cassie_push"]
-    assert list(reg)[-3:] == ["fig6", "fig6f", "cassie_push"]  # paper order, the study last
+    assert list(reg)[-4:] == ["fig6", "fig6f", "cassie_push", "envelope"]  # paper order, the studies last
 
 
 def test_plot_functions_return_their_artists() -> None:

@@ -19,6 +19,7 @@ from hlip.robots.cassie import load_model
 from hlip.robots.config import RobotConfig
 from hlip.sim.loop import warm_up
 from hlip.sim.walk import WalkConfig, run_walk
+from hlip.sweep.executor import Inline
 
 # The model folder: $MENAGERIE_ROOT/agility_cassie (conftest.py points MENAGERIE_ROOT at
 # ../shared/menagerie when that exists and the variable is unset).
@@ -202,3 +203,62 @@ def test_cli_push_bad_input_exits_2_with_one_line(
     err = capsys.readouterr().err
     assert code == 2
     assert len(err.strip().splitlines()) == 1 and err.startswith("hlip: error:")
+
+
+class _Rounds(Inline):
+    """The in-process executor, recording the items of every imap call (one call = one round)."""
+
+    def __init__(self) -> None:
+        self.rounds: list[list[cp.PushCase]] = []
+
+    def imap_unordered(self, fn, items, timeout_s):  # type: ignore[no-untyped-def]
+        self.rounds.append([case for _, case in items])
+        outcomes = list(super().imap_unordered(fn, items, timeout_s))
+        yield from reversed(outcomes)  # completion order need not be input order
+
+
+def test_searches_run_as_sweep_cases_in_rounds(monkeypatch: pytest.MonkeyPatch) -> None:
+    """run_push_searches: every trial is a PushCase through execute_case on the executor; each round
+    holds the next trial of every unfinished search; the results equal the one-search-at-a-time
+    bisection for each (thresholds 137 N forward, 60 N lateral, 400 N+ backward: censored)."""
+    limits = {"forward": 137.0, "lateral": 60.0, "backward": 1e9}
+
+    def fake_trial(base: WalkConfig, direction: str, magnitude_n: float, settings: PushSettings) -> PushTrial:
+        ok = magnitude_n <= limits[direction]
+        return PushTrial(magnitude_n, ok, 8.1 if ok else 5.5, 0.9, "ssp", "left", 0.0)
+
+    monkeypatch.setattr(cp, "push_trial", fake_trial)
+    settings = PushSettings(step_n=25.0, max_n=400.0)
+    searches = [("p1", "p2", "forward"), ("p2", "p1", "lateral"), ("p2", "p2", "backward")]
+    ex = _Rounds()
+    results = cp.run_push_searches(searches, settings, ex)
+    alone = [cp.max_survivable_push(sg, cr, d, settings) for sg, cr, d in searches]
+    assert results == alone
+    assert [r.max_survived_n for r in results] == [125.0, 50.0, 400.0]
+    assert [r.censored for r in results] == [False, False, True]
+    assert [len(r) for r in ex.rounds] == [3, 2, 2, 2, 2]  # the censored search ends after round 1
+    assert all(isinstance(c, cp.PushCase) for r in ex.rounds for c in r)
+    assert [c.magnitude_n for c in ex.rounds[0]] == [400.0, 400.0, 400.0]
+    assert ex.rounds[1][0].base.name == "sP1-cP2" and ex.rounds[1][1].direction == "lateral"
+    table = cp.run_push_table([("p1", "p2")], ["forward"], settings, executor=_Rounds())
+    assert table == [cp.result_json(results[0])]
+
+
+def test_a_failing_trial_ends_the_search_naming_it(monkeypatch: pytest.MonkeyPatch) -> None:
+    def broken(base: WalkConfig, direction: str, magnitude_n: float, settings: PushSettings) -> PushTrial:
+        raise ValueError("solver diverged")
+
+    monkeypatch.setattr(cp, "push_trial", broken)
+    with pytest.raises(RuntimeError, match=r"push trial sP1-cP2 lateral 400 N failed: ValueError: solver"):
+        cp.max_survivable_push("p1", "p2", "lateral", PushSettings(step_n=25.0, max_n=400.0))
+
+
+def test_trial_runner_is_a_case_runner() -> None:
+    """TRIAL_RUNNER has what a sweep needs of a runner; its summary keys are PushTrial's fields."""
+    r = cp.TRIAL_RUNNER
+    assert r.config_type is cp.PushCase and isinstance(r.default_config(), cp.PushCase)
+    assert r.summary_keys == r.default_keep == (
+        "magnitude_n", "survived", "end_time_s", "min_pelvis_height_m", "domain_at_push",
+        "stance_at_push", "wall_s",
+    )  # fmt: skip
+    assert r.status({"survived": True}) == "pass" and r.status({"survived": False}) == "fall"

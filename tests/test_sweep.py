@@ -361,6 +361,10 @@ def test_pass_map_panels_and_figure(tmp_path: Path) -> None:
     assert [p.title for p in panels] == ["sagittal=p1", "sagittal=p2"]
     assert (panels[0].xlabel, panels[0].ylabel) == ("velocity[0]", "velocity[1]")
     assert panels[1].points == ((0.0, 0.3, "fall"), (0.5, -0.3, "pass"), (1.0, 0.0, "error"))
+    # a velocity map: the achieved final velocity per point, none for the fall
+    assert panels[1].achieved == (None, (0.5, -0.3), (1.0, 0.0))
+    other = [{**r, "axes": {"sagittal": r["axes"]["sagittal"], "x": r["axes"]["velocity"]}} for r in _rows()]
+    assert pass_map_panels(other)[0].achieved == ()  # not the commanded velocity: no arrows
     path = write_pass_map(_rows(), tmp_path / "map.png")
     assert path.stat().st_size > 5000
 
@@ -371,6 +375,10 @@ def test_pass_map_panels_and_figure(tmp_path: Path) -> None:
     fig, ax = plt.subplots()
     artists = plot_pass_map(ax, panels[0].points, xlabel="vx")
     assert [a.get_label() for a in artists] == ["pass (1)", "miss (2)"]
+    with_arrows = plot_pass_map(ax, panels[1].points, achieved=panels[1].achieved)
+    assert sum(type(a).__name__ == "Annotation" for a in with_arrows) == 2
+    with pytest.raises(ValueError, match="achieved has 1 entries"):
+        plot_pass_map(ax, panels[1].points, achieved=[None])
     plt.close(fig)
 
 
