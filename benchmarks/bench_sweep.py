@@ -11,8 +11,14 @@ Ten walks (sP2-cP2, commands vx = -0.2 ... 0.7 m/s, ``--duration`` s each, defau
 
 The per-case overhead of the pool is reported the same way. Resume cost: ``--resume`` of the finished
 10-case sweep (spec load + reading the results + nothing to run), and reading a synthetic
-10,000-row results file. The machine may be shared: the 1-minute load average is printed before
-and after each phase; repeat and report ranges.
+10,000-row results file. The machine may be shared: the load averages (1, 5, 15 min) are recorded
+before and after each phase; repeat and report ranges.
+
+Before the phases, one short walk in this process loads the controller's compiled kernels into
+numba's on-disk cache (``warm_cache_s``: tens of seconds on a fresh checkout, when they compile), so
+that ``T1`` and ``T2`` both start from a warm cache (a compile inside ``T1`` only would inflate the
+efficiency). Per worker, the first case carries its start-up (imports, model, kernel loading):
+``first_case_extra_s`` = mean wall of each worker's first case minus the mean of the other cases.
 
     MENAGERIE_ROOT=../shared/menagerie .venv/bin/python benchmarks/bench_sweep.py \
         [--duration 10] [--jobs 2] [--no-ray] [--json]
@@ -30,7 +36,7 @@ from pathlib import Path
 from typing import Any
 
 from hlip.sweep import ProcessPool, load_spec, parse_spec, read_rows, results_path, run_sweep
-from hlip.sweep.executor import Executor
+from hlip.sweep.executor import WORKER_THREAD_ENV, Executor
 from hlip.sweep.ray_backend import RayExecutor, ray_available
 
 
@@ -46,8 +52,27 @@ def _load() -> float:
     return os.getloadavg()[0]
 
 
+def _loads() -> list[float]:
+    return [round(x, 2) for x in os.getloadavg()]
+
+
+def _first_case_extra(rows: list[dict[str, Any]]) -> float | None:
+    """Mean wall of each worker's first case minus the mean wall of the others [s] (None: too few)."""
+    first: dict[str, float] = {}
+    rest: list[float] = []
+    for r in rows:  # file order = completion order
+        if r["worker"] not in first:
+            first[r["worker"]] = r["wall_s"]
+        else:
+            rest.append(r["wall_s"])
+    if not first or not rest:
+        return None
+    return statistics.fmean(first.values()) - statistics.fmean(rest)
+
+
 def _phase(name: str, executor: Executor, spec: Any, out: Path) -> dict[str, Any]:
     load0 = _load()
+    loads0 = _loads()
     t0 = time.perf_counter()
     with executor:
         outcome = run_sweep(spec, out, executor, progress=False)
@@ -64,8 +89,11 @@ def _phase(name: str, executor: Executor, spec: Any, out: Path) -> dict[str, Any
         "overhead_per_case_s": statistics.fmean(overhead),
         "overhead_share": statistics.fmean(overhead) / statistics.fmean(case_wall),
         "statuses": outcome.counts,
+        "first_case_extra_s": _first_case_extra(rows),
         "load_before": load0,
         "load_after": _load(),
+        "loadavg_1_5_15_before": loads0,
+        "loadavg_1_5_15_after": _loads(),
     }
     print(
         f"{name:<5} x{executor.workers}: sweep {wall:6.1f} s, "
@@ -86,10 +114,21 @@ def main() -> None:
     args = ap.parse_args()
 
     spec = parse_spec(_spec(args.duration), where="bench")
+    from hlip import __version__
+    from hlip.sim.walk import WalkConfig, run_walk
+
+    t0 = time.perf_counter()
+    run_walk(WalkConfig(duration=0.01))
     results: dict[str, Any] = {
+        "hlip_version": __version__,
         "duration_s": args.duration,
         "n_cases": len(spec.cases),
+        "jobs": args.jobs,
         "cpus": os.cpu_count(),
+        "cpus_usable": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None,
+        "worker_thread_env": WORKER_THREAD_ENV,
+        "warm_cache_s": time.perf_counter() - t0,
+        "loadavg_1_5_15_start": _loads(),
     }
     with tempfile.TemporaryDirectory(prefix="bench_sweep_") as tmp:
         root = Path(tmp)
@@ -147,6 +186,21 @@ def main() -> None:
             f"reading {n} rows: {read_s:.2f} s",
             flush=True,
         )
+    results["loadavg_1_5_15_end"] = _loads()
+    summary = {
+        "parallel_efficiency": results["parallel_efficiency"],
+        "pool_utilisation": results["pool_utilisation"],
+        "pool_overhead_per_case_s": parallel["overhead_per_case_s"],
+        "pool_overhead_share": parallel["overhead_share"],
+        "ray_overhead_per_case_s": results["ray"]["overhead_per_case_s"] if "ray" in results else None,
+        "ray_overhead_share": results["ray"]["overhead_share"] if "ray" in results else None,
+        "ray_startup_s": results["ray"]["startup_s"] if "ray" in results else None,
+        "resume_10_done_s": results["resume_10_done_s"],
+        "read_10000_rows_s": results["read_10000_rows_s"],
+        "loadavg_1_5_15_start": results["loadavg_1_5_15_start"],
+        "loadavg_1_5_15_end": results["loadavg_1_5_15_end"],
+    }
+    results = {"summary": summary, **results}
     if args.json:
         print(json.dumps(results, indent=2))
 
