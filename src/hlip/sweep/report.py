@@ -171,8 +171,8 @@ def pass_map_panels(rows: Sequence[Mapping[str, Any]]) -> list[Panel]:
 
 
 def pass_map_figure(rows: Sequence[Mapping[str, Any]], *, title: str = "") -> Figure:
-    """The pass map of ``rows``: one subplot per group (:func:`pass_map_panels`, two columns),
-    each drawn by :func:`hlip.plotting.sweep_plots.plot_pass_map`. A matplotlib Figure (no pyplot
+    """The pass map of ``rows``: one subplot per group (:func:`pass_map_panels`, two columns, shared
+    axis scales), each drawn by :func:`hlip.plotting.sweep_plots.plot_pass_map`. A matplotlib Figure (no pyplot
     state); the caller saves it."""
     from matplotlib.figure import Figure
 
@@ -182,7 +182,7 @@ def pass_map_figure(rows: Sequence[Mapping[str, Any]], *, title: str = "") -> Fi
     ncol = min(len(panels), 2) or 1
     nrow = max(1, math.ceil(len(panels) / ncol))
     fig = Figure(figsize=(5.0 * ncol, 4.0 * nrow), layout="constrained")
-    axes = fig.subplots(nrow, ncol, squeeze=False)
+    axes = fig.subplots(nrow, ncol, squeeze=False, sharex=True, sharey=True)  # same scale: comparable
     for ax, panel in zip(axes.flat, panels, strict=False):
         plot_pass_map(
             ax,
