@@ -31,7 +31,7 @@ from hlip.sweep import (
     summarize,
     write_pass_map,
 )
-from hlip.sweep.executor import call_with_timeout
+from hlip.sweep.executor import WORKER_THREAD_ENV, Inline, call_with_timeout
 from hlip.sweep.ray_backend import RayExecutor, ray_available
 
 TESTS = Path(__file__).resolve().parent
@@ -229,6 +229,34 @@ def test_pool_records_every_case_whatever_happens(tmp_path: Path, on_path: None)
     # three passing cases, so the rows' workers are not asserted here)
     assert outcome.counts == {"pass": 3, "miss": 0, "fall": 1, "error": 2, "timeout": 1}
     assert json.loads((tmp_path / "spec.json").read_text())["n_cases"] == 7
+
+
+def test_pool_workers_get_one_blas_thread_unless_set(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Workers start with WORKER_THREAD_ENV (a variable set by the user is kept), and the driver's
+    own environment is left as it was."""
+    for key in WORKER_THREAD_ENV:
+        monkeypatch.delenv(key, raising=False)
+    monkeypatch.setenv("OMP_NUM_THREADS", "3")
+    keys = list(WORKER_THREAD_ENV)
+    with ProcessPool(1) as pool:
+        seen = {keys[o.index]: o.value for o in pool.imap_unordered(os.getenv, keys, None)}
+    assert seen == {**dict.fromkeys(keys, "1"), "OMP_NUM_THREADS": "3"}
+    assert [k for k in keys if k in os.environ] == ["OMP_NUM_THREADS"]
+
+
+def test_inline_executor_runs_in_order_in_this_process() -> None:
+    out = list(Inline().imap_unordered(lambda x: (x, os.getpid()), [3, 1, 2], None))
+    assert [o.index for o in out] == [0, 1, 2] and [o.value for o in out] == [
+        (3, os.getpid()),
+        (1, os.getpid()),
+        (2, os.getpid()),
+    ]
+    (bad,) = Inline().imap_unordered(lambda x: 1 / x, [0], None)
+    assert (
+        bad.failure is not None and bad.failure.kind == "crash" and "ZeroDivisionError" in bad.failure.message
+    )
+    (slow,) = Inline().imap_unordered(time.sleep, [5.0], 0.2)
+    assert slow.failure is not None and slow.failure.kind == "timeout" and slow.latency_s < 2.0
 
 
 def test_call_with_timeout_interrupts_the_case_not_the_worker() -> None:

@@ -2,17 +2,19 @@
 
 A spec (:mod:`hlip.sweep.spec`) names a base config and the axes or cases to vary; every case is
 resolved and validated before anything runs. An executor (:mod:`hlip.sweep.executor`: the local
-:class:`~hlip.sweep.executor.ProcessPool`; :mod:`hlip.sweep.ray_backend`: Ray) runs each case through
-a case runner (:mod:`hlip.sweep.runner`, default one :func:`hlip.sim.walk.run_walk`), and
-:func:`~hlip.sweep.run.run_sweep` appends one durable row per finished case to
-``DIR/results.jsonl`` (:mod:`hlip.sweep.results`); ``--resume`` skips the recorded config hashes.
-:mod:`hlip.sweep.report` prints the status table and draws the pass map. See docs/sweeps.md.
+:class:`~hlip.sweep.executor.ProcessPool`, the in-process :class:`~hlip.sweep.executor.Inline`;
+:mod:`hlip.sweep.ray_backend`: Ray) runs each case through a case runner (:mod:`hlip.sweep.runner`,
+default one :func:`hlip.sim.walk.run_walk`), and :func:`~hlip.sweep.run.run_sweep` appends one
+durable row per finished case to ``DIR/results.jsonl`` (:mod:`hlip.sweep.results`); ``--resume``
+skips the recorded config hashes. :mod:`hlip.sweep.report` prints the status table and draws the
+pass map. The command line is :mod:`hlip.apps.sweep_cli`; the studies of :mod:`hlip.experiments`
+(figure ``envelope``, the push study) run on these executors. See docs/sweeps.md.
 """
 
 from __future__ import annotations
 
-from hlip.sweep.executor import Executor, Outcome, ProcessPool, TaskFailure, default_jobs
-from hlip.sweep.report import format_report, pass_map_panels, summarize, write_pass_map
+from hlip.sweep.executor import Executor, Inline, Outcome, ProcessPool, TaskFailure, default_jobs
+from hlip.sweep.report import format_report, pass_map_figure, pass_map_panels, summarize, write_pass_map
 from hlip.sweep.results import ResultsWriter, read_rows, results_path
 from hlip.sweep.run import SweepOutcome, check_out_dir, execute_case, run_sweep
 from hlip.sweep.runner import RUNNERS, STATUSES, CaseRunner, WalkRunner, get_runner
@@ -24,6 +26,7 @@ __all__ = [
     "Case",
     "CaseRunner",
     "Executor",
+    "Inline",
     "Outcome",
     "ProcessPool",
     "ResultsWriter",
@@ -38,6 +41,7 @@ __all__ = [
     "get_runner",
     "load_spec",
     "parse_spec",
+    "pass_map_figure",
     "pass_map_panels",
     "read_rows",
     "results_path",

@@ -172,8 +172,8 @@ def pass_map_panels(rows: Sequence[Mapping[str, Any]]) -> list[Panel]:
 
 def pass_map_figure(rows: Sequence[Mapping[str, Any]], *, title: str = "") -> Figure:
     """The pass map of ``rows``: one subplot per group (:func:`pass_map_panels`, two columns, shared
-    axis scales), each drawn by :func:`hlip.plotting.sweep_plots.plot_pass_map`. A matplotlib Figure (no pyplot
-    state); the caller saves it."""
+    axis scales), each drawn by :func:`hlip.plotting.sweep_plots.plot_pass_map`. A matplotlib
+    Figure (no pyplot state); the caller saves it."""
     from matplotlib.figure import Figure
 
     from hlip.plotting.sweep_plots import plot_pass_map
