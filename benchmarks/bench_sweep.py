@@ -14,6 +14,11 @@ The per-case overhead of the pool is reported the same way. Resume cost: ``--res
 10,000-row results file. The machine may be shared: the load averages (1, 5, 15 min) are recorded
 before and after each phase; repeat and report ranges.
 
+On a busy Linux machine with ``sched_autogroup_enabled`` = 1 (recorded), the CPU is shared between
+sessions first: the pool's workers all sit in the driver's session and share its slice (two
+workers then run each case about twice as slowly as one, and the efficiency tends to 50 %), while
+Ray starts its workers in sessions of their own. On an idle machine this does not matter.
+
 Before the phases, one short walk in this process loads the controller's compiled kernels into
 numba's on-disk cache (``warm_cache_s``: tens of seconds on a fresh checkout, when they compile), so
 that ``T1`` and ``T2`` both start from a warm cache (a compile inside ``T1`` only would inflate the
@@ -54,6 +59,16 @@ def _load() -> float:
 
 def _loads() -> list[float]:
     return [round(x, 2) for x in os.getloadavg()]
+
+
+def _autogroup() -> str | None:
+    """``/proc/sys/kernel/sched_autogroup_enabled`` ("1": the CPU is shared per session first, so on
+    a busy machine the pool's workers, all in the driver's session, share one session's slice; Ray's
+    workers run in sessions of their own). None when absent (not Linux)."""
+    try:
+        return Path("/proc/sys/kernel/sched_autogroup_enabled").read_text().strip()
+    except OSError:
+        return None
 
 
 def _first_case_extra(rows: list[dict[str, Any]]) -> float | None:
@@ -128,6 +143,7 @@ def main() -> None:
         "cpus_usable": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None,
         "worker_thread_env": WORKER_THREAD_ENV,
         "warm_cache_s": time.perf_counter() - t0,
+        "sched_autogroup_enabled": _autogroup(),
         "loadavg_1_5_15_start": _loads(),
     }
     with tempfile.TemporaryDirectory(prefix="bench_sweep_") as tmp:
@@ -199,6 +215,7 @@ def main() -> None:
         "read_10000_rows_s": results["read_10000_rows_s"],
         "loadavg_1_5_15_start": results["loadavg_1_5_15_start"],
         "loadavg_1_5_15_end": results["loadavg_1_5_15_end"],
+        "sched_autogroup_enabled": results["sched_autogroup_enabled"],
     }
     results = {"summary": summary, **results}
     if args.json:
