@@ -19,6 +19,15 @@
   (docs/aslip.md, *Mismatch*); the corrected target is limited to the leg range (``leg_max``: the leg
   is held there, :func:`hlip.aslip.model.build_dynamics`). ``pushoff="length"`` is the plain replay of
   the actuated length.
+* Swing/landing leg: with ``swing="vertical"`` (default) the swing leg tracks ``L^d`` with its vertical
+  extent (its length is ``L^d + r_sw - z`` to the planned foot point, limited to the leg range), so it
+  touches down when the gait's swing length reaches the ground below the mass, and the DSP's leading
+  leg keeps the vertical output; the simulator reads ``swing_output`` (touchdown guard, the leg state at
+  the events, :class:`hlip.aslip.sim.HybridSimulator`). T_SSP then falls with speed (seed Fig. 5(e);
+  docs/aslip.md). ``swing="length"``: the actuated length (touchdown at ``L_sw = |p - foot|``).
+* P2 boundary: ``x_minus_rule="reach"`` (default) replaces an orbit beyond the gait leg's reach by the
+  nearest reachable P2 orbit (:func:`hlip.aslip.matching.reachable_x_minus_left`); ``"fixed"`` uses
+  ``x_minus_left`` as given.
 * Swing foot: the aSLIP swing leg is massless, so its foot is placed directly at the step length
   (seed Eq. 21) ``l(t) = (1 - c(t)) l_0 + c(t) l^d(t)`` measured from the stance foot,
   where ``l_0`` is the swing foot's position relative to the stance foot at the start of the SSP (minus
@@ -46,7 +55,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from hlip.aslip.matching import GaitLinearization, MatchedStepping
+from hlip.aslip.matching import GaitLinearization, MatchedStepping, reach_limit, reachable_x_minus_left
 from hlip.aslip.trajopt import DomainTrajectory, Gait
 from hlip.errors import InvalidParameter
 from hlip.orbits import Stance
@@ -245,6 +254,10 @@ class WalkingController:
             ``"gait"``: the H-LIP with the gait's z0, T_SSP, T_DSP (module docstring).
         pushoff: ``"vertical"``: the DSP's trailing leg tracks its vertical length; ``"length"``: its
             actuated length (module docstring).
+        swing: ``"vertical"``: the swing and DSP leading leg track their vertical extent; ``"length"``:
+            the actuated length (module docstring).
+        x_minus_rule: ``"reach"``: the P2 boundary moved toward P1 within the gait leg's reach;
+            ``"fixed"``: as given (:meth:`p2_boundary`).
         hlip_stepping: False places the swing foot at the stance foot (``l^d = 0``, open-loop stepping
             in place; used to re-simulate the optimized gait).
     """
@@ -267,6 +280,8 @@ class WalkingController:
         indexing: str = "step",
         hlip: str = "matched",
         pushoff: str = "vertical",
+        swing: str = "vertical",
+        x_minus_rule: str = "reach",
         g: float = 9.81,
     ) -> None:
         if orbit not in ("p1", "p2"):
@@ -302,6 +317,14 @@ class WalkingController:
         if pushoff not in ("vertical", "length"):
             raise InvalidParameter("pushoff", pushoff, "'vertical' or 'length'")
         self.pushoff = pushoff
+        if swing not in ("vertical", "length"):
+            raise InvalidParameter("swing", swing, "'vertical' or 'length'")
+        self.swing_output = swing  # read by the simulator (touchdown guard, leg state at the events)
+        if x_minus_rule not in ("reach", "fixed"):
+            raise InvalidParameter("x_minus_rule", x_minus_rule, "'reach' or 'fixed'")
+        self.x_minus_rule = x_minus_rule
+        self.reach = reach_limit(gait)
+        self._reach_map = self.linearization or GaitLinearization.hlip(gait.z0, gait.t_ssp, gait.t_dsp, g)
         self._t_ssp = gait.t_ssp  # event-timed duration of the current step's SSP (step indexing)
         self._cache: dict[float, SteppingController | MatchedStepping] = {}
         self._stepper: SteppingController | MatchedStepping = self._controller(0.0)
@@ -328,15 +351,25 @@ class WalkingController:
         key = round(v, 12)
         c: SteppingController | MatchedStepping | None = self._cache.get(key)
         if c is None:
+            xm = self.p2_boundary(v)
             if self.linearization is not None:
-                xm = self.x_minus_left if (self.orbit == "p2" and v != 0.0) else 0.0
                 c = MatchedStepping(self.linearization, self.orbit, v, xm)
             elif self.orbit == "p1":
                 c = P1Stepping(self.hlip, v)
             else:
-                c = P2Stepping(self.hlip, v, self.x_minus_left if v != 0.0 else 0.0)
+                c = P2Stepping(self.hlip, v, xm)
             self._cache[key] = c
         return c
+
+    def p2_boundary(self, v: float) -> float:
+        """The P2 left boundary ``x^-_L`` [m] used at command ``v`` [m/s]: 0 at ``v = 0`` (P2 at the origin),
+        else ``x_minus_left``, moved toward the P1 boundary just enough for the orbit to stay within the
+        leg's reach when ``x_minus_rule="reach"`` (:func:`hlip.aslip.matching.reachable_x_minus_left`)."""
+        if self.orbit != "p2" or v == 0.0:
+            return 0.0
+        if self.x_minus_rule == "fixed":
+            return self.x_minus_left
+        return reachable_x_minus_left(self._reach_map, v, self.x_minus_left, self.reach)
 
     @property
     def stepper(self) -> SteppingController | MatchedStepping:
@@ -363,10 +396,13 @@ class WalkingController:
     def output_weights(self, domain: str, stance: int) -> tuple[float, float]:
         """Weights (legs 0, 1) of the vertical correction of the tracked output in ``domain`` with
         ``stance`` the SSP stance / DSP trailing leg: 1 for the DSP's trailing leg with
-        ``pushoff="vertical"``, else 0."""
-        if domain != "dsp" or self.pushoff != "vertical":
+        ``pushoff="vertical"`` and for its leading leg with ``swing="vertical"`` (the landing leg keeps
+        the vertical output it had as a swing leg), else 0."""
+        if domain != "dsp":
             return (0.0, 0.0)
-        return (1.0, 0.0) if stance == 0 else (0.0, 1.0)
+        trailing = 1.0 if self.pushoff == "vertical" else 0.0
+        leading = 1.0 if self.swing_output == "vertical" else 0.0
+        return (trailing, leading) if stance == 0 else (leading, trailing)
 
     def desired(self, domain: str, stance: int, tau: ArrayLike) -> FloatArray:
         """Desired leg trajectories (6 x n) of physical legs 0 and 1; see :meth:`GaitReference.desired`."""

@@ -14,7 +14,14 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-__all__ = ["chain_outputs", "chain_terms", "dls_operator", "foot_covariances", "newton_step"]
+__all__ = [
+    "chain_outputs",
+    "chain_terms",
+    "compliant_loops",
+    "dls_operator",
+    "foot_covariances",
+    "newton_step",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -197,3 +204,97 @@ def foot_covariances(foot_jac: FloatArray, var: FloatArray, out: FloatArray) -> 
                 for k in range(n):
                     s += foot_jac[leg, r, k] * var[n * leg + k] * foot_jac[leg, c, k]
                 out[leg, r, c] = s
+
+
+@njit(cache=True)
+def _impedance(r: float, solimp: FloatArray) -> float:
+    """MuJoCo's constraint impedance ``d(|r|)`` of ``solimp = (d0, dwidth, width, mid, power)``."""
+    d0, dw, width, mid, power = solimp[0], solimp[1], solimp[2], solimp[3], solimp[4]
+    x = abs(r) / width
+    if x >= 1.0 or width <= 0.0:
+        return dw
+    if x <= mid:
+        y = x**power / mid ** (power - 1.0)
+    else:
+        y = 1.0 - (1.0 - x) ** power / (1.0 - mid) ** (power - 1.0)
+    return d0 + y * (dw - d0)
+
+
+@njit(cache=True)
+def _compliance(stretch: float, weight: float, stiffness: float, solimp: FloatArray) -> float:
+    """``c = (1 - d) b / (d^2 K)`` [m/N] of a soft constraint at ``stretch`` [m] (see
+    :func:`compliant_loops`)."""
+    d = _impedance(stretch, solimp)
+    return (1.0 - d) / (d * d) * weight / stiffness
+
+
+@njit(cache=True)
+def compliant_loops(
+    pts: FloatArray,
+    xanchor: FloatArray,
+    qpos: FloatArray,
+    loop: NDArray[np.int64],
+    ball_jnt: NDArray[np.int64],
+    heel_col: NDArray[np.int64],
+    heel_qadr: NDArray[np.int64],
+    k_heel: FloatArray,
+    heel_ref: FloatArray,
+    weight: FloatArray,
+    stiffness: float,
+    solimp: FloatArray,
+    res: FloatArray,
+    jac_loop: FloatArray,
+) -> float:
+    """The achilles loops as the model's soft ``connect`` equalities hold them (quasi-static): the
+    residuals become ``g = r + c lambda u`` and the heel columns ``dr/dq_h + c (k_h / a) u``.
+
+    Per leg ``i``: ``u`` is the achilles rod's unit axis (ball centre -> rod anchor; the ball's balance
+    makes the rod a two-force member), ``a = u . dr/dq_h`` the heel spring's moment arm [m], the rod
+    force ``lambda = k_h (q_h - q_ref) / a`` [N] (the heel spring's balance
+    ``(dr/dq_h)^T f = k_h (q_h - q_ref)``, ``q_ref`` = ``heel_ref``) and the
+    constraint's compliance ``c = (1 - d) b / (d^2 K)`` [m/N] from MuJoCo's steady state of a soft
+    constraint (``a = a_ref - R f = 0`` with ``a_ref = -B v - K d r``, ``v = 0``, and ``R = (1 - d) / d
+    diagApprox``, so ``r = -R f / (K d)``): ``stiffness`` = ``K``, ``weight[i]`` =
+    ``b`` (the two bodies' translational inverse weights), ``d`` the impedance at the stretch ``s``,
+    which solves ``s = c(s) |lambda|`` (bisection); the heel column's term uses ``ds/d|lambda| =
+    c / (1 - |lambda| dc/ds)`` so that Newton converges quadratically. Returns ``max |g|`` over all
+    loop rows [m]."""
+    for i in range(loop.shape[0]):
+        e = loop[i]
+        p = pts[2 * e]
+        b = ball_jnt[i]
+        u0, u1, u2 = p[0] - xanchor[b, 0], p[1] - xanchor[b, 1], p[2] - xanchor[b, 2]
+        n = np.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
+        u0, u1, u2 = u0 / n, u1 / n, u2 / n
+        hc = heel_col[i]
+        r0 = 3 * e
+        a = jac_loop[r0, hc] * u0 + jac_loop[r0 + 1, hc] * u1 + jac_loop[r0 + 2, hc] * u2
+        lam = k_heel[i] * (qpos[heel_qadr[i]] - heel_ref[i]) / a
+        # the stretch s solves s = c(s) |lambda| (s - c(s) |lambda| increases with s: bisection)
+        f = abs(lam)
+        lo, hi = 0.0, _compliance(0.0, weight[i], stiffness, solimp) * f
+        for _ in range(40):
+            mid = 0.5 * (lo + hi)
+            if mid - _compliance(mid, weight[i], stiffness, solimp) * f > 0.0:
+                hi = mid
+            else:
+                lo = mid
+        stretch = 0.5 * (lo + hi)
+        c = _compliance(stretch, weight[i], stiffness, solimp)
+        # ds/d|lambda| = c / (1 - |lambda| dc/ds) (implicit), dc/ds by a central difference
+        h = 1e-7
+        dcds = (
+            _compliance(stretch + h, weight[i], stiffness, solimp)
+            - _compliance(max(stretch - h, 0.0), weight[i], stiffness, solimp)
+        ) / (stretch + h - max(stretch - h, 0.0))
+        g = c / (1.0 - f * dcds) * k_heel[i] / a
+        res[r0] += c * lam * u0
+        res[r0 + 1] += c * lam * u1
+        res[r0 + 2] += c * lam * u2
+        jac_loop[r0, hc] += g * u0
+        jac_loop[r0 + 1, hc] += g * u1
+        jac_loop[r0 + 2, hc] += g * u2
+    worst = 0.0
+    for r in range(res.shape[0]):
+        worst = max(worst, abs(res[r]))
+    return worst
