@@ -63,7 +63,7 @@ test-min:
 	test -x $(MIN_VENV)/bin/python || $(PYTHON) -m venv $(MIN_VENV)
 	$(MIN_VENV)/bin/python -m pip install --quiet --upgrade uv
 	$(MIN_VENV)/bin/uv pip install --python $(MIN_VENV)/bin/python --resolution lowest-direct --reinstall-package hlip -e '.[dev]'
-	$(MIN_VENV)/bin/python -m pip list 2>/dev/null | grep -i -E '^(numpy|scipy|matplotlib|casadi|mujoco|mujoco-menagerie|proxsuite|numba|pillow|imageio|imageio-ffmpeg) '
+	$(MIN_VENV)/bin/python -m pip list 2>/dev/null | grep -i -E '^(numpy|scipy|matplotlib|casadi|mujoco|mujoco-menagerie|proxsuite|daqp|numba|pillow|imageio|imageio-ffmpeg) '
 	NUMBA_CACHE_DIR=$(abspath $(MIN_VENV))/numba-cache $(MIN_VENV)/bin/python -m pytest -n 2 -m "not slow" -p no:cacheprovider
 
 bench: $(STAMP)

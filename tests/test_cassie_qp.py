@@ -243,8 +243,8 @@ def test_solver_names_are_checked():
     from hlip.errors import InvalidParameter
     from hlip.wbc.solvers import SOLVERS, make_solver
 
-    assert set(SOLVERS) == {"proxqp", "osqp"}
-    with pytest.raises(InvalidParameter, match="'proxqp' or 'osqp'"):
+    assert set(SOLVERS) == {"proxqp", "osqp", "daqp", "active-set"}
+    with pytest.raises(InvalidParameter, match="'proxqp' or 'osqp' or 'daqp' or 'active-set'"):
         make_solver("cvxopt")
 
 

@@ -68,10 +68,10 @@ def add_model_argument(parser: argparse.ArgumentParser) -> None:
 
 
 def add_solver_argument(parser: argparse.ArgumentParser) -> None:
-    """``--solver proxqp|osqp`` (``wbc.solver.name``)."""
+    """``--solver proxqp|osqp|daqp|active-set`` (``wbc.solver.name``)."""
     parser.add_argument(
         "--solver",
-        choices=("proxqp", "osqp"),
+        choices=("proxqp", "osqp", "daqp", "active-set"),
         default=None,
         help="QP solver (wbc.solver.name; default proxqp)",
     )

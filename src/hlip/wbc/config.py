@@ -22,12 +22,13 @@ class SolverConfig:
     """The QP solver (:mod:`hlip.wbc.solvers`).
 
     Attributes:
-        name: "proxqp" (default) or "osqp".
+        name: "proxqp" (default), "osqp", "daqp" or "active-set" (:mod:`hlip.wbc.solvers`).
         eps_abs: Absolute tolerance of the solver's residuals.
-        max_iter: Iteration limit per tick (0: the solver's own default, ProxQP 200, OSQP 4000).
+        max_iter: Iteration limit per tick (0: the solver's own default, ProxQP 200, OSQP 4000, DAQP
+            1000, active-set 200).
     """
 
-    name: Literal["proxqp", "osqp"] = "proxqp"
+    name: Literal["proxqp", "osqp", "daqp", "active-set"] = "proxqp"
     eps_abs: float = 1e-5
     max_iter: int = 0
 

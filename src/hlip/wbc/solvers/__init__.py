@@ -21,6 +21,8 @@ __all__ = ["SOLVERS", "QPSolver", "make_solver"]
 SOLVERS: dict[str, tuple[str, str]] = {
     "proxqp": ("hlip.wbc.solvers.proxqp", "ProxQPSolver"),
     "osqp": ("hlip.wbc.solvers.osqp", "OSQPSolver"),
+    "daqp": ("hlip.wbc.solvers.daqp", "DAQPSolver"),
+    "active-set": ("hlip.wbc.solvers.dual_active_set", "DualActiveSetSolver"),
 }
 
 

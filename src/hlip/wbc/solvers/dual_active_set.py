@@ -1,0 +1,317 @@
+"""A compiled dual active-set solver (Goldfarb-Idnani) for the small dense CLF-QP of one tick.
+
+Goldfarb and Idnani, "A numerically stable dual method for solving strictly convex quadratic
+programs", Math. Programming 27 (1983): start from the unconstrained minimum ``z0 = -H^-1 g`` and
+add the most violated constraint, stepping in the primal and the dual space together and dropping
+active inequalities whose multipliers would turn negative, until no constraint is violated. The
+factors are kept as ``J = L^-T Q`` (``H = L L^T``) and an upper-triangular ``R``, updated by Givens
+rotations when a constraint enters or leaves, so each change costs O(n^2). The answer is exact for
+its final active set (no iterate within a tolerance): the KKT point of the QP to rounding.
+
+For the CLF-QP (16 variables in SSP, 21 in DSP; 5 or 10 contact equalities, 6-12 friction rows, the
+CLF row, the torque / normal-force / slack bounds) a tick adds the equalities and 2-10 inequalities:
+a few microseconds, compiled by numba (``cache=True``), called once per tick without Python work
+per iteration. The problem's ``A z = b`` rows enter first and never leave; ``lo <= C z <= u`` and
+``lb <= z <= ub`` give one row per finite side (``|bound| >= 1e19`` is infinite).
+
+:class:`DualActiveSetSolver` is the adapter behind :class:`hlip.wbc.solvers.QPSolver` (name
+``"active-set"``). ``H`` must be positive definite (it is: positive torque, force and slack weights
+plus a Gram matrix); otherwise the Cholesky factorization fails and the tick falls back.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from hlip import numba_cache
+from hlip.wbc.qp import QPProblem, QPResult, make_result
+
+__all__ = ["DualActiveSetSolver", "cached_on_disk", "solve_dense_qp"]
+
+_INF_IN = 1e19  # bounds beyond this are infinite (hlip.wbc.qp.INF is 1e20)
+
+# status codes of solve_dense_qp
+SOLVED, INFEASIBLE, MAX_ITER, NOT_CONVEX = 0, 1, 2, 3
+_STATUS = {SOLVED: "solved", INFEASIBLE: "primal-infeasible", MAX_ITER: "max-iter", NOT_CONVEX: "not-convex"}
+
+
+def cached_on_disk() -> bool | None:
+    """Whether numba's on-disk cache holds the kernel (:func:`hlip.numba_cache.cached_on_disk`)."""
+    return numba_cache.cached_on_disk((solve_dense_qp,))
+
+
+@njit(cache=True)
+def _constraint_rows(A, b, C, lo, u, lb, ub):  # pragma: no cover (compiled)
+    """All constraints as ``N[i] . z >= c[i]``, the equalities (``N z = c``) first; returns
+    (N, c, number of equalities)."""
+    n = A.shape[1]
+    ne, ni = A.shape[0], C.shape[0]
+    m = ne
+    for i in range(ni):
+        m += int(u[i] < _INF_IN) + int(lo[i] > -_INF_IN)
+    for j in range(n):
+        m += int(ub[j] < _INF_IN) + int(lb[j] > -_INF_IN)
+    N = np.zeros((m, n))
+    c = np.empty(m)
+    k = 0
+    for i in range(ne):
+        N[k] = A[i]
+        c[k] = b[i]
+        k += 1
+    for i in range(ni):
+        if u[i] < _INF_IN:  # -C z >= -u
+            for j in range(n):
+                N[k, j] = -C[i, j]
+            c[k] = -u[i]
+            k += 1
+        if lo[i] > -_INF_IN:
+            N[k] = C[i]
+            c[k] = lo[i]
+            k += 1
+    for j in range(n):
+        if ub[j] < _INF_IN:
+            N[k, j] = -1.0
+            c[k] = -ub[j]
+            k += 1
+        if lb[j] > -_INF_IN:
+            N[k, j] = 1.0
+            c[k] = lb[j]
+            k += 1
+    return N, c, ne
+
+
+@njit(cache=True)
+def _givens(J, d, R, q, n):  # pragma: no cover (compiled)
+    """Rotate ``d[q:]`` onto ``d[q]`` (zeroing ``d[q+1:]``), applying the rotations to J's columns."""
+    for j in range(n - 1, q, -1):
+        a, bb = d[j - 1], d[j]
+        if bb == 0.0:
+            continue
+        h = math.hypot(a, bb)
+        cs, sn = a / h, bb / h
+        d[j - 1], d[j] = h, 0.0
+        for i in range(n):
+            x, y = J[i, j - 1], J[i, j]
+            J[i, j - 1] = cs * x + sn * y
+            J[i, j] = -sn * x + cs * y
+
+
+@njit(cache=True)
+def _drop(J, R, active, udual, q, k, n):  # pragma: no cover (compiled)
+    """Remove the k-th active constraint: delete R's column k and restore triangularity by Givens
+    rotations of rows (k, k+1), ... (and of J's columns alike). Returns the new q."""
+    for col in range(k, q - 1):
+        for i in range(q):
+            R[i, col] = R[i, col + 1]
+        active[col] = active[col + 1]
+        udual[col] = udual[col + 1]
+    for i in range(q):
+        R[i, q - 1] = 0.0
+    q -= 1
+    for r in range(k, q):
+        a, bb = R[r, r], R[r + 1, r]
+        if bb == 0.0:
+            continue
+        h = math.hypot(a, bb)
+        cs, sn = a / h, bb / h
+        for col in range(r, q):
+            x, y = R[r, col], R[r + 1, col]
+            R[r, col] = cs * x + sn * y
+            R[r + 1, col] = -sn * x + cs * y
+        R[r + 1, r] = 0.0
+        for i in range(n):
+            x, y = J[i, r], J[i, r + 1]
+            J[i, r] = cs * x + sn * y
+            J[i, r + 1] = -sn * x + cs * y
+    return q
+
+
+@njit(cache=True)
+def solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter):  # pragma: no cover (compiled)
+    """``min 1/2 z^T H z + g^T z`` s.t. ``A z = b``, ``lo <= C z <= u``, ``lb <= z <= ub`` (H positive
+    definite) by the Goldfarb-Idnani dual method (module docstring).
+
+    ``tol``: a constraint counts as violated when ``(N_i z - c_i) / |N_i| < -tol``. Returns (z,
+    status: 0 solved / 1 infeasible / 2 iteration limit / 3 H not positive definite, iterations:
+    active-set changes).
+    """
+    n = H.shape[0]
+    N, c, ne = _constraint_rows(A, b, C, lo, u, lb, ub)
+    m = N.shape[0]
+    norms = np.empty(m)
+    for i in range(m):
+        s = 0.0
+        for j in range(n):
+            s += N[i, j] * N[i, j]
+        norms[i] = math.sqrt(s)
+    # Cholesky H = L L^T, J = L^-T (upper triangular)
+    L = np.zeros((n, n))
+    for j in range(n):
+        s = H[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not s > 0.0:
+            return np.full(n, np.nan), NOT_CONVEX, 0
+        L[j, j] = math.sqrt(s)
+        for i in range(j + 1, n):
+            s = H[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            L[i, j] = s / L[j, j]
+    Linv = np.zeros((n, n))  # lower triangular inverse of L
+    for j in range(n):
+        Linv[j, j] = 1.0 / L[j, j]
+        for i in range(j + 1, n):
+            s = 0.0
+            for k in range(j, i):
+                s -= L[i, k] * Linv[k, j]
+            Linv[i, j] = s / L[i, i]
+    J = np.ascontiguousarray(Linv.T)
+    # unconstrained minimum z = -H^-1 g = -J J^T g
+    z = np.zeros(n)
+    w = J.T @ g
+    for i in range(n):
+        s = 0.0
+        for k in range(n):
+            s += J[i, k] * w[k]
+        z[i] = -s
+    R = np.zeros((n, n))
+    active = np.empty(n, np.int64)
+    udual = np.zeros(n + 1)
+    is_active = np.zeros(m, np.bool_)
+    d = np.empty(n)
+    zstep = np.empty(n)
+    r = np.empty(n)
+    q = 0
+    it = 0
+    while True:
+        # ---- step 1: the next constraint: the equalities in order, then the most violated row
+        p = -1
+        sign = 1.0
+        if q < ne and not is_active[q]:
+            p = q
+            s = c[p]
+            for j in range(n):
+                s -= N[p, j] * z[j]
+            sign = 1.0 if s >= 0.0 else -1.0  # N_p z - c_p = -s: orient the row so that it is violated
+        else:
+            worst = 0.0
+            for i in range(ne, m):
+                if is_active[i]:
+                    continue
+                s = -c[i]
+                for j in range(n):
+                    s += N[i, j] * z[j]
+                v = s / norms[i]
+                if v < -tol and v < worst:
+                    worst, p = v, i
+        if p < 0:
+            return z, SOLVED, it
+        n_p = sign * N[p]
+        c_p = sign * c[p]
+        u_p = 0.0
+        while True:
+            it += 1
+            if it > max_iter:
+                return z, MAX_ITER, it
+            # ---- step 2(a): primal direction zstep = J2 d2, dual direction r = R^-1 d1
+            for k in range(n):
+                s = 0.0
+                for i in range(n):
+                    s += J[i, k] * n_p[i]
+                d[k] = s
+            for i in range(n):
+                s = 0.0
+                for k in range(q, n):
+                    s += J[i, k] * d[k]
+                zstep[i] = s
+            for i in range(q - 1, -1, -1):
+                s = d[i]
+                for k in range(i + 1, q):
+                    s -= R[i, k] * r[k]
+                r[i] = s / R[i, i]
+            # ---- step 2(b): partial step (an active inequality's multiplier reaches 0), full step
+            t1 = np.inf
+            k_drop = -1
+            for k in range(q):
+                if active[k] >= ne and r[k] > 0.0:
+                    tk = udual[k] / r[k]
+                    if tk < t1:
+                        t1, k_drop = tk, k
+            zn = 0.0
+            for i in range(n):
+                zn += zstep[i] * n_p[i]
+            viol = c_p
+            for i in range(n):
+                viol -= n_p[i] * z[i]
+            if viol <= 0.0 and p >= ne:  # satisfied meanwhile: nothing to add
+                break
+            if viol <= 0.0:  # an equality already met enters with a zero step
+                t2 = 0.0
+            elif zn > 1e-14 * norms[p] * norms[p]:
+                t2 = viol / zn
+            else:
+                t2 = np.inf  # n_p in the span of the active rows: a dual step, then a drop
+            t = min(t1, t2)
+            if t == np.inf:
+                return z, INFEASIBLE, it
+            if t2 == np.inf:  # dual step only, then drop
+                for k in range(q):
+                    udual[k] -= t * r[k]
+                u_p += t
+                is_active[active[k_drop]] = False
+                q = _drop(J, R, active, udual, q, k_drop, n)
+                continue
+            for i in range(n):
+                z[i] += t * zstep[i]
+            for k in range(q):
+                udual[k] -= t * r[k]
+            u_p += t
+            if t == t2:  # full step: add p
+                _givens(J, d, R, q, n)
+                for i in range(q + 1):
+                    R[i, q] = d[i]
+                active[q] = p
+                udual[q] = u_p
+                is_active[p] = True
+                q += 1
+                break
+            is_active[active[k_drop]] = False  # partial step: drop, then retry p
+            q = _drop(J, R, active, udual, q, k_drop, n)
+
+
+class DualActiveSetSolver:
+    """The compiled Goldfarb-Idnani solver behind :class:`hlip.wbc.solvers.QPSolver`.
+
+    Args:
+        eps_abs: Violation tolerance of a constraint row, ``(N_i z - c_i) / |N_i|`` (the units of
+            the row's variables: N m, N or m/s^2); the answer itself is exact for its active set.
+        max_iter: Limit on active-set changes per solve.
+    """
+
+    name = "active-set"
+
+    def __init__(self, eps_abs: float = 1e-9, max_iter: int = 200) -> None:
+        self.tol = float(eps_abs)
+        self.max_iter = int(max_iter)
+
+    def solve(self, p: QPProblem, fallback_tau_nm: NDArray[np.float64] | None = None) -> QPResult:
+        """Solve ``p``; on failure return ``fallback_tau_nm`` (zeros when None) with ``ok=False``."""
+        t0 = time.perf_counter()
+        z, status, iters = solve_dense_qp(
+            p.H, p.g, p.A, p.b, p.C, p.lo, p.u, p.lb, p.ub, self.tol, self.max_iter
+        )
+        return make_result(
+            p,
+            z,
+            status == SOLVED,
+            _STATUS[int(status)],
+            int(iters),
+            time.perf_counter() - t0,
+            fallback_tau_nm,
+        )
