@@ -68,12 +68,12 @@ def add_model_argument(parser: argparse.ArgumentParser) -> None:
 
 
 def add_solver_argument(parser: argparse.ArgumentParser) -> None:
-    """``--solver proxqp|osqp|daqp|active-set`` (``wbc.solver.name``)."""
+    """``--solver active-set|proxqp|osqp|daqp`` (``wbc.solver.name``)."""
     parser.add_argument(
         "--solver",
-        choices=("proxqp", "osqp", "daqp", "active-set"),
+        choices=("active-set", "proxqp", "osqp", "daqp"),
         default=None,
-        help="QP solver (wbc.solver.name; default proxqp)",
+        help="QP solver (wbc.solver.name; default active-set)",
     )
 
 

@@ -25,6 +25,7 @@ from hlip.sim.log import WalkLog, WalkRecorder
 from hlip.sim.loop import LoopHooks, run_loop, warm_up
 from hlip.sim.walk_config import FALL_HEIGHT_M, Push, WalkConfig
 from hlip.wbc import kernels as qp_kernels
+from hlip.wbc.solvers import dual_active_set
 
 __all__ = [
     "FALL_HEIGHT_M",
@@ -94,7 +95,9 @@ def run_walk(
     """
     model = load_model(config.robot.model)
     if notice is not None and (
-        robot_kernels.cached_on_disk() is False or qp_kernels.cached_on_disk() is False
+        robot_kernels.cached_on_disk() is False
+        or qp_kernels.cached_on_disk() is False
+        or dual_active_set.cached_on_disk() is False
     ):
         notice(
             "compiling the controller's kernels (about 30 s, once per install and CPU; cached in "

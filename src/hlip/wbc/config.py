@@ -22,13 +22,15 @@ class SolverConfig:
     """The QP solver (:mod:`hlip.wbc.solvers`).
 
     Attributes:
-        name: "proxqp" (default), "osqp", "daqp" or "active-set" (:mod:`hlip.wbc.solvers`).
-        eps_abs: Absolute tolerance of the solver's residuals.
+        name: "active-set" (default: the compiled exact dual active set), "proxqp", "osqp" or "daqp"
+            (:mod:`hlip.wbc.solvers`).
+        eps_abs: Absolute tolerance of the solver's residuals (the active set and DAQP: of a
+            constraint's violation; their answer is exact for the final active set).
         max_iter: Iteration limit per tick (0: the solver's own default, ProxQP 200, OSQP 4000, DAQP
             1000, active-set 200).
     """
 
-    name: Literal["proxqp", "osqp", "daqp", "active-set"] = "proxqp"
+    name: Literal["active-set", "proxqp", "osqp", "daqp"] = "active-set"
     eps_abs: float = 1e-5
     max_iter: int = 0
 

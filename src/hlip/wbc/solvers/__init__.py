@@ -1,7 +1,9 @@
 """QP solvers behind one protocol (:class:`QPSolver`), chosen by name (config key ``wbc.solver.name``).
 
-``proxqp`` (default, :mod:`hlip.wbc.solvers.proxqp`) and ``osqp`` (:mod:`hlip.wbc.solvers.osqp`);
-each adapter module is imported only when its solver is made, so a missing optional package only
+``active-set`` (default: the compiled Goldfarb-Idnani dual active set,
+:mod:`hlip.wbc.solvers.dual_active_set`), ``proxqp`` (:mod:`hlip.wbc.solvers.proxqp`, the reference
+of the agreement tests), ``osqp`` (:mod:`hlip.wbc.solvers.osqp`) and ``daqp``
+(:mod:`hlip.wbc.solvers.daqp`); each adapter module is imported only when its solver is made, so a missing optional package only
 matters to the runs that choose it. To add a solver: a module here with a class satisfying
 :class:`QPSolver` (build its result with :func:`hlip.wbc.qp.make_result`) and a line in
 :data:`SOLVERS`.
@@ -26,7 +28,7 @@ SOLVERS: dict[str, tuple[str, str]] = {
 }
 
 
-def make_solver(name: str = "proxqp", **settings: Any) -> QPSolver:
+def make_solver(name: str = "active-set", **settings: Any) -> QPSolver:
     """A new solver ``name`` (one of :data:`SOLVERS`) with its keyword ``settings``
     (e.g. ``eps_abs``, ``max_iter``)."""
     if name not in SOLVERS:
