@@ -25,19 +25,56 @@ def cached_on_disk() -> bool | None:
 
 # ------------------------------------------------------------------ QP
 @njit(cache=True)
-def schur_maps(X, Jh, jdqd_h, nr):
+def schur_maps(X, Jh, jdqd_h, nr, qdd, lam):
     """Schur complement on the holonomic rows: from ``X = Y M^-1`` with ``Y = [R; Jh]`` (``R`` the nr
-    right-hand-side rows) returns ``qdd`` (nv, nr) and ``lam`` (nh, nr) with
-    ``(Jh M^-1 Jh^T) lam = -Jh M^-1 R^T - Jhdot qd e_last`` and ``qdd = M^-1 (R^T + Jh^T lam)``."""
-    Xr = np.ascontiguousarray(X[:nr])
-    Xh = np.ascontiguousarray(X[nr:])
-    JX = Jh @ X.T  # (nh, nr + nh): [Jh M^-1 R^T | Jh M^-1 Jh^T]
-    S = np.ascontiguousarray(JX[:, nr:])
-    rhs = -np.ascontiguousarray(JX[:, :nr])
-    rhs[:, nr - 1] -= jdqd_h
-    lam = np.linalg.solve(S, rhs)
-    qdd = np.ascontiguousarray(Xr.T) + Xh.T @ lam
-    return qdd, lam
+    right-hand-side rows) writes ``qdd`` (nv, nr) and ``lam`` (nh, nr) with
+    ``(Jh M^-1 Jh^T) lam = -Jh M^-1 R^T - Jhdot qd e_last`` and ``qdd = M^-1 (R^T + Jh^T lam)``.
+
+    Loops over the nonzeros of ``Jh`` (the loop rows touch a few joints, the spring rows one), the
+    symmetric positive definite ``Jh M^-1 Jh^T`` by Cholesky: no BLAS / LAPACK call and no array
+    returned to Python (writing into ``qdd`` and ``lam`` avoids boxing new arrays)."""
+    nh, nv = Jh.shape
+    S = np.zeros((nh, nh))
+    rhs = np.zeros((nh, nr))
+    for i in range(nh):
+        for j in range(nv):
+            a = Jh[i, j]
+            if a == 0.0:
+                continue
+            for k in range(nh):
+                S[i, k] += a * X[nr + k, j]
+            for k in range(nr):
+                rhs[i, k] -= a * X[k, j]
+        rhs[i, nr - 1] -= jdqd_h[i]
+    # Cholesky S = L L^T (in the lower triangle of S; S is symmetric: use its lower part)
+    for j in range(nh):
+        s = S[j, j]
+        for k in range(j):
+            s -= S[j, k] * S[j, k]
+        d = np.sqrt(s)
+        S[j, j] = d
+        for i in range(j + 1, nh):
+            s = S[i, j]
+            for k in range(j):
+                s -= S[i, k] * S[j, k]
+            S[i, j] = s / d
+    for c in range(nr):  # L L^T lam = rhs, column by column
+        for i in range(nh):
+            s = rhs[i, c]
+            for k in range(i):
+                s -= S[i, k] * lam[k, c]
+            lam[i, c] = s / S[i, i]
+        for i in range(nh - 1, -1, -1):
+            s = lam[i, c]
+            for k in range(i + 1, nh):
+                s -= S[k, i] * lam[k, c]
+            lam[i, c] = s / S[i, i]
+    for j in range(nv):
+        for c in range(nr):
+            s = X[c, j]
+            for i in range(nh):
+                s += X[nr + i, j] * lam[i, c]
+            qdd[j, c] = s
 
 
 @njit(cache=True)
@@ -89,6 +126,13 @@ def qp_assemble(
     c3,
     F,
     pd_reference,
+    H,
+    g,
+    A,
+    b,
+    C,
+    q0,
+    l0,
 ):
     """CLF-QP matrices from the affine maps ``qdd = qdd[:, :-1] z + qdd[:, -1]`` (and ``lam``) of
     ``z = [tau, f, delta]`` (the slack column holds the offsets; zeroed on return).
@@ -99,18 +143,23 @@ def qp_assemble(
     1: tracking of the CLF's own LQR law, 0: output effort ``|W^1/2 mu|^2``, the CLF row drives the
     outputs); inequality rows ``C = [F; LgV Ay - e_delta]`` with the CLF row's upper bound ``u_clf``.
 
-    Returns (H, g, A, b, C, u_clf, q0, l0, V).
+    Writes H (n, n), g (n,), A (nc, n), b (nc,), C (nf + 1, n), q0 (nv,), l0 (nh,) (the outputs,
+    so that no array is boxed for Python); returns (u_clf, V).
     """
     n = qdd.shape[1]
-    q0 = qdd[:, n - 1].copy()
-    l0 = lam[:, n - 1].copy()
+    nv, nh = qdd.shape[0], lam.shape[0]
+    for j in range(nv):
+        q0[j] = qdd[j, n - 1]
+    for j in range(nh):
+        l0[j] = lam[j, n - 1]
     Ay = Jy @ qdd
     ny = Ay.shape[0]
     by = Ay[:, n - 1] + jdqd_y - yddd
     Ay[:, n - 1] = 0.0
-    A = Jc @ qdd
-    b = -(A[:, n - 1] + jdqd_c)
-    A[:, n - 1] = 0.0
+    A[:] = Jc @ qdd
+    for i in range(A.shape[0]):
+        b[i] = -(A[i, n - 1] + jdqd_c[i])
+        A[i, n - 1] = 0.0
     qdd[:, n - 1] = 0.0
     lam[:, n - 1] = 0.0
     V, LfV, decay, LgV, mu_pd = clf_rows(e, edot, eps, P11, P12, P22, c3)
@@ -118,15 +167,14 @@ def qp_assemble(
     AyW = np.ascontiguousarray(Ay.T)
     for i in range(ny):
         AyW[:, i] *= w_out[i]
-    H = AyW @ Ay
-    g = AyW @ r
+    H[:] = AyW @ Ay
+    g[:] = AyW @ r
     for j in range(n):
         H[j, j] += diag[j]
     g[n - 1] += slack_linear
     nf = F.shape[0]
-    C = np.empty((nf + 1, n))
     C[:nf] = F
     C[nf] = LgV @ Ay
     C[nf, n - 1] = -1.0
     u_clf = -decay - LfV - LgV @ by
-    return H, g, A, b, C, u_clf, q0, l0, V
+    return u_clf, V

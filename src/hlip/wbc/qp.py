@@ -146,7 +146,9 @@ def _schur_maps(inp: QPInputs) -> tuple[FloatArray, FloatArray]:
     np.negative(inp.bias_nm, out=Y[nu + nc])
     Y[nr:] = Jh
     X = inp.mass_solve(Y)
-    return kernels.schur_maps(X, np.ascontiguousarray(Jh), inp.jdqd_holonomic, nr)
+    qdd, lam = np.empty((nv, nr)), np.empty((Jh.shape[0], nr))
+    kernels.schur_maps(X, np.ascontiguousarray(Jh), inp.jdqd_holonomic, nr, qdd, lam)
+    return qdd, lam
 
 
 def solve_closed_loop_dynamics(inp: QPInputs) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
@@ -272,11 +274,15 @@ def build_qp(inp: QPInputs) -> QPProblem:
         pd_ref = 0.0
     else:
         w_out, pd_ref = w.tracking * inp.output_weights, 1.0
-    H, g, A, b, C, u_clf, q0, l0, V = kernels.qp_assemble(
+    nv, nh = qdd_full.shape[0], lam_full.shape[0]
+    H, g, A, b = np.empty((n, n)), np.empty(n), np.empty((nc, n)), np.empty(nc)
+    C, q0, l0 = np.empty((F.shape[0] + 1, n)), np.empty(nv), np.empty(nh)
+    u_clf, V = kernels.qp_assemble(
         qdd_full, lam_full, np.ascontiguousarray(inp.jac_outputs), inp.jdqd_outputs, inp.yddot_d,
         np.ascontiguousarray(inp.jac_contact), inp.jdqd_contact,
         inp.e, inp.edot, inp.eps, w_out, diag, w.slack_linear,
         P[0, 0], P[0, 1], P[1, 1], c3 * (w.clf_rate if w.formulation == "clf" else 1.0), F, pd_ref,
+        H, g, A, b, C, q0, l0,
     )  # fmt: skip
     qdd_map, lam_map = qdd_full, lam_full  # the kernel zeroed their offset (slack) columns in place
     u = u0.copy()
