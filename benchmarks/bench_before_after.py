@@ -3,7 +3,8 @@ baseline checkout and on this tree (and this tree with each QP solver), ``--repe
 
     git worktree add /tmp/arch-before 245f629
     MENAGERIE_ROOT=../shared/menagerie .venv/bin/python benchmarks/bench_before_after.py \\
-        --before /tmp/arch-before [--repeats 3] [--duration 3] [--velocity 0.2 0] [--solvers proxqp,osqp]
+        --before /tmp/arch-before [--repeats 3] [--duration 3] [--velocity 0.2 0] \\
+        [--solvers active-set,proxqp]
 
 Each run is a fresh process (``python BENCH --json``, pinned to one core by the benchmark) with
 ``PYTHONPATH`` set to the checkout's ``src``; the runs alternate (before, after, after+osqp, before,
@@ -41,7 +42,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--duration", type=float, default=3.0)
     p.add_argument("--velocity", type=float, nargs=2, default=(0.2, 0.0))
-    p.add_argument("--solvers", default="proxqp,osqp", help="solvers of this tree (comma separated)")
+    p.add_argument("--solvers", default="active-set,proxqp", help="solvers of this tree (comma separated)")
     p.add_argument("--json", action="store_true")
     a = p.parse_args(argv)
     common = ["--duration", str(a.duration), "--velocity", *map(str, a.velocity)]

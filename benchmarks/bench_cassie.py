@@ -3,18 +3,27 @@
 One closed-loop run on the shared loop (:func:`hlip.sim.loop.run_loop`; stand 1 s, then stepping in
 place, optionally walking): every 0.5 ms tick times the controller (``CassieController.step``: the
 controller's own model evaluation, outputs, targets, QP build in compiled kernels, the QP solve by
-``--solver``, ProxQP by default) and the backend's step of the same tick (``mj_step`` plus the sensor
-copy). Reports
-the median and p99 of both, their ratio, and the closed-loop real-time factor (simulated time / wall
-time of the whole loop). The ratio tick / mj_step is the load-independent number (the machine is
-shared). The process is pinned to one core with single-threaded BLAS (``--all-cores`` lifts the
-pin), and the 1-minute load average is printed with the figures. ``--stages`` adds the median per
-stage of the tick (kinematics, outputs + targets, contact and loop rows, QP build, ProxQP solve;
-each wrapped with a timer, which adds about 1 us per stage).
+``--solver``, the compiled active set by default) and the backend's step of the same tick (``mj_step``
+plus the sensor copy). Reports the median and p99 of both, their ratio, and the closed-loop real-time
+factor (simulated time / wall time of the whole loop). The ratio tick / mj_step is the load-independent
+number (the machine is shared). The process is pinned to one core with single-threaded BLAS
+(``--all-cores`` lifts the pin), and the 1-minute load average is printed with the figures. ``--stages``
+adds the median per stage of the tick (kinematics, outputs + targets, contact and loop rows, QP build,
+QP solve; each wrapped with a timer, which adds about 1 us per stage).
 
     MENAGERIE_ROOT=../shared/menagerie .venv/bin/python benchmarks/bench_cassie.py \
-        [--duration 3] [--velocity VX VY] [--json] [--stages] [--all-cores] [--solver proxqp|osqp]
+        [--duration 3] [--velocity VX VY] [--json] [--stages] [--all-cores]
+        [--solver active-set|proxqp|osqp|daqp]
         [--qp tracking|clf]
+
+``--gaits`` profiles the loop as ``hlip cassie walk`` runs it (:func:`hlip.sim.walk.run_walk`: logging
+every tick, no stage timers inside the controller) on the four seed gaits (10 s, command at 3.5 s;
+``--duration`` shortens them): per tick the median of the controller, ``mj_step``, the observation
+(sensor copy), the rest of the backend step (torque clipping), the estimator, the logging
+(``WalkRecorder.tick``) and what is left of the loop (hooks, fall checks), then the real-time factor
+of an uninstrumented ``run_walk`` of the same gait (what ``--json`` reports as ``realtime_factor``).
+
+    MENAGERIE_ROOT=../shared/menagerie .venv/bin/python benchmarks/bench_cassie.py --gaits [--duration 10]
 
 ``benchmarks/bench_before_after.py`` runs this benchmark alternately on a baseline checkout and on
 this tree (and with each solver) and prints the side-by-side table.
@@ -42,10 +51,21 @@ from hlip.robots.cassie import controller as controller_module  # noqa: E402
 from hlip.robots.cassie import load_model  # noqa: E402
 from hlip.robots.cassie.controller import CassieController  # noqa: E402
 from hlip.robots.cassie.kinematics import KinematicState  # noqa: E402
+from hlip.sim import backend as backend_module  # noqa: E402
 from hlip.sim.backend import MujocoBackend  # noqa: E402
 from hlip.sim.estimators import TruthEstimator  # noqa: E402
+from hlip.sim.estimators.truth import TruthEstimator as _Truth  # noqa: E402
+from hlip.sim.log import WalkRecorder  # noqa: E402
 from hlip.sim.loop import LoopHooks, run_loop, warm_up  # noqa: E402
-from hlip.sim.walk import WalkConfig, controller_config  # noqa: E402
+from hlip.sim.walk import WalkConfig, controller_config, run_walk  # noqa: E402
+
+# the four seed gaits: (sagittal, coronal, velocity)
+SEED_GAITS: dict[str, tuple[str, str, tuple[float, float]]] = {
+    "g1": ("p1", "p2", (0.2, 0.0)),
+    "g2": ("p2", "p1", (0.0, 0.2)),
+    "g3": ("p2", "p2", (-0.25, -0.25)),
+    "g4": ("p1", "p1", (0.25, -0.15)),
+}
 
 
 def _timed(fn: Callable[..., Any], sink: list[float]) -> Callable[..., Any]:
@@ -105,15 +125,16 @@ def run(
     duration_s: float,
     velocity: tuple[float, float],
     stages: bool = False,
-    solver: str = "proxqp",
+    solver: str | None = None,
     qp: str = "tracking",
 ) -> dict[str, Any]:
     model = load_model()
     warm_up(model)  # numba: compile or load the kernels before timing
     backend = MujocoBackend(model)
     # the walking controller as `hlip cassie walk` runs it (defaults: sP2-cP2, aSLIP leg lengths)
-    tree = set_dotted(WalkConfig(velocity=velocity, command_time=2.0), "wbc.solver.name", solver)
-    tree = set_dotted(tree, "wbc.weights.formulation", qp)
+    tree = set_dotted(WalkConfig(velocity=velocity, command_time=2.0), "wbc.weights.formulation", qp)
+    if solver is not None:
+        tree = set_dotted(tree, "wbc.solver.name", solver)
     ctl = CassieController(model, controller_config(tree))
     samples, undo = _instrument(ctl) if stages else ({}, lambda: None)
     n = round(duration_s / backend.dt_s)
@@ -155,6 +176,66 @@ def run(
     }
 
 
+def _median_us(a: list[float]) -> float:
+    return float(np.median(a) * 1e6) if a else 0.0
+
+
+def profile_gait(gait: str, duration_s: float, solver: str | None = None) -> dict[str, Any]:
+    """Per-tick stage medians [us] of ``run_walk`` on a seed gait (class-level timers), then the
+    real-time factor of an uninstrumented ``run_walk`` of the same gait."""
+    sag, cor, vel = SEED_GAITS[gait]
+    tree = WalkConfig(sagittal=sag, coronal=cor, velocity=vel, duration=duration_s)
+    if solver is not None:
+        tree = set_dotted(tree, "wbc.solver.name", solver)
+    samples: dict[str, list[float]] = {
+        k: [] for k in ("controller", "mj_step", "observe", "backend_step", "estimator", "logging")
+    }
+    mj_step = backend_module.mujoco.mj_step
+    patches: list[tuple[Any, str, Any]] = [
+        (CassieController, "step", "controller"),
+        (backend_module.mujoco, "mj_step", "mj_step"),
+        (MujocoBackend, "observe", "observe"),
+        (MujocoBackend, "step", "backend_step"),
+        (_Truth, "update", "estimator"),
+        (WalkRecorder, "tick", "logging"),
+    ]
+    saved = [(obj, attr, getattr(obj, attr)) for obj, attr, _ in patches]
+    for obj, attr, stage in patches:
+        setattr(obj, attr, _timed(getattr(obj, attr), samples[stage]))
+    try:
+        log = run_walk(tree)
+    finally:
+        for obj, attr, fn in saved:
+            setattr(obj, attr, fn)
+    assert backend_module.mujoco.mj_step is mj_step
+    n = len(samples["controller"])
+    per_tick = log.wall_s / n
+    med = {k: _median_us(v) for k, v in samples.items()}
+    # backend_step includes mj_step and observe; the loop's rest is the mean tick minus the means
+    mean = {k: float(np.sum(v) / n) for k, v in samples.items()}
+    bs = samples["backend_step"]  # observe also ran once at reset: align on the steps
+    med["backend_step"] = float(
+        np.median(
+            np.subtract(bs, np.add(samples["mj_step"][-len(bs) :], samples["observe"][-len(bs) :])) * 1e6
+        )
+    )
+    med["loop_rest_mean"] = (
+        per_tick - mean["controller"] - mean["backend_step"] - mean["estimator"] - mean["logging"]
+    ) * 1e6
+    plain = run_walk(tree)
+    return {
+        "gait": gait,
+        "ticks": n,
+        "stages_median_us": med,
+        "controller_p99_us": float(np.percentile(samples["controller"], 99) * 1e6),
+        "ratio_median_tick_over_mj_step": med["controller"] / med["mj_step"],
+        "realtime_factor_instrumented": float(log.t[-1] / log.wall_s) if log.wall_s > 0 else 0.0,
+        "realtime_factor": float(plain.t[-1] / plain.wall_s) if plain.wall_s > 0 else 0.0,
+        "final_velocity": [float(x) for x in plain.final_velocity()],
+        "fell": plain.fall_time_s is not None,
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--duration", type=float, default=3.0, help="simulated seconds (default 3)")
@@ -162,7 +243,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--json", action="store_true")
     p.add_argument("--stages", action="store_true", help="also time the stages of the tick")
     p.add_argument(
-        "--solver", choices=("proxqp", "osqp"), default="proxqp", help="QP solver (wbc.solver.name)"
+        "--solver",
+        choices=("active-set", "proxqp", "osqp", "daqp"),
+        default=None,
+        help="QP solver (wbc.solver.name; default: the config's, active-set)",
     )
     p.add_argument(
         "--qp", choices=("tracking", "clf"), default="tracking", help="QP cost (wbc.weights.formulation)"
@@ -170,11 +254,33 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--all-cores", action="store_true", help="do not pin the process to one core (default: pinned)"
     )
+    p.add_argument("--gaits", action="store_true", help="profile the walk CLI's loop on the four seed gaits")
     a = p.parse_args(argv)
     if not a.all_cores and hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
+    if a.gaits:
+        duration = a.duration if "--duration" in (argv or sys.argv) else 10.0
+        warm_up(load_model())
+        rows = [profile_gait(g, duration, a.solver) for g in SEED_GAITS]
+        if a.json:
+            json.dump({"gaits": rows, "load_average_1min": os.getloadavg()[0]}, sys.stdout, indent=2)
+            sys.stdout.write("\n")
+            return 0
+        keys = list(rows[0]["stages_median_us"])
+        print("gait  " + " ".join(f"{k:>14s}" for k in keys) + "  ratio   RTF(instr)  RTF  final v")
+        for r in rows:
+            s = r["stages_median_us"]
+            v = r["final_velocity"]
+            print(
+                f"{r['gait']:5s} "
+                + " ".join(f"{s[k]:14.1f}" for k in keys)
+                + f"  {r['ratio_median_tick_over_mj_step']:5.2f}  {r['realtime_factor_instrumented']:9.2f}"
+                + f"  {r['realtime_factor']:5.2f}  ({v[0]:+.5f}, {v[1]:+.5f}) fell={r['fell']}"
+            )
+        print(f"load average (1 min): {os.getloadavg()[0]:.2f}")
+        return 0
     r = run(a.duration, tuple(a.velocity), stages=a.stages, solver=a.solver, qp=a.qp)
-    r["solver"] = a.solver
+    r["solver"] = a.solver or WalkConfig().wbc.solver.name
     r["qp"] = a.qp
     r["cores"] = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None
     r["load_average_1min"] = os.getloadavg()[0]

@@ -2,7 +2,8 @@
 
 ``hlip cassie walk --sagittal p1|p2 --coronal p1|p2 --velocity VX VY [--duration S]
 [--command-time T] [--model-error off|w|w+step] [--qp tracking|clf] [--json] [--log FILE]
-[--model PATH] [--solver active-set|proxqp|osqp|daqp] [--estimator truth|inekf] [--sensors ideal|noisy] [--config FILE]
+[--model PATH] [--solver active-set|proxqp|osqp|daqp] [--estimator truth|inekf]
+[--sensors ideal|noisy] [--config FILE]
 [--set KEY=VALUE ...] [--print-config]`` simulates stand -> step in place -> walk and prints the
 summary (``--json``: one JSON document on stdout, with the resolved config tree under ``"config"``).
 A progress line goes to stderr every simulated second (sim time, realtime factor). The flags are

@@ -231,6 +231,15 @@ class CassieKinematics:
         self._g = np.asarray(m.opt.gravity, float).copy()
         self.qpos = np.zeros(m.nq)
         self.qvel = np.zeros(nv)
+        # views of the MjData arrays read every tick (each attribute access builds a new numpy view,
+        # ~0.5 us): taken once, valid as long as self.data lives (its buffers never move)
+        d = self.data
+        self._d_qpos, self._d_qvel, self._d_qacc = d.qpos, d.qvel, d.qacc
+        self._d_xpos, self._d_xmat, self._d_com = d.xpos, d.xmat, d.subtree_com[1]
+        self._d_cdof, self._d_cvel, self._d_cacc = d.cdof, d.cvel, d.cacc
+        self._d_bias, self._d_passive = d.qfrc_bias, d.qfrc_passive
+        self._d_xaxis, self._d_xanchor, self._d_angmom = d.xaxis, d.xanchor, d.subtree_angmom[1]
+        self._rot_pelvis = d.xmat[1].reshape(3, 3)
 
     def solve_mass(self, Y: FloatArray) -> FloatArray:
         """Rows ``Y M^-1`` for rows ``Y`` (k, nv), with MuJoCo's sparse factorization of M at the
@@ -253,8 +262,8 @@ class CassieKinematics:
     def update_state(self, qpos: FloatArray, qvel: FloatArray) -> KinematicState:
         """Model state at an explicit ``qpos``/``qvel`` (used by tests and finite differences)."""
         m, d = self.model, self.data
-        d.qpos[:] = qpos
-        d.qvel[:] = qvel
+        self._d_qpos[:] = qpos
+        self._d_qvel[:] = qvel
         # mj_forward without the actuation / acceleration / sensor stages (none of them is used):
         # positions, com, M and its factorization, velocities, passive and bias forces
         mujoco.mj_fwdPosition(m, d)
@@ -262,37 +271,36 @@ class CassieKinematics:
         mujoco.mj_fullM(m, d, self._M)
         # Jdot qdot = point acceleration at qacc = 0 (mj_rnePostConstraint with zero qacc); the
         # world's spatial acceleration carries -gravity, removed at the end.
-        d.qacc[:] = 0.0
+        self._d_qacc[:] = 0.0
         mujoco.mj_rnePostConstraint(m, d)
         mujoco.mj_jacSubtreeCom(m, d, self._Jcom, 1)
         if self.with_angular_momentum:
             mujoco.mj_subtreeVel(m, d)
-        bias = d.qfrc_bias - d.qfrc_passive
+        bias = self._d_bias - self._d_passive
         # points, their Jacobians and Jdot qdot from cdof / cvel / cacc (compiled, see kernels.py)
         P, J, jdqd = self._P, self._J, self._jdqd
         kernels.point_kinematics(
-            d.xpos, d.xmat, d.subtree_com[1], d.cdof, d.cvel, d.cacc,
+            self._d_xpos, self._d_xmat, self._d_com, self._d_cdof, self._d_cvel, self._d_cacc,
             self._bodies, self._offsets, self._mask, self._g, P, J, self._V, jdqd,
         )  # fmt: skip
         fj = self._foot_joints
         bases = self._bases
-        kernels.plantar_bases(d.xaxis[fj], bases)
-        xmat = d.xmat
+        kernels.plantar_bases(self._d_xaxis[fj], bases)
         return KinematicState(
-            qpos=d.qpos,
-            qvel=d.qvel,
+            qpos=self._d_qpos,
+            qvel=self._d_qvel,
             mass_matrix=self._M,
             bias_nm=bias,
             p_points_m=P,
             jac_points=J,
             jdqd_points_m_s2=jdqd,
-            rot_pelvis=xmat[1].reshape(3, 3),
-            p_com_m=d.subtree_com[1].copy(),
+            rot_pelvis=self._rot_pelvis,
+            p_com_m=self._d_com.copy(),
             v_com_m_s=self._Jcom @ qvel,
             jac_com=self._Jcom,
             plantar_basis=(bases[0], bases[1]),
             plantar_bases=bases,
             v_points_m_s=self._V,
-            p_ankle_m=d.xanchor[fj],
-            angmom_com=d.subtree_angmom[1].copy() if self.with_angular_momentum else np.zeros(3),
+            p_ankle_m=self._d_xanchor[fj],
+            angmom_com=self._d_angmom.copy() if self.with_angular_momentum else np.zeros(3),
         )

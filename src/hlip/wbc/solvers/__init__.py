@@ -3,10 +3,10 @@
 ``active-set`` (default: the compiled Goldfarb-Idnani dual active set,
 :mod:`hlip.wbc.solvers.dual_active_set`), ``proxqp`` (:mod:`hlip.wbc.solvers.proxqp`, the reference
 of the agreement tests), ``osqp`` (:mod:`hlip.wbc.solvers.osqp`) and ``daqp``
-(:mod:`hlip.wbc.solvers.daqp`); each adapter module is imported only when its solver is made, so a missing optional package only
-matters to the runs that choose it. To add a solver: a module here with a class satisfying
-:class:`QPSolver` (build its result with :func:`hlip.wbc.qp.make_result`) and a line in
-:data:`SOLVERS`.
+(:mod:`hlip.wbc.solvers.daqp`); each adapter module is imported only when its solver is made, so a
+missing optional package only matters to the runs that choose it. To add a solver: a module here
+with a class satisfying :class:`QPSolver` (build its result with :func:`hlip.wbc.qp.make_result`)
+and a line in :data:`SOLVERS`.
 """
 
 from __future__ import annotations
