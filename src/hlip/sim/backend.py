@@ -57,6 +57,13 @@ class MujocoBackend:
         self._foot_geoms = [cst.foot_collision_geom(model, s) for s in cst.SIDES]
         self.n_substeps = 1
         self._jac_com = np.zeros((3, model.nv))
+        # views of the MjData arrays read every tick (an attribute access builds a new view, ~0.5
+        # us); self.data is never replaced, so they stay valid
+        d = self.data
+        self._quat = d.sensordata[self._adr_quat : self._adr_quat + 4]
+        self._gyro = d.sensordata[self._adr_gyro : self._adr_gyro + 3]
+        self._q_joints, self._qd_joints, self._v_pelvis = d.qpos[7:], d.qvel[6:], d.qvel[0:3]
+        self._ctrl = d.ctrl
 
     def reset(self) -> Observation:
         """Keyframe ``home`` with the feet put on the floor; returns the first observation."""
@@ -71,22 +78,21 @@ class MujocoBackend:
     def step(self, torques_nm: ArrayLike) -> Observation:
         """Apply joint-side torques [N m] (clipped to the limits) for one timestep."""
         ctrl = np.divide(torques_nm, self._gear)
-        np.minimum(np.maximum(ctrl, self._ctrl_lo, out=ctrl), self._ctrl_hi, out=self.data.ctrl)
+        np.minimum(np.maximum(ctrl, self._ctrl_lo, out=ctrl), self._ctrl_hi, out=self._ctrl)
         mujoco.mj_step(self.model, self.data)
         return self.observe()
 
     def observe(self) -> Observation:
         """Sensor sample of the current state (see :class:`Observation` for what is measured)."""
-        d = self.data
-        quat = d.sensordata[self._adr_quat : self._adr_quat + 4].copy()
+        quat = self._quat.copy()
         quat /= math.sqrt(float(quat @ quat))
         return Observation(
-            t_s=float(d.time),
-            q_joints_rad=d.qpos[7:].copy(),
-            qd_joints_rad_s=d.qvel[6:].copy(),
+            t_s=float(self.data.time),
+            q_joints_rad=self._q_joints.copy(),
+            qd_joints_rad_s=self._qd_joints.copy(),
             quat_pelvis_wxyz=quat,
-            omega_pelvis_in_pelvis_rad_s=d.sensordata[self._adr_gyro : self._adr_gyro + 3].copy(),
-            v_pelvis_in_world_m_s=d.qvel[0:3].copy(),
+            omega_pelvis_in_pelvis_rad_s=self._gyro.copy(),
+            v_pelvis_in_world_m_s=self._v_pelvis.copy(),
         )
 
     # Ground truth for logging (never passed to the controller).

@@ -278,6 +278,8 @@ class WalkRecorder:
         }
         self.steps: list[dict[str, Any]] = []
         self.failures: list[dict[str, Any]] = []
+        d = backend.data  # views, taken once (an attribute access builds a new view)
+        self._qpos, self._qvel, self._com = d.qpos, d.qvel, d.subtree_com[1]
 
     def tick(self, i: int, obs: Observation, cmd: Command, info: TickInfo) -> None:
         """Record tick ``i`` (after the controller, before the physics step)."""
@@ -288,16 +290,16 @@ class WalkRecorder:
         if i % self.log_every:
             return
         rec, k, b = self.rec, self.k, self.backend
-        d = b.data
-        rec["t"][k] = d.time
-        rec["qpos"][k] = d.qpos
-        rec["qvel"][k] = d.qvel
+        qpos = self._qpos
+        rec["t"][k] = b.data.time
+        rec["qpos"][k] = qpos
+        rec["qvel"][k] = self._qvel
         rec["torques"][k] = cmd.torques_nm
         rec["domain"][k] = info.domain
         rec["stance"][k] = -1 if info.stance is None else int(info.stance)
-        rec["com_position"][k] = b.com_in_world_m()
+        rec["com_position"][k] = self._com
         rec["com_velocity"][k] = b.com_velocity_in_world_m_s()
-        rec["pelvis_height"][k] = d.qpos[2]
+        rec["pelvis_height"][k] = qpos[2]
         rec["controller_s"][k] = info.tick_s
         rec["qp_ok"][k] = info.qp.ok if info.qp is not None else True
         rec["qp_delta"][k] = info.qp.delta if info.qp is not None else 0.0

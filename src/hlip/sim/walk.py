@@ -7,6 +7,7 @@ Other layers (CLI, videos, figures) build on these names; keep them stable.
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from collections.abc import Callable
 from typing import Any
@@ -115,6 +116,7 @@ def run_walk(
     rec = WalkRecorder(model, backend, n, log_every)
     pelvis = model.body("cassie-pelvis").id
     d = backend.data
+    qpos, xfrc = d.qpos, d.xfrc_applied  # views, taken once (see MujocoBackend)
     fall: list[float] = []
     estimator = make_estimator(config.estimator, backend)
     # an estimator other than truth is scored against the simulator (never fed back to it)
@@ -124,20 +126,21 @@ def run_walk(
 
     def on_tick(i: int, obs: Observation, cmd: Command, info: TickInfo) -> None:
         rec.tick(i, obs, cmd, info)
-        d.xfrc_applied[pelvis] = 0.0
-        for p in config.pushes:
-            if p.t_s <= d.time < p.t_s + p.duration_s:
-                d.xfrc_applied[pelvis, :3] = p.force_n
+        if config.pushes:  # nothing else writes xfrc_applied in this loop
+            xfrc[pelvis] = 0.0
+            for p in config.pushes:
+                if p.t_s <= d.time < p.t_s + p.duration_s:
+                    xfrc[pelvis, :3] = p.force_n
 
     def after_step(i: int, obs: Observation) -> bool:
         if monitor is not None and isinstance(estimator, InekfEstimator) and estimator.core is not None:
             monitor.record(estimator.core, obs)
-        if not np.all(np.isfinite(d.qpos)):
+        if not math.isfinite(float(qpos.sum())):  # any NaN or inf in the state
             return True
         if progress is not None and d.time >= next_report[0]:
             progress(float(d.time), float(d.time) / max(time.perf_counter() - wall0, 1e-9))
             next_report[0] += 1.0
-        if d.qpos[2] < FALL_HEIGHT_M:
+        if qpos[2] < FALL_HEIGHT_M:
             if not fall:
                 fall.append(float(d.time))
             return config.stop_on_fall

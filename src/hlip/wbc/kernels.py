@@ -144,37 +144,61 @@ def qp_assemble(
     outputs); inequality rows ``C = [F; LgV Ay - e_delta]`` with the CLF row's upper bound ``u_clf``.
 
     Writes H (n, n), g (n,), A (nc, n), b (nc,), C (nf + 1, n), q0 (nv,), l0 (nh,) (the outputs,
-    so that no array is boxed for Python); returns (u_clf, V).
+    so that no array is boxed for Python); returns (u_clf, V). Loops over the nonzeros of the output and contact Jacobians (no BLAS call: at these sizes its
+    per-call overhead is most of the cost).
     """
     n = qdd.shape[1]
     nv, nh = qdd.shape[0], lam.shape[0]
+    ny, nc = Jy.shape[0], Jc.shape[0]
     for j in range(nv):
         q0[j] = qdd[j, n - 1]
     for j in range(nh):
         l0[j] = lam[j, n - 1]
-    Ay = Jy @ qdd
-    ny = Ay.shape[0]
-    by = Ay[:, n - 1] + jdqd_y - yddd
-    Ay[:, n - 1] = 0.0
-    A[:] = Jc @ qdd
-    for i in range(A.shape[0]):
+    Ay = np.zeros((ny, n))
+    for i in range(ny):
+        for j in range(nv):
+            a = Jy[i, j]
+            if a != 0.0:
+                for k in range(n):
+                    Ay[i, k] += a * qdd[j, k]
+    by = np.empty(ny)
+    for i in range(ny):
+        by[i] = Ay[i, n - 1] + jdqd_y[i] - yddd[i]
+        Ay[i, n - 1] = 0.0
+    A[:] = 0.0
+    for i in range(nc):
+        for j in range(nv):
+            a = Jc[i, j]
+            if a != 0.0:
+                for k in range(n):
+                    A[i, k] += a * qdd[j, k]
         b[i] = -(A[i, n - 1] + jdqd_c[i])
         A[i, n - 1] = 0.0
     qdd[:, n - 1] = 0.0
     lam[:, n - 1] = 0.0
     V, LfV, decay, LgV, mu_pd = clf_rows(e, edot, eps, P11, P12, P22, c3)
-    r = by - pd_reference * mu_pd
-    AyW = np.ascontiguousarray(Ay.T)
-    for i in range(ny):
-        AyW[:, i] *= w_out[i]
-    H[:] = AyW @ Ay
-    g[:] = AyW @ r
-    for j in range(n):
-        H[j, j] += diag[j]
-    g[n - 1] += slack_linear
     nf = F.shape[0]
     C[:nf] = F
-    C[nf] = LgV @ Ay
+    u_clf = -decay - LfV
+    for k in range(n):
+        g[k] = 0.0
+        C[nf, k] = 0.0
+    for i in range(ny):
+        wi = w_out[i]
+        ri = wi * (by[i] - pd_reference * mu_pd[i])
+        li = LgV[i]
+        u_clf -= li * by[i]
+        for k in range(n):
+            g[k] += Ay[i, k] * ri
+            C[nf, k] += li * Ay[i, k]
+    for a in range(n):  # H = Ay^T W Ay + diag (symmetric)
+        for c in range(a, n):
+            s = 0.0
+            for i in range(ny):
+                s += w_out[i] * Ay[i, a] * Ay[i, c]
+            H[a, c] = s
+            H[c, a] = s
+        H[a, a] += diag[a]
+    g[n - 1] += slack_linear
     C[nf, n - 1] = -1.0
-    u_clf = -decay - LfV - LgV @ by
     return u_clf, V
