@@ -60,7 +60,7 @@ def test_print_config_prints_the_resolved_tree(capsys, tmp_path) -> None:
     tree = json.loads(out)
     cfg = from_dict(WalkConfig, tree)
     assert (cfg.sagittal, cfg.coronal, cfg.velocity, cfg.duration) == ("p1", "p2", (0.2, 0.0), 4.0)
-    assert cfg.wbc.weights.torque == 3e-4 and cfg.wbc.eps_s == 0.1 and cfg.wbc.solver.name == "proxqp"
+    assert cfg.wbc.weights.torque == 3e-4 and cfg.wbc.eps_s == 0.1 and cfg.wbc.solver.name == "active-set"
     assert set(tree) >= {"planner", "wbc", "robot", "estimator"} and "realtime factor" not in err
     assert main(["cassie", "walk", "--solver", "osqp", "--print-config"]) == 0
     assert json.loads(capsys.readouterr().out)["wbc"]["solver"]["name"] == "osqp"
