@@ -2,7 +2,7 @@
 at a tight tolerance) on recorded ticks of every domain, and fail the way the protocol says.
 
 The problems are recorded in the test: a walk from standing (STAND), through stepping (SSP, DSP)
-at 0.2 m/s, every other tick, a few hundred per domain (the controller's own problems, warm-started
+at 0.2 m/s, a few hundred ticks per domain (the controller's own problems, warm-started
 solvers solving them in order as in the loop).
 """
 
@@ -28,8 +28,8 @@ MIN_TICKS = 200  # recorded problems per domain
 
 @pytest.fixture(scope="module")
 def recorded() -> dict[Domain, list[QPProblem]]:
-    """The QPs of a 2.2 s walk (stand 0.5 s, then steps; command 0.2 m/s from 0.5 s), every other
-    tick, by domain."""
+    """The QPs of a 2.2 s walk (stand 0.5 s, then steps; command 0.2 m/s from 0.5 s) by domain:
+    every DSP tick, every 4th of the others (250 STAND, ~750 SSP, ~400 DSP)."""
     model = load_model()
     backend = MujocoBackend(model)
     tree = WalkConfig(velocity=(0.2, 0.0), command_time=0.5)
@@ -39,7 +39,7 @@ def recorded() -> dict[Domain, list[QPProblem]]:
     out: dict[Domain, list[QPProblem]] = {Domain.STAND: [], Domain.SSP: [], Domain.DSP: []}
     for i in range(int(2.2 / backend.dt_s)):
         cmd, info = ctl.step(obs)
-        if i % 2 == 0:
+        if info.domain == Domain.DSP or i % 4 == 0:  # DSP is short (0.05 s a step): every tick
             assert ctl.last_problem is not None
             out[info.domain].append(copy.deepcopy(ctl.last_problem))  # buffers are reused
         obs = backend.step(cmd.torques_nm)
@@ -95,11 +95,13 @@ def test_active_set_matches_daqp(recorded):
 
 @pytest.mark.parametrize("name", ["active-set", "daqp"])
 def test_infeasible_qp_falls_back(recorded, name):
-    """No torques within the limits hold the robot: the fallback (previous torques clipped to the
-    zero limits, ok False, status prefixed 'fallback:')."""
+    """Torques and contact forces all held at zero cannot keep the stance foot from accelerating
+    (gravity): the fallback (previous torques clipped to the zero limits, ok False, status prefixed
+    'fallback:')."""
     p = recorded[Domain.SSP][50]
-    torque = np.arange(p.n) < p.nu
-    bad = dataclasses.replace(p, lb=np.where(torque, 0.0, p.lb), ub=np.where(torque, 0.0, p.ub))
+    fixed = np.arange(p.n) < p.nu + p.nc
+    bad = dataclasses.replace(p, lb=np.where(fixed, 0.0, p.lb), ub=np.where(fixed, 0.0, p.ub))
+    assert np.abs(bad.b).max() > 1.0  # the contact rows need forces or torques [m/s^2]
     res = make_solver(name).solve(bad, fallback_tau_nm=np.full(p.nu, 1.0))
     assert not res.ok and res.status.startswith("fallback:"), res.status
     np.testing.assert_array_equal(res.tau_nm, np.zeros(p.nu))

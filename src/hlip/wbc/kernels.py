@@ -144,8 +144,9 @@ def qp_assemble(
     outputs); inequality rows ``C = [F; LgV Ay - e_delta]`` with the CLF row's upper bound ``u_clf``.
 
     Writes H (n, n), g (n,), A (nc, n), b (nc,), C (nf + 1, n), q0 (nv,), l0 (nh,) (the outputs,
-    so that no array is boxed for Python); returns (u_clf, V). Loops over the nonzeros of the output and contact Jacobians (no BLAS call: at these sizes its
-    per-call overhead is most of the cost).
+    so that no array is boxed for Python); returns (u_clf, V). Loops over the nonzeros of the
+    output and contact Jacobians (no BLAS call: at these sizes its per-call overhead is most of the
+    cost).
     """
     n = qdd.shape[1]
     nv, nh = qdd.shape[0], lam.shape[0]
