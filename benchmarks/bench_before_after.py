@@ -7,7 +7,9 @@ baseline checkout and on this tree (and this tree with each QP solver), ``--repe
         [--solvers active-set,proxqp]
 
 Each run is a fresh process (``python BENCH --json``, pinned to one core by the benchmark) with
-``PYTHONPATH`` set to the checkout's ``src``; the runs alternate (before, after, after+osqp, before,
+``PYTHONPATH`` set to the checkout's ``src``; BENCH is this tree's ``bench_cassie.py`` for both (one
+definition of every figure; it uses only APIs the baseline has), or the baseline's own with
+``--own-bench``; the runs alternate (before, after, after+osqp, before,
 ...) so that a change of machine load hits all of them alike. Prints, per variant, the controller
 tick median / p99 over the runs (min-max of the medians), the backend step, the ratio tick / step
 (load-independent) and the real-time factor; ``--json`` prints all runs.
@@ -44,11 +46,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--velocity", type=float, nargs=2, default=(0.2, 0.0))
     p.add_argument("--solvers", default="active-set,proxqp", help="solvers of this tree (comma separated)")
     p.add_argument("--json", action="store_true")
+    p.add_argument(
+        "--own-bench",
+        action="store_true",
+        help="run the baseline's own bench_cassie.py (default: this tree's, on the baseline's src)",
+    )
     a = p.parse_args(argv)
     common = ["--duration", str(a.duration), "--velocity", *map(str, a.velocity)]
     after_root = HERE.parent
     variants: list[tuple[str, Path, Path, list[str]]] = [
-        ("before", a.before, a.before / "benchmarks" / "bench_cassie.py", common)
+        ("before", a.before, (a.before / "benchmarks" if a.own_bench else HERE) / "bench_cassie.py", common)
     ]
     for s in a.solvers.split(","):
         variants.append((f"after ({s})", after_root, HERE / "bench_cassie.py", [*common, "--solver", s]))
@@ -62,7 +69,10 @@ def main(argv: list[str] | None = None) -> int:
         json.dump(runs, sys.stdout, indent=2)
         sys.stdout.write("\n")
         return 0
-    print(f"{'variant':16s} tick median [us] (runs)      p99 [us]   step [us]  tick/step  RTF")
+    print(
+        f"{'variant':16s} tick median [us] (runs)      p99 [us]   step [us]  tick/step  RTF"
+        "  tick/mj_step alone"
+    )
     for name, rs in runs.items():
         med = [r["controller"]["median_us"] for r in rs]
         p99 = [r["controller"]["p99_us"] for r in rs]
@@ -73,7 +83,8 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"{name:16s} {sorted(med)[len(med) // 2]:6.0f} ({runs_txt:18s})  {max(p99):7.0f}   "
             f"{sorted(stp)[len(stp) // 2]:7.1f}   {sorted(ratio)[len(ratio) // 2]:6.1f}   "
-            f"{sorted(rtf)[len(rtf) // 2]:.2f}"
+            f"{sorted(rtf)[len(rtf) // 2]:.2f}  "
+            + ", ".join(f"{r['ratio_median_tick_over_mj_step_only']:.2f}" for r in rs if "mj_step_only" in r)
         )
     return 0
 

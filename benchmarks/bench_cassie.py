@@ -4,12 +4,13 @@ One closed-loop run on the shared loop (:func:`hlip.sim.loop.run_loop`; stand 1 
 place, optionally walking): every 0.5 ms tick times the controller (``CassieController.step``: the
 controller's own model evaluation, outputs, targets, QP build in compiled kernels, the QP solve by
 ``--solver``, the compiled active set by default) and the backend's step of the same tick (``mj_step``
-plus the sensor copy). Reports the median and p99 of both, their ratio, and the closed-loop real-time
-factor (simulated time / wall time of the whole loop). The ratio tick / mj_step is the load-independent
-number (the machine is shared). The process is pinned to one core with single-threaded BLAS
-(``--all-cores`` lifts the pin), and the 1-minute load average is printed with the figures. ``--stages``
-adds the median per stage of the tick (kinematics, outputs + targets, contact and loop rows, QP build,
-QP solve; each wrapped with a timer, which adds about 1 us per stage).
+plus the sensor copy), and ``mj_step`` alone (``mj_step_only``: a timer around ``mujoco.mj_step``).
+Reports the median and p99 of both, their ratio, and the closed-loop real-time factor (simulated time /
+wall time of the whole loop). The ratio tick / mj_step is the load-independent number (the machine is
+shared). The process is pinned to one core with single-threaded BLAS (``--all-cores`` lifts the pin),
+and the 1-minute load average is printed with the figures. ``--stages`` adds the median per stage of the
+tick (kinematics, outputs + targets, contact and loop rows, QP build, QP solve; each wrapped with a
+timer, which adds about 1 us per stage).
 
     MENAGERIE_ROOT=../shared/menagerie .venv/bin/python benchmarks/bench_cassie.py \
         [--duration 3] [--velocity VX VY] [--json] [--stages] [--all-cores]
@@ -152,8 +153,15 @@ def run(
         step[i] = time.perf_counter() - mark[0]
         return False
 
+    # MuJoCo's own step alone as well (the denominator): a timer around mujoco.mj_step
+    physics: list[float] = []
+    mj_step = backend_module.mujoco.mj_step
+    backend_module.mujoco.mj_step = _timed(mj_step, physics)
     wall0 = time.perf_counter()
-    run_loop(backend, TruthEstimator(), timed, n, LoopHooks(on_tick, after_step))
+    try:
+        run_loop(backend, TruthEstimator(), timed, n, LoopHooks(on_tick, after_step))
+    finally:
+        backend_module.mujoco.mj_step = mj_step
     d = backend.data
     wall = time.perf_counter() - wall0
     undo()
@@ -168,6 +176,10 @@ def run(
         "controller_walking": stats(tick[walking]) if walking.any() else None,
         "mj_step": stats(step),
         "ratio_median_tick_over_mj_step": float(np.median(tick) / np.median(step)),
+        # mj_step alone (without the observation copy and the torque clipping of the backend step)
+        "mj_step_only": stats(np.asarray(physics[-n:])),
+        "ratio_median_tick_over_mj_step_only": float(np.median(tick) / np.median(physics[-n:])),
+        "ratio_p99_tick_over_mj_step_only": float(np.percentile(tick, 99) / np.median(physics[-n:])),
         "realtime_factor": float(n * backend.dt_s / wall),
         "budget_us": backend.dt_s * 1e6,
         "pelvis_height_min_m": float(d.qpos[2]),
@@ -292,6 +304,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"controller tick: median {c['median_us']:.0f} us, p99 {c['p99_us']:.0f} us")
         print(f"mj_step:         median {s['median_us']:.1f} us, p99 {s['p99_us']:.1f} us")
         print(f"ratio tick / mj_step (median): {r['ratio_median_tick_over_mj_step']:.1f}")
+        so = r["mj_step_only"]
+        print(
+            f"mj_step alone:   median {so['median_us']:.1f} us; ratio tick / mj_step alone: median "
+            f"{r['ratio_median_tick_over_mj_step_only']:.2f}, p99 {r['ratio_p99_tick_over_mj_step_only']:.2f}"
+        )
         print(
             f"closed-loop real-time factor: {r['realtime_factor']:.2f} (budget {r['budget_us']:.0f} us/tick)"
         )
