@@ -12,12 +12,14 @@ from hlip.robots.cassie import kernels
 from hlip.robots.cassie.model import load_model
 from hlip.sim.loop import warm_up
 from hlip.wbc import kernels as qp_kernels
+from hlip.wbc.solvers import dual_active_set
 
 
 def test_cached_after_compiling_and_the_folder_exists() -> None:
     warm_up(load_model())
     assert kernels.cached_on_disk() is True
     assert qp_kernels.cached_on_disk() is True
+    assert dual_active_set.cached_on_disk() is True  # the default QP solver is compiled by warm_up
     folder = kernels.cache_dir()
     assert folder is not None and Path(folder).is_dir()
     assert any(p.suffix == ".nbi" for p in Path(folder).iterdir())
