@@ -31,7 +31,7 @@ from hlip.sweep import (
     summarize,
     write_pass_map,
 )
-from hlip.sweep.executor import call_with_timeout
+from hlip.sweep.executor import WORKER_THREAD_ENV, Inline, call_with_timeout
 from hlip.sweep.ray_backend import RayExecutor, ray_available
 
 TESTS = Path(__file__).resolve().parent
@@ -231,6 +231,34 @@ def test_pool_records_every_case_whatever_happens(tmp_path: Path, on_path: None)
     assert json.loads((tmp_path / "spec.json").read_text())["n_cases"] == 7
 
 
+def test_pool_workers_get_one_blas_thread_unless_set(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Workers start with WORKER_THREAD_ENV (a variable set by the user is kept), and the driver's
+    own environment is left as it was."""
+    for key in WORKER_THREAD_ENV:
+        monkeypatch.delenv(key, raising=False)
+    monkeypatch.setenv("OMP_NUM_THREADS", "3")
+    keys = list(WORKER_THREAD_ENV)
+    with ProcessPool(1) as pool:
+        seen = {keys[o.index]: o.value for o in pool.imap_unordered(os.getenv, keys, None)}
+    assert seen == {**dict.fromkeys(keys, "1"), "OMP_NUM_THREADS": "3"}
+    assert [k for k in keys if k in os.environ] == ["OMP_NUM_THREADS"]
+
+
+def test_inline_executor_runs_in_order_in_this_process() -> None:
+    out = list(Inline().imap_unordered(lambda x: (x, os.getpid()), [3, 1, 2], None))
+    assert [o.index for o in out] == [0, 1, 2] and [o.value for o in out] == [
+        (3, os.getpid()),
+        (1, os.getpid()),
+        (2, os.getpid()),
+    ]
+    (bad,) = Inline().imap_unordered(lambda x: 1 / x, [0], None)
+    assert (
+        bad.failure is not None and bad.failure.kind == "crash" and "ZeroDivisionError" in bad.failure.message
+    )
+    (slow,) = Inline().imap_unordered(time.sleep, [5.0], 0.2)
+    assert slow.failure is not None and slow.failure.kind == "timeout" and slow.latency_s < 2.0
+
+
 def test_call_with_timeout_interrupts_the_case_not_the_worker() -> None:
     def swallowing(x: float) -> float:
         try:
@@ -361,6 +389,10 @@ def test_pass_map_panels_and_figure(tmp_path: Path) -> None:
     assert [p.title for p in panels] == ["sagittal=p1", "sagittal=p2"]
     assert (panels[0].xlabel, panels[0].ylabel) == ("velocity[0]", "velocity[1]")
     assert panels[1].points == ((0.0, 0.3, "fall"), (0.5, -0.3, "pass"), (1.0, 0.0, "error"))
+    # a velocity map: the achieved final velocity per point, none for the fall
+    assert panels[1].achieved == (None, (0.5, -0.3), (1.0, 0.0))
+    other = [{**r, "axes": {"sagittal": r["axes"]["sagittal"], "x": r["axes"]["velocity"]}} for r in _rows()]
+    assert pass_map_panels(other)[0].achieved == ()  # not the commanded velocity: no arrows
     path = write_pass_map(_rows(), tmp_path / "map.png")
     assert path.stat().st_size > 5000
 
@@ -371,6 +403,10 @@ def test_pass_map_panels_and_figure(tmp_path: Path) -> None:
     fig, ax = plt.subplots()
     artists = plot_pass_map(ax, panels[0].points, xlabel="vx")
     assert [a.get_label() for a in artists] == ["pass (1)", "miss (2)"]
+    with_arrows = plot_pass_map(ax, panels[1].points, achieved=panels[1].achieved)
+    assert sum(type(a).__name__ == "Annotation" for a in with_arrows) == 2
+    with pytest.raises(ValueError, match="achieved has 1 entries"):
+        plot_pass_map(ax, panels[1].points, achieved=[None])
     plt.close(fig)
 
 
