@@ -21,6 +21,8 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --progress-bar off -e '.[dev]'
+	@echo "make install: compiling the controller's numba kernels ahead of time (about 20 s of CPU, cached in __pycache__)"
+	$(BIN)/python -c "from hlip.robots.cassie import load_model; from hlip.sim.loop import warm_up; warm_up(load_model())"
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -63,7 +65,7 @@ test-min:
 	test -x $(MIN_VENV)/bin/python || $(PYTHON) -m venv $(MIN_VENV)
 	$(MIN_VENV)/bin/python -m pip install --quiet --upgrade uv
 	$(MIN_VENV)/bin/uv pip install --python $(MIN_VENV)/bin/python --resolution lowest-direct --reinstall-package hlip -e '.[dev]'
-	$(MIN_VENV)/bin/python -m pip list 2>/dev/null | grep -i -E '^(numpy|scipy|matplotlib|casadi|mujoco|mujoco-menagerie|proxsuite|numba|pillow|imageio|imageio-ffmpeg) '
+	$(MIN_VENV)/bin/python -m pip list 2>/dev/null | grep -i -E '^(numpy|scipy|matplotlib|casadi|mujoco|mujoco-menagerie|proxsuite|daqp|numba|pillow|imageio|imageio-ffmpeg) '
 	NUMBA_CACHE_DIR=$(abspath $(MIN_VENV))/numba-cache $(MIN_VENV)/bin/python -m pytest -n 2 -m "not slow" -p no:cacheprovider
 
 bench: $(STAMP)

@@ -7,6 +7,7 @@ Other layers (CLI, videos, figures) build on these names; keep them stable.
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from collections.abc import Callable
 from typing import Any
@@ -25,6 +26,7 @@ from hlip.sim.log import WalkLog, WalkRecorder
 from hlip.sim.loop import LoopHooks, run_loop, warm_up
 from hlip.sim.walk_config import FALL_HEIGHT_M, Push, WalkConfig
 from hlip.wbc import kernels as qp_kernels
+from hlip.wbc.solvers import dual_active_set
 
 __all__ = [
     "FALL_HEIGHT_M",
@@ -94,7 +96,9 @@ def run_walk(
     """
     model = load_model(config.robot.model)
     if notice is not None and (
-        robot_kernels.cached_on_disk() is False or qp_kernels.cached_on_disk() is False
+        robot_kernels.cached_on_disk() is False
+        or qp_kernels.cached_on_disk() is False
+        or dual_active_set.cached_on_disk() is False
     ):
         notice(
             "compiling the controller's kernels (about 30 s, once per install and CPU; cached in "
@@ -112,6 +116,7 @@ def run_walk(
     rec = WalkRecorder(model, backend, n, log_every)
     pelvis = model.body("cassie-pelvis").id
     d = backend.data
+    qpos, xfrc = d.qpos, d.xfrc_applied  # views, taken once (see MujocoBackend)
     fall: list[float] = []
     estimator = make_estimator(config.estimator, backend)
     # an estimator other than truth is scored against the simulator (never fed back to it)
@@ -121,20 +126,21 @@ def run_walk(
 
     def on_tick(i: int, obs: Observation, cmd: Command, info: TickInfo) -> None:
         rec.tick(i, obs, cmd, info)
-        d.xfrc_applied[pelvis] = 0.0
-        for p in config.pushes:
-            if p.t_s <= d.time < p.t_s + p.duration_s:
-                d.xfrc_applied[pelvis, :3] = p.force_n
+        if config.pushes:  # nothing else writes xfrc_applied in this loop
+            xfrc[pelvis] = 0.0
+            for p in config.pushes:
+                if p.t_s <= d.time < p.t_s + p.duration_s:
+                    xfrc[pelvis, :3] = p.force_n
 
     def after_step(i: int, obs: Observation) -> bool:
         if monitor is not None and isinstance(estimator, InekfEstimator) and estimator.core is not None:
             monitor.record(estimator.core, obs)
-        if not np.all(np.isfinite(d.qpos)):
+        if not math.isfinite(float(qpos.sum())):  # any NaN or inf in the state
             return True
         if progress is not None and d.time >= next_report[0]:
             progress(float(d.time), float(d.time) / max(time.perf_counter() - wall0, 1e-9))
             next_report[0] += 1.0
-        if d.qpos[2] < FALL_HEIGHT_M:
+        if qpos[2] < FALL_HEIGHT_M:
             if not fall:
                 fall.append(float(d.time))
             return config.stop_on_fall
