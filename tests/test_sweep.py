@@ -33,6 +33,7 @@ from hlip.sweep import (
 )
 from hlip.sweep.executor import WORKER_THREAD_ENV, Inline, call_with_timeout
 from hlip.sweep.ray_backend import RayExecutor, ray_available
+from hlip.sweep.report import latest_per_case
 
 TESTS = Path(__file__).resolve().parent
 FAKE = "_sweep_fake:RUNNER"
@@ -382,6 +383,22 @@ def test_summarize_counts_groups_and_ranks_the_worst() -> None:
     assert report["duplicates"] == 0 and summarize([*_rows(), _rows()[0]])["duplicates"] == 1
     text = format_report(report)
     assert "sagittal=p2" in text and "case   5 error" in text and "RuntimeError: x" in text
+
+
+def test_report_counts_the_latest_row_of_each_case() -> None:
+    """A rerun of a case under changed defaults (new hash, same axes) supersedes its old row: the
+    counts, groups and worst cases use the new row only; a plain duplicate is superseded too."""
+    old = _rows()
+    rerun = {**old[3], "hash": "h3-new", "status": "pass", "summary": {"final_velocity": [0.0, 0.3]}}
+    rows = [*old, rerun, old[0]]
+    report = summarize(rows)
+    assert report["n_rows"] == 8 and report["n_cases"] == 6
+    assert report["superseded"] == 2 and report["duplicates"] == 1
+    assert report["counts"] == {"pass": 3, "miss": 2, "fall": 0, "error": 1, "timeout": 0}
+    assert 3 not in [w["case"] for w in report["worst"]]
+    other_spec = [{**r, "spec": "b"} for r in old]
+    assert summarize([*old, *other_spec])["superseded"] == 0
+    assert [r["hash"] for r in latest_per_case(rows)] == ["h1", "h2", "h4", "h5", "h3-new", "h0"]
 
 
 def test_pass_map_panels_and_figure(tmp_path: Path) -> None:

@@ -101,7 +101,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
-    from hlip.sweep.report import format_report, summarize, write_pass_map
+    from hlip.sweep.report import format_report, latest_per_case, summarize, write_pass_map
     from hlip.sweep.results import read_rows, results_path
 
     if args.dir is None:
@@ -111,7 +111,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
         raise InvalidParameter("DIR", args.dir, f"a sweep directory with results ({results_path(args.dir)})")
     report = summarize(rows)
     figure = write_pass_map(
-        rows, args.figure or Path(args.dir) / "pass_map.png", title=rows[0].get("spec", "")
+        latest_per_case(rows), args.figure or Path(args.dir) / "pass_map.png", title=rows[0].get("spec", "")
     )
     report["figure"] = str(figure)
     emit(report, args.json, lambda: format_report(report) + f"\npass map: {figure}")

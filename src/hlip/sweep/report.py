@@ -11,12 +11,18 @@ of a :class:`~hlip.sim.walk.WalkConfig`, both in m/s) and a row's summary has ``
 (same units), the panel also carries the achieved velocity of that case (not of falls, whose final
 velocity means nothing), drawn as an arrow from the commanded to the achieved point.
 
+A results file can hold several rows of one case: a duplicate (the same config hash twice) or a
+rerun after the defaults changed (``--resume`` reruns a case whose resolved config, hence hash, is
+new). A case is its spec name plus its varied values (``axes``); the report counts, groups, ranks and
+maps only the *latest* row of each case (:func:`latest_per_case`) and says how many it superseded.
+
 Worst cases: ordered by status (error, timeout, fall, miss, pass), then by the largest velocity
 error magnitude of the summary when it has ``velocity_error``.
 """
 
 from __future__ import annotations
 
+import json
 import math
 from collections import Counter
 from collections.abc import Mapping, Sequence
@@ -29,7 +35,15 @@ from hlip.sweep.runner import STATUSES
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-__all__ = ["Panel", "format_report", "pass_map_figure", "pass_map_panels", "summarize", "write_pass_map"]
+__all__ = [
+    "Panel",
+    "format_report",
+    "latest_per_case",
+    "pass_map_figure",
+    "pass_map_panels",
+    "summarize",
+    "write_pass_map",
+]
 
 _SEVERITY = {"error": 0, "timeout": 1, "fall": 2, "miss": 3, "pass": 4}
 
@@ -61,18 +75,32 @@ def _score(row: Mapping[str, Any]) -> tuple[int, float]:
     return (_SEVERITY.get(row.get("status", "error"), 0), -size)
 
 
-def summarize(rows: Sequence[Mapping[str, Any]], *, worst: int = 5) -> dict[str, Any]:
-    """Counts per status (overall and per group), duplicates, and the ``worst`` cases."""
+def _case_key(row: Mapping[str, Any]) -> str:
+    return json.dumps([row.get("spec", ""), row.get("axes", {})], sort_keys=True)
+
+
+def latest_per_case(rows: Sequence[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
+    """The last row (in file order) of each case (spec name + ``axes``), in the order of those rows."""
+    last = {_case_key(r): i for i, r in enumerate(rows)}
+    return [rows[i] for i in sorted(last.values())]
+
+
+def summarize(all_rows: Sequence[Mapping[str, Any]], *, worst: int = 5) -> dict[str, Any]:
+    """Counts per status (overall and per group) and the ``worst`` cases, over the latest row of each
+    case (:func:`latest_per_case`); ``duplicates`` (rows repeating a config hash) and ``superseded``
+    (rows replaced by a later row of the same case, duplicates included) over every row."""
+    rows = latest_per_case(all_rows)
     counts = Counter(r.get("status", "error") for r in rows)
     groups: dict[str, Counter[str]] = {}
     for r in rows:
         groups.setdefault(" ".join(_split(r)[0]) or "all", Counter())[r.get("status", "error")] += 1
-    hashes = Counter(r["hash"] for r in rows)
+    hashes = Counter(r["hash"] for r in all_rows)
     ranked = sorted(rows, key=_score)
     return {
-        "n_rows": len(rows),
-        "n_cases": len(hashes),
+        "n_rows": len(all_rows),
+        "n_cases": len(rows),
         "duplicates": sum(n - 1 for n in hashes.values()),
+        "superseded": len(all_rows) - len(rows),
         "counts": {s: counts.get(s, 0) for s in STATUSES}
         | {s: n for s, n in counts.items() if s not in STATUSES},
         "groups": {g: {s: c.get(s, 0) for s in STATUSES} for g, c in sorted(groups.items())},
@@ -108,7 +136,10 @@ def format_report(report: Mapping[str, Any]) -> str:
         lines.append(f"{group:<28}" + "".join(f"{c[s]:>8}" for s in STATUSES))
     lines.append("-" * len(head))
     lines.append(f"{'total':<28}" + "".join(f"{report['counts'].get(s, 0):>8}" for s in STATUSES))
-    lines.append(f"{report['n_cases']} cases, {report['n_rows']} rows, {report['duplicates']} duplicates")
+    lines.append(
+        f"{report['n_cases']} cases, {report['n_rows']} rows, {report['duplicates']} duplicates, "
+        f"{report['superseded']} superseded (older rows of a case, not counted)"
+    )
     if report["worst"]:
         lines.append("worst cases:")
         for w in report["worst"]:
