@@ -31,7 +31,7 @@ class ConstantLegs:
     def step_length_target(self, tau, x_rel, x_dot, stance):
         return np.full(np.shape(np.asarray(tau, float)), self.l_step)
 
-    def on_ssp_start(self, t, l0):
+    def on_ssp_start(self, t, l0, stance):
         self.ssp_starts.append(t)
 
     def on_step_complete(self, v):

@@ -40,6 +40,10 @@ _SWING_HELP = (
     "swing leg (and the DSP's leading leg) tracks its vertical extent, touching down where the gait's "
     "length reaches the ground below the mass (default), or its actuated length"
 )
+_TIMING_HELP = (
+    "durations the matched stepping law predicts with: each stance's last realised T_SSP and T_DSP "
+    "(realised, default) or the gait's (gait); --hlip matched only"
+)
 _X_MINUS_RULE_HELP = (
     "P2 boundary: moved toward P1 just enough for the orbit to stay within the leg's reach "
     "(reach, default) or used as given (fixed)"
@@ -168,6 +172,7 @@ def _cmd_walk(args: argparse.Namespace) -> int:
         "pushoff": args.pushoff,
         "swing": args.swing,
         "x_minus_rule": args.x_minus_rule,
+        "timing": args.timing,
     }
     if args.duration is not None and args.duration > 30:
         kw["progress"] = lambda t: _progress(f"t = {t:.0f} s")
@@ -210,6 +215,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             "pushoff": args.pushoff,
             "swing": args.swing,
             "x_minus_rule": args.x_minus_rule,
+            "timing": args.timing,
             "record": False,
         }
         for v in args.velocities
@@ -242,6 +248,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         "pushoff": args.pushoff,
         "swing": args.swing,
         "x_minus_rule": args.x_minus_rule if args.orbit == "p2" else None,
+        "timing": args.timing if args.hlip == "matched" else None,
         "hlip": {"z0": gait.z0, "t_ssp": gait.t_ssp, "t_dsp": gait.t_dsp},
         "results": rows,
         "max_abs_velocity_error": max(errs) if errs else None,
@@ -301,6 +308,7 @@ def register(subparsers: Any) -> None:
     w.add_argument("--pushoff", choices=("vertical", "length"), default="vertical", help=_PUSHOFF_HELP)
     w.add_argument("--swing", choices=("vertical", "length"), default="vertical", help=_SWING_HELP)
     w.add_argument("--x-minus-rule", choices=("reach", "fixed"), default="reach", help=_X_MINUS_RULE_HELP)
+    w.add_argument("--timing", choices=("realised", "gait"), default="realised", help=_TIMING_HELP)
     w.add_argument("--spring", choices=SPRINGS, default="identified", help=_SPRING_HELP)
     w.add_argument("--json", action="store_true", help="print JSON")
     w.set_defaults(func=_cmd_walk)
@@ -320,6 +328,7 @@ def register(subparsers: Any) -> None:
     s.add_argument("--pushoff", choices=("vertical", "length"), default="vertical", help=_PUSHOFF_HELP)
     s.add_argument("--swing", choices=("vertical", "length"), default="vertical", help=_SWING_HELP)
     s.add_argument("--x-minus-rule", choices=("reach", "fixed"), default="reach", help=_X_MINUS_RULE_HELP)
+    s.add_argument("--timing", choices=("realised", "gait"), default="realised", help=_TIMING_HELP)
     s.add_argument("--spring", choices=SPRINGS, default="identified", help=_SPRING_HELP)
     s.add_argument("--json", action="store_true", help="print JSON")
     s.set_defaults(func=_cmd_sweep)

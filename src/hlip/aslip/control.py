@@ -282,6 +282,7 @@ class WalkingController:
         pushoff: str = "vertical",
         swing: str = "vertical",
         x_minus_rule: str = "reach",
+        timing: str = "realised",
         g: float = 9.81,
     ) -> None:
         if orbit not in ("p1", "p2"):
@@ -323,6 +324,13 @@ class WalkingController:
         if x_minus_rule not in ("reach", "fixed"):
             raise InvalidParameter("x_minus_rule", x_minus_rule, "'reach' or 'fixed'")
         self.x_minus_rule = x_minus_rule
+        if timing not in ("realised", "gait"):
+            raise InvalidParameter("timing", timing, "'realised' or 'gait'")
+        self.timing = timing
+        # last realised (T_SSP, T_DSP) [s] of each stance's step; the gait's until one is measured
+        self.durations = {Stance.LEFT: self.nominal_durations, Stance.RIGHT: self.nominal_durations}
+        self._step = (math.nan, -1)  # (start time [s], stance) of the current step
+        self._boundary: dict[float, float] = {}
         self.reach = reach_limit(gait)
         self._reach_map = self.linearization or GaitLinearization.hlip(gait.z0, gait.t_ssp, gait.t_dsp, g)
         self._t_ssp = gait.t_ssp  # event-timed duration of the current step's SSP (step indexing)
@@ -348,6 +356,8 @@ class WalkingController:
         return math.copysign(magnitude, self.velocity)
 
     def _controller(self, v: float) -> SteppingController | MatchedStepping:
+        if self.linearization is not None and self.timing == "realised":
+            return MatchedStepping(self.linearization, self.orbit, v, self.p2_boundary(v), dict(self.durations))
         key = round(v, 12)
         c: SteppingController | MatchedStepping | None = self._cache.get(key)
         if c is None:
@@ -369,15 +379,23 @@ class WalkingController:
             return 0.0
         if self.x_minus_rule == "fixed":
             return self.x_minus_left
-        return reachable_x_minus_left(self._reach_map, v, self.x_minus_left, self.reach)
+        key = round(v, 12)
+        if key not in self._boundary:
+            self._boundary[key] = reachable_x_minus_left(self._reach_map, v, self.x_minus_left, self.reach)
+        return self._boundary[key]
 
     @property
     def stepper(self) -> SteppingController | MatchedStepping:
         """The H-LIP stepping controller of the current step."""
         return self._stepper
 
-    def on_ssp_start(self, t: float, l0: float) -> None:
-        """A new SSP begins at ``t`` [s]; the swing foot is at ``l0`` [m] from the stance foot."""
+    def on_ssp_start(self, t: float, l0: float, stance: int = 0) -> None:
+        """A new SSP on leg ``stance`` begins at ``t`` [s]; the swing foot is at ``l0`` [m] from the stance
+        foot. The step that just ended (lift-off at ``t``) gives its stance's realised durations."""
+        t0, prev = self._step
+        if prev >= 0 and math.isfinite(t0):
+            self.durations[Stance(prev)] = (self._t_ssp, float(t - t0 - self._t_ssp))
+        self._step = (float(t), int(stance))
         self._stepper = self._controller(self.command(t))
         self._l0 = float(l0)
         v = self.step_velocities

@@ -213,6 +213,47 @@ class GaitLinearization:
         c, sh = math.cosh(lam * h), math.sinh(lam * h)
         return np.array([[c, sh / lam], [lam * sh, c]]) @ self.ssp_phi0[-1]
 
+    def _phi0_many(self, t: FloatArray) -> FloatArray:
+        """``Phi_s(t, 0)`` (... x 2 x 2) at SSP times ``t`` >= 0 [s], continued past T_SSP like
+        :meth:`ssp_transition` (vectorized)."""
+        ta = np.asarray(t, float)
+        tin = np.clip(ta, 0.0, self.t_ssp)
+        out = np.empty((*ta.shape, 2, 2))
+        for i in range(2):
+            for j in range(2):
+                out[..., i, j] = np.interp(tin, self.ssp_grid, self.ssp_phi0[:, i, j])
+        h = np.maximum(ta - self.t_ssp, 0.0)
+        if np.any(h > 0):
+            lam = math.sqrt(max(self.lam2_end, 1e-12))
+            c, sh = np.cosh(lam * h), np.sinh(lam * h)
+            ext = np.empty((*ta.shape, 2, 2))
+            ext[..., 0, 0], ext[..., 0, 1], ext[..., 1, 0], ext[..., 1, 1] = c, sh / lam, lam * sh, c
+            out = np.where((h > 0)[..., None, None], ext @ self.ssp_phi0[-1], out)
+        return out
+
+    def phi_between(self, t_in_ssp: ArrayLike, t_end: float) -> FloatArray:
+        """``Phi_s(t_end, t)`` (... x 2 x 2): the SSP flow from ``t`` to an SSP end at ``t_end`` [s]
+        (:meth:`ssp_transition` continues past the gait's T_SSP); identity for ``t >= t_end``.
+        ``Phi_s(t, 0)`` has determinant 1 (``xi_ddot = lam^2(t) xi`` has no damping), so its inverse
+        is the adjugate."""
+        ta = np.minimum(np.asarray(t_in_ssp, float), float(t_end))
+        P0 = self._phi0_many(ta)
+        inv = np.empty_like(P0)
+        det = P0[..., 0, 0] * P0[..., 1, 1] - P0[..., 0, 1] * P0[..., 1, 0]
+        inv[..., 0, 0], inv[..., 1, 1] = P0[..., 1, 1] / det, P0[..., 0, 0] / det
+        inv[..., 0, 1], inv[..., 1, 0] = -P0[..., 0, 1] / det, -P0[..., 1, 0] / det
+        return np.asarray(self.ssp_transition(float(t_end)) @ inv, float)
+
+    def step_matrices(self, t_dsp: float, t_ssp_next: float) -> tuple[FloatArray, FloatArray]:
+        """``(A, B)`` of one step with realised durations: the DSP of duration ``t_dsp`` [s] after the
+        pre-impact state, then the next SSP of duration ``t_ssp_next`` [s]. The DSP's forces act as in
+        the gait (``dsp_map``); the DSP lasting ``t_dsp - T_DSP`` longer (or shorter) than the gait's
+        moves the mass at its lift-off velocity (the H-LIP's DSP, seed Eq. 3), and the SSP flow runs for
+        ``t_ssp_next`` (:meth:`ssp_transition`). With the gait's durations it is ``(A, B)``."""
+        drift = np.array([[1.0, float(t_dsp) - self.t_dsp], [0.0, 1.0]])
+        full = self.ssp_transition(float(t_ssp_next)) @ drift @ self.dsp_map
+        return np.asarray(full[:, :2], float), np.asarray(full[:, 2], float)
+
     def dsp(self, X: ArrayLike, u: float) -> FloatArray:
         """State relative to the new stance foot at lift-off, ``(xi^+, v^+)``, from a pre-impact state."""
         Xa = np.asarray(X, float)
@@ -241,31 +282,53 @@ class MatchedStepping:
     """
 
     def __init__(
-        self, lin: GaitLinearization, orbit: str, velocity: float, x_minus_left: float = 0.0
+        self,
+        lin: GaitLinearization,
+        orbit: str,
+        velocity: float,
+        x_minus_left: float = 0.0,
+        durations: dict[Stance, tuple[float, float]] | None = None,
     ) -> None:
         if orbit not in ("p1", "p2"):
             raise InvalidParameter("orbit", orbit, "'p1' or 'p2'")
         if not (math.isfinite(velocity) and math.isfinite(x_minus_left)):
             raise InvalidParameter("velocity, x_minus_left", (velocity, x_minus_left), "finite")
+        if durations is not None:
+            bad = [d for d in durations.values() if not (len(d) == 2 and d[0] > 0 and d[1] >= 0)]
+            if set(durations) != {Stance.LEFT, Stance.RIGHT} or bad or not np.all(np.isfinite(list(durations.values()))):
+                raise InvalidParameter("durations", durations, "(T_SSP > 0, T_DSP >= 0) [s] for both stances")
         self.lin = lin
         self.kind = orbit
         self.velocity = float(velocity)
         self.gain = lin.deadbeat_gain()
-        A, B, T = lin.A, lin.B, lin.period
+        self.durations = durations
         eye = np.eye(2)
+        if durations is None:
+            A_L, B_L, A_R, B_R = lin.A, lin.B, lin.A, lin.B
+            T_L = T_R = lin.period
+            self.t_end = {Stance.LEFT: lin.t_ssp, Stance.RIGHT: lin.t_ssp}
+        else:
+            (ts_L, td_L), (ts_R, td_R) = durations[Stance.LEFT], durations[Stance.RIGHT]
+            if orbit == "p1":  # one orbit for both stances: the stances' mean durations
+                ts_L = ts_R = 0.5 * (ts_L + ts_R)
+                td_L = td_R = 0.5 * (td_L + td_R)
+            A_L, B_L = lin.step_matrices(td_L, ts_R)  # left pre-impact -> right pre-impact
+            A_R, B_R = lin.step_matrices(td_R, ts_L)
+            T_L, T_R = ts_L + td_L, ts_R + td_R
+            self.t_end = {Stance.LEFT: ts_L, Stance.RIGHT: ts_R}
         if orbit == "p1":
-            u = self.velocity * T
-            X = np.linalg.solve(eye - A, B * u)
+            u = self.velocity * T_L
+            X = np.linalg.solve(eye - A_L, B_L * u)
             self.targets = {Stance.LEFT: (X, u), Stance.RIGHT: (X, u)}
         else:
-            # unknowns [X_L (2), X_R (2), u_L, u_R]: X_R = A X_L + B u_L, X_L = A X_R + B u_R,
-            # x_L = x^-_L, u_L + u_R = 2 v^d T
+            # unknowns [X_L (2), X_R (2), u_L, u_R]: X_R = A_L X_L + B_L u_L, X_L = A_R X_R + B_R u_R,
+            # x_L = x^-_L, u_L + u_R = v^d (T_L + T_R)
             M = np.zeros((6, 6))
             rhs = np.zeros(6)
-            M[0:2, 0:2], M[0:2, 2:4], M[0:2, 4] = A, -eye, B
-            M[2:4, 2:4], M[2:4, 0:2], M[2:4, 5] = A, -eye, B
+            M[0:2, 0:2], M[0:2, 2:4], M[0:2, 4] = A_L, -eye, B_L
+            M[2:4, 2:4], M[2:4, 0:2], M[2:4, 5] = A_R, -eye, B_R
             M[4, 0], rhs[4] = 1.0, float(x_minus_left)
-            M[5, 4:6], rhs[5] = 1.0, 2.0 * self.velocity * T
+            M[5, 4:6], rhs[5] = 1.0, self.velocity * (T_L + T_R)
             s = np.linalg.solve(M, rhs)
             self.targets = {Stance.LEFT: (s[0:2], float(s[4])), Stance.RIGHT: (s[2:4], float(s[5]))}
 
@@ -283,8 +346,12 @@ class MatchedStepping:
     def step_length_continuous(
         self, x: ArrayLike, v: ArrayLike, t_in_ssp: ArrayLike, stance: Stance = Stance.LEFT
     ) -> FloatArray:
-        """The law on the pre-impact state predicted by the matched SSP flow from time ``t_in_ssp``."""
-        P = self.lin.phi_to_end(t_in_ssp)
+        """The law on the pre-impact state predicted by the matched SSP flow from time ``t_in_ssp`` to
+        the SSP's end (the gait's T_SSP, or the stance's realised one when ``durations`` are given)."""
+        if self.durations is None:
+            P = self.lin.phi_to_end(t_in_ssp)
+        else:
+            P = self.lin.phi_between(t_in_ssp, self.t_end[Stance(stance)])
         xa, va = np.asarray(x, float), np.asarray(v, float)
         xp = P[..., 0, 0] * xa + P[..., 0, 1] * va
         vp = P[..., 1, 0] * xa + P[..., 1, 1] * va

@@ -70,7 +70,9 @@ class ASLIPController(Protocol):
         self, tau: ArrayLike, x_rel: ArrayLike, x_dot: ArrayLike, stance: int
     ) -> FloatArray: ...
 
-    def on_ssp_start(self, t: float, l0: float) -> None: ...
+    def on_ssp_start(self, t: float, l0: float, stance: int) -> None:
+        """A new SSP on leg ``stance`` begins at ``t`` [s], the swing foot at ``l0`` [m] from the stance foot."""
+        ...
 
     def on_step_complete(self, mean_velocity: float) -> None: ...
 
@@ -303,7 +305,7 @@ class HybridSimulator:
         steps: list[StepRecord] = []
         events: list[tuple[float, str]] = []
         t, tau, domain = 0.0, 0.0, "ssp"
-        self.ctrl.on_ssp_start(0.0, float(ft[1 - stance] - ft[stance]))
+        self.ctrl.on_ssp_start(0.0, float(ft[1 - stance] - ft[stance]), stance)
         g_prev = float(self._touchdown_guard(np.array([0.0]), X.reshape(NX, 1), ft, stance)[0])
         step_t0, step_x0, t_ssp, l_step, x_pre, v_pre, fmax = 0.0, X[0], 0.0, 0.0, 0.0, 0.0, 0.0
         fell, reason = False, ""
@@ -439,7 +441,7 @@ class HybridSimulator:
                 stance = 1 - stance
                 domain, tau = "ssp", 0.0
                 step_t0, step_x0, fmax = t, float(Xe[0]), 0.0
-                self.ctrl.on_ssp_start(t, float(ft[1 - stance] - ft[stance]))
+                self.ctrl.on_ssp_start(t, float(ft[1 - stance] - ft[stance]), stance)
                 g_prev = float(self._touchdown_guard(np.array([0.0]), Xe.reshape(NX, 1), ft, stance)[0])
                 if max_steps is not None and len(steps) >= max_steps:
                     break
@@ -478,7 +480,7 @@ def simulate_reference(
     t = 0.0
     steps: list[StepRecord] = []
     events: list[tuple[float, str]] = []
-    controller.on_ssp_start(0.0, float(ft[1 - stance] - ft[stance]))
+    controller.on_ssp_start(0.0, float(ft[1 - stance] - ft[stance]), stance)
     step_t0, step_x0 = 0.0, float(X[0])
     fmax = 0.0
     while t < t_end - 1e-12:
@@ -567,7 +569,7 @@ def simulate_reference(
                 controller.on_step_complete(float(v_mean))
                 stance = 1 - stance
                 step_t0, step_x0 = t, float(X[0])
-                controller.on_ssp_start(t, float(ft[1 - stance] - ft[stance]))
+                controller.on_ssp_start(t, float(ft[1 - stance] - ft[stance]), stance)
         if max_steps is not None and len(steps) >= max_steps:
             break
     return SimResult(steps, False, "", t, time.perf_counter() - wall0, None, events)

@@ -263,6 +263,7 @@ class WalkResult:
     swing: str = "vertical"
     x_minus_rule: str = "reach"
     x_minus_left_used: float = math.nan
+    timing: str = "realised"
 
     def __repr__(self) -> str:
         c = self.summary
@@ -289,6 +290,7 @@ class WalkResult:
             "swing": self.swing,
             "x_minus_rule": self.x_minus_rule if self.orbit == "p2" else None,
             "x_minus_left_used": _num(self.x_minus_left_used) if self.orbit == "p2" else None,
+            "timing": self.timing if self.hlip == "matched" else None,
             "warnings": list(self.warnings),
             "fell": self.sim.fell,
             "fall_reason": self.sim.reason or None,
@@ -338,6 +340,7 @@ def walk(
     pushoff: str = "vertical",
     swing: str = "vertical",
     x_minus_rule: str = "reach",
+    timing: str = "realised",
     record: bool = True,
     dt: float = 1e-3,
     n_converged: int | None = None,
@@ -345,7 +348,8 @@ def walk(
 ) -> WalkResult:
     """Step in place until ``t_command`` [s], then walk at ``velocity`` [m/s] (ramped at ``ramp``
     [m/s^2]) with the H-LIP P1 or P2 stepping, for ``duration`` [s] (default
-    :func:`default_duration`: 10 s after the ramp). ``hlip``, ``pushoff``, ``swing``, ``x_minus_rule``: see
+    :func:`default_duration`: 10 s after the ramp). ``hlip``, ``pushoff``, ``swing``, ``x_minus_rule``,
+    ``timing``: see
     :class:`hlip.aslip.control.WalkingController`; the summary averages the last ``n_converged`` steps
     (default :data:`N_CONVERGED`)."""
     if orbit not in ("p1", "p2"):
@@ -368,6 +372,7 @@ def walk(
         pushoff=pushoff,
         swing=swing,
         x_minus_rule=x_minus_rule,
+        timing=timing,
         g=params.g,
     )
     sim = HybridSimulator(dynamics_for(params), ctrl, dt=dt)
@@ -393,6 +398,7 @@ def walk(
         swing,
         x_minus_rule,
         ctrl.p2_boundary(velocity) if orbit == "p2" else math.nan,
+        timing,
     )
 
 
