@@ -187,3 +187,47 @@ def test_finite_difference_step_map_in_place_is_the_gait_linearization(setup):
         abs(sh.A[1, 0] - sh.A_model[1, 0]) > 0.3 and abs(sh.B[1] - sh.B_model[1]) > 0.15
     )  # the H-LIP misses
     assert max(abs(sm.closed_loop)) < 0.5 * max(abs(sh.closed_loop))
+
+
+def test_realised_durations_rule_on_the_hlip_map():
+    """The per-stance timing rule (issue 14): with the H-LIP's own map, a step of realised durations
+    (T_DSP, next T_SSP) is the H-LIP's map with those durations (seed Eqs. 2-4), including an SSP longer
+    than the gait's; the gait's durations give the gait-timed law; the P2 orbit closes on the per-stance
+    maps with the step sum v^d (T_L + T_R)."""
+    z0, ts, td = 0.97, 0.32, 0.03
+    lin = GaitLinearization.hlip(z0, ts, td)
+    for t_dsp, t_ssp in ((0.06, 0.30), (0.02, 0.325), (0.03, 0.32)):
+        A, B = lin.step_matrices(t_dsp, t_ssp)
+        A_h, B_h = step_to_step_matrices(HLIPParams(z0=z0, t_ssp=t_ssp, t_dsp=t_dsp))
+        np.testing.assert_allclose(A, A_h, atol=2e-6)
+        np.testing.assert_allclose(B, np.ravel(B_h), atol=2e-6)
+    gait_timed = MatchedStepping(lin, "p2", 0.4, -0.05)
+    same = MatchedStepping(lin, "p2", 0.4, -0.05, {Stance.LEFT: (ts, td), Stance.RIGHT: (ts, td)})
+    for s in (Stance.LEFT, Stance.RIGHT):
+        np.testing.assert_allclose(same.targets[s][0], gait_timed.targets[s][0], atol=1e-9)
+        assert same.targets[s][1] == pytest.approx(gait_timed.targets[s][1], abs=1e-9)
+    tau = np.linspace(0.0, ts, 7)
+    np.testing.assert_allclose(
+        same.step_length_continuous(0.02 + 0 * tau, 0.3 + 0 * tau, tau),
+        gait_timed.step_length_continuous(0.02 + 0 * tau, 0.3 + 0 * tau, tau),
+        atol=2e-6,
+    )
+    dur = {Stance.LEFT: (0.322, 0.024), Stance.RIGHT: (0.301, 0.060)}
+    m = MatchedStepping(lin, "p2", 0.5, -0.05, dur)
+    (XL, uL), (XR, uR) = m.targets[Stance.LEFT], m.targets[Stance.RIGHT]
+    AL, BL = lin.step_matrices(0.024, 0.301)
+    AR, BR = lin.step_matrices(0.060, 0.322)
+    np.testing.assert_allclose(AL @ XL + BL * uL, XR, atol=1e-12)
+    np.testing.assert_allclose(AR @ XR + BR * uR, XL, atol=1e-12)
+    assert uL + uR == pytest.approx(0.5 * (0.322 + 0.024 + 0.301 + 0.060), abs=1e-12)
+    assert XL[0] == pytest.approx(-0.05, abs=1e-12)
+    # continuous law: predicted to the stance's realised T_SSP (the right one ends at 0.301 s)
+    P = lin.phi_between(np.array([0.1]), 0.301)[0]
+    np.testing.assert_allclose(P, lin.ssp_transition(0.301) @ np.linalg.inv(lin.ssp_transition(0.1)), atol=1e-9)
+    np.testing.assert_allclose(lin.phi_between(np.array([0.31]), 0.301)[0], np.eye(2), atol=1e-9)
+    x, v = 0.05, 0.6
+    u = m.step_length_continuous(x, v, 0.1, Stance.RIGHT)
+    Xp = P @ np.array([x, v])
+    assert float(u) == pytest.approx(float(m.step_length(Xp[0], Xp[1], Stance.RIGHT)), abs=1e-12)
+    with pytest.raises(InvalidParameter):
+        MatchedStepping(lin, "p2", 0.5, -0.05, {Stance.LEFT: (0.3, 0.03)})
