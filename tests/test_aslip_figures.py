@@ -52,11 +52,10 @@ def test_sweep_data_default_within_2_percent_plain_biased(outputs):
     (csv_path,) = [p for p in outputs["fig5e"] if p.suffix == ".csv"]
     with csv_path.open() as fh:
         rows = list(csv.DictReader(fh))
-    default = [
-        r for r in rows if (r["hlip"], r["pushoff"], r["swing"]) == ("matched", "vertical", "vertical")
-    ]
-    plain = [r for r in rows if (r["hlip"], r["pushoff"], r["swing"]) == ("gait", "length", "length")]
-    assert len(default) >= 3 and len(plain) == len(default) and len(rows) == 3 * len(default)
+    key = ("hlip", "pushoff", "swing", "timing")
+    default = [r for r in rows if tuple(r[k] for k in key) == ("matched", "vertical", "vertical", "realised")]
+    plain = [r for r in rows if tuple(r[k] for k in key) == ("gait", "length", "length", "gait")]
+    assert len(default) >= 3 and len(plain) == len(default) and len(rows) == 4 * len(default)
     for r in default:
         assert r["fell"] == "False" and abs(float(r["velocity_error"])) < 0.02
     t_ssp = [float(r["t_ssp"]) for r in default]  # seed Fig. 5(e): T_SSP falls with the speed

@@ -11,8 +11,9 @@ the paths; ``quick=True`` shortens the walks and thins the sweeps (for tests). S
 * ``fig5c``: leg forces and mass velocity vs time of a P1 and a P2 walk.
 * ``fig5d``: T_SSP and step length per step of the same walks.
 * ``fig5e``: P1 sweep v^d = 0.1 ... 0.9 m/s: converged T_SSP, step length and velocity error, with the
-  default controller (matched H-LIP, vertical push-off) and the plain one (the gait's H-LIP, the replayed
-  leg length).
+  default controller (matched H-LIP timed by each stance's realised durations, vertical push-off and
+  swing), the same with the gait's durations, the actuated swing leg, and the plain one (the gait's
+  H-LIP, the replayed leg length).
 * ``fig5f``: Raibert-style derivative term K_d (v_i - v_{i-1}), K_d in [-0.04, 0.04] s, at 0.3 m/s.
 * ``aslip_mismatch``: the P1 velocity error carried by each step-to-step mismatch term (DSP, SSP timing,
   SSP flow, period; :mod:`hlip.aslip.mismatch`) for the four combinations of the stepping model (H-LIP
@@ -358,20 +359,22 @@ def make_fig5e(out_dir: Path, *, quick: bool = False) -> list[Path]:
             "hlip": hl,
             "pushoff": po,
             "swing": sw,
+            "timing": tm,
             "record": False,
             "duration": _duration(False, v),
         }
-        for hl, po, sw in variants
+        for hl, po, sw, tm in variants
         for v in vs
     ]
     res_all = _walks(gait, params, jobs)
     fig = Figure(figsize=(5.0, 6.4))
     axs = fig.subplots(3, 1, sharex=True)
     rows: list[list[object]] = []
-    for i, (hl, po, sw) in enumerate(variants):
-        res = [r for r in res_all if r.hlip == hl and r.pushoff == po and r.swing == sw]
+    for i, (hl, po, sw, tm) in enumerate(variants):
+        res = [r for r in res_all if (r.hlip, r.pushoff, r.swing, r.timing) == (hl, po, sw, tm)]
         v = np.array([r.velocity for r in res])
-        label = f"H-LIP {hl}, push-off {po}, swing {sw}" + (" (default)" if i == 0 else "")
+        label = f"H-LIP {hl}" + (f" ({tm} timing)" if hl == "matched" else "") + f", push-off {po}, swing {sw}"
+        label += " (default)" if i == 0 else ""
         c = _COLORS[i]
         plot_sweep(axs[0], v, [r.summary.t_ssp for r in res], ylabel="converged $T_{SSP}$ [s]", color=c)
         plot_sweep(axs[1], v, [r.summary.step_length for r in res], ylabel="converged $l$ [m]", color=c)
@@ -389,6 +392,7 @@ def make_fig5e(out_dir: Path, *, quick: bool = False) -> list[Path]:
                 hl,
                 po,
                 sw,
+                tm,
                 r.velocity,
                 r.sim.fell,
                 r.summary.velocity,
@@ -407,6 +411,7 @@ def make_fig5e(out_dir: Path, *, quick: bool = False) -> list[Path]:
         "hlip",
         "pushoff",
         "swing",
+        "timing",
         "v_d",
         "fell",
         "velocity",
@@ -419,13 +424,17 @@ def make_fig5e(out_dir: Path, *, quick: bool = False) -> list[Path]:
     return [png, csv_]
 
 
-# fig5e: the default (vertical swing and push-off), the previous default (vertical push-off only), plain
+# fig5e: the default (vertical swing and push-off, the law timed by each stance's realised durations),
+# the same with the gait's durations (the previous default), the actuated swing leg (the one before),
+# plain (hlip, pushoff, swing, timing; timing only acts with the matched H-LIP)
 FIG5E_VARIANTS = (
-    ("matched", "vertical", "vertical"),
-    ("matched", "vertical", "length"),
-    ("gait", "length", "length"),
+    ("matched", "vertical", "vertical", "realised"),
+    ("matched", "vertical", "vertical", "gait"),
+    ("matched", "vertical", "length", "gait"),
+    ("gait", "length", "length", "gait"),
 )
-# the mismatch analysis was measured with the actuated swing leg (``swing="length"``, docs/aslip.md)
+# the mismatch analysis was measured with the actuated swing leg (``swing="length"``) and the gait-timed
+# law (``timing="gait"``: the models below are the gait-timed maps), docs/aslip.md
 MISMATCH_VARIANTS = (("gait", "length"), ("matched", "length"), ("gait", "vertical"), ("matched", "vertical"))
 
 
@@ -445,6 +454,7 @@ def make_aslip_mismatch(out_dir: Path, *, quick: bool = False) -> list[Path]:
             "hlip": hl,
             "pushoff": po,
             "swing": "length",
+            "timing": "gait",
             "duration": _duration(quick, v),
         }
         for hl, po in MISMATCH_VARIANTS
