@@ -223,7 +223,8 @@ def test_realised_durations_rule_on_the_hlip_map():
     assert XL[0] == pytest.approx(-0.05, abs=1e-12)
     # continuous law: predicted to the stance's realised T_SSP (the right one ends at 0.301 s)
     P = lin.phi_between(np.array([0.1]), 0.301)[0]
-    np.testing.assert_allclose(P, lin.ssp_transition(0.301) @ np.linalg.inv(lin.ssp_transition(0.1)), atol=1e-9)
+    expected = lin.ssp_transition(0.301) @ np.linalg.inv(lin.ssp_transition(0.1))
+    np.testing.assert_allclose(P, expected, atol=1e-9)
     np.testing.assert_allclose(lin.phi_between(np.array([0.31]), 0.301)[0], np.eye(2), atol=1e-9)
     x, v = 0.05, 0.6
     u = m.step_length_continuous(x, v, 0.1, Stance.RIGHT)

@@ -10,8 +10,8 @@ import pytest
 
 from hlip.aslip.control import GaitReference, LegTrajectory, WalkingController, smoothstep
 from hlip.aslip.matching import GaitLinearization, MatchedStepping
-from hlip.aslip.trajopt import optimize_stepping_in_place
 from hlip.aslip.sim import HybridSimulator
+from hlip.aslip.trajopt import optimize_stepping_in_place
 from hlip.aslip.walking import converged, default_duration, dynamics_for, sweep, walk
 from hlip.errors import InvalidParameter
 from hlip.orbits import Stance

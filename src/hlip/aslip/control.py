@@ -42,7 +42,9 @@
 * H-LIP: ``hlip="matched"`` (default) uses the aSLIP's step-to-step map linearised about the gait
   (:class:`hlip.aslip.matching.GaitLinearization`, its P1/P2 orbits and deadbeat gain,
   :class:`hlip.aslip.matching.MatchedStepping`); ``hlip="gait"`` the H-LIP with the gait's z0, T_SSP,
-  T_DSP (:func:`hlip_params_from_gait`, seed Eqs. 13, 19).
+  T_DSP (:func:`hlip_params_from_gait`, seed Eqs. 13, 19). With the matched map, ``timing="realised"``
+  (default) predicts with each stance's last realised T_SSP and T_DSP (recorded at every lift-off,
+  :meth:`WalkingController.on_ssp_start`; docs/aslip.md, P2); ``timing="gait"`` with the gait's.
 * Optional Raibert-style derivative term (seed Sec. III-C comparison): ``+ K_d (v_i - v_{i-1})`` with
   ``v_i`` the mean velocity of the last completed step.
 """
@@ -258,6 +260,8 @@ class WalkingController:
             the actuated length (module docstring).
         x_minus_rule: ``"reach"``: the P2 boundary moved toward P1 within the gait leg's reach;
             ``"fixed"``: as given (:meth:`p2_boundary`).
+        timing: ``"realised"``: the matched law predicts with each stance's last realised durations
+            (:attr:`durations`); ``"gait"``: with the gait's (module docstring; ``hlip="matched"`` only).
         hlip_stepping: False places the swing foot at the stance foot (``l^d = 0``, open-loop stepping
             in place; used to re-simulate the optimized gait).
     """
@@ -357,7 +361,8 @@ class WalkingController:
 
     def _controller(self, v: float) -> SteppingController | MatchedStepping:
         if self.linearization is not None and self.timing == "realised":
-            return MatchedStepping(self.linearization, self.orbit, v, self.p2_boundary(v), dict(self.durations))
+            xm = self.p2_boundary(v)
+            return MatchedStepping(self.linearization, self.orbit, v, xm, dict(self.durations))
         key = round(v, 12)
         c: SteppingController | MatchedStepping | None = self._cache.get(key)
         if c is None:

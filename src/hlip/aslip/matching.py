@@ -25,6 +25,14 @@ position ``x^-_L`` and ``u_L + u_R = 2 v^d T``), the deadbeat gain of ``(A, B)``
 ``A + B K`` at 0; the H-LIP's K* when the map is the H-LIP's) and ``u = u* + K (X^- - X^-*)``, evaluated
 continuously with the pre-impact state predicted by the matched SSP flow ``Phi_s(T_SSP, t)``. Nothing
 depends on the command except the orbit (the rule above); the map is computed once from the gait.
+
+Per-stance timing (issue 14, docs/aslip.md): the aSLIP's durations are set by its events and differ
+between P2's stances, so :class:`MatchedStepping` optionally takes each stance's realised
+``(T_SSP, T_DSP)``: the step from stance ``s`` is ``Phi_s(T_SSP,s') [[1, T_DSP,s - T_DSP], [0, 1]]
+D_M`` (:meth:`GaitLinearization.step_matrices`: the gait's DSP forces, the duration difference at the
+lift-off velocity as in the H-LIP's DSP, seed Eq. 3), the orbit's step sum is ``v^d`` times the
+realised periods and the continuous law predicts to the stance's realised T_SSP
+(:meth:`GaitLinearization.phi_between`).
 """
 
 from __future__ import annotations
@@ -279,6 +287,9 @@ class MatchedStepping:
         orbit: ``"p1"`` or ``"p2"``.
         velocity: Commanded mean velocity v^d [m/s].
         x_minus_left: P2 left pre-impact position [m] (P2 only).
+        durations: Per stance ``(T_SSP, T_DSP)`` [s] of its step (SSP on that stance, then the DSP); None:
+            the gait's for both (module docstring). P1 uses the two stances' mean durations. The gain
+            is the gait map's deadbeat gain either way.
     """
 
     def __init__(
@@ -294,8 +305,9 @@ class MatchedStepping:
         if not (math.isfinite(velocity) and math.isfinite(x_minus_left)):
             raise InvalidParameter("velocity, x_minus_left", (velocity, x_minus_left), "finite")
         if durations is not None:
-            bad = [d for d in durations.values() if not (len(d) == 2 and d[0] > 0 and d[1] >= 0)]
-            if set(durations) != {Stance.LEFT, Stance.RIGHT} or bad or not np.all(np.isfinite(list(durations.values()))):
+            vals = list(durations.values())
+            bad = [d for d in vals if not (len(d) == 2 and d[0] > 0 and d[1] >= 0)]
+            if set(durations) != {Stance.LEFT, Stance.RIGHT} or bad or not np.all(np.isfinite(vals)):
                 raise InvalidParameter("durations", durations, "(T_SSP > 0, T_DSP >= 0) [s] for both stances")
         self.lin = lin
         self.kind = orbit

@@ -71,7 +71,8 @@ class ASLIPController(Protocol):
     ) -> FloatArray: ...
 
     def on_ssp_start(self, t: float, l0: float, stance: int) -> None:
-        """A new SSP on leg ``stance`` begins at ``t`` [s], the swing foot at ``l0`` [m] from the stance foot."""
+        """A new SSP on leg ``stance`` begins at ``t`` [s]; the swing foot is ``l0`` [m] from the stance
+        foot."""
         ...
 
     def on_step_complete(self, mean_velocity: float) -> None: ...

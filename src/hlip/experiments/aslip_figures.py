@@ -373,7 +373,8 @@ def make_fig5e(out_dir: Path, *, quick: bool = False) -> list[Path]:
     for i, (hl, po, sw, tm) in enumerate(variants):
         res = [r for r in res_all if (r.hlip, r.pushoff, r.swing, r.timing) == (hl, po, sw, tm)]
         v = np.array([r.velocity for r in res])
-        label = f"H-LIP {hl}" + (f" ({tm} timing)" if hl == "matched" else "") + f", push-off {po}, swing {sw}"
+        label = f"H-LIP {hl}" + (f" ({tm} timing)" if hl == "matched" else "")
+        label += f", push-off {po}, swing {sw}"
         label += " (default)" if i == 0 else ""
         c = _COLORS[i]
         plot_sweep(axs[0], v, [r.summary.t_ssp for r in res], ylabel="converged $T_{SSP}$ [s]", color=c)
