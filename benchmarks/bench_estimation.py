@@ -28,12 +28,14 @@ import numpy as np  # noqa: E402
 
 from hlip.robots.cassie import spec as cst  # noqa: E402
 from hlip.robots.cassie.chain_kernels import foot_covariances  # noqa: E402
+from hlip.robots.cassie.contact_momentum import MomentumContactDetector  # noqa: E402
 from hlip.robots.cassie.controller import CassieController  # noqa: E402
 from hlip.robots.cassie.model import load_model  # noqa: E402
 from hlip.robots.cassie.sensors import SensorConfig  # noqa: E402
 from hlip.sim.backend import MujocoBackend  # noqa: E402
 from hlip.sim.estimators.cassie_inekf import CassieEstimator  # noqa: E402
 from hlip.sim.estimators.config import EstimatorConfig  # noqa: E402
+from hlip.sim.estimators.lie import skew  # noqa: E402
 from hlip.sim.loop import warm_up  # noqa: E402
 from hlip.sim.walk import WalkConfig, controller_config  # noqa: E402
 
@@ -69,7 +71,16 @@ def run(duration: float, sensors: str) -> dict[str, Any]:
         s1 = pc()
         sol = est.chain.solve(f.q_measured_rad, f.qd_measured_rad_s)
         s2 = pc()
-        contact = est.contact.update(sol, f.q_measured_rad, est.filter.R, cmd.torques_nm[foot_act])
+        if isinstance(est.contact, MomentumContactDetector):
+            R = est.filter.R
+            quat = np.zeros(4)
+            mujoco.mju_mat2Quat(quat, R.reshape(-1))
+            v_pelvis = est.filter.v - R @ (skew(f.gyro_rad_s) @ est.r_imu)
+            contact = est.contact.update(
+                sol.q_joints_rad, sol.qd_joints_rad_s, quat, v_pelvis, f.gyro_rad_s, cmd.torques_nm
+            )
+        else:
+            contact = est.contact.update(sol, f.q_measured_rad, est.filter.R, cmd.torques_nm[foot_act])
         foot_covariances(sol.foot_jac_measured, f.var_measured_rad2, est._cov)
         s3 = pc()
         est.filter.update(contact, sol.foot_in_pelvis_m, est._cov)

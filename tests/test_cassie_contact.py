@@ -136,3 +136,66 @@ def test_foot_impact_cue_fires_on_an_unexplained_foot_torque(model: mujoco.MjMod
     tau = np.full(2, det.i_foot[0] * acc + det.b_foot[0] * acc * k * dt)
     det.update(sol, qq, eye, tau)
     assert det.contact.tolist() == [True, False]
+
+
+def test_momentum_observer_load_against_mujoco_stance_and_swing(model: mujoco.MjModel) -> None:
+    """Controller on truth, ideal sensors, 2 s (stand, first steps): the momentum detector's foot
+    load follows MuJoCo's contact force in stance and stays near zero in swing, where the
+    quasi-static spring balance reads the swing leg's inertia as load (measured: stance median
+    ratio 0.84; swing |F_z| 99th percentile 31 N momentum, 65 N spring; docs/estimation.md)."""
+    from hlip.robots.cassie.contact_momentum import MomentumContactDetector
+    from hlip.robots.cassie.sensors import SensorConfig
+    from hlip.sim.estimators.cassie_inekf import CassieEstimator
+    from hlip.sim.estimators.config import EstimatorConfig
+
+    warm_up(model)
+    b = MujocoBackend(model)
+    ctl = CassieController(model, controller_config(WalkConfig(duration=2.0)))
+    obs = b.reset()
+    d = b.data
+    mujoco.mj_forward(model, d)
+    cfg = EstimatorConfig(name="inekf", sensors=SensorConfig(mode="ideal"))
+    est = CassieEstimator(model, cfg, d, d.qpos[0:3].copy())
+    assert isinstance(est.contact, MomentumContactDetector)
+    spring = ContactDetector(model, ContactConfig(method="spring"))
+    feet = [cst.foot_collision_geom(model, s) for s in cst.SIDES]
+    n = 4000
+    load, spring_load, fz = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2))
+    f6 = np.zeros(6)
+    for i in range(n):
+        cmd, _ = ctl.step(obs)
+        obs = b.step(cmd.torques_nm)
+        est.tick(d, cmd.torques_nm)
+        load[i] = est.contact.load_n
+        spring_load[i] = spring.vertical_load_n(est.chain.sol, est.sensors.frame.q_measured_rad, est.filter.R)
+        for k in range(d.ncon):  # the sample's contacts (sensordata and contacts: the same state)
+            for leg, g in enumerate(feet):
+                if g in (d.contact[k].geom1, d.contact[k].geom2):
+                    mujoco.mj_contactForce(model, d, k, f6)
+                    fz[i, leg] += (d.contact[k].frame.reshape(3, 3).T @ f6[:3])[2]
+    weight = est.contact.force_on / ContactConfig().force_on_weight
+    stance = fz[200:] > 150.0
+    ratio = load[200:][stance] / fz[200:][stance]
+    assert stance.sum() > 500 and 0.75 < np.median(ratio) < 1.1, np.median(ratio)
+    # swing: no MuJoCo contact within 20 ms either side
+    air = np.zeros_like(stance)
+    for leg in range(2):
+        c = fz[:, leg] != 0.0
+        near = np.convolve(c.astype(float), np.ones(81), mode="same") > 0
+        air[:, leg] = ~near[200:]
+    assert air.sum() > 300
+    swing_m = np.percentile(np.abs(load[200:][air]), 99)
+    swing_s = np.percentile(np.abs(spring_load[200:][air]), 99)
+    assert swing_m < 0.15 * weight, swing_m  # below the 0.2 m g touchdown threshold
+    assert swing_s > 1.5 * swing_m, (swing_s, swing_m)
+
+
+def test_contact_config_rejects_bad_method_and_order() -> None:
+    from hlip.errors import InvalidParameter
+
+    with pytest.raises(InvalidParameter):
+        ContactConfig(method="magic")  # type: ignore[arg-type]
+    with pytest.raises(InvalidParameter):
+        ContactConfig(observer_order=0)
+    with pytest.raises(InvalidParameter):
+        ContactConfig(force_on_weight=0.1, force_off_weight=0.2)

@@ -39,10 +39,11 @@ def test_contact_config_errors() -> None:
         ContactConfig(load_on_weight=0.1, load_off_weight=0.2)
 
 
-def _check_touchdowns(td: dict, min_within: float, max_missed: int) -> None:
+def _check_touchdowns(td: dict, min_within: float, max_missed: int, min_delay_ms: float = -20.0) -> None:
     assert td["steps"] >= 4
     assert len(td["missed"]) <= max_missed, td["missed"]
     assert td["within_5ms"] >= min_within * td["steps"], td["delays_ms"]
+    assert min(td["delays_ms"]) >= min_delay_ms, td["delays_ms"]
 
 
 def test_noisy_walk_with_the_estimator_in_the_loop() -> None:
@@ -69,17 +70,19 @@ def test_noisy_walk_with_the_estimator_in_the_loop() -> None:
 @pytest.mark.slow
 def test_touchdown_on_uneven_ground() -> None:
     """6 s walk over +-5 cm tiles (the controller on truth; the detector knows nothing of the
-    ground's height; 6 s keeps the suite short, docs/estimation.md has the 10 s figures): at least
-    70 % of the steps detected within 5 ms of MuJoCo's first foot contact and at most 2 missed; the
-    velocity estimate stays within 0.05 m/s rms. Measured on the layered tree (runs are
-    bit-identical): 12 of 12 detected, 9 within 5 ms, 2 false; before the merge of issues 8/9 (a
-    different controller, which walked the tiles better) 20 of 22 within 5 ms over 10 s. The issue's
-    target, every step within 5 ms, is not met."""
+    ground's height; 6 s keeps the suite short, docs/estimation.md has the 10 s figures), the
+    momentum-observer detector (the default ``estimator.contact.method``): at least 90 % of the
+    steps detected within 5 ms of MuJoCo's first foot contact, none missed, none earlier than 5 ms
+    before it, at most 3 false touchdowns; the velocity estimate within 0.05 m/s rms. Measured: 12 of
+    12 within 5 ms (1.5-4.0 ms), 3 false (stance load dips read as lift-off, then re-touchdown);
+    the spring detector on the same run: 9 of 12 within 5 ms (-16.5 to 8.5 ms)."""
     walk = WalkConfig(sagittal="p1", coronal="p2", velocity=(0.2, 0.0), duration=6.0, stop_on_fall=True)
     rep = evaluate(EstimationEval(walk=walk, terrain=TerrainConfig()))
     assert not rep.fell
     assert rep.velocity_rms_error_m_s <= 0.05
-    _check_touchdowns(rep.touchdown, 0.7, 2)
+    assert rep.config["estimator"]["contact"]["method"] == "momentum"
+    _check_touchdowns(rep.touchdown, 0.9, 0, min_delay_ms=-5.0)
+    assert rep.touchdown["false_touchdowns"] <= 3
 
 
 def test_estimator_observation_matches_the_simulator_with_ideal_sensors() -> None:
@@ -101,7 +104,7 @@ def test_estimator_observation_matches_the_simulator_with_ideal_sensors() -> Non
     for _ in range(400):
         qpos_prev = d.qpos.copy()
         mujoco.mj_step(m, d)
-        obs = est.tick(d, np.zeros(2))
+        obs = est.tick(d, np.zeros(m.nu))
     assert obs is not None
     meas = est.chain.meas_qadr
     # sensordata after mj_step is the sample of the state the step started from

@@ -31,6 +31,7 @@ import numpy as np
 
 from hlip.config import to_dict
 from hlip.robots.cassie import spec as cst
+from hlip.robots.cassie.contact import ContactConfig
 from hlip.robots.cassie.controller import CassieController
 from hlip.robots.cassie.model import load_model
 from hlip.robots.cassie.sensors import SensorConfig
@@ -108,7 +109,6 @@ def evaluate(ev: EstimationEval, *, progress: bool = False) -> EstimationReport:
     d = backend.data
     mujoco.mj_forward(model, d)
     est = CassieEstimator(model, ev.estimator, d, d.qpos[0:3].copy())
-    foot_act = [cst.ACTUATORS.index(cst.joint(s, cst.FOOT_JOINT)) for s in cst.SIDES]
     n = round(ev.walk.duration / backend.dt_s)
     mon = EstimationMonitor(model, d, n)
     vtrue = np.zeros((n, 2))
@@ -119,7 +119,7 @@ def evaluate(ev: EstimationEval, *, progress: bool = False) -> EstimationReport:
         cmd, _ = controller.step(obs)
         obs = backend.step(cmd.torques_nm)
         t0 = time.perf_counter()
-        eo = est.tick(d, cmd.torques_nm[foot_act])
+        eo = est.tick(d, cmd.torques_nm)
         tick[i] = time.perf_counter() - t0
         if ev.closed_loop:
             obs = eo
@@ -179,6 +179,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--duration", type=float, default=10.0)
     p.add_argument("--sensors", default="noisy", choices=("ideal", "noisy"))
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--contact", default="momentum", choices=("momentum", "spring"), help="estimator.contact.method"
+    )
     p.add_argument("--uneven", action="store_true", help="the +-5 cm stepping-stone world")
     p.add_argument(
         "--closed-loop", action="store_true", help="the controller reads the estimator's observation"
@@ -192,7 +195,8 @@ def main(argv: list[str] | None = None) -> int:
         ),
         terrain=TerrainConfig(seed=a.seed) if a.uneven else None,
         estimator=EstimatorConfig(
-            sensors=dataclasses.replace(EstimatorConfig().sensors, mode=sensors, seed=a.seed)
+            sensors=dataclasses.replace(EstimatorConfig().sensors, mode=sensors, seed=a.seed),
+            contact=ContactConfig(method=a.contact),
         ),
         closed_loop=a.closed_loop,
     )

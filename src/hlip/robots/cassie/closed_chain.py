@@ -219,6 +219,11 @@ class ClosedChainSolver:
             )
         )  # fmt: skip
 
+    def passive_sensitivity(self) -> FloatArray:
+        """``dx / dq_m`` of the last solve: the passive DOFs' (:attr:`pas_dof`, 12) sensitivity to the
+        measured joints (:attr:`meas_dof`, 14), ``-(J_x^T J_x + mu I)^-1 J_x^T J_m``."""
+        return -(self._op @ self._jl[:, self.n_x :])
+
     def solve(self, q_measured_rad: FloatArray, qd_measured_rad_s: FloatArray) -> ChainSolution:
         """Passive joints, all velocities and the foot kinematics for the measured joints.
 

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Literal
 
 import mujoco
 import numpy as np
@@ -52,7 +53,17 @@ class ContactConfig:
         impact_on_weight: Foot-impact threshold: ``|tau_res| > impact_on_weight m g l_foot`` with
             ``l_foot`` the half length of the foot capsule (toe or heel strike moment arm).
         min_air_s: Time in the air before a touchdown may be declared (debounce after lift-off).
-        liftoff_debounce_s: Time below ``load_off`` before a lift-off is declared.
+        liftoff_debounce_s: Time below ``load_off`` (``force_off``) before a lift-off is declared.
+        method: ``"spring"`` (this module's spring-load and foot-impact cues) or ``"momentum"``
+            (:class:`~hlip.robots.cassie.contact_momentum.MomentumContactDetector`: the foot load from
+            a generalized-momentum observer).
+        force_on_weight: Momentum detector: touchdown when the foot's vertical load estimate exceeds
+            ``force_on_weight m g``.
+        force_off_weight: Momentum detector: lift-off when it stays below ``force_off_weight m g``.
+        force_liftoff_debounce_s: Momentum detector: time below ``force_off`` before a lift-off [s].
+        observer_bandwidth_hz: Momentum observer gain ``K = 2 pi f`` of each stage [Hz].
+        observer_order: Number of first-order observer stages on the inertial term (1: De Luca's
+            observer; each further stage filters the previous one's output with the same ``K``).
     """
 
     load_on_weight: float = 0.2
@@ -60,14 +71,26 @@ class ContactConfig:
     impact_on_weight: float = 0.2
     min_air_s: float = 0.1
     liftoff_debounce_s: float = 0.01
+    method: Literal["spring", "momentum"] = "momentum"
+    force_on_weight: float = 0.2
+    force_off_weight: float = 0.1
+    force_liftoff_debounce_s: float = 0.002
+    observer_bandwidth_hz: float = 80.0
+    observer_order: int = 3
 
     def __post_init__(self) -> None:
+        if self.method not in ("spring", "momentum"):
+            raise InvalidParameter("contact.method", self.method, "'spring' or 'momentum'")
         for name in (
             "load_on_weight",
             "load_off_weight",
             "impact_on_weight",
             "min_air_s",
             "liftoff_debounce_s",
+            "force_on_weight",
+            "force_off_weight",
+            "force_liftoff_debounce_s",
+            "observer_bandwidth_hz",
         ):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
@@ -76,6 +99,14 @@ class ContactConfig:
             raise InvalidParameter(
                 "load_off_weight", self.load_off_weight, f"<= load_on_weight ({self.load_on_weight})"
             )
+        if self.force_off_weight > self.force_on_weight:
+            raise InvalidParameter(
+                "force_off_weight", self.force_off_weight, f"<= force_on_weight ({self.force_on_weight})"
+            )
+        if not (isinstance(self.observer_order, int) and 1 <= self.observer_order <= 5):
+            raise InvalidParameter("observer_order", self.observer_order, "an integer in [1, 5]")
+        if self.observer_bandwidth_hz <= 0:
+            raise InvalidParameter("observer_bandwidth_hz", self.observer_bandwidth_hz, "a finite number > 0")
 
 
 @njit(cache=True)

@@ -26,6 +26,7 @@ from hlip.robots.cassie import spec as cst
 from hlip.robots.cassie.chain_kernels import foot_covariances
 from hlip.robots.cassie.closed_chain import ClosedChainSolver
 from hlip.robots.cassie.contact import ContactDetector
+from hlip.robots.cassie.contact_momentum import MomentumContactDetector
 from hlip.robots.cassie.sensors import CassieSensors
 from hlip.robots.observation import Observation
 from hlip.sim.backend import MujocoBackend
@@ -63,7 +64,12 @@ class CassieEstimator:
         self.dt_s = float(model.opt.timestep)
         self.sensors = CassieSensors(model, config.sensors)
         self.chain = ClosedChainSolver(model, compliant=config.loops == "compliant")
-        self.contact = ContactDetector(model, config.contact, in_contact=True)
+        self.contact: ContactDetector | MomentumContactDetector
+        if config.contact.method == "momentum":
+            self.contact = MomentumContactDetector(model, config.contact, self.chain, in_contact=True)
+        else:
+            self.contact = ContactDetector(model, config.contact, in_contact=True)
+        self._foot_act = np.array([cst.ACTUATORS.index(cst.joint(s, cst.FOOT_JOINT)) for s in cst.SIDES])
         self.r_imu = model.site_pos[model.site(cst.IMU_SITE).id].copy()  # in the pelvis frame
         f = self.sensors.read(data)
         self.chain.solve(f.q_measured_rad, f.qd_measured_rad_s)
@@ -73,16 +79,27 @@ class CassieEstimator:
         self._cov = np.zeros((2, 3, 3))
         self.q_joints_rad = self.chain.sol.q_joints_rad
 
-    def tick(self, data: mujoco.MjData, foot_torques_nm: FloatArray) -> Observation:
+    def tick(self, data: mujoco.MjData, joint_torques_nm: FloatArray) -> Observation:
         """One tick: the observation at ``data.time`` (call right after ``mj_step``).
 
         Args:
-            foot_torques_nm: (2,) the foot torques commanded for the step just taken [N m].
+            joint_torques_nm: (nu,) the actuator torques commanded for the step just taken (joint
+                side, actuator order) [N m].
         """
         f = self.sensors.read(data)
         sol = self.chain.solve(f.q_measured_rad, f.qd_measured_rad_s)
         ekf = self.filter
-        contact = self.contact.update(sol, f.q_measured_rad, ekf.R, foot_torques_nm)
+        tau = np.asarray(joint_torques_nm, dtype=float)
+        if isinstance(self.contact, MomentumContactDetector):
+            R = ekf.R
+            quat = np.zeros(4)
+            mujoco.mju_mat2Quat(quat, R.reshape(-1))
+            v_pelvis = ekf.v - R @ (skew(f.gyro_rad_s) @ self.r_imu)
+            contact = self.contact.update(
+                sol.q_joints_rad, sol.qd_joints_rad_s, quat, v_pelvis, f.gyro_rad_s, tau
+            )
+        else:
+            contact = self.contact.update(sol, f.q_measured_rad, ekf.R, tau[self._foot_act])
         foot_covariances(sol.foot_jac_measured, f.var_measured_rad2, self._cov)
         ekf.update(contact, sol.foot_in_pelvis_m, self._cov)
         ekf.propagate(f.gyro_rad_s, f.accel_m_s2, self.dt_s)
@@ -134,8 +151,7 @@ class InekfEstimator:
         self.config = config
         self.backend = backend
         model = backend.model
-        self._foot_act = np.array([cst.ACTUATORS.index(cst.joint(s, cst.FOOT_JOINT)) for s in cst.SIDES])
-        self._foot_gear = model.actuator_gear[self._foot_act, 0].copy()
+        self._gear = model.actuator_gear[:, 0].copy()
         self.core: CassieEstimator | None = None
 
     def reset(self, first: Observation) -> Observation:
@@ -149,4 +165,4 @@ class InekfEstimator:
         if self.core is None:
             raise RuntimeError("InekfEstimator.update before reset")
         d = self.backend.data
-        return self.core.tick(d, d.ctrl[self._foot_act] * self._foot_gear)
+        return self.core.tick(d, d.ctrl * self._gear)

@@ -1,0 +1,190 @@
+"""Touchdown from a generalized-momentum observer: the foot's ground reaction without the leg's own
+inertia, from the measured joints, the commanded torques and the estimated pelvis state.
+
+The rigid-body dynamics of the whole model, ``M(q) qdd + c(q, qd) = tau + tau_p(q, qd) + tau_ext``
+(``c``: Coriolis, centrifugal and gravity, MuJoCo's ``qfrc_bias``; ``tau_p``: the springs and
+dampers, ``qfrc_passive``; ``tau``: the actuators), give De Luca's momentum residual
+``r = K (p(t) - p(0) - int (tau + tau_p + C^T qd - g + r) dt)`` with ``p = M qd`` (De Luca and
+Mattone, ICRA 2005), whose dynamics ``rdot = K (tau_ext - r)`` low-pass the external generalized
+force without a joint acceleration. Sampled at the control period ``dt`` with MuJoCo's Euler step
+(``qd_k+1 = qd_k + dt qdd(q_k, qd_k, tau_k)``), ``p_k+1 - p_k - dt (C^T qd)_k = M_k (qd_k+1 - qd_k)``
+to first order, so the residual's input splits into an inertial part and a static part,
+
+    tau_ext,k = i_k + s_k,   i_k = M_k (qd_k+1 - qd_k) / dt,   s_k = c_k - tau_p,k - tau_k,
+
+with ``M_k, c_k, tau_p,k`` at the sample ``k`` (the estimated state: joints and velocities from the
+encoders and the closed chain, pelvis orientation and velocity from the InEKF, rates from the gyro)
+and ``tau_k`` the command applied over that step. Only ``i`` carries the encoders' noise
+differentiated (the shin and tarsus encoders' 2e-4 rad), so only ``i`` is filtered:
+``observer_order`` first-order stages ``r_j,k+1 = r_j,k + (1 - exp(-K dt)) (r_j-1,k - r_j,k)``
+(``r_0 = i``; one stage is De Luca's observer on ``i``), and ``tau_ext ~ s + r_n``: the springs'
+and actuators' part (the quasi-static spring balance of :mod:`hlip.robots.cassie.contact`) at once,
+the leg's inertia with the filter's lag. ``tau_ext`` holds the ground reaction and the loops'
+equality forces; the latter do no work along motions that keep the loops closed, so per leg the
+residual is projected onto the measured joints ``m`` with the closed chain's sensitivity
+``G = [I; dx/dq_m]``: ``f_m = r_m + (dx/dq_m)^T r_x`` (7 rows per leg). The foot's ground reaction
+is a force ``F`` at the capsule centre and a moment ``mu`` about the foot's pitch axis ``a`` (the
+capsule is a line contact: no moment about its own axis, and MuJoCo's ``condim 3`` no torsion), so
+``f_m = J_p^T F + J_r^T a mu`` (the foot body's ancestors are exactly the measured joints): least
+squares for ``(F, mu)``; ``F_z`` (world) is the normal-load estimate.
+
+A leg is declared in contact when, after ``min_air_s`` in the air, ``F_z > force_on_weight m g``;
+in the air when ``F_z < force_off_weight m g`` for ``force_liftoff_debounce_s`` (hysteresis; no
+ground height). The thresholds are fractions of the weight, the same for every command.
+Cost: one ``mj_kinematics``, ``mj_comPos``, ``mj_crb``, ``mj_comVel``, ``mj_passive``, ``mj_rne``,
+``mj_mulM`` and two ``mj_jac`` a tick on a private ``MjData`` (benchmarks/bench_estimation.py).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from hlip.robots.cassie import spec as cst
+from hlip.robots.cassie.closed_chain import MEASURED_JOINTS, ClosedChainSolver
+from hlip.robots.cassie.contact import ContactConfig
+
+__all__ = ["MomentumContactDetector"]
+
+FloatArray = NDArray[np.float64]
+
+
+class MomentumContactDetector:
+    """Per-leg contact from the momentum observer's foot load (left, right).
+
+    Args:
+        model: The Cassie model (copied; the copy holds the estimated state for ``M``, ``c``, ``tau_p``).
+        config: Thresholds and the observer gain (``observer_bandwidth_hz``: ``K`` = 2 pi f).
+        chain: The estimator's closed-chain solver (its DOF indices and loop sensitivity).
+        in_contact: Initial state of both legs (standing: True).
+    """
+
+    def __init__(
+        self, model: mujoco.MjModel, config: ContactConfig, chain: ClosedChainSolver, in_contact: bool = True
+    ) -> None:
+        self.cfg = config
+        self.m = copy.copy(model)
+        self.d = mujoco.MjData(self.m)
+        m = self.m
+        self.dt_s = float(m.opt.timestep)
+        self.chain = chain
+        self.meas_dof = chain.meas_dof
+        self.pas_dof = chain.pas_dof
+        self.alpha = 1.0 - math.exp(-2.0 * math.pi * config.observer_bandwidth_hz * self.dt_s)
+        self.act_dof = np.array([m.jnt_dofadr[m.actuator_trnid[i, 0]] for i in range(m.nu)], dtype=np.int64)
+        self.ctrl_lo = m.actuator_ctrlrange[:, 0].copy()
+        self.ctrl_hi = m.actuator_ctrlrange[:, 1].copy()
+        self.gear = m.actuator_gear[:, 0].copy()
+        self.foot_geom = [cst.foot_collision_geom(m, s) for s in cst.SIDES]
+        self.foot_body = [int(m.geom_bodyid[g]) for g in self.foot_geom]
+        self.foot_jnt = [m.joint(cst.joint(s, cst.FOOT_JOINT)).id for s in cst.SIDES]
+        n = len(MEASURED_JOINTS)
+        self.leg_cols = [self.meas_dof[n * leg : n * (leg + 1)] for leg in range(2)]
+        weight = float(m.body_subtreemass[1]) * float(np.linalg.norm(m.opt.gravity))
+        self.force_on = config.force_on_weight * weight
+        self.force_off = config.force_off_weight * weight
+        self.contact = np.full(2, in_contact)
+        self._t_state = np.zeros(2)  # time in the current state [s]
+        self._t_low = np.zeros(2)  # time below force_off while in contact [s]
+        nv = m.nv
+        # the observer's stages (the last: the filtered inertial term M qdd)
+        self._stages = [np.zeros(nv) for _ in range(config.observer_order)]
+        self._qd_prev = np.zeros(nv)
+        self._force_prev = np.zeros(nv)  # c - tau_p - tau at the previous sample
+        self._tau = np.zeros(nv)
+        self._mdq = np.zeros(nv)
+        self._jacp = np.zeros((3, nv))
+        self._jacr = np.zeros((3, nv))
+        self._started = False
+        self._static = np.zeros(nv)
+        self._a = np.zeros((n, 4))
+        self.force_n = np.zeros((2, 3))  # foot force estimate (world) [N]
+        self.load_n = np.zeros(2)  # its vertical component [N]
+
+    def update(
+        self,
+        q_joints_rad: FloatArray,
+        qd_joints_rad_s: FloatArray,
+        quat_wxyz: FloatArray,
+        v_pelvis_world_m_s: FloatArray,
+        omega_pelvis_rad_s: FloatArray,
+        joint_torques_nm: FloatArray,
+    ) -> NDArray[np.bool_]:
+        """Advance one tick with the sample ``k+1``; returns the contact flags (left, right).
+
+        Args:
+            q_joints_rad: (28,) joint positions after the free joint (the chain's solution).
+            qd_joints_rad_s: (26,) joint velocities.
+            quat_wxyz: Estimated pelvis orientation.
+            v_pelvis_world_m_s: Estimated pelvis origin velocity, world frame [m/s].
+            omega_pelvis_rad_s: Pelvis angular velocity, pelvis frame (gyro) [rad/s].
+            joint_torques_nm: (nu,) actuator torques commanded for the step that starts at this
+                sample [N m] (joint side); used at the next tick.
+        """
+        m, d = self.m, self.d
+        qd = np.concatenate([v_pelvis_world_m_s, omega_pelvis_rad_s, qd_joints_rad_s])
+        if self._started:
+            # i_k = M_k (qd_k+1 - qd_k) / dt and s_k = (c - tau_p - tau)_k, d still holding sample k
+            mujoco.mj_mulM(m, d, self._mdq, qd - self._qd_prev)
+            self._mdq /= self.dt_s
+            self._static[:] = self._force_prev
+            stage = self._mdq
+            for r in self._stages:
+                r += self.alpha * (stage - r)
+                stage = r
+        d.qpos[3:7] = quat_wxyz
+        d.qpos[7:] = q_joints_rad
+        d.qvel[:] = qd
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_crb(m, d)
+        mujoco.mj_comVel(m, d)
+        mujoco.mj_passive(m, d)
+        mujoco.mj_rne(m, d, 0, self._force_prev)
+        tau = self._tau
+        tau[self.act_dof] = self.gear * np.clip(
+            np.asarray(joint_torques_nm) / self.gear, self.ctrl_lo, self.ctrl_hi
+        )
+        self._force_prev -= d.qfrc_passive + tau
+        self._qd_prev[:] = qd
+        if not self._started:
+            self._started = True
+            return self.contact
+        # tau_ext ~ s + r_n; project out the loops' forces: f_m = r_m + (dx/dq_m)^T r_x
+        sens = self.chain.passive_sensitivity().T
+        r = self._static + self._stages[-1]
+        f_m = r[self.meas_dof] + sens @ r[self.pas_dof]
+        n = len(MEASURED_JOINTS)
+        for leg in range(2):
+            b = self.foot_body[leg]
+            g = self.foot_geom[leg]
+            mujoco.mj_jac(m, d, self._jacp, self._jacr, d.geom_xpos[g], b)
+            cols = self.leg_cols[leg]
+            a = d.xaxis[self.foot_jnt[leg]]
+            A = self._a
+            A[:, :3] = self._jacp[:, cols].T
+            A[:, 3] = a @ self._jacr[:, cols]
+            x = np.linalg.lstsq(A, f_m[n * leg : n * (leg + 1)], rcond=None)[0]
+            self.force_n[leg] = x[:3]
+            self.load_n[leg] = x[2]
+        self._state_machine()
+        return self.contact
+
+    def _state_machine(self) -> None:
+        cfg, dt = self.cfg, self.dt_s
+        for leg in range(2):
+            self._t_state[leg] += dt
+            fz = self.load_n[leg]
+            if self.contact[leg]:
+                self._t_low[leg] = self._t_low[leg] + dt if fz < self.force_off else 0.0
+                if self._t_low[leg] >= cfg.force_liftoff_debounce_s:
+                    self.contact[leg] = False
+                    self._t_state[leg] = 0.0
+            elif self._t_state[leg] >= cfg.min_air_s and fz > self.force_on:
+                self.contact[leg] = True
+                self._t_state[leg] = 0.0
+                self._t_low[leg] = 0.0
