@@ -8,7 +8,7 @@ the load-independent ratios to ``mj_step`` (the machine is shared). Pinned to on
 single-threaded BLAS (``--all-cores`` lifts the pin); the 1-minute load average is printed.
 
     MENAGERIE_ROOT=../shared/menagerie .venv/bin/python benchmarks/bench_estimation.py \
-        [--duration 5] [--sensors noisy|ideal] [--json] [--all-cores]
+        [--duration 5] [--sensors noisy|ideal] [--contact momentum|spring] [--json] [--all-cores]
 """
 
 from __future__ import annotations
@@ -28,6 +28,7 @@ import numpy as np  # noqa: E402
 
 from hlip.robots.cassie import spec as cst  # noqa: E402
 from hlip.robots.cassie.chain_kernels import foot_covariances  # noqa: E402
+from hlip.robots.cassie.contact import ContactConfig  # noqa: E402
 from hlip.robots.cassie.contact_momentum import MomentumContactDetector  # noqa: E402
 from hlip.robots.cassie.controller import CassieController  # noqa: E402
 from hlip.robots.cassie.model import load_model  # noqa: E402
@@ -42,7 +43,7 @@ from hlip.sim.walk import WalkConfig, controller_config  # noqa: E402
 STAGES = ("sensors", "closed_chain", "contact", "inekf_update", "inekf_propagate", "estimator_total")
 
 
-def run(duration: float, sensors: str) -> dict[str, Any]:
+def run(duration: float, sensors: str, contact: str = "momentum") -> dict[str, Any]:
     model = load_model()
     warm_up(model)
     backend = MujocoBackend(model)
@@ -52,7 +53,10 @@ def run(duration: float, sensors: str) -> dict[str, Any]:
     obs = backend.reset()
     d = backend.data
     mujoco.mj_forward(model, d)
-    cfg = EstimatorConfig(sensors=SensorConfig(mode=sensors))  # type: ignore[arg-type]
+    cfg = EstimatorConfig(
+        sensors=SensorConfig(mode=sensors),  # type: ignore[arg-type]
+        contact=ContactConfig(method=contact),  # type: ignore[arg-type]
+    )
     est = CassieEstimator(model, cfg, d, d.qpos[0:3].copy())
     foot_act = [cst.ACTUATORS.index(cst.joint(s, cst.FOOT_JOINT)) for s in cst.SIDES]
     n = round(duration / backend.dt_s)
@@ -96,6 +100,7 @@ def run(duration: float, sensors: str) -> dict[str, Any]:
     p99 = {k: float(np.percentile(v[skip:], 99) * 1e6) for k, v in t.items()}
     return {
         "sensors_mode": sensors,
+        "contact_method": contact,
         "duration_s": duration,
         "median_us": med,
         "p99_us": p99,
@@ -109,12 +114,13 @@ def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--duration", type=float, default=5.0)
     p.add_argument("--sensors", default="noisy", choices=("ideal", "noisy"))
+    p.add_argument("--contact", default="momentum", choices=("momentum", "spring"))
     p.add_argument("--json", action="store_true")
     p.add_argument("--all-cores", action="store_true")
     a = p.parse_args()
     if not a.all_cores and hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
-    res = run(a.duration, a.sensors)
+    res = run(a.duration, a.sensors, a.contact)
     if a.json:
         print(json.dumps(res, indent=2))
     else:

@@ -219,6 +219,12 @@ class ClosedChainSolver:
             )
         )  # fmt: skip
 
+    def loop_operator(self) -> tuple[FloatArray, FloatArray]:
+        """``(op, J_m)`` of the last solve: ``op = (J_x^T J_x + mu I)^-1 J_x^T`` (12, 12) and the loop
+        Jacobian's measured columns ``J_m`` (12, 14), so that ``dx/dq_m = -op J_m`` (arrays owned by
+        the solver)."""
+        return self._op, self._jl[:, self.n_x :]
+
     def passive_sensitivity(self) -> FloatArray:
         """``dx / dq_m`` of the last solve: the passive DOFs' (:attr:`pas_dof`, 12) sensitivity to the
         measured joints (:attr:`meas_dof`, 14), ``-(J_x^T J_x + mu I)^-1 J_x^T J_m``."""

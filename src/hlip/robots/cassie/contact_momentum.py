@@ -42,6 +42,7 @@ import math
 
 import mujoco
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from hlip.robots.cassie import spec as cst
@@ -51,6 +52,79 @@ from hlip.robots.cassie.contact import ContactConfig
 __all__ = ["MomentumContactDetector"]
 
 FloatArray = NDArray[np.float64]
+
+
+@njit(cache=True)
+def _stages_step(stages: FloatArray, mdq: FloatArray, inv_dt: float, alpha: float) -> None:
+    """``r_0 = mdq / dt`` (the inertial term); ``r_j += alpha (r_j-1 - r_j)`` for each stage row."""
+    for j in range(stages.shape[0]):
+        for k in range(stages.shape[1]):
+            prev = mdq[k] * inv_dt if j == 0 else stages[j - 1, k]
+            stages[j, k] += alpha * (prev - stages[j, k])
+
+
+@njit(cache=True)
+def _static_force(
+    bias: FloatArray,
+    passive: FloatArray,
+    torques: FloatArray,
+    act_dof: NDArray[np.int64],
+    gear: FloatArray,
+    lo: FloatArray,
+    hi: FloatArray,
+) -> None:
+    """``bias -= tau_p + tau`` with ``tau`` the commanded joint torques clipped to the control range."""
+    for k in range(bias.shape[0]):
+        bias[k] -= passive[k]
+    for a in range(act_dof.shape[0]):
+        u = min(max(torques[a] / gear[a], lo[a]), hi[a])
+        bias[act_dof[a]] -= gear[a] * u
+
+
+@njit(cache=True)
+def _foot_loads(
+    static: FloatArray,
+    filtered: FloatArray,
+    op: FloatArray,
+    jl_m: FloatArray,
+    meas_dof: NDArray[np.int64],
+    pas_dof: NDArray[np.int64],
+    jacp: FloatArray,
+    jacr: FloatArray,
+    axis: FloatArray,
+    force: FloatArray,
+) -> None:
+    """Per leg: ``f_m = r_m + (dx/dq_m)^T r_x = r_m - J_m^T op^T r_x`` with ``r = static + filtered``,
+    then the least-squares ``(F, mu)`` of ``f_m = J_p^T F + (J_r^T a) mu`` (normal equations, 4 x 4);
+    ``force[leg] = F``. ``jacp``, ``jacr``: (2, 3, nv) foot Jacobians (point, rotation); ``axis``:
+    (2, 3) the foot joints' axes (world)."""
+    n_x = pas_dof.shape[0]
+    n_m = meas_dof.shape[0]
+    n = n_m // 2
+    u = np.zeros(op.shape[1])
+    for c in range(op.shape[1]):
+        s = 0.0
+        for x in range(n_x):
+            s += op[x, c] * (static[pas_dof[x]] + filtered[pas_dof[x]])
+        u[c] = s
+    f = np.zeros(n_m)
+    for i in range(n_m):
+        s = static[meas_dof[i]] + filtered[meas_dof[i]]
+        for c in range(u.shape[0]):
+            s -= jl_m[c, i] * u[c]
+        f[i] = s
+    A = np.zeros((n, 4))
+    for leg in range(2):
+        for i in range(n):
+            k = meas_dof[n * leg + i]
+            for r in range(3):
+                A[i, r] = jacp[leg, r, k]
+            A[i, 3] = axis[leg, 0] * jacr[leg, 0, k] + axis[leg, 1] * jacr[leg, 1, k] + axis[leg, 2] * jacr[leg, 2, k]
+        N = A.T @ A
+        b = A.T @ f[n * leg : n * (leg + 1)]
+        x = np.linalg.solve(N, b)
+        for r in range(3):
+            force[leg, r] = x[r]
 
 
 class MomentumContactDetector:
@@ -72,8 +146,8 @@ class MomentumContactDetector:
         m = self.m
         self.dt_s = float(m.opt.timestep)
         self.chain = chain
-        self.meas_dof = chain.meas_dof
-        self.pas_dof = chain.pas_dof
+        self.meas_dof = np.asarray(chain.meas_dof, dtype=np.int64)
+        self.pas_dof = np.asarray(chain.pas_dof, dtype=np.int64)
         self.alpha = 1.0 - math.exp(-2.0 * math.pi * config.observer_bandwidth_hz * self.dt_s)
         self.act_dof = np.array([m.jnt_dofadr[m.actuator_trnid[i, 0]] for i in range(m.nu)], dtype=np.int64)
         self.ctrl_lo = m.actuator_ctrlrange[:, 0].copy()
@@ -83,7 +157,6 @@ class MomentumContactDetector:
         self.foot_body = [int(m.geom_bodyid[g]) for g in self.foot_geom]
         self.foot_jnt = [m.joint(cst.joint(s, cst.FOOT_JOINT)).id for s in cst.SIDES]
         n = len(MEASURED_JOINTS)
-        self.leg_cols = [self.meas_dof[n * leg : n * (leg + 1)] for leg in range(2)]
         weight = float(m.body_subtreemass[1]) * float(np.linalg.norm(m.opt.gravity))
         self.force_on = config.force_on_weight * weight
         self.force_off = config.force_off_weight * weight
@@ -92,16 +165,17 @@ class MomentumContactDetector:
         self._t_low = np.zeros(2)  # time below force_off while in contact [s]
         nv = m.nv
         # the observer's stages (the last: the filtered inertial term M qdd)
-        self._stages = [np.zeros(nv) for _ in range(config.observer_order)]
+        self._stages = np.zeros((config.observer_order, nv))
         self._qd_prev = np.zeros(nv)
         self._force_prev = np.zeros(nv)  # c - tau_p - tau at the previous sample
-        self._tau = np.zeros(nv)
         self._mdq = np.zeros(nv)
-        self._jacp = np.zeros((3, nv))
-        self._jacr = np.zeros((3, nv))
+        self._jacp = np.zeros((2, 3, nv))
+        self._jacr = np.zeros((2, 3, nv))
+        self._axis = np.zeros((2, 3))
+        self._qd = np.zeros(nv)
+        self._dq = np.zeros(nv)
         self._started = False
         self._static = np.zeros(nv)
-        self._a = np.zeros((n, 4))
         self.force_n = np.zeros((2, 3))  # foot force estimate (world) [N]
         self.load_n = np.zeros(2)  # its vertical component [N]
 
@@ -126,16 +200,16 @@ class MomentumContactDetector:
                 sample [N m] (joint side); used at the next tick.
         """
         m, d = self.m, self.d
-        qd = np.concatenate([v_pelvis_world_m_s, omega_pelvis_rad_s, qd_joints_rad_s])
+        qd = self._qd
+        qd[0:3] = v_pelvis_world_m_s
+        qd[3:6] = omega_pelvis_rad_s
+        qd[6:] = qd_joints_rad_s
         if self._started:
             # i_k = M_k (qd_k+1 - qd_k) / dt and s_k = (c - tau_p - tau)_k, d still holding sample k
-            mujoco.mj_mulM(m, d, self._mdq, qd - self._qd_prev)
-            self._mdq /= self.dt_s
+            np.subtract(qd, self._qd_prev, out=self._dq)
+            mujoco.mj_mulM(m, d, self._mdq, self._dq)
+            _stages_step(self._stages, self._mdq, 1.0 / self.dt_s, self.alpha)
             self._static[:] = self._force_prev
-            stage = self._mdq
-            for r in self._stages:
-                r += self.alpha * (stage - r)
-                stage = r
         d.qpos[3:7] = quat_wxyz
         d.qpos[7:] = q_joints_rad
         d.qvel[:] = qd
@@ -145,32 +219,24 @@ class MomentumContactDetector:
         mujoco.mj_comVel(m, d)
         mujoco.mj_passive(m, d)
         mujoco.mj_rne(m, d, 0, self._force_prev)
-        tau = self._tau
-        tau[self.act_dof] = self.gear * np.clip(
-            np.asarray(joint_torques_nm) / self.gear, self.ctrl_lo, self.ctrl_hi
-        )
-        self._force_prev -= d.qfrc_passive + tau
+        _static_force(
+            self._force_prev, d.qfrc_passive, np.asarray(joint_torques_nm, dtype=float), self.act_dof,
+            self.gear, self.ctrl_lo, self.ctrl_hi,
+        )  # fmt: skip
         self._qd_prev[:] = qd
         if not self._started:
             self._started = True
             return self.contact
         # tau_ext ~ s + r_n; project out the loops' forces: f_m = r_m + (dx/dq_m)^T r_x
-        sens = self.chain.passive_sensitivity().T
-        r = self._static + self._stages[-1]
-        f_m = r[self.meas_dof] + sens @ r[self.pas_dof]
-        n = len(MEASURED_JOINTS)
         for leg in range(2):
-            b = self.foot_body[leg]
-            g = self.foot_geom[leg]
-            mujoco.mj_jac(m, d, self._jacp, self._jacr, d.geom_xpos[g], b)
-            cols = self.leg_cols[leg]
-            a = d.xaxis[self.foot_jnt[leg]]
-            A = self._a
-            A[:, :3] = self._jacp[:, cols].T
-            A[:, 3] = a @ self._jacr[:, cols]
-            x = np.linalg.lstsq(A, f_m[n * leg : n * (leg + 1)], rcond=None)[0]
-            self.force_n[leg] = x[:3]
-            self.load_n[leg] = x[2]
+            mujoco.mj_jac(m, d, self._jacp[leg], self._jacr[leg], d.geom_xpos[self.foot_geom[leg]], self.foot_body[leg])
+            self._axis[leg] = d.xaxis[self.foot_jnt[leg]]
+        op, jl_m = self.chain.loop_operator()
+        _foot_loads(
+            self._static, self._stages[-1], op, jl_m, self.meas_dof, self.pas_dof, self._jacp, self._jacr,
+            self._axis, self.force_n,
+        )  # fmt: skip
+        self.load_n[:] = self.force_n[:, 2]
         self._state_machine()
         return self.contact
 
