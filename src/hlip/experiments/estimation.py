@@ -30,7 +30,6 @@ import mujoco
 import numpy as np
 
 from hlip.config import to_dict
-from hlip.robots.cassie import spec as cst
 from hlip.robots.cassie.contact import ContactConfig
 from hlip.robots.cassie.controller import CassieController
 from hlip.robots.cassie.model import load_model

@@ -46,7 +46,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from hlip.robots.cassie import spec as cst
-from hlip.robots.cassie.closed_chain import MEASURED_JOINTS, ClosedChainSolver
+from hlip.robots.cassie.closed_chain import ClosedChainSolver
 from hlip.robots.cassie.contact import ContactConfig
 
 __all__ = ["MomentumContactDetector"]
@@ -119,12 +119,13 @@ def _foot_loads(
             k = meas_dof[n * leg + i]
             for r in range(3):
                 A[i, r] = jacp[leg, r, k]
-            A[i, 3] = axis[leg, 0] * jacr[leg, 0, k] + axis[leg, 1] * jacr[leg, 1, k] + axis[leg, 2] * jacr[leg, 2, k]
-        N = A.T @ A
-        b = A.T @ f[n * leg : n * (leg + 1)]
-        x = np.linalg.solve(N, b)
+            A[i, 3] = axis[leg, 0] * jacr[leg, 0, k] + axis[leg, 1] * jacr[leg, 1, k]
+            A[i, 3] += axis[leg, 2] * jacr[leg, 2, k]
+        normal = A.T @ A
+        rhs = A.T @ f[n * leg : n * (leg + 1)]
+        sol = np.linalg.solve(normal, rhs)
         for r in range(3):
-            force[leg, r] = x[r]
+            force[leg, r] = sol[r]
 
 
 class MomentumContactDetector:
@@ -156,7 +157,6 @@ class MomentumContactDetector:
         self.foot_geom = [cst.foot_collision_geom(m, s) for s in cst.SIDES]
         self.foot_body = [int(m.geom_bodyid[g]) for g in self.foot_geom]
         self.foot_jnt = [m.joint(cst.joint(s, cst.FOOT_JOINT)).id for s in cst.SIDES]
-        n = len(MEASURED_JOINTS)
         weight = float(m.body_subtreemass[1]) * float(np.linalg.norm(m.opt.gravity))
         self.force_on = config.force_on_weight * weight
         self.force_off = config.force_off_weight * weight
@@ -229,7 +229,8 @@ class MomentumContactDetector:
             return self.contact
         # tau_ext ~ s + r_n; project out the loops' forces: f_m = r_m + (dx/dq_m)^T r_x
         for leg in range(2):
-            mujoco.mj_jac(m, d, self._jacp[leg], self._jacr[leg], d.geom_xpos[self.foot_geom[leg]], self.foot_body[leg])
+            point = d.geom_xpos[self.foot_geom[leg]]
+            mujoco.mj_jac(m, d, self._jacp[leg], self._jacr[leg], point, self.foot_body[leg])
             self._axis[leg] = d.xaxis[self.foot_jnt[leg]]
         op, jl_m = self.chain.loop_operator()
         _foot_loads(
