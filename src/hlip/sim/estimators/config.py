@@ -4,7 +4,8 @@ and the sensor, contact and filter settings of the ``inekf`` one.
 Keys: ``estimator.name`` (``truth`` | ``inekf``; CLI ``--estimator``), ``estimator.sensors.*``
 (:class:`~hlip.robots.cassie.sensors.SensorConfig`: ``mode`` ``ideal`` | ``noisy``, CLI
 ``--sensors``; ``seed``; ``velocity_filter_accel_density``), ``estimator.contact.*``
-(:class:`~hlip.robots.cassie.contact.ContactConfig`) and ``estimator.inekf.*``
+(:class:`~hlip.robots.cassie.contact.ContactConfig`: ``method`` ``momentum`` (default, the
+generalized-momentum observer) | ``spring``, thresholds, observer gain and order) and ``estimator.inekf.*``
 (:class:`~hlip.sim.estimators.inekf.InEKFConfig`) and ``estimator.loops`` (how the closed chain
 reconstructs the passive joints). ``truth`` reads none of the sub-nodes.
 Defaults: ``truth`` with ``ideal`` sensors (docs/estimation.md: why the InEKF is not the default yet).
