@@ -1,0 +1,257 @@
+"""Touchdown from a generalized-momentum observer: the foot's ground reaction without the leg's own
+inertia, from the measured joints, the commanded torques and the estimated pelvis state.
+
+The rigid-body dynamics of the whole model, ``M(q) qdd + c(q, qd) = tau + tau_p(q, qd) + tau_ext``
+(``c``: Coriolis, centrifugal and gravity, MuJoCo's ``qfrc_bias``; ``tau_p``: the springs and
+dampers, ``qfrc_passive``; ``tau``: the actuators), give De Luca's momentum residual
+``r = K (p(t) - p(0) - int (tau + tau_p + C^T qd - g + r) dt)`` with ``p = M qd`` (De Luca and
+Mattone, ICRA 2005), whose dynamics ``rdot = K (tau_ext - r)`` low-pass the external generalized
+force without a joint acceleration. Sampled at the control period ``dt`` with MuJoCo's Euler step
+(``qd_k+1 = qd_k + dt qdd(q_k, qd_k, tau_k)``), ``p_k+1 - p_k - dt (C^T qd)_k = M_k (qd_k+1 - qd_k)``
+to first order, so the residual's input splits into an inertial part and a static part,
+
+    tau_ext,k = i_k + s_k,   i_k = M_k (qd_k+1 - qd_k) / dt,   s_k = c_k - tau_p,k - tau_k,
+
+with ``M_k, c_k, tau_p,k`` at the sample ``k`` (the estimated state: joints and velocities from the
+encoders and the closed chain, pelvis orientation and velocity from the InEKF, rates from the gyro)
+and ``tau_k`` the command applied over that step. Only ``i`` carries the encoders' noise
+differentiated (the shin and tarsus encoders' 2e-4 rad), so only ``i`` is filtered:
+``observer_order`` first-order stages ``r_j,k+1 = r_j,k + (1 - exp(-K dt)) (r_j-1,k - r_j,k)``
+(``r_0 = i``; one stage is De Luca's observer on ``i``), and ``tau_ext ~ s + r_n``: the springs'
+and actuators' part (the quasi-static spring balance of :mod:`hlip.robots.cassie.contact`) at once,
+the leg's inertia with the filter's lag. ``tau_ext`` holds the ground reaction and the loops'
+equality forces; the latter do no work along motions that keep the loops closed, so per leg the
+residual is projected onto the measured joints ``m`` with the closed chain's sensitivity
+``G = [I; dx/dq_m]``: ``f_m = r_m + (dx/dq_m)^T r_x`` (7 rows per leg). The foot's ground reaction
+is a force ``F`` at the capsule centre and a moment ``mu`` about the foot's pitch axis ``a`` (the
+capsule is a line contact: no moment about its own axis, and MuJoCo's ``condim 3`` no torsion), so
+``f_m = J_p^T F + J_r^T a mu`` (the foot body's ancestors are exactly the measured joints): least
+squares for ``(F, mu)``; ``F_z`` (world) is the normal-load estimate.
+
+A leg is declared in contact when, after ``min_air_s`` in the air, ``F_z > force_on_weight m g``;
+in the air when ``F_z < force_off_weight m g`` for ``force_liftoff_debounce_s`` (hysteresis; no
+ground height). The thresholds are fractions of the weight, the same for every command.
+Cost: one ``mj_kinematics``, ``mj_comPos``, ``mj_crb``, ``mj_comVel``, ``mj_passive``, ``mj_rne``,
+``mj_mulM`` and two ``mj_jac`` a tick on a private ``MjData`` (benchmarks/bench_estimation.py).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+
+import mujoco
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from hlip.robots.cassie import spec as cst
+from hlip.robots.cassie.closed_chain import ClosedChainSolver
+from hlip.robots.cassie.contact import ContactConfig
+
+__all__ = ["MomentumContactDetector"]
+
+FloatArray = NDArray[np.float64]
+
+
+@njit(cache=True)
+def _stages_step(stages: FloatArray, mdq: FloatArray, inv_dt: float, alpha: float) -> None:
+    """``r_0 = mdq / dt`` (the inertial term); ``r_j += alpha (r_j-1 - r_j)`` for each stage row."""
+    for j in range(stages.shape[0]):
+        for k in range(stages.shape[1]):
+            prev = mdq[k] * inv_dt if j == 0 else stages[j - 1, k]
+            stages[j, k] += alpha * (prev - stages[j, k])
+
+
+@njit(cache=True)
+def _static_force(
+    bias: FloatArray,
+    passive: FloatArray,
+    torques: FloatArray,
+    act_dof: NDArray[np.int64],
+    gear: FloatArray,
+    lo: FloatArray,
+    hi: FloatArray,
+) -> None:
+    """``bias -= tau_p + tau`` with ``tau`` the commanded joint torques clipped to the control range."""
+    for k in range(bias.shape[0]):
+        bias[k] -= passive[k]
+    for a in range(act_dof.shape[0]):
+        u = min(max(torques[a] / gear[a], lo[a]), hi[a])
+        bias[act_dof[a]] -= gear[a] * u
+
+
+@njit(cache=True)
+def _foot_loads(
+    static: FloatArray,
+    filtered: FloatArray,
+    op: FloatArray,
+    jl_m: FloatArray,
+    meas_dof: NDArray[np.int64],
+    pas_dof: NDArray[np.int64],
+    jacp: FloatArray,
+    jacr: FloatArray,
+    axis: FloatArray,
+    force: FloatArray,
+) -> None:
+    """Per leg: ``f_m = r_m + (dx/dq_m)^T r_x = r_m - J_m^T op^T r_x`` with ``r = static + filtered``,
+    then the least-squares ``(F, mu)`` of ``f_m = J_p^T F + (J_r^T a) mu`` (normal equations, 4 x 4);
+    ``force[leg] = F``. ``jacp``, ``jacr``: (2, 3, nv) foot Jacobians (point, rotation); ``axis``:
+    (2, 3) the foot joints' axes (world)."""
+    n_x = pas_dof.shape[0]
+    n_m = meas_dof.shape[0]
+    n = n_m // 2
+    u = np.zeros(op.shape[1])
+    for c in range(op.shape[1]):
+        s = 0.0
+        for x in range(n_x):
+            s += op[x, c] * (static[pas_dof[x]] + filtered[pas_dof[x]])
+        u[c] = s
+    f = np.zeros(n_m)
+    for i in range(n_m):
+        s = static[meas_dof[i]] + filtered[meas_dof[i]]
+        for c in range(u.shape[0]):
+            s -= jl_m[c, i] * u[c]
+        f[i] = s
+    A = np.zeros((n, 4))
+    for leg in range(2):
+        for i in range(n):
+            k = meas_dof[n * leg + i]
+            for r in range(3):
+                A[i, r] = jacp[leg, r, k]
+            A[i, 3] = axis[leg, 0] * jacr[leg, 0, k] + axis[leg, 1] * jacr[leg, 1, k]
+            A[i, 3] += axis[leg, 2] * jacr[leg, 2, k]
+        normal = A.T @ A
+        rhs = A.T @ f[n * leg : n * (leg + 1)]
+        sol = np.linalg.solve(normal, rhs)
+        for r in range(3):
+            force[leg, r] = sol[r]
+
+
+class MomentumContactDetector:
+    """Per-leg contact from the momentum observer's foot load (left, right).
+
+    Args:
+        model: The Cassie model (copied; the copy holds the estimated state for ``M``, ``c``, ``tau_p``).
+        config: Thresholds and the observer gain (``observer_bandwidth_hz``: ``K`` = 2 pi f).
+        chain: The estimator's closed-chain solver (its DOF indices and loop sensitivity).
+        in_contact: Initial state of both legs (standing: True).
+    """
+
+    def __init__(
+        self, model: mujoco.MjModel, config: ContactConfig, chain: ClosedChainSolver, in_contact: bool = True
+    ) -> None:
+        self.cfg = config
+        self.m = copy.copy(model)
+        self.d = mujoco.MjData(self.m)
+        m = self.m
+        self.dt_s = float(m.opt.timestep)
+        self.chain = chain
+        self.meas_dof = np.asarray(chain.meas_dof, dtype=np.int64)
+        self.pas_dof = np.asarray(chain.pas_dof, dtype=np.int64)
+        self.alpha = 1.0 - math.exp(-2.0 * math.pi * config.observer_bandwidth_hz * self.dt_s)
+        self.act_dof = np.array([m.jnt_dofadr[m.actuator_trnid[i, 0]] for i in range(m.nu)], dtype=np.int64)
+        self.ctrl_lo = m.actuator_ctrlrange[:, 0].copy()
+        self.ctrl_hi = m.actuator_ctrlrange[:, 1].copy()
+        self.gear = m.actuator_gear[:, 0].copy()
+        self.foot_geom = [cst.foot_collision_geom(m, s) for s in cst.SIDES]
+        self.foot_body = [int(m.geom_bodyid[g]) for g in self.foot_geom]
+        self.foot_jnt = [m.joint(cst.joint(s, cst.FOOT_JOINT)).id for s in cst.SIDES]
+        weight = float(m.body_subtreemass[1]) * float(np.linalg.norm(m.opt.gravity))
+        self.force_on = config.force_on_weight * weight
+        self.force_off = config.force_off_weight * weight
+        self.contact = np.full(2, in_contact)
+        self._t_state = np.zeros(2)  # time in the current state [s]
+        self._t_low = np.zeros(2)  # time below force_off while in contact [s]
+        nv = m.nv
+        # the observer's stages (the last: the filtered inertial term M qdd)
+        self._stages = np.zeros((config.observer_order, nv))
+        self._qd_prev = np.zeros(nv)
+        self._force_prev = np.zeros(nv)  # c - tau_p - tau at the previous sample
+        self._mdq = np.zeros(nv)
+        self._jacp = np.zeros((2, 3, nv))
+        self._jacr = np.zeros((2, 3, nv))
+        self._axis = np.zeros((2, 3))
+        self._qd = np.zeros(nv)
+        self._dq = np.zeros(nv)
+        self._started = False
+        self._static = np.zeros(nv)
+        self.force_n = np.zeros((2, 3))  # foot force estimate (world) [N]
+        self.load_n = np.zeros(2)  # its vertical component [N]
+
+    def update(
+        self,
+        q_joints_rad: FloatArray,
+        qd_joints_rad_s: FloatArray,
+        quat_wxyz: FloatArray,
+        v_pelvis_world_m_s: FloatArray,
+        omega_pelvis_rad_s: FloatArray,
+        joint_torques_nm: FloatArray,
+    ) -> NDArray[np.bool_]:
+        """Advance one tick with the sample ``k+1``; returns the contact flags (left, right).
+
+        Args:
+            q_joints_rad: (28,) joint positions after the free joint (the chain's solution).
+            qd_joints_rad_s: (26,) joint velocities.
+            quat_wxyz: Estimated pelvis orientation.
+            v_pelvis_world_m_s: Estimated pelvis origin velocity, world frame [m/s].
+            omega_pelvis_rad_s: Pelvis angular velocity, pelvis frame (gyro) [rad/s].
+            joint_torques_nm: (nu,) actuator torques commanded for the step that starts at this
+                sample [N m] (joint side); used at the next tick.
+        """
+        m, d = self.m, self.d
+        qd = self._qd
+        qd[0:3] = v_pelvis_world_m_s
+        qd[3:6] = omega_pelvis_rad_s
+        qd[6:] = qd_joints_rad_s
+        if self._started:
+            # i_k = M_k (qd_k+1 - qd_k) / dt and s_k = (c - tau_p - tau)_k, d still holding sample k
+            np.subtract(qd, self._qd_prev, out=self._dq)
+            mujoco.mj_mulM(m, d, self._mdq, self._dq)
+            _stages_step(self._stages, self._mdq, 1.0 / self.dt_s, self.alpha)
+            self._static[:] = self._force_prev
+        d.qpos[3:7] = quat_wxyz
+        d.qpos[7:] = q_joints_rad
+        d.qvel[:] = qd
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_crb(m, d)
+        mujoco.mj_comVel(m, d)
+        mujoco.mj_passive(m, d)
+        mujoco.mj_rne(m, d, 0, self._force_prev)
+        _static_force(
+            self._force_prev, d.qfrc_passive, np.asarray(joint_torques_nm, dtype=float), self.act_dof,
+            self.gear, self.ctrl_lo, self.ctrl_hi,
+        )  # fmt: skip
+        self._qd_prev[:] = qd
+        if not self._started:
+            self._started = True
+            return self.contact
+        # tau_ext ~ s + r_n; project out the loops' forces: f_m = r_m + (dx/dq_m)^T r_x
+        for leg in range(2):
+            point = d.geom_xpos[self.foot_geom[leg]]
+            mujoco.mj_jac(m, d, self._jacp[leg], self._jacr[leg], point, self.foot_body[leg])
+            self._axis[leg] = d.xaxis[self.foot_jnt[leg]]
+        op, jl_m = self.chain.loop_operator()
+        _foot_loads(
+            self._static, self._stages[-1], op, jl_m, self.meas_dof, self.pas_dof, self._jacp, self._jacr,
+            self._axis, self.force_n,
+        )  # fmt: skip
+        self.load_n[:] = self.force_n[:, 2]
+        self._state_machine()
+        return self.contact
+
+    def _state_machine(self) -> None:
+        cfg, dt = self.cfg, self.dt_s
+        for leg in range(2):
+            self._t_state[leg] += dt
+            fz = self.load_n[leg]
+            if self.contact[leg]:
+                self._t_low[leg] = self._t_low[leg] + dt if fz < self.force_off else 0.0
+                if self._t_low[leg] >= cfg.force_liftoff_debounce_s:
+                    self.contact[leg] = False
+                    self._t_state[leg] = 0.0
+            elif self._t_state[leg] >= cfg.min_air_s and fz > self.force_on:
+                self.contact[leg] = True
+                self._t_state[leg] = 0.0
+                self._t_low[leg] = 0.0
