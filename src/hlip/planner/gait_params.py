@@ -62,8 +62,12 @@ class GaitParams:
     # realised SSP durations of that stance)) or "auto" (realised with model_error="off", nominal
     # with the compensation, whose residual w already holds the timing; measured: docs/cassie.md,
     # issue 9 (c))
-    touchdown_time: Literal["nominal", "realised", "auto"] = "auto"
+    touchdown_time: Literal["nominal", "realised", "auto"] = "realised"
     touchdown_window: int = 3
+    # the step-to-step map the compensation's residual w refers to (StepPlanner._map): "nominal"
+    # (T_SSP) or "horizon" (each stance's SSP lasting the law's horizon, expected_ssp_s; the same
+    # as "nominal" with touchdown_time="nominal"; docs/cassie.md, issue 9 (e))
+    model_error_map: Literal["nominal", "horizon"] = "horizon"
 
     def hlip(self) -> HLIPParams:
         """The H-LIP parameters of both planes."""

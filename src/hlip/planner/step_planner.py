@@ -26,6 +26,8 @@ import numpy as np
 
 from hlip.dynamics import step_to_step_matrices
 from hlip.errors import InvalidParameter
+import dataclasses
+
 from hlip.orbits import Stance, p2_orbit_from_step_width
 from hlip.params import HLIPParams
 from hlip.planner.gait_params import GaitParams
@@ -69,6 +71,8 @@ class StepPlanner:
             raise InvalidParameter("step_rate_model", gp.step_rate_model, "'hlip' or 'pivot'")
         if gp.touchdown_time not in ("nominal", "realised", "auto"):
             raise InvalidParameter("touchdown_time", gp.touchdown_time, "'nominal', 'realised' or 'auto'")
+        if gp.model_error_map not in ("nominal", "horizon"):
+            raise InvalidParameter("model_error_map", gp.model_error_map, "'nominal' or 'horizon'")
         if not (isinstance(gp.touchdown_window, int) and gp.touchdown_window >= 1):
             raise InvalidParameter("touchdown_window", gp.touchdown_window, "an integer >= 1")
         A, B = step_to_step_matrices(self.params)
@@ -152,7 +156,8 @@ class StepPlanner:
         last = self._last_td
         if last is not None and last[0] is stance.other:
             _, X0, u0 = last
-            w = X - X0 @ self._A.T - np.outer(u0, self._B)
+            A, B = self._map(stance)  # the horizon this SSP's law predicted to (before it is updated)
+            w = X - X0 @ A.T - np.outer(u0, B)
             self._w[stance].append(w)
         self._d[stance].append(u - uc)
         self._last_td = (stance, X, u)
@@ -277,8 +282,18 @@ class StepPlanner:
             self._shift[stance] = np.zeros(2)
             return np.zeros(2)
         corr = np.zeros(2)
+        (al, bl), (ar, br) = self._map(Stance.LEFT), self._map(Stance.RIGHT)
+        M = self._M if al is self._A and ar is self._A else np.block([[-ar, np.eye(2)], [np.eye(2), -al]])
         for p in range(2):
-            z = np.linalg.solve(self._M, np.concatenate([wr[p], wl[p]]))
+            # the orbit's own residual on the horizon map (zero on the nominal one): X* is the T_SSP
+            # orbit's, r_s = A_s X*_prev + B_s u*_prev - X*_s (docs/cassie.md, issue 9 (e))
+            r = {
+                st: a @ self._orbit_pre(p, st.other) + b * self._orbit_step(p, st.other) - self._orbit_pre(p, st)
+                for st, a, b in ((Stance.LEFT, al, bl), (Stance.RIGHT, ar, br))
+                if a is not self._A
+            }
+            rr, rl = r.get(Stance.RIGHT, np.zeros(2)), r.get(Stance.LEFT, np.zeros(2))
+            z = np.linalg.solve(M, np.concatenate([wr[p] + rr, wl[p] + rl]))
             dX = z[:2] if stance is Stance.LEFT else z[2:]
             corr[p] = -float(self._kv[p] @ dX)
             if p == 1:
@@ -286,6 +301,27 @@ class StepPlanner:
         if estimated and mode == "w+step" and self._d[stance]:
             corr -= avg(np.array(self._d[stance]), axis=0)
         return corr
+
+    def _map(self, stance: Stance) -> tuple[np.ndarray, np.ndarray]:
+        """(A, B) of the step-to-step map into ``stance``'s pre-impact state (seed Eq. 3-4) that the
+        compensation refers to: the nominal T_SSP map, or (``model_error_map="horizon"``) the map
+        with ``stance``'s SSP lasting the law's horizon :meth:`expected_ssp_s`, the duration the law
+        predicts to; the same object as the nominal map when the horizon is T_SSP."""
+        t_end = self._t_end[stance]
+        if self.gp.model_error_map == "nominal" or t_end == self.params.t_ssp:
+            return self._A, self._B
+        A, B = step_to_step_matrices(dataclasses.replace(self.params, t_ssp=t_end))
+        return A, B[:, 0]
+
+    def _orbit_pre(self, plane: int, stance: Stance) -> np.ndarray:
+        """The orbit's pre-impact state (position [m], velocity [m/s]) of ``stance`` in ``plane``
+        (0 sagittal, 1 coronal; the law's coordinates)."""
+        b = (self.sagittal, self.coronal)[plane].orbit.stance(stance)
+        return np.array([b.x_pre, b.v_pre])
+
+    def _orbit_step(self, plane: int, stance: Stance) -> float:
+        """The orbit's step [m] at the end of ``stance``'s SSP in ``plane`` (the law's coordinates)."""
+        return float((self.sagittal, self.coronal)[plane].orbit.stance(stance).step_length)
 
     def coronal_offset_m(self, stance: Stance) -> float:
         """Virtual stance point minus the stance foot centre in y [m] (0 for cP2)."""
