@@ -59,9 +59,9 @@ class GaitParams:
     step_rate_model: Literal["hlip", "pivot"] = "hlip"
     # the horizon the step law predicts the pre-impact state to (StepPlanner.expected_ssp_s):
     # "nominal" (T_SSP), "realised" (per stance, min(T_SSP, median of the last touchdown_window
-    # realised SSP durations of that stance)) or "auto" (realised with model_error="off", nominal
-    # with the compensation, whose residual w already holds the timing; measured: docs/cassie.md,
-    # issue 9 (c))
+    # realised SSP durations of that stance); the default since issue 9 (e), with the compensation's
+    # residual on the horizon's map, model_error_map) or "auto" (realised with model_error="off",
+    # nominal with the compensation: the default of (d), which made the forward diagonals miss)
     touchdown_time: Literal["nominal", "realised", "auto"] = "realised"
     touchdown_window: int = 3
     # the step-to-step map the compensation's residual w refers to (StepPlanner._map): "nominal"

@@ -211,10 +211,11 @@ class StepPlanner:
         T_SSP horizon, (0.196, -0.245) with the realised one: tests/test_cassie_touchdown_time.py).
         A touchdown *after* T_SSP needs no horizon: past T_SSP the law acts on the current state,
         hence the cap (a horizon beyond the touchdown also destabilises: the closed-loop stride map's
-        spectral radius grows from 0 to 0.85 for a horizon 40 ms past the touchdown). ``"auto"``
-        (default): realised with ``model_error="off"``, nominal with the compensation (measured on
-        gait 3: the compensation with the realised horizon overshoots the lateral command by 20-50 %,
-        with the nominal one it is within 0.01 m/s; docs/cassie.md).
+        spectral radius grows from 0 to 0.85 for a horizon 40 ms past the touchdown). ``"auto"``:
+        realised with ``model_error="off"``, nominal with the compensation. ``"realised"`` is the
+        default with the compensation too since its residual refers to the horizon's map
+        (:meth:`_map`, ``model_error_map="horizon"``): on the T_SSP map the compensation with the
+        realised horizon overshot gait 3 and diverged on sP2-cP1 (0.6, 0.2) (docs/cassie.md, (e)).
         """
         return self._t_end[stance]
 

@@ -1,0 +1,99 @@
+"""The forward diagonals (issue 9, item 4): the compensation with the realised touchdown horizon and
+its residual on the horizon's step-to-step map (``GaitParams.model_error_map``): docs/cassie.md,
+*Exact H-LIP realisation*, (e). Fast H-LIP checks, and (slow) one diagonal on Cassie."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from hlip.orbits import Stance
+from hlip.planner import GaitParams, StepPlanner
+
+
+def _flow(lam: float, X: np.ndarray, T: float) -> np.ndarray:
+    """LIP flow (seed Eq. 3) of the rows [position, velocity] of X over T [s]."""
+    c, s = math.cosh(lam * T), math.sinh(lam * T)
+    return np.stack([c * X[:, 0] + s / lam * X[:, 1], lam * s * X[:, 0] + c * X[:, 1]], axis=1)
+
+
+def _walk(gp: GaitParams, t_ssp: dict[Stance, float], velocity, sagittal="p1", n=80):
+    """The H-LIP (both planes, cP2) whose SSP of each stance lasts ``t_ssp[stance]`` [s], stepped by the
+    planner as the controller runs it. Returns (sum of steps / sum of durations over the last 20
+    steps [m/s], the planner)."""
+    planner = StepPlanner(gp, sagittal, "p2", velocity)
+    lam, t_dsp = gp.hlip().lam, gp.t_dsp_s
+    X = np.array([[0.0, velocity[0]], [0.1, 0.0]])  # post-impact, rows sagittal / coronal
+    stance = Stance.LEFT
+    steps, durations = [], []
+    for _ in range(n):
+        T = t_ssp[stance]
+        Xm = _flow(lam, X, T)
+        if planner.expected_ssp_s(stance) <= T:
+            u = planner.desired_steps(Xm[0, 0], Xm[0, 1], Xm[1, 0], Xm[1, 1], T, stance)
+        else:
+            u = planner.desired_steps(X[0, 0], X[0, 1], X[1, 0], X[1, 1], 0.0, stance)
+        planner.record_touchdown(stance, tuple(Xm.ravel()), u, u, T)  # type: ignore[arg-type]
+        X = Xm.copy()
+        X[:, 0] += Xm[:, 1] * t_dsp - np.asarray(u)
+        steps.append(u)
+        durations.append(T + t_dsp)
+        stance = stance.other
+    return np.sum(steps[-20:], axis=0) / np.sum(durations[-20:]), planner
+
+
+# the forward diagonal's timing on Cassie: one stance's SSP ends ~20 ms before T_SSP (measured 0.33 s)
+EARLY = [{Stance.LEFT: 0.35, Stance.RIGHT: 0.33}, {Stance.LEFT: 0.33, Stance.RIGHT: 0.35}]
+
+
+@pytest.mark.parametrize("t_ssp", EARLY)
+@pytest.mark.parametrize("sagittal", ["p1", "p2"])
+def test_compensation_with_the_realised_horizon_reaches_the_diagonal(t_ssp, sagittal) -> None:
+    """The compensated law on the T_SSP horizon misses (0.6, 0.2) by 0.05-0.06 m/s in both axes
+    (measured e.g. (0.548, 0.141)); on the realised horizon it is within 0.02 m/s (0.615, 0.205)."""
+    cmd = np.array([0.6, 0.2])
+    v_nom, _ = _walk(GaitParams(model_error="w", touchdown_time="nominal"), t_ssp, cmd, sagittal)
+    v_real, _ = _walk(GaitParams(model_error="w", touchdown_time="realised"), t_ssp, cmd, sagittal)
+    assert np.abs(v_nom - cmd).max() > 0.04, v_nom
+    assert np.abs(v_real - cmd).max() < 0.02, v_real
+
+
+def test_residual_on_the_horizon_map_is_zero_on_the_hlip() -> None:
+    """With the SSP lasting the law's horizon the H-LIP has no residual on the horizon's map (w = 0 to
+    rounding, whatever the state); on the T_SSP map the same steps leave a residual of several cm."""
+    t_ssp = EARLY[0]
+    gp = GaitParams(model_error="w", touchdown_time="realised", model_error_map="horizon")
+    _, p = _walk(gp, t_ssp, (0.6, 0.2), n=12)
+    w = p.model_error()
+    assert np.abs(w["w_left"]).max() < 1e-9 and np.abs(w["w_right"]).max() < 1e-9, w
+    _, p_nom = _walk(GaitParams(model_error="w", touchdown_time="realised", model_error_map="nominal"), t_ssp, (0.6, 0.2), n=12)
+    assert np.abs(p_nom.model_error()["w_right"]).max() > 0.01, p_nom.model_error()
+
+
+def test_bad_model_error_map_is_refused() -> None:
+    with pytest.raises(ValueError, match="model_error_map"):
+        StepPlanner(GaitParams(model_error_map="x"), "p1", "p2", (0.0, 0.0))  # type: ignore[arg-type]
+
+
+def _within(v: float, cmd: float) -> bool:
+    """The envelope's tolerance per axis: max(0.05 m/s, 15 %)."""
+    return abs(v - cmd) <= max(0.05, 0.15 * abs(cmd))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("sagittal", "coronal"), [("p1", "p2"), ("p2", "p1")])
+def test_forward_diagonal_on_cassie_with_the_defaults(sagittal, coronal) -> None:
+    """(0.6, 0.2) with the defaults, last 2 s: sP1-cP2 (0.609, 0.213) and sP2-cP1 (0.601, 0.243)
+    measured (before: (0.506, 0.094) and (0.461, 0.065) with the T_SSP horizon; the realised horizon
+    with the residual on the T_SSP map: sP2-cP1 (0.573, 0.716), the estimate loop diverging)."""
+    from hlip.sim.walk import WalkConfig, run_walk
+
+    cfg = WalkConfig(sagittal=sagittal, coronal=coronal, velocity=(0.6, 0.2))  # type: ignore[arg-type]
+    log = run_walk(cfg)
+    assert not log.fell()
+    vx, vy = log.final_velocity(2.0)
+    assert _within(vx, 0.6) and _within(vy, 0.2), (vx, vy)
+    p = log.summary()["placement_error_rms"]
+    assert p["step_length"] <= 0.01 and p["step_width"] <= 0.01, p
