@@ -68,7 +68,12 @@ def test_residual_on_the_horizon_map_is_zero_on_the_hlip() -> None:
     _, p = _walk(gp, t_ssp, (0.6, 0.2), n=12)
     w = p.model_error()
     assert np.abs(w["w_left"]).max() < 1e-9 and np.abs(w["w_right"]).max() < 1e-9, w
-    _, p_nom = _walk(GaitParams(model_error="w", touchdown_time="realised", model_error_map="nominal"), t_ssp, (0.6, 0.2), n=12)
+    _, p_nom = _walk(
+        GaitParams(model_error="w", touchdown_time="realised", model_error_map="nominal"),
+        t_ssp,
+        (0.6, 0.2),
+        n=12,
+    )
     assert np.abs(p_nom.model_error()["w_right"]).max() > 0.01, p_nom.model_error()
 
 

@@ -19,6 +19,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections import deque
 
@@ -26,8 +27,6 @@ import numpy as np
 
 from hlip.dynamics import step_to_step_matrices
 from hlip.errors import InvalidParameter
-import dataclasses
-
 from hlip.orbits import Stance, p2_orbit_from_step_width
 from hlip.params import HLIPParams
 from hlip.planner.gait_params import GaitParams
@@ -289,7 +288,9 @@ class StepPlanner:
             # the orbit's own residual on the horizon map (zero on the nominal one): X* is the T_SSP
             # orbit's, r_s = A_s X*_prev + B_s u*_prev - X*_s (docs/cassie.md, issue 9 (e))
             r = {
-                st: a @ self._orbit_pre(p, st.other) + b * self._orbit_step(p, st.other) - self._orbit_pre(p, st)
+                st: a @ self._orbit_pre(p, st.other)
+                + b * self._orbit_step(p, st.other)
+                - self._orbit_pre(p, st)
                 for st, a, b in ((Stance.LEFT, al, bl), (Stance.RIGHT, ar, br))
                 if a is not self._A
             }
