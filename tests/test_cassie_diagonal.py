@@ -89,13 +89,16 @@ def _within(v: float, cmd: float) -> bool:
 
 @pytest.mark.slow
 @pytest.mark.parametrize(("sagittal", "coronal"), [("p1", "p2"), ("p2", "p1")])
-def test_forward_diagonal_on_cassie_with_the_defaults(sagittal, coronal) -> None:
-    """(0.6, 0.2) with the defaults, last 2 s: sP1-cP2 (0.609, 0.213) and sP2-cP1 (0.601, 0.243)
+def test_forward_diagonal_on_cassie_with_the_realised_horizon(sagittal, coronal) -> None:
+    """(0.6, 0.2) with ``touchdown_time="realised"`` (the compensation's residual on the horizon map,
+    the default ``model_error_map``), last 2 s: sP1-cP2 (0.609, 0.213) and sP2-cP1 (0.601, 0.243)
     measured (before: (0.506, 0.094) and (0.461, 0.065) with the T_SSP horizon; the realised horizon
     with the residual on the T_SSP map: sP2-cP1 (0.573, 0.716), the estimate loop diverging)."""
+    from hlip.config import set_dotted
     from hlip.sim.walk import WalkConfig, run_walk
 
     cfg = WalkConfig(sagittal=sagittal, coronal=coronal, velocity=(0.6, 0.2))  # type: ignore[arg-type]
+    cfg = set_dotted(cfg, "planner.gait.touchdown_time", "realised")
     log = run_walk(cfg)
     assert not log.fell()
     vx, vy = log.final_velocity(2.0)

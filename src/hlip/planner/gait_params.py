@@ -59,10 +59,11 @@ class GaitParams:
     step_rate_model: Literal["hlip", "pivot"] = "hlip"
     # the horizon the step law predicts the pre-impact state to (StepPlanner.expected_ssp_s):
     # "nominal" (T_SSP), "realised" (per stance, min(T_SSP, median of the last touchdown_window
-    # realised SSP durations of that stance); the default since issue 9 (e), with the compensation's
-    # residual on the horizon's map, model_error_map) or "auto" (realised with model_error="off",
-    # nominal with the compensation: the default of (d), which made the forward diagonals miss)
-    touchdown_time: Literal["nominal", "realised", "auto"] = "realised"
+    # realised SSP durations of that stance), with the compensation's residual on the horizon's map,
+    # model_error_map: reaches the forward diagonals, but gait 3 overshoots with --qp clf and with the
+    # estimator, issue 9 (e)) or "auto" (the default: realised with model_error="off", nominal with the
+    # compensation, issue 9 (d))
+    touchdown_time: Literal["nominal", "realised", "auto"] = "auto"
     touchdown_window: int = 3
     # the step-to-step map the compensation's residual w refers to (StepPlanner._map): "nominal"
     # (T_SSP) or "horizon" (each stance's SSP lasting the law's horizon, expected_ssp_s; the same
