@@ -26,7 +26,11 @@ efficiency). Per worker, the first case carries its start-up (imports, model, ke
 ``first_case_extra_s`` = mean wall of each worker's first case minus the mean of the other cases.
 
     MENAGERIE_ROOT=../shared/menagerie .venv/bin/python benchmarks/bench_sweep.py \
-        [--duration 10] [--jobs 2] [--no-ray] [--json]
+        [--duration 10] [--jobs 2] [--repeats 1] [--no-ray] [--json]
+
+``--repeats N`` runs the serial and the parallel phase N times, alternating which goes first, and
+reports the efficiency of each pair and their range (``parallel_efficiency`` is the median). With
+``--json`` the progress lines go to stderr and stdout carries only the JSON.
 """
 
 from __future__ import annotations
@@ -35,6 +39,7 @@ import argparse
 import json
 import os
 import statistics
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -124,9 +129,13 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--duration", type=float, default=10.0, help="simulated time per walk [s]")
     ap.add_argument("--jobs", type=int, default=2, help="workers of the parallel phases")
+    ap.add_argument("--repeats", type=int, default=1, help="serial/parallel pairs, alternating order")
     ap.add_argument("--no-ray", action="store_true", help="skip the Ray phase")
     ap.add_argument("--json", action="store_true", help="print the figures as JSON at the end")
     args = ap.parse_args()
+    json_out = sys.stdout
+    if args.json:
+        sys.stdout = sys.stderr  # the progress lines; stdout carries only the JSON
 
     spec = parse_spec(_spec(args.duration), where="bench")
     from hlip import __version__
@@ -148,17 +157,30 @@ def main() -> None:
     }
     with tempfile.TemporaryDirectory(prefix="bench_sweep_") as tmp:
         root = Path(tmp)
-        serial = _phase("pool", ProcessPool(1), spec, root / "serial")
-        parallel = _phase("pool", ProcessPool(args.jobs), spec, root / "parallel")
-        results["pool_1"], results["pool_n"] = serial, parallel
-        results["parallel_efficiency"] = serial["sweep_wall_s"] / (args.jobs * parallel["sweep_wall_s"])
-        results["pool_utilisation"] = parallel["case_wall_s_sum"] / (args.jobs * parallel["sweep_wall_s"])
-        print(
-            f"parallel efficiency T1 / ({args.jobs} T{args.jobs}) = "
-            f"{100 * results['parallel_efficiency']:.1f} %, "
-            f"pool utilisation = {100 * results['pool_utilisation']:.1f} %",
-            flush=True,
-        )
+        pairs = []
+        for k in range(max(1, args.repeats)):
+            order = ("serial", "parallel") if k % 2 == 0 else ("parallel", "serial")
+            got = {}
+            for which in order:
+                executor = ProcessPool(1) if which == "serial" else ProcessPool(args.jobs)
+                got[which] = _phase("pool", executor, spec, root / f"{which}{k}")
+            serial, parallel = got["serial"], got["parallel"]
+            eff = serial["sweep_wall_s"] / (args.jobs * parallel["sweep_wall_s"])
+            util = parallel["case_wall_s_sum"] / (args.jobs * parallel["sweep_wall_s"])
+            pairs.append({"order": list(order), "efficiency": eff, "utilisation": util})
+            print(
+                f"[{k + 1}] parallel efficiency T1 / ({args.jobs} T{args.jobs}) = {100 * eff:.1f} %, "
+                f"pool utilisation = {100 * util:.1f} % ({' then '.join(order)})",
+                flush=True,
+            )
+        results["pool_1"], results["pool_n"] = serial, parallel  # the last pair's phases
+        results["pairs"] = pairs
+        results["parallel_efficiency"] = statistics.median(p["efficiency"] for p in pairs)
+        results["parallel_efficiency_range"] = [
+            min(p["efficiency"] for p in pairs),
+            max(p["efficiency"] for p in pairs),
+        ]
+        results["pool_utilisation"] = statistics.median(p["utilisation"] for p in pairs)
         if not args.no_ray and ray_available():
             t0 = time.perf_counter()
             ray_exec = RayExecutor("auto", jobs=args.jobs)
@@ -183,13 +205,13 @@ def main() -> None:
         )
         t0 = time.perf_counter()
         again = run_sweep(
-            load_spec(spec_path), root / "parallel", ProcessPool(args.jobs), resume=True, progress=False
+            load_spec(spec_path), root / "parallel0", ProcessPool(args.jobs), resume=True, progress=False
         )
         resume_s = time.perf_counter() - t0
         assert again.n_run == 0, "the resumed sweep must have nothing left to run"
         big = root / "big"
         big.mkdir()
-        row = read_rows(root / "parallel")[0]
+        row = read_rows(root / "parallel0")[0]
         with results_path(big).open("w") as fh:  # written at once: the cost measured is the reading
             fh.writelines(json.dumps({**row, "hash": f"{i:016x}"}) + "\n" for i in range(10_000))
         t0 = time.perf_counter()
@@ -205,6 +227,7 @@ def main() -> None:
     results["loadavg_1_5_15_end"] = _loads()
     summary = {
         "parallel_efficiency": results["parallel_efficiency"],
+        "parallel_efficiency_range": results["parallel_efficiency_range"],
         "pool_utilisation": results["pool_utilisation"],
         "pool_overhead_per_case_s": parallel["overhead_per_case_s"],
         "pool_overhead_share": parallel["overhead_share"],
@@ -219,7 +242,7 @@ def main() -> None:
     }
     results = {"summary": summary, **results}
     if args.json:
-        print(json.dumps(results, indent=2))
+        print(json.dumps(results, indent=2), file=json_out)
 
 
 if __name__ == "__main__":
