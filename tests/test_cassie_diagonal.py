@@ -4,47 +4,19 @@ its residual on the horizon's step-to-step map (``GaitParams.model_error_map``):
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
+from _planner_strides import planner_strides
 from hlip.orbits import Stance
 from hlip.planner import GaitParams, StepPlanner
 
 
-def _flow(lam: float, X: np.ndarray, T: float) -> np.ndarray:
-    """LIP flow (seed Eq. 3) of the rows [position, velocity] of X over T [s]."""
-    c, s = math.cosh(lam * T), math.sinh(lam * T)
-    return np.stack([c * X[:, 0] + s / lam * X[:, 1], lam * s * X[:, 0] + c * X[:, 1]], axis=1)
-
-
 def _walk(gp: GaitParams, t_ssp: dict[Stance, float], velocity, sagittal="p1", n=80):
-    """The H-LIP (both planes, cP2) whose SSP of each stance lasts ``t_ssp[stance]`` [s], stepped by the
-    planner as the controller runs it. Returns (sum of steps / sum of durations over the last 20
-    steps [m/s], the planner)."""
-    planner = StepPlanner(gp, sagittal, "p2", velocity)
-    lam, t_dsp = gp.hlip().lam, gp.t_dsp_s
-    X = np.array([[0.0, velocity[0]], [0.1, 0.0]])  # post-impact, rows sagittal / coronal
-    stance = Stance.LEFT
-    steps, durations = [], []
-    for _ in range(n):
-        T = t_ssp[stance]
-        Xm = _flow(lam, X, T)
-        if planner.expected_ssp_s(stance) <= T:
-            u = planner.desired_steps(Xm[0, 0], Xm[0, 1], Xm[1, 0], Xm[1, 1], T, stance)
-        else:
-            u = planner.desired_steps(X[0, 0], X[0, 1], X[1, 0], X[1, 1], 0.0, stance)
-        planner.record_touchdown(stance, tuple(Xm.ravel()), u, u, T)  # type: ignore[arg-type]
-        X = Xm.copy()
-        X[:, 0] += Xm[:, 1] * t_dsp - np.asarray(u)
-        steps.append(u)
-        durations.append(T + t_dsp)
-        stance = stance.other
-    return np.sum(steps[-20:], axis=0) / np.sum(durations[-20:]), planner
+    """The H-LIP stepped by the planner (tests/_planner_strides.py): (mean velocity, planner)."""
+    return planner_strides(gp, t_ssp, velocity, sagittal, n)
 
 
-# the forward diagonal's timing on Cassie: one stance's SSP ends ~20 ms before T_SSP (measured 0.33 s)
 EARLY = [{Stance.LEFT: 0.35, Stance.RIGHT: 0.33}, {Stance.LEFT: 0.33, Stance.RIGHT: 0.35}]
 
 

@@ -3,46 +3,18 @@ other than T_SSP (fast): docs/cassie.md, *Exact H-LIP realisation*, (c)."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
+from _planner_strides import planner_strides
 from hlip.orbits import Stance
 from hlip.planner import GaitParams, StepPlanner
 
 
-def _flow(lam: float, X: np.ndarray, T: float) -> np.ndarray:
-    """LIP flow (seed Eq. 3) of the rows [position, velocity] of X over T [s]."""
-    c, s = math.cosh(lam * T), math.sinh(lam * T)
-    return np.stack([c * X[:, 0] + s / lam * X[:, 1], lam * s * X[:, 0] + c * X[:, 1]], axis=1)
-
-
 def _walk(mode: str, t_ssp: dict[Stance, float], velocity=(0.2, -0.25), n: int = 60) -> np.ndarray:
-    """The H-LIP in both planes (sP1, cP2) with the SSP of each stance lasting ``t_ssp[stance]`` [s]
-    and the planner as the controller runs it: before the horizon the law acts on the prediction from
-    the SSP start, past it on the current state. Returns sum of steps / sum of durations over the
-    last 20 steps [m/s]."""
+    """sP1-cP2, compensation off, horizon ``mode`` (tests/_planner_strides.py): mean velocity [m/s]."""
     gp = GaitParams(model_error="off", touchdown_time=mode)  # type: ignore[arg-type]
-    planner = StepPlanner(gp, "p1", "p2", velocity)
-    lam, t_dsp = gp.hlip().lam, gp.t_dsp_s
-    X = np.array([[0.0, velocity[0]], [0.1, 0.0]])  # post-impact, rows sagittal / coronal
-    stance = Stance.LEFT
-    steps, durations = [], []
-    for _ in range(n):
-        T = t_ssp[stance]
-        Xm = _flow(lam, X, T)
-        if planner.expected_ssp_s(stance) <= T:
-            u = planner.desired_steps(Xm[0, 0], Xm[0, 1], Xm[1, 0], Xm[1, 1], T, stance)
-        else:
-            u = planner.desired_steps(X[0, 0], X[0, 1], X[1, 0], X[1, 1], 0.0, stance)
-        planner.record_touchdown(stance, tuple(Xm.ravel()), u, u, T)  # type: ignore[arg-type]
-        X = Xm.copy()
-        X[:, 0] += Xm[:, 1] * t_dsp - np.asarray(u)
-        steps.append(u)
-        durations.append(T + t_dsp)
-        stance = stance.other
-    return np.sum(steps[-20:], axis=0) / np.sum(durations[-20:])
+    return planner_strides(gp, t_ssp, velocity, "p1", n)[0]
 
 
 def test_expected_ssp_is_the_capped_median_of_a_full_window() -> None:
