@@ -23,6 +23,7 @@ cheap cases, whose statuses mean little (the final-velocity window covers the st
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from contextlib import nullcontext
 from pathlib import Path
 from typing import Any
 
@@ -86,13 +87,12 @@ def run_envelope(
     of one worker per core, closed afterwards; a given executor is left open); the rows of the
     spec's cases, in case order."""
     spec = envelope_spec(quick=quick)
-    todo = {c.hash for c in spec.cases} - {r["hash"] for r in read_rows(out_dir)}
-    if todo and executor is not None:
-        run_sweep(spec, out_dir, executor, resume=True, progress=False)
-    elif todo:
-        with ProcessPool() as pool:
-            run_sweep(spec, out_dir, pool, resume=True, progress=False)
-    by_hash = {r["hash"]: r for r in read_rows(out_dir)}
+    rows = read_rows(out_dir)
+    if {c.hash for c in spec.cases} - {r["hash"] for r in rows}:
+        with nullcontext(executor) if executor is not None else ProcessPool() as ex:
+            run_sweep(spec, out_dir, ex, resume=True, progress=False)
+        rows = read_rows(out_dir)
+    by_hash = {r["hash"]: r for r in rows}
     return [by_hash[c.hash] for c in spec.cases if c.hash in by_hash]
 
 
