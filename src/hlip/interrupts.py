@@ -141,6 +141,7 @@ def _init_worker(parent_pid: int, user_init: Callable[..., Any] | None, user_arg
 
 def _kill_workers(pool: ProcessPoolExecutor) -> None:
     procs = list((getattr(pool, "_processes", None) or {}).values())
+    manager = getattr(pool, "_executor_manager_thread", None)  # shutdown() forgets it
     pool.shutdown(wait=False, cancel_futures=True)
     for p in procs:
         with contextlib.suppress(Exception):
@@ -148,6 +149,11 @@ def _kill_workers(pool: ProcessPoolExecutor) -> None:
     for p in procs:
         with contextlib.suppress(Exception):
             p.join(timeout=1.0)
+    # The pool's manager thread notices the dead workers and fails their futures with
+    # BrokenProcessPool; wait for it, so that no future is left pending when the block exits.
+    if manager is not None:
+        with contextlib.suppress(Exception):
+            manager.join(timeout=5.0)
 
 
 @contextlib.contextmanager
