@@ -12,7 +12,9 @@ config tree it takes (``config_type``, ``default_config()``), which summary keys
   :data:`~hlip.sim.walk.FALL_HEIGHT_M` or the run ended early);
 - ``"miss"``: it stayed up but the final velocity (:meth:`~hlip.sim.log.WalkLog.final_velocity`,
   last 2 s, whole strides) is off the command by more than ``max(abs_tol_m_s, rel_tol * |command|)``
-  on an axis (defaults 0.05 m/s and 15 %, the tolerance of the envelope study, issue 9);
+  on an axis (defaults 0.05 m/s and 15 %, the tolerance of the envelope study, issue 9), or the
+  torques were saturated (:meth:`~hlip.sim.log.WalkLog.saturation_fraction`: a joint at >= 99 % of
+  its limit) on ``max_saturation_fraction`` (1 %, issue 9) of the ticks or more;
 - ``"pass"`` otherwise.
 
 The sweep adds ``"error"`` (the runner raised) and ``"timeout"`` (the case ran past its limit).
@@ -78,6 +80,9 @@ _WALK_KEYS = (
     "realtime_factor",
     "pelvis_height_min",
     "qp_failures",
+    "placement_error_rms",
+    "clf_active_fraction",
+    "saturation_fraction",
 )
 
 
@@ -88,16 +93,23 @@ class WalkRunner:
     Attributes:
         abs_tol_m_s: Absolute velocity tolerance per axis [m/s].
         rel_tol: Relative tolerance per axis (fraction of the commanded component's magnitude).
+        max_saturation_fraction: A walk whose torques were saturated on this fraction of the ticks
+            or more is a miss [-].
     """
 
     abs_tol_m_s: float = 0.05
     rel_tol: float = 0.15
+    max_saturation_fraction: float = 0.01
 
     def __post_init__(self) -> None:
         if not self.abs_tol_m_s >= 0:
             raise InvalidParameter("abs_tol_m_s", self.abs_tol_m_s, "a number >= 0")
         if not self.rel_tol >= 0:
             raise InvalidParameter("rel_tol", self.rel_tol, "a number >= 0")
+        if not 0 < self.max_saturation_fraction <= 1:
+            raise InvalidParameter(
+                "max_saturation_fraction", self.max_saturation_fraction, "a number in (0, 1]"
+            )
 
     @property
     def config_type(self) -> type:
@@ -133,7 +145,8 @@ class WalkRunner:
     def status(self, summary: Mapping[str, Any]) -> str:
         if summary.get("fell"):
             return "fall"
-        return "pass" if summary.get("within_tolerance") else "miss"
+        saturated = float(summary.get("saturation_fraction", 0.0)) >= self.max_saturation_fraction
+        return "pass" if summary.get("within_tolerance") and not saturated else "miss"
 
 
 RUNNERS: dict[str, CaseRunner] = {"walk": WalkRunner()}
