@@ -197,19 +197,24 @@ class GaitReference:
             T = T + nxt.t[-1]
         return np.vstack([L, Ld, Ldd])
 
-    def desired_step(self, domain: str, stance: int, tau: ArrayLike, t_ssp: float) -> FloatArray:
+    def desired_step(
+        self, domain: str, stance: int, tau: ArrayLike, t_ssp: float, t_ssp_trailing: float | None = None
+    ) -> FloatArray:
         """Step-clock indexing: the desired ``(L, L_dot, L_ddot)`` of legs 0 and 1 (6 x n) at the time
         ``t`` since the step began (lift-off), ``t = tau`` in the SSP and ``t = t_ssp + tau`` in the DSP
         (``t_ssp``: the SSP's event-timed duration). Each leg follows its gait trajectory over the whole
         step (stance -> trailing -> next swing; swing -> leading -> next stance) whatever the domain,
         so every step repeats the gait's leg trajectory in time (seed Sec. III-C: the sum
-        T_SSP + T_DSP stays consistent across orbits)."""
+        T_SSP + T_DSP stays consistent across orbits). ``t_ssp_trailing`` [s], if given, indexes the
+        DSP's trailing leg instead (the gait's T_SSP: its push-off starts at touchdown, the controller's
+        ``indexing="touchdown"``)."""
         ta = np.asarray(tau, float)
         if domain == "ssp":
             return self.desired("ssp", stance, ta)
         ts = ta + float(t_ssp)
+        tt = ts if t_ssp_trailing is None else ta + float(t_ssp_trailing)
         trailing, leading = self._step_legs
-        a, b = np.vstack(trailing(ts)), np.vstack(leading(ts))
+        a, b = np.vstack(trailing(tt)), np.vstack(leading(ts))
         return np.vstack([a, b]) if stance == 0 else np.vstack([b, a])
 
     def desired(self, domain: str, stance: int, tau: ArrayLike) -> FloatArray:
@@ -281,12 +286,13 @@ class WalkingController:
         smoothing_fraction: float = 0.8,
         hlip_stepping: bool = True,
         overrun: str = "continue",
-        indexing: str = "step",
+        indexing: str = "touchdown",
         hlip: str = "matched",
         pushoff: str = "vertical",
         swing: str = "vertical",
         x_minus_rule: str = "reach",
         timing: str = "realised",
+        flow: str = "realised",
         g: float = 9.81,
     ) -> None:
         if orbit not in ("p1", "p2"):
@@ -296,8 +302,8 @@ class WalkingController:
                 raise InvalidParameter(name, val, "finite")
         if ramp is not None and not (math.isfinite(ramp) and ramp > 0):
             raise InvalidParameter("ramp", ramp, "> 0 [m/s^2] or None")
-        if indexing not in ("domain", "step"):
-            raise InvalidParameter("indexing", indexing, "'domain' or 'step'")
+        if indexing not in ("domain", "step", "touchdown"):
+            raise InvalidParameter("indexing", indexing, "'domain', 'step' or 'touchdown'")
         if not 0 < smoothing_fraction <= 1:
             raise InvalidParameter("smoothing_fraction", smoothing_fraction, "in (0, 1]")
         self.gait = gait
@@ -331,6 +337,14 @@ class WalkingController:
         if timing not in ("realised", "gait"):
             raise InvalidParameter("timing", timing, "'realised' or 'gait'")
         self.timing = timing
+        if flow not in ("realised", "gait"):
+            raise InvalidParameter("flow", flow, "'realised' or 'gait'")
+        self.flow = flow
+        # per stance: the map with the SSP flow of its last realised SSP (flow="realised"); the
+        # gait's until one is measured
+        self._ssp_profiles: dict[Stance, tuple[FloatArray, FloatArray]] = {}
+        self._dsp_maps: dict[Stance, GaitLinearization] = {}
+        self._ssp_maps: dict[Stance, GaitLinearization] | None = None
         # last realised (T_SSP, T_DSP) [s] of each stance's step; the gait's until one is measured
         self.durations = {Stance.LEFT: self.nominal_durations, Stance.RIGHT: self.nominal_durations}
         self._step = (math.nan, -1)  # (start time [s], stance) of the current step
@@ -360,9 +374,11 @@ class WalkingController:
         return math.copysign(magnitude, self.velocity)
 
     def _controller(self, v: float) -> SteppingController | MatchedStepping:
-        if self.linearization is not None and self.timing == "realised":
+        maps = self._ssp_maps if self.flow == "realised" else None
+        if self.linearization is not None and (self.timing == "realised" or maps is not None):
             xm = self.p2_boundary(v)
-            return MatchedStepping(self.linearization, self.orbit, v, xm, dict(self.durations))
+            durations = dict(self.durations) if self.timing == "realised" else None
+            return MatchedStepping(self.linearization, self.orbit, v, xm, durations, maps)
         key = round(v, 12)
         c: SteppingController | MatchedStepping | None = self._cache.get(key)
         if c is None:
@@ -406,11 +422,55 @@ class WalkingController:
         v = self.step_velocities
         self._raibert = self.raibert_kd * (v[-1] - v[-2]) if self.raibert_kd and len(v) >= 2 else 0.0
 
+    def on_ssp_profile(self, stance: int, tau: ArrayLike, lam2: ArrayLike) -> None:
+        """The SSP on leg ``stance`` ended; its stance ``lam^2 = F / (m r)`` [1/s^2] at times ``tau`` [s]
+        (the simulator's ticks). With ``flow="realised"`` (and the matched map) that stance's SSP
+        flow becomes this one (:meth:`GaitLinearization.with_ssp_profile`) from the next step on; P1
+        uses the mean of the two stances' last profiles (one orbit for both, like the durations)."""
+        if self.linearization is None or self.flow != "realised":
+            return
+        self._ssp_profiles[Stance(stance)] = (np.asarray(tau, float), np.asarray(lam2, float))
+        self._update_maps(stance)
+
+    def on_dsp_profile(
+        self, trailing: int, tau: ArrayLike, lam2_trailing: ArrayLike, lam2_leading: ArrayLike, u: float
+    ) -> None:
+        """The DSP after the SSP on leg ``trailing`` ended (lift-off); the trailing / leading legs'
+        ``lam^2`` [1/s^2] at times ``tau`` [s]. With ``flow="realised"`` the DSP after that stance
+        becomes this one (:meth:`GaitLinearization.with_dsp_profile`)."""
+        del u
+        if self.linearization is None or self.flow != "realised":
+            return
+        self._dsp_maps[Stance(trailing)] = self.linearization.with_dsp_profile(tau, lam2_trailing, lam2_leading)
+        self._update_maps(trailing)
+
+    def _update_maps(self, stance: int) -> None:
+        assert self.linearization is not None
+        lin = self.linearization
+        prof = self._ssp_profiles
+        if len(prof) < 2:
+            return  # the gait's flow until both stances have a measured SSP
+        both = (Stance.LEFT, Stance.RIGHT)
+        dsp = {k: self._dsp_maps.get(k, lin) for k in both}
+        if self.orbit == "p1":
+            (ta, la), (tb, lb) = prof[Stance.LEFT], prof[Stance.RIGHT]
+            grid = ta if ta[-1] >= tb[-1] else tb
+            grid = grid[grid <= 0.5 * (ta[-1] + tb[-1]) + 1e-12]
+            mean = 0.5 * (np.interp(grid, ta, la) + np.interp(grid, tb, lb))
+            D = 0.5 * (dsp[Stance.LEFT].dsp_map + dsp[Stance.RIGHT].dsp_map)
+            T_d = 0.5 * (dsp[Stance.LEFT].t_dsp + dsp[Stance.RIGHT].t_dsp)
+            m = lin.with_ssp_profile(grid, mean).with_dsp_map(D, T_d)
+            self._ssp_maps = {Stance.LEFT: m, Stance.RIGHT: m}
+        else:
+            self._ssp_maps = {
+                k: lin.with_ssp_profile(*prof[k]).with_dsp_map(dsp[k].dsp_map, dsp[k].t_dsp) for k in both
+            }
+
     def on_touchdown(self, t_ssp: float) -> bool:
         """The SSP ended after ``t_ssp`` [s]. Returns True when the DSP's desired trajectories depend on
         it (step indexing), i.e. the simulator must tabulate them again."""
         self._t_ssp = float(t_ssp)
-        return self.indexing == "step"
+        return self.indexing in ("step", "touchdown")
 
     def on_step_complete(self, mean_velocity: float) -> None:
         """Record the mean velocity [m/s] of the step that just ended (for the derivative term)."""
@@ -431,6 +491,8 @@ class WalkingController:
         """Desired leg trajectories (6 x n) of physical legs 0 and 1; see :meth:`GaitReference.desired`."""
         if self.indexing == "step" and domain == "dsp":
             return self.reference.desired_step(domain, stance, tau, self._t_ssp)
+        if self.indexing == "touchdown" and domain == "dsp":
+            return self.reference.desired_step(domain, stance, tau, self._t_ssp, self.gait.t_ssp)
         return self.reference.desired(domain, stance, tau)
 
     def step_length_target(

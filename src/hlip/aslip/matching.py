@@ -271,6 +271,81 @@ class GaitLinearization:
         """Next pre-impact state of the linear map."""
         return np.asarray(self.A @ np.asarray(X, float) + self.B * float(u), float)
 
+    def with_dsp_profile(self, t: ArrayLike, lam2_trailing: ArrayLike, lam2_leading: ArrayLike) -> GaitLinearization:
+        """This map with its DSP replaced by a measured one (the DSP of ``from_profiles`` on the
+        trailing / leading legs' ``lam^2 = F / (m r)`` [1/s^2] at times ``t`` [s] from the DSP's
+        start, e.g. the simulator's ticks over the last realised DSP, whose duration becomes
+        ``t_dsp``); the SSP stays this map's."""
+        ta = np.asarray(t, float)
+        lt, ll = np.asarray(lam2_trailing, float), np.asarray(lam2_leading, float)
+        if ta.ndim != 1 or ta.shape != lt.shape or ta.shape != ll.shape or len(ta) < 2:
+            raise InvalidParameter("dsp profile", (ta.shape, lt.shape, ll.shape), "matching 1-D samples, >= 2")
+        if not (np.all(np.isfinite(lt)) and np.all(np.isfinite(ll))):
+            raise InvalidParameter("dsp profile", "non-finite", "finite")
+        keep = np.concatenate([[True], np.diff(ta) > 1e-12])
+        ta, lt, ll = ta[keep] - ta[0], lt[keep], ll[keep]
+        T_d = float(ta[-1])
+        Md = _transition(ta, lt + ll, -ll, np.array([T_d]))[0] if T_d > 0 else np.eye(3)
+        return self.with_dsp_map(np.array([[1.0, 0.0, -1.0], [0.0, 1.0, 0.0]]) @ Md, T_d)
+
+    def with_dsp_map(self, dsp_map: ArrayLike, t_dsp: float) -> GaitLinearization:
+        """This map with the DSP map ``dsp_map`` (2 x 3, :attr:`dsp_map`) of duration ``t_dsp`` [s]."""
+        D = np.asarray(dsp_map, float).reshape(2, 3)
+        full = self.ssp_transition(self.t_ssp) @ D
+        return GaitLinearization(
+            self.t_ssp,
+            float(t_dsp),
+            full[:, :2],
+            full[:, 2],
+            self.ssp_grid,
+            self.ssp_phi,
+            self.ssp_phi0,
+            D,
+            self.lam2_ssp,
+            self.lam2_end,
+        )
+
+    def with_ssp_profile(self, t: ArrayLike, lam2: ArrayLike) -> GaitLinearization:
+        """This map with its SSP replaced by a measured one: ``xi_ddot = lam^2(t) xi`` with ``lam^2``
+        [1/s^2] sampled at the times ``t`` [s] from the SSP's start (ascending, e.g. the stance's
+        ``F / (m r)`` at the simulator's ticks over its last realised SSP, whose duration becomes
+        ``t_ssp``); the DSP (``dsp_map``, ``t_dsp``) stays this map's. Over each sample interval the
+        flow is the exact constant-``lam^2`` one at the interval's mean (``cosh``/``sinh``; second
+        order in the interval, ~1e-7 relative at 1 ms). The realised-flow rule (issue 14,
+        docs/aslip.md): the SSP flow of the stepping law's map is the one the aSLIP had on that
+        stance's last SSP, which for ``xi_ddot = F xi / (m r)`` (the aSLIP's SSP, exactly) reproduces
+        that SSP's pre-impact state from its lift-off state."""
+        ta, la = np.asarray(t, float), np.asarray(lam2, float)
+        if ta.ndim != 1 or ta.shape != la.shape or len(ta) < 2 or not np.all(np.isfinite(la)):
+            raise InvalidParameter("ssp profile", (ta.shape, la.shape), "matching finite 1-D samples, >= 2")
+        keep = np.concatenate([[True], np.diff(ta) > 1e-12])
+        ta, la = ta[keep] - ta[0], la[keep]
+        if len(ta) < 2 or np.any(np.diff(ta) <= 0):
+            raise InvalidParameter("ssp profile times", "not ascending", "ascending times [s]")
+        h = np.diff(ta)
+        lm = 0.5 * (la[1:] + la[:-1])
+        s = np.sqrt(np.abs(lm))
+        hyper = lm >= 0
+        c = np.where(hyper, np.cosh(s * h), np.cos(s * h))
+        sn = np.where(hyper, np.sinh(s * h), np.sin(s * h))
+        safe = np.where(s > 1e-12, s, 1.0)
+        m01 = np.where(s > 1e-12, sn / safe, h)
+        m10 = np.where(hyper, s * sn, -s * sn)
+        phi0 = np.empty((len(ta), 2, 2))
+        M = np.eye(2)
+        phi0[0] = M
+        for k in range(len(h)):
+            M = np.array([[c[k], m01[k]], [m10[k], c[k]]]) @ M
+            phi0[k + 1] = M
+        Phi_T = phi0[-1]
+        ssp_phi = np.array([Phi_T @ np.array([[P[1, 1], -P[0, 1]], [-P[1, 0], P[0, 0]]]) for P in phi0])
+        full = Phi_T @ self.dsp_map
+        T_s = float(ta[-1])
+        lam2_mean = float(np.trapezoid(la, ta) / T_s)
+        return GaitLinearization(
+            T_s, self.t_dsp, full[:, :2], full[:, 2], ta, ssp_phi, phi0, self.dsp_map, lam2_mean, float(la[-1])
+        )
+
 
 _FROM_GAIT_CACHE: dict[str, GaitLinearization] = {}
 
@@ -290,6 +365,10 @@ class MatchedStepping:
         durations: Per stance ``(T_SSP, T_DSP)`` [s] of its step (SSP on that stance, then the DSP); None:
             the gait's for both (module docstring). P1 uses the two stances' mean durations. The gain
             is the gait map's deadbeat gain either way.
+        ssp_maps: Per stance the map whose SSP flow that stance's SSP uses and whose DSP the DSP after
+            it uses (e.g. :meth:`GaitLinearization.with_ssp_profile` / ``with_dsp_profile`` of its
+            last realised step); None: ``lin`` for both. The durations still set where each flow
+            ends.
     """
 
     def __init__(
@@ -299,6 +378,7 @@ class MatchedStepping:
         velocity: float,
         x_minus_left: float = 0.0,
         durations: dict[Stance, tuple[float, float]] | None = None,
+        ssp_maps: dict[Stance, GaitLinearization] | None = None,
     ) -> None:
         if orbit not in ("p1", "p2"):
             raise InvalidParameter("orbit", orbit, "'p1' or 'p2'")
@@ -309,11 +389,17 @@ class MatchedStepping:
             bad = [d for d in vals if not (len(d) == 2 and d[0] > 0 and d[1] >= 0)]
             if set(durations) != {Stance.LEFT, Stance.RIGHT} or bad or not np.all(np.isfinite(vals)):
                 raise InvalidParameter("durations", durations, "(T_SSP > 0, T_DSP >= 0) [s] for both stances")
+        if ssp_maps is not None and set(ssp_maps) != {Stance.LEFT, Stance.RIGHT}:
+            raise InvalidParameter("ssp_maps", sorted(ssp_maps), "a map for both stances")
         self.lin = lin
         self.kind = orbit
         self.velocity = float(velocity)
         self.gain = lin.deadbeat_gain()
+        if ssp_maps is not None and durations is None:
+            durations = {Stance.LEFT: (lin.t_ssp, lin.t_dsp), Stance.RIGHT: (lin.t_ssp, lin.t_dsp)}
         self.durations = durations
+        self.ssp_maps = {Stance.LEFT: lin, Stance.RIGHT: lin} if ssp_maps is None else dict(ssp_maps)
+        maps = self.ssp_maps
         eye = np.eye(2)
         if durations is None:
             A_L, B_L, A_R, B_R = lin.A, lin.B, lin.A, lin.B
@@ -324,8 +410,8 @@ class MatchedStepping:
             if orbit == "p1":  # one orbit for both stances: the stances' mean durations
                 ts_L = ts_R = 0.5 * (ts_L + ts_R)
                 td_L = td_R = 0.5 * (td_L + td_R)
-            A_L, B_L = lin.step_matrices(td_L, ts_R)  # left pre-impact -> right pre-impact
-            A_R, B_R = lin.step_matrices(td_R, ts_L)
+            A_L, B_L = _step_matrices(maps[Stance.LEFT], maps[Stance.RIGHT], td_L, ts_R)  # left -> right
+            A_R, B_R = _step_matrices(maps[Stance.RIGHT], maps[Stance.LEFT], td_R, ts_L)
             T_L, T_R = ts_L + td_L, ts_R + td_R
             self.t_end = {Stance.LEFT: ts_L, Stance.RIGHT: ts_R}
         if orbit == "p1":
@@ -363,11 +449,21 @@ class MatchedStepping:
         if self.durations is None:
             P = self.lin.phi_to_end(t_in_ssp)
         else:
-            P = self.lin.phi_between(t_in_ssp, self.t_end[Stance(stance)])
+            P = self.ssp_maps[Stance(stance)].phi_between(t_in_ssp, self.t_end[Stance(stance)])
         xa, va = np.asarray(x, float), np.asarray(v, float)
         xp = P[..., 0, 0] * xa + P[..., 0, 1] * va
         vp = P[..., 1, 0] * xa + P[..., 1, 1] * va
         return self.step_length(xp, vp, stance)
+
+
+def _step_matrices(
+    dsp: GaitLinearization, ssp: GaitLinearization, t_dsp: float, t_ssp_next: float
+) -> tuple[FloatArray, FloatArray]:
+    """:meth:`GaitLinearization.step_matrices` with the DSP of ``dsp`` and the next SSP's flow of
+    ``ssp`` (the same map: exactly that method)."""
+    drift = np.array([[1.0, float(t_dsp) - dsp.t_dsp], [0.0, 1.0]])
+    full = ssp.ssp_transition(float(t_ssp_next)) @ drift @ dsp.dsp_map
+    return np.asarray(full[:, :2], float), np.asarray(full[:, 2], float)
 
 
 def reach_limit(gait: Gait) -> float:

@@ -77,6 +77,11 @@ class ASLIPController(Protocol):
 
     def on_step_complete(self, mean_velocity: float) -> None: ...
 
+    # Optional: ``on_ssp_profile(stance, tau, lam2)``, called at touchdown (before ``on_touchdown``) with
+    # the SSP's stance ``lam^2 = F / (m r)`` [1/s^2] at its tick ends ``tau`` [s] (lift-off and the
+    # touchdown instant included; :meth:`hlip.aslip.control.WalkingController.on_ssp_profile`), and
+    # ``on_dsp_profile(trailing, tau, lam2_trailing, lam2_leading, u)`` at lift-off with the DSP's
+    # (``u`` the step length [m]).
     # Optional: ``output_weights(domain, stance) -> (w_0, w_1)``, the weights of the vertical correction
     # of each physical leg's tracked output in that domain (:func:`hlip.aslip.model._tracked_output`);
     # without it both are 0 (every leg tracks its actuated length).
@@ -303,10 +308,15 @@ class HybridSimulator:
         }
         nominal = {"ssp": self.ctrl.nominal_durations[0], "dsp": self.ctrl.nominal_durations[1]}
         rec = _Recorder(record)
+        profile_hook = getattr(self.ctrl, "on_ssp_profile", None)
+        dsp_hook = getattr(self.ctrl, "on_dsp_profile", None)
+        prof = _DomainProfile(self.dyn.params.m) if profile_hook is not None or dsp_hook else None
         steps: list[StepRecord] = []
         events: list[tuple[float, str]] = []
         t, tau, domain = 0.0, 0.0, "ssp"
         self.ctrl.on_ssp_start(0.0, float(ft[1 - stance] - ft[stance]), stance)
+        if prof is not None:
+            prof.start(X, ft, np.asarray(self.dyn.raw_forces(X, ft)).ravel(), _contact("ssp", stance))
         g_prev = float(self._touchdown_guard(np.array([0.0]), X.reshape(NX, 1), ft, stance)[0])
         step_t0, step_x0, t_ssp, l_step, x_pre, v_pre, fmax = 0.0, X[0], 0.0, 0.0, 0.0, 0.0, 0.0
         fell, reason = False, ""
@@ -363,6 +373,8 @@ class HybridSimulator:
                 break
             if k_hit == n:
                 rec.add(t - tau + tau_end[:m], Xc[:, :m], Fclip[:, :m], int(domain == "dsp"), stance, ft)
+                if prof is not None:
+                    prof.add(tau_end[:m], Xc[:, :m], Fclip[:, :m])
                 fmax = max(fmax, float(np.max(Fclip[:, :m])))
                 X = Xc[:, m - 1].copy()
                 t += m * dt
@@ -372,6 +384,8 @@ class HybridSimulator:
             # -- event inside tick k_hit: refine -------------------------------------------------
             k = k_hit
             rec.add(t - tau + tau_end[:k], Xc[:, :k], Fclip[:, :k], int(domain == "dsp"), stance, ft)
+            if prof is not None:
+                prof.add(tau_end[:k], Xc[:, :k], Fclip[:, :k])
             if k:
                 fmax = max(fmax, float(np.max(Fclip[:, :k])))
             Xs = X if k == 0 else Xc[:, k - 1]
@@ -405,6 +419,9 @@ class HybridSimulator:
             Xe, Fe = sub(h_e) if h_e > 0 else (Xs.copy(), np.asarray(self.dyn.raw_forces(Xs, ft[:2])).ravel())
             tau_e = tau_s + h_e
             t = t - tau + tau_e
+            if prof is not None:  # the event instant, before any leg's coordinate change
+                Fe_c = (np.maximum(Fe, 0.0) * np.array(contact)).reshape(2, 1)
+                prof.add(np.array([tau_e]), Xe.reshape(NX, 1), Fe_c)
             rec.add(
                 np.array([t]),
                 Xe.reshape(NX, 1),
@@ -423,6 +440,11 @@ class HybridSimulator:
                     self._to_length(Xe, float(ft[1 - stance]), 1 - stance)
                 t_ssp, x_pre, v_pre = tau_e, float(Xe[0] - a), float(Xe[2])
                 events.append((t, "touchdown"))
+                if prof is not None:
+                    if profile_hook is not None:
+                        tau_p, lam_p = prof.arrays()
+                        profile_hook(stance, tau_p, lam_p[stance])
+                    prof.start(Xe, ft, np.asarray(self.dyn.raw_forces(Xe, ft)).ravel(), (1.0, 1.0))
                 hook = getattr(self.ctrl, "on_touchdown", None)
                 if hook is not None and hook(t_ssp):  # DSP reference depends on the SSP's duration
                     tables[("dsp", stance)] = self.ctrl.desired("dsp", stance, dt * np.arange(k_table))
@@ -435,6 +457,9 @@ class HybridSimulator:
                 )
                 events.append((t, "liftoff"))
                 self.ctrl.on_step_complete(v_mean)
+                if prof is not None and dsp_hook is not None:
+                    tau_p, lam_p = prof.arrays()
+                    dsp_hook(stance, tau_p, lam_p[stance], lam_p[1 - stance], float(ft[1 - stance] - ft[stance]))
                 if self._swing_vertical:
                     X = Xe = Xe.copy()
                     Ld, Ld_dot = float(des[3 * stance, k]), float(des[3 * stance + 1, k])
@@ -443,6 +468,8 @@ class HybridSimulator:
                 domain, tau = "ssp", 0.0
                 step_t0, step_x0, fmax = t, float(Xe[0]), 0.0
                 self.ctrl.on_ssp_start(t, float(ft[1 - stance] - ft[stance]), stance)
+                if prof is not None:
+                    prof.start(Xe, ft, np.asarray(self.dyn.raw_forces(Xe, ft)).ravel(), _contact("ssp", stance))
                 g_prev = float(self._touchdown_guard(np.array([0.0]), Xe.reshape(NX, 1), ft, stance)[0])
                 if max_steps is not None and len(steps) >= max_steps:
                     break
@@ -456,6 +483,38 @@ class HybridSimulator:
         if tau > self.max_domain_time:
             return f"{domain.upper()} longer than {self.max_domain_time} s"
         return f"stance leg {stance} unloaded in SSP (flight) at z = {X[1]:.3f} m"
+
+
+def _contact(domain: str, stance: int) -> tuple[float, float]:
+    if domain == "dsp":
+        return (1.0, 1.0)
+    return (1.0, 0.0) if stance == 0 else (0.0, 1.0)
+
+
+class _DomainProfile:
+    """Both legs' ``lam^2 = F / (m r)`` [1/s^2] over the current domain, at its tick ends (``F`` the
+    clipped force in contact, 0 for a swing leg)."""
+
+    def __init__(self, mass: float) -> None:
+        self.m = float(mass)
+        self.feet = np.zeros(2)
+        self.tau: list[FloatArray] = []
+        self.lam2: list[FloatArray] = []
+
+    def start(self, X: FloatArray, feet: FloatArray, F: FloatArray, contact: tuple[float, float]) -> None:
+        self.feet = np.array(feet[:2], float)
+        self.tau, self.lam2 = [], []
+        Fc = (np.maximum(np.asarray(F, float), 0.0) * np.array(contact)).reshape(2, 1)
+        self.add(np.zeros(1), X.reshape(NX, 1), Fc)
+
+    def add(self, tau: FloatArray, X: FloatArray, F: FloatArray) -> None:
+        if len(tau):
+            r = np.hypot(X[0][None, :] - self.feet[:, None], X[1][None, :])
+            self.tau.append(np.asarray(tau, float))
+            self.lam2.append(np.asarray(F, float) / (self.m * r))
+
+    def arrays(self) -> tuple[FloatArray, FloatArray]:
+        return np.concatenate(self.tau), np.concatenate(self.lam2, axis=1)
 
 
 def simulate_reference(

@@ -256,7 +256,7 @@ class WalkResult:
     z0: float
     t_ssp_gait: float
     t_dsp_gait: float
-    indexing: str = "step"
+    indexing: str = "touchdown"
     hlip: str = "matched"
     pushoff: str = "vertical"
     warnings: tuple[str, ...] = ()
@@ -264,6 +264,7 @@ class WalkResult:
     x_minus_rule: str = "reach"
     x_minus_left_used: float = math.nan
     timing: str = "realised"
+    flow: str = "realised"
 
     def __repr__(self) -> str:
         c = self.summary
@@ -291,6 +292,7 @@ class WalkResult:
             "x_minus_rule": self.x_minus_rule if self.orbit == "p2" else None,
             "x_minus_left_used": _num(self.x_minus_left_used) if self.orbit == "p2" else None,
             "timing": self.timing if self.hlip == "matched" else None,
+            "flow": self.flow if self.hlip == "matched" else None,
             "warnings": list(self.warnings),
             "fell": self.sim.fell,
             "fall_reason": self.sim.reason or None,
@@ -335,12 +337,13 @@ def walk(
     t_command: float = DEFAULT_T_COMMAND,
     ramp: float | None = DEFAULT_RAMP,
     raibert_kd: float = 0.0,
-    indexing: str = "step",
+    indexing: str = "touchdown",
     hlip: str = "matched",
     pushoff: str = "vertical",
     swing: str = "vertical",
     x_minus_rule: str = "reach",
     timing: str = "realised",
+    flow: str = "realised",
     record: bool = True,
     dt: float = 1e-3,
     n_converged: int | None = None,
@@ -349,7 +352,7 @@ def walk(
     """Step in place until ``t_command`` [s], then walk at ``velocity`` [m/s] (ramped at ``ramp``
     [m/s^2]) with the H-LIP P1 or P2 stepping, for ``duration`` [s] (default
     :func:`default_duration`: 10 s after the ramp). ``hlip``, ``pushoff``, ``swing``, ``x_minus_rule``,
-    ``timing``: see
+    ``timing``, ``flow``: see
     :class:`hlip.aslip.control.WalkingController`; the summary averages the last ``n_converged`` steps
     (default :data:`N_CONVERGED`)."""
     if orbit not in ("p1", "p2"):
@@ -373,6 +376,7 @@ def walk(
         swing=swing,
         x_minus_rule=x_minus_rule,
         timing=timing,
+        flow=flow,
         g=params.g,
     )
     sim = HybridSimulator(dynamics_for(params), ctrl, dt=dt)
@@ -399,6 +403,7 @@ def walk(
         x_minus_rule,
         ctrl.p2_boundary(velocity) if orbit == "p2" else math.nan,
         timing,
+        flow,
     )
 
 
