@@ -33,7 +33,14 @@ _SPRING_HELP = (
     "leg spring: K(L), D(L) identified from the Cassie model (identified, default; needs MENAGERIE_ROOT "
     "or the download) or the constant 8000 N/m, 100 N s/m one (constant)"
 )
-_INDEXING_HELP = "leg references indexed by the time in the step (default) or in the domain"
+_INDEXING_HELP = (
+    "leg references indexed by the time in the step, the DSP's push-off leg from touchdown (touchdown, "
+    "default), all by the time in the step (step) or in the domain (domain)"
+)
+_FLOW_HELP = (
+    "step-to-step flow the matched stepping law predicts with: each stance's last realised SSP and DSP "
+    "(lam^2 = F/(m r) of its legs; realised, default) or the gait's (gait); --hlip matched only"
+)
 _HLIP_HELP = "stepping model: the aSLIP map linearised about the gait (default) or the gait's H-LIP"
 _PUSHOFF_HELP = "DSP trailing leg tracks its vertical length (default) or its actuated length"
 _SWING_HELP = (
@@ -173,6 +180,7 @@ def _cmd_walk(args: argparse.Namespace) -> int:
         "swing": args.swing,
         "x_minus_rule": args.x_minus_rule,
         "timing": args.timing,
+        "flow": args.flow,
     }
     if args.duration is not None and args.duration > 30:
         kw["progress"] = lambda t: _progress(f"t = {t:.0f} s")
@@ -216,6 +224,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             "swing": args.swing,
             "x_minus_rule": args.x_minus_rule,
             "timing": args.timing,
+            "flow": args.flow,
             "record": False,
         }
         for v in args.velocities
@@ -249,6 +258,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         "swing": args.swing,
         "x_minus_rule": args.x_minus_rule if args.orbit == "p2" else None,
         "timing": args.timing if args.hlip == "matched" else None,
+        "flow": args.flow if args.hlip == "matched" else None,
         "hlip": {"z0": gait.z0, "t_ssp": gait.t_ssp, "t_dsp": gait.t_dsp},
         "results": rows,
         "max_abs_velocity_error": max(errs) if errs else None,
@@ -303,12 +313,15 @@ def register(subparsers: Any) -> None:
     )
     w.add_argument("--gait", default=None, help="gait JSON (default: cached or optimized)")
     w.add_argument("--kd", type=_kd, default=0.0, help="Raibert-style derivative gain K_d [s]")
-    w.add_argument("--indexing", choices=("step", "domain"), default="step", help=_INDEXING_HELP)
+    w.add_argument(
+        "--indexing", choices=("touchdown", "step", "domain"), default="touchdown", help=_INDEXING_HELP
+    )
     w.add_argument("--hlip", choices=("matched", "gait"), default="matched", help=_HLIP_HELP)
     w.add_argument("--pushoff", choices=("vertical", "length"), default="vertical", help=_PUSHOFF_HELP)
     w.add_argument("--swing", choices=("vertical", "length"), default="vertical", help=_SWING_HELP)
     w.add_argument("--x-minus-rule", choices=("reach", "fixed"), default="reach", help=_X_MINUS_RULE_HELP)
     w.add_argument("--timing", choices=("realised", "gait"), default="realised", help=_TIMING_HELP)
+    w.add_argument("--flow", choices=("realised", "gait"), default="realised", help=_FLOW_HELP)
     w.add_argument("--spring", choices=SPRINGS, default="identified", help=_SPRING_HELP)
     w.add_argument("--json", action="store_true", help="print JSON")
     w.set_defaults(func=_cmd_walk)
@@ -323,12 +336,15 @@ def register(subparsers: Any) -> None:
     )
     s.add_argument("--x-minus", type=_x_minus, default=0.05, help=_X_MINUS_HELP)
     s.add_argument("--gait", default=None, help="gait JSON (default: cached or optimized)")
-    s.add_argument("--indexing", choices=("step", "domain"), default="step", help=_INDEXING_HELP)
+    s.add_argument(
+        "--indexing", choices=("touchdown", "step", "domain"), default="touchdown", help=_INDEXING_HELP
+    )
     s.add_argument("--hlip", choices=("matched", "gait"), default="matched", help=_HLIP_HELP)
     s.add_argument("--pushoff", choices=("vertical", "length"), default="vertical", help=_PUSHOFF_HELP)
     s.add_argument("--swing", choices=("vertical", "length"), default="vertical", help=_SWING_HELP)
     s.add_argument("--x-minus-rule", choices=("reach", "fixed"), default="reach", help=_X_MINUS_RULE_HELP)
     s.add_argument("--timing", choices=("realised", "gait"), default="realised", help=_TIMING_HELP)
+    s.add_argument("--flow", choices=("realised", "gait"), default="realised", help=_FLOW_HELP)
     s.add_argument("--spring", choices=SPRINGS, default="identified", help=_SPRING_HELP)
     s.add_argument("--json", action="store_true", help="print JSON")
     s.set_defaults(func=_cmd_sweep)
