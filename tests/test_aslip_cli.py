@@ -90,7 +90,7 @@ def test_sweep_json(optimized_gait, capsys):
     d = json.loads(out)
     assert [r["velocity_command"] for r in d["results"]] == [0.2, 0.6]
     assert d["max_abs_velocity_error"] < 0.1 and d["any_fell"] is False
-    assert d["indexing"] == "step"
+    assert d["indexing"] == "touchdown" and d["flow"] == "realised"
     assert "walks" in err  # progress on stderr
 
 

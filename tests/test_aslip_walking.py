@@ -123,9 +123,17 @@ def test_step_indexing_continues_the_gait_from_the_event_timed_ssp(setup):
     d_early = ref.desired_step("dsp", 0, early, gait.t_ssp - 0.01)
     assert np.allclose(d_early[0], ref.ssp_stance(early + gait.t_ssp - 0.01)[0])
     assert np.allclose(d_early[3], ref.ssp_swing(early + gait.t_ssp - 0.01)[0])
-    c = WalkingController(gait, "p1", 0.3)
-    assert c.indexing == "step" and c.on_touchdown(gait.t_ssp - 0.01)
+    c = WalkingController(gait, "p1", 0.3, indexing="step")
+    assert c.on_touchdown(gait.t_ssp - 0.01)
     assert np.allclose(c.desired("dsp", 0, early), d_early)
+    # touchdown indexing (default): the push-off (trailing) leg starts the gait's DSP at touchdown, the
+    # landing leg keeps the step clock
+    t = WalkingController(gait, "p1", 0.3)
+    assert t.indexing == "touchdown" and t.on_touchdown(gait.t_ssp - 0.01)
+    d_t = t.desired("dsp", 0, early)
+    assert np.allclose(d_t[:3], ref.desired("dsp", 0, early)[:3])
+    assert np.allclose(d_t[3:], d_early[3:])
+    assert not np.allclose(d_t[:3], d_early[:3])
     assert not WalkingController(gait, "p1", 0.3, indexing="domain").on_touchdown(0.3)
     with pytest.raises(InvalidParameter):
         WalkingController(gait, "p1", 0.3, indexing="bogus")

@@ -282,6 +282,8 @@ class GaitLinearization:
             raise InvalidParameter("dsp profile", (ta.shape, lt.shape, ll.shape), "matching 1-D samples, >= 2")
         if not (np.all(np.isfinite(lt)) and np.all(np.isfinite(ll))):
             raise InvalidParameter("dsp profile", "non-finite", "finite")
+        if np.any(np.diff(ta) < -1e-12):
+            raise InvalidParameter("dsp profile times", "not ascending", "ascending times [s]")
         keep = np.concatenate([[True], np.diff(ta) > 1e-12])
         ta, lt, ll = ta[keep] - ta[0], lt[keep], ll[keep]
         T_d = float(ta[-1])
@@ -318,10 +320,12 @@ class GaitLinearization:
         ta, la = np.asarray(t, float), np.asarray(lam2, float)
         if ta.ndim != 1 or ta.shape != la.shape or len(ta) < 2 or not np.all(np.isfinite(la)):
             raise InvalidParameter("ssp profile", (ta.shape, la.shape), "matching finite 1-D samples, >= 2")
-        keep = np.concatenate([[True], np.diff(ta) > 1e-12])
-        ta, la = ta[keep] - ta[0], la[keep]
-        if len(ta) < 2 or np.any(np.diff(ta) <= 0):
+        if np.any(np.diff(ta) < -1e-12):
             raise InvalidParameter("ssp profile times", "not ascending", "ascending times [s]")
+        keep = np.concatenate([[True], np.diff(ta) > 1e-12])  # a tick end at the event: once
+        ta, la = ta[keep] - ta[0], la[keep]
+        if len(ta) < 2:
+            raise InvalidParameter("ssp profile times", "one instant", "a duration > 0 s")
         h = np.diff(ta)
         lm = 0.5 * (la[1:] + la[:-1])
         s = np.sqrt(np.abs(lm))
