@@ -1,13 +1,16 @@
 """aSLIP walking control (seed Sec. III-B/C): leg-length tracking of the optimized gait and H-LIP stepping.
 
 * Leg length: every leg tracks the optimized ``L^d(t)`` of its role (SSP: stance / swing; DSP: trailing /
-  leading). Default ``indexing="step"``: indexed by the time since the step began (lift-off), the DSP
+  leading). ``indexing="step"``: indexed by the time since the step began (lift-off), the DSP
   continuing the gait from the event-timed T_SSP, so every step replays the gait's leg trajectories and
   T_SSP + T_DSP stays the gait's period (seed Sec. III-C; :meth:`GaitReference.desired_step`).
-  ``indexing="domain"``: by the time since the domain began. Past the gait's domain duration the leg
-  follows the gait's next domain (or holds the end value, option ``overrun="hold"``, domain indexing;
-  see :class:`GaitReference`). The input is the seed's linear feedback
-  (Sec. III-B, Eq. 20)::
+  Default ``indexing="touchdown"``: the same, except that the DSP's trailing (push-off) leg starts the
+  gait's DSP trajectory at touchdown, as the landing leg starts loading then (with an early touchdown
+  the step clock kept it on its stance trajectory while the landing leg loaded: both legs loaded at
+  once and threw the mass up, docs/aslip.md). ``indexing="domain"``: by the time since the domain
+  began. Past the gait's domain duration the leg follows the gait's next domain (or holds the end
+  value, option ``overrun="hold"``, domain indexing; see :class:`GaitReference`). The input is the
+  seed's linear feedback (Sec. III-B, Eq. 20)::
 
       L_ddot_i = L_ddot^d_i - Kp (L_i - L^d_i) - Kd (L_dot_i - L_dot^d_i)
 
@@ -45,6 +48,11 @@
   T_DSP (:func:`hlip_params_from_gait`, seed Eqs. 13, 19). With the matched map, ``timing="realised"``
   (default) predicts with each stance's last realised T_SSP and T_DSP (recorded at every lift-off,
   :meth:`WalkingController.on_ssp_start`; docs/aslip.md, P2); ``timing="gait"`` with the gait's.
+  ``flow="realised"`` (default) takes each stance's SSP flow and the DSP flow after it from the last
+  realised step of that stance: ``lam^2 = F / (m r)`` of its legs at the simulator's ticks
+  (:meth:`on_ssp_profile`, :meth:`on_dsp_profile`, :meth:`GaitLinearization.with_ssp_profile`,
+  ``with_dsp_profile``), the linear time-varying map of the walking gait instead of the in-place one;
+  ``flow="gait"``: the gait's (the gain stays the gait map's deadbeat gain either way).
 * Optional Raibert-style derivative term (seed Sec. III-C comparison): ``+ K_d (v_i - v_{i-1})`` with
   ``v_i`` the mean velocity of the last completed step.
 """
@@ -256,7 +264,8 @@ class WalkingController:
         indexing: ``"domain"``: ``L^d`` indexed by the time since the domain began (the DSP restarts the
             gait's DSP at touchdown); ``"step"``: by the time since the step began (lift-off), so the
             DSP continues the gait's leg trajectories from the event-timed T_SSP
-            (:meth:`GaitReference.desired_step`).
+            (:meth:`GaitReference.desired_step`); ``"touchdown"``: as ``"step"`` with the DSP's
+            trailing leg from the gait's DSP start at touchdown (module docstring).
         hlip: ``"matched"``: the stepping law on the gait's linearised step-to-step map;
             ``"gait"``: the H-LIP with the gait's z0, T_SSP, T_DSP (module docstring).
         pushoff: ``"vertical"``: the DSP's trailing leg tracks its vertical length; ``"length"``: its
@@ -267,6 +276,8 @@ class WalkingController:
             ``"fixed"``: as given (:meth:`p2_boundary`).
         timing: ``"realised"``: the matched law predicts with each stance's last realised durations
             (:attr:`durations`); ``"gait"``: with the gait's (module docstring; ``hlip="matched"`` only).
+        flow: ``"realised"``: the matched law's SSP and DSP flows from each stance's last realised step
+            (``lam^2 = F / (m r)`` measured); ``"gait"``: the gait's (module docstring).
         hlip_stepping: False places the swing foot at the stance foot (``l^d = 0``, open-loop stepping
             in place; used to re-simulate the optimized gait).
     """
@@ -433,15 +444,16 @@ class WalkingController:
         self._update_maps(stance)
 
     def on_dsp_profile(
-        self, trailing: int, tau: ArrayLike, lam2_trailing: ArrayLike, lam2_leading: ArrayLike, u: float
+        self, trailing: int, tau: ArrayLike, lam2_trailing: ArrayLike, lam2_leading: ArrayLike
     ) -> None:
         """The DSP after the SSP on leg ``trailing`` ended (lift-off); the trailing / leading legs'
         ``lam^2`` [1/s^2] at times ``tau`` [s]. With ``flow="realised"`` the DSP after that stance
         becomes this one (:meth:`GaitLinearization.with_dsp_profile`)."""
-        del u
         if self.linearization is None or self.flow != "realised":
             return
-        self._dsp_maps[Stance(trailing)] = self.linearization.with_dsp_profile(tau, lam2_trailing, lam2_leading)
+        self._dsp_maps[Stance(trailing)] = self.linearization.with_dsp_profile(
+            tau, lam2_trailing, lam2_leading
+        )
         self._update_maps(trailing)
 
     def _update_maps(self, stance: int) -> None:

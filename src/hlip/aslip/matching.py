@@ -33,6 +33,14 @@ D_M`` (:meth:`GaitLinearization.step_matrices`: the gait's DSP forces, the durat
 lift-off velocity as in the H-LIP's DSP, seed Eq. 3), the orbit's step sum is ``v^d`` times the
 realised periods and the continuous law predicts to the stance's realised T_SSP
 (:meth:`GaitLinearization.phi_between`).
+
+Realised flow (issue 14): the linearisation above is exact about the in-place gait; walking, the legs'
+``lam_i^2 = F_i / (m r_i)`` differ from the gait's (after a long step the landing leg's load builds
+later, docs/aslip.md), and the horizontal law ``x_ddot = sum F_i (x - a_i) / (m r_i)`` is *linear* in
+``xi`` for given ``lam_i^2(t)``. :meth:`GaitLinearization.with_ssp_profile` and
+:meth:`GaitLinearization.with_dsp_profile` build the same map on measured profiles (the stance's last
+realised SSP, the DSP after it; :class:`hlip.aslip.profiles.DomainProfile`), so it reproduces that
+step exactly; :class:`MatchedStepping` takes one such map per stance (``ssp_maps``).
 """
 
 from __future__ import annotations
@@ -271,7 +279,9 @@ class GaitLinearization:
         """Next pre-impact state of the linear map."""
         return np.asarray(self.A @ np.asarray(X, float) + self.B * float(u), float)
 
-    def with_dsp_profile(self, t: ArrayLike, lam2_trailing: ArrayLike, lam2_leading: ArrayLike) -> GaitLinearization:
+    def with_dsp_profile(
+        self, t: ArrayLike, lam2_trailing: ArrayLike, lam2_leading: ArrayLike
+    ) -> GaitLinearization:
         """This map with its DSP replaced by a measured one (the DSP of ``from_profiles`` on the
         trailing / leading legs' ``lam^2 = F / (m r)`` [1/s^2] at times ``t`` [s] from the DSP's
         start, e.g. the simulator's ticks over the last realised DSP, whose duration becomes
@@ -279,7 +289,9 @@ class GaitLinearization:
         ta = np.asarray(t, float)
         lt, ll = np.asarray(lam2_trailing, float), np.asarray(lam2_leading, float)
         if ta.ndim != 1 or ta.shape != lt.shape or ta.shape != ll.shape or len(ta) < 2:
-            raise InvalidParameter("dsp profile", (ta.shape, lt.shape, ll.shape), "matching 1-D samples, >= 2")
+            raise InvalidParameter(
+                "dsp profile", (ta.shape, lt.shape, ll.shape), "matching 1-D samples, >= 2"
+            )
         if not (np.all(np.isfinite(lt)) and np.all(np.isfinite(ll))):
             raise InvalidParameter("dsp profile", "non-finite", "finite")
         if np.any(np.diff(ta) < -1e-12):
@@ -347,7 +359,16 @@ class GaitLinearization:
         T_s = float(ta[-1])
         lam2_mean = float(np.trapezoid(la, ta) / T_s)
         return GaitLinearization(
-            T_s, self.t_dsp, full[:, :2], full[:, 2], ta, ssp_phi, phi0, self.dsp_map, lam2_mean, float(la[-1])
+            T_s,
+            self.t_dsp,
+            full[:, :2],
+            full[:, 2],
+            ta,
+            ssp_phi,
+            phi0,
+            self.dsp_map,
+            lam2_mean,
+            float(la[-1]),
         )
 
 

@@ -24,6 +24,9 @@ Illinois variant of regula falsi on the sub-step length, to ``event_tol`` second
 
 :func:`simulate_reference` is the plain ``scipy.integrate.solve_ivp`` baseline (continuous control,
 terminal events) used by the benchmark and the event-timing tests.
+
+Size: about 600 lines, at the guideline: the event loop (chunks, guards, event refinement, the legs'
+coordinate changes, the recorder and the controller's hooks) is one function sharing its state.
 """
 
 from __future__ import annotations
@@ -39,6 +42,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
 from hlip.aslip.model import NX, Dynamics, leg_kinematics, limited_extension
+from hlip.aslip.profiles import DomainProfile, contact_flags
 from hlip.errors import InvalidParameter
 
 __all__ = [
@@ -77,11 +81,9 @@ class ASLIPController(Protocol):
 
     def on_step_complete(self, mean_velocity: float) -> None: ...
 
-    # Optional: ``on_ssp_profile(stance, tau, lam2)``, called at touchdown (before ``on_touchdown``) with
-    # the SSP's stance ``lam^2 = F / (m r)`` [1/s^2] at its tick ends ``tau`` [s] (lift-off and the
-    # touchdown instant included; :meth:`hlip.aslip.control.WalkingController.on_ssp_profile`), and
-    # ``on_dsp_profile(trailing, tau, lam2_trailing, lam2_leading, u)`` at lift-off with the DSP's
-    # (``u`` the step length [m]).
+    # Optional: ``on_ssp_profile(stance, tau, lam2)`` at touchdown (before ``on_touchdown``) and
+    # ``on_dsp_profile(trailing, tau, lam2_trailing, lam2_leading)`` at lift-off: the domain's
+    # ``lam^2 = F / (m r)`` [1/s^2] at its tick ends and events ``tau`` [s] (:mod:`hlip.aslip.profiles`).
     # Optional: ``output_weights(domain, stance) -> (w_0, w_1)``, the weights of the vertical correction
     # of each physical leg's tracked output in that domain (:func:`hlip.aslip.model._tracked_output`);
     # without it both are 0 (every leg tracks its actuated length).
@@ -310,13 +312,12 @@ class HybridSimulator:
         rec = _Recorder(record)
         profile_hook = getattr(self.ctrl, "on_ssp_profile", None)
         dsp_hook = getattr(self.ctrl, "on_dsp_profile", None)
-        prof = _DomainProfile(self.dyn.params.m) if profile_hook is not None or dsp_hook else None
+        prof = DomainProfile(self.dyn.params.m) if profile_hook is not None or dsp_hook else None
         steps: list[StepRecord] = []
         events: list[tuple[float, str]] = []
         t, tau, domain = 0.0, 0.0, "ssp"
         self.ctrl.on_ssp_start(0.0, float(ft[1 - stance] - ft[stance]), stance)
-        if prof is not None:
-            prof.start(X, ft, np.asarray(self.dyn.raw_forces(X, ft)).ravel(), _contact("ssp", stance))
+        self._start_profile(prof, X, ft, "ssp", stance)
         g_prev = float(self._touchdown_guard(np.array([0.0]), X.reshape(NX, 1), ft, stance)[0])
         step_t0, step_x0, t_ssp, l_step, x_pre, v_pre, fmax = 0.0, X[0], 0.0, 0.0, 0.0, 0.0, 0.0
         fell, reason = False, ""
@@ -332,7 +333,7 @@ class HybridSimulator:
             n = next((c for c in sizes if c >= need), n_max)
             taus = k0 * dt + dt * ar[:n]
             des = tables[(domain, stance)][:, k0 : k0 + n]
-            contact = (1.0, 1.0) if domain == "dsp" else ((1.0, 0.0) if stance == 0 else (0.0, 1.0))
+            contact = contact_flags(domain, stance)
             const = np.array([ft[0], ft[1], contact[0], contact[1], kp, kd, *out_w[(domain, stance)], dt])
             Xc_dm, Fc_dm = self.dyn.chunks[n](X, des, const)
             Xc, Fc = np.asarray(Xc_dm), np.asarray(Fc_dm)
@@ -444,7 +445,7 @@ class HybridSimulator:
                     if profile_hook is not None:
                         tau_p, lam_p = prof.arrays()
                         profile_hook(stance, tau_p, lam_p[stance])
-                    prof.start(Xe, ft, np.asarray(self.dyn.raw_forces(Xe, ft)).ravel(), (1.0, 1.0))
+                    self._start_profile(prof, Xe, ft, "dsp", stance)
                 hook = getattr(self.ctrl, "on_touchdown", None)
                 if hook is not None and hook(t_ssp):  # DSP reference depends on the SSP's duration
                     tables[("dsp", stance)] = self.ctrl.desired("dsp", stance, dt * np.arange(k_table))
@@ -459,7 +460,7 @@ class HybridSimulator:
                 self.ctrl.on_step_complete(v_mean)
                 if prof is not None and dsp_hook is not None:
                     tau_p, lam_p = prof.arrays()
-                    dsp_hook(stance, tau_p, lam_p[stance], lam_p[1 - stance], float(ft[1 - stance] - ft[stance]))
+                    dsp_hook(stance, tau_p, lam_p[stance], lam_p[1 - stance])
                 if self._swing_vertical:
                     X = Xe = Xe.copy()
                     Ld, Ld_dot = float(des[3 * stance, k]), float(des[3 * stance + 1, k])
@@ -468,12 +469,17 @@ class HybridSimulator:
                 domain, tau = "ssp", 0.0
                 step_t0, step_x0, fmax = t, float(Xe[0]), 0.0
                 self.ctrl.on_ssp_start(t, float(ft[1 - stance] - ft[stance]), stance)
-                if prof is not None:
-                    prof.start(Xe, ft, np.asarray(self.dyn.raw_forces(Xe, ft)).ravel(), _contact("ssp", stance))
+                self._start_profile(prof, Xe, ft, "ssp", stance)
                 g_prev = float(self._touchdown_guard(np.array([0.0]), Xe.reshape(NX, 1), ft, stance)[0])
                 if max_steps is not None and len(steps) >= max_steps:
                     break
         return SimResult(steps, fell, reason, t, time.perf_counter() - wall0, rec.log(), events)
+
+    def _start_profile(
+        self, prof: DomainProfile | None, X: FloatArray, ft: FloatArray, d: str, st: int
+    ) -> None:
+        if prof is not None:
+            prof.start(X, ft, np.asarray(self.dyn.raw_forces(X, ft)).ravel(), contact_flags(d, st))
 
     def _reason(self, domain: str, X: FloatArray, F: FloatArray, stance: int, tau: float) -> str:
         if not np.all(np.isfinite(X)):
@@ -483,38 +489,6 @@ class HybridSimulator:
         if tau > self.max_domain_time:
             return f"{domain.upper()} longer than {self.max_domain_time} s"
         return f"stance leg {stance} unloaded in SSP (flight) at z = {X[1]:.3f} m"
-
-
-def _contact(domain: str, stance: int) -> tuple[float, float]:
-    if domain == "dsp":
-        return (1.0, 1.0)
-    return (1.0, 0.0) if stance == 0 else (0.0, 1.0)
-
-
-class _DomainProfile:
-    """Both legs' ``lam^2 = F / (m r)`` [1/s^2] over the current domain, at its tick ends (``F`` the
-    clipped force in contact, 0 for a swing leg)."""
-
-    def __init__(self, mass: float) -> None:
-        self.m = float(mass)
-        self.feet = np.zeros(2)
-        self.tau: list[FloatArray] = []
-        self.lam2: list[FloatArray] = []
-
-    def start(self, X: FloatArray, feet: FloatArray, F: FloatArray, contact: tuple[float, float]) -> None:
-        self.feet = np.array(feet[:2], float)
-        self.tau, self.lam2 = [], []
-        Fc = (np.maximum(np.asarray(F, float), 0.0) * np.array(contact)).reshape(2, 1)
-        self.add(np.zeros(1), X.reshape(NX, 1), Fc)
-
-    def add(self, tau: FloatArray, X: FloatArray, F: FloatArray) -> None:
-        if len(tau):
-            r = np.hypot(X[0][None, :] - self.feet[:, None], X[1][None, :])
-            self.tau.append(np.asarray(tau, float))
-            self.lam2.append(np.asarray(F, float) / (self.m * r))
-
-    def arrays(self) -> tuple[FloatArray, FloatArray]:
-        return np.concatenate(self.tau), np.concatenate(self.lam2, axis=1)
 
 
 def simulate_reference(
