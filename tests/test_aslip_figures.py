@@ -52,9 +52,12 @@ def test_sweep_data_default_within_2_percent_plain_biased(outputs):
     (csv_path,) = [p for p in outputs["fig5e"] if p.suffix == ".csv"]
     with csv_path.open() as fh:
         rows = list(csv.DictReader(fh))
-    key = ("hlip", "pushoff", "swing", "timing")
-    default = [r for r in rows if tuple(r[k] for k in key) == ("matched", "vertical", "vertical", "realised")]
-    plain = [r for r in rows if tuple(r[k] for k in key) == ("gait", "length", "length", "gait")]
+    key = ("hlip", "pushoff", "swing", "timing", "indexing", "flow")
+    default_key = ("matched", "vertical", "vertical", "realised", "touchdown", "realised")
+    default = [r for r in rows if tuple(r[k] for k in key) == default_key]
+    plain = [
+        r for r in rows if tuple(r[k] for k in key) == ("gait", "length", "length", "gait", "step", "gait")
+    ]
     assert len(default) >= 3 and len(plain) == len(default) and len(rows) == 4 * len(default)
     for r in default:
         assert r["fell"] == "False" and abs(float(r["velocity_error"])) < 0.02

@@ -473,10 +473,11 @@ class WalkingController:
             T_d = 0.5 * (dsp[Stance.LEFT].t_dsp + dsp[Stance.RIGHT].t_dsp)
             m = lin.with_ssp_profile(grid, mean).with_dsp_map(D, T_d)
             self._ssp_maps = {Stance.LEFT: m, Stance.RIGHT: m}
-        else:
-            self._ssp_maps = {
-                k: lin.with_ssp_profile(*prof[k]).with_dsp_map(dsp[k].dsp_map, dsp[k].t_dsp) for k in both
-            }
+        else:  # only the stance whose profile changed is rebuilt
+            maps = dict(self._ssp_maps) if self._ssp_maps is not None else {}
+            for k in both if len(maps) < 2 else (Stance(stance),):
+                maps[k] = lin.with_ssp_profile(*prof[k]).with_dsp_map(dsp[k].dsp_map, dsp[k].t_dsp)
+            self._ssp_maps = maps
 
     def on_touchdown(self, t_ssp: float) -> bool:
         """The SSP ended after ``t_ssp`` [s]. Returns True when the DSP's desired trajectories depend on

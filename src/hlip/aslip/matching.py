@@ -299,7 +299,24 @@ class GaitLinearization:
         keep = np.concatenate([[True], np.diff(ta) > 1e-12])
         ta, lt, ll = ta[keep] - ta[0], lt[keep], ll[keep]
         T_d = float(ta[-1])
-        Md = _transition(ta, lt + ll, -ll, np.array([T_d]))[0] if T_d > 0 else np.eye(3)
+        # per interval xi'' = a xi + b u with a = lam_t^2 + lam_l^2 >= 0, b = -lam_l^2 at the interval's
+        # mean: the exact flow of [xi, v, u] (the u column: b (cosh - 1) / a, b sinh / sqrt(a))
+        h = np.diff(ta)
+        a = np.maximum(0.5 * ((lt + ll)[1:] + (lt + ll)[:-1]), 0.0)
+        b = -0.5 * (ll[1:] + ll[:-1])
+        r = np.sqrt(a)
+        x = r * h
+        small = x < 1e-4
+        ch, sh = np.cosh(x), np.sinh(x)
+        rs = np.where(small, 1.0, r)
+        f1 = np.where(small, h * (1 + x * x / 6), sh / rs)  # sinh(r h) / r
+        f2 = np.where(small, h * h / 2 * (1 + x * x / 12), (ch - 1.0) / np.where(small, 1.0, a))
+        Md = np.eye(3)
+        for k in range(len(h)):
+            Mk = np.array(
+                [[ch[k], f1[k], b[k] * f2[k]], [a[k] * f1[k], ch[k], b[k] * f1[k]], [0.0, 0.0, 1.0]]
+            )
+            Md = Mk @ Md
         return self.with_dsp_map(np.array([[1.0, 0.0, -1.0], [0.0, 1.0, 0.0]]) @ Md, T_d)
 
     def with_dsp_map(self, dsp_map: ArrayLike, t_dsp: float) -> GaitLinearization:
@@ -347,14 +364,12 @@ class GaitLinearization:
         safe = np.where(s > 1e-12, s, 1.0)
         m01 = np.where(s > 1e-12, sn / safe, h)
         m10 = np.where(hyper, s * sn, -s * sn)
-        phi0 = np.empty((len(ta), 2, 2))
-        M = np.eye(2)
-        phi0[0] = M
-        for k in range(len(h)):
-            M = np.array([[c[k], m01[k]], [m10[k], c[k]]]) @ M
-            phi0[k + 1] = M
+        phi0 = _cumulative_2x2(c, m01, m10, c)
         Phi_T = phi0[-1]
-        ssp_phi = np.array([Phi_T @ np.array([[P[1, 1], -P[0, 1]], [-P[1, 0], P[0, 0]]]) for P in phi0])
+        adj = np.empty_like(phi0)  # the inverse: det Phi = 1 (each factor has cosh^2 - sinh^2 = 1)
+        adj[:, 0, 0], adj[:, 1, 1] = phi0[:, 1, 1], phi0[:, 0, 0]
+        adj[:, 0, 1], adj[:, 1, 0] = -phi0[:, 0, 1], -phi0[:, 1, 0]
+        ssp_phi = np.einsum("ij,njk->nik", Phi_T, adj)
         full = Phi_T @ self.dsp_map
         T_s = float(ta[-1])
         lam2_mean = float(np.trapezoid(la, ta) / T_s)
@@ -370,6 +385,23 @@ class GaitLinearization:
             lam2_mean,
             float(la[-1]),
         )
+
+
+def _cumulative_2x2(a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArray) -> FloatArray:
+    """``P_k = M_k ... M_1`` (with ``P_0 = I``; n + 1 x 2 x 2) of the 2 x 2 factors ``M_k = [[a, b],
+    [c, d]]_k`` (a plain-float loop: ~0.3 ms for 320 factors)."""
+    out = np.empty((len(a) + 1, 2, 2))
+    p00, p01, p10, p11 = 1.0, 0.0, 0.0, 1.0
+    out[0] = ((p00, p01), (p10, p11))
+    for k, (ak, bk, ck, dk) in enumerate(zip(a.tolist(), b.tolist(), c.tolist(), d.tolist(), strict=True)):
+        p00, p01, p10, p11 = (
+            ak * p00 + bk * p10,
+            ak * p01 + bk * p11,
+            ck * p00 + dk * p10,
+            ck * p01 + dk * p11,
+        )
+        out[k + 1] = ((p00, p01), (p10, p11))
+    return out
 
 
 _FROM_GAIT_CACHE: dict[str, GaitLinearization] = {}

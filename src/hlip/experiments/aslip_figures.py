@@ -360,21 +360,24 @@ def make_fig5e(out_dir: Path, *, quick: bool = False) -> list[Path]:
             "pushoff": po,
             "swing": sw,
             "timing": tm,
+            "indexing": ix,
+            "flow": fl,
             "record": False,
             "duration": _duration(False, v),
         }
-        for hl, po, sw, tm in variants
+        for hl, po, sw, tm, ix, fl in variants
         for v in vs
     ]
     res_all = _walks(gait, params, jobs)
     fig = Figure(figsize=(5.0, 6.4))
     axs = fig.subplots(3, 1, sharex=True)
     rows: list[list[object]] = []
-    for i, (hl, po, sw, tm) in enumerate(variants):
-        res = [r for r in res_all if (r.hlip, r.pushoff, r.swing, r.timing) == (hl, po, sw, tm)]
+    for i, (hl, po, sw, tm, ix, fl) in enumerate(variants):
+        key = (hl, po, sw, tm, ix, fl)
+        res = [r for r in res_all if (r.hlip, r.pushoff, r.swing, r.timing, r.indexing, r.flow) == key]
         v = np.array([r.velocity for r in res])
-        label = f"H-LIP {hl}" + (f" ({tm} timing)" if hl == "matched" else "")
-        label += f", push-off {po}, swing {sw}"
+        label = f"H-LIP {hl}" + (f" ({tm} timing, {fl} flow)" if hl == "matched" else "")
+        label += f", {ix} indexing" if hl == "matched" else f", push-off {po}, swing {sw}"
         label += " (default)" if i == 0 else ""
         c = _COLORS[i]
         plot_sweep(axs[0], v, [r.summary.t_ssp for r in res], ylabel="converged $T_{SSP}$ [s]", color=c)
@@ -394,6 +397,8 @@ def make_fig5e(out_dir: Path, *, quick: bool = False) -> list[Path]:
                 po,
                 sw,
                 tm,
+                ix,
+                fl,
                 r.velocity,
                 r.sim.fell,
                 r.summary.velocity,
@@ -413,6 +418,8 @@ def make_fig5e(out_dir: Path, *, quick: bool = False) -> list[Path]:
         "pushoff",
         "swing",
         "timing",
+        "indexing",
+        "flow",
         "v_d",
         "fell",
         "velocity",
@@ -425,14 +432,15 @@ def make_fig5e(out_dir: Path, *, quick: bool = False) -> list[Path]:
     return [png, csv_]
 
 
-# fig5e: the default (vertical swing and push-off, the law timed by each stance's realised durations),
-# the same with the gait's durations (the previous default), the actuated swing leg (the one before),
-# plain (hlip, pushoff, swing, timing; timing only acts with the matched H-LIP)
+# fig5e (hlip, pushoff, swing, timing, indexing, flow; timing and flow act with the matched H-LIP only):
+# the default (touchdown indexing, the law on each stance's realised durations and realised flow), the
+# same with the gait's flow (the indexing alone), the previous default (step indexing, the gait's flow),
+# the plain controller
 FIG5E_VARIANTS = (
-    ("matched", "vertical", "vertical", "realised"),
-    ("matched", "vertical", "vertical", "gait"),
-    ("matched", "vertical", "length", "gait"),
-    ("gait", "length", "length", "gait"),
+    ("matched", "vertical", "vertical", "realised", "touchdown", "realised"),
+    ("matched", "vertical", "vertical", "realised", "touchdown", "gait"),
+    ("matched", "vertical", "vertical", "realised", "step", "gait"),
+    ("gait", "length", "length", "gait", "step", "gait"),
 )
 # the mismatch analysis was measured with the actuated swing leg (``swing="length"``) and the gait-timed
 # law (``timing="gait"``: the models below are the gait-timed maps), docs/aslip.md
@@ -456,6 +464,8 @@ def make_aslip_mismatch(out_dir: Path, *, quick: bool = False) -> list[Path]:
             "pushoff": po,
             "swing": "length",
             "timing": "gait",
+            "indexing": "step",
+            "flow": "gait",
             "duration": _duration(quick, v),
         }
         for hl, po in MISMATCH_VARIANTS
