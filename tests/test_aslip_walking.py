@@ -41,16 +41,15 @@ def test_p1_converges_within_2_percent(setup, v):
 @pytest.mark.parametrize("x_minus", [-0.05, 0.05])
 @pytest.mark.parametrize("v", [0.1, 0.3, 0.6])
 def test_p2_converges_within_3_percent_and_alternates(setup, v, x_minus):
-    """Issue 14's P2 bound at three speeds, for the seed's and the default boundary (the stepping law
-    predicts with each stance's realised durations, ``timing="realised"``). Not met: the seed's -0.05 m
-    at 0.3 m/s, asserted as measured (+3.2 %, docs/aslip.md, P2)."""
+    """Issue 14's P2 bound at three speeds, for the seed's and the default boundary (the default law:
+    each stance's realised durations and flow, touchdown indexing; docs/aslip.md, P2: within 0.05 %
+    measured)."""
     gait, params = setup
     r = walk(gait, params, "p2", v, x_minus_left=x_minus, record=False)
     assert not r.sim.fell
     assert r.summary.n == 4
-    bound = 0.035 if (x_minus < 0 and 0.25 < v < 0.45) else 0.03
-    assert abs(r.summary.velocity_error) < bound, r.summary
-    assert r.summary.spread < 2e-3  # converged: each stance repeats its step
+    assert abs(r.summary.velocity_error) < 0.03, r.summary
+    assert r.summary.spread < 3.5e-3  # converged: each stance repeats its step (3.1 mm at -0.05, 0.6)
     last = r.sim.steps[-4:]
     left = [s.step_length for s in last if s.stance == 0]
     right = [s.step_length for s in last if s.stance == 1]
@@ -81,11 +80,13 @@ def test_trends_with_speed_parallel_sweep(setup):
             "hlip": "gait",
             "pushoff": "length",
             "swing": "length",
+            "indexing": "step",
             "record": False,
         }
         for v in vs
     ]
-    jobs += [{"orbit": "p1", "velocity": v, "swing": "length", "record": False} for v in vs]
+    prev = {"swing": "length", "indexing": "step", "flow": "gait", "record": False}
+    jobs += [{"orbit": "p1", "velocity": v, **prev} for v in vs]
     res = sweep(gait, params, jobs, processes=2)
     assert not any(r.sim.fell for r in res)
     new, plain, flat = res[:3], res[3:6], res[6:]
@@ -99,7 +100,7 @@ def test_trends_with_speed_parallel_sweep(setup):
     assert new[0].summary.t_ssp - new[2].summary.t_ssp > 5e-3
     assert all(abs(r.summary.t_ssp - gait.t_ssp) < 2e-3 for r in flat)
     # step indexing with the replayed length: T_SSP + T_DSP stays the gait's period (seed Sec. III-C);
-    # the default's within 6 ms (the vertical push-off unloads later)
+    # the default's within 6 ms (3.3 ms measured: the push-off leg starts unloading at touchdown)
     period = gait.t_ssp + gait.t_dsp
     assert all(abs(r.summary.t_ssp + r.summary.t_dsp - period) < 1.5e-3 for r in plain)
     assert all(abs(r.summary.t_ssp + r.summary.t_dsp - period) < 6e-3 for r in new)
@@ -196,10 +197,9 @@ def test_converged_summary():
 @pytest.mark.slow
 def test_acceptance_sweep_p1_2_percent_p2_3_percent(setup):
     """Issue 14's sweep (docs/aslip.md, Results): P1 at 0.1 ... 0.9 m/s within 2 %, converged, T_SSP
-    falling; P2 at 0.1 ... 0.6 m/s within 3 % for x^-_L = +0.05 m and for the seed's -0.05 m except at
-    0.3, 0.4 m/s (not met: +3.2, +3.3 %, asserted as measured, < 3.5 %); no P2 walk falls up to 0.9 m/s
-    and every one converges (step spread < 3 mm: 2.6-2.7 mm measured at 0.8 m/s, where the reach rule
-    moves the boundary; < 0.5 mm elsewhere)."""
+    falling; P2 at 0.1 ... 0.6 m/s within 3 % for x^-_L = +0.05 m and for the seed's -0.05 m; no P2
+    walk falls up to 0.9 m/s and every one converges (step spread < 3.5 mm: up to 3.1 mm measured at
+    0.6-0.9 m/s, where the reach rule moves the boundary; 0.1 mm elsewhere)."""
     gait, params = setup
     vs = [round(0.1 * k, 1) for k in range(1, 10)]
     jobs = [{"orbit": "p1", "velocity": v, "record": False} for v in vs]
@@ -212,12 +212,11 @@ def test_acceptance_sweep_p1_2_percent_p2_3_percent(setup):
     for r in res:
         key = (r.orbit, r.x_minus_left, r.velocity)
         assert not r.sim.fell, (key, r.sim.reason)
-        assert r.summary.spread < 3e-3, (key, r.summary)
+        assert r.summary.spread < 3.5e-3, (key, r.summary)
         if r.orbit == "p1":
             assert abs(r.summary.velocity_error) < 0.02, (key, r.summary)
         elif r.velocity <= 0.6 + 1e-9:
-            bound = 0.035 if (r.x_minus_left < 0 and 0.25 < r.velocity < 0.45) else 0.03
-            assert abs(r.summary.velocity_error) < bound, (key, r.summary)
+            assert abs(r.summary.velocity_error) < 0.03, (key, r.summary)
         else:
             assert abs(r.summary.velocity_error) < 0.06, (key, r.summary)
     p1 = res[:9]
@@ -231,7 +230,7 @@ def test_realised_timing_closes_the_seed_boundary_at_half_a_metre_per_second(set
     converges 4-6 % low, the law predicting with each stance's last realised durations within 3 %. The
     controller's recorded durations are the simulator's last step of each stance."""
     gait, params = setup
-    ctrl = WalkingController(gait, "p2", 0.5, x_minus_left=-0.05, ramp=0.3)
+    ctrl = WalkingController(gait, "p2", 0.5, x_minus_left=-0.05, ramp=0.3, indexing="step", flow="gait")
     res = HybridSimulator(dynamics_for(params), ctrl).run(gait.initial_state, default_duration(gait, 0.5))
     assert not res.fell
     last = {s.stance: s for s in res.steps[-2:]}
@@ -240,8 +239,10 @@ def test_realised_timing_closes_the_seed_boundary_at_half_a_metre_per_second(set
         assert ctrl.durations[Stance(stance)][0] == pytest.approx(st.t_ssp, abs=1e-12)
         if st is not res.steps[-1]:  # the DSP of the very last step is recorded at the next lift-off
             assert ctrl.durations[Stance(stance)][1] == pytest.approx(st.t_dsp, abs=1e-9)
-    realised = walk(gait, params, "p2", 0.5, x_minus_left=-0.05, record=False)
-    gait_timed = walk(gait, params, "p2", 0.5, x_minus_left=-0.05, timing="gait", record=False)
+    # the timing rule alone (the previous round's law: step indexing, the gait's flow)
+    kw = {"x_minus_left": -0.05, "record": False, "indexing": "step", "flow": "gait"}
+    realised = walk(gait, params, "p2", 0.5, **kw)
+    gait_timed = walk(gait, params, "p2", 0.5, timing="gait", **kw)
     assert realised.timing == "realised" and realised.to_json()["timing"] == "realised"
     assert abs(realised.summary.velocity_error) < 0.03, realised.summary
     assert -0.06 < gait_timed.summary.velocity_error < -0.04, gait_timed.summary

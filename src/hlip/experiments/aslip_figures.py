@@ -376,9 +376,10 @@ def make_fig5e(out_dir: Path, *, quick: bool = False) -> list[Path]:
         key = (hl, po, sw, tm, ix, fl)
         res = [r for r in res_all if (r.hlip, r.pushoff, r.swing, r.timing, r.indexing, r.flow) == key]
         v = np.array([r.velocity for r in res])
-        label = f"H-LIP {hl}" + (f" ({tm} timing, {fl} flow)" if hl == "matched" else "")
-        label += f", {ix} indexing" if hl == "matched" else f", push-off {po}, swing {sw}"
-        label += " (default)" if i == 0 else ""
+        if hl == "matched":
+            label = f"{ix} indexing, {fl} flow" + (" (default)" if i == 0 else "")
+        else:
+            label = f"plain (H-LIP {hl}, push-off {po}, swing {sw})"
         c = _COLORS[i]
         plot_sweep(axs[0], v, [r.summary.t_ssp for r in res], ylabel="converged $T_{SSP}$ [s]", color=c)
         plot_sweep(axs[1], v, [r.summary.step_length for r in res], ylabel="converged $l$ [m]", color=c)
@@ -409,9 +410,11 @@ def make_fig5e(out_dir: Path, *, quick: bool = False) -> list[Path]:
             ]
             for r in res
         ]
-    axs[2].legend(fontsize=7)
+    axs[2].legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.3), ncol=1)
     axs[2].set_xlabel("$v^d$ [m/s]")
-    axs[0].set_title("P1, 10 s after the ramp, last 3 steps (band: $\\pm$2 %)", fontsize=8)
+    axs[0].set_title(
+        "P1, 10 s after the ramp, last 3 steps (band: $\\pm$2 %); matched H-LIP, realised timing", fontsize=8
+    )
     png = save_png(fig, out_dir, "fig5e", quick)
     header = [
         "hlip",
