@@ -167,8 +167,8 @@ def test_realised_flow_is_the_aslip_step(setup):
 
 def test_realised_flow_with_and_without(setup):
     """The seed's boundary at 0.4 m/s (issue 14's last gap): within 3 % with the realised flow (default,
-    measured +0.02 %); with the gait's flow and the same touchdown indexing the DSP term remains
-    (measured -1.30 %); the recorded JSON says which."""
+    measured +0.02 %); with the gait's flow and the same touchdown indexing the in-place map's residual
+    remains (measured -0.31 %); the recorded JSON says which."""
     gait, params = setup
     on = walk(gait, params, "p2", 0.4, x_minus_left=-0.05, record=False)
     off = walk(gait, params, "p2", 0.4, x_minus_left=-0.05, flow="gait", record=False)

@@ -351,8 +351,8 @@ class WalkingController:
         if flow not in ("realised", "gait"):
             raise InvalidParameter("flow", flow, "'realised' or 'gait'")
         self.flow = flow
-        # per stance: the map with the SSP flow of its last realised SSP (flow="realised"); the
-        # gait's until one is measured
+        # per stance: the map with the flows of its last realised SSP and the DSP after it
+        # (flow="realised"); the gait's until both stances have one
         self._ssp_profiles: dict[Stance, tuple[FloatArray, FloatArray]] = {}
         self._dsp_maps: dict[Stance, GaitLinearization] = {}
         self._ssp_maps: dict[Stance, GaitLinearization] | None = None
