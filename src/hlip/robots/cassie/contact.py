@@ -64,6 +64,11 @@ class ContactConfig:
         observer_bandwidth_hz: Momentum observer gain ``K = 2 pi f`` of each stage [Hz].
         observer_order: Number of first-order observer stages on the inertial term (1: De Luca's
             observer; each further stage filters the previous one's output with the same ``K``).
+        observer_filter_torques: Momentum detector: the commanded actuator torques pass the
+            observer's stages together with the acceleration they cause (``i - tau`` filtered, the
+            springs and bias ``c - tau_p`` at once; default), so a step of the command reads as no
+            load; False: they enter unfiltered with the springs (the first version, whose estimate
+            moved with every step of the command for the stages' lag: docs/estimation.md).
     """
 
     load_on_weight: float = 0.2
@@ -77,6 +82,7 @@ class ContactConfig:
     force_liftoff_debounce_s: float = 0.002
     observer_bandwidth_hz: float = 80.0
     observer_order: int = 3
+    observer_filter_torques: bool = True
 
     def __post_init__(self) -> None:
         if self.method not in ("spring", "momentum"):
@@ -105,6 +111,8 @@ class ContactConfig:
             )
         if not (isinstance(self.observer_order, int) and 1 <= self.observer_order <= 5):
             raise InvalidParameter("observer_order", self.observer_order, "an integer in [1, 5]")
+        if not isinstance(self.observer_filter_torques, bool):
+            raise InvalidParameter("observer_filter_torques", self.observer_filter_torques, "true or false")
         if self.observer_bandwidth_hz <= 0:
             raise InvalidParameter("observer_bandwidth_hz", self.observer_bandwidth_hz, "a finite number > 0")
 

@@ -14,12 +14,17 @@ to first order, so the residual's input splits into an inertial part and a stati
 
 with ``M_k, c_k, tau_p,k`` at the sample ``k`` (the estimated state: joints and velocities from the
 encoders and the closed chain, pelvis orientation and velocity from the InEKF, rates from the gyro)
-and ``tau_k`` the command applied over that step. Only ``i`` carries the encoders' noise
-differentiated (the shin and tarsus encoders' 2e-4 rad), so only ``i`` is filtered:
-``observer_order`` first-order stages ``r_j,k+1 = r_j,k + (1 - exp(-K dt)) (r_j-1,k - r_j,k)``
-(``r_0 = i``; one stage is De Luca's observer on ``i``), and ``tau_ext ~ s + r_n``: the springs'
-and actuators' part (the quasi-static spring balance of :mod:`hlip.robots.cassie.contact`) at once,
-the leg's inertia with the filter's lag. ``tau_ext`` holds the ground reaction and the loops'
+and ``tau_k`` the command applied over that step. ``i`` carries the encoders' noise differentiated
+(the shin and tarsus encoders' 2e-4 rad), so it is filtered: ``observer_order`` first-order stages
+``r_j,k+1 = r_j,k + (1 - exp(-K dt)) (r_j-1,k - r_j,k)`` (one stage is De Luca's observer). The
+commanded torque ``tau_k`` drives the same sample's acceleration (``i_k`` holds ``M qdd``, of which
+``tau_k`` is a part), so it passes the stages with it: ``r_0 = i - tau``, and ``tau_ext ~ (c - tau_p)
++ r_n``. A step of the command then reads as no load (its acceleration and itself cancel through the
+same filter), while the springs' and gravity's part ``c - tau_p`` (continuous in the state; the
+spring deflection is the quasi-static load path) acts at once. (``observer_filter_torques`` False:
+``tau`` joins ``c - tau_p`` unfiltered, the first version; every change of the command then showed
+as a load for the stages' lag, e.g. the controller's own touchdown and lift-off switches.)
+``tau_ext`` holds the ground reaction and the loops'
 equality forces; the latter do no work along motions that keep the loops closed, so per leg the
 residual is projected onto the measured joints ``m`` with the closed chain's sensitivity
 ``G = [I; dx/dq_m]``: ``f_m = r_m + (dx/dq_m)^T r_x`` (7 rows per leg). The foot's ground reaction
@@ -55,16 +60,16 @@ FloatArray = NDArray[np.float64]
 
 
 @njit(cache=True)
-def _stages_step(stages: FloatArray, mdq: FloatArray, inv_dt: float, alpha: float) -> None:
-    """``r_0 = mdq / dt`` (the inertial term); ``r_j += alpha (r_j-1 - r_j)`` for each stage row."""
+def _stages_step(stages: FloatArray, x: FloatArray, alpha: float) -> None:
+    """``r_0 = x``; ``r_j += alpha (r_j-1 - r_j)`` for each stage row."""
     for j in range(stages.shape[0]):
         for k in range(stages.shape[1]):
-            prev = mdq[k] * inv_dt if j == 0 else stages[j - 1, k]
+            prev = x[k] if j == 0 else stages[j - 1, k]
             stages[j, k] += alpha * (prev - stages[j, k])
 
 
 @njit(cache=True)
-def _static_force(
+def _split_forces(
     bias: FloatArray,
     passive: FloatArray,
     torques: FloatArray,
@@ -72,13 +77,29 @@ def _static_force(
     gear: FloatArray,
     lo: FloatArray,
     hi: FloatArray,
+    filter_torques: bool,
+    static: FloatArray,
+    tau: FloatArray,
 ) -> None:
-    """``bias -= tau_p + tau`` with ``tau`` the commanded joint torques clipped to the control range."""
+    """``static = c - tau_p`` and ``tau`` the commanded joint torques clipped to the control range
+    (generalized, zero off the actuated DOFs); with ``filter_torques`` False, ``static -= tau`` and
+    ``tau = 0`` (the torques enter unfiltered)."""
     for k in range(bias.shape[0]):
-        bias[k] -= passive[k]
+        static[k] = bias[k] - passive[k]
+        tau[k] = 0.0
     for a in range(act_dof.shape[0]):
-        u = min(max(torques[a] / gear[a], lo[a]), hi[a])
-        bias[act_dof[a]] -= gear[a] * u
+        u = gear[a] * min(max(torques[a] / gear[a], lo[a]), hi[a])
+        if filter_torques:
+            tau[act_dof[a]] += u
+        else:
+            static[act_dof[a]] -= u
+
+
+@njit(cache=True)
+def _stage_input(mdq: FloatArray, inv_dt: float, tau: FloatArray, x: FloatArray) -> None:
+    """The filtered stages' input ``x = M (qd_k+1 - qd_k) / dt - tau_k``."""
+    for k in range(x.shape[0]):
+        x[k] = mdq[k] * inv_dt - tau[k]
 
 
 @njit(cache=True)
@@ -167,7 +188,10 @@ class MomentumContactDetector:
         # the observer's stages (the last: the filtered inertial term M qdd)
         self._stages = np.zeros((config.observer_order, nv))
         self._qd_prev = np.zeros(nv)
-        self._force_prev = np.zeros(nv)  # c - tau_p - tau at the previous sample
+        self._force_prev = np.zeros(nv)  # c - tau_p (- tau, unfiltered torques) at the previous sample
+        self._tau_prev = np.zeros(nv)  # the commanded torques at the previous sample (filtered path)
+        self._bias = np.zeros(nv)
+        self._x = np.zeros(nv)
         self._mdq = np.zeros(nv)
         self._jacp = np.zeros((2, 3, nv))
         self._jacr = np.zeros((2, 3, nv))
@@ -205,10 +229,12 @@ class MomentumContactDetector:
         qd[3:6] = omega_pelvis_rad_s
         qd[6:] = qd_joints_rad_s
         if self._started:
-            # i_k = M_k (qd_k+1 - qd_k) / dt and s_k = (c - tau_p - tau)_k, d still holding sample k
+            # i_k = M_k (qd_k+1 - qd_k) / dt, the stages on i_k - tau_k; s_k = (c - tau_p)_k,
+            # d still holding sample k
             np.subtract(qd, self._qd_prev, out=self._dq)
             mujoco.mj_mulM(m, d, self._mdq, self._dq)
-            _stages_step(self._stages, self._mdq, 1.0 / self.dt_s, self.alpha)
+            _stage_input(self._mdq, 1.0 / self.dt_s, self._tau_prev, self._x)
+            _stages_step(self._stages, self._x, self.alpha)
             self._static[:] = self._force_prev
         d.qpos[3:7] = quat_wxyz
         d.qpos[7:] = q_joints_rad
@@ -218,10 +244,11 @@ class MomentumContactDetector:
         mujoco.mj_crb(m, d)
         mujoco.mj_comVel(m, d)
         mujoco.mj_passive(m, d)
-        mujoco.mj_rne(m, d, 0, self._force_prev)
-        _static_force(
-            self._force_prev, d.qfrc_passive, np.asarray(joint_torques_nm, dtype=float), self.act_dof,
-            self.gear, self.ctrl_lo, self.ctrl_hi,
+        mujoco.mj_rne(m, d, 0, self._bias)
+        _split_forces(
+            self._bias, d.qfrc_passive, np.asarray(joint_torques_nm, dtype=float), self.act_dof,
+            self.gear, self.ctrl_lo, self.ctrl_hi, self.cfg.observer_filter_torques,
+            self._force_prev, self._tau_prev,
         )  # fmt: skip
         self._qd_prev[:] = qd
         if not self._started:

@@ -92,6 +92,18 @@ class EstimationMonitor:
         }
 
 
+def _stances(tc: NDArray[np.bool_], gap: int) -> list[tuple[int, int]]:
+    """Contact runs of one foot merged across gaps of fewer than ``gap`` samples: (first, last) sample
+    of each stance (bounces and chatter on an edge stay inside one)."""
+    idx = np.flatnonzero(tc)
+    if idx.size == 0:
+        return []
+    cut = np.flatnonzero(np.diff(idx) > gap)
+    starts = np.concatenate(([idx[0]], idx[cut + 1]))
+    ends = np.concatenate((idx[cut], [idx[-1]]))
+    return [(int(a), int(b)) for a, b in zip(starts, ends, strict=True)]
+
+
 def match_touchdowns(
     t: FloatArray,
     truth: NDArray[np.bool_],
@@ -100,31 +112,64 @@ def match_touchdowns(
     window_s: float,
     t_min: float,
 ) -> dict[str, Any]:
-    """Pair the true steps with detected touchdowns (see the module docstring); delays in [ms]."""
+    """Pair the true steps with detected touchdowns (see the module docstring); delays in [ms].
+
+    Also, per foot, the true stances (MuJoCo contacts merged across gaps shorter than ``min_air_s``,
+    so a step starts each stance after the first): ``false_in_swing`` counts detected touchdowns
+    after ``t_min`` outside every stance (from ``window_s`` before its first contact to its last),
+    ``liftoffs_in_stance`` the detected lift-offs inside a stance followed by a touchdown before it
+    ends (the detector let go of a foot the simulator still had down, bounces included), and
+    ``late`` lists the steps not detected within 5 ms: leg, time [s], delay [ms] (None: missed) and
+    the duration of the step's first contact [ms] (a glancing touch before the landing is short)."""
     delays: list[float] = []
     missed: list[dict[str, float]] = []
+    late: list[dict[str, float | None]] = []
     n_false = 0
     n_steps = 0
+    n_false_swing = 0
+    n_lift_stance = 0
     dt = float(t[1] - t[0]) if t.size > 1 else 5e-4
+    gap = round(min_air_s / dt)
+    win = round(window_s / dt)
     for leg in range(2):
         tc, dc = truth[:, leg], det[:, leg]
         air = 0.0
         steps = []
         for i in range(1, t.size):
             if tc[i] and not tc[i - 1] and air >= min_air_s and t[i] > t_min:
-                steps.append(float(t[i]))
+                steps.append(i)
             air = 0.0 if tc[i] else air + dt
-        rises = [float(t[i]) for i in range(1, t.size) if dc[i] and not dc[i - 1]]
+        rise_i = [i for i in range(1, t.size) if dc[i] and not dc[i - 1]]
+        fall_i = [i for i in range(1, t.size) if dc[i - 1] and not dc[i]]
+        rises = [float(t[i]) for i in rise_i]
         used: set[int] = set()
-        for ts in steps:
+        for i_s in steps:
+            ts = float(t[i_s])
             n_steps += 1
+            first = i_s
+            while first + 1 < t.size and tc[first + 1]:
+                first += 1
+            contact_ms = (first - i_s + 1) * dt * 1e3
             cand = [j for j, tr in enumerate(rises) if abs(tr - ts) <= window_s and j not in used]
             if cand:
                 used.add(cand[0])
                 delays.append(rises[cand[0]] - ts)
+                if abs(delays[-1]) > 5e-3 + 1e-9:
+                    late.append(
+                        {"leg": leg, "t": ts, "delay_ms": delays[-1] * 1e3, "first_contact_ms": contact_ms}
+                    )
             else:
                 missed.append({"leg": float(leg), "t": ts})
+                late.append({"leg": leg, "t": ts, "delay_ms": None, "first_contact_ms": contact_ms})
         n_false += len(rises) - len(used)
+        stances = _stances(tc, gap)
+        n_false_swing += sum(
+            1 for r in rise_i if t[r] > t_min and not any(a - win <= r <= b for a, b in stances)
+        )
+        for a, b in stances:
+            n_lift_stance += sum(
+                1 for f in fall_i if t[f] > t_min and a < f <= b and any(f < r <= b for r in rise_i)
+            )
     ms = np.array(delays) * 1e3
     nan = float("nan")
     return {
@@ -132,9 +177,12 @@ def match_touchdowns(
         "detected": len(delays),
         "missed": missed,
         "false_touchdowns": n_false,
+        "false_in_swing": n_false_swing,
+        "liftoffs_in_stance": n_lift_stance,
         "mean_delay_ms": float(ms.mean()) if ms.size else nan,
         "max_delay_ms": float(ms.max()) if ms.size else nan,
         "min_delay_ms": float(ms.min()) if ms.size else nan,
         "within_5ms": int(np.sum(np.abs(ms) <= 5.0 + 1e-6)),  # |delay| <= 5 ms (ticks of 0.5 ms)
         "delays_ms": [round(float(x), 2) for x in ms],
+        "late": late,
     }
