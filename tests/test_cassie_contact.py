@@ -199,3 +199,49 @@ def test_contact_config_rejects_bad_method_and_order() -> None:
         ContactConfig(observer_order=0)
     with pytest.raises(InvalidParameter):
         ContactConfig(force_on_weight=0.1, force_off_weight=0.2)
+
+
+@pytest.mark.parametrize("filter_torques", [True, False])
+def test_momentum_observer_torque_step_in_free_fall(model: mujoco.MjModel, filter_torques: bool) -> None:
+    """The robot falling freely (no contact; the simulator's state as the sample), a 100 N m step of
+    the left knee command at 125 ms: with ``observer_filter_torques`` the step's acceleration and the
+    command pass the stages together and the left foot's load stays below 0.03 m g over the next
+    3 ms (measured 3 N; 6.5 N at most before the step, the fall's start); with the torques entering unfiltered (the default) the step reads at once
+    as a foot load (measured 107 N, above the 0.2 m g touchdown threshold: a touchdown in the air),
+    the mechanism of the detector's touchdowns before contact where the controller switched
+    domains early (docs/estimation.md). (Both then drift alike to about 40 N within 12 ms: the
+    leg's fast swing against the soft loops, a model error common to both.)"""
+    from hlip.robots.cassie.contact_momentum import MomentumContactDetector
+
+    d = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, d, model.key(cst.KEYFRAME_HOME).id)
+    d.qpos[2] += 5.0  # far above the floor: no contact
+    mujoco.mj_forward(model, d)
+    chain = ClosedChainSolver(model, compliant=True)
+    cfg = ContactConfig(observer_filter_torques=filter_torques)
+    det = MomentumContactDetector(model, cfg, chain, in_contact=False)
+    knee = cst.ACTUATORS.index(cst.joint("left", "knee"))
+    gear = model.actuator_gear[:, 0]
+    tau = np.zeros(model.nu)
+    loads = []
+    flags = []
+    for k in range(257):
+        if k == 250:
+            tau[knee] = 100.0
+        sol = chain.solve(d.qpos[chain.meas_qadr], d.qvel[chain.meas_dof])
+        det.update(sol.q_joints_rad, sol.qd_joints_rad_s, d.qpos[3:7], d.qvel[0:3], d.qvel[3:6], tau)
+        loads.append(det.load_n[0])
+        flags.append(bool(det.contact[0]))
+        d.ctrl[:] = tau / gear  # the sample, then the command of the step that starts at it
+        mujoco.mj_step(model, d)
+        assert d.ncon == 0
+    load = np.abs(np.array(loads))
+    small = 0.03 * det.force_on / cfg.force_on_weight  # 0.03 m g = 9.8 N
+    assert load[20:250].max() < small, load[20:250].max()
+    assert not any(flags[:250])
+    if filter_torques:
+        assert load[250:].max() < small, load[250:]
+        assert not any(flags)
+    else:
+        assert load[251] > det.force_on, load[250:]
+        assert flags[-1]

@@ -64,11 +64,13 @@ class ContactConfig:
         observer_bandwidth_hz: Momentum observer gain ``K = 2 pi f`` of each stage [Hz].
         observer_order: Number of first-order observer stages on the inertial term (1: De Luca's
             observer; each further stage filters the previous one's output with the same ``K``).
-        observer_filter_torques: Momentum detector: the commanded actuator torques pass the
+        observer_filter_torques: Momentum detector: True, the commanded actuator torques pass the
             observer's stages together with the acceleration they cause (``i - tau`` filtered, the
-            springs and bias ``c - tau_p`` at once; default), so a step of the command reads as no
-            load; False: they enter unfiltered with the springs (the first version, whose estimate
-            moved with every step of the command for the stages' lag: docs/estimation.md).
+            springs and bias ``c - tau_p`` at once), so a step of the command on a foot in the air
+            reads as no load; False (default, by measurement: docs/estimation.md), they enter
+            unfiltered with the springs, which is right for a foot held by the ground (the torque
+            goes into the ground at once) and reads a step of the command in the air as a load for
+            the stages' lag.
     """
 
     load_on_weight: float = 0.2
@@ -82,7 +84,7 @@ class ContactConfig:
     force_liftoff_debounce_s: float = 0.002
     observer_bandwidth_hz: float = 80.0
     observer_order: int = 3
-    observer_filter_torques: bool = True
+    observer_filter_torques: bool = False
 
     def __post_init__(self) -> None:
         if self.method not in ("spring", "momentum"):

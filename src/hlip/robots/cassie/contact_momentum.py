@@ -16,14 +16,17 @@ with ``M_k, c_k, tau_p,k`` at the sample ``k`` (the estimated state: joints and 
 encoders and the closed chain, pelvis orientation and velocity from the InEKF, rates from the gyro)
 and ``tau_k`` the command applied over that step. ``i`` carries the encoders' noise differentiated
 (the shin and tarsus encoders' 2e-4 rad), so it is filtered: ``observer_order`` first-order stages
-``r_j,k+1 = r_j,k + (1 - exp(-K dt)) (r_j-1,k - r_j,k)`` (one stage is De Luca's observer). The
-commanded torque ``tau_k`` drives the same sample's acceleration (``i_k`` holds ``M qdd``, of which
-``tau_k`` is a part), so it passes the stages with it: ``r_0 = i - tau``, and ``tau_ext ~ (c - tau_p)
-+ r_n``. A step of the command then reads as no load (its acceleration and itself cancel through the
-same filter), while the springs' and gravity's part ``c - tau_p`` (continuous in the state; the
-spring deflection is the quasi-static load path) acts at once. (``observer_filter_torques`` False:
-``tau`` joins ``c - tau_p`` unfiltered, the first version; every change of the command then showed
-as a load for the stages' lag, e.g. the controller's own touchdown and lift-off switches.)
+``r_j,k+1 = r_j,k + (1 - exp(-K dt)) (r_j-1,k - r_j,k)`` (one stage is De Luca's observer). Where
+the commanded torque ``tau_k`` enters is ``observer_filter_torques``:
+
+* False (default): ``r_0 = i``, ``tau_ext ~ s + r_n`` (the springs', gravity's and actuators' part
+  at once). Right for a foot held by the ground (a change of the command goes into the ground, not
+  into acceleration); for a foot in the air a step of the command accelerates the leg at once but
+  reaches ``r_n`` only with the stages' lag, so it reads as a load (or unload) for that lag.
+* True: ``r_0 = i - tau``, ``tau_ext ~ (c - tau_p) + r_n``: the command passes the stages with the
+  acceleration it causes, so in the air a step of it reads as no load; its effect on the ground
+  reaction of a foot in contact shows only with the stages' lag (slower touchdowns, docs/estimation.md).
+
 ``tau_ext`` holds the ground reaction and the loops'
 equality forces; the latter do no work along motions that keep the loops closed, so per leg the
 residual is projected onto the measured joints ``m`` with the closed chain's sensitivity
