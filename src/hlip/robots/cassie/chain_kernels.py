@@ -229,6 +229,35 @@ def _compliance(stretch: float, weight: float, stiffness: float, solimp: FloatAr
 
 
 @njit(cache=True)
+def _stretch(f: float, weight: float, stiffness: float, solimp: FloatArray, s0: float) -> float:
+    """The stretch ``s`` [m] solving ``phi(s) = s - c(s) f = 0`` (``phi`` increases with ``s``, root in
+    ``[0, c(0) f]``): Newton from ``s0`` (the previous solve's stretch) with ``dc/ds`` by a central
+    difference, kept inside the bracket (a bisection step where Newton leaves it), to ``|phi| <
+    1e-13 m``. (Bisection alone took 40 impedance evaluations per loop and solve.)"""
+    lo, hi = 0.0, _compliance(0.0, weight, stiffness, solimp) * f
+    if hi <= 0.0:
+        return 0.0
+    s = min(max(s0, lo), hi)
+    h = 1e-7
+    for _ in range(60):
+        phi = s - _compliance(s, weight, stiffness, solimp) * f
+        if phi > 0.0:
+            hi = s
+        else:
+            lo = s
+        if abs(phi) < 1e-13 or hi - lo < 1e-13:
+            break
+        sm = max(s - h, 0.0)
+        dcds = (
+            _compliance(s + h, weight, stiffness, solimp) - _compliance(sm, weight, stiffness, solimp)
+        ) / (s + h - sm)
+        dphi = 1.0 - f * dcds
+        step = s - phi / dphi if dphi > 0.0 else -1.0
+        s = step if lo < step < hi else 0.5 * (lo + hi)
+    return s
+
+
+@njit(cache=True)
 def compliant_loops(
     pts: FloatArray,
     xanchor: FloatArray,
@@ -244,6 +273,7 @@ def compliant_loops(
     solimp: FloatArray,
     res: FloatArray,
     jac_loop: FloatArray,
+    stretch_state: FloatArray,
 ) -> float:
     """The achilles loops as the model's soft ``connect`` equalities hold them (quasi-static): the
     residuals become ``g = r + c lambda u`` and the heel columns ``dr/dq_h + c (k_h / a) u``.
@@ -256,7 +286,8 @@ def compliant_loops(
     constraint (``a = a_ref - R f = 0`` with ``a_ref = -B v - K d r``, ``v = 0``, and ``R = (1 - d) / d
     diagApprox``, so ``r = -R f / (K d)``): ``stiffness`` = ``K``, ``weight[i]`` =
     ``b`` (the two bodies' translational inverse weights), ``d`` the impedance at the stretch ``s``,
-    which solves ``s = c(s) |lambda|`` (bisection); the heel column's term uses ``ds/d|lambda| =
+    which solves ``s = c(s) |lambda|`` (:func:`_stretch`, from ``stretch_state[i]``, which is
+    overwritten with the solution); the heel column's term uses ``ds/d|lambda| =
     c / (1 - |lambda| dc/ds)`` so that Newton converges quadratically. Returns ``max |g|`` over all
     loop rows [m]."""
     for i in range(loop.shape[0]):
@@ -270,16 +301,10 @@ def compliant_loops(
         r0 = 3 * e
         a = jac_loop[r0, hc] * u0 + jac_loop[r0 + 1, hc] * u1 + jac_loop[r0 + 2, hc] * u2
         lam = k_heel[i] * (qpos[heel_qadr[i]] - heel_ref[i]) / a
-        # the stretch s solves s = c(s) |lambda| (s - c(s) |lambda| increases with s: bisection)
+        # the stretch s solves s = c(s) |lambda| (s - c(s) |lambda| increases with s)
         f = abs(lam)
-        lo, hi = 0.0, _compliance(0.0, weight[i], stiffness, solimp) * f
-        for _ in range(40):
-            mid = 0.5 * (lo + hi)
-            if mid - _compliance(mid, weight[i], stiffness, solimp) * f > 0.0:
-                hi = mid
-            else:
-                lo = mid
-        stretch = 0.5 * (lo + hi)
+        stretch = _stretch(f, weight[i], stiffness, solimp, stretch_state[i])
+        stretch_state[i] = stretch
         c = _compliance(stretch, weight[i], stiffness, solimp)
         # ds/d|lambda| = c / (1 - |lambda| dc/ds) (implicit), dc/ds by a central difference
         h = 1e-7

@@ -175,6 +175,7 @@ class ClosedChainSolver:
         # MuJoCo's reference stiffness K = 1 / (dmax^2 timeconst^2 dampratio^2)
         self.ach_stiffness = 1.0 / (solimp[1] ** 2 * solref[0] ** 2 * solref[1] ** 2)
         self.ach_solimp = np.array(solimp[:5], dtype=float)
+        self._stretch = np.zeros(len(ach))  # the achilles rods' stretch of the last solve [m]
         d = self.d
         mujoco.mj_resetDataKeyframe(m, d, m.key(cst.KEYFRAME_HOME).id)
         d.qpos[:7] = (0, 0, 0, 1, 0, 0, 0)
@@ -215,7 +216,7 @@ class ClosedChainSolver:
             ck.compliant_loops(
                 self._pts, d.xanchor, d.qpos, self.ach_loop, self.ach_ball, self.heel_x, self.heel_qadr,
                 self.ach_heel_k, self.ach_heel_ref, self.ach_weight, self.ach_stiffness, self.ach_solimp,
-                self._res, self._jl,
+                self._res, self._jl, self._stretch,
             )
         )  # fmt: skip
 
