@@ -8,7 +8,12 @@ the load-independent ratios to ``mj_step`` (the machine is shared). Pinned to on
 single-threaded BLAS (``--all-cores`` lifts the pin); the 1-minute load average is printed.
 
     MENAGERIE_ROOT=../shared/menagerie .venv/bin/python benchmarks/bench_estimation.py \
-        [--duration 5] [--sensors noisy|ideal] [--contact momentum|spring] [--json] [--all-cores]
+        [--duration 5] [--sensors noisy|ideal] [--contact momentum|spring] [--json] [--all-cores] \
+        [--closed-loop N]
+
+``--closed-loop N`` adds the end-to-end figures: the truth estimator with ideal sensors and the InEKF
+with noisy sensors in the loop, alternating N times in the same process: the median tick
+(controller + estimator) and the real-time factor (simulated time over wall time, physics included).
 """
 
 from __future__ import annotations
@@ -26,17 +31,15 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMB
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from hlip.robots.cassie import spec as cst  # noqa: E402
 from hlip.robots.cassie.chain_kernels import foot_covariances  # noqa: E402
 from hlip.robots.cassie.contact import ContactConfig  # noqa: E402
-from hlip.robots.cassie.contact_momentum import MomentumContactDetector  # noqa: E402
 from hlip.robots.cassie.controller import CassieController  # noqa: E402
 from hlip.robots.cassie.model import load_model  # noqa: E402
 from hlip.robots.cassie.sensors import SensorConfig  # noqa: E402
 from hlip.sim.backend import MujocoBackend  # noqa: E402
+from hlip.sim.estimators import make_estimator  # noqa: E402
 from hlip.sim.estimators.cassie_inekf import CassieEstimator  # noqa: E402
 from hlip.sim.estimators.config import EstimatorConfig  # noqa: E402
-from hlip.sim.estimators.lie import skew  # noqa: E402
 from hlip.sim.loop import warm_up  # noqa: E402
 from hlip.sim.walk import WalkConfig, controller_config  # noqa: E402
 
@@ -58,7 +61,6 @@ def run(duration: float, sensors: str, contact: str = "momentum") -> dict[str, A
         contact=ContactConfig(method=contact),  # type: ignore[arg-type]
     )
     est = CassieEstimator(model, cfg, d, d.qpos[0:3].copy())
-    foot_act = [cst.ACTUATORS.index(cst.joint(s, cst.FOOT_JOINT)) for s in cst.SIDES]
     n = round(duration / backend.dt_s)
     t = {k: np.zeros(n) for k in (*STAGES, "controller", "mj_step")}
     pc = time.perf_counter
@@ -75,16 +77,7 @@ def run(duration: float, sensors: str, contact: str = "momentum") -> dict[str, A
         s1 = pc()
         sol = est.chain.solve(f.q_measured_rad, f.qd_measured_rad_s)
         s2 = pc()
-        if isinstance(est.contact, MomentumContactDetector):
-            R = est.filter.R
-            quat = np.zeros(4)
-            mujoco.mju_mat2Quat(quat, R.reshape(-1))
-            v_pelvis = est.filter.v - R @ (skew(f.gyro_rad_s) @ est.r_imu)
-            contact = est.contact.update(
-                sol.q_joints_rad, sol.qd_joints_rad_s, quat, v_pelvis, f.gyro_rad_s, cmd.torques_nm
-            )
-        else:
-            contact = est.contact.update(sol, f.q_measured_rad, est.filter.R, cmd.torques_nm[foot_act])
+        contact = est.detect(f, sol, cmd.torques_nm)
         foot_covariances(sol.foot_jac_measured, f.var_measured_rad2, est._cov)
         s3 = pc()
         est.filter.update(contact, sol.foot_in_pelvis_m, est._cov)
@@ -110,6 +103,55 @@ def run(duration: float, sensors: str, contact: str = "momentum") -> dict[str, A
     }
 
 
+def closed_loop(duration: float, estimator: str, sensors: str, contact: str = "momentum") -> dict[str, float]:
+    """The estimator in the loop (``hlip.sim.loop.run_loop``'s order: controller, ``mj_step``,
+    estimator), gait 1 from rest: median tick (controller + estimator, the physics step apart) [us]
+    and the real-time factor (simulated over wall time, physics included)."""
+    model = load_model()
+    warm_up(model)
+    backend = MujocoBackend(model)
+    ctl = CassieController(
+        model, controller_config(WalkConfig(sagittal="p1", coronal="p2", velocity=(0.2, 0.0)))
+    )
+    cfg = EstimatorConfig(
+        name=estimator,  # type: ignore[arg-type]
+        sensors=SensorConfig(mode=sensors),  # type: ignore[arg-type]
+        contact=ContactConfig(method=contact),  # type: ignore[arg-type]
+    )
+    est = make_estimator(cfg, backend)
+    obs = est.reset(backend.reset())
+    n = round(duration / backend.dt_s)
+    tick = np.zeros(n)
+    pc = time.perf_counter
+    w0 = pc()
+    for i in range(n):
+        t0 = pc()
+        cmd, _ = ctl.step(obs)
+        t1 = pc()
+        sample = backend.step(cmd.torques_nm)
+        t2 = pc()
+        obs = est.update(sample)
+        tick[i] = (t1 - t0) + (pc() - t2)
+    wall = pc() - w0
+    skip = min(200, n // 10)
+    return {
+        "tick_median_us": float(np.median(tick[skip:]) * 1e6),
+        "tick_p99_us": float(np.percentile(tick[skip:], 99) * 1e6),
+        "real_time_factor": duration / wall,
+    }
+
+
+def side_by_side(duration: float, repeats: int, contact: str = "momentum") -> dict[str, Any]:
+    """``truth``/``ideal`` and ``inekf``/``noisy`` in the loop, alternating ``repeats`` times in one
+    process (same machine state for both); per kind the runs' figures and their medians."""
+    runs: dict[str, list[dict[str, float]]] = {"truth_ideal": [], "inekf_noisy": []}
+    for _ in range(repeats):
+        runs["truth_ideal"].append(closed_loop(duration, "truth", "ideal", contact))
+        runs["inekf_noisy"].append(closed_loop(duration, "inekf", "noisy", contact))
+    med = {k: {f: float(np.median([r[f] for r in v])) for f in v[0]} for k, v in runs.items()}
+    return {"duration_s": duration, "runs": runs, "median": med, "load_average_1min": os.getloadavg()[0]}
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--duration", type=float, default=5.0)
@@ -117,10 +159,19 @@ def main() -> int:
     p.add_argument("--contact", default="momentum", choices=("momentum", "spring"))
     p.add_argument("--json", action="store_true")
     p.add_argument("--all-cores", action="store_true")
+    p.add_argument(
+        "--closed-loop",
+        type=int,
+        default=0,
+        metavar="N",
+        help="also run truth/ideal and inekf/noisy in the loop, alternating N times (tick, real-time factor)",
+    )
     a = p.parse_args()
     if not a.all_cores and hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
     res = run(a.duration, a.sensors, a.contact)
+    if a.closed_loop > 0:
+        res["closed_loop"] = side_by_side(a.duration, a.closed_loop, a.contact)
     if a.json:
         print(json.dumps(res, indent=2))
     else:
@@ -129,6 +180,13 @@ def main() -> int:
             m, q, r = res["median_us"][k], res["p99_us"][k], res["ratio_to_mj_step"][k]
             print(f"{k:18s} median {m:8.1f} us  p99 {q:8.1f} us  x mj_step {r:5.2f}")
         print(f"controller + estimator median: {res['tick_with_estimator_median_us']:.1f} us")
+        if "closed_loop" in res:
+            for kind, runs in res["closed_loop"]["runs"].items():
+                for r in runs:
+                    print(
+                        f"in the loop, {kind:12s}: tick median {r['tick_median_us']:6.1f} us  "
+                        f"p99 {r['tick_p99_us']:7.1f} us  real-time factor {r['real_time_factor']:.2f}"
+                    )
     return 0
 
 

@@ -115,13 +115,15 @@ def _foot_loads(
     pas_dof: NDArray[np.int64],
     jacp: FloatArray,
     jacr: FloatArray,
-    axis: FloatArray,
+    xaxis: FloatArray,
+    foot_jnt: NDArray[np.int64],
     force: FloatArray,
+    load: FloatArray,
 ) -> None:
     """Per leg: ``f_m = r_m + (dx/dq_m)^T r_x = r_m - J_m^T op^T r_x`` with ``r = static + filtered``,
     then the least-squares ``(F, mu)`` of ``f_m = J_p^T F + (J_r^T a) mu`` (normal equations, 4 x 4);
-    ``force[leg] = F``. ``jacp``, ``jacr``: (2, 3, nv) foot Jacobians (point, rotation); ``axis``:
-    (2, 3) the foot joints' axes (world)."""
+    ``force[leg] = F``, ``load[leg] = F_z``. ``jacp``, ``jacr``: (2, 3, nv) foot Jacobians (point,
+    rotation); ``xaxis[foot_jnt[leg]]``: the foot joints' axes (world)."""
     n_x = pas_dof.shape[0]
     n_m = meas_dof.shape[0]
     n = n_m // 2
@@ -143,13 +145,43 @@ def _foot_loads(
             k = meas_dof[n * leg + i]
             for r in range(3):
                 A[i, r] = jacp[leg, r, k]
-            A[i, 3] = axis[leg, 0] * jacr[leg, 0, k] + axis[leg, 1] * jacr[leg, 1, k]
-            A[i, 3] += axis[leg, 2] * jacr[leg, 2, k]
+            ax = xaxis[foot_jnt[leg]]
+            A[i, 3] = ax[0] * jacr[leg, 0, k] + ax[1] * jacr[leg, 1, k] + ax[2] * jacr[leg, 2, k]
         normal = A.T @ A
         rhs = A.T @ f[n * leg : n * (leg + 1)]
         sol = np.linalg.solve(normal, rhs)
         for r in range(3):
             force[leg, r] = sol[r]
+        load[leg] = sol[2]
+
+
+@njit(cache=True)
+def _state_machine(
+    load: FloatArray,
+    contact: NDArray[np.bool_],
+    t_state: FloatArray,
+    t_low: FloatArray,
+    dt: float,
+    min_air: float,
+    debounce: float,
+    force_on: float,
+    force_off: float,
+) -> None:
+    """Per leg (hysteresis): touchdown when ``load > force_on`` after ``min_air`` [s] in the air;
+    lift-off when ``load < force_off`` for ``debounce`` [s]. ``t_state``: time in the current
+    state, ``t_low``: time below ``force_off`` in contact [s] (updated in place)."""
+    for leg in range(contact.shape[0]):
+        t_state[leg] += dt
+        fz = load[leg]
+        if contact[leg]:
+            t_low[leg] = t_low[leg] + dt if fz < force_off else 0.0
+            if t_low[leg] >= debounce:
+                contact[leg] = False
+                t_state[leg] = 0.0
+        elif t_state[leg] >= min_air and fz > force_on:
+            contact[leg] = True
+            t_state[leg] = 0.0
+            t_low[leg] = 0.0
 
 
 class MomentumContactDetector:
@@ -198,11 +230,16 @@ class MomentumContactDetector:
         self._mdq = np.zeros(nv)
         self._jacp = np.zeros((2, 3, nv))
         self._jacr = np.zeros((2, 3, nv))
-        self._axis = np.zeros((2, 3))
         self._qd = np.zeros(nv)
         self._dq = np.zeros(nv)
         self._started = False
         self._static = np.zeros(nv)
+        # views of the private MjData's arrays (fixed buffers), taken once
+        self._qpos, self._qvel, self._qfrc_passive = self.d.qpos, self.d.qvel, self.d.qfrc_passive
+        self._xaxis = self.d.xaxis
+        self._foot_point = [self.d.geom_xpos[g] for g in self.foot_geom]
+        self._foot_jnt = np.array(self.foot_jnt, dtype=np.int64)
+        self._filter_torques = bool(config.observer_filter_torques)
         self.force_n = np.zeros((2, 3))  # foot force estimate (world) [N]
         self.load_n = np.zeros(2)  # its vertical component [N]
 
@@ -232,16 +269,16 @@ class MomentumContactDetector:
         qd[3:6] = omega_pelvis_rad_s
         qd[6:] = qd_joints_rad_s
         if self._started:
-            # i_k = M_k (qd_k+1 - qd_k) / dt, the stages on i_k - tau_k; s_k = (c - tau_p)_k,
-            # d still holding sample k
+            # i_k = M_k (qd_k+1 - qd_k) / dt, the stages on i_k (- tau_k); d still holding sample k
             np.subtract(qd, self._qd_prev, out=self._dq)
             mujoco.mj_mulM(m, d, self._mdq, self._dq)
             _stage_input(self._mdq, 1.0 / self.dt_s, self._tau_prev, self._x)
             _stages_step(self._stages, self._x, self.alpha)
             self._static[:] = self._force_prev
-        d.qpos[3:7] = quat_wxyz
-        d.qpos[7:] = q_joints_rad
-        d.qvel[:] = qd
+        qpos = self._qpos
+        qpos[3:7] = quat_wxyz
+        qpos[7:] = q_joints_rad
+        self._qvel[:] = qd
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)
         mujoco.mj_crb(m, d)
@@ -249,9 +286,8 @@ class MomentumContactDetector:
         mujoco.mj_passive(m, d)
         mujoco.mj_rne(m, d, 0, self._bias)
         _split_forces(
-            self._bias, d.qfrc_passive, np.asarray(joint_torques_nm, dtype=float), self.act_dof,
-            self.gear, self.ctrl_lo, self.ctrl_hi, self.cfg.observer_filter_torques,
-            self._force_prev, self._tau_prev,
+            self._bias, self._qfrc_passive, np.asarray(joint_torques_nm, dtype=float), self.act_dof,
+            self.gear, self.ctrl_lo, self.ctrl_hi, self._filter_torques, self._force_prev, self._tau_prev,
         )  # fmt: skip
         self._qd_prev[:] = qd
         if not self._started:
@@ -259,29 +295,14 @@ class MomentumContactDetector:
             return self.contact
         # tau_ext ~ s + r_n; project out the loops' forces: f_m = r_m + (dx/dq_m)^T r_x
         for leg in range(2):
-            point = d.geom_xpos[self.foot_geom[leg]]
-            mujoco.mj_jac(m, d, self._jacp[leg], self._jacr[leg], point, self.foot_body[leg])
-            self._axis[leg] = d.xaxis[self.foot_jnt[leg]]
+            mujoco.mj_jac(m, d, self._jacp[leg], self._jacr[leg], self._foot_point[leg], self.foot_body[leg])
         op, jl_m = self.chain.loop_operator()
         _foot_loads(
             self._static, self._stages[-1], op, jl_m, self.meas_dof, self.pas_dof, self._jacp, self._jacr,
-            self._axis, self.force_n,
+            self._xaxis, self._foot_jnt, self.force_n, self.load_n,
         )  # fmt: skip
-        self.load_n[:] = self.force_n[:, 2]
-        self._state_machine()
+        _state_machine(
+            self.load_n, self.contact, self._t_state, self._t_low, self.dt_s, self.cfg.min_air_s,
+            self.cfg.force_liftoff_debounce_s, self.force_on, self.force_off,
+        )  # fmt: skip
         return self.contact
-
-    def _state_machine(self) -> None:
-        cfg, dt = self.cfg, self.dt_s
-        for leg in range(2):
-            self._t_state[leg] += dt
-            fz = self.load_n[leg]
-            if self.contact[leg]:
-                self._t_low[leg] = self._t_low[leg] + dt if fz < self.force_off else 0.0
-                if self._t_low[leg] >= cfg.force_liftoff_debounce_s:
-                    self.contact[leg] = False
-                    self._t_state[leg] = 0.0
-            elif self._t_state[leg] >= cfg.min_air_s and fz > self.force_on:
-                self.contact[leg] = True
-                self._t_state[leg] = 0.0
-                self._t_low[leg] = 0.0

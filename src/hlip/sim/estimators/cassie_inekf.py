@@ -20,19 +20,19 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from hlip.robots.cassie import spec as cst
 from hlip.robots.cassie.chain_kernels import foot_covariances
-from hlip.robots.cassie.closed_chain import ClosedChainSolver
+from hlip.robots.cassie.closed_chain import ChainSolution, ClosedChainSolver
 from hlip.robots.cassie.contact import ContactDetector
 from hlip.robots.cassie.contact_momentum import MomentumContactDetector
-from hlip.robots.cassie.sensors import CassieSensors
+from hlip.robots.cassie.sensors import CassieSensors, SensorFrame
 from hlip.robots.observation import Observation
 from hlip.sim.backend import MujocoBackend
 from hlip.sim.estimators.config import EstimatorConfig
 from hlip.sim.estimators.inekf import InEKF
-from hlip.sim.estimators.lie import skew
 
 __all__ = ["CassieEstimator", "EstimatorConfig", "InekfEstimator", "quat_to_matrix"]
 
@@ -44,6 +44,18 @@ def quat_to_matrix(q: FloatArray) -> FloatArray:
     m = np.zeros(9)
     mujoco.mju_quat2Mat(m, np.asarray(q, dtype=float))
     return m.reshape(3, 3)
+
+
+@njit(cache=True)
+def _pelvis_velocity(
+    R: FloatArray, v_imu: FloatArray, w: FloatArray, r_imu: FloatArray, out: FloatArray
+) -> None:
+    """``out = v_imu - R (w x r_imu)``: the pelvis origin's velocity from the IMU site's [m/s]."""
+    c0 = w[1] * r_imu[2] - w[2] * r_imu[1]
+    c1 = w[2] * r_imu[0] - w[0] * r_imu[2]
+    c2 = w[0] * r_imu[1] - w[1] * r_imu[0]
+    for i in range(3):
+        out[i] = v_imu[i] - (R[i, 0] * c0 + R[i, 1] * c1 + R[i, 2] * c2)
 
 
 class CassieEstimator:
@@ -77,6 +89,8 @@ class CassieEstimator:
         R = quat_to_matrix(f.quat_wxyz)
         self.filter = InEKF(config.inekf, R, np.zeros(3), np.asarray(position_m) + R @ self.r_imu)
         self._cov = np.zeros((2, 3, 3))
+        self._quat = np.zeros(4)
+        self._v_pelvis = np.zeros(3)
         self.q_joints_rad = self.chain.sol.q_joints_rad
 
     def tick(self, data: mujoco.MjData, joint_torques_nm: FloatArray) -> Observation:
@@ -89,21 +103,24 @@ class CassieEstimator:
         f = self.sensors.read(data)
         sol = self.chain.solve(f.q_measured_rad, f.qd_measured_rad_s)
         ekf = self.filter
-        tau = np.asarray(joint_torques_nm, dtype=float)
-        if isinstance(self.contact, MomentumContactDetector):
-            R = ekf.R
-            quat = np.zeros(4)
-            mujoco.mju_mat2Quat(quat, R.reshape(-1))
-            v_pelvis = ekf.v - R @ (skew(f.gyro_rad_s) @ self.r_imu)
-            contact = self.contact.update(
-                sol.q_joints_rad, sol.qd_joints_rad_s, quat, v_pelvis, f.gyro_rad_s, tau
-            )
-        else:
-            contact = self.contact.update(sol, f.q_measured_rad, ekf.R, tau[self._foot_act])
+        contact = self.detect(f, sol, joint_torques_nm)
         foot_covariances(sol.foot_jac_measured, f.var_measured_rad2, self._cov)
         ekf.update(contact, sol.foot_in_pelvis_m, self._cov)
         ekf.propagate(f.gyro_rad_s, f.accel_m_s2, self.dt_s)
         return self.observation(float(data.time), f.gyro_rad_s)
+
+    def detect(self, f: SensorFrame, sol: ChainSolution, joint_torques_nm: FloatArray) -> NDArray[np.bool_]:
+        """The contact detector's step on this tick's sample (before the filter's update: the
+        momentum observer runs at the previous estimate's pelvis orientation and velocity)."""
+        tau = np.asarray(joint_torques_nm, dtype=float)
+        if isinstance(self.contact, MomentumContactDetector):
+            R = self.filter.R
+            mujoco.mju_mat2Quat(self._quat, R.ravel())
+            _pelvis_velocity(R, self.filter.v, f.gyro_rad_s, self.r_imu, self._v_pelvis)
+            return self.contact.update(
+                sol.q_joints_rad, sol.qd_joints_rad_s, self._quat, self._v_pelvis, f.gyro_rad_s, tau
+            )
+        return self.contact.update(sol, f.q_measured_rad, self.filter.R, tau[self._foot_act])
 
     def observation(self, t_s: float, gyro_rad_s: FloatArray) -> Observation:
         """The estimate as an observation: the last chain solution's joints, the filter's pelvis
@@ -111,14 +128,17 @@ class CassieEstimator:
         sol = self.chain.sol
         R = self.filter.R
         quat = np.zeros(4)
-        mujoco.mju_mat2Quat(quat, R.reshape(-1))
+        mujoco.mju_mat2Quat(quat, R.ravel())
+        omega = np.array(gyro_rad_s, dtype=float)
+        v = np.zeros(3)
+        _pelvis_velocity(R, self.filter.v, omega, self.r_imu, v)
         return Observation(
             t_s=t_s,
             q_joints_rad=sol.q_joints_rad.copy(),
             qd_joints_rad_s=sol.qd_joints_rad_s.copy(),
             quat_pelvis_wxyz=quat,
-            omega_pelvis_in_pelvis_rad_s=np.array(gyro_rad_s, dtype=float),
-            v_pelvis_in_world_m_s=self.filter.v - R @ (skew(np.asarray(gyro_rad_s)) @ self.r_imu),
+            omega_pelvis_in_pelvis_rad_s=omega,
+            v_pelvis_in_world_m_s=v,
         )
 
     def pelvis_position_m(self) -> FloatArray:
