@@ -206,11 +206,12 @@ def test_momentum_observer_torque_step_in_free_fall(model: mujoco.MjModel, filte
     """The robot falling freely (no contact; the simulator's state as the sample), a 100 N m step of
     the left knee command at 125 ms: with ``observer_filter_torques`` the step's acceleration and the
     command pass the stages together and the left foot's load stays below 0.03 m g over the next
-    3 ms (measured 3 N; 6.5 N at most before the step, the fall's start); with the torques entering unfiltered (the default) the step reads at once
-    as a foot load (measured 107 N, above the 0.2 m g touchdown threshold: a touchdown in the air),
-    the mechanism of the detector's touchdowns before contact where the controller switched
-    domains early (docs/estimation.md). (Both then drift alike to about 40 N within 12 ms: the
-    leg's fast swing against the soft loops, a model error common to both.)"""
+    3 ms (measured 3 N; 6.5 N at most before the step, the fall's start); with the torques entering
+    unfiltered (the default) the step reads at once as a foot load (measured 107 N, above the 0.2 m g
+    touchdown threshold: a touchdown in the air), the mechanism of the detector's touchdowns before
+    contact where the controller switched domains early (docs/estimation.md). (Both then drift alike
+    to about 40 N within 12 ms: the leg's fast swing against the soft loops, a model error common to
+    both.)"""
     from hlip.robots.cassie.contact_momentum import MomentumContactDetector
 
     d = mujoco.MjData(model)

@@ -73,9 +73,12 @@ def test_touchdown_on_uneven_ground() -> None:
     ground's height; 6 s keeps the suite short, docs/estimation.md has the 10 s figures), the
     momentum-observer detector (the default ``estimator.contact.method``): at least 90 % of the
     steps detected within 5 ms of MuJoCo's first foot contact, none missed, none earlier than 5 ms
-    before it, at most 3 false touchdowns; the velocity estimate within 0.05 m/s rms. Measured: 12 of
-    12 within 5 ms (1.5-4.0 ms), 3 false (stance load dips read as lift-off, then re-touchdown);
-    the spring detector on the same run: 9 of 12 within 5 ms (-16.5 to 8.5 ms)."""
+    before it, at most 3 unpaired touchdowns and none of them in a true swing phase (the issue's
+    acceptance, over these 6 s); the velocity estimate within 0.05 m/s rms. Measured: 11 of 12
+    within 5 ms (1.5-4.0 ms; the other a glancing 1.5 ms first touch 13 ms before the landing,
+    detected 15.5 ms after it), 3 unpaired (re-touchdowns inside a stance after a bounce, 1 lift-off
+    inside a stance), 0 in swing. Not yet asserted: no lift-off inside a stance (the bounce at
+    1.40 s is real: the foot leaves the ground)."""
     walk = WalkConfig(sagittal="p1", coronal="p2", velocity=(0.2, 0.0), duration=6.0, stop_on_fall=True)
     rep = evaluate(EstimationEval(walk=walk, terrain=TerrainConfig()))
     assert not rep.fell
@@ -83,6 +86,41 @@ def test_touchdown_on_uneven_ground() -> None:
     assert rep.config["estimator"]["contact"]["method"] == "momentum"
     _check_touchdowns(rep.touchdown, 0.9, 0, min_delay_ms=-5.0)
     assert rep.touchdown["false_touchdowns"] <= 3
+    assert rep.touchdown["false_in_swing"] == 0, rep.touchdown
+
+
+def test_touchdown_scorer_stances_swing_and_glancing_touches() -> None:
+    """``match_touchdowns`` on a synthetic contact history (0.5 ms ticks, one foot; the other never
+    touches): a step at 0.2 s whose first contact is a 1.5 ms glance followed by 10 ms of air, then
+    a stance to 0.6 s with a 5 ms bounce at 0.3 s; a second step at 0.8 s. The detector: touchdown
+    at 0.2135 s (13.5 ms late), a lift-off inside the bounce and a re-touchdown after it, lift-off
+    at 0.6 s, a false touchdown at 0.7 s in the swing, a touchdown 2 ms after the second step."""
+    from hlip.sim.estimators.evaluation import match_touchdowns
+
+    dt = 5e-4
+    t = np.arange(2000) * dt
+    truth = np.zeros((t.size, 2), bool)
+    det = np.zeros((t.size, 2), bool)
+
+    def span(a: np.ndarray, t0: float, t1: float, value: bool = True) -> None:
+        a[round(t0 / dt) : round(t1 / dt), 0] = value
+
+    span(truth, 0.2, 0.2015)  # glance
+    span(truth, 0.2115, 0.6)
+    span(truth, 0.3, 0.305, False)  # bounce
+    span(truth, 0.8, 1.0)
+    span(det, 0.2135, 0.6)
+    span(det, 0.302, 0.304, False)  # lift-off inside the stance, re-touchdown 2 ms later
+    span(det, 0.7, 0.72)  # in the swing
+    span(det, 0.802, 1.0)
+    r = match_touchdowns(t, truth, det, min_air_s=0.1, window_s=0.02, t_min=0.1)
+    assert r["steps"] == 2 and r["detected"] == 2 and not r["missed"]
+    assert r["within_5ms"] == 1 and r["delays_ms"] == [13.5, 2.0]
+    assert r["false_touchdowns"] == 2  # the re-touchdown and the one in the swing
+    assert r["false_in_swing"] == 1 and r["liftoffs_in_stance"] == 1
+    (late,) = r["late"]
+    assert late["leg"] == 0 and late["t"] == pytest.approx(0.2)
+    assert late["delay_ms"] == pytest.approx(13.5) and late["first_contact_ms"] == pytest.approx(1.5)
 
 
 def test_estimator_observation_matches_the_simulator_with_ideal_sensors() -> None:
