@@ -14,12 +14,20 @@ to first order, so the residual's input splits into an inertial part and a stati
 
 with ``M_k, c_k, tau_p,k`` at the sample ``k`` (the estimated state: joints and velocities from the
 encoders and the closed chain, pelvis orientation and velocity from the InEKF, rates from the gyro)
-and ``tau_k`` the command applied over that step. Only ``i`` carries the encoders' noise
-differentiated (the shin and tarsus encoders' 2e-4 rad), so only ``i`` is filtered:
-``observer_order`` first-order stages ``r_j,k+1 = r_j,k + (1 - exp(-K dt)) (r_j-1,k - r_j,k)``
-(``r_0 = i``; one stage is De Luca's observer on ``i``), and ``tau_ext ~ s + r_n``: the springs'
-and actuators' part (the quasi-static spring balance of :mod:`hlip.robots.cassie.contact`) at once,
-the leg's inertia with the filter's lag. ``tau_ext`` holds the ground reaction and the loops'
+and ``tau_k`` the command applied over that step. ``i`` carries the encoders' noise differentiated
+(the shin and tarsus encoders' 2e-4 rad), so it is filtered: ``observer_order`` first-order stages
+``r_j,k+1 = r_j,k + (1 - exp(-K dt)) (r_j-1,k - r_j,k)`` (one stage is De Luca's observer). Where
+the commanded torque ``tau_k`` enters is ``observer_filter_torques``:
+
+* False (default): ``r_0 = i``, ``tau_ext ~ s + r_n`` (the springs', gravity's and actuators' part
+  at once). Right for a foot held by the ground (a change of the command goes into the ground, not
+  into acceleration); for a foot in the air a step of the command accelerates the leg at once but
+  reaches ``r_n`` only with the stages' lag, so it reads as a load (or unload) for that lag.
+* True: ``r_0 = i - tau``, ``tau_ext ~ (c - tau_p) + r_n``: the command passes the stages with the
+  acceleration it causes, so in the air a step of it reads as no load; its effect on the ground
+  reaction of a foot in contact shows only with the stages' lag (slower touchdowns, docs/estimation.md).
+
+``tau_ext`` holds the ground reaction and the loops'
 equality forces; the latter do no work along motions that keep the loops closed, so per leg the
 residual is projected onto the measured joints ``m`` with the closed chain's sensitivity
 ``G = [I; dx/dq_m]``: ``f_m = r_m + (dx/dq_m)^T r_x`` (7 rows per leg). The foot's ground reaction
@@ -55,16 +63,16 @@ FloatArray = NDArray[np.float64]
 
 
 @njit(cache=True)
-def _stages_step(stages: FloatArray, mdq: FloatArray, inv_dt: float, alpha: float) -> None:
-    """``r_0 = mdq / dt`` (the inertial term); ``r_j += alpha (r_j-1 - r_j)`` for each stage row."""
+def _stages_step(stages: FloatArray, x: FloatArray, alpha: float) -> None:
+    """``r_0 = x``; ``r_j += alpha (r_j-1 - r_j)`` for each stage row."""
     for j in range(stages.shape[0]):
         for k in range(stages.shape[1]):
-            prev = mdq[k] * inv_dt if j == 0 else stages[j - 1, k]
+            prev = x[k] if j == 0 else stages[j - 1, k]
             stages[j, k] += alpha * (prev - stages[j, k])
 
 
 @njit(cache=True)
-def _static_force(
+def _split_forces(
     bias: FloatArray,
     passive: FloatArray,
     torques: FloatArray,
@@ -72,13 +80,29 @@ def _static_force(
     gear: FloatArray,
     lo: FloatArray,
     hi: FloatArray,
+    filter_torques: bool,
+    static: FloatArray,
+    tau: FloatArray,
 ) -> None:
-    """``bias -= tau_p + tau`` with ``tau`` the commanded joint torques clipped to the control range."""
+    """``static = c - tau_p`` and ``tau`` the commanded joint torques clipped to the control range
+    (generalized, zero off the actuated DOFs); with ``filter_torques`` False, ``static -= tau`` and
+    ``tau = 0`` (the torques enter unfiltered)."""
     for k in range(bias.shape[0]):
-        bias[k] -= passive[k]
+        static[k] = bias[k] - passive[k]
+        tau[k] = 0.0
     for a in range(act_dof.shape[0]):
-        u = min(max(torques[a] / gear[a], lo[a]), hi[a])
-        bias[act_dof[a]] -= gear[a] * u
+        u = gear[a] * min(max(torques[a] / gear[a], lo[a]), hi[a])
+        if filter_torques:
+            tau[act_dof[a]] += u
+        else:
+            static[act_dof[a]] -= u
+
+
+@njit(cache=True)
+def _stage_input(mdq: FloatArray, inv_dt: float, tau: FloatArray, x: FloatArray) -> None:
+    """The filtered stages' input ``x = M (qd_k+1 - qd_k) / dt - tau_k``."""
+    for k in range(x.shape[0]):
+        x[k] = mdq[k] * inv_dt - tau[k]
 
 
 @njit(cache=True)
@@ -91,13 +115,15 @@ def _foot_loads(
     pas_dof: NDArray[np.int64],
     jacp: FloatArray,
     jacr: FloatArray,
-    axis: FloatArray,
+    xaxis: FloatArray,
+    foot_jnt: NDArray[np.int64],
     force: FloatArray,
+    load: FloatArray,
 ) -> None:
     """Per leg: ``f_m = r_m + (dx/dq_m)^T r_x = r_m - J_m^T op^T r_x`` with ``r = static + filtered``,
     then the least-squares ``(F, mu)`` of ``f_m = J_p^T F + (J_r^T a) mu`` (normal equations, 4 x 4);
-    ``force[leg] = F``. ``jacp``, ``jacr``: (2, 3, nv) foot Jacobians (point, rotation); ``axis``:
-    (2, 3) the foot joints' axes (world)."""
+    ``force[leg] = F``, ``load[leg] = F_z``. ``jacp``, ``jacr``: (2, 3, nv) foot Jacobians (point,
+    rotation); ``xaxis[foot_jnt[leg]]``: the foot joints' axes (world)."""
     n_x = pas_dof.shape[0]
     n_m = meas_dof.shape[0]
     n = n_m // 2
@@ -119,13 +145,43 @@ def _foot_loads(
             k = meas_dof[n * leg + i]
             for r in range(3):
                 A[i, r] = jacp[leg, r, k]
-            A[i, 3] = axis[leg, 0] * jacr[leg, 0, k] + axis[leg, 1] * jacr[leg, 1, k]
-            A[i, 3] += axis[leg, 2] * jacr[leg, 2, k]
+            ax = xaxis[foot_jnt[leg]]
+            A[i, 3] = ax[0] * jacr[leg, 0, k] + ax[1] * jacr[leg, 1, k] + ax[2] * jacr[leg, 2, k]
         normal = A.T @ A
         rhs = A.T @ f[n * leg : n * (leg + 1)]
         sol = np.linalg.solve(normal, rhs)
         for r in range(3):
             force[leg, r] = sol[r]
+        load[leg] = sol[2]
+
+
+@njit(cache=True)
+def _state_machine(
+    load: FloatArray,
+    contact: NDArray[np.bool_],
+    t_state: FloatArray,
+    t_low: FloatArray,
+    dt: float,
+    min_air: float,
+    debounce: float,
+    force_on: float,
+    force_off: float,
+) -> None:
+    """Per leg (hysteresis): touchdown when ``load > force_on`` after ``min_air`` [s] in the air;
+    lift-off when ``load < force_off`` for ``debounce`` [s]. ``t_state``: time in the current
+    state, ``t_low``: time below ``force_off`` in contact [s] (updated in place)."""
+    for leg in range(contact.shape[0]):
+        t_state[leg] += dt
+        fz = load[leg]
+        if contact[leg]:
+            t_low[leg] = t_low[leg] + dt if fz < force_off else 0.0
+            if t_low[leg] >= debounce:
+                contact[leg] = False
+                t_state[leg] = 0.0
+        elif t_state[leg] >= min_air and fz > force_on:
+            contact[leg] = True
+            t_state[leg] = 0.0
+            t_low[leg] = 0.0
 
 
 class MomentumContactDetector:
@@ -167,15 +223,23 @@ class MomentumContactDetector:
         # the observer's stages (the last: the filtered inertial term M qdd)
         self._stages = np.zeros((config.observer_order, nv))
         self._qd_prev = np.zeros(nv)
-        self._force_prev = np.zeros(nv)  # c - tau_p - tau at the previous sample
+        self._force_prev = np.zeros(nv)  # c - tau_p (- tau, unfiltered torques) at the previous sample
+        self._tau_prev = np.zeros(nv)  # the commanded torques at the previous sample (filtered path)
+        self._bias = np.zeros(nv)
+        self._x = np.zeros(nv)
         self._mdq = np.zeros(nv)
         self._jacp = np.zeros((2, 3, nv))
         self._jacr = np.zeros((2, 3, nv))
-        self._axis = np.zeros((2, 3))
         self._qd = np.zeros(nv)
         self._dq = np.zeros(nv)
         self._started = False
         self._static = np.zeros(nv)
+        # views of the private MjData's arrays (fixed buffers), taken once
+        self._qpos, self._qvel, self._qfrc_passive = self.d.qpos, self.d.qvel, self.d.qfrc_passive
+        self._xaxis = self.d.xaxis
+        self._foot_point = [self.d.geom_xpos[g] for g in self.foot_geom]
+        self._foot_jnt = np.array(self.foot_jnt, dtype=np.int64)
+        self._filter_torques = bool(config.observer_filter_torques)
         self.force_n = np.zeros((2, 3))  # foot force estimate (world) [N]
         self.load_n = np.zeros(2)  # its vertical component [N]
 
@@ -205,23 +269,25 @@ class MomentumContactDetector:
         qd[3:6] = omega_pelvis_rad_s
         qd[6:] = qd_joints_rad_s
         if self._started:
-            # i_k = M_k (qd_k+1 - qd_k) / dt and s_k = (c - tau_p - tau)_k, d still holding sample k
+            # i_k = M_k (qd_k+1 - qd_k) / dt, the stages on i_k (- tau_k); d still holding sample k
             np.subtract(qd, self._qd_prev, out=self._dq)
             mujoco.mj_mulM(m, d, self._mdq, self._dq)
-            _stages_step(self._stages, self._mdq, 1.0 / self.dt_s, self.alpha)
+            _stage_input(self._mdq, 1.0 / self.dt_s, self._tau_prev, self._x)
+            _stages_step(self._stages, self._x, self.alpha)
             self._static[:] = self._force_prev
-        d.qpos[3:7] = quat_wxyz
-        d.qpos[7:] = q_joints_rad
-        d.qvel[:] = qd
+        qpos = self._qpos
+        qpos[3:7] = quat_wxyz
+        qpos[7:] = q_joints_rad
+        self._qvel[:] = qd
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)
         mujoco.mj_crb(m, d)
         mujoco.mj_comVel(m, d)
         mujoco.mj_passive(m, d)
-        mujoco.mj_rne(m, d, 0, self._force_prev)
-        _static_force(
-            self._force_prev, d.qfrc_passive, np.asarray(joint_torques_nm, dtype=float), self.act_dof,
-            self.gear, self.ctrl_lo, self.ctrl_hi,
+        mujoco.mj_rne(m, d, 0, self._bias)
+        _split_forces(
+            self._bias, self._qfrc_passive, np.asarray(joint_torques_nm, dtype=float), self.act_dof,
+            self.gear, self.ctrl_lo, self.ctrl_hi, self._filter_torques, self._force_prev, self._tau_prev,
         )  # fmt: skip
         self._qd_prev[:] = qd
         if not self._started:
@@ -229,29 +295,14 @@ class MomentumContactDetector:
             return self.contact
         # tau_ext ~ s + r_n; project out the loops' forces: f_m = r_m + (dx/dq_m)^T r_x
         for leg in range(2):
-            point = d.geom_xpos[self.foot_geom[leg]]
-            mujoco.mj_jac(m, d, self._jacp[leg], self._jacr[leg], point, self.foot_body[leg])
-            self._axis[leg] = d.xaxis[self.foot_jnt[leg]]
+            mujoco.mj_jac(m, d, self._jacp[leg], self._jacr[leg], self._foot_point[leg], self.foot_body[leg])
         op, jl_m = self.chain.loop_operator()
         _foot_loads(
             self._static, self._stages[-1], op, jl_m, self.meas_dof, self.pas_dof, self._jacp, self._jacr,
-            self._axis, self.force_n,
+            self._xaxis, self._foot_jnt, self.force_n, self.load_n,
         )  # fmt: skip
-        self.load_n[:] = self.force_n[:, 2]
-        self._state_machine()
+        _state_machine(
+            self.load_n, self.contact, self._t_state, self._t_low, self.dt_s, self.cfg.min_air_s,
+            self.cfg.force_liftoff_debounce_s, self.force_on, self.force_off,
+        )  # fmt: skip
         return self.contact
-
-    def _state_machine(self) -> None:
-        cfg, dt = self.cfg, self.dt_s
-        for leg in range(2):
-            self._t_state[leg] += dt
-            fz = self.load_n[leg]
-            if self.contact[leg]:
-                self._t_low[leg] = self._t_low[leg] + dt if fz < self.force_off else 0.0
-                if self._t_low[leg] >= cfg.force_liftoff_debounce_s:
-                    self.contact[leg] = False
-                    self._t_state[leg] = 0.0
-            elif self._t_state[leg] >= cfg.min_air_s and fz > self.force_on:
-                self.contact[leg] = True
-                self._t_state[leg] = 0.0
-                self._t_low[leg] = 0.0
