@@ -38,6 +38,12 @@ class GaitParams:
     swing_touchdown_height_m: float = 0.0  # swing foot height target at the end of SSP
     late_descent_m_s: float = 0.3
     min_step_width_m: float = 0.1
+    # the coronal orbit's nominal width per lateral command (StepPlanner.nominal_width_m): "constant"
+    # (coronal_step_width_m, cp1_virtual_offset_m) or "margin" (widened, when |vy| (T_SSP + T_DSP)
+    # needs it, so that the orbit's narrow step stays narrow_step_margin_m outside the leg-crossing
+    # limit min_step_width_m; docs/cassie.md, issue 9 (f))
+    coronal_width_rule: Literal["constant", "margin"] = "margin"
+    narrow_step_margin_m: float = 0.04
     # "offset-step": the state about the real foot, the offset on the step only
     cp1_mode: Literal["virtual-point", "offset-step"] = "virtual-point"
     cp1_predict_about_foot: bool = False  # True: predict about the real foot (tried: falls)
@@ -69,6 +75,11 @@ class GaitParams:
     # (T_SSP) or "horizon" (each stance's SSP lasting the law's horizon, expected_ssp_s; the same
     # as "nominal" with touchdown_time="nominal"; docs/cassie.md, issue 9 (e))
     model_error_map: Literal["nominal", "horizon"] = "horizon"
+    # the state the compensation's residual and fixed point refer to (StepPlanner.record_touchdown):
+    # "pre-impact" (the measured state at touchdown, the earlier rule) or "law-input" (the state the
+    # step law acts on at touchdown: the pre-impact state predicted to the law's horizon, seed Eq. 3;
+    # the same when the touchdown is at or past the horizon; docs/cassie.md, issue 9 (f))
+    model_error_state: Literal["pre-impact", "law-input"] = "pre-impact"
 
     def hlip(self) -> HLIPParams:
         """The H-LIP parameters of both planes."""

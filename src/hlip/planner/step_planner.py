@@ -72,6 +72,10 @@ class StepPlanner:
             raise InvalidParameter("touchdown_time", gp.touchdown_time, "'nominal', 'realised' or 'auto'")
         if gp.model_error_map not in ("nominal", "horizon"):
             raise InvalidParameter("model_error_map", gp.model_error_map, "'nominal' or 'horizon'")
+        if gp.coronal_width_rule not in ("constant", "margin"):
+            raise InvalidParameter("coronal_width_rule", gp.coronal_width_rule, "'constant' or 'margin'")
+        if gp.model_error_state not in ("pre-impact", "law-input"):
+            raise InvalidParameter("model_error_state", gp.model_error_state, "'pre-impact' or 'law-input'")
         if not (isinstance(gp.touchdown_window, int) and gp.touchdown_window >= 1):
             raise InvalidParameter("touchdown_window", gp.touchdown_window, "an integer >= 1")
         A, B = step_to_step_matrices(self.params)
@@ -93,6 +97,7 @@ class StepPlanner:
         """Switch both planes to the orbits of ``velocity`` = (vx, vy) [m/s]."""
         self.velocity = (float(velocity[0]), float(velocity[1]))
         gp = self.gp
+        self._widen = self.nominal_width_m(self.velocity[1]) - gp.coronal_step_width_m
         self.sagittal = _plane_controller(
             self.sagittal_kind, self.params, self.velocity[0], gp.sagittal_p2_asymmetry_m, gp.gain_scale
         )
@@ -100,7 +105,7 @@ class StepPlanner:
             self.coronal_kind,
             self.params,
             self.velocity[1],
-            gp.coronal_step_width_m,
+            gp.coronal_step_width_m + self._widen,
             gp.gain_scale * gp.coronal_gain_scale,
         )
         # the laws are affine in the pre-impact state: u = u*_s + Kv (X - X*_s); Kv per plane
@@ -149,7 +154,10 @@ class StepPlanner:
         commanded`` per stance of the step. See :meth:`correction`.
         """
         off = self.coronal_offset_m(stance) - self.coronal_offset_m(stance.other)
-        X = np.array([[state[0], state[1]], [self.coronal_state(state[2], stance), state[3]]])
+        if self.gp.model_error_state == "law-input" and ssp_duration_s is not None:
+            X = self.law_input(state, float(ssp_duration_s), stance)
+        else:
+            X = np.array([[state[0], state[1]], [self.coronal_state(state[2], stance), state[3]]])
         u = np.array([realised_step[0], realised_step[1] - off])  # coronal: virtual to virtual
         uc = np.array([commanded_step[0], commanded_step[1] - off])
         last = self._last_td
@@ -166,6 +174,23 @@ class StepPlanner:
             if self.realised_horizon and len(d) == d.maxlen:
                 self._t_end[stance] = min(float(np.median(np.asarray(d))), self.params.t_ssp)
         self._corr = {s: self._correction(s) for s in Stance}
+
+    def law_input(self, state: tuple[float, float, float, float], t_in_ssp_s: float, stance: Stance) -> np.ndarray:
+        """The pre-impact state the step law acts on at ``t_in_ssp_s`` (rows sagittal / coronal,
+        [position, velocity]; the law's coordinates): ``state`` = (x, vx, y, vy) as
+        :meth:`desired_steps` takes it, predicted along the LIP flow (seed Eq. 3) to the horizon
+        :meth:`expected_ssp_s` (the state itself at or past it), about the real foot and then
+        expressed about the virtual point for cP1 with ``cp1_pivot="foot"``, as :meth:`desired_steps`
+        does. With ``model_error_state="law-input"`` the compensation's residual and fixed point
+        refer to this state, so that at a steady state of the estimate the law's steps are the
+        orbit's whatever the touchdown time (docs/cassie.md, issue 9 (f))."""
+        xp, vxp = self._predict(state[0], state[1], t_in_ssp_s, stance)
+        if self.foot_pivot or (self.coronal_kind == "p1" and self.gp.cp1_predict_about_foot):
+            yp, vyp = self._predict(state[2], state[3], t_in_ssp_s, stance)
+            yp = self.coronal_state(yp, stance)
+        else:
+            yp, vyp = self._predict(self.coronal_state(state[2], stance), state[3], t_in_ssp_s, stance)
+        return np.array([[xp, vxp], [yp, vyp]])
 
     def reset_model_error(self) -> None:
         """Forget the model-error estimates."""
@@ -325,12 +350,33 @@ class StepPlanner:
         """The orbit's step [m] at the end of ``stance``'s SSP in ``plane`` (the law's coordinates)."""
         return float((self.sagittal, self.coronal)[plane].orbit.stance(stance).step_length)
 
+    def nominal_width_m(self, vy_m_s: float) -> float:
+        """The coronal orbit's nominal step width w [m] for the lateral command ``vy_m_s``: the cP2
+        orbit steps ``vy T -+ w`` (T = T_SSP + T_DSP), and cP1's feet keep the virtual points'
+        separation, which widens by the same amount (:meth:`coronal_offset_m`).
+
+        ``coronal_width_rule="constant"``: ``coronal_step_width_m``. ``"margin"`` (default):
+        ``max(coronal_step_width_m, |vy| T + min_step_width_m + narrow_step_margin_m)``, so that the
+        orbit's narrow step ``w - |vy| T`` stays ``narrow_step_margin_m`` outside the leg-crossing
+        limit. With the constant 0.22 m the narrow step of (0, +-0.3) m/s is 0.10 m, on the limit:
+        the law's corrections there are clamped, and the lateral walk loses its mirror symmetry
+        (docs/cassie.md, issue 9 (f)). Unchanged for |vy| <= 0.2 m/s (0.04 m: the narrow step of the
+        seed's gait 2, (0, 0.2) m/s)."""
+        gp = self.gp
+        w0 = gp.coronal_step_width_m
+        if gp.coronal_width_rule == "constant":
+            return w0
+        stride = self.params.t_ssp + self.params.t_dsp
+        return max(w0, abs(vy_m_s) * stride + gp.min_step_width_m + gp.narrow_step_margin_m)
+
     def coronal_offset_m(self, stance: Stance) -> float:
-        """Virtual stance point minus the stance foot centre in y [m] (0 for cP2)."""
+        """Virtual stance point minus the stance foot centre in y [m] (0 for cP2): the offset
+        ``cp1_virtual_offset_m``, widened with the nominal width (half its widening,
+        :meth:`nominal_width_m`)."""
         if self.coronal_kind != "p1":
             return 0.0
         sgn = 1.0 if stance is Stance.LEFT else -1.0
-        return -sgn * self.gp.cp1_virtual_offset_m
+        return -sgn * (self.gp.cp1_virtual_offset_m + 0.5 * self._widen)
 
     def coronal_state(self, com_y_rel_stance_m: float, stance: Stance) -> float:
         """Coronal H-LIP position (COM minus the (virtual) stance point) [m]."""
