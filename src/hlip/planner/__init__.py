@@ -8,7 +8,12 @@ from hlip.planner.config import PlannerConfig
 from hlip.planner.gait_params import GaitParams
 from hlip.planner.leg_profile import AslipLegProfile, AslipMapping
 from hlip.planner.step_planner import StepPlanner
-from hlip.planner.trajectories import leg_length_targets, smooth_blend, swing_height_target
+from hlip.planner.trajectories import (
+    leg_length_targets,
+    smooth_blend,
+    swing_height_target,
+    swing_length_target,
+)
 
 __all__ = [
     "AslipLegProfile",
@@ -19,4 +24,5 @@ __all__ = [
     "leg_length_targets",
     "smooth_blend",
     "swing_height_target",
+    "swing_length_target",
 ]

@@ -35,6 +35,12 @@ class GaitParams:
     cp1_virtual_offset_m: float = 0.11
     swing_target: Literal["foot-height", "profile"] = "foot-height"  # see swing_height_target
     swing_apex_m: float = 0.12
+    # feed-forward of the swing-leg length that tracks the foot height (trajectories.
+    # swing_length_target): "height" (only the height target's acceleration, the earlier rule) or
+    # "full" (default: the exact second derivative, with the curvature and the foot's planned
+    # horizontal acceleration relative to the hip; the touchdowns then come at T_SSP on both stances
+    # at speed, docs/cassie.md, issue 9 (f))
+    swing_length_ff: Literal["height", "full"] = "full"
     swing_touchdown_height_m: float = 0.0  # swing foot height target at the end of SSP
     late_descent_m_s: float = 0.3
     min_step_width_m: float = 0.1

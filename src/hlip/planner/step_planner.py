@@ -72,6 +72,8 @@ class StepPlanner:
             raise InvalidParameter("touchdown_time", gp.touchdown_time, "'nominal', 'realised' or 'auto'")
         if gp.model_error_map not in ("nominal", "horizon"):
             raise InvalidParameter("model_error_map", gp.model_error_map, "'nominal' or 'horizon'")
+        if gp.swing_length_ff not in ("height", "full"):
+            raise InvalidParameter("swing_length_ff", gp.swing_length_ff, "'height' or 'full'")
         if gp.coronal_width_rule not in ("constant", "margin"):
             raise InvalidParameter("coronal_width_rule", gp.coronal_width_rule, "'constant' or 'margin'")
         if gp.model_error_state not in ("pre-impact", "law-input"):
@@ -175,7 +177,9 @@ class StepPlanner:
                 self._t_end[stance] = min(float(np.median(np.asarray(d))), self.params.t_ssp)
         self._corr = {s: self._correction(s) for s in Stance}
 
-    def law_input(self, state: tuple[float, float, float, float], t_in_ssp_s: float, stance: Stance) -> np.ndarray:
+    def law_input(
+        self, state: tuple[float, float, float, float], t_in_ssp_s: float, stance: Stance
+    ) -> np.ndarray:
         """The pre-impact state the step law acts on at ``t_in_ssp_s`` (rows sagittal / coronal,
         [position, velocity]; the law's coordinates): ``state`` = (x, vx, y, vy) as
         :meth:`desired_steps` takes it, predicted along the LIP flow (seed Eq. 3) to the horizon

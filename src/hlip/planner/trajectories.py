@@ -9,6 +9,8 @@
   that the swing leg length is servoed to, so that touchdown happens at T_SSP whatever the step
   size (with a pure length profile a wide step lands late and a narrow one early, which breaks the
   fixed-duration assumption of the H-LIP).
+* :func:`swing_length_target`: the swing leg length (hip to foot centre) that puts the foot at the
+  height target, with its first and second time derivatives.
 * :func:`smooth_blend`: the quintic blend ``c(t)`` of the seed's smoothing construction
   ``l(t) = (1 - c(t)) l0 + c(t) l^d(t)``.
 """
@@ -19,7 +21,7 @@ import math
 
 from hlip.planner.gait_params import GaitParams
 
-__all__ = ["leg_length_targets", "smooth_blend", "swing_height_target"]
+__all__ = ["leg_length_targets", "smooth_blend", "swing_height_target", "swing_length_target"]
 
 
 def smooth_blend(s: float, duration: float) -> tuple[float, float, float]:
@@ -84,3 +86,35 @@ def swing_height_target(gp: GaitParams, t_in_ssp: float, z_start_m: float) -> tu
     dz = dc * (z_end - z_start_m) + 2 * h * w * sn * cs + dg
     ddz = ddc * (z_end - z_start_m) + 2 * h * w * w * (cs * cs - sn * sn) + ddg
     return z, dz, ddz
+
+
+def swing_length_target(
+    d_m: tuple[float, float],
+    v_m_s: tuple[float, float],
+    a_m_s2: tuple[float, float],
+    dv_m: float,
+    dv_rate_m_s: float,
+    z_ddot_m_s2: float,
+    full: bool,
+) -> tuple[float, float, float]:
+    """Swing leg length target ``(L, Ldot, Lddot)`` [m, m/s, m/s^2] that puts the swing foot at the
+    height target: ``L = sqrt(dx^2 + dy^2 + dv^2)`` with ``d`` = foot centre minus hip (horizontal,
+    ``v_m_s`` its rate, ``a_m_s2`` its acceleration) and ``dv`` = hip height above the stance foot
+    minus the foot's height target (``dv_rate_m_s`` its rate, the target's acceleration
+    ``z_ddot_m_s2``; the hip's vertical acceleration is taken as 0, the LIP's constant height).
+
+    ``Lddot`` is the exact second derivative ``(|v|^2 + dv'^2 - Ldot^2 + d . a - dv zddot) / L`` when
+    ``full`` (``GaitParams.swing_length_ff="full"``), else only ``-dv zddot / L`` (the height target's
+    own acceleration). The real leg length has the same horizontal terms, so without them the
+    length row's PD absorbs them as a disturbance and the foot height error carries them: at speed
+    the long, wide step's foot lands ~20 ms early and the other stance's late (docs/cassie.md,
+    issue 9 (f))."""
+    dx, dy = d_m
+    vx, vy = v_m_s
+    L = math.sqrt(dx * dx + dy * dy + dv_m * dv_m)
+    Ld = (dx * vx + dy * vy + dv_m * dv_rate_m_s) / L
+    Ldd = -dv_m * z_ddot_m_s2 / L
+    if full:
+        ax, ay = a_m_s2
+        Ldd += (vx * vx + vy * vy + dv_rate_m_s * dv_rate_m_s - Ld * Ld + dx * ax + dy * ay) / L
+    return L, Ld, Ldd

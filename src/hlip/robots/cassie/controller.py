@@ -11,7 +11,6 @@ DSP -> SSP after T_DSP, with the leading leg as the new stance leg.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 
@@ -29,6 +28,7 @@ from hlip.planner import (
     leg_length_targets,
     smooth_blend,
     swing_height_target,
+    swing_length_target,
 )
 from hlip.robots.cassie import spec as cst
 from hlip.robots.cassie.kinematics import (
@@ -424,8 +424,6 @@ class CassieController:
         st = _side(self.stance)
         out = ssp_outputs(s, st)
         (Ls, Lsd, Lsdd), (Lw, Lwd, Lwdd) = leg_length_targets(gp, ts, self.swing_start_m)
-        if gp.swing_target == "foot-height":
-            Lw, Lwd, Lwdd = self._swing_length_from_height(s, ts)
         if self.cfg.leg_profile is not None:
             Ls, Lsd, Lsdd = self.cfg.leg_profile.stance(gp, ts, self.stance_start_m, self.last_ssp_s)
         # the H-LIP step law is re-evaluated every `planner_decimation` ticks (2 ms): its output is
@@ -446,13 +444,22 @@ class CassieController:
         step = (1 - c) * self.step0 + c * ld
         dstep = dc * (ld - self.step0) + c * rate
         ddstep = ddc * (ld - self.step0) + 2 * dc * rate
+        if gp.swing_target == "foot-height":
+            Lw, Lwd, Lwdd = self._swing_length_from_height(s, ts, ddstep)
         yd = np.array([Ls, Lw, 0.0, 0.0, 0.0, 0.0, 0.0, step[0], step[1]])
         ydd = np.array([Lsd, Lwd, 0.0, 0.0, 0.0, 0.0, 0.0, dstep[0], dstep[1]])
         yddd = np.array([Lsdd, Lwdd, 0.0, 0.0, 0.0, 0.0, 0.0, ddstep[0], ddstep[1]])
         return out, yd, ydd, yddd, [st]
 
-    def _swing_length_from_height(self, s: KinematicState, ts: float) -> tuple[float, float, float]:
-        """Swing leg length target that puts the swing foot at the desired height (see gait.py)."""
+    def _swing_length_from_height(
+        self, s: KinematicState, ts: float, ddstep: FloatArray | None = None
+    ) -> tuple[float, float, float]:
+        """Swing leg length target that puts the swing foot at the desired height (see gait.py).
+
+        ``swing_length_ff="full"``: the target's second derivative also carries the terms the real
+        leg length's has, ``(|v|^2 + dv'^2 - Ldot^2 + d . a) / L`` (v, a: foot minus hip, horizontal;
+        a from the step rows' planned acceleration ``ddstep`` minus the LIP's COM acceleration
+        lambda^2 (COM - stance foot)), so that the length error is the height error alone."""
         st = _side(self.stance)
         sw = _side(self.stance.other)
         z, dz, ddz = swing_height_target(self.cfg.planner.gait, ts, self.swing_z0)
@@ -466,11 +473,16 @@ class CassieController:
         vz = vpz - 0.5 * (V[I_TOE[st]][2] + V[I_HEEL[st]][2])
         dx, dy = 0.5 * (tx + hx) - px, 0.5 * (ty + hy) - py  # foot centre - hip, horizontal
         vx, vy = 0.5 * (vtx + vhx) - vpx, 0.5 * (vty + vhy) - vpy
-        dv = pz - z_st - z
-        L = math.sqrt(dx * dx + dy * dy + dv * dv)
-        Ld = (dx * vx + dy * vy + dv * (vz - dz)) / L
-        Ldd = -dv * ddz / L
-        return L, Ld, Ldd
+        full = self.cfg.planner.gait.swing_length_ff == "full" and ddstep is not None
+        ax = ay = 0.0
+        if full:
+            # foot minus hip: the step rows' planned acceleration minus the hip's, taken as the LIP's
+            # COM acceleration about the stance foot, lambda^2 (COM - foot) (seed Eq. 1)
+            lam2 = self.planner.params.lam**2
+            fc = self._foot_centre(s, st)
+            ax = float(ddstep[0]) - lam2 * float(s.p_com_m[0] - fc[0])  # type: ignore[index]
+            ay = float(ddstep[1]) - lam2 * float(s.p_com_m[1] - fc[1])  # type: ignore[index]
+        return swing_length_target((dx, dy), (vx, vy), (ax, ay), pz - z_st - z, vz - dz, ddz, full)
 
     def _dsp_targets(self, s: KinematicState, t: float):
         cfg, gp = self.cfg, self.cfg.planner.gait
