@@ -37,7 +37,7 @@ def test_full_feedforward_is_the_exact_second_derivative(t: float) -> None:
     d, v, a, dv, dvr, ddz = _motion(t)
     L, Ld, Ldd = swing_length_target((d[0], d[1]), (v[0], v[1]), (a[0], a[1]), dv, dvr, ddz, True)
     h = 1e-4
-    assert L == pytest.approx(_length(t), abs=1e-12)
+    assert abs(L - _length(t)) < 1e-12
     assert Ld == pytest.approx((_length(t + h) - _length(t - h)) / (2 * h), abs=1e-5)
     fd2 = (_length(t + h) - 2 * _length(t) + _length(t - h)) / h**2
     assert Ldd == pytest.approx(fd2, abs=1e-3)
