@@ -26,8 +26,9 @@ def _orbit_steps(p: StepPlanner) -> dict[Stance, float]:
 def test_narrow_step_keeps_the_margin(coronal, vy) -> None:
     """With the rule the orbit's narrowest step is >= min_step_width_m + narrow_step_margin_m (0.14 m)
     for every |vy| and the width is the constant 0.22 m up to |vy| = 0.2 m/s (the seed gaits 1, 2, 4
-    are unchanged); with "constant" the narrow step of |vy| = 0.3 m/s sits on the 0.1 m limit."""
-    gp = GaitParams()
+    are unchanged); with "constant" (the default) the narrow step of |vy| = 0.3 m/s sits on the 0.1 m
+    limit."""
+    gp = GaitParams(coronal_width_rule="margin")
     p = StepPlanner(gp, "p1", coronal, (0.0, vy))
     steps = _orbit_steps(p)
     narrow = min(abs(steps[Stance.LEFT]), abs(steps[Stance.RIGHT]))
@@ -37,7 +38,7 @@ def test_narrow_step_keeps_the_margin(coronal, vy) -> None:
     assert abs(sum(steps.values()) / (2 * (gp.t_ssp_s + gp.t_dsp_s)) - vy) < 1e-9
     if abs(vy) <= 0.2:
         assert p.nominal_width_m(vy) == gp.coronal_step_width_m
-    c = StepPlanner(GaitParams(coronal_width_rule="constant"), "p1", coronal, (0.0, vy))
+    c = StepPlanner(GaitParams(), "p1", coronal, (0.0, vy))
     assert c.nominal_width_m(vy) == gp.coronal_step_width_m
     if abs(vy) == 0.3:
         assert abs(min(abs(x) for x in _orbit_steps(c).values()) - gp.min_step_width_m) < 1e-9
@@ -51,18 +52,20 @@ def test_bad_width_rule_is_refused() -> None:
 
 @functools.cache
 def _walk(sagittal: str, coronal: str, vy: float):
+    from hlip.config import set_dotted
     from hlip.sim.walk import WalkConfig, run_walk
 
-    return run_walk(WalkConfig(sagittal=sagittal, coronal=coronal, velocity=(0.0, vy)))  # type: ignore[arg-type]
+    cfg = WalkConfig(sagittal=sagittal, coronal=coronal, velocity=(0.0, vy))  # type: ignore[arg-type]
+    return run_walk(set_dotted(cfg, "planner.gait.coronal_width_rule", "margin"))
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize(("sagittal", "coronal"), [("p1", "p2"), ("p2", "p1")])
 def test_lateral_0_3_and_its_mirror_walk_alike(sagittal, coronal) -> None:
-    """(0, +0.3) and (0, -0.3) with the width rule: no fall, vx within 0.03 m/s of each other and of
-    0, vy mirrored within 0.03 m/s (last 2 s). Measured sP1-cP2 (0.001, 0.237) / (0.001, -0.260),
-    sP2-cP1 (-0.017, 0.254) / (0.001, -0.282); with the constant width (narrow step on the limit)
-    sP1-cP2 was (-0.083, 0.242) / (0.003, -0.268)."""
+    """(0, +0.3) and (0, -0.3) with the width rule (``coronal_width_rule="margin"``): no fall, vx
+    within 0.03 m/s of each other and of 0, vy mirrored within 0.03 m/s (last 2 s). Measured sP1-cP2
+    (0.001, 0.237) / (0.001, -0.260), sP2-cP1 (-0.017, 0.254) / (0.001, -0.282); with the constant
+    width (the narrow step on the limit) sP1-cP2 was (-0.083, 0.242) / (0.003, -0.268)."""
     a, b = _walk(sagittal, coronal, 0.3), _walk(sagittal, coronal, -0.3)
     assert not a.fell() and not b.fell()
     (ax, ay), (bx, by) = a.final_velocity(2.0), b.final_velocity(2.0)

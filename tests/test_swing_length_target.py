@@ -44,3 +44,24 @@ def test_full_feedforward_is_the_exact_second_derivative(t: float) -> None:
     _, Ld0, Ldd0 = swing_length_target((d[0], d[1]), (v[0], v[1]), (a[0], a[1]), dv, dvr, ddz, False)
     assert Ld0 == Ld
     assert abs(Ldd0 - fd2) > 1.0, (Ldd0, fd2)
+
+
+@pytest.mark.slow
+def test_forward_diagonal_on_cassie_with_the_full_feedforward() -> None:
+    """sP1-cP2 (0.6, 0.2), ``swing_length_ff="full"`` (the compensation and the T_SSP horizon as by
+    default): within tolerance on the last 2 s, placement within 1 cm, both stances' SSPs within 15 ms
+    of T_SSP on average. Measured (0.579, 0.206), SSPs 0.347 / 0.361 s (one 0.383 s); with the
+    height-only feed-forward (0.507, 0.087), SSPs 0.330 / 0.361 s (docs/cassie.md, issue 9 (f))."""
+    from hlip.config import set_dotted
+    from hlip.sim.walk import WalkConfig, run_walk
+
+    cfg = WalkConfig(sagittal="p1", coronal="p2", velocity=(0.6, 0.2))
+    log = run_walk(set_dotted(cfg, "planner.gait.swing_length_ff", "full"))
+    assert not log.fell()
+    vx, vy = log.final_velocity(2.0)
+    assert abs(vx - 0.6) <= 0.09 and abs(vy - 0.2) <= 0.05, (vx, vy)
+    p = log.placement_error_rms()
+    assert p["step_length"] <= 0.01 and p["step_width"] <= 0.01, p
+    for stance in ("left", "right"):
+        t = [s["t_ssp"] for s in log.steps if s["t"] > 5.5 and s["stance"] == stance]
+        assert abs(float(np.mean(t)) - 0.35) <= 0.015, (stance, t)

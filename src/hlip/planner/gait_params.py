@@ -36,19 +36,21 @@ class GaitParams:
     swing_target: Literal["foot-height", "profile"] = "foot-height"  # see swing_height_target
     swing_apex_m: float = 0.12
     # feed-forward of the swing-leg length that tracks the foot height (trajectories.
-    # swing_length_target): "height" (only the height target's acceleration, the earlier rule) or
-    # "full" (default: the exact second derivative, with the curvature and the foot's planned
-    # horizontal acceleration relative to the hip; the touchdowns then come at T_SSP on both stances
-    # at speed, docs/cassie.md, issue 9 (f))
-    swing_length_ff: Literal["height", "full"] = "full"
+    # swing_length_target): "height" (default: only the height target's acceleration) or "full" (the
+    # exact second derivative, with the curvature and the foot's planned horizontal acceleration
+    # relative to the hip: the touchdowns come near T_SSP on both stances at speed and the envelope's
+    # lateral misses mostly go, but gait 3 with the compensation off / --qp clf misses and the
+    # uneven-ground walk of seed 0 falls; not yet the default, docs/cassie.md, issue 9 (f))
+    swing_length_ff: Literal["height", "full"] = "height"
     swing_touchdown_height_m: float = 0.0  # swing foot height target at the end of SSP
     late_descent_m_s: float = 0.3
     min_step_width_m: float = 0.1
     # the coronal orbit's nominal width per lateral command (StepPlanner.nominal_width_m): "constant"
-    # (coronal_step_width_m, cp1_virtual_offset_m) or "margin" (widened, when |vy| (T_SSP + T_DSP)
-    # needs it, so that the orbit's narrow step stays narrow_step_margin_m outside the leg-crossing
-    # limit min_step_width_m; docs/cassie.md, issue 9 (f))
-    coronal_width_rule: Literal["constant", "margin"] = "margin"
+    # (default: coronal_step_width_m, cp1_virtual_offset_m) or "margin" (widened, when
+    # |vy| (T_SSP + T_DSP) needs it, so that the orbit's narrow step stays narrow_step_margin_m
+    # outside the leg-crossing limit min_step_width_m; it changes gait 3, whose compensation-off
+    # last 2 s then misses by 2 mm: not yet the default, docs/cassie.md, issue 9 (f))
+    coronal_width_rule: Literal["constant", "margin"] = "constant"
     narrow_step_margin_m: float = 0.04
     # "offset-step": the state about the real foot, the offset on the step only
     cp1_mode: Literal["virtual-point", "offset-step"] = "virtual-point"

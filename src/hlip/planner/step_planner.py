@@ -359,7 +359,7 @@ class StepPlanner:
         orbit steps ``vy T -+ w`` (T = T_SSP + T_DSP), and cP1's feet keep the virtual points'
         separation, which widens by the same amount (:meth:`coronal_offset_m`).
 
-        ``coronal_width_rule="constant"``: ``coronal_step_width_m``. ``"margin"`` (default):
+        ``coronal_width_rule="constant"`` (default): ``coronal_step_width_m``. ``"margin"``:
         ``max(coronal_step_width_m, |vy| T + min_step_width_m + narrow_step_margin_m)``, so that the
         orbit's narrow step ``w - |vy| T`` stays ``narrow_step_margin_m`` outside the leg-crossing
         limit. With the constant 0.22 m the narrow step of (0, +-0.3) m/s is 0.10 m, on the limit:
