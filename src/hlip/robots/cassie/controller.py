@@ -473,15 +473,15 @@ class CassieController:
         vz = vpz - 0.5 * (V[I_TOE[st]][2] + V[I_HEEL[st]][2])
         dx, dy = 0.5 * (tx + hx) - px, 0.5 * (ty + hy) - py  # foot centre - hip, horizontal
         vx, vy = 0.5 * (vtx + vhx) - vpx, 0.5 * (vty + vhy) - vpy
-        full = self.cfg.planner.gait.swing_length_ff == "full" and ddstep is not None
+        full = self.cfg.planner.gait.swing_length_ff == "full"
         ax = ay = 0.0
-        if full:
+        if full and ddstep is not None:
             # foot minus hip: the step rows' planned acceleration minus the hip's, taken as the LIP's
             # COM acceleration about the stance foot, lambda^2 (COM - foot) (seed Eq. 1)
             lam2 = self.planner.params.lam**2
             fc = self._foot_centre(s, st)
-            ax = float(ddstep[0]) - lam2 * float(s.p_com_m[0] - fc[0])  # type: ignore[index]
-            ay = float(ddstep[1]) - lam2 * float(s.p_com_m[1] - fc[1])  # type: ignore[index]
+            ax = float(ddstep[0]) - lam2 * float(s.p_com_m[0] - fc[0])
+            ay = float(ddstep[1]) - lam2 * float(s.p_com_m[1] - fc[1])
         return swing_length_target((dx, dy), (vx, vy), (ax, ay), pz - z_st - z, vz - dz, ddz, full)
 
     def _dsp_targets(self, s: KinematicState, t: float):
