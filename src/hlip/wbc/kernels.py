@@ -58,23 +58,32 @@ def schur_maps(X, Jh, jdqd_h, nr, qdd, lam):
             for k in range(j):
                 s -= S[i, k] * S[j, k]
             S[i, j] = s / d
-    for c in range(nr):  # L L^T lam = rhs, column by column
-        for i in range(nh):
-            s = rhs[i, c]
-            for k in range(i):
-                s -= S[i, k] * lam[k, c]
-            lam[i, c] = s / S[i, i]
-        for i in range(nh - 1, -1, -1):
-            s = lam[i, c]
-            for k in range(i + 1, nh):
-                s -= S[k, i] * lam[k, c]
-            lam[i, c] = s / S[i, i]
+    # L L^T lam = rhs, all columns at once (row operations: the inner loops run along a row)
+    for i in range(nh):
+        for c in range(nr):
+            lam[i, c] = rhs[i, c]
+        for k in range(i):
+            a = S[i, k]
+            for c in range(nr):
+                lam[i, c] -= a * lam[k, c]
+        d = S[i, i]
+        for c in range(nr):
+            lam[i, c] /= d
+    for i in range(nh - 1, -1, -1):
+        for k in range(i + 1, nh):
+            a = S[k, i]
+            for c in range(nr):
+                lam[i, c] -= a * lam[k, c]
+        d = S[i, i]
+        for c in range(nr):
+            lam[i, c] /= d
     for j in range(nv):
         for c in range(nr):
-            s = X[c, j]
-            for i in range(nh):
-                s += X[nr + i, j] * lam[i, c]
-            qdd[j, c] = s
+            qdd[j, c] = X[c, j]
+        for i in range(nh):
+            x = X[nr + i, j]
+            for c in range(nr):
+                qdd[j, c] += x * lam[i, c]
 
 
 @njit(cache=True)

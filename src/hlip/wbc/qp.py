@@ -44,6 +44,7 @@ __all__ = [
     "QPProblem",
     "QPResult",
     "QPWeights",
+    "QPWorkspace",
     "build_qp",
     "make_result",
     "solve_closed_loop_dynamics",
@@ -127,9 +128,10 @@ class QPInputs:
     mass_solve: Callable[[FloatArray], FloatArray] | None = None
 
 
-def _schur_maps(inp: QPInputs) -> tuple[FloatArray, FloatArray]:
+def _schur_maps(inp: QPInputs, buf: _Buffers | None = None) -> tuple[FloatArray, FloatArray]:
     """Schur complement on the holonomic rows with ``inp.mass_solve``: ``[qdd_z | qdd_0]`` (nv,
-    nu + nc + 1) and ``[lam_z | lam_0]`` (nh, nu + nc + 1), the last column the offset.
+    nu + nc + 1) and ``[lam_z | lam_0]`` (nh, nu + nc + 1), the last column the offset (into
+    ``buf``'s arrays when given).
 
     ``qdd = M^-1 (r + Jh^T lam)``, ``(Jh M^-1 Jh^T) lam = -Jhdot qd - Jh M^-1 r`` for the right-hand
     sides ``r`` = columns of B, of Jc^T and ``-h``; all ``M^-1`` products in one ``mass_solve`` of the
@@ -137,18 +139,19 @@ def _schur_maps(inp: QPInputs) -> tuple[FloatArray, FloatArray]:
     """
     assert inp.mass_solve is not None
     Jh = inp.jac_holonomic
-    nv = Jh.shape[1]
+    nh, nv = Jh.shape
     nu, nc = inp.actuation.shape[1], inp.jac_contact.shape[0]
     nr = nu + nc + 1
-    Y = np.empty((nr + Jh.shape[0], nv))
+    if buf is None:
+        buf = _Buffers(nu, nc, inp.jac_outputs.shape[0], nh, nv, 0)
+    Y = buf.Y
     Y[:nu] = inp.actuation.T
     Y[nu : nu + nc] = inp.jac_contact
     np.negative(inp.bias_nm, out=Y[nu + nc])
     Y[nr:] = Jh
     X = inp.mass_solve(Y)
-    qdd, lam = np.empty((nv, nr)), np.empty((Jh.shape[0], nr))
-    kernels.schur_maps(X, np.ascontiguousarray(Jh), inp.jdqd_holonomic, nr, qdd, lam)
-    return qdd, lam
+    kernels.schur_maps(X, Y[nr:], inp.jdqd_holonomic, nr, buf.qdd, buf.lam)
+    return buf.qdd, buf.lam
 
 
 def solve_closed_loop_dynamics(inp: QPInputs) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
@@ -248,68 +251,118 @@ def _constant_rows(
     return F, lo, u0, lb, ub
 
 
-def build_qp(inp: QPInputs) -> QPProblem:
-    """Assemble the CLF-QP (see the module docstring)."""
+class _Buffers:
+    """The arrays of one problem shape (see :class:`QPWorkspace`)."""
+
+    __slots__ = ("A", "C", "H", "Y", "b", "diag", "g", "l0", "lam", "lb", "problem", "q0", "qdd", "u", "ub")
+
+    def __init__(self, nu: int, nc: int, ny: int, nh: int, nv: int, nf: int) -> None:
+        n = nu + nc + 1
+        self.Y = np.empty((n + nh, nv))  # the right-hand sides [B^T; Jc; -h] and Jh, stacked
+        self.qdd, self.lam = np.empty((nv, n)), np.empty((nh, n))
+        self.H, self.g, self.A, self.b = np.empty((n, n)), np.empty(n), np.empty((nc, n)), np.empty(nc)
+        self.C, self.u = np.empty((nf + 1, n)), np.zeros(nf + 1)
+        self.q0, self.l0 = np.empty(nv), np.empty(nh)
+        self.lb, self.ub, self.diag = np.empty(n), np.empty(n), np.empty(n)
+        self.problem: QPProblem | None = None
+
+
+class QPWorkspace:
+    """Preallocated arrays of :func:`build_qp`, one set per problem shape (contact set, numbers of
+    outputs, holonomic rows and DOFs): a controller passes its own workspace to every build so that
+    no array is allocated per tick. The :class:`QPProblem` a build returns, and its arrays, are
+    overwritten by the next build of the same shape with the same workspace (deep-copy it to keep it).
+    """
+
+    def __init__(self) -> None:
+        self._sets: dict[tuple[object, ...], _Buffers] = {}
+
+    def buffers(
+        self, key: tuple[object, ...], nu: int, nc: int, ny: int, nh: int, nv: int, nf: int
+    ) -> _Buffers:
+        """The buffers of ``key`` (created on first use)."""
+        buf = self._sets.get(key)
+        if buf is None:
+            buf = self._sets[key] = _Buffers(nu, nc, ny, nh, nv, nf)
+        return buf
+
+
+def build_qp(inp: QPInputs, workspace: QPWorkspace | None = None) -> QPProblem:
+    """Assemble the CLF-QP (see the module docstring); into ``workspace``'s arrays when given (the
+    problem is then overwritten by the next build of its shape, see :class:`QPWorkspace`)."""
     t0 = time.perf_counter()
     w = inp.weights
     nu, nc = inp.actuation.shape[1], inp.jac_contact.shape[0]
     n = nu + nc + 1
+    ny, nv = inp.jac_outputs.shape
+    nh = inp.jac_holonomic.shape[0]
+    cp = tuple(inp.contact_points)
+    F, lo, _, lb0, ub0 = _constant_rows(cp, nu, n, w.mu_friction, w.min_normal_force_n)
+    if workspace is None:
+        buf = _Buffers(nu, nc, ny, nh, nv, F.shape[0])
+    else:
+        buf = workspace.buffers((cp, nu, ny, nh, nv), nu, nc, ny, nh, nv, F.shape[0])
     if inp.mass_solve is not None:
         # [qdd_z | qdd_0]: the offset sits in the slack's column, zeroed below (qdd has no slack term)
-        qdd_full, lam_full = _schur_maps(inp)
+        qdd_full, lam_full = _schur_maps(inp, buf)
     else:
         Qz, q0_, Lz, l0_ = solve_closed_loop_dynamics(inp)
-        qdd_full, lam_full = np.column_stack((Qz, q0_)), np.column_stack((Lz, l0_))
-    qdd_full, lam_full = np.ascontiguousarray(qdd_full), np.ascontiguousarray(lam_full)
+        qdd_full = np.ascontiguousarray(np.column_stack((Qz, q0_)))
+        lam_full = np.ascontiguousarray(np.column_stack((Lz, l0_)))
     P, c3 = care_solution()
-    diag = np.empty(n)
-    diag[:nu] = w.torque * inp.torque_weights
+    diag = buf.diag
+    np.multiply(inp.torque_weights, w.torque, out=diag[:nu])
     diag[nu : nu + nc] = w.force
     diag[-1] = w.clf_slack if w.formulation == "clf" else w.slack
-    F, lo, u0, lb0, ub0 = _constant_rows(
-        tuple(inp.contact_points), nu, n, w.mu_friction, w.min_normal_force_n
-    )
     if w.formulation == "clf":
         w_out = w.tracking * inp.output_weights * (inp.eps / float(np.max(inp.eps)))
         pd_ref = 0.0
     else:
-        w_out, pd_ref = w.tracking * inp.output_weights, 1.0
-    nv, nh = qdd_full.shape[0], lam_full.shape[0]
-    H, g, A, b = np.empty((n, n)), np.empty(n), np.empty((nc, n)), np.empty(nc)
-    C, q0, l0 = np.empty((F.shape[0] + 1, n)), np.empty(nv), np.empty(nh)
+        w_out, pd_ref = (inp.output_weights if w.tracking == 1.0 else w.tracking * inp.output_weights), 1.0
+    H, g, A, b, C, q0, l0 = buf.H, buf.g, buf.A, buf.b, buf.C, buf.q0, buf.l0
+    jy, jc = inp.jac_outputs, inp.jac_contact
     u_clf, V = kernels.qp_assemble(
-        qdd_full, lam_full, np.ascontiguousarray(inp.jac_outputs), inp.jdqd_outputs, inp.yddot_d,
-        np.ascontiguousarray(inp.jac_contact), inp.jdqd_contact,
+        qdd_full, lam_full, jy if jy.flags.c_contiguous else np.ascontiguousarray(jy), inp.jdqd_outputs,
+        inp.yddot_d, jc if jc.flags.c_contiguous else np.ascontiguousarray(jc), inp.jdqd_contact,
         inp.e, inp.edot, inp.eps, w_out, diag, w.slack_linear,
         P[0, 0], P[0, 1], P[1, 1], c3 * (w.clf_rate if w.formulation == "clf" else 1.0), F, pd_ref,
         H, g, A, b, C, q0, l0,
     )  # fmt: skip
     qdd_map, lam_map = qdd_full, lam_full  # the kernel zeroed their offset (slack) columns in place
-    u = u0.copy()
+    u = buf.u
     u[-1] = u_clf
-    lb, ub = lb0.copy(), ub0.copy()
+    lb, ub = buf.lb, buf.ub
+    if buf.problem is None:  # constant entries, once per buffer set
+        lb[:], ub[:] = lb0, ub0
     np.negative(inp.torque_limits_nm, out=lb[:nu])
     ub[:nu] = inp.torque_limits_nm
-    return QPProblem(
-        H=H,
-        g=g,
-        A=A,
-        b=b,
-        C=C,
-        lo=lo,
-        u=u,
-        lb=lb,
-        ub=ub,
-        nu=nu,
-        nc=nc,
-        qdd_map=qdd_map,
-        qdd_offset=q0,
-        lam_map=lam_map,
-        lam_offset=l0,
-        V=float(V),
-        clf_row=C.shape[0] - 1,
-        build_s=time.perf_counter() - t0,
-    )
+    p = buf.problem
+    if p is None or workspace is None or p.qdd_map is not qdd_map:
+        p = QPProblem(
+            H=H,
+            g=g,
+            A=A,
+            b=b,
+            C=C,
+            lo=lo,
+            u=u,
+            lb=lb,
+            ub=ub,
+            nu=nu,
+            nc=nc,
+            qdd_map=qdd_map,
+            qdd_offset=q0,
+            lam_map=lam_map,
+            lam_offset=l0,
+            V=float(V),
+            clf_row=C.shape[0] - 1,
+            build_s=0.0,
+        )
+        buf.problem = p
+    else:
+        p.V = float(V)
+    p.build_s = time.perf_counter() - t0
+    return p
 
 
 @dataclass(frozen=True)
@@ -383,19 +436,24 @@ def make_result(
     the torques are ``fallback_tau_nm`` (zeros when None) clipped to the limits, ``ok=False`` and the
     status is prefixed ``fallback:``. Shared by every solver adapter so that they agree."""
     ok = solved and math.isfinite(float(z.sum()))
+    nu = p.nu
     if not ok:
-        tau = np.zeros(p.nu) if fallback_tau_nm is None else np.asarray(fallback_tau_nm, float)
-        z = np.concatenate([np.clip(tau, p.lb[: p.nu], p.ub[: p.nu]), np.zeros(p.nc + 1)])
+        tau = np.zeros(nu) if fallback_tau_nm is None else np.asarray(fallback_tau_nm, float)
+        z = np.concatenate([np.clip(tau, p.lb[:nu], p.ub[:nu]), np.zeros(p.nc + 1)])
         status = f"fallback:{status}"
-    return QPResult(
+    # the frozen dataclass's fields set at once (its generated __init__ sets them one by one through
+    # object.__setattr__, ~1 us of the tick; QPResult has no __post_init__ to skip)
+    r = object.__new__(QPResult)
+    r.__dict__.update(
         ok=ok,
         status="solved" if ok else status,
         z=z,
-        tau_nm=z[: p.nu].copy(),
-        f_n=z[p.nu : p.nu + p.nc].copy(),
+        tau_nm=z[:nu].copy(),
+        f_n=z[nu : nu + p.nc].copy(),
         delta=float(z[-1]),
         iterations=iterations,
         solve_s=solve_s,
         build_s=p.build_s,
         problem=p,
     )
+    return r

@@ -11,7 +11,6 @@ DSP -> SSP after T_DSP, with the leading leg as the new stance leg.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 
@@ -26,14 +25,12 @@ from hlip.planner import (
     AslipLegProfile,
     PlannerConfig,
     StepPlanner,
-    leg_length_targets,
     smooth_blend,
-    swing_height_target,
 )
+from hlip.robots.cassie import kernels
 from hlip.robots.cassie import spec as cst
 from hlip.robots.cassie.kinematics import (
     I_HEEL,
-    I_HIP,
     I_TOE,
     N_LOOP_ROWS,
     CassieKinematics,
@@ -52,7 +49,7 @@ from hlip.robots.cassie.outputs import (
 from hlip.robots.observation import Command, Observation
 from hlip.wbc.config import WbcConfig
 from hlip.wbc.domain import DomainMachine, SwitchKind
-from hlip.wbc.qp import QPInputs, QPProblem, QPResult, build_qp
+from hlip.wbc.qp import QPInputs, QPProblem, QPResult, QPWorkspace, build_qp
 from hlip.wbc.solvers import QPSolver, make_solver
 from hlip.wbc.tasks import OutputRows, indices
 
@@ -148,6 +145,7 @@ class CassieController:
         n_loop = N_LOOP_ROWS  # independent loop rows (kinematics.KinematicState.loop_rows)
         self._Jh = np.vstack([np.zeros((n_loop, nv)), S])
         self._jh = np.zeros(n_loop + S.shape[0])
+        self._loop_out = (self._Jh[:n_loop], self._jh[:n_loop])
         self.heel_qadr = {
             s: int(model.jnt_qposadr[model.joint(cst.joint(s, "heel-spring")).id]) - 7 for s in cst.SIDES
         }
@@ -181,6 +179,24 @@ class CassieController:
         self._plan_tick = 0
         self._plan_ts = 0.0
         self._plan_rate = np.zeros(2)
+        self._plan_arr = np.zeros(2)
+        # the gait constants of the compiled SSP targets (kernels.PAR_*), fixed for the run
+        gp = config.planner.gait
+        par = np.zeros(kernels.N_PAR)
+        par[kernels.PAR_T_SSP], par[kernels.PAR_L0] = gp.t_ssp_s, gp.leg_length_m
+        par[kernels.PAR_PUSH_OFF], par[kernels.PAR_TD_EXT] = gp.push_off_m, gp.touchdown_extension_m
+        par[kernels.PAR_LATE_EXT], par[kernels.PAR_RETRACTION] = gp.late_extension_m_s, gp.swing_retraction_m
+        par[kernels.PAR_Z_END] = gp.swing_touchdown_height_m
+        par[kernels.PAR_LATE_DESCENT] = gp.late_descent_m_s
+        par[kernels.PAR_APEX] = gp.swing_apex_m
+        par[kernels.PAR_BLEND_S] = gp.blend_fraction * gp.t_ssp_s
+        par[kernels.PAR_FOOT_HEIGHT] = 1.0 if gp.swing_target == "foot-height" else 0.0
+        par.flags.writeable = False
+        self._gait_par = par
+        # the SSP targets' outputs (yd, ydd, yddd, e, edot), overwritten every SSP tick
+        self._ssp_buf = tuple(np.zeros(len(SSP_OUTPUTS["left"])) for _ in range(5))
+        self._sides: dict[str, list[cst.Side]] = {"left": ["left"], "right": ["right"]}
+        self._qp_ws = QPWorkspace()  # build_qp's arrays: last_problem is overwritten every tick
         self.last_inputs: QPInputs | None = None
         self.last_problem: QPProblem | None = None
         self.swing_z0 = 0.0
@@ -280,18 +296,15 @@ class CassieController:
             self._start_ssp(s, t)
         # ---- outputs and targets
         if self.domain == Domain.SSP:
-            out, yd, ydd, yddd, sides = self._ssp_targets(s, t)
+            out, yd, ydd, yddd, e, edot, sides = self._ssp_targets(s, t)
         else:
             out, yd, ydd, yddd, sides = self._dsp_targets(s, t)
+            e, edot = out.y - yd, out.jac @ s.qvel - ydd
         Jc, jc, pts = self._contact_rows(s, sides)
-        loop_J, loop_jd = s.loop_rows()
-        nl = loop_J.shape[0]
-        Jh, jh = self._Jh, self._jh  # loop rows on top of the constant spring rows
-        Jh[:nl] = loop_J
-        jh[:nl] = loop_jd
+        s.loop_rows(out=self._loop_out)  # the loop rows on top of the constant spring rows
+        Jh, jh = self._Jh, self._jh
         ny = out.y.shape[0]
         eps, w_out, tw = self._weights(ny)
-        e = out.y - yd
         self._yd = yd
         inp = QPInputs(
             mass_matrix=s.mass_matrix,
@@ -305,7 +318,7 @@ class CassieController:
             jac_outputs=out.jac,
             jdqd_outputs=out.jdqd,
             e=e,
-            edot=out.jac @ s.qvel - ydd,
+            edot=edot,
             yddot_d=yddd,
             eps=eps,
             output_weights=w_out,
@@ -314,7 +327,7 @@ class CassieController:
             weights=cfg.wbc.weights,
             mass_solve=self.kin.solve_mass,
         )
-        problem = build_qp(inp)
+        problem = build_qp(inp, self._qp_ws)
         self.last_inputs, self.last_problem = inp, problem  # for inspection and tests
         res = self.solver.solve(problem, fallback_tau_nm=self.tau_prev)
         if not res.ok:
@@ -370,7 +383,7 @@ class CassieController:
                 self.planner.set_velocity(v)
             self._ramp_done = v == self.cfg.velocity and t >= self.cfg.command_time_s
         self._plan, self._plan_tick = None, 0
-        self._plan_rate = np.zeros(2)
+        self._plan_rate[:] = 0.0
         stance = self.stance
         swing = _side(stance.other)
         self.swing_start_m = float(leg_length(s, swing).y[0])
@@ -419,58 +432,38 @@ class CassieController:
         return float(x), float(vx), float(y), float(vy)
 
     def _ssp_targets(self, s: KinematicState, t: float):
+        """SSP outputs, their targets and errors (:func:`hlip.robots.cassie.kernels.ssp_targets`, one
+        compiled call: the leg lengths of hlip.planner.trajectories, the swing height, the step blend);
+        the planner and the aSLIP leg profile stay in Python."""
         gp = self.cfg.planner.gait
         ts = t - self.t_domain
         st = _side(self.stance)
         out = ssp_outputs(s, st)
-        (Ls, Lsd, Lsdd), (Lw, Lwd, Lwdd) = leg_length_targets(gp, ts, self.swing_start_m)
-        if gp.swing_target == "foot-height":
-            Lw, Lwd, Lwdd = self._swing_length_from_height(s, ts)
-        if self.cfg.leg_profile is not None:
-            Ls, Lsd, Lsdd = self.cfg.leg_profile.stance(gp, ts, self.stance_start_m, self.last_ssp_s)
+        profile = self.cfg.leg_profile
+        if profile is not None:
+            Lp, Lpd, Lpdd = profile.stance(gp, ts, self.stance_start_m, self.last_ssp_s)
+        else:
+            Lp = Lpd = Lpdd = 0.0
         # the H-LIP step law is re-evaluated every `planner_decimation` ticks (2 ms): its output is
         # smooth and the closed-form prediction costs more than the rest of the targets
         if self._plan_tick % self.cfg.planner.decimation == 0 or self._plan is None:
             x, vx, y, vy = self._hlip_state(s)
             self._plan = self.planner.desired_steps(x, vx, y, vy, ts, self.stance)
+            self._plan_arr[:] = self._plan
             self._plan_ts = ts
             if self.cfg.planner.step_rate_feedforward or gp.step_rate_model == "pivot":
                 r = self.planner.desired_step_rates(x, vx, y, vy, ts, self.stance, self._plan)
-                self._plan_rate = np.array(r)
+                self._plan_rate[:] = r
         self._plan_tick += 1
-        c, dc, ddc = smooth_blend(ts, self.cfg.planner.gait.blend_fraction * gp.t_ssp_s)
         # between evaluations the plan moves on at its rate (zero unless step_rate_feedforward)
-        rate = self._plan_rate
-        ld = np.asarray(self._plan) + rate * (ts - self._plan_ts)
-        self.last_desired_step = ld
-        step = (1 - c) * self.step0 + c * ld
-        dstep = dc * (ld - self.step0) + c * rate
-        ddstep = ddc * (ld - self.step0) + 2 * dc * rate
-        yd = np.array([Ls, Lw, 0.0, 0.0, 0.0, 0.0, 0.0, step[0], step[1]])
-        ydd = np.array([Lsd, Lwd, 0.0, 0.0, 0.0, 0.0, 0.0, dstep[0], dstep[1]])
-        yddd = np.array([Lsdd, Lwdd, 0.0, 0.0, 0.0, 0.0, 0.0, ddstep[0], ddstep[1]])
-        return out, yd, ydd, yddd, [st]
-
-    def _swing_length_from_height(self, s: KinematicState, ts: float) -> tuple[float, float, float]:
-        """Swing leg length target that puts the swing foot at the desired height (see gait.py)."""
-        st = _side(self.stance)
-        sw = _side(self.stance.other)
-        z, dz, ddz = swing_height_target(self.cfg.planner.gait, ts, self.swing_z0)
-        # on Python floats: points P and their velocities V (= J qdot) from the kinematic state
-        P = s.p_points_m.tolist()
-        V = s.v_points_m_s.tolist() if s.v_points_m_s is not None else (s.jac_points @ s.qvel).tolist()
-        (tx, ty, _), (hx, hy, _) = P[I_TOE[sw]], P[I_HEEL[sw]]
-        (vtx, vty, _), (vhx, vhy, _) = V[I_TOE[sw]], V[I_HEEL[sw]]
-        (px, py, pz), (vpx, vpy, vpz) = P[I_HIP[sw]], V[I_HIP[sw]]
-        z_st = 0.5 * (P[I_TOE[st]][2] + P[I_HEEL[st]][2])
-        vz = vpz - 0.5 * (V[I_TOE[st]][2] + V[I_HEEL[st]][2])
-        dx, dy = 0.5 * (tx + hx) - px, 0.5 * (ty + hy) - py  # foot centre - hip, horizontal
-        vx, vy = 0.5 * (vtx + vhx) - vpx, 0.5 * (vty + vhy) - vpy
-        dv = pz - z_st - z
-        L = math.sqrt(dx * dx + dy * dy + dv * dv)
-        Ld = (dx * vx + dy * vy + dv * (vz - dz)) / L
-        Ldd = -dv * ddz / L
-        return L, Ld, Ldd
+        yd, ydd, yddd, e, edot = self._ssp_buf
+        kernels.ssp_targets(
+            self._gait_par, ts, self.swing_start_m, self.swing_z0, profile is not None, Lp, Lpd, Lpdd,
+            self._plan_arr, self._plan_rate, self._plan_ts, self.step0,
+            s.p_points_m, s.v_points_m_s, 0 if st == "left" else 1, out.y, out.jac, s.qvel,
+            yd, ydd, yddd, e, edot, self.last_desired_step,
+        )  # fmt: skip
+        return out, yd, ydd, yddd, e, edot, self._sides[st]
 
     def _dsp_targets(self, s: KinematicState, t: float):
         cfg, gp = self.cfg, self.cfg.planner.gait

@@ -37,9 +37,11 @@ __all__ = [
     "cached_on_disk",
     "contact_rows",
     "dsp_outputs",
+    "foot_frames",
     "loop_rows",
     "point_kinematics",
     "ssp_outputs",
+    "ssp_targets",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -47,8 +49,8 @@ FloatArray = NDArray[np.float64]
 
 def _kernels() -> tuple[Any, ...]:
     return (
-        point_kinematics, plantar_bases, loop_rows, contact_rows,
-        ssp_outputs, dsp_outputs,
+        point_kinematics, plantar_bases, foot_frames, loop_rows, contact_rows,
+        ssp_outputs, dsp_outputs, ssp_targets,
     )  # fmt: skip
 
 
@@ -118,6 +120,25 @@ def plantar_bases(axes, out):
         out[s, 1, 0] = -n2 * k
         out[s, 1, 1] = x * y * k
         out[s, 1, 2] = x * z * k
+
+
+@njit(cache=True)
+def foot_frames(xaxis, xanchor, joints, bases, ankle):
+    """Per foot joint ``joints[k]``: the plantar basis of its axis ``xaxis[joints[k]]`` into
+    ``bases[k]`` (as :func:`plantar_bases`) and its anchor ``xanchor[joints[k]]`` into ``ankle[k]``."""
+    for k in range(joints.shape[0]):
+        j = joints[k]
+        x, y, z = xaxis[j, 0], xaxis[j, 1], xaxis[j, 2]
+        n2 = y * y + z * z
+        r = 1.0 / math.sqrt(n2)
+        bases[k, 0, 0] = 0.0
+        bases[k, 0, 1] = z * r
+        bases[k, 0, 2] = -y * r
+        bases[k, 1, 0] = -n2 * r
+        bases[k, 1, 1] = x * y * r
+        bases[k, 1, 2] = x * z * r
+        for c in range(3):
+            ankle[k, c] = xanchor[j, c]
 
 
 @njit(cache=True)
@@ -333,3 +354,122 @@ def dsp_outputs(P, J, jdqd, R, qvel, pelvis_xy, standing, y, jac, bias):
             for i in range(nv):
                 jac[5 + c, i] = -DJ[c, i]
             jac[5 + c, c] += 1.0  # qvel[0:3] is the pelvis linear velocity in the world frame
+
+
+# ---------------------------------------------------------------- SSP targets (planner/trajectories.py)
+#
+# The same arithmetic as hlip.planner.trajectories (smooth_blend, leg_length_targets,
+# swing_height_target) and CassieController's swing-length-from-height and step blend, on floats in one
+# compiled call per tick; tests/test_cassie_kernels.py checks them against those Python functions.
+
+# indices of the gait constants in ssp_targets' ``par`` (CassieController builds it once)
+PAR_T_SSP, PAR_L0, PAR_PUSH_OFF, PAR_TD_EXT, PAR_LATE_EXT, PAR_RETRACTION = 0, 1, 2, 3, 4, 5
+PAR_Z_END, PAR_LATE_DESCENT, PAR_APEX, PAR_BLEND_S, PAR_FOOT_HEIGHT, N_PAR = 6, 7, 8, 9, 10, 11
+
+
+@njit(cache=True)
+def smooth_blend(s, duration):
+    """:func:`hlip.planner.trajectories.smooth_blend` (quintic smoothstep c, dc/ds, d2c/ds2)."""
+    if s <= 0.0:
+        return 0.0, 0.0, 0.0
+    if s >= duration:
+        return 1.0, 0.0, 0.0
+    x = s / duration
+    c = math.pow(x, 3.0) * (10 - 15 * x + 6 * x * x)
+    dc = 30 * x * x * math.pow(1 - x, 2.0) / duration
+    ddc = 60 * x * (1 - x) * (1 - 2 * x) / math.pow(duration, 2.0)
+    return c, dc, ddc
+
+
+@njit(cache=True)
+def ssp_targets(
+    par, ts, swing_start_m, swing_z0_m, profile, Lp, Lpd, Lpdd, plan, rate, plan_ts, step0,
+    P, V, stance, y, jac, qvel, yd, ydd, yddd, e, edot, ld,
+):  # fmt: skip
+    """Desired SSP outputs at ``ts`` [s] into SSP and their errors, in :func:`ssp_outputs`' row
+    order: yd, ydd, yddd (9 each: stance and swing leg length, zeros for the pelvis and swing foot
+    angles, step length and width), ``e = y - yd``, ``edot = jac qvel - ydd`` and the planned step
+    ``ld = plan + rate (ts - plan_ts)`` (2).
+
+    Stance leg: ``(Lp, Lpd, Lpdd)`` when ``profile`` (the aSLIP leg profile, evaluated by the
+    caller), else leg_length_targets' push-off profile. Swing leg: with ``par[PAR_FOOT_HEIGHT]`` the
+    length that puts the foot centre at swing_height_target's height above the stance foot (from
+    the points ``P`` and velocities ``V``), else leg_length_targets' swing profile. Step: the seed's
+    blend ``(1 - c) step0 + c ld`` with ``c`` the quintic over ``par[PAR_BLEND_S]``."""
+    T = par[PAR_T_SSP]
+    L0 = par[PAR_L0]
+    sw = 1 - stance
+    # ---- stance leg (leg_length_targets: push-off over the last 30 % of SSP)
+    if profile:
+        Ls, Lsd, Lsdd = Lp, Lpd, Lpdd
+    else:
+        po = par[PAR_PUSH_OFF]
+        c, dc, ddc = smooth_blend(ts - 0.7 * T, 0.3 * T)
+        Ls, Lsd, Lsdd = L0 + po * c, po * dc, po * ddc
+    # ---- swing leg
+    if par[PAR_FOOT_HEIGHT] != 0.0:
+        # swing_height_target: height of the foot centre above the stance foot
+        z_end = par[PAR_Z_END]
+        vdesc = par[PAR_LATE_DESCENT]
+        if ts >= T:
+            z, dz, ddz = z_end - vdesc * (ts - T), -vdesc, 0.0
+        else:
+            c, dc, ddc = smooth_blend(ts, T)
+            w = math.pi / T
+            h = par[PAR_APEX]
+            sn, cs = math.sin(w * ts), math.cos(w * ts)
+            v = -vdesc
+            t = ts
+            g = v * (t - T) * math.pow(t, 3.0) / math.pow(T, 3.0)
+            dg = v * (math.pow(t, 3.0) + 3 * (t - T) * math.pow(t, 2.0)) / math.pow(T, 3.0)
+            ddg = v * (6 * math.pow(t, 2.0) + 6 * (t - T) * t) / math.pow(T, 3.0)
+            z = (1 - c) * swing_z0_m + c * z_end + h * sn * sn + g
+            dz = dc * (z_end - swing_z0_m) + 2 * h * w * sn * cs + dg
+            ddz = ddc * (z_end - swing_z0_m) + 2 * h * w * w * (cs * cs - sn * sn) + ddg
+        # the swing leg length that puts the foot there (CassieController._swing_length_from_height)
+        it, ih, ip = TOE[sw], HEEL[sw], HIP[sw]
+        z_st = 0.5 * (P[TOE[stance], 2] + P[HEEL[stance], 2])
+        vz = V[ip, 2] - 0.5 * (V[TOE[stance], 2] + V[HEEL[stance], 2])
+        dx, dy = 0.5 * (P[it, 0] + P[ih, 0]) - P[ip, 0], 0.5 * (P[it, 1] + P[ih, 1]) - P[ip, 1]
+        vx, vy = 0.5 * (V[it, 0] + V[ih, 0]) - V[ip, 0], 0.5 * (V[it, 1] + V[ih, 1]) - V[ip, 1]
+        dv = P[ip, 2] - z_st - z
+        Lw = math.sqrt(dx * dx + dy * dy + dv * dv)
+        Lwd = (dx * vx + dy * vy + dv * (vz - dz)) / Lw
+        Lwdd = -dv * ddz / Lw
+    else:
+        L_end = L0 + par[PAR_TD_EXT]
+        if ts >= T:
+            late = ts - T
+            Lw, Lwd, Lwdd = L_end + par[PAR_LATE_EXT] * late, par[PAR_LATE_EXT], 0.0
+        else:
+            c, dc, ddc = smooth_blend(ts, T)
+            base = (1 - c) * swing_start_m + c * L_end
+            dbase = dc * (L_end - swing_start_m)
+            ddbase = ddc * (L_end - swing_start_m)
+            w = math.pi / T
+            h = par[PAR_RETRACTION]
+            sn, cs = math.sin(w * ts), math.cos(w * ts)
+            Lw = base - h * sn * sn
+            Lwd = dbase - 2 * h * w * sn * cs
+            Lwdd = ddbase - 2 * h * w * w * (cs * cs - sn * sn)
+    # ---- step: blend from the lift-off step to the plan moving on at its rate
+    c, dc, ddc = smooth_blend(ts, par[PAR_BLEND_S])
+    for i in range(yd.shape[0]):
+        yd[i] = 0.0
+        ydd[i] = 0.0
+        yddd[i] = 0.0
+    yd[0], ydd[0], yddd[0] = Ls, Lsd, Lsdd
+    yd[1], ydd[1], yddd[1] = Lw, Lwd, Lwdd
+    for k in range(2):
+        lk = plan[k] + rate[k] * (ts - plan_ts)
+        ld[k] = lk
+        yd[7 + k] = (1 - c) * step0[k] + c * lk
+        ydd[7 + k] = dc * (lk - step0[k]) + c * rate[k]
+        yddd[7 + k] = ddc * (lk - step0[k]) + 2 * dc * rate[k]
+    nv = qvel.shape[0]
+    for i in range(yd.shape[0]):
+        e[i] = y[i] - yd[i]
+        s = 0.0
+        for j in range(nv):
+            s += jac[i, j] * qvel[j]
+        edot[i] = s - ydd[i]

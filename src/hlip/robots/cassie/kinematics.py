@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import copy
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -81,8 +81,9 @@ _CONTACT_LAYOUT: dict[tuple[str, ...], tuple[NDArray[np.int64], list[tuple[int, 
 
 @dataclass
 class KinematicState:
-    """Model quantities at one tick (pelvis-centred world frame, z up). Arrays are owned by the
-    :class:`CassieKinematics` that produced them and are overwritten at the next update.
+    """Model quantities at one tick (pelvis-centred world frame, z up). The state and its arrays are
+    owned by the :class:`CassieKinematics` that produced them and are overwritten at the next update
+    (copy what must outlive the tick).
 
     Attributes:
         qpos, qvel: Full MuJoCo state used [m, rad] / [m/s, rad/s].
@@ -117,6 +118,8 @@ class KinematicState:
     angmom_com: FloatArray
     plantar_bases: FloatArray | None = None  # plantar_basis stacked, (2, 2, 3)
     v_points_m_s: FloatArray | None = None
+    # contact_rows' output arrays per stance set, reused at every update of this state
+    contact_buffers: dict[tuple[str, ...], tuple[FloatArray, FloatArray]] = field(default_factory=dict)
 
     def loop_rows_full(self) -> tuple[FloatArray, FloatArray]:
         """All 12 loop-closure rows (anchor 1 minus anchor 2, world x, y, z per loop): Jacobian
@@ -127,17 +130,18 @@ class KinematicState:
         jdqd = (jd[0::2] - jd[1::2]).reshape(-1)
         return jac, jdqd
 
-    def loop_rows(self) -> tuple[FloatArray, FloatArray]:
+    def loop_rows(self, out: tuple[FloatArray, FloatArray] | None = None) -> tuple[FloatArray, FloatArray]:
         """The :data:`N_LOOP_ROWS` (10) independent loop-closure rows used by the QP.
 
         The plantar-rod loop is a planar four-bar (foot crank, plantar rod, foot, all about parallel
         axes): its connect row along the foot joint axis is nearly redundant (singular value ~3e-3
         against ~0.5), so only the two rows normal to that axis are kept; the achilles loop keeps
-        all three. Order per side: plantar (2), achilles (3).
+        all three. Order per side: plantar (2), achilles (3). ``out``: C-contiguous arrays
+        (N_LOOP_ROWS, nv) and (N_LOOP_ROWS,) to write into (default: new arrays).
         """
         nv = self.jac_points.shape[-1]
         bases = np.stack(self.plantar_basis) if self.plantar_bases is None else self.plantar_bases
-        jac, acc = np.empty((N_LOOP_ROWS, nv)), np.empty(N_LOOP_ROWS)
+        jac, acc = (np.empty((N_LOOP_ROWS, nv)), np.empty(N_LOOP_ROWS)) if out is None else out
         kernels.loop_rows(self.jac_points, self.jdqd_points_m_s2, bases, jac, acc)
         return jac, acc
 
@@ -145,7 +149,8 @@ class KinematicState:
         """Stance contact rows of the feet ``sides``: per foot the toe's x, y, z rows (kind 3) and the
         heel's normal (world z) and lateral rows (kind 2; lateral = horizontal normal of the heel ->
         toe axis). Returns the Jacobian (5 per foot, nv), ``Jdot qdot`` and ``(row offset, kind)``
-        per contact point. All rows are one projection of the stacked point rows."""
+        per contact point. All rows are one projection of the stacked point rows; the arrays are this
+        state's, overwritten by the next call for the same ``sides``."""
         key = tuple(sides)
         layout = _CONTACT_LAYOUT.get(key)
         if layout is None:
@@ -153,8 +158,11 @@ class KinematicState:
             pts = [(5 * k + off, kind) for k in range(len(key)) for off, kind in ((0, 3), (3, 2))]
             layout = _CONTACT_LAYOUT[key] = (feet, pts)
         feet, pts = layout
-        nv = self.jac_points.shape[-1]
-        jac, jdqd = np.empty((5 * len(feet), nv)), np.empty(5 * len(feet))
+        out = self.contact_buffers.get(key)  # this state's arrays for the set (no allocation per tick)
+        if out is None:
+            nv = self.jac_points.shape[-1]
+            out = self.contact_buffers[key] = (np.empty((5 * len(feet), nv)), np.empty(5 * len(feet)))
+        jac, jdqd = out
         kernels.contact_rows(self.p_points_m, self.jac_points, self.jdqd_points_m_s2, feet, jac, jdqd)
         return jac, jdqd, list(pts)
 
@@ -182,7 +190,7 @@ class CassieKinematics:
         self._foot_body = {s: m.body(cst.body(s, cst.FOOT_BODY)).id for s in cst.SIDES}
         self._hip_joint = {s: m.joint(cst.joint(s, cst.HIP_PITCH_JOINT)).id for s in cst.SIDES}
         self._foot_joint = {s: m.joint(cst.joint(s, cst.FOOT_JOINT)).id for s in cst.SIDES}
-        self._foot_joints = np.array([self._foot_joint[s] for s in cst.SIDES])
+        self._foot_joints = np.array([self._foot_joint[s] for s in cst.SIDES], dtype=np.int64)
         self._hip_body = {s: m.body(cst.body(s, cst.HIP_PITCH_BODY)).id for s in cst.SIDES}
         # Loop anchors: connect equality k: anchor eq_data[0:3] in body1, eq_data[3:6] in body2.
         self._loops: list[tuple[int, FloatArray, int, FloatArray]] = []
@@ -240,30 +248,61 @@ class CassieKinematics:
         self._d_bias, self._d_passive = d.qfrc_bias, d.qfrc_passive
         self._d_xaxis, self._d_xanchor, self._d_angmom = d.xaxis, d.xanchor, d.subtree_angmom[1]
         self._rot_pelvis = d.xmat[1].reshape(3, 3)
+        self._solve_out: dict[int, FloatArray] = {}
+        # the one state this object updates in place (see _evaluate)
+        self._bias, self._pcom, self._vcom = np.zeros(nv), np.zeros(3), np.zeros(3)
+        self._ankle, self._angmom = np.zeros((2, 3)), np.zeros(3)
+        self._state = KinematicState(
+            qpos=self._d_qpos,
+            qvel=self._d_qvel,
+            mass_matrix=self._M,
+            bias_nm=self._bias,
+            p_points_m=self._P,
+            jac_points=self._J,
+            jdqd_points_m_s2=self._jdqd,
+            rot_pelvis=self._rot_pelvis,
+            p_com_m=self._pcom,
+            v_com_m_s=self._vcom,
+            jac_com=self._Jcom,
+            plantar_basis=(self._bases[0], self._bases[1]),
+            plantar_bases=self._bases,
+            v_points_m_s=self._V,
+            p_ankle_m=self._ankle,
+            angmom_com=self._angmom,
+        )
 
     def solve_mass(self, Y: FloatArray) -> FloatArray:
         """Rows ``Y M^-1`` for rows ``Y`` (k, nv), with MuJoCo's sparse factorization of M at the
-        last update."""
-        X = np.empty_like(Y)
-        mujoco.mj_solveM(self.model, self.data, X, np.ascontiguousarray(Y))
+        last update. The result is an array of this object's, overwritten by the next call with
+        the same number of rows (no allocation per tick)."""
+        X = self._solve_out.get(Y.shape[0])
+        if X is None:
+            X = self._solve_out[Y.shape[0]] = np.empty((Y.shape[0], self.nv))
+        mujoco.mj_solveM(self.model, self.data, X, Y if Y.flags.c_contiguous else np.ascontiguousarray(Y))
         return X
 
     def update(self, obs: Observation) -> KinematicState:
         """Model state from a sensor sample (pelvis at the origin)."""
-        self.qpos[0:3] = 0.0
-        self.qpos[3:7] = obs.quat_pelvis_wxyz
-        self.qpos[7:] = obs.q_joints_rad
+        qpos, qvel = self._d_qpos, self._d_qvel
+        qpos[0:3] = 0.0
+        qpos[3:7] = obs.quat_pelvis_wxyz
+        qpos[7:] = obs.q_joints_rad
         # Free-joint qvel: linear velocity in the world frame, angular velocity in the body frame.
-        self.qvel[0:3] = obs.v_pelvis_in_world_m_s
-        self.qvel[3:6] = obs.omega_pelvis_in_pelvis_rad_s
-        self.qvel[6:] = obs.qd_joints_rad_s
-        return self.update_state(self.qpos, self.qvel)
+        qvel[0:3] = obs.v_pelvis_in_world_m_s
+        qvel[3:6] = obs.omega_pelvis_in_pelvis_rad_s
+        qvel[6:] = obs.qd_joints_rad_s
+        return self._evaluate()
 
     def update_state(self, qpos: FloatArray, qvel: FloatArray) -> KinematicState:
         """Model state at an explicit ``qpos``/``qvel`` (used by tests and finite differences)."""
-        m, d = self.model, self.data
         self._d_qpos[:] = qpos
         self._d_qvel[:] = qvel
+        return self._evaluate()
+
+    def _evaluate(self) -> KinematicState:
+        """The state at the MjData's qpos / qvel, written into this object's arrays (one
+        :class:`KinematicState`, updated in place: no allocation per tick)."""
+        m, d = self.model, self.data
         # mj_forward without the actuation / acceleration / sensor stages (none of them is used):
         # positions, com, M and its factorization, velocities, passive and bias forces
         mujoco.mj_fwdPosition(m, d)
@@ -276,31 +315,14 @@ class CassieKinematics:
         mujoco.mj_jacSubtreeCom(m, d, self._Jcom, 1)
         if self.with_angular_momentum:
             mujoco.mj_subtreeVel(m, d)
-        bias = self._d_bias - self._d_passive
+            self._angmom[:] = self._d_angmom
+        np.subtract(self._d_bias, self._d_passive, out=self._bias)
         # points, their Jacobians and Jdot qdot from cdof / cvel / cacc (compiled, see kernels.py)
-        P, J, jdqd = self._P, self._J, self._jdqd
         kernels.point_kinematics(
             self._d_xpos, self._d_xmat, self._d_com, self._d_cdof, self._d_cvel, self._d_cacc,
-            self._bodies, self._offsets, self._mask, self._g, P, J, self._V, jdqd,
+            self._bodies, self._offsets, self._mask, self._g, self._P, self._J, self._V, self._jdqd,
         )  # fmt: skip
-        fj = self._foot_joints
-        bases = self._bases
-        kernels.plantar_bases(self._d_xaxis[fj], bases)
-        return KinematicState(
-            qpos=self._d_qpos,
-            qvel=self._d_qvel,
-            mass_matrix=self._M,
-            bias_nm=bias,
-            p_points_m=P,
-            jac_points=J,
-            jdqd_points_m_s2=jdqd,
-            rot_pelvis=self._rot_pelvis,
-            p_com_m=self._d_com.copy(),
-            v_com_m_s=self._Jcom @ qvel,
-            jac_com=self._Jcom,
-            plantar_basis=(bases[0], bases[1]),
-            plantar_bases=bases,
-            v_points_m_s=self._V,
-            p_ankle_m=self._d_xanchor[fj],
-            angmom_com=self._d_angmom.copy() if self.with_angular_momentum else np.zeros(3),
-        )
+        kernels.foot_frames(self._d_xaxis, self._d_xanchor, self._foot_joints, self._bases, self._ankle)
+        self._pcom[:] = self._d_com
+        np.dot(self._Jcom, self._d_qvel, out=self._vcom)
+        return self._state
