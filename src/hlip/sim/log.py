@@ -279,32 +279,45 @@ class WalkRecorder:
         self.steps: list[dict[str, Any]] = []
         self.failures: list[dict[str, Any]] = []
         d = backend.data  # views, taken once (an attribute access builds a new view)
+        self._model, self._data = model, d
         self._qpos, self._qvel, self._com = d.qpos, d.qvel, d.subtree_com[1]
+        self._jac_com = np.zeros((3, nv))
+        r = self.rec  # the arrays themselves, bound once (tick writes one row of each)
+        self._t, self._q, self._v, self._tau = r["t"], r["qpos"], r["qvel"], r["torques"]
+        self._dom, self._st = r["domain"], r["stance"]
+        self._cp, self._cv = r["com_position"], r["com_velocity"]
+        self._h, self._ctl, self._ok = r["pelvis_height"], r["controller_s"], r["qp_ok"]
+        self._delta, self._V, self._active = r["qp_delta"], r["clf_value"], r["clf_active"]
 
     def tick(self, i: int, obs: Observation, cmd: Command, info: TickInfo) -> None:
         """Record tick ``i`` (after the controller, before the physics step)."""
         if info.step_event is not None:
             self.steps.append(info.step_event)
-        if info.qp is not None and not info.qp.ok and len(self.failures) < 1000:
-            self.failures.append({"t": obs.t_s, "status": info.qp.status})
+        qp = info.qp
+        if qp is not None and not qp.ok and len(self.failures) < 1000:
+            self.failures.append({"t": obs.t_s, "status": qp.status})
         if i % self.log_every:
             return
-        rec, k, b = self.rec, self.k, self.backend
-        qpos = self._qpos
-        rec["t"][k] = b.data.time
-        rec["qpos"][k] = qpos
-        rec["qvel"][k] = self._qvel
-        rec["torques"][k] = cmd.torques_nm
-        rec["domain"][k] = info.domain
-        rec["stance"][k] = -1 if info.stance is None else int(info.stance)
-        rec["com_position"][k] = self._com
-        rec["com_velocity"][k] = b.com_velocity_in_world_m_s()
-        rec["pelvis_height"][k] = qpos[2]
-        rec["controller_s"][k] = info.tick_s
-        rec["qp_ok"][k] = info.qp.ok if info.qp is not None else True
-        rec["qp_delta"][k] = info.qp.delta if info.qp is not None else 0.0
-        rec["clf_value"][k] = info.qp.problem.V if info.qp is not None else 0.0
-        rec["clf_active"][k] = info.qp.clf_active if info.qp is not None else False
+        k, qpos = self.k, self._qpos
+        self._t[k] = self._data.time
+        self._q[k] = qpos
+        self._v[k] = self._qvel
+        self._tau[k] = cmd.torques_nm
+        self._dom[k] = info.domain
+        self._st[k] = -1 if info.stance is None else info.stance
+        self._cp[k] = self._com
+        # ground-truth COM velocity (MujocoBackend.com_velocity_in_world_m_s), into the log's row
+        mujoco.mj_jacSubtreeCom(self._model, self._data, self._jac_com, 1)
+        np.dot(self._jac_com, self._qvel, out=self._cv[k])
+        self._h[k] = qpos[2]
+        self._ctl[k] = info.tick_s
+        if qp is not None:
+            self._ok[k] = qp.ok
+            self._delta[k] = qp.delta
+            self._V[k] = qp.problem.V
+            self._active[k] = qp.clf_active
+        else:
+            self._ok[k] = True  # the other columns keep their zeros
         self.k = k + 1
 
     def log(

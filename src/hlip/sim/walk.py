@@ -124,17 +124,24 @@ def run_walk(
     wall0 = time.perf_counter()
     next_report = [1.0]
 
-    def on_tick(i: int, obs: Observation, cmd: Command, info: TickInfo) -> None:
-        rec.tick(i, obs, cmd, info)
-        if config.pushes:  # nothing else writes xfrc_applied in this loop
+    # the hooks do per tick only what the run is configured for (pushes, an estimator to score,
+    # progress reports): the plain walk logs, checks finiteness and the fall, nothing else
+    on_tick: Callable[[int, Observation, Command, TickInfo], None] = rec.tick
+    if config.pushes:  # nothing else writes xfrc_applied in this loop
+
+        def on_tick(i: int, obs: Observation, cmd: Command, info: TickInfo) -> None:
+            rec.tick(i, obs, cmd, info)
             xfrc[pelvis] = 0.0
             for p in config.pushes:
                 if p.t_s <= d.time < p.t_s + p.duration_s:
                     xfrc[pelvis, :3] = p.force_n
 
+    stop_on_fall = config.stop_on_fall
+    inekf = estimator if isinstance(estimator, InekfEstimator) else None
+
     def after_step(i: int, obs: Observation) -> bool:
-        if monitor is not None and isinstance(estimator, InekfEstimator) and estimator.core is not None:
-            monitor.record(estimator.core, obs)
+        if monitor is not None and inekf is not None and inekf.core is not None:
+            monitor.record(inekf.core, obs)
         if not math.isfinite(float(qpos.sum())):  # any NaN or inf in the state
             return True
         if progress is not None and d.time >= next_report[0]:
@@ -143,10 +150,21 @@ def run_walk(
         if qpos[2] < FALL_HEIGHT_M:
             if not fall:
                 fall.append(float(d.time))
-            return config.stop_on_fall
+            return stop_on_fall
         return False
 
-    run_loop(backend, estimator, controller, n, LoopHooks(on_tick, after_step))
+    def after_step_plain(i: int, obs: Observation) -> bool:  # after_step without monitor and progress
+        if not math.isfinite(float(qpos.sum())):
+            return True
+        if qpos[2] < FALL_HEIGHT_M:
+            if not fall:
+                fall.append(float(d.time))
+            return stop_on_fall
+        return False
+
+    plain = monitor is None and progress is None
+    hooks = LoopHooks(on_tick, after_step_plain if plain else after_step)
+    run_loop(backend, estimator, controller, n, hooks)
     wall = time.perf_counter() - wall0
     scores = monitor.summary(config.stand_time) if monitor is not None else None
     return rec.log(config, torque_limits_nm(model), wall, fall[0] if fall else None, scores)

@@ -245,7 +245,10 @@ class CassieController:
         threshold while the foot is within ``touchdown_detect_height_m`` of the stance foot's height (leg
         kinematics), or the foot is level with the stance foot."""
         other: cst.Side = "right" if side == "left" else "left"
-        h = float(self._foot_centre(s, side)[2] - self._foot_centre(s, other)[2])
+        P = s.p_points_m  # on floats: the foot centres' heights (the same arithmetic as _foot_centre)
+        h = 0.5 * (float(P[I_TOE[side], 2]) + float(P[I_HEEL[side], 2])) - 0.5 * (
+            float(P[I_TOE[other], 2]) + float(P[I_HEEL[other], 2])
+        )
         deflected = (
             abs(float(obs.q_joints_rad[self.heel_qadr[side]])) > self.cfg.wbc.domain.touchdown_deflection_rad
         )
@@ -262,10 +265,13 @@ class CassieController:
         if not self.commanded and t >= cfg.command_time_s:
             self.commanded = True  # the velocity command is active (ramping, see commanded_velocity)
         # ---- domain switching (hlip.wbc.domain), then what each switch means for the planner
-        switch = self.phases.update(t, lambda: self._touchdown(obs, s, _side(self.stance.other)))
-        if switch is not None and switch.kind is SwitchKind.TOUCHDOWN:
+        phases = self.phases
+        switch = phases.update(t, lambda: self._touchdown(obs, s, _side(phases.stance.other)))
+        if switch is None:
+            pass
+        elif switch.kind is SwitchKind.TOUCHDOWN:
             self._record_touchdown(s)
-        elif switch is not None and switch.kind is SwitchKind.LIFTOFF:
+        elif switch.kind is SwitchKind.LIFTOFF:
             old = switch.previous_stance
             st = self._foot_centre(s, _side(old))
             sw = self._foot_centre(s, _side(self.stance))
@@ -295,7 +301,9 @@ class CassieController:
         if switch is not None and switch.kind is not SwitchKind.TOUCHDOWN:
             self._start_ssp(s, t)
         # ---- outputs and targets
-        if self.domain == Domain.SSP:
+        domain = phases.domain
+        ssp = domain == Domain.SSP
+        if ssp:
             out, yd, ydd, yddd, e, edot, sides = self._ssp_targets(s, t)
         else:
             out, yd, ydd, yddd, sides = self._dsp_targets(s, t)
@@ -303,8 +311,7 @@ class CassieController:
         Jc, jc, pts = self._contact_rows(s, sides)
         s.loop_rows(out=self._loop_out)  # the loop rows on top of the constant spring rows
         Jh, jh = self._Jh, self._jh
-        ny = out.y.shape[0]
-        eps, w_out, tw = self._weights(ny)
+        eps, w_out, tw = self._weights(out.y.shape[0])
         self._yd = yd
         inp = QPInputs(
             mass_matrix=s.mass_matrix,
@@ -334,8 +341,8 @@ class CassieController:
             self.n_fail += 1
         self.tau_prev = res.tau_nm
         info = TickInfo(
-            domain=self.domain,
-            stance=self.stance if self.domain == Domain.SSP else None,
+            domain=domain,
+            stance=phases.stance if ssp else None,
             qp=res,
             tick_s=time.perf_counter() - t0,
             outputs=out,

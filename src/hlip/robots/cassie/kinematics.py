@@ -120,6 +120,8 @@ class KinematicState:
     v_points_m_s: FloatArray | None = None
     # contact_rows' output arrays per stance set, reused at every update of this state
     contact_buffers: dict[tuple[str, ...], tuple[FloatArray, FloatArray]] = field(default_factory=dict)
+    # the output blocks' arrays (hlip.robots.cassie.outputs.ssp_outputs / dsp_outputs) per output set
+    output_buffers: dict[str, tuple[FloatArray, FloatArray, FloatArray]] = field(default_factory=dict)
 
     def loop_rows_full(self) -> tuple[FloatArray, FloatArray]:
         """All 12 loop-closure rows (anchor 1 minus anchor 2, world x, y, z per loop): Jacobian

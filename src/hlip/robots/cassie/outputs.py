@@ -187,12 +187,21 @@ DSP_OUTPUTS: tuple[str, ...] = (
 )
 
 
+def _buffers(s: KinematicState, key: str, ny: int) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The state's arrays (y, jac, jdqd) of the output set ``key``, reused at every update."""
+    buf = s.output_buffers.get(key)
+    if buf is None:
+        nv = s.qvel.shape[0]
+        buf = s.output_buffers[key] = (np.empty(ny), np.empty((ny, nv)), np.empty(ny))
+    return buf
+
+
 def ssp_outputs(s: KinematicState, stance: Side) -> OutputRows:
     """SSP outputs (9): stance and swing leg length, pelvis roll/pitch/yaw, swing foot pitch/yaw,
     step length and step width (the same rows as stacking :func:`leg_length` (stance, swing),
-    :func:`pelvis_euler_zyx`, :func:`foot_pitch_yaw` (swing) and :func:`step_vector`)."""
-    nv = s.qvel.shape[0]
-    y, jac, bias = np.empty(9), np.empty((9, nv)), np.empty(9)
+    :func:`pelvis_euler_zyx`, :func:`foot_pitch_yaw` (swing) and :func:`step_vector`). The arrays
+    are the state's (overwritten at the next evaluation of the same set: copy them to keep them)."""
+    y, jac, bias = _buffers(s, stance, 9)
     kernels.ssp_outputs(
         s.p_points_m, s.jac_points, s.jdqd_points_m_s2, s.rot_pelvis, s.qvel,
         0 if stance == "left" else 1, y, jac, bias,
@@ -203,10 +212,10 @@ def ssp_outputs(s: KinematicState, stance: Side) -> OutputRows:
 def dsp_outputs(s: KinematicState, *, standing: bool) -> OutputRows:
     """DSP outputs: both leg lengths and pelvis roll/pitch/yaw; standing adds the pelvis x, y over
     the feet (7 outputs, else 5). The same rows as stacking :func:`leg_length` (left, right),
-    :func:`pelvis_euler_zyx` and :func:`pelvis_over_feet`."""
-    nv = s.qvel.shape[0]
+    :func:`pelvis_euler_zyx` and :func:`pelvis_over_feet`. The arrays are the state's, as with
+    :func:`ssp_outputs`."""
     ny = 7 if standing else 5
-    y, jac, bias = np.empty(ny), np.empty((ny, nv)), np.empty(ny)
+    y, jac, bias = _buffers(s, "dsp-standing" if standing else "dsp", ny)
     kernels.dsp_outputs(
         s.p_points_m, s.jac_points, s.jdqd_points_m_s2, s.rot_pelvis, s.qvel, s.qpos[0:2],
         standing, y, jac, bias,
