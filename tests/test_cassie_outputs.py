@@ -54,8 +54,9 @@ def test_output_jacobians_match_finite_differences(setup):
         for i in range(model.nv):
             e = np.zeros(model.nv)
             e[i] = 1.0
-            yp = _all_outputs(kin, _integrate(model, qpos, e, h), qvel)[k].y
-            ym = _all_outputs(kin, _integrate(model, qpos, e, -h), qvel)[k].y
+            # the blocks' arrays are the kinematic state's, overwritten by the next update: copied
+            yp = _all_outputs(kin, _integrate(model, qpos, e, h), qvel)[k].y.copy()
+            ym = _all_outputs(kin, _integrate(model, qpos, e, -h), qvel)[k].y.copy()
             fd[:, i] = (yp - ym) / (2 * h)
         assert np.abs(fd - jac).max() < 1e-6, (block.names, np.abs(fd - jac).max(axis=1))
         assert np.all(np.isfinite(y0))
