@@ -14,13 +14,13 @@ from numba import njit
 
 from hlip import numba_cache
 
-__all__ = ["cached_on_disk", "clf_rows", "qp_assemble", "schur_maps"]
+__all__ = ["cached_on_disk", "clf_rows", "qp_assemble", "schur_assemble", "schur_maps"]
 
 
 def cached_on_disk() -> bool | None:
     """Whether numba's on-disk cache holds every kernel of this module compiled for this source,
     numba and CPU (None when it cannot tell; :func:`hlip.numba_cache.cached_on_disk`)."""
-    return numba_cache.cached_on_disk((schur_maps, clf_rows, qp_assemble))
+    return numba_cache.cached_on_disk((schur_maps, clf_rows, qp_assemble, schur_assemble))
 
 
 # ------------------------------------------------------------------ QP
@@ -212,3 +212,17 @@ def qp_assemble(
     g[n - 1] += slack_linear
     C[nf, n - 1] = -1.0
     return u_clf, V
+
+
+@njit(cache=True)
+def schur_assemble(
+    X, Jh, jdqd_h, qdd, lam, Jy, jdqd_y, yddd, Jc, jdqd_c, e, edot, eps, w_out, diag, slack_linear,
+    P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, q0, l0,
+):  # fmt: skip
+    """:func:`schur_maps` (``nr`` = the columns of ``qdd``) then :func:`qp_assemble` on its maps, in
+    one call (the tick's QP build after ``M^-1``); returns (u_clf, V)."""
+    schur_maps(X, Jh, jdqd_h, qdd.shape[1], qdd, lam)
+    return qp_assemble(
+        qdd, lam, Jy, jdqd_y, yddd, Jc, jdqd_c, e, edot, eps, w_out, diag, slack_linear,
+        P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, q0, l0,
+    )  # fmt: skip

@@ -128,6 +128,23 @@ class QPInputs:
     mass_solve: Callable[[FloatArray], FloatArray] | None = None
 
 
+def _mass_solve_rows(inp: QPInputs, buf: _Buffers) -> FloatArray:
+    """``X = Y M^-1`` for the stacked rows ``Y = [B^T; Jc; -h; Jh]`` (in ``buf.Y``) with
+    ``inp.mass_solve``: the right-hand sides of the Schur complement (:func:`_schur_maps`). ``B^T``
+    is copied when a new actuation array is passed (it is the robot's constant)."""
+    assert inp.mass_solve is not None
+    nu, nc = inp.actuation.shape[1], inp.jac_contact.shape[0]
+    nr = nu + nc + 1
+    Y = buf.Y
+    if buf.actuation is not inp.actuation:
+        Y[:nu] = inp.actuation.T
+        buf.actuation = inp.actuation
+    Y[nu : nu + nc] = inp.jac_contact
+    np.negative(inp.bias_nm, out=Y[nu + nc])
+    Y[nr:] = inp.jac_holonomic
+    return inp.mass_solve(Y)
+
+
 def _schur_maps(inp: QPInputs, buf: _Buffers | None = None) -> tuple[FloatArray, FloatArray]:
     """Schur complement on the holonomic rows with ``inp.mass_solve``: ``[qdd_z | qdd_0]`` (nv,
     nu + nc + 1) and ``[lam_z | lam_0]`` (nh, nu + nc + 1), the last column the offset (into
@@ -137,20 +154,13 @@ def _schur_maps(inp: QPInputs, buf: _Buffers | None = None) -> tuple[FloatArray,
     sides ``r`` = columns of B, of Jc^T and ``-h``; all ``M^-1`` products in one ``mass_solve`` of the
     stacked rows, the symmetric positive definite Schur system by one Cholesky solve.
     """
-    assert inp.mass_solve is not None
-    Jh = inp.jac_holonomic
-    nh, nv = Jh.shape
+    nh, nv = inp.jac_holonomic.shape
     nu, nc = inp.actuation.shape[1], inp.jac_contact.shape[0]
     nr = nu + nc + 1
     if buf is None:
         buf = _Buffers(nu, nc, inp.jac_outputs.shape[0], nh, nv, 0)
-    Y = buf.Y
-    Y[:nu] = inp.actuation.T
-    Y[nu : nu + nc] = inp.jac_contact
-    np.negative(inp.bias_nm, out=Y[nu + nc])
-    Y[nr:] = Jh
-    X = inp.mass_solve(Y)
-    kernels.schur_maps(X, Y[nr:], inp.jdqd_holonomic, nr, buf.qdd, buf.lam)
+    X = _mass_solve_rows(inp, buf)
+    kernels.schur_maps(X, buf.Y[nr:], inp.jdqd_holonomic, nr, buf.qdd, buf.lam)
     return buf.qdd, buf.lam
 
 
@@ -254,7 +264,10 @@ def _constant_rows(
 class _Buffers:
     """The arrays of one problem shape (see :class:`QPWorkspace`)."""
 
-    __slots__ = ("A", "C", "H", "Y", "b", "diag", "g", "l0", "lam", "lb", "problem", "q0", "qdd", "u", "ub")
+    __slots__ = (
+        "A", "C", "H", "Y", "actuation", "b", "diag", "g", "l0", "lam", "lb", "problem",
+        "q0", "qdd", "u", "ub",
+    )  # fmt: skip
 
     def __init__(self, nu: int, nc: int, ny: int, nh: int, nv: int, nf: int) -> None:
         n = nu + nc + 1
@@ -265,6 +278,7 @@ class _Buffers:
         self.q0, self.l0 = np.empty(nv), np.empty(nh)
         self.lb, self.ub, self.diag = np.empty(n), np.empty(n), np.empty(n)
         self.problem: QPProblem | None = None
+        self.actuation: FloatArray | None = None  # the B whose transpose Y holds
 
 
 class QPWorkspace:
@@ -302,13 +316,6 @@ def build_qp(inp: QPInputs, workspace: QPWorkspace | None = None) -> QPProblem:
         buf = _Buffers(nu, nc, ny, nh, nv, F.shape[0])
     else:
         buf = workspace.buffers((cp, nu, ny, nh, nv), nu, nc, ny, nh, nv, F.shape[0])
-    if inp.mass_solve is not None:
-        # [qdd_z | qdd_0]: the offset sits in the slack's column, zeroed below (qdd has no slack term)
-        qdd_full, lam_full = _schur_maps(inp, buf)
-    else:
-        Qz, q0_, Lz, l0_ = solve_closed_loop_dynamics(inp)
-        qdd_full = np.ascontiguousarray(np.column_stack((Qz, q0_)))
-        lam_full = np.ascontiguousarray(np.column_stack((Lz, l0_)))
     P, c3 = care_solution()
     diag = buf.diag
     np.multiply(inp.torque_weights, w.torque, out=diag[:nu])
@@ -321,13 +328,28 @@ def build_qp(inp: QPInputs, workspace: QPWorkspace | None = None) -> QPProblem:
         w_out, pd_ref = (inp.output_weights if w.tracking == 1.0 else w.tracking * inp.output_weights), 1.0
     H, g, A, b, C, q0, l0 = buf.H, buf.g, buf.A, buf.b, buf.C, buf.q0, buf.l0
     jy, jc = inp.jac_outputs, inp.jac_contact
-    u_clf, V = kernels.qp_assemble(
-        qdd_full, lam_full, jy if jy.flags.c_contiguous else np.ascontiguousarray(jy), inp.jdqd_outputs,
-        inp.yddot_d, jc if jc.flags.c_contiguous else np.ascontiguousarray(jc), inp.jdqd_contact,
-        inp.e, inp.edot, inp.eps, w_out, diag, w.slack_linear,
-        P[0, 0], P[0, 1], P[1, 1], c3 * (w.clf_rate if w.formulation == "clf" else 1.0), F, pd_ref,
-        H, g, A, b, C, q0, l0,
-    )  # fmt: skip
+    jy = jy if jy.flags.c_contiguous else np.ascontiguousarray(jy)
+    jc = jc if jc.flags.c_contiguous else np.ascontiguousarray(jc)
+    c3_row = c3 * (w.clf_rate if w.formulation == "clf" else 1.0)
+    if inp.mass_solve is not None:
+        # [qdd_z | qdd_0]: the offset sits in the slack's column, zeroed by the kernel (qdd has no
+        # slack term); the Schur complement and the assembly in one compiled call
+        X = _mass_solve_rows(inp, buf)
+        qdd_full, lam_full = buf.qdd, buf.lam
+        u_clf, V = kernels.schur_assemble(
+            X, buf.Y[n:], inp.jdqd_holonomic, qdd_full, lam_full, jy, inp.jdqd_outputs, inp.yddot_d,
+            jc, inp.jdqd_contact, inp.e, inp.edot, inp.eps, w_out, diag, w.slack_linear,
+            P[0, 0], P[0, 1], P[1, 1], c3_row, F, pd_ref, H, g, A, b, C, q0, l0,
+        )  # fmt: skip
+    else:
+        Qz, q0_, Lz, l0_ = solve_closed_loop_dynamics(inp)
+        qdd_full = np.ascontiguousarray(np.column_stack((Qz, q0_)))
+        lam_full = np.ascontiguousarray(np.column_stack((Lz, l0_)))
+        u_clf, V = kernels.qp_assemble(
+            qdd_full, lam_full, jy, inp.jdqd_outputs, inp.yddot_d, jc, inp.jdqd_contact,
+            inp.e, inp.edot, inp.eps, w_out, diag, w.slack_linear,
+            P[0, 0], P[0, 1], P[1, 1], c3_row, F, pd_ref, H, g, A, b, C, q0, l0,
+        )  # fmt: skip
     qdd_map, lam_map = qdd_full, lam_full  # the kernel zeroed their offset (slack) columns in place
     u = buf.u
     u[-1] = u_clf

@@ -38,6 +38,7 @@ __all__ = [
     "contact_rows",
     "dsp_outputs",
     "foot_frames",
+    "load_state",
     "loop_rows",
     "point_kinematics",
     "ssp_outputs",
@@ -49,7 +50,7 @@ FloatArray = NDArray[np.float64]
 
 def _kernels() -> tuple[Any, ...]:
     return (
-        point_kinematics, plantar_bases, foot_frames, loop_rows, contact_rows,
+        load_state, point_kinematics, plantar_bases, foot_frames, loop_rows, contact_rows,
         ssp_outputs, dsp_outputs, ssp_targets,
     )  # fmt: skip
 
@@ -123,9 +124,29 @@ def plantar_bases(axes, out):
 
 
 @njit(cache=True)
-def foot_frames(xaxis, xanchor, joints, bases, ankle):
+def load_state(qpos, qvel, quat, q_joints, v_lin, omega, qd_joints):
+    """The controller's model state from a sensor sample: ``qpos = [0, 0, 0, quat, q_joints]`` (the
+    pelvis at the origin), ``qvel = [v_lin (world), omega (pelvis frame), qd_joints]``."""
+    for i in range(3):
+        qpos[i] = 0.0
+        qvel[i] = v_lin[i]
+        qvel[3 + i] = omega[i]
+    for i in range(4):
+        qpos[3 + i] = quat[i]
+    for i in range(q_joints.shape[0]):
+        qpos[7 + i] = q_joints[i]
+    for i in range(qd_joints.shape[0]):
+        qvel[6 + i] = qd_joints[i]
+
+
+@njit(cache=True)
+def foot_frames(
+    xaxis, xanchor, joints, bases, ankle, frc_bias, frc_passive, bias, com, p_com, jac_com, qvel, v_com
+):
     """Per foot joint ``joints[k]``: the plantar basis of its axis ``xaxis[joints[k]]`` into
-    ``bases[k]`` (as :func:`plantar_bases`) and its anchor ``xanchor[joints[k]]`` into ``ankle[k]``."""
+    ``bases[k]`` (as :func:`plantar_bases`) and its anchor ``xanchor[joints[k]]`` into ``ankle[k]``;
+    and the state's other per-tick vectors: ``bias = frc_bias - frc_passive``, ``p_com = com``,
+    ``v_com = jac_com qvel``."""
     for k in range(joints.shape[0]):
         j = joints[k]
         x, y, z = xaxis[j, 0], xaxis[j, 1], xaxis[j, 2]
@@ -139,6 +160,14 @@ def foot_frames(xaxis, xanchor, joints, bases, ankle):
         bases[k, 1, 2] = x * z * r
         for c in range(3):
             ankle[k, c] = xanchor[j, c]
+    for i in range(bias.shape[0]):
+        bias[i] = frc_bias[i] - frc_passive[i]
+    for c in range(3):
+        p_com[c] = com[c]
+        s = 0.0
+        for i in range(qvel.shape[0]):
+            s += jac_com[c, i] * qvel[i]
+        v_com[c] = s
 
 
 @njit(cache=True)

@@ -239,8 +239,6 @@ class CassieKinematics:
         self._Jcom = np.zeros((3, nv))
         self._J = np.zeros((len(bodies), 3, nv))
         self._g = np.asarray(m.opt.gravity, float).copy()
-        self.qpos = np.zeros(m.nq)
-        self.qvel = np.zeros(nv)
         # views of the MjData arrays read every tick (each attribute access builds a new numpy view,
         # ~0.5 us): taken once, valid as long as self.data lives (its buffers never move)
         d = self.data
@@ -285,14 +283,11 @@ class CassieKinematics:
 
     def update(self, obs: Observation) -> KinematicState:
         """Model state from a sensor sample (pelvis at the origin)."""
-        qpos, qvel = self._d_qpos, self._d_qvel
-        qpos[0:3] = 0.0
-        qpos[3:7] = obs.quat_pelvis_wxyz
-        qpos[7:] = obs.q_joints_rad
         # Free-joint qvel: linear velocity in the world frame, angular velocity in the body frame.
-        qvel[0:3] = obs.v_pelvis_in_world_m_s
-        qvel[3:6] = obs.omega_pelvis_in_pelvis_rad_s
-        qvel[6:] = obs.qd_joints_rad_s
+        kernels.load_state(
+            self._d_qpos, self._d_qvel, obs.quat_pelvis_wxyz, obs.q_joints_rad,
+            obs.v_pelvis_in_world_m_s, obs.omega_pelvis_in_pelvis_rad_s, obs.qd_joints_rad_s,
+        )  # fmt: skip
         return self._evaluate()
 
     def update_state(self, qpos: FloatArray, qvel: FloatArray) -> KinematicState:
@@ -318,13 +313,14 @@ class CassieKinematics:
         if self.with_angular_momentum:
             mujoco.mj_subtreeVel(m, d)
             self._angmom[:] = self._d_angmom
-        np.subtract(self._d_bias, self._d_passive, out=self._bias)
         # points, their Jacobians and Jdot qdot from cdof / cvel / cacc (compiled, see kernels.py)
         kernels.point_kinematics(
             self._d_xpos, self._d_xmat, self._d_com, self._d_cdof, self._d_cvel, self._d_cacc,
             self._bodies, self._offsets, self._mask, self._g, self._P, self._J, self._V, self._jdqd,
         )  # fmt: skip
-        kernels.foot_frames(self._d_xaxis, self._d_xanchor, self._foot_joints, self._bases, self._ankle)
-        self._pcom[:] = self._d_com
-        np.dot(self._Jcom, self._d_qvel, out=self._vcom)
+        kernels.foot_frames(
+            self._d_xaxis, self._d_xanchor, self._foot_joints, self._bases, self._ankle,
+            self._d_bias, self._d_passive, self._bias, self._d_com, self._pcom, self._Jcom,
+            self._d_qvel, self._vcom,
+        )  # fmt: skip
         return self._state

@@ -174,7 +174,11 @@ def solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter):  # pragma: no c
     J = np.ascontiguousarray(Linv.T)
     # unconstrained minimum z = -H^-1 g = -J J^T g
     z = np.zeros(n)
-    w = J.T @ g
+    w = np.zeros(n)  # J^T g, as a loop (numba's @ calls BLAS: its call overhead is the cost here)
+    for i in range(n):
+        gi = g[i]
+        for k in range(n):
+            w[k] += J[i, k] * gi
     for i in range(n):
         s = 0.0
         for k in range(n):
