@@ -69,14 +69,27 @@ SEED_GAITS: dict[str, tuple[str, str, tuple[float, float]]] = {
 }
 
 
-def _timed(fn: Callable[..., Any], sink: list[float]) -> Callable[..., Any]:
-    def wrapper(*args: Any, **kwargs: Any) -> Any:
-        t0 = time.perf_counter()
+def _timed(fn: Callable[..., Any], sink: list[float], cpu: list[float] | None = None) -> Callable[..., Any]:
+    """``fn`` with its wall time appended to ``sink`` (and its thread CPU time to ``cpu``)."""
+    if cpu is None:
+
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
+            t0 = time.perf_counter()
+            out = fn(*args, **kwargs)
+            sink.append(time.perf_counter() - t0)
+            return out
+
+        return wrapper
+
+    def wrapper_cpu(*args: Any, **kwargs: Any) -> Any:
+        c0, t0 = time.thread_time(), time.perf_counter()
         out = fn(*args, **kwargs)
-        sink.append(time.perf_counter() - t0)
+        t1, c1 = time.perf_counter(), time.thread_time()
+        sink.append(t1 - t0)
+        cpu.append(c1 - c0)
         return out
 
-    return wrapper
+    return wrapper_cpu
 
 
 def _instrument(ctl: CassieController) -> tuple[dict[str, list[float]], Callable[[], None]]:
@@ -110,15 +123,18 @@ def _instrument(ctl: CassieController) -> tuple[dict[str, list[float]], Callable
 
 
 class _TimedController:
-    """The controller with its ``step`` timed from outside (call and return included)."""
+    """The controller with its ``step`` timed from outside (call and return included): wall time
+    and the thread's CPU time (``time.thread_time``: not counting the time the process is preempted,
+    which on a loaded machine dominates the wall-time tail)."""
 
     def __init__(self, ctl: CassieController) -> None:
-        self.ctl, self.last_s = ctl, 0.0
+        self.ctl, self.last_s, self.last_cpu_s = ctl, 0.0, 0.0
 
     def step(self, obs: Any) -> tuple[Any, Any]:
-        t0 = time.perf_counter()
+        c0, t0 = time.thread_time(), time.perf_counter()
         out = self.ctl.step(obs)
-        self.last_s = time.perf_counter() - t0
+        t1, c1 = time.perf_counter(), time.thread_time()
+        self.last_s, self.last_cpu_s = t1 - t0, c1 - c0
         return out
 
 
@@ -140,13 +156,14 @@ def run(
     samples, undo = _instrument(ctl) if stages else ({}, lambda: None)
     n = round(duration_s / backend.dt_s)
     tick = np.zeros(n)
+    tick_cpu = np.zeros(n)
     step = np.zeros(n)
     dom = np.zeros(n, np.int8)
     mark = [0.0]
     timed = _TimedController(ctl)
 
     def on_tick(i: int, obs: Any, cmd: Any, info: Any) -> None:
-        tick[i], dom[i] = timed.last_s, info.domain
+        tick[i], tick_cpu[i], dom[i] = timed.last_s, timed.last_cpu_s, info.domain
         mark[0] = time.perf_counter()
 
     def after_step(i: int, obs: Any) -> bool:
@@ -155,8 +172,9 @@ def run(
 
     # MuJoCo's own step alone as well (the issue's denominator): a timer around mujoco.mj_step
     physics: list[float] = []
+    physics_cpu: list[float] = []
     mj_step = backend_module.mujoco.mj_step
-    backend_module.mujoco.mj_step = _timed(mj_step, physics)
+    backend_module.mujoco.mj_step = _timed(mj_step, physics, physics_cpu)
     wall0 = time.perf_counter()
     try:
         run_loop(backend, TruthEstimator(), timed, n, LoopHooks(on_tick, after_step))
@@ -181,6 +199,13 @@ def run(
         "ratio_median_tick_over_mj_step_only": float(np.median(tick) / np.median(physics[-n:])),
         "ratio_p99_tick_over_mj_step_only": float(np.percentile(tick, 99) / np.median(physics[-n:])),
         "realtime_factor": float(n * backend.dt_s / wall),
+        # the same two in thread CPU time (robust to preemption by other jobs on a shared machine)
+        "controller_cpu": stats(tick_cpu),
+        "mj_step_only_cpu": stats(np.asarray(physics_cpu[-n:])),
+        "ratio_median_tick_over_mj_step_only_cpu": float(np.median(tick_cpu) / np.median(physics_cpu[-n:])),
+        "ratio_p99_tick_over_mj_step_only_cpu": float(
+            np.percentile(tick_cpu, 99) / np.median(physics_cpu[-n:])
+        ),
         "budget_us": backend.dt_s * 1e6,
         "pelvis_height_min_m": float(d.qpos[2]),
         # per-stage medians [us] (targets include the outputs; the walking ticks' second half)
@@ -308,6 +333,13 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"mj_step alone:   median {so['median_us']:.1f} us; ratio tick / mj_step alone: median "
             f"{r['ratio_median_tick_over_mj_step_only']:.2f}, p99 {r['ratio_p99_tick_over_mj_step_only']:.2f}"
+        )
+        cc, sc = r["controller_cpu"], r["mj_step_only_cpu"]
+        print(
+            f"CPU time: tick median {cc['median_us']:.0f} us, p99 {cc['p99_us']:.0f} us; mj_step alone "
+            f"median {sc['median_us']:.1f} us; ratio median "
+            f"{r['ratio_median_tick_over_mj_step_only_cpu']:.2f}, "
+            f"p99 {r['ratio_p99_tick_over_mj_step_only_cpu']:.2f}"
         )
         print(
             f"closed-loop real-time factor: {r['realtime_factor']:.2f} (budget {r['budget_us']:.0f} us/tick)"

@@ -265,8 +265,8 @@ class _Buffers:
     """The arrays of one problem shape (see :class:`QPWorkspace`)."""
 
     __slots__ = (
-        "A", "C", "H", "Y", "actuation", "b", "diag", "g", "l0", "lam", "lb", "problem",
-        "q0", "qdd", "u", "ub",
+        "A", "C", "H", "Y", "actuation", "b", "diag", "diag_of", "g", "l0", "lam", "lb", "limits_of",
+        "problem", "q0", "qdd", "u", "ub",
     )  # fmt: skip
 
     def __init__(self, nu: int, nc: int, ny: int, nh: int, nv: int, nf: int) -> None:
@@ -279,6 +279,8 @@ class _Buffers:
         self.lb, self.ub, self.diag = np.empty(n), np.empty(n), np.empty(n)
         self.problem: QPProblem | None = None
         self.actuation: FloatArray | None = None  # the B whose transpose Y holds
+        self.diag_of: tuple[FloatArray, QPWeights] | None = None  # what diag was built from
+        self.limits_of: FloatArray | None = None  # the torque limits lb / ub hold
 
 
 class QPWorkspace:
@@ -318,9 +320,13 @@ def build_qp(inp: QPInputs, workspace: QPWorkspace | None = None) -> QPProblem:
         buf = workspace.buffers((cp, nu, ny, nh, nv), nu, nc, ny, nh, nv, F.shape[0])
     P, c3 = care_solution()
     diag = buf.diag
-    np.multiply(inp.torque_weights, w.torque, out=diag[:nu])
-    diag[nu : nu + nc] = w.force
-    diag[-1] = w.clf_slack if w.formulation == "clf" else w.slack
+    of = buf.diag_of
+    if of is None or of[0] is not inp.torque_weights or of[1] is not w:  # another array or weights
+        np.multiply(inp.torque_weights, w.torque, out=diag[:nu])
+        diag[nu : nu + nc] = w.force
+        diag[-1] = w.clf_slack if w.formulation == "clf" else w.slack
+        # kept only for read-only torque weights (the controller's): a writeable array may change
+        buf.diag_of = (inp.torque_weights, w) if not inp.torque_weights.flags.writeable else None
     if w.formulation == "clf":
         w_out = w.tracking * inp.output_weights * (inp.eps / float(np.max(inp.eps)))
         pd_ref = 0.0
@@ -356,8 +362,11 @@ def build_qp(inp: QPInputs, workspace: QPWorkspace | None = None) -> QPProblem:
     lb, ub = buf.lb, buf.ub
     if buf.problem is None:  # constant entries, once per buffer set
         lb[:], ub[:] = lb0, ub0
-    np.negative(inp.torque_limits_nm, out=lb[:nu])
-    ub[:nu] = inp.torque_limits_nm
+    if buf.limits_of is not inp.torque_limits_nm:
+        np.negative(inp.torque_limits_nm, out=lb[:nu])
+        ub[:nu] = inp.torque_limits_nm
+        # kept only for a read-only array (the controller's): a writeable one may change in place
+        buf.limits_of = inp.torque_limits_nm if not inp.torque_limits_nm.flags.writeable else None
     p = buf.problem
     if p is None or workspace is None or p.qdd_map is not qdd_map:
         p = QPProblem(

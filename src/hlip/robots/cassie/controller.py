@@ -137,6 +137,7 @@ class CassieController:
         for a in range(nu):
             self.B[model.jnt_dofadr[model.actuator_trnid[a, 0]], a] = 1.0
         self.tau_max = torque_limits_nm(model)
+        self.tau_max.flags.writeable = False  # (build_qp then copies it into its bounds once)
         self.mass_kg = float(model.body_subtreemass[1])
         self.spring_dofs = spring_dofs(model)
         S = np.zeros((len(self.spring_dofs), nv))

@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 from hlip.robots.cassie import kernels
 from hlip.robots.cassie import spec as cst
 from hlip.robots.observation import Observation
+from hlip.wbc.tasks import OutputRows
 
 __all__ = [
     "I_HEEL",
@@ -121,7 +122,7 @@ class KinematicState:
     # contact_rows' output arrays per stance set, reused at every update of this state
     contact_buffers: dict[tuple[str, ...], tuple[FloatArray, FloatArray]] = field(default_factory=dict)
     # the output blocks' arrays (hlip.robots.cassie.outputs.ssp_outputs / dsp_outputs) per output set
-    output_buffers: dict[str, tuple[FloatArray, FloatArray, FloatArray]] = field(default_factory=dict)
+    output_buffers: dict[str, OutputRows] = field(default_factory=dict)
 
     def loop_rows_full(self) -> tuple[FloatArray, FloatArray]:
         """All 12 loop-closure rows (anchor 1 minus anchor 2, world x, y, z per loop): Jacobian

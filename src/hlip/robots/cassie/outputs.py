@@ -187,13 +187,13 @@ DSP_OUTPUTS: tuple[str, ...] = (
 )
 
 
-def _buffers(s: KinematicState, key: str, ny: int) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """The state's arrays (y, jac, jdqd) of the output set ``key``, reused at every update."""
-    buf = s.output_buffers.get(key)
-    if buf is None:
-        nv = s.qvel.shape[0]
-        buf = s.output_buffers[key] = (np.empty(ny), np.empty((ny, nv)), np.empty(ny))
-    return buf
+def _rows(s: KinematicState, key: str, names: tuple[str, ...]) -> OutputRows:
+    """The state's output block of the set ``key`` (its arrays reused at every update)."""
+    rows = s.output_buffers.get(key)
+    if rows is None:
+        ny, nv = len(names), s.qvel.shape[0]
+        rows = s.output_buffers[key] = OutputRows(names, np.empty(ny), np.empty((ny, nv)), np.empty(ny))
+    return rows
 
 
 def ssp_outputs(s: KinematicState, stance: Side) -> OutputRows:
@@ -201,12 +201,12 @@ def ssp_outputs(s: KinematicState, stance: Side) -> OutputRows:
     step length and step width (the same rows as stacking :func:`leg_length` (stance, swing),
     :func:`pelvis_euler_zyx`, :func:`foot_pitch_yaw` (swing) and :func:`step_vector`). The arrays
     are the state's (overwritten at the next evaluation of the same set: copy them to keep them)."""
-    y, jac, bias = _buffers(s, stance, 9)
+    rows = _rows(s, stance, SSP_OUTPUTS[stance])
     kernels.ssp_outputs(
         s.p_points_m, s.jac_points, s.jdqd_points_m_s2, s.rot_pelvis, s.qvel,
-        0 if stance == "left" else 1, y, jac, bias,
+        0 if stance == "left" else 1, rows.y, rows.jac, rows.jdqd,
     )  # fmt: skip
-    return OutputRows(SSP_OUTPUTS[stance], y, jac, bias)
+    return rows
 
 
 def dsp_outputs(s: KinematicState, *, standing: bool) -> OutputRows:
@@ -214,13 +214,12 @@ def dsp_outputs(s: KinematicState, *, standing: bool) -> OutputRows:
     the feet (7 outputs, else 5). The same rows as stacking :func:`leg_length` (left, right),
     :func:`pelvis_euler_zyx` and :func:`pelvis_over_feet`. The arrays are the state's, as with
     :func:`ssp_outputs`."""
-    ny = 7 if standing else 5
-    y, jac, bias = _buffers(s, "dsp-standing" if standing else "dsp", ny)
+    rows = _rows(s, "dsp-standing" if standing else "dsp", DSP_OUTPUTS if standing else DSP_OUTPUTS[:5])
     kernels.dsp_outputs(
         s.p_points_m, s.jac_points, s.jdqd_points_m_s2, s.rot_pelvis, s.qvel, s.qpos[0:2],
-        standing, y, jac, bias,
+        standing, rows.y, rows.jac, rows.jdqd,
     )  # fmt: skip
-    return OutputRows(DSP_OUTPUTS if standing else DSP_OUTPUTS[:5], y, jac, bias)
+    return rows
 
 
 def ssp_outputs_reference(s: KinematicState, stance: Side) -> OutputRows:
