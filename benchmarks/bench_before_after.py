@@ -12,7 +12,8 @@ definition of every figure; it uses only APIs the baseline has), or the baseline
 ``--own-bench``; the runs alternate (before, after, after+osqp, before,
 ...) so that a change of machine load hits all of them alike. Prints, per variant, the controller
 tick median / p99 over the runs (min-max of the medians), the backend step, the ratio tick / step
-(load-independent) and the real-time factor; ``--json`` prints all runs.
+(load-independent), the real-time factor and, per run, the thread CPU times of the tick and of
+``mj_step`` alone with their ratios (robust to preemption); ``--json`` prints all runs.
 """
 
 from __future__ import annotations
@@ -71,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     print(
         f"{'variant':16s} tick median [us] (runs)      p99 [us]   step [us]  tick/step  RTF"
-        "  tick/mj_step alone"
+        "  tick/mj_step alone  CPU: tick [us], mj_step alone [us], median ratio, p99 ratio"
     )
     for name, rs in runs.items():
         med = [r["controller"]["median_us"] for r in rs]
@@ -80,12 +81,20 @@ def main(argv: list[str] | None = None) -> int:
         ratio = [r["ratio_median_tick_over_mj_step"] for r in rs]
         rtf = [r["realtime_factor"] for r in rs]
         runs_txt = ", ".join(f"{m:.0f}" for m in med)
+        cpu = "; ".join(
+            f"{r['controller_cpu']['median_us']:.0f}, {r['mj_step_only_cpu']['median_us']:.1f}, "
+            f"{r['ratio_median_tick_over_mj_step_only_cpu']:.2f}, "
+            f"{r['ratio_p99_tick_over_mj_step_only_cpu']:.2f}"
+            for r in rs
+        )
         print(
             f"{name:16s} {sorted(med)[len(med) // 2]:6.0f} ({runs_txt:18s})  {max(p99):7.0f}   "
             f"{sorted(stp)[len(stp) // 2]:7.1f}   {sorted(ratio)[len(ratio) // 2]:6.1f}   "
             f"{sorted(rtf)[len(rtf) // 2]:.2f}  "
             + ", ".join(f"{r['ratio_median_tick_over_mj_step_only']:.2f}" for r in rs if "mj_step_only" in r)
+            + f"  [{cpu}]"
         )
+    print(f"load average (1 min) at the end: {os.getloadavg()[0]:.2f}")
     return 0
 
 
