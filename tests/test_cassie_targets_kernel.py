@@ -1,7 +1,8 @@
 """The compiled SSP targets (hlip.robots.cassie.kernels.ssp_targets) against the Python trajectory
 functions of hlip.planner.trajectories (smooth_blend, leg_length_targets, swing_height_target), the
 swing-leg-length-from-height geometry written out on the points, and the step blend of the seed's
-smoothing construction, over the whole SSP and past its nominal end, for both swing targets."""
+smoothing construction, over the whole SSP and past its nominal end, for both swing targets; and
+the compiled standing / walking-DSP targets (kernels.dsp_targets) against the same formulas."""
 
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ from hlip.planner import GaitParams, leg_length_targets, smooth_blend, swing_hei
 from hlip.robots.cassie import kernels, load_model
 from hlip.robots.cassie.controller import CassieController, ControllerConfig
 from hlip.robots.cassie.kinematics import I_HEEL, I_HIP, I_TOE
-from hlip.robots.cassie.outputs import ssp_outputs
+from hlip.robots.cassie.outputs import dsp_outputs, ssp_outputs
 from hlip.sim.backend import MujocoBackend
 
 
@@ -105,3 +106,46 @@ def test_ssp_targets_match_the_python_trajectories(state, swing_target, stance, 
         np.testing.assert_allclose(e, out.y - ref_yd, atol=1e-12)
         np.testing.assert_allclose(edot, out.jac @ s.qvel - ref_ydd, atol=1e-11)
         assert math.isfinite(float(yd.sum()))
+
+
+@pytest.mark.parametrize("case", ["stand", "stand-sway", "dsp", "dsp-profile"])
+def test_dsp_targets_match_the_python_formulas(state, case):
+    """Standing: legs blended to L0 (smooth_blend over blend_s), pelvis over the feet at minus the
+    COM offset plus the sway cubic in y; walking DSP: legs at L0 or the profile's (trailing,
+    leading) values, the pelvis rows with zero error and the measured velocity as desired."""
+    _, s = state
+    out = dsp_outputs(s, standing=True)
+    L0, Ll0, Lr0, blend_s = 0.84, 0.80, 0.82, 0.6
+    a2, a3, tau = 1.3, -2.1, 0.17
+    trail, lead = np.array([0.86, 0.2, -1.0]), np.array([0.83, -0.1, 3.0])
+    bufs = [np.full(7, np.nan) for _ in range(5)]
+    standing = case.startswith("stand")
+    sway_on, profile = case == "stand-sway", case == "dsp-profile"
+    for t in (0.0, 0.2, 0.55, 0.9):
+        kernels.dsp_targets(
+            standing, t, blend_s, L0, Ll0, Lr0, s.p_com_m, sway_on, a2, a3, tau,
+            profile, 1, trail, lead, out.y, out.jac, s.qvel, *bufs,
+        )  # fmt: skip
+        yd, ydd, yddd, e, edot = bufs
+        ref = np.zeros((3, 7))
+        if standing:
+            c, dc, ddc = smooth_blend(t, blend_s)
+            ref[:, 0] = ((1 - c) * Ll0 + c * L0, dc * (L0 - Ll0), ddc * (L0 - Ll0))
+            ref[:, 1] = ((1 - c) * Lr0 + c * L0, dc * (L0 - Lr0), ddc * (L0 - Lr0))
+            p, v, a = (a2 * tau**2 + a3 * tau**3, 2 * a2 * tau + 3 * a3 * tau**2, 2 * a2 + 6 * a3 * tau)
+            if not sway_on:
+                p = v = a = 0.0
+            ref[:, 5] = (-s.p_com_m[0], 0.0, 0.0)
+            ref[:, 6] = (-s.p_com_m[1] + p, v, a)
+        else:
+            ref[0, :2] = L0
+            if profile:  # the trailing leg is the right one (index 1)
+                ref[:, 1], ref[:, 0] = trail, lead
+            ref[0, 5:] = out.y[5:]
+            ref[1, 5:] = out.jac[5:] @ s.qvel
+        for got, want in zip((yd, ydd, yddd), ref, strict=True):
+            np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12, err_msg=f"{case} t={t}")
+        np.testing.assert_allclose(e, out.y - ref[0], atol=1e-12)
+        np.testing.assert_allclose(edot, out.jac @ s.qvel - ref[1], atol=1e-11)
+        if not standing:
+            assert np.all(e[5:] == 0.0) and np.all(np.abs(edot[5:]) < 1e-12)

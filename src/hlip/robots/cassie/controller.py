@@ -173,7 +173,7 @@ class CassieController:
         self.stance_start_m = config.planner.gait.leg_length_m
         self.step0 = np.zeros(2)
         self.stand_start: dict[str, float] | None = None
-        self.sway: tuple[FloatArray, FloatArray] | None = None
+        self.sway: tuple[float, float] | None = None  # the standing sway's cubic (a2, a3)
         self.n_fail = 0
         self.last_desired_step = np.zeros(2)
         self._plan: tuple[float, float] | None = None
@@ -197,6 +197,10 @@ class CassieController:
         # the SSP targets' outputs (yd, ydd, yddd, e, edot), overwritten every SSP tick
         self._ssp_buf = tuple(np.zeros(len(SSP_OUTPUTS["left"])) for _ in range(5))
         self._sides: dict[str, list[cst.Side]] = {"left": ["left"], "right": ["right"]}
+        self._both_feet: list[cst.Side] = ["left", "right"]
+        # the standing / DSP targets' outputs (yd, ydd, yddd, e, edot), overwritten every such tick
+        self._dsp_buf = tuple(np.zeros(len(DSP_OUTPUTS)) for _ in range(5))
+        self._no_profile = (0.0, 0.0, 0.0)
         self._qp_ws = QPWorkspace()  # build_qp's arrays: last_problem is overwritten every tick
         self.last_inputs: QPInputs | None = None
         self.last_problem: QPProblem | None = None
@@ -305,10 +309,9 @@ class CassieController:
         domain = phases.domain
         ssp = domain == Domain.SSP
         if ssp:
-            out, yd, ydd, yddd, e, edot, sides = self._ssp_targets(s, t)
+            out, yd, _ydd, yddd, e, edot, sides = self._ssp_targets(s, t)
         else:
-            out, yd, ydd, yddd, sides = self._dsp_targets(s, t)
-            e, edot = out.y - yd, out.jac @ s.qvel - ydd
+            out, yd, _ydd, yddd, e, edot, sides = self._dsp_targets(s, t)
         Jc, jc, pts = self._contact_rows(s, sides)
         s.loop_rows(out=self._loop_out)  # the loop rows on top of the constant spring rows
         Jh, jh = self._Jh, self._jh
@@ -474,50 +477,46 @@ class CassieController:
         return out, yd, ydd, yddd, e, edot, self._sides[st]
 
     def _dsp_targets(self, s: KinematicState, t: float):
+        """Standing and walking-DSP outputs, targets and errors (one compiled call,
+        :func:`hlip.robots.cassie.kernels.dsp_targets`; the sway's cubic and the aSLIP profile's
+        values from Python)."""
         cfg, gp = self.cfg, self.cfg.planner.gait
-        standing = self.domain == Domain.STAND
+        standing = self.phases.domain == Domain.STAND
         # Walking DSP also carries the pelvis x, y rows, with zero error and zero desired
         # acceleration: the H-LIP's DSP moves the COM at constant velocity, so the QP is asked not to
         # accelerate the pelvis horizontally (a cost only: V and LgV of these rows are zero).
         out = dsp_outputs(s, standing=True)
-        L0 = gp.leg_length_m
+        yd, ydd, yddd, e, edot = self._dsp_buf
+        trail = lead = self._no_profile
+        sway_on, a2, a3, tau = False, 0.0, 0.0, 0.0
         if standing:
             if self.stand_start is None:
                 self.stand_start = {"L_left": float(out.y[0]), "L_right": float(out.y[1])}
-            c, dc, ddc = smooth_blend(t, 0.6 * cfg.stand_time_s)
-            Ll = (1 - c) * self.stand_start["L_left"] + c * L0
-            Lr = (1 - c) * self.stand_start["L_right"] + c * L0
-            dLl = dc * (L0 - self.stand_start["L_left"])
-            dLr = dc * (L0 - self.stand_start["L_right"])
-            ddLl = ddc * (L0 - self.stand_start["L_left"])
-            ddLr = ddc * (L0 - self.stand_start["L_right"])
             # COM over the feet: pelvis target = feet centre + (pelvis - COM) + sway
-            com_off = -s.p_com_m[:2]  # pelvis at the origin
-            sway, dsway, ddsway = self._sway(s, t)
-            yd = np.array([Ll, Lr, 0.0, 0.0, 0.0, com_off[0] + sway[0], com_off[1] + sway[1]])
-            ydd = np.array([dLl, dLr, 0.0, 0.0, 0.0, dsway[0], dsway[1]])
-            yddd = np.array([ddLl, ddLr, 0.0, 0.0, 0.0, ddsway[0], ddsway[1]])
-        else:
-            yd = np.array([L0, L0, 0.0, 0.0, 0.0, out.y[5], out.y[6]])
-            ydd = np.zeros(7)
-            yddd = np.zeros(7)
-            if cfg.leg_profile is not None:
-                # trailing = the stance leg of the SSP that ended (self.stance until the next SSP)
-                trail, lead = cfg.leg_profile.dsp(gp, t - self.t_domain)
-                i_tr, i_ld = (0, 1) if self.stance is Stance.LEFT else (1, 0)
-                yd[i_tr], ydd[i_tr], yddd[i_tr] = trail
-                yd[i_ld], ydd[i_ld], yddd[i_ld] = lead
-            ydd[5:] = out.jac[5:] @ s.qvel
-        return out, yd, ydd, yddd, ["left", "right"]
+            t_sw0 = cfg.stand_time_s - cfg.sway_time_s
+            if t >= t_sw0:
+                sway_on = True
+                a2, a3 = self._sway_cubic(s)
+                tau = min(t - t_sw0, cfg.sway_time_s)
+        elif cfg.leg_profile is not None:
+            # trailing = the stance leg of the SSP that ended (self.stance until the next SSP)
+            trail, lead = cfg.leg_profile.dsp(gp, t - self.t_domain)
+        start = self.stand_start or {"L_left": 0.0, "L_right": 0.0}
+        kernels.dsp_targets(
+            standing, t, 0.6 * cfg.stand_time_s, gp.leg_length_m, start["L_left"], start["L_right"],
+            s.p_com_m, sway_on, a2, a3, tau, cfg.leg_profile is not None,
+            0 if self.phases.stance is Stance.LEFT else 1, np.asarray(trail), np.asarray(lead),
+            out.y, out.jac, s.qvel, yd, ydd, yddd, e, edot,
+        )  # fmt: skip
+        return out, yd, ydd, yddd, e, edot, self._both_feet
 
-    def _sway(self, s: KinematicState, t: float) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """COM offset from the feet centre during standing: a cubic from rest to the first left-stance
-        post-impact state of the stepping-in-place orbit (y relative to the left foot) at stand end."""
-        cfg = self.cfg
-        t_sw0 = cfg.stand_time_s - cfg.sway_time_s
-        if t < t_sw0:
-            return np.zeros(2), np.zeros(2), np.zeros(2)
+    def _sway_cubic(self, s: KinematicState) -> tuple[float, float]:
+        """Coefficients (a2, a3) of the COM's sway from the feet centre during standing (the last
+        ``sway_time_s`` of it), evaluated at its first tick: the cubic ``a2 tau^2 + a3 tau^3`` from
+        rest to the first left-stance post-impact state of the stepping-in-place orbit (y relative to
+        the left foot) at stand end."""
         if self.sway is None:
+            cfg = self.cfg
             fl, fr = self._foot_centre(s, "left"), self._foot_centre(s, "right")
             half = 0.5 * (fl[1] - fr[1])
             orbit = self.planner.coronal.orbit.stance(Stance.LEFT)
@@ -532,10 +531,5 @@ class CassieController:
             # cubic p(tau) with p(0)=0, p'(0)=0, p(T)=y, p'(T)=v
             a2 = (3 * y_target - v_target * T) / T**2
             a3 = (v_target * T - 2 * y_target) / T**3
-            self.sway = (np.array([a2, a3]), np.array([0.0]))
-        a2, a3 = self.sway[0]
-        tau = min(t - t_sw0, cfg.sway_time_s)
-        p = a2 * tau**2 + a3 * tau**3
-        v = 2 * a2 * tau + 3 * a3 * tau**2
-        a = 2 * a2 + 6 * a3 * tau
-        return np.array([0.0, p]), np.array([0.0, v]), np.array([0.0, a])
+            self.sway = (float(a2), float(a3))
+        return self.sway

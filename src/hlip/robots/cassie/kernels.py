@@ -37,6 +37,7 @@ __all__ = [
     "cached_on_disk",
     "contact_rows",
     "dsp_outputs",
+    "dsp_targets",
     "foot_frames",
     "load_state",
     "loop_rows",
@@ -51,7 +52,7 @@ FloatArray = NDArray[np.float64]
 def _kernels() -> tuple[Any, ...]:
     return (
         load_state, point_kinematics, plantar_bases, foot_frames, loop_rows, contact_rows,
-        ssp_outputs, dsp_outputs, ssp_targets,
+        ssp_outputs, dsp_outputs, ssp_targets, dsp_targets,
     )  # fmt: skip
 
 
@@ -502,3 +503,66 @@ def ssp_targets(
         for j in range(nv):
             s += jac[i, j] * qvel[j]
         edot[i] = s - ydd[i]
+
+
+@njit(cache=True)
+def _errors(y, jac, qvel, yd, ydd, e, edot):
+    """``e = y - yd``, ``edot = jac qvel - ydd``."""
+    nv = qvel.shape[0]
+    for i in range(yd.shape[0]):
+        e[i] = y[i] - yd[i]
+        s = 0.0
+        for j in range(nv):
+            s += jac[i, j] * qvel[j]
+        edot[i] = s - ydd[i]
+
+
+@njit(cache=True)
+def dsp_targets(
+    standing, t, blend_s, L0, L_left0, L_right0, p_com, sway_on, a2, a3, tau,
+    profile, i_trail, trail, lead, y, jac, qvel, yd, ydd, yddd, e, edot,
+):  # fmt: skip
+    """Desired outputs of standing and of the walking DSP in :func:`dsp_outputs`' row order (7,
+    standing set: legs, pelvis angles, pelvis x, y over the feet) and their errors ``e``, ``edot``
+    (CassieController's standing and DSP targets, on floats).
+
+    Standing: leg lengths blended from their first values ``L_left0``, ``L_right0`` to ``L0`` by
+    the quintic over ``blend_s``; the pelvis over the feet at minus the COM offset ``p_com`` plus,
+    with ``sway_on``, the cubic sway ``a2 tau^2 + a3 tau^3`` in y. Walking DSP: both legs at ``L0``
+    or, with ``profile``, the trailing leg (index ``i_trail``) at ``trail`` and the other at
+    ``lead`` (each (L, Ldot, Lddot)); the pelvis rows with zero error and zero desired acceleration
+    (their desired velocity is the measured one)."""
+    for i in range(7):
+        yd[i] = 0.0
+        ydd[i] = 0.0
+        yddd[i] = 0.0
+    nv = qvel.shape[0]
+    if standing:
+        c, dc, ddc = smooth_blend(t, blend_s)
+        yd[0] = (1 - c) * L_left0 + c * L0
+        yd[1] = (1 - c) * L_right0 + c * L0
+        ydd[0] = dc * (L0 - L_left0)
+        ydd[1] = dc * (L0 - L_right0)
+        yddd[0] = ddc * (L0 - L_left0)
+        yddd[1] = ddc * (L0 - L_right0)
+        p = v = a = 0.0
+        if sway_on:
+            p = a2 * math.pow(tau, 2.0) + a3 * math.pow(tau, 3.0)
+            v = 2 * a2 * tau + 3 * a3 * math.pow(tau, 2.0)
+            a = 2 * a2 + 6 * a3 * tau
+        yd[5] = -p_com[0] + 0.0
+        yd[6] = -p_com[1] + p
+        ydd[6], yddd[6] = v, a
+    else:
+        yd[0] = yd[1] = L0
+        if profile:
+            i_lead = 1 - i_trail
+            yd[i_trail], ydd[i_trail], yddd[i_trail] = trail[0], trail[1], trail[2]
+            yd[i_lead], ydd[i_lead], yddd[i_lead] = lead[0], lead[1], lead[2]
+        yd[5], yd[6] = y[5], y[6]
+        for i in range(5, 7):
+            s = 0.0
+            for j in range(nv):
+                s += jac[i, j] * qvel[j]
+            ydd[i] = s
+    _errors(y, jac, qvel, yd, ydd, e, edot)
