@@ -423,24 +423,29 @@ class CassieController:
         st = _side(self.stance)
         # H-LIP pivot: sagittal, the ankle (foot joint) -- the stance foot torque is kept near zero,
         # so the ground reaction passes through it; coronal, the foot's contact line (foot centre).
-        fc = self._foot_centre(s, st)
+        # on floats (the same arithmetic as _foot_centre and numpy's on the state's arrays)
+        P = s.p_points_m
+        it, ih = I_TOE[st], I_HEEL[st]
+        fc_y = 0.5 * (float(P[it, 1]) + float(P[ih, 1]))
+        fc_z = 0.5 * (float(P[it, 2]) + float(P[ih, 2]))
         ankle_x = float(s.p_ankle_m[0 if st == "left" else 1, 0])
-        x, y = s.p_com_m[0] - ankle_x, s.p_com_m[1] - fc[1]
-        vx, vy = s.v_com_m_s[0], s.v_com_m_s[1]
+        px, py, pz = s.p_com_m.tolist()
+        x, y = px - ankle_x, py - fc_y
+        cvx, cvy, cvz = s.v_com_m_s.tolist()
+        vx, vy = cvx, cvy
         if self.cfg.planner.velocity_estimate == "angular-momentum":
             # H-LIP velocity from the angular momentum about the stance pivot, L = L_com + m r x v:
             # for the LIP, vx = L_y / (m z0) and vy = -L_x / (m z0). Unlike the COM velocity it is
             # not moved by internal motions (swing leg, pelvis), only by gravity about the pivot.
-            # on floats: only the horizontal components of L are needed
-            rx, ry, rz = float(x), float(y), float(s.p_com_m[2] - fc[2])
-            cvx, cvy, cvz = s.v_com_m_s.tolist()
+            # only the horizontal components of L are needed
+            rx, ry, rz = x, y, pz - fc_z
             Lx_com, Ly_com, _ = s.angmom_com.tolist()
             m = self.mass_kg
             Lx = Lx_com + m * (ry * cvz - rz * cvy)
             Ly = Ly_com + m * (rz * cvx - rx * cvz)
             vx = Ly / (m * gp.z0_m)
             vy = -Lx / (m * gp.z0_m)
-        return float(x), float(vx), float(y), float(vy)
+        return x, vx, y, vy
 
     def _ssp_targets(self, s: KinematicState, t: float):
         """SSP outputs, their targets and errors (:func:`hlip.robots.cassie.kernels.ssp_targets`, one
