@@ -51,7 +51,7 @@ FloatArray = NDArray[np.float64]
 
 def _kernels() -> tuple[Any, ...]:
     return (
-        load_state, point_kinematics, plantar_bases, foot_frames, loop_rows, contact_rows,
+        load_state, point_kinematics, foot_frames, loop_rows, contact_rows,
         ssp_outputs, dsp_outputs, ssp_targets, dsp_targets,
     )  # fmt: skip
 
@@ -109,22 +109,6 @@ def point_kinematics(xpos, xmat, com, cdof, cvel, cacc, bodies, offsets, mask, g
 
 
 @njit(cache=True)
-def plantar_bases(axes, out):
-    """Per foot-joint axis ``ax`` (rows of ``axes``, close to world y) two unit rows normal to it:
-    ``e1 = ax x e_x / |.| = (0, az, -ay) / n``, ``e2 = ax x e1``; ``out`` (2, 2, 3)."""
-    for s in range(2):
-        x, y, z = axes[s, 0], axes[s, 1], axes[s, 2]
-        n2 = y * y + z * z
-        k = 1.0 / math.sqrt(n2)
-        out[s, 0, 0] = 0.0
-        out[s, 0, 1] = z * k
-        out[s, 0, 2] = -y * k
-        out[s, 1, 0] = -n2 * k
-        out[s, 1, 1] = x * y * k
-        out[s, 1, 2] = x * z * k
-
-
-@njit(cache=True)
 def load_state(qpos, qvel, quat, q_joints, v_lin, omega, qd_joints):
     """The controller's model state from a sensor sample: ``qpos = [0, 0, 0, quat, q_joints]`` (the
     pelvis at the origin), ``qvel = [v_lin (world), omega (pelvis frame), qd_joints]``."""
@@ -144,8 +128,9 @@ def load_state(qpos, qvel, quat, q_joints, v_lin, omega, qd_joints):
 def foot_frames(
     xaxis, xanchor, joints, bases, ankle, frc_bias, frc_passive, bias, com, p_com, jac_com, qvel, v_com
 ):
-    """Per foot joint ``joints[k]``: the plantar basis of its axis ``xaxis[joints[k]]`` into
-    ``bases[k]`` (as :func:`plantar_bases`) and its anchor ``xanchor[joints[k]]`` into ``ankle[k]``;
+    """Per foot joint ``joints[k]``: the plantar basis of its axis ``ax = xaxis[joints[k]]`` (close
+    to world y) into ``bases[k]``, two unit rows normal to it, ``e1 = ax x e_x / |.| = (0, az, -ay) /
+    n`` and ``e2 = ax x e1``, and its anchor ``xanchor[joints[k]]`` into ``ankle[k]``;
     and the state's other per-tick vectors: ``bias = frc_bias - frc_passive``, ``p_com = com``,
     ``v_com = jac_com qvel``."""
     for k in range(joints.shape[0]):
