@@ -25,11 +25,11 @@ from hlip.planner import (
     AslipLegProfile,
     PlannerConfig,
     StepPlanner,
-    leg_length_targets,
     smooth_blend,
     swing_height_target,
     swing_length_target,
 )
+from hlip.robots.cassie import kernels
 from hlip.robots.cassie import spec as cst
 from hlip.robots.cassie.kinematics import (
     I_HEEL,
@@ -52,7 +52,7 @@ from hlip.robots.cassie.outputs import (
 from hlip.robots.observation import Command, Observation
 from hlip.wbc.config import WbcConfig
 from hlip.wbc.domain import DomainMachine, SwitchKind
-from hlip.wbc.qp import QPInputs, QPProblem, QPResult, build_qp
+from hlip.wbc.qp import QPInputs, QPProblem, QPResult, QPWorkspace, build_qp
 from hlip.wbc.solvers import QPSolver, make_solver
 from hlip.wbc.tasks import OutputRows, indices
 
@@ -140,6 +140,7 @@ class CassieController:
         for a in range(nu):
             self.B[model.jnt_dofadr[model.actuator_trnid[a, 0]], a] = 1.0
         self.tau_max = torque_limits_nm(model)
+        self.tau_max.flags.writeable = False  # (build_qp then copies it into its bounds once)
         self.mass_kg = float(model.body_subtreemass[1])
         self.spring_dofs = spring_dofs(model)
         S = np.zeros((len(self.spring_dofs), nv))
@@ -148,6 +149,7 @@ class CassieController:
         n_loop = N_LOOP_ROWS  # independent loop rows (kinematics.KinematicState.loop_rows)
         self._Jh = np.vstack([np.zeros((n_loop, nv)), S])
         self._jh = np.zeros(n_loop + S.shape[0])
+        self._loop_out = (self._Jh[:n_loop], self._jh[:n_loop])
         self.heel_qadr = {
             s: int(model.jnt_qposadr[model.joint(cst.joint(s, "heel-spring")).id]) - 7 for s in cst.SIDES
         }
@@ -174,13 +176,35 @@ class CassieController:
         self.stance_start_m = config.planner.gait.leg_length_m
         self.step0 = np.zeros(2)
         self.stand_start: dict[str, float] | None = None
-        self.sway: tuple[FloatArray, FloatArray] | None = None
+        self.sway: tuple[float, float] | None = None  # the standing sway's cubic (a2, a3)
         self.n_fail = 0
         self.last_desired_step = np.zeros(2)
         self._plan: tuple[float, float] | None = None
         self._plan_tick = 0
         self._plan_ts = 0.0
         self._plan_rate = np.zeros(2)
+        self._plan_arr = np.zeros(2)
+        # the gait constants of the compiled SSP targets (kernels.PAR_*), fixed for the run
+        gp = config.planner.gait
+        par = np.zeros(kernels.N_PAR)
+        par[kernels.PAR_T_SSP], par[kernels.PAR_L0] = gp.t_ssp_s, gp.leg_length_m
+        par[kernels.PAR_PUSH_OFF], par[kernels.PAR_TD_EXT] = gp.push_off_m, gp.touchdown_extension_m
+        par[kernels.PAR_LATE_EXT], par[kernels.PAR_RETRACTION] = gp.late_extension_m_s, gp.swing_retraction_m
+        par[kernels.PAR_Z_END] = gp.swing_touchdown_height_m
+        par[kernels.PAR_LATE_DESCENT] = gp.late_descent_m_s
+        par[kernels.PAR_APEX] = gp.swing_apex_m
+        par[kernels.PAR_BLEND_S] = gp.blend_fraction * gp.t_ssp_s
+        par[kernels.PAR_FOOT_HEIGHT] = 1.0 if gp.swing_target == "foot-height" else 0.0
+        par.flags.writeable = False
+        self._gait_par = par
+        # the SSP targets' outputs (yd, ydd, yddd, e, edot), overwritten every SSP tick
+        self._ssp_buf = tuple(np.zeros(len(SSP_OUTPUTS["left"])) for _ in range(5))
+        self._sides: dict[str, list[cst.Side]] = {"left": ["left"], "right": ["right"]}
+        self._both_feet: list[cst.Side] = ["left", "right"]
+        # the standing / DSP targets' outputs (yd, ydd, yddd, e, edot), overwritten every such tick
+        self._dsp_buf = tuple(np.zeros(len(DSP_OUTPUTS)) for _ in range(5))
+        self._no_profile = (0.0, 0.0, 0.0)
+        self._qp_ws = QPWorkspace()  # build_qp's arrays: last_problem is overwritten every tick
         self.last_inputs: QPInputs | None = None
         self.last_problem: QPProblem | None = None
         self.swing_z0 = 0.0
@@ -229,7 +253,10 @@ class CassieController:
         threshold while the foot is within ``touchdown_detect_height_m`` of the stance foot's height (leg
         kinematics), or the foot is level with the stance foot."""
         other: cst.Side = "right" if side == "left" else "left"
-        h = float(self._foot_centre(s, side)[2] - self._foot_centre(s, other)[2])
+        P = s.p_points_m  # on floats: the foot centres' heights (the same arithmetic as _foot_centre)
+        h = 0.5 * (float(P[I_TOE[side], 2]) + float(P[I_HEEL[side], 2])) - 0.5 * (
+            float(P[I_TOE[other], 2]) + float(P[I_HEEL[other], 2])
+        )
         deflected = (
             abs(float(obs.q_joints_rad[self.heel_qadr[side]])) > self.cfg.wbc.domain.touchdown_deflection_rad
         )
@@ -246,10 +273,13 @@ class CassieController:
         if not self.commanded and t >= cfg.command_time_s:
             self.commanded = True  # the velocity command is active (ramping, see commanded_velocity)
         # ---- domain switching (hlip.wbc.domain), then what each switch means for the planner
-        switch = self.phases.update(t, lambda: self._touchdown(obs, s, _side(self.stance.other)))
-        if switch is not None and switch.kind is SwitchKind.TOUCHDOWN:
+        phases = self.phases
+        switch = phases.update(t, lambda: self._touchdown(obs, s, _side(phases.stance.other)))
+        if switch is None:
+            pass
+        elif switch.kind is SwitchKind.TOUCHDOWN:
             self._record_touchdown(s)
-        elif switch is not None and switch.kind is SwitchKind.LIFTOFF:
+        elif switch.kind is SwitchKind.LIFTOFF:
             old = switch.previous_stance
             st = self._foot_centre(s, _side(old))
             sw = self._foot_centre(s, _side(self.stance))
@@ -279,19 +309,16 @@ class CassieController:
         if switch is not None and switch.kind is not SwitchKind.TOUCHDOWN:
             self._start_ssp(s, t)
         # ---- outputs and targets
-        if self.domain == Domain.SSP:
-            out, yd, ydd, yddd, sides = self._ssp_targets(s, t)
+        domain = phases.domain
+        ssp = domain == Domain.SSP
+        if ssp:
+            out, yd, _ydd, yddd, e, edot, sides = self._ssp_targets(s, t)
         else:
-            out, yd, ydd, yddd, sides = self._dsp_targets(s, t)
+            out, yd, _ydd, yddd, e, edot, sides = self._dsp_targets(s, t)
         Jc, jc, pts = self._contact_rows(s, sides)
-        loop_J, loop_jd = s.loop_rows()
-        nl = loop_J.shape[0]
-        Jh, jh = self._Jh, self._jh  # loop rows on top of the constant spring rows
-        Jh[:nl] = loop_J
-        jh[:nl] = loop_jd
-        ny = out.y.shape[0]
-        eps, w_out, tw = self._weights(ny)
-        e = out.y - yd
+        s.loop_rows(out=self._loop_out)  # the loop rows on top of the constant spring rows
+        Jh, jh = self._Jh, self._jh
+        eps, w_out, tw = self._weights(out.y.shape[0])
         self._yd = yd
         inp = QPInputs(
             mass_matrix=s.mass_matrix,
@@ -305,7 +332,7 @@ class CassieController:
             jac_outputs=out.jac,
             jdqd_outputs=out.jdqd,
             e=e,
-            edot=out.jac @ s.qvel - ydd,
+            edot=edot,
             yddot_d=yddd,
             eps=eps,
             output_weights=w_out,
@@ -314,15 +341,15 @@ class CassieController:
             weights=cfg.wbc.weights,
             mass_solve=self.kin.solve_mass,
         )
-        problem = build_qp(inp)
+        problem = build_qp(inp, self._qp_ws)
         self.last_inputs, self.last_problem = inp, problem  # for inspection and tests
         res = self.solver.solve(problem, fallback_tau_nm=self.tau_prev)
         if not res.ok:
             self.n_fail += 1
         self.tau_prev = res.tau_nm
         info = TickInfo(
-            domain=self.domain,
-            stance=self.stance if self.domain == Domain.SSP else None,
+            domain=domain,
+            stance=phases.stance if ssp else None,
             qp=res,
             tick_s=time.perf_counter() - t0,
             outputs=out,
@@ -370,7 +397,7 @@ class CassieController:
                 self.planner.set_velocity(v)
             self._ramp_done = v == self.cfg.velocity and t >= self.cfg.command_time_s
         self._plan, self._plan_tick = None, 0
-        self._plan_rate = np.zeros(2)
+        self._plan_rate[:] = 0.0
         stance = self.stance
         swing = _side(stance.other)
         self.swing_start_m = float(leg_length(s, swing).y[0])
@@ -399,57 +426,70 @@ class CassieController:
         st = _side(self.stance)
         # H-LIP pivot: sagittal, the ankle (foot joint) -- the stance foot torque is kept near zero,
         # so the ground reaction passes through it; coronal, the foot's contact line (foot centre).
-        fc = self._foot_centre(s, st)
+        # on floats (the same arithmetic as _foot_centre and numpy's on the state's arrays)
+        P = s.p_points_m
+        it, ih = I_TOE[st], I_HEEL[st]
+        fc_y = 0.5 * (float(P[it, 1]) + float(P[ih, 1]))
+        fc_z = 0.5 * (float(P[it, 2]) + float(P[ih, 2]))
         ankle_x = float(s.p_ankle_m[0 if st == "left" else 1, 0])
-        x, y = s.p_com_m[0] - ankle_x, s.p_com_m[1] - fc[1]
-        vx, vy = s.v_com_m_s[0], s.v_com_m_s[1]
+        px, py, pz = s.p_com_m.tolist()
+        x, y = px - ankle_x, py - fc_y
+        cvx, cvy, cvz = s.v_com_m_s.tolist()
+        vx, vy = cvx, cvy
         if self.cfg.planner.velocity_estimate == "angular-momentum":
             # H-LIP velocity from the angular momentum about the stance pivot, L = L_com + m r x v:
             # for the LIP, vx = L_y / (m z0) and vy = -L_x / (m z0). Unlike the COM velocity it is
             # not moved by internal motions (swing leg, pelvis), only by gravity about the pivot.
-            # on floats: only the horizontal components of L are needed
-            rx, ry, rz = float(x), float(y), float(s.p_com_m[2] - fc[2])
-            cvx, cvy, cvz = s.v_com_m_s.tolist()
+            # only the horizontal components of L are needed
+            rx, ry, rz = x, y, pz - fc_z
             Lx_com, Ly_com, _ = s.angmom_com.tolist()
             m = self.mass_kg
             Lx = Lx_com + m * (ry * cvz - rz * cvy)
             Ly = Ly_com + m * (rz * cvx - rx * cvz)
             vx = Ly / (m * gp.z0_m)
             vy = -Lx / (m * gp.z0_m)
-        return float(x), float(vx), float(y), float(vy)
+        return x, vx, y, vy
 
     def _ssp_targets(self, s: KinematicState, t: float):
+        """SSP outputs, their targets and errors (:func:`hlip.robots.cassie.kernels.ssp_targets`, one
+        compiled call: the leg lengths of hlip.planner.trajectories, the swing height, the step blend);
+        the planner and the aSLIP leg profile stay in Python."""
         gp = self.cfg.planner.gait
         ts = t - self.t_domain
         st = _side(self.stance)
         out = ssp_outputs(s, st)
-        (Ls, Lsd, Lsdd), (Lw, Lwd, Lwdd) = leg_length_targets(gp, ts, self.swing_start_m)
-        if self.cfg.leg_profile is not None:
-            Ls, Lsd, Lsdd = self.cfg.leg_profile.stance(gp, ts, self.stance_start_m, self.last_ssp_s)
+        profile = self.cfg.leg_profile
+        if profile is not None:
+            Lp, Lpd, Lpdd = profile.stance(gp, ts, self.stance_start_m, self.last_ssp_s)
+        else:
+            Lp = Lpd = Lpdd = 0.0
         # the H-LIP step law is re-evaluated every `planner_decimation` ticks (2 ms): its output is
         # smooth and the closed-form prediction costs more than the rest of the targets
         if self._plan_tick % self.cfg.planner.decimation == 0 or self._plan is None:
             x, vx, y, vy = self._hlip_state(s)
             self._plan = self.planner.desired_steps(x, vx, y, vy, ts, self.stance)
+            self._plan_arr[:] = self._plan
             self._plan_ts = ts
             if self.cfg.planner.step_rate_feedforward or gp.step_rate_model == "pivot":
                 r = self.planner.desired_step_rates(x, vx, y, vy, ts, self.stance, self._plan)
-                self._plan_rate = np.array(r)
+                self._plan_rate[:] = r
         self._plan_tick += 1
-        c, dc, ddc = smooth_blend(ts, self.cfg.planner.gait.blend_fraction * gp.t_ssp_s)
         # between evaluations the plan moves on at its rate (zero unless step_rate_feedforward)
-        rate = self._plan_rate
-        ld = np.asarray(self._plan) + rate * (ts - self._plan_ts)
-        self.last_desired_step = ld
-        step = (1 - c) * self.step0 + c * ld
-        dstep = dc * (ld - self.step0) + c * rate
-        ddstep = ddc * (ld - self.step0) + 2 * dc * rate
-        if gp.swing_target == "foot-height":
-            Lw, Lwd, Lwdd = self._swing_length_from_height(s, ts, ddstep)
-        yd = np.array([Ls, Lw, 0.0, 0.0, 0.0, 0.0, 0.0, step[0], step[1]])
-        ydd = np.array([Lsd, Lwd, 0.0, 0.0, 0.0, 0.0, 0.0, dstep[0], dstep[1]])
-        yddd = np.array([Lsdd, Lwdd, 0.0, 0.0, 0.0, 0.0, 0.0, ddstep[0], ddstep[1]])
-        return out, yd, ydd, yddd, [st]
+        yd, ydd, yddd, e, edot = self._ssp_buf
+        kernels.ssp_targets(
+            self._gait_par, ts, self.swing_start_m, self.swing_z0, profile is not None, Lp, Lpd, Lpdd,
+            self._plan_arr, self._plan_rate, self._plan_ts, self.step0,
+            s.p_points_m, s.v_points_m_s, 0 if st == "left" else 1, out.y, out.jac, s.qvel,
+            yd, ydd, yddd, e, edot, self.last_desired_step,
+        )  # fmt: skip
+        if gp.swing_target == "foot-height" and gp.swing_length_ff == "full":
+            # issue 9 (f): the swing length's exact second derivative (an option; the kernel's
+            # default keeps the height term only), from the step rows' planned acceleration
+            Lw, Lwd, Lwdd = self._swing_length_from_height(s, ts, yddd[7:9])
+            yd[1], ydd[1], yddd[1] = Lw, Lwd, Lwdd
+            e[1] = float(out.y[1]) - Lw
+            edot[1] = float(out.jac[1] @ s.qvel) - Lwd
+        return out, yd, ydd, yddd, e, edot, self._sides[st]
 
     def _swing_length_from_height(
         self, s: KinematicState, ts: float, ddstep: FloatArray | None = None
@@ -485,50 +525,46 @@ class CassieController:
         return swing_length_target((dx, dy), (vx, vy), (ax, ay), pz - z_st - z, vz - dz, ddz, full)
 
     def _dsp_targets(self, s: KinematicState, t: float):
+        """Standing and walking-DSP outputs, targets and errors (one compiled call,
+        :func:`hlip.robots.cassie.kernels.dsp_targets`; the sway's cubic and the aSLIP profile's
+        values from Python)."""
         cfg, gp = self.cfg, self.cfg.planner.gait
-        standing = self.domain == Domain.STAND
+        standing = self.phases.domain == Domain.STAND
         # Walking DSP also carries the pelvis x, y rows, with zero error and zero desired
         # acceleration: the H-LIP's DSP moves the COM at constant velocity, so the QP is asked not to
         # accelerate the pelvis horizontally (a cost only: V and LgV of these rows are zero).
         out = dsp_outputs(s, standing=True)
-        L0 = gp.leg_length_m
+        yd, ydd, yddd, e, edot = self._dsp_buf
+        trail = lead = self._no_profile
+        sway_on, a2, a3, tau = False, 0.0, 0.0, 0.0
         if standing:
             if self.stand_start is None:
                 self.stand_start = {"L_left": float(out.y[0]), "L_right": float(out.y[1])}
-            c, dc, ddc = smooth_blend(t, 0.6 * cfg.stand_time_s)
-            Ll = (1 - c) * self.stand_start["L_left"] + c * L0
-            Lr = (1 - c) * self.stand_start["L_right"] + c * L0
-            dLl = dc * (L0 - self.stand_start["L_left"])
-            dLr = dc * (L0 - self.stand_start["L_right"])
-            ddLl = ddc * (L0 - self.stand_start["L_left"])
-            ddLr = ddc * (L0 - self.stand_start["L_right"])
             # COM over the feet: pelvis target = feet centre + (pelvis - COM) + sway
-            com_off = -s.p_com_m[:2]  # pelvis at the origin
-            sway, dsway, ddsway = self._sway(s, t)
-            yd = np.array([Ll, Lr, 0.0, 0.0, 0.0, com_off[0] + sway[0], com_off[1] + sway[1]])
-            ydd = np.array([dLl, dLr, 0.0, 0.0, 0.0, dsway[0], dsway[1]])
-            yddd = np.array([ddLl, ddLr, 0.0, 0.0, 0.0, ddsway[0], ddsway[1]])
-        else:
-            yd = np.array([L0, L0, 0.0, 0.0, 0.0, out.y[5], out.y[6]])
-            ydd = np.zeros(7)
-            yddd = np.zeros(7)
-            if cfg.leg_profile is not None:
-                # trailing = the stance leg of the SSP that ended (self.stance until the next SSP)
-                trail, lead = cfg.leg_profile.dsp(gp, t - self.t_domain)
-                i_tr, i_ld = (0, 1) if self.stance is Stance.LEFT else (1, 0)
-                yd[i_tr], ydd[i_tr], yddd[i_tr] = trail
-                yd[i_ld], ydd[i_ld], yddd[i_ld] = lead
-            ydd[5:] = out.jac[5:] @ s.qvel
-        return out, yd, ydd, yddd, ["left", "right"]
+            t_sw0 = cfg.stand_time_s - cfg.sway_time_s
+            if t >= t_sw0:
+                sway_on = True
+                a2, a3 = self._sway_cubic(s)
+                tau = min(t - t_sw0, cfg.sway_time_s)
+        elif cfg.leg_profile is not None:
+            # trailing = the stance leg of the SSP that ended (self.stance until the next SSP)
+            trail, lead = cfg.leg_profile.dsp(gp, t - self.t_domain)
+        start = self.stand_start or {"L_left": 0.0, "L_right": 0.0}
+        kernels.dsp_targets(
+            standing, t, 0.6 * cfg.stand_time_s, gp.leg_length_m, start["L_left"], start["L_right"],
+            s.p_com_m, sway_on, a2, a3, tau, cfg.leg_profile is not None,
+            0 if self.phases.stance is Stance.LEFT else 1, np.asarray(trail), np.asarray(lead),
+            out.y, out.jac, s.qvel, yd, ydd, yddd, e, edot,
+        )  # fmt: skip
+        return out, yd, ydd, yddd, e, edot, self._both_feet
 
-    def _sway(self, s: KinematicState, t: float) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """COM offset from the feet centre during standing: a cubic from rest to the first left-stance
-        post-impact state of the stepping-in-place orbit (y relative to the left foot) at stand end."""
-        cfg = self.cfg
-        t_sw0 = cfg.stand_time_s - cfg.sway_time_s
-        if t < t_sw0:
-            return np.zeros(2), np.zeros(2), np.zeros(2)
+    def _sway_cubic(self, s: KinematicState) -> tuple[float, float]:
+        """Coefficients (a2, a3) of the COM's sway from the feet centre during standing (the last
+        ``sway_time_s`` of it), evaluated at its first tick: the cubic ``a2 tau^2 + a3 tau^3`` from
+        rest to the first left-stance post-impact state of the stepping-in-place orbit (y relative to
+        the left foot) at stand end."""
         if self.sway is None:
+            cfg = self.cfg
             fl, fr = self._foot_centre(s, "left"), self._foot_centre(s, "right")
             half = 0.5 * (fl[1] - fr[1])
             orbit = self.planner.coronal.orbit.stance(Stance.LEFT)
@@ -543,10 +579,5 @@ class CassieController:
             # cubic p(tau) with p(0)=0, p'(0)=0, p(T)=y, p'(T)=v
             a2 = (3 * y_target - v_target * T) / T**2
             a3 = (v_target * T - 2 * y_target) / T**3
-            self.sway = (np.array([a2, a3]), np.array([0.0]))
-        a2, a3 = self.sway[0]
-        tau = min(t - t_sw0, cfg.sway_time_s)
-        p = a2 * tau**2 + a3 * tau**3
-        v = 2 * a2 * tau + 3 * a3 * tau**2
-        a = 2 * a2 + 6 * a3 * tau
-        return np.array([0.0, p]), np.array([0.0, v]), np.array([0.0, a])
+            self.sway = (float(a2), float(a3))
+        return self.sway

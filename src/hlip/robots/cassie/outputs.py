@@ -187,31 +187,39 @@ DSP_OUTPUTS: tuple[str, ...] = (
 )
 
 
+def _rows(s: KinematicState, key: str, names: tuple[str, ...]) -> OutputRows:
+    """The state's output block of the set ``key`` (its arrays reused at every update)."""
+    rows = s.output_buffers.get(key)
+    if rows is None:
+        ny, nv = len(names), s.qvel.shape[0]
+        rows = s.output_buffers[key] = OutputRows(names, np.empty(ny), np.empty((ny, nv)), np.empty(ny))
+    return rows
+
+
 def ssp_outputs(s: KinematicState, stance: Side) -> OutputRows:
     """SSP outputs (9): stance and swing leg length, pelvis roll/pitch/yaw, swing foot pitch/yaw,
     step length and step width (the same rows as stacking :func:`leg_length` (stance, swing),
-    :func:`pelvis_euler_zyx`, :func:`foot_pitch_yaw` (swing) and :func:`step_vector`)."""
-    nv = s.qvel.shape[0]
-    y, jac, bias = np.empty(9), np.empty((9, nv)), np.empty(9)
+    :func:`pelvis_euler_zyx`, :func:`foot_pitch_yaw` (swing) and :func:`step_vector`). The arrays
+    are the state's (overwritten at the next evaluation of the same set: copy them to keep them)."""
+    rows = _rows(s, stance, SSP_OUTPUTS[stance])
     kernels.ssp_outputs(
         s.p_points_m, s.jac_points, s.jdqd_points_m_s2, s.rot_pelvis, s.qvel,
-        0 if stance == "left" else 1, y, jac, bias,
+        0 if stance == "left" else 1, rows.y, rows.jac, rows.jdqd,
     )  # fmt: skip
-    return OutputRows(SSP_OUTPUTS[stance], y, jac, bias)
+    return rows
 
 
 def dsp_outputs(s: KinematicState, *, standing: bool) -> OutputRows:
     """DSP outputs: both leg lengths and pelvis roll/pitch/yaw; standing adds the pelvis x, y over
     the feet (7 outputs, else 5). The same rows as stacking :func:`leg_length` (left, right),
-    :func:`pelvis_euler_zyx` and :func:`pelvis_over_feet`."""
-    nv = s.qvel.shape[0]
-    ny = 7 if standing else 5
-    y, jac, bias = np.empty(ny), np.empty((ny, nv)), np.empty(ny)
+    :func:`pelvis_euler_zyx` and :func:`pelvis_over_feet`. The arrays are the state's, as with
+    :func:`ssp_outputs`."""
+    rows = _rows(s, "dsp-standing" if standing else "dsp", DSP_OUTPUTS if standing else DSP_OUTPUTS[:5])
     kernels.dsp_outputs(
         s.p_points_m, s.jac_points, s.jdqd_points_m_s2, s.rot_pelvis, s.qvel, s.qpos[0:2],
-        standing, y, jac, bias,
+        standing, rows.y, rows.jac, rows.jdqd,
     )  # fmt: skip
-    return OutputRows(DSP_OUTPUTS if standing else DSP_OUTPUTS[:5], y, jac, bias)
+    return rows
 
 
 def ssp_outputs_reference(s: KinematicState, stance: Side) -> OutputRows:

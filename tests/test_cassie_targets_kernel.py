@@ -1,0 +1,151 @@
+"""The compiled SSP targets (hlip.robots.cassie.kernels.ssp_targets) against the Python trajectory
+functions of hlip.planner.trajectories (smooth_blend, leg_length_targets, swing_height_target), the
+swing-leg-length-from-height geometry written out on the points, and the step blend of the seed's
+smoothing construction, over the whole SSP and past its nominal end, for both swing targets; and
+the compiled standing / walking-DSP targets (kernels.dsp_targets) against the same formulas."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from hlip.planner import GaitParams, leg_length_targets, smooth_blend, swing_height_target
+from hlip.robots.cassie import kernels, load_model
+from hlip.robots.cassie.controller import CassieController, ControllerConfig
+from hlip.robots.cassie.kinematics import I_HEEL, I_HIP, I_TOE
+from hlip.robots.cassie.outputs import dsp_outputs, ssp_outputs
+from hlip.sim.backend import MujocoBackend
+
+
+@pytest.fixture(scope="module")
+def state():
+    model = load_model()
+    backend = MujocoBackend(model)
+    obs = backend.reset()
+    ctl = CassieController(model, ControllerConfig())
+    rng = np.random.default_rng(5)
+    s = ctl.kin.update(obs)
+    s = ctl.kin.update_state(s.qpos.copy(), 0.5 * rng.standard_normal(model.nv))
+    return ctl, s
+
+
+def _swing_length_reference(s, st: str, sw: str, z: float, dz: float, ddz: float):
+    """Swing leg length that puts the swing foot centre at height z above the stance foot."""
+    P, V = s.p_points_m, s.v_points_m_s
+    fc = 0.5 * (P[I_TOE[sw]] + P[I_HEEL[sw]])
+    vfc = 0.5 * (V[I_TOE[sw]] + V[I_HEEL[sw]])
+    z_st = 0.5 * (P[I_TOE[st]][2] + P[I_HEEL[st]][2])
+    vz_st = 0.5 * (V[I_TOE[st]][2] + V[I_HEEL[st]][2])
+    hip, vhip = P[I_HIP[sw]], V[I_HIP[sw]]
+    d = np.array([fc[0] - hip[0], fc[1] - hip[1], hip[2] - z_st - z])
+    vd = np.array([vfc[0] - vhip[0], vfc[1] - vhip[1], vhip[2] - vz_st - dz])
+    L = float(np.linalg.norm(d))
+    return L, float(d @ vd) / L, -d[2] * ddz / L
+
+
+def _par(gp: GaitParams) -> np.ndarray:
+    par = np.zeros(kernels.N_PAR)
+    par[kernels.PAR_T_SSP], par[kernels.PAR_L0] = gp.t_ssp_s, gp.leg_length_m
+    par[kernels.PAR_PUSH_OFF], par[kernels.PAR_TD_EXT] = gp.push_off_m, gp.touchdown_extension_m
+    par[kernels.PAR_LATE_EXT], par[kernels.PAR_RETRACTION] = gp.late_extension_m_s, gp.swing_retraction_m
+    par[kernels.PAR_Z_END], par[kernels.PAR_LATE_DESCENT] = gp.swing_touchdown_height_m, gp.late_descent_m_s
+    par[kernels.PAR_APEX] = gp.swing_apex_m
+    par[kernels.PAR_BLEND_S] = gp.blend_fraction * gp.t_ssp_s
+    par[kernels.PAR_FOOT_HEIGHT] = 1.0 if gp.swing_target == "foot-height" else 0.0
+    return par
+
+
+def test_the_controller_packs_the_gait_constants_as_the_kernel_reads_them(state):
+    ctl, _ = state
+    np.testing.assert_array_equal(ctl._gait_par, _par(ctl.cfg.planner.gait))
+
+
+def test_smooth_blend_matches_the_planner():
+    for d in (0.3, 0.2975):
+        for s in np.linspace(-0.05, 0.35, 41):
+            np.testing.assert_allclose(kernels.smooth_blend(s, d), smooth_blend(s, d), rtol=1e-14, atol=1e-13)
+
+
+@pytest.mark.parametrize("swing_target", ["foot-height", "profile"])
+@pytest.mark.parametrize("stance", ["left", "right"])
+@pytest.mark.parametrize("profile", [False, True])
+def test_ssp_targets_match_the_python_trajectories(state, swing_target, stance, profile):
+    _, s = state
+    gp = dataclasses.replace(GaitParams(), swing_target=swing_target, push_off_m=0.02)
+    sw = "right" if stance == "left" else "left"
+    out = ssp_outputs(s, stance)
+    par = _par(gp)
+    plan, rate, step0 = np.array([0.11, -0.23]), np.array([0.4, -0.2]), np.array([-0.05, 0.21])
+    swing_start, z0, plan_ts = 0.81, 0.012, 0.04
+    Lp = (0.85, 0.1, -2.0)
+    bufs = [np.full(9, np.nan) for _ in range(5)]
+    ld = np.zeros(2)
+    for ts in np.linspace(0.0, 1.3 * gp.t_ssp_s, 27):
+        kernels.ssp_targets(
+            par, ts, swing_start, z0, profile, *Lp, plan, rate, plan_ts, step0,
+            s.p_points_m, s.v_points_m_s, 0 if stance == "left" else 1, out.y, out.jac, s.qvel,
+            *bufs, ld,
+        )  # fmt: skip
+        yd, ydd, yddd, e, edot = bufs
+        (Ls, Lsd, Lsdd), (Lw, Lwd, Lwdd) = leg_length_targets(gp, ts, swing_start)
+        if profile:
+            Ls, Lsd, Lsdd = Lp
+        if swing_target == "foot-height":
+            Lw, Lwd, Lwdd = _swing_length_reference(s, stance, sw, *swing_height_target(gp, ts, z0))
+        c, dc, ddc = smooth_blend(ts, gp.blend_fraction * gp.t_ssp_s)
+        lk = plan + rate * (ts - plan_ts)
+        ref_yd = np.array([Ls, Lw, 0, 0, 0, 0, 0, *((1 - c) * step0 + c * lk)])
+        ref_ydd = np.array([Lsd, Lwd, 0, 0, 0, 0, 0, *(dc * (lk - step0) + c * rate)])
+        ref_yddd = np.array([Lsdd, Lwdd, 0, 0, 0, 0, 0, *(ddc * (lk - step0) + 2 * dc * rate)])
+        for got, ref in ((yd, ref_yd), (ydd, ref_ydd), (yddd, ref_yddd)):
+            np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12, err_msg=f"ts={ts}")
+        np.testing.assert_allclose(ld, lk, rtol=1e-14, atol=1e-15)
+        np.testing.assert_allclose(e, out.y - ref_yd, atol=1e-12)
+        np.testing.assert_allclose(edot, out.jac @ s.qvel - ref_ydd, atol=1e-11)
+        assert math.isfinite(float(yd.sum()))
+
+
+@pytest.mark.parametrize("case", ["stand", "stand-sway", "dsp", "dsp-profile"])
+def test_dsp_targets_match_the_python_formulas(state, case):
+    """Standing: legs blended to L0 (smooth_blend over blend_s), pelvis over the feet at minus the
+    COM offset plus the sway cubic in y; walking DSP: legs at L0 or the profile's (trailing,
+    leading) values, the pelvis rows with zero error and the measured velocity as desired."""
+    _, s = state
+    out = dsp_outputs(s, standing=True)
+    L0, Ll0, Lr0, blend_s = 0.84, 0.80, 0.82, 0.6
+    a2, a3, tau = 1.3, -2.1, 0.17
+    trail, lead = np.array([0.86, 0.2, -1.0]), np.array([0.83, -0.1, 3.0])
+    bufs = [np.full(7, np.nan) for _ in range(5)]
+    standing = case.startswith("stand")
+    sway_on, profile = case == "stand-sway", case == "dsp-profile"
+    for t in (0.0, 0.2, 0.55, 0.9):
+        kernels.dsp_targets(
+            standing, t, blend_s, L0, Ll0, Lr0, s.p_com_m, sway_on, a2, a3, tau,
+            profile, 1, trail, lead, out.y, out.jac, s.qvel, *bufs,
+        )  # fmt: skip
+        yd, ydd, yddd, e, edot = bufs
+        ref = np.zeros((3, 7))
+        if standing:
+            c, dc, ddc = smooth_blend(t, blend_s)
+            ref[:, 0] = ((1 - c) * Ll0 + c * L0, dc * (L0 - Ll0), ddc * (L0 - Ll0))
+            ref[:, 1] = ((1 - c) * Lr0 + c * L0, dc * (L0 - Lr0), ddc * (L0 - Lr0))
+            p, v, a = (a2 * tau**2 + a3 * tau**3, 2 * a2 * tau + 3 * a3 * tau**2, 2 * a2 + 6 * a3 * tau)
+            if not sway_on:
+                p = v = a = 0.0
+            ref[:, 5] = (-s.p_com_m[0], 0.0, 0.0)
+            ref[:, 6] = (-s.p_com_m[1] + p, v, a)
+        else:
+            ref[0, :2] = L0
+            if profile:  # the trailing leg is the right one (index 1)
+                ref[:, 1], ref[:, 0] = trail, lead
+            ref[0, 5:] = out.y[5:]
+            ref[1, 5:] = out.jac[5:] @ s.qvel
+        for got, want in zip((yd, ydd, yddd), ref, strict=True):
+            np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12, err_msg=f"{case} t={t}")
+        np.testing.assert_allclose(e, out.y - ref[0], atol=1e-12)
+        np.testing.assert_allclose(edot, out.jac @ s.qvel - ref[1], atol=1e-11)
+        if not standing:
+            assert np.all(e[5:] == 0.0) and np.all(np.abs(edot[5:]) < 1e-12)
