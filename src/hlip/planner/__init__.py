@@ -8,7 +8,7 @@ from hlip.planner.config import PlannerConfig
 from hlip.planner.gait_params import GaitParams
 from hlip.planner.leg_profile import AslipLegProfile, AslipMapping
 from hlip.planner.step_planner import StepPlanner
-from hlip.planner.trajectories import leg_length_targets, smooth_blend, swing_height_target
+from hlip.planner.trajectories import leg_length_targets, level_hip_length, smooth_blend, swing_height_target
 
 __all__ = [
     "AslipLegProfile",
@@ -17,6 +17,7 @@ __all__ = [
     "PlannerConfig",
     "StepPlanner",
     "leg_length_targets",
+    "level_hip_length",
     "smooth_blend",
     "swing_height_target",
 ]

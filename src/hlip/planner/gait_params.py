@@ -69,6 +69,13 @@ class GaitParams:
     # (T_SSP) or "horizon" (each stance's SSP lasting the law's horizon, expected_ssp_s; the same
     # as "nominal" with touchdown_time="nominal"; docs/cassie.md, issue 9 (e))
     model_error_map: Literal["nominal", "horizon"] = "horizon"
+    # what the stance (SSP) and both DSP leg-length targets hold (the controller's
+    # CassieController._level_hip): "length" (the profile's hip-to-foot length, whatever the leg's
+    # angle: the hip drops by L - sqrt(L^2 - dx^2) when the hip is dx ahead of or behind the foot, 5 cm
+    # at 1 m/s) or "height" (the profile's length when the hip is over the foot, L_d = sqrt(L_p^2 +
+    # dx^2) with dx the sagittal hip-minus-foot offset: the hip height, hence z0, of the H-LIP (seed
+    # Sec. II) at every speed; docs/cassie.md, *Speed*)
+    leg_target: Literal["length", "height"] = "height"
 
     def hlip(self) -> HLIPParams:
         """The H-LIP parameters of both planes."""

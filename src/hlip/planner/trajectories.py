@@ -9,6 +9,8 @@
   that the swing leg length is servoed to, so that touchdown happens at T_SSP whatever the step
   size (with a pure length profile a wide step lands late and a narrow one early, which breaks the
   fixed-duration assumption of the H-LIP).
+* :func:`level_hip_length`: a leg-length target that keeps the hip at the profile's height whatever
+  the leg's sagittal angle (``leg_target="height"``, the H-LIP's constant COM height at speed).
 * :func:`smooth_blend`: the quintic blend ``c(t)`` of the seed's smoothing construction
   ``l(t) = (1 - c(t)) l0 + c(t) l^d(t)``.
 """
@@ -19,7 +21,7 @@ import math
 
 from hlip.planner.gait_params import GaitParams
 
-__all__ = ["leg_length_targets", "smooth_blend", "swing_height_target"]
+__all__ = ["leg_length_targets", "level_hip_length", "smooth_blend", "swing_height_target"]
 
 
 def smooth_blend(s: float, duration: float) -> tuple[float, float, float]:
@@ -84,3 +86,22 @@ def swing_height_target(gp: GaitParams, t_in_ssp: float, z_start_m: float) -> tu
     dz = dc * (z_end - z_start_m) + 2 * h * w * sn * cs + dg
     ddz = ddc * (z_end - z_start_m) + 2 * h * w * w * (cs * cs - sn * sn) + ddg
     return z, dz, ddz
+
+
+def level_hip_length(
+    profile: tuple[float, float, float], dx: float, dx_dot: float, dx_ddot: float
+) -> tuple[float, float, float]:
+    """Leg-length target ``(L, Ldot, Lddot)`` [m, m/s, m/s^2] that keeps the hip at the height the
+    profile length ``L_p`` gives with the hip over the foot: ``L = sqrt(L_p^2 + dx^2)``, ``dx`` [m] the
+    sagittal hip-minus-foot offset (``dx_dot`` [m/s], ``dx_ddot`` [m/s^2] its rates).
+
+    The H-LIP (seed Sec. II) holds the COM at z0 in SSP and DSP; a leg held at the profile's length
+    drops the hip by ``L_p - sqrt(L_p^2 - dx^2)`` (5 cm at dx = 0.3 m, i.e. 1 m/s on Cassie) and, in
+    DSP, two such legs hold the hip midway between the feet. Derivatives from ``L^2 = L_p^2 + dx^2``:
+    ``L Ldot = L_p Ldot_p + dx dxdot`` and ``L Lddot + Ldot^2 = L_p Lddot_p + Ldot_p^2 + dx dxddot +
+    dxdot^2``."""
+    Lp, Lpd, Lpdd = profile
+    L = math.sqrt(Lp * Lp + dx * dx)
+    Ld = (Lp * Lpd + dx * dx_dot) / L
+    Ldd = (Lp * Lpdd + Lpd * Lpd + dx * dx_ddot + dx_dot * dx_dot - Ld * Ld) / L
+    return L, Ld, Ldd

@@ -27,6 +27,7 @@ from hlip.planner import (
     PlannerConfig,
     StepPlanner,
     leg_length_targets,
+    level_hip_length,
     smooth_blend,
     swing_height_target,
 )
@@ -131,6 +132,8 @@ class CassieController:
             raise InvalidParameter(
                 "velocity_estimate", config.planner.velocity_estimate, "'angular-momentum' or 'com'"
             )
+        if config.planner.gait.leg_target not in ("length", "height"):
+            raise InvalidParameter("leg_target", config.planner.gait.leg_target, "'length' or 'height'")
         self.kin = CassieKinematics(
             model, with_angular_momentum=config.planner.velocity_estimate == "angular-momentum"
         )
@@ -428,6 +431,8 @@ class CassieController:
             Lw, Lwd, Lwdd = self._swing_length_from_height(s, ts)
         if self.cfg.leg_profile is not None:
             Ls, Lsd, Lsdd = self.cfg.leg_profile.stance(gp, ts, self.stance_start_m, self.last_ssp_s)
+        if gp.leg_target == "height":
+            Ls, Lsd, Lsdd = self._level_hip(s, st, (Ls, Lsd, Lsdd), stance_leg=True)
         # the H-LIP step law is re-evaluated every `planner_decimation` ticks (2 ms): its output is
         # smooth and the closed-form prediction costs more than the rest of the targets
         if self._plan_tick % self.cfg.planner.decimation == 0 or self._plan is None:
@@ -472,6 +477,28 @@ class CassieController:
         Ldd = -dv * ddz / L
         return L, Ld, Ldd
 
+    def _level_hip(
+        self, s: KinematicState, side: cst.Side, profile: tuple[float, float, float], stance_leg: bool = False
+    ) -> tuple[float, float, float]:
+        """Leg-length target ``(L, Ldot, Lddot)`` of ``side`` that keeps the hip at the height the
+        profile's length ``L_p`` gives with the hip over the foot (``leg_target="height"``):
+        ``L_d = sqrt(L_p^2 + dx^2)``, dx the hip-pitch joint minus the foot centre in x (sagittal).
+
+        The H-LIP (seed Sec. II) keeps the COM at z0; a leg held at a fixed length drops the hip by
+        ``L - sqrt(L^2 - dx^2)`` (5 cm at dx = 0.3 m, 1 m/s) and, in DSP, pins it midway between the
+        feet (:func:`hlip.planner.level_hip_length`). dxddot from the H-LIP: ``lambda^2 (x_COM -
+        x_ankle)`` for the SSP stance leg (seed Eq. 1), 0 in DSP (constant velocity, seed Eq. 2)."""
+        P = s.p_points_m
+        V = s.v_points_m_s if s.v_points_m_s is not None else s.jac_points @ s.qvel
+        ih, it, ie = I_HIP[side], I_TOE[side], I_HEEL[side]
+        dx = float(P[ih, 0] - 0.5 * (P[it, 0] + P[ie, 0]))
+        dxd = float(V[ih, 0] - 0.5 * (V[it, 0] + V[ie, 0]))
+        dxdd = 0.0
+        if stance_leg:
+            lam2 = self.planner.params.lam**2
+            dxdd = lam2 * float(s.p_com_m[0] - s.p_ankle_m[0 if side == "left" else 1, 0])
+        return level_hip_length(profile, dx, dxd, dxdd)
+
     def _dsp_targets(self, s: KinematicState, t: float):
         cfg, gp = self.cfg, self.cfg.planner.gait
         standing = self.domain == Domain.STAND
@@ -506,6 +533,9 @@ class CassieController:
                 i_tr, i_ld = (0, 1) if self.stance is Stance.LEFT else (1, 0)
                 yd[i_tr], ydd[i_tr], yddd[i_tr] = trail
                 yd[i_ld], ydd[i_ld], yddd[i_ld] = lead
+            if gp.leg_target == "height":
+                for i, side in enumerate(cst.SIDES):
+                    yd[i], ydd[i], yddd[i] = self._level_hip(s, side, (yd[i], ydd[i], yddd[i]))
             ydd[5:] = out.jac[5:] @ s.qvel
         return out, yd, ydd, yddd, ["left", "right"]
 

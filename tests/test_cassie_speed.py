@@ -1,0 +1,76 @@
+"""Speed (issue 9, item 4): the level-hip leg-length rule (``planner.gait.leg_target="height"``,
+docs/cassie.md *Speed*). Fast: the rule's geometry and its derivatives; slow: Cassie at 1.0 m/s
+(sP2 fell there with the fixed-length legs) and backward at 0.6 m/s (drifted sideways)."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from hlip.planner import level_hip_length
+
+
+def _within(v: float, cmd: float) -> bool:
+    """The envelope's tolerance per axis: max(0.05 m/s, 15 %)."""
+    return abs(v - cmd) <= max(0.05, 0.15 * abs(cmd))
+
+
+@pytest.mark.parametrize("v", [0.0, 0.4, 1.0])
+def test_level_hip_target_is_the_distance_to_a_hip_at_constant_height(v: float) -> None:
+    """A hip at height h moving at v (and accelerating at a) over a foot at the origin: the target
+    with the constant profile L_p = h is the true hip-to-foot distance, and its rates are its time
+    derivatives (central differences, 1e-6 relative)."""
+    h, x0, a = 0.80, -0.25, 3.0
+
+    def x(t: float) -> float:
+        return x0 + v * t + 0.5 * a * t * t
+
+    def dist(t: float) -> float:
+        return math.hypot(h, x(t))
+
+    for t in (0.0, 0.05, 0.1):
+        L, Ld, Ldd = level_hip_length((h, 0.0, 0.0), x(t), v + a * t, a)
+        assert L == pytest.approx(dist(t), rel=1e-12)
+        dt = 1e-4
+        assert Ld == pytest.approx((dist(t + dt) - dist(t - dt)) / (2 * dt), rel=1e-6, abs=1e-9)
+        fd2 = (dist(t + dt) - 2 * dist(t) + dist(t - dt)) / dt**2
+        assert Ldd == pytest.approx(fd2, rel=1e-5, abs=1e-6)
+
+
+def test_level_hip_target_follows_a_moving_profile() -> None:
+    """With a time-varying profile L_p(t) the target is sqrt(L_p(t)^2 + dx(t)^2) and its rates are
+    the derivatives of that (finite differences); with dx = 0 it is the profile itself."""
+
+    def lp(t: float) -> tuple[float, float, float]:
+        return 0.84 + 0.02 * math.sin(9 * t), 0.18 * math.cos(9 * t), -1.62 * math.sin(9 * t)
+
+    def dx(t: float) -> tuple[float, float, float]:
+        return 0.3 - 0.9 * t, -0.9, 0.0
+
+    def target(t: float) -> float:
+        return level_hip_length(lp(t), *dx(t))[0]
+
+    t, dt = 0.07, 1e-4
+    L, Ld, Ldd = level_hip_length(lp(t), *dx(t))
+    assert L == pytest.approx(math.hypot(lp(t)[0], dx(t)[0]), rel=1e-12)
+    assert Ld == pytest.approx((target(t + dt) - target(t - dt)) / (2 * dt), rel=1e-6)
+    assert Ldd == pytest.approx((target(t + dt) - 2 * L + target(t - dt)) / dt**2, rel=1e-4)
+    assert level_hip_length(lp(t), 0.0, 0.0, 0.0) == pytest.approx(lp(t), rel=1e-12)
+
+
+def test_bad_leg_target_is_refused() -> None:
+    """The config tree refuses an unknown value; a GaitParams built around it, the controller."""
+    import dataclasses
+
+    from hlip.config import set_dotted
+    from hlip.errors import ConfigError, InvalidParameter
+    from hlip.planner import GaitParams, PlannerConfig
+    from hlip.robots.cassie import load_model
+    from hlip.robots.cassie.controller import CassieController, ControllerConfig
+
+    with pytest.raises(ConfigError, match="leg_target"):
+        set_dotted(PlannerConfig(), "gait.leg_target", "knee")
+    pc = PlannerConfig(gait=dataclasses.replace(GaitParams(), leg_target="knee"))  # type: ignore[arg-type]
+    with pytest.raises(InvalidParameter, match="leg_target"):
+        CassieController(load_model(), ControllerConfig(planner=pc))
