@@ -61,9 +61,10 @@ class GaitParams:
     # "nominal" (T_SSP), "realised" (per stance, min(T_SSP, median of the last touchdown_window
     # realised SSP durations of that stance), with the compensation's residual on the horizon's map,
     # model_error_map: reaches the forward diagonals, but gait 3 overshoots with --qp clf and with the
-    # estimator, issue 9 (e)) or "auto" (the default: realised with model_error="off", nominal with the
-    # compensation, issue 9 (d))
-    touchdown_time: Literal["nominal", "realised", "auto"] = "auto"
+    # estimator, issue 9 (e)), "auto" (realised with model_error="off", nominal with the compensation,
+    # issue 9 (d)) or "sagittal" (realised in the sagittal plane, as "auto" in the coronal one: the
+    # forward speed at 0.3-1.0 m/s, docs/cassie.md *Speed*)
+    touchdown_time: Literal["nominal", "realised", "auto", "sagittal"] = "auto"
     touchdown_window: int = 3
     # the step-to-step map the compensation's residual w refers to (StepPlanner._map): "nominal"
     # (T_SSP) or "horizon" (each stance's SSP lasting the law's horizon, expected_ssp_s; the same

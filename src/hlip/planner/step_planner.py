@@ -68,8 +68,10 @@ class StepPlanner:
             raise InvalidParameter("cp1_pivot", gp.cp1_pivot, "'virtual' or 'foot'")
         if gp.step_rate_model not in ("hlip", "pivot"):
             raise InvalidParameter("step_rate_model", gp.step_rate_model, "'hlip' or 'pivot'")
-        if gp.touchdown_time not in ("nominal", "realised", "auto"):
-            raise InvalidParameter("touchdown_time", gp.touchdown_time, "'nominal', 'realised' or 'auto'")
+        if gp.touchdown_time not in ("nominal", "realised", "auto", "sagittal"):
+            raise InvalidParameter(
+                "touchdown_time", gp.touchdown_time, "'nominal', 'realised', 'auto' or 'sagittal'"
+            )
         if gp.model_error_map not in ("nominal", "horizon"):
             raise InvalidParameter("model_error_map", gp.model_error_map, "'nominal' or 'horizon'")
         if not (isinstance(gp.touchdown_window, int) and gp.touchdown_window >= 1):
@@ -155,15 +157,18 @@ class StepPlanner:
         last = self._last_td
         if last is not None and last[0] is stance.other:
             _, X0, u0 = last
-            A, B = self._map(stance)  # the horizon this SSP's law predicted to (before it is updated)
-            w = X - X0 @ A.T - np.outer(u0, B)
+            # per plane, the map of the horizon this SSP's law predicted to (before it is updated)
+            w = np.empty((2, 2))
+            for p in range(2):
+                A, B = self._map(stance, p)
+                w[p] = X[p] - A @ X0[p] - B * u0[p]
             self._w[stance].append(w)
         self._d[stance].append(u - uc)
         self._last_td = (stance, X, u)
         if ssp_duration_s is not None:
             self._t_ssp[stance].append(float(ssp_duration_s))
             d = self._t_ssp[stance]
-            if self.realised_horizon and len(d) == d.maxlen:
+            if (self.realised_horizon or self.plane_realised(0)) and len(d) == d.maxlen:
                 self._t_end[stance] = min(float(np.median(np.asarray(d))), self.params.t_ssp)
         self._corr = {s: self._correction(s) for s in Stance}
 
@@ -195,7 +200,13 @@ class StepPlanner:
         tt = self.gp.touchdown_time
         return tt == "realised" or (tt == "auto" and self.gp.model_error == "off")
 
-    def expected_ssp_s(self, stance: Stance) -> float:
+    def plane_realised(self, plane: int) -> bool:
+        """Whether ``plane``'s law (0 sagittal, 1 coronal) predicts to the realised touchdown:
+        :attr:`realised_horizon`, or the sagittal plane with ``touchdown_time="sagittal"`` (the
+        coronal plane then as ``"auto"``; docs/cassie.md, *Speed*)."""
+        return self.realised_horizon or (plane == 0 and self.gp.touchdown_time == "sagittal")
+
+    def expected_ssp_s(self, stance: Stance, plane: int = 0) -> float:
         """When ``stance``'s SSP is expected to end [s]: the horizon the step law predicts the
         pre-impact state to (:meth:`desired_steps`).
 
@@ -215,13 +226,16 @@ class StepPlanner:
         default with the compensation too since its residual refers to the horizon's map
         (:meth:`_map`, ``model_error_map="horizon"``): on the T_SSP map the compensation with the
         realised horizon overshot gait 3 and diverged on sP2-cP1 (0.6, 0.2) (docs/cassie.md, (e)).
+        ``"sagittal"``: realised in the sagittal ``plane`` (0), as ``"auto"`` in the coronal one (1).
         """
-        return self._t_end[stance]
+        return self._t_end[stance] if self.plane_realised(plane) else self.params.t_ssp
 
-    def _predict(self, x: float, v: float, t_in_ssp_s: float, stance: Stance) -> tuple[float, float]:
+    def _predict(
+        self, x: float, v: float, t_in_ssp_s: float, stance: Stance, plane: int
+    ) -> tuple[float, float]:
         """Pre-impact (position, velocity) predicted along the LIP flow (seed Eq. 3) from the state at
-        ``t_in_ssp_s`` to :meth:`expected_ssp_s` (the current state past it)."""
-        tau = max(self.expected_ssp_s(stance) - t_in_ssp_s, 0.0)
+        ``t_in_ssp_s`` to ``plane``'s :meth:`expected_ssp_s` (the current state past it)."""
+        tau = max(self.expected_ssp_s(stance, plane) - t_in_ssp_s, 0.0)
         lam = self.params.lam
         c, sh = math.cosh(lam * tau), math.sinh(lam * tau)
         return c * x + sh / lam * v, lam * sh * x + c * v
@@ -282,9 +296,9 @@ class StepPlanner:
             self._shift[stance] = np.zeros(2)
             return np.zeros(2)
         corr = np.zeros(2)
-        (al, bl), (ar, br) = self._map(Stance.LEFT), self._map(Stance.RIGHT)
-        M = self._M if al is self._A and ar is self._A else np.block([[-ar, np.eye(2)], [np.eye(2), -al]])
         for p in range(2):
+            (al, bl), (ar, br) = self._map(Stance.LEFT, p), self._map(Stance.RIGHT, p)
+            M = self._M if al is self._A and ar is self._A else np.block([[-ar, np.eye(2)], [np.eye(2), -al]])
             # the orbit's own residual on the horizon map (zero on the nominal one): X* is the T_SSP
             # orbit's, r_s = A_s X*_prev + B_s u*_prev - X*_s (docs/cassie.md, issue 9 (e))
             r = {
@@ -304,12 +318,12 @@ class StepPlanner:
             corr -= avg(np.array(self._d[stance]), axis=0)
         return corr
 
-    def _map(self, stance: Stance) -> tuple[np.ndarray, np.ndarray]:
-        """(A, B) of the step-to-step map into ``stance``'s pre-impact state (seed Eq. 3-4) that the
-        compensation refers to: the nominal T_SSP map, or (``model_error_map="horizon"``) the map
-        with ``stance``'s SSP lasting the law's horizon :meth:`expected_ssp_s`, the duration the law
-        predicts to; the same object as the nominal map when the horizon is T_SSP."""
-        t_end = self._t_end[stance]
+    def _map(self, stance: Stance, plane: int) -> tuple[np.ndarray, np.ndarray]:
+        """(A, B) of ``plane``'s step-to-step map into ``stance``'s pre-impact state (seed Eq. 3-4)
+        that the compensation refers to: the nominal T_SSP map, or (``model_error_map="horizon"``)
+        the map with ``stance``'s SSP lasting ``plane``'s horizon :meth:`expected_ssp_s`, the
+        duration the law predicts to; the same object as the nominal map when the horizon is T_SSP."""
+        t_end = self.expected_ssp_s(stance, plane)
         if self.gp.model_error_map == "nominal" or t_end == self.params.t_ssp:
             return self._A, self._B
         A, B = step_to_step_matrices(dataclasses.replace(self.params, t_ssp=t_end))
@@ -362,18 +376,20 @@ class StepPlanner:
         the leg-crossing limit gets rate 0.
         """
         lam2 = self.params.lam**2
-        t_end = self.expected_ssp_s(stance)
+        rx = 0.0
+        if t_in_ssp_s >= self.expected_ssp_s(stance, 0):
+            rx = float(self._kv[0] @ (vx_m_s, lam2 * x_m))
+        t_end = self.expected_ssp_s(stance, 1)
         if t_in_ssp_s < t_end:
             if self.gp.step_rate_model != "pivot" or self.foot_pivot:
-                return 0.0, 0.0
+                return rx, 0.0
             # the law's prediction assumes the COM falls about the (virtual) stance point; it falls
             # about the real foot, so the prediction drifts at Phi(T - t) (0, lam^2 (p - p_virtual))
             a = lam2 * (y_m - self.coronal_state(y_m, stance))
             tau = t_end - t_in_ssp_s
             lam = self.params.lam
             ry = float(self._kv[1] @ (math.sinh(lam * tau) / lam * a, math.cosh(lam * tau) * a))
-            return 0.0, self._unless_on_width_limit(ry, steps)
-        rx = float(self._kv[0] @ (vx_m_s, lam2 * x_m))
+            return rx, self._unless_on_width_limit(ry, steps)
         yl = y_m if self.foot_pivot else self.coronal_state(y_m, stance)
         ry = float(self._kv[1] @ (vy_m_s, lam2 * yl))
         return rx, self._unless_on_width_limit(ry, steps)
@@ -395,16 +411,16 @@ class StepPlanner:
     ) -> tuple[float, float]:
         """Desired (step length x, step width y) [m], swing foot minus stance foot, from the COM state
         relative to the stance foot centre (x, y [m]; vx, vy [m/s]) at ``t_in_ssp_s``."""
-        xp, vxp = self._predict(x_m, vx_m_s, t_in_ssp_s, stance)
+        xp, vxp = self._predict(x_m, vx_m_s, t_in_ssp_s, stance, 0)
         lx = float(self.sagittal.step_length(xp, vxp, stance))
         if self.foot_pivot or (self.coronal_kind == "p1" and self.gp.cp1_predict_about_foot):
             # predict the pre-impact state with the real pivot (the foot), then apply the P1 law to
             # it expressed about the virtual stance point
-            yp, vp = self._predict(y_m, vy_m_s, t_in_ssp_s, stance)
+            yp, vp = self._predict(y_m, vy_m_s, t_in_ssp_s, stance, 1)
             yv_pre = self.coronal_state(float(yp), stance)
             ly_virtual = float(self.coronal.step_length(yv_pre, float(vp), stance))
         else:
-            yvp, vyp = self._predict(self.coronal_state(y_m, stance), vy_m_s, t_in_ssp_s, stance)
+            yvp, vyp = self._predict(self.coronal_state(y_m, stance), vy_m_s, t_in_ssp_s, stance, 1)
             ly_virtual = float(self.coronal.step_length(yvp, vyp, stance))
         corr = self.correction(stance)
         lx += float(corr[0])
