@@ -30,8 +30,8 @@ def test_level_hip_target_is_the_distance_to_a_hip_at_constant_height(v: float) 
         return math.hypot(h, x(t))
 
     for t in (0.0, 0.05, 0.1):
-        L, Ld, Ldd = level_hip_length((h, 0.0, 0.0), x(t), v + a * t, a)
-        assert L == pytest.approx(dist(t), rel=1e-12)
+        length, Ld, Ldd = level_hip_length((h, 0.0, 0.0), x(t), v + a * t, a)
+        assert length == pytest.approx(dist(t), rel=1e-12)
         dt = 1e-4
         assert Ld == pytest.approx((dist(t + dt) - dist(t - dt)) / (2 * dt), rel=1e-6, abs=1e-9)
         fd2 = (dist(t + dt) - 2 * dist(t) + dist(t - dt)) / dt**2
@@ -52,10 +52,10 @@ def test_level_hip_target_follows_a_moving_profile() -> None:
         return level_hip_length(lp(t), *dx(t))[0]
 
     t, dt = 0.07, 1e-4
-    L, Ld, Ldd = level_hip_length(lp(t), *dx(t))
-    assert L == pytest.approx(math.hypot(lp(t)[0], dx(t)[0]), rel=1e-12)
+    length, Ld, Ldd = level_hip_length(lp(t), *dx(t))
+    assert length == pytest.approx(math.hypot(lp(t)[0], dx(t)[0]), rel=1e-12)
     assert Ld == pytest.approx((target(t + dt) - target(t - dt)) / (2 * dt), rel=1e-6)
-    assert Ldd == pytest.approx((target(t + dt) - 2 * L + target(t - dt)) / dt**2, rel=1e-4)
+    assert Ldd == pytest.approx((target(t + dt) - 2 * length + target(t - dt)) / dt**2, rel=1e-4)
     assert level_hip_length(lp(t), 0.0, 0.0, 0.0) == pytest.approx(lp(t), rel=1e-12)
 
 

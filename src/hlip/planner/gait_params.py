@@ -77,6 +77,11 @@ class GaitParams:
     # dx^2) with dx the sagittal hip-minus-foot offset: the hip height, hence z0, of the H-LIP (seed
     # Sec. II) at every speed; docs/cassie.md, *Speed*)
     leg_target: Literal["length", "height"] = "height"
+    # the swing-leg length target's second derivative (CassieController._swing_length_from_height):
+    # "vertical" (the height profile's term only) or "qp" (the whole second derivative, with the
+    # previous tick's QP accelerations: the touchdowns on time at 0.3-0.6 m/s, but sP1 falls at
+    # 1.0 m/s; docs/cassie.md, *Speed*)
+    swing_curvature: Literal["vertical", "qp"] = "vertical"
 
     def hlip(self) -> HLIPParams:
         """The H-LIP parameters of both planes."""

@@ -134,6 +134,10 @@ class CassieController:
             )
         if config.planner.gait.leg_target not in ("length", "height"):
             raise InvalidParameter("leg_target", config.planner.gait.leg_target, "'length' or 'height'")
+        if config.planner.gait.swing_curvature not in ("vertical", "qp"):
+            raise InvalidParameter(
+                "swing_curvature", config.planner.gait.swing_curvature, "'vertical' or 'qp'"
+            )
         self.kin = CassieKinematics(
             model, with_angular_momentum=config.planner.velocity_estimate == "angular-momentum"
         )
@@ -194,6 +198,7 @@ class CassieController:
         self._realised_td = (0.0, 0.0)
         self._tracked_td = (0.0, 0.0)
         self._yd = np.zeros(9)
+        self._acc_points: list[list[float]] | None = None
 
     # ------------------------------------------------------------------ domain state (hlip.wbc.domain)
     @property
@@ -323,6 +328,8 @@ class CassieController:
         if not res.ok:
             self.n_fail += 1
         self.tau_prev = res.tau_nm
+        if self.cfg.planner.gait.swing_curvature == "qp":
+            self._acc_points = (s.jac_points @ res.qdd + s.jdqd_points_m_s2).tolist() if res.ok else None
         info = TickInfo(
             domain=self.domain,
             stance=self.stance if self.domain == Domain.SSP else None,
@@ -427,8 +434,6 @@ class CassieController:
         st = _side(self.stance)
         out = ssp_outputs(s, st)
         (Ls, Lsd, Lsdd), (Lw, Lwd, Lwdd) = leg_length_targets(gp, ts, self.swing_start_m)
-        if gp.swing_target == "foot-height":
-            Lw, Lwd, Lwdd = self._swing_length_from_height(s, ts)
         if self.cfg.leg_profile is not None:
             Ls, Lsd, Lsdd = self.cfg.leg_profile.stance(gp, ts, self.stance_start_m, self.last_ssp_s)
         if gp.leg_target == "height":
@@ -451,13 +456,24 @@ class CassieController:
         step = (1 - c) * self.step0 + c * ld
         dstep = dc * (ld - self.step0) + c * rate
         ddstep = ddc * (ld - self.step0) + 2 * dc * rate
+        if gp.swing_target == "foot-height":
+            Lw, Lwd, Lwdd = self._swing_length_from_height(s, ts)
         yd = np.array([Ls, Lw, 0.0, 0.0, 0.0, 0.0, 0.0, step[0], step[1]])
         ydd = np.array([Lsd, Lwd, 0.0, 0.0, 0.0, 0.0, 0.0, dstep[0], dstep[1]])
         yddd = np.array([Lsdd, Lwdd, 0.0, 0.0, 0.0, 0.0, 0.0, ddstep[0], ddstep[1]])
         return out, yd, ydd, yddd, [st]
 
     def _swing_length_from_height(self, s: KinematicState, ts: float) -> tuple[float, float, float]:
-        """Swing leg length target that puts the swing foot at the desired height (see gait.py)."""
+        """Swing leg length target that puts the swing foot at the desired height (see gait.py):
+        ``L = |d|``, d = (foot centre - hip horizontally, hip height above the stance foot - z_d(t)).
+
+        ``Lddot``: with ``planner.gait.swing_curvature="vertical"`` (default) only the height
+        profile's ``-d_z zddot_d / L``; with ``"qp"`` the whole ``(d . dddot + |ddot|^2 - Ldot^2) /
+        L``, ``dddot`` from the previous tick's QP accelerations of the swing foot, the hip and the
+        stance foot (one tick old; the vertical term alone at the first tick of a run). At speed the
+        horizontal term dominates (the foot decelerating ahead of the moving hip needs a shorter
+        leg): without it the foot runs 3-4 mm below its height target at 0.6 m/s and lands 14 ms
+        before T_SSP (docs/cassie.md, *Speed*)."""
         st = _side(self.stance)
         sw = _side(self.stance.other)
         z, dz, ddz = swing_height_target(self.cfg.planner.gait, ts, self.swing_z0)
@@ -474,8 +490,15 @@ class CassieController:
         dv = pz - z_st - z
         L = math.sqrt(dx * dx + dy * dy + dv * dv)
         Ld = (dx * vx + dy * vy + dv * (vz - dz)) / L
-        Ldd = -dv * ddz / L
-        return L, Ld, Ldd
+        a = self._acc_points  # the previous tick's QP accelerations of the points ("qp")
+        if a is not None and self.cfg.planner.gait.swing_curvature == "qp":
+            wz = vz - dz
+            ax = 0.5 * (a[I_TOE[sw]][0] + a[I_HEEL[sw]][0]) - a[I_HIP[sw]][0]
+            ay = 0.5 * (a[I_TOE[sw]][1] + a[I_HEEL[sw]][1]) - a[I_HIP[sw]][1]
+            az = a[I_HIP[sw]][2] - 0.5 * (a[I_TOE[st]][2] + a[I_HEEL[st]][2])
+            Ldd = (dx * ax + dy * ay + dv * (az - ddz) + vx * vx + vy * vy + wz * wz - Ld * Ld) / L
+            return L, Ld, float(Ldd)
+        return L, Ld, -dv * ddz / L
 
     def _level_hip(
         self, s: KinematicState, side: cst.Side, profile: tuple[float, float, float], stance_leg: bool = False
