@@ -74,3 +74,35 @@ def test_bad_leg_target_is_refused() -> None:
     pc = PlannerConfig(gait=dataclasses.replace(GaitParams(), leg_target="knee"))  # type: ignore[arg-type]
     with pytest.raises(InvalidParameter, match="leg_target"):
         CassieController(load_model(), ControllerConfig(planner=pc))
+
+
+@pytest.mark.slow
+def test_sp2_walks_at_one_metre_per_second_with_the_hip_level() -> None:
+    """sP2-cP2 at (1.0, 0) with the defaults: on main (fixed-length legs) the COM dropped 4.5 cm at the
+    end of each long SSP, the DSP lost 0.1-0.24 m/s and the robot fell at 9.0 s. With
+    ``leg_target="height"``: no fall, vx within tolerance (0.962 measured, last 2 s), the COM between
+    0.824 and 0.859 m over 6-10 s (main before the fall: 0.75-0.99), torque saturation on 0.2 % of the
+    ticks. (vy 0.057 is 7 mm outside the tolerance: not asserted, docs/cassie.md *Speed*.)"""
+
+    from hlip.sim.walk import WalkConfig, run_walk
+
+    log = run_walk(WalkConfig(sagittal="p2", coronal="p2", velocity=(1.0, 0.0)))
+    assert not log.fell()
+    vx, _ = log.final_velocity(2.0)
+    assert _within(vx, 1.0), vx
+    late = log.t >= 6.0
+    z = log.com_position[late, 2]
+    assert z.min() >= 0.80 and z.max() <= 0.88, (z.min(), z.max())
+    assert log.saturation_fraction() < 0.01
+
+
+@pytest.mark.slow
+def test_backward_sp1_does_not_drift_sideways() -> None:
+    """sP1-cP2 at (-0.6, 0): main drifted to vy = +0.066 (out of tolerance); with the level hip
+    (-0.573, +0.020) measured, last 2 s."""
+    from hlip.sim.walk import WalkConfig, run_walk
+
+    log = run_walk(WalkConfig(sagittal="p1", coronal="p2", velocity=(-0.6, 0.0)))
+    assert not log.fell()
+    vx, vy = log.final_velocity(2.0)
+    assert _within(vx, -0.6) and _within(vy, 0.0), (vx, vy)
