@@ -60,27 +60,15 @@ def _within(v: float, cmd: float) -> bool:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    ("sagittal", "coronal"),
-    [
-        ("p1", "p2"),
-        pytest.param(
-            "p2",
-            "p1",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="sP2-cP1 (0.6, 0.2) with the realised horizon: (0.601, 0.243) with ProxQP, "
-                "(0.497, 0.417) with the active-set solver: the compensation's estimate loop is "
-                "sensitive (docs/cassie.md, Left to do)",
-            ),
-        ),
-    ],
-)
+@pytest.mark.parametrize(("sagittal", "coronal"), [("p1", "p2"), ("p2", "p1")])
 def test_forward_diagonal_on_cassie_with_the_realised_horizon(sagittal, coronal) -> None:
     """(0.6, 0.2) with ``touchdown_time="realised"`` (the compensation's residual on the horizon map,
     the default ``model_error_map``), last 2 s: sP1-cP2 (0.609, 0.213) and sP2-cP1 (0.601, 0.243)
-    measured (before: (0.506, 0.094) and (0.461, 0.065) with the T_SSP horizon; the realised horizon
-    with the residual on the T_SSP map: sP2-cP1 (0.573, 0.716), the estimate loop diverging)."""
+    measured with ProxQP (before: (0.506, 0.094) and (0.461, 0.065) with the T_SSP horizon; the
+    realised horizon with the residual on the T_SSP map: sP2-cP1 (0.573, 0.716), the estimate loop
+    diverging). sP2-cP1 with the active-set solver was (0.497, 0.417) with fixed-length legs, (0.608,
+    0.198), placement 0.28 / 0.21 cm, with the level hip (``leg_target="height"``, docs/cassie.md
+    *Speed*)."""
     from hlip.config import set_dotted
     from hlip.sim.walk import WalkConfig, run_walk
 

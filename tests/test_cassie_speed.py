@@ -59,6 +59,19 @@ def test_level_hip_target_follows_a_moving_profile() -> None:
     assert level_hip_length(lp(t), 0.0, 0.0, 0.0) == pytest.approx(lp(t), rel=1e-12)
 
 
+def test_level_hip_target_referred_to_a_pivot_keeps_the_height() -> None:
+    """With the pivot dx_ref behind the foot point (Cassie's ankle, 4 cm behind the foot centre): the
+    hip over the pivot gets the profile's length, and the hip height sqrt(L^2 - dx^2) is the same
+    for every dx."""
+    lp, c = 0.84, -0.04
+    assert level_hip_length((lp, 0.0, 0.0), c, 0.0, 0.0, c)[0] == pytest.approx(lp, rel=1e-12)
+    heights = [
+        math.sqrt(level_hip_length((lp, 0.0, 0.0), dx, 0.0, 0.0, c)[0] ** 2 - dx**2)
+        for dx in (-0.3, 0.0, 0.35)
+    ]
+    assert heights == pytest.approx([math.sqrt(lp**2 - c**2)] * 3, rel=1e-12)
+
+
 def test_bad_leg_target_is_refused() -> None:
     """The config tree refuses an unknown value; a GaitParams built around it, the controller."""
     import dataclasses
@@ -80,16 +93,15 @@ def test_bad_leg_target_is_refused() -> None:
 def test_sp2_walks_at_one_metre_per_second_with_the_hip_level() -> None:
     """sP2-cP2 at (1.0, 0) with the defaults: on main (fixed-length legs) the COM dropped 4.5 cm at the
     end of each long SSP, the DSP lost 0.1-0.24 m/s and the robot fell at 9.0 s. With
-    ``leg_target="height"``: no fall, vx within tolerance (0.962 measured, last 2 s), the COM between
-    0.824 and 0.859 m over 6-10 s (main before the fall: 0.75-0.99), torque saturation on 0.2 % of the
-    ticks. (vy 0.057 is 7 mm outside the tolerance: not asserted, docs/cassie.md *Speed*.)"""
-
+    ``leg_target="height"``: no fall, within tolerance ((0.940, 0.034) measured, last 2 s), the COM
+    between 0.80 and 0.88 m over 6-10 s (main before the fall: 0.75-0.99), torque saturation on 0.35 %
+    of the ticks (docs/cassie.md *Speed*)."""
     from hlip.sim.walk import WalkConfig, run_walk
 
     log = run_walk(WalkConfig(sagittal="p2", coronal="p2", velocity=(1.0, 0.0)))
     assert not log.fell()
-    vx, _ = log.final_velocity(2.0)
-    assert _within(vx, 1.0), vx
+    vx, vy = log.final_velocity(2.0)
+    assert _within(vx, 1.0) and _within(vy, 0.0), (vx, vy)
     late = log.t >= 6.0
     z = log.com_position[late, 2]
     assert z.min() >= 0.80 and z.max() <= 0.88, (z.min(), z.max())
@@ -99,7 +111,7 @@ def test_sp2_walks_at_one_metre_per_second_with_the_hip_level() -> None:
 @pytest.mark.slow
 def test_backward_sp1_does_not_drift_sideways() -> None:
     """sP1-cP2 at (-0.6, 0): main drifted to vy = +0.066 (out of tolerance); with the level hip
-    (-0.573, +0.020) measured, last 2 s."""
+    (-0.572, +0.022) measured, last 2 s."""
     from hlip.sim.walk import WalkConfig, run_walk
 
     log = run_walk(WalkConfig(sagittal="p1", coronal="p2", velocity=(-0.6, 0.0)))

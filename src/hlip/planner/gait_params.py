@@ -73,9 +73,9 @@ class GaitParams:
     # what the stance (SSP) and both DSP leg-length targets hold (the controller's
     # CassieController._level_hip): "length" (the profile's hip-to-foot length, whatever the leg's
     # angle: the hip drops by L - sqrt(L^2 - dx^2) when the hip is dx ahead of or behind the foot, 5 cm
-    # at 1 m/s) or "height" (the profile's length when the hip is over the foot, L_d = sqrt(L_p^2 +
-    # dx^2) with dx the sagittal hip-minus-foot offset: the hip height, hence z0, of the H-LIP (seed
-    # Sec. II) at every speed; docs/cassie.md, *Speed*)
+    # at 1 m/s) or "height" (the profile's length when the hip is over the ankle, L_d = sqrt(L_p^2 +
+    # dx^2 - c^2) with dx the sagittal hip-minus-foot-centre offset and c the ankle's: the hip height,
+    # hence z0, of the H-LIP (seed Sec. II) at every speed; docs/cassie.md, *Speed*)
     leg_target: Literal["length", "height"] = "height"
     # the swing-leg length target's second derivative (CassieController._swing_length_from_height):
     # "vertical" (the height profile's term only) or "qp" (the whole second derivative, with the

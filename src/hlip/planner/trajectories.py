@@ -89,19 +89,22 @@ def swing_height_target(gp: GaitParams, t_in_ssp: float, z_start_m: float) -> tu
 
 
 def level_hip_length(
-    profile: tuple[float, float, float], dx: float, dx_dot: float, dx_ddot: float
+    profile: tuple[float, float, float], dx: float, dx_dot: float, dx_ddot: float, dx_ref: float = 0.0
 ) -> tuple[float, float, float]:
     """Leg-length target ``(L, Ldot, Lddot)`` [m, m/s, m/s^2] that keeps the hip at the height the
-    profile length ``L_p`` gives with the hip over the foot: ``L = sqrt(L_p^2 + dx^2)``, ``dx`` [m] the
-    sagittal hip-minus-foot offset (``dx_dot`` [m/s], ``dx_ddot`` [m/s^2] its rates).
+    profile length ``L_p`` gives with the hip over the leg's sagittal pivot: ``L = sqrt(L_p^2 + dx^2 -
+    dx_ref^2)``, ``dx`` [m] the sagittal hip-minus-foot offset (``dx_dot`` [m/s], ``dx_ddot`` [m/s^2]
+    its rates) and ``dx_ref`` [m] the pivot-minus-foot offset (fixed while the foot stands; 0: the
+    pivot is the foot point itself).
 
     The H-LIP (seed Sec. II) holds the COM at z0 in SSP and DSP; a leg held at the profile's length
     drops the hip by ``L_p - sqrt(L_p^2 - dx^2)`` (5 cm at dx = 0.3 m, i.e. 1 m/s on Cassie) and, in
-    DSP, two such legs hold the hip midway between the feet. Derivatives from ``L^2 = L_p^2 + dx^2``:
-    ``L Ldot = L_p Ldot_p + dx dxdot`` and ``L Lddot + Ldot^2 = L_p Lddot_p + Ldot_p^2 + dx dxddot +
-    dxdot^2``."""
+    DSP, two such legs hold the hip midway between the feet. With the hip height h and the lateral
+    offset fixed, ``L^2 - dx^2`` is constant, equal to ``L_p^2 - dx_ref^2`` (the profile's length with
+    the hip over the pivot). Derivatives: ``L Ldot = L_p Ldot_p + dx dxdot`` and ``L Lddot + Ldot^2 =
+    L_p Lddot_p + Ldot_p^2 + dx dxddot + dxdot^2``."""
     Lp, Lpd, Lpdd = profile
-    L = math.sqrt(Lp * Lp + dx * dx)
+    L = math.sqrt(Lp * Lp + dx * dx - dx_ref * dx_ref)
     Ld = (Lp * Lpd + dx * dx_dot) / L
     Ldd = (Lp * Lpdd + Lpd * Lpd + dx * dx_ddot + dx_dot * dx_dot - Ld * Ld) / L
     return L, Ld, Ldd

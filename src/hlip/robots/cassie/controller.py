@@ -504,23 +504,28 @@ class CassieController:
         self, s: KinematicState, side: cst.Side, profile: tuple[float, float, float], stance_leg: bool = False
     ) -> tuple[float, float, float]:
         """Leg-length target ``(L, Ldot, Lddot)`` of ``side`` that keeps the hip at the height the
-        profile's length ``L_p`` gives with the hip over the foot (``leg_target="height"``):
-        ``L_d = sqrt(L_p^2 + dx^2)``, dx the hip-pitch joint minus the foot centre in x (sagittal).
+        profile's length ``L_p`` gives with the hip over the ankle (``leg_target="height"``):
+        ``L_d = sqrt(L_p^2 + dx^2 - c^2)``, dx the hip-pitch joint minus the foot centre in x
+        (sagittal) and c the ankle (foot joint, the H-LIP's sagittal pivot) minus the foot centre.
 
         The H-LIP (seed Sec. II) keeps the COM at z0; a leg held at a fixed length drops the hip by
         ``L - sqrt(L^2 - dx^2)`` (5 cm at dx = 0.3 m, 1 m/s) and, in DSP, pins it midway between the
         feet (:func:`hlip.planner.level_hip_length`). dxddot from the H-LIP: ``lambda^2 (x_COM -
-        x_ankle)`` for the SSP stance leg (seed Eq. 1), 0 in DSP (constant velocity, seed Eq. 2)."""
+        x_ankle)`` for the SSP stance leg (seed Eq. 1), 0 in DSP (constant velocity, seed Eq. 2).
+        Referred to the ankle, stepping in place (the COM over the ankle) keeps the profile's lengths."""
         P = s.p_points_m
         V = s.v_points_m_s if s.v_points_m_s is not None else s.jac_points @ s.qvel
         ih, it, ie = I_HIP[side], I_TOE[side], I_HEEL[side]
-        dx = float(P[ih, 0] - 0.5 * (P[it, 0] + P[ie, 0]))
+        i_leg = 0 if side == "left" else 1
+        fc = 0.5 * (P[it, 0] + P[ie, 0])
+        dx = float(P[ih, 0] - fc)
         dxd = float(V[ih, 0] - 0.5 * (V[it, 0] + V[ie, 0]))
+        c = float(s.p_ankle_m[i_leg, 0] - fc)
         dxdd = 0.0
         if stance_leg:
             lam2 = self.planner.params.lam**2
-            dxdd = lam2 * float(s.p_com_m[0] - s.p_ankle_m[0 if side == "left" else 1, 0])
-        return level_hip_length(profile, dx, dxd, dxdd)
+            dxdd = lam2 * float(s.p_com_m[0] - s.p_ankle_m[i_leg, 0])
+        return level_hip_length(profile, dx, dxd, dxdd, c)
 
     def _dsp_targets(self, s: KinematicState, t: float):
         cfg, gp = self.cfg, self.cfg.planner.gait
