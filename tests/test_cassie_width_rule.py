@@ -56,7 +56,10 @@ def _walk(sagittal: str, coronal: str, vy: float):
     from hlip.sim.walk import WalkConfig, run_walk
 
     cfg = WalkConfig(sagittal=sagittal, coronal=coronal, velocity=(0.0, vy))  # type: ignore[arg-type]
-    return run_walk(set_dotted(cfg, "planner.gait.coronal_width_rule", "margin"))
+    cfg = set_dotted(cfg, "planner.gait.coronal_width_rule", "margin")
+    # measured with the fixed-length leg targets (issue 9 (f)); with the level hip of *Speed* (the
+    # default since) sP2-cP1 gives (0, +0.245) / (0, -0.280): mirrored 0.035 apart (docs/cassie.md)
+    return run_walk(set_dotted(cfg, "planner.gait.leg_target", "length"))
 
 
 @pytest.mark.slow

@@ -10,6 +10,7 @@ from hlip.planner.leg_profile import AslipLegProfile, AslipMapping
 from hlip.planner.step_planner import StepPlanner
 from hlip.planner.trajectories import (
     leg_length_targets,
+    level_hip_length,
     smooth_blend,
     swing_height_target,
     swing_length_target,
@@ -22,6 +23,7 @@ __all__ = [
     "PlannerConfig",
     "StepPlanner",
     "leg_length_targets",
+    "level_hip_length",
     "smooth_blend",
     "swing_height_target",
     "swing_length_target",

@@ -75,9 +75,10 @@ class GaitParams:
     # "nominal" (T_SSP), "realised" (per stance, min(T_SSP, median of the last touchdown_window
     # realised SSP durations of that stance), with the compensation's residual on the horizon's map,
     # model_error_map: reaches the forward diagonals, but gait 3 overshoots with --qp clf and with the
-    # estimator, issue 9 (e)) or "auto" (the default: realised with model_error="off", nominal with the
-    # compensation, issue 9 (d))
-    touchdown_time: Literal["nominal", "realised", "auto"] = "auto"
+    # estimator, issue 9 (e)), "auto" (realised with model_error="off", nominal with the compensation,
+    # issue 9 (d)) or "sagittal" (realised in the sagittal plane, as "auto" in the coronal one: the
+    # forward speed at 0.3-1.0 m/s, docs/cassie.md *Speed*)
+    touchdown_time: Literal["nominal", "realised", "auto", "sagittal"] = "auto"
     touchdown_window: int = 3
     # the step-to-step map the compensation's residual w refers to (StepPlanner._map): "nominal"
     # (T_SSP) or "horizon" (each stance's SSP lasting the law's horizon, expected_ssp_s; the same
@@ -88,6 +89,18 @@ class GaitParams:
     # step law acts on at touchdown: the pre-impact state predicted to the law's horizon, seed Eq. 3;
     # the same when the touchdown is at or past the horizon; docs/cassie.md, issue 9 (f))
     model_error_state: Literal["pre-impact", "law-input"] = "pre-impact"
+    # what the stance (SSP) and both DSP leg-length targets hold (the controller's
+    # CassieController._level_hip): "length" (the profile's hip-to-foot length, whatever the leg's
+    # angle: the hip drops by L - sqrt(L^2 - dx^2) when the hip is dx ahead of or behind the foot, 5 cm
+    # at 1 m/s) or "height" (the profile's length when the hip is over the ankle, L_d = sqrt(L_p^2 +
+    # dx^2 - c^2) with dx the sagittal hip-minus-foot-centre offset and c the ankle's: the hip height,
+    # hence z0, of the H-LIP (seed Sec. II) at every speed; docs/cassie.md, *Speed*)
+    leg_target: Literal["length", "height"] = "height"
+    # the swing-leg length target's second derivative (CassieController._swing_length_from_height):
+    # "vertical" (the height profile's term only) or "qp" (the whole second derivative, with the
+    # previous tick's QP accelerations: the touchdowns on time at 0.3-0.6 m/s, but sP1 falls at
+    # 1.0 m/s; docs/cassie.md, *Speed*)
+    swing_curvature: Literal["vertical", "qp"] = "vertical"
 
     def hlip(self) -> HLIPParams:
         """The H-LIP parameters of both planes."""

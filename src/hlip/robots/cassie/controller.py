@@ -7,10 +7,15 @@ velocity switches from (0, 0) (stepping in place) to (vx, vy) at ``command_time_
 Domains (the robot's own detection, no contact lists): SSP -> DSP when the swing leg's heel spring
 deflects past ``touchdown_deflection_rad`` after ``min_ssp_fraction`` of T_SSP (or at a timeout);
 DSP -> SSP after T_DSP, with the leading leg as the new stance leg.
+
+Size: about 650 lines, over the ~600 guideline: the one controller class, whose per-domain targets are
+one compiled call each plus the Python overrides of the issue-9 options (the level hip, the swing
+length's whole second derivative), kept beside the kernel calls they amend.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -25,6 +30,7 @@ from hlip.planner import (
     AslipLegProfile,
     PlannerConfig,
     StepPlanner,
+    level_hip_length,
     smooth_blend,
     swing_height_target,
     swing_length_target,
@@ -131,6 +137,12 @@ class CassieController:
             raise InvalidParameter(
                 "velocity_estimate", config.planner.velocity_estimate, "'angular-momentum' or 'com'"
             )
+        if config.planner.gait.leg_target not in ("length", "height"):
+            raise InvalidParameter("leg_target", config.planner.gait.leg_target, "'length' or 'height'")
+        if config.planner.gait.swing_curvature not in ("vertical", "qp"):
+            raise InvalidParameter(
+                "swing_curvature", config.planner.gait.swing_curvature, "'vertical' or 'qp'"
+            )
         self.kin = CassieKinematics(
             model, with_angular_momentum=config.planner.velocity_estimate == "angular-momentum"
         )
@@ -215,6 +227,7 @@ class CassieController:
         self._realised_td = (0.0, 0.0)
         self._tracked_td = (0.0, 0.0)
         self._yd = np.zeros(9)
+        self._acc_points: list[list[float]] | None = None
 
     # ------------------------------------------------------------------ domain state (hlip.wbc.domain)
     @property
@@ -347,6 +360,8 @@ class CassieController:
         if not res.ok:
             self.n_fail += 1
         self.tau_prev = res.tau_nm
+        if self.cfg.planner.gait.swing_curvature == "qp":
+            self._acc_points = (s.jac_points @ res.qdd + s.jdqd_points_m_s2).tolist() if res.ok else None
         info = TickInfo(
             domain=domain,
             stance=phases.stance if ssp else None,
@@ -482,9 +497,16 @@ class CassieController:
             s.p_points_m, s.v_points_m_s, 0 if st == "left" else 1, out.y, out.jac, s.qvel,
             yd, ydd, yddd, e, edot, self.last_desired_step,
         )  # fmt: skip
-        if gp.swing_target == "foot-height" and gp.swing_length_ff == "full":
-            # issue 9 (f): the swing length's exact second derivative (an option; the kernel's
-            # default keeps the height term only), from the step rows' planned acceleration
+        if gp.leg_target == "height":
+            # the stance leg keeps the hip level (docs/cassie.md, *Speed*), after the kernel's profile
+            L0, L0d, L0dd = self._level_hip(s, st, (yd[0], ydd[0], yddd[0]), stance_leg=True)
+            yd[0], ydd[0], yddd[0] = L0, L0d, L0dd
+            e[0] = float(out.y[0]) - L0
+            edot[0] = float(out.jac[0] @ s.qvel) - L0d
+        if gp.swing_target == "foot-height" and (gp.swing_length_ff == "full" or gp.swing_curvature == "qp"):
+            # the swing length's whole second derivative (options; the kernel's default keeps the
+            # height term only): from the step rows' planned acceleration (swing_length_ff="full",
+            # issue 9 (f)) or from the previous tick's QP accelerations (swing_curvature="qp", *Speed*)
             Lw, Lwd, Lwdd = self._swing_length_from_height(s, ts, yddd[7:9])
             yd[1], ydd[1], yddd[1] = Lw, Lwd, Lwdd
             e[1] = float(out.y[1]) - Lw
@@ -499,7 +521,13 @@ class CassieController:
         ``swing_length_ff="full"``: the target's second derivative also carries the terms the real
         leg length's has, ``(|v|^2 + dv'^2 - Ldot^2 + d . a) / L`` (v, a: foot minus hip, horizontal;
         a from the step rows' planned acceleration ``ddstep`` minus the LIP's COM acceleration
-        lambda^2 (COM - stance foot)), so that the length error is the height error alone."""
+        lambda^2 (COM - stance foot)), so that the length error is the height error alone.
+
+        ``swing_curvature="qp"``: the whole ``(d . dddot + |ddot|^2 - Ldot^2) / L`` with ``dddot``
+        from the previous tick's QP accelerations of the swing foot, the hip and the stance foot (one
+        tick old; the vertical term alone at the first tick of a run). Without either term the foot
+        runs 3-4 mm below its height target at 0.6 m/s and lands 14 ms before T_SSP (docs/cassie.md,
+        *Speed*)."""
         st = _side(self.stance)
         sw = _side(self.stance.other)
         z, dz, ddz = swing_height_target(self.cfg.planner.gait, ts, self.swing_z0)
@@ -513,6 +541,17 @@ class CassieController:
         vz = vpz - 0.5 * (V[I_TOE[st]][2] + V[I_HEEL[st]][2])
         dx, dy = 0.5 * (tx + hx) - px, 0.5 * (ty + hy) - py  # foot centre - hip, horizontal
         vx, vy = 0.5 * (vtx + vhx) - vpx, 0.5 * (vty + vhy) - vpy
+        a = self._acc_points  # the previous tick's QP accelerations of the points ("qp")
+        if a is not None and self.cfg.planner.gait.swing_curvature == "qp":
+            dv = pz - z_st - z
+            L = math.sqrt(dx * dx + dy * dy + dv * dv)
+            Ld = (dx * vx + dy * vy + dv * (vz - dz)) / L
+            wz = vz - dz
+            ax = 0.5 * (a[I_TOE[sw]][0] + a[I_HEEL[sw]][0]) - a[I_HIP[sw]][0]
+            ay = 0.5 * (a[I_TOE[sw]][1] + a[I_HEEL[sw]][1]) - a[I_HIP[sw]][1]
+            az = a[I_HIP[sw]][2] - 0.5 * (a[I_TOE[st]][2] + a[I_HEEL[st]][2])
+            Ldd = (dx * ax + dy * ay + dv * (az - ddz) + vx * vx + vy * vy + wz * wz - Ld * Ld) / L
+            return L, Ld, float(Ldd)
         full = self.cfg.planner.gait.swing_length_ff == "full"
         ax = ay = 0.0
         if full and ddstep is not None:
@@ -523,6 +562,33 @@ class CassieController:
             ax = float(ddstep[0]) - lam2 * float(s.p_com_m[0] - fc[0])
             ay = float(ddstep[1]) - lam2 * float(s.p_com_m[1] - fc[1])
         return swing_length_target((dx, dy), (vx, vy), (ax, ay), pz - z_st - z, vz - dz, ddz, full)
+
+    def _level_hip(
+        self, s: KinematicState, side: cst.Side, profile: tuple[float, float, float], stance_leg: bool = False
+    ) -> tuple[float, float, float]:
+        """Leg-length target ``(L, Ldot, Lddot)`` of ``side`` that keeps the hip at the height the
+        profile's length ``L_p`` gives with the hip over the ankle (``leg_target="height"``):
+        ``L_d = sqrt(L_p^2 + dx^2 - c^2)``, dx the hip-pitch joint minus the foot centre in x
+        (sagittal) and c the ankle (foot joint, the H-LIP's sagittal pivot) minus the foot centre.
+
+        The H-LIP (seed Sec. II) keeps the COM at z0; a leg held at a fixed length drops the hip by
+        ``L - sqrt(L^2 - dx^2)`` (5 cm at dx = 0.3 m, 1 m/s) and, in DSP, pins it midway between the
+        feet (:func:`hlip.planner.level_hip_length`). dxddot from the H-LIP: ``lambda^2 (x_COM -
+        x_ankle)`` for the SSP stance leg (seed Eq. 1), 0 in DSP (constant velocity, seed Eq. 2).
+        Referred to the ankle, stepping in place (the COM over the ankle) keeps the profile's lengths."""
+        P = s.p_points_m
+        V = s.v_points_m_s if s.v_points_m_s is not None else s.jac_points @ s.qvel
+        ih, it, ie = I_HIP[side], I_TOE[side], I_HEEL[side]
+        i_leg = 0 if side == "left" else 1
+        fc = 0.5 * (P[it, 0] + P[ie, 0])
+        dx = float(P[ih, 0] - fc)
+        dxd = float(V[ih, 0] - 0.5 * (V[it, 0] + V[ie, 0]))
+        c = float(s.p_ankle_m[i_leg, 0] - fc)
+        dxdd = 0.0
+        if stance_leg:
+            lam2 = self.planner.params.lam**2
+            dxdd = lam2 * float(s.p_com_m[0] - s.p_ankle_m[i_leg, 0])
+        return level_hip_length(profile, dx, dxd, dxdd, c)
 
     def _dsp_targets(self, s: KinematicState, t: float):
         """Standing and walking-DSP outputs, targets and errors (one compiled call,
@@ -556,6 +622,13 @@ class CassieController:
             0 if self.phases.stance is Stance.LEFT else 1, np.asarray(trail), np.asarray(lead),
             out.y, out.jac, s.qvel, yd, ydd, yddd, e, edot,
         )  # fmt: skip
+        if not standing and gp.leg_target == "height":
+            # both DSP legs keep the hip level (docs/cassie.md, *Speed*)
+            for i, side in enumerate(cst.SIDES):
+                Li, Lid, Lidd = self._level_hip(s, side, (yd[i], ydd[i], yddd[i]))
+                yd[i], ydd[i], yddd[i] = Li, Lid, Lidd
+                e[i] = float(out.y[i]) - Li
+                edot[i] = float(out.jac[i] @ s.qvel) - Lid
         return out, yd, ydd, yddd, e, edot, self._both_feet
 
     def _sway_cubic(self, s: KinematicState) -> tuple[float, float]:
