@@ -1,8 +1,10 @@
 """The compiled SSP targets (hlip.robots.cassie.kernels.ssp_targets) against the Python trajectory
 functions of hlip.planner.trajectories (smooth_blend, leg_length_targets, swing_height_target), the
 swing-leg-length-from-height geometry written out on the points, and the step blend of the seed's
-smoothing construction, over the whole SSP and past its nominal end, for both swing targets; and
-the compiled standing / walking-DSP targets (kernels.dsp_targets) against the same formulas."""
+smoothing construction, over the whole SSP and past its nominal end, for both swing targets; the
+compiled standing / walking-DSP targets (kernels.dsp_targets) against the same formulas; and the
+level hip of leg_target="height" inside both kernels against CassieController._level_hip, bit for
+bit."""
 
 from __future__ import annotations
 
@@ -87,7 +89,7 @@ def test_ssp_targets_match_the_python_trajectories(state, swing_target, stance, 
         kernels.ssp_targets(
             par, ts, swing_start, z0, profile, *Lp, plan, rate, plan_ts, step0,
             s.p_points_m, s.v_points_m_s, 0 if stance == "left" else 1, out.y, out.jac, s.qvel,
-            *bufs, ld,
+            *bufs, ld, False, s.p_ankle_m, s.p_com_m, 0.0,
         )  # fmt: skip
         yd, ydd, yddd, e, edot = bufs
         (Ls, Lsd, Lsdd), (Lw, Lwd, Lwdd) = leg_length_targets(gp, ts, swing_start)
@@ -125,6 +127,7 @@ def test_dsp_targets_match_the_python_formulas(state, case):
         kernels.dsp_targets(
             standing, t, blend_s, L0, Ll0, Lr0, s.p_com_m, sway_on, a2, a3, tau,
             profile, 1, trail, lead, out.y, out.jac, s.qvel, *bufs,
+            False, s.p_points_m, s.v_points_m_s, s.p_ankle_m,
         )  # fmt: skip
         yd, ydd, yddd, e, edot = bufs
         ref = np.zeros((3, 7))
@@ -149,3 +152,68 @@ def test_dsp_targets_match_the_python_formulas(state, case):
         np.testing.assert_allclose(edot, out.jac @ s.qvel - ref[1], atol=1e-11)
         if not standing:
             assert np.all(e[5:] == 0.0) and np.all(np.abs(edot[5:]) < 1e-12)
+
+
+@pytest.mark.parametrize("stance", ["left", "right"])
+@pytest.mark.parametrize("profile", [False, True])
+def test_ssp_level_hip_is_the_controllers_bit_for_bit(state, stance, profile):
+    """leg_target="height": the kernel's stance row is CassieController._level_hip of the row it
+    gives without the flag (the H-LIP's dxdd from lambda^2), exactly; the other rows are those of the
+    call without the flag, exactly; e and edot of the stance row follow the new target."""
+    ctl, s = state
+    gp = dataclasses.replace(GaitParams(), push_off_m=0.02)
+    out = ssp_outputs(s, stance)
+    par = _par(gp)
+    plan, rate, step0 = np.array([0.11, -0.23]), np.array([0.4, -0.2]), np.array([-0.05, 0.21])
+    lam2 = ctl.planner.params.lam**2
+    leg = 0 if stance == "left" else 1
+    for ts in np.linspace(0.0, 1.3 * gp.t_ssp_s, 14):
+        rows = {}
+        for level in (False, True):
+            bufs = [np.full(9, np.nan) for _ in range(5)]
+            kernels.ssp_targets(
+                par, ts, 0.81, 0.012, profile, 0.85, 0.1, -2.0, plan, rate, 0.04, step0,
+                s.p_points_m, s.v_points_m_s, leg, out.y, out.jac, s.qvel,
+                *bufs, np.zeros(2), level, s.p_ankle_m, s.p_com_m, lam2,
+            )  # fmt: skip
+            rows[level] = bufs
+        (yd0, ydd0, yddd0, e0, edot0), (yd, ydd, yddd, e, edot) = rows[False], rows[True]
+        ref = ctl._level_hip(s, stance, (yd0[0], ydd0[0], yddd0[0]), stance_leg=True)
+        assert (yd[0], ydd[0], yddd[0]) == ref, f"ts={ts}"
+        assert abs(ref[0] - yd0[0]) > 1e-6  # the level hip moves the target on this state
+        for got, base in ((yd, yd0), (ydd, ydd0), (yddd, yddd0), (e, e0), (edot, edot0)):
+            np.testing.assert_array_equal(got[1:], base[1:])
+        assert e[0] == out.y[0] - ref[0]
+        np.testing.assert_allclose(edot[0], out.jac[0] @ s.qvel - ref[1], rtol=0, atol=1e-13)
+
+
+@pytest.mark.parametrize("profile", [False, True])
+def test_dsp_level_hip_is_the_controllers_bit_for_bit(state, profile):
+    """leg_target="height" in walking DSP: both leg rows are CassieController._level_hip (dxdd = 0)
+    of the rows without the flag, exactly; standing ignores the flag."""
+    ctl, s = state
+    out = dsp_outputs(s, standing=True)
+    trail, lead = np.array([0.86, 0.2, -1.0]), np.array([0.83, -0.1, 3.0])
+    for standing in (False, True):
+        rows = {}
+        for level in (False, True):
+            bufs = [np.full(7, np.nan) for _ in range(5)]
+            kernels.dsp_targets(
+                standing, 0.3, 0.6, 0.84, 0.80, 0.82, s.p_com_m, False, 0.0, 0.0, 0.0,
+                profile, 1, trail, lead, out.y, out.jac, s.qvel, *bufs,
+                level, s.p_points_m, s.v_points_m_s, s.p_ankle_m,
+            )  # fmt: skip
+            rows[level] = bufs
+        (yd0, ydd0, yddd0, e0, edot0), (yd, ydd, yddd, e, edot) = rows[False], rows[True]
+        if standing:
+            for got, base in zip(rows[True], rows[False], strict=True):
+                np.testing.assert_array_equal(got, base)
+            continue
+        for i, side in enumerate(("left", "right")):
+            ref = ctl._level_hip(s, side, (yd0[i], ydd0[i], yddd0[i]))
+            assert (yd[i], ydd[i], yddd[i]) == ref, side
+            assert abs(ref[0] - yd0[i]) > 1e-6
+            assert e[i] == out.y[i] - ref[0]
+            np.testing.assert_allclose(edot[i], out.jac[i] @ s.qvel - ref[1], rtol=0, atol=1e-13)
+        for got, base in ((yd, yd0), (ydd, ydd0), (yddd, yddd0), (e, e0), (edot, edot0)):
+            np.testing.assert_array_equal(got[2:], base[2:])

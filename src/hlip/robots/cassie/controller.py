@@ -491,18 +491,16 @@ class CassieController:
         self._plan_tick += 1
         # between evaluations the plan moves on at its rate (zero unless step_rate_feedforward)
         yd, ydd, yddd, e, edot = self._ssp_buf
+        # leg_target="height": the kernel takes the stance leg's value through the level hip
+        # (kernels.level_hip, the arithmetic of _level_hip; docs/cassie.md, *Speed*)
+        level = gp.leg_target == "height"
         kernels.ssp_targets(
             self._gait_par, ts, self.swing_start_m, self.swing_z0, profile is not None, Lp, Lpd, Lpdd,
             self._plan_arr, self._plan_rate, self._plan_ts, self.step0,
             s.p_points_m, s.v_points_m_s, 0 if st == "left" else 1, out.y, out.jac, s.qvel,
             yd, ydd, yddd, e, edot, self.last_desired_step,
+            level, s.p_ankle_m, s.p_com_m, self.planner.params.lam**2 if level else 0.0,
         )  # fmt: skip
-        if gp.leg_target == "height":
-            # the stance leg keeps the hip level (docs/cassie.md, *Speed*), after the kernel's profile
-            L0, L0d, L0dd = self._level_hip(s, st, (yd[0], ydd[0], yddd[0]), stance_leg=True)
-            yd[0], ydd[0], yddd[0] = L0, L0d, L0dd
-            e[0] = float(out.y[0]) - L0
-            edot[0] = float(out.jac[0] @ s.qvel) - L0d
         if gp.swing_target == "foot-height" and (gp.swing_length_ff == "full" or gp.swing_curvature == "qp"):
             # the swing length's whole second derivative (options; the kernel's default keeps the
             # height term only): from the step rows' planned acceleration (swing_length_ff="full",
@@ -575,7 +573,11 @@ class CassieController:
         ``L - sqrt(L^2 - dx^2)`` (5 cm at dx = 0.3 m, 1 m/s) and, in DSP, pins it midway between the
         feet (:func:`hlip.planner.level_hip_length`). dxddot from the H-LIP: ``lambda^2 (x_COM -
         x_ankle)`` for the SSP stance leg (seed Eq. 1), 0 in DSP (constant velocity, seed Eq. 2).
-        Referred to the ankle, stepping in place (the COM over the ankle) keeps the profile's lengths."""
+        Referred to the ankle, stepping in place (the COM over the ankle) keeps the profile's lengths.
+
+        The tick computes it inside the target kernels (:func:`hlip.robots.cassie.kernels.level_hip`,
+        the same arithmetic in the same order); this is its Python reference
+        (tests/test_cassie_targets_kernel.py)."""
         P = s.p_points_m
         V = s.v_points_m_s if s.v_points_m_s is not None else s.jac_points @ s.qvel
         ih, it, ie = I_HIP[side], I_TOE[side], I_HEEL[side]
@@ -616,19 +618,15 @@ class CassieController:
             # trailing = the stance leg of the SSP that ended (self.stance until the next SSP)
             trail, lead = cfg.leg_profile.dsp(gp, t - self.t_domain)
         start = self.stand_start or {"L_left": 0.0, "L_right": 0.0}
+        # leg_target="height": in walking DSP both legs keep the hip level (kernels.level_hip, the
+        # arithmetic of _level_hip; docs/cassie.md, *Speed*)
         kernels.dsp_targets(
             standing, t, 0.6 * cfg.stand_time_s, gp.leg_length_m, start["L_left"], start["L_right"],
             s.p_com_m, sway_on, a2, a3, tau, cfg.leg_profile is not None,
             0 if self.phases.stance is Stance.LEFT else 1, np.asarray(trail), np.asarray(lead),
             out.y, out.jac, s.qvel, yd, ydd, yddd, e, edot,
+            gp.leg_target == "height", s.p_points_m, s.v_points_m_s, s.p_ankle_m,
         )  # fmt: skip
-        if not standing and gp.leg_target == "height":
-            # both DSP legs keep the hip level (docs/cassie.md, *Speed*)
-            for i, side in enumerate(cst.SIDES):
-                Li, Lid, Lidd = self._level_hip(s, side, (yd[i], ydd[i], yddd[i]))
-                yd[i], ydd[i], yddd[i] = Li, Lid, Lidd
-                e[i] = float(out.y[i]) - Li
-                edot[i] = float(out.jac[i] @ s.qvel) - Lid
         return out, yd, ydd, yddd, e, edot, self._both_feet
 
     def _sway_cubic(self, s: KinematicState) -> tuple[float, float]:

@@ -39,6 +39,7 @@ __all__ = [
     "dsp_outputs",
     "dsp_targets",
     "foot_frames",
+    "level_hip",
     "load_state",
     "loop_rows",
     "point_kinematics",
@@ -52,7 +53,7 @@ FloatArray = NDArray[np.float64]
 def _kernels() -> tuple[Any, ...]:
     return (
         load_state, point_kinematics, foot_frames, loop_rows, contact_rows,
-        ssp_outputs, dsp_outputs, ssp_targets, dsp_targets,
+        ssp_outputs, dsp_outputs, level_hip, ssp_targets, dsp_targets,
     )  # fmt: skip
 
 
@@ -397,9 +398,28 @@ def smooth_blend(s, duration):
 
 
 @njit(cache=True)
+def level_hip(P, V, p_ankle, leg, dxdd, Lp, Lpd, Lpdd):
+    """:func:`hlip.planner.level_hip_length` on the points (CassieController._level_hip, the same
+    arithmetic in the same order): the length ``(L, Ldot, Lddot)`` [m, m/s, m/s^2] of leg ``leg``
+    (0 left, 1 right) that keeps the hip at the height the profile ``(Lp, Lpd, Lpdd)`` gives with
+    the hip over the ankle, ``L = sqrt(Lp^2 + dx^2 - c^2)``: ``dx`` the hip-pitch point minus the
+    foot centre in x (``P``, velocities ``V``), ``c`` the ankle ``p_ankle[leg]`` minus the foot
+    centre, ``dxdd`` [m/s^2] the second derivative of ``dx`` (the H-LIP's, from the caller)."""
+    ih, it, ie = HIP[leg], TOE[leg], HEEL[leg]
+    fc = 0.5 * (P[it, 0] + P[ie, 0])
+    dx = P[ih, 0] - fc
+    dxd = V[ih, 0] - 0.5 * (V[it, 0] + V[ie, 0])
+    c = p_ankle[leg, 0] - fc
+    L = math.sqrt(Lp * Lp + dx * dx - c * c)
+    Ld = (Lp * Lpd + dx * dxd) / L
+    Ldd = (Lp * Lpdd + Lpd * Lpd + dx * dxdd + dxd * dxd - Ld * Ld) / L
+    return L, Ld, Ldd
+
+
+@njit(cache=True)
 def ssp_targets(
     par, ts, swing_start_m, swing_z0_m, profile, Lp, Lpd, Lpdd, plan, rate, plan_ts, step0,
-    P, V, stance, y, jac, qvel, yd, ydd, yddd, e, edot, ld,
+    P, V, stance, y, jac, qvel, yd, ydd, yddd, e, edot, ld, level, p_ankle, p_com, lam2,
 ):  # fmt: skip
     """Desired SSP outputs at ``ts`` [s] into SSP and their errors, in :func:`ssp_outputs`' row
     order: yd, ydd, yddd (9 each: stance and swing leg length, zeros for the pelvis and swing foot
@@ -410,7 +430,10 @@ def ssp_targets(
     caller), else leg_length_targets' push-off profile. Swing leg: with ``par[PAR_FOOT_HEIGHT]`` the
     length that puts the foot centre at swing_height_target's height above the stance foot (from
     the points ``P`` and velocities ``V``), else leg_length_targets' swing profile. Step: the seed's
-    blend ``(1 - c) step0 + c ld`` with ``c`` the quintic over ``par[PAR_BLEND_S]``."""
+    blend ``(1 - c) step0 + c ld`` with ``c`` the quintic over ``par[PAR_BLEND_S]``. With
+    ``level`` (``leg_target="height"``) the stance leg's value is then taken through
+    :func:`level_hip` with the H-LIP's ``dxdd = lam2 (p_com - p_ankle[stance])`` in x (seed Eq. 1;
+    ``lam2`` = lambda^2 [1/s^2])."""
     T = par[PAR_T_SSP]
     L0 = par[PAR_L0]
     sw = 1 - stance
@@ -421,6 +444,9 @@ def ssp_targets(
         po = par[PAR_PUSH_OFF]
         c, dc, ddc = smooth_blend(ts - 0.7 * T, 0.3 * T)
         Ls, Lsd, Lsdd = L0 + po * c, po * dc, po * ddc
+    if level:
+        dxdd = lam2 * (p_com[0] - p_ankle[stance, 0])
+        Ls, Lsd, Lsdd = level_hip(P, V, p_ankle, stance, dxdd, Ls, Lsd, Lsdd)
     # ---- swing leg
     if par[PAR_FOOT_HEIGHT] != 0.0:
         # swing_height_target: height of the foot centre above the stance foot
@@ -505,7 +531,7 @@ def _errors(y, jac, qvel, yd, ydd, e, edot):
 @njit(cache=True)
 def dsp_targets(
     standing, t, blend_s, L0, L_left0, L_right0, p_com, sway_on, a2, a3, tau,
-    profile, i_trail, trail, lead, y, jac, qvel, yd, ydd, yddd, e, edot,
+    profile, i_trail, trail, lead, y, jac, qvel, yd, ydd, yddd, e, edot, level, P, V, p_ankle,
 ):  # fmt: skip
     """Desired outputs of standing and of the walking DSP in :func:`dsp_outputs`' row order (7,
     standing set: legs, pelvis angles, pelvis x, y over the feet) and their errors ``e``, ``edot``
@@ -516,7 +542,9 @@ def dsp_targets(
     with ``sway_on``, the cubic sway ``a2 tau^2 + a3 tau^3`` in y. Walking DSP: both legs at ``L0``
     or, with ``profile``, the trailing leg (index ``i_trail``) at ``trail`` and the other at
     ``lead`` (each (L, Ldot, Lddot)); the pelvis rows with zero error and zero desired acceleration
-    (their desired velocity is the measured one)."""
+    (their desired velocity is the measured one); with ``level`` (``leg_target="height"``) both
+    legs' values are then taken through :func:`level_hip` with ``dxdd = 0`` (the H-LIP's DSP:
+    constant velocity, seed Eq. 2)."""
     for i in range(7):
         yd[i] = 0.0
         ydd[i] = 0.0
@@ -544,6 +572,9 @@ def dsp_targets(
             i_lead = 1 - i_trail
             yd[i_trail], ydd[i_trail], yddd[i_trail] = trail[0], trail[1], trail[2]
             yd[i_lead], ydd[i_lead], yddd[i_lead] = lead[0], lead[1], lead[2]
+        if level:
+            for i in range(2):
+                yd[i], ydd[i], yddd[i] = level_hip(P, V, p_ankle, i, 0.0, yd[i], ydd[i], yddd[i])
         yd[5], yd[6] = y[5], y[6]
         for i in range(5, 7):
             s = 0.0
