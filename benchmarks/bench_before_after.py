@@ -9,11 +9,12 @@ baseline checkout and on this tree (and this tree with each QP solver), ``--repe
 Each run is a fresh process (``python BENCH --json``, pinned to one core by the benchmark) with
 ``PYTHONPATH`` set to the checkout's ``src``; BENCH is this tree's ``bench_cassie.py`` for both (one
 definition of every figure; it uses only APIs the baseline has), or the baseline's own with
-``--own-bench``; the runs alternate (before, after, after+osqp, before,
-...) so that a change of machine load hits all of them alike. Prints, per variant, the controller
-tick median / p99 over the runs (min-max of the medians), the backend step, the ratio tick / step
-(load-independent), the real-time factor and, per run, the thread CPU times of the tick and of
-``mj_step`` alone with their ratios (robust to preemption); ``--json`` prints all runs.
+``--own-bench``; several ``--before`` checkouts are each a variant; the runs alternate (before,
+after, after+osqp, before, ...) so that a change of machine load hits all of them alike. Prints,
+per variant, the controller tick median / p99 over the runs (min-max of the medians), the backend
+step, the ratio tick / step (load-independent), the real-time factor and, per run, the thread CPU
+times of the tick and of ``mj_step`` alone with their ratios (robust to preemption) and the 1-minute
+load average at the run's end; ``--json`` prints all runs.
 """
 
 from __future__ import annotations
@@ -41,7 +42,13 @@ def _run(root: Path, bench: Path, args: list[str]) -> dict[str, Any]:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--before", type=Path, required=True, help="a checkout of the baseline commit")
+    p.add_argument(
+        "--before",
+        type=Path,
+        nargs="+",
+        required=True,
+        help="a checkout of the baseline commit (several: each is a variant, named by its folder)",
+    )
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--duration", type=float, default=3.0)
     p.add_argument("--velocity", type=float, nargs=2, default=(0.2, 0.0))
@@ -56,7 +63,13 @@ def main(argv: list[str] | None = None) -> int:
     common = ["--duration", str(a.duration), "--velocity", *map(str, a.velocity)]
     after_root = HERE.parent
     variants: list[tuple[str, Path, Path, list[str]]] = [
-        ("before", a.before, (a.before / "benchmarks" if a.own_bench else HERE) / "bench_cassie.py", common)
+        (
+            "before" if len(a.before) == 1 else f"before ({b.name})",
+            b,
+            (b / "benchmarks" if a.own_bench else HERE) / "bench_cassie.py",
+            common,
+        )
+        for b in a.before
     ]
     for s in a.solvers.split(","):
         variants.append((f"after ({s})", after_root, HERE / "bench_cassie.py", [*common, "--solver", s]))
@@ -65,7 +78,10 @@ def main(argv: list[str] | None = None) -> int:
         for name, root, bench, args in variants:
             r = _run(root, bench, args)
             runs[name].append(r)
-            sys.stderr.write(f"repeat {rep + 1}: {name}: tick median {r['controller']['median_us']:.0f} us\n")
+            sys.stderr.write(
+                f"repeat {rep + 1}: {name}: tick median {r['controller']['median_us']:.0f} us, "
+                f"load {r.get('load_average_1min', float('nan')):.2f}\n"
+            )
     if a.json:
         json.dump(runs, sys.stdout, indent=2)
         sys.stdout.write("\n")
@@ -92,7 +108,8 @@ def main(argv: list[str] | None = None) -> int:
             f"{sorted(stp)[len(stp) // 2]:7.1f}   {sorted(ratio)[len(ratio) // 2]:6.1f}   "
             f"{sorted(rtf)[len(rtf) // 2]:.2f}  "
             + ", ".join(f"{r['ratio_median_tick_over_mj_step_only']:.2f}" for r in rs if "mj_step_only" in r)
-            + f"  [{cpu}]"
+            + f"  [{cpu}]  load "
+            + ", ".join(f"{r.get('load_average_1min', float('nan')):.1f}" for r in rs)
         )
     print(f"load average (1 min) at the end: {os.getloadavg()[0]:.2f}")
     return 0
