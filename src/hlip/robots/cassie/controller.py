@@ -9,8 +9,9 @@ deflects past ``touchdown_deflection_rad`` after ``min_ssp_fraction`` of T_SSP (
 DSP -> SSP after T_DSP, with the leading leg as the new stance leg.
 
 Size: about 650 lines, over the ~600 guideline: the one controller class, whose per-domain targets are
-one compiled call each plus the Python overrides of the issue-9 options (the level hip, the swing
-length's whole second derivative), kept beside the kernel calls they amend.
+one compiled call each (the level hip of leg_target="height" included) plus the Python overrides of
+the issue-9 options (the swing length's whole second derivative), kept beside the kernel calls they
+amend, and the Python reference of the level hip (``_level_hip``, which the kernel tests compare to).
 """
 
 from __future__ import annotations
