@@ -6,7 +6,8 @@ on that state (best of 3 blocks of ``--calls`` calls, ``time.thread_time``: not 
 the process is preempted): the outputs kernel, the aSLIP stance profile, the H-LIP state, the
 planner's step law (evaluated every ``planner.decimation`` ticks), the target kernel (through numba's
 dispatcher and through the compiled overload's entry point, to show the dispatch cost) and the whole
-``_ssp_targets``, plus the kinematics update, contact and loop rows.
+``_ssp_targets``, plus the kinematics update, contact and loop rows, and the QP build (with its
+``mj_solveM`` of the stacked rows alone) and solve of the last tick's inputs.
 
     MENAGERIE_ROOT=../shared/menagerie .venv/bin/python benchmarks/bench_targets.py [--calls 20000]
 """
@@ -31,6 +32,7 @@ from hlip.robots.cassie.outputs import ssp_outputs  # noqa: E402
 from hlip.sim.backend import MujocoBackend  # noqa: E402
 from hlip.sim.loop import warm_up  # noqa: E402
 from hlip.sim.walk import WalkConfig, controller_config  # noqa: E402
+from hlip.wbc.qp import build_qp  # noqa: E402
 
 
 def _cpu_us(fn: Callable[[], Any], n: int) -> float:
@@ -71,6 +73,11 @@ def main(argv: list[str] | None = None) -> int:
     kernels.ssp_targets(*args)
     entry = kernels.ssp_targets.overloads[kernels.ssp_targets.signatures[0]].entry_point
     n = a.calls
+    inp = ctl.last_inputs
+    assert inp is not None
+    problem = build_qp(inp, ctl._qp_ws)
+    nh, nv = inp.jac_holonomic.shape
+    Y = np.ones((inp.actuation.shape[1] + inp.jac_contact.shape[0] + 1 + nh, nv))
     rows: list[tuple[str, Callable[[], Any], int]] = [
         ("kinematics update", lambda: ctl.kin.update(obs), n),
         ("ssp_outputs", lambda: ssp_outputs(s, st), n),
@@ -81,6 +88,9 @@ def main(argv: list[str] | None = None) -> int:
         ("_ssp_targets, whole", lambda: ctl._ssp_targets(s, t), n),
         ("contact rows", lambda: ctl._contact_rows(s, [st]), n),
         ("loop rows", lambda: s.loop_rows(out=ctl._loop_out), n),
+        ("QP build (build_qp)", lambda: build_qp(inp, ctl._qp_ws), n),
+        ("  its mass solve of the stacked rows", lambda: ctl.kin.solve_mass(Y), n),
+        ("QP solve (solver.solve)", lambda: ctl.solver.solve(problem, fallback_tau_nm=ctl.tau_prev), n),
     ]
     if prof is not None:
         rows.insert(2, ("aSLIP stance profile", lambda: prof.stance(gp, ts, 0.84, 0.35), n))
