@@ -62,6 +62,7 @@ def main(argv: list[str] | None = None) -> int:
     st = "left" if ctl.stance.name == "LEFT" else "right"
     out = ssp_outputs(s, st)
     x = ctl._hlip_state(s)
+    plan = ctl.planner.desired_steps(*x, t - ctl.t_domain, ctl.stance)
     ts = t - ctl.t_domain
     bufs = [np.zeros(out.y.shape[0]) for _ in range(5)]
     args = (
@@ -83,6 +84,11 @@ def main(argv: list[str] | None = None) -> int:
         ("ssp_outputs", lambda: ssp_outputs(s, st), n),
         ("H-LIP state", lambda: ctl._hlip_state(s), n),
         ("planner step law (desired_steps)", lambda: ctl.planner.desired_steps(*x, ts, ctl.stance), n // 4),
+        (
+            "planner step rates (desired_step_rates)",
+            lambda: ctl.planner.desired_step_rates(*x, ts, ctl.stance, plan),
+            n // 4,
+        ),
         ("ssp_targets kernel (dispatcher)", lambda: kernels.ssp_targets(*args), n),
         ("ssp_targets kernel (entry point)", lambda: entry(*args), n),
         ("_ssp_targets, whole", lambda: ctl._ssp_targets(s, t), n),
@@ -95,7 +101,7 @@ def main(argv: list[str] | None = None) -> int:
     if prof is not None:
         rows.insert(2, ("aSLIP stance profile", lambda: prof.stance(gp, ts, 0.84, 0.35), n))
     for name, fn, k in rows:
-        print(f"{name:34s} {_cpu_us(fn, k):6.2f} us (thread CPU, best of 3 x {k})")
+        print(f"{name:40s} {_cpu_us(fn, k):6.2f} us (thread CPU, best of 3 x {k})")
     print(f"load average (1 min): {os.getloadavg()[0]:.2f}")
     return 0
 
