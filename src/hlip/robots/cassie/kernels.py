@@ -417,6 +417,18 @@ def level_hip(P, V, p_ankle, leg, dxdd, Lp, Lpd, Lpdd):
 
 
 @njit(cache=True)
+def _errors(y, jac, qvel, yd, ydd, e, edot):
+    """``e = y - yd``, ``edot = jac qvel - ydd``."""
+    nv = qvel.shape[0]
+    for i in range(yd.shape[0]):
+        e[i] = y[i] - yd[i]
+        s = 0.0
+        for j in range(nv):
+            s += jac[i, j] * qvel[j]
+        edot[i] = s - ydd[i]
+
+
+@njit(cache=True)
 def ssp_targets(
     par, ts, swing_start_m, swing_z0_m, profile, Lp, Lpd, Lpdd, plan, rate, plan_ts, step0,
     P, V, stance, y, jac, qvel, yd, ydd, yddd, e, edot, ld, level, p_ankle, p_com, lam2,
@@ -507,25 +519,7 @@ def ssp_targets(
         yd[7 + k] = (1 - c) * step0[k] + c * lk
         ydd[7 + k] = dc * (lk - step0[k]) + c * rate[k]
         yddd[7 + k] = ddc * (lk - step0[k]) + 2 * dc * rate[k]
-    nv = qvel.shape[0]
-    for i in range(yd.shape[0]):
-        e[i] = y[i] - yd[i]
-        s = 0.0
-        for j in range(nv):
-            s += jac[i, j] * qvel[j]
-        edot[i] = s - ydd[i]
-
-
-@njit(cache=True)
-def _errors(y, jac, qvel, yd, ydd, e, edot):
-    """``e = y - yd``, ``edot = jac qvel - ydd``."""
-    nv = qvel.shape[0]
-    for i in range(yd.shape[0]):
-        e[i] = y[i] - yd[i]
-        s = 0.0
-        for j in range(nv):
-            s += jac[i, j] * qvel[j]
-        edot[i] = s - ydd[i]
+    _errors(y, jac, qvel, yd, ydd, e, edot)
 
 
 @njit(cache=True)
