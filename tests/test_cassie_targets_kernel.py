@@ -3,8 +3,8 @@ functions of hlip.planner.trajectories (smooth_blend, leg_length_targets, swing_
 swing-leg-length-from-height geometry written out on the points, and the step blend of the seed's
 smoothing construction, over the whole SSP and past its nominal end, for both swing targets; the
 compiled standing / walking-DSP targets (kernels.dsp_targets) against the same formulas; and the
-level hip of leg_target="height" inside both kernels against CassieController._level_hip, bit for
-bit."""
+level hip of leg_target="height" inside both kernels against hlip.planner.level_hip_length on the
+same points (_level_hip below), bit for bit."""
 
 from __future__ import annotations
 
@@ -14,7 +14,13 @@ import math
 import numpy as np
 import pytest
 
-from hlip.planner import GaitParams, leg_length_targets, smooth_blend, swing_height_target
+from hlip.planner import (
+    GaitParams,
+    leg_length_targets,
+    level_hip_length,
+    smooth_blend,
+    swing_height_target,
+)
 from hlip.robots.cassie import kernels, load_model
 from hlip.robots.cassie.controller import CassieController, ControllerConfig
 from hlip.robots.cassie.kinematics import I_HEEL, I_HIP, I_TOE
@@ -154,10 +160,26 @@ def test_dsp_targets_match_the_python_formulas(state, case):
             assert np.all(e[5:] == 0.0) and np.all(np.abs(edot[5:]) < 1e-12)
 
 
+def _level_hip(s, side, profile, lam2=None):
+    """The level hip in Python: :func:`hlip.planner.level_hip_length` of ``profile`` with dx the
+    hip-pitch point minus the foot centre in x, c the ankle minus the foot centre, and dxdd the
+    H-LIP's ``lambda^2 (x_COM - x_ankle)`` for the SSP stance leg (``lam2`` given), 0 in DSP."""
+    P = s.p_points_m
+    V = s.v_points_m_s
+    ih, it, ie = I_HIP[side], I_TOE[side], I_HEEL[side]
+    i_leg = 0 if side == "left" else 1
+    fc = 0.5 * (P[it, 0] + P[ie, 0])
+    dx = float(P[ih, 0] - fc)
+    dxd = float(V[ih, 0] - 0.5 * (V[it, 0] + V[ie, 0]))
+    c = float(s.p_ankle_m[i_leg, 0] - fc)
+    dxdd = 0.0 if lam2 is None else lam2 * float(s.p_com_m[0] - s.p_ankle_m[i_leg, 0])
+    return level_hip_length(profile, dx, dxd, dxdd, c)
+
+
 @pytest.mark.parametrize("stance", ["left", "right"])
 @pytest.mark.parametrize("profile", [False, True])
 def test_ssp_level_hip_is_the_controllers_bit_for_bit(state, stance, profile):
-    """leg_target="height": the kernel's stance row is CassieController._level_hip of the row it
+    """leg_target="height": the kernel's stance row is the level hip (_level_hip) of the row it
     gives without the flag (the H-LIP's dxdd from lambda^2), exactly; the other rows are those of the
     call without the flag, exactly; e and edot of the stance row follow the new target."""
     ctl, s = state
@@ -178,7 +200,7 @@ def test_ssp_level_hip_is_the_controllers_bit_for_bit(state, stance, profile):
             )  # fmt: skip
             rows[level] = bufs
         (yd0, ydd0, yddd0, e0, edot0), (yd, ydd, yddd, e, edot) = rows[False], rows[True]
-        ref = ctl._level_hip(s, stance, (yd0[0], ydd0[0], yddd0[0]), stance_leg=True)
+        ref = _level_hip(s, stance, (yd0[0], ydd0[0], yddd0[0]), lam2)
         assert (yd[0], ydd[0], yddd[0]) == ref, f"ts={ts}"
         assert abs(ref[0] - yd0[0]) > 1e-6  # the level hip moves the target on this state
         for got, base in ((yd, yd0), (ydd, ydd0), (yddd, yddd0), (e, e0), (edot, edot0)):
@@ -189,9 +211,9 @@ def test_ssp_level_hip_is_the_controllers_bit_for_bit(state, stance, profile):
 
 @pytest.mark.parametrize("profile", [False, True])
 def test_dsp_level_hip_is_the_controllers_bit_for_bit(state, profile):
-    """leg_target="height" in walking DSP: both leg rows are CassieController._level_hip (dxdd = 0)
+    """leg_target="height" in walking DSP: both leg rows are the level hip (_level_hip, dxdd = 0)
     of the rows without the flag, exactly; standing ignores the flag."""
-    ctl, s = state
+    _, s = state
     out = dsp_outputs(s, standing=True)
     trail, lead = np.array([0.86, 0.2, -1.0]), np.array([0.83, -0.1, 3.0])
     for standing in (False, True):
@@ -210,7 +232,7 @@ def test_dsp_level_hip_is_the_controllers_bit_for_bit(state, profile):
                 np.testing.assert_array_equal(got, base)
             continue
         for i, side in enumerate(("left", "right")):
-            ref = ctl._level_hip(s, side, (yd0[i], ydd0[i], yddd0[i]))
+            ref = _level_hip(s, side, (yd0[i], ydd0[i], yddd0[i]))
             assert (yd[i], ydd[i], yddd[i]) == ref, side
             assert abs(ref[0] - yd0[i]) > 1e-6
             assert e[i] == out.y[i] - ref[0]

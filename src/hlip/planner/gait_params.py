@@ -89,8 +89,8 @@ class GaitParams:
     # step law acts on at touchdown: the pre-impact state predicted to the law's horizon, seed Eq. 3;
     # the same when the touchdown is at or past the horizon; docs/cassie.md, issue 9 (f))
     model_error_state: Literal["pre-impact", "law-input"] = "pre-impact"
-    # what the stance (SSP) and both DSP leg-length targets hold (the controller's
-    # CassieController._level_hip): "length" (the profile's hip-to-foot length, whatever the leg's
+    # what the stance (SSP) and both DSP leg-length targets hold (the Cassie controller's target
+    # kernels, kernels.level_hip): "length" (the profile's hip-to-foot length, whatever the leg's
     # angle: the hip drops by L - sqrt(L^2 - dx^2) when the hip is dx ahead of or behind the foot, 5 cm
     # at 1 m/s) or "height" (the profile's length when the hip is over the ankle, L_d = sqrt(L_p^2 +
     # dx^2 - c^2) with dx the sagittal hip-minus-foot-centre offset and c the ankle's: the hip height,

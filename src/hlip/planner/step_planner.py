@@ -76,6 +76,10 @@ class StepPlanner:
             raise InvalidParameter("model_error_map", gp.model_error_map, "'nominal' or 'horizon'")
         if gp.swing_length_ff not in ("height", "full"):
             raise InvalidParameter("swing_length_ff", gp.swing_length_ff, "'height' or 'full'")
+        if gp.swing_curvature not in ("vertical", "qp"):
+            raise InvalidParameter("swing_curvature", gp.swing_curvature, "'vertical' or 'qp'")
+        if gp.leg_target not in ("length", "height"):
+            raise InvalidParameter("leg_target", gp.leg_target, "'length' or 'height'")
         if gp.coronal_width_rule not in ("constant", "margin"):
             raise InvalidParameter("coronal_width_rule", gp.coronal_width_rule, "'constant' or 'margin'")
         if gp.model_error_state not in ("pre-impact", "law-input"):

@@ -8,10 +8,10 @@ Domains (the robot's own detection, no contact lists): SSP -> DSP when the swing
 deflects past ``touchdown_deflection_rad`` after ``min_ssp_fraction`` of T_SSP (or at a timeout);
 DSP -> SSP after T_DSP, with the leading leg as the new stance leg.
 
-Size: about 650 lines, over the ~600 guideline: the one controller class, whose per-domain targets are
+Size: about 620 lines, over the ~600 guideline: the one controller class, whose per-domain targets are
 one compiled call each (the level hip of leg_target="height" included) plus the Python overrides of
 the issue-9 options (the swing length's whole second derivative), kept beside the kernel calls they
-amend, and the Python reference of the level hip (``_level_hip``, which the kernel tests compare to).
+amend.
 """
 
 from __future__ import annotations
@@ -31,7 +31,6 @@ from hlip.planner import (
     AslipLegProfile,
     PlannerConfig,
     StepPlanner,
-    level_hip_length,
     smooth_blend,
     swing_height_target,
     swing_length_target,
@@ -137,12 +136,6 @@ class CassieController:
         if config.planner.velocity_estimate not in ("angular-momentum", "com"):
             raise InvalidParameter(
                 "velocity_estimate", config.planner.velocity_estimate, "'angular-momentum' or 'com'"
-            )
-        if config.planner.gait.leg_target not in ("length", "height"):
-            raise InvalidParameter("leg_target", config.planner.gait.leg_target, "'length' or 'height'")
-        if config.planner.gait.swing_curvature not in ("vertical", "qp"):
-            raise InvalidParameter(
-                "swing_curvature", config.planner.gait.swing_curvature, "'vertical' or 'qp'"
             )
         self.kin = CassieKinematics(
             model, with_angular_momentum=config.planner.velocity_estimate == "angular-momentum"
@@ -493,7 +486,7 @@ class CassieController:
         # between evaluations the plan moves on at its rate (zero unless step_rate_feedforward)
         yd, ydd, yddd, e, edot = self._ssp_buf
         # leg_target="height": the kernel takes the stance leg's value through the level hip
-        # (kernels.level_hip, the arithmetic of _level_hip; docs/cassie.md, *Speed*)
+        # (kernels.level_hip, hlip.planner.level_hip_length on the points; docs/cassie.md, *Speed*)
         level = gp.leg_target == "height"
         kernels.ssp_targets(
             self._gait_par, ts, self.swing_start_m, self.swing_z0, profile is not None, Lp, Lpd, Lpdd,
@@ -562,37 +555,6 @@ class CassieController:
             ay = float(ddstep[1]) - lam2 * float(s.p_com_m[1] - fc[1])
         return swing_length_target((dx, dy), (vx, vy), (ax, ay), pz - z_st - z, vz - dz, ddz, full)
 
-    def _level_hip(
-        self, s: KinematicState, side: cst.Side, profile: tuple[float, float, float], stance_leg: bool = False
-    ) -> tuple[float, float, float]:
-        """Leg-length target ``(L, Ldot, Lddot)`` of ``side`` that keeps the hip at the height the
-        profile's length ``L_p`` gives with the hip over the ankle (``leg_target="height"``):
-        ``L_d = sqrt(L_p^2 + dx^2 - c^2)``, dx the hip-pitch joint minus the foot centre in x
-        (sagittal) and c the ankle (foot joint, the H-LIP's sagittal pivot) minus the foot centre.
-
-        The H-LIP (seed Sec. II) keeps the COM at z0; a leg held at a fixed length drops the hip by
-        ``L - sqrt(L^2 - dx^2)`` (5 cm at dx = 0.3 m, 1 m/s) and, in DSP, pins it midway between the
-        feet (:func:`hlip.planner.level_hip_length`). dxddot from the H-LIP: ``lambda^2 (x_COM -
-        x_ankle)`` for the SSP stance leg (seed Eq. 1), 0 in DSP (constant velocity, seed Eq. 2).
-        Referred to the ankle, stepping in place (the COM over the ankle) keeps the profile's lengths.
-
-        The tick computes it inside the target kernels (:func:`hlip.robots.cassie.kernels.level_hip`,
-        the same arithmetic in the same order); this is its Python reference
-        (tests/test_cassie_targets_kernel.py)."""
-        P = s.p_points_m
-        V = s.v_points_m_s if s.v_points_m_s is not None else s.jac_points @ s.qvel
-        ih, it, ie = I_HIP[side], I_TOE[side], I_HEEL[side]
-        i_leg = 0 if side == "left" else 1
-        fc = 0.5 * (P[it, 0] + P[ie, 0])
-        dx = float(P[ih, 0] - fc)
-        dxd = float(V[ih, 0] - 0.5 * (V[it, 0] + V[ie, 0]))
-        c = float(s.p_ankle_m[i_leg, 0] - fc)
-        dxdd = 0.0
-        if stance_leg:
-            lam2 = self.planner.params.lam**2
-            dxdd = lam2 * float(s.p_com_m[0] - s.p_ankle_m[i_leg, 0])
-        return level_hip_length(profile, dx, dxd, dxdd, c)
-
     def _dsp_targets(self, s: KinematicState, t: float):
         """Standing and walking-DSP outputs, targets and errors (one compiled call,
         :func:`hlip.robots.cassie.kernels.dsp_targets`; the sway's cubic and the aSLIP profile's
@@ -619,8 +581,8 @@ class CassieController:
             # trailing = the stance leg of the SSP that ended (self.stance until the next SSP)
             trail, lead = cfg.leg_profile.dsp(gp, t - self.t_domain)
         start = self.stand_start or {"L_left": 0.0, "L_right": 0.0}
-        # leg_target="height": in walking DSP both legs keep the hip level (kernels.level_hip, the
-        # arithmetic of _level_hip; docs/cassie.md, *Speed*)
+        # leg_target="height": in walking DSP both legs keep the hip level (kernels.level_hip;
+        # docs/cassie.md, *Speed*)
         kernels.dsp_targets(
             standing, t, 0.6 * cfg.stand_time_s, gp.leg_length_m, start["L_left"], start["L_right"],
             s.p_com_m, sway_on, a2, a3, tau, cfg.leg_profile is not None,

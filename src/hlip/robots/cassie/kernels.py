@@ -399,12 +399,13 @@ def smooth_blend(s, duration):
 
 @njit(cache=True)
 def level_hip(P, V, p_ankle, leg, dxdd, Lp, Lpd, Lpdd):
-    """:func:`hlip.planner.level_hip_length` on the points (CassieController._level_hip, the same
-    arithmetic in the same order): the length ``(L, Ldot, Lddot)`` [m, m/s, m/s^2] of leg ``leg``
-    (0 left, 1 right) that keeps the hip at the height the profile ``(Lp, Lpd, Lpdd)`` gives with
-    the hip over the ankle, ``L = sqrt(Lp^2 + dx^2 - c^2)``: ``dx`` the hip-pitch point minus the
-    foot centre in x (``P``, velocities ``V``), ``c`` the ankle ``p_ankle[leg]`` minus the foot
-    centre, ``dxdd`` [m/s^2] the second derivative of ``dx`` (the H-LIP's, from the caller)."""
+    """:func:`hlip.planner.level_hip_length` on the points (the same arithmetic in the same order;
+    tests/test_cassie_targets_kernel.py compares the two bit for bit): the length ``(L, Ldot,
+    Lddot)`` [m, m/s, m/s^2] of leg ``leg`` (0 left, 1 right) that keeps the hip at the height the
+    profile ``(Lp, Lpd, Lpdd)`` gives with the hip over the ankle, ``L = sqrt(Lp^2 + dx^2 - c^2)``:
+    ``dx`` the hip-pitch point minus the foot centre in x (``P``, velocities ``V``), ``c`` the ankle
+    ``p_ankle[leg]`` minus the foot centre, ``dxdd`` [m/s^2] the second derivative of ``dx`` (the
+    H-LIP's, from the caller)."""
     ih, it, ie = HIP[leg], TOE[leg], HEEL[leg]
     fc = 0.5 * (P[it, 0] + P[ie, 0])
     dx = P[ih, 0] - fc
