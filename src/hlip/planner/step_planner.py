@@ -84,8 +84,10 @@ class StepPlanner:
             raise InvalidParameter("coronal_width_rule", gp.coronal_width_rule, "'constant' or 'margin'")
         if gp.model_error_state not in ("pre-impact", "law-input"):
             raise InvalidParameter("model_error_state", gp.model_error_state, "'pre-impact' or 'law-input'")
-        if not (isinstance(gp.touchdown_window, int) and gp.touchdown_window >= 1):
-            raise InvalidParameter("touchdown_window", gp.touchdown_window, "an integer >= 1")
+        for key in ("touchdown_window", "touchdown_window_off"):
+            n_td = getattr(gp, key)
+            if not (isinstance(n_td, int) and n_td >= 1):
+                raise InvalidParameter(key, n_td, "an integer >= 1")
         A, B = step_to_step_matrices(self.params)
         self._A, self._B = A, B[:, 0]
         eye = np.eye(2)
@@ -95,7 +97,7 @@ class StepPlanner:
         self._w: dict[Stance, deque[np.ndarray]] = {s: deque(maxlen=n) for s in Stance}
         self._d: dict[Stance, deque[np.ndarray]] = {s: deque(maxlen=n) for s in Stance}
         self._last_td: tuple[Stance, np.ndarray, np.ndarray] | None = None
-        self._t_ssp: dict[Stance, deque[float]] = {s: deque(maxlen=gp.touchdown_window) for s in Stance}
+        self._t_ssp: dict[Stance, deque[float]] = {s: deque(maxlen=self.touchdown_window) for s in Stance}
         self._t_end = {s: self.params.t_ssp for s in Stance}
         self._corr = {s: np.zeros(2) for s in Stance}
         self._shift = {s: np.zeros(2) for s in Stance}
@@ -227,6 +229,14 @@ class StepPlanner:
         return out
 
     @property
+    def touchdown_window(self) -> int:
+        """SSPs of the same stance in the realised horizon's median (:meth:`expected_ssp_s`):
+        ``touchdown_window`` with the compensation, ``touchdown_window_off`` with
+        ``model_error="off"`` (docs/cassie.md, *Envelope*, *The horizon's window*)."""
+        gp = self.gp
+        return gp.touchdown_window_off if gp.model_error == "off" else gp.touchdown_window
+
+    @property
     def realised_horizon(self) -> bool:
         """Whether the step law predicts to the realised touchdown (``touchdown_time="realised"``, or
         ``"auto"`` with ``model_error="off"``; :meth:`expected_ssp_s`)."""
@@ -244,8 +254,8 @@ class StepPlanner:
         pre-impact state to (:meth:`desired_steps`).
 
         ``touchdown_time="nominal"``: T_SSP. ``"realised"``: ``min(T_SSP, median of the
-        last touchdown_window realised durations of this stance's SSP)``, T_SSP until the window is
-        full (the first steps from standing last up to 0.41 s). The stepping law is a law on the
+        last N realised durations of this stance's SSP)`` (N: :attr:`touchdown_window`), T_SSP
+        until the window is full (the first steps from standing last up to 0.41 s). The stepping law is a law on the
         *pre-impact* state (seed Eq. 15): the foot lands where the law says for the state predicted
         at the horizon, and the touchdown comes when the swing foot reaches the floor, 5-25 ms off
         T_SSP on Cassie and differently per stance (docs/cassie.md, issue 9 (c)). A touchdown
