@@ -45,6 +45,28 @@ def test_expected_ssp_is_the_capped_median_of_a_full_window() -> None:
     assert auto_off.expected_ssp_s(Stance.LEFT) == pytest.approx(0.32)
 
 
+def test_horizon_window_is_longer_with_the_compensation() -> None:
+    """The default horizon (``touchdown_time="realised"``): per stance, the median of the last 5 SSPs
+    of that stance with the compensation (``touchdown_window``), of the last 3 without
+    (``touchdown_window_off``): docs/cassie.md, *Envelope*, *The horizon's window*."""
+    X = (0.0, 0.0, 0.0, 0.0)
+    durations = (0.34, 0.33, 0.30, 0.31, 0.32)
+    for mode, n, expected in (("w+step", 5, 0.32), ("off", 3, 0.31)):
+        gp = GaitParams(model_error=mode)  # type: ignore[arg-type]
+        assert gp.touchdown_time == "realised"
+        p = StepPlanner(gp, "p1", "p2", (0.0, 0.0))
+        assert p.touchdown_window == n
+        for i, T in enumerate(durations):
+            if i < n:
+                assert p.expected_ssp_s(Stance.LEFT) == gp.t_ssp_s  # window not full yet
+            p.record_touchdown(Stance.LEFT, X, (0.0, -0.2), (0.0, -0.2), T)
+            p.record_touchdown(Stance.RIGHT, X, (0.0, 0.2), (0.0, 0.2), 0.36)  # late: capped
+        assert p.expected_ssp_s(Stance.LEFT) == pytest.approx(expected)  # median of its last n
+        assert p.expected_ssp_s(Stance.RIGHT) == gp.t_ssp_s  # the other stance's own window
+    with pytest.raises(ValueError, match="touchdown_window_off"):
+        StepPlanner(GaitParams(touchdown_window_off=0), "p1", "p2", (0.0, 0.0))
+
+
 def test_nominal_durations_change_nothing() -> None:
     T = {s: GaitParams().t_ssp_s for s in Stance}
     np.testing.assert_allclose(_walk("realised", T), _walk("nominal", T), atol=1e-12)
