@@ -45,15 +45,14 @@ def test_expected_ssp_is_the_capped_median_of_a_full_window() -> None:
     assert auto_off.expected_ssp_s(Stance.LEFT) == pytest.approx(0.32)
 
 
-def test_horizon_window_is_longer_with_the_compensation() -> None:
-    """The default horizon (``touchdown_time="realised"``): per stance, the median of the last 5 SSPs
-    of that stance with the compensation (``touchdown_window``), of the last 3 without
-    (``touchdown_window_off``): docs/cassie.md, *Envelope*, *The horizon's window*."""
+def test_horizon_window_per_compensation_mode() -> None:
+    """The realised horizon per stance on the median of that stance's last ``touchdown_window`` SSPs
+    with the compensation and ``touchdown_window_off`` without (docs/cassie.md, *Envelope*, *The
+    horizon's window*); the other stance keeps its own window."""
     X = (0.0, 0.0, 0.0, 0.0)
     durations = (0.34, 0.33, 0.30, 0.31, 0.32)
     for mode, n, expected in (("w+step", 5, 0.32), ("off", 3, 0.31)):
-        gp = GaitParams(model_error=mode)  # type: ignore[arg-type]
-        assert gp.touchdown_time == "realised"
+        gp = GaitParams(model_error=mode, touchdown_time="realised", touchdown_window=5)  # type: ignore[arg-type]
         p = StepPlanner(gp, "p1", "p2", (0.0, 0.0))
         assert p.touchdown_window == n
         for i, T in enumerate(durations):
@@ -62,7 +61,7 @@ def test_horizon_window_is_longer_with_the_compensation() -> None:
             p.record_touchdown(Stance.LEFT, X, (0.0, -0.2), (0.0, -0.2), T)
             p.record_touchdown(Stance.RIGHT, X, (0.0, 0.2), (0.0, 0.2), 0.36)  # late: capped
         assert p.expected_ssp_s(Stance.LEFT) == pytest.approx(expected)  # median of its last n
-        assert p.expected_ssp_s(Stance.RIGHT) == gp.t_ssp_s  # the other stance's own window
+        assert p.expected_ssp_s(Stance.RIGHT) == gp.t_ssp_s
     with pytest.raises(ValueError, match="touchdown_window_off"):
         StepPlanner(GaitParams(touchdown_window_off=0), "p1", "p2", (0.0, 0.0))
 

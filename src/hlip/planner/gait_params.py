@@ -78,17 +78,15 @@ class GaitParams:
     # estimator, issue 9 (e)), "auto" (realised with model_error="off", nominal with the compensation,
     # issue 9 (d)) or "sagittal" (realised in the sagittal plane, as "auto" in the coronal one: the
     # forward speed at 0.3-1.0 m/s, docs/cassie.md *Speed*)
-    # (default "realised": the horizon per stance on the median of its last touchdown_window SSPs
-    # with the compensation, touchdown_window_off without; docs/cassie.md, *Envelope*, *The
-    # horizon's window*)
-    touchdown_time: Literal["nominal", "realised", "auto", "sagittal"] = "realised"
-    # SSPs of the same stance in the horizon's median: with the compensation (model_error "w" /
-    # "w+step") touchdown_window, with model_error="off" touchdown_window_off. With the compensation
-    # the fixed-point solve is on the horizon's step-to-step maps (model_error_map="horizon"), so a
-    # horizon that follows the SSP spread at 1.0 m/s moves the correction at every touchdown (sP2
-    # (1.0, 0) falls with 3); without it the law alone follows the spread harmlessly and 3 converges
-    # sooner after a command change (gaits 2, 3 with the compensation off)
-    touchdown_window: int = 5
+    touchdown_time: Literal["nominal", "realised", "auto", "sagittal"] = "auto"
+    # SSPs of the same stance in the realised horizon's median: with the compensation (model_error
+    # "w" / "w+step") touchdown_window, with model_error="off" touchdown_window_off. With the
+    # compensation the fixed-point solve is on the horizon's step-to-step maps
+    # (model_error_map="horizon"), and a 3-SSP horizon that follows the SSP spread at 1.0 m/s moves
+    # the correction at every touchdown ("realised": sP2 (1.0, 0) falls; with 5 it walks); without
+    # it the law alone follows the spread harmlessly and 3 follows a command change one stride sooner
+    # (gaits 2, 3 with the compensation off); docs/cassie.md, *Envelope*, *The horizon's window*
+    touchdown_window: int = 3
     touchdown_window_off: int = 3
     # the step-to-step map the compensation's residual w refers to (StepPlanner._map): "nominal"
     # (T_SSP) or "horizon" (each stance's SSP lasting the law's horizon, expected_ssp_s; the same

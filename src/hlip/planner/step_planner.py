@@ -253,23 +253,22 @@ class StepPlanner:
         """When ``stance``'s SSP is expected to end [s]: the horizon the step law predicts the
         pre-impact state to (:meth:`desired_steps`).
 
-        ``touchdown_time="nominal"``: T_SSP. ``"realised"``: ``min(T_SSP, median of the
-        last N realised durations of this stance's SSP)`` (N: :attr:`touchdown_window`), T_SSP
-        until the window is full (the first steps from standing last up to 0.41 s). The stepping law is a law on the
-        *pre-impact* state (seed Eq. 15): the foot lands where the law says for the state predicted
-        at the horizon, and the touchdown comes when the swing foot reaches the floor, 5-25 ms off
-        T_SSP on Cassie and differently per stance (docs/cassie.md, issue 9 (c)). A touchdown
-        *before* the horizon applies the law to a state the robot does not have (on the H-LIP, SSPs
-        of 0.335 s instead of 0.35 s give (0.173, -0.216) m/s for the command (0.2, -0.25) with the
-        T_SSP horizon, (0.196, -0.245) with the realised one: tests/test_cassie_touchdown_time.py).
-        A touchdown *after* T_SSP needs no horizon: past T_SSP the law acts on the current state,
-        hence the cap (a horizon beyond the touchdown also destabilises: the closed-loop stride map's
-        spectral radius grows from 0 to 0.85 for a horizon 40 ms past the touchdown). ``"auto"``:
-        realised with ``model_error="off"``, nominal with the compensation. ``"realised"`` is the
-        default with the compensation too since its residual refers to the horizon's map
-        (:meth:`_map`, ``model_error_map="horizon"``): on the T_SSP map the compensation with the
-        realised horizon overshot gait 3 and diverged on sP2-cP1 (0.6, 0.2) (docs/cassie.md, (e)).
-        ``"sagittal"``: realised in the sagittal ``plane`` (0), as ``"auto"`` in the coronal one (1).
+        ``touchdown_time="nominal"``: T_SSP. ``"realised"``: ``min(T_SSP, median of the last N realised
+        durations of this stance's SSP)`` (N: :attr:`touchdown_window`), T_SSP until the window is full (the
+        first steps from standing last up to 0.41 s). The stepping law is a law on the *pre-impact* state
+        (seed Eq. 15): the foot lands where the law says for the state predicted at the horizon, and the
+        touchdown comes when the swing foot reaches the floor, 5-25 ms off T_SSP on Cassie and differently per
+        stance (docs/cassie.md, issue 9 (c)). A touchdown *before* the horizon applies the law to a state the
+        robot does not have (on the H-LIP, SSPs of 0.335 s instead of 0.35 s give (0.173, -0.216) m/s for the
+        command (0.2, -0.25) with the T_SSP horizon, (0.196, -0.245) with the realised one:
+        tests/test_cassie_touchdown_time.py). A touchdown *after* T_SSP needs no horizon: past T_SSP the law
+        acts on the current state, hence the cap (a horizon beyond the touchdown also destabilises: the
+        closed-loop stride map's spectral radius grows from 0 to 0.85 for a horizon 40 ms past the touchdown).
+        ``"auto"``: realised with ``model_error="off"``, nominal with the compensation. ``"realised"`` is the
+        default with the compensation too since its residual refers to the horizon's map (:meth:`_map`,
+        ``model_error_map="horizon"``): on the T_SSP map the compensation with the realised horizon overshot
+        gait 3 and diverged on sP2-cP1 (0.6, 0.2) (docs/cassie.md, (e)). ``"sagittal"``: realised in the
+        sagittal ``plane`` (0), as ``"auto"`` in the coronal one (1).
         """
         return self._t_end[stance] if self.plane_realised(plane) else self.params.t_ssp
 
