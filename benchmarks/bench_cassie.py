@@ -9,8 +9,9 @@ Reports the median and p99 of both, their ratio, and the closed-loop real-time f
 wall time of the whole loop). The ratio tick / mj_step is the load-independent number (the machine is
 shared). The process is pinned to one core with single-threaded BLAS (``--all-cores`` lifts the pin),
 and the 1-minute load average is printed with the figures. ``--stages`` adds the median per stage of the
-tick (kinematics, outputs + targets, contact and loop rows, QP build, QP solve; each wrapped with a
-timer, which adds about 1 us per stage).
+tick (kinematics, outputs + targets, contact and loop rows, QP build, QP solve, or the two as one
+compiled call ``qp_build_solve`` where the tree has ``hlip.wbc.qp.build_and_solve``; each wrapped
+with a timer, which adds about 1 us per stage).
 
     MENAGERIE_ROOT=../shared/menagerie .venv/bin/python benchmarks/bench_cassie.py \
         [--duration 3] [--velocity VX VY] [--json] [--stages] [--all-cores]
@@ -96,15 +97,22 @@ def _instrument(ctl: CassieController) -> tuple[dict[str, list[float]], Callable
     """Wrap the tick's stages with timers; returns the samples and an undo function."""
     stages: dict[str, list[float]] = {
         k: []
-        for k in ("kinematics", "outputs", "targets", "contact_rows", "loop_rows", "qp_build", "qp_solve")
-    }
-    saved = {name: getattr(controller_module, name) for name in ("ssp_outputs", "dsp_outputs", "build_qp")}
+        for k in (
+            "kinematics", "outputs", "targets", "contact_rows", "loop_rows", "qp_build", "qp_solve",
+            "qp_build_solve",
+        )
+    }  # fmt: skip
+    # a tree with hlip.wbc.qp.build_and_solve (one compiled call with the active set) times it
+    # as qp_build_solve, around build_qp and solver.solve when it falls back to them
+    names = ("ssp_outputs", "dsp_outputs", "build_qp", "build_and_solve")
+    saved = {name: getattr(controller_module, name) for name in names if hasattr(controller_module, name)}
     loop_rows = KinematicState.loop_rows
     wrap: list[tuple[object, str, str]] = [
         (ctl.kin, "update", "kinematics"),
         (controller_module, "ssp_outputs", "outputs"),
         (controller_module, "dsp_outputs", "outputs"),
         (controller_module, "build_qp", "qp_build"),
+        (controller_module, "build_and_solve", "qp_build_solve"),
         (ctl, "_ssp_targets", "targets"),
         (ctl, "_dsp_targets", "targets"),
         (ctl, "_contact_rows", "contact_rows"),
@@ -112,7 +120,8 @@ def _instrument(ctl: CassieController) -> tuple[dict[str, list[float]], Callable
         (ctl.solver, "solve", "qp_solve"),
     ]
     for obj, attr, stage in wrap:
-        setattr(obj, attr, _timed(getattr(obj, attr), stages[stage]))
+        if hasattr(obj, attr):
+            setattr(obj, attr, _timed(getattr(obj, attr), stages[stage]))
 
     def undo() -> None:
         for name, fn in saved.items():

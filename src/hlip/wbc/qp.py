@@ -45,6 +45,7 @@ __all__ = [
     "QPResult",
     "QPWeights",
     "QPWorkspace",
+    "build_and_solve",
     "build_qp",
     "make_result",
     "solve_closed_loop_dynamics",
@@ -105,6 +106,10 @@ class QPInputs:
         mass_solve: Optional ``Y -> Y M^-1`` on rows (k, nv) (MuJoCo's sparse factorization of M);
             when given, the closed form uses the Schur complement on the holonomic rows instead of a
             dense solve of the full KKT matrix.
+        mass_solve_c: Optional ``(address, ctx1, ctx2)`` of a C function
+            ``void f(ctx1, ctx2, double* X, const double* Y, int k)`` writing the same ``X = Y M^-1``
+            as ``mass_solve`` (MuJoCo's ``mj_solveM`` with the model and data): lets a solver with a
+            compiled build (:func:`build_and_solve`) call it from compiled code.
     """
 
     mass_matrix: FloatArray
@@ -126,6 +131,7 @@ class QPInputs:
     torque_weights: FloatArray
     weights: QPWeights = field(default_factory=QPWeights)
     mass_solve: Callable[[FloatArray], FloatArray] | None = None
+    mass_solve_c: tuple[int, int, int] | None = None
 
 
 def _mass_solve_rows(inp: QPInputs, buf: _Buffers) -> FloatArray:
@@ -265,13 +271,15 @@ class _Buffers:
     """The arrays of one problem shape (see :class:`QPWorkspace`)."""
 
     __slots__ = (
-        "A", "C", "H", "Y", "actuation", "b", "diag", "diag_of", "g", "l0", "lam", "lb", "limits_of",
-        "problem", "q0", "qdd", "u", "ub",
+        "A", "C", "H", "X", "Y", "actuation", "b", "diag", "diag_of", "g", "l0", "lam", "lb",
+        "limits_of", "lo", "problem", "q0", "qdd", "u", "ub",
     )  # fmt: skip
 
     def __init__(self, nu: int, nc: int, ny: int, nh: int, nv: int, nf: int) -> None:
         n = nu + nc + 1
         self.Y = np.empty((n + nh, nv))  # the right-hand sides [B^T; Jc; -h] and Jh, stacked
+        self.X = np.empty((n + nh, nv))  # Y M^-1 (the compiled build's, build_and_solve)
+        self.lo: FloatArray | None = None  # the rows' lower bounds (read-only, _constant_rows)
         self.qdd, self.lam = np.empty((nv, n)), np.empty((nh, n))
         self.H, self.g, self.A, self.b = np.empty((n, n)), np.empty(n), np.empty((nc, n)), np.empty(nc)
         self.C, self.u = np.empty((nf + 1, n)), np.zeros(nf + 1)
@@ -303,10 +311,11 @@ class QPWorkspace:
         return buf
 
 
-def build_qp(inp: QPInputs, workspace: QPWorkspace | None = None) -> QPProblem:
-    """Assemble the CLF-QP (see the module docstring); into ``workspace``'s arrays when given (the
-    problem is then overwritten by the next build of its shape, see :class:`QPWorkspace`)."""
-    t0 = time.perf_counter()
+def _prepare(inp: QPInputs, workspace: QPWorkspace | None) -> tuple[_Buffers, tuple[object, ...], int]:
+    """The Python part of a build before its kernel: the buffers of the problem's shape, the cost
+    diagonal and the bounds (filled when their source arrays change), and the arguments of
+    :func:`hlip.wbc.kernels.schur_assemble` after its first three (``X``, ``Jh``, ``jdqd_h``):
+    ``(qdd, lam, Jy, ..., q0, l0)``; returns (buffers, those arguments, n)."""
     w = inp.weights
     nu, nc = inp.actuation.shape[1], inp.jac_contact.shape[0]
     n = nu + nc + 1
@@ -332,33 +341,10 @@ def build_qp(inp: QPInputs, workspace: QPWorkspace | None = None) -> QPProblem:
         pd_ref = 0.0
     else:
         w_out, pd_ref = (inp.output_weights if w.tracking == 1.0 else w.tracking * inp.output_weights), 1.0
-    H, g, A, b, C, q0, l0 = buf.H, buf.g, buf.A, buf.b, buf.C, buf.q0, buf.l0
     jy, jc = inp.jac_outputs, inp.jac_contact
     jy = jy if jy.flags.c_contiguous else np.ascontiguousarray(jy)
     jc = jc if jc.flags.c_contiguous else np.ascontiguousarray(jc)
     c3_row = c3 * (w.clf_rate if w.formulation == "clf" else 1.0)
-    if inp.mass_solve is not None:
-        # [qdd_z | qdd_0]: the offset sits in the slack's column, zeroed by the kernel (qdd has no
-        # slack term); the Schur complement and the assembly in one compiled call
-        X = _mass_solve_rows(inp, buf)
-        qdd_full, lam_full = buf.qdd, buf.lam
-        u_clf, V = kernels.schur_assemble(
-            X, buf.Y[n:], inp.jdqd_holonomic, qdd_full, lam_full, jy, inp.jdqd_outputs, inp.yddot_d,
-            jc, inp.jdqd_contact, inp.e, inp.edot, inp.eps, w_out, diag, w.slack_linear,
-            P[0, 0], P[0, 1], P[1, 1], c3_row, F, pd_ref, H, g, A, b, C, q0, l0,
-        )  # fmt: skip
-    else:
-        Qz, q0_, Lz, l0_ = solve_closed_loop_dynamics(inp)
-        qdd_full = np.ascontiguousarray(np.column_stack((Qz, q0_)))
-        lam_full = np.ascontiguousarray(np.column_stack((Lz, l0_)))
-        u_clf, V = kernels.qp_assemble(
-            qdd_full, lam_full, jy, inp.jdqd_outputs, inp.yddot_d, jc, inp.jdqd_contact,
-            inp.e, inp.edot, inp.eps, w_out, diag, w.slack_linear,
-            P[0, 0], P[0, 1], P[1, 1], c3_row, F, pd_ref, H, g, A, b, C, q0, l0,
-        )  # fmt: skip
-    qdd_map, lam_map = qdd_full, lam_full  # the kernel zeroed their offset (slack) columns in place
-    u = buf.u
-    u[-1] = u_clf
     lb, ub = buf.lb, buf.ub
     if buf.problem is None:  # constant entries, once per buffer set
         lb[:], ub[:] = lb0, ub0
@@ -367,33 +353,101 @@ def build_qp(inp: QPInputs, workspace: QPWorkspace | None = None) -> QPProblem:
         ub[:nu] = inp.torque_limits_nm
         # kept only for a read-only array (the controller's): a writeable one may change in place
         buf.limits_of = inp.torque_limits_nm if not inp.torque_limits_nm.flags.writeable else None
+    args = (
+        buf.qdd, buf.lam, jy, inp.jdqd_outputs, inp.yddot_d, jc, inp.jdqd_contact, inp.e, inp.edot,
+        inp.eps, w_out, diag, w.slack_linear, P[0, 0], P[0, 1], P[1, 1], c3_row, F, pd_ref,
+        buf.H, buf.g, buf.A, buf.b, buf.C, buf.q0, buf.l0,
+    )  # fmt: skip
+    buf.lo = lo
+    return buf, args, n
+
+
+def _problem(buf: _Buffers, inp: QPInputs, workspace: QPWorkspace | None, V: float) -> QPProblem:
+    """The :class:`QPProblem` on ``buf``'s arrays after the kernel (created once per buffer set)."""
     p = buf.problem
-    if p is None or workspace is None or p.qdd_map is not qdd_map:
+    if p is None or workspace is None or p.qdd_map is not buf.qdd:
+        nu, nc = inp.actuation.shape[1], inp.jac_contact.shape[0]
         p = QPProblem(
-            H=H,
-            g=g,
-            A=A,
-            b=b,
-            C=C,
-            lo=lo,
-            u=u,
-            lb=lb,
-            ub=ub,
+            H=buf.H,
+            g=buf.g,
+            A=buf.A,
+            b=buf.b,
+            C=buf.C,
+            lo=buf.lo,
+            u=buf.u,
+            lb=buf.lb,
+            ub=buf.ub,
             nu=nu,
             nc=nc,
-            qdd_map=qdd_map,
-            qdd_offset=q0,
-            lam_map=lam_map,
-            lam_offset=l0,
+            qdd_map=buf.qdd,  # the kernel zeroed its offset (slack) column in place
+            qdd_offset=buf.q0,
+            lam_map=buf.lam,
+            lam_offset=buf.l0,
             V=float(V),
-            clf_row=C.shape[0] - 1,
+            clf_row=buf.C.shape[0] - 1,
             build_s=0.0,
         )
         buf.problem = p
     else:
         p.V = float(V)
+    return p
+
+
+def build_qp(inp: QPInputs, workspace: QPWorkspace | None = None) -> QPProblem:
+    """Assemble the CLF-QP (see the module docstring); into ``workspace``'s arrays when given (the
+    problem is then overwritten by the next build of its shape, see :class:`QPWorkspace`)."""
+    t0 = time.perf_counter()
+    buf, args, n = _prepare(inp, workspace)
+    if inp.mass_solve is not None:
+        # [qdd_z | qdd_0]: the offset sits in the slack's column, zeroed by the kernel (qdd has no
+        # slack term); the Schur complement and the assembly in one compiled call
+        X = _mass_solve_rows(inp, buf)
+        u_clf, V = kernels.schur_assemble(X, buf.Y[n:], inp.jdqd_holonomic, *args)
+    else:
+        Qz, q0_, Lz, l0_ = solve_closed_loop_dynamics(inp)
+        # the maps of this build (not the buffers': a problem built without mass_solve owns them)
+        buf.qdd = np.ascontiguousarray(np.column_stack((Qz, q0_)))
+        buf.lam = np.ascontiguousarray(np.column_stack((Lz, l0_)))
+        u_clf, V = kernels.qp_assemble(buf.qdd, buf.lam, *args[2:])
+    buf.u[-1] = u_clf
+    p = _problem(buf, inp, workspace, V)
     p.build_s = time.perf_counter() - t0
     return p
+
+
+def build_and_solve(
+    inp: QPInputs,
+    workspace: QPWorkspace | None,
+    solver: object,
+    fallback_tau_nm: FloatArray | None = None,
+) -> QPResult:
+    """:func:`build_qp` then ``solver.solve``, the same answer bit for bit; in one compiled call
+    (mass solve of the stacked rows, Schur complement, assembly and solve) when ``inp`` has
+    ``mass_solve_c`` and the solver a compiled build (:class:`hlip.wbc.solvers.base.FusedQPSolver`:
+    ``fused_kernel``, called with the arguments below). The result's ``build_s`` is the Python part
+    of the build, its ``solve_s`` the compiled call (the mass solve and assembly included)."""
+    kernel = getattr(solver, "fused_kernel", None)
+    if kernel is None or inp.mass_solve_c is None:
+        p = build_qp(inp, workspace)
+        return solver.solve(p, fallback_tau_nm=fallback_tau_nm)  # type: ignore[attr-defined]
+    t0 = time.perf_counter()
+    buf, args, n = _prepare(inp, workspace)
+    nu = inp.actuation.shape[1]
+    Y = buf.Y
+    if buf.actuation is not inp.actuation:
+        Y[:nu] = inp.actuation.T
+        buf.actuation = inp.actuation
+    fn, ctx1, ctx2 = inp.mass_solve_c
+    t1 = time.perf_counter()
+    u_clf, V, z, status, iters, finite = kernel(
+        fn, ctx1, ctx2, Y, buf.X, nu, inp.jac_contact, inp.bias_nm, inp.jac_holonomic,
+        inp.jdqd_holonomic, *args, buf.u, buf.lo, buf.lb, buf.ub, solver.tol, solver.max_iter,  # type: ignore[attr-defined]
+    )  # fmt: skip
+    t2 = time.perf_counter()
+    p = _problem(buf, inp, workspace, V)
+    p.build_s = t1 - t0
+    status_text = solver.status_text(status)  # type: ignore[attr-defined]
+    return make_result(p, z, status == 0, status_text, int(iters), t2 - t1, fallback_tau_nm, finite)
 
 
 @dataclass(frozen=True)
@@ -462,11 +516,15 @@ def make_result(
     iterations: int,
     solve_s: float,
     fallback_tau_nm: FloatArray | None,
+    finite: bool | None = None,
 ) -> QPResult:
     """The :class:`QPResult` of a solver's answer ``z``; when not ``solved`` (or ``z`` not finite)
     the torques are ``fallback_tau_nm`` (zeros when None) clipped to the limits, ``ok=False`` and the
-    status is prefixed ``fallback:``. Shared by every solver adapter so that they agree."""
-    ok = solved and math.isfinite(float(z.sum()))
+    status is prefixed ``fallback:``. Shared by every solver adapter so that they agree. ``finite``:
+    whether ``z`` is finite, when the caller knows (else checked here)."""
+    if finite is None:
+        finite = math.isfinite(float(z.sum()))
+    ok = solved and bool(finite)
     nu = p.nu
     if not ok:
         tau = np.zeros(nu) if fallback_tau_nm is None else np.asarray(fallback_tau_nm, float)

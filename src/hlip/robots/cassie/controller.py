@@ -58,7 +58,7 @@ from hlip.robots.cassie.outputs import (
 from hlip.robots.observation import Command, Observation
 from hlip.wbc.config import WbcConfig
 from hlip.wbc.domain import DomainMachine, SwitchKind
-from hlip.wbc.qp import QPInputs, QPProblem, QPResult, QPWorkspace, build_qp
+from hlip.wbc.qp import QPInputs, QPProblem, QPResult, QPWorkspace, build_and_solve
 from hlip.wbc.solvers import QPSolver, make_solver
 from hlip.wbc.tasks import OutputRows, indices
 
@@ -347,10 +347,11 @@ class CassieController:
             torque_weights=tw,
             weights=cfg.wbc.weights,
             mass_solve=self.kin.solve_mass,
+            mass_solve_c=self.kin.solve_mass_c,
         )
-        problem = build_qp(inp, self._qp_ws)
-        self.last_inputs, self.last_problem = inp, problem  # for inspection and tests
-        res = self.solver.solve(problem, fallback_tau_nm=self.tau_prev)
+        # build + solve, one compiled call with the active set (hlip.wbc.qp.build_and_solve)
+        res = build_and_solve(inp, self._qp_ws, self.solver, self.tau_prev)
+        self.last_inputs, self.last_problem = inp, res.problem  # for inspection and tests
         if not res.ok:
             self.n_fail += 1
         self.tau_prev = res.tau_nm

@@ -27,6 +27,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from hlip import numba_cache
+from hlip.numba_ccall import call_p2, call_p3, call_p3i
 
 __all__ = [
     "HEEL",
@@ -39,6 +40,7 @@ __all__ = [
     "dsp_outputs",
     "dsp_targets",
     "foot_frames",
+    "kinematics_update",
     "level_hip",
     "load_state",
     "loop_rows",
@@ -52,7 +54,7 @@ FloatArray = NDArray[np.float64]
 
 def _kernels() -> tuple[Any, ...]:
     return (
-        load_state, point_kinematics, foot_frames, loop_rows, contact_rows,
+        load_state, point_kinematics, foot_frames, kinematics_update, loop_rows, contact_rows,
         ssp_outputs, dsp_outputs, level_hip, ssp_targets, dsp_targets,
     )  # fmt: skip
 
@@ -155,6 +157,44 @@ def foot_frames(
         for i in range(qvel.shape[0]):
             s += jac_com[c, i] * qvel[i]
         v_com[c] = s
+
+
+# the MuJoCo functions kinematics_update calls, in the order of its address array (kinematics.py)
+MJ_FUNCTIONS = (
+    "mj_fwdPosition", "mj_fwdVelocity", "mj_fullM", "mj_rnePostConstraint", "mj_jacSubtreeCom",
+    "mj_subtreeVel",
+)  # fmt: skip
+
+
+@njit(cache=True)
+def kinematics_update(
+    fn, m, d, qpos, qvel, quat, q_joints, v_lin, omega, qd_joints, qacc, M, jac_com, angmom,
+    angmom_out, xpos, xmat, com, cdof, cvel, cacc, bodies, offsets, mask, g, P, J, V, jdqd,
+    xaxis, xanchor, joints, bases, ankle, frc_bias, frc_passive, bias, p_com, v_com,
+):  # fmt: skip
+    """The controller's whole model evaluation of one tick in one compiled call: :func:`load_state`,
+    MuJoCo's ``mj_fwdPosition``, ``mj_fwdVelocity``, ``mj_fullM`` (into ``M``), ``qacc = 0``,
+    ``mj_rnePostConstraint``, ``mj_jacSubtreeCom`` (root subtree, into ``jac_com``) and, when
+    ``angmom_out`` has 3 entries, ``mj_subtreeVel`` and the root's angular momentum ``angmom`` into
+    it, then :func:`point_kinematics` and :func:`foot_frames`: the same C functions in the same order
+    as the Python path (kinematics.CassieKinematics._evaluate_python), called by address (``fn``,
+    the addresses of :data:`MJ_FUNCTIONS`; ``m``, ``d``: the MjModel / MjData addresses) through
+    :mod:`hlip.numba_ccall`. The MjData arrays passed are views of ``d``'s own buffers."""
+    load_state(qpos, qvel, quat, q_joints, v_lin, omega, qd_joints)
+    call_p2(fn[0], m, d)
+    call_p2(fn[1], m, d)
+    call_p3(fn[2], m, d, M.ctypes.data)
+    for i in range(qacc.shape[0]):
+        qacc[i] = 0.0
+    call_p2(fn[3], m, d)
+    call_p3i(fn[4], m, d, jac_com.ctypes.data, 1)
+    if angmom_out.shape[0] == 3:
+        call_p2(fn[5], m, d)
+        for c in range(3):
+            angmom_out[c] = angmom[c]
+    point_kinematics(xpos, xmat, com, cdof, cvel, cacc, bodies, offsets, mask, g, P, J, V, jdqd)
+    foot_frames(xaxis, xanchor, joints, bases, ankle, frc_bias, frc_passive, bias, com, p_com, jac_com,
+                qvel, v_com)  # fmt: skip
 
 
 @njit(cache=True)

@@ -16,6 +16,8 @@ the controller builds its own contact and loop-closure rows); the simulated mode
 from __future__ import annotations
 
 import copy
+import glob
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -23,6 +25,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from hlip.numba_ccall import c_address
 from hlip.robots.cassie import kernels
 from hlip.robots.cassie import spec as cst
 from hlip.robots.observation import Observation
@@ -74,6 +77,19 @@ def spring_dofs(model: mujoco.MjModel) -> NDArray[np.int64]:
         [model.jnt_dofadr[model.joint(cst.joint(s, j)).id] for s in cst.SIDES for j in cst.SPRING_JOINTS],
         dtype=np.int64,
     )
+
+
+def _mujoco_functions(names: Sequence[str] = kernels.MJ_FUNCTIONS) -> NDArray[np.uint64] | None:
+    """Addresses of the MuJoCo C functions ``names`` (default
+    :data:`hlip.robots.cassie.kernels.MJ_FUNCTIONS`) in the library the bindings load (the
+    ``libmujoco`` next to them); None when it is not found."""
+    libs = sorted(glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "libmujoco*")))
+    for lib in libs:
+        try:
+            return np.array([c_address(lib, f) for f in names], dtype=np.uint64)
+        except (OSError, AttributeError):
+            continue
+    return None
 
 
 # per stance set (sides): the feet indices for the contact kernel and the (row offset, kind) list
@@ -249,10 +265,21 @@ class CassieKinematics:
         self._d_bias, self._d_passive = d.qfrc_bias, d.qfrc_passive
         self._d_xaxis, self._d_xanchor, self._d_angmom = d.xaxis, d.xanchor, d.subtree_angmom[1]
         self._rot_pelvis = d.xmat[1].reshape(3, 3)
+        # the compiled update (kernels.kinematics_update) calls MuJoCo's C functions by address;
+        # without the shared library (not found next to the bindings) the Python path runs
+        self._mj_fn = _mujoco_functions()
+        self._mj_ptr = (int(getattr(m, "_address", 0)), int(getattr(d, "_address", 0)))
+        solve = _mujoco_functions(("mj_solveM",))
+        #: ``(address of mj_solveM, model, data)``: :meth:`solve_mass` for compiled callers
+        #: (:attr:`hlip.wbc.qp.QPInputs.mass_solve_c`); None without the library
+        self.solve_mass_c: tuple[int, int, int] | None = (
+            (int(solve[0]), *self._mj_ptr) if solve is not None and all(self._mj_ptr) else None
+        )
         self._solve_out: dict[int, FloatArray] = {}
         # the one state this object updates in place (see _evaluate)
         self._bias, self._pcom, self._vcom = np.zeros(nv), np.zeros(3), np.zeros(3)
         self._ankle, self._angmom = np.zeros((2, 3)), np.zeros(3)
+        self._angmom_out = self._angmom if with_angular_momentum else np.zeros(0)  # (the kernel's)
         self._state = KinematicState(
             qpos=self._d_qpos,
             qvel=self._d_qvel,
@@ -283,7 +310,25 @@ class CassieKinematics:
         return X
 
     def update(self, obs: Observation) -> KinematicState:
-        """Model state from a sensor sample (pelvis at the origin)."""
+        """Model state from a sensor sample (pelvis at the origin): one compiled call
+        (:func:`hlip.robots.cassie.kernels.kinematics_update`: the same MuJoCo calls and kernels as
+        :meth:`update_python`, bit for bit)."""
+        fn = self._mj_fn
+        if fn is None or not all(self._mj_ptr):
+            return self.update_python(obs)
+        kernels.kinematics_update(
+            fn, self._mj_ptr[0], self._mj_ptr[1], self._d_qpos, self._d_qvel, obs.quat_pelvis_wxyz,
+            obs.q_joints_rad, obs.v_pelvis_in_world_m_s, obs.omega_pelvis_in_pelvis_rad_s,
+            obs.qd_joints_rad_s, self._d_qacc, self._M, self._Jcom, self._d_angmom, self._angmom_out,
+            self._d_xpos, self._d_xmat, self._d_com, self._d_cdof, self._d_cvel, self._d_cacc,
+            self._bodies, self._offsets, self._mask, self._g, self._P, self._J, self._V, self._jdqd,
+            self._d_xaxis, self._d_xanchor, self._foot_joints, self._bases, self._ankle,
+            self._d_bias, self._d_passive, self._bias, self._pcom, self._vcom,
+        )  # fmt: skip
+        return self._state
+
+    def update_python(self, obs: Observation) -> KinematicState:
+        """:meth:`update` through MuJoCo's Python bindings (the reference of the compiled path)."""
         # Free-joint qvel: linear velocity in the world frame, angular velocity in the body frame.
         kernels.load_state(
             self._d_qpos, self._d_qvel, obs.quat_pelvis_wxyz, obs.q_joints_rad,

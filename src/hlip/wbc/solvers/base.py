@@ -9,14 +9,14 @@ module in this package and import their solver package when constructed.
 
 from __future__ import annotations
 
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from hlip.wbc.qp import QPProblem, QPResult
 
-__all__ = ["QPSolver"]
+__all__ = ["FusedQPSolver", "QPSolver"]
 
 
 class QPSolver(Protocol):
@@ -26,4 +26,20 @@ class QPSolver(Protocol):
 
     def solve(self, p: QPProblem, fallback_tau_nm: NDArray[np.float64] | None = None) -> QPResult:
         """Solve ``p``; on failure return ``fallback_tau_nm`` (zeros when None) with ``ok=False``."""
+        ...
+
+
+class FusedQPSolver(QPSolver, Protocol):
+    """A :class:`QPSolver` that also builds and solves a tick's QP in one compiled call
+    (:func:`hlip.wbc.qp.build_and_solve`, which calls ``fused_kernel`` with the stacked rows, the
+    arguments of :func:`hlip.wbc.kernels.schur_assemble`, the bounds, ``tol`` and ``max_iter``; see
+    :func:`hlip.wbc.solvers.dual_active_set.build_solve`). Its answer must be that of
+    ``solve(build_qp(...))`` bit for bit (tests/test_qp_fused.py)."""
+
+    tol: float
+    max_iter: int
+    fused_kernel: Any
+
+    def status_text(self, status: int) -> str:
+        """The status text of a status code of ``fused_kernel`` (0: "solved")."""
         ...

@@ -29,9 +29,11 @@ from numba import njit
 from numpy.typing import NDArray
 
 from hlip import numba_cache
+from hlip.numba_ccall import call_p4i
+from hlip.wbc.kernels import schur_assemble
 from hlip.wbc.qp import QPProblem, QPResult, make_result
 
-__all__ = ["DualActiveSetSolver", "cached_on_disk", "solve_dense_qp"]
+__all__ = ["DualActiveSetSolver", "build_solve", "cached_on_disk", "solve_dense_qp"]
 
 _INF_IN = 1e19  # bounds beyond this are infinite (hlip.wbc.qp.INF is 1e20)
 
@@ -42,7 +44,7 @@ _STATUS = {SOLVED: "solved", INFEASIBLE: "primal-infeasible", MAX_ITER: "max-ite
 
 def cached_on_disk() -> bool | None:
     """Whether numba's on-disk cache holds the kernel (:func:`hlip.numba_cache.cached_on_disk`)."""
-    return numba_cache.cached_on_disk((solve_dense_qp,))
+    return numba_cache.cached_on_disk((solve_dense_qp, build_solve))
 
 
 @njit(cache=True)
@@ -289,6 +291,42 @@ def solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter):  # pragma: no c
             q = _drop(J, R, active, udual, q, k_drop, n)
 
 
+@njit(cache=True)
+def build_solve(
+    fn, m, d, Y, X, nu, Jc_rows, h, Jh, jdqd_h, qdd, lam, Jy, jdqd_y, yddd, Jc, jdqd_c, e, edot, eps,
+    w_out, diag, slack_linear, P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, q0, l0, u, lo, lb,
+    ub, tol, max_iter,
+):  # fmt: skip  # pragma: no cover (compiled)
+    """The tick's whole QP in one compiled call (:func:`hlip.wbc.qp.build_and_solve`): the stacked
+    rows ``Y = [B^T; Jc; -h; Jh]`` (``B^T`` already in ``Y[:nu]``), ``X = Y M^-1`` by the C function
+    at address ``fn`` (``void fn(m, d, double* X, const double* Y, int rows)``, MuJoCo's
+    ``mj_solveM``), :func:`hlip.wbc.kernels.schur_assemble` into the problem's arrays, the CLF row's
+    bound ``u[-1]`` and :func:`solve_dense_qp`: the arithmetic of ``build_qp`` + :meth:`solve` in the
+    same order. Returns (u_clf, V, z, status, iterations, whether z is finite)."""
+    nc, nv = Jc_rows.shape[0], Y.shape[1]
+    nr = nu + nc + 1
+    for i in range(nc):
+        for j in range(nv):
+            Y[nu + i, j] = Jc_rows[i, j]
+    for j in range(nv):
+        Y[nu + nc, j] = -h[j]
+    for i in range(Jh.shape[0]):
+        for j in range(nv):
+            Y[nr + i, j] = Jh[i, j]
+    call_p4i(fn, m, d, X.ctypes.data, Y.ctypes.data, Y.shape[0])
+    u_clf, V = schur_assemble(
+        X, Y[nr:], jdqd_h, qdd, lam, Jy, jdqd_y, yddd, Jc, jdqd_c, e, edot, eps, w_out, diag,
+        slack_linear, P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, q0, l0,
+    )  # fmt: skip
+    u[u.shape[0] - 1] = u_clf
+    z, status, it = solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter)
+    finite = True
+    for i in range(z.shape[0]):
+        if not math.isfinite(z[i]):
+            finite = False
+    return u_clf, V, z, status, it, finite
+
+
 class DualActiveSetSolver:
     """The compiled Goldfarb-Idnani solver behind :class:`hlip.wbc.solvers.QPSolver`.
 
@@ -299,10 +337,17 @@ class DualActiveSetSolver:
     """
 
     name = "active-set"
+    # the compiled build + solve (hlip.wbc.qp.build_and_solve; solvers.base.FusedQPSolver)
+    fused_kernel = staticmethod(build_solve)
 
     def __init__(self, eps_abs: float = 1e-9, max_iter: int = 200) -> None:
         self.tol = float(eps_abs)
         self.max_iter = int(max_iter)
+
+    @staticmethod
+    def status_text(status: int) -> str:
+        """The status text of a :func:`solve_dense_qp` / :func:`build_solve` status code."""
+        return _STATUS[int(status)]
 
     def solve(self, p: QPProblem, fallback_tau_nm: NDArray[np.float64] | None = None) -> QPResult:
         """Solve ``p``; on failure return ``fallback_tau_nm`` (zeros when None) with ``ok=False``."""
