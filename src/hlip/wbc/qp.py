@@ -431,7 +431,7 @@ def build_and_solve(
         p = build_qp(inp, workspace)
         return solver.solve(p, fallback_tau_nm=fallback_tau_nm)  # type: ignore[attr-defined]
     t0 = time.perf_counter()
-    buf, args, n = _prepare(inp, workspace)
+    buf, args, _ = _prepare(inp, workspace)
     nu = inp.actuation.shape[1]
     Y = buf.Y
     if buf.actuation is not inp.actuation:
@@ -439,7 +439,7 @@ def build_and_solve(
         buf.actuation = inp.actuation
     fn, ctx1, ctx2 = inp.mass_solve_c
     t1 = time.perf_counter()
-    u_clf, V, z, status, iters, finite = kernel(
+    _, V, z, status, iters, finite = kernel(
         fn, ctx1, ctx2, Y, buf.X, nu, inp.jac_contact, inp.bias_nm, inp.jac_holonomic,
         inp.jdqd_holonomic, *args, buf.u, buf.lo, buf.lb, buf.ub, solver.tol, solver.max_iter,  # type: ignore[attr-defined]
     )  # fmt: skip

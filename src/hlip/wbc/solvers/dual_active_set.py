@@ -88,8 +88,9 @@ def _constraint_rows(A, b, C, lo, u, lb, ub):  # pragma: no cover (compiled)
 
 
 @njit(cache=True)
-def _givens(J, d, R, q, n):  # pragma: no cover (compiled)
-    """Rotate ``d[q:]`` onto ``d[q]`` (zeroing ``d[q+1:]``), applying the rotations to J's columns."""
+def _givens(JT, d, R, q, n):  # pragma: no cover (compiled)
+    """Rotate ``d[q:]`` onto ``d[q]`` (zeroing ``d[q+1:]``), applying the rotations to J's columns
+    (``JT = J^T``'s rows: contiguous)."""
     for j in range(n - 1, q, -1):
         a, bb = d[j - 1], d[j]
         if bb == 0.0:
@@ -98,15 +99,15 @@ def _givens(J, d, R, q, n):  # pragma: no cover (compiled)
         cs, sn = a / h, bb / h
         d[j - 1], d[j] = h, 0.0
         for i in range(n):
-            x, y = J[i, j - 1], J[i, j]
-            J[i, j - 1] = cs * x + sn * y
-            J[i, j] = -sn * x + cs * y
+            x, y = JT[j - 1, i], JT[j, i]
+            JT[j - 1, i] = cs * x + sn * y
+            JT[j, i] = -sn * x + cs * y
 
 
 @njit(cache=True)
-def _drop(J, R, active, udual, q, k, n):  # pragma: no cover (compiled)
+def _drop(JT, R, active, udual, q, k, n):  # pragma: no cover (compiled)
     """Remove the k-th active constraint: delete R's column k and restore triangularity by Givens
-    rotations of rows (k, k+1), ... (and of J's columns alike). Returns the new q."""
+    rotations of rows (k, k+1), ... (and of J's columns alike: ``JT``'s rows). Returns the new q."""
     for col in range(k, q - 1):
         for i in range(q):
             R[i, col] = R[i, col + 1]
@@ -127,9 +128,9 @@ def _drop(J, R, active, udual, q, k, n):  # pragma: no cover (compiled)
             R[r + 1, col] = -sn * x + cs * y
         R[r + 1, r] = 0.0
         for i in range(n):
-            x, y = J[i, r], J[i, r + 1]
-            J[i, r] = cs * x + sn * y
-            J[i, r + 1] = -sn * x + cs * y
+            x, y = JT[r, i], JT[r + 1, i]
+            JT[r, i] = cs * x + sn * y
+            JT[r + 1, i] = -sn * x + cs * y
     return q
 
 
@@ -173,19 +174,24 @@ def solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter):  # pragma: no c
             for k in range(j, i):
                 s -= L[i, k] * Linv[k, j]
             Linv[i, j] = s / L[i, i]
-    J = np.ascontiguousarray(Linv.T)
+    # J = L^-T is kept as its transpose JT = L^-1 (J's columns are JT's rows: the rotations and
+    # products run along contiguous rows; every sum keeps the order of the column-wise form)
+    JT = Linv
     # unconstrained minimum z = -H^-1 g = -J J^T g
     z = np.zeros(n)
     w = np.zeros(n)  # J^T g, as a loop (numba's @ calls BLAS: its call overhead is the cost here)
-    for i in range(n):
-        gi = g[i]
-        for k in range(n):
-            w[k] += J[i, k] * gi
-    for i in range(n):
+    for k in range(n):
         s = 0.0
-        for k in range(n):
-            s += J[i, k] * w[k]
-        z[i] = -s
+        for i in range(n):
+            s += JT[k, i] * g[i]
+        w[k] = s
+    acc = np.zeros(n)
+    for k in range(n):
+        wk = w[k]
+        for i in range(n):
+            acc[i] += JT[k, i] * wk
+    for i in range(n):
+        z[i] = -acc[i]
     R = np.zeros((n, n))
     active = np.empty(n, np.int64)
     udual = np.zeros(n + 1)
@@ -229,13 +235,14 @@ def solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter):  # pragma: no c
             for k in range(n):
                 s = 0.0
                 for i in range(n):
-                    s += J[i, k] * n_p[i]
+                    s += JT[k, i] * n_p[i]
                 d[k] = s
             for i in range(n):
-                s = 0.0
-                for k in range(q, n):
-                    s += J[i, k] * d[k]
-                zstep[i] = s
+                zstep[i] = 0.0
+            for k in range(q, n):
+                dk = d[k]
+                for i in range(n):
+                    zstep[i] += JT[k, i] * dk
             for i in range(q - 1, -1, -1):
                 s = d[i]
                 for k in range(i + 1, q):
@@ -271,7 +278,7 @@ def solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter):  # pragma: no c
                     udual[k] -= t * r[k]
                 u_p += t
                 is_active[active[k_drop]] = False
-                q = _drop(J, R, active, udual, q, k_drop, n)
+                q = _drop(JT, R, active, udual, q, k_drop, n)
                 continue
             for i in range(n):
                 z[i] += t * zstep[i]
@@ -279,7 +286,7 @@ def solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter):  # pragma: no c
                 udual[k] -= t * r[k]
             u_p += t
             if t == t2:  # full step: add p
-                _givens(J, d, R, q, n)
+                _givens(JT, d, R, q, n)
                 for i in range(q + 1):
                     R[i, q] = d[i]
                 active[q] = p
@@ -288,7 +295,7 @@ def solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter):  # pragma: no c
                 q += 1
                 break
             is_active[active[k_drop]] = False  # partial step: drop, then retry p
-            q = _drop(J, R, active, udual, q, k_drop, n)
+            q = _drop(JT, R, active, udual, q, k_drop, n)
 
 
 @njit(cache=True)
