@@ -15,6 +15,10 @@ root subtree's COM ``subtree_com[root]``; a point ``p`` of body ``b`` with ``r =
 
     J_p = cdof_lin + cdof_ang x r,    v_p = cvel_lin + w x r,
     Jdot_p qdot = cacc_lin + cacc_ang x r + w x v_p + g   (cacc at qacc = 0 carries -g).
+
+Size: about 620 lines, over the ~600 guideline: every compiled kernel of the controller's robot side
+(the model evaluation with its MuJoCo calls, rows, outputs and targets) in one module, so that one
+cache check (:func:`cached_on_disk`) covers them.
 """
 
 from __future__ import annotations
