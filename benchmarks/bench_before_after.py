@@ -13,7 +13,8 @@ definition of every figure; it uses only APIs the baseline has), or the baseline
 after, after+osqp, before, ...) so that a change of machine load hits all of them alike. Prints,
 per variant, the controller tick median / p99 over the runs (min-max of the medians), the backend
 step, the ratio tick / step (load-independent), the real-time factor and, per run, the thread CPU
-times of the tick and of ``mj_step`` alone with their ratios (robust to preemption) and the 1-minute
+times of the tick and of ``mj_step`` alone with their ratios (median, p99 over the median, p99 over
+``mj_step``'s own p99; robust to preemption) and the 1-minute
 load average at the run's end; ``--json`` prints all runs.
 """
 
@@ -88,7 +89,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     print(
         f"{'variant':16s} tick median [us] (runs)      p99 [us]   step [us]  tick/step  RTF"
-        "  tick/mj_step alone  CPU: tick [us], mj_step alone [us], median ratio, p99 ratio"
+        "  tick/mj_step alone  CPU: tick [us], mj_step alone [us], median ratio, p99 ratio, p99/p99"
     )
     for name, rs in runs.items():
         med = [r["controller"]["median_us"] for r in rs]
@@ -100,7 +101,8 @@ def main(argv: list[str] | None = None) -> int:
         cpu = "; ".join(
             f"{r['controller_cpu']['median_us']:.0f}, {r['mj_step_only_cpu']['median_us']:.1f}, "
             f"{r['ratio_median_tick_over_mj_step_only_cpu']:.2f}, "
-            f"{r['ratio_p99_tick_over_mj_step_only_cpu']:.2f}"
+            f"{r['ratio_p99_tick_over_mj_step_only_cpu']:.2f}, "
+            f"{r['ratio_p99_tick_over_p99_mj_step_only_cpu']:.2f}"
             for r in rs
         )
         print(

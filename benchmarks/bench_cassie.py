@@ -215,6 +215,11 @@ def run(
         "ratio_p99_tick_over_mj_step_only_cpu": float(
             np.percentile(tick_cpu, 99) / np.median(physics_cpu[-n:])
         ),
+        # the tail against the simulator's own tail (same run, CPU): on a shared machine both tails
+        # are the machine's (preemption, cache and SMT sibling contention), not the tick's work
+        "ratio_p99_tick_over_p99_mj_step_only_cpu": float(
+            np.percentile(tick_cpu, 99) / np.percentile(physics_cpu[-n:], 99)
+        ),
         "budget_us": backend.dt_s * 1e6,
         "pelvis_height_min_m": float(d.qpos[2]),
         # per-stage medians [us] (targets include the outputs; the walking ticks' second half)
@@ -348,7 +353,8 @@ def main(argv: list[str] | None = None) -> int:
             f"CPU time: tick median {cc['median_us']:.0f} us, p99 {cc['p99_us']:.0f} us; mj_step alone "
             f"median {sc['median_us']:.1f} us; ratio median "
             f"{r['ratio_median_tick_over_mj_step_only_cpu']:.2f}, "
-            f"p99 {r['ratio_p99_tick_over_mj_step_only_cpu']:.2f}"
+            f"p99 {r['ratio_p99_tick_over_mj_step_only_cpu']:.2f} (over mj_step's own p99: "
+            f"{r['ratio_p99_tick_over_p99_mj_step_only_cpu']:.2f})"
         )
         print(
             f"closed-loop real-time factor: {r['realtime_factor']:.2f} (budget {r['budget_us']:.0f} us/tick)"
