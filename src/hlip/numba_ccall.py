@@ -56,29 +56,32 @@ def _check(*tys: Any) -> None:
             raise TypeError(f"an integer address or int expected, got {t}")
 
 
-@intrinsic
-def call_p2(typingctx: Any, fn: Any, a: Any, b: Any) -> Any:
-    """``void fn(a, b)`` (two pointers)."""
+def _p2(typingctx: Any, fn: Any, a: Any, b: Any) -> Any:
     _check(fn, a, b)
     return types.void(fn, a, b), _void_call(2, False)
 
 
-@intrinsic
-def call_p3(typingctx: Any, fn: Any, a: Any, b: Any, c: Any) -> Any:
-    """``void fn(a, b, c)`` (three pointers)."""
+def _p3(typingctx: Any, fn: Any, a: Any, b: Any, c: Any) -> Any:
     _check(fn, a, b, c)
     return types.void(fn, a, b, c), _void_call(3, False)
 
 
-@intrinsic
-def call_p3i(typingctx: Any, fn: Any, a: Any, b: Any, c: Any, i: Any) -> Any:
-    """``void fn(a, b, c, int i)`` (three pointers and an int)."""
+def _p3i(typingctx: Any, fn: Any, a: Any, b: Any, c: Any, i: Any) -> Any:
     _check(fn, a, b, c, i)
     return types.void(fn, a, b, c, i), _void_call(3, True)
 
 
-@intrinsic
-def call_p4i(typingctx: Any, fn: Any, a: Any, b: Any, c: Any, d: Any, i: Any) -> Any:
-    """``void fn(a, b, c, d, int i)`` (four pointers and an int)."""
+def _p4i(typingctx: Any, fn: Any, a: Any, b: Any, c: Any, d: Any, i: Any) -> Any:
     _check(fn, a, b, c, d, i)
     return types.void(fn, a, b, c, d, i), _void_call(4, True)
+
+
+# (typed Any: called from compiled code only, as ``call_p2(fn, a, b)`` etc.)
+#: ``void fn(a, b)`` (two pointers)
+call_p2: Any = intrinsic(_p2)
+#: ``void fn(a, b, c)`` (three pointers)
+call_p3: Any = intrinsic(_p3)
+#: ``void fn(a, b, c, int i)`` (three pointers and an int)
+call_p3i: Any = intrinsic(_p3i)
+#: ``void fn(a, b, c, d, int i)`` (four pointers and an int)
+call_p4i: Any = intrinsic(_p4i)

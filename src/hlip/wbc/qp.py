@@ -367,6 +367,7 @@ def _problem(buf: _Buffers, inp: QPInputs, workspace: QPWorkspace | None, V: flo
     p = buf.problem
     if p is None or workspace is None or p.qdd_map is not buf.qdd:
         nu, nc = inp.actuation.shape[1], inp.jac_contact.shape[0]
+        assert buf.lo is not None  # (set by _prepare)
         p = QPProblem(
             H=buf.H,
             g=buf.g,
