@@ -137,3 +137,16 @@ def test_compiled_kinematics_update_is_the_bindings_path(walk, angular_momentum)
         assert np.array_equal(a.solve_mass(Y), b.solve_mass(Y))
     if not angular_momentum:
         assert not a._state.angmom_com.any()
+
+
+def test_a_copy_of_the_kinematics_does_not_use_the_originals_addresses(walk):
+    model, _, recorded = walk
+    kin = CassieKinematics(model, with_angular_momentum=True)
+    _, _, obs0 = recorded[3]
+    _, _, obs1 = recorded[-3]
+    s0 = copy.deepcopy(kin.update(obs0))
+    dup = copy.deepcopy(kin)
+    assert kin.solve_mass_c is not None and dup.solve_mass_c is None
+    dup.update(obs1)  # the bindings' path on the copy's own MjData
+    assert np.array_equal(kin.data.qpos, s0.qpos)  # the original is untouched
+    assert np.array_equal(kin.update(obs0).mass_matrix, s0.mass_matrix)

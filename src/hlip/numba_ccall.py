@@ -11,7 +11,8 @@ Every pointer is passed as an integer (``uint64``: the address of a struct, or `
 of a C-contiguous float64 array) and ``int`` arguments as 32-bit integers, the x86-64 / AArch64 C
 calling convention of ``void f(void*, ...)``. :func:`c_address` gives a library function's address.
 The caller owns the lifetime of everything pointed to (the kernel only runs while its arguments are
-alive).
+alive). An error raised by the C function (MuJoCo's ``mju_error``) is not turned into a Python
+exception here: its library's default handler runs.
 """
 
 from __future__ import annotations

@@ -109,7 +109,9 @@ class QPInputs:
         mass_solve_c: Optional ``(address, ctx1, ctx2)`` of a C function
             ``void f(ctx1, ctx2, double* X, const double* Y, int k)`` writing the same ``X = Y M^-1``
             as ``mass_solve`` (MuJoCo's ``mj_solveM`` with the model and data): lets a solver with a
-            compiled build (:func:`build_and_solve`) call it from compiled code.
+            compiled build (:func:`build_and_solve`) call it from compiled code. Raw addresses of
+            the tick's live objects: a copy of these inputs still points at them (clear it, as
+            ``dataclasses.replace(inputs, mass_solve_c=None)``, to solve a kept copy).
     """
 
     mass_matrix: FloatArray

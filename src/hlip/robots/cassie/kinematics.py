@@ -269,10 +269,11 @@ class CassieKinematics:
         # without the shared library (not found next to the bindings) the Python path runs
         self._mj_fn = _mujoco_functions()
         self._mj_ptr = (int(getattr(m, "_address", 0)), int(getattr(d, "_address", 0)))
+        # the object whose addresses _mj_ptr holds, by id (not by reference: a deep copy of this
+        # object gets a new MjData and the old addresses; _live() then tells it not to use them)
+        self._ptr_owner = id(d)
         solve = _mujoco_functions(("mj_solveM",))
-        #: ``(address of mj_solveM, model, data)``: :meth:`solve_mass` for compiled callers
-        #: (:attr:`hlip.wbc.qp.QPInputs.mass_solve_c`); None without the library
-        self.solve_mass_c: tuple[int, int, int] | None = (
+        self._solve_c: tuple[int, int, int] | None = (
             (int(solve[0]), *self._mj_ptr) if solve is not None and all(self._mj_ptr) else None
         )
         self._solve_out: dict[int, FloatArray] = {}
@@ -309,12 +310,24 @@ class CassieKinematics:
         mujoco.mj_solveM(self.model, self.data, X, Y if Y.flags.c_contiguous else np.ascontiguousarray(Y))
         return X
 
+    def _live(self) -> bool:
+        """Whether the addresses of the compiled path are this object's MjData's (False in a deep
+        copy, which then takes the bindings' path)."""
+        return id(self.data) == self._ptr_owner
+
+    @property
+    def solve_mass_c(self) -> tuple[int, int, int] | None:
+        """``(address of mj_solveM, model, data)``: :meth:`solve_mass` for compiled callers
+        (:attr:`hlip.wbc.qp.QPInputs.mass_solve_c`; raw addresses, valid while this object lives);
+        None without the library or in a copy of this object."""
+        return self._solve_c if self._live() else None
+
     def update(self, obs: Observation) -> KinematicState:
         """Model state from a sensor sample (pelvis at the origin): one compiled call
         (:func:`hlip.robots.cassie.kernels.kinematics_update`: the same MuJoCo calls and kernels as
         :meth:`update_python`, bit for bit)."""
         fn = self._mj_fn
-        if fn is None or not all(self._mj_ptr):
+        if fn is None or not all(self._mj_ptr) or not self._live():
             return self.update_python(obs)
         kernels.kinematics_update(
             fn, self._mj_ptr[0], self._mj_ptr[1], self._d_qpos, self._d_qvel, obs.quat_pelvis_wxyz,
