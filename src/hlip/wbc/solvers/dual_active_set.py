@@ -29,9 +29,11 @@ from numba import njit
 from numpy.typing import NDArray
 
 from hlip import numba_cache
+from hlip.numba_ccall import call_p4i
+from hlip.wbc.kernels import schur_assemble
 from hlip.wbc.qp import QPProblem, QPResult, make_result
 
-__all__ = ["DualActiveSetSolver", "cached_on_disk", "solve_dense_qp"]
+__all__ = ["DualActiveSetSolver", "build_solve", "cached_on_disk", "solve_dense_qp"]
 
 _INF_IN = 1e19  # bounds beyond this are infinite (hlip.wbc.qp.INF is 1e20)
 
@@ -42,7 +44,7 @@ _STATUS = {SOLVED: "solved", INFEASIBLE: "primal-infeasible", MAX_ITER: "max-ite
 
 def cached_on_disk() -> bool | None:
     """Whether numba's on-disk cache holds the kernel (:func:`hlip.numba_cache.cached_on_disk`)."""
-    return numba_cache.cached_on_disk((solve_dense_qp,))
+    return numba_cache.cached_on_disk((solve_dense_qp, build_solve))
 
 
 @njit(cache=True)
@@ -86,8 +88,9 @@ def _constraint_rows(A, b, C, lo, u, lb, ub):  # pragma: no cover (compiled)
 
 
 @njit(cache=True)
-def _givens(J, d, R, q, n):  # pragma: no cover (compiled)
-    """Rotate ``d[q:]`` onto ``d[q]`` (zeroing ``d[q+1:]``), applying the rotations to J's columns."""
+def _givens(JT, d, R, q, n):  # pragma: no cover (compiled)
+    """Rotate ``d[q:]`` onto ``d[q]`` (zeroing ``d[q+1:]``), applying the rotations to J's columns
+    (``JT = J^T``'s rows: contiguous)."""
     for j in range(n - 1, q, -1):
         a, bb = d[j - 1], d[j]
         if bb == 0.0:
@@ -96,15 +99,15 @@ def _givens(J, d, R, q, n):  # pragma: no cover (compiled)
         cs, sn = a / h, bb / h
         d[j - 1], d[j] = h, 0.0
         for i in range(n):
-            x, y = J[i, j - 1], J[i, j]
-            J[i, j - 1] = cs * x + sn * y
-            J[i, j] = -sn * x + cs * y
+            x, y = JT[j - 1, i], JT[j, i]
+            JT[j - 1, i] = cs * x + sn * y
+            JT[j, i] = -sn * x + cs * y
 
 
 @njit(cache=True)
-def _drop(J, R, active, udual, q, k, n):  # pragma: no cover (compiled)
+def _drop(JT, R, active, udual, q, k, n):  # pragma: no cover (compiled)
     """Remove the k-th active constraint: delete R's column k and restore triangularity by Givens
-    rotations of rows (k, k+1), ... (and of J's columns alike). Returns the new q."""
+    rotations of rows (k, k+1), ... (and of J's columns alike: ``JT``'s rows). Returns the new q."""
     for col in range(k, q - 1):
         for i in range(q):
             R[i, col] = R[i, col + 1]
@@ -125,9 +128,9 @@ def _drop(J, R, active, udual, q, k, n):  # pragma: no cover (compiled)
             R[r + 1, col] = -sn * x + cs * y
         R[r + 1, r] = 0.0
         for i in range(n):
-            x, y = J[i, r], J[i, r + 1]
-            J[i, r] = cs * x + sn * y
-            J[i, r + 1] = -sn * x + cs * y
+            x, y = JT[r, i], JT[r + 1, i]
+            JT[r, i] = cs * x + sn * y
+            JT[r + 1, i] = -sn * x + cs * y
     return q
 
 
@@ -171,19 +174,24 @@ def solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter):  # pragma: no c
             for k in range(j, i):
                 s -= L[i, k] * Linv[k, j]
             Linv[i, j] = s / L[i, i]
-    J = np.ascontiguousarray(Linv.T)
+    # J = L^-T is kept as its transpose JT = L^-1 (J's columns are JT's rows: the rotations and
+    # products run along contiguous rows; every sum keeps the order of the column-wise form)
+    JT = Linv
     # unconstrained minimum z = -H^-1 g = -J J^T g
     z = np.zeros(n)
     w = np.zeros(n)  # J^T g, as a loop (numba's @ calls BLAS: its call overhead is the cost here)
-    for i in range(n):
-        gi = g[i]
-        for k in range(n):
-            w[k] += J[i, k] * gi
-    for i in range(n):
+    for k in range(n):
         s = 0.0
-        for k in range(n):
-            s += J[i, k] * w[k]
-        z[i] = -s
+        for i in range(n):
+            s += JT[k, i] * g[i]
+        w[k] = s
+    acc = np.zeros(n)
+    for k in range(n):
+        wk = w[k]
+        for i in range(n):
+            acc[i] += JT[k, i] * wk
+    for i in range(n):
+        z[i] = -acc[i]
     R = np.zeros((n, n))
     active = np.empty(n, np.int64)
     udual = np.zeros(n + 1)
@@ -227,13 +235,14 @@ def solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter):  # pragma: no c
             for k in range(n):
                 s = 0.0
                 for i in range(n):
-                    s += J[i, k] * n_p[i]
+                    s += JT[k, i] * n_p[i]
                 d[k] = s
             for i in range(n):
-                s = 0.0
-                for k in range(q, n):
-                    s += J[i, k] * d[k]
-                zstep[i] = s
+                zstep[i] = 0.0
+            for k in range(q, n):
+                dk = d[k]
+                for i in range(n):
+                    zstep[i] += JT[k, i] * dk
             for i in range(q - 1, -1, -1):
                 s = d[i]
                 for k in range(i + 1, q):
@@ -269,7 +278,7 @@ def solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter):  # pragma: no c
                     udual[k] -= t * r[k]
                 u_p += t
                 is_active[active[k_drop]] = False
-                q = _drop(J, R, active, udual, q, k_drop, n)
+                q = _drop(JT, R, active, udual, q, k_drop, n)
                 continue
             for i in range(n):
                 z[i] += t * zstep[i]
@@ -277,7 +286,7 @@ def solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter):  # pragma: no c
                 udual[k] -= t * r[k]
             u_p += t
             if t == t2:  # full step: add p
-                _givens(J, d, R, q, n)
+                _givens(JT, d, R, q, n)
                 for i in range(q + 1):
                     R[i, q] = d[i]
                 active[q] = p
@@ -286,7 +295,43 @@ def solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter):  # pragma: no c
                 q += 1
                 break
             is_active[active[k_drop]] = False  # partial step: drop, then retry p
-            q = _drop(J, R, active, udual, q, k_drop, n)
+            q = _drop(JT, R, active, udual, q, k_drop, n)
+
+
+@njit(cache=True)
+def build_solve(
+    fn, m, d, Y, X, nu, Jc_rows, h, Jh, jdqd_h, qdd, lam, Jy, jdqd_y, yddd, Jc, jdqd_c, e, edot, eps,
+    w_out, diag, slack_linear, P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, q0, l0, u, lo, lb,
+    ub, tol, max_iter,
+):  # fmt: skip  # pragma: no cover (compiled)
+    """The tick's whole QP in one compiled call (:func:`hlip.wbc.qp.build_and_solve`): the stacked
+    rows ``Y = [B^T; Jc; -h; Jh]`` (``B^T`` already in ``Y[:nu]``), ``X = Y M^-1`` by the C function
+    at address ``fn`` (``void fn(m, d, double* X, const double* Y, int rows)``, MuJoCo's
+    ``mj_solveM``), :func:`hlip.wbc.kernels.schur_assemble` into the problem's arrays, the CLF row's
+    bound ``u[-1]`` and :func:`solve_dense_qp`: the arithmetic of ``build_qp`` + :meth:`solve` in the
+    same order. Returns (u_clf, V, z, status, iterations, whether z is finite)."""
+    nc, nv = Jc_rows.shape[0], Y.shape[1]
+    nr = nu + nc + 1
+    for i in range(nc):
+        for j in range(nv):
+            Y[nu + i, j] = Jc_rows[i, j]
+    for j in range(nv):
+        Y[nu + nc, j] = -h[j]
+    for i in range(Jh.shape[0]):
+        for j in range(nv):
+            Y[nr + i, j] = Jh[i, j]
+    call_p4i(fn, m, d, X.ctypes.data, Y.ctypes.data, Y.shape[0])
+    u_clf, V = schur_assemble(
+        X, Y[nr:], jdqd_h, qdd, lam, Jy, jdqd_y, yddd, Jc, jdqd_c, e, edot, eps, w_out, diag,
+        slack_linear, P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, q0, l0,
+    )  # fmt: skip
+    u[u.shape[0] - 1] = u_clf
+    z, status, it = solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter)
+    finite = True
+    for i in range(z.shape[0]):
+        if not math.isfinite(z[i]):
+            finite = False
+    return u_clf, V, z, status, it, finite
 
 
 class DualActiveSetSolver:
@@ -299,10 +344,17 @@ class DualActiveSetSolver:
     """
 
     name = "active-set"
+    # the compiled build + solve (hlip.wbc.qp.build_and_solve; solvers.base.FusedQPSolver)
+    fused_kernel = staticmethod(build_solve)
 
     def __init__(self, eps_abs: float = 1e-9, max_iter: int = 200) -> None:
         self.tol = float(eps_abs)
         self.max_iter = int(max_iter)
+
+    @staticmethod
+    def status_text(status: int) -> str:
+        """The status text of a :func:`solve_dense_qp` / :func:`build_solve` status code."""
+        return _STATUS[int(status)]
 
     def solve(self, p: QPProblem, fallback_tau_nm: NDArray[np.float64] | None = None) -> QPResult:
         """Solve ``p``; on failure return ``fallback_tau_nm`` (zeros when None) with ``ok=False``."""
