@@ -68,6 +68,8 @@ def controller_config(config: WalkConfig, **overrides: Any) -> ControllerConfig:
         command_ramp_s=config.command_ramp,
         stand_time_s=config.stand_time,
         sway_time_s=config.sway_time,
+        first_stance=config.first_stance,
+        command_phase=config.command_phase,
         planner=dataclasses.replace(config.planner, gait=gait),
         wbc=config.wbc,
         leg_profile=profile,

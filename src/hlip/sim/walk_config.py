@@ -4,7 +4,8 @@ One nested, typed, serialisable tree (``hlip.config``: TOML / JSON, dotted ``--s
 every setting of a run; nothing the controller uses has a second default elsewhere:
 
 * the run itself (root keys): ``sagittal``, ``coronal``, ``velocity``, ``duration``,
-  ``command_time``, ``command_ramp``, ``stand_time``, ``sway_time``, ``pushes``, ``stop_on_fall``;
+  ``command_time``, ``command_ramp``, ``stand_time``, ``sway_time``, ``first_stance``,
+  ``command_phase``, ``pushes``, ``stop_on_fall``;
 * ``planner.*`` (:class:`~hlip.planner.config.PlannerConfig`): gait constants, aSLIP mapping, the
   H-LIP velocity estimate, step-rate feed-forward, decimation;
 * ``wbc.*`` (:class:`~hlip.wbc.config.WbcConfig`): QP weights, CLF eps, domain thresholds, solver;
@@ -52,6 +53,11 @@ class WalkConfig:
         command_ramp: The command ramps (smoothstep) from 0 to ``velocity`` over this time [s] (0: a step).
         stand_time: Standing before the first step [s].
         sway_time: The last part of standing that moves the COM toward the first stance foot [s].
+        first_stance: The first stance leg, "left" or "right" (the mirror of a run starts on the
+            right; scripts/diagnostics/mirror.py).
+        command_phase: When the command's ramp starts: "any" (at ``command_time``) or "swing-out"
+            (a lateral command from the lift-off that makes its first nonzero step a swing-out of
+            the leg on the commanded side; docs/cassie.md, *Mirror symmetry*).
         pushes: External pushes on the pelvis.
         stop_on_fall: End the run at the first fall.
         planner, wbc, robot, estimator: The nodes of the layers (see the module docstring).
@@ -65,6 +71,8 @@ class WalkConfig:
     command_ramp: float = 1.0
     stand_time: float = 1.0
     sway_time: float = 0.4
+    first_stance: Literal["left", "right"] = "left"
+    command_phase: Literal["any", "swing-out"] = "any"
     pushes: tuple[Push, ...] = ()
     stop_on_fall: bool = True
     planner: PlannerConfig = field(default_factory=PlannerConfig)

@@ -88,6 +88,10 @@ class ControllerConfig:
         velocity: Commanded (vx, vy) [m/s], from ``command_time_s``, ramped over ``command_ramp_s``.
         stand_time_s, sway_time_s: Standing before the first step, the last ``sway_time_s`` of it
             moving the COM toward the first stance foot [s].
+        first_stance: The stance leg of the first step, "left" or "right" (the mirrored start).
+        command_phase: When the command's ramp starts: "any" (at ``command_time_s``) or "swing-out"
+            (a lateral command waits for the stance opposite its direction: the leg on the
+            commanded side swings out first; see :meth:`CassieController.commanded_velocity`).
         planner, wbc: The ``planner.*`` and ``wbc.*`` nodes of the config tree.
         leg_profile: Stance / DSP leg lengths from the aSLIP gait (None: ``L0``).
     """
@@ -99,6 +103,8 @@ class ControllerConfig:
     command_ramp_s: float = 1.0
     stand_time_s: float = 1.0
     sway_time_s: float = 0.4
+    first_stance: str = "left"
+    command_phase: str = "any"
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     wbc: WbcConfig = field(default_factory=WbcConfig)
     leg_profile: AslipLegProfile | None = None
@@ -177,6 +183,14 @@ class CassieController:
         self._ramp_done = False
         gp0 = config.planner.gait
         self.phases = DomainMachine(config.wbc.domain, gp0.t_ssp_s, gp0.t_dsp_s, config.stand_time_s)
+        if config.first_stance not in ("left", "right"):
+            raise InvalidParameter("first_stance", config.first_stance, "'left' or 'right'")
+        if config.command_phase not in ("any", "swing-out"):
+            raise InvalidParameter("command_phase", config.command_phase, "'any' or 'swing-out'")
+        self.first_stance = Stance.LEFT if config.first_stance == "left" else Stance.RIGHT
+        self.phases.stance = self.first_stance
+        self._t_command: float | None = None  # the command ramp's start [s] (set at a lift-off)
+        self._t_liftoff = 0.0  # the last SSP's start [s]
         self.tau_prev = np.zeros(nu)
         self.swing_start_m = config.planner.gait.leg_length_m
         self.stance_start_m = config.planner.gait.leg_length_m
@@ -284,6 +298,8 @@ class CassieController:
         switch = phases.update(t, lambda: self._touchdown(obs, s, _side(phases.stance.other)))
         if switch is None:
             pass
+        elif switch.kind is SwitchKind.FIRST_STEP:
+            phases.stance = self.first_stance  # (the machine starts every walk on the left leg)
         elif switch.kind is SwitchKind.TOUCHDOWN:
             self._record_touchdown(s)
         elif switch.kind is SwitchKind.LIFTOFF:
@@ -387,13 +403,37 @@ class CassieController:
         return cached
 
     def commanded_velocity(self, t: float) -> tuple[float, float]:
-        """Velocity command at ``t`` [s]: 0 before ``command_time_s``, then a smoothstep ramp to
-        ``velocity`` over ``command_ramp_s`` (0: a step)."""
+        """Velocity command at ``t`` [s]: 0 before the ramp's start, then a smoothstep ramp to
+        ``velocity`` over ``command_ramp_s`` (0: a step).
+
+        The ramp starts at ``command_time_s`` (``command_phase="any"``). With ``"swing-out"`` and a
+        lateral command (vy != 0) it starts at the lift-off *before* the first lift-off, at or after
+        ``command_time_s``, of the stance leg opposite to the commanded direction (the right leg for
+        vy > 0): the command's first nonzero step is planned in that stance, so the leg on the
+        commanded side swings out first, as a robot steps sideways, and a command and its mirror
+        (vy -> -vy) meet the gait at mirrored phases (docs/cassie.md, *Mirror symmetry*). The start is
+        fixed at that lift-off (:meth:`_start_ssp`); before it the command is 0."""
         cfg = self.cfg
-        if t < cfg.command_time_s:
+        t_c = self._t_command
+        if t_c is None:
+            if cfg.command_phase != "any" and cfg.velocity[1] != 0.0:
+                return (0.0, 0.0)
+            t_c = cfg.command_time_s
+        if t < t_c:
             return (0.0, 0.0)
-        c = 1.0 if cfg.command_ramp_s <= 0 else smooth_blend(t - cfg.command_time_s, cfg.command_ramp_s)[0]
+        c = 1.0 if cfg.command_ramp_s <= 0 else smooth_blend(t - t_c, cfg.command_ramp_s)[0]
         return (c * cfg.velocity[0], c * cfg.velocity[1])
+
+    def _command_start(self, t: float) -> None:
+        """At a lift-off at ``t`` [s]: fix the command ramp's start (:meth:`commanded_velocity`)."""
+        cfg = self.cfg
+        if self._t_command is not None or t < cfg.command_time_s:
+            return
+        vy = cfg.velocity[1]
+        if cfg.command_phase == "any" or vy == 0.0:
+            self._t_command = cfg.command_time_s
+        elif (self.stance is Stance.RIGHT) == (vy > 0.0):  # the commanded side's leg swings now
+            self._t_command = self._t_liftoff
 
     def _start_ssp(self, s: KinematicState, t: float) -> None:
         """A new SSP began (the domain machine switched): update the planner's command, reset the
@@ -401,10 +441,12 @@ class CassieController:
         # the orbits follow the (ramped) command, updated once per step until the ramp is complete;
         # afterwards the planner is left alone (the interactive viewer changes it directly)
         if not self._ramp_done:
+            self._command_start(t)
             v = self.commanded_velocity(t)
             if v != self.planner.velocity:
                 self.planner.set_velocity(v)
             self._ramp_done = v == self.cfg.velocity and t >= self.cfg.command_time_s
+        self._t_liftoff = t
         self._plan, self._plan_tick = None, 0
         self._plan_rate[:] = 0.0
         stance = self.stance
@@ -595,18 +637,20 @@ class CassieController:
     def _sway_cubic(self, s: KinematicState) -> tuple[float, float]:
         """Coefficients (a2, a3) of the COM's sway from the feet centre during standing (the last
         ``sway_time_s`` of it), evaluated at its first tick: the cubic ``a2 tau^2 + a3 tau^3`` from
-        rest to the first left-stance post-impact state of the stepping-in-place orbit (y relative to
-        the left foot) at stand end."""
+        rest to the first stance's (``first_stance``, left by default) post-impact state of the
+        stepping-in-place orbit (y relative to that foot) at stand end."""
         if self.sway is None:
             cfg = self.cfg
+            first = self.first_stance
             fl, fr = self._foot_centre(s, "left"), self._foot_centre(s, "right")
-            half = 0.5 * (fl[1] - fr[1])
-            orbit = self.planner.coronal.orbit.stance(Stance.LEFT)
-            y_target = orbit.x_post + self.planner.coronal_offset_m(Stance.LEFT) + half  # rel. centre
+            half = 0.5 * (fl[1] - fr[1])  # the first stance foot relative to the feet centre: +-half
+            orbit = self.planner.coronal.orbit.stance(first)
+            y_target = orbit.x_post + self.planner.coronal_offset_m(first)
+            y_target += half if first is Stance.LEFT else -half  # rel. centre
             v_target = orbit.v_post
             # the fixed point moved by the known pivot bias (cp1_pivot="foot"; zero otherwise): the
-            # left post-impact state is the right pre-impact one carried through the DSP
-            dy, dv = self.planner.fixed_point_shift(Stance.RIGHT)
+            # first post-impact state is the other stance's pre-impact one carried through the DSP
+            dy, dv = self.planner.fixed_point_shift(first.other)
             y_target += dy + dv * cfg.planner.gait.t_dsp_s
             v_target += dv
             T = cfg.sway_time_s
