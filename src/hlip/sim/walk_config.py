@@ -72,7 +72,7 @@ class WalkConfig:
     stand_time: float = 1.0
     sway_time: float = 0.4
     first_stance: Literal["left", "right"] = "left"
-    command_phase: Literal["any", "swing-out"] = "any"
+    command_phase: Literal["any", "swing-out", "swing-in"] = "any"
     pushes: tuple[Push, ...] = ()
     stop_on_fall: bool = True
     planner: PlannerConfig = field(default_factory=PlannerConfig)

@@ -185,8 +185,8 @@ class CassieController:
         self.phases = DomainMachine(config.wbc.domain, gp0.t_ssp_s, gp0.t_dsp_s, config.stand_time_s)
         if config.first_stance not in ("left", "right"):
             raise InvalidParameter("first_stance", config.first_stance, "'left' or 'right'")
-        if config.command_phase not in ("any", "swing-out"):
-            raise InvalidParameter("command_phase", config.command_phase, "'any' or 'swing-out'")
+        if config.command_phase not in ("any", "swing-out", "swing-in"):
+            raise InvalidParameter("command_phase", config.command_phase, "'any', 'swing-out' or 'swing-in'")
         self.first_stance = Stance.LEFT if config.first_stance == "left" else Stance.RIGHT
         self.phases.stance = self.first_stance
         self._t_command: float | None = None  # the command ramp's start [s] (set at a lift-off)
@@ -432,8 +432,8 @@ class CassieController:
         vy = cfg.velocity[1]
         if cfg.command_phase == "any" or vy == 0.0:
             self._t_command = cfg.command_time_s
-        elif (self.stance is Stance.RIGHT) == (vy > 0.0):  # the commanded side's leg swings now
-            self._t_command = self._t_liftoff
+        elif ((self.stance is Stance.RIGHT) == (vy > 0.0)) == (cfg.command_phase == "swing-out"):
+            self._t_command = self._t_liftoff  # this stance's swing leg is the one the rule names
 
     def _start_ssp(self, s: KinematicState, t: float) -> None:
         """A new SSP began (the domain machine switched): update the planner's command, reset the
