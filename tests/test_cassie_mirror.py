@@ -1,0 +1,79 @@
+"""Mirror symmetry (issue 9, item 4; docs/cassie.md, *Mirror symmetry*): the Menagerie Cassie's
+left/right asymmetries are the measured few, and on a symmetrised copy of the model the controller
+walks a command and its mirror (vy -> -vy, started on the mirrored leg from a mirrored state) as
+mirror images of each other."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from hlip.experiments.mirror import mirror_map, model_asymmetries, run_pair, symmetrised_model
+from hlip.robots.cassie.model import load_model
+from hlip.sim.walk import WalkConfig
+
+# (what, body / joint / geom) -> measured size [m, kg m^2 or rad]: everything else of the model
+# (masses, joint anchors and axes, ranges, springs, damping, armature, gears, ctrl ranges, the loop
+# anchors at qpos0, the IMU site, the foot capsules) is the exact mirror image (<= 1e-9)
+MEASURED = {
+    ("body COM", "cassie-pelvis"): 6.92e-4,  # y = -0.346 mm
+    ("body world inertia", "cassie-pelvis"): 8.28e-4,  # Iyz 4.14e-4, Ixy -1.28e-5 kg m^2
+    ("body COM", "left-hip-roll"): 2.0e-4,  # y -0.1351 vs -0.1349 m
+    ("geom position", "left-tarsus#1"): 9.2e-4,  # the leg-leg collision capsules
+    ("geom position", "left-tarsus#2"): 9.2e-4,
+    ("geom position", "cassie-pelvis#0"): 9.2e-5,  # the visual mesh
+}
+
+
+def _key(row: dict) -> tuple[str, str]:
+    return (row["what"].split(": ", 1)[-1], row["name"])
+
+
+def test_model_asymmetries_are_the_measured_ones() -> None:
+    """The model's asymmetries at qpos0 are the pelvis COM / inertia, the left hip-roll COM and the
+    tarsus collision capsules, of the measured sizes (+-2 %); the keyframe ``home`` adds only its
+    left heel spring (2.26e-6 rad) and the sub-micrometre loop residuals that follow from it."""
+    rows = model_asymmetries(load_model())
+    at_zero = {_key(r): r["size"] for r in rows if not r["what"].startswith("home")}
+    assert set(at_zero) == set(MEASURED), sorted(at_zero)
+    for k, size in MEASURED.items():
+        assert at_zero[k] == pytest.approx(size, rel=0.02), (k, at_zero[k])
+    home = [r for r in rows if r["what"].startswith("home") and _key(r) not in MEASURED]
+    heel = [r for r in home if r["what"] == "home: joint position (signed)"]
+    assert [r["name"] for r in heel] == ["left-heel-spring"] and heel[0]["size"] == pytest.approx(
+        2.259e-6, rel=1e-3
+    )
+    assert max(r["size"] for r in home if r not in heel) < 1e-6
+
+
+def test_joint_mirror_signs_and_the_symmetrised_copy() -> None:
+    """Hip roll and yaw change sign under the mirror, every other hinge keeps it; the symmetrised
+    copy keeps only the keyframe's and the visual mesh's asymmetries, and the shipped model is left
+    as it was."""
+    m = load_model()
+    mm = mirror_map(m)
+    sign = dict(zip(mm.hinge_names, mm.hinge_sign.tolist(), strict=True))
+    assert {n for n, s in sign.items() if s < 0} == {
+        f"{s}-hip-{j}" for s in ("left", "right") for j in ("roll", "yaw")
+    }
+    ipos = m.body_ipos.copy()
+    rows = model_asymmetries(symmetrised_model(m))
+    assert {_key(r) for r in rows if not r["what"].startswith("home")} == {
+        ("geom position", "cassie-pelvis#0")
+    }
+    assert np.array_equal(m.body_ipos, ipos)
+
+
+@pytest.mark.slow
+def test_controller_walks_a_command_and_its_mirror_as_mirror_images() -> None:
+    """sP1-cP1 at (0, +0.3) and (0, -0.3), 5 s (1.5 s of the command), the mirror started on the
+    right leg, both from the mirror-symmetric home on the symmetrised model: every body's world
+    position stays within 1e-4 m of the mirror image's (measured: 8e-6 m over 10 s; on the shipped
+    model the same protocol drifts by 0.6-3 cm, and started on the same leg by 5-44 cm)."""
+    cfg = dataclasses.replace(WalkConfig(sagittal="p1", coronal="p1", velocity=(0.0, 0.3)), duration=5.0)
+    out = run_pair(cfg, b_first="right", mirror_start=True, symmetric_model=True)
+    assert out["fell"] == [None, None] and out["stance_first_differs"] is None
+    assert max(out["body_position_diff_m_per_s"]) < 1e-4, out["body_position_diff_m_per_s"]
+    assert out["first_over_0.01"] is None, out["first_over_0.01"]
