@@ -213,19 +213,22 @@ def orbit_pieces(
     return cont, jumps
 
 
-def command_function(config: WalkConfig, model: mujoco.MjModel) -> Callable[[float], tuple[float, float]]:
-    """The velocity command (vx, vy) [m/s] as a function of time [s] that ``run_walk`` gives the
-    controller: the controller's own ``commanded_velocity`` (a ramp from ``command_time``) when it
-    has one, else a step at ``command_time``."""
-    from hlip.robots.cassie.controller import CassieController
-    from hlip.sim.walk import controller_config
+def command_function(
+    config: WalkConfig, model: mujoco.MjModel, steps: Sequence[dict[str, Any]] = ()
+) -> Callable[[float], tuple[float, float]]:
+    """The velocity command (vx, vy) [m/s] as a function of time [s] that ``run_walk`` gave the
+    controller: the ramp from the controller's own start rule
+    (:func:`hlip.robots.cassie.command.command_start_s`, which with ``command_phase`` other than
+    "any" reads the lift-offs: the first step at ``stand_time``, then the log's ``steps``)."""
+    from hlip.robots.cassie.command import command_start_s, ramped_command
 
-    ctl = CassieController(model, controller_config(config))
-    method = getattr(ctl, "commanded_velocity", None)
-    if method is not None:
-        return lambda t: tuple(float(x) for x in method(t))  # type: ignore[return-value]
-    v = (float(config.velocity[0]), float(config.velocity[1]))
-    return lambda t: v if t >= config.command_time else (0.0, 0.0)
+    first = Stance.LEFT if config.first_stance == "left" else Stance.RIGHT
+    liftoffs = [(float(config.stand_time), first)]
+    liftoffs += [(float(e["t"]), Stance[str(e["stance"]).upper()].other) for e in steps]
+    gp = config.planner.gait
+    period = gp.t_ssp_s + gp.t_dsp_s
+    t_c = command_start_s(config.velocity, config.command_time, config.command_phase, period, liftoffs)
+    return lambda t: ramped_command(config.velocity, config.command_ramp, t_c, t)
 
 
 @dataclass
@@ -266,7 +269,7 @@ def gait_data(name: str, log: WalkLog, model: mujoco.MjModel) -> GaitData:
         "sagittal": orbit_pieces(planner.sagittal.orbit),
         "coronal": orbit_pieces(planner.coronal.orbit, planner.coronal_offset_m),
     }
-    command = command_function(log.config, model)
+    command = command_function(log.config, model, log.steps)
     cmd = np.array([command(float(t)) for t in log.t]).reshape(-1, 2)
     ev = log.steps
     keys = ("t", "t_ssp", "t_dsp", "step_length", "step_width")

@@ -1,23 +1,26 @@
 """The walking controller: ``step(observation) -> command`` at every 0.5 ms tick.
 
 Behaviour: stand in double support (model-based balance through the QP: pelvis over the feet),
-sway toward the first stance foot, then step with H-LIP stepping in both planes; the commanded
-velocity switches from (0, 0) (stepping in place) to (vx, vy) at ``command_time_s``.
+sway toward the first stance foot (``first_stance``, left by default), then step with H-LIP stepping
+in both planes; the commanded velocity ramps from (0, 0) (stepping in place) to (vx, vy) from
+``command_time_s`` (or, with ``command_phase``, from a lift-off of a given leg:
+:mod:`hlip.robots.cassie.command`).
 
 Domains (the robot's own detection, no contact lists): SSP -> DSP when the swing leg's heel spring
 deflects past ``touchdown_deflection_rad`` after ``min_ssp_fraction`` of T_SSP (or at a timeout);
 DSP -> SSP after T_DSP, with the leading leg as the new stance leg.
 
-Size: about 620 lines, over the ~600 guideline: the one controller class, whose per-domain targets are
+Size: about 650 lines, over the ~600 guideline: the one controller class, whose per-domain targets are
 one compiled call each (the level hip of leg_target="height" included) plus the Python overrides of
 the issue-9 options (the swing length's whole second derivative), kept beside the kernel calls they
-amend.
+amend, and the first stance / command start of the mirror check.
 """
 
 from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import mujoco
@@ -31,12 +34,12 @@ from hlip.planner import (
     AslipLegProfile,
     PlannerConfig,
     StepPlanner,
-    smooth_blend,
     swing_height_target,
     swing_length_target,
 )
 from hlip.robots.cassie import kernels
 from hlip.robots.cassie import spec as cst
+from hlip.robots.cassie.command import COMMAND_PHASES, command_start_s, ramped_command
 from hlip.robots.cassie.kinematics import (
     I_HEEL,
     I_HIP,
@@ -89,9 +92,9 @@ class ControllerConfig:
         stand_time_s, sway_time_s: Standing before the first step, the last ``sway_time_s`` of it
             moving the COM toward the first stance foot [s].
         first_stance: The stance leg of the first step, "left" or "right" (the mirrored start).
-        command_phase: When the command's ramp starts: "any" (at ``command_time_s``) or "swing-out"
-            (a lateral command waits for the stance opposite its direction: the leg on the
-            commanded side swings out first; see :meth:`CassieController.commanded_velocity`).
+        command_phase: When the command's ramp starts: "any" (at ``command_time_s``), "swing-out"
+            or "swing-in" (a lateral command's first step swings the leg on the commanded side, or
+            the other one; :func:`hlip.robots.cassie.command.command_start_s`).
         planner, wbc: The ``planner.*`` and ``wbc.*`` nodes of the config tree.
         leg_profile: Stance / DSP leg lengths from the aSLIP gait (None: ``L0``).
     """
@@ -185,12 +188,12 @@ class CassieController:
         self.phases = DomainMachine(config.wbc.domain, gp0.t_ssp_s, gp0.t_dsp_s, config.stand_time_s)
         if config.first_stance not in ("left", "right"):
             raise InvalidParameter("first_stance", config.first_stance, "'left' or 'right'")
-        if config.command_phase not in ("any", "swing-out", "swing-in"):
+        if config.command_phase not in COMMAND_PHASES:
             raise InvalidParameter("command_phase", config.command_phase, "'any', 'swing-out' or 'swing-in'")
         self.first_stance = Stance.LEFT if config.first_stance == "left" else Stance.RIGHT
         self.phases.stance = self.first_stance
         self._t_command: float | None = None  # the command ramp's start [s] (set at a lift-off)
-        self._t_liftoff = 0.0  # the last SSP's start [s]
+        self._liftoffs: list[tuple[float, Stance]] = []  # (SSP start [s], stance) until it is set
         self.tau_prev = np.zeros(nu)
         self.swing_start_m = config.planner.gait.leg_length_m
         self.stance_start_m = config.planner.gait.leg_length_m
@@ -403,37 +406,25 @@ class CassieController:
         return cached
 
     def commanded_velocity(self, t: float) -> tuple[float, float]:
-        """Velocity command at ``t`` [s]: 0 before the ramp's start, then a smoothstep ramp to
-        ``velocity`` over ``command_ramp_s`` (0: a step).
-
-        The ramp starts at ``command_time_s`` (``command_phase="any"``). With ``"swing-out"`` and a
-        lateral command (vy != 0) it starts at the lift-off *before* the first lift-off, at or after
-        ``command_time_s``, of the stance leg opposite to the commanded direction (the right leg for
-        vy > 0): the command's first nonzero step is planned in that stance, so the leg on the
-        commanded side swings out first, as a robot steps sideways, and a command and its mirror
-        (vy -> -vy) meet the gait at mirrored phases (docs/cassie.md, *Mirror symmetry*). The start is
-        fixed at that lift-off (:meth:`_start_ssp`); before it the command is 0."""
+        """Velocity command at ``t`` [s]: the ramp (:func:`~hlip.robots.cassie.command.ramped_command`)
+        from its start (:func:`~hlip.robots.cassie.command.command_start_s` of the lift-offs so
+        far; the command is 0 while the start is not fixed)."""
         cfg = self.cfg
-        t_c = self._t_command
-        if t_c is None:
-            if cfg.command_phase != "any" and cfg.velocity[1] != 0.0:
-                return (0.0, 0.0)
-            t_c = cfg.command_time_s
-        if t < t_c:
-            return (0.0, 0.0)
-        c = 1.0 if cfg.command_ramp_s <= 0 else smooth_blend(t - t_c, cfg.command_ramp_s)[0]
-        return (c * cfg.velocity[0], c * cfg.velocity[1])
+        t_c = self._t_command if self._t_command is not None else self._command_start_of(())
+        return ramped_command(cfg.velocity, cfg.command_ramp_s, t_c, t)
+
+    def _command_start_of(self, liftoffs: Sequence[tuple[float, Stance]]) -> float | None:
+        cfg, gp = self.cfg, self.cfg.planner.gait
+        return command_start_s(
+            cfg.velocity, cfg.command_time_s, cfg.command_phase, gp.t_ssp_s + gp.t_dsp_s, liftoffs
+        )
 
     def _command_start(self, t: float) -> None:
-        """At a lift-off at ``t`` [s]: fix the command ramp's start (:meth:`commanded_velocity`)."""
-        cfg = self.cfg
-        if self._t_command is not None or t < cfg.command_time_s:
-            return
-        vy = cfg.velocity[1]
-        if cfg.command_phase == "any" or vy == 0.0:
-            self._t_command = cfg.command_time_s
-        elif ((self.stance is Stance.RIGHT) == (vy > 0.0)) == (cfg.command_phase == "swing-out"):
-            self._t_command = self._t_liftoff  # this stance's swing leg is the one the rule names
+        """At a lift-off at ``t`` [s] (``self.stance`` the new stance): fix the command ramp's start
+        once it can be told."""
+        if self._t_command is None:
+            self._liftoffs.append((t, self.stance))
+            self._t_command = self._command_start_of(self._liftoffs)
 
     def _start_ssp(self, s: KinematicState, t: float) -> None:
         """A new SSP began (the domain machine switched): update the planner's command, reset the
@@ -446,7 +437,6 @@ class CassieController:
             if v != self.planner.velocity:
                 self.planner.set_velocity(v)
             self._ramp_done = v == self.cfg.velocity and t >= self.cfg.command_time_s
-        self._t_liftoff = t
         self._plan, self._plan_tick = None, 0
         self._plan_rate[:] = 0.0
         stance = self.stance
