@@ -11,6 +11,8 @@ import numpy as np
 import pytest
 
 from hlip.experiments.mirror import mirror_map, model_asymmetries, run_pair, symmetrised_model
+from hlip.orbits import Stance
+from hlip.robots.cassie.command import command_start_s, ramped_command
 from hlip.robots.cassie.model import load_model
 from hlip.sim.walk import WalkConfig
 
@@ -77,3 +79,25 @@ def test_controller_walks_a_command_and_its_mirror_as_mirror_images() -> None:
     assert out["fell"] == [None, None] and out["stance_first_differs"] is None
     assert max(out["body_position_diff_m_per_s"]) < 1e-4, out["body_position_diff_m_per_s"]
     assert out["first_over_0.01"] is None, out["first_over_0.01"]
+
+
+def test_command_start_rule() -> None:
+    """``command_phase``: "any" starts the ramp at command_time; "swing-out" / "swing-in" at the
+    lift-off before the first one (at or after command_time) whose swing leg is on the commanded
+    side / the other side, so that the first nonzero step swings that leg; mirrored for vy < 0; a
+    forward command is not delayed; None until the lift-off has come."""
+    L, R = Stance.LEFT, Stance.RIGHT
+    lifts = [(1.0 + 0.4 * k, L if k % 2 == 0 else R) for k in range(9)]  # 1.0 L, 1.4 R, ..., 4.2 L
+    assert command_start_s((0.0, 0.3), 3.5, "any", 0.4, ()) == 3.5
+    assert command_start_s((0.3, 0.0), 3.5, "swing-out", 0.4, ()) == 3.5
+    assert command_start_s((0.0, 0.3), 3.5, "swing-out", 0.4, lifts) == pytest.approx(
+        3.4
+    )  # 3.8 R: left swings
+    assert command_start_s((0.0, -0.3), 3.5, "swing-in", 0.4, lifts) == pytest.approx(3.4)
+    assert command_start_s((0.0, 0.3), 3.5, "swing-in", 0.4, lifts) == pytest.approx(3.8)  # 4.2 L
+    assert command_start_s((0.0, 0.3), 3.5, "swing-in", 0.4, lifts[:8]) is None
+    assert command_start_s((0.0, 0.3), 1.0, "swing-in", 0.4, lifts[:1]) == pytest.approx(0.6)
+    v = (0.1, 0.3)
+    assert ramped_command(v, 1.0, None, 9.0) == (0.0, 0.0) and ramped_command(v, 1.0, 3.4, 3.3) == (0.0, 0.0)
+    assert ramped_command(v, 1.0, 3.4, 3.4) == (0.0, 0.0) and ramped_command(v, 1.0, 3.4, 4.5) == v
+    assert 0.0 < ramped_command(v, 1.0, 3.4, 3.8)[1] < 0.3 and ramped_command(v, 0.0, 3.4, 3.4) == v

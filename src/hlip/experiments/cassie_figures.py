@@ -220,9 +220,9 @@ def command_function(
     controller: the ramp from the controller's own start rule
     (:func:`hlip.robots.cassie.command.command_start_s`, which with ``command_phase`` other than
     "any" reads the lift-offs: the first step at ``stand_time``, then the log's ``steps``)."""
-    from hlip.robots.cassie.command import command_start_s, ramped_command
+    from hlip.robots.cassie.command import command_start_s, first_stance_of, ramped_command
 
-    first = Stance.LEFT if config.first_stance == "left" else Stance.RIGHT
+    first = first_stance_of(config.first_stance, config.velocity)
     liftoffs = [(float(config.stand_time), first)]
     liftoffs += [(float(e["t"]), Stance[str(e["stance"]).upper()].other) for e in steps]
     gp = config.planner.gait
@@ -261,8 +261,10 @@ def _segments(phase: dict[str, FloatArray], xk: str, vk: str) -> list[Segment]:
 
 def gait_data(name: str, log: WalkLog, model: mujoco.MjModel) -> GaitData:
     """Turn a walk log into the arrays of Fig. 6 (a)-(e) (orbits of the commanded velocity)."""
+    from hlip.robots.cassie.command import chiral_gait, first_stance_of
+
     cfg = log.config
-    gp = cfg.planner.gait
+    gp = chiral_gait(cfg.planner.gait, first_stance_of(cfg.first_stance, cfg.velocity))  # the planner's
     planner = StepPlanner(gp, cfg.sagittal, cfg.coronal, cfg.velocity)
     phase = stance_relative_states(model, log)
     orbit = {

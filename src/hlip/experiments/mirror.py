@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import copy
 import json
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -405,10 +406,15 @@ def _run(m: mujoco.MjModel, cfg: WalkConfig, mm: MirrorMap, mirrored: bool, mirr
 
 
 def run_pair(
-    cfg: WalkConfig, b_first: str = "right", mirror_start: bool = False, symmetric_model: bool = False
+    cfg: WalkConfig,
+    b_first: str = "right",
+    mirror_start: bool = False,
+    symmetric_model: bool = False,
+    b_sets: Sequence[tuple[str, Any]] = (),
 ) -> dict[str, Any]:
     """Run ``cfg`` (A) and its mirror (B: vy -> -vy, first stance ``b_first``); the divergence of A
-    from the mirror image of B, per tick (``symmetric_model``: on :func:`symmetrised_model`)."""
+    from the mirror image of B, per tick (``symmetric_model``: on :func:`symmetrised_model`;
+    ``b_sets``: dotted-key assignments for B only, e.g. the sagittal P2 orbit's phase)."""
     import dataclasses
 
     m = load_model(cfg.robot.model)
@@ -417,6 +423,8 @@ def run_pair(
     mm = mirror_map(m)
     first_a = cfg.first_stance
     cb = dataclasses.replace(cfg, velocity=(cfg.velocity[0], -cfg.velocity[1]), first_stance=b_first)  # type: ignore[arg-type]
+    for key, value in b_sets:
+        cb = set_dotted(cb, key, value)
     a = _run(m, cfg, mm, False, mirror_start)
     b = _run(m, cb, mm, True, mirror_start)
     n = min(len(a.values), len(b.values))
@@ -430,6 +438,7 @@ def run_pair(
         "b_first": b_first,
         "mirror_start": mirror_start,
         "symmetric_model": symmetric_model,
+        "b_sets": [list(x) for x in b_sets],
         "ticks": n,
     }
     for thr in (1e-9, 1e-6, 1e-3, 1e-2):
@@ -483,6 +492,7 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("vy", type=float)
     r.add_argument("--b-first", default="right", choices=["left", "right"], help="mirror run's first stance")
     r.add_argument("--mirror-start", action="store_true", help="start both from a mirror-symmetric home")
+    r.add_argument("--b-set", action="append", default=[], metavar="KEY=VALUE", help="for B only")
     r.add_argument("--symmetric-model", action="store_true", help="on an in-memory symmetrised model")
     r.add_argument("--duration", type=float, default=10.0)
     r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
@@ -503,7 +513,17 @@ def main(argv: list[str] | None = None) -> int:
     )
     for key, value in (parse_assignment(a) for a in args.set):
         cfg = set_dotted(cfg, key, value)
-    print(json.dumps(run_pair(cfg, args.b_first, args.mirror_start, args.symmetric_model)))
+    print(
+        json.dumps(
+            run_pair(
+                cfg,
+                args.b_first,
+                args.mirror_start,
+                args.symmetric_model,
+                [parse_assignment(a) for a in args.b_set],
+            )
+        )
+    )
     return 0
 
 

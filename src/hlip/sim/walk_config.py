@@ -53,8 +53,9 @@ class WalkConfig:
         command_ramp: The command ramps (smoothstep) from 0 to ``velocity`` over this time [s] (0: a step).
         stand_time: Standing before the first step [s].
         sway_time: The last part of standing that moves the COM toward the first stance foot [s].
-        first_stance: The first stance leg, "left" or "right" (the mirror of a run starts on the
-            right; scripts/diagnostics/mirror.py).
+        first_stance: The first stance leg, "left", "right" or "command-side" (the side of the
+            commanded vy: right for vy < 0, else left); the sagittal P2 orbit's phase follows it
+            (the right leg: the mirror image, ``hlip.robots.cassie.command.chiral_gait``).
         command_phase: When the command's ramp starts: "any" (at ``command_time``) or "swing-out"
             (a lateral command from the lift-off that makes its first nonzero step a swing-out of
             the leg on the commanded side; docs/cassie.md, *Mirror symmetry*).
@@ -71,7 +72,7 @@ class WalkConfig:
     command_ramp: float = 1.0
     stand_time: float = 1.0
     sway_time: float = 0.4
-    first_stance: Literal["left", "right"] = "left"
+    first_stance: Literal["left", "right", "command-side"] = "left"
     command_phase: Literal["any", "swing-out", "swing-in"] = "any"
     pushes: tuple[Push, ...] = ()
     stop_on_fall: bool = True

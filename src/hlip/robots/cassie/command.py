@@ -1,5 +1,13 @@
-"""When the velocity command starts and how it ramps (``command_time``, ``command_ramp``,
-``command_phase`` of the walk's config tree): one encoding for the controller and the figures.
+"""The walk's chiral conventions and when the velocity command starts (``first_stance``,
+``command_time``, ``command_ramp``, ``command_phase`` of the walk's config tree): one encoding for the
+controller and the figures.
+
+A walk has two left/right conventions: the first stance leg and the sagittal P2 orbit's phase (the
+stance whose step is ``v T - a``, :func:`hlip.orbits.p2_orbit_from_step_width`); the mirror image of
+a walk swaps both. :func:`first_stance_of` resolves ``first_stance`` ("left", "right", or
+"command-side": the leg on the side of the commanded vy, left for vy >= 0), :func:`chiral_gait` gives
+the planner's gait of that convention, so that a command and its mirror (vy -> -vy) with
+"command-side" are mirror-image walks (docs/cassie.md, *Mirror symmetry*).
 
 The controller hands the command to the step planner once per step, at each lift-off (the orbits
 of the ramped command, seed Sec. III); :func:`command_start_s` fixes the ramp's start from the
@@ -8,14 +16,43 @@ lift-offs, :func:`ramped_command` is the command at a time.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 
+from hlip.errors import InvalidParameter
 from hlip.orbits import Stance
-from hlip.planner import smooth_blend
+from hlip.planner import GaitParams, smooth_blend
 
-__all__ = ["COMMAND_PHASES", "command_start_s", "ramped_command"]
+__all__ = [
+    "COMMAND_PHASES",
+    "FIRST_STANCES",
+    "chiral_gait",
+    "command_start_s",
+    "first_stance_of",
+    "ramped_command",
+]
 
 COMMAND_PHASES = ("any", "swing-out", "swing-in")
+FIRST_STANCES = ("left", "right", "command-side")
+
+
+def first_stance_of(first_stance: str, velocity: tuple[float, float]) -> Stance:
+    """The first stance leg of a walk: ``first_stance`` "left" / "right", or "command-side" (the
+    leg on the side of the commanded lateral velocity: right for vy < 0, else left)."""
+    if first_stance not in FIRST_STANCES:
+        raise InvalidParameter("first_stance", first_stance, "'left', 'right' or 'command-side'")
+    if first_stance == "command-side":
+        return Stance.RIGHT if velocity[1] < 0.0 else Stance.LEFT
+    return Stance.LEFT if first_stance == "left" else Stance.RIGHT
+
+
+def chiral_gait(gait: GaitParams, first: Stance) -> GaitParams:
+    """The planner's gait of a walk that starts on ``first``: as given for the left leg; for the
+    right one the mirror image, the sagittal P2 orbit's short step ``v T - a`` on the right stance
+    (``sagittal_p2_asymmetry_m`` negated: ``l_L = v T + a``, ``l_R = v T - a``)."""
+    if first is Stance.LEFT:
+        return gait
+    return dataclasses.replace(gait, sagittal_p2_asymmetry_m=-gait.sagittal_p2_asymmetry_m)
 
 
 def command_start_s(

@@ -39,7 +39,13 @@ from hlip.planner import (
 )
 from hlip.robots.cassie import kernels
 from hlip.robots.cassie import spec as cst
-from hlip.robots.cassie.command import COMMAND_PHASES, command_start_s, ramped_command
+from hlip.robots.cassie.command import (
+    COMMAND_PHASES,
+    chiral_gait,
+    command_start_s,
+    first_stance_of,
+    ramped_command,
+)
 from hlip.robots.cassie.kinematics import (
     I_HEEL,
     I_HIP,
@@ -91,7 +97,9 @@ class ControllerConfig:
         velocity: Commanded (vx, vy) [m/s], from ``command_time_s``, ramped over ``command_ramp_s``.
         stand_time_s, sway_time_s: Standing before the first step, the last ``sway_time_s`` of it
             moving the COM toward the first stance foot [s].
-        first_stance: The stance leg of the first step, "left" or "right" (the mirrored start).
+        first_stance: The first stance leg, "left", "right" or "command-side" (the commanded vy's
+            side), with the sagittal P2 orbit's phase (``hlip.robots.cassie.command``:
+            ``first_stance_of``, ``chiral_gait``).
         command_phase: When the command's ramp starts: "any" (at ``command_time_s``), "swing-out"
             or "swing-in" (a lateral command's first step swings the leg on the commanded side, or
             the other one; :func:`hlip.robots.cassie.command.command_start_s`).
@@ -181,16 +189,16 @@ class CassieController:
             for st in cst.SIDES
         }
         self._dsp_pelvis_rows = indices(DSP_OUTPUTS, DSP_PELVIS_OUTPUTS)
-        self.planner = StepPlanner(config.planner.gait, config.sagittal, config.coronal, (0.0, 0.0))
+        self.first_stance = first_stance_of(config.first_stance, config.velocity)
+        self.planner = StepPlanner(
+            chiral_gait(config.planner.gait, self.first_stance), config.sagittal, config.coronal, (0.0, 0.0)
+        )
         self.commanded = False
         self._ramp_done = False
         gp0 = config.planner.gait
         self.phases = DomainMachine(config.wbc.domain, gp0.t_ssp_s, gp0.t_dsp_s, config.stand_time_s)
-        if config.first_stance not in ("left", "right"):
-            raise InvalidParameter("first_stance", config.first_stance, "'left' or 'right'")
         if config.command_phase not in COMMAND_PHASES:
             raise InvalidParameter("command_phase", config.command_phase, "'any', 'swing-out' or 'swing-in'")
-        self.first_stance = Stance.LEFT if config.first_stance == "left" else Stance.RIGHT
         self.phases.stance = self.first_stance
         self._t_command: float | None = None  # the command ramp's start [s] (set at a lift-off)
         self._liftoffs: list[tuple[float, Stance]] = []  # (SSP start [s], stance) until it is set
