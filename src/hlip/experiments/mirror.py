@@ -8,7 +8,7 @@ damping, armature, spring rest positions; actuator gears and ranges; the loop eq
 geoms; sites.
 
 ``run``: run A = the command (vx, vy) and run B = its mirror (vx, -vy) (by default started on the
-mirrored stance leg, ``first_stance="right"``), record per tick the pelvis state, every hinge
+mirrored stance leg: the other leg than A's), record per tick the pelvis state, every hinge
 joint and every body's world position, mirror run B (y -> -y, roll and yaw -> -, left <-> right
 joints with the sign of each joint's mirrored axis) and report the divergence |A - mirror(B)|
 over time: the first tick where it exceeds 1e-9, 1e-6, 1e-3 (and which quantity), and the final
@@ -16,11 +16,14 @@ velocities of both runs (``WalkLog.final_velocity``, last 2 s and 4 s).
 
 ``scripts/diagnostics/mirror.py`` runs :func:`main`; ``tests/test_cassie_mirror.py`` checks both.
 
-    .venv/bin/python scripts/diagnostics/mirror.py model
-    .venv/bin/python scripts/diagnostics/mirror.py run p1 p1 0 0.3            # B from the right leg
-    .venv/bin/python scripts/diagnostics/mirror.py run p1 p1 0 0.3 --b-first left   # as the envelope
-    .venv/bin/python scripts/diagnostics/mirror.py run p1 p1 0 0.3 --mirror-start   # symmetric home
-    .venv/bin/python scripts/diagnostics/mirror.py run p1 p1 0 0.3 --set command_phase=swing-out
+    .venv/bin/python scripts/diagnostics/mirror.py model [--symmetric-model]
+    .venv/bin/python scripts/diagnostics/mirror.py run p1 p1 0 0.3        # the defaults (B: right leg)
+    .venv/bin/python scripts/diagnostics/mirror.py run p1 p1 0 0.3 --mirror-start --symmetric-model
+    # the conventions fixed on the left leg (main before "command-side"): both runs start on the left
+    .venv/bin/python scripts/diagnostics/mirror.py run p1 p1 0 0.3 --set first_stance=left --b-first left
+    # B on the right leg but with the left leg's sagittal P2 phase (the sP2 convention's share)
+    .venv/bin/python scripts/diagnostics/mirror.py run p2 p1 0 0.3 --symmetric-model --mirror-start \
+        --b-set planner.gait.sagittal_p2_asymmetry_m=-0.05
 """
 
 from __future__ import annotations
@@ -38,6 +41,7 @@ from numpy.typing import NDArray
 
 from hlip.cli_config import parse_assignment
 from hlip.config import set_dotted
+from hlip.robots.cassie.command import first_stance_of
 from hlip.robots.cassie.controller import CassieController
 from hlip.robots.cassie.model import load_model, torque_limits_nm
 from hlip.robots.observation import Command, Observation
@@ -407,12 +411,13 @@ def _run(m: mujoco.MjModel, cfg: WalkConfig, mm: MirrorMap, mirrored: bool, mirr
 
 def run_pair(
     cfg: WalkConfig,
-    b_first: str = "right",
+    b_first: str | None = None,
     mirror_start: bool = False,
     symmetric_model: bool = False,
     b_sets: Sequence[tuple[str, Any]] = (),
 ) -> dict[str, Any]:
-    """Run ``cfg`` (A) and its mirror (B: vy -> -vy, first stance ``b_first``); the divergence of A
+    """Run ``cfg`` (A) and its mirror (B: vy -> -vy, first stance ``b_first``, None: the other leg
+    than A's, i.e. the exact mirror, which ``first_stance="command-side"`` gives); the divergence of A
     from the mirror image of B, per tick (``symmetric_model``: on :func:`symmetrised_model`;
     ``b_sets``: dotted-key assignments for B only, e.g. the sagittal P2 orbit's phase)."""
     import dataclasses
@@ -421,7 +426,9 @@ def run_pair(
     if symmetric_model:
         m = symmetrised_model(m)
     mm = mirror_map(m)
-    first_a = cfg.first_stance
+    first_a = first_stance_of(cfg.first_stance, cfg.velocity).name.lower()
+    if b_first is None:
+        b_first = "right" if first_a == "left" else "left"
     cb = dataclasses.replace(cfg, velocity=(cfg.velocity[0], -cfg.velocity[1]), first_stance=b_first)  # type: ignore[arg-type]
     for key, value in b_sets:
         cb = set_dotted(cb, key, value)
@@ -490,7 +497,12 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("coronal")
     r.add_argument("vx", type=float)
     r.add_argument("vy", type=float)
-    r.add_argument("--b-first", default="right", choices=["left", "right"], help="mirror run's first stance")
+    r.add_argument(
+        "--b-first",
+        default=None,
+        choices=["left", "right", "command-side"],
+        help="the mirror run's first stance (default: the other leg than A's)",
+    )
     r.add_argument("--mirror-start", action="store_true", help="start both from a mirror-symmetric home")
     r.add_argument("--b-set", action="append", default=[], metavar="KEY=VALUE", help="for B only")
     r.add_argument("--symmetric-model", action="store_true", help="on an in-memory symmetrised model")

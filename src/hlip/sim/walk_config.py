@@ -72,7 +72,7 @@ class WalkConfig:
     command_ramp: float = 1.0
     stand_time: float = 1.0
     sway_time: float = 0.4
-    first_stance: Literal["left", "right", "command-side"] = "left"
+    first_stance: Literal["left", "right", "command-side"] = "command-side"
     command_phase: Literal["any", "swing-out", "swing-in"] = "any"
     pushes: tuple[Push, ...] = ()
     stop_on_fall: bool = True

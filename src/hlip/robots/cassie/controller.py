@@ -114,7 +114,7 @@ class ControllerConfig:
     command_ramp_s: float = 1.0
     stand_time_s: float = 1.0
     sway_time_s: float = 0.4
-    first_stance: str = "left"
+    first_stance: str = "command-side"
     command_phase: str = "any"
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     wbc: WbcConfig = field(default_factory=WbcConfig)
