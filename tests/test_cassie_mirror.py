@@ -101,3 +101,27 @@ def test_command_start_rule() -> None:
     assert ramped_command(v, 1.0, None, 9.0) == (0.0, 0.0) and ramped_command(v, 1.0, 3.4, 3.3) == (0.0, 0.0)
     assert ramped_command(v, 1.0, 3.4, 3.4) == (0.0, 0.0) and ramped_command(v, 1.0, 3.4, 4.5) == v
     assert 0.0 < ramped_command(v, 1.0, 3.4, 3.8)[1] < 0.3 and ramped_command(v, 0.0, 3.4, 3.4) == v
+
+
+def _within(v: float, target: float) -> bool:
+    return abs(v - target) <= max(0.05, 0.15 * abs(target))
+
+
+@pytest.mark.slow
+def test_lateral_command_at_0_3_and_its_mirror_walk_alike() -> None:
+    """sP2-cP1 at (0, +0.3) and (0, -0.3) with the defaults (first_stance="command-side"): both walk
+    within tolerance, mirrored within 0.03 m/s per axis on the last 2 s and 4 s (measured 0.001 /
+    0.009 and 0.001 / 0.003 m/s; with the left leg first for both, as before the rule, vx 0.048 and
+    vy 0.049 apart)."""
+    from hlip.sim.walk import run_walk
+
+    logs = [run_walk(WalkConfig(sagittal="p2", coronal="p1", velocity=(0.0, vy))) for vy in (0.3, -0.3)]
+    assert not any(log.fell() for log in logs)
+    for window in (2.0, 4.0):
+        (ax, ay), (bx, by) = (log.final_velocity(window) for log in logs)
+        assert _within(ax, 0.0) and _within(ay, 0.3) and _within(bx, 0.0) and _within(by, -0.3), (
+            window,
+            ay,
+            by,
+        )
+        assert abs(ax - bx) <= 0.03 and abs(ay + by) <= 0.03, (window, (ax, ay), (bx, by))

@@ -193,7 +193,8 @@ def test_placement_within_1cm_per_composition(sagittal, coronal, velocity) -> No
 def test_lateral_command_and_its_mirror_walk_alike() -> None:
     """Issue 9 mirror check: sP2-cP1 at (0, +0.2) and at its mirror (0, -0.2) both walk, within
     tolerance, with mirrored results (vx, vy) vs (vx, -vy) within 0.03 m/s on the last 2 s and 4 s
-    (measured: 0.013 / 0.005 and 0.012 / 0.007 m/s)."""
+    (measured with first_stance="command-side": 0.000 / 0.001 and 0.000 / 0.001 m/s; with the left
+    leg first for both, 0.013 / 0.012 and 0.012 / 0.003; docs/cassie.md, *Mirror symmetry*)."""
     sagittal, coronal, velocity = GAITS[1]
     a = _run(sagittal, coronal, velocity)
     b = _run(sagittal, coronal, (velocity[0], -velocity[1]))
