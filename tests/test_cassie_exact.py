@@ -205,19 +205,10 @@ def _run_clf(sagittal: str, coronal: str, velocity: tuple[float, float]) -> Walk
     return run_walk(set_dotted(cfg, "wbc.weights.formulation", "clf"))
 
 
-# gait 4 with --qp clf misses its last-4-s window with the level hip (leg_target="height"):
-# (0.218, -0.090) against (0.25, -0.15); it passed with fixed-length legs (docs/cassie.md *Speed*)
-_CLF_GAITS = [
-    *SEED_GAITS[:3],
-    pytest.param(
-        *SEED_GAITS[3],
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="gait 4 --qp clf, last 4 s: (0.218, -0.090) with the level hip, vy 0.01 m/s outside "
-            "(docs/cassie.md, Speed)",
-        ),
-    ),
-]
+# gait 4 with --qp clf missed its last-4-s window with the level hip and the left leg first
+# ((0.218, -0.090) against (0.25, -0.15)); with first_stance="command-side" (the right leg first, the
+# mirror of (0.25, +0.15)) it is (0.231, -0.107) (docs/cassie.md, *Mirror symmetry*)
+_CLF_GAITS = SEED_GAITS
 
 
 @pytest.mark.slow

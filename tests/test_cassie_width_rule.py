@@ -67,8 +67,10 @@ def _walk(sagittal: str, coronal: str, vy: float):
 def test_lateral_0_3_and_its_mirror_walk_alike(sagittal, coronal) -> None:
     """(0, +0.3) and (0, -0.3) with the width rule (``coronal_width_rule="margin"``): no fall, vx
     within 0.03 m/s of each other and of 0, vy mirrored within 0.03 m/s (last 2 s). Measured sP1-cP2
-    (0.001, 0.237) / (0.001, -0.260), sP2-cP1 (-0.017, 0.254) / (0.001, -0.282); with the constant
-    width (the narrow step on the limit) sP1-cP2 was (-0.083, 0.242) / (0.003, -0.268)."""
+    (0.001, 0.237) / (0.001, -0.236), sP2-cP1 (-0.017, 0.254) / (-0.015, -0.255) with
+    first_stance="command-side" (the left leg first for both: (0.001, -0.260) and (0.001, -0.282));
+    with the constant width (the narrow step on the limit) sP1-cP2 was (-0.083, 0.242) / (0.003,
+    -0.268)."""
     a, b = _walk(sagittal, coronal, 0.3), _walk(sagittal, coronal, -0.3)
     assert not a.fell() and not b.fell()
     (ax, ay), (bx, by) = a.final_velocity(2.0), b.final_velocity(2.0)
