@@ -14,7 +14,7 @@ joints with the sign of each joint's mirrored axis) and report the divergence |A
 over time: the first tick where it exceeds 1e-9, 1e-6, 1e-3 (and which quantity), and the final
 velocities of both runs (``WalkLog.final_velocity``, last 2 s and 4 s).
 
-``scripts/diagnostics/mirror.py`` runs :func:`main`; ``tests/test_cassie_mirror.py`` checks both.
+``scripts/diagnostics/mirror.py`` is the command line; ``tests/test_cassie_mirror.py`` checks both.
 
     .venv/bin/python scripts/diagnostics/mirror.py model [--symmetric-model]
     .venv/bin/python scripts/diagnostics/mirror.py run p1 p1 0 0.3        # the defaults (B: right leg)
@@ -28,9 +28,7 @@ velocities of both runs (``WalkLog.final_velocity``, last 2 s and 4 s).
 
 from __future__ import annotations
 
-import argparse
 import copy
-import json
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -39,7 +37,6 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from hlip.cli_config import parse_assignment
 from hlip.config import set_dotted
 from hlip.robots.cassie.command import first_stance_of
 from hlip.robots.cassie.controller import CassieController
@@ -51,7 +48,7 @@ from hlip.sim.log import WalkLog, WalkRecorder
 from hlip.sim.loop import LoopHooks, run_loop, warm_up
 from hlip.sim.walk import WalkConfig, controller_config
 
-__all__ = ["MirrorMap", "main", "mirror_map", "model_asymmetries", "run_pair"]
+__all__ = ["MirrorMap", "mirror_map", "model_asymmetries", "run_pair", "symmetrised_model"]
 
 FloatArray = NDArray[np.float64]
 MIRROR = np.diag([1.0, -1.0, 1.0])  # reflection y -> -y
@@ -485,59 +482,3 @@ def run_pair(
         }
     out["fell"] = [a.log.fall_time_s, b.log.fall_time_s]
     return out
-
-
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    sub = ap.add_subparsers(dest="cmd", required=True)
-    mp = sub.add_parser("model", help="the model's left/right asymmetries")
-    mp.add_argument("--symmetric-model", action="store_true", help="check the symmetrised copy")
-    r = sub.add_parser("run", help="a command against its mirror, per tick")
-    r.add_argument("sagittal")
-    r.add_argument("coronal")
-    r.add_argument("vx", type=float)
-    r.add_argument("vy", type=float)
-    r.add_argument(
-        "--b-first",
-        default=None,
-        choices=["left", "right", "command-side"],
-        help="the mirror run's first stance (default: the other leg than A's)",
-    )
-    r.add_argument("--mirror-start", action="store_true", help="start both from a mirror-symmetric home")
-    r.add_argument("--b-set", action="append", default=[], metavar="KEY=VALUE", help="for B only")
-    r.add_argument("--symmetric-model", action="store_true", help="on an in-memory symmetrised model")
-    r.add_argument("--duration", type=float, default=10.0)
-    r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
-    args = ap.parse_args(argv)
-    if args.cmd == "model":
-        m = load_model()
-        if args.symmetric_model:
-            m = symmetrised_model(m)
-        rows = model_asymmetries(m)
-        mm = mirror_map(m)
-        print(json.dumps({"hinge_sign": dict(zip(mm.hinge_names, mm.hinge_sign.tolist(), strict=True))}))
-        for row in sorted(rows, key=lambda r: -r["size"]):
-            print(json.dumps(row))
-        print(json.dumps({"asymmetric_quantities": len(rows)}))
-        return 0
-    cfg = WalkConfig(
-        sagittal=args.sagittal, coronal=args.coronal, velocity=(args.vx, args.vy), duration=args.duration
-    )
-    for key, value in (parse_assignment(a) for a in args.set):
-        cfg = set_dotted(cfg, key, value)
-    print(
-        json.dumps(
-            run_pair(
-                cfg,
-                args.b_first,
-                args.mirror_start,
-                args.symmetric_model,
-                [parse_assignment(a) for a in args.b_set],
-            )
-        )
-    )
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
