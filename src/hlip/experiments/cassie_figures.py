@@ -61,6 +61,7 @@ from hlip.plotting.cassie_plots import (
     style_cassie_phase_axes,
 )
 from hlip.robots.cassie import spec as cst
+from hlip.robots.cassie.command import chiral_gait, command_start_s, first_stance_of, ramped_command
 from hlip.robots.cassie.model import load_model
 from hlip.sim.walk import WalkConfig, WalkLog
 
@@ -220,13 +221,10 @@ def command_function(
     controller: the ramp from the controller's own start rule
     (:func:`hlip.robots.cassie.command.command_start_s`, which with ``command_phase`` other than
     "any" reads the lift-offs: the first step at ``stand_time``, then the log's ``steps``)."""
-    from hlip.robots.cassie.command import command_start_s, first_stance_of, ramped_command
-
     first = first_stance_of(config.first_stance, config.velocity)
     liftoffs = [(float(config.stand_time), first)]
     liftoffs += [(float(e["t"]), Stance[str(e["stance"]).upper()].other) for e in steps]
-    gp = config.planner.gait
-    period = gp.t_ssp_s + gp.t_dsp_s
+    period = config.planner.gait.t_ssp_s + config.planner.gait.t_dsp_s
     t_c = command_start_s(config.velocity, config.command_time, config.command_phase, period, liftoffs)
     return lambda t: ramped_command(config.velocity, config.command_ramp, t_c, t)
 
@@ -261,8 +259,6 @@ def _segments(phase: dict[str, FloatArray], xk: str, vk: str) -> list[Segment]:
 
 def gait_data(name: str, log: WalkLog, model: mujoco.MjModel) -> GaitData:
     """Turn a walk log into the arrays of Fig. 6 (a)-(e) (orbits of the commanded velocity)."""
-    from hlip.robots.cassie.command import chiral_gait, first_stance_of
-
     cfg = log.config
     gp = chiral_gait(cfg.planner.gait, first_stance_of(cfg.first_stance, cfg.velocity))  # the planner's
     planner = StepPlanner(gp, cfg.sagittal, cfg.coronal, cfg.velocity)
