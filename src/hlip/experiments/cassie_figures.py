@@ -61,6 +61,7 @@ from hlip.plotting.cassie_plots import (
     style_cassie_phase_axes,
 )
 from hlip.robots.cassie import spec as cst
+from hlip.robots.cassie.command import chiral_gait, command_start_s, first_stance_of, ramped_command
 from hlip.robots.cassie.model import load_model
 from hlip.sim.walk import WalkConfig, WalkLog
 
@@ -213,19 +214,19 @@ def orbit_pieces(
     return cont, jumps
 
 
-def command_function(config: WalkConfig, model: mujoco.MjModel) -> Callable[[float], tuple[float, float]]:
-    """The velocity command (vx, vy) [m/s] as a function of time [s] that ``run_walk`` gives the
-    controller: the controller's own ``commanded_velocity`` (a ramp from ``command_time``) when it
-    has one, else a step at ``command_time``."""
-    from hlip.robots.cassie.controller import CassieController
-    from hlip.sim.walk import controller_config
-
-    ctl = CassieController(model, controller_config(config))
-    method = getattr(ctl, "commanded_velocity", None)
-    if method is not None:
-        return lambda t: tuple(float(x) for x in method(t))  # type: ignore[return-value]
-    v = (float(config.velocity[0]), float(config.velocity[1]))
-    return lambda t: v if t >= config.command_time else (0.0, 0.0)
+def command_function(
+    config: WalkConfig, model: mujoco.MjModel, steps: Sequence[dict[str, Any]] = ()
+) -> Callable[[float], tuple[float, float]]:
+    """The velocity command (vx, vy) [m/s] as a function of time [s] that ``run_walk`` gave the
+    controller: the ramp from the controller's own start rule
+    (:func:`hlip.robots.cassie.command.command_start_s`, which with ``command_phase`` other than
+    "any" reads the lift-offs: the first step at ``stand_time``, then the log's ``steps``)."""
+    first = first_stance_of(config.first_stance, config.velocity)
+    liftoffs = [(float(config.stand_time), first)]
+    liftoffs += [(float(e["t"]), Stance[str(e["stance"]).upper()].other) for e in steps]
+    period = config.planner.gait.t_ssp_s + config.planner.gait.t_dsp_s
+    t_c = command_start_s(config.velocity, config.command_time, config.command_phase, period, liftoffs)
+    return lambda t: ramped_command(config.velocity, config.command_ramp, t_c, t)
 
 
 @dataclass
@@ -259,14 +260,14 @@ def _segments(phase: dict[str, FloatArray], xk: str, vk: str) -> list[Segment]:
 def gait_data(name: str, log: WalkLog, model: mujoco.MjModel) -> GaitData:
     """Turn a walk log into the arrays of Fig. 6 (a)-(e) (orbits of the commanded velocity)."""
     cfg = log.config
-    gp = cfg.planner.gait
+    gp = chiral_gait(cfg.planner.gait, first_stance_of(cfg.first_stance, cfg.velocity))  # the planner's
     planner = StepPlanner(gp, cfg.sagittal, cfg.coronal, cfg.velocity)
     phase = stance_relative_states(model, log)
     orbit = {
         "sagittal": orbit_pieces(planner.sagittal.orbit),
         "coronal": orbit_pieces(planner.coronal.orbit, planner.coronal_offset_m),
     }
-    command = command_function(log.config, model)
+    command = command_function(log.config, model, log.steps)
     cmd = np.array([command(float(t)) for t in log.t]).reshape(-1, 2)
     ev = log.steps
     keys = ("t", "t_ssp", "t_dsp", "step_length", "step_width")

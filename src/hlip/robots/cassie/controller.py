@@ -1,23 +1,26 @@
 """The walking controller: ``step(observation) -> command`` at every 0.5 ms tick.
 
 Behaviour: stand in double support (model-based balance through the QP: pelvis over the feet),
-sway toward the first stance foot, then step with H-LIP stepping in both planes; the commanded
-velocity switches from (0, 0) (stepping in place) to (vx, vy) at ``command_time_s``.
+sway toward the first stance foot (``first_stance``, left by default), then step with H-LIP stepping
+in both planes; the commanded velocity ramps from (0, 0) (stepping in place) to (vx, vy) from
+``command_time_s`` (or, with ``command_phase``, from a lift-off of a given leg:
+:mod:`hlip.robots.cassie.command`).
 
 Domains (the robot's own detection, no contact lists): SSP -> DSP when the swing leg's heel spring
 deflects past ``touchdown_deflection_rad`` after ``min_ssp_fraction`` of T_SSP (or at a timeout);
 DSP -> SSP after T_DSP, with the leading leg as the new stance leg.
 
-Size: about 620 lines, over the ~600 guideline: the one controller class, whose per-domain targets are
+Size: about 650 lines, over the ~600 guideline: the one controller class, whose per-domain targets are
 one compiled call each (the level hip of leg_target="height" included) plus the Python overrides of
 the issue-9 options (the swing length's whole second derivative), kept beside the kernel calls they
-amend.
+amend, and the first stance / command start of the mirror check.
 """
 
 from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import mujoco
@@ -31,12 +34,18 @@ from hlip.planner import (
     AslipLegProfile,
     PlannerConfig,
     StepPlanner,
-    smooth_blend,
     swing_height_target,
     swing_length_target,
 )
 from hlip.robots.cassie import kernels
 from hlip.robots.cassie import spec as cst
+from hlip.robots.cassie.command import (
+    COMMAND_PHASES,
+    chiral_gait,
+    command_start_s,
+    first_stance_of,
+    ramped_command,
+)
 from hlip.robots.cassie.kinematics import (
     I_HEEL,
     I_HIP,
@@ -88,6 +97,12 @@ class ControllerConfig:
         velocity: Commanded (vx, vy) [m/s], from ``command_time_s``, ramped over ``command_ramp_s``.
         stand_time_s, sway_time_s: Standing before the first step, the last ``sway_time_s`` of it
             moving the COM toward the first stance foot [s].
+        first_stance: The first stance leg, "left", "right" or "command-side" (the commanded vy's
+            side), with the sagittal P2 orbit's phase (``hlip.robots.cassie.command``:
+            ``first_stance_of``, ``chiral_gait``).
+        command_phase: When the command's ramp starts: "any" (at ``command_time_s``), "swing-out"
+            or "swing-in" (a lateral command's first step swings the leg on the commanded side, or
+            the other one; :func:`hlip.robots.cassie.command.command_start_s`).
         planner, wbc: The ``planner.*`` and ``wbc.*`` nodes of the config tree.
         leg_profile: Stance / DSP leg lengths from the aSLIP gait (None: ``L0``).
     """
@@ -99,6 +114,8 @@ class ControllerConfig:
     command_ramp_s: float = 1.0
     stand_time_s: float = 1.0
     sway_time_s: float = 0.4
+    first_stance: str = "command-side"
+    command_phase: str = "any"
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     wbc: WbcConfig = field(default_factory=WbcConfig)
     leg_profile: AslipLegProfile | None = None
@@ -172,11 +189,19 @@ class CassieController:
             for st in cst.SIDES
         }
         self._dsp_pelvis_rows = indices(DSP_OUTPUTS, DSP_PELVIS_OUTPUTS)
-        self.planner = StepPlanner(config.planner.gait, config.sagittal, config.coronal, (0.0, 0.0))
+        self.first_stance = first_stance_of(config.first_stance, config.velocity)
+        self.planner = StepPlanner(
+            chiral_gait(config.planner.gait, self.first_stance), config.sagittal, config.coronal, (0.0, 0.0)
+        )
         self.commanded = False
         self._ramp_done = False
         gp0 = config.planner.gait
         self.phases = DomainMachine(config.wbc.domain, gp0.t_ssp_s, gp0.t_dsp_s, config.stand_time_s)
+        if config.command_phase not in COMMAND_PHASES:
+            raise InvalidParameter("command_phase", config.command_phase, "'any', 'swing-out' or 'swing-in'")
+        self.phases.stance = self.first_stance
+        self._t_command: float | None = None  # the command ramp's start [s] (set at a lift-off)
+        self._liftoffs: list[tuple[float, Stance]] = []  # (SSP start [s], stance) until it is set
         self.tau_prev = np.zeros(nu)
         self.swing_start_m = config.planner.gait.leg_length_m
         self.stance_start_m = config.planner.gait.leg_length_m
@@ -284,6 +309,8 @@ class CassieController:
         switch = phases.update(t, lambda: self._touchdown(obs, s, _side(phases.stance.other)))
         if switch is None:
             pass
+        elif switch.kind is SwitchKind.FIRST_STEP:
+            phases.stance = self.first_stance  # (the machine starts every walk on the left leg)
         elif switch.kind is SwitchKind.TOUCHDOWN:
             self._record_touchdown(s)
         elif switch.kind is SwitchKind.LIFTOFF:
@@ -388,13 +415,25 @@ class CassieController:
         return cached
 
     def commanded_velocity(self, t: float) -> tuple[float, float]:
-        """Velocity command at ``t`` [s]: 0 before ``command_time_s``, then a smoothstep ramp to
-        ``velocity`` over ``command_ramp_s`` (0: a step)."""
+        """Velocity command at ``t`` [s]: the ramp (:func:`~hlip.robots.cassie.command.ramped_command`)
+        from its start (:func:`~hlip.robots.cassie.command.command_start_s` of the lift-offs so
+        far; the command is 0 while the start is not fixed)."""
         cfg = self.cfg
-        if t < cfg.command_time_s:
-            return (0.0, 0.0)
-        c = 1.0 if cfg.command_ramp_s <= 0 else smooth_blend(t - cfg.command_time_s, cfg.command_ramp_s)[0]
-        return (c * cfg.velocity[0], c * cfg.velocity[1])
+        t_c = self._t_command if self._t_command is not None else self._command_start_of(())
+        return ramped_command(cfg.velocity, cfg.command_ramp_s, t_c, t)
+
+    def _command_start_of(self, liftoffs: Sequence[tuple[float, Stance]]) -> float | None:
+        cfg, gp = self.cfg, self.cfg.planner.gait
+        return command_start_s(
+            cfg.velocity, cfg.command_time_s, cfg.command_phase, gp.t_ssp_s + gp.t_dsp_s, liftoffs
+        )
+
+    def _command_start(self, t: float) -> None:
+        """At a lift-off at ``t`` [s] (``self.stance`` the new stance): fix the command ramp's start
+        once it can be told."""
+        if self._t_command is None:
+            self._liftoffs.append((t, self.stance))
+            self._t_command = self._command_start_of(self._liftoffs)
 
     def _start_ssp(self, s: KinematicState, t: float) -> None:
         """A new SSP began (the domain machine switched): update the planner's command, reset the
@@ -402,6 +441,7 @@ class CassieController:
         # the orbits follow the (ramped) command, updated once per step until the ramp is complete;
         # afterwards the planner is left alone (the interactive viewer changes it directly)
         if not self._ramp_done:
+            self._command_start(t)
             v = self.commanded_velocity(t)
             if v != self.planner.velocity:
                 self.planner.set_velocity(v)
@@ -596,18 +636,20 @@ class CassieController:
     def _sway_cubic(self, s: KinematicState) -> tuple[float, float]:
         """Coefficients (a2, a3) of the COM's sway from the feet centre during standing (the last
         ``sway_time_s`` of it), evaluated at its first tick: the cubic ``a2 tau^2 + a3 tau^3`` from
-        rest to the first left-stance post-impact state of the stepping-in-place orbit (y relative to
-        the left foot) at stand end."""
+        rest to the first stance's (``first_stance``, left by default) post-impact state of the
+        stepping-in-place orbit (y relative to that foot) at stand end."""
         if self.sway is None:
             cfg = self.cfg
+            first = self.first_stance
             fl, fr = self._foot_centre(s, "left"), self._foot_centre(s, "right")
-            half = 0.5 * (fl[1] - fr[1])
-            orbit = self.planner.coronal.orbit.stance(Stance.LEFT)
-            y_target = orbit.x_post + self.planner.coronal_offset_m(Stance.LEFT) + half  # rel. centre
+            half = 0.5 * (fl[1] - fr[1])  # the first stance foot relative to the feet centre: +-half
+            orbit = self.planner.coronal.orbit.stance(first)
+            y_target = orbit.x_post + self.planner.coronal_offset_m(first)
+            y_target += half if first is Stance.LEFT else -half  # rel. centre
             v_target = orbit.v_post
             # the fixed point moved by the known pivot bias (cp1_pivot="foot"; zero otherwise): the
-            # left post-impact state is the right pre-impact one carried through the DSP
-            dy, dv = self.planner.fixed_point_shift(Stance.RIGHT)
+            # first post-impact state is the other stance's pre-impact one carried through the DSP
+            dy, dv = self.planner.fixed_point_shift(first.other)
             y_target += dy + dv * cfg.planner.gait.t_dsp_s
             v_target += dv
             T = cfg.sway_time_s
