@@ -16,9 +16,11 @@ from numpy.typing import NDArray
 
 __all__ = [
     "chain_outputs",
+    "chain_outputs_into",
     "chain_terms",
     "compliant_loops",
     "dls_operator",
+    "dls_operator_into",
     "foot_covariances",
     "newton_step",
 ]
@@ -89,8 +91,18 @@ def chain_terms(
 @njit(cache=True)
 def dls_operator(jac_loop: FloatArray, n_x: int, damping: float) -> FloatArray:
     """``(Jx^T Jx + mu I)^-1 Jx^T`` for the first ``n_x`` columns ``Jx`` of ``jac_loop`` (Cholesky)."""
+    out = np.empty((n_x, jac_loop.shape[0]))
+    dls_operator_into(jac_loop, n_x, damping, np.empty((n_x, n_x)), np.empty(n_x), out)
+    return out
+
+
+@njit(cache=True)
+def dls_operator_into(
+    jac_loop: FloatArray, n_x: int, damping: float, a: FloatArray, y: FloatArray, out: FloatArray
+) -> None:
+    """:func:`dls_operator` into ``out`` (n_x, rows) with the workspaces ``a`` (n_x, n_x) and ``y``
+    (n_x,): no allocation (the estimator's fused tick)."""
     m = jac_loop.shape[0]
-    a = np.zeros((n_x, n_x))
     for i in range(n_x):
         for j in range(i + 1):
             s = 0.0
@@ -98,7 +110,7 @@ def dls_operator(jac_loop: FloatArray, n_x: int, damping: float) -> FloatArray:
                 s += jac_loop[r, i] * jac_loop[r, j]
             a[i, j] = s
         a[i, i] += damping
-    # a = L L^T in place (lower triangle)
+    # a = L L^T in place (lower triangle; the upper one is never read)
     for j in range(n_x):
         s = a[j, j]
         for k in range(j):
@@ -109,9 +121,7 @@ def dls_operator(jac_loop: FloatArray, n_x: int, damping: float) -> FloatArray:
             for k in range(j):
                 s -= a[i, k] * a[j, k]
             a[i, j] = s / a[j, j]
-    out = np.empty((n_x, m))
     for c in range(m):
-        y = np.empty(n_x)
         for i in range(n_x):  # L y = Jx^T e_c
             s = jac_loop[c, i]
             for k in range(i):
@@ -122,7 +132,6 @@ def dls_operator(jac_loop: FloatArray, n_x: int, damping: float) -> FloatArray:
             for k in range(i + 1, n_x):
                 s -= a[k, i] * out[k, c]
             out[i, c] = s / a[i, i]
-    return out
 
 
 @njit(cache=True)
@@ -141,9 +150,37 @@ def chain_outputs(
 ) -> None:
     """Passive velocities ``qd_x = -op J_m qd_m``, the foot Jacobians over the measured joints
     (loops included, per leg: ``J_m + J_x dx/dq_m``) and the heel springs' sensitivities."""
-    jm = np.ascontiguousarray(jac_loop[:, n_x:])
-    dxdm = -(op @ jm)
-    qd_x[:] = dxdm @ qd_meas
+    n_m = jac_loop.shape[1] - n_x
+    chain_outputs_into(
+        op, jac_loop, jac, n_x, qd_meas, foot_pts, n_meas_leg, heel_x, qd_x, foot_jac, heel_jac,
+        np.empty((jac_loop.shape[0], n_m)), np.empty((n_x, n_m)),
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def chain_outputs_into(
+    op: FloatArray,
+    jac_loop: FloatArray,
+    jac: FloatArray,
+    n_x: int,
+    qd_meas: FloatArray,
+    foot_pts: NDArray[np.int64],
+    n_meas_leg: int,
+    heel_x: NDArray[np.int64],
+    qd_x: FloatArray,
+    foot_jac: FloatArray,
+    heel_jac: FloatArray,
+    jm: FloatArray,
+    dxdm: FloatArray,
+) -> None:
+    """:func:`chain_outputs` with the workspaces ``jm`` (rows, n_m) and ``dxdm`` (n_x, n_m) (the
+    same BLAS products, written in place: no allocation)."""
+    jm[:, :] = jac_loop[:, n_x:]
+    np.dot(op, jm, dxdm)
+    for x in range(dxdm.shape[0]):
+        for c in range(dxdm.shape[1]):
+            dxdm[x, c] = -dxdm[x, c]
+    np.dot(dxdm, qd_meas, qd_x)
     for leg in range(foot_pts.shape[0]):
         i = foot_pts[leg]
         c0 = n_meas_leg * leg

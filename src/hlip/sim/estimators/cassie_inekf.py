@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
 from hlip.robots.cassie import spec as cst
@@ -31,6 +30,7 @@ from hlip.robots.cassie.contact_momentum import MomentumContactDetector
 from hlip.robots.cassie.sensors import CassieSensors, SensorFrame
 from hlip.robots.observation import Observation
 from hlip.sim.backend import MujocoBackend
+from hlip.sim.estimators.cassie_fused import FusedTick, pelvis_velocity
 from hlip.sim.estimators.config import EstimatorConfig
 from hlip.sim.estimators.inekf import InEKF
 
@@ -44,18 +44,6 @@ def quat_to_matrix(q: FloatArray) -> FloatArray:
     m = np.zeros(9)
     mujoco.mju_quat2Mat(m, np.asarray(q, dtype=float))
     return m.reshape(3, 3)
-
-
-@njit(cache=True)
-def _pelvis_velocity(
-    R: FloatArray, v_imu: FloatArray, w: FloatArray, r_imu: FloatArray, out: FloatArray
-) -> None:
-    """``out = v_imu - R (w x r_imu)``: the pelvis origin's velocity from the IMU site's [m/s]."""
-    c0 = w[1] * r_imu[2] - w[2] * r_imu[1]
-    c1 = w[2] * r_imu[0] - w[0] * r_imu[2]
-    c2 = w[0] * r_imu[1] - w[1] * r_imu[0]
-    for i in range(3):
-        out[i] = v_imu[i] - (R[i, 0] * c0 + R[i, 1] * c1 + R[i, 2] * c2)
 
 
 class CassieEstimator:
@@ -92,14 +80,27 @@ class CassieEstimator:
         self._quat = np.zeros(4)
         self._v_pelvis = np.zeros(3)
         self.q_joints_rad = self.chain.sol.q_joints_rad
+        # the tick in one compiled call (momentum detector); the stages' arrays are its state
+        self.fused = FusedTick(self) if isinstance(self.contact, MomentumContactDetector) else None
 
     def tick(self, data: mujoco.MjData, joint_torques_nm: FloatArray) -> Observation:
-        """One tick: the observation at ``data.time`` (call right after ``mj_step``).
+        """One tick: the observation at ``data.time`` (call right after ``mj_step``). With the
+        momentum detector the fused tick (:class:`~hlip.sim.estimators.cassie_fused.FusedTick`),
+        otherwise :meth:`tick_staged`; the two give identical outputs.
 
         Args:
             joint_torques_nm: (nu,) the actuator torques commanded for the step just taken (joint
                 side, actuator order) [N m].
         """
+        if self.fused is not None:
+            return self.fused.tick(data.sensordata, float(data.time), joint_torques_nm)
+        return self.tick_staged(data, joint_torques_nm)
+
+    def tick_staged(self, data: mujoco.MjData, joint_torques_nm: FloatArray) -> Observation:
+        """:meth:`tick` stage by stage through the Python objects (sensors, chain, detector,
+        filter): the reference of the fused tick, and what the cost benchmark times per stage. Use
+        either this or :meth:`tick` on one estimator, not both (the fused tick keeps its own noise
+        block and flags)."""
         f = self.sensors.read(data)
         sol = self.chain.solve(f.q_measured_rad, f.qd_measured_rad_s)
         ekf = self.filter
@@ -116,7 +117,7 @@ class CassieEstimator:
         if isinstance(self.contact, MomentumContactDetector):
             R = self.filter.R
             mujoco.mju_mat2Quat(self._quat, R.ravel())
-            _pelvis_velocity(R, self.filter.v, f.gyro_rad_s, self.r_imu, self._v_pelvis)
+            pelvis_velocity(R, self.filter.v, f.gyro_rad_s, self.r_imu, self._v_pelvis)
             return self.contact.update(
                 sol.q_joints_rad, sol.qd_joints_rad_s, self._quat, self._v_pelvis, f.gyro_rad_s, tau
             )
@@ -131,7 +132,7 @@ class CassieEstimator:
         mujoco.mju_mat2Quat(quat, R.ravel())
         omega = np.array(gyro_rad_s, dtype=float)
         v = np.zeros(3)
-        _pelvis_velocity(R, self.filter.v, omega, self.r_imu, v)
+        pelvis_velocity(R, self.filter.v, omega, self.r_imu, v)
         return Observation(
             t_s=t_s,
             q_joints_rad=sol.q_joints_rad.copy(),
