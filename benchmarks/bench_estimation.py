@@ -3,7 +3,9 @@ MuJoCo's own step and the walking controller's tick, timed side by side in one r
 
 One closed-loop run of the truth-fed controller (stand 1 s, step in place, walk from 3.5 s) with the
 estimator ticking alongside (:class:`hlip.sim.estimators.cassie_inekf.CassieEstimator`); every 0.5 ms tick
-times each stage of the estimator, the controller's tick and ``mj_step``. Reports medians and p99 and
+times each stage of the estimator (``tick_staged``'s stages, ``estimator_total`` their sum), the
+estimator's tick as the loop runs it (``estimator_tick``: a twin estimator's ``tick``, fused with the
+momentum detector, on the same samples), the controller's tick and ``mj_step``. Reports medians and p99 and
 the load-independent ratios to ``mj_step`` (the machine is shared). Pinned to one core with
 single-threaded BLAS (``--all-cores`` lifts the pin); the 1-minute load average is printed.
 
@@ -44,6 +46,8 @@ from hlip.sim.loop import warm_up  # noqa: E402
 from hlip.sim.walk import WalkConfig, controller_config  # noqa: E402
 
 STAGES = ("sensors", "closed_chain", "contact", "inekf_update", "inekf_propagate", "estimator_total")
+# the estimator's tick as the loop runs it (CassieEstimator.tick: fused with the momentum detector)
+FUSED = "estimator_tick"
 
 
 def run(duration: float, sensors: str, contact: str = "momentum") -> dict[str, Any]:
@@ -61,8 +65,9 @@ def run(duration: float, sensors: str, contact: str = "momentum") -> dict[str, A
         contact=ContactConfig(method=contact),  # type: ignore[arg-type]
     )
     est = CassieEstimator(model, cfg, d, d.qpos[0:3].copy())
+    fused = CassieEstimator(model, cfg, d, d.qpos[0:3].copy())  # a twin on the same samples
     n = round(duration / backend.dt_s)
-    t = {k: np.zeros(n) for k in (*STAGES, "controller", "mj_step")}
+    t = {k: np.zeros(n) for k in (*STAGES, FUSED, "controller", "mj_step")}
     pc = time.perf_counter
     for i in range(n):
         t0 = pc()
@@ -86,6 +91,9 @@ def run(duration: float, sensors: str, contact: str = "momentum") -> dict[str, A
         s5 = pc()
         for k, v in zip(STAGES, (s1 - s0, s2 - s1, s3 - s2, s4 - s3, s5 - s4, s5 - s0), strict=True):
             t[k][i] = v
+        s6 = pc()
+        fused.tick(d, cmd.torques_nm)
+        t[FUSED][i] = pc() - s6
         t["controller"][i] = t1 - t0
         t["mj_step"][i] = t2 - t1
     skip = min(200, n // 10)
@@ -98,7 +106,7 @@ def run(duration: float, sensors: str, contact: str = "momentum") -> dict[str, A
         "median_us": med,
         "p99_us": p99,
         "ratio_to_mj_step": {k: med[k] / med["mj_step"] for k in med},
-        "tick_with_estimator_median_us": med["controller"] + med["estimator_total"],
+        "tick_with_estimator_median_us": med["controller"] + med[FUSED],
         "load_average_1min": os.getloadavg()[0],
     }
 

@@ -283,7 +283,7 @@ class FusedTick:
         self._head: tuple[Any, ...] = (fns, self._state, self._fstate, self._tau)
         self._sensors: tuple[Any, ...] = (
             s.adr, s.gear, s.std, s.step, s.foot_adr, s.foot_std, s.foot_step, self._noise,
-        )
+        )  # fmt: skip
         self._rest: tuple[Any, ...] = (
             s.noisy, s._x, s._xd, s.alpha, s.beta, s.dt_s, imu_adr, s.imu_std["gyro"], s.imu_std["accel"],
             fr.q_measured_rad, fr.qd_measured_rad_s, fr.foot_output_rad, fr.quat_wxyz, fr.gyro_rad_s,
