@@ -93,7 +93,7 @@ _INT = ir.IntType(32)
 
 
 @intrinsic
-def call_md(typingctx: Any, fn: Any, m: Any, d: Any) -> Any:
+def _call_md(typingctx: Any, fn: Any, m: Any, d: Any) -> Any:
     """``fn(m, d)``: ``void (const mjModel*, mjData*)`` (``mj_kinematics``, ``mj_comPos``, ``mj_crb``,
     ``mj_comVel``, ``mj_passive``); all three arguments are addresses (int64)."""
     sig = types.void(types.int64, types.int64, types.int64)
@@ -107,7 +107,7 @@ def call_md(typingctx: Any, fn: Any, m: Any, d: Any) -> Any:
 
 
 @intrinsic
-def call_rne(typingctx: Any, fn: Any, m: Any, d: Any, flg_acc: Any, result: Any) -> Any:
+def _call_rne(typingctx: Any, fn: Any, m: Any, d: Any, flg_acc: Any, result: Any) -> Any:
     """``mj_rne(m, d, flg_acc, result)``; ``result``: address of an (nv,) float64 buffer."""
     sig = types.void(types.int64, types.int64, types.int64, types.int64, types.int64)
 
@@ -122,7 +122,7 @@ def call_rne(typingctx: Any, fn: Any, m: Any, d: Any, flg_acc: Any, result: Any)
 
 
 @intrinsic
-def call_mulm(typingctx: Any, fn: Any, m: Any, d: Any, res: Any, vec: Any) -> Any:
+def _call_mulm(typingctx: Any, fn: Any, m: Any, d: Any, res: Any, vec: Any) -> Any:
     """``mj_mulM(m, d, res, vec)``: ``res = M vec``; ``res``, ``vec``: addresses of (nv,) buffers."""
     sig = types.void(types.int64, types.int64, types.int64, types.int64, types.int64)
 
@@ -136,7 +136,7 @@ def call_mulm(typingctx: Any, fn: Any, m: Any, d: Any, res: Any, vec: Any) -> An
 
 
 @intrinsic
-def call_jac(typingctx: Any, fn: Any, m: Any, d: Any, jacp: Any, jacr: Any, point: Any, body: Any) -> Any:
+def _call_jac(typingctx: Any, fn: Any, m: Any, d: Any, jacp: Any, jacr: Any, point: Any, body: Any) -> Any:
     """``mj_jac(m, d, jacp, jacr, point, body)``; ``jacp``, ``jacr``: addresses of (3, nv) buffers,
     ``point``: address of 3 float64."""
     sig = types.void(*([types.int64] * 7))
@@ -151,7 +151,7 @@ def call_jac(typingctx: Any, fn: Any, m: Any, d: Any, jacp: Any, jacr: Any, poin
 
 
 @intrinsic
-def call_mat2quat(typingctx: Any, fn: Any, quat: Any, mat: Any) -> Any:
+def _call_mat2quat(typingctx: Any, fn: Any, quat: Any, mat: Any) -> Any:
     """``mju_mat2Quat(quat, mat)``; addresses of 4 and 9 float64."""
     sig = types.void(types.int64, types.int64, types.int64)
 
@@ -161,3 +161,11 @@ def call_mat2quat(typingctx: Any, fn: Any, quat: Any, mat: Any) -> Any:
         return context.get_dummy_value()
 
     return sig, codegen
+
+
+# typed as Any for mypy (numba's intrinsic objects take the typing context as a first argument)
+call_md: Any = _call_md
+call_rne: Any = _call_rne
+call_mulm: Any = _call_mulm
+call_jac: Any = _call_jac
+call_mat2quat: Any = _call_mat2quat

@@ -28,8 +28,10 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
+import mujoco
 import numpy as np
-from numba import njit
+from numba import carray, njit, types
+from numba.extending import intrinsic
 from numpy.typing import NDArray
 
 from hlip.robots import mujoco_native as mjn
@@ -250,16 +252,287 @@ def _tick(
     return 0
 
 
+# ---- the arguments as one table: an array is (address, shape) in four int64 slots of ``T``, an
+# int or bool scalar the first slot, a float scalar ``S[i]``; ``_TICK_KINDS`` / ``_TAIL_KINDS`` are the
+# argument kinds ``_run`` / ``_run_tail`` were written for (checked by :func:`_table`).
+_TICK_TEXT = (
+    "i1 i1 f1 f1 f1 i1 f1 f1 f1 i1 f1 f1 f2 i b f1 f1 f1 f1 f i1 f f f1 f1 f1 f1 f1 f1 f1 i i f1 "
+    "f2 f2 f2 f2 f2 i1 i1 f2 i1 i1 i1 i1 b2 i f2 f3 f1 f2 b i1 i1 i1 i1 f1 f1 f1 f f1 f1 f i i1 "
+    "b1 i f f2 f2 f1 f2 f2 i1 i f1 f3 f2 f1 f1 i1 i1 f1 f2 i f1 i i f1 f1 f1 f2 f2 i1 i1 f1 f1 f1 "
+    "f1 f1 f1 f1 f1 f2 f f f1 f1 f1 i1 f1 f1 f1 b f3 f3 i1 f2 f1 b1 f1 f1 f f f f f3 f1 f2 f1 f1 "
+    "f2 b1 f2 b1 f f1 f f f f1 f1 "
+)
+_TAIL_TEXT = "i1 f2 f1 f1 f2 b1 f2 f1 f1 f f1 f f f f1 f1 f1 f1"
+_TICK_KINDS, _TAIL_KINDS = _TICK_TEXT.split(), _TAIL_TEXT.split()
+
+
+def _pointer(nbtype: Any) -> Any:
+    @intrinsic
+    def as_pointer(typingctx: Any, addr: Any) -> Any:
+        sig = types.CPointer(nbtype)(types.int64)
+
+        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+            return builder.inttoptr(args[0], context.get_value_type(types.CPointer(nbtype)))
+
+        return sig, codegen
+
+    return as_pointer
+
+
+_pf, _pi, _pb = _pointer(types.float64), _pointer(types.int64), _pointer(types.boolean)
+
+
+@njit(cache=True)
+def _f1(T: NDArray[np.int64], i: int) -> FloatArray:
+    return carray(_pf(T[4 * i]), (T[4 * i + 1],))
+
+
+@njit(cache=True)
+def _f2(T: NDArray[np.int64], i: int) -> FloatArray:
+    return carray(_pf(T[4 * i]), (T[4 * i + 1], T[4 * i + 2]))
+
+
+@njit(cache=True)
+def _f3(T: NDArray[np.int64], i: int) -> FloatArray:
+    return carray(_pf(T[4 * i]), (T[4 * i + 1], T[4 * i + 2], T[4 * i + 3]))
+
+
+@njit(cache=True)
+def _i1(T: NDArray[np.int64], i: int) -> NDArray[np.int64]:
+    return carray(_pi(T[4 * i]), (T[4 * i + 1],))
+
+
+@njit(cache=True)
+def _b1(T: NDArray[np.int64], i: int) -> NDArray[np.bool_]:
+    return carray(_pb(T[4 * i]), (T[4 * i + 1],))
+
+
+@njit(cache=True)
+def _b2(T: NDArray[np.int64], i: int) -> NDArray[np.bool_]:
+    return carray(_pb(T[4 * i]), (T[4 * i + 1], T[4 * i + 2]))
+
+
+def _kind(x: Any) -> str:
+    if isinstance(x, np.ndarray):
+        code = {np.dtype(np.float64): "f", np.dtype(np.int64): "i", np.dtype(np.bool_): "b"}[x.dtype]
+        if not x.flags.c_contiguous or x.ndim > 3:
+            raise ValueError(f"fused tick argument of shape {x.shape}: C-contiguous, at most 3-D")
+        return f"{code}{x.ndim}"
+    if isinstance(x, bool | np.bool_):
+        return "b"
+    if isinstance(x, int | np.integer):
+        return "i"
+    if isinstance(x, float | np.floating):
+        return "f"
+    raise TypeError(f"fused tick argument of type {type(x)}")
+
+
+def _table(args: tuple[Any, ...], kinds: list[str]) -> tuple[NDArray[np.int64], FloatArray]:
+    """``(T, S)`` describing ``args`` (the caller keeps the arrays alive)."""
+    got = [_kind(a) for a in args]
+    if got != kinds:
+        raise TypeError(f"fused tick arguments {got} differ from the kernel's {kinds}")
+    T = np.zeros(4 * len(args), dtype=np.int64)
+    S = np.zeros(len(args))
+    for i, (a, k) in enumerate(zip(args, kinds, strict=True)):
+        if isinstance(a, np.ndarray):
+            T[4 * i] = a.ctypes.data
+            T[4 * i + 1 : 4 * i + 1 + a.ndim] = a.shape
+        elif k == "f":
+            S[i] = a
+        else:
+            T[4 * i] = int(a)
+    return T, S
+
+
+@njit(cache=True)
+def _run(T: NDArray[np.int64], S: FloatArray) -> int:
+    """:func:`_tick` on the arguments that ``T`` and ``S`` describe (one dispatch of two arrays)."""
+    return _tick(
+        _i1(T, 0),
+        _i1(T, 1),
+        _f1(T, 2),
+        _f1(T, 3),
+        _f1(T, 4),
+        _i1(T, 5),
+        _f1(T, 6),
+        _f1(T, 7),
+        _f1(T, 8),
+        _i1(T, 9),
+        _f1(T, 10),
+        _f1(T, 11),
+        _f2(T, 12),
+        T[52],
+        T[56] != 0,
+        _f1(T, 15),
+        _f1(T, 16),
+        _f1(T, 17),
+        _f1(T, 18),
+        S[19],
+        _i1(T, 20),
+        S[21],
+        S[22],
+        _f1(T, 23),
+        _f1(T, 24),
+        _f1(T, 25),
+        _f1(T, 26),
+        _f1(T, 27),
+        _f1(T, 28),
+        _f1(T, 29),
+        T[120],
+        T[124],
+        _f1(T, 32),
+        _f2(T, 33),
+        _f2(T, 34),
+        _f2(T, 35),
+        _f2(T, 36),
+        _f2(T, 37),
+        _i1(T, 38),
+        _i1(T, 39),
+        _f2(T, 40),
+        _i1(T, 41),
+        _i1(T, 42),
+        _i1(T, 43),
+        _i1(T, 44),
+        _b2(T, 45),
+        T[184],
+        _f2(T, 47),
+        _f3(T, 48),
+        _f1(T, 49),
+        _f2(T, 50),
+        T[204] != 0,
+        _i1(T, 52),
+        _i1(T, 53),
+        _i1(T, 54),
+        _i1(T, 55),
+        _f1(T, 56),
+        _f1(T, 57),
+        _f1(T, 58),
+        S[59],
+        _f1(T, 60),
+        _f1(T, 61),
+        S[62],
+        T[252],
+        _i1(T, 64),
+        _b1(T, 65),
+        T[264],
+        S[67],
+        _f2(T, 68),
+        _f2(T, 69),
+        _f1(T, 70),
+        _f2(T, 71),
+        _f2(T, 72),
+        _i1(T, 73),
+        T[296],
+        _f1(T, 75),
+        _f3(T, 76),
+        _f2(T, 77),
+        _f1(T, 78),
+        _f1(T, 79),
+        _i1(T, 80),
+        _i1(T, 81),
+        _f1(T, 82),
+        _f2(T, 83),
+        T[336],
+        _f1(T, 85),
+        T[344],
+        T[348],
+        _f1(T, 88),
+        _f1(T, 89),
+        _f1(T, 90),
+        _f2(T, 91),
+        _f2(T, 92),
+        _i1(T, 93),
+        _i1(T, 94),
+        _f1(T, 95),
+        _f1(T, 96),
+        _f1(T, 97),
+        _f1(T, 98),
+        _f1(T, 99),
+        _f1(T, 100),
+        _f1(T, 101),
+        _f1(T, 102),
+        _f2(T, 103),
+        S[104],
+        S[105],
+        _f1(T, 106),
+        _f1(T, 107),
+        _f1(T, 108),
+        _i1(T, 109),
+        _f1(T, 110),
+        _f1(T, 111),
+        _f1(T, 112),
+        T[452] != 0,
+        _f3(T, 114),
+        _f3(T, 115),
+        _i1(T, 116),
+        _f2(T, 117),
+        _f1(T, 118),
+        _b1(T, 119),
+        _f1(T, 120),
+        _f1(T, 121),
+        S[122],
+        S[123],
+        S[124],
+        S[125],
+        _f3(T, 126),
+        _f1(T, 127),
+        _f2(T, 128),
+        _f1(T, 129),
+        _f1(T, 130),
+        _f2(T, 131),
+        _b1(T, 132),
+        _f2(T, 133),
+        _b1(T, 134),
+        S[135],
+        _f1(T, 136),
+        S[137],
+        S[138],
+        S[139],
+        _f1(T, 140),
+        _f1(T, 141),
+    )
+
+
+@njit(cache=True)
+def _run_tail(T: NDArray[np.int64], S: FloatArray) -> None:
+    """:func:`_tail` on the arguments that ``T`` and ``S`` describe."""
+    _tail(
+        _i1(T, 0),
+        _f2(T, 1),
+        _f1(T, 2),
+        _f1(T, 3),
+        _f2(T, 4),
+        _b1(T, 5),
+        _f2(T, 6),
+        _f1(T, 7),
+        _f1(T, 8),
+        S[9],
+        _f1(T, 10),
+        S[11],
+        S[12],
+        S[13],
+        _f1(T, 14),
+        _f1(T, 15),
+        _f1(T, 16),
+        _f1(T, 17),
+    )
+
+
 class FusedTick:
     """The fused tick of one :class:`~hlip.sim.estimators.cassie_inekf.CassieEstimator` (momentum
     detector), made after the estimator's construction (its first sensor read and chain solve);
     from then on call :meth:`tick` instead of the estimator's stages.
 
+    The kernel's ~140 arguments are described once in an address table (:func:`_table`), so a tick
+    is one dispatch of two arrays instead of ~140 argument conversions (about 20 us).
+
     Args:
         est: The estimator whose stages' arrays the tick advances.
+        data: The simulation's data whose ``sensordata`` the ticks read.
     """
 
-    def __init__(self, est: CassieEstimator) -> None:
+    def __init__(self, est: CassieEstimator, data: mujoco.MjData) -> None:
         s, c, k, f = est.sensors, est.chain, est.contact, est.filter
         if not isinstance(k, MomentumContactDetector):
             raise TypeError("the fused tick needs the momentum contact detector")
@@ -279,7 +552,6 @@ class FusedTick:
         imu_adr = np.array([imu["quat"], imu["gyro"], imu["accel"], imu["mag"]], dtype=np.int64)
         n_m = c._jl.shape[1] - c.n_x
         dt = est.dt_s
-        self._sensordata: FloatArray | None = None
         self._head: tuple[Any, ...] = (fns, self._state, self._fstate, self._tau)
         self._sensors: tuple[Any, ...] = (
             s.adr, s.gear, s.std, s.step, s.foot_adr, s.foot_std, s.foot_step, self._noise,
@@ -318,25 +590,35 @@ class FusedTick:
             cfg.gyro_noise_rad_s**2 * dt, cfg.accel_noise_m_s2**2 * dt, cfg.contact_velocity_noise_m_s**2,
             est.r_imu, sol.q_joints_rad, sol.qd_joints_rad_s, self._out,
         )  # fmt: skip
+        self._row_slot = 4 * (len(self._head) + 1 + len(self._sensors))
+        self._tail_table = _table(self._tail, _TAIL_KINDS)
+        self._bind(data)
 
-    def tick(self, sensordata: FloatArray, t_s: float, joint_torques_nm: FloatArray) -> Observation:
-        """One tick on ``sensordata`` (the simulation's ``data.sensordata`` after ``mj_step``, time
-        ``t_s``) with the torques commanded for the step just taken (joint side, actuator order)
-        [N m]: the observation at ``t_s``, as ``CassieEstimator.tick_staged`` gives it."""
+    def _bind(self, data: mujoco.MjData) -> None:
+        """The tick's table for ``data`` (its ``sensordata`` buffer's address)."""
+        self._data = data
+        self._args = (*self._head, data.sensordata, *self._sensors, 0, *self._rest)
+        self._tick_table = _table(self._args, _TICK_KINDS)
+
+    def tick(self, data: mujoco.MjData, t_s: float, joint_torques_nm: FloatArray) -> Observation:
+        """One tick on ``data.sensordata`` (after ``mj_step``, time ``t_s``) with the torques
+        commanded for the step just taken (joint side, actuator order) [N m]: the observation at
+        ``t_s``, as ``CassieEstimator.tick_staged`` gives it."""
+        if data is not self._data:
+            self._bind(data)
+        T, S = self._tick_table
         if self._rng is not None:
             if self._row == self._noise.shape[0]:
                 self._rng.standard_normal(out=self._noise)
                 self._row = 0
-            row = self._row
+            T[self._row_slot] = self._row
             self._row += 1
-        else:
-            row = 0
         self._tau[:] = joint_torques_nm
         est = self.est
         est.sensors.frame.t_s = t_s
-        if _tick(*self._head, sensordata, *self._sensors, row, *self._rest) != 0:
+        if _run(T, S) != 0:  # a contact switch: the filter's own update, then the tail
             est.filter.update(est.contact.contact, est.chain.sol.foot_in_pelvis_m, est._cov)
-            _tail(*self._tail)
+            _run_tail(*self._tail_table)
         sol = est.chain.sol
         sol.residual_m, sol.iterations = float(self._fstate[0]), int(self._state[_S_ITER])
         o = self._out.copy()

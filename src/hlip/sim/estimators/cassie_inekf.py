@@ -81,7 +81,7 @@ class CassieEstimator:
         self._v_pelvis = np.zeros(3)
         self.q_joints_rad = self.chain.sol.q_joints_rad
         # the tick in one compiled call (momentum detector); the stages' arrays are its state
-        self.fused = FusedTick(self) if isinstance(self.contact, MomentumContactDetector) else None
+        self.fused = FusedTick(self, data) if isinstance(self.contact, MomentumContactDetector) else None
 
     def tick(self, data: mujoco.MjData, joint_torques_nm: FloatArray) -> Observation:
         """One tick: the observation at ``data.time`` (call right after ``mj_step``). With the
@@ -93,7 +93,7 @@ class CassieEstimator:
                 side, actuator order) [N m].
         """
         if self.fused is not None:
-            return self.fused.tick(data.sensordata, float(data.time), joint_torques_nm)
+            return self.fused.tick(data, float(data.time), joint_torques_nm)
         return self.tick_staged(data, joint_torques_nm)
 
     def tick_staged(self, data: mujoco.MjData, joint_torques_nm: FloatArray) -> Observation:
