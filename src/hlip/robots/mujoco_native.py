@@ -14,6 +14,10 @@ numpy arrays the caller passes alongside (views of the same ``mjData``'s buffers
 writes: the calls are opaque to the compiler, which must assume they read and write any memory the
 kernel can reach.
 
+:func:`arg_table` describes many arrays by their addresses in one int64 table, from which compiled
+code rebuilds them (``_f1`` ... ``_b2``): a call of such a kernel converts two arguments, not
+hundreds (numba converts each array argument on every call, about 0.15 us each).
+
 Only functions that cannot fail on valid inputs are listed (no ``mju_error`` path): a C error
 cannot unwind through compiled frames.
 """
@@ -28,12 +32,15 @@ from typing import Any
 import mujoco
 import numpy as np
 from llvmlite import ir
-from numba import types
+from numba import carray, njit, types
 from numba.extending import intrinsic
 from numpy.typing import NDArray
 
+FloatArray = NDArray[np.float64]
+
 __all__ = [
     "FUNCTIONS",
+    "arg_table",
     "call_jac",
     "call_mat2quat",
     "call_md",
@@ -161,6 +168,88 @@ def _call_mat2quat(typingctx: Any, fn: Any, quat: Any, mat: Any) -> Any:
         return context.get_dummy_value()
 
     return sig, codegen
+
+
+def _pointer(nbtype: Any) -> Any:
+    @intrinsic
+    def as_pointer(typingctx: Any, addr: Any) -> Any:
+        sig = types.CPointer(nbtype)(types.int64)
+
+        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+            return builder.inttoptr(args[0], context.get_value_type(types.CPointer(nbtype)))
+
+        return sig, codegen
+
+    return as_pointer
+
+
+_pf, _pi, _pb = _pointer(types.float64), _pointer(types.int64), _pointer(types.boolean)
+
+
+@njit(cache=True)
+def _f1(T: NDArray[np.int64], i: int) -> FloatArray:
+    return carray(_pf(T[4 * i]), (T[4 * i + 1],))
+
+
+@njit(cache=True)
+def _f2(T: NDArray[np.int64], i: int) -> FloatArray:
+    return carray(_pf(T[4 * i]), (T[4 * i + 1], T[4 * i + 2]))
+
+
+@njit(cache=True)
+def _f3(T: NDArray[np.int64], i: int) -> FloatArray:
+    return carray(_pf(T[4 * i]), (T[4 * i + 1], T[4 * i + 2], T[4 * i + 3]))
+
+
+@njit(cache=True)
+def _i1(T: NDArray[np.int64], i: int) -> NDArray[np.int64]:
+    return carray(_pi(T[4 * i]), (T[4 * i + 1],))
+
+
+@njit(cache=True)
+def _b1(T: NDArray[np.int64], i: int) -> NDArray[np.bool_]:
+    return carray(_pb(T[4 * i]), (T[4 * i + 1],))
+
+
+@njit(cache=True)
+def _b2(T: NDArray[np.int64], i: int) -> NDArray[np.bool_]:
+    return carray(_pb(T[4 * i]), (T[4 * i + 1], T[4 * i + 2]))
+
+
+def _kind(x: Any) -> str:
+    if isinstance(x, np.ndarray):
+        code = {np.dtype(np.float64): "f", np.dtype(np.int64): "i", np.dtype(np.bool_): "b"}[x.dtype]
+        if not x.flags.c_contiguous or x.ndim > 3:
+            raise ValueError(f"fused tick argument of shape {x.shape}: C-contiguous, at most 3-D")
+        return f"{code}{x.ndim}"
+    if isinstance(x, bool | np.bool_):
+        return "b"
+    if isinstance(x, int | np.integer):
+        return "i"
+    if isinstance(x, float | np.floating):
+        return "f"
+    raise TypeError(f"fused tick argument of type {type(x)}")
+
+
+def arg_table(args: tuple[Any, ...], kinds: list[str]) -> tuple[NDArray[np.int64], FloatArray]:
+    """``(T, S)`` describing ``args`` for a compiled function that rebuilds them (:func:`_f1` ...):
+    an array is ``(address, shape)`` in the four int64 slots ``T[4 i : 4 i + 4]``, an int or bool
+    the slot ``T[4 i]``, a float ``S[i]``; ``kinds`` (``"f2"``: 2-D float64, ``"i1"``, ``"b1"``,
+    scalars ``"f"``, ``"i"``, ``"b"``) must match. The caller keeps the arrays alive and in place."""
+    got = [_kind(a) for a in args]
+    if got != kinds:
+        raise TypeError(f"fused tick arguments {got} differ from the kernel's {kinds}")
+    T = np.zeros(4 * len(args), dtype=np.int64)
+    S = np.zeros(len(args))
+    for i, (a, k) in enumerate(zip(args, kinds, strict=True)):
+        if isinstance(a, np.ndarray):
+            T[4 * i] = a.ctypes.data
+            T[4 * i + 1 : 4 * i + 1 + a.ndim] = a.shape
+        elif k == "f":
+            S[i] = a
+        else:
+            T[4 * i] = int(a)
+    return T, S
 
 
 # typed as Any for mypy (numba's intrinsic objects take the typing context as a first argument)

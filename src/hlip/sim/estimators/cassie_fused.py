@@ -30,8 +30,7 @@ from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
-from numba import carray, njit, types
-from numba.extending import intrinsic
+from numba import njit
 from numpy.typing import NDArray
 
 from hlip.robots import mujoco_native as mjn
@@ -45,6 +44,7 @@ from hlip.robots.cassie.contact_momentum import (
     _state_machine,
 )
 from hlip.robots.cassie.sensors import _encoders
+from hlip.robots.mujoco_native import _b1, _b2, _f1, _f2, _f3, _i1, arg_table
 from hlip.robots.observation import Observation
 from hlip.sim.estimators import inekf_kernels as kern
 
@@ -78,11 +78,11 @@ def _tail(
     fns: NDArray[np.int64], R: FloatArray, v: FloatArray, p: FloatArray, d: FloatArray,
     active: NDArray[np.bool_], P: FloatArray, gyro: FloatArray, accel: FloatArray, dt: float,
     g: FloatArray, sg2: float, sa2: float, sd2: float, r_imu: FloatArray, q_joints: FloatArray,
-    qd_joints: FloatArray, out: FloatArray,
+    qd_joints: FloatArray, out: FloatArray, w_ekf: FloatArray,
 ) -> None:  # fmt: skip
-    """The filter's propagation (``InEKF.propagate``) and the observation
+    """The filter's propagation (``InEKF.propagate``, allocation-free: ``propagate_ws``) and the observation
     (``CassieEstimator.observation``) into ``out``: q (28), qd (26), quat (4), omega (3), v (3)."""
-    kern.propagate(R, v, p, d, active, P, gyro, accel, dt, g, sg2, sa2, sd2)
+    kern.propagate_ws(R, v, p, d, active, P, gyro, accel, dt, g, sg2, sa2, sd2, w_ekf)
     nq, nv = q_joints.shape[0], qd_joints.shape[0]
     out[:nq] = q_joints
     out[nq : nq + nv] = qd_joints
@@ -129,7 +129,7 @@ def _tick(
     # filter (InEKF.update without a switch, foot covariances) and the tail
     cov: FloatArray, var: FloatArray, R: FloatArray, v: FloatArray, p: FloatArray, d: FloatArray,
     active: NDArray[np.bool_], P: FloatArray, mask: NDArray[np.bool_], k2: float, g: FloatArray,
-    sg2: float, sa2: float, sd2: float, r_imu: FloatArray, out: FloatArray,
+    sg2: float, sa2: float, sd2: float, r_imu: FloatArray, out: FloatArray, w_ekf: FloatArray,
 ) -> int:  # fmt: skip
     """One estimator tick (the module docstring). Returns 0 when done (``out`` holds the
     observation), 1 at a contact switch (the caller runs ``InEKF.update``, then :func:`_tail`)."""
@@ -245,9 +245,10 @@ def _tick(
         mask[j] = contact[j]
         rows = rows or contact[j]
     if rows:
-        kern.update(R, v, p, d, active, P, mask, foot_in_pelvis, cov, k2)
+        kern.update_ws(R, v, p, d, active, P, mask, foot_in_pelvis, cov, k2, w_ekf)
     _tail(
-        fns, R, v, p, d, active, P, gyro, accel, dt, g, sg2, sa2, sd2, r_imu, q_joints, qd_joints, out
+        fns, R, v, p, d, active, P, gyro, accel, dt, g, sg2, sa2, sd2, r_imu, q_joints, qd_joints, out,
+        w_ekf,
     )  # fmt: skip
     return 0
 
@@ -260,263 +261,44 @@ _TICK_TEXT = (
     "f2 f2 f2 f2 f2 i1 i1 f2 i1 i1 i1 i1 b2 i f2 f3 f1 f2 b i1 i1 i1 i1 f1 f1 f1 f f1 f1 f i i1 "
     "b1 i f f2 f2 f1 f2 f2 i1 i f1 f3 f2 f1 f1 i1 i1 f1 f2 i f1 i i f1 f1 f1 f2 f2 i1 i1 f1 f1 f1 "
     "f1 f1 f1 f1 f1 f2 f f f1 f1 f1 i1 f1 f1 f1 b f3 f3 i1 f2 f1 b1 f1 f1 f f f f f3 f1 f2 f1 f1 "
-    "f2 b1 f2 b1 f f1 f f f f1 f1 "
+    "f2 b1 f2 b1 f f1 f f f f1 f1 f1"
 )
-_TAIL_TEXT = "i1 f2 f1 f1 f2 b1 f2 f1 f1 f f1 f f f f1 f1 f1 f1"
+_TAIL_TEXT = "i1 f2 f1 f1 f2 b1 f2 f1 f1 f f1 f f f f1 f1 f1 f1 f1"
 _TICK_KINDS, _TAIL_KINDS = _TICK_TEXT.split(), _TAIL_TEXT.split()
-
-
-def _pointer(nbtype: Any) -> Any:
-    @intrinsic
-    def as_pointer(typingctx: Any, addr: Any) -> Any:
-        sig = types.CPointer(nbtype)(types.int64)
-
-        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-            return builder.inttoptr(args[0], context.get_value_type(types.CPointer(nbtype)))
-
-        return sig, codegen
-
-    return as_pointer
-
-
-_pf, _pi, _pb = _pointer(types.float64), _pointer(types.int64), _pointer(types.boolean)
-
-
-@njit(cache=True)
-def _f1(T: NDArray[np.int64], i: int) -> FloatArray:
-    return carray(_pf(T[4 * i]), (T[4 * i + 1],))
-
-
-@njit(cache=True)
-def _f2(T: NDArray[np.int64], i: int) -> FloatArray:
-    return carray(_pf(T[4 * i]), (T[4 * i + 1], T[4 * i + 2]))
-
-
-@njit(cache=True)
-def _f3(T: NDArray[np.int64], i: int) -> FloatArray:
-    return carray(_pf(T[4 * i]), (T[4 * i + 1], T[4 * i + 2], T[4 * i + 3]))
-
-
-@njit(cache=True)
-def _i1(T: NDArray[np.int64], i: int) -> NDArray[np.int64]:
-    return carray(_pi(T[4 * i]), (T[4 * i + 1],))
-
-
-@njit(cache=True)
-def _b1(T: NDArray[np.int64], i: int) -> NDArray[np.bool_]:
-    return carray(_pb(T[4 * i]), (T[4 * i + 1],))
-
-
-@njit(cache=True)
-def _b2(T: NDArray[np.int64], i: int) -> NDArray[np.bool_]:
-    return carray(_pb(T[4 * i]), (T[4 * i + 1], T[4 * i + 2]))
-
-
-def _kind(x: Any) -> str:
-    if isinstance(x, np.ndarray):
-        code = {np.dtype(np.float64): "f", np.dtype(np.int64): "i", np.dtype(np.bool_): "b"}[x.dtype]
-        if not x.flags.c_contiguous or x.ndim > 3:
-            raise ValueError(f"fused tick argument of shape {x.shape}: C-contiguous, at most 3-D")
-        return f"{code}{x.ndim}"
-    if isinstance(x, bool | np.bool_):
-        return "b"
-    if isinstance(x, int | np.integer):
-        return "i"
-    if isinstance(x, float | np.floating):
-        return "f"
-    raise TypeError(f"fused tick argument of type {type(x)}")
-
-
-def _table(args: tuple[Any, ...], kinds: list[str]) -> tuple[NDArray[np.int64], FloatArray]:
-    """``(T, S)`` describing ``args`` (the caller keeps the arrays alive)."""
-    got = [_kind(a) for a in args]
-    if got != kinds:
-        raise TypeError(f"fused tick arguments {got} differ from the kernel's {kinds}")
-    T = np.zeros(4 * len(args), dtype=np.int64)
-    S = np.zeros(len(args))
-    for i, (a, k) in enumerate(zip(args, kinds, strict=True)):
-        if isinstance(a, np.ndarray):
-            T[4 * i] = a.ctypes.data
-            T[4 * i + 1 : 4 * i + 1 + a.ndim] = a.shape
-        elif k == "f":
-            S[i] = a
-        else:
-            T[4 * i] = int(a)
-    return T, S
 
 
 @njit(cache=True)
 def _run(T: NDArray[np.int64], S: FloatArray) -> int:
     """:func:`_tick` on the arguments that ``T`` and ``S`` describe (one dispatch of two arrays)."""
     return _tick(
-        _i1(T, 0),
-        _i1(T, 1),
-        _f1(T, 2),
-        _f1(T, 3),
-        _f1(T, 4),
-        _i1(T, 5),
-        _f1(T, 6),
-        _f1(T, 7),
-        _f1(T, 8),
-        _i1(T, 9),
-        _f1(T, 10),
-        _f1(T, 11),
-        _f2(T, 12),
-        T[52],
-        T[56] != 0,
-        _f1(T, 15),
-        _f1(T, 16),
-        _f1(T, 17),
-        _f1(T, 18),
-        S[19],
-        _i1(T, 20),
-        S[21],
-        S[22],
-        _f1(T, 23),
-        _f1(T, 24),
-        _f1(T, 25),
-        _f1(T, 26),
-        _f1(T, 27),
-        _f1(T, 28),
-        _f1(T, 29),
-        T[120],
-        T[124],
-        _f1(T, 32),
-        _f2(T, 33),
-        _f2(T, 34),
-        _f2(T, 35),
-        _f2(T, 36),
-        _f2(T, 37),
-        _i1(T, 38),
-        _i1(T, 39),
-        _f2(T, 40),
-        _i1(T, 41),
-        _i1(T, 42),
-        _i1(T, 43),
-        _i1(T, 44),
-        _b2(T, 45),
-        T[184],
-        _f2(T, 47),
-        _f3(T, 48),
-        _f1(T, 49),
-        _f2(T, 50),
-        T[204] != 0,
-        _i1(T, 52),
-        _i1(T, 53),
-        _i1(T, 54),
-        _i1(T, 55),
-        _f1(T, 56),
-        _f1(T, 57),
-        _f1(T, 58),
-        S[59],
-        _f1(T, 60),
-        _f1(T, 61),
-        S[62],
-        T[252],
-        _i1(T, 64),
-        _b1(T, 65),
-        T[264],
-        S[67],
-        _f2(T, 68),
-        _f2(T, 69),
-        _f1(T, 70),
-        _f2(T, 71),
-        _f2(T, 72),
-        _i1(T, 73),
-        T[296],
-        _f1(T, 75),
-        _f3(T, 76),
-        _f2(T, 77),
-        _f1(T, 78),
-        _f1(T, 79),
-        _i1(T, 80),
-        _i1(T, 81),
-        _f1(T, 82),
-        _f2(T, 83),
-        T[336],
-        _f1(T, 85),
-        T[344],
-        T[348],
-        _f1(T, 88),
-        _f1(T, 89),
-        _f1(T, 90),
-        _f2(T, 91),
-        _f2(T, 92),
-        _i1(T, 93),
-        _i1(T, 94),
-        _f1(T, 95),
-        _f1(T, 96),
-        _f1(T, 97),
-        _f1(T, 98),
-        _f1(T, 99),
-        _f1(T, 100),
-        _f1(T, 101),
-        _f1(T, 102),
-        _f2(T, 103),
-        S[104],
-        S[105],
-        _f1(T, 106),
-        _f1(T, 107),
-        _f1(T, 108),
-        _i1(T, 109),
-        _f1(T, 110),
-        _f1(T, 111),
-        _f1(T, 112),
-        T[452] != 0,
-        _f3(T, 114),
-        _f3(T, 115),
-        _i1(T, 116),
-        _f2(T, 117),
-        _f1(T, 118),
-        _b1(T, 119),
-        _f1(T, 120),
-        _f1(T, 121),
-        S[122],
-        S[123],
-        S[124],
-        S[125],
-        _f3(T, 126),
-        _f1(T, 127),
-        _f2(T, 128),
-        _f1(T, 129),
-        _f1(T, 130),
-        _f2(T, 131),
-        _b1(T, 132),
-        _f2(T, 133),
-        _b1(T, 134),
-        S[135],
-        _f1(T, 136),
-        S[137],
-        S[138],
-        S[139],
-        _f1(T, 140),
-        _f1(T, 141),
-    )
+        _i1(T, 0), _i1(T, 1), _f1(T, 2), _f1(T, 3), _f1(T, 4), _i1(T, 5), _f1(T, 6), _f1(T, 7), _f1(T, 8),
+        _i1(T, 9), _f1(T, 10), _f1(T, 11), _f2(T, 12), T[52], T[56] != 0, _f1(T, 15), _f1(T, 16),
+        _f1(T, 17), _f1(T, 18), S[19], _i1(T, 20), S[21], S[22], _f1(T, 23), _f1(T, 24), _f1(T, 25),
+        _f1(T, 26), _f1(T, 27), _f1(T, 28), _f1(T, 29), T[120], T[124], _f1(T, 32), _f2(T, 33), _f2(T, 34),
+        _f2(T, 35), _f2(T, 36), _f2(T, 37), _i1(T, 38), _i1(T, 39), _f2(T, 40), _i1(T, 41), _i1(T, 42),
+        _i1(T, 43), _i1(T, 44), _b2(T, 45), T[184], _f2(T, 47), _f3(T, 48), _f1(T, 49), _f2(T, 50),
+        T[204] != 0, _i1(T, 52), _i1(T, 53), _i1(T, 54), _i1(T, 55), _f1(T, 56), _f1(T, 57), _f1(T, 58),
+        S[59], _f1(T, 60), _f1(T, 61), S[62], T[252], _i1(T, 64), _b1(T, 65), T[264], S[67], _f2(T, 68),
+        _f2(T, 69), _f1(T, 70), _f2(T, 71), _f2(T, 72), _i1(T, 73), T[296], _f1(T, 75), _f3(T, 76),
+        _f2(T, 77), _f1(T, 78), _f1(T, 79), _i1(T, 80), _i1(T, 81), _f1(T, 82), _f2(T, 83), T[336],
+        _f1(T, 85), T[344], T[348], _f1(T, 88), _f1(T, 89), _f1(T, 90), _f2(T, 91), _f2(T, 92), _i1(T, 93),
+        _i1(T, 94), _f1(T, 95), _f1(T, 96), _f1(T, 97), _f1(T, 98), _f1(T, 99), _f1(T, 100), _f1(T, 101),
+        _f1(T, 102), _f2(T, 103), S[104], S[105], _f1(T, 106), _f1(T, 107), _f1(T, 108), _i1(T, 109),
+        _f1(T, 110), _f1(T, 111), _f1(T, 112), T[452] != 0, _f3(T, 114), _f3(T, 115), _i1(T, 116),
+        _f2(T, 117), _f1(T, 118), _b1(T, 119), _f1(T, 120), _f1(T, 121), S[122], S[123], S[124], S[125],
+        _f3(T, 126), _f1(T, 127), _f2(T, 128), _f1(T, 129), _f1(T, 130), _f2(T, 131), _b1(T, 132),
+        _f2(T, 133), _b1(T, 134), S[135], _f1(T, 136), S[137], S[138], S[139], _f1(T, 140), _f1(T, 141),
+        _f1(T, 142),
+    )  # fmt: skip
 
 
 @njit(cache=True)
 def _run_tail(T: NDArray[np.int64], S: FloatArray) -> None:
     """:func:`_tail` on the arguments that ``T`` and ``S`` describe."""
     _tail(
-        _i1(T, 0),
-        _f2(T, 1),
-        _f1(T, 2),
-        _f1(T, 3),
-        _f2(T, 4),
-        _b1(T, 5),
-        _f2(T, 6),
-        _f1(T, 7),
-        _f1(T, 8),
-        S[9],
-        _f1(T, 10),
-        S[11],
-        S[12],
-        S[13],
-        _f1(T, 14),
-        _f1(T, 15),
-        _f1(T, 16),
-        _f1(T, 17),
-    )
+        _i1(T, 0), _f2(T, 1), _f1(T, 2), _f1(T, 3), _f2(T, 4), _b1(T, 5), _f2(T, 6), _f1(T, 7), _f1(T, 8),
+        S[9], _f1(T, 10), S[11], S[12], S[13], _f1(T, 14), _f1(T, 15), _f1(T, 16), _f1(T, 17), _f1(T, 18),
+    )  # fmt: skip
 
 
 class FusedTick:
@@ -546,6 +328,7 @@ class FusedTick:
         self._fstate = np.zeros(1)
         self._mask = np.zeros(2, dtype=bool)
         self._out = np.zeros(_N_OUT)
+        self._w_ekf = np.zeros(kern.workspace_size(f.P.shape[0], f.d.shape[0]))
         fns = mjn.function_table()
         fr, sol, cd, kd, cfg = s.frame, c.sol, c.d, k.d, f.cfg
         imu = s.imu_adr
@@ -583,22 +366,22 @@ class FusedTick:
             # filter
             est._cov, s.var, f.R, f.v, f.p, f.d, f.active, f.P, self._mask, cfg.kinematics_noise_m**2,
             f.g, cfg.gyro_noise_rad_s**2 * dt, cfg.accel_noise_m_s2**2 * dt,
-            cfg.contact_velocity_noise_m_s**2, est.r_imu, self._out,
+            cfg.contact_velocity_noise_m_s**2, est.r_imu, self._out, self._w_ekf,
         )  # fmt: skip
         self._tail: tuple[Any, ...] = (
             fns, f.R, f.v, f.p, f.d, f.active, f.P, fr.gyro_rad_s, fr.accel_m_s2, dt, f.g,
             cfg.gyro_noise_rad_s**2 * dt, cfg.accel_noise_m_s2**2 * dt, cfg.contact_velocity_noise_m_s**2,
-            est.r_imu, sol.q_joints_rad, sol.qd_joints_rad_s, self._out,
+            est.r_imu, sol.q_joints_rad, sol.qd_joints_rad_s, self._out, self._w_ekf,
         )  # fmt: skip
         self._row_slot = 4 * (len(self._head) + 1 + len(self._sensors))
-        self._tail_table = _table(self._tail, _TAIL_KINDS)
+        self._tail_table = arg_table(self._tail, _TAIL_KINDS)
         self._bind(data)
 
     def _bind(self, data: mujoco.MjData) -> None:
         """The tick's table for ``data`` (its ``sensordata`` buffer's address)."""
         self._data = data
         self._args = (*self._head, data.sensordata, *self._sensors, 0, *self._rest)
-        self._tick_table = _table(self._args, _TICK_KINDS)
+        self._tick_table = arg_table(self._args, _TICK_KINDS)
 
     def tick(self, data: mujoco.MjData, t_s: float, joint_torques_nm: FloatArray) -> Observation:
         """One tick on ``data.sensordata`` (after ``mj_step``, time ``t_s``) with the torques

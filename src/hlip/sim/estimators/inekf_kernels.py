@@ -14,7 +14,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-__all__ = ["propagate", "update"]
+__all__ = ["propagate", "propagate_ws", "update", "update_ws", "workspace_size"]
 
 FloatArray = NDArray[np.float64]
 
@@ -178,3 +178,266 @@ def update(
     IKH = np.eye(n) - K @ H
     Pn = IKH @ P @ IKH.T + K @ N @ K.T
     _store_covariance(P, Pn, active)
+
+
+# ---------------------------------------------------------------------------------------------------
+# The same two steps without allocation (the estimator's fused tick): every product is the same
+# BLAS call into a slice of one workspace ``w`` (:func:`workspace_size`), every elementwise step the
+# same operation in the same order, so the results are bit-identical to :func:`propagate` and
+# :func:`update` (tests/test_estimator_fused.py checks them against each other through the filter).
+# The one allocation left is ``np.linalg.solve`` (LAPACK ``gesv`` copies its operands).
+
+
+@njit(cache=True)
+def workspace_size(n: int, nf: int) -> int:
+    """Floats of workspace :func:`propagate_ws` / :func:`update_ws` need for ``n`` states and
+    ``nf`` feet."""
+    nq = 6 + 3 * nf
+    m = 3 * nf
+    prop = 9 * 9 + 5 * n * n + 3 * n * nq + nq + 9
+    upd = 9 * 9 + m * n + m + 2 * m * m + n * m + m * m + n + 5 * n * n + n * m + 9
+    return max(prop, upd)
+
+
+@njit(cache=True)
+def _take(w: FloatArray, o: int, k: int) -> tuple[FloatArray, int]:
+    return w[o : o + k], o + k
+
+
+@njit(cache=True)
+def _take2(w: FloatArray, o: int, r: int, c: int) -> tuple[FloatArray, int]:
+    return w[o : o + r * c].reshape((r, c)), o + r * c
+
+
+@njit(cache=True)
+def _skew_into(w: FloatArray, out: FloatArray) -> None:
+    """:func:`_skew` into ``out`` (zeros on the diagonal)."""
+    out[0, 0], out[1, 1], out[2, 2] = 0.0, 0.0, 0.0
+    out[0, 1], out[0, 2], out[1, 2] = -w[2], w[1], -w[0]
+    out[1, 0], out[2, 0], out[2, 1] = w[2], -w[1], w[0]
+
+
+@njit(cache=True)
+def _exp_so3_into(phi: FloatArray, R: FloatArray, J: FloatArray, k: FloatArray, k2: FloatArray) -> None:
+    """:func:`_exp_so3` into ``R``, ``J`` (``k``, ``k2``: 3 x 3 workspaces)."""
+    t2 = phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2]
+    _skew_into(phi, k)
+    np.dot(k, k, k2)
+    if t2 < 1e-12:
+        a, b, c = 1.0, 0.5, 1.0 / 6.0
+        a2 = 0.5
+    else:
+        t = math.sqrt(t2)
+        a = math.sin(t) / t
+        a2 = (1.0 - math.cos(t)) / t2
+        b = a2
+        c = (t - math.sin(t)) / (t2 * t)
+    for i in range(3):
+        for j in range(3):
+            e = 1.0 if i == j else 0.0
+            R[i, j] = e + a * k[i, j] + a2 * k2[i, j]
+            J[i, j] = e + b * k[i, j] + c * k2[i, j]
+
+
+@njit(cache=True)
+def _store_covariance_into(P: FloatArray, Pn: FloatArray, active: np.ndarray) -> None:
+    """:func:`_store_covariance` without temporaries."""
+    n = Pn.shape[0]
+    for f in range(active.shape[0]):
+        if not active[f]:
+            for i in range(9 + 3 * f, 12 + 3 * f):
+                for j in range(n):
+                    Pn[i, j] = 0.0
+                    Pn[j, i] = 0.0
+    for i in range(n):
+        for j in range(n):
+            P[i, j] = 0.5 * (Pn[i, j] + Pn[j, i])
+
+
+@njit(cache=True)
+def propagate_ws(
+    R: FloatArray, v: FloatArray, p: FloatArray, d: FloatArray, active: NDArray[np.bool_], P: FloatArray,
+    gyro: FloatArray, accel: FloatArray, dt: float, g: FloatArray, sg2: float, sa2: float, sd2: float,
+    w: FloatArray,
+) -> None:  # fmt: skip
+    """:func:`propagate` in the workspace ``w`` (at least :func:`workspace_size` floats)."""
+    n = P.shape[0]
+    nf = d.shape[0]
+    nq = 6 + 3 * nf
+    o = 0
+    gx, o = _take2(w, o, 3, 3)
+    s3, o = _take2(w, o, 3, 3)
+    vR, o = _take2(w, o, 3, 3)
+    pR, o = _take2(w, o, 3, 3)
+    dR, o = _take2(w, o, 3, 3)
+    k, o = _take2(w, o, 3, 3)
+    k2, o = _take2(w, o, 3, 3)
+    Jx, o = _take2(w, o, 3, 3)
+    RR, o = _take2(w, o, 3, 3)
+    phi, o = _take2(w, o, n, n)
+    T1, o = _take2(w, o, n, n)
+    T2, o = _take2(w, o, n, n)
+    T3, o = _take2(w, o, n, n)
+    Pn, o = _take2(w, o, n, n)
+    G, o = _take2(w, o, n, nq)
+    PG, o = _take2(w, o, n, nq)
+    PGq, o = _take2(w, o, n, nq)
+    qc, o = _take(w, o, nq)
+    acc, o = _take(w, o, 3)
+    ph, o = _take(w, o, 3)
+    _skew_into(g, gx)
+    for i in range(n):
+        for j in range(n):
+            phi[i, j] = 1.0 if i == j else 0.0
+        for j in range(nq):
+            G[i, j] = 0.0
+    for i in range(3):
+        for j in range(3):
+            phi[3 + i, j] = gx[i, j] * dt
+            phi[6 + i, j] = 0.5 * dt * dt * gx[i, j]
+        phi[6 + i, 3 + i] = dt
+    _skew_into(v, s3)
+    np.dot(s3, R, vR)
+    _skew_into(p, s3)
+    np.dot(s3, R, pR)
+    for i in range(3):
+        for j in range(3):
+            G[i, j] = R[i, j]
+            G[3 + i, j] = vR[i, j]
+            G[3 + i, 3 + j] = R[i, j]
+            G[6 + i, j] = pR[i, j]
+    for f in range(nf):
+        if active[f]:
+            _skew_into(d[f], s3)
+            np.dot(s3, R, dR)
+            for i in range(3):
+                for j in range(3):
+                    G[9 + 3 * f + i, j] = dR[i, j]
+                    G[9 + 3 * f + i, 6 + 3 * f + j] = R[i, j]
+    for i in range(3):
+        qc[i] = sg2
+        qc[3 + i] = sa2
+    for i in range(3 * nf):
+        qc[6 + i] = sd2
+    np.dot(phi, G, PG)
+    for i in range(n):
+        for j in range(nq):
+            PGq[i, j] = PG[i, j] * qc[j]
+    np.dot(phi, P, T1)
+    np.dot(T1, phi.T, T2)
+    np.dot(PGq, PG.T, T3)
+    for i in range(n):
+        for j in range(n):
+            Pn[i, j] = T2[i, j] + T3[i, j] * dt
+    _store_covariance_into(P, Pn, active)
+    np.dot(R, accel, acc)
+    for i in range(3):
+        acc[i] = acc[i] + g[i]
+    for i in range(3):
+        p[i] += v[i] * dt + 0.5 * dt * dt * acc[i]
+        v[i] += acc[i] * dt
+    for i in range(3):
+        ph[i] = gyro[i] * dt
+    _exp_so3_into(ph, dR, Jx, k, k2)
+    np.dot(R, dR, RR)
+    R[:, :] = RR
+
+
+@njit(cache=True)
+def update_ws(
+    R: FloatArray, v: FloatArray, p: FloatArray, d: FloatArray, active: NDArray[np.bool_], P: FloatArray,
+    rows: NDArray[np.bool_], h: FloatArray, cov_body: FloatArray, k2: float, w: FloatArray,
+) -> None:  # fmt: skip
+    """:func:`update` in the workspace ``w`` (at least :func:`workspace_size` floats)."""
+    n = P.shape[0]
+    nf = d.shape[0]
+    m = 0
+    for f in range(nf):
+        if rows[f]:
+            m += 3
+    if m == 0:
+        return
+    o = 0
+    c3, o = _take2(w, o, 3, 3)
+    t33, o = _take2(w, o, 3, 3)
+    Nw, o = _take2(w, o, 3, 3)
+    dR, o = _take2(w, o, 3, 3)
+    J, o = _take2(w, o, 3, 3)
+    k, o = _take2(w, o, 3, 3)
+    kk, o = _take2(w, o, 3, 3)
+    RR, o = _take2(w, o, 3, 3)
+    v3, o = _take2(w, o, 3, 3)  # three 3-vectors: products and the rotated foot point
+    H, o = _take2(w, o, m, n)
+    z, o = _take(w, o, m)
+    N, o = _take2(w, o, m, m)
+    HPHt, o = _take2(w, o, m, m)
+    PHt, o = _take2(w, o, n, m)
+    S, o = _take2(w, o, m, m)
+    delta, o = _take(w, o, n)
+    KH, o = _take2(w, o, n, n)
+    IKH, o = _take2(w, o, n, n)
+    A1, o = _take2(w, o, n, n)
+    A2, o = _take2(w, o, n, n)
+    Pn, o = _take2(w, o, n, n)
+    KN, o = _take2(w, o, n, m)
+    for i in range(m):
+        z[i] = 0.0
+        for j in range(n):
+            H[i, j] = 0.0
+        for j in range(m):
+            N[i, j] = 0.0
+    r = 0
+    for f in range(nf):
+        if not rows[f]:
+            continue
+        c3[:, :] = cov_body[f]
+        for i in range(3):
+            c3[i, i] += k2
+        np.dot(R, c3, t33)
+        np.dot(t33, R.T, Nw)
+        zw = v3[0]
+        np.dot(R, h[f], zw)
+        for i in range(3):
+            H[r + i, 6 + i] = -1.0
+            H[r + i, 9 + 3 * f + i] = 1.0
+            z[r + i] = zw[i] + p[i] - d[f, i]
+            for j in range(3):
+                N[r + i, r + j] = Nw[i, j]
+        r += 3
+    np.dot(P, H.T, PHt)
+    np.dot(H, PHt, HPHt)
+    for i in range(m):
+        for j in range(m):
+            S[i, j] = HPHt[i, j] + N[i, j]
+    K = np.linalg.solve(S, PHt.T).T
+    np.dot(K, z, delta)
+    _exp_so3_into(delta[0:3], dR, J, k, kk)
+    np.dot(dR, R, RR)
+    R[:, :] = RR
+    a, b = v3[1], v3[2]
+    np.dot(dR, v, a)
+    np.dot(J, delta[3:6], b)
+    for i in range(3):
+        v[i] = a[i] + b[i]
+    np.dot(dR, p, a)
+    np.dot(J, delta[6:9], b)
+    for i in range(3):
+        p[i] = a[i] + b[i]
+    for f in range(nf):
+        if active[f]:
+            np.dot(dR, d[f], a)
+            np.dot(J, delta[9 + 3 * f : 12 + 3 * f], b)
+            for i in range(3):
+                d[f, i] = a[i] + b[i]
+    np.dot(K, H, KH)
+    for i in range(n):
+        for j in range(n):
+            IKH[i, j] = (1.0 if i == j else 0.0) - KH[i, j]
+    np.dot(IKH, P, A1)
+    np.dot(A1, IKH.T, A2)
+    np.dot(K, N, KN)
+    np.dot(KN, K.T, A1)
+    for i in range(n):
+        for j in range(n):
+            Pn[i, j] = A2[i, j] + A1[i, j]
+    _store_covariance_into(P, Pn, active)
