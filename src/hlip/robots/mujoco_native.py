@@ -15,7 +15,7 @@ writes: the calls are opaque to the compiler, which must assume they read and wr
 kernel can reach.
 
 :func:`arg_table` describes many arrays by their addresses in one int64 table, from which compiled
-code rebuilds them (``_f1`` ... ``_b2``): a call of such a kernel converts two arguments, not
+code rebuilds them (``view_f1`` ... ``view_b2``): a call of such a kernel converts two arguments, not
 hundreds (numba converts each array argument on every call, about 0.15 us each).
 
 Only functions that cannot fail on valid inputs are listed (no ``mju_error`` path): a C error
@@ -47,6 +47,12 @@ __all__ = [
     "call_mulm",
     "call_rne",
     "function_table",
+    "view_b1",
+    "view_b2",
+    "view_f1",
+    "view_f2",
+    "view_f3",
+    "view_i1",
 ]
 
 # the table's order: FUNCTIONS.index(name) is the function's row in function_table()
@@ -187,32 +193,32 @@ _pf, _pi, _pb = _pointer(types.float64), _pointer(types.int64), _pointer(types.b
 
 
 @njit(cache=True)
-def _f1(T: NDArray[np.int64], i: int) -> FloatArray:
+def view_f1(T: NDArray[np.int64], i: int) -> FloatArray:
     return carray(_pf(T[4 * i]), (T[4 * i + 1],))
 
 
 @njit(cache=True)
-def _f2(T: NDArray[np.int64], i: int) -> FloatArray:
+def view_f2(T: NDArray[np.int64], i: int) -> FloatArray:
     return carray(_pf(T[4 * i]), (T[4 * i + 1], T[4 * i + 2]))
 
 
 @njit(cache=True)
-def _f3(T: NDArray[np.int64], i: int) -> FloatArray:
+def view_f3(T: NDArray[np.int64], i: int) -> FloatArray:
     return carray(_pf(T[4 * i]), (T[4 * i + 1], T[4 * i + 2], T[4 * i + 3]))
 
 
 @njit(cache=True)
-def _i1(T: NDArray[np.int64], i: int) -> NDArray[np.int64]:
+def view_i1(T: NDArray[np.int64], i: int) -> NDArray[np.int64]:
     return carray(_pi(T[4 * i]), (T[4 * i + 1],))
 
 
 @njit(cache=True)
-def _b1(T: NDArray[np.int64], i: int) -> NDArray[np.bool_]:
+def view_b1(T: NDArray[np.int64], i: int) -> NDArray[np.bool_]:
     return carray(_pb(T[4 * i]), (T[4 * i + 1],))
 
 
 @njit(cache=True)
-def _b2(T: NDArray[np.int64], i: int) -> NDArray[np.bool_]:
+def view_b2(T: NDArray[np.int64], i: int) -> NDArray[np.bool_]:
     return carray(_pb(T[4 * i]), (T[4 * i + 1], T[4 * i + 2]))
 
 
@@ -232,7 +238,7 @@ def _kind(x: Any) -> str:
 
 
 def arg_table(args: tuple[Any, ...], kinds: list[str]) -> tuple[NDArray[np.int64], FloatArray]:
-    """``(T, S)`` describing ``args`` for a compiled function that rebuilds them (:func:`_f1` ...):
+    """``(T, S)`` describing ``args`` for a compiled function that rebuilds them (:func:`view_f1` ...):
     an array is ``(address, shape)`` in the four int64 slots ``T[4 i : 4 i + 4]``, an int or bool
     the slot ``T[4 i]``, a float ``S[i]``; ``kinds`` (``"f2"``: 2-D float64, ``"i1"``, ``"b1"``,
     scalars ``"f"``, ``"i"``, ``"b"``) must match. The caller keeps the arrays alive and in place."""

@@ -57,7 +57,14 @@ from hlip.robots.cassie import spec as cst
 from hlip.robots.cassie.closed_chain import ClosedChainSolver
 from hlip.robots.cassie.contact import ContactConfig
 
-__all__ = ["MomentumContactDetector"]
+__all__ = [
+    "MomentumContactDetector",
+    "foot_loads",
+    "split_forces",
+    "stage_input",
+    "stages_step",
+    "state_machine",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -306,3 +313,12 @@ class MomentumContactDetector:
             self.cfg.force_liftoff_debounce_s, self.force_on, self.force_off,
         )  # fmt: skip
         return self.contact
+
+
+# the compiled steps under public names, for the estimator's fused tick (hlip.sim.estimators.cassie_fused),
+# which calls them from its own compiled code in the order of MomentumContactDetector.update
+stages_step = _stages_step
+split_forces = _split_forces
+stage_input = _stage_input
+foot_loads = _foot_loads
+state_machine = _state_machine

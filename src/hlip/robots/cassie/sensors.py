@@ -32,7 +32,7 @@ from hlip.errors import InvalidParameter
 from hlip.robots.cassie import spec as cst
 from hlip.robots.cassie.closed_chain import MEASURED_JOINTS
 
-__all__ = ["CassieSensors", "SensorConfig", "SensorFrame", "alpha_beta_gains"]
+__all__ = ["CassieSensors", "SensorConfig", "SensorFrame", "alpha_beta_gains", "read_encoders"]
 
 FloatArray = NDArray[np.float64]
 MOTOR_JOINTS = ("hip-roll", "hip-yaw", "hip-pitch", "knee", "foot")  # the actuatorpos sensors
@@ -109,7 +109,7 @@ def alpha_beta_gains(dt_s: float, accel_density: float, meas_var: float) -> tupl
 
 
 @njit(cache=True)
-def _encoders(
+def read_encoders(
     sd: FloatArray,
     adr: NDArray[np.int64],
     gear: FloatArray,
@@ -240,7 +240,7 @@ class CassieSensors:
         f = self.frame
         ia = self.imu_adr
         w = self.rng.standard_normal(self._n_noise) if self.noisy else self._zeros
-        _encoders(
+        read_encoders(
             sd, self.adr, self.gear, self.std, self.step, self.foot_adr, self.foot_std, self.foot_step,
             w, self.noisy, self._started, self._x, self._xd, self.alpha, self.beta, self.dt_s,
             f.q_measured_rad, f.qd_measured_rad_s, f.foot_output_rad,

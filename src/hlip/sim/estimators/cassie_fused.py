@@ -26,7 +26,7 @@ with the spring detector the estimator ticks stage by stage.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import mujoco
 import numpy as np
@@ -35,23 +35,27 @@ from numpy.typing import NDArray
 
 from hlip.robots import mujoco_native as mjn
 from hlip.robots.cassie import chain_kernels as ck
-from hlip.robots.cassie.contact_momentum import (
-    MomentumContactDetector,
-    _foot_loads,
-    _split_forces,
-    _stage_input,
-    _stages_step,
-    _state_machine,
-)
-from hlip.robots.cassie.sensors import _encoders
-from hlip.robots.mujoco_native import _b1, _b2, _f1, _f2, _f3, _i1, arg_table
+from hlip.robots.cassie.closed_chain import ClosedChainSolver
+from hlip.robots.cassie.contact_momentum import MomentumContactDetector
+from hlip.robots.cassie.contact_momentum import foot_loads as _foot_loads
+from hlip.robots.cassie.contact_momentum import split_forces as _split_forces
+from hlip.robots.cassie.contact_momentum import stage_input as _stage_input
+from hlip.robots.cassie.contact_momentum import stages_step as _stages_step
+from hlip.robots.cassie.contact_momentum import state_machine as _state_machine
+from hlip.robots.cassie.sensors import CassieSensors
+from hlip.robots.cassie.sensors import read_encoders as _encoders
+from hlip.robots.mujoco_native import arg_table
+from hlip.robots.mujoco_native import view_b1 as _b1
+from hlip.robots.mujoco_native import view_b2 as _b2
+from hlip.robots.mujoco_native import view_f1 as _f1
+from hlip.robots.mujoco_native import view_f2 as _f2
+from hlip.robots.mujoco_native import view_f3 as _f3
+from hlip.robots.mujoco_native import view_i1 as _i1
 from hlip.robots.observation import Observation
 from hlip.sim.estimators import inekf_kernels as kern
+from hlip.sim.estimators.inekf import InEKF
 
-if TYPE_CHECKING:
-    from hlip.sim.estimators.cassie_inekf import CassieEstimator
-
-__all__ = ["NOISE_BLOCK", "FusedTick", "pelvis_velocity"]
+__all__ = ["NOISE_BLOCK", "FusedTick", "Stages", "pelvis_velocity"]
 
 FloatArray = NDArray[np.float64]
 NOISE_BLOCK = 256  # sensor noise samples drawn at once
@@ -59,6 +63,22 @@ _KIN, _COMPOS, _CRB, _COMVEL, _PASSIVE, _RNE, _MULM, _JAC, _MAT2QUAT = range(len
 _N_OUT = 28 + 26 + 4 + 3 + 3  # the observation: q, qd, quat, omega, v
 # int state: sensors started, chain operator kept, observer started, chain iterations
 _S_SENSORS, _S_HAVE_OP, _S_OBSERVER, _S_ITER = range(4)
+
+
+class Stages(Protocol):
+    """What :class:`FusedTick` reads of its estimator (a
+    :class:`~hlip.sim.estimators.cassie_inekf.CassieEstimator`; not imported here, which imports
+    this module)."""
+
+    sensors: CassieSensors
+    chain: ClosedChainSolver
+    contact: Any
+    filter: InEKF
+    dt_s: float
+    r_imu: FloatArray
+    _quat: FloatArray
+    _v_pelvis: FloatArray
+    _cov: FloatArray
 
 
 @njit(cache=True)
@@ -314,7 +334,7 @@ class FusedTick:
         data: The simulation's data whose ``sensordata`` the ticks read.
     """
 
-    def __init__(self, est: CassieEstimator, data: mujoco.MjData) -> None:
+    def __init__(self, est: Stages, data: mujoco.MjData) -> None:
         s, c, k, f = est.sensors, est.chain, est.contact, est.filter
         if not isinstance(k, MomentumContactDetector):
             raise TypeError("the fused tick needs the momentum contact detector")

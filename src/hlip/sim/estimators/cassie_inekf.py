@@ -173,6 +173,7 @@ class InekfEstimator:
         self.backend = backend
         model = backend.model
         self._gear = model.actuator_gear[:, 0].copy()
+        self._tau = np.zeros(model.nu)
         self.core: CassieEstimator | None = None
 
     def reset(self, first: Observation) -> Observation:
@@ -186,4 +187,4 @@ class InekfEstimator:
         if self.core is None:
             raise RuntimeError("InekfEstimator.update before reset")
         d = self.backend.data
-        return self.core.tick(d, d.ctrl * self._gear)
+        return self.core.tick(d, np.multiply(d.ctrl, self._gear, out=self._tau))
