@@ -21,6 +21,7 @@ from hlip.robots.cassie.model import load_model, torque_limits_nm
 from hlip.robots.observation import Command, Observation
 from hlip.sim.backend import MujocoBackend
 from hlip.sim.estimators import InekfEstimator, make_estimator
+from hlip.sim.estimators import cassie_fused as fused_kernels
 from hlip.sim.estimators.evaluation import EstimationMonitor
 from hlip.sim.log import WalkLog, WalkRecorder
 from hlip.sim.loop import LoopHooks, run_loop, warm_up
@@ -106,6 +107,9 @@ def run_walk(
         )
     warm_up(model)
     if config.estimator.name != "truth":  # its kernels compile (or load) outside the timed loop too
+        fused = config.estimator.name == "inekf" and config.estimator.contact.method == "momentum"
+        if notice is not None and fused and fused_kernels.cached_on_disk() is False:
+            notice("compiling the estimator's kernels (about a minute, once per install and CPU)")
         wb = MujocoBackend(model)
         we = make_estimator(config.estimator, wb)
         we.reset(wb.reset())

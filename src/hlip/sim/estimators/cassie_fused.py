@@ -33,6 +33,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from hlip import numba_cache
 from hlip.robots import mujoco_native as mjn
 from hlip.robots.cassie import chain_kernels as ck
 from hlip.robots.cassie.closed_chain import ClosedChainSolver
@@ -55,7 +56,7 @@ from hlip.robots.observation import Observation
 from hlip.sim.estimators import inekf_kernels as kern
 from hlip.sim.estimators.inekf import InEKF
 
-__all__ = ["NOISE_BLOCK", "FusedTick", "Stages", "pelvis_velocity"]
+__all__ = ["NOISE_BLOCK", "FusedTick", "Stages", "cached_on_disk", "pelvis_velocity"]
 
 FloatArray = NDArray[np.float64]
 NOISE_BLOCK = 256  # sensor noise samples drawn at once
@@ -433,3 +434,9 @@ class FusedTick:
             omega_pelvis_in_pelvis_rad_s=o[58:61],
             v_pelvis_in_world_m_s=o[61:64],
         )
+
+
+def cached_on_disk() -> bool | None:
+    """Whether numba's on-disk cache holds the fused tick's kernels for this source, numba and CPU
+    (:func:`hlip.numba_cache.cached_on_disk`; False: the first tick compiles them, tens of seconds)."""
+    return numba_cache.cached_on_disk((_run, _run_tail))
