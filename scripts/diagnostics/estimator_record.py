@@ -8,7 +8,8 @@ contact flags, and the simulation's ``qpos``. Run it under each tree and compare
 
     PYTHONPATH=../main/src .venv/bin/python scripts/diagnostics/estimator_record.py /tmp/a.npy
     PYTHONPATH=src .venv/bin/python scripts/diagnostics/estimator_record.py /tmp/b.npy
-    .venv/bin/python -c "import numpy as np; print(np.array_equal(np.load('/tmp/a.npy'), np.load('/tmp/b.npy')))"
+    .venv/bin/python -c "import numpy as np; print(np.array_equal(np.load('/tmp/a.npy'),
+        np.load('/tmp/b.npy')))"
 """
 
 from __future__ import annotations
@@ -45,13 +46,12 @@ def main() -> int:
         cmd, _ = ctl.step(obs)
         obs = est.update(backend.step(cmd.torques_nm))
         core = est.core  # type: ignore[attr-defined]
-        rows.append(
-            np.concatenate(
-                [obs.q_joints_rad, obs.qd_joints_rad_s, obs.quat_pelvis_wxyz, obs.omega_pelvis_in_pelvis_rad_s,
-                 obs.v_pelvis_in_world_m_s, core.filter.p, core.filter.P.ravel(), core.contact.load_n,
-                 core.contact.contact.astype(float), backend.data.qpos]
-            )  # fmt: skip
-        )
+        parts = [
+            obs.q_joints_rad, obs.qd_joints_rad_s, obs.quat_pelvis_wxyz, obs.omega_pelvis_in_pelvis_rad_s,
+            obs.v_pelvis_in_world_m_s, core.filter.p, core.filter.P.ravel(), core.contact.load_n,
+            core.contact.contact.astype(float), backend.data.qpos,
+        ]  # fmt: skip
+        rows.append(np.concatenate(parts))
     np.save(a.out, np.array(rows))
     print(f"{a.out}: {len(rows)} ticks")
     return 0
