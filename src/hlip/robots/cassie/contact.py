@@ -81,10 +81,12 @@ class ContactConfig:
     method: Literal["spring", "momentum"] = "momentum"
     force_on_weight: float = 0.2
     force_off_weight: float = 0.1
+    force_retouch_weight: float = 0.5
     force_liftoff_debounce_s: float = 0.002
     observer_bandwidth_hz: float = 80.0
     observer_order: int = 3
     observer_filter_torques: bool = False
+    stop_margin_rad: float = 0.01
 
     def __post_init__(self) -> None:
         if self.method not in ("spring", "momentum"):
@@ -97,8 +99,10 @@ class ContactConfig:
             "liftoff_debounce_s",
             "force_on_weight",
             "force_off_weight",
+            "force_retouch_weight",
             "force_liftoff_debounce_s",
             "observer_bandwidth_hz",
+            "stop_margin_rad",
         ):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):

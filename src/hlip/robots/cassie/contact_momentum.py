@@ -156,6 +156,23 @@ def _foot_loads(
 
 
 @njit(cache=True)
+def _legs_at_stop(
+    qpos: FloatArray,
+    qadr: NDArray[np.int64],
+    lo: FloatArray,
+    hi: FloatArray,
+    leg_of: NDArray[np.int64],
+    out: NDArray[np.bool_],
+) -> None:
+    """``out[leg]``: some joint of the leg beyond ``[lo, hi]`` (its range less the margin) [rad]."""
+    out[:] = False
+    for i in range(qadr.shape[0]):
+        q = qpos[qadr[i]]
+        if q < lo[i] or q > hi[i]:
+            out[leg_of[i]] = True
+
+
+@njit(cache=True)
 def _state_machine(
     load: FloatArray,
     contact: NDArray[np.bool_],
@@ -166,10 +183,13 @@ def _state_machine(
     debounce: float,
     force_on: float,
     force_off: float,
+    force_retouch: float,
+    at_stop: NDArray[np.bool_],
 ) -> None:
-    """Per leg (hysteresis): touchdown when ``load > force_on`` after ``min_air`` [s] in the air;
-    lift-off when ``load < force_off`` for ``debounce`` [s]. ``t_state``: time in the current
-    state, ``t_low``: time below ``force_off`` in contact [s] (updated in place)."""
+    """Per leg (hysteresis): touchdown when ``load > force_on`` after ``min_air`` [s] in the air,
+    or ``load > force_retouch`` before; lift-off when ``load < force_off`` for ``debounce`` [s].
+    ``t_state``: time in the current state, ``t_low``: time below ``force_off`` in contact [s]
+    (updated in place)."""
     for leg in range(contact.shape[0]):
         t_state[leg] += dt
         fz = load[leg]
@@ -178,7 +198,7 @@ def _state_machine(
             if t_low[leg] >= debounce:
                 contact[leg] = False
                 t_state[leg] = 0.0
-        elif t_state[leg] >= min_air and fz > force_on:
+        elif fz > (force_on if t_state[leg] >= min_air and not at_stop[leg] else force_retouch):
             contact[leg] = True
             t_state[leg] = 0.0
             t_low[leg] = 0.0
@@ -216,6 +236,7 @@ class MomentumContactDetector:
         weight = float(m.body_subtreemass[1]) * float(np.linalg.norm(m.opt.gravity))
         self.force_on = config.force_on_weight * weight
         self.force_off = config.force_off_weight * weight
+        self.force_retouch = config.force_retouch_weight * weight
         self.contact = np.full(2, in_contact)
         self._t_state = np.zeros(2)  # time in the current state [s]
         self._t_low = np.zeros(2)  # time below force_off while in contact [s]
@@ -240,6 +261,21 @@ class MomentumContactDetector:
         self._foot_point = [self.d.geom_xpos[g] for g in self.foot_geom]
         self._foot_jnt = np.array(self.foot_jnt, dtype=np.int64)
         self._filter_torques = bool(config.observer_filter_torques)
+        # the legs' joint stops: hinges with a range among the leg's DOFs (measured or passive)
+        leg_dofs = [set(chain.meas_dof[7 * i : 7 * i + 7]) | set(chain.pas_dof[6 * i : 6 * i + 6]) for i in (0, 1)]
+        lim = [
+            (leg, int(m.jnt_qposadr[j]), float(m.jnt_range[j, 0]), float(m.jnt_range[j, 1]))
+            for j in range(m.njnt)
+            if m.jnt_limited[j] and m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE
+            for leg in (0, 1)
+            if int(m.jnt_dofadr[j]) in leg_dofs[leg]
+        ]
+        margin = float(config.stop_margin_rad)
+        self._lim_leg = np.array([x[0] for x in lim], dtype=np.int64)
+        self._lim_qadr = np.array([x[1] for x in lim], dtype=np.int64)
+        self._lim_lo = np.array([x[2] + margin for x in lim])
+        self._lim_hi = np.array([x[3] - margin for x in lim])
+        self.at_stop = np.zeros(2, dtype=np.bool_)  # a joint of the leg at (within the margin of) its stop
         self.force_n = np.zeros((2, 3))  # foot force estimate (world) [N]
         self.load_n = np.zeros(2)  # its vertical component [N]
 
@@ -297,12 +333,13 @@ class MomentumContactDetector:
         for leg in range(2):
             mujoco.mj_jac(m, d, self._jacp[leg], self._jacr[leg], self._foot_point[leg], self.foot_body[leg])
         op, jl_m = self.chain.loop_operator()
+        _legs_at_stop(qpos, self._lim_qadr, self._lim_lo, self._lim_hi, self._lim_leg, self.at_stop)
         _foot_loads(
             self._static, self._stages[-1], op, jl_m, self.meas_dof, self.pas_dof, self._jacp, self._jacr,
             self._xaxis, self._foot_jnt, self.force_n, self.load_n,
         )  # fmt: skip
         _state_machine(
             self.load_n, self.contact, self._t_state, self._t_low, self.dt_s, self.cfg.min_air_s,
-            self.cfg.force_liftoff_debounce_s, self.force_on, self.force_off,
+            self.cfg.force_liftoff_debounce_s, self.force_on, self.force_off, self.force_retouch, self.at_stop,
         )  # fmt: skip
         return self.contact
