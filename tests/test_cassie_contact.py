@@ -201,17 +201,17 @@ def test_contact_config_rejects_bad_method_and_order() -> None:
         ContactConfig(force_on_weight=0.1, force_off_weight=0.2)
 
 
-@pytest.mark.parametrize("filter_torques", [True, False])
-def test_momentum_observer_torque_step_in_free_fall(model: mujoco.MjModel, filter_torques: bool) -> None:
+@pytest.mark.parametrize("path", ["by_contact", "filtered", "direct"])
+def test_momentum_observer_torque_step_in_free_fall(model: mujoco.MjModel, path: str) -> None:
     """The robot falling freely (no contact; the simulator's state as the sample), a 100 N m step of
-    the left knee command at 125 ms: with ``observer_filter_torques`` the step's acceleration and the
-    command pass the stages together and the left foot's load stays below 0.03 m g over the next
-    3 ms (measured 3 N; 6.5 N at most before the step, the fall's start); with the torques entering
-    unfiltered (the default) the step reads at once as a foot load (measured 107 N, above the 0.2 m g
-    touchdown threshold: a touchdown in the air), the mechanism of the detector's touchdowns before
-    contact where the controller switched domains early (docs/estimation.md). (Both then drift alike
-    to about 40 N within 12 ms: the leg's fast swing against the soft loops, a model error common to
-    both.)"""
+    the left knee command at 125 ms. The filtered form (``r_0 = i - tau``: the command passes the
+    stages with the acceleration it causes), which the touchdown test reads (``observer_torque_path``
+    "by_contact", the default, and "filtered"), keeps the left foot's load below 0.03 m g over the
+    next 3 ms and declares no touchdown; the held-foot form (``s - tau`` at once, ``H[i]``), which
+    "by_contact" reads for the lift-off only and "direct" for both, reads the step at once as a foot
+    load above the 0.2 m g touchdown threshold (measured 107 N): with "direct" a touchdown
+    in the air, the mechanism of main's touchdowns before contact where the controller switched
+    domains early (docs/estimation.md)."""
     from hlip.robots.cassie.contact_momentum import MomentumContactDetector
 
     d = mujoco.MjData(model)
@@ -219,12 +219,12 @@ def test_momentum_observer_torque_step_in_free_fall(model: mujoco.MjModel, filte
     d.qpos[2] += 5.0  # far above the floor: no contact
     mujoco.mj_forward(model, d)
     chain = ClosedChainSolver(model, compliant=True)
-    cfg = ContactConfig(observer_filter_torques=filter_torques)
+    cfg = ContactConfig(observer_torque_path=path)  # type: ignore[arg-type]
     det = MomentumContactDetector(model, cfg, chain, in_contact=False)
     knee = cst.ACTUATORS.index(cst.joint("left", "knee"))
     gear = model.actuator_gear[:, 0]
     tau = np.zeros(model.nu)
-    loads = []
+    loads, held = [], []
     flags = []
     for k in range(257):
         if k == 250:
@@ -232,6 +232,7 @@ def test_momentum_observer_torque_step_in_free_fall(model: mujoco.MjModel, filte
         sol = chain.solve(d.qpos[chain.meas_qadr], d.qvel[chain.meas_dof])
         det.update(sol.q_joints_rad, sol.qd_joints_rad_s, d.qpos[3:7], d.qvel[0:3], d.qvel[3:6], tau)
         loads.append(det.load_n[0])
+        held.append(det.load_held_n[0])
         flags.append(bool(det.contact[0]))
         d.ctrl[:] = tau / gear  # the sample, then the command of the step that starts at it
         mujoco.mj_step(model, d)
@@ -239,10 +240,77 @@ def test_momentum_observer_torque_step_in_free_fall(model: mujoco.MjModel, filte
     load = np.abs(np.array(loads))
     small = 0.03 * det.force_on / cfg.force_on_weight  # 0.03 m g = 9.8 N
     assert load[20:250].max() < small, load[20:250].max()
+    assert np.abs(np.array(held[20:250])).max() < small
     assert not any(flags[:250])
-    if filter_torques:
+    if path != "filtered":  # ("filtered" reads its one form for both tests)
+        assert held[251] > det.force_on, held[250:]
+    if path == "direct":
+        assert flags[-1]
+    else:
         assert load[250:].max() < small, load[250:]
         assert not any(flags)
-    else:
-        assert load[251] > det.force_on, load[250:]
-        assert flags[-1]
+
+
+def test_momentum_state_machine_joint_stops_and_minimum_air_time() -> None:
+    """The momentum detector's hysteresis on synthetic loads (0.5 ms ticks, one leg): lift-off after
+    ``force_liftoff_debounce_s`` below ``force_off`` (read on the held-foot load); no touchdown inside
+    ``min_air_s``; after it, ``force_on`` suffices, except while a joint of the leg is at its stop,
+    where ``force_stop`` is needed (the stop's torque reads as ground reaction)."""
+    from hlip.robots.cassie.contact_momentum import _state_machine
+
+    dt, min_air, debounce = 5e-4, 0.1, 0.002
+    on, off, stop_on = 65.0, 32.0, 160.0
+    contact = np.array([True, False])
+    t_state, t_low = np.zeros(2), np.zeros(2)
+    free, stop = np.zeros(2, bool), np.array([True, False])
+
+    def run(load: float, n: int, at_stop: np.ndarray = free, held: float | None = None) -> None:
+        for _ in range(n):
+            h = load if held is None else held
+            _state_machine(
+                np.array([load, 0.0]), np.array([h, 0.0]), contact, t_state, t_low, dt, min_air, debounce,
+                on, off, stop_on, at_stop,
+            )  # fmt: skip
+
+    run(10.0, 4, held=100.0)
+    assert contact[0]  # the held-foot load decides the lift-off
+    run(10.0, 3)
+    assert contact[0]  # 1.5 ms below force_off: not yet (debounce 2 ms)
+    run(10.0, 2)
+    assert not contact[0]  # lift-off
+    run(300.0, 150)
+    assert not contact[0]  # 75 ms after the lift-off: inside min_air_s
+    run(0.0, 60)
+    run(100.0, 10, stop)
+    assert not contact[0]  # a joint at its stop: 100 N is not enough
+    run(200.0, 1, stop)
+    assert contact[0]  # above force_stop
+    run(0.0, 5)
+    run(0.0, 200)
+    assert not contact[0]
+    run(100.0, 1)
+    assert contact[0]  # off the stop, after min_air_s: force_on suffices
+    assert not contact[1]
+
+
+def test_legs_at_stop_flags_the_leg_of_a_joint_beyond_its_range(model: mujoco.MjModel) -> None:
+    """``_legs_at_stop`` on the home keyframe: no leg at a stop; the left knee 0.02 rad past its
+    upper stop flags the left leg only (margin 0.01 rad), the right foot crank (a passive joint)
+    past its lower stop the right leg."""
+    from hlip.robots.cassie.contact_momentum import MomentumContactDetector, _legs_at_stop
+
+    chain = ClosedChainSolver(model, compliant=True)
+    det = MomentumContactDetector(model, ContactConfig(), chain, in_contact=False)
+    q = model.key(cst.KEYFRAME_HOME).qpos.copy()
+    out = np.zeros(2, bool)
+    _legs_at_stop(q, det._lim_qadr, det._lim_lo, det._lim_hi, det._lim_leg, out)
+    assert out.tolist() == [False, False]
+    knee = model.joint(cst.joint("left", "knee"))
+    q[knee.qposadr[0]] = knee.range[1] + 0.02
+    _legs_at_stop(q, det._lim_qadr, det._lim_lo, det._lim_hi, det._lim_leg, out)
+    assert out.tolist() == [True, False]
+    q = model.key(cst.KEYFRAME_HOME).qpos.copy()
+    crank = model.joint(cst.joint("right", "foot-crank"))
+    q[crank.qposadr[0]] = crank.range[0] - 0.02
+    _legs_at_stop(q, det._lim_qadr, det._lim_lo, det._lim_hi, det._lim_leg, out)
+    assert out.tolist() == [False, True]

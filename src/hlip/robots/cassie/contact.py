@@ -81,11 +81,11 @@ class ContactConfig:
     method: Literal["spring", "momentum"] = "momentum"
     force_on_weight: float = 0.2
     force_off_weight: float = 0.1
-    force_retouch_weight: float = 0.5
+    force_stop_weight: float = 0.5
     force_liftoff_debounce_s: float = 0.002
-    observer_bandwidth_hz: float = 80.0
+    observer_bandwidth_hz: float = 120.0
     observer_order: int = 3
-    observer_filter_torques: bool = False
+    observer_torque_path: Literal["direct", "filtered", "by_contact"] = "by_contact"
     stop_margin_rad: float = 0.01
 
     def __post_init__(self) -> None:
@@ -99,7 +99,7 @@ class ContactConfig:
             "liftoff_debounce_s",
             "force_on_weight",
             "force_off_weight",
-            "force_retouch_weight",
+            "force_stop_weight",
             "force_liftoff_debounce_s",
             "observer_bandwidth_hz",
             "stop_margin_rad",
@@ -117,8 +117,10 @@ class ContactConfig:
             )
         if not (isinstance(self.observer_order, int) and 1 <= self.observer_order <= 5):
             raise InvalidParameter("observer_order", self.observer_order, "an integer in [1, 5]")
-        if not isinstance(self.observer_filter_torques, bool):
-            raise InvalidParameter("observer_filter_torques", self.observer_filter_torques, "true or false")
+        if self.observer_torque_path not in ("direct", "filtered", "by_contact"):
+            raise InvalidParameter(
+                "observer_torque_path", self.observer_torque_path, "'direct', 'filtered' or 'by_contact'"
+            )
         if self.observer_bandwidth_hz <= 0:
             raise InvalidParameter("observer_bandwidth_hz", self.observer_bandwidth_hz, "a finite number > 0")
 

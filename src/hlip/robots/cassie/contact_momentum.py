@@ -80,22 +80,16 @@ def _split_forces(
     gear: FloatArray,
     lo: FloatArray,
     hi: FloatArray,
-    filter_torques: bool,
     static: FloatArray,
     tau: FloatArray,
 ) -> None:
     """``static = c - tau_p`` and ``tau`` the commanded joint torques clipped to the control range
-    (generalized, zero off the actuated DOFs); with ``filter_torques`` False, ``static -= tau`` and
-    ``tau = 0`` (the torques enter unfiltered)."""
+    (generalized, zero off the actuated DOFs)."""
     for k in range(bias.shape[0]):
         static[k] = bias[k] - passive[k]
         tau[k] = 0.0
     for a in range(act_dof.shape[0]):
-        u = gear[a] * min(max(torques[a] / gear[a], lo[a]), hi[a])
-        if filter_torques:
-            tau[act_dof[a]] += u
-        else:
-            static[act_dof[a]] -= u
+        tau[act_dof[a]] += gear[a] * min(max(torques[a] / gear[a], lo[a]), hi[a])
 
 
 @njit(cache=True)
@@ -175,6 +169,7 @@ def _legs_at_stop(
 @njit(cache=True)
 def _state_machine(
     load: FloatArray,
+    load_held: FloatArray,
     contact: NDArray[np.bool_],
     t_state: FloatArray,
     t_low: FloatArray,
@@ -183,22 +178,22 @@ def _state_machine(
     debounce: float,
     force_on: float,
     force_off: float,
-    force_retouch: float,
+    force_stop: float,
     at_stop: NDArray[np.bool_],
 ) -> None:
-    """Per leg (hysteresis): touchdown when ``load > force_on`` after ``min_air`` [s] in the air,
-    or ``load > force_retouch`` before; lift-off when ``load < force_off`` for ``debounce`` [s].
-    ``t_state``: time in the current state, ``t_low``: time below ``force_off`` in contact [s]
-    (updated in place)."""
+    """Per leg (hysteresis): touchdown when ``load > force_on`` after ``min_air`` [s] in the air
+    (``load > force_stop`` while a joint of the leg is at its stop, ``at_stop``); lift-off when
+    ``load_held < force_off`` for ``debounce`` [s]. ``t_state``: time in the current state,
+    ``t_low``: time below ``force_off`` in contact [s] (updated in place)."""
     for leg in range(contact.shape[0]):
         t_state[leg] += dt
         fz = load[leg]
         if contact[leg]:
-            t_low[leg] = t_low[leg] + dt if fz < force_off else 0.0
+            t_low[leg] = t_low[leg] + dt if load_held[leg] < force_off else 0.0
             if t_low[leg] >= debounce:
                 contact[leg] = False
                 t_state[leg] = 0.0
-        elif fz > (force_on if t_state[leg] >= min_air and not at_stop[leg] else force_retouch):
+        elif t_state[leg] >= min_air and fz > (force_stop if at_stop[leg] else force_on):
             contact[leg] = True
             t_state[leg] = 0.0
             t_low[leg] = 0.0
@@ -236,7 +231,7 @@ class MomentumContactDetector:
         weight = float(m.body_subtreemass[1]) * float(np.linalg.norm(m.opt.gravity))
         self.force_on = config.force_on_weight * weight
         self.force_off = config.force_off_weight * weight
-        self.force_retouch = config.force_retouch_weight * weight
+        self.force_stop = config.force_stop_weight * weight
         self.contact = np.full(2, in_contact)
         self._t_state = np.zeros(2)  # time in the current state [s]
         self._t_low = np.zeros(2)  # time below force_off while in contact [s]
@@ -260,7 +255,10 @@ class MomentumContactDetector:
         self._xaxis = self.d.xaxis
         self._foot_point = [self.d.geom_xpos[g] for g in self.foot_geom]
         self._foot_jnt = np.array(self.foot_jnt, dtype=np.int64)
-        self._filter_torques = bool(config.observer_filter_torques)
+        self._tau_stages = np.zeros((config.observer_order, nv))  # H[tau]
+        self._held = np.zeros(nv)
+        self.force_held_n = np.zeros((2, 3))  # the held-foot form's force (world) [N]
+        self.load_held_n = np.zeros(2)  # its vertical component [N]
         # the legs' joint stops: hinges with a range among the leg's DOFs (measured or passive)
         leg_dofs = [set(chain.meas_dof[7 * i : 7 * i + 7]) | set(chain.pas_dof[6 * i : 6 * i + 6]) for i in (0, 1)]
         lim = [
@@ -310,7 +308,11 @@ class MomentumContactDetector:
             mujoco.mj_mulM(m, d, self._mdq, self._dq)
             _stage_input(self._mdq, 1.0 / self.dt_s, self._tau_prev, self._x)
             _stages_step(self._stages, self._x, self.alpha)
+            _stages_step(self._tau_stages, self._tau_prev, self.alpha)
             self._static[:] = self._force_prev
+            # the held-foot form: r_n + (H[tau] - tau), i.e. s - tau at once and H[i]
+            np.subtract(self._tau_stages[-1], self._tau_prev, out=self._held)
+            self._held += self._stages[-1]
         qpos = self._qpos
         qpos[3:7] = quat_wxyz
         qpos[7:] = q_joints_rad
@@ -323,7 +325,7 @@ class MomentumContactDetector:
         mujoco.mj_rne(m, d, 0, self._bias)
         _split_forces(
             self._bias, self._qfrc_passive, np.asarray(joint_torques_nm, dtype=float), self.act_dof,
-            self.gear, self.ctrl_lo, self.ctrl_hi, self._filter_torques, self._force_prev, self._tau_prev,
+            self.gear, self.ctrl_lo, self.ctrl_hi, self._force_prev, self._tau_prev,
         )  # fmt: skip
         self._qd_prev[:] = qd
         if not self._started:
@@ -334,12 +336,22 @@ class MomentumContactDetector:
             mujoco.mj_jac(m, d, self._jacp[leg], self._jacr[leg], self._foot_point[leg], self.foot_body[leg])
         op, jl_m = self.chain.loop_operator()
         _legs_at_stop(qpos, self._lim_qadr, self._lim_lo, self._lim_hi, self._lim_leg, self.at_stop)
+        path = self.cfg.observer_torque_path
+        fast = self._held if path == "direct" else self._stages[-1]
         _foot_loads(
-            self._static, self._stages[-1], op, jl_m, self.meas_dof, self.pas_dof, self._jacp, self._jacr,
+            self._static, fast, op, jl_m, self.meas_dof, self.pas_dof, self._jacp, self._jacr,
             self._xaxis, self._foot_jnt, self.force_n, self.load_n,
         )  # fmt: skip
+        if path == "by_contact":
+            _foot_loads(
+                self._static, self._held, op, jl_m, self.meas_dof, self.pas_dof, self._jacp, self._jacr,
+                self._xaxis, self._foot_jnt, self.force_held_n, self.load_held_n,
+            )  # fmt: skip
+        else:
+            self.force_held_n[:] = self.force_n
+            self.load_held_n[:] = self.load_n
         _state_machine(
-            self.load_n, self.contact, self._t_state, self._t_low, self.dt_s, self.cfg.min_air_s,
-            self.cfg.force_liftoff_debounce_s, self.force_on, self.force_off, self.force_retouch, self.at_stop,
+            self.load_n, self.load_held_n, self.contact, self._t_state, self._t_low, self.dt_s, self.cfg.min_air_s,
+            self.cfg.force_liftoff_debounce_s, self.force_on, self.force_off, self.force_stop, self.at_stop,
         )  # fmt: skip
         return self.contact
