@@ -64,13 +64,16 @@ class ContactConfig:
         observer_bandwidth_hz: Momentum observer gain ``K = 2 pi f`` of each stage [Hz].
         observer_order: Number of first-order observer stages on the inertial term (1: De Luca's
             observer; each further stage filters the previous one's output with the same ``K``).
-        observer_filter_torques: Momentum detector: True, the commanded actuator torques pass the
-            observer's stages together with the acceleration they cause (``i - tau`` filtered, the
-            springs and bias ``c - tau_p`` at once), so a step of the command on a foot in the air
-            reads as no load; False (default, by measurement: docs/estimation.md), they enter
-            unfiltered with the springs, which is right for a foot held by the ground (the torque
-            goes into the ground at once) and reads a step of the command in the air as a load for
-            the stages' lag.
+        observer_torque_path: Momentum detector, where the commanded torque enters: "filtered"
+            (``r_0 = i - tau``: the command passes the stages with the acceleration it causes, so a
+            step of it on a foot in the air reads as no load), "direct" (``s - tau`` at once, ``H[i]``:
+            right for a foot held by the ground, where the torque goes into the ground, but a step of
+            the command in the air reads as a load for the stages' lag) or "by_contact" (default: the
+            touchdown test, on a foot in the air, reads the filtered form; the lift-off test, on a
+            held foot, the direct form; docs/estimation.md).
+        stop_margin_rad: A leg's joint counts as at its stop within this margin of its range [rad].
+        force_stop_weight: Momentum detector: touchdown threshold (times ``m g``) while a joint of
+            the leg is at its stop, whose torque the 7-row fit reads as ground reaction.
     """
 
     load_on_weight: float = 0.2

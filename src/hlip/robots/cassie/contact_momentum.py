@@ -15,17 +15,22 @@ to first order, so the residual's input splits into an inertial part and a stati
 with ``M_k, c_k, tau_p,k`` at the sample ``k`` (the estimated state: joints and velocities from the
 encoders and the closed chain, pelvis orientation and velocity from the InEKF, rates from the gyro)
 and ``tau_k`` the command applied over that step. ``i`` carries the encoders' noise differentiated
-(the shin and tarsus encoders' 2e-4 rad), so it is filtered: ``observer_order`` first-order stages
-``r_j,k+1 = r_j,k + (1 - exp(-K dt)) (r_j-1,k - r_j,k)`` (one stage is De Luca's observer). Where
-the commanded torque ``tau_k`` enters is ``observer_filter_torques``:
+(the shin and tarsus encoders' 2e-4 rad), so it is filtered by ``observer_order`` first-order stages
+``H``: ``r_j,k+1 = r_j,k + (1 - exp(-K dt)) (r_j-1,k - r_j,k)`` (one stage is De Luca's observer).
+Filtering ``i`` but not ``s`` gives ``s + H[i] = H[tau_ext] + (1 - H)[s]``: the high-passed static
+part leaks into the estimate, and the fast part of ``s`` is the command's own steps. Two forms, with
+``tau`` on either side of the stages (``observer_torque_path``):
 
-* False (default): ``r_0 = i``, ``tau_ext ~ s + r_n`` (the springs', gravity's and actuators' part
-  at once). Right for a foot held by the ground (a change of the command goes into the ground, not
-  into acceleration); for a foot in the air a step of the command accelerates the leg at once but
-  reaches ``r_n`` only with the stages' lag, so it reads as a load (or unload) for that lag.
-* True: ``r_0 = i - tau``, ``tau_ext ~ (c - tau_p) + r_n``: the command passes the stages with the
-  acceleration it causes, so in the air a step of it reads as no load; its effect on the ground
-  reaction of a foot in contact shows only with the stages' lag (slower touchdowns, docs/estimation.md).
+* filtered: ``r_0 = i - tau``, ``tau_ext ~ (c - tau_p) + r_n`` (``= H[tau_ext]`` up to the slow
+  springs and bias): the command passes the stages with the acceleration it causes, so a step of it
+  on a free foot reads as no load; right for a foot in the air.
+* held (direct): ``tau_ext ~ s + H[i] = (c - tau_p) + r_n + (H[tau] - tau)``: a step of the command
+  reads at once; right for a foot held by the ground (the torque goes into the ground, not into
+  acceleration).
+
+"by_contact" (the default) reads the touchdown test (a foot in the air) on the filtered form and
+the lift-off test (a held foot) on the held form; both from the same stages (``H[tau]`` is one more
+set of stages on ``tau``), two least squares a tick.
 
 ``tau_ext`` holds the ground reaction and the loops'
 equality forces; the latter do no work along motions that keep the loops closed, so per leg the
@@ -36,9 +41,12 @@ capsule is a line contact: no moment about its own axis, and MuJoCo's ``condim 3
 ``f_m = J_p^T F + J_r^T a mu`` (the foot body's ancestors are exactly the measured joints): least
 squares for ``(F, mu)``; ``F_z`` (world) is the normal-load estimate.
 
-A leg is declared in contact when, after ``min_air_s`` in the air, ``F_z > force_on_weight m g``;
-in the air when ``F_z < force_off_weight m g`` for ``force_liftoff_debounce_s`` (hysteresis; no
-ground height). The thresholds are fractions of the weight, the same for every command.
+A leg is declared in contact when, after ``min_air_s`` in the air, ``F_z > force_on_weight m g``
+(filtered form; ``force_stop_weight m g`` while a joint of the leg is within ``stop_margin_rad`` of
+its stop: the stop's torque acts on the leg's joints as a ground reaction does, and the 7-row fit
+cannot tell them apart); in the air when ``F_z < force_off_weight m g`` (held form) for
+``force_liftoff_debounce_s`` (hysteresis; no ground height). The thresholds are fractions of the
+weight, the same for every command.
 Cost: one ``mj_kinematics``, ``mj_comPos``, ``mj_crb``, ``mj_comVel``, ``mj_passive``, ``mj_rne``,
 ``mj_mulM`` and two ``mj_jac`` a tick on a private ``MjData`` (benchmarks/bench_estimation.py).
 """
