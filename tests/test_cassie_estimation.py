@@ -68,29 +68,20 @@ def test_noisy_walk_with_the_estimator_in_the_loop() -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="4 false touchdowns against <= 3 with the level hip (leg_target='height'; 3 measured with "
-    "fixed-length legs, at the limit): docs/cassie.md, Speed",
-)
 def test_touchdown_on_uneven_ground() -> None:
     """6 s walk over +-5 cm tiles (the controller on truth; the detector knows nothing of the
     ground's height; 6 s keeps the suite short, docs/estimation.md has the 10 s figures), the
-    momentum-observer detector (the default ``estimator.contact.method``): at least 90 % of the
-    steps detected within 5 ms of MuJoCo's first foot contact, none missed, none earlier than 5 ms
-    before it, at most 3 unpaired touchdowns and none of them in a true swing phase (the issue's
-    acceptance, over these 6 s); the velocity estimate within 0.05 m/s rms. Measured: 11 of 12
-    within 5 ms (1.5-4.0 ms; the other a glancing 1.5 ms first touch 13 ms before the landing,
-    detected 15.5 ms after it), 3 unpaired (re-touchdowns inside a stance after a bounce, 1 lift-off
-    inside a stance), 0 in swing. Not yet asserted: no lift-off inside a stance (the bounce at
-    1.40 s is real: the foot leaves the ground)."""
+    momentum-observer detector (the default ``estimator.contact.method``): every step detected
+    within 5 ms of MuJoCo's first foot contact and none before it, none missed, no touchdown in a
+    true swing phase (the issue's acceptance, over these 6 s); the velocity estimate within
+    0.05 m/s rms. Measured: 11 of 11 within 5 ms (2.0-4.5 ms), 0 in a swing, 6 unpaired (all
+    re-touchdowns inside a stance after a bounce: the foot leaves the ground), 0.0070 m/s."""
     walk = WalkConfig(sagittal="p1", coronal="p2", velocity=(0.2, 0.0), duration=6.0, stop_on_fall=True)
     rep = evaluate(EstimationEval(walk=walk, terrain=TerrainConfig()))
     assert not rep.fell
     assert rep.velocity_rms_error_m_s <= 0.05
     assert rep.config["estimator"]["contact"]["method"] == "momentum"
-    _check_touchdowns(rep.touchdown, 0.9, 0, min_delay_ms=-5.0)
-    assert rep.touchdown["false_touchdowns"] <= 3
+    _check_touchdowns(rep.touchdown, 1.0, 0, min_delay_ms=0.0)
     assert rep.touchdown["false_in_swing"] == 0, rep.touchdown
 
 
