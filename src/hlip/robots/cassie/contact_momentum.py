@@ -268,7 +268,9 @@ class MomentumContactDetector:
         self.force_held_n = np.zeros((2, 3))  # the held-foot form's force (world) [N]
         self.load_held_n = np.zeros(2)  # its vertical component [N]
         # the legs' joint stops: hinges with a range among the leg's DOFs (measured or passive)
-        leg_dofs = [set(chain.meas_dof[7 * i : 7 * i + 7]) | set(chain.pas_dof[6 * i : 6 * i + 6]) for i in (0, 1)]
+        nm, nx = self.meas_dof.size // 2, self.pas_dof.size // 2
+        meas, pas = self.meas_dof, self.pas_dof
+        leg_dofs = [set(meas[nm * i : nm * (i + 1)]) | set(pas[nx * i : nx * (i + 1)]) for i in (0, 1)]
         lim = [
             (leg, int(m.jnt_qposadr[j]), float(m.jnt_range[j, 0]), float(m.jnt_range[j, 1]))
             for j in range(m.njnt)
@@ -359,7 +361,8 @@ class MomentumContactDetector:
             self.force_held_n[:] = self.force_n
             self.load_held_n[:] = self.load_n
         _state_machine(
-            self.load_n, self.load_held_n, self.contact, self._t_state, self._t_low, self.dt_s, self.cfg.min_air_s,
-            self.cfg.force_liftoff_debounce_s, self.force_on, self.force_off, self.force_stop, self.at_stop,
+            self.load_n, self.load_held_n, self.contact, self._t_state, self._t_low, self.dt_s,
+            self.cfg.min_air_s, self.cfg.force_liftoff_debounce_s, self.force_on, self.force_off,
+            self.force_stop, self.at_stop,
         )  # fmt: skip
         return self.contact
