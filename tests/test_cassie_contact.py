@@ -209,7 +209,8 @@ def test_momentum_observer_torque_step_in_free_fall(model: mujoco.MjModel, path:
     "by_contact", the default, and "filtered"), keeps the left foot's load below 0.03 m g over the
     next 3 ms and declares no touchdown; the held-foot form (``s - tau`` at once, ``H[i]``), which
     "by_contact" reads for the lift-off only and "direct" for both, reads the step at once as a foot
-    load above the 0.2 m g touchdown threshold (measured 107 N): with "direct" a touchdown
+    load above the 0.2 m g touchdown threshold (measured 105 N; the filtered form 3.0 N after the
+    step, 4.4 N at most before it): with "direct" a touchdown
     in the air, the mechanism of main's touchdowns before contact where the controller switched
     domains early (docs/estimation.md)."""
     from hlip.robots.cassie.contact_momentum import MomentumContactDetector
