@@ -64,13 +64,16 @@ class ContactConfig:
         observer_bandwidth_hz: Momentum observer gain ``K = 2 pi f`` of each stage [Hz].
         observer_order: Number of first-order observer stages on the inertial term (1: De Luca's
             observer; each further stage filters the previous one's output with the same ``K``).
-        observer_filter_torques: Momentum detector: True, the commanded actuator torques pass the
-            observer's stages together with the acceleration they cause (``i - tau`` filtered, the
-            springs and bias ``c - tau_p`` at once), so a step of the command on a foot in the air
-            reads as no load; False (default, by measurement: docs/estimation.md), they enter
-            unfiltered with the springs, which is right for a foot held by the ground (the torque
-            goes into the ground at once) and reads a step of the command in the air as a load for
-            the stages' lag.
+        observer_torque_path: Momentum detector, where the commanded torque enters: "filtered"
+            (``r_0 = i - tau``: the command passes the stages with the acceleration it causes, so a
+            step of it on a foot in the air reads as no load), "direct" (``s - tau`` at once, ``H[i]``:
+            right for a foot held by the ground, where the torque goes into the ground, but a step of
+            the command in the air reads as a load for the stages' lag) or "by_contact" (default: the
+            touchdown test, on a foot in the air, reads the filtered form; the lift-off test, on a
+            held foot, the direct form; docs/estimation.md).
+        stop_margin_rad: A leg's joint counts as at its stop within this margin of its range [rad].
+        force_stop_weight: Momentum detector: touchdown threshold (times ``m g``) while a joint of
+            the leg is at its stop, whose torque the 7-row fit reads as ground reaction.
     """
 
     load_on_weight: float = 0.2
@@ -81,10 +84,12 @@ class ContactConfig:
     method: Literal["spring", "momentum"] = "momentum"
     force_on_weight: float = 0.2
     force_off_weight: float = 0.1
+    force_stop_weight: float = 0.5
     force_liftoff_debounce_s: float = 0.002
-    observer_bandwidth_hz: float = 80.0
+    observer_bandwidth_hz: float = 120.0
     observer_order: int = 3
-    observer_filter_torques: bool = False
+    observer_torque_path: Literal["direct", "filtered", "by_contact"] = "by_contact"
+    stop_margin_rad: float = 0.01
 
     def __post_init__(self) -> None:
         if self.method not in ("spring", "momentum"):
@@ -97,8 +102,10 @@ class ContactConfig:
             "liftoff_debounce_s",
             "force_on_weight",
             "force_off_weight",
+            "force_stop_weight",
             "force_liftoff_debounce_s",
             "observer_bandwidth_hz",
+            "stop_margin_rad",
         ):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
@@ -113,8 +120,10 @@ class ContactConfig:
             )
         if not (isinstance(self.observer_order, int) and 1 <= self.observer_order <= 5):
             raise InvalidParameter("observer_order", self.observer_order, "an integer in [1, 5]")
-        if not isinstance(self.observer_filter_torques, bool):
-            raise InvalidParameter("observer_filter_torques", self.observer_filter_torques, "true or false")
+        if self.observer_torque_path not in ("direct", "filtered", "by_contact"):
+            raise InvalidParameter(
+                "observer_torque_path", self.observer_torque_path, "'direct', 'filtered' or 'by_contact'"
+            )
         if self.observer_bandwidth_hz <= 0:
             raise InvalidParameter("observer_bandwidth_hz", self.observer_bandwidth_hz, "a finite number > 0")
 

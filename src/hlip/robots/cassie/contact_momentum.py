@@ -15,17 +15,22 @@ to first order, so the residual's input splits into an inertial part and a stati
 with ``M_k, c_k, tau_p,k`` at the sample ``k`` (the estimated state: joints and velocities from the
 encoders and the closed chain, pelvis orientation and velocity from the InEKF, rates from the gyro)
 and ``tau_k`` the command applied over that step. ``i`` carries the encoders' noise differentiated
-(the shin and tarsus encoders' 2e-4 rad), so it is filtered: ``observer_order`` first-order stages
-``r_j,k+1 = r_j,k + (1 - exp(-K dt)) (r_j-1,k - r_j,k)`` (one stage is De Luca's observer). Where
-the commanded torque ``tau_k`` enters is ``observer_filter_torques``:
+(the shin and tarsus encoders' 2e-4 rad), so it is filtered by ``observer_order`` first-order stages
+``H``: ``r_j,k+1 = r_j,k + (1 - exp(-K dt)) (r_j-1,k - r_j,k)`` (one stage is De Luca's observer).
+Filtering ``i`` but not ``s`` gives ``s + H[i] = H[tau_ext] + (1 - H)[s]``: the high-passed static
+part leaks into the estimate, and the fast part of ``s`` is the command's own steps. Two forms, with
+``tau`` on either side of the stages (``observer_torque_path``):
 
-* False (default): ``r_0 = i``, ``tau_ext ~ s + r_n`` (the springs', gravity's and actuators' part
-  at once). Right for a foot held by the ground (a change of the command goes into the ground, not
-  into acceleration); for a foot in the air a step of the command accelerates the leg at once but
-  reaches ``r_n`` only with the stages' lag, so it reads as a load (or unload) for that lag.
-* True: ``r_0 = i - tau``, ``tau_ext ~ (c - tau_p) + r_n``: the command passes the stages with the
-  acceleration it causes, so in the air a step of it reads as no load; its effect on the ground
-  reaction of a foot in contact shows only with the stages' lag (slower touchdowns, docs/estimation.md).
+* filtered: ``r_0 = i - tau``, ``tau_ext ~ (c - tau_p) + r_n`` (``= H[tau_ext]`` up to the slow
+  springs and bias): the command passes the stages with the acceleration it causes, so a step of it
+  on a free foot reads as no load; right for a foot in the air.
+* held (direct): ``tau_ext ~ s + H[i] = (c - tau_p) + r_n + (H[tau] - tau)``: a step of the command
+  reads at once; right for a foot held by the ground (the torque goes into the ground, not into
+  acceleration).
+
+"by_contact" (the default) reads the touchdown test (a foot in the air) on the filtered form and
+the lift-off test (a held foot) on the held form; both from the same stages (``H[tau]`` is one more
+set of stages on ``tau``), two least squares a tick.
 
 ``tau_ext`` holds the ground reaction and the loops'
 equality forces; the latter do no work along motions that keep the loops closed, so per leg the
@@ -36,9 +41,12 @@ capsule is a line contact: no moment about its own axis, and MuJoCo's ``condim 3
 ``f_m = J_p^T F + J_r^T a mu`` (the foot body's ancestors are exactly the measured joints): least
 squares for ``(F, mu)``; ``F_z`` (world) is the normal-load estimate.
 
-A leg is declared in contact when, after ``min_air_s`` in the air, ``F_z > force_on_weight m g``;
-in the air when ``F_z < force_off_weight m g`` for ``force_liftoff_debounce_s`` (hysteresis; no
-ground height). The thresholds are fractions of the weight, the same for every command.
+A leg is declared in contact when, after ``min_air_s`` in the air, ``F_z > force_on_weight m g``
+(filtered form; ``force_stop_weight m g`` while a joint of the leg is within ``stop_margin_rad`` of
+its stop: the stop's torque acts on the leg's joints as a ground reaction does, and the 7-row fit
+cannot tell them apart); in the air when ``F_z < force_off_weight m g`` (held form) for
+``force_liftoff_debounce_s`` (hysteresis; no ground height). The thresholds are fractions of the
+weight, the same for every command.
 Cost: one ``mj_kinematics``, ``mj_comPos``, ``mj_crb``, ``mj_comVel``, ``mj_passive``, ``mj_rne``,
 ``mj_mulM`` and two ``mj_jac`` a tick on a private ``MjData`` (benchmarks/bench_estimation.py).
 """
@@ -87,22 +95,16 @@ def _split_forces(
     gear: FloatArray,
     lo: FloatArray,
     hi: FloatArray,
-    filter_torques: bool,
     static: FloatArray,
     tau: FloatArray,
 ) -> None:
     """``static = c - tau_p`` and ``tau`` the commanded joint torques clipped to the control range
-    (generalized, zero off the actuated DOFs); with ``filter_torques`` False, ``static -= tau`` and
-    ``tau = 0`` (the torques enter unfiltered)."""
+    (generalized, zero off the actuated DOFs)."""
     for k in range(bias.shape[0]):
         static[k] = bias[k] - passive[k]
         tau[k] = 0.0
     for a in range(act_dof.shape[0]):
-        u = gear[a] * min(max(torques[a] / gear[a], lo[a]), hi[a])
-        if filter_torques:
-            tau[act_dof[a]] += u
-        else:
-            static[act_dof[a]] -= u
+        tau[act_dof[a]] += gear[a] * min(max(torques[a] / gear[a], lo[a]), hi[a])
 
 
 @njit(cache=True)
@@ -163,8 +165,26 @@ def _foot_loads(
 
 
 @njit(cache=True)
+def _legs_at_stop(
+    qpos: FloatArray,
+    qadr: NDArray[np.int64],
+    lo: FloatArray,
+    hi: FloatArray,
+    leg_of: NDArray[np.int64],
+    out: NDArray[np.bool_],
+) -> None:
+    """``out[leg]``: some joint of the leg beyond ``[lo, hi]`` (its range less the margin) [rad]."""
+    out[:] = False
+    for i in range(qadr.shape[0]):
+        q = qpos[qadr[i]]
+        if q < lo[i] or q > hi[i]:
+            out[leg_of[i]] = True
+
+
+@njit(cache=True)
 def _state_machine(
     load: FloatArray,
+    load_held: FloatArray,
     contact: NDArray[np.bool_],
     t_state: FloatArray,
     t_low: FloatArray,
@@ -173,19 +193,22 @@ def _state_machine(
     debounce: float,
     force_on: float,
     force_off: float,
+    force_stop: float,
+    at_stop: NDArray[np.bool_],
 ) -> None:
-    """Per leg (hysteresis): touchdown when ``load > force_on`` after ``min_air`` [s] in the air;
-    lift-off when ``load < force_off`` for ``debounce`` [s]. ``t_state``: time in the current
-    state, ``t_low``: time below ``force_off`` in contact [s] (updated in place)."""
+    """Per leg (hysteresis): touchdown when ``load > force_on`` after ``min_air`` [s] in the air
+    (``load > force_stop`` while a joint of the leg is at its stop, ``at_stop``); lift-off when
+    ``load_held < force_off`` for ``debounce`` [s]. ``t_state``: time in the current state,
+    ``t_low``: time below ``force_off`` in contact [s] (updated in place)."""
     for leg in range(contact.shape[0]):
         t_state[leg] += dt
         fz = load[leg]
         if contact[leg]:
-            t_low[leg] = t_low[leg] + dt if fz < force_off else 0.0
+            t_low[leg] = t_low[leg] + dt if load_held[leg] < force_off else 0.0
             if t_low[leg] >= debounce:
                 contact[leg] = False
                 t_state[leg] = 0.0
-        elif t_state[leg] >= min_air and fz > force_on:
+        elif t_state[leg] >= min_air and fz > (force_stop if at_stop[leg] else force_on):
             contact[leg] = True
             t_state[leg] = 0.0
             t_low[leg] = 0.0
@@ -223,6 +246,7 @@ class MomentumContactDetector:
         weight = float(m.body_subtreemass[1]) * float(np.linalg.norm(m.opt.gravity))
         self.force_on = config.force_on_weight * weight
         self.force_off = config.force_off_weight * weight
+        self.force_stop = config.force_stop_weight * weight
         self.contact = np.full(2, in_contact)
         self._t_state = np.zeros(2)  # time in the current state [s]
         self._t_low = np.zeros(2)  # time below force_off while in contact [s]
@@ -246,7 +270,27 @@ class MomentumContactDetector:
         self._xaxis = self.d.xaxis
         self._foot_point = [self.d.geom_xpos[g] for g in self.foot_geom]
         self._foot_jnt = np.array(self.foot_jnt, dtype=np.int64)
-        self._filter_torques = bool(config.observer_filter_torques)
+        self._tau_stages = np.zeros((config.observer_order, nv))  # H[tau]
+        self._held = np.zeros(nv)
+        self.force_held_n = np.zeros((2, 3))  # the held-foot form's force (world) [N]
+        self.load_held_n = np.zeros(2)  # its vertical component [N]
+        # the legs' joint stops: hinges with a range among the leg's DOFs (measured or passive)
+        nm, nx = self.meas_dof.size // 2, self.pas_dof.size // 2
+        meas, pas = self.meas_dof, self.pas_dof
+        leg_dofs = [set(meas[nm * i : nm * (i + 1)]) | set(pas[nx * i : nx * (i + 1)]) for i in (0, 1)]
+        lim = [
+            (leg, int(m.jnt_qposadr[j]), float(m.jnt_range[j, 0]), float(m.jnt_range[j, 1]))
+            for j in range(m.njnt)
+            if m.jnt_limited[j] and m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE
+            for leg in (0, 1)
+            if int(m.jnt_dofadr[j]) in leg_dofs[leg]
+        ]
+        margin = float(config.stop_margin_rad)
+        self._lim_leg = np.array([x[0] for x in lim], dtype=np.int64)
+        self._lim_qadr = np.array([x[1] for x in lim], dtype=np.int64)
+        self._lim_lo = np.array([x[2] + margin for x in lim])
+        self._lim_hi = np.array([x[3] - margin for x in lim])
+        self.at_stop = np.zeros(2, dtype=np.bool_)  # a joint of the leg at (within the margin of) its stop
         self.force_n = np.zeros((2, 3))  # foot force estimate (world) [N]
         self.load_n = np.zeros(2)  # its vertical component [N]
 
@@ -281,7 +325,11 @@ class MomentumContactDetector:
             mujoco.mj_mulM(m, d, self._mdq, self._dq)
             _stage_input(self._mdq, 1.0 / self.dt_s, self._tau_prev, self._x)
             _stages_step(self._stages, self._x, self.alpha)
+            _stages_step(self._tau_stages, self._tau_prev, self.alpha)
             self._static[:] = self._force_prev
+            # the held-foot form: r_n + (H[tau] - tau), i.e. s - tau at once and H[i]
+            np.subtract(self._tau_stages[-1], self._tau_prev, out=self._held)
+            self._held += self._stages[-1]
         qpos = self._qpos
         qpos[3:7] = quat_wxyz
         qpos[7:] = q_joints_rad
@@ -294,7 +342,7 @@ class MomentumContactDetector:
         mujoco.mj_rne(m, d, 0, self._bias)
         _split_forces(
             self._bias, self._qfrc_passive, np.asarray(joint_torques_nm, dtype=float), self.act_dof,
-            self.gear, self.ctrl_lo, self.ctrl_hi, self._filter_torques, self._force_prev, self._tau_prev,
+            self.gear, self.ctrl_lo, self.ctrl_hi, self._force_prev, self._tau_prev,
         )  # fmt: skip
         self._qd_prev[:] = qd
         if not self._started:
@@ -304,13 +352,25 @@ class MomentumContactDetector:
         for leg in range(2):
             mujoco.mj_jac(m, d, self._jacp[leg], self._jacr[leg], self._foot_point[leg], self.foot_body[leg])
         op, jl_m = self.chain.loop_operator()
+        _legs_at_stop(qpos, self._lim_qadr, self._lim_lo, self._lim_hi, self._lim_leg, self.at_stop)
+        path = self.cfg.observer_torque_path
+        fast = self._held if path == "direct" else self._stages[-1]
         _foot_loads(
-            self._static, self._stages[-1], op, jl_m, self.meas_dof, self.pas_dof, self._jacp, self._jacr,
+            self._static, fast, op, jl_m, self.meas_dof, self.pas_dof, self._jacp, self._jacr,
             self._xaxis, self._foot_jnt, self.force_n, self.load_n,
         )  # fmt: skip
+        if path == "by_contact":
+            _foot_loads(
+                self._static, self._held, op, jl_m, self.meas_dof, self.pas_dof, self._jacp, self._jacr,
+                self._xaxis, self._foot_jnt, self.force_held_n, self.load_held_n,
+            )  # fmt: skip
+        else:
+            self.force_held_n[:] = self.force_n
+            self.load_held_n[:] = self.load_n
         _state_machine(
-            self.load_n, self.contact, self._t_state, self._t_low, self.dt_s, self.cfg.min_air_s,
-            self.cfg.force_liftoff_debounce_s, self.force_on, self.force_off,
+            self.load_n, self.load_held_n, self.contact, self._t_state, self._t_low, self.dt_s,
+            self.cfg.min_air_s, self.cfg.force_liftoff_debounce_s, self.force_on, self.force_off,
+            self.force_stop, self.at_stop,
         )  # fmt: skip
         return self.contact
 
