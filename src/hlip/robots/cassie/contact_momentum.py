@@ -68,6 +68,7 @@ from hlip.robots.cassie.contact import ContactConfig
 __all__ = [
     "MomentumContactDetector",
     "foot_loads",
+    "legs_at_stop",
     "split_forces",
     "stage_input",
     "stages_step",
@@ -381,4 +382,5 @@ stages_step = _stages_step
 split_forces = _split_forces
 stage_input = _stage_input
 foot_loads = _foot_loads
+legs_at_stop = _legs_at_stop
 state_machine = _state_machine

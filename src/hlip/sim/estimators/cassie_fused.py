@@ -39,6 +39,7 @@ from hlip.robots.cassie import chain_kernels as ck
 from hlip.robots.cassie.closed_chain import ClosedChainSolver
 from hlip.robots.cassie.contact_momentum import MomentumContactDetector
 from hlip.robots.cassie.contact_momentum import foot_loads as _foot_loads
+from hlip.robots.cassie.contact_momentum import legs_at_stop as _legs_at_stop
 from hlip.robots.cassie.contact_momentum import split_forces as _split_forces
 from hlip.robots.cassie.contact_momentum import stage_input as _stage_input
 from hlip.robots.cassie.contact_momentum import stages_step as _stages_step
@@ -64,6 +65,9 @@ _KIN, _COMPOS, _CRB, _COMVEL, _PASSIVE, _RNE, _MULM, _JAC, _MAT2QUAT = range(len
 _N_OUT = 28 + 26 + 4 + 3 + 3  # the observation: q, qd, quat, omega, v
 # int state: sensors started, chain operator kept, observer started, chain iterations
 _S_SENSORS, _S_HAVE_OP, _S_OBSERVER, _S_ITER = range(4)
+# ContactConfig.observer_torque_path as the kernel's int argument
+PATH_DIRECT, PATH_FILTERED, PATH_BY_CONTACT = 0, 1, 2
+_PATH_CODE = {"direct": PATH_DIRECT, "filtered": PATH_FILTERED, "by_contact": PATH_BY_CONTACT}
 
 
 class Stages(Protocol):
@@ -143,7 +147,7 @@ def _tick(
     k_vpel: FloatArray, k_qd: FloatArray, qd_prev: FloatArray, dq: FloatArray, mdq: FloatArray,
     tau_prev: FloatArray, k_x: FloatArray, stages: FloatArray, k_alpha: float, inv_dt: float,
     static: FloatArray, force_prev: FloatArray, bias: FloatArray, act_dof: NDArray[np.int64],
-    gear: FloatArray, lo: FloatArray, hi: FloatArray, filter_torques: bool, jacp: FloatArray,
+    gear: FloatArray, lo: FloatArray, hi: FloatArray, path: int, jacp: FloatArray,
     jacr: FloatArray, foot_jnt: NDArray[np.int64], force: FloatArray, load: FloatArray,
     contact: NDArray[np.bool_], t_state: FloatArray, t_low: FloatArray, min_air: float, debounce: float,
     force_on: float, force_off: float,
@@ -151,6 +155,10 @@ def _tick(
     cov: FloatArray, var: FloatArray, R: FloatArray, v: FloatArray, p: FloatArray, d: FloatArray,
     active: NDArray[np.bool_], P: FloatArray, mask: NDArray[np.bool_], k2: float, g: FloatArray,
     sg2: float, sa2: float, sd2: float, r_imu: FloatArray, out: FloatArray, w_ekf: FloatArray,
+    # the detector's torque forms and joint stops (appended: the table's earlier slots keep their places)
+    tau_stages: FloatArray, held: FloatArray, force_held: FloatArray, load_held: FloatArray,
+    lim_qadr: NDArray[np.int64], lim_lo: FloatArray, lim_hi: FloatArray, lim_leg: NDArray[np.int64],
+    at_stop: NDArray[np.bool_], force_stop: float,
 ) -> int:  # fmt: skip
     """One estimator tick (the module docstring). Returns 0 when done (``out`` holds the
     observation), 1 at a contact switch (the caller runs ``InEKF.update``, then :func:`_tail`)."""
@@ -232,7 +240,13 @@ def _tick(
         mjn.call_mulm(fns[_MULM], km, kd, mdq.ctypes.data, dq.ctypes.data)
         _stage_input(mdq, inv_dt, tau_prev, k_x)
         _stages_step(stages, k_x, k_alpha)
+        _stages_step(tau_stages, tau_prev, k_alpha)
         static[:] = force_prev
+        last = stages.shape[0] - 1
+        for i in range(held.shape[0]):  # the held-foot form: r_n + (H[tau] - tau)
+            held[i] = tau_stages[last, i] - tau_prev[i]
+        for i in range(held.shape[0]):
+            held[i] += stages[last, i]
     k_qpos[3:7] = k_quat
     k_qpos[7:] = q_joints
     k_qvel[:] = k_qd
@@ -242,7 +256,7 @@ def _tick(
     mjn.call_md(fns[_COMVEL], km, kd)
     mjn.call_md(fns[_PASSIVE], km, kd)
     mjn.call_rne(fns[_RNE], km, kd, 0, bias.ctypes.data)
-    _split_forces(bias, k_passive, tau_in, act_dof, gear, lo, hi, filter_torques, force_prev, tau_prev)
+    _split_forces(bias, k_passive, tau_in, act_dof, gear, lo, hi, force_prev, tau_prev)
     qd_prev[:] = k_qd
     if started:
         for leg in range(2):
@@ -250,11 +264,23 @@ def _tick(
                 fns[_JAC], km, kd, jacp[leg].ctypes.data, jacr[leg].ctypes.data,
                 k_geom_xpos[foot_geom[leg]].ctypes.data, foot_body[leg],
             )  # fmt: skip
+        _legs_at_stop(k_qpos, lim_qadr, lim_lo, lim_hi, lim_leg, at_stop)
+        fast = held if path == PATH_DIRECT else stages[stages.shape[0] - 1]
         _foot_loads(
-            static, stages[stages.shape[0] - 1], op, jl[:, n_x:], meas_dof, pas_dof, jacp, jacr, k_xaxis,
-            foot_jnt, force, load,
+            static, fast, op, jl[:, n_x:], meas_dof, pas_dof, jacp, jacr, k_xaxis, foot_jnt, force, load,
         )  # fmt: skip
-        _state_machine(load, contact, t_state, t_low, dt, min_air, debounce, force_on, force_off)
+        if path == PATH_BY_CONTACT:
+            _foot_loads(
+                static, held, op, jl[:, n_x:], meas_dof, pas_dof, jacp, jacr, k_xaxis, foot_jnt,
+                force_held, load_held,
+            )  # fmt: skip
+        else:
+            force_held[:] = force
+            load_held[:] = load
+        _state_machine(
+            load, load_held, contact, t_state, t_low, dt, min_air, debounce, force_on, force_off,
+            force_stop, at_stop,
+        )  # fmt: skip
     state[_S_OBSERVER] = 1
     # ---- filter: foot covariances, contact update (InEKF.update when no foot switches)
     ck.foot_covariances(foot_jac, var, cov)
@@ -281,8 +307,8 @@ _TICK_TEXT = (
     "i1 i1 f1 f1 f1 i1 f1 f1 f1 i1 f1 f1 f2 i b f1 f1 f1 f1 f i1 f f f1 f1 f1 f1 f1 f1 f1 i i f1 "
     "f2 f2 f2 f2 f2 i1 i1 f2 i1 i1 i1 i1 b2 i f2 f3 f1 f2 b i1 i1 i1 i1 f1 f1 f1 f f1 f1 f i i1 "
     "b1 i f f2 f2 f1 f2 f2 i1 i f1 f3 f2 f1 f1 i1 i1 f1 f2 i f1 i i f1 f1 f1 f2 f2 i1 i1 f1 f1 f1 "
-    "f1 f1 f1 f1 f1 f2 f f f1 f1 f1 i1 f1 f1 f1 b f3 f3 i1 f2 f1 b1 f1 f1 f f f f f3 f1 f2 f1 f1 "
-    "f2 b1 f2 b1 f f1 f f f f1 f1 f1"
+    "f1 f1 f1 f1 f1 f2 f f f1 f1 f1 i1 f1 f1 f1 i f3 f3 i1 f2 f1 b1 f1 f1 f f f f f3 f1 f2 f1 f1 "
+    "f2 b1 f2 b1 f f1 f f f f1 f1 f1 f2 f1 f2 f1 i1 f1 f1 i1 b1 f"
 )
 _TAIL_TEXT = "i1 f2 f1 f1 f2 b1 f2 f1 f1 f f1 f f f f1 f1 f1 f1 f1"
 _TICK_KINDS, _TAIL_KINDS = _TICK_TEXT.split(), _TAIL_TEXT.split()
@@ -305,11 +331,12 @@ def _run(T: NDArray[np.int64], S: FloatArray) -> int:
         _f1(T, 85), T[344], T[348], _f1(T, 88), _f1(T, 89), _f1(T, 90), _f2(T, 91), _f2(T, 92), _i1(T, 93),
         _i1(T, 94), _f1(T, 95), _f1(T, 96), _f1(T, 97), _f1(T, 98), _f1(T, 99), _f1(T, 100), _f1(T, 101),
         _f1(T, 102), _f2(T, 103), S[104], S[105], _f1(T, 106), _f1(T, 107), _f1(T, 108), _i1(T, 109),
-        _f1(T, 110), _f1(T, 111), _f1(T, 112), T[452] != 0, _f3(T, 114), _f3(T, 115), _i1(T, 116),
+        _f1(T, 110), _f1(T, 111), _f1(T, 112), T[452], _f3(T, 114), _f3(T, 115), _i1(T, 116),
         _f2(T, 117), _f1(T, 118), _b1(T, 119), _f1(T, 120), _f1(T, 121), S[122], S[123], S[124], S[125],
         _f3(T, 126), _f1(T, 127), _f2(T, 128), _f1(T, 129), _f1(T, 130), _f2(T, 131), _b1(T, 132),
         _f2(T, 133), _b1(T, 134), S[135], _f1(T, 136), S[137], S[138], S[139], _f1(T, 140), _f1(T, 141),
-        _f1(T, 142),
+        _f1(T, 142), _f2(T, 143), _f1(T, 144), _f2(T, 145), _f1(T, 146), _i1(T, 147), _f1(T, 148),
+        _f1(T, 149), _i1(T, 150), _b1(T, 151), S[152],
     )  # fmt: skip
 
 
@@ -381,13 +408,16 @@ class FusedTick:
             np.array(k.foot_geom, dtype=np.int64), np.array(k.foot_body, dtype=np.int64), est._quat,
             est._v_pelvis, k._qd, k._qd_prev, k._dq, k._mdq, k._tau_prev, k._x, k._stages, k.alpha,
             1.0 / k.dt_s, k._static, k._force_prev, k._bias, k.act_dof, k.gear, k.ctrl_lo, k.ctrl_hi,
-            k._filter_torques, k._jacp, k._jacr, k._foot_jnt, k.force_n, k.load_n, k.contact,
-            k._t_state, k._t_low, k.cfg.min_air_s, k.cfg.force_liftoff_debounce_s, k.force_on,
+            _PATH_CODE[k.cfg.observer_torque_path], k._jacp, k._jacr, k._foot_jnt, k.force_n, k.load_n,
+            k.contact, k._t_state, k._t_low, k.cfg.min_air_s, k.cfg.force_liftoff_debounce_s, k.force_on,
             k.force_off,
             # filter
             est._cov, s.var, f.R, f.v, f.p, f.d, f.active, f.P, self._mask, cfg.kinematics_noise_m**2,
             f.g, cfg.gyro_noise_rad_s**2 * dt, cfg.accel_noise_m_s2**2 * dt,
             cfg.contact_velocity_noise_m_s**2, est.r_imu, self._out, self._w_ekf,
+            # the detector's torque forms and joint stops
+            k._tau_stages, k._held, k.force_held_n, k.load_held_n, k._lim_qadr, k._lim_lo, k._lim_hi,
+            k._lim_leg, k.at_stop, k.force_stop,
         )  # fmt: skip
         self._tail: tuple[Any, ...] = (
             fns, f.R, f.v, f.p, f.d, f.active, f.P, fr.gyro_rad_s, fr.accel_m_s2, dt, f.g,
