@@ -1,5 +1,6 @@
 """The estimator's fused tick (:mod:`hlip.sim.estimators.cassie_fused`) against its stages, and the
-MuJoCo calls from compiled code (:mod:`hlip.robots.mujoco_native`) against the bindings'."""
+MuJoCo calls from compiled code (:mod:`hlip.numba_ccall`, addresses from
+:mod:`hlip.robots.mujoco_native`) against the bindings'."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import pytest
 from numba import njit
 from numpy.typing import NDArray
 
+from hlip.numba_ccall import call_p2, call_p2ip, call_p4, call_p5i
 from hlip.robots import mujoco_native as mjn
 from hlip.robots.cassie.contact import ContactConfig
 from hlip.robots.cassie.controller import CassieController
@@ -29,11 +31,11 @@ def _native_calls(
     jacp: FloatArray, jacr: FloatArray, point: FloatArray, body: int, quat: FloatArray, mat: FloatArray,
 ) -> None:  # fmt: skip
     for k in range(5):  # kinematics, comPos, crb, comVel, passive
-        mjn.call_md(fns[k], m, d)
-    mjn.call_rne(fns[5], m, d, 0, bias.ctypes.data)
-    mjn.call_mulm(fns[6], m, d, mv.ctypes.data, vec.ctypes.data)
-    mjn.call_jac(fns[7], m, d, jacp.ctypes.data, jacr.ctypes.data, point.ctypes.data, body)
-    mjn.call_mat2quat(fns[8], quat.ctypes.data, mat.ctypes.data)
+        call_p2(fns[k], m, d)
+    call_p2ip(fns[5], m, d, 0, bias.ctypes.data)
+    call_p4(fns[6], m, d, mv.ctypes.data, vec.ctypes.data)
+    call_p5i(fns[7], m, d, jacp.ctypes.data, jacr.ctypes.data, point.ctypes.data, body)
+    call_p2(fns[8], quat.ctypes.data, mat.ctypes.data)
 
 
 def test_native_calls_equal_the_bindings() -> None:

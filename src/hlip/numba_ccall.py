@@ -9,7 +9,12 @@ argument instead, so the kernels that use them keep ``cache=True``.
 
 Every pointer is passed as an integer (``uint64``: the address of a struct, or ``arr.ctypes.data``
 of a C-contiguous float64 array) and ``int`` arguments as 32-bit integers, the x86-64 / AArch64 C
-calling convention of ``void f(void*, ...)``. :func:`c_address` gives a library function's address.
+calling convention of ``void f(void*, ...)``. The intrinsics are named by their argument kinds after
+the address (``call_p2ip``: pointer, pointer, int, pointer). :func:`c_address` gives a library
+function's address (MuJoCo's library and its functions: :func:`hlip.robots.mujoco_native.addresses`).
+This is the one implementation of such calls: the controller's kinematics and QP kernels
+(robots/cassie/kernels.py, wbc/solvers/dual_active_set.py) and the estimator's fused tick
+(sim/estimators/cassie_fused.py) all call through it.
 The caller owns the lifetime of everything pointed to (the kernel only runs while its arguments are
 alive). An error raised by the C function (MuJoCo's ``mju_error``) is not turned into a Python
 exception here: its library's default handler runs.
@@ -24,7 +29,7 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
-__all__ = ["c_address", "call_p2", "call_p3", "call_p3i", "call_p4i"]
+__all__ = ["c_address", "call_p2", "call_p2ip", "call_p3", "call_p3i", "call_p4", "call_p4i", "call_p5i"]
 
 
 def c_address(library: str, name: str) -> int:
@@ -33,18 +38,21 @@ def c_address(library: str, name: str) -> int:
     return int(ctypes.cast(getattr(ctypes.CDLL(library), name), ctypes.c_void_p).value or 0)
 
 
-def _void_call(n_ptr: int, with_int: bool) -> Any:
-    """The codegen of ``void f(n_ptr pointers[, int])`` called through the address in ``args[0]``."""
+def _void_call(kinds: str) -> Any:
+    """The codegen of ``void f(...)`` called through the address in ``args[0]``, its arguments after
+    it in the order of ``kinds``: ``"p"`` a pointer (passed as a 64-bit integer, a narrower integer
+    zero-extended), ``"i"`` a C ``int`` (truncated to 32 bits)."""
 
     def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-        i64 = ir.IntType(64)
-        argtys: list[Any] = [i64] * n_ptr + ([ir.IntType(32)] if with_int else [])
-        fnty = ir.FunctionType(ir.VoidType(), argtys)
+        i64, i32 = ir.IntType(64), ir.IntType(32)
+        fnty = ir.FunctionType(ir.VoidType(), [i64 if k == "p" else i32 for k in kinds])
         fptr = builder.inttoptr(args[0], fnty.as_pointer())
-        vals = [builder.zext(a, i64) if a.type.width < 64 else a for a in args[1 : 1 + n_ptr]]
-        if with_int:
-            a = args[1 + n_ptr]
-            vals.append(builder.trunc(a, ir.IntType(32)) if a.type.width > 32 else a)
+        vals = []
+        for k, a in zip(kinds, args[1:], strict=True):
+            if k == "p":
+                vals.append(builder.zext(a, i64) if a.type.width < 64 else a)
+            else:
+                vals.append(builder.trunc(a, i32) if a.type.width > 32 else a)
         builder.call(fptr, vals)
         return context.get_dummy_value()
 
@@ -59,30 +67,51 @@ def _check(*tys: Any) -> None:
 
 def _p2(typingctx: Any, fn: Any, a: Any, b: Any) -> Any:
     _check(fn, a, b)
-    return types.void(fn, a, b), _void_call(2, False)
+    return types.void(fn, a, b), _void_call("pp")
 
 
 def _p3(typingctx: Any, fn: Any, a: Any, b: Any, c: Any) -> Any:
     _check(fn, a, b, c)
-    return types.void(fn, a, b, c), _void_call(3, False)
+    return types.void(fn, a, b, c), _void_call("ppp")
+
+
+def _p4(typingctx: Any, fn: Any, a: Any, b: Any, c: Any, d: Any) -> Any:
+    _check(fn, a, b, c, d)
+    return types.void(fn, a, b, c, d), _void_call("pppp")
+
+
+def _p2ip(typingctx: Any, fn: Any, a: Any, b: Any, i: Any, c: Any) -> Any:
+    _check(fn, a, b, i, c)
+    return types.void(fn, a, b, i, c), _void_call("ppip")
 
 
 def _p3i(typingctx: Any, fn: Any, a: Any, b: Any, c: Any, i: Any) -> Any:
     _check(fn, a, b, c, i)
-    return types.void(fn, a, b, c, i), _void_call(3, True)
+    return types.void(fn, a, b, c, i), _void_call("pppi")
 
 
 def _p4i(typingctx: Any, fn: Any, a: Any, b: Any, c: Any, d: Any, i: Any) -> Any:
     _check(fn, a, b, c, d, i)
-    return types.void(fn, a, b, c, d, i), _void_call(4, True)
+    return types.void(fn, a, b, c, d, i), _void_call("ppppi")
+
+
+def _p5i(typingctx: Any, fn: Any, a: Any, b: Any, c: Any, d: Any, e: Any, i: Any) -> Any:
+    _check(fn, a, b, c, d, e, i)
+    return types.void(fn, a, b, c, d, e, i), _void_call("pppppi")
 
 
 # (typed Any: called from compiled code only, as ``call_p2(fn, a, b)`` etc.)
-#: ``void fn(a, b)`` (two pointers)
+#: ``void fn(a, b)`` (two pointers: ``mj_kinematics(m, d)``, ``mju_mat2Quat(quat, mat)``, ...)
 call_p2: Any = intrinsic(_p2)
-#: ``void fn(a, b, c)`` (three pointers)
+#: ``void fn(a, b, c)`` (three pointers: ``mj_fullM(m, d, dst)``)
 call_p3: Any = intrinsic(_p3)
-#: ``void fn(a, b, c, int i)`` (three pointers and an int)
+#: ``void fn(a, b, c, d)`` (four pointers: ``mj_mulM(m, d, res, vec)``)
+call_p4: Any = intrinsic(_p4)
+#: ``void fn(a, b, int i, c)`` (two pointers, an int, a pointer: ``mj_rne(m, d, flg_acc, result)``)
+call_p2ip: Any = intrinsic(_p2ip)
+#: ``void fn(a, b, c, int i)`` (three pointers and an int: ``mj_jacSubtreeCom(m, d, jacp, body)``)
 call_p3i: Any = intrinsic(_p3i)
-#: ``void fn(a, b, c, d, int i)`` (four pointers and an int)
+#: ``void fn(a, b, c, d, int i)`` (four pointers and an int: ``mj_solveM(m, d, x, y, n)``)
 call_p4i: Any = intrinsic(_p4i)
+#: ``void fn(a, b, c, d, e, int i)`` (five pointers and an int: ``mj_jac(m, d, jacp, jacr, point, body)``)
+call_p5i: Any = intrinsic(_p5i)

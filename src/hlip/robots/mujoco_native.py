@@ -1,4 +1,4 @@
-"""MuJoCo's C functions called from numba-compiled code, without a Python round trip per call.
+"""MuJoCo's C functions for numba-compiled code (addresses, argument tables): no Python round trip per call.
 
 The estimator's tick interleaves MuJoCo calls (``mj_kinematics`` inside the closed chain's Newton
 loop, the momentum observer's ``mj_comPos`` ... ``mj_jac``) with compiled arithmetic. Called from
@@ -7,8 +7,10 @@ each, about thirty a tick); called from inside one compiled function they cost a
 
 How: the bindings expose the addresses of their ``mjModel`` / ``mjData`` structs
 (``MjModel._address``, ``MjData._address``); the function addresses come from the shared library the
-bindings load (``libmujoco.so.<version>`` next to the ``mujoco`` package, :func:`function_table`);
-the intrinsics below cast those integers to C pointers and call. Addresses are runtime arguments,
+bindings load (``libmujoco.so.<version>`` next to the ``mujoco`` package, :func:`library_path`,
+:func:`addresses`, :func:`function_table`); :mod:`hlip.numba_ccall`'s intrinsics (``call_p2`` for
+``void f(m, d)``, ``call_p2ip`` for ``mj_rne``, ``call_p4`` for ``mj_mulM``, ``call_p5i`` for
+``mj_jac``) cast those integers to C pointers and call. Addresses are runtime arguments,
 not compile-time constants, so the kernels that use them stay cacheable (``cache=True``). The
 numpy arrays the caller passes alongside (views of the same ``mjData``'s buffers) see what MuJoCo
 writes: the calls are opaque to the compiler, which must assume they read and write any memory the
@@ -24,29 +26,27 @@ cannot unwind through compiled frames.
 
 from __future__ import annotations
 
-import ctypes
 import glob
 import os
+from collections.abc import Sequence
 from typing import Any
 
 import mujoco
 import numpy as np
-from llvmlite import ir
 from numba import carray, njit, types
 from numba.extending import intrinsic
 from numpy.typing import NDArray
+
+from hlip.numba_ccall import c_address
 
 FloatArray = NDArray[np.float64]
 
 __all__ = [
     "FUNCTIONS",
+    "addresses",
     "arg_table",
-    "call_jac",
-    "call_mat2quat",
-    "call_md",
-    "call_mulm",
-    "call_rne",
     "function_table",
+    "library_path",
     "view_b1",
     "view_b2",
     "view_f1",
@@ -68,112 +68,41 @@ FUNCTIONS: tuple[str, ...] = (
     "mju_mat2Quat",
 )
 
-_table: NDArray[np.int64] | None = None
+_tables: dict[tuple[str, ...], NDArray[np.int64]] = {}
 
 
-def _library() -> ctypes.CDLL:
-    """The MuJoCo shared library of the installed bindings (the one ``import mujoco`` loaded)."""
+def library_path() -> str:
+    """Path of the MuJoCo shared library of the installed bindings (the one ``import mujoco``
+    loaded: ``libmujoco.so.<version>`` next to the package, else the first ``libmujoco.so*`` there).
+
+    Raises:
+        OSError: no ``libmujoco.so*`` next to the ``mujoco`` package.
+    """
     here = os.path.dirname(mujoco.__file__)
     exact = os.path.join(here, f"libmujoco.so.{mujoco.__version__}")
     paths = [exact] if os.path.exists(exact) else sorted(glob.glob(os.path.join(here, "libmujoco.so*")))
     if not paths:
         raise OSError(f"no libmujoco.so* next to the mujoco package ({here})")
-    return ctypes.CDLL(paths[0])
+    return paths[0]
+
+
+def addresses(names: Sequence[str]) -> NDArray[np.int64]:
+    """(len(names),) addresses of MuJoCo's C functions ``names`` in :func:`library_path` (once per
+    process and tuple of names; the caller must not write the array).
+
+    Raises:
+        OSError: the library is not found; AttributeError: it has no function of one of the names.
+    """
+    key = tuple(names)
+    if key not in _tables:
+        lib = library_path()
+        _tables[key] = np.array([c_address(lib, name) for name in key], dtype=np.int64)
+    return _tables[key]
 
 
 def function_table() -> NDArray[np.int64]:
     """(len(FUNCTIONS),) addresses of the :data:`FUNCTIONS` (once per process)."""
-    global _table
-    if _table is None:
-        lib = _library()
-        _table = np.array(
-            [ctypes.cast(getattr(lib, name), ctypes.c_void_p).value for name in FUNCTIONS], dtype=np.int64
-        )
-    return _table
-
-
-def _ptr(builder: Any, value: Any) -> Any:
-    return builder.inttoptr(value, ir.IntType(8).as_pointer())
-
-
-def _call(builder: Any, fn: Any, args: list[Any], arg_types: list[Any]) -> None:
-    fnty = ir.FunctionType(ir.VoidType(), arg_types)
-    builder.call(builder.inttoptr(fn, fnty.as_pointer()), args)
-
-
-_VOIDP = ir.IntType(8).as_pointer()
-_INT = ir.IntType(32)
-
-
-@intrinsic
-def _call_md(typingctx: Any, fn: Any, m: Any, d: Any) -> Any:
-    """``fn(m, d)``: ``void (const mjModel*, mjData*)`` (``mj_kinematics``, ``mj_comPos``, ``mj_crb``,
-    ``mj_comVel``, ``mj_passive``); all three arguments are addresses (int64)."""
-    sig = types.void(types.int64, types.int64, types.int64)
-
-    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-        f, mm, dd = args
-        _call(builder, f, [_ptr(builder, mm), _ptr(builder, dd)], [_VOIDP, _VOIDP])
-        return context.get_dummy_value()
-
-    return sig, codegen
-
-
-@intrinsic
-def _call_rne(typingctx: Any, fn: Any, m: Any, d: Any, flg_acc: Any, result: Any) -> Any:
-    """``mj_rne(m, d, flg_acc, result)``; ``result``: address of an (nv,) float64 buffer."""
-    sig = types.void(types.int64, types.int64, types.int64, types.int64, types.int64)
-
-    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-        f, mm, dd, flg, res = args
-        flg32 = builder.trunc(flg, _INT)
-        argv = [_ptr(builder, mm), _ptr(builder, dd), flg32, _ptr(builder, res)]
-        _call(builder, f, argv, [_VOIDP, _VOIDP, _INT, _VOIDP])
-        return context.get_dummy_value()
-
-    return sig, codegen
-
-
-@intrinsic
-def _call_mulm(typingctx: Any, fn: Any, m: Any, d: Any, res: Any, vec: Any) -> Any:
-    """``mj_mulM(m, d, res, vec)``: ``res = M vec``; ``res``, ``vec``: addresses of (nv,) buffers."""
-    sig = types.void(types.int64, types.int64, types.int64, types.int64, types.int64)
-
-    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-        f, mm, dd, r, v = args
-        argv = [_ptr(builder, mm), _ptr(builder, dd), _ptr(builder, r), _ptr(builder, v)]
-        _call(builder, f, argv, [_VOIDP] * 4)
-        return context.get_dummy_value()
-
-    return sig, codegen
-
-
-@intrinsic
-def _call_jac(typingctx: Any, fn: Any, m: Any, d: Any, jacp: Any, jacr: Any, point: Any, body: Any) -> Any:
-    """``mj_jac(m, d, jacp, jacr, point, body)``; ``jacp``, ``jacr``: addresses of (3, nv) buffers,
-    ``point``: address of 3 float64."""
-    sig = types.void(*([types.int64] * 7))
-
-    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-        f, mm, dd, jp, jr, pt, b = args
-        argv = [_ptr(builder, x) for x in (mm, dd, jp, jr, pt)] + [builder.trunc(b, _INT)]
-        _call(builder, f, argv, [_VOIDP] * 5 + [_INT])
-        return context.get_dummy_value()
-
-    return sig, codegen
-
-
-@intrinsic
-def _call_mat2quat(typingctx: Any, fn: Any, quat: Any, mat: Any) -> Any:
-    """``mju_mat2Quat(quat, mat)``; addresses of 4 and 9 float64."""
-    sig = types.void(types.int64, types.int64, types.int64)
-
-    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-        f, q, mt = args
-        _call(builder, f, [_ptr(builder, q), _ptr(builder, mt)], [_VOIDP, _VOIDP])
-        return context.get_dummy_value()
-
-    return sig, codegen
+    return addresses(FUNCTIONS)
 
 
 def _pointer(nbtype: Any) -> Any:
@@ -256,11 +185,3 @@ def arg_table(args: tuple[Any, ...], kinds: list[str]) -> tuple[NDArray[np.int64
         else:
             T[4 * i] = int(a)
     return T, S
-
-
-# typed as Any for mypy (numba's intrinsic objects take the typing context as a first argument)
-call_md: Any = _call_md
-call_rne: Any = _call_rne
-call_mulm: Any = _call_mulm
-call_jac: Any = _call_jac
-call_mat2quat: Any = _call_mat2quat

@@ -16,8 +16,6 @@ the controller builds its own contact and loop-closure rows); the simulated mode
 from __future__ import annotations
 
 import copy
-import glob
-import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -25,7 +23,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from hlip.numba_ccall import c_address
+from hlip.robots import mujoco_native
 from hlip.robots.cassie import kernels
 from hlip.robots.cassie import spec as cst
 from hlip.robots.observation import Observation
@@ -79,17 +77,14 @@ def spring_dofs(model: mujoco.MjModel) -> NDArray[np.int64]:
     )
 
 
-def _mujoco_functions(names: Sequence[str] = kernels.MJ_FUNCTIONS) -> NDArray[np.uint64] | None:
+def _mujoco_functions(names: Sequence[str] = kernels.MJ_FUNCTIONS) -> NDArray[np.int64] | None:
     """Addresses of the MuJoCo C functions ``names`` (default
-    :data:`hlip.robots.cassie.kernels.MJ_FUNCTIONS`) in the library the bindings load (the
-    ``libmujoco`` next to them); None when it is not found."""
-    libs = sorted(glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "libmujoco*")))
-    for lib in libs:
-        try:
-            return np.array([c_address(lib, f) for f in names], dtype=np.uint64)
-        except (OSError, AttributeError):
-            continue
-    return None
+    :data:`hlip.robots.cassie.kernels.MJ_FUNCTIONS`) in the library the bindings load
+    (:func:`hlip.robots.mujoco_native.addresses`); None when it is not found."""
+    try:
+        return mujoco_native.addresses(names)
+    except (OSError, AttributeError):
+        return None
 
 
 # per stance set (sides): the feet indices for the contact kernel and the (row offset, kind) list

@@ -8,7 +8,8 @@
 calls through the bindings and some forty small numpy operations a tick, whose per-call overhead
 was most of the estimator's cost. :class:`FusedTick` does the same tick in one compiled call
 (:func:`_tick`), on the same objects' arrays (their state advances exactly as theirs would), with
-MuJoCo's C functions called from compiled code (:mod:`hlip.robots.mujoco_native`) and no
+MuJoCo's C functions called from compiled code (:mod:`hlip.numba_ccall`, addresses and argument
+tables from :mod:`hlip.robots.mujoco_native`) and no
 allocation outside the compiled kernels. It calls the stages' own kernels (``_encoders``,
 ``chain_terms``, ``compliant_loops``, ``newton_step``, the observer's ``_stages_step`` ...
 ``_state_machine``, ``foot_covariances``, the InEKF's ``update`` and ``propagate``); the glue
@@ -34,6 +35,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from hlip import numba_cache
+from hlip.numba_ccall import call_p2, call_p2ip, call_p4, call_p5i
 from hlip.robots import mujoco_native as mjn
 from hlip.robots.cassie import chain_kernels as ck
 from hlip.robots.cassie.closed_chain import ClosedChainSolver
@@ -108,7 +110,7 @@ def _tail(
     out[:nq] = q_joints
     out[nq : nq + nv] = qd_joints
     o = nq + nv
-    mjn.call_mat2quat(fns[_MAT2QUAT], out[o : o + 4].ctypes.data, R.ctypes.data)
+    call_p2(fns[_MAT2QUAT], out[o : o + 4].ctypes.data, R.ctypes.data)
     out[o + 4 : o + 7] = gyro
     pelvis_velocity(R, v, out[o + 4 : o + 7], r_imu, out[o + 7 : o + 10])
 
@@ -175,7 +177,7 @@ def _tick(
     for i in range(meas_qadr.shape[0]):
         c_qpos[meas_qadr[i]] = q_meas[i]
     it = 0
-    mjn.call_md(fns[_KIN], cm, cd)
+    call_p2(fns[_KIN], cm, cd)
     worst = ck.chain_terms(
         c_xpos, c_xmat, c_xanchor, c_xaxis, pt_body, pt_local, col_kind, col_jnt, col_body, col_axis, anc,
         n_loop, pts, jac, res, jl,
@@ -190,7 +192,7 @@ def _tick(
             ck.dls_operator_into(jl, n_x, damping, w_a, w_y, op)
             state[_S_HAVE_OP] = 1
         ck.newton_step(op, res, c_qpos, x_qadr, x_ball)
-        mjn.call_md(fns[_KIN], cm, cd)
+        call_p2(fns[_KIN], cm, cd)
         worst = ck.chain_terms(
             c_xpos, c_xmat, c_xanchor, c_xaxis, pt_body, pt_local, col_kind, col_jnt, col_body, col_axis,
             anc, n_loop, pts, jac, res, jl,
@@ -220,7 +222,7 @@ def _tick(
     fstate[0] = worst
     state[_S_ITER] = it
     # ---- contact: the momentum observer at the filter's previous estimate (CassieEstimator.detect)
-    mjn.call_mat2quat(fns[_MAT2QUAT], k_quat.ctypes.data, R.ctypes.data)
+    call_p2(fns[_MAT2QUAT], k_quat.ctypes.data, R.ctypes.data)
     pelvis_velocity(R, v, gyro, r_imu, k_vpel)
     k_qd[0:3] = k_vpel
     k_qd[3:6] = gyro
@@ -229,24 +231,24 @@ def _tick(
     if started:
         for i in range(k_qd.shape[0]):
             dq[i] = k_qd[i] - qd_prev[i]
-        mjn.call_mulm(fns[_MULM], km, kd, mdq.ctypes.data, dq.ctypes.data)
+        call_p4(fns[_MULM], km, kd, mdq.ctypes.data, dq.ctypes.data)
         _stage_input(mdq, inv_dt, tau_prev, k_x)
         _stages_step(stages, k_x, k_alpha)
         static[:] = force_prev
     k_qpos[3:7] = k_quat
     k_qpos[7:] = q_joints
     k_qvel[:] = k_qd
-    mjn.call_md(fns[_KIN], km, kd)
-    mjn.call_md(fns[_COMPOS], km, kd)
-    mjn.call_md(fns[_CRB], km, kd)
-    mjn.call_md(fns[_COMVEL], km, kd)
-    mjn.call_md(fns[_PASSIVE], km, kd)
-    mjn.call_rne(fns[_RNE], km, kd, 0, bias.ctypes.data)
+    call_p2(fns[_KIN], km, kd)
+    call_p2(fns[_COMPOS], km, kd)
+    call_p2(fns[_CRB], km, kd)
+    call_p2(fns[_COMVEL], km, kd)
+    call_p2(fns[_PASSIVE], km, kd)
+    call_p2ip(fns[_RNE], km, kd, 0, bias.ctypes.data)
     _split_forces(bias, k_passive, tau_in, act_dof, gear, lo, hi, filter_torques, force_prev, tau_prev)
     qd_prev[:] = k_qd
     if started:
         for leg in range(2):
-            mjn.call_jac(
+            call_p5i(
                 fns[_JAC], km, kd, jacp[leg].ctypes.data, jacr[leg].ctypes.data,
                 k_geom_xpos[foot_geom[leg]].ctypes.data, foot_body[leg],
             )  # fmt: skip
