@@ -20,48 +20,6 @@ FloatArray = NDArray[np.float64]
 
 
 @njit(cache=True)
-def _skew(w: FloatArray) -> FloatArray:
-    out = np.zeros((3, 3))
-    out[0, 1], out[0, 2], out[1, 2] = -w[2], w[1], -w[0]
-    out[1, 0], out[2, 0], out[2, 1] = w[2], -w[1], w[0]
-    return out
-
-
-@njit(cache=True)
-def _exp_so3(phi: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Rodrigues' formula and the left Jacobian of SO(3)."""
-    t2 = phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2]
-    k = _skew(phi)
-    k2 = k @ k
-    if t2 < 1e-12:
-        a, b, c = 1.0, 0.5, 1.0 / 6.0
-        a2 = 0.5
-    else:
-        t = math.sqrt(t2)
-        a = math.sin(t) / t
-        a2 = (1.0 - math.cos(t)) / t2
-        b = a2
-        c = (t - math.sin(t)) / (t2 * t)
-    R = np.eye(3) + a * k + a2 * k2
-    J = np.eye(3) + b * k + c * k2
-    return R, J
-
-
-@njit(cache=True)
-def _store_covariance(P: FloatArray, Pn: FloatArray, active: np.ndarray) -> None:
-    """``P = sym(Pn)`` with the rows and columns of every inactive foot (state block
-    ``9 + 3 f : 12 + 3 f``) zeroed: a foot out of contact carries no covariance."""
-    n = Pn.shape[0]
-    for f in range(active.shape[0]):
-        if not active[f]:
-            for i in range(9 + 3 * f, 12 + 3 * f):
-                for j in range(n):
-                    Pn[i, j] = 0.0
-                    Pn[j, i] = 0.0
-    P[:, :] = 0.5 * (Pn + Pn.T)
-
-
-@njit(cache=True)
 def propagate(
     R: FloatArray,
     v: FloatArray,
@@ -78,48 +36,10 @@ def propagate(
     sd2: float,
 ) -> None:
     """One IMU sample: covariance ``Phi P Phi^T + Phi G Qc G^T Phi^T dt`` (``G = Ad_X`` on the noise),
-    then the mean; ``sg2``, ``sa2``, ``sd2`` are the gyro, accelerometer and contact noise densities."""
-    n = P.shape[0]
-    nf = d.shape[0]
-    gx = _skew(g)
-    phi = np.eye(n)
-    for i in range(3):
-        for j in range(3):
-            phi[3 + i, j] = gx[i, j] * dt
-            phi[6 + i, j] = 0.5 * dt * dt * gx[i, j]
-        phi[6 + i, 3 + i] = dt
-    G = np.zeros((n, 6 + 3 * nf))
-    qc = np.empty(6 + 3 * nf)
-    vR = _skew(v) @ R
-    pR = _skew(p) @ R
-    for i in range(3):
-        for j in range(3):
-            G[i, j] = R[i, j]
-            G[3 + i, j] = vR[i, j]
-            G[3 + i, 3 + j] = R[i, j]
-            G[6 + i, j] = pR[i, j]
-    for f in range(nf):
-        if active[f]:
-            dR = _skew(d[f]) @ R
-            for i in range(3):
-                for j in range(3):
-                    G[9 + 3 * f + i, j] = dR[i, j]
-                    G[9 + 3 * f + i, 6 + 3 * f + j] = R[i, j]
-    for i in range(3):
-        qc[i] = sg2
-        qc[3 + i] = sa2
-    for i in range(3 * nf):
-        qc[6 + i] = sd2
-    PG = phi @ G
-    PGq = PG * qc
-    Pn = phi @ P @ phi.T + (PGq @ PG.T) * dt
-    _store_covariance(P, Pn, active)
-    acc_w = R @ accel + g
-    for i in range(3):
-        p[i] += v[i] * dt + 0.5 * dt * dt * acc_w[i]
-        v[i] += acc_w[i] * dt
-    dR, _ = _exp_so3(gyro * dt)
-    R[:, :] = R @ dR
+    then the mean; ``sg2``, ``sa2``, ``sd2`` are the gyro, accelerometer and contact noise densities.
+    (:func:`propagate_ws` in a fresh workspace.)"""
+    w = np.empty(workspace_size(P.shape[0], d.shape[0]))
+    propagate_ws(R, v, p, d, active, P, gyro, accel, dt, g, sg2, sa2, sd2, w)
 
 
 @njit(cache=True)
@@ -136,56 +56,19 @@ def update(
     k2: float,
 ) -> None:
     """Leg-kinematics update of the feet flagged in ``rows`` (each active): ``z = R h + p - d``,
-    ``H = [0, 0, -I, I_j]``, ``N = R (cov + k2 I) R^T``; ``X <- exp(K z) X``, Joseph-form ``P``."""
-    n = P.shape[0]
-    nf = d.shape[0]
-    m = 0
-    for f in range(nf):
-        if rows[f]:
-            m += 3
-    if m == 0:
-        return
-    H = np.zeros((m, n))
-    z = np.zeros(m)
-    N = np.zeros((m, m))
-    r = 0
-    for f in range(nf):
-        if not rows[f]:
-            continue
-        c = cov_body[f].copy()
-        for i in range(3):
-            c[i, i] += k2
-        Nw = R @ c @ R.T
-        zw = R @ h[f]
-        for i in range(3):
-            H[r + i, 6 + i] = -1.0
-            H[r + i, 9 + 3 * f + i] = 1.0
-            z[r + i] = zw[i] + p[i] - d[f, i]
-            for j in range(3):
-                N[r + i, r + j] = Nw[i, j]
-        r += 3
-    PHt = P @ H.T
-    S = H @ PHt + N
-    K = np.linalg.solve(S, PHt.T).T
-    delta = K @ z
-    dR, J = _exp_so3(delta[0:3])
-    R[:, :] = dR @ R
-    v[:] = dR @ v + J @ delta[3:6]
-    p[:] = dR @ p + J @ delta[6:9]
-    for f in range(nf):
-        if active[f]:
-            d[f] = dR @ d[f] + J @ delta[9 + 3 * f : 12 + 3 * f]
-    IKH = np.eye(n) - K @ H
-    Pn = IKH @ P @ IKH.T + K @ N @ K.T
-    _store_covariance(P, Pn, active)
+    ``H = [0, 0, -I, I_j]``, ``N = R (cov + k2 I) R^T``; ``X <- exp(K z) X``, Joseph-form ``P``.
+    (:func:`update_ws` in a fresh workspace.)"""
+    w = np.empty(workspace_size(P.shape[0], d.shape[0]))
+    update_ws(R, v, p, d, active, P, rows, h, cov_body, k2, w)
 
 
 # ---------------------------------------------------------------------------------------------------
-# The same two steps without allocation (the estimator's fused tick): every product is the same
-# BLAS call into a slice of one workspace ``w`` (:func:`workspace_size`), every elementwise step the
-# same operation in the same order, so the results are bit-identical to :func:`propagate` and
-# :func:`update` (tests/test_estimator_fused.py checks them against each other through the filter).
-# The one allocation left is ``np.linalg.solve`` (LAPACK ``gesv`` copies its operands).
+# The two steps without allocation (the estimator's fused tick calls them directly; :func:`propagate`
+# and :func:`update` give them a fresh workspace): every product is a BLAS call into a slice of one
+# workspace ``w`` (:func:`workspace_size`). They replaced the allocating forms bit for bit (the same
+# products and elementwise steps in the same order; tests/test_estimator_fused.py compared the two
+# paths through the filter before they were merged into one). The one allocation left is
+# ``np.linalg.solve`` (LAPACK ``gesv`` copies its operands).
 
 
 @njit(cache=True)
