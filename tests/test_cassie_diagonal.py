@@ -37,7 +37,9 @@ def test_residual_on_the_horizon_map_is_zero_on_the_hlip() -> None:
     rounding, whatever the state); on the T_SSP map the same steps leave a residual of several cm."""
     t_ssp = EARLY[0]
     gp = GaitParams(model_error="w", touchdown_time="realised", model_error_map="horizon")
-    _, p = _walk(gp, t_ssp, (0.6, 0.2), n=12)
+    # 20 steps: the horizon's window (5 SSPs per stance) is full by step 10, the residual window
+    # (3 per stance) then holds only residuals on the horizon's map
+    _, p = _walk(gp, t_ssp, (0.6, 0.2), n=20)
     w = p.model_error()
     assert np.abs(w["w_left"]).max() < 1e-9 and np.abs(w["w_right"]).max() < 1e-9, w
     _, p_nom = _walk(

@@ -90,15 +90,32 @@ def test_bad_leg_target_is_refused() -> None:
 
 
 @pytest.mark.slow
-def test_sp2_walks_at_one_metre_per_second_with_the_hip_level() -> None:
-    """sP2-cP2 at (1.0, 0) with the defaults: on main (fixed-length legs) the COM dropped 4.5 cm at the
-    end of each long SSP, the DSP lost 0.1-0.24 m/s and the robot fell at 9.0 s. With
-    ``leg_target="height"``: no fall, within tolerance ((0.940, 0.034) measured, last 2 s), the COM
-    between 0.80 and 0.88 m over 6-10 s (main before the fall: 0.75-0.99), torque saturation on 0.35 %
-    of the ticks (docs/cassie.md *Speed*)."""
+@pytest.mark.parametrize(
+    "horizon",
+    [
+        "auto",
+        pytest.param(
+            "realised",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="the default horizon (realised, 5 SSPs) drifts sideways at 1.0 m/s on sP2: vy "
+                "+0.10 (cP2), no fall (docs/cassie.md, The horizon's window)",
+            ),
+        ),
+    ],
+)
+def test_sp2_walks_at_one_metre_per_second_with_the_hip_level(horizon: str) -> None:
+    """sP2-cP2 at (1.0, 0): with fixed-length legs the COM dropped 4.5 cm at the end of each long SSP,
+    the DSP lost 0.1-0.24 m/s and the robot fell at 9.0 s. With ``leg_target="height"`` and the T_SSP
+    horizon (``touchdown_time="auto"``): no fall, within tolerance ((0.940, 0.034) measured, last 2 s),
+    the COM between 0.80 and 0.88 m over 6-10 s (before the fall: 0.75-0.99), torque saturation on
+    0.35 % of the ticks (docs/cassie.md *Speed*). With the default realised horizon the walk does not
+    fall but drifts sideways ((0.942, +0.100)): a strict xfail."""
+    from hlip.config import set_dotted
     from hlip.sim.walk import WalkConfig, run_walk
 
-    log = run_walk(WalkConfig(sagittal="p2", coronal="p2", velocity=(1.0, 0.0)))
+    cfg = WalkConfig(sagittal="p2", coronal="p2", velocity=(1.0, 0.0))
+    log = run_walk(set_dotted(cfg, "planner.gait.touchdown_time", horizon))
     assert not log.fell()
     vx, vy = log.final_velocity(2.0)
     assert _within(vx, 1.0) and _within(vy, 0.0), (vx, vy)

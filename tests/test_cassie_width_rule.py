@@ -59,6 +59,8 @@ def _walk(sagittal: str, coronal: str, vy: float):
     cfg = set_dotted(cfg, "planner.gait.coronal_width_rule", "margin")
     # measured with the fixed-length leg targets (issue 9 (f)); with the level hip of *Speed* (the
     # default since) sP2-cP1 gives (0, +0.245) / (0, -0.280): mirrored 0.035 apart (docs/cassie.md)
+    # and with the T_SSP horizon of the compensation (touchdown_time="auto", the default then)
+    cfg = set_dotted(cfg, "planner.gait.touchdown_time", "auto")
     return run_walk(set_dotted(cfg, "planner.gait.leg_target", "length"))
 
 

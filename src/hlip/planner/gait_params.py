@@ -77,8 +77,11 @@ class GaitParams:
     # model_error_map: reaches the forward diagonals, but gait 3 overshoots with --qp clf and with the
     # estimator, issue 9 (e)), "auto" (realised with model_error="off", nominal with the compensation,
     # issue 9 (d)) or "sagittal" (realised in the sagittal plane, as "auto" in the coronal one: the
-    # forward speed at 0.3-1.0 m/s, docs/cassie.md *Speed*)
-    touchdown_time: Literal["nominal", "realised", "auto", "sagittal"] = "auto"
+    # forward speed at 0.3-1.0 m/s, docs/cassie.md *Speed*). Default "realised" (with
+    # touchdown_window = 5): the envelope 38 / 6 / 0 against "auto"'s 30 / 14 / 0, the seed gaits the
+    # same on both windows; it loses sP2 (1.0, 0) (vy +0.07 / +0.10, no fall; docs/cassie.md, *The
+    # horizon's window*). Without the compensation "realised" and "auto" are the same horizon.
+    touchdown_time: Literal["nominal", "realised", "auto", "sagittal"] = "realised"
     # SSPs of the same stance in the realised horizon's median: with the compensation (model_error
     # "w" / "w+step") touchdown_window, with model_error="off" touchdown_window_off. With the
     # compensation the fixed-point solve is on the horizon's step-to-step maps
@@ -86,7 +89,7 @@ class GaitParams:
     # the correction at every touchdown ("realised": sP2 (1.0, 0) falls; with 5 it walks); without
     # it the law alone follows the spread harmlessly and 3 follows a command change one stride sooner
     # (gaits 2, 3 with the compensation off); docs/cassie.md, *Envelope*, *The horizon's window*
-    touchdown_window: int = 3
+    touchdown_window: int = 5
     touchdown_window_off: int = 3
     # the step-to-step map the compensation's residual w refers to (StepPlanner._map): "nominal"
     # (T_SSP) or "horizon" (each stance's SSP lasting the law's horizon, expected_ssp_s; the same
