@@ -30,6 +30,7 @@ from hlip.errors import InvalidParameter
 from hlip.orbits import Stance, p2_orbit_from_step_width
 from hlip.params import HLIPParams
 from hlip.planner.gait_params import GaitParams
+from hlip.planner.step_law import N_PAR, step_law
 from hlip.stepping import P1Stepping, P2Stepping, SteppingController
 
 __all__ = ["StepPlanner"]
@@ -101,6 +102,8 @@ class StepPlanner:
         self._t_end = {s: self.params.t_ssp for s in Stance}
         self._corr = {s: np.zeros(2) for s in Stance}
         self._shift = {s: np.zeros(2) for s in Stance}
+        # the compiled step law's constants (hlip.planner.step_law), rebuilt when they change
+        self.law_table = np.zeros(N_PAR)
         self.set_velocity(velocity)
 
     def set_velocity(self, velocity: tuple[float, float]) -> None:
@@ -129,6 +132,7 @@ class StepPlanner:
             ]
         )
         self._corr = {s: self._correction(s) for s in Stance}
+        self._refresh_law_table()
 
     def set_command(self, sagittal: str, coronal: str, velocity: tuple[float, float]) -> None:
         """Switch the orbit kinds ("p1" / "p2" per plane) and the velocity at once (e.g. the
@@ -187,6 +191,7 @@ class StepPlanner:
             if (self.realised_horizon or self.plane_realised(0)) and len(d) == d.maxlen:
                 self._t_end[stance] = min(float(np.median(np.asarray(d))), self.params.t_ssp)
         self._corr = {s: self._correction(s) for s in Stance}
+        self._refresh_law_table()
 
     def law_input(
         self, state: tuple[float, float, float, float], t_in_ssp_s: float, stance: Stance
@@ -216,6 +221,7 @@ class StepPlanner:
         self._t_end = {s: self.params.t_ssp for s in Stance}
         self._last_td = None
         self._corr = {s: self._correction(s) for s in Stance}
+        self._refresh_law_table()
 
     def model_error(self) -> dict[str, list[float]]:
         """Current estimates (for logging): w per stance (per plane: [position, velocity]) and d."""
@@ -495,3 +501,55 @@ class StepPlanner:
         w = self.gp.min_step_width_m
         ly = min(ly, -w) if stance is Stance.LEFT else max(ly, w)
         return lx, ly
+
+    # ------------------------------------------------------------ compiled fast path
+    def _refresh_law_table(self) -> None:
+        """Rebuild :attr:`law_table` (layout: :mod:`hlip.planner.step_law`) from the current laws,
+        horizons, corrections and offsets; called by every method that changes one of them."""
+        par = self.law_table
+        par[0] = self.params.lam
+        par[1] = self.params.t_dsp
+        par[2] = self.gp.min_step_width_m
+        par[3] = 1.0 if self.foot_pivot or (self.coronal_kind == "p1" and self.gp.cp1_predict_about_foot) else 0.0
+        for p, c in enumerate((self.sagittal, self.coronal)):
+            b = 4 + 5 * p
+            if isinstance(c, P1Stepping):
+                par[b : b + 4] = (1.0, self.params.sigma1, 0.0, c.gain)
+            elif isinstance(c, P2Stepping):
+                par[b : b + 4] = (2.0, self.params.sigma2, c.orbit.d2, c.gain)
+            else:  # pragma: no cover - _plane_controller builds P1 / P2 only
+                raise TypeError(f"no compiled law for {type(c).__name__}")
+        for i, st in enumerate((Stance.LEFT, Stance.RIGHT)):
+            b = 14 + 9 * i
+            v_pre = [
+                float(c.orbit.states.v_pre if isinstance(c, P1Stepping) else c.orbit.stance(st).v_pre)
+                for c in (self.sagittal, self.coronal)
+            ]
+            corr = self._corr[st]
+            cso = 0.0 if self.gp.cp1_mode == "offset-step" else self.coronal_offset_m(st)
+            par[b : b + 9] = (
+                self.expected_ssp_s(st, 0),
+                self.expected_ssp_s(st, 1),
+                v_pre[0],
+                v_pre[1],
+                float(corr[0]),
+                float(corr[1]),
+                self.coronal_offset_m(st),
+                self.coronal_offset_m(st.other),
+                cso,
+            )
+
+    def desired_steps_into(
+        self,
+        out: np.ndarray,
+        x_m: float,
+        vx_m_s: float,
+        y_m: float,
+        vy_m_s: float,
+        t_in_ssp_s: float,
+        stance: Stance,
+    ) -> None:
+        """:meth:`desired_steps` written into ``out[0:2]`` (float64) by the compiled kernel
+        :func:`hlip.planner.step_law.step_law`: the same operations in the same order, so the same
+        floats (tests/test_step_law_kernel.py); the controller's per-tick path."""
+        step_law(self.law_table, x_m, vx_m_s, y_m, vy_m_s, t_in_ssp_s, 0 if stance is Stance.LEFT else 1, out)

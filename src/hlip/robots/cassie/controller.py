@@ -210,7 +210,7 @@ class CassieController:
         self.sway: tuple[float, float] | None = None  # the standing sway's cubic (a2, a3)
         self.n_fail = 0
         self.last_desired_step = np.zeros(2)
-        self._plan: tuple[float, float] | None = None
+        self._planned = False  # whether this SSP's step law has been evaluated (into _plan_arr)
         self._plan_tick = 0
         self._plan_ts = 0.0
         self._plan_rate = np.zeros(2)
@@ -446,7 +446,7 @@ class CassieController:
             if v != self.planner.velocity:
                 self.planner.set_velocity(v)
             self._ramp_done = v == self.cfg.velocity and t >= self.cfg.command_time_s
-        self._plan, self._plan_tick = None, 0
+        self._planned, self._plan_tick = False, 0
         self._plan_rate[:] = 0.0
         stance = self.stance
         swing = _side(stance.other)
@@ -515,13 +515,16 @@ class CassieController:
             Lp = Lpd = Lpdd = 0.0
         # the H-LIP step law is re-evaluated every `planner_decimation` ticks (2 ms): its output is
         # smooth and the closed-form prediction costs more than the rest of the targets
-        if self._plan_tick % self.cfg.planner.decimation == 0 or self._plan is None:
+        # (StepPlanner.desired_steps_into: the compiled step law, desired_steps' floats)
+        if self._plan_tick % self.cfg.planner.decimation == 0 or not self._planned:
             x, vx, y, vy = self._hlip_state(s)
-            self._plan = self.planner.desired_steps(x, vx, y, vy, ts, self.stance)
-            self._plan_arr[:] = self._plan
+            plan = self._plan_arr
+            self.planner.desired_steps_into(plan, x, vx, y, vy, ts, self.stance)
+            self._planned = True
             self._plan_ts = ts
             if self.cfg.planner.step_rate_feedforward or gp.step_rate_model == "pivot":
-                r = self.planner.desired_step_rates(x, vx, y, vy, ts, self.stance, self._plan)
+                steps = (float(plan[0]), float(plan[1]))
+                r = self.planner.desired_step_rates(x, vx, y, vy, ts, self.stance, steps)
                 self._plan_rate[:] = r
         self._plan_tick += 1
         # between evaluations the plan moves on at its rate (zero unless step_rate_feedforward)

@@ -1,0 +1,113 @@
+"""Where the tick's time goes, block by block: thread CPU time per tick of each part of
+``CassieController.step`` on a closed-loop walk (``--duration`` s: stand 1 s, step in place,
+``--velocity`` from t = 2 s, as ``benchmarks/bench_cassie.py``).
+
+Each block is wrapped with a ``time.thread_time_ns`` timer (inclusive of what it calls; a wrapper
+adds ~0.2-0.4 us, counted in its block): the kinematics update (compiled), the domain machine
+(with the touchdown test), the SSP / DSP targets and inside them the outputs kernel, the aSLIP
+profile, the H-LIP state, the planner's step law (``StepPlanner.desired_steps``, every
+``planner.decimation``-th SSP tick) and its rate, the target kernel; the contact rows, the QP
+build + solve (compiled). ``glue`` is the tick less the blocks (attribute lookups, QPInputs and
+TickInfo, the loop rows call, the weights look-up). Printed per block: calls, us per call
+(mean), us per tick (total / ticks) and the share of the tick.
+
+    MENAGERIE_ROOT=../shared/menagerie .venv/bin/python benchmarks/bench_tick_python.py \
+        [--duration 3] [--velocity VX VY]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from collections.abc import Callable
+from typing import Any
+
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+from hlip.robots.cassie import controller as cm  # noqa: E402
+from hlip.robots.cassie import load_model  # noqa: E402
+from hlip.sim.backend import MujocoBackend  # noqa: E402
+from hlip.sim.loop import warm_up  # noqa: E402
+from hlip.sim.walk import WalkConfig, controller_config  # noqa: E402
+
+
+def _wrap(fn: Callable[..., Any], acc: dict[str, list[int]], name: str) -> Callable[..., Any]:
+    rec = acc.setdefault(name, [0, 0])
+    clock = time.thread_time_ns
+
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        t0 = clock()
+        out = fn(*args, **kwargs)
+        rec[0] += clock() - t0
+        rec[1] += 1
+        return out
+
+    return wrapper
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--duration", type=float, default=3.0)
+    p.add_argument("--velocity", type=float, nargs=2, default=(0.2, 0.0))
+    a = p.parse_args(argv)
+    if hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
+    model = load_model()
+    warm_up(model)
+    acc: dict[str, list[int]] = {}
+    # module-level callees of the controller
+    for name in ("ssp_outputs", "build_and_solve"):
+        setattr(cm, name, _wrap(getattr(cm, name), acc, name))
+    kern = cm.kernels
+    orig_kernel = kern.ssp_targets
+    kern.ssp_targets = _wrap(orig_kernel, acc, "kernels.ssp_targets")
+    try:
+        backend = MujocoBackend(model)
+        obs = backend.reset()
+        cfg = controller_config(WalkConfig(velocity=tuple(a.velocity), command_time=2.0))
+        ctl = cm.CassieController(model, cfg)
+        ctl.kin.update = _wrap(ctl.kin.update, acc, "kin.update")
+        ctl.phases.update = _wrap(ctl.phases.update, acc, "phases.update")
+        for name in ("_ssp_targets", "_dsp_targets", "_contact_rows", "_hlip_state", "_start_ssp"):
+            setattr(ctl, name, _wrap(getattr(ctl, name), acc, name))
+        if ctl.cfg.leg_profile is not None:
+            prof = ctl.cfg.leg_profile
+            object.__setattr__(ctl.cfg, "leg_profile", _Prof(prof, acc))
+        pl = ctl.planner
+        for name in ("desired_steps", "desired_step_rates", "record_touchdown"):
+            setattr(pl, name, _wrap(getattr(pl, name), acc, "planner." + name))
+        step = _wrap(ctl.step, acc, "tick")
+        n = round(a.duration / model.opt.timestep)
+        for _ in range(n):
+            cmd, _ = step(obs)
+            obs = backend.step(cmd.torques_nm)
+    finally:
+        kern.ssp_targets = orig_kernel
+    ticks = acc["tick"][1]
+    tick_ns = acc["tick"][0]
+    top = ("kin.update", "phases.update", "_ssp_targets", "_dsp_targets", "_contact_rows", "build_and_solve")
+    glue = tick_ns - sum(acc[k][0] for k in top if k in acc)
+    print(f"ticks {ticks}, tick mean {tick_ns / ticks / 1e3:.2f} us (thread CPU), load {os.getloadavg()[0]:.2f}")
+    print(f"{'block':32s} {'calls':>6s} {'us/call':>8s} {'us/tick':>8s} {'share':>6s}")
+    rows = [(k, v) for k, v in acc.items() if k != "tick" and v[1]] + [("glue (tick - top blocks)", [glue, ticks])]
+    for k, (ns, c) in rows:
+        ind = "" if k in top or k.startswith("glue") else "  "
+        print(f"{ind + k:32s} {c:6d} {ns / c / 1e3:8.2f} {ns / ticks / 1e3:8.2f} {ns / tick_ns:6.1%}")
+    return 0
+
+
+class _Prof:
+    """The aSLIP leg profile with its ``stance`` timed (the config node is frozen: a proxy)."""
+
+    def __init__(self, prof: Any, acc: dict[str, list[int]]) -> None:
+        self._p = prof
+        self.stance = _wrap(prof.stance, acc, "leg_profile.stance")
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._p, name)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
