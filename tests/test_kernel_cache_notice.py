@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+from hlip.planner import step_law
 from hlip.robots.cassie import kernels
 from hlip.robots.cassie.model import load_model
 from hlip.sim.loop import warm_up
@@ -20,6 +21,7 @@ def test_cached_after_compiling_and_the_folder_exists() -> None:
     assert kernels.cached_on_disk() is True
     assert qp_kernels.cached_on_disk() is True
     assert dual_active_set.cached_on_disk() is True  # the default QP solver is compiled by warm_up
+    assert step_law.cached_on_disk() is True  # the step law runs on warm_up's SSP tick
     folder = kernels.cache_dir()
     assert folder is not None and Path(folder).is_dir()
     assert any(p.suffix == ".nbi" for p in Path(folder).iterdir())

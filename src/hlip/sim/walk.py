@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from hlip.planner import AslipLegProfile, GaitParams
+from hlip.planner import step_law as step_law_kernel
 from hlip.robots.cassie import kernels as robot_kernels
 from hlip.robots.cassie.controller import CassieController, ControllerConfig, TickInfo
 from hlip.robots.cassie.model import load_model, torque_limits_nm
@@ -102,6 +103,7 @@ def run_walk(
         robot_kernels.cached_on_disk() is False
         or qp_kernels.cached_on_disk() is False
         or dual_active_set.cached_on_disk() is False
+        or step_law_kernel.cached_on_disk() is False
     ):
         notice(
             "compiling the controller's kernels (about 30 s, once per install and CPU; cached in "
