@@ -5,14 +5,15 @@
 Each block is wrapped with a ``time.thread_time_ns`` timer (inclusive of what it calls; a wrapper
 adds ~0.2-0.4 us, counted in its block): the kinematics update (compiled), the domain machine
 (with the touchdown test), the SSP / DSP targets and inside them the outputs kernel, the aSLIP
-profile, the H-LIP state, the planner's step law (``StepPlanner.desired_steps``, every
-``planner.decimation``-th SSP tick) and its rate, the target kernel; the contact rows, the QP
-build + solve (compiled). ``glue`` is the tick less the blocks (attribute lookups, QPInputs and
+profile, the H-LIP state, the planner's step law (``StepPlanner.desired_steps_into``, the
+compiled one, or ``desired_steps`` on a tree without it; every ``planner.decimation``-th SSP
+tick) and its rate, the target kernel; the contact rows, the QP build + solve (compiled). ``glue`` is the tick less the blocks (attribute lookups, QPInputs and
 TickInfo, the loop rows call, the weights look-up). Printed per block: calls, us per call
 (mean), us per tick (total / ticks) and the share of the tick.
 
     MENAGERIE_ROOT=../shared/menagerie .venv/bin/python benchmarks/bench_tick_python.py \
         [--duration 3] [--velocity VX VY]
+    PYTHONPATH=<baseline>/src .venv/bin/python benchmarks/bench_tick_python.py   # the baseline
 """
 
 from __future__ import annotations
@@ -76,8 +77,10 @@ def main(argv: list[str] | None = None) -> int:
             prof = ctl.cfg.leg_profile
             object.__setattr__(ctl.cfg, "leg_profile", _Prof(prof, acc))
         pl = ctl.planner
-        for name in ("desired_steps", "desired_step_rates", "record_touchdown"):
-            setattr(pl, name, _wrap(getattr(pl, name), acc, "planner." + name))
+        # desired_steps_into: the compiled step law (trees without it call desired_steps)
+        for name in ("desired_steps", "desired_steps_into", "desired_step_rates", "record_touchdown"):
+            if hasattr(pl, name):
+                setattr(pl, name, _wrap(getattr(pl, name), acc, "planner." + name))
         step = _wrap(ctl.step, acc, "tick")
         n = round(a.duration / model.opt.timestep)
         for _ in range(n):
@@ -89,9 +92,13 @@ def main(argv: list[str] | None = None) -> int:
     tick_ns = acc["tick"][0]
     top = ("kin.update", "phases.update", "_ssp_targets", "_dsp_targets", "_contact_rows", "build_and_solve")
     glue = tick_ns - sum(acc[k][0] for k in top if k in acc)
-    print(f"ticks {ticks}, tick mean {tick_ns / ticks / 1e3:.2f} us (thread CPU), load {os.getloadavg()[0]:.2f}")
+    print(
+        f"ticks {ticks}, tick mean {tick_ns / ticks / 1e3:.2f} us (thread CPU), load {os.getloadavg()[0]:.2f}"
+    )
     print(f"{'block':32s} {'calls':>6s} {'us/call':>8s} {'us/tick':>8s} {'share':>6s}")
-    rows = [(k, v) for k, v in acc.items() if k != "tick" and v[1]] + [("glue (tick - top blocks)", [glue, ticks])]
+    rows = [(k, v) for k, v in acc.items() if k != "tick" and v[1]] + [
+        ("glue (tick - top blocks)", [glue, ticks])
+    ]
     for k, (ns, c) in rows:
         ind = "" if k in top or k.startswith("glue") else "  "
         print(f"{ind + k:32s} {c:6d} {ns / c / 1e3:8.2f} {ns / ticks / 1e3:8.2f} {ns / tick_ns:6.1%}")

@@ -33,7 +33,12 @@ def _touchdowns(pl: StepPlanner, rng: np.random.Generator, k: int) -> None:
     st = Stance.LEFT
     for _ in range(k):
         sgn = 1.0 if st is Stance.LEFT else -1.0
-        state = (rng.normal(0.05, 0.02), rng.normal(0.2, 0.05), sgn * rng.normal(-0.05, 0.02), rng.normal(0, 0.1))
+        state = (
+            rng.normal(0.05, 0.02),
+            rng.normal(0.2, 0.05),
+            sgn * rng.normal(-0.05, 0.02),
+            rng.normal(0, 0.1),
+        )
         step = (rng.normal(0.1, 0.03), -sgn * rng.normal(0.22, 0.03))
         pl.record_touchdown(st, state, step, (step[0] + 0.01, step[1] - 0.01), rng.uniform(0.32, 0.37))
         st = st.other

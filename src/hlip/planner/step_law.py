@@ -69,14 +69,14 @@ def step_law(
     s = 14 + 9 * side
     # sagittal: predict to the horizon (seed Eq. 3), then the law
     tau = par[s] - t_in_ssp_s
-    if 0.0 > tau:
+    if tau < 0.0:
         tau = 0.0
     c, sh = math.cosh(lam * tau), math.sinh(lam * tau)
     xp, vxp = c * x + sh / lam * vx, lam * sh * x + c * vx
     lx = _law(par, 4, xp, vxp, par[s + 2])
     # coronal: about the real foot, then the virtual point; or about the (virtual) point throughout
     tau = par[s + 1] - t_in_ssp_s
-    if 0.0 > tau:
+    if tau < 0.0:
         tau = 0.0
     c, sh = math.cosh(lam * tau), math.sinh(lam * tau)
     cso = par[s + 8]

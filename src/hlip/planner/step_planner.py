@@ -510,7 +510,9 @@ class StepPlanner:
         par[0] = self.params.lam
         par[1] = self.params.t_dsp
         par[2] = self.gp.min_step_width_m
-        par[3] = 1.0 if self.foot_pivot or (self.coronal_kind == "p1" and self.gp.cp1_predict_about_foot) else 0.0
+        par[3] = (
+            1.0 if self.foot_pivot or (self.coronal_kind == "p1" and self.gp.cp1_predict_about_foot) else 0.0
+        )
         for p, c in enumerate((self.sagittal, self.coronal)):
             b = 4 + 5 * p
             if isinstance(c, P1Stepping):
