@@ -7,8 +7,9 @@ adds ~0.2-0.4 us, counted in its block): the kinematics update (compiled), the d
 (with the touchdown test), the SSP / DSP targets and inside them the outputs kernel, the aSLIP
 profile, the H-LIP state, the planner's step law (``StepPlanner.desired_steps_into``, the
 compiled one, or ``desired_steps`` on a tree without it; every ``planner.decimation``-th SSP
-tick) and its rate, the target kernel; the contact rows, the QP build + solve (compiled). ``glue`` is the tick less the blocks (attribute lookups, QPInputs and
-TickInfo, the loop rows call, the weights look-up). Printed per block: calls, us per call
+tick) and its rate, the target kernel; the contact rows, the QP build + solve (compiled).
+``glue`` is the tick less the blocks (attribute lookups, QPInputs and TickInfo, the loop rows
+call, the weights look-up). Printed per block: calls, us per call
 (mean), us per tick (total / ticks) and the share of the tick.
 
     MENAGERIE_ROOT=../shared/menagerie .venv/bin/python benchmarks/bench_tick_python.py \
