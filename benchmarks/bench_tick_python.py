@@ -28,6 +28,8 @@ from typing import Any
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
+import numpy as np  # noqa: E402
+
 from hlip.robots.cassie import controller as cm  # noqa: E402
 from hlip.robots.cassie import load_model  # noqa: E402
 from hlip.sim.backend import MujocoBackend  # noqa: E402
@@ -83,10 +85,18 @@ def main(argv: list[str] | None = None) -> int:
             if hasattr(pl, name):
                 setattr(pl, name, _wrap(getattr(pl, name), acc, "planner." + name))
         step = _wrap(ctl.step, acc, "tick")
+        law = acc[
+            "planner.desired_steps_into" if "planner.desired_steps_into" in acc else "planner.desired_steps"
+        ]
+        ssp = acc["_ssp_targets"]
+        per_tick: dict[str, list[int]] = {"with": [], "without": []}
         n = round(a.duration / model.opt.timestep)
         for _ in range(n):
+            n_law, n_ssp, t0 = law[1], ssp[1], acc["tick"][0]
             cmd, _ = step(obs)
             obs = backend.step(cmd.torques_nm)
+            if ssp[1] > n_ssp:
+                per_tick["with" if law[1] > n_law else "without"].append(acc["tick"][0] - t0)
     finally:
         kern.ssp_targets = orig_kernel
     ticks = acc["tick"][1]
@@ -103,6 +113,9 @@ def main(argv: list[str] | None = None) -> int:
     for k, (ns, c) in rows:
         ind = "" if k in top or k.startswith("glue") else "  "
         print(f"{ind + k:32s} {c:6d} {ns / c / 1e3:8.2f} {ns / ticks / 1e3:8.2f} {ns / tick_ns:6.1%}")
+    for k, v in per_tick.items():
+        q = np.percentile(np.asarray(v, float) / 1e3, [50, 99])
+        print(f"SSP ticks {k} the step law: {len(v)}, median {q[0]:.1f} us, p99 {q[1]:.1f} us")
     return 0
 
 
