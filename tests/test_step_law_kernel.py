@@ -116,3 +116,18 @@ def test_compiled_step_law_on_recorded_closed_loop_states(gait):
         obs = backend.step(cmd.torques_nm)
     assert len(seen) > 500
     assert all(a == b for a, b in seen)
+
+
+def test_a_law_the_kernel_does_not_know_runs_the_reference():
+    """A subclass with its own desired_steps (a new law) gets it through desired_steps_into."""
+
+    class Shifted(StepPlanner):
+        def desired_steps(self, x_m, vx_m_s, y_m, vy_m_s, t_in_ssp_s, stance):
+            lx, ly = super().desired_steps(x_m, vx_m_s, y_m, vy_m_s, t_in_ssp_s, stance)
+            return lx + 0.01, ly
+
+    pl = Shifted(GaitParams(), "p2", "p2", (0.2, 0.0))
+    out = np.empty(2)
+    pl.desired_steps_into(out, 0.02, 0.2, -0.05, 0.1, 0.1, Stance.LEFT)
+    assert (float(out[0]), float(out[1])) == pl.desired_steps(0.02, 0.2, -0.05, 0.1, 0.1, Stance.LEFT)
+    assert float(out[0]) == StepPlanner.desired_steps(pl, 0.02, 0.2, -0.05, 0.1, 0.1, Stance.LEFT)[0] + 0.01

@@ -104,6 +104,7 @@ class StepPlanner:
         self._shift = {s: np.zeros(2) for s in Stance}
         # the compiled step law's constants (hlip.planner.step_law), rebuilt when they change
         self.law_table = np.zeros(N_PAR)
+        self._compiled = False
         self.set_velocity(velocity)
 
     def set_velocity(self, velocity: tuple[float, float]) -> None:
@@ -505,22 +506,28 @@ class StepPlanner:
     # ------------------------------------------------------------ compiled fast path
     def _refresh_law_table(self) -> None:
         """Rebuild :attr:`law_table` (layout: :mod:`hlip.planner.step_law`) from the current laws,
-        horizons, corrections and offsets; called by every method that changes one of them."""
+        horizons, corrections and offsets; called by every method that changes one of them. A law
+        the kernel does not know (a plane controller other than :class:`P1Stepping` /
+        :class:`P2Stepping`, or a subclass overriding :meth:`desired_steps`) turns the compiled
+        path off: :meth:`desired_steps_into` then calls :meth:`desired_steps`."""
+        laws = (self.sagittal, self.coronal)
+        self._compiled = type(self).desired_steps is StepPlanner.desired_steps and all(
+            type(c) in (P1Stepping, P2Stepping) for c in laws
+        )
+        if not self._compiled:
+            return
         par = self.law_table
         par[0] = self.params.lam
         par[1] = self.params.t_dsp
         par[2] = self.gp.min_step_width_m
-        par[3] = (
-            1.0 if self.foot_pivot or (self.coronal_kind == "p1" and self.gp.cp1_predict_about_foot) else 0.0
-        )
-        for p, c in enumerate((self.sagittal, self.coronal)):
+        about_foot = self.foot_pivot or (self.coronal_kind == "p1" and self.gp.cp1_predict_about_foot)
+        par[3] = 1.0 if about_foot else 0.0
+        for p, c in enumerate(laws):
             b = 4 + 5 * p
             if isinstance(c, P1Stepping):
                 par[b : b + 4] = (1.0, self.params.sigma1, 0.0, c.gain)
             elif isinstance(c, P2Stepping):
                 par[b : b + 4] = (2.0, self.params.sigma2, c.orbit.d2, c.gain)
-            else:  # pragma: no cover - _plane_controller builds P1 / P2 only
-                raise TypeError(f"no compiled law for {type(c).__name__}")
         for i, st in enumerate((Stance.LEFT, Stance.RIGHT)):
             b = 14 + 9 * i
             v_pre = [
@@ -553,5 +560,10 @@ class StepPlanner:
     ) -> None:
         """:meth:`desired_steps` written into ``out[0:2]`` (float64) by the compiled kernel
         :func:`hlip.planner.step_law.step_law`: the same operations in the same order, so the same
-        floats (tests/test_step_law_kernel.py); the controller's per-tick path."""
+        floats (tests/test_step_law_kernel.py); the controller's per-tick path. A change of the law
+        in :meth:`desired_steps` needs the same change in the kernel (the test then agrees again);
+        a law the kernel does not know runs :meth:`desired_steps` (see :meth:`_refresh_law_table`)."""
+        if not self._compiled:
+            out[0:2] = self.desired_steps(x_m, vx_m_s, y_m, vy_m_s, t_in_ssp_s, stance)
+            return
         step_law(self.law_table, x_m, vx_m_s, y_m, vy_m_s, t_in_ssp_s, 0 if stance is Stance.LEFT else 1, out)
