@@ -22,6 +22,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections import deque
+from typing import get_args, get_type_hints
 
 import numpy as np
 
@@ -34,6 +35,30 @@ from hlip.planner.step_law import N_PAR, step_law
 from hlip.stepping import P1Stepping, P2Stepping, SteppingController
 
 __all__ = ["StepPlanner"]
+
+# the GaitParams options StepPlanner checks, with their choices from the fields' Literal types
+_CHOICES: dict[str, tuple[str, ...]] = {
+    key: get_args(get_type_hints(GaitParams)[key])
+    for key in (
+        "model_error",
+        "model_error_average",
+        "cp1_pivot",
+        "step_rate_model",
+        "touchdown_time",
+        "model_error_map",
+        "swing_length_ff",
+        "swing_curvature",
+        "leg_target",
+        "coronal_width_rule",
+        "model_error_state",
+    )
+}
+
+
+def _either(choices: tuple[str, ...]) -> str:
+    """``"'a', 'b' or 'c'"``: the valid range of an :class:`InvalidParameter` message."""
+    quoted = [f"'{c}'" for c in choices]
+    return ", ".join(quoted[:-1]) + " or " + quoted[-1]
 
 
 def _plane_controller(
@@ -61,30 +86,9 @@ class StepPlanner:
         self.sagittal_kind = sagittal
         self.coronal_kind = coronal
         self.params = gp.hlip()
-        if gp.model_error not in ("off", "w", "w+step"):
-            raise InvalidParameter("model_error", gp.model_error, "'off', 'w' or 'w+step'")
-        if gp.model_error_average not in ("mean", "median"):
-            raise InvalidParameter("model_error_average", gp.model_error_average, "'mean' or 'median'")
-        if gp.cp1_pivot not in ("virtual", "foot"):
-            raise InvalidParameter("cp1_pivot", gp.cp1_pivot, "'virtual' or 'foot'")
-        if gp.step_rate_model not in ("hlip", "pivot"):
-            raise InvalidParameter("step_rate_model", gp.step_rate_model, "'hlip' or 'pivot'")
-        if gp.touchdown_time not in ("nominal", "realised", "auto", "sagittal"):
-            raise InvalidParameter(
-                "touchdown_time", gp.touchdown_time, "'nominal', 'realised', 'auto' or 'sagittal'"
-            )
-        if gp.model_error_map not in ("nominal", "horizon"):
-            raise InvalidParameter("model_error_map", gp.model_error_map, "'nominal' or 'horizon'")
-        if gp.swing_length_ff not in ("height", "full"):
-            raise InvalidParameter("swing_length_ff", gp.swing_length_ff, "'height' or 'full'")
-        if gp.swing_curvature not in ("vertical", "qp"):
-            raise InvalidParameter("swing_curvature", gp.swing_curvature, "'vertical' or 'qp'")
-        if gp.leg_target not in ("length", "height"):
-            raise InvalidParameter("leg_target", gp.leg_target, "'length' or 'height'")
-        if gp.coronal_width_rule not in ("constant", "margin"):
-            raise InvalidParameter("coronal_width_rule", gp.coronal_width_rule, "'constant' or 'margin'")
-        if gp.model_error_state not in ("pre-impact", "law-input"):
-            raise InvalidParameter("model_error_state", gp.model_error_state, "'pre-impact' or 'law-input'")
+        for key, choices in _CHOICES.items():
+            if getattr(gp, key) not in choices:
+                raise InvalidParameter(key, getattr(gp, key), _either(choices))
         for key in ("touchdown_window", "touchdown_window_off"):
             n_td = getattr(gp, key)
             if not (isinstance(n_td, int) and n_td >= 1):

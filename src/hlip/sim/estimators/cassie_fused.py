@@ -247,7 +247,6 @@ def _tick(
         last = stages.shape[0] - 1
         for i in range(held.shape[0]):  # the held-foot form: r_n + (H[tau] - tau)
             held[i] = tau_stages[last, i] - tau_prev[i]
-        for i in range(held.shape[0]):
             held[i] += stages[last, i]
     k_qpos[3:7] = k_quat
     k_qpos[7:] = q_joints
