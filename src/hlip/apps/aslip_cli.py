@@ -289,6 +289,23 @@ def _f(x: float) -> float | None:
     return None if not np.isfinite(x) else float(x)
 
 
+def _add_walking_options(p: Any) -> None:
+    """The options ``walk`` and ``sweep`` share: the gait, the controller's choices, ``--json``."""
+    p.add_argument("--x-minus", type=_x_minus, default=0.05, help=_X_MINUS_HELP)
+    p.add_argument("--gait", default=None, help="gait JSON (default: cached or optimized)")
+    p.add_argument(
+        "--indexing", choices=("touchdown", "step", "domain"), default="touchdown", help=_INDEXING_HELP
+    )
+    p.add_argument("--hlip", choices=("matched", "gait"), default="matched", help=_HLIP_HELP)
+    p.add_argument("--pushoff", choices=("vertical", "length"), default="vertical", help=_PUSHOFF_HELP)
+    p.add_argument("--swing", choices=("vertical", "length"), default="vertical", help=_SWING_HELP)
+    p.add_argument("--x-minus-rule", choices=("reach", "fixed"), default="reach", help=_X_MINUS_RULE_HELP)
+    p.add_argument("--timing", choices=("realised", "gait"), default="realised", help=_TIMING_HELP)
+    p.add_argument("--flow", choices=("realised", "gait"), default="realised", help=_FLOW_HELP)
+    p.add_argument("--spring", choices=SPRINGS, default="identified", help=_SPRING_HELP)
+    p.add_argument("--json", action="store_true", help="print JSON")
+
+
 def register(subparsers: Any) -> None:
     """Add ``hlip aslip {optimize, walk, sweep}``."""
     p = subparsers.add_parser("aslip", help="aSLIP walking via H-LIP stepping (seed Sec. III)")
@@ -304,26 +321,14 @@ def register(subparsers: Any) -> None:
     w = sub.add_parser("walk", help="step in place, then walk at --velocity with H-LIP stepping")
     w.add_argument("--orbit", choices=("p1", "p2"), default="p1")
     w.add_argument("--velocity", type=_velocity, required=True, help="commanded velocity [m/s]")
-    w.add_argument("--x-minus", type=_x_minus, default=0.05, help=_X_MINUS_HELP)
     w.add_argument(
         "--duration",
         type=_duration,
         default=None,
         help="simulated time [s] (default: the command, its ramp and 24 steps)",
     )
-    w.add_argument("--gait", default=None, help="gait JSON (default: cached or optimized)")
     w.add_argument("--kd", type=_kd, default=0.0, help="Raibert-style derivative gain K_d [s]")
-    w.add_argument(
-        "--indexing", choices=("touchdown", "step", "domain"), default="touchdown", help=_INDEXING_HELP
-    )
-    w.add_argument("--hlip", choices=("matched", "gait"), default="matched", help=_HLIP_HELP)
-    w.add_argument("--pushoff", choices=("vertical", "length"), default="vertical", help=_PUSHOFF_HELP)
-    w.add_argument("--swing", choices=("vertical", "length"), default="vertical", help=_SWING_HELP)
-    w.add_argument("--x-minus-rule", choices=("reach", "fixed"), default="reach", help=_X_MINUS_RULE_HELP)
-    w.add_argument("--timing", choices=("realised", "gait"), default="realised", help=_TIMING_HELP)
-    w.add_argument("--flow", choices=("realised", "gait"), default="realised", help=_FLOW_HELP)
-    w.add_argument("--spring", choices=SPRINGS, default="identified", help=_SPRING_HELP)
-    w.add_argument("--json", action="store_true", help="print JSON")
+    _add_walking_options(w)
     w.set_defaults(func=_cmd_walk)
 
     s = sub.add_parser("sweep", help="converged walking over a range of commanded velocities")
@@ -334,17 +339,5 @@ def register(subparsers: Any) -> None:
         default=parse_velocity_range("0.1:0.9:0.1"),
         help="A:B:STEP or v1,v2,... [m/s] (default 0.1:0.9:0.1)",
     )
-    s.add_argument("--x-minus", type=_x_minus, default=0.05, help=_X_MINUS_HELP)
-    s.add_argument("--gait", default=None, help="gait JSON (default: cached or optimized)")
-    s.add_argument(
-        "--indexing", choices=("touchdown", "step", "domain"), default="touchdown", help=_INDEXING_HELP
-    )
-    s.add_argument("--hlip", choices=("matched", "gait"), default="matched", help=_HLIP_HELP)
-    s.add_argument("--pushoff", choices=("vertical", "length"), default="vertical", help=_PUSHOFF_HELP)
-    s.add_argument("--swing", choices=("vertical", "length"), default="vertical", help=_SWING_HELP)
-    s.add_argument("--x-minus-rule", choices=("reach", "fixed"), default="reach", help=_X_MINUS_RULE_HELP)
-    s.add_argument("--timing", choices=("realised", "gait"), default="realised", help=_TIMING_HELP)
-    s.add_argument("--flow", choices=("realised", "gait"), default="realised", help=_FLOW_HELP)
-    s.add_argument("--spring", choices=SPRINGS, default="identified", help=_SPRING_HELP)
-    s.add_argument("--json", action="store_true", help="print JSON")
+    _add_walking_options(s)
     s.set_defaults(func=_cmd_sweep)
