@@ -37,7 +37,7 @@ from hlip.planner import (
     swing_height_target,
     swing_length_target,
 )
-from hlip.robots.cassie import kernels
+from hlip.robots.cassie import kernels, tick_kernels
 from hlip.robots.cassie import spec as cst
 from hlip.robots.cassie.command import (
     COMMAND_PHASES,
@@ -67,8 +67,18 @@ from hlip.robots.cassie.outputs import (
 from hlip.robots.observation import Command, Observation
 from hlip.wbc.config import WbcConfig
 from hlip.wbc.domain import DomainMachine, SwitchKind
-from hlip.wbc.qp import QPInputs, QPProblem, QPResult, QPWorkspace, build_and_solve
+from hlip.wbc.qp import (
+    QPInputs,
+    QPProblem,
+    QPResult,
+    QPWorkspace,
+    _prepare,
+    _problem,
+    build_and_solve,
+    make_result,
+)
 from hlip.wbc.solvers import QPSolver, make_solver
+from hlip.wbc.solvers.dual_active_set import build_solve
 from hlip.wbc.tasks import OutputRows, indices
 
 __all__ = ["CassieController", "ControllerConfig", "TickInfo"]
@@ -144,10 +154,22 @@ class CassieController:
         model: The Cassie model (the controller's own copy of the dynamics).
         config: Settings; ``config.wbc.solver`` names the QP solver unless ``solver`` is given.
         solver: A ready :class:`hlip.wbc.solvers.QPSolver` (e.g. a test double).
+        fused: Run each tick after the kinematics and the domain / planner events as one compiled
+            call (:mod:`hlip.robots.cassie.tick_kernels`: outputs, targets, contact and loop rows,
+            QP build and solve) when it can: the active-set solver with its compiled build, MuJoCo's
+            library found, and no Python override of the targets (``swing_length_ff="full"`` with
+            ``swing_target="foot-height"``, ``swing_curvature="qp"``). False: the reference path,
+            the same kernels called one by one from Python (the same torques bit for bit,
+            tests/test_tick_fused.py). :attr:`fused` says which one runs.
     """
 
     def __init__(
-        self, model: mujoco.MjModel, config: ControllerConfig, solver: QPSolver | None = None
+        self,
+        model: mujoco.MjModel,
+        config: ControllerConfig,
+        solver: QPSolver | None = None,
+        *,
+        fused: bool = True,
     ) -> None:
         self.cfg = config
         if config.planner.velocity_estimate not in ("angular-momentum", "com"):
@@ -236,8 +258,6 @@ class CassieController:
         self._dsp_buf = tuple(np.zeros(len(DSP_OUTPUTS)) for _ in range(5))
         self._no_profile = (0.0, 0.0, 0.0)
         self._qp_ws = QPWorkspace()  # build_qp's arrays: last_problem is overwritten every tick
-        self.last_inputs: QPInputs | None = None
-        self.last_problem: QPProblem | None = None
         self.swing_z0 = 0.0
         self._weight_cache: dict[
             tuple[Domain, int, Stance | None], tuple[FloatArray, FloatArray, FloatArray]
@@ -247,6 +267,23 @@ class CassieController:
         self._tracked_td = (0.0, 0.0)
         self._yd = np.zeros(9)
         self._acc_points: list[list[float]] | None = None
+        # the fused tick (tick_kernels): where it applies, and per (domain, stance) its arrays
+        python_targets = gp.swing_curvature == "qp" or (
+            gp.swing_target == "foot-height" and gp.swing_length_ff == "full"
+        )
+        self.fused = bool(
+            fused and not python_targets and getattr(solver, "fused_kernel", None) is build_solve
+        )
+        self._fused_sets: dict[
+            tuple[Domain, Stance | None], tuple[tuple, tuple, tuple, QPInputs, QPProblem, OutputRows]
+        ] = {}
+        self._trail, self._lead = np.zeros(3), np.zeros(3)
+        self._feet = {
+            (side,): np.array([0 if side == "left" else 1], dtype=np.int64) for side in cst.SIDES
+        } | {("left", "right"): np.array([0, 1], dtype=np.int64)}
+        self._pelvis_xy = self.kin._state.qpos[0:2]
+        self._last_inputs: QPInputs | None = None
+        self.last_problem: QPProblem | None = None
 
     # ------------------------------------------------------------------ domain state (hlip.wbc.domain)
     @property
@@ -342,43 +379,15 @@ class CassieController:
             }
         if switch is not None and switch.kind is not SwitchKind.TOUCHDOWN:
             self._start_ssp(s, t)
-        # ---- outputs and targets
+        # ---- outputs, targets, rows and the QP: one compiled call (the fused tick) or the reference
         domain = phases.domain
         ssp = domain == Domain.SSP
-        if ssp:
-            out, yd, _ydd, yddd, e, edot, sides = self._ssp_targets(s, t)
+        mc = self.kin.solve_mass_c if self.fused else None
+        if mc is not None and (domain != Domain.STAND or self.stand_start is not None):
+            res, out = self._fused_tick(s, t, ssp, mc)
         else:
-            out, yd, _ydd, yddd, e, edot, sides = self._dsp_targets(s, t)
-        Jc, jc, pts = self._contact_rows(s, sides)
-        s.loop_rows(out=self._loop_out)  # the loop rows on top of the constant spring rows
-        Jh, jh = self._Jh, self._jh
-        eps, w_out, tw = self._weights(out.y.shape[0])
-        self._yd = yd
-        inp = QPInputs(
-            mass_matrix=s.mass_matrix,
-            bias_nm=s.bias_nm,
-            actuation=self.B,
-            jac_holonomic=Jh,
-            jdqd_holonomic=jh,
-            jac_contact=Jc,
-            jdqd_contact=jc,
-            contact_points=pts,
-            jac_outputs=out.jac,
-            jdqd_outputs=out.jdqd,
-            e=e,
-            edot=edot,
-            yddot_d=yddd,
-            eps=eps,
-            output_weights=w_out,
-            torque_limits_nm=self.tau_max,
-            torque_weights=tw,
-            weights=cfg.wbc.weights,
-            mass_solve=self.kin.solve_mass,
-            mass_solve_c=self.kin.solve_mass_c,
-        )
-        # build + solve, one compiled call with the active set (hlip.wbc.qp.build_and_solve)
-        res = build_and_solve(inp, self._qp_ws, self.solver, self.tau_prev)
-        self.last_inputs, self.last_problem = inp, res.problem  # for inspection and tests
+            res, out = self._reference_tick(s, t, ssp)
+        self.last_problem = res.problem  # for inspection and tests
         if not res.ok:
             self.n_fail += 1
         self.tau_prev = res.tau_nm
@@ -393,6 +402,135 @@ class CassieController:
             step_event=event,
         )
         return Command(torques_nm=res.tau_nm), info
+
+    @property
+    def last_inputs(self) -> QPInputs | None:
+        """The last tick's :class:`QPInputs` (on the controller's arrays, overwritten every tick)."""
+        return self._last_inputs
+
+    def _qp_inputs(self, s: KinematicState, out: OutputRows, Jc, jc, pts, yddd, e, edot) -> QPInputs:
+        """The QP's inputs of this tick on the state's and the controller's arrays."""
+        eps, w_out, tw = self._weights(out.y.shape[0])
+        return QPInputs(
+            mass_matrix=s.mass_matrix,
+            bias_nm=s.bias_nm,
+            actuation=self.B,
+            jac_holonomic=self._Jh,
+            jdqd_holonomic=self._jh,
+            jac_contact=Jc,
+            jdqd_contact=jc,
+            contact_points=pts,
+            jac_outputs=out.jac,
+            jdqd_outputs=out.jdqd,
+            e=e,
+            edot=edot,
+            yddot_d=yddd,
+            eps=eps,
+            output_weights=w_out,
+            torque_limits_nm=self.tau_max,
+            torque_weights=tw,
+            weights=self.cfg.wbc.weights,
+            mass_solve=self.kin.solve_mass,
+            mass_solve_c=self.kin.solve_mass_c,
+        )
+
+    def _reference_tick(self, s: KinematicState, t: float, ssp: bool) -> tuple[QPResult, OutputRows]:
+        """Outputs, targets, rows and the QP by the kernels one call each (the reference path)."""
+        if ssp:
+            out, yd, _ydd, yddd, e, edot, sides = self._ssp_targets(s, t)
+        else:
+            out, yd, _ydd, yddd, e, edot, sides = self._dsp_targets(s, t)
+        Jc, jc, pts = self._contact_rows(s, sides)
+        s.loop_rows(out=self._loop_out)  # the loop rows on top of the constant spring rows
+        self._yd = yd
+        inp = self._qp_inputs(s, out, Jc, jc, pts, yddd, e, edot)
+        # build + solve, one compiled call with the active set (hlip.wbc.qp.build_and_solve)
+        res = build_and_solve(inp, self._qp_ws, self.solver, self.tau_prev)
+        self._last_inputs = inp
+        return res, out
+
+    def _fused_set(
+        self, s: KinematicState, ssp: bool
+    ) -> tuple[tuple, tuple, tuple, QPInputs, QPProblem, OutputRows]:
+        """The fused tick's constant arguments for the current domain (and SSP stance), built at its
+        first tick: the outputs (state and row arrays), the contact and loop rows, the QP's
+        (:func:`hlip.wbc.qp._prepare` on a workspace of this set's own) and the inputs / problem
+        objects on those arrays."""
+        key = (self.domain, self.stance if ssp else None)
+        fs = self._fused_sets.get(key)
+        if fs is not None:
+            return fs
+        if ssp:
+            st = _side(self.stance)
+            out = ssp_outputs(s, st)
+            sides = self._sides[st]
+            _yd, _ydd, yddd, e, edot = self._ssp_buf
+            first: object = 0 if st == "left" else 1
+        else:
+            out = dsp_outputs(s, standing=True)
+            sides = self._both_feet
+            _yd, _ydd, yddd, e, edot = self._dsp_buf
+            first = self._pelvis_xy
+        Jc, jc, pts = s.contact_rows(sides)
+        inp = self._qp_inputs(s, out, Jc, jc, pts, yddd, e, edot)
+        ws = QPWorkspace()
+        buf, a, _ = _prepare(inp, ws)
+        assert a[2] is out.jac and a[5] is Jc  # (contiguous: _prepare passed them, not copies)
+        nu = self.nu
+        buf.Y[:nu] = self.B.T
+        buf.actuation = self.B
+        solver = self.solver
+        fn, m, d = inp.mass_solve_c  # type: ignore[misc]  # (not None: the caller checked)
+        head = (
+            s.p_points_m,
+            s.jac_points,
+            s.jdqd_points_m_s2,
+            s.rot_pelvis,
+            s.qvel,
+            first,
+            out.y,
+            out.jac,
+            out.jdqd,
+        )
+        rows = (self._feet[tuple(sides)], Jc, jc, s.plantar_bases, self._loop_out[0], self._loop_out[1])
+        qp = (
+            fn, m, d, buf.Y, buf.X, nu, s.bias_nm, self._Jh, self._jh, a[0], a[1], *a[9:26],
+            buf.u, buf.lo, buf.lb, buf.ub, solver.tol, solver.max_iter,  # type: ignore[attr-defined]
+        )  # fmt: skip
+        p = _problem(buf, inp, ws, 0.0)
+        fs = self._fused_sets[key] = (head, rows, qp, inp, p, out)
+        return fs
+
+    def _fused_tick(
+        self, s: KinematicState, t: float, ssp: bool, mc: tuple[int, int, int]
+    ) -> tuple[QPResult, OutputRows]:
+        """Outputs, targets, rows and the QP in one compiled call (:mod:`~hlip.robots.cassie.
+        tick_kernels`); the targets' scalars from Python (the planner, the aSLIP profile)."""
+        head, rows, qp, inp, p, out = self._fused_set(s, ssp)
+        t1 = time.perf_counter()
+        if ssp:
+            ts, prof, Lp, Lpd, Lpdd, level, lam2 = self._ssp_setup(s, t)
+            yd, ydd, yddd, e, edot = self._ssp_buf
+            _, V, z, status, iters, finite = tick_kernels.ssp_tick(
+                *head, self._gait_par, ts, self.swing_start_m, self.swing_z0, prof, Lp, Lpd, Lpdd,
+                self._plan_arr, self._plan_rate, self._plan_ts, self.step0, s.v_points_m_s,
+                yd, ydd, yddd, e, edot, self.last_desired_step, level, s.p_ankle_m, s.p_com_m, lam2,
+                *rows, *qp,
+            )  # fmt: skip
+        else:
+            args = self._dsp_setup(s, t, None)
+            yd, ydd, yddd, e, edot = self._dsp_buf
+            _, V, z, status, iters, finite = tick_kernels.dsp_tick(
+                *head, *args[:13], self._trail, self._lead, yd, ydd, yddd, e, edot, args[13],
+                s.v_points_m_s, s.p_ankle_m, *rows, *qp,
+            )  # fmt: skip
+        t2 = time.perf_counter()
+        self._yd = yd
+        self._last_inputs = inp
+        p.V = float(V)
+        status_text = self.solver.status_text(status)  # type: ignore[attr-defined]
+        res = make_result(p, z, status == 0, status_text, int(iters), t2 - t1, self.tau_prev, finite)
+        return res, out
 
     def _weights(self, ny: int) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Per-output CLF parameters eps [s], tracking weights and per-torque weights of the current
@@ -500,14 +638,12 @@ class CassieController:
             vy = -Lx / (m * gp.z0_m)
         return x, vx, y, vy
 
-    def _ssp_targets(self, s: KinematicState, t: float):
-        """SSP outputs, their targets and errors (:func:`hlip.robots.cassie.kernels.ssp_targets`, one
-        compiled call: the leg lengths of hlip.planner.trajectories, the swing height, the step blend);
-        the planner and the aSLIP leg profile stay in Python."""
+    def _ssp_setup(self, s: KinematicState, t: float) -> tuple[float, bool, float, float, float, bool, float]:
+        """The SSP targets' scalars from Python: the time in SSP, the aSLIP profile's stance leg
+        (flag, L, Ldot, Lddot), the planner's step law into the plan arrays when it is due, the
+        ``leg_target="height"`` flag and lambda^2; returns (ts, profile, Lp, Lpd, Lpdd, level, lam2)."""
         gp = self.cfg.planner.gait
         ts = t - self.t_domain
-        st = _side(self.stance)
-        out = ssp_outputs(s, st)
         profile = self.cfg.leg_profile
         if profile is not None:
             Lp, Lpd, Lpdd = profile.stance(gp, ts, self.stance_start_m, self.last_ssp_s)
@@ -527,17 +663,26 @@ class CassieController:
                 r = self.planner.desired_step_rates(x, vx, y, vy, ts, self.stance, steps)
                 self._plan_rate[:] = r
         self._plan_tick += 1
-        # between evaluations the plan moves on at its rate (zero unless step_rate_feedforward)
-        yd, ydd, yddd, e, edot = self._ssp_buf
         # leg_target="height": the kernel takes the stance leg's value through the level hip
         # (kernels.level_hip, hlip.planner.level_hip_length on the points; docs/cassie.md, *Speed*)
         level = gp.leg_target == "height"
+        return ts, profile is not None, Lp, Lpd, Lpdd, level, self.planner.params.lam**2 if level else 0.0
+
+    def _ssp_targets(self, s: KinematicState, t: float):
+        """SSP outputs, their targets and errors (:func:`hlip.robots.cassie.kernels.ssp_targets`, one
+        compiled call: the leg lengths of hlip.planner.trajectories, the swing height, the step blend);
+        the planner and the aSLIP leg profile stay in Python (:meth:`_ssp_setup`)."""
+        gp = self.cfg.planner.gait
+        st = _side(self.stance)
+        out = ssp_outputs(s, st)
+        ts, prof, Lp, Lpd, Lpdd, level, lam2 = self._ssp_setup(s, t)
+        # between evaluations the plan moves on at its rate (zero unless step_rate_feedforward)
+        yd, ydd, yddd, e, edot = self._ssp_buf
         kernels.ssp_targets(
-            self._gait_par, ts, self.swing_start_m, self.swing_z0, profile is not None, Lp, Lpd, Lpdd,
+            self._gait_par, ts, self.swing_start_m, self.swing_z0, prof, Lp, Lpd, Lpdd,
             self._plan_arr, self._plan_rate, self._plan_ts, self.step0,
             s.p_points_m, s.v_points_m_s, 0 if st == "left" else 1, out.y, out.jac, s.qvel,
-            yd, ydd, yddd, e, edot, self.last_desired_step,
-            level, s.p_ankle_m, s.p_com_m, self.planner.params.lam**2 if level else 0.0,
+            yd, ydd, yddd, e, edot, self.last_desired_step, level, s.p_ankle_m, s.p_com_m, lam2,
         )  # fmt: skip
         if gp.swing_target == "foot-height" and (gp.swing_length_ff == "full" or gp.swing_curvature == "qp"):
             # the swing length's whole second derivative (options; the kernel's default keeps the
@@ -599,21 +744,17 @@ class CassieController:
             ay = float(ddstep[1]) - lam2 * float(s.p_com_m[1] - fc[1])
         return swing_length_target((dx, dy), (vx, vy), (ax, ay), pz - z_st - z, vz - dz, ddz, full)
 
-    def _dsp_targets(self, s: KinematicState, t: float):
-        """Standing and walking-DSP outputs, targets and errors (one compiled call,
-        :func:`hlip.robots.cassie.kernels.dsp_targets`; the sway's cubic and the aSLIP profile's
-        values from Python)."""
+    def _dsp_setup(self, s: KinematicState, t: float, out: OutputRows | None) -> tuple:
+        """The standing / DSP targets' scalars from Python (the legs' first lengths, from ``out`` at
+        the first standing tick; the sway's cubic; the aSLIP profile's DSP legs into ``_trail`` /
+        ``_lead``): :func:`hlip.robots.cassie.kernels.dsp_targets`' arguments from ``standing`` to
+        ``i_trail``, then ``level``."""
         cfg, gp = self.cfg, self.cfg.planner.gait
         standing = self.phases.domain == Domain.STAND
-        # Walking DSP also carries the pelvis x, y rows, with zero error and zero desired
-        # acceleration: the H-LIP's DSP moves the COM at constant velocity, so the QP is asked not to
-        # accelerate the pelvis horizontally (a cost only: V and LgV of these rows are zero).
-        out = dsp_outputs(s, standing=True)
-        yd, ydd, yddd, e, edot = self._dsp_buf
-        trail = lead = self._no_profile
         sway_on, a2, a3, tau = False, 0.0, 0.0, 0.0
         if standing:
             if self.stand_start is None:
+                assert out is not None  # (the reference path runs the first standing tick)
                 self.stand_start = {"L_left": float(out.y[0]), "L_right": float(out.y[1])}
             # COM over the feet: pelvis target = feet centre + (pelvis - COM) + sway
             t_sw0 = cfg.stand_time_s - cfg.sway_time_s
@@ -621,18 +762,38 @@ class CassieController:
                 sway_on = True
                 a2, a3 = self._sway_cubic(s)
                 tau = min(t - t_sw0, cfg.sway_time_s)
+            self._trail[:] = self._no_profile
+            self._lead[:] = self._no_profile
         elif cfg.leg_profile is not None:
             # trailing = the stance leg of the SSP that ended (self.stance until the next SSP)
             trail, lead = cfg.leg_profile.dsp(gp, t - self.t_domain)
+            self._trail[:] = trail
+            self._lead[:] = lead
+        else:
+            self._trail[:] = self._no_profile
+            self._lead[:] = self._no_profile
         start = self.stand_start or {"L_left": 0.0, "L_right": 0.0}
+        return (
+            standing, t, 0.6 * cfg.stand_time_s, gp.leg_length_m, start["L_left"], start["L_right"],
+            s.p_com_m, sway_on, a2, a3, tau, cfg.leg_profile is not None,
+            0 if self.phases.stance is Stance.LEFT else 1, gp.leg_target == "height",
+        )  # fmt: skip
+
+    def _dsp_targets(self, s: KinematicState, t: float):
+        """Standing and walking-DSP outputs, targets and errors (one compiled call,
+        :func:`hlip.robots.cassie.kernels.dsp_targets`; the sway's cubic and the aSLIP profile's
+        values from Python, :meth:`_dsp_setup`)."""
+        # Walking DSP also carries the pelvis x, y rows, with zero error and zero desired
+        # acceleration: the H-LIP's DSP moves the COM at constant velocity, so the QP is asked not to
+        # accelerate the pelvis horizontally (a cost only: V and LgV of these rows are zero).
+        out = dsp_outputs(s, standing=True)
+        yd, ydd, yddd, e, edot = self._dsp_buf
+        args = self._dsp_setup(s, t, out)
         # leg_target="height": in walking DSP both legs keep the hip level (kernels.level_hip;
         # docs/cassie.md, *Speed*)
         kernels.dsp_targets(
-            standing, t, 0.6 * cfg.stand_time_s, gp.leg_length_m, start["L_left"], start["L_right"],
-            s.p_com_m, sway_on, a2, a3, tau, cfg.leg_profile is not None,
-            0 if self.phases.stance is Stance.LEFT else 1, np.asarray(trail), np.asarray(lead),
-            out.y, out.jac, s.qvel, yd, ydd, yddd, e, edot,
-            gp.leg_target == "height", s.p_points_m, s.v_points_m_s, s.p_ankle_m,
+            *args[:13], self._trail, self._lead, out.y, out.jac, s.qvel, yd, ydd, yddd, e, edot,
+            args[13], s.p_points_m, s.v_points_m_s, s.p_ankle_m,
         )  # fmt: skip
         return out, yd, ydd, yddd, e, edot, self._both_feet
 

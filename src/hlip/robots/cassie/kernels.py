@@ -70,9 +70,12 @@ def cache_dir() -> str | None:
 
 
 def cached_on_disk() -> bool | None:
-    """Whether numba's on-disk cache holds every kernel of this module compiled for this source,
-    numba and CPU (None when it cannot tell; :func:`hlip.numba_cache.cached_on_disk`)."""
-    return numba_cache.cached_on_disk(_kernels())
+    """Whether numba's on-disk cache holds every kernel of this module and the fused tick's
+    (:mod:`hlip.robots.cassie.tick_kernels`) compiled for this source, numba and CPU (None when it
+    cannot tell; :func:`hlip.numba_cache.cached_on_disk`)."""
+    from hlip.robots.cassie import tick_kernels  # (it imports this module)
+
+    return numba_cache.cached_on_disk((*_kernels(), tick_kernels.ssp_tick, tick_kernels.dsp_tick))
 
 
 # Point indices (left, right) in the order of kinematics.POINTS, which builds its name maps from them.
