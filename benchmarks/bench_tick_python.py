@@ -55,6 +55,9 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--duration", type=float, default=3.0)
     p.add_argument("--velocity", type=float, nargs=2, default=(0.2, 0.0))
+    p.add_argument(
+        "--reference", action="store_true", help="the controller's reference path (fused=False; trees with it)"
+    )
     a = p.parse_args(argv)
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
@@ -67,15 +70,24 @@ def main(argv: list[str] | None = None) -> int:
     kern = cm.kernels
     orig_kernel = kern.ssp_targets
     kern.ssp_targets = _wrap(orig_kernel, acc, "kernels.ssp_targets")
+    tk = getattr(cm, "tick_kernels", None)  # the fused tick (trees with it)
+    orig_tick = (tk.ssp_tick, tk.dsp_tick) if tk is not None else None
+    if tk is not None:
+        tk.ssp_tick = _wrap(orig_tick[0], acc, "tick_kernels.ssp_tick")
+        tk.dsp_tick = _wrap(orig_tick[1], acc, "tick_kernels.dsp_tick")
+        cm.make_result = _wrap(cm.make_result, acc, "make_result")
     try:
         backend = MujocoBackend(model)
         obs = backend.reset()
         cfg = controller_config(WalkConfig(velocity=tuple(a.velocity), command_time=2.0))
-        ctl = cm.CassieController(model, cfg)
+        ctl = cm.CassieController(model, cfg, **({"fused": False} if a.reference else {}))
         ctl.kin.update = _wrap(ctl.kin.update, acc, "kin.update")
         ctl.phases.update = _wrap(ctl.phases.update, acc, "phases.update")
-        for name in ("_ssp_targets", "_dsp_targets", "_contact_rows", "_hlip_state", "_start_ssp"):
-            setattr(ctl, name, _wrap(getattr(ctl, name), acc, name))
+        names = ("_ssp_targets", "_dsp_targets", "_contact_rows", "_hlip_state", "_start_ssp")
+        names += ("_fused_tick", "_ssp_setup", "_dsp_setup", "_fused_set")
+        for name in names:
+            if hasattr(ctl, name):
+                setattr(ctl, name, _wrap(getattr(ctl, name), acc, name))
         if ctl.cfg.leg_profile is not None:
             prof = ctl.cfg.leg_profile
             object.__setattr__(ctl.cfg, "leg_profile", _Prof(prof, acc))
@@ -88,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
         law = acc[
             "planner.desired_steps_into" if "planner.desired_steps_into" in acc else "planner.desired_steps"
         ]
-        ssp = acc["_ssp_targets"]
+        ssp = acc["_ssp_setup" if getattr(ctl, "fused", False) else "_ssp_targets"]
         per_tick: dict[str, list[int]] = {"with": [], "without": []}
         n = round(a.duration / model.opt.timestep)
         for _ in range(n):
@@ -99,9 +111,12 @@ def main(argv: list[str] | None = None) -> int:
                 per_tick["with" if law[1] > n_law else "without"].append(acc["tick"][0] - t0)
     finally:
         kern.ssp_targets = orig_kernel
+        if tk is not None and orig_tick is not None:
+            tk.ssp_tick, tk.dsp_tick = orig_tick
     ticks = acc["tick"][1]
     tick_ns = acc["tick"][0]
     top = ("kin.update", "phases.update", "_ssp_targets", "_dsp_targets", "_contact_rows", "build_and_solve")
+    top += ("_fused_tick",)
     glue = tick_ns - sum(acc[k][0] for k in top if k in acc)
     print(
         f"ticks {ticks}, tick mean {tick_ns / ticks / 1e3:.2f} us (thread CPU), load {os.getloadavg()[0]:.2f}"
