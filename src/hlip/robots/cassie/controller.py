@@ -60,9 +60,7 @@ from hlip.robots.cassie.outputs import (
     DSP_OUTPUTS,
     SSP_OUTPUTS,
     dsp_outputs,
-    leg_length,
     ssp_outputs,
-    step_vector,
 )
 from hlip.robots.observation import Command, Observation
 from hlip.wbc.config import WbcConfig
@@ -588,10 +586,19 @@ class CassieController:
         self._plan_rate[:] = 0.0
         stance = self.stance
         swing = _side(stance.other)
-        self.swing_start_m = float(leg_length(s, swing).y[0])
-        self.stance_start_m = float(leg_length(s, _side(stance)).y[0])
+        self.swing_start_m = self._leg_length_m(s, swing)
+        self.stance_start_m = self._leg_length_m(s, _side(stance))
         self.swing_z0 = float(self._foot_centre(s, swing)[2] - self._foot_centre(s, _side(stance))[2])
-        self.step0 = step_vector(s, _side(stance)).y.copy()
+        P = s.p_points_m  # the step vector's value (outputs.step_vector's y, without its rows)
+        self.step0 = P[I_TOE[swing], :2] - P[I_TOE[_side(stance)], :2]
+
+    @staticmethod
+    def _leg_length_m(s: KinematicState, side: cst.Side) -> float:
+        """Hip-pitch joint to foot centre [m]: :func:`hlip.robots.cassie.outputs.leg_length`'s value
+        by its own operations, without the Jacobian and bias rows (a lift-off tick's cost)."""
+        P = s.p_points_m
+        d = 0.5 * (P[I_TOE[side]] + P[I_HEEL[side]]) - P[I_HIP[side]]
+        return math.sqrt(float(d @ d))
 
     def _record_touchdown(self, s: KinematicState) -> None:
         """Touchdown of the swing foot: the measured pre-impact H-LIP state, the realised step (new
