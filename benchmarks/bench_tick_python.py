@@ -56,7 +56,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--duration", type=float, default=3.0)
     p.add_argument("--velocity", type=float, nargs=2, default=(0.2, 0.0))
     p.add_argument(
-        "--reference", action="store_true", help="the controller's reference path (fused=False; trees with it)"
+        "--reference",
+        action="store_true",
+        help="the controller's reference path (fused=False; trees with it)",
     )
     a = p.parse_args(argv)
     if hasattr(os, "sched_setaffinity"):

@@ -447,13 +447,13 @@ class CassieController:
         self._last_inputs = inp
         return res, out
 
-    def _fused_set(
-        self, s: KinematicState, ssp: bool
-    ) -> tuple[tuple, tuple, tuple, QPInputs, QPProblem, OutputRows]:
+    def _fused_set(self, s: KinematicState, ssp: bool) -> tuple:
         """The fused tick's constant arguments for the current domain (and SSP stance), built at its
-        first tick: the outputs (state and row arrays), the contact and loop rows, the QP's
-        (:func:`hlip.wbc.qp._prepare` on a workspace of this set's own) and the inputs / problem
-        objects on those arrays."""
+        first tick: the table of its arrays (:func:`hlip.robots.cassie.tick_kernels.array_table`:
+        the state's, the outputs' and targets' buffers, the contact and loop rows, the QP's from
+        :func:`hlip.wbc.qp._prepare` on a workspace of this set's own), the arrays themselves (kept
+        alive with the table), the feet, the QP's scalars and the inputs / problem / output objects
+        on those arrays."""
         key = (self.domain, self.stance if ssp else None)
         fs = self._fused_sets.get(key)
         if fs is not None:
@@ -462,13 +462,11 @@ class CassieController:
             st = _side(self.stance)
             out = ssp_outputs(s, st)
             sides = self._sides[st]
-            _yd, _ydd, yddd, e, edot = self._ssp_buf
-            first: object = 0 if st == "left" else 1
+            yd, ydd, yddd, e, edot = self._ssp_buf
         else:
             out = dsp_outputs(s, standing=True)
             sides = self._both_feet
-            _yd, _ydd, yddd, e, edot = self._dsp_buf
-            first = self._pelvis_xy
+            yd, ydd, yddd, e, edot = self._dsp_buf
         Jc, jc, pts = s.contact_rows(sides)
         inp = self._qp_inputs(s, out, Jc, jc, pts, yddd, e, edot)
         ws = QPWorkspace()
@@ -479,24 +477,30 @@ class CassieController:
         buf.actuation = self.B
         solver = self.solver
         fn, m, d = inp.mass_solve_c  # type: ignore[misc]  # (not None: the caller checked)
-        head = (
-            s.p_points_m,
-            s.jac_points,
-            s.jdqd_points_m_s2,
-            s.rot_pelvis,
-            s.qvel,
-            first,
-            out.y,
-            out.jac,
-            out.jdqd,
-        )
-        rows = (self._feet[tuple(sides)], Jc, jc, s.plantar_bases, self._loop_out[0], self._loop_out[1])
-        qp = (
-            fn, m, d, buf.Y, buf.X, nu, s.bias_nm, self._Jh, self._jh, a[0], a[1], *a[9:26],
-            buf.u, buf.lo, buf.lb, buf.ub, solver.tol, solver.max_iter,  # type: ignore[attr-defined]
+        assert s.v_points_m_s is not None and s.plantar_bases is not None
+        rows_qp = (
+            Jc, jc, s.plantar_bases, self._loop_out[0], self._loop_out[1], buf.Y, buf.X, s.bias_nm,
+            self._Jh, self._jh, a[0], a[1], a[9], a[10], a[11], a[17], *a[19:26], buf.u, buf.lo,
+            buf.lb, buf.ub,
         )  # fmt: skip
+        state = (s.p_points_m, s.jac_points, s.jdqd_points_m_s2, s.rot_pelvis, s.qvel)
+        if ssp:
+            arrays = (
+                *state, out.y, out.jac, out.jdqd, self._gait_par, self._plan_arr, self._plan_rate,
+                self.step0, s.v_points_m_s, yd, ydd, yddd, e, edot, self.last_desired_step,
+                s.p_ankle_m, s.p_com_m, *rows_qp,
+            )  # fmt: skip
+            assert len(arrays) == len(tick_kernels.SSP_SLOTS)
+        else:
+            arrays = (
+                *state, self._pelvis_xy, out.y, out.jac, out.jdqd, s.p_com_m, self._trail, self._lead,
+                yd, ydd, yddd, e, edot, s.v_points_m_s, s.p_ankle_m, *rows_qp,
+            )  # fmt: skip
+            assert len(arrays) == len(tick_kernels.DSP_SLOTS)
+        tab = tick_kernels.array_table(arrays)
+        scalars = (fn, m, d, nu, a[12], a[13], a[14], a[15], a[16], a[18], solver.tol, solver.max_iter)  # type: ignore[attr-defined]
         p = _problem(buf, inp, ws, 0.0)
-        fs = self._fused_sets[key] = (head, rows, qp, inp, p, out)
+        fs = self._fused_sets[key] = (tab, self._feet[tuple(sides)], scalars, arrays, inp, p, out)
         return fs
 
     def _fused_tick(
@@ -504,24 +508,19 @@ class CassieController:
     ) -> tuple[QPResult, OutputRows]:
         """Outputs, targets, rows and the QP in one compiled call (:mod:`~hlip.robots.cassie.
         tick_kernels`); the targets' scalars from Python (the planner, the aSLIP profile)."""
-        head, rows, qp, inp, p, out = self._fused_set(s, ssp)
+        tab, feet, scalars, _, inp, p, out = self._fused_set(s, ssp)
         t1 = time.perf_counter()
         if ssp:
             ts, prof, Lp, Lpd, Lpdd, level, lam2 = self._ssp_setup(s, t)
-            yd, ydd, yddd, e, edot = self._ssp_buf
+            yd = self._ssp_buf[0]
             _, V, z, status, iters, finite = tick_kernels.ssp_tick(
-                *head, self._gait_par, ts, self.swing_start_m, self.swing_z0, prof, Lp, Lpd, Lpdd,
-                self._plan_arr, self._plan_rate, self._plan_ts, self.step0, s.v_points_m_s,
-                yd, ydd, yddd, e, edot, self.last_desired_step, level, s.p_ankle_m, s.p_com_m, lam2,
-                *rows, *qp,
+                tab, feet, 0 if self.phases.stance is Stance.LEFT else 1, ts, self.swing_start_m,
+                self.swing_z0, prof, Lp, Lpd, Lpdd, self._plan_ts, level, lam2, *scalars,
             )  # fmt: skip
         else:
             args = self._dsp_setup(s, t, None)
-            yd, ydd, yddd, e, edot = self._dsp_buf
-            _, V, z, status, iters, finite = tick_kernels.dsp_tick(
-                *head, *args[:13], self._trail, self._lead, yd, ydd, yddd, e, edot, args[13],
-                s.v_points_m_s, s.p_ankle_m, *rows, *qp,
-            )  # fmt: skip
+            yd = self._dsp_buf[0]
+            _, V, z, status, iters, finite = tick_kernels.dsp_tick(tab, feet, *args[:6], *args[7:], *scalars)
         t2 = time.perf_counter()
         self._yd = yd
         self._last_inputs = inp
@@ -590,7 +589,7 @@ class CassieController:
         self.stance_start_m = self._leg_length_m(s, _side(stance))
         self.swing_z0 = float(self._foot_centre(s, swing)[2] - self._foot_centre(s, _side(stance))[2])
         P = s.p_points_m  # the step vector's value (outputs.step_vector's y, without its rows)
-        self.step0 = P[I_TOE[swing], :2] - P[I_TOE[_side(stance)], :2]
+        self.step0[:] = P[I_TOE[swing], :2] - P[I_TOE[_side(stance)], :2]  # (in place: the fused tick's)
 
     @staticmethod
     def _leg_length_m(s: KinematicState, side: cst.Side) -> float:

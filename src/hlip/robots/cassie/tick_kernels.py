@@ -13,12 +13,24 @@ on the same arrays, so the torques are the reference's bit for bit (tests/test_t
 
 The arguments are the controller's own arrays (float64, C-contiguous, allocated once; the QP's from
 :func:`hlip.wbc.qp._prepare`, cached per domain and stance): nothing is allocated per tick but the
-active set's work arrays and its answer ``z``.
+active set's work arrays and its answer ``z``. They are passed as one table of addresses and shapes
+(:func:`array_table`, built once per argument set; the kernels view each entry with
+``numba.carray``) instead of ~50 array arguments: numba's type check and unboxing of an array
+argument costs ~0.05 us, ~2.5 us of a 70-argument call. The table is raw addresses, valid while
+the arrays live: the controller keeps them with it and checks their dtype and layout when it
+builds the table.
 """
 
 from __future__ import annotations
 
-from numba import njit
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from llvmlite import ir
+from numba import carray, njit, types
+from numba.extending import intrinsic
+from numpy.typing import NDArray
 
 from hlip import numba_cache
 from hlip.robots.cassie.kernels import (
@@ -31,7 +43,67 @@ from hlip.robots.cassie.kernels import (
 )
 from hlip.wbc.solvers.dual_active_set import build_solve
 
-__all__ = ["cached_on_disk", "dsp_tick", "ssp_tick"]
+__all__ = [
+    "DSP_SLOTS",
+    "SSP_SLOTS",
+    "array_table",
+    "cached_on_disk",
+    "dsp_tick",
+    "ssp_tick",
+]
+
+# the arrays of the kernels' tables, in table order (named as the kernels they go to name them)
+_ROWS_QP = (
+    "Jc", "jdqd_c", "bases", "J_loop", "jdqd_loop", "Y", "X", "h", "Jh", "jdqd_h", "qdd", "lam",
+    "eps", "w_out", "diag", "F", "H", "g", "A", "b", "C", "q0", "l0", "u", "lo", "lb", "ub",
+)  # fmt: skip
+SSP_SLOTS = (
+    "P", "J", "jdqd", "R", "qvel", "y", "jac", "jdqd_y", "par", "plan", "rate", "step0", "V",
+    "yd", "ydd", "yddd", "e", "edot", "ld", "p_ankle", "p_com", *_ROWS_QP,
+)  # fmt: skip
+DSP_SLOTS = (
+    "P", "J", "jdqd", "R", "qvel", "pelvis_xy", "y", "jac", "jdqd_y", "p_com", "trail", "lead",
+    "yd", "ydd", "yddd", "e", "edot", "V", "p_ankle", *_ROWS_QP,
+)  # fmt: skip
+
+
+def array_table(arrays: Sequence[NDArray[np.float64]]) -> NDArray[np.int64]:
+    """The table (len(arrays), 4) of the arrays' data addresses and up to three dimensions, after
+    checking that each is float64 and C-contiguous (the kernels read them as such). The caller keeps
+    the arrays alive as long as the table is used."""
+    tab = np.zeros((len(arrays), 4), dtype=np.int64)
+    for k, a in enumerate(arrays):
+        if a.dtype != np.float64 or not a.flags.c_contiguous or not 1 <= a.ndim <= 3:
+            raise TypeError(f"table entry {k}: a C-contiguous float64 array of 1-3 dimensions needed")
+        tab[k, 0] = a.ctypes.data
+        tab[k, 1 : 1 + a.ndim] = a.shape
+    return tab
+
+
+@intrinsic
+def _f64_pointer(typingctx: Any, address: Any) -> Any:
+    """The integer ``address`` as a ``double*``."""
+    sig = types.CPointer(types.float64)(types.int64)
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        return builder.inttoptr(args[0], ir.PointerType(ir.DoubleType()))
+
+    return sig, codegen
+
+
+@njit(cache=True)
+def _v1(tab, k):  # pragma: no cover (compiled)
+    return carray(_f64_pointer(tab[k, 0]), (tab[k, 1],))
+
+
+@njit(cache=True)
+def _v2(tab, k):  # pragma: no cover (compiled)
+    return carray(_f64_pointer(tab[k, 0]), (tab[k, 1], tab[k, 2]))
+
+
+@njit(cache=True)
+def _v3(tab, k):  # pragma: no cover (compiled)
+    return carray(_f64_pointer(tab[k, 0]), (tab[k, 1], tab[k, 2], tab[k, 3]))
 
 
 def cached_on_disk() -> bool | None:
@@ -40,57 +112,73 @@ def cached_on_disk() -> bool | None:
 
 
 @njit(cache=True)
-def ssp_tick(
-    P, J, jdqd, R, qvel, stance, y, jac, jdqd_y,
-    par, ts, swing_start_m, swing_z0_m, profile, Lp, Lpd, Lpdd, plan, rate, plan_ts, step0, V,
-    yd, ydd, yddd, e, edot, ld, level, p_ankle, p_com, lam2,
-    feet, Jc, jdqd_c, bases, J_loop, jdqd_loop,
-    fn, m, d, Y, X, nu, h, Jh, jdqd_h, qdd, lam, eps, w_out, diag, slack_linear, P11, P12, P22, c3,
-    F, pd_reference, H, g, A, b, C, q0, l0, u, lo, lb, ub, tol, max_iter,
+def _solve(
+    t, o, fn, m, d, nu, jac, jdqd_y, yddd, e, edot, slack_linear, P11, P12, P22, c3, pd_reference,
+    tol, max_iter,
 ):  # fmt: skip  # pragma: no cover (compiled)
-    """One SSP tick after the kinematics: :func:`~hlip.robots.cassie.kernels.ssp_outputs` into
-    (``y``, ``jac``, ``jdqd_y``), :func:`~hlip.robots.cassie.kernels.ssp_targets` (its arguments
-    from ``par`` to ``lam2``, the points' ``P``, ``V`` and ``qvel`` shared), the contact rows of the
-    stance foot ``feet`` into (``Jc``, ``jdqd_c``), the loop rows into (``J_loop``, ``jdqd_loop``:
-    the first rows of ``Jh``, ``jdqd_h``) and :func:`~hlip.wbc.solvers.dual_active_set.build_solve`
-    (from ``fn`` on: its arguments, the rows above in their places). Returns build_solve's (u_clf,
-    V, z, status, iterations, finite)."""
+    """build_solve on the table's QP entries from ``o`` (the order of ``_ROWS_QP``)."""
+    Jc = _v2(t, o)
+    return build_solve(
+        fn, m, d, _v2(t, o + 5), _v2(t, o + 6), nu, Jc, _v1(t, o + 7), _v2(t, o + 8), _v1(t, o + 9),
+        _v2(t, o + 10), _v2(t, o + 11), jac, jdqd_y, yddd, Jc, _v1(t, o + 1), e, edot, _v1(t, o + 12),
+        _v1(t, o + 13), _v1(t, o + 14), slack_linear, P11, P12, P22, c3, _v2(t, o + 15), pd_reference,
+        _v2(t, o + 16), _v1(t, o + 17), _v2(t, o + 18), _v1(t, o + 19), _v2(t, o + 20), _v1(t, o + 21),
+        _v1(t, o + 22), _v1(t, o + 23), _v1(t, o + 24), _v1(t, o + 25), _v1(t, o + 26), tol, max_iter,
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def ssp_tick(
+    t, feet, stance, ts, swing_start_m, swing_z0_m, profile, Lp, Lpd, Lpdd, plan_ts, level, lam2,
+    fn, m, d, nu, slack_linear, P11, P12, P22, c3, pd_reference, tol, max_iter,
+):  # fmt: skip  # pragma: no cover (compiled)
+    """One SSP tick after the kinematics, its arrays from the table ``t`` (:data:`SSP_SLOTS` order,
+    :func:`array_table`): :func:`~hlip.robots.cassie.kernels.ssp_outputs` into (``y``, ``jac``,
+    ``jdqd_y``), :func:`~hlip.robots.cassie.kernels.ssp_targets` (its scalars the arguments here),
+    the contact rows of the stance foot ``feet`` into (``Jc``, ``jdqd_c``), the loop rows into
+    (``J_loop``, ``jdqd_loop``: the first rows of ``Jh``, ``jdqd_h``) and
+    :func:`~hlip.wbc.solvers.dual_active_set.build_solve` (its scalars from ``fn`` on). Returns
+    build_solve's (u_clf, V, z, status, iterations, finite)."""
+    P, J, jdqd, R, qvel = _v2(t, 0), _v3(t, 1), _v2(t, 2), _v2(t, 3), _v1(t, 4)
+    y, jac, jdqd_y = _v1(t, 5), _v2(t, 6), _v1(t, 7)
+    yd, ydd, yddd, e, edot = _v1(t, 13), _v1(t, 14), _v1(t, 15), _v1(t, 16), _v1(t, 17)
     ssp_outputs(P, J, jdqd, R, qvel, stance, y, jac, jdqd_y)
     ssp_targets(
-        par, ts, swing_start_m, swing_z0_m, profile, Lp, Lpd, Lpdd, plan, rate, plan_ts, step0,
-        P, V, stance, y, jac, qvel, yd, ydd, yddd, e, edot, ld, level, p_ankle, p_com, lam2,
+        _v1(t, 8), ts, swing_start_m, swing_z0_m, profile, Lp, Lpd, Lpdd, _v1(t, 9), _v1(t, 10),
+        plan_ts, _v1(t, 11), P, _v2(t, 12), stance, y, jac, qvel, yd, ydd, yddd, e, edot,
+        _v1(t, 18), level, _v2(t, 19), _v1(t, 20), lam2,
     )  # fmt: skip
-    contact_rows(P, J, jdqd, feet, Jc, jdqd_c)
-    loop_rows(J, jdqd, bases, J_loop, jdqd_loop)
-    return build_solve(
-        fn, m, d, Y, X, nu, Jc, h, Jh, jdqd_h, qdd, lam, jac, jdqd_y, yddd, Jc, jdqd_c, e, edot, eps,
-        w_out, diag, slack_linear, P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, q0, l0, u, lo,
-        lb, ub, tol, max_iter,
+    o = 21
+    contact_rows(P, J, jdqd, feet, _v2(t, o), _v1(t, o + 1))
+    loop_rows(J, jdqd, _v3(t, o + 2), _v2(t, o + 3), _v1(t, o + 4))
+    return _solve(
+        t, o, fn, m, d, nu, jac, jdqd_y, yddd, e, edot, slack_linear, P11, P12, P22, c3, pd_reference,
+        tol, max_iter,
     )  # fmt: skip
 
 
 @njit(cache=True)
 def dsp_tick(
-    P, J, jdqd, R, qvel, pelvis_xy, y, jac, jdqd_y,
-    standing, t, blend_s, L0, L_left0, L_right0, p_com, sway_on, a2, a3, tau, profile, i_trail,
-    trail, lead, yd, ydd, yddd, e, edot, level, V, p_ankle,
-    feet, Jc, jdqd_c, bases, J_loop, jdqd_loop,
-    fn, m, d, Y, X, nu, h, Jh, jdqd_h, qdd, lam, eps, w_out, diag, slack_linear, P11, P12, P22, c3,
-    F, pd_reference, H, g, A, b, C, q0, l0, u, lo, lb, ub, tol, max_iter,
+    t, feet, standing, time_s, blend_s, L0, L_left0, L_right0, sway_on, a2, a3, tau, profile, i_trail,
+    level, fn, m, d, nu, slack_linear, P11, P12, P22, c3, pd_reference, tol, max_iter,
 ):  # fmt: skip  # pragma: no cover (compiled)
-    """One standing or walking-DSP tick after the kinematics: :func:`~hlip.robots.cassie.kernels.
-    dsp_outputs` (the standing set of 7 rows, as the controller's DSP targets use), :func:`~hlip.
-    robots.cassie.kernels.dsp_targets`, the contact rows of both feet, the loop rows and
-    :func:`~hlip.wbc.solvers.dual_active_set.build_solve`, as :func:`ssp_tick`."""
-    dsp_outputs(P, J, jdqd, R, qvel, pelvis_xy, True, y, jac, jdqd_y)
+    """One standing or walking-DSP tick after the kinematics, as :func:`ssp_tick` (the table in
+    :data:`DSP_SLOTS` order): :func:`~hlip.robots.cassie.kernels.dsp_outputs` (the standing set of
+    7 rows, as the controller's DSP targets use), :func:`~hlip.robots.cassie.kernels.dsp_targets`
+    (``time_s``: its ``t``), the contact rows of both feet, the loop rows and build_solve."""
+    P, J, jdqd, R, qvel = _v2(t, 0), _v3(t, 1), _v2(t, 2), _v2(t, 3), _v1(t, 4)
+    y, jac, jdqd_y = _v1(t, 6), _v2(t, 7), _v1(t, 8)
+    yd, ydd, yddd, e, edot = _v1(t, 12), _v1(t, 13), _v1(t, 14), _v1(t, 15), _v1(t, 16)
+    dsp_outputs(P, J, jdqd, R, qvel, _v1(t, 5), True, y, jac, jdqd_y)
     dsp_targets(
-        standing, t, blend_s, L0, L_left0, L_right0, p_com, sway_on, a2, a3, tau, profile, i_trail,
-        trail, lead, y, jac, qvel, yd, ydd, yddd, e, edot, level, P, V, p_ankle,
+        standing, time_s, blend_s, L0, L_left0, L_right0, _v1(t, 9), sway_on, a2, a3, tau, profile,
+        i_trail, _v1(t, 10), _v1(t, 11), y, jac, qvel, yd, ydd, yddd, e, edot, level, P, _v2(t, 17),
+        _v2(t, 18),
     )  # fmt: skip
-    contact_rows(P, J, jdqd, feet, Jc, jdqd_c)
-    loop_rows(J, jdqd, bases, J_loop, jdqd_loop)
-    return build_solve(
-        fn, m, d, Y, X, nu, Jc, h, Jh, jdqd_h, qdd, lam, jac, jdqd_y, yddd, Jc, jdqd_c, e, edot, eps,
-        w_out, diag, slack_linear, P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, q0, l0, u, lo,
-        lb, ub, tol, max_iter,
+    o = 19
+    contact_rows(P, J, jdqd, feet, _v2(t, o), _v1(t, o + 1))
+    loop_rows(J, jdqd, _v3(t, o + 2), _v2(t, o + 3), _v1(t, o + 4))
+    return _solve(
+        t, o, fn, m, d, nu, jac, jdqd_y, yddd, e, edot, slack_linear, P11, P12, P22, c3, pd_reference,
+        tol, max_iter,
     )  # fmt: skip
