@@ -16,18 +16,22 @@ root subtree's COM ``subtree_com[root]``; a point ``p`` of body ``b`` with ``r =
     J_p = cdof_lin + cdof_ang x r,    v_p = cvel_lin + w x r,
     Jdot_p qdot = cacc_lin + cacc_ang x r + w x v_p + g   (cacc at qacc = 0 carries -g).
 
-Size: about 620 lines, over the ~600 guideline: every compiled kernel of the controller's robot side
-(the model evaluation with its MuJoCo calls, rows, outputs and targets) in one module, so that one
-cache check (:func:`cached_on_disk`) covers them.
+Size: about 690 lines, over the ~600 guideline: every compiled kernel of the controller's robot side
+(the model evaluation with its MuJoCo calls, rows, outputs and targets, and the address tables the
+tick passes its arrays in) in one module, so that one cache check (:func:`cached_on_disk`) covers
+them.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import carray, njit, types
+from numba.extending import intrinsic
 from numpy.typing import NDArray
 
 from hlip import numba_cache
@@ -36,8 +40,10 @@ from hlip.numba_ccall import call_p2, call_p3, call_p3i
 __all__ = [
     "HEEL",
     "HIP",
+    "KIN_SLOTS",
     "LOOP_FIRST",
     "TOE",
+    "array_table",
     "cache_dir",
     "cached_on_disk",
     "contact_rows",
@@ -45,12 +51,16 @@ __all__ = [
     "dsp_targets",
     "foot_frames",
     "kinematics_update",
+    "kinematics_update_table",
     "level_hip",
     "load_state",
     "loop_rows",
     "point_kinematics",
     "ssp_outputs",
     "ssp_targets",
+    "view1",
+    "view2",
+    "view3",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -59,7 +69,7 @@ FloatArray = NDArray[np.float64]
 def _kernels() -> tuple[Any, ...]:
     return (
         load_state, point_kinematics, foot_frames, kinematics_update, loop_rows, contact_rows,
-        ssp_outputs, dsp_outputs, level_hip, ssp_targets, dsp_targets,
+        ssp_outputs, dsp_outputs, level_hip, ssp_targets, dsp_targets, kinematics_update_table,
     )  # fmt: skip
 
 
@@ -202,6 +212,76 @@ def kinematics_update(
     point_kinematics(xpos, xmat, com, cdof, cvel, cacc, bodies, offsets, mask, g, P, J, V, jdqd)
     foot_frames(xaxis, xanchor, joints, bases, ankle, frc_bias, frc_passive, bias, com, p_com, jac_com,
                 qvel, v_com)  # fmt: skip
+
+
+# ------------------------------------------------------------------ arrays by address
+# A compiled call's array arguments cost numba ~0.05 us each (type check, unboxing): the tick's
+# kernels take the arrays the controller owns for its whole life as one table of addresses.
+
+
+def array_table(arrays: Sequence[NDArray[np.float64]]) -> NDArray[np.int64]:
+    """The table (len(arrays), 4) of the arrays' data addresses and up to three dimensions, after
+    checking that each is float64 and C-contiguous (the kernels read them as such). The caller keeps
+    the arrays alive as long as the table is used."""
+    tab = np.zeros((len(arrays), 4), dtype=np.int64)
+    for k, a in enumerate(arrays):
+        if a.dtype != np.float64 or not a.flags.c_contiguous or not 1 <= a.ndim <= 3:
+            raise TypeError(f"table entry {k}: a C-contiguous float64 array of 1-3 dimensions needed")
+        tab[k, 0] = a.ctypes.data
+        tab[k, 1 : 1 + a.ndim] = a.shape
+    return tab
+
+
+@intrinsic
+def _f64_pointer(typingctx: Any, address: Any) -> Any:
+    """The integer ``address`` as a ``double*``."""
+    sig = types.CPointer(types.float64)(types.int64)
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        return builder.inttoptr(args[0], ir.PointerType(ir.DoubleType()))
+
+    return sig, codegen
+
+
+@njit(cache=True)
+def view1(tab, k):  # pragma: no cover (compiled)
+    """Entry ``k`` of an :func:`array_table` as a 1-D array (its memory, not a copy); view2 and
+    view3 for 2-D and 3-D entries."""
+    return carray(_f64_pointer(tab[k, 0]), (tab[k, 1],))
+
+
+@njit(cache=True)
+def view2(tab, k):  # pragma: no cover (compiled)
+    return carray(_f64_pointer(tab[k, 0]), (tab[k, 1], tab[k, 2]))
+
+
+@njit(cache=True)
+def view3(tab, k):  # pragma: no cover (compiled)
+    return carray(_f64_pointer(tab[k, 0]), (tab[k, 1], tab[k, 2], tab[k, 3]))
+
+
+# kinematics_update_table's arrays, in table order (named as kinematics_update's arguments)
+KIN_SLOTS = (
+    "qpos", "qvel", "qacc", "M", "jac_com", "angmom", "angmom_out", "xpos", "xmat", "com", "cdof",
+    "cvel", "cacc", "offsets", "g", "P", "J", "V", "jdqd", "xaxis", "xanchor", "bases", "ankle",
+    "frc_bias", "frc_passive", "bias", "p_com", "v_com",
+)  # fmt: skip
+
+
+@njit(cache=True)
+def kinematics_update_table(
+    fn, m, d, t, quat, q_joints, v_lin, omega, qd_joints, bodies, mask, joints
+):  # fmt: skip  # pragma: no cover (compiled)
+    """:func:`kinematics_update` with its float arrays from the table ``t`` (:data:`KIN_SLOTS`
+    order, :func:`array_table`); the sensor sample's arrays and the index arrays as arguments."""
+    kinematics_update(
+        fn, m, d, view1(t, 0), view1(t, 1), quat, q_joints, v_lin, omega, qd_joints, view1(t, 2),
+        view2(t, 3), view2(t, 4), view1(t, 5), view1(t, 6), view2(t, 7), view2(t, 8), view1(t, 9),
+        view2(t, 10), view2(t, 11), view2(t, 12), bodies, view2(t, 13), mask, view1(t, 14),
+        view2(t, 15), view3(t, 16), view2(t, 17), view2(t, 18), view2(t, 19), view2(t, 20), joints,
+        view3(t, 21), view2(t, 22), view1(t, 23), view1(t, 24), view1(t, 25), view1(t, 26),
+        view1(t, 27),
+    )  # fmt: skip
 
 
 @njit(cache=True)

@@ -294,6 +294,16 @@ class CassieKinematics:
             p_ankle_m=self._ankle,
             angmom_com=self._angmom,
         )
+        # the compiled update's float arrays as one address table (kernels.kinematics_update_table;
+        # all of them live as long as this object: its own and views of self.data's buffers)
+        self._kin_arrays = (
+            self._d_qpos, self._d_qvel, self._d_qacc, self._M, self._Jcom, self._d_angmom,
+            self._angmom_out, self._d_xpos, self._d_xmat, self._d_com, self._d_cdof, self._d_cvel,
+            self._d_cacc, self._offsets, self._g, self._P, self._J, self._V, self._jdqd,
+            self._d_xaxis, self._d_xanchor, self._bases, self._ankle, self._d_bias, self._d_passive,
+            self._bias, self._pcom, self._vcom,
+        )  # fmt: skip
+        self._kin_table = kernels.array_table(self._kin_arrays)
 
     def solve_mass(self, Y: FloatArray) -> FloatArray:
         """Rows ``Y M^-1`` for rows ``Y`` (k, nv), with MuJoCo's sparse factorization of M at the
@@ -319,19 +329,16 @@ class CassieKinematics:
 
     def update(self, obs: Observation) -> KinematicState:
         """Model state from a sensor sample (pelvis at the origin): one compiled call
-        (:func:`hlip.robots.cassie.kernels.kinematics_update`: the same MuJoCo calls and kernels as
-        :meth:`update_python`, bit for bit)."""
+        (:func:`hlip.robots.cassie.kernels.kinematics_update`, its float arrays by an address table:
+        :func:`~hlip.robots.cassie.kernels.kinematics_update_table`; the same MuJoCo calls and
+        kernels as :meth:`update_python`, bit for bit)."""
         fn = self._mj_fn
         if fn is None or not all(self._mj_ptr) or not self._live():
             return self.update_python(obs)
-        kernels.kinematics_update(
-            fn, self._mj_ptr[0], self._mj_ptr[1], self._d_qpos, self._d_qvel, obs.quat_pelvis_wxyz,
+        kernels.kinematics_update_table(
+            fn, self._mj_ptr[0], self._mj_ptr[1], self._kin_table, obs.quat_pelvis_wxyz,
             obs.q_joints_rad, obs.v_pelvis_in_world_m_s, obs.omega_pelvis_in_pelvis_rad_s,
-            obs.qd_joints_rad_s, self._d_qacc, self._M, self._Jcom, self._d_angmom, self._angmom_out,
-            self._d_xpos, self._d_xmat, self._d_com, self._d_cdof, self._d_cvel, self._d_cacc,
-            self._bodies, self._offsets, self._mask, self._g, self._P, self._J, self._V, self._jdqd,
-            self._d_xaxis, self._d_xanchor, self._foot_joints, self._bases, self._ankle,
-            self._d_bias, self._d_passive, self._bias, self._pcom, self._vcom,
+            obs.qd_joints_rad_s, self._bodies, self._mask, self._foot_joints,
         )  # fmt: skip
         return self._state
 

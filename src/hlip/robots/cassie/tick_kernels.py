@@ -14,8 +14,8 @@ on the same arrays, so the torques are the reference's bit for bit (tests/test_t
 The arguments are the controller's own arrays (float64, C-contiguous, allocated once; the QP's from
 :func:`hlip.wbc.qp._prepare`, cached per domain and stance): nothing is allocated per tick but the
 active set's work arrays and its answer ``z``. They are passed as one table of addresses and shapes
-(:func:`array_table`, built once per argument set; the kernels view each entry with
-``numba.carray``) instead of ~50 array arguments: numba's type check and unboxing of an array
+(:func:`hlip.robots.cassie.kernels.array_table`, built once per argument set; the kernels view
+each entry with ``numba.carray``) instead of ~50 array arguments: numba's type check and unboxing of an array
 argument costs ~0.05 us, ~2.5 us of a 70-argument call. The table is raw addresses, valid while
 the arrays live: the controller keeps them with it and checks their dtype and layout when it
 builds the table.
@@ -23,30 +23,27 @@ builds the table.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from typing import Any
-
-import numpy as np
-from llvmlite import ir
-from numba import carray, njit, types
-from numba.extending import intrinsic
-from numpy.typing import NDArray
+from numba import njit
 
 from hlip import numba_cache
 from hlip.robots.cassie.kernels import (
+    array_table,
     contact_rows,
     dsp_outputs,
     dsp_targets,
     loop_rows,
     ssp_outputs,
     ssp_targets,
+    view1,
+    view2,
+    view3,
 )
 from hlip.wbc.solvers.dual_active_set import build_solve
 
 __all__ = [
     "DSP_SLOTS",
     "SSP_SLOTS",
-    "array_table",
+    "array_table",  # (re-exported from kernels: the controller builds its tables with it)
     "cached_on_disk",
     "dsp_tick",
     "ssp_tick",
@@ -67,45 +64,6 @@ DSP_SLOTS = (
 )  # fmt: skip
 
 
-def array_table(arrays: Sequence[NDArray[np.float64]]) -> NDArray[np.int64]:
-    """The table (len(arrays), 4) of the arrays' data addresses and up to three dimensions, after
-    checking that each is float64 and C-contiguous (the kernels read them as such). The caller keeps
-    the arrays alive as long as the table is used."""
-    tab = np.zeros((len(arrays), 4), dtype=np.int64)
-    for k, a in enumerate(arrays):
-        if a.dtype != np.float64 or not a.flags.c_contiguous or not 1 <= a.ndim <= 3:
-            raise TypeError(f"table entry {k}: a C-contiguous float64 array of 1-3 dimensions needed")
-        tab[k, 0] = a.ctypes.data
-        tab[k, 1 : 1 + a.ndim] = a.shape
-    return tab
-
-
-@intrinsic
-def _f64_pointer(typingctx: Any, address: Any) -> Any:
-    """The integer ``address`` as a ``double*``."""
-    sig = types.CPointer(types.float64)(types.int64)
-
-    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-        return builder.inttoptr(args[0], ir.PointerType(ir.DoubleType()))
-
-    return sig, codegen
-
-
-@njit(cache=True)
-def _v1(tab, k):  # pragma: no cover (compiled)
-    return carray(_f64_pointer(tab[k, 0]), (tab[k, 1],))
-
-
-@njit(cache=True)
-def _v2(tab, k):  # pragma: no cover (compiled)
-    return carray(_f64_pointer(tab[k, 0]), (tab[k, 1], tab[k, 2]))
-
-
-@njit(cache=True)
-def _v3(tab, k):  # pragma: no cover (compiled)
-    return carray(_f64_pointer(tab[k, 0]), (tab[k, 1], tab[k, 2], tab[k, 3]))
-
-
 def cached_on_disk() -> bool | None:
     """Whether numba's on-disk cache holds both tick kernels (:func:`hlip.numba_cache.cached_on_disk`)."""
     return numba_cache.cached_on_disk((ssp_tick, dsp_tick))
@@ -117,13 +75,22 @@ def _solve(
     tol, max_iter,
 ):  # fmt: skip  # pragma: no cover (compiled)
     """build_solve on the table's QP entries from ``o`` (the order of ``_ROWS_QP``)."""
-    Jc = _v2(t, o)
+    Jc, jdqd_c = view2(t, o), view1(t, o + 1)
+    Y, X, h, Jh, jdqd_h = view2(t, o + 5), view2(t, o + 6), view1(t, o + 7), view2(t, o + 8), view1(t, o + 9)
+    qdd, lam, eps, w_out, diag = (
+        view2(t, o + 10),
+        view2(t, o + 11),
+        view1(t, o + 12),
+        view1(t, o + 13),
+        view1(t, o + 14),
+    )
+    F, H, g, A, b = view2(t, o + 15), view2(t, o + 16), view1(t, o + 17), view2(t, o + 18), view1(t, o + 19)
+    C, q0, l0, u = view2(t, o + 20), view1(t, o + 21), view1(t, o + 22), view1(t, o + 23)
+    lo, lb, ub = view1(t, o + 24), view1(t, o + 25), view1(t, o + 26)
     return build_solve(
-        fn, m, d, _v2(t, o + 5), _v2(t, o + 6), nu, Jc, _v1(t, o + 7), _v2(t, o + 8), _v1(t, o + 9),
-        _v2(t, o + 10), _v2(t, o + 11), jac, jdqd_y, yddd, Jc, _v1(t, o + 1), e, edot, _v1(t, o + 12),
-        _v1(t, o + 13), _v1(t, o + 14), slack_linear, P11, P12, P22, c3, _v2(t, o + 15), pd_reference,
-        _v2(t, o + 16), _v1(t, o + 17), _v2(t, o + 18), _v1(t, o + 19), _v2(t, o + 20), _v1(t, o + 21),
-        _v1(t, o + 22), _v1(t, o + 23), _v1(t, o + 24), _v1(t, o + 25), _v1(t, o + 26), tol, max_iter,
+        fn, m, d, Y, X, nu, Jc, h, Jh, jdqd_h, qdd, lam, jac, jdqd_y, yddd, Jc, jdqd_c, e, edot, eps,
+        w_out, diag, slack_linear, P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, q0, l0, u, lo,
+        lb, ub, tol, max_iter,
     )  # fmt: skip
 
 
@@ -139,18 +106,18 @@ def ssp_tick(
     (``J_loop``, ``jdqd_loop``: the first rows of ``Jh``, ``jdqd_h``) and
     :func:`~hlip.wbc.solvers.dual_active_set.build_solve` (its scalars from ``fn`` on). Returns
     build_solve's (u_clf, V, z, status, iterations, finite)."""
-    P, J, jdqd, R, qvel = _v2(t, 0), _v3(t, 1), _v2(t, 2), _v2(t, 3), _v1(t, 4)
-    y, jac, jdqd_y = _v1(t, 5), _v2(t, 6), _v1(t, 7)
-    yd, ydd, yddd, e, edot = _v1(t, 13), _v1(t, 14), _v1(t, 15), _v1(t, 16), _v1(t, 17)
+    P, J, jdqd, R, qvel = view2(t, 0), view3(t, 1), view2(t, 2), view2(t, 3), view1(t, 4)
+    y, jac, jdqd_y = view1(t, 5), view2(t, 6), view1(t, 7)
+    yd, ydd, yddd, e, edot = view1(t, 13), view1(t, 14), view1(t, 15), view1(t, 16), view1(t, 17)
     ssp_outputs(P, J, jdqd, R, qvel, stance, y, jac, jdqd_y)
     ssp_targets(
-        _v1(t, 8), ts, swing_start_m, swing_z0_m, profile, Lp, Lpd, Lpdd, _v1(t, 9), _v1(t, 10),
-        plan_ts, _v1(t, 11), P, _v2(t, 12), stance, y, jac, qvel, yd, ydd, yddd, e, edot,
-        _v1(t, 18), level, _v2(t, 19), _v1(t, 20), lam2,
+        view1(t, 8), ts, swing_start_m, swing_z0_m, profile, Lp, Lpd, Lpdd, view1(t, 9), view1(t, 10),
+        plan_ts, view1(t, 11), P, view2(t, 12), stance, y, jac, qvel, yd, ydd, yddd, e, edot,
+        view1(t, 18), level, view2(t, 19), view1(t, 20), lam2,
     )  # fmt: skip
     o = 21
-    contact_rows(P, J, jdqd, feet, _v2(t, o), _v1(t, o + 1))
-    loop_rows(J, jdqd, _v3(t, o + 2), _v2(t, o + 3), _v1(t, o + 4))
+    contact_rows(P, J, jdqd, feet, view2(t, o), view1(t, o + 1))
+    loop_rows(J, jdqd, view3(t, o + 2), view2(t, o + 3), view1(t, o + 4))
     return _solve(
         t, o, fn, m, d, nu, jac, jdqd_y, yddd, e, edot, slack_linear, P11, P12, P22, c3, pd_reference,
         tol, max_iter,
@@ -166,18 +133,18 @@ def dsp_tick(
     :data:`DSP_SLOTS` order): :func:`~hlip.robots.cassie.kernels.dsp_outputs` (the standing set of
     7 rows, as the controller's DSP targets use), :func:`~hlip.robots.cassie.kernels.dsp_targets`
     (``time_s``: its ``t``), the contact rows of both feet, the loop rows and build_solve."""
-    P, J, jdqd, R, qvel = _v2(t, 0), _v3(t, 1), _v2(t, 2), _v2(t, 3), _v1(t, 4)
-    y, jac, jdqd_y = _v1(t, 6), _v2(t, 7), _v1(t, 8)
-    yd, ydd, yddd, e, edot = _v1(t, 12), _v1(t, 13), _v1(t, 14), _v1(t, 15), _v1(t, 16)
-    dsp_outputs(P, J, jdqd, R, qvel, _v1(t, 5), True, y, jac, jdqd_y)
+    P, J, jdqd, R, qvel = view2(t, 0), view3(t, 1), view2(t, 2), view2(t, 3), view1(t, 4)
+    y, jac, jdqd_y = view1(t, 6), view2(t, 7), view1(t, 8)
+    yd, ydd, yddd, e, edot = view1(t, 12), view1(t, 13), view1(t, 14), view1(t, 15), view1(t, 16)
+    dsp_outputs(P, J, jdqd, R, qvel, view1(t, 5), True, y, jac, jdqd_y)
     dsp_targets(
-        standing, time_s, blend_s, L0, L_left0, L_right0, _v1(t, 9), sway_on, a2, a3, tau, profile,
-        i_trail, _v1(t, 10), _v1(t, 11), y, jac, qvel, yd, ydd, yddd, e, edot, level, P, _v2(t, 17),
-        _v2(t, 18),
+        standing, time_s, blend_s, L0, L_left0, L_right0, view1(t, 9), sway_on, a2, a3, tau, profile,
+        i_trail, view1(t, 10), view1(t, 11), y, jac, qvel, yd, ydd, yddd, e, edot, level, P, view2(t, 17),
+        view2(t, 18),
     )  # fmt: skip
     o = 19
-    contact_rows(P, J, jdqd, feet, _v2(t, o), _v1(t, o + 1))
-    loop_rows(J, jdqd, _v3(t, o + 2), _v2(t, o + 3), _v1(t, o + 4))
+    contact_rows(P, J, jdqd, feet, view2(t, o), view1(t, o + 1))
+    loop_rows(J, jdqd, view3(t, o + 2), view2(t, o + 3), view1(t, o + 4))
     return _solve(
         t, o, fn, m, d, nu, jac, jdqd_y, yddd, e, edot, slack_linear, P11, P12, P22, c3, pd_reference,
         tol, max_iter,
