@@ -9,8 +9,13 @@ profile, the H-LIP state, the planner's step law (``StepPlanner.desired_steps_in
 compiled one, or ``desired_steps`` on a tree without it; every ``planner.decimation``-th SSP
 tick) and its rate, the target kernel; the contact rows, the QP build + solve (compiled).
 ``glue`` is the tick less the blocks (attribute lookups, QPInputs and TickInfo, the loop rows
-call, the weights look-up). Printed per block: calls, us per call
-(mean), us per tick (total / ticks) and the share of the tick.
+call, the weights look-up). With the fused tick (the default; ``--reference``: the controller's
+reference path) the blocks are the kinematics, the domain machine and ``_fused_tick``, inside it
+the targets' Python (``_ssp_setup`` / ``_dsp_setup``), the compiled call
+(``tick_kernels.ssp_tick`` / ``dsp_tick``) and the result. Printed per block: calls, us per call
+(mean), us per tick (total / ticks) and the share of the tick; then the slowest 1 % of the ticks
+by class (standing, SSP, SSP with the step law, DSP, the domain-switch ticks) against each class's
+share of all ticks.
 
     MENAGERIE_ROOT=../shared/menagerie .venv/bin/python benchmarks/bench_tick_python.py \
         [--duration 3] [--velocity VX VY]
@@ -104,13 +109,24 @@ def main(argv: list[str] | None = None) -> int:
         ]
         ssp = acc["_ssp_setup" if getattr(ctl, "fused", False) else "_ssp_targets"]
         per_tick: dict[str, list[int]] = {"with": [], "without": []}
+        # every tick's CPU time and class (for the slowest 1 %): domain, step-law tick, event tick
+        classes: list[tuple[int, str]] = []
         n = round(a.duration / model.opt.timestep)
         for _ in range(n):
             n_law, n_ssp, t0 = law[1], ssp[1], acc["tick"][0]
-            cmd, _ = step(obs)
+            domain, stance = ctl.domain, ctl.stance
+            cmd, info = step(obs)
             obs = backend.step(cmd.torques_nm)
+            dt = acc["tick"][0] - t0
             if ssp[1] > n_ssp:
-                per_tick["with" if law[1] > n_law else "without"].append(acc["tick"][0] - t0)
+                per_tick["with" if law[1] > n_law else "without"].append(dt)
+            if info.domain != domain or (info.domain.name == "SSP" and ctl.stance != stance):
+                kind = "switch"  # a touchdown or a lift-off (or the first step)
+            elif info.domain.name == "SSP":
+                kind = "SSP, step law" if law[1] > n_law else "SSP"
+            else:
+                kind = info.domain.name
+            classes.append((dt, kind))
     finally:
         kern.ssp_targets = orig_kernel
         if tk is not None and orig_tick is not None:
@@ -133,6 +149,15 @@ def main(argv: list[str] | None = None) -> int:
     for k, v in per_tick.items():
         q = np.percentile(np.asarray(v, float) / 1e3, [50, 99])
         print(f"SSP ticks {k} the step law: {len(v)}, median {q[0]:.1f} us, p99 {q[1]:.1f} us")
+    # the slowest 1 % by class, against each class's share of all ticks
+    times = np.asarray([c[0] for c in classes], float) / 1e3
+    p99 = float(np.percentile(times, 99))
+    print(f"slowest 1 % (CPU >= p99 {p99:.1f} us) by class: count there / share of all ticks, class median")
+    for kind in ("STAND", "SSP", "SSP, step law", "DSP", "switch"):
+        mine = np.asarray([c[0] for c in classes if c[1] == kind], float) / 1e3
+        if mine.size:
+            slow = int((mine >= p99).sum())
+            print(f"  {kind:14s} {slow:4d} / {mine.size / times.size:6.1%}, median {np.median(mine):7.1f} us")
     return 0
 
 
