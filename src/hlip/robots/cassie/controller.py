@@ -381,7 +381,7 @@ class CassieController:
         domain = phases.domain
         ssp = domain == Domain.SSP
         mc = self.kin.solve_mass_c if self.fused else None
-        if mc is not None and (domain != Domain.STAND or self.stand_start is not None):
+        if mc is not None:
             res, out = self._fused_tick(s, t, ssp, mc)
         else:
             res, out = self._reference_tick(s, t, ssp)
@@ -751,8 +751,8 @@ class CassieController:
         return swing_length_target((dx, dy), (vx, vy), (ax, ay), pz - z_st - z, vz - dz, ddz, full)
 
     def _dsp_setup(self, s: KinematicState, t: float, out: OutputRows | None) -> tuple:
-        """The standing / DSP targets' scalars from Python (the legs' first lengths, from ``out`` at
-        the first standing tick; the sway's cubic; the aSLIP profile's DSP legs into ``_trail`` /
+        """The standing / DSP targets' scalars from Python (the legs' first lengths, from ``out`` (or
+        evaluated, when None) at the first standing tick; the sway's cubic; the aSLIP profile's DSP legs into ``_trail`` /
         ``_lead``): :func:`hlip.robots.cassie.kernels.dsp_targets`' arguments from ``standing`` to
         ``i_trail``, then ``level``."""
         cfg, gp = self.cfg, self.cfg.planner.gait
@@ -760,7 +760,8 @@ class CassieController:
         sway_on, a2, a3, tau = False, 0.0, 0.0, 0.0
         if standing:
             if self.stand_start is None:
-                assert out is not None  # (the reference path runs the first standing tick)
+                # the legs' first lengths (the fused tick: its outputs ahead of the call, the same)
+                out = dsp_outputs(s, standing=True) if out is None else out
                 self.stand_start = {"L_left": float(out.y[0]), "L_right": float(out.y[1])}
             # COM over the feet: pelvis target = feet centre + (pelvis - COM) + sway
             t_sw0 = cfg.stand_time_s - cfg.sway_time_s
