@@ -17,6 +17,7 @@ import numpy as np
 from hlip.planner import AslipLegProfile, GaitParams
 from hlip.planner import step_law as step_law_kernel
 from hlip.robots.cassie import kernels as robot_kernels
+from hlip.robots.cassie import tick_kernels
 from hlip.robots.cassie.controller import CassieController, ControllerConfig, TickInfo
 from hlip.robots.cassie.model import load_model, torque_limits_nm
 from hlip.robots.observation import Command, Observation
@@ -104,6 +105,7 @@ def run_walk(
         or qp_kernels.cached_on_disk() is False
         or dual_active_set.cached_on_disk() is False
         or step_law_kernel.cached_on_disk() is False
+        or tick_kernels.cached_on_disk() is False
     ):
         notice(
             "compiling the controller's kernels (about 30 s, once per install and CPU; cached in "

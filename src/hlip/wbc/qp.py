@@ -48,6 +48,7 @@ __all__ = [
     "build_and_solve",
     "build_qp",
     "make_result",
+    "prepare_compiled_build",
     "solve_closed_loop_dynamics",
 ]
 
@@ -394,6 +395,23 @@ def _problem(buf: _Buffers, inp: QPInputs, workspace: QPWorkspace | None, V: flo
     else:
         p.V = float(V)
     return p
+
+
+def prepare_compiled_build(
+    inp: QPInputs, workspace: QPWorkspace
+) -> tuple[_Buffers, tuple[object, ...], QPProblem]:
+    """What a caller's own compiled build + solve of ``inp``'s problem shape needs, once: the
+    workspace's buffers of that shape with the constant parts filled (the cost diagonal, the bounds,
+    ``B^T`` in the stacked rows ``Y``), the arguments of :func:`hlip.wbc.kernels.schur_assemble`
+    after its first three (as :func:`build_and_solve` passes them) and the :class:`QPProblem` on
+    those buffers (its ``V`` to be set per solve). The buffers stay valid for every later problem
+    of the shape whose inputs are the same arrays (the fused tick of
+    :mod:`hlip.robots.cassie.tick_kernels`, one workspace per domain and stance)."""
+    buf, args, _ = _prepare(inp, workspace)
+    nu = inp.actuation.shape[1]
+    buf.Y[:nu] = inp.actuation.T
+    buf.actuation = inp.actuation
+    return buf, args, _problem(buf, inp, workspace, 0.0)
 
 
 def build_qp(inp: QPInputs, workspace: QPWorkspace | None = None) -> QPProblem:

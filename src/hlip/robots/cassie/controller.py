@@ -10,10 +10,11 @@ Domains (the robot's own detection, no contact lists): SSP -> DSP when the swing
 deflects past ``touchdown_deflection_rad`` after ``min_ssp_fraction`` of T_SSP (or at a timeout);
 DSP -> SSP after T_DSP, with the leading leg as the new stance leg.
 
-Size: about 650 lines, over the ~600 guideline: the one controller class, whose per-domain targets are
+Size: about 830 lines, over the ~600 guideline: the one controller class, whose per-domain targets are
 one compiled call each (the level hip of leg_target="height" included) plus the Python overrides of
 the issue-9 options (the swing length's whole second derivative), kept beside the kernel calls they
-amend, and the first stance / command start of the mirror check.
+amend, the first stance / command start of the mirror check, and the fused tick's argument sets
+beside the reference path they must match bit for bit (issue 12, docs/cassie.md *Performance*).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -70,10 +72,9 @@ from hlip.wbc.qp import (
     QPProblem,
     QPResult,
     QPWorkspace,
-    _prepare,
-    _problem,
     build_and_solve,
     make_result,
+    prepare_compiled_build,
 )
 from hlip.wbc.solvers import QPSolver, make_solver
 from hlip.wbc.solvers.dual_active_set import build_solve
@@ -272,11 +273,9 @@ class CassieController:
         self.fused = bool(
             fused and not python_targets and getattr(solver, "fused_kernel", None) is build_solve
         )
-        self._fused_sets: dict[
-            tuple[Domain, Stance | None], tuple[tuple, tuple, tuple, QPInputs, QPProblem, OutputRows]
-        ] = {}
+        self._fused_sets: dict[tuple[Domain, Stance | None], tuple[Any, ...]] = {}
         self._trail, self._lead = np.zeros(3), np.zeros(3)
-        self._feet = {
+        self._feet: dict[tuple[str, ...], NDArray[np.int64]] = {
             (side,): np.array([0 if side == "left" else 1], dtype=np.int64) for side in cst.SIDES
         } | {("left", "right"): np.array([0, 1], dtype=np.int64)}
         self._pelvis_xy = self.kin._state.qpos[0:2]
@@ -447,11 +446,11 @@ class CassieController:
         self._last_inputs = inp
         return res, out
 
-    def _fused_set(self, s: KinematicState, ssp: bool) -> tuple:
+    def _fused_set(self, s: KinematicState, ssp: bool) -> tuple[Any, ...]:
         """The fused tick's constant arguments for the current domain (and SSP stance), built at its
         first tick: the table of its arrays (:func:`hlip.robots.cassie.tick_kernels.array_table`:
         the state's, the outputs' and targets' buffers, the contact and loop rows, the QP's from
-        :func:`hlip.wbc.qp._prepare` on a workspace of this set's own), the arrays themselves (kept
+        :func:`hlip.wbc.qp.prepare_compiled_build` on a workspace of this set's own), the arrays (kept
         alive with the table), the feet, the QP's scalars and the inputs / problem / output objects
         on those arrays."""
         key = (self.domain, self.stance if ssp else None)
@@ -469,12 +468,9 @@ class CassieController:
             yd, ydd, yddd, e, edot = self._dsp_buf
         Jc, jc, pts = s.contact_rows(sides)
         inp = self._qp_inputs(s, out, Jc, jc, pts, yddd, e, edot)
-        ws = QPWorkspace()
-        buf, a, _ = _prepare(inp, ws)
-        assert a[2] is out.jac and a[5] is Jc  # (contiguous: _prepare passed them, not copies)
+        buf, a, p = prepare_compiled_build(inp, QPWorkspace())  # (a workspace of this set's own)
+        assert a[2] is out.jac and a[5] is Jc  # (contiguous: passed as they are, not copies)
         nu = self.nu
-        buf.Y[:nu] = self.B.T
-        buf.actuation = self.B
         solver = self.solver
         fn, m, d = inp.mass_solve_c  # type: ignore[misc]  # (not None: the caller checked)
         assert s.v_points_m_s is not None and s.plantar_bases is not None
@@ -484,6 +480,7 @@ class CassieController:
             buf.lb, buf.ub,
         )  # fmt: skip
         state = (s.p_points_m, s.jac_points, s.jdqd_points_m_s2, s.rot_pelvis, s.qvel)
+        arrays: tuple[Any, ...]
         if ssp:
             arrays = (
                 *state, out.y, out.jac, out.jdqd, self._gait_par, self._plan_arr, self._plan_rate,
@@ -499,7 +496,6 @@ class CassieController:
             assert len(arrays) == len(tick_kernels.DSP_SLOTS)
         tab = tick_kernels.array_table(arrays)
         scalars = (fn, m, d, nu, a[12], a[13], a[14], a[15], a[16], a[18], solver.tol, solver.max_iter)  # type: ignore[attr-defined]
-        p = _problem(buf, inp, ws, 0.0)
         fs = self._fused_sets[key] = (tab, self._feet[tuple(sides)], scalars, arrays, inp, p, out)
         return fs
 
@@ -750,11 +746,11 @@ class CassieController:
             ay = float(ddstep[1]) - lam2 * float(s.p_com_m[1] - fc[1])
         return swing_length_target((dx, dy), (vx, vy), (ax, ay), pz - z_st - z, vz - dz, ddz, full)
 
-    def _dsp_setup(self, s: KinematicState, t: float, out: OutputRows | None) -> tuple:
+    def _dsp_setup(self, s: KinematicState, t: float, out: OutputRows | None) -> tuple[Any, ...]:
         """The standing / DSP targets' scalars from Python (the legs' first lengths, from ``out`` (or
-        evaluated, when None) at the first standing tick; the sway's cubic; the aSLIP profile's DSP legs into ``_trail`` /
-        ``_lead``): :func:`hlip.robots.cassie.kernels.dsp_targets`' arguments from ``standing`` to
-        ``i_trail``, then ``level``."""
+        evaluated, when None) at the first standing tick; the sway's cubic; the aSLIP profile's DSP
+        legs into ``_trail`` / ``_lead``): :func:`hlip.robots.cassie.kernels.dsp_targets`' arguments
+        from ``standing`` to ``i_trail``, then ``level``."""
         cfg, gp = self.cfg, self.cfg.planner.gait
         standing = self.phases.domain == Domain.STAND
         sway_on, a2, a3, tau = False, 0.0, 0.0, 0.0
@@ -798,7 +794,7 @@ class CassieController:
         args = self._dsp_setup(s, t, out)
         # leg_target="height": in walking DSP both legs keep the hip level (kernels.level_hip;
         # docs/cassie.md, *Speed*)
-        kernels.dsp_targets(
+        kernels.dsp_targets(  # type: ignore[call-arg]  # (numba's Dispatcher and the unpacked tuple)
             *args[:13], self._trail, self._lead, out.y, out.jac, s.qvel, yd, ydd, yddd, e, edot,
             args[13], s.p_points_m, s.v_points_m_s, s.p_ankle_m,
         )  # fmt: skip

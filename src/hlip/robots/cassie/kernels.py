@@ -80,12 +80,10 @@ def cache_dir() -> str | None:
 
 
 def cached_on_disk() -> bool | None:
-    """Whether numba's on-disk cache holds every kernel of this module and the fused tick's
-    (:mod:`hlip.robots.cassie.tick_kernels`) compiled for this source, numba and CPU (None when it
-    cannot tell; :func:`hlip.numba_cache.cached_on_disk`)."""
-    from hlip.robots.cassie import tick_kernels  # (it imports this module)
-
-    return numba_cache.cached_on_disk((*_kernels(), tick_kernels.ssp_tick, tick_kernels.dsp_tick))
+    """Whether numba's on-disk cache holds every kernel of this module compiled for this source,
+    numba and CPU (None when it cannot tell; :func:`hlip.numba_cache.cached_on_disk`; the fused
+    tick's: :func:`hlip.robots.cassie.tick_kernels.cached_on_disk`)."""
+    return numba_cache.cached_on_disk(_kernels())
 
 
 # Point indices (left, right) in the order of kinematics.POINTS, which builds its name maps from them.
@@ -247,17 +245,17 @@ def _f64_pointer(typingctx: Any, address: Any) -> Any:
 def view1(tab, k):  # pragma: no cover (compiled)
     """Entry ``k`` of an :func:`array_table` as a 1-D array (its memory, not a copy); view2 and
     view3 for 2-D and 3-D entries."""
-    return carray(_f64_pointer(tab[k, 0]), (tab[k, 1],))
+    return carray(_f64_pointer(tab[k, 0]), (tab[k, 1],))  # type: ignore[call-arg]
 
 
 @njit(cache=True)
 def view2(tab, k):  # pragma: no cover (compiled)
-    return carray(_f64_pointer(tab[k, 0]), (tab[k, 1], tab[k, 2]))
+    return carray(_f64_pointer(tab[k, 0]), (tab[k, 1], tab[k, 2]))  # type: ignore[call-arg]
 
 
 @njit(cache=True)
 def view3(tab, k):  # pragma: no cover (compiled)
-    return carray(_f64_pointer(tab[k, 0]), (tab[k, 1], tab[k, 2], tab[k, 3]))
+    return carray(_f64_pointer(tab[k, 0]), (tab[k, 1], tab[k, 2], tab[k, 3]))  # type: ignore[call-arg]
 
 
 # kinematics_update_table's arrays, in table order (named as kinematics_update's arguments)

@@ -12,7 +12,7 @@ address, the Schur complement and assembly, the CLF row's bound and the dual act
 on the same arrays, so the torques are the reference's bit for bit (tests/test_tick_fused.py).
 
 The arguments are the controller's own arrays (float64, C-contiguous, allocated once; the QP's from
-:func:`hlip.wbc.qp._prepare`, cached per domain and stance): nothing is allocated per tick but the
+:func:`hlip.wbc.qp.prepare_compiled_build`, per domain and stance): nothing is allocated per tick but the
 active set's work arrays and its answer ``z``. They are passed as one table of addresses and shapes
 (:func:`hlip.robots.cassie.kernels.array_table`, built once per argument set; the kernels view
 each entry with ``numba.carray``) instead of ~50 array arguments: numba's type check and unboxing of an array
