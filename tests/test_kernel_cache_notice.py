@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 from hlip.planner import step_law
-from hlip.robots.cassie import kernels
+from hlip.robots.cassie import kernels, tick_kernels
 from hlip.robots.cassie.model import load_model
 from hlip.sim.loop import warm_up
 from hlip.wbc import kernels as qp_kernels
@@ -22,6 +22,7 @@ def test_cached_after_compiling_and_the_folder_exists() -> None:
     assert qp_kernels.cached_on_disk() is True
     assert dual_active_set.cached_on_disk() is True  # the default QP solver is compiled by warm_up
     assert step_law.cached_on_disk() is True  # the step law runs on warm_up's SSP tick
+    assert tick_kernels.cached_on_disk() is True  # the fused tick: warm_up's standing and SSP ticks
     folder = kernels.cache_dir()
     assert folder is not None and Path(folder).is_dir()
     assert any(p.suffix == ".nbi" for p in Path(folder).iterdir())

@@ -84,15 +84,18 @@ def warm_up(model: mujoco.MjModel) -> float:
     """Run every compiled kernel of the tick once, so that numba compiles them (first run on a
     machine, tens of seconds) or loads them from its cache (``__pycache__``) before a timed loop.
 
-    A throwaway controller and simulator go through two standing ticks and one SSP tick (every
-    kernel with the argument types of the real ticks). Once per process; returns the seconds taken
-    (0 when already done).
+    Throwaway controllers and simulators go through two standing ticks and one SSP tick (every
+    kernel with the argument types of the real ticks): the default fused tick's
+    (:mod:`hlip.robots.cassie.tick_kernels`) and the reference path's (``fused=False``, which the
+    other QP solvers and the Python-amended target options take). Once per process; returns the
+    seconds taken (0 when already done).
     """
     global _warmed_up
     if _warmed_up:
         return 0.0
     t0 = time.perf_counter()
-    ctl = CassieController(model, ControllerConfig(stand_time_s=0.001, sway_time_s=0.0005))
-    run_loop(MujocoBackend(model), TruthEstimator(), ctl, 3)
+    for fused in (True, False):
+        ctl = CassieController(model, ControllerConfig(stand_time_s=0.001, sway_time_s=0.0005), fused=fused)
+        run_loop(MujocoBackend(model), TruthEstimator(), ctl, 3)
     _warmed_up = True
     return time.perf_counter() - t0
