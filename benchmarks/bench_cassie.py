@@ -10,8 +10,11 @@ wall time of the whole loop). The ratio tick / mj_step is the load-independent n
 shared). The process is pinned to one core with single-threaded BLAS (``--all-cores`` lifts the pin),
 and the 1-minute load average is printed with the figures. ``--stages`` adds the median per stage of the
 tick (kinematics, outputs + targets, contact and loop rows, QP build, QP solve, or the two as one
-compiled call ``qp_build_solve`` where the tree has ``hlip.wbc.qp.build_and_solve``; each wrapped
-with a timer, which adds about 1 us per stage).
+compiled call ``qp_build_solve`` where the tree has ``hlip.wbc.qp.build_and_solve``; with the fused
+tick, the default where the tree has ``robots/cassie/tick_kernels.py``, ``fused_tick`` (all after the
+domain machine), ``targets_python`` (its planner / profile part) and ``fused_call`` (the one compiled
+call), the per-kernel stages then timing only the set-up ticks; each wrapped with a timer, which
+adds about 1 us per stage).
 
     MENAGERIE_ROOT=../shared/menagerie .venv/bin/python benchmarks/bench_cassie.py \
         [--duration 3] [--velocity VX VY] [--json] [--stages] [--all-cores]
@@ -99,7 +102,7 @@ def _instrument(ctl: CassieController) -> tuple[dict[str, list[float]], Callable
         k: []
         for k in (
             "kinematics", "outputs", "targets", "contact_rows", "loop_rows", "qp_build", "qp_solve",
-            "qp_build_solve",
+            "qp_build_solve", "fused_tick", "targets_python", "fused_call",
         )
     }  # fmt: skip
     # a tree with hlip.wbc.qp.build_and_solve (one compiled call with the active set) times it
@@ -118,7 +121,16 @@ def _instrument(ctl: CassieController) -> tuple[dict[str, list[float]], Callable
         (ctl, "_contact_rows", "contact_rows"),
         (KinematicState, "loop_rows", "loop_rows"),
         (ctl.solver, "solve", "qp_solve"),
+        # the fused tick (trees with robots/cassie/tick_kernels.py): the part after the domain
+        # machine, the targets' Python in it and its one compiled call
+        (ctl, "_fused_tick", "fused_tick"),
+        (ctl, "_ssp_setup", "targets_python"),
+        (ctl, "_dsp_setup", "targets_python"),
     ]
+    tk = getattr(controller_module, "tick_kernels", None)
+    tick_saved = {name: getattr(tk, name) for name in ("ssp_tick", "dsp_tick")} if tk is not None else {}
+    for name, fn in tick_saved.items():
+        setattr(tk, name, _timed(fn, stages["fused_call"]))
     for obj, attr, stage in wrap:
         if hasattr(obj, attr):
             setattr(obj, attr, _timed(getattr(obj, attr), stages[stage]))
@@ -126,6 +138,8 @@ def _instrument(ctl: CassieController) -> tuple[dict[str, list[float]], Callable
     def undo() -> None:
         for name, fn in saved.items():
             setattr(controller_module, name, fn)
+        for name, fn in tick_saved.items():
+            setattr(tk, name, fn)
         setattr(KinematicState, "loop_rows", loop_rows)  # noqa: B010 (mypy: no method assignment)
 
     return stages, undo
