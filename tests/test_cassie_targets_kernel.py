@@ -63,6 +63,7 @@ def _par(gp: GaitParams) -> np.ndarray:
     par[kernels.PAR_APEX] = gp.swing_apex_m
     par[kernels.PAR_BLEND_S] = gp.blend_fraction * gp.t_ssp_s
     par[kernels.PAR_FOOT_HEIGHT] = 1.0 if gp.swing_target == "foot-height" else 0.0
+    par[kernels.PAR_LIFTOFF] = 1.0 if gp.swing_liftoff == "smooth" else 0.0
     return par
 
 
@@ -80,9 +81,10 @@ def test_smooth_blend_matches_the_planner():
 @pytest.mark.parametrize("swing_target", ["foot-height", "profile"])
 @pytest.mark.parametrize("stance", ["left", "right"])
 @pytest.mark.parametrize("profile", [False, True])
-def test_ssp_targets_match_the_python_trajectories(state, swing_target, stance, profile):
+@pytest.mark.parametrize("liftoff", ["sin2", "smooth"])
+def test_ssp_targets_match_the_python_trajectories(state, swing_target, stance, profile, liftoff):
     _, s = state
-    gp = dataclasses.replace(GaitParams(), swing_target=swing_target, push_off_m=0.02)
+    gp = dataclasses.replace(GaitParams(), swing_target=swing_target, push_off_m=0.02, swing_liftoff=liftoff)
     sw = "right" if stance == "left" else "left"
     out = ssp_outputs(s, stance)
     par = _par(gp)

@@ -112,6 +112,11 @@ class GaitParams:
     # previous tick's QP accelerations: the touchdowns on time at 0.3-0.6 m/s, but sP1 falls at
     # 1.0 m/s; docs/cassie.md, *Speed*)
     swing_curvature: Literal["vertical", "qp"] = "vertical"
+    # the swing height bump's rising half (trajectories.swing_bump): "sin2" (h sin^2(pi t / T_SSP):
+    # 2 h (pi / T)^2 = 19 m/s^2 of upward acceleration from the first SSP tick) or "smooth" (a quintic
+    # with zero acceleration at lift-off, the same apex and the same falling half: the loaded
+    # trailing leg is not wound up while its foot is still on the floor; docs/cassie.md, (g))
+    swing_liftoff: Literal["sin2", "smooth"] = "sin2"
 
     def hlip(self) -> HLIPParams:
         """The H-LIP parameters of both planes."""

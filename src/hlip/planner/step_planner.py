@@ -48,6 +48,7 @@ _CHOICES: dict[str, tuple[str, ...]] = {
         "model_error_map",
         "swing_length_ff",
         "swing_curvature",
+        "swing_liftoff",
         "leg_target",
         "coronal_width_rule",
         "model_error_state",

@@ -27,6 +27,7 @@ __all__ = [
     "leg_length_targets",
     "level_hip_length",
     "smooth_blend",
+    "swing_bump",
     "swing_height_target",
     "swing_length_target",
 ]
@@ -72,27 +73,53 @@ def leg_length_targets(
     return stance, (base - bump, dbase - dbump, ddbase - ddbump)
 
 
+def swing_bump(t_in_ssp: float, T: float, smooth: bool) -> tuple[float, float, float]:
+    """The swing height's bump ``b(t)`` and its first two derivatives (apex 1 at T/2, 0 at 0 and T).
+
+    ``smooth=False`` (``swing_liftoff="sin2"``): ``sin^2(pi t / T)``, whose acceleration jumps to
+    ``2 (pi / T)^2`` at lift-off. ``smooth=True`` (``"smooth"``): on the rising half the quintic
+    ``r(s) = a3 s^3 + a4 s^4 + a5 s^5`` in ``s = 2 t / T`` with ``r(0) = r'(0) = r''(0) = 0`` and
+    ``r, r', r''`` equal to ``sin^2``'s at T/2 (1, 0, ``-pi^2 / 2`` in s): ``a3 = 10 - pi^2/4``,
+    ``a4 = -15 + pi^2/2``, ``a5 = 6 - pi^2/4`` (the smoothstep plus ``pi^2/2`` times ``(s^3 - 2 s^4 +
+    s^5) / 2``, which carries ``r''(1)``); ``sin^2`` on the falling half, so the apex and the
+    touchdown are unchanged and the bump is C2. The upward acceleration then rises from 0 to its
+    maximum (the same 19 m/s^2 with the default apex) over ~0.04 s instead of at the first tick
+    (docs/cassie.md, (g))."""
+    w = math.pi / T
+    if smooth and t_in_ssp < 0.5 * T:
+        q = math.pi * math.pi / 4.0
+        a3, a4, a5 = 10.0 - q, -15.0 + 2.0 * q, 6.0 - q
+        u = 2.0 * t_in_ssp / T
+        k = 2.0 / T
+        b = u**3 * (a3 + u * (a4 + u * a5))
+        db = k * u**2 * (3 * a3 + u * (4 * a4 + u * 5 * a5))
+        ddb = k * k * u * (6 * a3 + u * (12 * a4 + u * 20 * a5))
+        return b, db, ddb
+    sn, cs = math.sin(w * t_in_ssp), math.cos(w * t_in_ssp)
+    return sn * sn, 2 * w * sn * cs, 2 * w * w * (cs * cs - sn * sn)
+
+
 def swing_height_target(gp: GaitParams, t_in_ssp: float, z_start_m: float) -> tuple[float, float, float]:
     """Swing foot height above the stance foot ``(z, zdot, zddot)`` [m, m/s, m/s^2]: blended from its
-    lift-off value to ``swing_touchdown_height_m`` at T_SSP, plus an ``swing_apex_m`` ``sin^2`` bump; past
+    lift-off value to ``swing_touchdown_height_m`` at T_SSP, plus an ``swing_apex_m`` bump
+    (:func:`swing_bump`); past
     T_SSP it keeps descending at ``late_descent_m_s`` until touchdown is detected."""
     T = gp.t_ssp_s
     z_end = gp.swing_touchdown_height_m
     if t_in_ssp >= T:
         return z_end - gp.late_descent_m_s * (t_in_ssp - T), -gp.late_descent_m_s, 0.0
     c, dc, ddc = smooth_blend(t_in_ssp, T)
-    w = math.pi / T
     h = gp.swing_apex_m
-    sn, cs = math.sin(w * t_in_ssp), math.cos(w * t_in_ssp)
+    b, db, ddb = swing_bump(t_in_ssp, T, gp.swing_liftoff == "smooth")
     # arrival term: g(T) = 0 with g'(T) = -late_descent (the foot meets the floor at T_SSP moving down)
     v = -gp.late_descent_m_s
     t = t_in_ssp
     g = v * (t - T) * t**3 / T**3
     dg = v * (t**3 + 3 * (t - T) * t**2) / T**3
     ddg = v * (6 * t**2 + 6 * (t - T) * t) / T**3
-    z = (1 - c) * z_start_m + c * z_end + h * sn * sn + g
-    dz = dc * (z_end - z_start_m) + 2 * h * w * sn * cs + dg
-    ddz = ddc * (z_end - z_start_m) + 2 * h * w * w * (cs * cs - sn * sn) + ddg
+    z = (1 - c) * z_start_m + c * z_end + h * b + g
+    dz = dc * (z_end - z_start_m) + h * db + dg
+    ddz = ddc * (z_end - z_start_m) + h * ddb + ddg
     return z, dz, ddz
 
 

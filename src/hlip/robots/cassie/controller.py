@@ -226,6 +226,7 @@ class CassieController:
         par[kernels.PAR_APEX] = gp.swing_apex_m
         par[kernels.PAR_BLEND_S] = gp.blend_fraction * gp.t_ssp_s
         par[kernels.PAR_FOOT_HEIGHT] = 1.0 if gp.swing_target == "foot-height" else 0.0
+        par[kernels.PAR_LIFTOFF] = 1.0 if gp.swing_liftoff == "smooth" else 0.0
         par.flags.writeable = False
         self._gait_par = par
         # the SSP targets' outputs (yd, ydd, yddd, e, edot), overwritten every SSP tick

@@ -424,7 +424,15 @@ def dsp_outputs(P, J, jdqd, R, qvel, pelvis_xy, standing, y, jac, bias):
 
 # indices of the gait constants in ssp_targets' ``par`` (CassieController builds it once)
 PAR_T_SSP, PAR_L0, PAR_PUSH_OFF, PAR_TD_EXT, PAR_LATE_EXT, PAR_RETRACTION = 0, 1, 2, 3, 4, 5
-PAR_Z_END, PAR_LATE_DESCENT, PAR_APEX, PAR_BLEND_S, PAR_FOOT_HEIGHT, N_PAR = 6, 7, 8, 9, 10, 11
+PAR_Z_END, PAR_LATE_DESCENT, PAR_APEX, PAR_BLEND_S, PAR_FOOT_HEIGHT, PAR_LIFTOFF, N_PAR = (
+    6,
+    7,
+    8,
+    9,
+    10,
+    11,
+    12,
+)
 
 
 @njit(cache=True)
@@ -516,14 +524,23 @@ def ssp_targets(
             w = math.pi / T
             h = par[PAR_APEX]
             sn, cs = math.sin(w * ts), math.cos(w * ts)
+            b, db, ddb = sn * sn, 2 * w * sn * cs, 2 * w * w * (cs * cs - sn * sn)
+            if par[PAR_LIFTOFF] != 0.0 and ts < 0.5 * T:  # swing_liftoff="smooth" (swing_bump)
+                q = math.pi * math.pi / 4.0
+                a3, a4, a5 = 10.0 - q, -15.0 + 2.0 * q, 6.0 - q
+                u = 2.0 * ts / T
+                k = 2.0 / T
+                b = u * u * u * (a3 + u * (a4 + u * a5))
+                db = k * u * u * (3 * a3 + u * (4 * a4 + u * 5 * a5))
+                ddb = k * k * u * (6 * a3 + u * (12 * a4 + u * 20 * a5))
             v = -vdesc
             t = ts
             g = v * (t - T) * math.pow(t, 3.0) / math.pow(T, 3.0)
             dg = v * (math.pow(t, 3.0) + 3 * (t - T) * math.pow(t, 2.0)) / math.pow(T, 3.0)
             ddg = v * (6 * math.pow(t, 2.0) + 6 * (t - T) * t) / math.pow(T, 3.0)
-            z = (1 - c) * swing_z0_m + c * z_end + h * sn * sn + g
-            dz = dc * (z_end - swing_z0_m) + 2 * h * w * sn * cs + dg
-            ddz = ddc * (z_end - swing_z0_m) + 2 * h * w * w * (cs * cs - sn * sn) + ddg
+            z = (1 - c) * swing_z0_m + c * z_end + h * b + g
+            dz = dc * (z_end - swing_z0_m) + h * db + dg
+            ddz = ddc * (z_end - swing_z0_m) + h * ddb + ddg
         # the swing leg length that puts the foot there (CassieController._swing_length_from_height)
         it, ih, ip = TOE[sw], HEEL[sw], HIP[sw]
         z_st = 0.5 * (P[TOE[stance], 2] + P[HEEL[stance], 2])
