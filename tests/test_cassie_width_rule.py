@@ -24,10 +24,10 @@ def _orbit_steps(p: StepPlanner) -> dict[Stance, float]:
 @pytest.mark.parametrize("coronal", ["p1", "p2"])
 @pytest.mark.parametrize("vy", [-0.4, -0.3, -0.25, -0.2, 0.0, 0.1, 0.2, 0.3, 0.4])
 def test_narrow_step_keeps_the_margin(coronal, vy) -> None:
-    """With the rule the orbit's narrowest step is >= min_step_width_m + narrow_step_margin_m (0.14 m)
-    for every |vy| and the width is the constant 0.22 m up to |vy| = 0.2 m/s (the seed gaits 1, 2, 4
-    are unchanged); with "constant" (the default) the narrow step of |vy| = 0.3 m/s sits on the 0.1 m
-    limit."""
+    """With the rule (the default) the orbit's narrowest step is >= min_step_width_m +
+    narrow_step_margin_m (0.13 m) for every |vy| and the width is the constant 0.22 m up to |vy| =
+    0.2 m/s (the seed gaits 1, 2, 4 and the diagonals are unchanged); with "constant" the narrow step
+    of |vy| = 0.3 m/s sits on the 0.1 m limit."""
     gp = GaitParams(coronal_width_rule="margin")
     p = StepPlanner(gp, "p1", coronal, (0.0, vy))
     steps = _orbit_steps(p)
@@ -38,11 +38,18 @@ def test_narrow_step_keeps_the_margin(coronal, vy) -> None:
     assert abs(sum(steps.values()) / (2 * (gp.t_ssp_s + gp.t_dsp_s)) - vy) < 1e-9
     if abs(vy) <= 0.2:
         assert p.nominal_width_m(vy) == gp.coronal_step_width_m
-    c = StepPlanner(GaitParams(), "p1", coronal, (0.0, vy))
+    c = StepPlanner(GaitParams(coronal_width_rule="constant"), "p1", coronal, (0.0, vy))
     assert c.nominal_width_m(vy) == gp.coronal_step_width_m
     if abs(vy) == 0.3:
         assert abs(min(abs(x) for x in _orbit_steps(c).values()) - gp.min_step_width_m) < 1e-9
-        assert p.nominal_width_m(vy) == pytest.approx(0.26)
+        assert p.nominal_width_m(vy) == pytest.approx(0.25)
+    if abs(vy) == 0.25:  # gait 3
+        assert p.nominal_width_m(vy) == pytest.approx(0.23)
+
+
+def test_margin_is_the_default() -> None:
+    gp = GaitParams()
+    assert (gp.coronal_width_rule, gp.narrow_step_margin_m) == ("margin", 0.03)
 
 
 def test_bad_width_rule_is_refused() -> None:
@@ -57,6 +64,7 @@ def _walk(sagittal: str, coronal: str, vy: float):
 
     cfg = WalkConfig(sagittal=sagittal, coronal=coronal, velocity=(0.0, vy))  # type: ignore[arg-type]
     cfg = set_dotted(cfg, "planner.gait.coronal_width_rule", "margin")
+    cfg = set_dotted(cfg, "planner.gait.narrow_step_margin_m", 0.04)  # (the value measured with)
     # measured with the fixed-length leg targets (issue 9 (f)); with the level hip of *Speed* (the
     # default since) sP2-cP1 gives (0, +0.245) / (0, -0.280): mirrored 0.035 apart (docs/cassie.md)
     # and with the T_SSP horizon of the compensation (touchdown_time="auto", the default then)
@@ -79,3 +87,26 @@ def test_lateral_0_3_and_its_mirror_walk_alike(sagittal, coronal) -> None:
     assert abs(ax) <= 0.03 and abs(bx) <= 0.03 and abs(ax - bx) <= 0.03, (ax, bx)
     assert abs(ay + by) <= 0.03, (ay, by)
     assert np.sign(ay) > 0 > np.sign(by)
+
+
+@functools.cache
+def _walk_default(sagittal: str, coronal: str, vy: float):
+    from hlip.sim.walk import WalkConfig, run_walk
+
+    return run_walk(WalkConfig(sagittal=sagittal, coronal=coronal, velocity=(0.0, vy)))  # type: ignore[arg-type]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("coronal", ["p1", "p2"])
+def test_sp1_lateral_0_3_walks_with_the_default_margin(coronal) -> None:
+    """The defaults (the margin rule, 0.03 m): sP1 at (0, +-0.3), which missed with the constant
+    width (vx -0.066 ... -0.082, the narrow step on the 0.1 m limit; docs/cassie.md (g)), is within
+    max(0.05, 15 %) per axis on the last 2 s, without a sideways-forward drift (|vx| <= 0.03 m/s)
+    and mirrored within 0.03 m/s. Measured cP1 (-0.005, +0.253) / (-0.006, -0.251), cP2 (+0.001,
+    +0.262) / (+0.001, -0.266)."""
+    a, b = _walk_default("p1", coronal, 0.3), _walk_default("p1", coronal, -0.3)
+    assert not a.fell() and not b.fell()
+    (ax, ay), (bx, by) = a.final_velocity(2.0), b.final_velocity(2.0)
+    assert abs(ax) <= 0.03 and abs(bx) <= 0.03, (ax, bx)
+    assert abs(ay - 0.3) <= 0.05 and abs(by + 0.3) <= 0.05, (ay, by)
+    assert abs(ax - bx) <= 0.03 and abs(ay + by) <= 0.03, (a.final_velocity(2.0), b.final_velocity(2.0))

@@ -90,6 +90,9 @@ def main(argv: list[str] | None = None) -> int:
     d = backend.data
     gp = cfg.planner.gait
     legs = _leg_geoms(model)
+    leg_pairs = [
+        (g1, g2) for g1, s1 in legs.items() for g2, s2 in legs.items() if s1 == "left" and s2 == "right"
+    ]
     hinges = _hinge_ranges(model, [f"{s}-hip-{j}" for s in ("left", "right") for j in ("roll", "yaw")])
     P, _ = care_solution()
     force6 = np.zeros(6)
@@ -153,6 +156,10 @@ def main(argv: list[str] | None = None) -> int:
                 b2 = model.body(model.geom_bodyid[con.geom2]).name
                 c.append((b1, b2, float(con.dist), float(force6[0])))
             cur["contacts"] = c
+            if i % 10 == 0:  # the legs' closest approach (every 5 ms): min distance over the pairs
+                cur["clearance"] = min(
+                    mujoco.mj_geomDistance(model, d, g1, g2, 0.5, None) for g1, g2 in leg_pairs
+                )
             cur["contrib"] = cur.pop("j1") * (d.qacc - cur.pop("qdd_qp"))
             g = backend._foot_geoms[0 if cur["stance"] == "right" else 1]
             cur["swing_floor"] = any(
@@ -202,6 +209,7 @@ def main(argv: list[str] | None = None) -> int:
             pairs[key] = pairs.get(key, 0) + 1
         r["leg_contact_pairs"] = pairs
         r["leg_contact_max_force_n"] = max((c[3] for _, c in con), default=0.0)
+        r["leg_clearance_min_mm"] = 1000 * min(x_.get("clearance", 1.0) for x in group for x_ in x)
         r["leg_contact_min_dist_mm"] = 1000 * min((c[2] for _, c in con), default=0.0)
         if con:
             r["leg_contact_ts_range"] = [min(x_["ts"] for x_, _ in con), max(x_["ts"] for x_, _ in con)]

@@ -45,13 +45,15 @@ class GaitParams:
     swing_touchdown_height_m: float = 0.0  # swing foot height target at the end of SSP
     late_descent_m_s: float = 0.3
     min_step_width_m: float = 0.1
-    # the coronal orbit's nominal width per lateral command (StepPlanner.nominal_width_m): "constant"
-    # (default: coronal_step_width_m, cp1_virtual_offset_m) or "margin" (widened, when
-    # |vy| (T_SSP + T_DSP) needs it, so that the orbit's narrow step stays narrow_step_margin_m
-    # outside the leg-crossing limit min_step_width_m; it changes gait 3, whose compensation-off
-    # last 2 s then misses by 2 mm: not yet the default, docs/cassie.md, issue 9 (f))
-    coronal_width_rule: Literal["constant", "margin"] = "constant"
-    narrow_step_margin_m: float = 0.04
+    # the coronal orbit's nominal width per lateral command (StepPlanner.nominal_width_m): "margin"
+    # (default: widened, when |vy| (T_SSP + T_DSP) needs it, so that the orbit's narrow step stays
+    # narrow_step_margin_m outside the leg-crossing limit min_step_width_m: 0.22 m up to |vy| = 0.225
+    # m/s, 0.23 m for gait 3's 0.25, 0.25 m at 0.3) or "constant" (coronal_step_width_m,
+    # cp1_virtual_offset_m: the narrow step of (0, +-0.3) on the limit). 0.03 m by measurement: the
+    # envelope 42 / 2 / 0 and the seed gaits within; 0.04 cost gait 3 its compensation-off last 2 s
+    # (docs/cassie.md, issue 9 (f), (g))
+    coronal_width_rule: Literal["constant", "margin"] = "margin"
+    narrow_step_margin_m: float = 0.03
     # "offset-step": the state about the real foot, the offset on the step only
     cp1_mode: Literal["virtual-point", "offset-step"] = "virtual-point"
     cp1_predict_about_foot: bool = False  # True: predict about the real foot (tried: falls)
