@@ -45,13 +45,15 @@ class GaitParams:
     swing_touchdown_height_m: float = 0.0  # swing foot height target at the end of SSP
     late_descent_m_s: float = 0.3
     min_step_width_m: float = 0.1
-    # the coronal orbit's nominal width per lateral command (StepPlanner.nominal_width_m): "constant"
-    # (default: coronal_step_width_m, cp1_virtual_offset_m) or "margin" (widened, when
-    # |vy| (T_SSP + T_DSP) needs it, so that the orbit's narrow step stays narrow_step_margin_m
-    # outside the leg-crossing limit min_step_width_m; it changes gait 3, whose compensation-off
-    # last 2 s then misses by 2 mm: not yet the default, docs/cassie.md, issue 9 (f))
-    coronal_width_rule: Literal["constant", "margin"] = "constant"
-    narrow_step_margin_m: float = 0.04
+    # the coronal orbit's nominal width per lateral command (StepPlanner.nominal_width_m): "margin"
+    # (default: widened, when |vy| (T_SSP + T_DSP) needs it, so that the orbit's narrow step stays
+    # narrow_step_margin_m outside the leg-crossing limit min_step_width_m: 0.22 m up to |vy| = 0.225
+    # m/s, 0.23 m for gait 3's 0.25, 0.25 m at 0.3) or "constant" (coronal_step_width_m,
+    # cp1_virtual_offset_m: the narrow step of (0, +-0.3) on the limit). 0.03 m by measurement: the
+    # envelope 42 / 2 / 0 and the seed gaits within; 0.04 cost gait 3 its compensation-off last 2 s
+    # (docs/cassie.md, issue 9 (f), (g))
+    coronal_width_rule: Literal["constant", "margin"] = "margin"
+    narrow_step_margin_m: float = 0.03
     # "offset-step": the state about the real foot, the offset on the step only
     cp1_mode: Literal["virtual-point", "offset-step"] = "virtual-point"
     cp1_predict_about_foot: bool = False  # True: predict about the real foot (tried: falls)
@@ -112,6 +114,11 @@ class GaitParams:
     # previous tick's QP accelerations: the touchdowns on time at 0.3-0.6 m/s, but sP1 falls at
     # 1.0 m/s; docs/cassie.md, *Speed*)
     swing_curvature: Literal["vertical", "qp"] = "vertical"
+    # the swing height bump's rising half (trajectories.swing_bump): "sin2" (h sin^2(pi t / T_SSP):
+    # 2 h (pi / T)^2 = 19 m/s^2 of upward acceleration from the first SSP tick) or "smooth" (a quintic
+    # with zero acceleration at lift-off, the same apex and the same falling half: the loaded
+    # trailing leg is not wound up while its foot is still on the floor; docs/cassie.md, (g))
+    swing_liftoff: Literal["sin2", "smooth"] = "sin2"
 
     def hlip(self) -> HLIPParams:
         """The H-LIP parameters of both planes."""
