@@ -135,3 +135,48 @@ def test_backward_sp1_does_not_drift_sideways() -> None:
     assert not log.fell()
     vx, vy = log.final_velocity(2.0)
     assert _within(vx, -0.6) and _within(vy, 0.0), (vx, vy)
+
+
+TOUCHDOWN_DEPTH_M = -0.01  # planner.gait.swing_touchdown_height_m of docs/cassie.md *Speed*
+
+
+def test_swing_target_reaches_the_floor_before_t_ssp() -> None:
+    """The touchdown depth (``swing_touchdown_height_m`` = -0.01 m, docs/cassie.md *Speed*): the
+    swing height target passes the touchdown rule's 2 mm before T_SSP, and so does a foot that
+    stays up to 8 mm above it (the largest late-SSP height error measured, (g)); with the default
+    target at the floor such a foot hovers past T_SSP at ``late_descent_m_s`` (the 0.375 s SSPs at
+    1.0 m/s). The target crosses the floor moving down faster than the late descent."""
+    import dataclasses
+
+    from hlip.planner import GaitParams
+    from hlip.planner.trajectories import swing_height_target
+
+    flat = GaitParams()
+    gp = dataclasses.replace(flat, swing_touchdown_height_m=TOUCHDOWN_DEPTH_M)
+    T = gp.t_ssp_s
+    z_T = swing_height_target(gp, T - 1e-9, 0.0)[0]
+    assert z_T + 0.008 <= 0.002, z_T
+    ts = [0.2 + k * 1e-4 for k in range(int((T - 0.2) / 1e-4))]
+    crossing = next(t for t in ts if swing_height_target(gp, t, 0.0)[0] <= 0.0)
+    assert crossing < T - 0.015, crossing
+    assert -swing_height_target(gp, crossing, 0.0)[1] > 1.5 * gp.late_descent_m_s
+    assert swing_height_target(flat, T - 1e-9, 0.0)[0] + 0.008 > 0.002  # at the floor: hovers
+
+
+@pytest.mark.slow
+def test_no_hover_at_one_metre_per_second_with_the_touchdown_depth() -> None:
+    """sP2-cP2 at (1.0, 0) with ``swing_touchdown_height_m`` = -0.01 m: no SSP outlasts T_SSP by
+    more than 5 ms (with the target at the floor two SSPs lasted 0.375 s and the step-width target
+    ran on the current state while the foot hovered: 4 cm width error, vy +0.100), placement rms
+    width <= 1 cm, within tolerance (measured (1.007, -0.019), width 0.40 cm, longest SSP 0.344 s)."""
+    from hlip.config import set_dotted
+    from hlip.sim.walk import WalkConfig, run_walk
+
+    cfg = WalkConfig(sagittal="p2", coronal="p2", velocity=(1.0, 0.0))
+    log = run_walk(set_dotted(cfg, "planner.gait.swing_touchdown_height_m", TOUCHDOWN_DEPTH_M))
+    assert not log.fell()
+    t_ssp = [e["t_ssp"] for e in log.steps if e["t"] >= 5.5]
+    assert max(t_ssp) <= cfg.planner.gait.t_ssp_s + 0.005, t_ssp
+    assert log.placement_error_rms()["step_width"] <= 0.01
+    vx, vy = log.final_velocity(2.0)
+    assert _within(vx, 1.0) and _within(vy, 0.0), (vx, vy)
