@@ -168,7 +168,7 @@ def test_no_hover_at_one_metre_per_second_with_the_touchdown_depth() -> None:
     """sP2-cP2 at (1.0, 0) with ``swing_touchdown_height_m`` = -0.01 m: no SSP outlasts T_SSP by
     more than 5 ms (with the target at the floor two SSPs lasted 0.375 s and the step-width target
     ran on the current state while the foot hovered: 4 cm width error, vy +0.100), placement rms
-    width <= 1 cm, within tolerance (measured (1.007, -0.019), width 0.40 cm, longest SSP 0.344 s)."""
+    width <= 1 cm, within tolerance (measured (1.007, -0.019), width 0.40 cm, longest SSP 0.343 s)."""
     from hlip.config import set_dotted
     from hlip.sim.walk import WalkConfig, run_walk
 
