@@ -71,8 +71,11 @@ class GaitParams:
     model_error_average: Literal["median", "mean"] = "median"
     # rate of the planned step fed forward before T_SSP (StepPlanner.desired_step_rates): "hlip" (the
     # law's own model: 0) or "pivot" (cp1_pivot="virtual" only: the drift of the virtual-point
-    # prediction along the flow about the real foot; a diagnosis variant: gait 2 falls, docs)
-    step_rate_model: Literal["hlip", "pivot"] = "hlip"
+    # prediction along the flow about the real foot; a diagnosis variant: gait 2 falls, docs) or
+    # "previous" (the Cassie controller: the rate the law's target drifted at over the last 0.15 s of
+    # the previous SSP of the same stance, CassieController._late_drift_sample; the step rows' PD
+    # lagged that drift by ~1 cm at 1.0 m/s: docs/cassie.md, *Speed*)
+    step_rate_model: Literal["hlip", "pivot", "previous"] = "hlip"
     # the horizon the step law predicts the pre-impact state to (StepPlanner.expected_ssp_s):
     # "nominal" (T_SSP), "realised" (per stance, min(T_SSP, median of the last touchdown_window
     # realised SSP durations of that stance), with the compensation's residual on the horizon's map,

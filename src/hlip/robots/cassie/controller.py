@@ -235,6 +235,10 @@ class CassieController:
         self._plan_tick = 0
         self._plan_ts = 0.0
         self._plan_rate = np.zeros(2)
+        self._drift_rate = np.zeros((2, 2))  # step_rate_model="previous": per stance, (x, y) [m/s]
+        self._drift_first: tuple[float, float, float] | None = None
+        self._drift_last: tuple[float, float, float] | None = None
+        self._drift_stance = 0
         self._plan_arr = np.zeros(2)
         # the gait constants of the compiled SSP targets (kernels.PAR_*), fixed for the run
         gp = config.planner.gait
@@ -580,6 +584,8 @@ class CassieController:
             self._ramp_done = v == self.cfg.velocity and t >= self.cfg.command_time_s
         self._planned, self._plan_tick = False, 0
         self._plan_rate[:] = 0.0
+        if self.cfg.planner.gait.step_rate_model == "previous":
+            self._late_drift_close()
         stance = self.stance
         swing = _side(stance.other)
         self.swing_start_m = self._leg_length_m(s, swing)
@@ -661,7 +667,9 @@ class CassieController:
             self.planner.desired_steps_into(plan, x, vx, y, vy, ts, self.stance)
             self._planned = True
             self._plan_ts = ts
-            if self.cfg.planner.step_rate_feedforward or gp.step_rate_model == "pivot":
+            if gp.step_rate_model == "previous":
+                self._late_drift_sample(ts)
+            elif self.cfg.planner.step_rate_feedforward or gp.step_rate_model == "pivot":
                 steps = (float(plan[0]), float(plan[1]))
                 r = self.planner.desired_step_rates(x, vx, y, vy, ts, self.stance, steps)
                 self._plan_rate[:] = r
@@ -670,6 +678,25 @@ class CassieController:
         # (kernels.level_hip, hlip.planner.level_hip_length on the points; docs/cassie.md, *Speed*)
         level = gp.leg_target == "height"
         return ts, profile is not None, Lp, Lpd, Lpdd, level, self.planner.params.lam**2 if level else 0.0
+
+    def _late_drift_sample(self, ts: float) -> None:
+        """``step_rate_model="previous"``: feed forward the rate [m/s] at which the law's target
+        drifted over the last 0.15 s of the previous SSP of this stance (its two ends), and record
+        this SSP's first sample in that window and its latest (docs/cassie.md, *Speed*)."""
+        st = int(self.stance is Stance.RIGHT)
+        self._plan_rate[:] = self._drift_rate[st]
+        if ts >= self.cfg.planner.gait.t_ssp_s - 0.15:
+            now = (ts, float(self._plan_arr[0]), float(self._plan_arr[1]))
+            if self._drift_first is None:
+                self._drift_first = now
+            self._drift_last, self._drift_stance = now, st
+
+    def _late_drift_close(self) -> None:
+        """At an SSP start: the ended SSP's late drift rate, per stance."""
+        a, b = self._drift_first, self._drift_last
+        if a is not None and b is not None and b[0] - a[0] > 0.05:
+            self._drift_rate[self._drift_stance] = [(b[k] - a[k]) / (b[0] - a[0]) for k in (1, 2)]
+        self._drift_first = self._drift_last = None
 
     def _ssp_targets(self, s: KinematicState, t: float):
         """SSP outputs, their targets and errors (:func:`hlip.robots.cassie.kernels.ssp_targets`, one
