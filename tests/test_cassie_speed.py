@@ -94,14 +94,7 @@ def test_bad_leg_target_is_refused() -> None:
     "horizon",
     [
         "auto",
-        pytest.param(
-            "realised",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="the default horizon (realised, 5 SSPs) drifts sideways at 1.0 m/s on sP2: vy "
-                "+0.10 (cP2), no fall (docs/cassie.md, The horizon's window)",
-            ),
-        ),
+        "realised",
     ],
 )
 def test_sp2_walks_at_one_metre_per_second_with_the_hip_level(horizon: str) -> None:
@@ -109,8 +102,9 @@ def test_sp2_walks_at_one_metre_per_second_with_the_hip_level(horizon: str) -> N
     the DSP lost 0.1-0.24 m/s and the robot fell at 9.0 s. With ``leg_target="height"`` and the T_SSP
     horizon (``touchdown_time="auto"``): no fall, within tolerance ((0.940, 0.034) measured, last 2 s),
     the COM between 0.80 and 0.88 m over 6-10 s (before the fall: 0.75-0.99), torque saturation on
-    0.35 % of the ticks (docs/cassie.md *Speed*). With the default realised horizon the walk does not
-    fall but drifts sideways ((0.942, +0.100)): a strict xfail."""
+    0.35 % of the ticks (docs/cassie.md *Speed*). With the default realised horizon it drifted
+    sideways ((0.942, +0.100)) until the touchdown depth and the late-drift feed-forward (*Speed*):
+    (1.041, -0.031) measured."""
     from hlip.config import set_dotted
     from hlip.sim.walk import WalkConfig, run_walk
 
@@ -143,7 +137,7 @@ TOUCHDOWN_DEPTH_M = -0.01  # planner.gait.swing_touchdown_height_m of docs/cassi
 def test_swing_target_reaches_the_floor_before_t_ssp() -> None:
     """The touchdown depth (``swing_touchdown_height_m`` = -0.01 m, docs/cassie.md *Speed*): the
     swing height target passes the touchdown rule's 2 mm before T_SSP, and so does a foot that
-    stays up to 8 mm above it (the largest late-SSP height error measured, (g)); with the default
+    stays up to 8 mm above it (the largest late-SSP height error measured, (g)); with the former
     target at the floor such a foot hovers past T_SSP at ``late_descent_m_s`` (the 0.375 s SSPs at
     1.0 m/s). The target crosses the floor moving down faster than the late descent."""
     import dataclasses
@@ -151,8 +145,9 @@ def test_swing_target_reaches_the_floor_before_t_ssp() -> None:
     from hlip.planner import GaitParams
     from hlip.planner.trajectories import swing_height_target
 
-    flat = GaitParams()
-    gp = dataclasses.replace(flat, swing_touchdown_height_m=TOUCHDOWN_DEPTH_M)
+    gp = GaitParams()
+    assert gp.swing_touchdown_height_m == TOUCHDOWN_DEPTH_M  # the default
+    flat = dataclasses.replace(gp, swing_touchdown_height_m=0.0)
     T = gp.t_ssp_s
     z_T = swing_height_target(gp, T - 1e-9, 0.0)[0]
     assert z_T + 0.008 <= 0.002, z_T

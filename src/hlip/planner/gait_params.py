@@ -42,7 +42,11 @@ class GaitParams:
     # lateral misses mostly go, but gait 3 with the compensation off / --qp clf misses and the
     # uneven-ground walk of seed 0 falls; not yet the default, docs/cassie.md, issue 9 (f))
     swing_length_ff: Literal["height", "full"] = "height"
-    swing_touchdown_height_m: float = 0.0  # swing foot height target at the end of SSP
+    # swing foot height target at the end of SSP [m]: 1 cm below the floor, so that a foot up to
+    # 8 mm above its target still lands by T_SSP instead of hovering on the late descent while the
+    # law's target runs on the current state (0 before: the SSPs of 0.375 s at 1.0 m/s, the vy
+    # drift; docs/cassie.md, *Speed*)
+    swing_touchdown_height_m: float = -0.01
     late_descent_m_s: float = 0.3
     min_step_width_m: float = 0.1
     # the coronal orbit's nominal width per lateral command (StepPlanner.nominal_width_m): "margin"
@@ -72,10 +76,10 @@ class GaitParams:
     # rate of the planned step fed forward before T_SSP (StepPlanner.desired_step_rates): "hlip" (the
     # law's own model: 0) or "pivot" (cp1_pivot="virtual" only: the drift of the virtual-point
     # prediction along the flow about the real foot; a diagnosis variant: gait 2 falls, docs) or
-    # "previous" (the Cassie controller: the rate the law's target drifted at over the last 0.15 s of
+    # "previous" (default; the Cassie controller: the rate the law's target drifted at over the last 0.15 s of
     # the previous SSP of the same stance, CassieController._late_drift_sample; the step rows' PD
     # lagged that drift by ~1 cm at 1.0 m/s: docs/cassie.md, *Speed*)
-    step_rate_model: Literal["hlip", "pivot", "previous"] = "hlip"
+    step_rate_model: Literal["hlip", "pivot", "previous"] = "previous"
     # the horizon the step law predicts the pre-impact state to (StepPlanner.expected_ssp_s):
     # "nominal" (T_SSP), "realised" (per stance, min(T_SSP, median of the last touchdown_window
     # realised SSP durations of that stance), with the compensation's residual on the horizon's map,
