@@ -179,9 +179,10 @@ def test_no_hover_at_one_metre_per_second_with_the_touchdown_depth() -> None:
 
 def test_previous_late_drift_is_fed_forward_per_stance() -> None:
     """``step_rate_model="previous"``: the law target's rate over the last 0.15 s of an SSP (its
-    first and last evaluation in that window) becomes the step rows' rate on the next SSP of the
-    same stance, the other stance's untouched; samples before the window do not count, and a window
-    shorter than 0.05 s leaves the rate as it was."""
+    first and last evaluation in that window), the median over the last 3 SSPs of a stance, is
+    added to the step rows' rate on the next SSP of that stance, the other stance's untouched;
+    samples before the window do not count, one odd SSP does not move the median, and a window
+    shorter than 0.05 s is not measured."""
     import dataclasses
 
     import numpy as np
@@ -193,37 +194,44 @@ def test_previous_late_drift_is_fed_forward_per_stance() -> None:
 
     gp = dataclasses.replace(GaitParams(), step_rate_model="previous")
     c = CassieController(load_model(), ControllerConfig(planner=PlannerConfig(gait=gp)))
-    c.phases.stance = Stance.LEFT
     T = gp.t_ssp_s
-    for ts in (0.05, T - 0.14, T - 0.07, T - 0.01):
-        slope = 5.0 if ts < T - 0.15 else 1.0  # the early sample lies off the late line
-        c._plan_arr[0], c._plan_arr[1] = 0.40 - 0.2 * slope * ts, -0.25 + 0.03 * ts
-        c._late_drift_sample(ts)
-    np.testing.assert_allclose(c._plan_rate, 0.0)  # the first SSP: nothing measured yet
-    c._late_drift_close()
-    c._late_drift_sample(0.01)
-    np.testing.assert_allclose(c._plan_rate, [-0.2, 0.03], atol=1e-12)
-    c.phases.stance = Stance.RIGHT
-    c._late_drift_sample(0.01)
-    np.testing.assert_allclose(c._plan_rate, 0.0)
-    c._late_drift_close()  # the right SSP had no sample in the window: no change
-    c.phases.stance = Stance.LEFT
-    c._late_drift_sample(0.01)
-    np.testing.assert_allclose(c._plan_rate, [-0.2, 0.03], atol=1e-12)
-    for ts, x in ((T - 0.03, 0.0), (T - 0.01, 1.0)):  # a 20 ms window: not measured
-        c._plan_arr[0] = x
-        c._late_drift_sample(ts)
-    c._late_drift_close()
-    c._late_drift_sample(0.01)
-    np.testing.assert_allclose(c._plan_rate, [-0.2, 0.03], atol=1e-12)
+
+    def fed(stance: Stance) -> np.ndarray:
+        c.phases.stance = stance
+        c._plan_rate[:] = 0.0
+        c._late_drift_sample(0.01)  # before the window: only reads the rate
+        return c._plan_rate.copy()
+
+    def ssp(
+        stance: Stance, rate_x: float, times: tuple[float, ...] = (0.05, T - 0.14, T - 0.07, T - 0.01)
+    ) -> None:
+        c.phases.stance = stance
+        for ts in times:
+            slope = 5.0 * rate_x if ts < T - 0.15 else rate_x  # the early sample lies off the late line
+            c._plan_arr[0], c._plan_arr[1] = 0.40 + slope * ts, -0.25 + 0.03 * ts
+            c._late_drift_sample(ts)
+        c._late_drift_close()
+
+    for _ in range(3):
+        np.testing.assert_allclose(fed(Stance.LEFT), 0.0)  # fewer than 3 measured: nothing
+        ssp(Stance.LEFT, -0.2)
+    np.testing.assert_allclose(fed(Stance.LEFT), [-0.2, 0.03], atol=1e-12)
+    np.testing.assert_allclose(fed(Stance.RIGHT), 0.0)
+    ssp(Stance.LEFT, +5.0)  # one odd SSP: the median holds
+    np.testing.assert_allclose(fed(Stance.LEFT), [-0.2, 0.03], atol=1e-12)
+    for _ in range(2):
+        ssp(Stance.LEFT, -0.1, (T - 0.03, T - 0.01))  # 20 ms windows: not measured
+    np.testing.assert_allclose(fed(Stance.LEFT), [-0.2, 0.03], atol=1e-12)
+    ssp(Stance.LEFT, -0.1)
+    np.testing.assert_allclose(fed(Stance.LEFT), [-0.1, 0.03], atol=1e-12)  # median of 5, -0.1, -0.2
 
 
 @pytest.mark.slow
 def test_placement_within_a_centimetre_at_one_metre_per_second() -> None:
-    """sP1-cP1 at (1.0, 0) with the touchdown depth and ``step_rate_model="previous"``: placement
-    rms <= 1 cm on both axes (measured 0.71 / 0.63 cm; 1.14 / 0.41 with the defaults: the step rows
+    """sP1-cP1 at (1.0, 0) with the touchdown depth and ``step_rate_model="previous"`` (defaults):
+    placement rms <= 1 cm on both axes (1.14 / 0.41 cm before them: the step rows
     lag the law's target, which drifts 1.5-4 cm shorter over the last 0.15 s of SSP), within
-    tolerance ((1.036, -0.007) measured, last 2 s)."""
+    tolerance (last 2 s)."""
     from hlip.config import set_dotted
     from hlip.sim.walk import WalkConfig, run_walk
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -239,6 +240,7 @@ class CassieController:
         self._drift_first: tuple[float, float, float] | None = None
         self._drift_last: tuple[float, float, float] | None = None
         self._drift_stance = 0
+        self._drift_hist: tuple[deque[list[float]], ...] = (deque(maxlen=3), deque(maxlen=3))
         self._plan_arr = np.zeros(2)
         # the gait constants of the compiled SSP targets (kernels.PAR_*), fixed for the run
         gp = config.planner.gait
@@ -667,12 +669,13 @@ class CassieController:
             self.planner.desired_steps_into(plan, x, vx, y, vy, ts, self.stance)
             self._planned = True
             self._plan_ts = ts
-            if gp.step_rate_model == "previous":
-                self._late_drift_sample(ts)
-            elif self.cfg.planner.step_rate_feedforward or gp.step_rate_model == "pivot":
+            self._plan_rate[:] = 0.0
+            if self.cfg.planner.step_rate_feedforward or gp.step_rate_model == "pivot":
                 steps = (float(plan[0]), float(plan[1]))
                 r = self.planner.desired_step_rates(x, vx, y, vy, ts, self.stance, steps)
                 self._plan_rate[:] = r
+            if gp.step_rate_model == "previous":
+                self._late_drift_sample(ts)
         self._plan_tick += 1
         # leg_target="height": the kernel takes the stance leg's value through the level hip
         # (kernels.level_hip, hlip.planner.level_hip_length on the points; docs/cassie.md, *Speed*)
@@ -680,11 +683,12 @@ class CassieController:
         return ts, profile is not None, Lp, Lpd, Lpdd, level, self.planner.params.lam**2 if level else 0.0
 
     def _late_drift_sample(self, ts: float) -> None:
-        """``step_rate_model="previous"``: feed forward the rate [m/s] at which the law's target
-        drifted over the last 0.15 s of the previous SSP of this stance (its two ends), and record
-        this SSP's first sample in that window and its latest (docs/cassie.md, *Speed*)."""
+        """``step_rate_model="previous"``: add to the fed-forward rate [m/s] the rate at which the
+        law's target drifted over the last 0.15 s of the previous SSPs of this stance (the median of
+        the last 3, each from its window's two ends), and record this SSP's first sample in that
+        window and its latest (docs/cassie.md, *Speed*)."""
         st = int(self.stance is Stance.RIGHT)
-        self._plan_rate[:] = self._drift_rate[st]
+        self._plan_rate += self._drift_rate[st]
         if ts >= self.cfg.planner.gait.t_ssp_s - 0.15:
             now = (ts, float(self._plan_arr[0]), float(self._plan_arr[1]))
             if self._drift_first is None:
@@ -695,7 +699,10 @@ class CassieController:
         """At an SSP start: the ended SSP's late drift rate, per stance."""
         a, b = self._drift_first, self._drift_last
         if a is not None and b is not None and b[0] - a[0] > 0.05:
-            self._drift_rate[self._drift_stance] = [(b[k] - a[k]) / (b[0] - a[0]) for k in (1, 2)]
+            hist = self._drift_hist[self._drift_stance]
+            hist.append([(b[k] - a[k]) / (b[0] - a[0]) for k in (1, 2)])
+            if len(hist) == hist.maxlen:  # the median of the last 3 (one odd SSP does not count)
+                self._drift_rate[self._drift_stance] = np.median(np.asarray(hist), axis=0)
         self._drift_first = self._drift_last = None
 
     def _ssp_targets(self, s: KinematicState, t: float):
