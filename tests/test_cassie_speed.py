@@ -160,7 +160,8 @@ def test_swing_target_reaches_the_floor_before_t_ssp() -> None:
 
 @pytest.mark.slow
 def test_no_hover_at_one_metre_per_second_with_the_touchdown_depth() -> None:
-    """sP2-cP2 at (1.0, 0) with ``swing_touchdown_height_m`` = -0.01 m: no SSP outlasts T_SSP by
+    """sP2-cP2 at (1.0, 0) with ``swing_touchdown_height_m`` = -0.01 m alone (``step_rate_model =
+    "hlip"``, the earlier rate): no SSP outlasts T_SSP by
     more than 5 ms (with the target at the floor two SSPs lasted 0.375 s and the step-width target
     ran on the current state while the foot hovered: 4 cm width error, vy +0.100), placement rms
     width <= 1 cm, within tolerance (measured (1.007, -0.019), width 0.40 cm, longest SSP 0.343 s)."""
@@ -168,7 +169,8 @@ def test_no_hover_at_one_metre_per_second_with_the_touchdown_depth() -> None:
     from hlip.sim.walk import WalkConfig, run_walk
 
     cfg = WalkConfig(sagittal="p2", coronal="p2", velocity=(1.0, 0.0))
-    log = run_walk(set_dotted(cfg, "planner.gait.swing_touchdown_height_m", TOUCHDOWN_DEPTH_M))
+    cfg = set_dotted(cfg, "planner.gait.swing_touchdown_height_m", TOUCHDOWN_DEPTH_M)
+    log = run_walk(set_dotted(cfg, "planner.gait.step_rate_model", "hlip"))  # the depth alone
     assert not log.fell()
     t_ssp = [e["t_ssp"] for e in log.steps if e["t"] >= 5.5]
     assert max(t_ssp) <= cfg.planner.gait.t_ssp_s + 0.005, t_ssp
