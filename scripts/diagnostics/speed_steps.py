@@ -19,12 +19,13 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from placement import ProbeController  # type: ignore[import-not-found]
+
 import hlip.sim.walk as walk_mod  # noqa: E402
-from hlip.cli_config import parse_assignment  # noqa: E402
-from hlip.config import set_dotted  # noqa: E402
-from hlip.domain import Domain  # noqa: E402
-from hlip.sim.walk import WalkConfig  # noqa: E402
-from placement import ProbeController  # type: ignore[import-not-found]  # noqa: E402
+from hlip.cli_config import parse_assignment
+from hlip.config import set_dotted
+from hlip.domain import Domain
+from hlip.sim.walk import WalkConfig
 
 __all__ = ["main"]
 
@@ -62,7 +63,9 @@ def main(argv: list[str] | None = None) -> int:
     ssp = rec["domain"] == Domain.SSP
     idx = np.flatnonzero(ssp)
     ends = idx[np.flatnonzero(np.diff(idx) > 1)]
-    print("  t_td stance t_ssp  lawmv_l lawmv_w  err_l  err_w  real_l  trk_l  real_w  trk_w  x_pre vx_pre vy_pre")
+    print(
+        "  t_td stance t_ssp  lawmv_l lawmv_w  err_l  err_w  real_l  trk_l  real_w  trk_w  x_pre vx_pre vy_pre"
+    )
     for k in ends:
         t_td = rec["t"][k]
         if t_td < a.t_from:
@@ -82,8 +85,16 @@ def main(argv: list[str] | None = None) -> int:
             f"{ev['vx_pre']:+.3f} {ev['vy_pre']:+.3f}"
         )
     s = log.summary()
-    print(json.dumps({"final_2s": s["final_velocity"], "final_4s": list(log.final_velocity(4.0)),
-                      "fell": s["fell"], "placement": s["placement_error_rms"]}))
+    print(
+        json.dumps(
+            {
+                "final_2s": s["final_velocity"],
+                "final_4s": list(log.final_velocity(4.0)),
+                "fell": s["fell"],
+                "placement": s["placement_error_rms"],
+            }
+        )
+    )
     return 0
 
 
