@@ -21,7 +21,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from placement import ProbeController  # type: ignore[import-not-found]
 
-import hlip.sim.walk as walk_mod  # noqa: E402
+import hlip.sim.walk as walk_mod
 from hlip.cli_config import parse_assignment
 from hlip.config import set_dotted
 from hlip.domain import Domain
