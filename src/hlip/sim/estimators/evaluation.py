@@ -20,15 +20,10 @@ from numpy.typing import NDArray
 from hlip.robots.cassie import spec as cst
 from hlip.robots.observation import Observation
 from hlip.sim.estimators.cassie_inekf import CassieEstimator
-from hlip.sim.estimators.lie import log_so3
 
 __all__ = ["EstimationMonitor", "match_touchdowns"]
 
 FloatArray = NDArray[np.float64]
-
-
-def _yaw(R: FloatArray) -> float:
-    return float(np.arctan2(R[1, 0], R[0, 0]))
 
 
 class EstimationMonitor:
@@ -42,6 +37,8 @@ class EstimationMonitor:
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, n: int) -> None:
         self.model, self.data = model, data
         self._feet = [cst.foot_collision_geom(model, s) for s in cst.SIDES]
+        # the world body's geoms: floor, terrain
+        self._world = frozenset(int(g) for g in np.flatnonzero(np.asarray(model.geom_bodyid) == 0))
         self.verr = np.zeros((n, 3))
         self.yaw = np.zeros(n)
         self.perr = np.zeros(n)
@@ -49,32 +46,60 @@ class EstimationMonitor:
         self.detected_contact = np.zeros((n, 2), bool)
         self.t = np.zeros(n)
         self.k = 0
-        self._R = np.zeros(9)
+        # per tick, the raw values behind yaw and perr (both computed in one pass by summary())
+        self._quat = np.zeros((n, 4))
+        self._R_hat = np.zeros((n, 3, 3))
+        self._p_imu_hat = np.zeros((n, 3))
+        self._p = np.zeros((n, 3))
+        self._r_imu = np.zeros(3)
 
     def record(self, est: CassieEstimator, obs: Observation) -> None:
-        """One tick: ``obs`` is the estimator's observation after the step."""
-        i, m, d = self.k, self.model, self.data
+        """One tick: ``obs`` is the estimator's observation after the step. Only copies (the loop's
+        cost): the yaw and the position error are computed from them in :meth:`summary`."""
+        i, d = self.k, self.data
         if i >= self.t.size:
             return
         self.t[i] = d.time
-        self.verr[i] = obs.v_pelvis_in_world_m_s - d.qvel[0:3]
-        mujoco.mju_quat2Mat(self._R, d.qpos[3:7])
-        dR = est.pelvis_rotation() @ self._R.reshape(3, 3).T
-        self.yaw[i] = _yaw(dR) if abs(log_so3(dR)[2]) < np.pi else np.nan
-        self.perr[i] = float(np.linalg.norm(est.pelvis_position_m() - d.qpos[0:3]))
-        for c in range(d.ncon):
-            con = d.contact[c]
-            for leg, g in enumerate(self._feet):
-                other = con.geom2 if con.geom1 == g else con.geom1 if con.geom2 == g else -1
-                if other >= 0 and int(m.geom_bodyid[other]) == 0:  # the world body: floor, terrain
-                    self.truth_contact[i, leg] = True
+        np.subtract(obs.v_pelvis_in_world_m_s, d.qvel[0:3], out=self.verr[i])
+        self._quat[i] = d.qpos[3:7]
+        self._R_hat[i] = est.filter.R
+        self._p_imu_hat[i] = est.filter.p
+        self._p[i] = d.qpos[0:3]
+        self._r_imu[:] = est.r_imu
+        if d.ncon:
+            left, right = self._feet
+            world = self._world
+            for a, b in d.contact.geom.tolist():  # (ncon, 2) geom ids, as Python ints
+                if (a == left and b in world) or (b == left and a in world):
+                    self.truth_contact[i, 0] = True
+                if (a == right and b in world) or (b == right and a in world):
+                    self.truth_contact[i, 1] = True
         self.detected_contact[i] = est.contact.contact
         self.k = i + 1
+
+    def _finish(self) -> None:
+        """``yaw`` [rad] (of ``R_hat R^T``; NaN where its rotation vector's z exceeds pi) and ``perr``
+        [m] of the ticks recorded, from the raw per-tick values."""
+        k = self.k
+        R = np.zeros((k, 9))
+        for j in range(k):  # MuJoCo's own conversion, as the simulator has it
+            mujoco.mju_quat2Mat(R[j], self._quat[j])
+        dR = np.einsum("kij,klj->kil", self._R_hat[:k], R.reshape(k, 3, 3))
+        c = np.clip(0.5 * (np.trace(dR, axis1=1, axis2=2) - 1.0), -1.0, 1.0)
+        t = np.arccos(c)
+        wz = dR[:, 1, 0] - dR[:, 0, 1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            z = np.where(t < 1e-6, 0.5 * wz, t / (2.0 * np.sin(t)) * wz)
+        self.yaw[:k] = np.where(np.abs(z) < np.pi, np.arctan2(dR[:, 1, 0], dR[:, 0, 0]), np.nan)
+        # the estimated pelvis origin, p_imu - R_hat r_imu (CassieEstimator.pelvis_position_m)
+        p_hat = self._p_imu_hat[:k] - self._R_hat[:k] @ self._r_imu
+        self.perr[:k] = np.linalg.norm(p_hat - self._p[:k], axis=1)
 
     def summary(self, t_min_s: float, min_air_s: float = 0.1, window_s: float = 0.02) -> dict[str, Any]:
         """Figures of the ticks recorded: velocity rms error (norm and per axis) [m/s], final and
         largest |yaw drift| [rad], final and largest position drift [m], ``touchdown``
         (:func:`match_touchdowns` of the steps after ``t_min_s``)."""
+        self._finish()
         k = self.k
         verr, yaw, perr = self.verr[:k], self.yaw[:k], self.perr[:k]
         touch = match_touchdowns(
