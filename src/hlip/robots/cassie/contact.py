@@ -74,6 +74,12 @@ class ContactConfig:
         stop_margin_rad: A leg's joint counts as at its stop within this margin of its range [rad].
         force_stop_weight: Momentum detector: touchdown threshold (times ``m g``) while a joint of
             the leg is at its stop, whose torque the 7-row fit reads as ground reaction.
+        confidence_load_weight: Momentum detector, the filter's trust in a contact: a foot whose
+            held-form load ``F`` (the lift-off test's) is below ``confidence_load_weight m g`` enters
+            the InEKF's contact update with its kinematic covariance plus
+            ``(confidence_noise_m (1 - w))^2 I``, ``w = clip((F - force_off) / (confidence_load - force_off), 0, 1)``
+            (a light or doubtful contact, e.g. a touchdown on a swinging foot, anchors the filter loosely).
+        confidence_noise_m: The added contact-position std at zero confidence [m] (0: off).
     """
 
     load_on_weight: float = 0.2
@@ -90,6 +96,8 @@ class ContactConfig:
     observer_order: int = 3
     observer_torque_path: Literal["direct", "filtered", "by_contact"] = "by_contact"
     stop_margin_rad: float = 0.01
+    confidence_load_weight: float = 0.5
+    confidence_noise_m: float = 0.05
 
     def __post_init__(self) -> None:
         if self.method not in ("spring", "momentum"):
@@ -106,6 +114,8 @@ class ContactConfig:
             "force_liftoff_debounce_s",
             "observer_bandwidth_hz",
             "stop_margin_rad",
+            "confidence_load_weight",
+            "confidence_noise_m",
         ):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
@@ -117,6 +127,10 @@ class ContactConfig:
         if self.force_off_weight > self.force_on_weight:
             raise InvalidParameter(
                 "force_off_weight", self.force_off_weight, f"<= force_on_weight ({self.force_on_weight})"
+            )
+        if self.confidence_noise_m > 0 and self.confidence_load_weight <= self.force_off_weight:
+            raise InvalidParameter(
+                "confidence_load_weight", self.confidence_load_weight, f"> force_off_weight ({self.force_off_weight})"
             )
         if not (isinstance(self.observer_order, int) and 1 <= self.observer_order <= 5):
             raise InvalidParameter("observer_order", self.observer_order, "an integer in [1, 5]")

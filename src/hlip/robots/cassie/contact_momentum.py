@@ -67,6 +67,7 @@ from hlip.robots.cassie.contact import ContactConfig
 
 __all__ = [
     "MomentumContactDetector",
+    "contact_confidence",
     "foot_loads",
     "legs_at_stop",
     "split_forces",
@@ -215,6 +216,23 @@ def _state_machine(
             t_low[leg] = 0.0
 
 
+@njit(cache=True)
+def _contact_confidence(
+    cov: FloatArray, load: FloatArray, load_held: FloatArray, force_off: float, force_conf: float, noise: float
+) -> None:
+    """The filter's trust in each foot's contact from its load: ``cov[leg] += (noise (1 - w))^2 I``
+    with ``w = clip((F - force_off) / (force_conf - force_off), 0, 1)``, ``F`` the lower of the two
+    forms' loads [N] (both must read the foot as loaded); ``cov``: (2, 3, 3) [m^2]."""
+    if noise <= 0.0:
+        return
+    for leg in range(cov.shape[0]):
+        f = min(load[leg], load_held[leg])
+        w = min(max((f - force_off) / (force_conf - force_off), 0.0), 1.0)
+        s = noise * (1.0 - w)
+        for r in range(3):
+            cov[leg, r, r] += s * s
+
+
 class MomentumContactDetector:
     """Per-leg contact from the momentum observer's foot load (left, right).
 
@@ -248,6 +266,7 @@ class MomentumContactDetector:
         self.force_on = config.force_on_weight * weight
         self.force_off = config.force_off_weight * weight
         self.force_stop = config.force_stop_weight * weight
+        self.force_conf = config.confidence_load_weight * weight
         self.contact = np.full(2, in_contact)
         self._t_state = np.zeros(2)  # time in the current state [s]
         self._t_low = np.zeros(2)  # time below force_off while in contact [s]
@@ -384,3 +403,4 @@ stage_input = _stage_input
 foot_loads = _foot_loads
 legs_at_stop = _legs_at_stop
 state_machine = _state_machine
+contact_confidence = _contact_confidence

@@ -40,6 +40,7 @@ from hlip.robots import mujoco_native as mjn
 from hlip.robots.cassie import chain_kernels as ck
 from hlip.robots.cassie.closed_chain import ClosedChainSolver
 from hlip.robots.cassie.contact_momentum import MomentumContactDetector
+from hlip.robots.cassie.contact_momentum import contact_confidence as _contact_confidence
 from hlip.robots.cassie.contact_momentum import foot_loads as _foot_loads
 from hlip.robots.cassie.contact_momentum import legs_at_stop as _legs_at_stop
 from hlip.robots.cassie.contact_momentum import split_forces as _split_forces
@@ -161,6 +162,8 @@ def _tick(
     tau_stages: FloatArray, held: FloatArray, force_held: FloatArray, load_held: FloatArray,
     lim_qadr: NDArray[np.int64], lim_lo: FloatArray, lim_hi: FloatArray, lim_leg: NDArray[np.int64],
     at_stop: NDArray[np.bool_], force_stop: float,
+    # the filter's trust in a contact from its load (appended)
+    force_conf: float, conf_noise: float,
 ) -> int:  # fmt: skip
     """One estimator tick (the module docstring). Returns 0 when done (``out`` holds the
     observation), 1 at a contact switch (the caller runs ``InEKF.update``, then :func:`_tail`)."""
@@ -285,6 +288,7 @@ def _tick(
     state[_S_OBSERVER] = 1
     # ---- filter: foot covariances, contact update (InEKF.update when no foot switches)
     ck.foot_covariances(foot_jac, var, cov)
+    _contact_confidence(cov, load, load_held, force_off, force_conf, conf_noise)
     for j in range(contact.shape[0]):
         if contact[j] != active[j]:
             return 1
@@ -309,7 +313,7 @@ _TICK_TEXT = (
     "f2 f2 f2 f2 f2 i1 i1 f2 i1 i1 i1 i1 b2 i f2 f3 f1 f2 b i1 i1 i1 i1 f1 f1 f1 f f1 f1 f i i1 "
     "b1 i f f2 f2 f1 f2 f2 i1 i f1 f3 f2 f1 f1 i1 i1 f1 f2 i f1 i i f1 f1 f1 f2 f2 i1 i1 f1 f1 f1 "
     "f1 f1 f1 f1 f1 f2 f f f1 f1 f1 i1 f1 f1 f1 i f3 f3 i1 f2 f1 b1 f1 f1 f f f f f3 f1 f2 f1 f1 "
-    "f2 b1 f2 b1 f f1 f f f f1 f1 f1 f2 f1 f2 f1 i1 f1 f1 i1 b1 f"
+    "f2 b1 f2 b1 f f1 f f f f1 f1 f1 f2 f1 f2 f1 i1 f1 f1 i1 b1 f f f"
 )
 _TAIL_TEXT = "i1 f2 f1 f1 f2 b1 f2 f1 f1 f f1 f f f f1 f1 f1 f1 f1"
 _TICK_KINDS, _TAIL_KINDS = _TICK_TEXT.split(), _TAIL_TEXT.split()
@@ -337,7 +341,7 @@ def _run(T: NDArray[np.int64], S: FloatArray) -> int:
         _f3(T, 126), _f1(T, 127), _f2(T, 128), _f1(T, 129), _f1(T, 130), _f2(T, 131), _b1(T, 132),
         _f2(T, 133), _b1(T, 134), S[135], _f1(T, 136), S[137], S[138], S[139], _f1(T, 140), _f1(T, 141),
         _f1(T, 142), _f2(T, 143), _f1(T, 144), _f2(T, 145), _f1(T, 146), _i1(T, 147), _f1(T, 148),
-        _f1(T, 149), _i1(T, 150), _b1(T, 151), S[152],
+        _f1(T, 149), _i1(T, 150), _b1(T, 151), S[152], S[153], S[154],
     )  # fmt: skip
 
 
@@ -419,6 +423,8 @@ class FusedTick:
             # the detector's torque forms and joint stops
             k._tau_stages, k._held, k.force_held_n, k.load_held_n, k._lim_qadr, k._lim_lo, k._lim_hi,
             k._lim_leg, k.at_stop, k.force_stop,
+            # the filter's trust in a contact
+            k.force_conf, float(k.cfg.confidence_noise_m),
         )  # fmt: skip
         self._tail: tuple[Any, ...] = (
             fns, f.R, f.v, f.p, f.d, f.active, f.P, fr.gyro_rad_s, fr.accel_m_s2, dt, f.g,

@@ -26,7 +26,7 @@ from hlip.robots.cassie import spec as cst
 from hlip.robots.cassie.chain_kernels import foot_covariances
 from hlip.robots.cassie.closed_chain import ChainSolution, ClosedChainSolver
 from hlip.robots.cassie.contact import ContactDetector
-from hlip.robots.cassie.contact_momentum import MomentumContactDetector
+from hlip.robots.cassie.contact_momentum import MomentumContactDetector, contact_confidence
 from hlip.robots.cassie.sensors import CassieSensors, SensorFrame
 from hlip.robots.observation import Observation
 from hlip.sim.backend import MujocoBackend
@@ -106,6 +106,11 @@ class CassieEstimator:
         ekf = self.filter
         contact = self.detect(f, sol, joint_torques_nm)
         foot_covariances(sol.foot_jac_measured, f.var_measured_rad2, self._cov)
+        k = self.contact
+        if isinstance(k, MomentumContactDetector):
+            contact_confidence(
+                self._cov, k.load_n, k.load_held_n, k.force_off, k.force_conf, k.cfg.confidence_noise_m
+            )
         ekf.update(contact, sol.foot_in_pelvis_m, self._cov)
         ekf.propagate(f.gyro_rad_s, f.accel_m_s2, self.dt_s)
         return self.observation(float(data.time), f.gyro_rad_s)
