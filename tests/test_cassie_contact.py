@@ -256,7 +256,8 @@ def test_momentum_state_machine_joint_stops_and_minimum_air_time() -> None:
     """The momentum detector's hysteresis on synthetic loads (0.5 ms ticks, one leg): lift-off after
     ``force_liftoff_debounce_s`` below ``force_off`` (read on the held-foot load); no touchdown inside
     ``min_air_s``; after it, ``force_on`` suffices, except while a joint of the leg is at its stop,
-    where ``force_stop`` is needed (the stop's torque reads as ground reaction)."""
+    where ``force_stop`` is needed (the stop's torque reads as ground reaction) and the fit without
+    the stopped joints' rows must exceed ``force_on``."""
     from hlip.robots.cassie.contact_momentum import _state_machine
 
     dt, min_air, debounce = 5e-4, 0.1, 0.002
@@ -265,12 +266,19 @@ def test_momentum_state_machine_joint_stops_and_minimum_air_time() -> None:
     t_state, t_low = np.zeros(2), np.zeros(2)
     free, stop = np.zeros(2, bool), np.array([True, False])
 
-    def run(load: float, n: int, at_stop: np.ndarray = free, held: float | None = None) -> None:
+    def run(
+        load: float,
+        n: int,
+        at_stop: np.ndarray = free,
+        held: float | None = None,
+        load_free: float | None = None,
+    ) -> None:
         for _ in range(n):
             h = load if held is None else held
+            lf = load if load_free is None else load_free
             _state_machine(
                 np.array([load, 0.0]), np.array([h, 0.0]), contact, t_state, t_low, dt, min_air, debounce,
-                on, off, stop_on, at_stop,
+                on, off, stop_on, at_stop, np.array([lf, 0.0]),
             )  # fmt: skip
 
     run(10.0, 4, held=100.0)
@@ -284,6 +292,8 @@ def test_momentum_state_machine_joint_stops_and_minimum_air_time() -> None:
     run(0.0, 60)
     run(100.0, 10, stop)
     assert not contact[0]  # a joint at its stop: 100 N is not enough
+    run(300.0, 10, stop, load_free=50.0)
+    assert not contact[0]  # at its stop, the fit without the stopped rows must read a load too
     run(200.0, 1, stop)
     assert contact[0]  # above force_stop
     run(0.0, 5)
@@ -315,3 +325,65 @@ def test_legs_at_stop_flags_the_leg_of_a_joint_beyond_its_range(model: mujoco.Mj
     q[crank.qposadr[0]] = crank.range[0] - 0.02
     _legs_at_stop(q, det._lim_qadr, det._lim_lo, det._lim_hi, det._lim_leg, out)
     assert out.tolist() == [False, True]
+
+
+def test_stop_free_fit_ignores_a_stop_torque_on_its_joint(model: mujoco.MjModel) -> None:
+    """``_stop_free_loads`` on the home keyframe with a synthetic generalized force: a 200 N vertical
+    force at the left foot reads 200 N in both fits (all rows kept); a 300 N m torque added on the
+    left knee with the knee past its stop moves the full fit's ``F_z`` by more than 20 N, while the
+    fit without the knee's row reads 200 N to 1e-6 N; with four of the seven rows at their stops
+    the stop-free load is 0 (4 unknowns would fit any torque)."""
+    from hlip.robots.cassie.contact_momentum import (
+        MomentumContactDetector,
+        _foot_loads,
+        _stop_free_loads,
+    )
+
+    d = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, d, model.key(cst.KEYFRAME_HOME).id)
+    mujoco.mj_forward(model, d)
+    chain = ClosedChainSolver(model, compliant=True)
+    det = MomentumContactDetector(model, ContactConfig(), chain, in_contact=True)
+    for _ in range(2):
+        sol = chain.solve(d.qpos[chain.meas_qadr], d.qvel[chain.meas_dof])
+        det.update(
+            sol.q_joints_rad, sol.qd_joints_rad_s, d.qpos[3:7], d.qvel[0:3], d.qvel[3:6], np.zeros(model.nu)
+        )
+    op, jl_m = chain.loop_operator()
+    nv = model.nv
+    r = det._jacp[0].T @ np.array([0.0, 0.0, 200.0])
+    static = np.zeros(nv)
+    force, load, free = np.zeros((2, 3)), np.zeros(2), np.zeros(2)
+    qpos = det._qpos.copy()
+
+    def fits(gen: np.ndarray, q: np.ndarray) -> tuple[float, float]:
+        args = (
+            static,
+            gen,
+            op,
+            jl_m,
+            det.meas_dof,
+            det.pas_dof,
+            det._jacp,
+            det._jacr,
+            det._xaxis,
+            det._foot_jnt,
+        )
+        _foot_loads(*args, force, load)
+        _stop_free_loads(*args, q, det._row_qadr, det._row_lo, det._row_hi, free)
+        return float(load[0]), float(free[0])
+
+    full, stop_free = fits(r, qpos)
+    assert abs(full - 200.0) < 1e-6 and abs(stop_free - 200.0) < 1e-6
+    knee = model.joint(cst.joint("left", "knee"))
+    r_knee = r.copy()
+    r_knee[knee.dofadr[0]] += 300.0
+    q_stop = qpos.copy()
+    q_stop[knee.qposadr[0]] = knee.range[1] + 0.02
+    full, stop_free = fits(r_knee, q_stop)
+    assert abs(full - 200.0) > 20.0, full
+    assert abs(stop_free - 200.0) < 1e-6, stop_free
+    for name in ("hip-roll", "tarsus", "hip-yaw"):
+        j = model.joint(cst.joint("left", name))
+        q_stop[j.qposadr[0]] = j.range[0] - 0.02
+    assert fits(r_knee, q_stop)[1] == 0.0

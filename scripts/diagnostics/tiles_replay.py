@@ -98,7 +98,7 @@ def record(a: argparse.Namespace) -> None:
                 j = d.efc_id[r]
                 f[model.jnt_dofadr[j]] += d.efc_force[r]
         lim.append(f)
-        load.append(np.concatenate([est.contact.load_n, est.contact.load_held_n]))
+        load.append(np.concatenate([est.contact.load_n, est.contact.load_held_n, est.contact.load_free_n]))
         if d.qpos[2] < FALL_HEIGHT_M:
             fell = True
             break
@@ -132,14 +132,15 @@ def replay_run(path: str, contact: ContactConfig, keep: bool = False) -> dict:
     est = CassieEstimator(model, _est_cfg(meta["seed"], contact), d, z["qpos"][0, 0:3].copy())
     t = z["t"]
     det = np.zeros((t.size, 2), bool)
-    loads = np.zeros((t.size, 4))
+    loads = np.zeros((t.size, 6))
     for i in range(t.size):
         d.sensordata[:] = z["sd"][i]
         d.time = t[i]
         est.tick(d, z["tau"][i])
         det[i] = est.contact.contact
         loads[i, :2] = est.contact.load_n
-        loads[i, 2:] = est.contact.load_held_n
+        loads[i, 2:4] = est.contact.load_held_n
+        loads[i, 4:] = est.contact.load_free_n
     td = match_touchdowns(t, z["truth"], det, 0.1, 0.02, 1.0)
     out = _brief(td)
     if keep:
@@ -159,11 +160,14 @@ def main() -> int:
     p.add_argument("--velocity", nargs=2, type=float, default=(0.2, 0.0))
     p.add_argument("--duration", type=float, default=10.0)
     p.add_argument("--set", action="append", default=[], help="ContactConfig field=value")
+    p.add_argument("--save", default=None, help="replay: save the detector's flags and loads (.npz)")
     a = p.parse_args()
     if a.mode == "record":
         record(a)
     else:
-        r = replay_run(a.out, _contact(a.set))
+        r = replay_run(a.out, _contact(a.set), keep=a.save is not None)
+        if a.save is not None:
+            np.savez_compressed(a.save, det=r.pop("_det"), loads=r.pop("_loads"))
         print(json.dumps(r))
     return 0
 

@@ -130,7 +130,9 @@ class ContactConfig:
             )
         if self.confidence_noise_m > 0 and self.confidence_load_weight <= self.force_off_weight:
             raise InvalidParameter(
-                "confidence_load_weight", self.confidence_load_weight, f"> force_off_weight ({self.force_off_weight})"
+                "confidence_load_weight",
+                self.confidence_load_weight,
+                f"> force_off_weight ({self.force_off_weight})",
             )
         if not (isinstance(self.observer_order, int) and 1 <= self.observer_order <= 5):
             raise InvalidParameter("observer_order", self.observer_order, "an integer in [1, 5]")

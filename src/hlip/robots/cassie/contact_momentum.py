@@ -71,6 +71,7 @@ __all__ = [
     "foot_loads",
     "legs_at_stop",
     "split_forces",
+    "stop_free_loads",
     "stage_input",
     "stages_step",
     "state_machine",
@@ -117,6 +118,53 @@ def _stage_input(mdq: FloatArray, inv_dt: float, tau: FloatArray, x: FloatArray)
 
 
 @njit(cache=True)
+def _measured_rows(
+    static: FloatArray,
+    filtered: FloatArray,
+    op: FloatArray,
+    jl_m: FloatArray,
+    meas_dof: NDArray[np.int64],
+    pas_dof: NDArray[np.int64],
+) -> FloatArray:
+    """``f_m = r_m + (dx/dq_m)^T r_x = r_m - J_m^T op^T r_x`` with ``r = static + filtered`` (14,) [N m]."""
+    n_x = pas_dof.shape[0]
+    n_m = meas_dof.shape[0]
+    u = np.zeros(op.shape[1])
+    for c in range(op.shape[1]):
+        s = 0.0
+        for x in range(n_x):
+            s += op[x, c] * (static[pas_dof[x]] + filtered[pas_dof[x]])
+        u[c] = s
+    f = np.zeros(n_m)
+    for i in range(n_m):
+        s = static[meas_dof[i]] + filtered[meas_dof[i]]
+        for c in range(u.shape[0]):
+            s -= jl_m[c, i] * u[c]
+        f[i] = s
+    return f
+
+
+@njit(cache=True)
+def _fit_matrix(
+    leg: int,
+    n: int,
+    meas_dof: NDArray[np.int64],
+    jacp: FloatArray,
+    jacr: FloatArray,
+    xaxis: FloatArray,
+    foot_jnt: NDArray[np.int64],
+    A: FloatArray,
+) -> None:
+    """``A = [J_p^T, J_r^T a]`` of ``leg`` over its ``n`` measured rows (n, 4)."""
+    for i in range(n):
+        k = meas_dof[n * leg + i]
+        for r in range(3):
+            A[i, r] = jacp[leg, r, k]
+        ax = xaxis[foot_jnt[leg]]
+        A[i, 3] = ax[0] * jacr[leg, 0, k] + ax[1] * jacr[leg, 1, k] + ax[2] * jacr[leg, 2, k]
+
+
+@njit(cache=True)
 def _foot_loads(
     static: FloatArray,
     filtered: FloatArray,
@@ -135,35 +183,61 @@ def _foot_loads(
     then the least-squares ``(F, mu)`` of ``f_m = J_p^T F + (J_r^T a) mu`` (normal equations, 4 x 4);
     ``force[leg] = F``, ``load[leg] = F_z``. ``jacp``, ``jacr``: (2, 3, nv) foot Jacobians (point,
     rotation); ``xaxis[foot_jnt[leg]]``: the foot joints' axes (world)."""
-    n_x = pas_dof.shape[0]
-    n_m = meas_dof.shape[0]
-    n = n_m // 2
-    u = np.zeros(op.shape[1])
-    for c in range(op.shape[1]):
-        s = 0.0
-        for x in range(n_x):
-            s += op[x, c] * (static[pas_dof[x]] + filtered[pas_dof[x]])
-        u[c] = s
-    f = np.zeros(n_m)
-    for i in range(n_m):
-        s = static[meas_dof[i]] + filtered[meas_dof[i]]
-        for c in range(u.shape[0]):
-            s -= jl_m[c, i] * u[c]
-        f[i] = s
+    f = _measured_rows(static, filtered, op, jl_m, meas_dof, pas_dof)
+    n = meas_dof.shape[0] // 2
     A = np.zeros((n, 4))
     for leg in range(2):
-        for i in range(n):
-            k = meas_dof[n * leg + i]
-            for r in range(3):
-                A[i, r] = jacp[leg, r, k]
-            ax = xaxis[foot_jnt[leg]]
-            A[i, 3] = ax[0] * jacr[leg, 0, k] + ax[1] * jacr[leg, 1, k] + ax[2] * jacr[leg, 2, k]
+        _fit_matrix(leg, n, meas_dof, jacp, jacr, xaxis, foot_jnt, A)
         normal = A.T @ A
         rhs = A.T @ f[n * leg : n * (leg + 1)]
         sol = np.linalg.solve(normal, rhs)
         for r in range(3):
             force[leg, r] = sol[r]
         load[leg] = sol[2]
+
+
+@njit(cache=True)
+def _stop_free_loads(
+    static: FloatArray,
+    filtered: FloatArray,
+    op: FloatArray,
+    jl_m: FloatArray,
+    meas_dof: NDArray[np.int64],
+    pas_dof: NDArray[np.int64],
+    jacp: FloatArray,
+    jacr: FloatArray,
+    xaxis: FloatArray,
+    foot_jnt: NDArray[np.int64],
+    qpos: FloatArray,
+    row_qadr: NDArray[np.int64],
+    row_lo: FloatArray,
+    row_hi: FloatArray,
+    load_free: FloatArray,
+) -> None:
+    """Per leg, ``F_z`` of the fit of :func:`_foot_loads` without the rows of the measured joints
+    beyond ``[row_lo, row_hi]`` (their range less the stop margin) [N]: a joint stop's torque acts
+    on its own joint's row only, so the fit on the other rows does not read it (``load_free[leg] =
+    0`` when fewer than 5 rows are left: 4 unknowns would fit any torque)."""
+    f = _measured_rows(static, filtered, op, jl_m, meas_dof, pas_dof)
+    n = meas_dof.shape[0] // 2
+    A = np.zeros((n, 4))
+    for leg in range(2):
+        _fit_matrix(leg, n, meas_dof, jacp, jacr, xaxis, foot_jnt, A)
+        kept = 0
+        for i in range(n):
+            q = qpos[row_qadr[n * leg + i]]
+            if q < row_lo[n * leg + i] or q > row_hi[n * leg + i]:
+                for c in range(4):
+                    A[i, c] = 0.0
+            else:
+                kept += 1
+        if kept < 5:
+            load_free[leg] = 0.0
+            continue
+        normal = A.T @ A
+        rhs = A.T @ f[n * leg : n * (leg + 1)]
+        sol = np.linalg.solve(normal, rhs)
+        load_free[leg] = sol[2]
 
 
 @njit(cache=True)
@@ -197,9 +271,11 @@ def _state_machine(
     force_off: float,
     force_stop: float,
     at_stop: NDArray[np.bool_],
+    load_free: FloatArray,
 ) -> None:
     """Per leg (hysteresis): touchdown when ``load > force_on`` after ``min_air`` [s] in the air
-    (``load > force_stop`` while a joint of the leg is at its stop, ``at_stop``); lift-off when
+    (while a joint of the leg is at its stop, ``at_stop``: ``load > force_stop`` and the fit without
+    the stopped joints' rows ``load_free > force_on``); lift-off when
     ``load_held < force_off`` for ``debounce`` [s]. ``t_state``: time in the current state,
     ``t_low``: time below ``force_off`` in contact [s] (updated in place)."""
     for leg in range(contact.shape[0]):
@@ -210,7 +286,9 @@ def _state_machine(
             if t_low[leg] >= debounce:
                 contact[leg] = False
                 t_state[leg] = 0.0
-        elif t_state[leg] >= min_air and fz > (force_stop if at_stop[leg] else force_on):
+        elif t_state[leg] >= min_air and (
+            fz > force_on if not at_stop[leg] else fz > force_stop and load_free[leg] > force_on
+        ):
             contact[leg] = True
             t_state[leg] = 0.0
             t_low[leg] = 0.0
@@ -218,7 +296,12 @@ def _state_machine(
 
 @njit(cache=True)
 def _contact_confidence(
-    cov: FloatArray, load: FloatArray, load_held: FloatArray, force_off: float, force_conf: float, noise: float
+    cov: FloatArray,
+    load: FloatArray,
+    load_held: FloatArray,
+    force_off: float,
+    force_conf: float,
+    noise: float,
 ) -> None:
     """The filter's trust in each foot's contact from its load: ``cov[leg] += (noise (1 - w))^2 I``
     with ``w = clip((F - force_off) / (force_conf - force_off), 0, 1)``, ``F`` the lower of the two
@@ -311,6 +394,13 @@ class MomentumContactDetector:
         self._lim_lo = np.array([x[2] + margin for x in lim])
         self._lim_hi = np.array([x[3] - margin for x in lim])
         self.at_stop = np.zeros(2, dtype=np.bool_)  # a joint of the leg at (within the margin of) its stop
+        # per measured row (the fit's rows): its joint's qpos address and range less the margin
+        dof_jnt = {int(m.jnt_dofadr[j]): j for j in range(m.njnt)}
+        rows = [dof_jnt[int(k)] for k in meas]
+        self._row_qadr = np.array([int(m.jnt_qposadr[j]) for j in rows], dtype=np.int64)
+        self._row_lo = np.array([m.jnt_range[j, 0] + margin if m.jnt_limited[j] else -np.inf for j in rows])
+        self._row_hi = np.array([m.jnt_range[j, 1] - margin if m.jnt_limited[j] else np.inf for j in rows])
+        self.load_free_n = np.zeros(2)  # F_z of the fit without the rows of joints at their stops [N]
         self.force_n = np.zeros((2, 3))  # foot force estimate (world) [N]
         self.load_n = np.zeros(2)  # its vertical component [N]
 
@@ -379,6 +469,10 @@ class MomentumContactDetector:
             self._static, fast, op, jl_m, self.meas_dof, self.pas_dof, self._jacp, self._jacr,
             self._xaxis, self._foot_jnt, self.force_n, self.load_n,
         )  # fmt: skip
+        _stop_free_loads(
+            self._static, fast, op, jl_m, self.meas_dof, self.pas_dof, self._jacp, self._jacr,
+            self._xaxis, self._foot_jnt, qpos, self._row_qadr, self._row_lo, self._row_hi, self.load_free_n,
+        )  # fmt: skip
         if path == "by_contact":
             _foot_loads(
                 self._static, self._held, op, jl_m, self.meas_dof, self.pas_dof, self._jacp, self._jacr,
@@ -390,7 +484,7 @@ class MomentumContactDetector:
         _state_machine(
             self.load_n, self.load_held_n, self.contact, self._t_state, self._t_low, self.dt_s,
             self.cfg.min_air_s, self.cfg.force_liftoff_debounce_s, self.force_on, self.force_off,
-            self.force_stop, self.at_stop,
+            self.force_stop, self.at_stop, self.load_free_n,
         )  # fmt: skip
         return self.contact
 
@@ -404,3 +498,4 @@ foot_loads = _foot_loads
 legs_at_stop = _legs_at_stop
 state_machine = _state_machine
 contact_confidence = _contact_confidence
+stop_free_loads = _stop_free_loads

@@ -47,6 +47,7 @@ from hlip.robots.cassie.contact_momentum import split_forces as _split_forces
 from hlip.robots.cassie.contact_momentum import stage_input as _stage_input
 from hlip.robots.cassie.contact_momentum import stages_step as _stages_step
 from hlip.robots.cassie.contact_momentum import state_machine as _state_machine
+from hlip.robots.cassie.contact_momentum import stop_free_loads as _stop_free_loads
 from hlip.robots.cassie.sensors import CassieSensors
 from hlip.robots.cassie.sensors import read_encoders as _encoders
 from hlip.robots.mujoco_native import arg_table
@@ -164,6 +165,8 @@ def _tick(
     at_stop: NDArray[np.bool_], force_stop: float,
     # the filter's trust in a contact from its load (appended)
     force_conf: float, conf_noise: float,
+    # the fit without the rows of joints at their stops (appended)
+    row_qadr: NDArray[np.int64], row_lo: FloatArray, row_hi: FloatArray, load_free: FloatArray,
 ) -> int:  # fmt: skip
     """One estimator tick (the module docstring). Returns 0 when done (``out`` holds the
     observation), 1 at a contact switch (the caller runs ``InEKF.update``, then :func:`_tail`)."""
@@ -273,6 +276,10 @@ def _tick(
         _foot_loads(
             static, fast, op, jl[:, n_x:], meas_dof, pas_dof, jacp, jacr, k_xaxis, foot_jnt, force, load,
         )  # fmt: skip
+        _stop_free_loads(
+            static, fast, op, jl[:, n_x:], meas_dof, pas_dof, jacp, jacr, k_xaxis, foot_jnt, k_qpos,
+            row_qadr, row_lo, row_hi, load_free,
+        )  # fmt: skip
         if path == PATH_BY_CONTACT:
             _foot_loads(
                 static, held, op, jl[:, n_x:], meas_dof, pas_dof, jacp, jacr, k_xaxis, foot_jnt,
@@ -283,7 +290,7 @@ def _tick(
             load_held[:] = load
         _state_machine(
             load, load_held, contact, t_state, t_low, dt, min_air, debounce, force_on, force_off,
-            force_stop, at_stop,
+            force_stop, at_stop, load_free,
         )  # fmt: skip
     state[_S_OBSERVER] = 1
     # ---- filter: foot covariances, contact update (InEKF.update when no foot switches)
@@ -313,7 +320,7 @@ _TICK_TEXT = (
     "f2 f2 f2 f2 f2 i1 i1 f2 i1 i1 i1 i1 b2 i f2 f3 f1 f2 b i1 i1 i1 i1 f1 f1 f1 f f1 f1 f i i1 "
     "b1 i f f2 f2 f1 f2 f2 i1 i f1 f3 f2 f1 f1 i1 i1 f1 f2 i f1 i i f1 f1 f1 f2 f2 i1 i1 f1 f1 f1 "
     "f1 f1 f1 f1 f1 f2 f f f1 f1 f1 i1 f1 f1 f1 i f3 f3 i1 f2 f1 b1 f1 f1 f f f f f3 f1 f2 f1 f1 "
-    "f2 b1 f2 b1 f f1 f f f f1 f1 f1 f2 f1 f2 f1 i1 f1 f1 i1 b1 f f f"
+    "f2 b1 f2 b1 f f1 f f f f1 f1 f1 f2 f1 f2 f1 i1 f1 f1 i1 b1 f f f i1 f1 f1 f1"
 )
 _TAIL_TEXT = "i1 f2 f1 f1 f2 b1 f2 f1 f1 f f1 f f f f1 f1 f1 f1 f1"
 _TICK_KINDS, _TAIL_KINDS = _TICK_TEXT.split(), _TAIL_TEXT.split()
@@ -342,6 +349,7 @@ def _run(T: NDArray[np.int64], S: FloatArray) -> int:
         _f2(T, 133), _b1(T, 134), S[135], _f1(T, 136), S[137], S[138], S[139], _f1(T, 140), _f1(T, 141),
         _f1(T, 142), _f2(T, 143), _f1(T, 144), _f2(T, 145), _f1(T, 146), _i1(T, 147), _f1(T, 148),
         _f1(T, 149), _i1(T, 150), _b1(T, 151), S[152], S[153], S[154],
+        _i1(T, 155), _f1(T, 156), _f1(T, 157), _f1(T, 158),
     )  # fmt: skip
 
 
@@ -425,6 +433,8 @@ class FusedTick:
             k._lim_leg, k.at_stop, k.force_stop,
             # the filter's trust in a contact
             k.force_conf, float(k.cfg.confidence_noise_m),
+            # the fit without the stopped joints' rows
+            k._row_qadr, k._row_lo, k._row_hi, k.load_free_n,
         )  # fmt: skip
         self._tail: tuple[Any, ...] = (
             fns, f.R, f.v, f.p, f.d, f.active, f.P, fr.gyro_rad_s, fr.accel_m_s2, dt, f.g,
