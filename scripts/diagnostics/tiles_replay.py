@@ -15,7 +15,6 @@ figures exactly; closed loop it shows what a detector would have said on that ru
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 
 import mujoco

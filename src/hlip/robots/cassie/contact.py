@@ -75,10 +75,11 @@ class ContactConfig:
         force_stop_weight: Momentum detector: touchdown threshold (times ``m g``) while a joint of
             the leg is at its stop, whose torque the 7-row fit reads as ground reaction.
         confidence_load_weight: Momentum detector, the filter's trust in a contact: a foot whose
-            held-form load ``F`` (the lift-off test's) is below ``confidence_load_weight m g`` enters
+            load ``F`` (the lower of the two forms') is below ``confidence_load_weight m g`` enters
             the InEKF's contact update with its kinematic covariance plus
-            ``(confidence_noise_m (1 - w))^2 I``, ``w = clip((F - force_off) / (confidence_load - force_off), 0, 1)``
-            (a light or doubtful contact, e.g. a touchdown on a swinging foot, anchors the filter loosely).
+            ``(confidence_noise_m (1 - w))^2 I``,
+            ``w = clip((F - force_off) / (confidence_load - force_off), 0, 1)`` (a light or doubtful
+            contact, e.g. a touchdown on a swinging foot, anchors the filter loosely).
         confidence_noise_m: The added contact-position std at zero confidence [m] (0: off).
     """
 

@@ -71,10 +71,10 @@ __all__ = [
     "foot_loads",
     "legs_at_stop",
     "split_forces",
-    "stop_free_loads",
     "stage_input",
     "stages_step",
     "state_machine",
+    "stop_free_loads",
 ]
 
 FloatArray = NDArray[np.float64]
