@@ -123,7 +123,7 @@ def _brief(td: dict) -> dict:
 def replay_run(path: str, contact: ContactConfig, keep: bool = False) -> dict:
     """The estimator with ``contact`` on the recording at ``path``: the scorer's figures (and, with
     ``keep``, the per-tick loads and flags)."""
-    z = np.load(path)
+    z = dict(np.load(path))  # each key read once (an NpzFile decompresses on every access)
     meta = json.loads(str(z["meta"]))
     model = _model(meta["seed"], meta["flat"])
     d = mujoco.MjData(model)
@@ -132,16 +132,21 @@ def replay_run(path: str, contact: ContactConfig, keep: bool = False) -> dict:
     t = z["t"]
     det = np.zeros((t.size, 2), bool)
     loads = np.zeros((t.size, 6))
+    verr = np.zeros((t.size, 3))
+    v_true = np.diff(z["qpos"][:, 0:3], axis=0, prepend=z["qpos"][:1, 0:3]) / float(model.opt.timestep)
     for i in range(t.size):
         d.sensordata[:] = z["sd"][i]
         d.time = t[i]
-        est.tick(d, z["tau"][i])
+        obs = est.tick(d, z["tau"][i])
+        verr[i] = obs.v_pelvis_in_world_m_s - v_true[i]
         det[i] = est.contact.contact
         loads[i, :2] = est.contact.load_n
         loads[i, 2:4] = est.contact.load_held_n
         loads[i, 4:] = est.contact.load_free_n
     td = match_touchdowns(t, z["truth"], det, 0.1, 0.02, 1.0)
     out = _brief(td)
+    # the pelvis velocity error (truth from qpos differences: Euler's q_k+1 = q_k + dt qd_k+1)
+    out["velocity_rms_error_m_s"] = float(np.sqrt(np.mean(np.sum(verr[1:] ** 2, axis=1))))
     if keep:
         out["_det"], out["_loads"] = det, loads
     return out

@@ -79,7 +79,8 @@ class ContactConfig:
             the InEKF's contact update with its kinematic covariance plus
             ``(confidence_noise_m (1 - w))^2 I``,
             ``w = clip((F - force_off) / (confidence_load - force_off), 0, 1)`` (a light or doubtful
-            contact, e.g. a touchdown on a swinging foot, anchors the filter loosely).
+            contact, e.g. a touchdown on a swinging foot, anchors the filter loosely; ``w = 0`` while
+            a joint of the leg is at its stop, whose torque is in the load reading).
         confidence_noise_m: The added contact-position std at zero confidence [m] (0: off).
     """
 

@@ -299,18 +299,20 @@ def _contact_confidence(
     cov: FloatArray,
     load: FloatArray,
     load_held: FloatArray,
+    at_stop: NDArray[np.bool_],
     force_off: float,
     force_conf: float,
     noise: float,
 ) -> None:
     """The filter's trust in each foot's contact from its load: ``cov[leg] += (noise (1 - w))^2 I``
     with ``w = clip((F - force_off) / (force_conf - force_off), 0, 1)``, ``F`` the lower of the two
-    forms' loads [N] (both must read the foot as loaded); ``cov``: (2, 3, 3) [m^2]."""
+    forms' loads [N] (both must read the foot as loaded), and ``w = 0`` while a joint of the leg is
+    at its stop (the stop's torque is in the load reading); ``cov``: (2, 3, 3) [m^2]."""
     if noise <= 0.0:
         return
     for leg in range(cov.shape[0]):
         f = min(load[leg], load_held[leg])
-        w = min(max((f - force_off) / (force_conf - force_off), 0.0), 1.0)
+        w = 0.0 if at_stop[leg] else min(max((f - force_off) / (force_conf - force_off), 0.0), 1.0)
         s = noise * (1.0 - w)
         for r in range(3):
             cov[leg, r, r] += s * s

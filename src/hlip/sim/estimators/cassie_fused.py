@@ -295,7 +295,7 @@ def _tick(
     state[_S_OBSERVER] = 1
     # ---- filter: foot covariances, contact update (InEKF.update when no foot switches)
     ck.foot_covariances(foot_jac, var, cov)
-    _contact_confidence(cov, load, load_held, force_off, force_conf, conf_noise)
+    _contact_confidence(cov, load, load_held, at_stop, force_off, force_conf, conf_noise)
     for j in range(contact.shape[0]):
         if contact[j] != active[j]:
             return 1

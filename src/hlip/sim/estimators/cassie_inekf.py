@@ -109,7 +109,13 @@ class CassieEstimator:
         k = self.contact
         if isinstance(k, MomentumContactDetector):
             contact_confidence(
-                self._cov, k.load_n, k.load_held_n, k.force_off, k.force_conf, k.cfg.confidence_noise_m
+                self._cov,
+                k.load_n,
+                k.load_held_n,
+                k.at_stop,
+                k.force_off,
+                k.force_conf,
+                k.cfg.confidence_noise_m,
             )
         ekf.update(contact, sol.foot_in_pelvis_m, self._cov)
         ekf.propagate(f.gyro_rad_s, f.accel_m_s2, self.dt_s)
