@@ -147,6 +147,8 @@ def replay_run(path: str, contact: ContactConfig, keep: bool = False) -> dict:
     out = _brief(td)
     # the pelvis velocity error (truth from qpos differences: Euler's q_k+1 = q_k + dt qd_k+1)
     out["velocity_rms_error_m_s"] = float(np.sqrt(np.mean(np.sum(verr[1:] ** 2, axis=1))))
+    out["final_velocity_m_s"] = [float(x) for x in v_true[-4000:, 0:2].mean(axis=0)]  # last 2 s, pelvis
+    out["t_end"] = float(t[-1])
     if keep:
         out["_det"], out["_loads"] = det, loads
     return out
