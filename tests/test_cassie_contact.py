@@ -387,3 +387,30 @@ def test_stop_free_fit_ignores_a_stop_torque_on_its_joint(model: mujoco.MjModel)
         j = model.joint(cst.joint("left", name))
         q_stop[j.qposadr[0]] = j.range[0] - 0.02
     assert fits(r_knee, q_stop)[1] == 0.0
+
+
+def test_contact_confidence_loosens_light_and_stopped_contacts() -> None:
+    """``_contact_confidence``: no added covariance at or above the confidence load (both forms),
+    ``noise^2`` at or below ``force_off`` or while the leg is at a stop, and in between
+    ``(noise (1 - w))^2`` with ``w`` linear in the lower of the two loads; off with ``noise = 0``."""
+    from hlip.robots.cassie.contact_momentum import _contact_confidence
+
+    off, conf, noise = 32.0, 160.0, 0.05
+    base = np.stack([np.eye(3) * 1e-6] * 2)
+
+    def added(
+        load: tuple[float, float], held: tuple[float, float], stop: tuple[bool, bool], s: float = noise
+    ) -> tuple[np.ndarray, np.ndarray]:
+        cov = base.copy()
+        _contact_confidence(cov, np.array(load), np.array(held), np.array(stop), off, conf, s)
+        return (cov - base)[:, 0, 0], cov - base
+
+    a, full = added((200.0, 20.0), (300.0, 20.0), (False, False))
+    assert a[0] == 0.0 and abs(a[1] - noise**2) < 1e-15
+    assert np.allclose(full[:, 0, 1], 0.0) and np.allclose(full[:, 2, 2], full[:, 0, 0])
+    a, _ = added((96.0, 500.0), (500.0, 500.0), (False, True))
+    assert abs(a[0] - (noise * 0.5) ** 2) < 1e-15  # w = (96 - 32) / (160 - 32) = 0.5
+    assert abs(a[1] - noise**2) < 1e-15  # at a stop: no trust in the load reading
+    a, _ = added((500.0, 96.0), (96.0, 500.0), (False, False))
+    assert abs(a[0] - (noise * 0.5) ** 2) < 1e-15 and abs(a[1] - (noise * 0.5) ** 2) < 1e-15
+    assert np.all(added((0.0, 0.0), (0.0, 0.0), (True, True), 0.0)[0] == 0.0)
