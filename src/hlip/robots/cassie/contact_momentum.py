@@ -217,7 +217,8 @@ def _stop_free_loads(
     """Per leg, ``F_z`` of the fit of :func:`_foot_loads` without the rows of the measured joints
     beyond ``[row_lo, row_hi]`` (their range less the stop margin) [N]: a joint stop's torque acts
     on its own joint's row only, so the fit on the other rows does not read it (``load_free[leg] =
-    0`` when fewer than 5 rows are left: 4 unknowns would fit any torque)."""
+    0`` when fewer than 5 rows are left, 4 unknowns would fit any torque, or when the rows left do
+    not determine them)."""
     f = _measured_rows(static, filtered, op, jl_m, meas_dof, pas_dof)
     n = meas_dof.shape[0] // 2
     A = np.zeros((n, 4))
@@ -226,18 +227,26 @@ def _stop_free_loads(
         kept = 0
         for i in range(n):
             q = qpos[row_qadr[n * leg + i]]
-            if q < row_lo[n * leg + i] or q > row_hi[n * leg + i]:
-                for c in range(4):
-                    A[i, c] = 0.0
-            else:
+            if not (q < row_lo[n * leg + i] or q > row_hi[n * leg + i]):
                 kept += 1
         if kept < 5:
             load_free[leg] = 0.0
             continue
-        normal = A.T @ A
-        rhs = A.T @ f[n * leg : n * (leg + 1)]
-        sol = np.linalg.solve(normal, rhs)
-        load_free[leg] = sol[2]
+        if kept == n:  # no row at its stop: the full fit (as _foot_loads)
+            load_free[leg] = np.linalg.solve(A.T @ A, A.T @ f[n * leg : n * (leg + 1)])[2]
+            continue
+        Ak = np.zeros((kept, 4))
+        fk = np.zeros(kept)
+        j = 0
+        for i in range(n):
+            q = qpos[row_qadr[n * leg + i]]
+            if not (q < row_lo[n * leg + i] or q > row_hi[n * leg + i]):
+                Ak[j] = A[i]
+                fk[j] = f[n * leg + i]
+                j += 1
+        sol, _, rank, sv = np.linalg.lstsq(Ak, fk)
+        # a rank-deficient or ill-conditioned fit reads noise as load: no reading
+        load_free[leg] = sol[2] if rank == 4 and sv[3] > 1e-6 * sv[0] else 0.0
 
 
 @njit(cache=True)

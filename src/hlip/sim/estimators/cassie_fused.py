@@ -165,7 +165,7 @@ def _tick(
     at_stop: NDArray[np.bool_], force_stop: float,
     # the filter's trust in a contact from its load (appended)
     force_conf: float, conf_noise: float,
-    # the fit without the rows of joints at their stops (appended)
+    # the fit without the rows of joints at their stops (appended; lstsq on the rows left)
     row_qadr: NDArray[np.int64], row_lo: FloatArray, row_hi: FloatArray, load_free: FloatArray,
 ) -> int:  # fmt: skip
     """One estimator tick (the module docstring). Returns 0 when done (``out`` holds the
