@@ -74,8 +74,11 @@ def test_touchdown_on_uneven_ground() -> None:
     momentum-observer detector (the default ``estimator.contact.method``): every step detected
     within 5 ms of MuJoCo's first foot contact and none before it, none missed, no touchdown in a
     true swing phase (the issue's acceptance, over these 6 s); the velocity estimate within
-    0.05 m/s rms. Measured: 11 of 11 within 5 ms (2.0-4.5 ms), 0 in a swing, 6 unpaired (all
-    re-touchdowns inside a stance after a bounce: the foot leaves the ground), 0.0070 m/s."""
+    0.05 m/s rms. Measured (main ab7adb3's controller, this detector with the stop-free fit and the
+    contact confidence, replayed on the run's recording): 11 of 11 within 5 ms (2.0-4.5 ms), 0 in
+    a swing, 6 unpaired (all re-touchdowns inside a stance after a bounce: the foot leaves the
+    ground); over the 10 s run 0.0103 m/s (main's estimator 0.0141). The 10 s run is not the test:
+    the truth-fed controller falls at 9.17 s on these tiles (docs/estimation.md)."""
     walk = WalkConfig(sagittal="p1", coronal="p2", velocity=(0.2, 0.0), duration=6.0, stop_on_fall=True)
     rep = evaluate(EstimationEval(walk=walk, terrain=TerrainConfig()))
     assert not rep.fell
