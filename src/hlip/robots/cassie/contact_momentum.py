@@ -42,11 +42,13 @@ capsule is a line contact: no moment about its own axis, and MuJoCo's ``condim 3
 squares for ``(F, mu)``; ``F_z`` (world) is the normal-load estimate.
 
 A leg is declared in contact when, after ``min_air_s`` in the air, ``F_z > force_on_weight m g``
-(filtered form; ``force_stop_weight m g`` while a joint of the leg is within ``stop_margin_rad`` of
-its stop: the stop's torque acts on the leg's joints as a ground reaction does, and the 7-row fit
-cannot tell them apart); in the air when ``F_z < force_off_weight m g`` (held form) for
+(filtered form; while a joint of the leg is within ``stop_margin_rad`` of its stop, whose torque
+the 7-row fit reads as a ground reaction, ``F_z > force_stop_weight m g`` and the fit without the
+stopped joints' rows above ``force_on_weight m g``: a stop's torque acts on its own row only,
+:func:`_stop_free_loads`); in the air when ``F_z < force_off_weight m g`` (held form) for
 ``force_liftoff_debounce_s`` (hysteresis; no ground height). The thresholds are fractions of the
-weight, the same for every command.
+weight, the same for every command. :func:`_contact_confidence` gives the filter's contact update
+the detector's confidence (``confidence_*``: a light or stopped leg's contact enters it loosely).
 Cost: one ``mj_kinematics``, ``mj_comPos``, ``mj_crb``, ``mj_comVel``, ``mj_passive``, ``mj_rne``,
 ``mj_mulM`` and two ``mj_jac`` a tick on a private ``MjData`` (benchmarks/bench_estimation.py).
 """
