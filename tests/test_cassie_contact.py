@@ -329,8 +329,9 @@ def test_legs_at_stop_flags_the_leg_of_a_joint_beyond_its_range(model: mujoco.Mj
 
 def test_stop_free_fit_ignores_a_stop_torque_on_its_joint(model: mujoco.MjModel) -> None:
     """``_stop_free_loads`` on the home keyframe with a synthetic generalized force: a 200 N vertical
-    force at the left foot reads 200 N in both fits (all rows kept); a 300 N m torque added on the
-    left knee with the knee past its stop moves the full fit's ``F_z`` by more than 20 N, while the
+    force at the left foot reads 200 N in both fits (all rows kept: the full fit's); a 300 N m
+    torque added on the left knee with the knee past its stop moves the full fit's ``F_z`` by more
+    than 20 N, while the
     fit without the knee's row reads 200 N to 1e-6 N; with four of the seven rows at their stops
     the stop-free load is 0 (4 unknowns would fit any torque)."""
     from hlip.robots.cassie.contact_momentum import (
@@ -370,7 +371,7 @@ def test_stop_free_fit_ignores_a_stop_torque_on_its_joint(model: mujoco.MjModel)
             det._foot_jnt,
         )
         _foot_loads(*args, force, load)
-        _stop_free_loads(*args, q, det._row_qadr, det._row_lo, det._row_hi, free)
+        _stop_free_loads(*args, q, det._row_qadr, det._row_lo, det._row_hi, load, free)
         return float(load[0]), float(free[0])
 
     full, stop_free = fits(r, qpos)

@@ -214,29 +214,32 @@ def _stop_free_loads(
     row_qadr: NDArray[np.int64],
     row_lo: FloatArray,
     row_hi: FloatArray,
+    load: FloatArray,
     load_free: FloatArray,
 ) -> None:
     """Per leg, ``F_z`` of the fit of :func:`_foot_loads` without the rows of the measured joints
     beyond ``[row_lo, row_hi]`` (their range less the stop margin) [N]: a joint stop's torque acts
-    on its own joint's row only, so the fit on the other rows does not read it (``load_free[leg] =
-    0`` when fewer than 5 rows are left, 4 unknowns would fit any torque, or when the rows left do
-    not determine them)."""
-    f = _measured_rows(static, filtered, op, jl_m, meas_dof, pas_dof)
+    on its own joint's row only, so the fit on the other rows does not read it. With no row at its
+    stop it is the full fit's ``load[leg]`` (not refitted); 0 when fewer than 5 rows are left (4
+    unknowns would fit any torque) or when the rows left do not determine them."""
     n = meas_dof.shape[0] // 2
+    f = np.zeros(0)
     A = np.zeros((n, 4))
     for leg in range(2):
-        _fit_matrix(leg, n, meas_dof, jacp, jacr, xaxis, foot_jnt, A)
         kept = 0
         for i in range(n):
             q = qpos[row_qadr[n * leg + i]]
             if not (q < row_lo[n * leg + i] or q > row_hi[n * leg + i]):
                 kept += 1
+        if kept == n:
+            load_free[leg] = load[leg]
+            continue
         if kept < 5:
             load_free[leg] = 0.0
             continue
-        if kept == n:  # no row at its stop: the full fit (as _foot_loads)
-            load_free[leg] = np.linalg.solve(A.T @ A, A.T @ f[n * leg : n * (leg + 1)])[2]
-            continue
+        if f.shape[0] == 0:
+            f = _measured_rows(static, filtered, op, jl_m, meas_dof, pas_dof)
+        _fit_matrix(leg, n, meas_dof, jacp, jacr, xaxis, foot_jnt, A)
         Ak = np.zeros((kept, 4))
         fk = np.zeros(kept)
         j = 0
@@ -484,7 +487,8 @@ class MomentumContactDetector:
         )  # fmt: skip
         _stop_free_loads(
             self._static, fast, op, jl_m, self.meas_dof, self.pas_dof, self._jacp, self._jacr,
-            self._xaxis, self._foot_jnt, qpos, self._row_qadr, self._row_lo, self._row_hi, self.load_free_n,
+            self._xaxis, self._foot_jnt, qpos, self._row_qadr, self._row_lo, self._row_hi, self.load_n,
+            self.load_free_n,
         )  # fmt: skip
         if path == "by_contact":
             _foot_loads(

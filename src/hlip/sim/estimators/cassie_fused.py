@@ -278,7 +278,7 @@ def _tick(
         )  # fmt: skip
         _stop_free_loads(
             static, fast, op, jl[:, n_x:], meas_dof, pas_dof, jacp, jacr, k_xaxis, foot_jnt, k_qpos,
-            row_qadr, row_lo, row_hi, load_free,
+            row_qadr, row_lo, row_hi, load, load_free,
         )  # fmt: skip
         if path == PATH_BY_CONTACT:
             _foot_loads(
