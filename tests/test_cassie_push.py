@@ -76,7 +76,8 @@ def test_pulse_impulse_is_force_times_duration(monkeypatch: pytest.MonkeyPatch) 
     log = run_walk(cfg)
     dt = 0.0005
     f = np.array(seen)
-    assert f.shape[0] == round(0.35 / dt)
+    # run_walk warms a non-truth estimator's kernels with one step of a throwaway simulator (no push)
+    assert f.shape[0] == round(0.35 / dt) + (cfg.estimator.name != "truth")
     impulse = f.sum(axis=0) * dt
     np.testing.assert_allclose(impulse[:3], np.array(force) * 0.1, rtol=1e-9, atol=1e-12)
     np.testing.assert_array_equal(impulse[3:], 0.0)  # a pure force at the pelvis COM, no torque

@@ -17,6 +17,7 @@ from hlip.cli import main
 from hlip.robots.cassie.closed_chain import MEASURED_JOINTS
 from hlip.robots.cassie.controller import CassieController, ControllerConfig
 from hlip.robots.cassie.model import load_model
+from hlip.robots.cassie.sensors import SensorConfig
 from hlip.robots.observation import Command, Observation
 from hlip.sim.backend import MujocoBackend
 from hlip.sim.estimators import EstimatorConfig, InekfEstimator, TruthEstimator, make_estimator
@@ -25,14 +26,14 @@ from hlip.sim.loop import LoopHooks, run_loop
 SCHEMA = Path(__file__).resolve().parents[1] / "docs" / "schemas" / "cassie-walk.schema.json"
 
 
-def test_defaults_stay_truth_and_ideal(capsys: pytest.CaptureFixture[str]) -> None:
+def test_defaults_are_the_robots_view_inekf_and_noisy(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["cassie", "walk", "--print-config"]) == 0
     est = json.loads(capsys.readouterr().out)["estimator"]
-    assert est["name"] == "truth" and est["sensors"]["mode"] == "ideal"
-    argv = ["cassie", "walk", "--estimator", "inekf", "--sensors", "noisy"]
+    assert (est["name"], est["sensors"]["mode"], est["sensors"]["seed"]) == ("inekf", "noisy", 0)
+    argv = ["cassie", "walk", "--estimator", "truth", "--sensors", "ideal"]
     assert main([*argv, "--set", "estimator.sensors.seed=3", "--print-config"]) == 0
     est = json.loads(capsys.readouterr().out)["estimator"]
-    assert (est["name"], est["sensors"]["mode"], est["sensors"]["seed"]) == ("inekf", "noisy", 3)
+    assert (est["name"], est["sensors"]["mode"], est["sensors"]["seed"]) == ("truth", "ideal", 3)
 
 
 @pytest.mark.parametrize(
@@ -54,9 +55,10 @@ def test_bad_estimator_input_exits_2_with_one_line(
     assert code == 2 and err.startswith("hlip: error: ") and err.count("\n") == 1 and fragment in err, err
 
 
-def test_truth_is_made_from_the_default_node_and_passes_the_sample_through() -> None:
+def test_the_default_node_makes_the_inekf_and_truth_passes_the_sample_through() -> None:
     backend = MujocoBackend(load_model())
-    est = make_estimator(EstimatorConfig(), backend)
+    assert isinstance(make_estimator(EstimatorConfig(), backend), InekfEstimator)
+    est = make_estimator(EstimatorConfig(name="truth"), backend)
     assert isinstance(est, TruthEstimator)
     first = backend.reset()
     assert est.reset(first) is first and est.update(first) is first
@@ -84,7 +86,7 @@ def test_inekf_reads_the_backend_not_the_sample() -> None:
     runs = []
     for poison in (False, True):
         backend = _NaNSampleBackend(model) if poison else MujocoBackend(model)
-        est = make_estimator(EstimatorConfig(name="inekf"), backend)
+        est = make_estimator(EstimatorConfig(name="inekf", sensors=SensorConfig(mode="ideal")), backend)
         assert isinstance(est, InekfEstimator)
         before: list[np.ndarray] = []  # qpos before the last step: what its sensordata sampled
 
@@ -109,7 +111,7 @@ def test_inekf_reads_the_backend_not_the_sample() -> None:
 def test_walk_json_carries_the_estimator_scores(capsys: pytest.CaptureFixture[str]) -> None:
     """2 s with noisy sensors and the InEKF in the loop: the JSON validates, names the estimator,
     and its scores are those of a working filter (velocity rms < 0.03 m/s, every step detected
-    within 5 ms); the default (truth) run carries no estimator block."""
+    within 5 ms)."""
     argv = ["cassie", "walk", "--velocity", "0.2", "0", "--duration", "2", "--json"]
     assert main([*argv, "--estimator", "inekf", "--sensors", "noisy"]) == 0
     doc = json.loads(capsys.readouterr().out)

@@ -48,14 +48,16 @@ def test_full_feedforward_is_the_exact_second_derivative(t: float) -> None:
 
 @pytest.mark.slow
 def test_forward_diagonal_on_cassie_with_the_full_feedforward() -> None:
-    """sP1-cP2 (0.6, 0.2), ``swing_length_ff="full"`` (the compensation and the T_SSP horizon as by
-    default): within tolerance on the last 2 s, placement within 1 cm, both stances' SSPs within 15 ms
+    """sP1-cP2 (0.6, 0.2), ``swing_length_ff="full"``, with the truth estimator (the controller's option
+    alone; with the InEKF and noisy sensors (0.584, 0.270)): within tolerance on the last 2 s,
+    placement within 1 cm, both stances' SSPs within 15 ms
     of T_SSP on average. Measured (0.579, 0.206), SSPs 0.347 / 0.361 s (one 0.383 s); with the
     height-only feed-forward (0.507, 0.087), SSPs 0.330 / 0.361 s (docs/cassie.md, issue 9 (f))."""
     from hlip.config import set_dotted
     from hlip.sim.walk import WalkConfig, run_walk
 
     cfg = WalkConfig(sagittal="p1", coronal="p2", velocity=(0.6, 0.2))
+    cfg = set_dotted(set_dotted(cfg, "estimator.name", "truth"), "estimator.sensors.mode", "ideal")
     log = run_walk(set_dotted(cfg, "planner.gait.swing_length_ff", "full"))
     assert not log.fell()
     vx, vy = log.final_velocity(2.0)

@@ -84,15 +84,15 @@ def add_estimator_arguments(parser: argparse.ArgumentParser) -> None:
         "--estimator",
         choices=("truth", "inekf"),
         default=None,
-        help="state estimator the controller reads (estimator.name): truth (the simulator's pelvis "
-        "velocity, default) or inekf (sensors -> closed chain -> contact -> InEKF; docs/estimation.md)",
+        help="state estimator the controller reads (estimator.name): inekf (sensors -> closed chain -> "
+        "contact -> InEKF, default; docs/estimation.md) or truth (the simulator's state, for comparison)",
     )
     parser.add_argument(
         "--sensors",
         choices=("ideal", "noisy"),
         default=None,
-        help="sensor model of --estimator inekf (estimator.sensors.mode): ideal (exact sensordata, "
-        "default) or noisy (declared noise, encoder quantisation; seed estimator.sensors.seed)",
+        help="sensor model of --estimator inekf (estimator.sensors.mode): noisy (declared noise, encoder "
+        "quantisation, default; seed estimator.sensors.seed) or ideal (exact sensordata)",
     )
 
 

@@ -8,7 +8,8 @@ Keys: ``estimator.name`` (``truth`` | ``inekf``; CLI ``--estimator``), ``estimat
 generalized-momentum observer) | ``spring``, thresholds, observer gain and order) and ``estimator.inekf.*``
 (:class:`~hlip.sim.estimators.inekf.InEKFConfig`) and ``estimator.loops`` (how the closed chain
 reconstructs the passive joints). ``truth`` reads none of the sub-nodes.
-Defaults: ``truth`` with ``ideal`` sensors (docs/estimation.md: why the InEKF is not the default yet).
+Defaults: the robot's view, ``inekf`` with ``noisy`` sensors (seed 0); ``truth`` / ``ideal`` for comparison
+(docs/estimation.md *The defaults*: how they were chosen).
 """
 
 from __future__ import annotations
@@ -24,22 +25,17 @@ from hlip.sim.estimators.inekf import InEKFConfig
 __all__ = ["EstimatorConfig"]
 
 
-def _ideal_sensors() -> SensorConfig:
-    return SensorConfig(mode="ideal")
-
-
 @dataclass(frozen=True)
 class EstimatorConfig:
-    """``name``: "truth" (the simulator's pelvis velocity, :class:`~hlip.sim.estimators.TruthEstimator`)
-    or "inekf" (sensors -> closed chain -> contact -> InEKF,
-    :class:`~hlip.sim.estimators.cassie_inekf.InekfEstimator`); ``sensors``, ``contact``, ``inekf``:
-    the settings of the latter (``sensors.mode`` defaults to "ideal" in the tree; the class's own
-    default, "noisy", is the sensor model's); ``loops``: "compliant" (the achilles loops stretch
-    under the heel spring's load as the model's soft equalities do, docs/estimation.md *Closed
-    chain*) or "rigid" (the robot's rods, for hardware)."""
+    """``name``: "inekf" (default: sensors -> closed chain -> contact -> InEKF,
+    :class:`~hlip.sim.estimators.cassie_inekf.InekfEstimator`) or "truth" (the simulator's state,
+    :class:`~hlip.sim.estimators.TruthEstimator`); ``sensors``, ``contact``, ``inekf``: the settings of
+    the former (``sensors.mode`` "noisy" by default); ``loops``: "compliant" (the achilles loops
+    stretch under the heel spring's load as the model's soft equalities do, docs/estimation.md
+    *Closed chain*) or "rigid" (the robot's rods, for hardware)."""
 
-    name: Literal["truth", "inekf"] = "truth"
-    sensors: SensorConfig = field(default_factory=_ideal_sensors)
+    name: Literal["truth", "inekf"] = "inekf"
+    sensors: SensorConfig = field(default_factory=SensorConfig)
     contact: ContactConfig = field(default_factory=ContactConfig)
     inekf: InEKFConfig = field(default_factory=InEKFConfig)
     loops: Literal["compliant", "rigid"] = "compliant"
