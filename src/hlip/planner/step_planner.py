@@ -15,6 +15,10 @@
   step-to-step effect moves the law's fixed point (:meth:`StepPlanner.pivot_bias`); with
   ``"virtual"`` it is ignored (the target then drifts within SSP and the foot lands ~5 cm short:
   docs/cassie.md, *Exact H-LIP realisation: diagnosis*).
+
+Size: the planner keeps its numpy references next to their fast paths (the step law's, whose
+compiled table it builds, and the model-error compensation's per-stance ``_correction`` next to
+the touchdown path ``_corrections``), so that a change of a law is made and tested in one place.
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections import deque
+from collections.abc import Callable
 from typing import get_args, get_type_hints
 
 import numpy as np
@@ -73,6 +78,47 @@ def _plane_controller(
     raise InvalidParameter("orbit", kind, "'p1' or 'p2'")
 
 
+def _median(values: list[float]) -> float:
+    """``float(np.median(values))`` on floats (``values`` is sorted in place): the middle value, or
+    the mean of the middle two (their sum halved, as numpy's mean of two); NaN if any is NaN."""
+    n = len(values)
+    values.sort()
+    if any(map(math.isnan, values)):
+        return math.nan
+    return values[n // 2] if n % 2 else (values[n // 2 - 1] + values[n // 2]) / 2.0
+
+
+def _mean(values: list[float]) -> float:
+    """``np.mean`` over the first axis on floats: the values summed in order from the first, then
+    divided by their count (numpy's reduction over the outer axis; tests/test_compensation_fast.py)."""
+    s = values[0]
+    for x in values[1:]:
+        s += x
+    return s / len(values)
+
+
+def _average(window: deque[np.ndarray], avg: Callable[[list[float]], float]) -> list[float]:
+    """``avg`` of each entry over the window's arrays (``np.median`` / ``np.mean`` with ``axis=0`` of
+    the stacked window), flattened."""
+    return [avg(list(col)) for col in zip(*[a.ravel().tolist() for a in window], strict=True)]
+
+
+# the gufunc np.linalg.solve calls for a vector right-hand side, without its wrapper (~3 us less);
+# None on a numpy without it (then np.linalg.solve)
+_SOLVE1 = getattr(getattr(np.linalg, "_umath_linalg", None), "solve1", None)
+
+
+def _solve(M: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.linalg.solve(M, b)`` for a float64 matrix and vector: the same LAPACK routine, hence the
+    same floats; a singular ``M`` (a non-finite answer) goes through ``np.linalg.solve`` to raise."""
+    if _SOLVE1 is not None:
+        with np.errstate(all="ignore"):
+            z = _SOLVE1(M, b, signature="dd->d")
+        if np.isfinite(z).all():
+            return z
+    return np.linalg.solve(M, b)
+
+
 class StepPlanner:
     """H-LIP stepping in both planes: desired step length (x) and step width (y) from the COM state.
 
@@ -109,6 +155,10 @@ class StepPlanner:
         # the compiled step law's constants (hlip.planner.step_law), rebuilt when they change
         self.law_table = np.zeros(N_PAR)
         self._compiled = False
+        # the compensation's pieces that change only with the horizons or the orbits (_corrections)
+        self._map_cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+        self._block_cache: dict[tuple[int, int], np.ndarray] = {}
+        self._residual_cache: dict[tuple[int, int, int], tuple[np.ndarray, np.ndarray]] = {}
         self.set_velocity(velocity)
 
     def set_velocity(self, velocity: tuple[float, float]) -> None:
@@ -136,7 +186,8 @@ class StepPlanner:
                 for c in (self.sagittal, self.coronal)
             ]
         )
-        self._corr = {s: self._correction(s) for s in Stance}
+        self._residual_cache.clear()  # the orbit's residuals on the horizon maps follow the orbits
+        self._corrections()
         self._refresh_law_table()
 
     def set_command(self, sagittal: str, coronal: str, velocity: tuple[float, float]) -> None:
@@ -194,8 +245,8 @@ class StepPlanner:
             self._t_ssp[stance].append(float(ssp_duration_s))
             d = self._t_ssp[stance]
             if (self.realised_horizon or self.plane_realised(0)) and len(d) == d.maxlen:
-                self._t_end[stance] = min(float(np.median(np.asarray(d))), self.params.t_ssp)
-        self._corr = {s: self._correction(s) for s in Stance}
+                self._t_end[stance] = min(_median(list(d)), self.params.t_ssp)
+        self._corrections()
         self._refresh_law_table()
 
     def law_input(
@@ -225,7 +276,7 @@ class StepPlanner:
             t.clear()
         self._t_end = {s: self.params.t_ssp for s in Stance}
         self._last_td = None
-        self._corr = {s: self._correction(s) for s in Stance}
+        self._corrections()
         self._refresh_law_table()
 
     def model_error(self) -> dict[str, list[float]]:
@@ -371,6 +422,66 @@ class StepPlanner:
             corr -= avg(np.array(self._d[stance]), axis=0)
         return corr
 
+    def _corrections(self) -> None:
+        """Both stances' :meth:`_correction` and fixed-point shift at once, into ``_corr`` and
+        ``_shift``: the same operations on the same floats, bit for bit
+        (tests/test_compensation_fast.py), without what the two stances share done twice (the
+        window averages, the period-2 solve of each plane) and with what changes only with the
+        horizons or the orbits kept (the horizon maps, the period-2 matrix, the orbit's residuals);
+        the averages on floats (:func:`_median`, :func:`_mean`: numpy's values). The touchdown
+        tick's cost (docs/cassie.md, *Performance*, seventh round)."""
+        mode = self.gp.model_error
+        avg = _median if self.gp.model_error_average == "median" else _mean
+        left, right = Stance.LEFT, Stance.RIGHT
+        estimated = mode != "off" and len(self._w[left]) >= 2 and len(self._w[right]) >= 2
+        if not estimated and not self.foot_pivot:
+            self._corr = {left: np.zeros(2), right: np.zeros(2)}
+            self._shift = {left: np.zeros(2), right: np.zeros(2)}
+            return
+        if estimated:
+            wl, wr = _average(self._w[left], avg), _average(self._w[right], avg)  # [p0, v0, p1, v1]
+        else:
+            wl = [0.0, 0.0, *self.pivot_bias(left).tolist()]
+            wr = [0.0, 0.0, *self.pivot_bias(right).tolist()]
+        cl, cr = [0.0, 0.0], [0.0, 0.0]
+        kv = self._kv
+        for p in range(2):
+            (al, bl), (ar, br) = self._map(left, p), self._map(right, p)
+            key = (id(al), id(ar))
+            M = self._block_cache.get(key)
+            if M is None:
+                M = (
+                    self._M
+                    if al is self._A and ar is self._A
+                    else np.block([[-ar, np.eye(2)], [np.eye(2), -al]])
+                )
+                self._block_cache[key] = M
+            rr_rl = self._residual_cache.get((p, *key))
+            if rr_rl is None:
+                r = {
+                    st: a @ self._orbit_pre(p, st.other)
+                    + b * self._orbit_step(p, st.other)
+                    - self._orbit_pre(p, st)
+                    for st, a, b in ((left, al, bl), (right, ar, br))
+                    if a is not self._A
+                }
+                rr_rl = (r.get(right, np.zeros(2)).tolist(), r.get(left, np.zeros(2)).tolist())
+                self._residual_cache[(p, *key)] = rr_rl
+            rr, rl = rr_rl
+            rhs = [wr[2 * p] + rr[0], wr[2 * p + 1] + rr[1], wl[2 * p] + rl[0], wl[2 * p + 1] + rl[1]]
+            z = _solve(M, np.array(rhs))
+            dl, dr = z[:2], z[2:]
+            cl[p] = -float(kv[p] @ dl)  # (numpy's dot: its BLAS may fuse the multiply-add)
+            cr[p] = -float(kv[p] @ dr)
+            if p == 1:
+                self._shift = {left: dl.copy(), right: dr.copy()}
+        if estimated and mode == "w+step":
+            for c, st in ((cl, left), (cr, right)):
+                if self._d[st]:
+                    dm = _average(self._d[st], avg)
+                    c[0], c[1] = c[0] - dm[0], c[1] - dm[1]
+        self._corr = {left: np.array(cl), right: np.array(cr)}
+
     def _map(self, stance: Stance, plane: int) -> tuple[np.ndarray, np.ndarray]:
         """(A, B) of ``plane``'s step-to-step map into ``stance``'s pre-impact state (seed Eq. 3-4)
         that the compensation refers to: the nominal T_SSP map, or (``model_error_map="horizon"``)
@@ -379,8 +490,16 @@ class StepPlanner:
         t_end = self.expected_ssp_s(stance, plane)
         if self.gp.model_error_map == "nominal" or t_end == self.params.t_ssp:
             return self._A, self._B
-        A, B = step_to_step_matrices(dataclasses.replace(self.params, t_ssp=t_end))
-        return A, B[:, 0]
+        hit = self._map_cache.get(t_end)  # a pure function of the horizon: computed once per value
+        if hit is None:
+            if len(self._map_cache) >= 64:  # (a bounded cache; the objects keyed by id go with it)
+                for c in (self._map_cache, self._block_cache, self._residual_cache):
+                    c.clear()
+            A, B = step_to_step_matrices(dataclasses.replace(self.params, t_ssp=t_end))
+            hit = self._map_cache[t_end] = (A, B[:, 0])
+            for a in hit:
+                a.flags.writeable = False
+        return hit
 
     def _orbit_pre(self, plane: int, stance: Stance) -> np.ndarray:
         """The orbit's pre-impact state (position [m], velocity [m/s]) of ``stance`` in ``plane``
@@ -520,37 +639,25 @@ class StepPlanner:
         )
         if not self._compiled:
             return
-        par = self.law_table
-        par[0] = self.params.lam
-        par[1] = self.params.t_dsp
-        par[2] = self.gp.min_step_width_m
-        about_foot = self.foot_pivot or (self.coronal_kind == "p1" and self.gp.cp1_predict_about_foot)
-        par[3] = 1.0 if about_foot else 0.0
-        for p, c in enumerate(laws):
-            b = 4 + 5 * p
+        prm, gp = self.params, self.gp
+        about_foot = self.foot_pivot or (self.coronal_kind == "p1" and gp.cp1_predict_about_foot)
+        par = [prm.lam, prm.t_dsp, gp.min_step_width_m, 1.0 if about_foot else 0.0]  # (one write below)
+        for c in laws:
             if isinstance(c, P1Stepping):
-                par[b : b + 4] = (1.0, self.params.sigma1, 0.0, c.gain)
+                par += (1.0, prm.sigma1, 0.0, c.gain, 0.0)
             elif isinstance(c, P2Stepping):
-                par[b : b + 4] = (2.0, self.params.sigma2, c.orbit.d2, c.gain)
-        for i, st in enumerate((Stance.LEFT, Stance.RIGHT)):
-            b = 14 + 9 * i
+                par += (2.0, prm.sigma2, c.orbit.d2, c.gain, 0.0)
+        for st in (Stance.LEFT, Stance.RIGHT):
             v_pre = [
                 float(c.orbit.states.v_pre if isinstance(c, P1Stepping) else c.orbit.stance(st).v_pre)
-                for c in (self.sagittal, self.coronal)
+                for c in laws
             ]
             corr = self._corr[st]
-            cso = 0.0 if self.gp.cp1_mode == "offset-step" else self.coronal_offset_m(st)
-            par[b : b + 9] = (
-                self.expected_ssp_s(st, 0),
-                self.expected_ssp_s(st, 1),
-                v_pre[0],
-                v_pre[1],
-                float(corr[0]),
-                float(corr[1]),
-                self.coronal_offset_m(st),
-                self.coronal_offset_m(st.other),
-                cso,
-            )
+            off, off_other = self.coronal_offset_m(st), self.coronal_offset_m(st.other)
+            cso = 0.0 if gp.cp1_mode == "offset-step" else off
+            t_x, t_y = self.expected_ssp_s(st, 0), self.expected_ssp_s(st, 1)
+            par += (t_x, t_y, v_pre[0], v_pre[1], float(corr[0]), float(corr[1]), off, off_other, cso)
+        self.law_table[:] = par
 
     def desired_steps_into(
         self,
