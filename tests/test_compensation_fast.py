@@ -17,8 +17,8 @@ from hlip.planner import step_planner as sp
 
 
 class _Reference(StepPlanner):
-    """The planner with the reference arithmetic: each stance's correction by _correction, the horizon
-    maps computed afresh, the realised horizon by np.median."""
+    """The planner with the reference arithmetic: the residuals on numpy arrays, each stance's
+    correction by _correction, the horizon maps computed afresh, the realised horizon by np.median."""
 
     def _corrections(self) -> None:
         corr, shift = {}, {}
@@ -26,6 +26,33 @@ class _Reference(StepPlanner):
             corr[st] = self._correction(st)
             shift[st] = self._shift[st]
         self._corr, self._shift = corr, shift
+
+    def record_touchdown(self, stance, state, realised_step, commanded_step, ssp_duration_s=None):
+        # the numpy arithmetic of the residuals before the touchdown path went to floats
+        off = self.coronal_offset_m(stance) - self.coronal_offset_m(stance.other)
+        if self.gp.model_error_state == "law-input" and ssp_duration_s is not None:
+            X = self.law_input(state, float(ssp_duration_s), stance)
+        else:
+            X = np.array([[state[0], state[1]], [self.coronal_state(state[2], stance), state[3]]])
+        u = np.array([realised_step[0], realised_step[1] - off])
+        uc = np.array([commanded_step[0], commanded_step[1] - off])
+        last = self._last_td
+        if last is not None and last[0] is stance.other:
+            _, X0, u0 = last
+            w = np.empty((2, 2))
+            for p in range(2):
+                A, B = self._map(stance, p)
+                w[p] = X[p] - A @ X0[p] - B * u0[p]
+            self._w[stance].append(w)
+        self._d[stance].append(u - uc)
+        self._last_td = (stance, X, u)  # type: ignore[assignment]
+        if ssp_duration_s is not None:
+            self._t_ssp[stance].append(float(ssp_duration_s))
+            d = self._t_ssp[stance]
+            if (self.realised_horizon or self.plane_realised(0)) and len(d) == d.maxlen:
+                self._t_end[stance] = min(float(np.median(np.asarray(d))), self.params.t_ssp)
+        self._corrections()
+        self._refresh_law_table()
 
     def _map(self, stance, plane):
         t_end = self.expected_ssp_s(stance, plane)
@@ -47,6 +74,8 @@ def _assert_same(fast: StepPlanner, ref: StepPlanner) -> None:
         d = fast._t_ssp[st]
         if len(d) == d.maxlen and (fast.realised_horizon or fast.plane_realised(0)):
             assert fast._t_end[st] == min(float(np.median(np.asarray(d))), fast.params.t_ssp)
+        for a, b in ((fast._w[st], ref._w[st]), (fast._d[st], ref._d[st])):
+            assert [_bits(x) for x in a] == [_bits(x) for x in b]
     assert _bits(fast.law_table) == _bits(ref.law_table)
 
 

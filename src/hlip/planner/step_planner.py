@@ -147,7 +147,7 @@ class StepPlanner:
         n = max(int(gp.model_error_window), 1)
         self._w: dict[Stance, deque[np.ndarray]] = {s: deque(maxlen=n) for s in Stance}
         self._d: dict[Stance, deque[np.ndarray]] = {s: deque(maxlen=n) for s in Stance}
-        self._last_td: tuple[Stance, np.ndarray, np.ndarray] | None = None
+        self._last_td: tuple[Stance, np.ndarray, list[float]] | None = None
         self._t_ssp: dict[Stance, deque[float]] = {s: deque(maxlen=self.touchdown_window) for s in Stance}
         self._t_end = {s: self.params.t_ssp for s in Stance}
         self._corr = {s: np.zeros(2) for s in Stance}
@@ -155,6 +155,8 @@ class StepPlanner:
         # the compiled step law's constants (hlip.planner.step_law), rebuilt when they change
         self.law_table = np.zeros(N_PAR)
         self._compiled = False
+        self._law_head: tuple[SteppingController, SteppingController, list[float], list[list[float]]] | None
+        self._law_head = None  # the table's entries that follow the laws alone (_refresh_law_table)
         # the compensation's pieces that change only with the horizons or the orbits (_corrections)
         self._map_cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
         self._block_cache: dict[tuple[int, int], np.ndarray] = {}
@@ -228,18 +230,21 @@ class StepPlanner:
             X = self.law_input(state, float(ssp_duration_s), stance)
         else:
             X = np.array([[state[0], state[1]], [self.coronal_state(state[2], stance), state[3]]])
-        u = np.array([realised_step[0], realised_step[1] - off])  # coronal: virtual to virtual
-        uc = np.array([commanded_step[0], commanded_step[1] - off])
+        # on floats (numpy's elementwise operations, in its order); A @ X0 stays numpy's (its BLAS)
+        u = [float(realised_step[0]), float(realised_step[1] - off)]  # coronal: virtual to virtual
+        uc = [float(commanded_step[0]), float(commanded_step[1] - off)]
         last = self._last_td
         if last is not None and last[0] is stance.other:
             _, X0, u0 = last
             # per plane, the map of the horizon this SSP's law predicted to (before it is updated)
-            w = np.empty((2, 2))
+            Xl = X.tolist()
+            w = []
             for p in range(2):
                 A, B = self._map(stance, p)
-                w[p] = X[p] - A @ X0[p] - B * u0[p]
-            self._w[stance].append(w)
-        self._d[stance].append(u - uc)
+                g, b = (A @ X0[p]).tolist(), B.tolist()
+                w.append([Xl[p][0] - g[0] - b[0] * u0[p], Xl[p][1] - g[1] - b[1] * u0[p]])
+            self._w[stance].append(np.array(w))
+        self._d[stance].append(np.array([u[0] - uc[0], u[1] - uc[1]]))
         self._last_td = (stance, X, u)
         if ssp_duration_s is not None:
             self._t_ssp[stance].append(float(ssp_duration_s))
@@ -639,24 +644,34 @@ class StepPlanner:
         )
         if not self._compiled:
             return
-        prm, gp = self.params, self.gp
-        about_foot = self.foot_pivot or (self.coronal_kind == "p1" and gp.cp1_predict_about_foot)
-        par = [prm.lam, prm.t_dsp, gp.min_step_width_m, 1.0 if about_foot else 0.0]  # (one write below)
-        for c in laws:
-            if isinstance(c, P1Stepping):
-                par += (1.0, prm.sigma1, 0.0, c.gain, 0.0)
-            elif isinstance(c, P2Stepping):
-                par += (2.0, prm.sigma2, c.orbit.d2, c.gain, 0.0)
-        for st in (Stance.LEFT, Stance.RIGHT):
+        gp = self.gp
+        head = self._law_head
+        if head is None or head[0] is not laws[0] or head[1] is not laws[1]:
+            # what follows the laws alone (their kinds, gains, orbits), kept until they change
+            prm = self.params
+            about_foot = self.foot_pivot or (self.coronal_kind == "p1" and gp.cp1_predict_about_foot)
+            par0 = [prm.lam, prm.t_dsp, gp.min_step_width_m, 1.0 if about_foot else 0.0]
+            for c in laws:
+                if isinstance(c, P1Stepping):
+                    par0 += (1.0, prm.sigma1, 0.0, c.gain, 0.0)
+                elif isinstance(c, P2Stepping):
+                    par0 += (2.0, prm.sigma2, c.orbit.d2, c.gain, 0.0)
             v_pre = [
-                float(c.orbit.states.v_pre if isinstance(c, P1Stepping) else c.orbit.stance(st).v_pre)
-                for c in laws
+                [
+                    float(c.orbit.states.v_pre if isinstance(c, P1Stepping) else c.orbit.stance(st).v_pre)
+                    for c in laws
+                ]
+                for st in (Stance.LEFT, Stance.RIGHT)
             ]
+            head = self._law_head = (laws[0], laws[1], par0, v_pre)
+        par = list(head[2])  # (one write below)
+        for i, st in enumerate((Stance.LEFT, Stance.RIGHT)):
+            vx_pre, vy_pre = head[3][i]
             corr = self._corr[st]
             off, off_other = self.coronal_offset_m(st), self.coronal_offset_m(st.other)
             cso = 0.0 if gp.cp1_mode == "offset-step" else off
             t_x, t_y = self.expected_ssp_s(st, 0), self.expected_ssp_s(st, 1)
-            par += (t_x, t_y, v_pre[0], v_pre[1], float(corr[0]), float(corr[1]), off, off_other, cso)
+            par += (t_x, t_y, vx_pre, vy_pre, float(corr[0]), float(corr[1]), off, off_other, cso)
         self.law_table[:] = par
 
     def desired_steps_into(
