@@ -17,6 +17,7 @@ from hlip.experiments import cassie_push as cp
 from hlip.experiments.cassie_push import PushSettings, PushTrial, push_config, push_vector_n
 from hlip.robots.cassie import load_model
 from hlip.robots.config import RobotConfig
+from hlip.sim.estimators import EstimatorConfig
 from hlip.sim.loop import warm_up
 from hlip.sim.walk import WalkConfig, run_walk
 from hlip.sweep.executor import Inline
@@ -68,7 +69,10 @@ def test_pulse_impulse_is_force_times_duration(monkeypatch: pytest.MonkeyPatch) 
     warm_up(load_model())  # its throwaway simulator's steps happen before the spy
     seen = _record_xfrc(monkeypatch)
     force = (30.0, -40.0, 0.0)
-    base = WalkConfig(duration=0.35, stand_time=5.0, command_time=5.0)
+    # the truth estimator: the push's mechanics alone (the InEKF's warm-up would add a throwaway step)
+    base = WalkConfig(
+        duration=0.35, stand_time=5.0, command_time=5.0, estimator=EstimatorConfig(name="truth")
+    )
     cfg = push_config(base, "forward", 0.0, t_s=0.1, duration_s=0.1)
     cfg = from_dict(
         WalkConfig, {**to_dict(cfg), "pushes": [{"t_s": 0.1, "duration_s": 0.1, "force_n": force}]}
@@ -76,8 +80,7 @@ def test_pulse_impulse_is_force_times_duration(monkeypatch: pytest.MonkeyPatch) 
     log = run_walk(cfg)
     dt = 0.0005
     f = np.array(seen)
-    # run_walk warms a non-truth estimator's kernels with one step of a throwaway simulator (no push)
-    assert f.shape[0] == round(0.35 / dt) + (cfg.estimator.name != "truth")
+    assert f.shape[0] == round(0.35 / dt)
     impulse = f.sum(axis=0) * dt
     np.testing.assert_allclose(impulse[:3], np.array(force) * 0.1, rtol=1e-9, atol=1e-12)
     np.testing.assert_array_equal(impulse[3:], 0.0)  # a pure force at the pelvis COM, no torque
@@ -114,8 +117,13 @@ def test_pulse_momentum_on_a_free_floating_robot(tmp_path: Path) -> None:
     """M * (v_com(end) - v_com(0)) = F * 0.1 s while the controller runs (internal torques only)."""
     path = _free_floating_model(tmp_path)
     force = (60.0, -30.0, 20.0)
-    cfg = WalkConfig(
-        robot=RobotConfig(model=str(path)), duration=0.3, stand_time=5.0, command_time=5.0, stop_on_fall=False
+    cfg = WalkConfig(  # the truth estimator: a robot hanging free gives the InEKF no contact to lean on
+        robot=RobotConfig(model=str(path)),
+        duration=0.3,
+        stand_time=5.0,
+        command_time=5.0,
+        stop_on_fall=False,
+        estimator=EstimatorConfig(name="truth"),
     )
     cfg = from_dict(
         WalkConfig, {**to_dict(cfg), "pushes": [{"t_s": 0.1, "duration_s": 0.1, "force_n": force}]}

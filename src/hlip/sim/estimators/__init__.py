@@ -1,10 +1,10 @@
 """State estimators: the seam between the backend's sensor sample and what the controller sees.
 
 An :class:`Estimator` turns the backend's :class:`~hlip.robots.observation.Observation` into the
-observation the controller runs on (same type, the estimated fields filled in). ``truth``
-(:class:`TruthEstimator`, the default) passes the simulator's pelvis velocity through unchanged;
-``inekf`` (:class:`~hlip.sim.estimators.cassie_inekf.InekfEstimator`) estimates from the backend's
-sensordata (docs/estimation.md). Chosen by name (config key ``estimator.name``) and made by
+observation the controller runs on (same type, the estimated fields filled in). ``inekf``
+(:class:`~hlip.sim.estimators.cassie_inekf.InekfEstimator`, the default) estimates from the
+backend's sensordata (docs/estimation.md); ``truth`` (:class:`TruthEstimator`, for comparison)
+passes the simulator's state through unchanged. Chosen by name (config key ``estimator.name``) and made by
 :func:`make_estimator` from the tree's ``estimator`` node and the run's backend (an estimator that
 reads raw sensors takes them from the backend; ``update``'s sample is the backend's observation).
 To add one: a module here, a line in :data:`ESTIMATORS`.
