@@ -42,11 +42,13 @@ capsule is a line contact: no moment about its own axis, and MuJoCo's ``condim 3
 squares for ``(F, mu)``; ``F_z`` (world) is the normal-load estimate.
 
 A leg is declared in contact when, after ``min_air_s`` in the air, ``F_z > force_on_weight m g``
-(filtered form; ``force_stop_weight m g`` while a joint of the leg is within ``stop_margin_rad`` of
-its stop: the stop's torque acts on the leg's joints as a ground reaction does, and the 7-row fit
-cannot tell them apart); in the air when ``F_z < force_off_weight m g`` (held form) for
+(filtered form; while a joint of the leg is within ``stop_margin_rad`` of its stop, whose torque
+the 7-row fit reads as a ground reaction, ``F_z > force_stop_weight m g`` and the fit without the
+stopped joints' rows above ``force_on_weight m g``: a stop's torque acts on its own row only,
+:func:`_stop_free_loads`); in the air when ``F_z < force_off_weight m g`` (held form) for
 ``force_liftoff_debounce_s`` (hysteresis; no ground height). The thresholds are fractions of the
-weight, the same for every command.
+weight, the same for every command. :func:`_contact_confidence` gives the filter's contact update
+the detector's confidence (``confidence_*``: a light or stopped leg's contact enters it loosely).
 Cost: one ``mj_kinematics``, ``mj_comPos``, ``mj_crb``, ``mj_comVel``, ``mj_passive``, ``mj_rne``,
 ``mj_mulM`` and two ``mj_jac`` a tick on a private ``MjData`` (benchmarks/bench_estimation.py).
 """
@@ -67,12 +69,14 @@ from hlip.robots.cassie.contact import ContactConfig
 
 __all__ = [
     "MomentumContactDetector",
+    "contact_confidence",
     "foot_loads",
     "legs_at_stop",
     "split_forces",
     "stage_input",
     "stages_step",
     "state_machine",
+    "stop_free_loads",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -116,6 +120,53 @@ def _stage_input(mdq: FloatArray, inv_dt: float, tau: FloatArray, x: FloatArray)
 
 
 @njit(cache=True)
+def _measured_rows(
+    static: FloatArray,
+    filtered: FloatArray,
+    op: FloatArray,
+    jl_m: FloatArray,
+    meas_dof: NDArray[np.int64],
+    pas_dof: NDArray[np.int64],
+) -> FloatArray:
+    """``f_m = r_m + (dx/dq_m)^T r_x = r_m - J_m^T op^T r_x`` with ``r = static + filtered`` (14,) [N m]."""
+    n_x = pas_dof.shape[0]
+    n_m = meas_dof.shape[0]
+    u = np.zeros(op.shape[1])
+    for c in range(op.shape[1]):
+        s = 0.0
+        for x in range(n_x):
+            s += op[x, c] * (static[pas_dof[x]] + filtered[pas_dof[x]])
+        u[c] = s
+    f = np.zeros(n_m)
+    for i in range(n_m):
+        s = static[meas_dof[i]] + filtered[meas_dof[i]]
+        for c in range(u.shape[0]):
+            s -= jl_m[c, i] * u[c]
+        f[i] = s
+    return f
+
+
+@njit(cache=True)
+def _fit_matrix(
+    leg: int,
+    n: int,
+    meas_dof: NDArray[np.int64],
+    jacp: FloatArray,
+    jacr: FloatArray,
+    xaxis: FloatArray,
+    foot_jnt: NDArray[np.int64],
+    A: FloatArray,
+) -> None:
+    """``A = [J_p^T, J_r^T a]`` of ``leg`` over its ``n`` measured rows (n, 4)."""
+    for i in range(n):
+        k = meas_dof[n * leg + i]
+        for r in range(3):
+            A[i, r] = jacp[leg, r, k]
+        ax = xaxis[foot_jnt[leg]]
+        A[i, 3] = ax[0] * jacr[leg, 0, k] + ax[1] * jacr[leg, 1, k] + ax[2] * jacr[leg, 2, k]
+
+
+@njit(cache=True)
 def _foot_loads(
     static: FloatArray,
     filtered: FloatArray,
@@ -134,35 +185,73 @@ def _foot_loads(
     then the least-squares ``(F, mu)`` of ``f_m = J_p^T F + (J_r^T a) mu`` (normal equations, 4 x 4);
     ``force[leg] = F``, ``load[leg] = F_z``. ``jacp``, ``jacr``: (2, 3, nv) foot Jacobians (point,
     rotation); ``xaxis[foot_jnt[leg]]``: the foot joints' axes (world)."""
-    n_x = pas_dof.shape[0]
-    n_m = meas_dof.shape[0]
-    n = n_m // 2
-    u = np.zeros(op.shape[1])
-    for c in range(op.shape[1]):
-        s = 0.0
-        for x in range(n_x):
-            s += op[x, c] * (static[pas_dof[x]] + filtered[pas_dof[x]])
-        u[c] = s
-    f = np.zeros(n_m)
-    for i in range(n_m):
-        s = static[meas_dof[i]] + filtered[meas_dof[i]]
-        for c in range(u.shape[0]):
-            s -= jl_m[c, i] * u[c]
-        f[i] = s
+    f = _measured_rows(static, filtered, op, jl_m, meas_dof, pas_dof)
+    n = meas_dof.shape[0] // 2
     A = np.zeros((n, 4))
     for leg in range(2):
-        for i in range(n):
-            k = meas_dof[n * leg + i]
-            for r in range(3):
-                A[i, r] = jacp[leg, r, k]
-            ax = xaxis[foot_jnt[leg]]
-            A[i, 3] = ax[0] * jacr[leg, 0, k] + ax[1] * jacr[leg, 1, k] + ax[2] * jacr[leg, 2, k]
+        _fit_matrix(leg, n, meas_dof, jacp, jacr, xaxis, foot_jnt, A)
         normal = A.T @ A
         rhs = A.T @ f[n * leg : n * (leg + 1)]
         sol = np.linalg.solve(normal, rhs)
         for r in range(3):
             force[leg, r] = sol[r]
         load[leg] = sol[2]
+
+
+@njit(cache=True)
+def _stop_free_loads(
+    static: FloatArray,
+    filtered: FloatArray,
+    op: FloatArray,
+    jl_m: FloatArray,
+    meas_dof: NDArray[np.int64],
+    pas_dof: NDArray[np.int64],
+    jacp: FloatArray,
+    jacr: FloatArray,
+    xaxis: FloatArray,
+    foot_jnt: NDArray[np.int64],
+    qpos: FloatArray,
+    row_qadr: NDArray[np.int64],
+    row_lo: FloatArray,
+    row_hi: FloatArray,
+    load: FloatArray,
+    load_free: FloatArray,
+) -> None:
+    """Per leg, ``F_z`` of the fit of :func:`_foot_loads` without the rows of the measured joints
+    beyond ``[row_lo, row_hi]`` (their range less the stop margin) [N]: a joint stop's torque acts
+    on its own joint's row only, so the fit on the other rows does not read it. With no row at its
+    stop it is the full fit's ``load[leg]`` (not refitted); 0 when fewer than 5 rows are left (4
+    unknowns would fit any torque) or when the rows left do not determine them."""
+    n = meas_dof.shape[0] // 2
+    f = np.zeros(0)
+    A = np.zeros((n, 4))
+    for leg in range(2):
+        kept = 0
+        for i in range(n):
+            q = qpos[row_qadr[n * leg + i]]
+            if not (q < row_lo[n * leg + i] or q > row_hi[n * leg + i]):
+                kept += 1
+        if kept == n:
+            load_free[leg] = load[leg]
+            continue
+        if kept < 5:
+            load_free[leg] = 0.0
+            continue
+        if f.shape[0] == 0:
+            f = _measured_rows(static, filtered, op, jl_m, meas_dof, pas_dof)
+        _fit_matrix(leg, n, meas_dof, jacp, jacr, xaxis, foot_jnt, A)
+        Ak = np.zeros((kept, 4))
+        fk = np.zeros(kept)
+        j = 0
+        for i in range(n):
+            q = qpos[row_qadr[n * leg + i]]
+            if not (q < row_lo[n * leg + i] or q > row_hi[n * leg + i]):
+                Ak[j] = A[i]
+                fk[j] = f[n * leg + i]
+                j += 1
+        sol, _, rank, sv = np.linalg.lstsq(Ak, fk)
+        # a rank-deficient or ill-conditioned fit reads noise as load: no reading
+        load_free[leg] = sol[2] if rank == 4 and sv[3] > 1e-6 * sv[0] else 0.0
 
 
 @njit(cache=True)
@@ -196,9 +285,11 @@ def _state_machine(
     force_off: float,
     force_stop: float,
     at_stop: NDArray[np.bool_],
+    load_free: FloatArray,
 ) -> None:
     """Per leg (hysteresis): touchdown when ``load > force_on`` after ``min_air`` [s] in the air
-    (``load > force_stop`` while a joint of the leg is at its stop, ``at_stop``); lift-off when
+    (while a joint of the leg is at its stop, ``at_stop``: ``load > force_stop`` and the fit without
+    the stopped joints' rows ``load_free > force_on``); lift-off when
     ``load_held < force_off`` for ``debounce`` [s]. ``t_state``: time in the current state,
     ``t_low``: time below ``force_off`` in contact [s] (updated in place)."""
     for leg in range(contact.shape[0]):
@@ -209,10 +300,36 @@ def _state_machine(
             if t_low[leg] >= debounce:
                 contact[leg] = False
                 t_state[leg] = 0.0
-        elif t_state[leg] >= min_air and fz > (force_stop if at_stop[leg] else force_on):
+        elif t_state[leg] >= min_air and (
+            fz > force_on if not at_stop[leg] else fz > force_stop and load_free[leg] > force_on
+        ):
             contact[leg] = True
             t_state[leg] = 0.0
             t_low[leg] = 0.0
+
+
+@njit(cache=True)
+def _contact_confidence(
+    cov: FloatArray,
+    load: FloatArray,
+    load_held: FloatArray,
+    at_stop: NDArray[np.bool_],
+    force_off: float,
+    force_conf: float,
+    noise: float,
+) -> None:
+    """The filter's trust in each foot's contact from its load: ``cov[leg] += (noise (1 - w))^2 I``
+    with ``w = clip((F - force_off) / (force_conf - force_off), 0, 1)``, ``F`` the lower of the two
+    forms' loads [N] (both must read the foot as loaded), and ``w = 0`` while a joint of the leg is
+    at its stop (the stop's torque is in the load reading); ``cov``: (2, 3, 3) [m^2]."""
+    if noise <= 0.0:
+        return
+    for leg in range(cov.shape[0]):
+        f = min(load[leg], load_held[leg])
+        w = 0.0 if at_stop[leg] else min(max((f - force_off) / (force_conf - force_off), 0.0), 1.0)
+        s = noise * (1.0 - w)
+        for r in range(3):
+            cov[leg, r, r] += s * s
 
 
 class MomentumContactDetector:
@@ -248,6 +365,7 @@ class MomentumContactDetector:
         self.force_on = config.force_on_weight * weight
         self.force_off = config.force_off_weight * weight
         self.force_stop = config.force_stop_weight * weight
+        self.force_conf = config.confidence_load_weight * weight
         self.contact = np.full(2, in_contact)
         self._t_state = np.zeros(2)  # time in the current state [s]
         self._t_low = np.zeros(2)  # time below force_off while in contact [s]
@@ -292,6 +410,13 @@ class MomentumContactDetector:
         self._lim_lo = np.array([x[2] + margin for x in lim])
         self._lim_hi = np.array([x[3] - margin for x in lim])
         self.at_stop = np.zeros(2, dtype=np.bool_)  # a joint of the leg at (within the margin of) its stop
+        # per measured row (the fit's rows): its joint's qpos address and range less the margin
+        dof_jnt = {int(m.jnt_dofadr[j]): j for j in range(m.njnt)}
+        rows = [dof_jnt[int(k)] for k in meas]
+        self._row_qadr = np.array([int(m.jnt_qposadr[j]) for j in rows], dtype=np.int64)
+        self._row_lo = np.array([m.jnt_range[j, 0] + margin if m.jnt_limited[j] else -np.inf for j in rows])
+        self._row_hi = np.array([m.jnt_range[j, 1] - margin if m.jnt_limited[j] else np.inf for j in rows])
+        self.load_free_n = np.zeros(2)  # F_z of the fit without the rows of joints at their stops [N]
         self.force_n = np.zeros((2, 3))  # foot force estimate (world) [N]
         self.load_n = np.zeros(2)  # its vertical component [N]
 
@@ -360,6 +485,11 @@ class MomentumContactDetector:
             self._static, fast, op, jl_m, self.meas_dof, self.pas_dof, self._jacp, self._jacr,
             self._xaxis, self._foot_jnt, self.force_n, self.load_n,
         )  # fmt: skip
+        _stop_free_loads(
+            self._static, fast, op, jl_m, self.meas_dof, self.pas_dof, self._jacp, self._jacr,
+            self._xaxis, self._foot_jnt, qpos, self._row_qadr, self._row_lo, self._row_hi, self.load_n,
+            self.load_free_n,
+        )  # fmt: skip
         if path == "by_contact":
             _foot_loads(
                 self._static, self._held, op, jl_m, self.meas_dof, self.pas_dof, self._jacp, self._jacr,
@@ -371,7 +501,7 @@ class MomentumContactDetector:
         _state_machine(
             self.load_n, self.load_held_n, self.contact, self._t_state, self._t_low, self.dt_s,
             self.cfg.min_air_s, self.cfg.force_liftoff_debounce_s, self.force_on, self.force_off,
-            self.force_stop, self.at_stop,
+            self.force_stop, self.at_stop, self.load_free_n,
         )  # fmt: skip
         return self.contact
 
@@ -384,3 +514,5 @@ stage_input = _stage_input
 foot_loads = _foot_loads
 legs_at_stop = _legs_at_stop
 state_machine = _state_machine
+contact_confidence = _contact_confidence
+stop_free_loads = _stop_free_loads
