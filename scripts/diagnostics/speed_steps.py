@@ -64,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
     idx = np.flatnonzero(ssp)
     ends = idx[np.flatnonzero(np.diff(idx) > 1)]
     print(
-        "  t_td stance t_ssp  lawmv_l lawmv_w  err_l  err_w  real_l  trk_l  real_w  trk_w  x_pre vx_pre vy_pre"
+        "  t_td stance t_ssp lawmv_l lawmv_w  err_l  err_w  real_l  trk_l  real_w  trk_w  x_pre vx_pre vy_pre"
     )
     for k in ends:
         t_td = rec["t"][k]
