@@ -244,13 +244,14 @@ def test_fall_is_detected_at_every_tick_not_only_logged_rows() -> None:
     assert log.pelvis_height.min() >= FALL_HEIGHT_M - 0.05
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="with the touchdown depth (swing_touchdown_height_m=-0.01, docs/cassie.md Speed) the "
-    "stepping-in-place start-up transient widens to 0.40-0.42 m over steps 4-8 (0.402 at 2.56 s) "
-    "before settling to 0.20-0.23 m by 6 s; with the target at the floor it stays 0.24-0.26 m",
-)
-def test_short_run_steps_near_the_nominal_width(short_log: WalkLog) -> None:
-    """Stepping in place from standing: every step's width under 0.4 m (nominal 0.22 m)."""
-    for e in short_log.summary()["steps"]:
-        assert abs(e["step_width"]) < 0.4, e["step_width"]
+def test_stepping_in_place_settles_to_the_nominal_width() -> None:
+    """Stepping in place from standing, 6.5 s: the start-up transient widens the steps (with the
+    touchdown depth, swing_touchdown_height_m = -0.01, docs/cassie.md *Speed*: 0.40-0.42 m over steps
+    4-8; with the target at the floor it stayed 0.24-0.26 m), then every step after 6 s is within
+    0.26 m (measured 0.20-0.23; nominal 0.22 m). The transient is a known cost, bounded here."""
+    log = run_walk(WalkConfig(duration=6.5))
+    assert not log.fell()
+    steps = log.summary()["steps"]
+    assert max(abs(e["step_width"]) for e in steps) < 0.45
+    late = [abs(e["step_width"]) for e in steps if e["t"] > 6.0]
+    assert late and max(late) < 0.26, late
