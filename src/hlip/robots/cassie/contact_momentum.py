@@ -225,12 +225,13 @@ def _stop_free_loads(
     n = meas_dof.shape[0] // 2
     f = np.zeros(0)
     A = np.zeros((n, 4))
+    free = np.zeros(n, np.bool_)  # a row whose joint is inside its range less the margin
     for leg in range(2):
         kept = 0
         for i in range(n):
             q = qpos[row_qadr[n * leg + i]]
-            if not (q < row_lo[n * leg + i] or q > row_hi[n * leg + i]):
-                kept += 1
+            free[i] = not (q < row_lo[n * leg + i] or q > row_hi[n * leg + i])
+            kept += free[i]
         if kept == n:
             load_free[leg] = load[leg]
             continue
@@ -244,8 +245,7 @@ def _stop_free_loads(
         fk = np.zeros(kept)
         j = 0
         for i in range(n):
-            q = qpos[row_qadr[n * leg + i]]
-            if not (q < row_lo[n * leg + i] or q > row_hi[n * leg + i]):
+            if free[i]:
                 Ak[j] = A[i]
                 fk[j] = f[n * leg + i]
                 j += 1

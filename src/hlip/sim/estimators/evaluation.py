@@ -65,7 +65,8 @@ class EstimationMonitor:
         self._R_hat[i] = est.filter.R
         self._p_imu_hat[i] = est.filter.p
         self._p[i] = d.qpos[0:3]
-        self._r_imu[:] = est.r_imu
+        if i == 0:
+            self._r_imu[:] = est.r_imu  # the IMU's place in the pelvis: the estimator's constant
         if d.ncon:
             left, right = self._feet
             world = self._world
