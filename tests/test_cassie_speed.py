@@ -231,6 +231,35 @@ def test_previous_late_drift_is_fed_forward_per_stance() -> None:
     np.testing.assert_allclose(fed(Stance.LEFT), [-0.1, 0.03], atol=1e-12)  # median of 5, -0.1, -0.2
 
 
+def test_late_drift_window_span_and_history_are_config_keys() -> None:
+    """The three constants of ``step_rate_model="previous"`` are ``planner.gait`` keys that act:
+    a 0.05 s window does not see a sample 0.10 s before T_SSP, a 0.01 s minimum span measures the
+    20 ms windows the default ignores, and a history of 1 feeds one SSP's rate forward at once."""
+    import dataclasses
+
+    import numpy as np
+
+    from hlip.orbits import Stance
+    from hlip.planner import GaitParams, PlannerConfig
+    from hlip.robots.cassie import load_model
+    from hlip.robots.cassie.controller import CassieController, ControllerConfig
+
+    gp = dataclasses.replace(
+        GaitParams(), late_drift_window_s=0.05, late_drift_min_span_s=0.01, late_drift_history=1
+    )
+    c = CassieController(load_model(), ControllerConfig(planner=PlannerConfig(gait=gp)))
+    T = gp.t_ssp_s
+    c.phases.stance = Stance.LEFT
+    for ts, x in ((T - 0.10, 9.0), (T - 0.03, 0.40), (T - 0.01, 0.40 - 0.2 * 0.02)):
+        c._plan_arr[0], c._plan_arr[1] = x, -0.25
+        c._late_drift_sample(ts)
+    c._late_drift_close()
+    c._plan_rate[:] = 0.0
+    c._late_drift_sample(0.01)
+    # only the two samples inside the 0.05 s window, 20 ms apart, after one SSP
+    np.testing.assert_allclose(c._plan_rate, [-0.2, 0.0], atol=1e-12)
+
+
 @pytest.mark.slow
 def test_placement_within_a_centimetre_at_one_metre_per_second() -> None:
     """sP1-cP1 at (1.0, 0) with the touchdown depth and ``step_rate_model="previous"`` (defaults):

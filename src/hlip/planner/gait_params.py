@@ -80,6 +80,12 @@ class GaitParams:
     # the previous SSP of the same stance, CassieController._late_drift_sample; the step rows' PD
     # lagged that drift by ~1 cm at 1.0 m/s: docs/cassie.md, *Speed*)
     step_rate_model: Literal["hlip", "pivot", "previous"] = "previous"
+    # step_rate_model="previous": the late-SSP window the drift is measured over (its last
+    # late_drift_window_s before T_SSP) [s], the shortest sampled span within it that counts [s], and
+    # the SSPs of the same stance whose median is fed forward (an odd one does not count)
+    late_drift_window_s: float = 0.15
+    late_drift_min_span_s: float = 0.05
+    late_drift_history: int = 3
     # the horizon the step law predicts the pre-impact state to (StepPlanner.expected_ssp_s):
     # "nominal" (T_SSP), "realised" (per stance, min(T_SSP, median of the last touchdown_window
     # realised SSP durations of that stance), with the compensation's residual on the horizon's map,

@@ -240,7 +240,10 @@ class CassieController:
         self._drift_first: tuple[float, float, float] | None = None
         self._drift_last: tuple[float, float, float] | None = None
         self._drift_stance = 0
-        self._drift_hist: tuple[deque[list[float]], ...] = (deque(maxlen=3), deque(maxlen=3))
+        self._drift_hist: tuple[deque[list[float]], ...] = (
+            deque(maxlen=config.planner.gait.late_drift_history),
+            deque(maxlen=config.planner.gait.late_drift_history),
+        )
         self._plan_arr = np.zeros(2)
         # the gait constants of the compiled SSP targets (kernels.PAR_*), fixed for the run
         gp = config.planner.gait
@@ -689,7 +692,8 @@ class CassieController:
         window and its latest (docs/cassie.md, *Speed*)."""
         st = int(self.stance is Stance.RIGHT)
         self._plan_rate += self._drift_rate[st]
-        if ts >= self.cfg.planner.gait.t_ssp_s - 0.15:
+        gp = self.cfg.planner.gait
+        if ts >= gp.t_ssp_s - gp.late_drift_window_s:
             now = (ts, float(self._plan_arr[0]), float(self._plan_arr[1]))
             if self._drift_first is None:
                 self._drift_first = now
@@ -698,10 +702,10 @@ class CassieController:
     def _late_drift_close(self) -> None:
         """At an SSP start: the ended SSP's late drift rate, per stance."""
         a, b = self._drift_first, self._drift_last
-        if a is not None and b is not None and b[0] - a[0] > 0.05:
+        if a is not None and b is not None and b[0] - a[0] > self.cfg.planner.gait.late_drift_min_span_s:
             hist = self._drift_hist[self._drift_stance]
             hist.append([(b[k] - a[k]) / (b[0] - a[0]) for k in (1, 2)])
-            if len(hist) == hist.maxlen:  # the median of the last 3 (one odd SSP does not count)
+            if len(hist) == hist.maxlen:  # the median of the last late_drift_history (default 3)
                 self._drift_rate[self._drift_stance] = np.median(np.asarray(hist), axis=0)
         self._drift_first = self._drift_last = None
 
