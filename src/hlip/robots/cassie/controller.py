@@ -67,7 +67,7 @@ from hlip.robots.cassie.outputs import (
 )
 from hlip.robots.observation import Command, Observation
 from hlip.wbc.config import WbcConfig
-from hlip.wbc.domain import DomainMachine, SwitchKind
+from hlip.wbc.domain import DomainMachine, Switch, SwitchKind
 from hlip.wbc.qp import (
     QPInputs,
     QPProblem,
@@ -141,6 +141,10 @@ class TickInfo:
     tick_s: float
     outputs: OutputRows | None
     step_event: dict[str, float | str] | None = None
+
+
+_perf_counter = time.perf_counter
+_new = object.__new__  # (result objects built without their dataclass __init__, see step)
 
 
 def _side(stance: Stance) -> cst.Side:
@@ -286,6 +290,17 @@ class CassieController:
             (side,): np.array([0 if side == "left" else 1], dtype=np.int64) for side in cst.SIDES
         } | {("left", "right"): np.array([0, 1], dtype=np.int64)}
         self._pelvis_xy = self.kin._state.qpos[0:2]
+        # per-tick reads of the (frozen) config, once
+        self._command_time_s = config.command_time_s
+        self._curvature_qp = gp.swing_curvature == "qp"
+        self._decimation = config.planner.decimation
+        self._rates_on = config.planner.step_rate_feedforward or gp.step_rate_model == "pivot"
+        self._drift_on = gp.step_rate_model == "previous"
+        self._level = gp.leg_target == "height"
+        self._td_obs: Observation | None = None  # this tick's observation and state (step)
+        self._td_state: KinematicState | None = None
+        self._fused_key: tuple[Domain, Stance | None] | None = None  # the last fused set and its key
+        self._fused_last: tuple[Any, ...] = ()
         self._last_inputs: QPInputs | None = None
         self.last_problem: QPProblem | None = None
 
@@ -338,20 +353,54 @@ class CassieController:
     # ------------------------------------------------------------------ main
     def step(self, obs: Observation) -> tuple[Command, TickInfo]:
         """One control tick."""
-        t0 = time.perf_counter()
-        cfg = self.cfg
+        t0 = _perf_counter()
         t = obs.t_s
         s = self.kin.update(obs)
-        event: dict[str, float | str] | None = None
-        if not self.commanded and t >= cfg.command_time_s:
+        if not self.commanded and t >= self._command_time_s:
             self.commanded = True  # the velocity command is active (ramping, see commanded_velocity)
         # ---- domain switching (hlip.wbc.domain), then what each switch means for the planner
         phases = self.phases
-        switch = phases.update(t, lambda: self._touchdown(obs, s, _side(phases.stance.other)))
-        if switch is None:
-            pass
-        elif switch.kind is SwitchKind.FIRST_STEP:
-            phases.stance = self.first_stance  # (the machine starts every walk on the left leg)
+        self._td_obs, self._td_state = obs, s  # (read by _swing_touched_down, the machine's callable)
+        switch = phases.update(t, self._swing_touched_down)
+        event = None if switch is None else self._on_switch(switch, s, t)
+        # ---- outputs, targets, rows and the QP: one compiled call (the fused tick) or the reference
+        domain = phases.domain
+        ssp = domain is Domain.SSP
+        mc = self.kin.solve_mass_c if self.fused else None
+        if mc is not None:
+            res, out = self._fused_tick(s, t, ssp, mc)
+        else:
+            res, out = self._reference_tick(s, t, ssp)
+        self.last_problem = res.problem  # for inspection and tests
+        if not res.ok:
+            self.n_fail += 1
+        tau = self.tau_prev = res.tau_nm
+        if self._curvature_qp:
+            self._acc_points = (s.jac_points @ res.qdd + s.jdqd_points_m_s2).tolist() if res.ok else None
+        # (the dataclasses' fields set at once: their generated __init__ costs ~0.5 us of the tick)
+        info = _new(TickInfo)
+        info.__dict__.update(
+            domain=domain,
+            stance=phases.stance if ssp else None,
+            qp=res,
+            tick_s=_perf_counter() - t0,
+            outputs=out,
+            step_event=event,
+        )
+        cmd = _new(Command)
+        cmd.__dict__["torques_nm"] = tau
+        return cmd, info
+
+    def _swing_touched_down(self) -> bool:
+        """The domain machine's touchdown callable (:meth:`_touchdown` of the swing foot on this
+        tick's observation and state; a bound method instead of a lambda built per tick)."""
+        return self._touchdown(self._td_obs, self._td_state, _side(self.phases.stance.other))  # type: ignore[arg-type]
+
+    def _on_switch(self, switch: Switch, s: KinematicState, t: float) -> dict[str, float | str] | None:
+        """What a domain switch at ``t`` [s] means for the planner; returns a lift-off's step event."""
+        event: dict[str, float | str] | None = None
+        if switch.kind is SwitchKind.FIRST_STEP:
+            self.phases.stance = self.first_stance  # (the machine starts every walk on the left leg)
         elif switch.kind is SwitchKind.TOUCHDOWN:
             self._record_touchdown(s)
         elif switch.kind is SwitchKind.LIFTOFF:
@@ -381,31 +430,9 @@ class CassieController:
                 "tracked_step_length": self._tracked_td[0],
                 "tracked_step_width": self._tracked_td[1],
             }
-        if switch is not None and switch.kind is not SwitchKind.TOUCHDOWN:
+        if switch.kind is not SwitchKind.TOUCHDOWN:
             self._start_ssp(s, t)
-        # ---- outputs, targets, rows and the QP: one compiled call (the fused tick) or the reference
-        domain = phases.domain
-        ssp = domain == Domain.SSP
-        mc = self.kin.solve_mass_c if self.fused else None
-        if mc is not None:
-            res, out = self._fused_tick(s, t, ssp, mc)
-        else:
-            res, out = self._reference_tick(s, t, ssp)
-        self.last_problem = res.problem  # for inspection and tests
-        if not res.ok:
-            self.n_fail += 1
-        self.tau_prev = res.tau_nm
-        if self.cfg.planner.gait.swing_curvature == "qp":
-            self._acc_points = (s.jac_points @ res.qdd + s.jdqd_points_m_s2).tolist() if res.ok else None
-        info = TickInfo(
-            domain=domain,
-            stance=phases.stance if ssp else None,
-            qp=res,
-            tick_s=time.perf_counter() - t0,
-            outputs=out,
-            step_event=event,
-        )
-        return Command(torques_nm=res.tau_nm), info
+        return event
 
     @property
     def last_inputs(self) -> QPInputs | None:
@@ -511,26 +538,49 @@ class CassieController:
     ) -> tuple[QPResult, OutputRows]:
         """Outputs, targets, rows and the QP in one compiled call (:mod:`~hlip.robots.cassie.
         tick_kernels`); the targets' scalars from Python (the planner, the aSLIP profile)."""
-        tab, feet, scalars, _, inp, p, out = self._fused_set(s, ssp)
-        t1 = time.perf_counter()
+        phases = self.phases
+        key = (phases.domain, phases.stance if ssp else None)
+        if key == self._fused_key:  # (the set of the last tick: no dict look-up)
+            fs = self._fused_last
+        else:
+            fs = self._fused_last = self._fused_set(s, ssp)
+            self._fused_key = key
+        tab, feet, scalars, _, inp, p, out = fs
+        t1 = _perf_counter()
         if ssp:
             ts, prof, Lp, Lpd, Lpdd, level, lam2 = self._ssp_setup(s, t)
             yd = self._ssp_buf[0]
             _, V, z, status, iters, finite = tick_kernels.ssp_tick(
-                tab, feet, 0 if self.phases.stance is Stance.LEFT else 1, ts, self.swing_start_m,
+                tab, feet, 0 if phases.stance is Stance.LEFT else 1, ts, self.swing_start_m,
                 self.swing_z0, prof, Lp, Lpd, Lpdd, self._plan_ts, level, lam2, *scalars,
             )  # fmt: skip
         else:
             args = self._dsp_setup(s, t, None)
             yd = self._dsp_buf[0]
             _, V, z, status, iters, finite = tick_kernels.dsp_tick(tab, feet, *args[:6], *args[7:], *scalars)
-        t2 = time.perf_counter()
+        t2 = _perf_counter()
         self._yd = yd
         self._last_inputs = inp
         p.V = float(V)
-        status_text = self.solver.status_text(status)  # type: ignore[attr-defined]
-        res = make_result(p, z, status == 0, status_text, int(iters), t2 - t1, self.tau_prev, finite)
-        return res, out
+        if status != 0 or not finite:
+            text = self.solver.status_text(status)  # type: ignore[attr-defined]
+            return make_result(p, z, False, text, int(iters), t2 - t1, self.tau_prev, finite), out
+        # make_result's solved branch (the same fields), without its generic checks
+        nu = p.nu
+        r = _new(QPResult)
+        r.__dict__.update(
+            ok=True,
+            status="solved",
+            z=z,
+            tau_nm=z[:nu].copy(),
+            f_n=z[nu : nu + p.nc].copy(),
+            delta=float(z[-1]),
+            iterations=int(iters),
+            solve_s=t2 - t1,
+            build_s=p.build_s,
+            problem=p,
+        )
+        return r, out
 
     def _weights(self, ny: int) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Per-output CLF parameters eps [s], tracking weights and per-torque weights of the current
@@ -653,33 +703,34 @@ class CassieController:
         """The SSP targets' scalars from Python: the time in SSP, the aSLIP profile's stance leg
         (flag, L, Ldot, Lddot), the planner's step law into the plan arrays when it is due, the
         ``leg_target="height"`` flag and lambda^2; returns (ts, profile, Lp, Lpd, Lpdd, level, lam2)."""
-        gp = self.cfg.planner.gait
-        ts = t - self.t_domain
+        phases = self.phases
+        ts = t - phases.t_domain
         profile = self.cfg.leg_profile
         if profile is not None:
-            Lp, Lpd, Lpdd = profile.stance(gp, ts, self.stance_start_m, self.last_ssp_s)
+            Lp, Lpd, Lpdd = profile.stance(self.cfg.planner.gait, ts, self.stance_start_m, phases.last_ssp_s)
         else:
             Lp = Lpd = Lpdd = 0.0
         # the H-LIP step law is re-evaluated every `planner_decimation` ticks (2 ms): its output is
         # smooth and the closed-form prediction costs more than the rest of the targets
         # (StepPlanner.desired_steps_into: the compiled step law, desired_steps' floats)
-        if self._plan_tick % self.cfg.planner.decimation == 0 or not self._planned:
+        if self._plan_tick % self._decimation == 0 or not self._planned:
             x, vx, y, vy = self._hlip_state(s)
             plan = self._plan_arr
-            self.planner.desired_steps_into(plan, x, vx, y, vy, ts, self.stance)
+            stance = phases.stance
+            self.planner.desired_steps_into(plan, x, vx, y, vy, ts, stance)
             self._planned = True
             self._plan_ts = ts
             self._plan_rate[:] = 0.0
-            if self.cfg.planner.step_rate_feedforward or gp.step_rate_model == "pivot":
+            if self._rates_on:
                 steps = (float(plan[0]), float(plan[1]))
-                r = self.planner.desired_step_rates(x, vx, y, vy, ts, self.stance, steps)
+                r = self.planner.desired_step_rates(x, vx, y, vy, ts, stance, steps)
                 self._plan_rate[:] = r
-            if gp.step_rate_model == "previous":
+            if self._drift_on:
                 self._late_drift_sample(ts)
         self._plan_tick += 1
         # leg_target="height": the kernel takes the stance leg's value through the level hip
         # (kernels.level_hip, hlip.planner.level_hip_length on the points; docs/cassie.md, *Speed*)
-        level = gp.leg_target == "height"
+        level = self._level
         return ts, profile is not None, Lp, Lpd, Lpdd, level, self.planner.params.lam**2 if level else 0.0
 
     def _late_drift_sample(self, ts: float) -> None:
