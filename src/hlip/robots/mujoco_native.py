@@ -49,6 +49,7 @@ __all__ = [
     "library_path",
     "view_b1",
     "view_b2",
+    "view_bytes",
     "view_f1",
     "view_f2",
     "view_f3",
@@ -119,6 +120,13 @@ def _pointer(nbtype: Any) -> Any:
 
 
 _pf, _pi, _pb = _pointer(types.float64), _pointer(types.int64), _pointer(types.boolean)
+_pu = _pointer(types.uint8)
+
+
+@njit(cache=True)
+def view_bytes(address: int, n: int) -> NDArray[np.uint8]:
+    """The ``n`` bytes at ``address`` as a uint8 array (the caller keeps the memory alive)."""
+    return carray(_pu(address), (n,))
 
 
 @njit(cache=True)

@@ -64,6 +64,7 @@ class MujocoBackend:
         self._gyro = d.sensordata[self._adr_gyro : self._adr_gyro + 3]
         self._q_joints, self._qd_joints, self._v_pelvis = d.qpos[7:], d.qvel[6:], d.qvel[0:3]
         self._ctrl = d.ctrl
+        self._ctrl_buf = np.zeros(model.nu)
 
     def reset(self) -> Observation:
         """Keyframe ``home`` with the feet put on the floor; returns the first observation."""
@@ -77,10 +78,16 @@ class MujocoBackend:
 
     def step(self, torques_nm: ArrayLike) -> Observation:
         """Apply joint-side torques [N m] (clipped to the limits) for one timestep."""
-        ctrl = np.divide(torques_nm, self._gear)
+        self.advance(torques_nm)
+        return self.observe()
+
+    def advance(self, torques_nm: ArrayLike) -> None:
+        """:meth:`step` without the sample: for an estimator that reads the simulation's
+        ``sensordata`` itself (:func:`hlip.sim.loop.run_loop` uses it then; the sample's five
+        copies cost about 6 us a tick)."""
+        ctrl = np.divide(torques_nm, self._gear, out=self._ctrl_buf)
         np.minimum(np.maximum(ctrl, self._ctrl_lo, out=ctrl), self._ctrl_hi, out=self._ctrl)
         mujoco.mj_step(self.model, self.data)
-        return self.observe()
 
     def observe(self) -> Observation:
         """Sensor sample of the current state (see :class:`Observation` for what is measured)."""

@@ -18,6 +18,7 @@ from hlip.domain import Domain
 from hlip.robots.cassie.controller import TickInfo
 from hlip.robots.observation import Command, Observation
 from hlip.sim.backend import MujocoBackend
+from hlip.sim.rows import RowCopier
 from hlip.sim.walk_config import FALL_HEIGHT_M, WalkConfig
 
 __all__ = ["SATURATION_RATIO", "WalkLog", "WalkRecorder"]
@@ -288,6 +289,10 @@ class WalkRecorder:
         self._cp, self._cv = r["com_position"], r["com_velocity"]
         self._h, self._ctl, self._ok = r["pelvis_height"], r["controller_s"], r["qp_ok"]
         self._delta, self._V, self._active = r["qp_delta"], r["clf_value"], r["clf_active"]
+        # the state's rows in one compiled copy (the same bytes as the numpy row assignments)
+        self._rows = RowCopier(
+            [(d.qpos, self._q), (d.qvel, self._v), (self._com, self._cp), (d.qpos[2:3], self._h)]
+        )
 
     def tick(self, i: int, obs: Observation, cmd: Command, info: TickInfo) -> None:
         """Record tick ``i`` (after the controller, before the physics step)."""
@@ -298,18 +303,15 @@ class WalkRecorder:
             self.failures.append({"t": obs.t_s, "status": qp.status})
         if i % self.log_every:
             return
-        k, qpos = self.k, self._qpos
+        k = self.k
+        self._rows.copy(k)  # qpos, qvel, COM position, pelvis height
         self._t[k] = self._data.time
-        self._q[k] = qpos
-        self._v[k] = self._qvel
         self._tau[k] = cmd.torques_nm
         self._dom[k] = info.domain
         self._st[k] = -1 if info.stance is None else info.stance
-        self._cp[k] = self._com
         # ground-truth COM velocity (MujocoBackend.com_velocity_in_world_m_s), into the log's row
         mujoco.mj_jacSubtreeCom(self._model, self._data, self._jac_com, 1)
         np.dot(self._jac_com, self._qvel, out=self._cv[k])
-        self._h[k] = qpos[2]
         self._ctl[k] = info.tick_s
         if qp is not None:
             self._ok[k] = qp.ok

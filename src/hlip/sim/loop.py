@@ -6,6 +6,12 @@
 the estimator's observation to torques; ``hooks.on_tick`` sees them before the physics step (logging,
 external forces), the backend steps, ``hooks.after_step`` may end the run (a fall, a non-finite
 state).
+
+An estimator that reads the simulation itself (``sense()``: one tick from the backend's sensor
+data, as :class:`~hlip.sim.estimators.cassie_inekf.InekfEstimator` does) on a backend that can step
+without a sample (``advance(torques)``: :class:`~hlip.sim.backend.MujocoBackend`) skips the
+backend's sample, which it would not read: ``estimator.sense()`` after ``backend.advance``, the
+same tick as ``estimator.update(backend.step(...))`` without the sample's copies.
 """
 
 from __future__ import annotations
@@ -67,6 +73,18 @@ def run_loop(
     obs = estimator.reset(backend.reset()) if first is None else first
     on_tick = hooks.on_tick if hooks is not None else None
     after_step = hooks.after_step if hooks is not None else None
+    sense = getattr(estimator, "sense", None)
+    advance = getattr(backend, "advance", None)
+    if sense is not None and advance is not None:  # the estimator reads the simulation itself
+        for i in range(n_ticks):
+            cmd, info = controller.step(obs)
+            if on_tick is not None:
+                on_tick(i, obs, cmd, info)
+            advance(cmd.torques_nm)
+            obs = sense()
+            if after_step is not None and after_step(i, obs):
+                return i + 1, obs
+        return n_ticks, obs
     for i in range(n_ticks):
         cmd, info = controller.step(obs)
         if on_tick is not None:

@@ -120,6 +120,8 @@ def run_walk(
         we = make_estimator(config.estimator, wb)
         we.reset(wb.reset())
         we.update(wb.step(np.zeros(model.nu)))
+        if isinstance(we, InekfEstimator) and we.core is not None and we.core.fused is not None:
+            we.core.fused.warm_up_tail()  # the contact switch's kernel too (else the first switch compiles it)
     backend = MujocoBackend(model)
     controller = CassieController(model, controller_config(config))
     n = round(config.duration / backend.dt_s)
@@ -149,10 +151,12 @@ def run_walk(
     stop_on_fall = config.stop_on_fall
     inekf = estimator if isinstance(estimator, InekfEstimator) else None
 
+    record = monitor.record if monitor is not None and inekf is not None else None
+
     def after_step(i: int, obs: Observation) -> bool:
-        if monitor is not None and inekf is not None and inekf.core is not None:
-            monitor.record(inekf.core, obs)
-        if not math.isfinite(float(qpos.sum())):  # any NaN or inf in the state
+        if record is not None and inekf is not None and inekf.core is not None:
+            record(inekf.core, obs)
+        if not math.isfinite(qpos.sum()):  # any NaN or inf in the state
             return True
         if progress is not None and d.time >= next_report[0]:
             progress(float(d.time), float(d.time) / max(time.perf_counter() - wall0, 1e-9))
@@ -164,7 +168,7 @@ def run_walk(
         return False
 
     def after_step_plain(i: int, obs: Observation) -> bool:  # after_step without monitor and progress
-        if not math.isfinite(float(qpos.sum())):
+        if not math.isfinite(qpos.sum()):
             return True
         if qpos[2] < FALL_HEIGHT_M:
             if not fall:

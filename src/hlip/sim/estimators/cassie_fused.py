@@ -442,6 +442,8 @@ class FusedTick:
             est.r_imu, sol.q_joints_rad, sol.qd_joints_rad_s, self._out, self._w_ekf,
         )  # fmt: skip
         self._row_slot = 4 * (len(self._head) + 1 + len(self._sensors))
+        self._frame, self._sol = s.frame, c.sol  # kept in place by their owners (the table's arrays)
+        self.torques_nm = self._tau  # a caller may write the next tick's torques here (no copy)
         self._tail_table = arg_table(self._tail, _TAIL_KINDS)
         self._bind(data)
 
@@ -451,10 +453,16 @@ class FusedTick:
         self._args = (*self._head, data.sensordata, *self._sensors, 0, *self._rest)
         self._tick_table = arg_table(self._args, _TICK_KINDS)
 
+    def warm_up_tail(self) -> None:
+        """Run the contact switch's tail kernel once (numba compiles or loads it, outside a timed
+        loop; a tick compiles the other). It propagates this estimator's filter: a throwaway's."""
+        _run_tail(*self._tail_table)
+
     def tick(self, data: mujoco.MjData, t_s: float, joint_torques_nm: FloatArray) -> Observation:
         """One tick on ``data.sensordata`` (after ``mj_step``, time ``t_s``) with the torques
-        commanded for the step just taken (joint side, actuator order) [N m]: the observation at
-        ``t_s``, as ``CassieEstimator.tick_staged`` gives it."""
+        commanded for the step just taken (joint side, actuator order) [N m; :attr:`torques_nm`
+        itself is read in place]: the observation at ``t_s``, as ``CassieEstimator.tick_staged``
+        gives it."""
         if data is not self._data:
             self._bind(data)
         T, S = self._tick_table
@@ -464,23 +472,18 @@ class FusedTick:
                 self._row = 0
             T[self._row_slot] = self._row
             self._row += 1
-        self._tau[:] = joint_torques_nm
-        est = self.est
-        est.sensors.frame.t_s = t_s
+        if joint_torques_nm is not self._tau:
+            self._tau[:] = joint_torques_nm
+        self._frame.t_s = t_s
         if _run(T, S) != 0:  # a contact switch: the filter's own update, then the tail
-            est.filter.update(est.contact.contact, est.chain.sol.foot_in_pelvis_m, est._cov)
+            est = self.est
+            est.filter.update(est.contact.contact, self._sol.foot_in_pelvis_m, est._cov)
             _run_tail(*self._tail_table)
-        sol = est.chain.sol
+        sol = self._sol
         sol.residual_m, sol.iterations = float(self._fstate[0]), int(self._state[_S_ITER])
         o = self._out.copy()
-        return Observation(
-            t_s=t_s,
-            q_joints_rad=o[0:28],
-            qd_joints_rad_s=o[28:54],
-            quat_pelvis_wxyz=o[54:58],
-            omega_pelvis_in_pelvis_rad_s=o[58:61],
-            v_pelvis_in_world_m_s=o[61:64],
-        )
+        # Observation(t_s, q_joints_rad, qd_joints_rad_s, quat_pelvis_wxyz, omega, v): positional
+        return Observation(t_s, o[0:28], o[28:54], o[54:58], o[58:61], o[61:64])
 
 
 def cached_on_disk() -> bool | None:

@@ -185,6 +185,8 @@ class InekfEstimator:
         model = backend.model
         self._gear = model.actuator_gear[:, 0].copy()
         self._tau = np.zeros(model.nu)
+        self._data = backend.data  # the backend's data is never replaced (MujocoBackend)
+        self._ctrl = backend.data.ctrl  # a view, taken once
         self.core: CassieEstimator | None = None
 
     def reset(self, first: Observation) -> Observation:
@@ -194,8 +196,18 @@ class InekfEstimator:
         return self.core.observation(first.t_s, self.core.gyro0_rad_s)
 
     def update(self, sample: Observation) -> Observation:
-        """One tick after the backend's step: the estimate at ``sample.t_s``."""
-        if self.core is None:
+        """One tick after the backend's step: the estimate at ``sample.t_s`` (:meth:`sense`; the
+        sample is not read)."""
+        return self.sense()
+
+    def sense(self) -> Observation:
+        """One tick after the backend's step, from its data alone: the estimate at its time
+        (:func:`hlip.sim.loop.run_loop` calls this instead of :meth:`update`, with no sample made)."""
+        core = self.core
+        if core is None:
             raise RuntimeError("InekfEstimator.update before reset")
-        d = self.backend.data
-        return self.core.tick(d, np.multiply(d.ctrl, self._gear, out=self._tau))
+        d = self._data
+        fused = core.fused
+        if fused is not None:  # the torques straight into the fused tick's buffer
+            return fused.tick(d, d.time, np.multiply(self._ctrl, self._gear, out=fused.torques_nm))
+        return core.tick(d, np.multiply(self._ctrl, self._gear, out=self._tau))

@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 from hlip.robots.cassie import spec as cst
 from hlip.robots.observation import Observation
 from hlip.sim.estimators.cassie_inekf import CassieEstimator
+from hlip.sim.rows import RowCopier
 
 __all__ = ["EstimationMonitor", "match_touchdowns"]
 
@@ -52,6 +53,24 @@ class EstimationMonitor:
         self._p_imu_hat = np.zeros((n, 3))
         self._p = np.zeros((n, 3))
         self._r_imu = np.zeros(3)
+        self._qvel0 = data.qvel[0:3]  # views, taken once (data is the run's, never replaced)
+        self._rows: RowCopier | None = None
+        self._bound: tuple[Any, ...] = ()
+
+    def _bind(self, est: CassieEstimator) -> None:
+        """The per-tick copies as one :class:`~hlip.sim.rows.RowCopier` on ``est``'s arrays (made
+        again should the filter or the detector replace one of them)."""
+        f, d = est.filter, self.data
+        self._bound = (f.R, f.p, est.contact.contact)
+        self._rows = RowCopier(
+            [
+                (d.qpos[3:7], self._quat),
+                (f.R, self._R_hat),
+                (f.p, self._p_imu_hat),
+                (d.qpos[0:3], self._p),
+                (est.contact.contact, self.detected_contact),
+            ]
+        )
 
     def record(self, est: CassieEstimator, obs: Observation) -> None:
         """One tick: ``obs`` is the estimator's observation after the step. Only copies (the loop's
@@ -59,12 +78,14 @@ class EstimationMonitor:
         i, d = self.k, self.data
         if i >= self.t.size:
             return
+        f = est.filter
+        b = self._bound
+        if not b or f.R is not b[0] or f.p is not b[1] or est.contact.contact is not b[2]:
+            self._bind(est)
+        assert self._rows is not None
         self.t[i] = d.time
-        np.subtract(obs.v_pelvis_in_world_m_s, d.qvel[0:3], out=self.verr[i])
-        self._quat[i] = d.qpos[3:7]
-        self._R_hat[i] = est.filter.R
-        self._p_imu_hat[i] = est.filter.p
-        self._p[i] = d.qpos[0:3]
+        np.subtract(obs.v_pelvis_in_world_m_s, self._qvel0, out=self.verr[i])
+        self._rows.copy(i)  # pelvis quaternion and position, the filter's R and p, detected contacts
         if i == 0:
             self._r_imu[:] = est.r_imu  # the IMU's place in the pelvis: the estimator's constant
         if d.ncon:
@@ -75,7 +96,6 @@ class EstimationMonitor:
                     self.truth_contact[i, 0] = True
                 if (a == right and b in world) or (b == right and a in world):
                     self.truth_contact[i, 1] = True
-        self.detected_contact[i] = est.contact.contact
         self.k = i + 1
 
     def _finish(self) -> None:
