@@ -77,7 +77,11 @@ def main() -> int:
     p.add_argument("--json", action="store_true")
     p.add_argument("walk", nargs="*", help="hlip cassie walk options (after --)")
     a = p.parse_args()
-    modes = {"defaults": []} if a.no_truth else {"defaults": [], "truth_ideal": ["--estimator", "truth", "--sensors", "ideal"]}
+    modes = (
+        {"defaults": []}
+        if a.no_truth
+        else {"defaults": [], "truth_ideal": ["--estimator", "truth", "--sensors", "ideal"]}
+    )
     trees = {"before": a.before.resolve(), "after": HERE.parent}
     runs: dict[str, dict[str, list[dict[str, Any]]]] = {m: {t: [] for t in trees} for m in modes}
     for _ in range(a.repeats):
@@ -99,7 +103,8 @@ def main() -> int:
         for tree, rs in by_tree.items():
             w = [r["realtime_factor"] for r in rs]
             c = [r["realtime_factor_cpu"] for r in rs]
-            print(f"{mode:12s} {tree:6s} realtime_factor {min(w):.2f}-{max(w):.2f}  CPU {min(c):.2f}-{max(c):.2f}")
+            rtf, rtf_cpu = f"{min(w):.2f}-{max(w):.2f}", f"{min(c):.2f}-{max(c):.2f}"
+            print(f"{mode:12s} {tree:6s} realtime_factor {rtf}  CPU {rtf_cpu}")
     return 0
 
 

@@ -8,10 +8,11 @@ does not count the time the process is preempted by other jobs on the shared mac
   step), ``observe`` (the backend's truth sample, ``MujocoBackend.observe``, mean per tick: the
   loop skips it for an estimator that reads the simulation itself), ``backend_rest`` (the torque
   clipping: ``MujocoBackend.advance`` minus ``mj_step``);
-* ``estimator`` (``Estimator.update``, or ``sense`` where the loop calls it), of it ``est_kernel`` (the fused compiled tick, ``_run``:
-  sensors, closed chain, momentum observer, the InEKF's update and propagation), ``est_switch`` (a
-  contact switch: ``InEKF.update`` and ``_run_tail``, mean per tick), ``est_noise`` (a block of
-  noise samples, mean per tick) and ``est_glue`` (the rest: Python around them, the observation);
+* ``estimator`` (``Estimator.update``, or ``sense`` where the loop calls it), of it
+  ``est_kernel`` (the fused compiled tick, ``_run``: sensors, closed chain, momentum observer, the
+  InEKF's update and propagation), ``est_switch`` (a contact switch: ``InEKF.update`` and
+  ``_run_tail``, mean per tick), ``est_noise`` (a block of noise samples, mean per tick) and
+  ``est_glue`` (the rest: Python around them, the observation);
 * ``monitor`` (``EstimationMonitor.record``: the scores against the simulator), ``logging``
   (``WalkRecorder.tick``), ``progress`` (the CLI's stderr line, mean per tick), ``loop_rest`` (the
   mean tick minus the means of the stages above: the loop, its hooks, the fall checks, the timers);
@@ -47,6 +48,7 @@ from hlip.config import set_dotted
 from hlip.robots.cassie.controller import CassieController
 from hlip.robots.cassie.model import load_model
 from hlip.sim import backend as backend_module
+from hlip.sim import walk as walk_module
 from hlip.sim.backend import MujocoBackend
 from hlip.sim.estimators import cassie_fused
 from hlip.sim.estimators.cassie_inekf import InekfEstimator
@@ -55,7 +57,6 @@ from hlip.sim.estimators.inekf import InEKF
 from hlip.sim.estimators.truth import TruthEstimator
 from hlip.sim.log import WalkRecorder
 from hlip.sim.loop import warm_up
-from hlip.sim import walk as walk_module
 from hlip.sim.walk import WalkConfig, run_walk
 
 GAITS: dict[str, tuple[str | None, str | None, tuple[float, float]]] = {
@@ -69,6 +70,9 @@ STAGES = (
     "controller", "mj_step", "observe", "backend_step", "estimator", "est_kernel", "est_switch",
     "est_noise", "monitor", "logging", "progress", "loop",
 )  # fmt: skip
+
+
+SENSE = "sense" if hasattr(InekfEstimator, "sense") else "update"  # the InEKF's tick the loop calls
 
 
 def walk_config(gait: str, duration: float, estimator: str, sensors: str) -> WalkConfig:
@@ -100,6 +104,10 @@ def _timed(fn: Callable[..., Any], wall: list[float], cpu: list[float]) -> Calla
 
 def profile(tree: WalkConfig) -> dict[str, Any]:
     """One instrumented ``run_walk`` of ``tree``: per-stage medians / means (wall and CPU) [us]."""
+    # the backend's stepping method the loop calls: advance where the estimator senses by itself,
+    # step otherwise (and on a tree without advance / sense: a baseline)
+    sensing = hasattr(MujocoBackend, "advance") and SENSE == "sense" and tree.estimator.name == "inekf"
+    STEP = "advance" if sensing else "step"
     wall: dict[str, list[float]] = {k: [] for k in STAGES}
     cpu: dict[str, list[float]] = {k: [] for k in STAGES}
     iters: list[int] = []
@@ -130,10 +138,19 @@ def profile(tree: WalkConfig) -> dict[str, Any]:
     update = InEKF.update
     patches: list[tuple[Any, str, Any]] = [
         (CassieController, "step", _timed(CassieController.step, wall["controller"], cpu["controller"])),
-        (backend_module.mujoco, "mj_step", _timed(backend_module.mujoco.mj_step, wall["mj_step"], cpu["mj_step"])),
+        (
+            backend_module.mujoco,
+            "mj_step",
+            _timed(backend_module.mujoco.mj_step, wall["mj_step"], cpu["mj_step"]),
+        ),
         (MujocoBackend, "observe", _timed(MujocoBackend.observe, wall["observe"], cpu["observe"])),
-        (MujocoBackend, "advance", _timed(MujocoBackend.advance, wall["backend_step"], cpu["backend_step"])),
-        (InekfEstimator, "sense", _timed(InekfEstimator.sense, wall["estimator"], cpu["estimator"])),
+        # a tree without MujocoBackend.advance / InekfEstimator.sense (a baseline): step / update
+        (
+            MujocoBackend,
+            STEP,
+            _timed(getattr(MujocoBackend, STEP), wall["backend_step"], cpu["backend_step"]),
+        ),
+        (InekfEstimator, SENSE, _timed(getattr(InekfEstimator, SENSE), wall["estimator"], cpu["estimator"])),
         (TruthEstimator, "update", _timed(TruthEstimator.update, wall["estimator"], cpu["estimator"])),
         (cassie_fused, "_run", _timed(cassie_fused._run, wall["est_kernel"], cpu["est_kernel"])),
         (cassie_fused, "_run_tail", _timed(cassie_fused._run_tail, wall["est_switch"], cpu["est_switch"])),
@@ -164,7 +181,10 @@ def profile(tree: WalkConfig) -> dict[str, Any]:
         med = {k: float(np.median(v) * 1e6) if v else 0.0 for k, v in d.items() if k != "loop"}
         mean = {k: float(np.sum(v) / n * 1e6) for k, v in d.items() if k != "loop"}
         bs = np.asarray(d["backend_step"])
-        med["backend_rest"] = float(np.median(bs - np.asarray(d["mj_step"])) * 1e6)
+        rest = bs - np.asarray(d["mj_step"])
+        if STEP == "step":  # step includes the sample
+            rest = rest - np.asarray(d["observe"][-n:])
+        med["backend_rest"] = float(np.median(rest) * 1e6)
         for k in ("est_switch", "est_noise", "progress", "observe"):
             med[k] = mean[k]  # rare events: their mean per tick
         med["est_glue"] = mean["estimator"] - mean["est_kernel"] - mean["est_switch"] - mean["est_noise"]
@@ -172,7 +192,7 @@ def profile(tree: WalkConfig) -> dict[str, Any]:
             total / n * 1e6
             - mean["controller"]
             - mean["backend_step"]
-            - mean["observe"]
+            - (mean["observe"] if STEP == "advance" else 0.0)
             - mean["estimator"]
             - mean["monitor"]
             - mean["logging"]
@@ -183,7 +203,9 @@ def profile(tree: WalkConfig) -> dict[str, Any]:
         out[f"{name}_ratio_to_mj_step"] = {k: v / med["mj_step"] for k, v in med.items()}
     it = np.asarray(iters[-n:]) if iters else np.zeros(0)
     out["newton_iterations"] = (
-        {"mean": float(it.mean()), "max": int(it.max()), "hist": np.bincount(it).tolist()} if it.size else None
+        {"mean": float(it.mean()), "max": int(it.max()), "hist": np.bincount(it).tolist()}
+        if it.size
+        else None
     )
     out["noise_blocks"] = len(wall["est_noise"])
     return out
@@ -239,10 +261,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{k:14s} {w[k]:9.1f} {wr[k]:9.2f} {c[k]:9.1f} {cr[k]:9.2f}")
     print(f"newton iterations: {res['newton_iterations']}")
     for r in res["plain"]:
-        print(
-            f"plain run_walk: realtime_factor {r['realtime_factor']:.2f} (CPU {r['realtime_factor_cpu']:.2f}), "
-            f"final velocity ({r['final_velocity_x']:+.6f}, {r['final_velocity_y']:+.6f}), fell {bool(r['fell'])}"
-        )
+        v = f"({r['final_velocity_x']:+.6f}, {r['final_velocity_y']:+.6f})"
+        rtf = f"{r['realtime_factor']:.2f} (CPU {r['realtime_factor_cpu']:.2f})"
+        print(f"plain run_walk: realtime_factor {rtf}, final velocity {v}, fell {bool(r['fell'])}")
     return 0
 
 

@@ -77,8 +77,11 @@ class MujocoBackend:
         return self.observe()
 
     def step(self, torques_nm: ArrayLike) -> Observation:
-        """Apply joint-side torques [N m] (clipped to the limits) for one timestep."""
-        self.advance(torques_nm)
+        """Apply joint-side torques [N m] (clipped to the limits) for one timestep (:meth:`advance`,
+        inlined: one call less a tick), then the sample."""
+        ctrl = np.divide(torques_nm, self._gear, out=self._ctrl_buf)
+        np.minimum(np.maximum(ctrl, self._ctrl_lo, out=ctrl), self._ctrl_hi, out=self._ctrl)
+        mujoco.mj_step(self.model, self.data)
         return self.observe()
 
     def advance(self, torques_nm: ArrayLike) -> None:

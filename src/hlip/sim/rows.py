@@ -46,7 +46,9 @@ class RowCopier:
             if not (src.flags.c_contiguous and dst.flags.c_contiguous):
                 raise ValueError("RowCopier: arrays must be C-contiguous")
             if src.dtype != dst.dtype or src.size * dst.shape[0] != dst.size:
-                raise ValueError(f"RowCopier: a {src.dtype} {src.shape} source into {dst.dtype} {dst.shape} rows")
+                raise ValueError(
+                    f"RowCopier: a {src.dtype} {src.shape} source into {dst.dtype} {dst.shape} rows"
+                )
             rows.append((src.ctypes.data, dst.ctypes.data, src.nbytes, dst.strides[0]))
         self._sources = pairs  # keeps the arrays alive with the table
         self.table = np.array(rows, dtype=np.int64).reshape(-1, 4)

@@ -121,7 +121,7 @@ def run_walk(
         we.reset(wb.reset())
         we.update(wb.step(np.zeros(model.nu)))
         if isinstance(we, InekfEstimator) and we.core is not None and we.core.fused is not None:
-            we.core.fused.warm_up_tail()  # the contact switch's kernel too (else the first switch compiles it)
+            we.core.fused.warm_up_tail()  # the switch kernel too (else the first switch compiles it)
     backend = MujocoBackend(model)
     controller = CassieController(model, controller_config(config))
     n = round(config.duration / backend.dt_s)

@@ -7,7 +7,9 @@ backend's sensordata (docs/estimation.md); ``truth`` (:class:`TruthEstimator`, f
 passes the simulator's state through unchanged. Chosen by name (config key ``estimator.name``) and made by
 :func:`make_estimator` from the tree's ``estimator`` node and the run's backend (an estimator that
 reads raw sensors takes them from the backend; ``update``'s sample is the backend's observation).
-To add one: a module here, a line in :data:`ESTIMATORS`.
+An estimator that never reads the sample may also offer ``sense()`` (the same tick from the
+backend's data alone): :func:`hlip.sim.loop.run_loop` then steps the backend without making the
+sample (``InekfEstimator`` does). To add one: a module here, a line in :data:`ESTIMATORS`.
 """
 
 from __future__ import annotations

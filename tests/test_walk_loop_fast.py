@@ -1,0 +1,106 @@
+"""The walk loop's fast paths give the same run: the loop's ``advance`` / ``sense`` path against
+``estimator.update(backend.step(...))``, the compiled row copies of the recorder and the estimation
+monitor against the values they copy (:class:`hlip.sim.rows.RowCopier`)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+from numpy.typing import ArrayLike
+
+from hlip.robots.cassie.controller import CassieController, ControllerConfig
+from hlip.robots.cassie.model import load_model
+from hlip.robots.observation import Command, Observation
+from hlip.sim.backend import MujocoBackend
+from hlip.sim.estimators import EstimatorConfig, InekfEstimator, make_estimator
+from hlip.sim.estimators.evaluation import EstimationMonitor
+from hlip.sim.log import WalkRecorder
+from hlip.sim.loop import LoopHooks, run_loop
+from hlip.sim.rows import RowCopier
+
+
+def test_row_copier_copies_each_source_into_its_row() -> None:
+    a = np.arange(3.0)
+    b = np.array([True, False])
+    m = np.arange(9.0).reshape(3, 3)
+    da, db, dm = np.zeros((4, 3)), np.zeros((4, 2), bool), np.zeros((4, 3, 3))
+    rc = RowCopier([(a, da), (b, db), (m, dm)])
+    rc.copy(2)
+    a += 10.0
+    b[:] = ~b
+    rc.copy(3)
+    assert np.array_equal(da[2], [0, 1, 2]) and np.array_equal(da[3], [10, 11, 12])
+    assert np.array_equal(db[2], [True, False]) and np.array_equal(db[3], [False, True])
+    assert np.array_equal(dm[2], m) and not da[:2].any() and not dm[:2].any()
+    with pytest.raises(IndexError):
+        rc.copy(4)
+    with pytest.raises(ValueError):
+        RowCopier([(np.zeros(3), np.zeros((4, 2)))])  # a row of another size
+    with pytest.raises(ValueError):
+        RowCopier([(np.zeros(3, np.int32), np.zeros((4, 3)))])  # another dtype
+
+
+class _NoAdvance:
+    """The backend without ``advance``: the loop takes ``estimator.update(backend.step(...))``."""
+
+    def __init__(self, b: MujocoBackend) -> None:
+        self.b, self.dt_s = b, b.dt_s
+
+    def reset(self) -> Observation:
+        return self.b.reset()
+
+    def step(self, torques_nm: ArrayLike) -> Observation:
+        return self.b.step(torques_nm)
+
+    def observe(self) -> Observation:
+        return self.b.observe()
+
+
+def _run(fast: bool, n: int) -> tuple[list[Observation], Any, Any]:
+    model = load_model()
+    backend = MujocoBackend(model)
+    est = make_estimator(EstimatorConfig(name="inekf"), backend)  # noisy sensors, momentum detector
+    assert isinstance(est, InekfEstimator)
+    ctl = CassieController(model, ControllerConfig(stand_time_s=0.05, sway_time_s=0.05))
+    rec = WalkRecorder(model, backend, n)
+    mon = EstimationMonitor(model, backend.data, n)
+    seen: list[Observation] = []
+
+    def on_tick(i: int, obs: Observation, cmd: Command, info: Any) -> None:
+        rec.tick(i, obs, cmd, info)
+
+    def after_step(i: int, obs: Observation) -> bool:
+        assert est.core is not None
+        mon.record(est.core, obs)
+        # the monitor's row holds what it copies, now
+        d, f = backend.data, est.core.filter
+        k = mon.k - 1
+        assert np.array_equal(mon._R_hat[k], f.R) and np.array_equal(mon._p_imu_hat[k], f.p)
+        assert np.array_equal(mon._quat[k], d.qpos[3:7]) and np.array_equal(mon._p[k], d.qpos[0:3])
+        assert np.array_equal(mon.detected_contact[k], est.core.contact.contact)
+        seen.append(obs)
+        return False
+
+    loop_backend: Any = backend if fast else _NoAdvance(backend)
+    run_loop(loop_backend, est, ctl, n, LoopHooks(on_tick, after_step))
+    return seen, rec.log(None, np.ones(model.nu), 1.0, None), mon  # type: ignore[arg-type]
+
+
+def test_the_loops_sense_path_is_the_update_path() -> None:
+    """0.25 s from rest into stepping: every observation, the log's rows and the monitor's rows
+    are identical (bit for bit) whether the loop skips the backend's sample or not."""
+    n = 500
+    fast, log_f, mon_f = _run(True, n)
+    slow, log_s, mon_s = _run(False, n)
+    for a, b in zip(fast, slow, strict=True):
+        for f in ("q_joints_rad", "qd_joints_rad_s", "quat_pelvis_wxyz", "v_pelvis_in_world_m_s"):
+            assert np.array_equal(getattr(a, f), getattr(b, f)), f
+    for f in ("t", "qpos", "qvel", "torques", "com_position", "com_velocity", "pelvis_height"):
+        assert np.array_equal(getattr(log_f, f), getattr(log_s, f)), f
+    assert log_f.qpos.shape[0] == n and np.any(log_f.qvel != 0.0)
+    for f in ("verr", "_R_hat", "_p_imu_hat", "_quat", "_p", "detected_contact", "truth_contact"):
+        assert np.array_equal(getattr(mon_f, f), getattr(mon_s, f)), f
+    # the recorder's rows are the state they copy: the pelvis height column is qpos[:, 2]
+    assert np.array_equal(log_f.pelvis_height, log_f.qpos[:, 2])
