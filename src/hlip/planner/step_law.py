@@ -28,6 +28,8 @@ from numpy.typing import NDArray
 
 from hlip import numba_cache
 
+numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
+
 __all__ = ["N_PAR", "cached_on_disk", "step_law"]
 
 N_PAR = 32

@@ -37,7 +37,10 @@ from numba import carray, njit, types
 from numba.extending import intrinsic
 from numpy.typing import NDArray
 
+from hlip import numba_cache
 from hlip.numba_ccall import c_address
+
+numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
 
 FloatArray = NDArray[np.float64]
 

@@ -14,7 +14,10 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from hlip import numba_cache
 from hlip.robots.mujoco_native import view_bytes
+
+numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
 
 __all__ = ["RowCopier"]
 

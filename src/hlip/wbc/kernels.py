@@ -14,6 +14,8 @@ from numba import njit
 
 from hlip import numba_cache
 
+numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
+
 __all__ = ["cached_on_disk", "clf_rows", "qp_assemble", "schur_assemble", "schur_maps"]
 
 

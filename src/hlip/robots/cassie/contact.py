@@ -31,9 +31,12 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from hlip import numba_cache
 from hlip.errors import InvalidParameter
 from hlip.robots.cassie import spec as cst
 from hlip.robots.cassie.closed_chain import MEASURED_JOINTS, ChainSolution
+
+numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
 
 __all__ = ["ContactConfig", "ContactDetector"]
 

@@ -63,9 +63,12 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from hlip import numba_cache
 from hlip.robots.cassie import spec as cst
 from hlip.robots.cassie.closed_chain import ClosedChainSolver
 from hlip.robots.cassie.contact import ContactConfig
+
+numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
 
 __all__ = [
     "MomentumContactDetector",

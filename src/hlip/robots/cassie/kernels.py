@@ -37,6 +37,8 @@ from numpy.typing import NDArray
 from hlip import numba_cache
 from hlip.numba_ccall import call_p2, call_p3, call_p3i
 
+numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
+
 __all__ = [
     "HEEL",
     "HIP",

@@ -40,6 +40,8 @@ from hlip.robots.cassie.kernels import (
 )
 from hlip.wbc.solvers.dual_active_set import build_solve
 
+numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
+
 __all__ = [
     "DSP_SLOTS",
     "SSP_SLOTS",

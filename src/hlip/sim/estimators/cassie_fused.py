@@ -61,6 +61,8 @@ from hlip.robots.observation import Observation
 from hlip.sim.estimators import inekf_kernels as kern
 from hlip.sim.estimators.inekf import InEKF
 
+numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
+
 __all__ = ["NOISE_BLOCK", "FusedTick", "Stages", "cached_on_disk", "pelvis_velocity"]
 
 FloatArray = NDArray[np.float64]

@@ -14,6 +14,10 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from hlip import numba_cache
+
+numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
+
 __all__ = ["propagate", "propagate_ws", "update", "update_ws", "workspace_size"]
 
 FloatArray = NDArray[np.float64]

@@ -33,6 +33,8 @@ from hlip.numba_ccall import call_p4i
 from hlip.wbc.kernels import schur_assemble
 from hlip.wbc.qp import QPProblem, QPResult, make_result
 
+numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
+
 __all__ = ["DualActiveSetSolver", "build_solve", "cached_on_disk", "solve_dense_qp"]
 
 _INF_IN = 1e19  # bounds beyond this are infinite (hlip.wbc.qp.INF is 1e20)
