@@ -76,3 +76,34 @@ def test_point_index_maps_name_the_points_the_kernels_use():
         assert POINTS[I_HEEL[side]] == f"{side}-heel"
         assert POINTS[I_HIP[side]] == f"{side}-hip"
     assert POINTS[I_LOOP_FIRST] == "left-loop-plantar-1"
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_com_jacobian_and_angular_momentum_from_the_mass_matrix_match_mujoco(compiled):
+    """kernels.com_momentum (M's free-joint rows) against MuJoCo's body-by-body sums
+    (mj_jacSubtreeCom, mj_subtreeVel) at a generic state, on both update paths."""
+    model = load_model()
+    backend = MujocoBackend(model)
+    obs = backend.reset()
+    rng = np.random.default_rng(5)
+    obs = type(obs)(
+        **{
+            **obs.__dict__,
+            "q_joints_rad": obs.q_joints_rad + 0.05 * rng.standard_normal(obs.q_joints_rad.shape),
+            "qd_joints_rad_s": 0.8 * rng.standard_normal(obs.qd_joints_rad_s.shape),
+            "v_pelvis_in_world_m_s": np.array([0.3, -0.2, 0.1]),
+            "omega_pelvis_in_pelvis_rad_s": np.array([0.4, -0.3, 0.5]),
+            "quat_pelvis_wxyz": np.array([0.98, 0.05, -0.1, 0.15]) / np.linalg.norm([0.98, 0.05, -0.1, 0.15]),
+        }
+    )
+    kin = CassieKinematics(model, with_angular_momentum=True)
+    s = kin.update(obs) if compiled else kin.update_python(obs)
+    m, d = kin.model, kin.data
+    jac = np.zeros((3, model.nv))
+    mujoco.mj_jacSubtreeCom(m, d, jac, 1)
+    mujoco.mj_subtreeVel(m, d)
+    scale = np.abs(d.subtree_angmom[1]).max()
+    assert scale > 0.1  # (a state that moves)
+    np.testing.assert_allclose(s.jac_com, jac, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(s.v_com_m_s, jac @ d.qvel, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(s.angmom_com, d.subtree_angmom[1], rtol=0, atol=1e-12 * max(1.0, scale))

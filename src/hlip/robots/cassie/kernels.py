@@ -35,7 +35,7 @@ from numba.extending import intrinsic
 from numpy.typing import NDArray
 
 from hlip import numba_cache
-from hlip.numba_ccall import call_p2, call_p3, call_p3i
+from hlip.numba_ccall import call_p2, call_p3
 
 numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
 
@@ -176,24 +176,62 @@ def foot_frames(
         v_com[c] = s
 
 
+@njit(cache=True)
+def com_momentum(M, mass, qvel, rot, origin, com, jac_com, angmom):
+    """The root subtree's COM Jacobian and, when ``angmom`` has 3 entries, its angular momentum about
+    the COM (world frame), from the mass matrix ``M``: with the root's free joint at dofs 0-5 (linear
+    velocity in the world frame, angular in the body's), the generalized momentum of its dofs is the
+    robot's momentum, ``M[0:3] qdot = m v_com`` (so ``jac_com = M[0:3] / m``, what
+    ``mj_jacSubtreeCom`` sums body by body) and ``M[3:6] qdot`` the angular momentum about the root's
+    origin ``origin`` in its frame ``rot`` (so ``L_com = rot M[3:6] qdot - (com - origin) x m v_com``,
+    what ``mj_subtreeVel`` sums body by body); the same to rounding (1e-15,
+    tests/test_cassie_kernels.py). ``v_com = jac_com qvel`` is summed as :func:`foot_frames` does."""
+    nv = M.shape[1]
+    for c in range(3):
+        for i in range(nv):
+            jac_com[c, i] = M[c, i] / mass
+    if angmom.shape[0] != 3:
+        return
+    lx = ly = lz = 0.0
+    vx = vy = vz = 0.0  # v_com = jac_com qvel (foot_frames' sum, in its order)
+    for i in range(nv):
+        q = qvel[i]
+        lx += M[3, i] * q
+        ly += M[4, i] * q
+        lz += M[5, i] * q
+    for c in range(3):
+        s = 0.0
+        for i in range(nv):
+            s += jac_com[c, i] * qvel[i]
+        if c == 0:
+            vx = s
+        elif c == 1:
+            vy = s
+        else:
+            vz = s
+    rx, ry, rz = com[0] - origin[0], com[1] - origin[1], com[2] - origin[2]
+    px, py, pz = mass * vx, mass * vy, mass * vz
+    angmom[0] = rot[0, 0] * lx + rot[0, 1] * ly + rot[0, 2] * lz - (ry * pz - rz * py)
+    angmom[1] = rot[1, 0] * lx + rot[1, 1] * ly + rot[1, 2] * lz - (rz * px - rx * pz)
+    angmom[2] = rot[2, 0] * lx + rot[2, 1] * ly + rot[2, 2] * lz - (rx * py - ry * px)
+
+
 # the MuJoCo functions kinematics_update calls, in the order of its address array (kinematics.py)
-MJ_FUNCTIONS = (
-    "mj_fwdPosition", "mj_fwdVelocity", "mj_fullM", "mj_rnePostConstraint", "mj_jacSubtreeCom",
-    "mj_subtreeVel",
-)  # fmt: skip
+MJ_FUNCTIONS = ("mj_fwdPosition", "mj_fwdVelocity", "mj_fullM", "mj_rnePostConstraint")
 
 
 @njit(cache=True)
 def kinematics_update(
-    fn, m, d, qpos, qvel, quat, q_joints, v_lin, omega, qd_joints, qacc, M, jac_com, angmom,
+    fn, m, d, qpos, qvel, quat, q_joints, v_lin, omega, qd_joints, qacc, M, jac_com, mass,
     angmom_out, xpos, xmat, com, cdof, cvel, cacc, bodies, offsets, mask, g, P, J, V, jdqd,
     xaxis, xanchor, joints, bases, ankle, frc_bias, frc_passive, bias, p_com, v_com,
 ):  # fmt: skip
     """The controller's whole model evaluation of one tick in one compiled call: :func:`load_state`,
     MuJoCo's ``mj_fwdPosition``, ``mj_fwdVelocity``, ``mj_fullM`` (into ``M``), ``qacc = 0``,
-    ``mj_rnePostConstraint``, ``mj_jacSubtreeCom`` (root subtree, into ``jac_com``) and, when
-    ``angmom_out`` has 3 entries, ``mj_subtreeVel`` and the root's angular momentum ``angmom`` into
-    it, then :func:`point_kinematics` and :func:`foot_frames`: the same C functions in the same order
+    ``mj_rnePostConstraint``, :func:`com_momentum` (the COM Jacobian into ``jac_com`` and, when
+    ``angmom_out`` has 3 entries, the angular momentum about the COM into it, from ``M`` and the
+    total mass ``mass`` [kg]), then :func:`point_kinematics` and :func:`foot_frames`: the same C
+    functions and kernels in the same order
     as the Python path (kinematics.CassieKinematics._evaluate_python), called by address (``fn``,
     the addresses of :data:`MJ_FUNCTIONS`; ``m``, ``d``: the MjModel / MjData addresses) through
     :mod:`hlip.numba_ccall`. The MjData arrays passed are views of ``d``'s own buffers."""
@@ -204,11 +242,7 @@ def kinematics_update(
     for i in range(qacc.shape[0]):
         qacc[i] = 0.0
     call_p2(fn[3], m, d)
-    call_p3i(fn[4], m, d, jac_com.ctypes.data, 1)
-    if angmom_out.shape[0] == 3:
-        call_p2(fn[5], m, d)
-        for c in range(3):
-            angmom_out[c] = angmom[c]
+    com_momentum(M, mass, qvel, xmat[1].reshape((3, 3)), xpos[1], com, jac_com, angmom_out)
     point_kinematics(xpos, xmat, com, cdof, cvel, cacc, bodies, offsets, mask, g, P, J, V, jdqd)
     foot_frames(xaxis, xanchor, joints, bases, ankle, frc_bias, frc_passive, bias, com, p_com, jac_com,
                 qvel, v_com)  # fmt: skip
@@ -262,7 +296,7 @@ def view3(tab, k):  # pragma: no cover (compiled)
 
 # kinematics_update_table's arrays, in table order (named as kinematics_update's arguments)
 KIN_SLOTS = (
-    "qpos", "qvel", "qacc", "M", "jac_com", "angmom", "angmom_out", "xpos", "xmat", "com", "cdof",
+    "qpos", "qvel", "qacc", "M", "jac_com", "angmom_out", "xpos", "xmat", "com", "cdof",
     "cvel", "cacc", "offsets", "g", "P", "J", "V", "jdqd", "xaxis", "xanchor", "bases", "ankle",
     "frc_bias", "frc_passive", "bias", "p_com", "v_com",
 )  # fmt: skip
@@ -270,17 +304,18 @@ KIN_SLOTS = (
 
 @njit(cache=True)
 def kinematics_update_table(
-    fn, m, d, t, quat, q_joints, v_lin, omega, qd_joints, bodies, mask, joints
+    fn, m, d, t, mass, quat, q_joints, v_lin, omega, qd_joints, bodies, mask, joints
 ):  # fmt: skip  # pragma: no cover (compiled)
     """:func:`kinematics_update` with its float arrays from the table ``t`` (:data:`KIN_SLOTS`
-    order, :func:`array_table`); the sensor sample's arrays and the index arrays as arguments."""
+    order, :func:`array_table`); the total mass, the sensor sample's arrays and the index arrays as
+    arguments."""
     kinematics_update(
         fn, m, d, view1(t, 0), view1(t, 1), quat, q_joints, v_lin, omega, qd_joints, view1(t, 2),
-        view2(t, 3), view2(t, 4), view1(t, 5), view1(t, 6), view2(t, 7), view2(t, 8), view1(t, 9),
-        view2(t, 10), view2(t, 11), view2(t, 12), bodies, view2(t, 13), mask, view1(t, 14),
-        view2(t, 15), view3(t, 16), view2(t, 17), view2(t, 18), view2(t, 19), view2(t, 20), joints,
-        view3(t, 21), view2(t, 22), view1(t, 23), view1(t, 24), view1(t, 25), view1(t, 26),
-        view1(t, 27),
+        view2(t, 3), view2(t, 4), mass, view1(t, 5), view2(t, 6), view2(t, 7), view1(t, 8),
+        view2(t, 9), view2(t, 10), view2(t, 11), bodies, view2(t, 12), mask, view1(t, 13),
+        view2(t, 14), view3(t, 15), view2(t, 16), view2(t, 17), view2(t, 18), view2(t, 19), joints,
+        view3(t, 20), view2(t, 21), view1(t, 22), view1(t, 23), view1(t, 24), view1(t, 25),
+        view1(t, 26),
     )  # fmt: skip
 
 

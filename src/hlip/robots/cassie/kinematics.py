@@ -190,7 +190,7 @@ class CassieKinematics:
     """Evaluates :class:`KinematicState` from observations (or from a raw ``qpos``/``qvel``)."""
 
     def __init__(self, model: mujoco.MjModel, *, with_angular_momentum: bool = False) -> None:
-        """``with_angular_momentum``: also evaluate ``angmom_com`` (``mj_subtreeVel``; else zeros)."""
+        """``with_angular_momentum``: also evaluate ``angmom_com`` (else zeros)."""
         self.with_angular_momentum = with_angular_momentum
         m = copy.copy(model)
         m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT) | int(
@@ -249,6 +249,10 @@ class CassieKinematics:
         self._bases = np.zeros((2, 2, 3))
         self._M = np.zeros((nv, nv))
         self._Jcom = np.zeros((3, nv))
+        # the COM Jacobian and angular momentum come from M's free-joint rows (kernels.com_momentum)
+        if not (m.njnt and m.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE and m.jnt_bodyid[0] == 1):
+            raise ValueError("the root body's free joint must be the model's first joint")
+        self._mass = float(m.body_subtreemass[1])
         self._J = np.zeros((len(bodies), 3, nv))
         self._g = np.asarray(m.opt.gravity, float).copy()
         # views of the MjData arrays read every tick (each attribute access builds a new numpy view,
@@ -258,7 +262,7 @@ class CassieKinematics:
         self._d_xpos, self._d_xmat, self._d_com = d.xpos, d.xmat, d.subtree_com[1]
         self._d_cdof, self._d_cvel, self._d_cacc = d.cdof, d.cvel, d.cacc
         self._d_bias, self._d_passive = d.qfrc_bias, d.qfrc_passive
-        self._d_xaxis, self._d_xanchor, self._d_angmom = d.xaxis, d.xanchor, d.subtree_angmom[1]
+        self._d_xaxis, self._d_xanchor = d.xaxis, d.xanchor
         self._rot_pelvis = d.xmat[1].reshape(3, 3)
         # the compiled update (kernels.kinematics_update) calls MuJoCo's C functions by address;
         # without the shared library (not found next to the bindings) the Python path runs
@@ -297,8 +301,8 @@ class CassieKinematics:
         # the compiled update's float arrays as one address table (kernels.kinematics_update_table;
         # all of them live as long as this object: its own and views of self.data's buffers)
         self._kin_arrays = (
-            self._d_qpos, self._d_qvel, self._d_qacc, self._M, self._Jcom, self._d_angmom,
-            self._angmom_out, self._d_xpos, self._d_xmat, self._d_com, self._d_cdof, self._d_cvel,
+            self._d_qpos, self._d_qvel, self._d_qacc, self._M, self._Jcom, self._angmom_out,
+            self._d_xpos, self._d_xmat, self._d_com, self._d_cdof, self._d_cvel,
             self._d_cacc, self._offsets, self._g, self._P, self._J, self._V, self._jdqd,
             self._d_xaxis, self._d_xanchor, self._bases, self._ankle, self._d_bias, self._d_passive,
             self._bias, self._pcom, self._vcom,
@@ -336,7 +340,7 @@ class CassieKinematics:
         if fn is None or not all(self._mj_ptr) or not self._live():
             return self.update_python(obs)
         kernels.kinematics_update_table(
-            fn, self._mj_ptr[0], self._mj_ptr[1], self._kin_table, obs.quat_pelvis_wxyz,
+            fn, self._mj_ptr[0], self._mj_ptr[1], self._kin_table, self._mass, obs.quat_pelvis_wxyz,
             obs.q_joints_rad, obs.v_pelvis_in_world_m_s, obs.omega_pelvis_in_pelvis_rad_s,
             obs.qd_joints_rad_s, self._bodies, self._mask, self._foot_joints,
         )  # fmt: skip
@@ -370,10 +374,11 @@ class CassieKinematics:
         # world's spatial acceleration carries -gravity, removed at the end.
         self._d_qacc[:] = 0.0
         mujoco.mj_rnePostConstraint(m, d)
-        mujoco.mj_jacSubtreeCom(m, d, self._Jcom, 1)
-        if self.with_angular_momentum:
-            mujoco.mj_subtreeVel(m, d)
-            self._angmom[:] = self._d_angmom
+        # the COM Jacobian and angular momentum from M (the free joint's rows; kernels.com_momentum)
+        kernels.com_momentum(
+            self._M, self._mass, self._d_qvel, self._rot_pelvis, self._d_xpos[1], self._d_com, self._Jcom,
+            self._angmom_out,
+        )  # fmt: skip
         # points, their Jacobians and Jdot qdot from cdof / cvel / cacc (compiled, see kernels.py)
         kernels.point_kinematics(
             self._d_xpos, self._d_xmat, self._d_com, self._d_cdof, self._d_cvel, self._d_cacc,
