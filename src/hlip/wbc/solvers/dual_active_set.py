@@ -137,6 +137,78 @@ def _drop(JT, R, active, udual, q, k, n):  # pragma: no cover (compiled)
 
 
 @njit(cache=True)
+def _eliminate_equalities(JT, R, N, c, ne, z, n):  # pragma: no cover (compiled)
+    """All ``ne`` equality rows ``N[:ne] z = c[:ne]`` made active at once, from the unconstrained
+    minimum ``z`` and ``JT = J^T`` (``J = L^-T``): the Householder QR ``Q^T D = [R; 0]`` of
+    ``D = J^T N_eq^T`` (n, ne), applied to J (``JT <- Q^T JT``, so ``J^T N_eq^T = [R; 0]`` as the
+    dual method keeps it), then the equality-constrained minimum ``z += J_1 R^-T (c_eq - N_eq z)``
+    (``J_1`` the first ``ne`` columns of J; in J's coordinates the cost is ``|y|^2 / 2``, the
+    least-norm ``y`` meets the rows). The same state as ``ne`` additions of Goldfarb-Idnani's step
+    with a zero or full step each (their multipliers are not kept: equalities never leave), in one
+    factorization instead of one Givens sweep of J per row. Returns ``ne``, or -1 when the rows are
+    dependent (a zero column of ``R``: the dual method reports such a row as infeasible too)."""
+    Dt = np.empty((ne, n))  # D's columns as rows
+    for i in range(ne):
+        for k in range(n):
+            s = 0.0
+            for j in range(k + 1):  # JT = L^-1 is lower triangular on entry
+                s += JT[k, j] * N[i, j]
+            Dt[i, k] = s
+    v = np.empty(n)
+    w = np.empty(n)
+    for i in range(ne):
+        s = 0.0
+        for k in range(i, n):
+            s += Dt[i, k] * Dt[i, k]
+        nrm = math.sqrt(s)
+        nN = 0.0
+        for j in range(n):
+            nN += N[i, j] * N[i, j]
+        if nrm <= 1e-14 * math.sqrt(nN):
+            return -1
+        x0 = Dt[i, i]
+        alpha = -nrm if x0 >= 0.0 else nrm
+        for k in range(i, n):
+            v[k] = Dt[i, k]
+        v[i] = x0 - alpha
+        beta = 1.0 / (nrm * (nrm + abs(x0)))  # 2 / (v^T v)
+        for ii in range(i):
+            R[ii, i] = Dt[i, ii]
+        R[i, i] = alpha
+        for jj in range(i + 1, ne):  # the later columns of D
+            s = 0.0
+            for k in range(i, n):
+                s += v[k] * Dt[jj, k]
+            s *= beta
+            for k in range(i, n):
+                Dt[jj, k] -= s * v[k]
+        for col in range(n):  # JT's rows i.. (J's columns)
+            w[col] = 0.0
+        for k in range(i, n):
+            vk = v[k]
+            for col in range(n):
+                w[col] += vk * JT[k, col]
+        for k in range(i, n):
+            a = beta * v[k]
+            for col in range(n):
+                JT[k, col] -= a * w[col]
+    # R^T y1 = c_eq - N_eq z (forward substitution), z += J_1 y1
+    y1 = np.empty(ne)
+    for i in range(ne):
+        s = c[i]
+        for j in range(n):
+            s -= N[i, j] * z[j]
+        for k in range(i):
+            s -= R[k, i] * y1[k]
+        y1[i] = s / R[i, i]
+    for k in range(ne):
+        a = y1[k]
+        for col in range(n):
+            z[col] += JT[k, col] * a
+    return ne
+
+
+@njit(cache=True)
 def solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter):  # pragma: no cover (compiled)
     """``min 1/2 z^T H z + g^T z`` s.t. ``A z = b``, ``lo <= C z <= u``, ``lb <= z <= ub`` (H positive
     definite) by the Goldfarb-Idnani dual method (module docstring).
@@ -203,6 +275,14 @@ def solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter):  # pragma: no c
     r = np.empty(n)
     q = 0
     it = 0
+    if ne > 0:
+        q = _eliminate_equalities(JT, R, N, c, ne, z, n)
+        if q < 0:
+            return z, INFEASIBLE, ne
+        for i in range(ne):
+            active[i] = i
+            is_active[i] = True
+        it = ne
     while True:
         # ---- step 1: the next constraint: the equalities in order, then the most violated row
         p = -1
