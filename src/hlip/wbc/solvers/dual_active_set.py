@@ -9,9 +9,12 @@ rotations when a constraint enters or leaves, so each change costs O(n^2). The a
 its final active set (no iterate within a tolerance): the KKT point of the QP to rounding.
 
 For the CLF-QP (16 variables in SSP, 21 in DSP; 5 or 10 contact equalities, 6-12 friction rows, the
-CLF row, the torque / normal-force / slack bounds) a tick adds the equalities and 2-10 inequalities:
-a few microseconds, compiled by numba (``cache=True``), called once per tick without Python work
-per iteration. The problem's ``A z = b`` rows enter first and never leave; ``lo <= C z <= u`` and
+CLF row, the torque / normal-force / slack bounds) a tick makes the equalities active, then 1-3
+inequality changes (a 0.5 m/s walk): a few microseconds, compiled by numba (``cache=True``), called
+once per tick without Python work per iteration. The problem's ``A z = b`` rows enter first, all at
+once (one Householder QR of ``J^T A^T`` and the equality-constrained minimum:
+:func:`_eliminate_equalities`, the state that one addition per row would reach: the DSP solve
+12.0 -> 9.5 us), and never leave; ``lo <= C z <= u`` and
 ``lb <= z <= ub`` give one row per finite side (``|bound| >= 1e19`` is infinite).
 
 :class:`DualActiveSetSolver` is the adapter behind :class:`hlip.wbc.solvers.QPSolver` (name
