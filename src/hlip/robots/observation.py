@@ -7,10 +7,13 @@ The observation holds only what Cassie senses or what an on-board estimator prov
   rod angles (achilles ball joint, foot crank, plantar rod) follow from the closed kinematic loops and
   are taken from the simulator for now (an estimator placeholder, like the pelvis velocity);
 * the IMU: pelvis orientation quaternion and body-frame angular rates (the model's IMU sensors);
-* the pelvis linear velocity in the world frame (an estimator's output; taken from the simulator).
+* the pelvis linear velocity in the world frame (an estimator's output; taken from the simulator);
+* the foot contact estimate (an estimator's output: the InEKF's contact detector, from the measured
+  joints and torques, no ground height; the truth estimator's is MuJoCo's foot contacts), which the
+  controller's domain switch reads (``CassieController._touchdown``).
 
 It does not hold the pelvis position, contact lists or contact forces: the controller works in a
-frame whose origin is the pelvis and detects contact from the heel-spring deflection.
+frame whose origin is the pelvis.
 """
 
 from __future__ import annotations
@@ -37,6 +40,9 @@ class Observation:
         quat_pelvis_wxyz: Pelvis orientation in the world (IMU), unit quaternion (w, x, y, z).
         omega_pelvis_in_pelvis_rad_s: Pelvis angular velocity in the pelvis frame (IMU gyro) [rad/s].
         v_pelvis_in_world_m_s: Pelvis linear velocity in the world frame (estimator) [m/s].
+        foot_contact: (2,) bool, left and right foot in contact (the estimator's contact estimate);
+            None where the sample carries none (a hand-built sample: the controller then falls back
+            to its flat-ground rule, ``CassieController._touchdown``).
     """
 
     t_s: float
@@ -45,6 +51,7 @@ class Observation:
     quat_pelvis_wxyz: FloatArray
     omega_pelvis_in_pelvis_rad_s: FloatArray
     v_pelvis_in_world_m_s: FloatArray
+    foot_contact: NDArray[np.bool_] | None = None
 
 
 @dataclass(frozen=True)

@@ -43,17 +43,23 @@ class SolverConfig:
 
 @dataclass(frozen=True)
 class DomainConfig:
-    """Domain switching (the robot's own detection, no contact lists).
+    """Domain switching (the robot's own detection, no contact lists, no ground height).
 
-    SSP -> DSP when the swing leg's heel spring deflects past ``touchdown_deflection_rad`` while the
-    swing foot is within ``touchdown_detect_height_m`` of the stance foot's height, after
-    ``min_ssp_fraction`` of T_SSP, or at ``max_ssp_fraction`` of T_SSP (a timeout).
+    SSP -> DSP when the observation's contact estimate has the swing foot down (the estimator's
+    contact detector; ``CassieController._touchdown``) after ``min_ssp_fraction`` of T_SSP, or at the
+    timeout: the later of ``max_ssp_fraction`` T_SSP and the end of the reach, T_SSP plus the time the
+    swing's late descent (``planner.gait.late_descent_m_s``, past T_SSP) takes to bring the foot
+    target ``reach_depth_m`` below the stance foot (a step down that deep is still met by the foot:
+    the +-5 cm tiles have drops of up to 0.10 m). ``touchdown_deflection_rad`` and
+    ``touchdown_detect_height_m``: the flat-ground fallback rule of an observation without a contact
+    estimate (a hand-built sample).
     """
 
     touchdown_deflection_rad: float = 0.01
     touchdown_detect_height_m: float = 0.02
     min_ssp_fraction: float = 0.75
     max_ssp_fraction: float = 1.4
+    reach_depth_m: float = 0.12
 
     def __post_init__(self) -> None:
         if not (0.0 < self.min_ssp_fraction <= self.max_ssp_fraction):
@@ -62,6 +68,8 @@ class DomainConfig:
                 self.min_ssp_fraction,
                 f"a number in (0, max_ssp_fraction = {self.max_ssp_fraction}]",
             )
+        if not (0.0 <= self.reach_depth_m <= 0.5):
+            raise InvalidParameter("reach_depth_m", self.reach_depth_m, "a number in [0, 0.5] m")
 
 
 @dataclass(frozen=True)

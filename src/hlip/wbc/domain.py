@@ -5,7 +5,9 @@ SSP is old enough); the machine keeps the domain, the stance leg and the domain'
 (seed Sec. II: SSP of T_SSP, DSP of T_DSP, the leading leg becomes the stance leg).
 
 * STAND -> SSP (left stance) at ``stand_time_s``;
-* SSP -> DSP at touchdown after ``min_ssp_fraction`` of T_SSP, or at ``max_ssp_fraction`` of T_SSP;
+* SSP -> DSP at touchdown after ``min_ssp_fraction`` of T_SSP, or at the timeout: the later of
+  ``max_ssp_fraction`` T_SSP and T_SSP + ``reach_s`` (the swing's reach past T_SSP, given by the
+  robot: the time its late descent takes to reach ``reach_depth_m`` below the stance foot);
 * DSP -> SSP after T_DSP, the other leg in stance.
 """
 
@@ -47,11 +49,16 @@ class DomainMachine:
         config: Touchdown and SSP-duration thresholds (``wbc.domain.*``).
         t_ssp_s, t_dsp_s: The gait's nominal SSP and DSP durations [s].
         stand_time_s: Standing time before the first step [s].
+        reach_s: How long past T_SSP the swing keeps reaching down for the ground [s] (0: the
+            timeout is ``max_ssp_fraction`` T_SSP alone).
     """
 
-    def __init__(self, config: DomainConfig, t_ssp_s: float, t_dsp_s: float, stand_time_s: float) -> None:
+    def __init__(
+        self, config: DomainConfig, t_ssp_s: float, t_dsp_s: float, stand_time_s: float, reach_s: float = 0.0
+    ) -> None:
         self.cfg = config
         self.t_ssp_s, self.t_dsp_s, self.stand_time_s = t_ssp_s, t_dsp_s, stand_time_s
+        self.timeout_s = max(config.max_ssp_fraction * t_ssp_s, t_ssp_s + reach_s)  # longest SSP [s]
         self.domain = Domain.STAND
         self.stance = Stance.LEFT
         self.t_domain = 0.0  # start of the current domain [s]
@@ -66,9 +73,7 @@ class DomainMachine:
         ts = t - self.t_domain
         if self.domain == Domain.SSP:
             c = self.cfg
-            if (ts >= c.min_ssp_fraction * self.t_ssp_s and swing_touched_down()) or (
-                ts >= c.max_ssp_fraction * self.t_ssp_s
-            ):
+            if (ts >= c.min_ssp_fraction * self.t_ssp_s and swing_touched_down()) or ts >= self.timeout_s:
                 self.domain, self.last_ssp_s, self.t_domain = Domain.DSP, ts, t
                 return Switch(SwitchKind.TOUCHDOWN, t, self.stance, ts)
             return None

@@ -218,7 +218,14 @@ class CassieController:
         self.commanded = False
         self._ramp_done = False
         gp0 = config.planner.gait
-        self.phases = DomainMachine(config.wbc.domain, gp0.t_ssp_s, gp0.t_dsp_s, config.stand_time_s)
+        # the swing reaches down past T_SSP at its late rate until touchdown (DomainConfig.reach_depth_m)
+        dc = config.wbc.domain
+        if gp0.swing_target == "foot-height":
+            depth, rate = dc.reach_depth_m + gp0.swing_touchdown_height_m, gp0.late_descent_m_s
+        else:  # the leg-length profile: reaching by extension past its touchdown value
+            depth, rate = dc.reach_depth_m - gp0.touchdown_extension_m, gp0.late_extension_m_s
+        reach_s = max(0.0, depth) / rate if rate > 0 else 0.0
+        self.phases = DomainMachine(dc, gp0.t_ssp_s, gp0.t_dsp_s, config.stand_time_s, reach_s)
         if config.command_phase not in COMMAND_PHASES:
             raise InvalidParameter("command_phase", config.command_phase, "'any', 'swing-out' or 'swing-in'")
         self.phases.stance = self.first_stance
@@ -322,9 +329,15 @@ class CassieController:
         return 0.5 * (s.p_points_m[I_TOE[side]] + s.p_points_m[I_HEEL[side]])
 
     def _touchdown(self, obs: Observation, s: KinematicState, side: cst.Side) -> bool:
-        """Touchdown of ``side``'s foot as the robot detects it: the heel spring deflects past the
-        threshold while the foot is within ``touchdown_detect_height_m`` of the stance foot's height (leg
-        kinematics), or the foot is level with the stance foot."""
+        """Touchdown of ``side``'s foot: the observation's contact estimate (``obs.foot_contact``:
+        the InEKF estimator's contact detector, from the measured joints and torques, or the truth
+        estimator's MuJoCo contacts), which assumes no ground height. A sample without one (built
+        by hand) falls back to the flat-ground rule: the heel spring deflected past
+        ``touchdown_deflection_rad`` while the foot is within ``touchdown_detect_height_m`` of the
+        stance foot's height (leg kinematics), or the foot level with the stance foot (2 mm)."""
+        contact = obs.foot_contact
+        if contact is not None:
+            return bool(contact[0 if side == "left" else 1])
         other: cst.Side = "right" if side == "left" else "left"
         P = s.p_points_m  # on floats: the foot centres' heights (the same arithmetic as _foot_centre)
         h = 0.5 * (float(P[I_TOE[side], 2]) + float(P[I_HEEL[side], 2])) - 0.5 * (

@@ -480,6 +480,7 @@ class FusedTick:
             quat_pelvis_wxyz=o[54:58],
             omega_pelvis_in_pelvis_rad_s=o[58:61],
             v_pelvis_in_world_m_s=o[61:64],
+            foot_contact=est.contact.contact.copy(),
         )
 
 

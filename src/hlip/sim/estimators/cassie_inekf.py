@@ -136,7 +136,8 @@ class CassieEstimator:
 
     def observation(self, t_s: float, gyro_rad_s: FloatArray) -> Observation:
         """The estimate as an observation: the last chain solution's joints, the filter's pelvis
-        orientation, the IMU velocity moved to the pelvis origin (v_pelvis = v_imu - R (w x r_imu))."""
+        orientation, the IMU velocity moved to the pelvis origin (v_pelvis = v_imu - R (w x r_imu)) and
+        the contact detector's state (the controller's touchdown reads it)."""
         sol = self.chain.sol
         R = self.filter.R
         quat = np.zeros(4)
@@ -151,6 +152,7 @@ class CassieEstimator:
             quat_pelvis_wxyz=quat,
             omega_pelvis_in_pelvis_rad_s=omega,
             v_pelvis_in_world_m_s=v,
+            foot_contact=self.contact.contact.copy(),
         )
 
     def pelvis_position_m(self) -> FloatArray:
