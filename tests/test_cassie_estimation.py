@@ -69,22 +69,21 @@ def test_noisy_walk_with_the_estimator_in_the_loop() -> None:
 
 @pytest.mark.slow
 def test_touchdown_on_uneven_ground() -> None:
-    """6 s walk over +-5 cm tiles (the controller on truth; the detector knows nothing of the
-    ground's height; 6 s keeps the suite short, docs/estimation.md has the 10 s figures), the
-    momentum-observer detector (the default ``estimator.contact.method``): every step detected
-    within 5 ms of MuJoCo's first foot contact and none before it, none missed, no touchdown in a
-    true swing phase (the issue's acceptance, over these 6 s); the velocity estimate within
-    0.05 m/s rms. Measured (main ab7adb3's controller, this detector with the stop-free fit and the
-    contact confidence, replayed on the run's recording): 11 of 11 within 5 ms (2.0-4.5 ms), 0 in
-    a swing, 6 unpaired (all re-touchdowns inside a stance after a bounce: the foot leaves the
-    ground); over the 10 s run 0.0103 m/s (main's estimator 0.0141). The 10 s run is not the test:
-    the truth-fed controller falls at 9.17 s on these tiles (docs/estimation.md)."""
-    walk = WalkConfig(sagittal="p1", coronal="p2", velocity=(0.2, 0.0), duration=6.0, stop_on_fall=True)
-    rep = evaluate(EstimationEval(walk=walk, terrain=TerrainConfig()))
+    """10 s walk over +-5 cm tiles (tile seed 0) with the estimator in the loop (noisy sensors, the
+    momentum-observer detector, the default ``estimator.contact.method``; the controller's domain
+    switch reads the detector's contact through the observation, and neither knows the ground's
+    height): no fall, every step detected within 5 ms of MuJoCo's first foot contact and none before
+    it, none missed, no touchdown in a true swing phase (the issue's acceptance on this seed); the
+    velocity estimate within 0.05 m/s rms. Measured (branch tiles5): 23 of 23 within 5 ms (1.5-4.0
+    ms), 0 in a swing, 0.0060 m/s. Tile seeds 1 and 3 still fall in the loop (docs/estimation.md,
+    *Touchdown on the tiles*): not asserted."""
+    walk = WalkConfig(sagittal="p1", coronal="p2", velocity=(0.2, 0.0), duration=10.0, stop_on_fall=True)
+    rep = evaluate(EstimationEval(walk=walk, terrain=TerrainConfig(), closed_loop=True))
     assert not rep.fell
     assert rep.velocity_rms_error_m_s <= 0.05
     assert rep.config["estimator"]["contact"]["method"] == "momentum"
     _check_touchdowns(rep.touchdown, 1.0, 0, min_delay_ms=0.0)
+    assert rep.touchdown["steps"] >= 20
     assert rep.touchdown["false_in_swing"] == 0, rep.touchdown
 
 
