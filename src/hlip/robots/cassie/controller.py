@@ -6,9 +6,11 @@ in both planes; the commanded velocity ramps from (0, 0) (stepping in place) to 
 ``command_time_s`` (or, with ``command_phase``, from a lift-off of a given leg:
 :mod:`hlip.robots.cassie.command`).
 
-Domains (the robot's own detection, no contact lists): SSP -> DSP when the swing leg's heel spring
-deflects past ``touchdown_deflection_rad`` after ``min_ssp_fraction`` of T_SSP (or at a timeout);
-DSP -> SSP after T_DSP, with the leading leg as the new stance leg.
+Domains (no contact lists, no ground height): SSP -> DSP when the observation's contact estimate
+(``Observation.foot_contact``: the estimator's contact detector, or the truth estimator's MuJoCo
+contacts) has the swing foot down after ``min_ssp_fraction`` of T_SSP, or at the timeout (the swing
+reaching ``wbc.domain.reach_depth_m`` below the stance foot); DSP -> SSP after T_DSP, with the
+leading leg as the new stance leg.
 
 Size: about 830 lines, over the ~600 guideline: the one controller class, whose per-domain targets are
 one compiled call each (the level hip of leg_target="height" included) plus the Python overrides of
