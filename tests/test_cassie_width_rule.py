@@ -69,6 +69,10 @@ def _walk(sagittal: str, coronal: str, vy: float):
     # default since) sP2-cP1 gives (0, +0.245) / (0, -0.280): mirrored 0.035 apart (docs/cassie.md)
     # and with the T_SSP horizon of the compensation (touchdown_time="auto", the default then)
     cfg = set_dotted(cfg, "planner.gait.touchdown_time", "auto")
+    # and with the flat-ground touchdown rule (the domain switch of then; with the contact detector's
+    # switch, 2-3 ms later SSPs, sP1-cP2 gives (-0.028, 0.242) / (0.004, -0.270) at these old
+    # settings, and (0.007, 0.328) / (-0.005, -0.317) at the defaults: docs/estimation.md)
+    cfg = set_dotted(cfg, "wbc.domain.touchdown_source", "flat-ground")
     return run_walk(set_dotted(cfg, "planner.gait.leg_target", "length"))
 
 

@@ -9,7 +9,7 @@ The observation holds only what Cassie senses or what an on-board estimator prov
 * the IMU: pelvis orientation quaternion and body-frame angular rates (the model's IMU sensors);
 * the pelvis linear velocity in the world frame (an estimator's output; taken from the simulator);
 * the foot contact estimate (an estimator's output: the InEKF's contact detector, from the measured
-  joints and torques, no ground height; the truth estimator's is MuJoCo's foot contacts), which the
+  joints and torques, no ground height; the truth estimator's samples carry none), which the
   controller's domain switch reads (``CassieController._touchdown``).
 
 It does not hold the pelvis position, contact lists or contact forces: the controller works in a
@@ -41,8 +41,9 @@ class Observation:
         omega_pelvis_in_pelvis_rad_s: Pelvis angular velocity in the pelvis frame (IMU gyro) [rad/s].
         v_pelvis_in_world_m_s: Pelvis linear velocity in the world frame (estimator) [m/s].
         foot_contact: (2,) bool, left and right foot in contact (the estimator's contact estimate);
-            None where the sample carries none (a hand-built sample: the controller then falls back
-            to its flat-ground rule, ``CassieController._touchdown``).
+            None where the sample carries none (the backend's, i.e. the truth estimator's, and
+            hand-built samples: the controller then uses its flat-ground rule,
+            ``CassieController._touchdown``).
     """
 
     t_s: float

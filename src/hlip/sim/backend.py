@@ -55,8 +55,6 @@ class MujocoBackend:
         self._adr_quat = model.sensor_adr[model.sensor(cst.SENSOR_PELVIS_QUAT).id]
         self._adr_gyro = model.sensor_adr[model.sensor(cst.SENSOR_PELVIS_GYRO).id]
         self._foot_geoms = [cst.foot_collision_geom(model, s) for s in cst.SIDES]
-        # the world body's geoms (floor, terrain): a foot touching one is in contact (truth)
-        self._world_geoms = frozenset(int(g) for g in np.flatnonzero(np.asarray(model.geom_bodyid) == 0))
         self.n_substeps = 1
         self._jac_com = np.zeros((3, model.nv))
         # views of the MjData arrays read every tick (an attribute access builds a new view, ~0.5
@@ -95,23 +93,7 @@ class MujocoBackend:
             quat_pelvis_wxyz=quat,
             omega_pelvis_in_pelvis_rad_s=self._gyro.copy(),
             v_pelvis_in_world_m_s=self._v_pelvis.copy(),
-            foot_contact=self.foot_contact(),
         )
-
-    def foot_contact(self) -> NDArray[np.bool_]:
-        """(2,) left and right foot capsule touching the floor or terrain in MuJoCo's contacts of the
-        last step (simulator truth: the truth estimator's contact estimate, no ground height)."""
-        out = np.zeros(2, dtype=bool)
-        d = self.data
-        if d.ncon:
-            left, right = self._foot_geoms
-            world = self._world_geoms
-            for a, b in d.contact.geom.tolist():
-                if (a == left and b in world) or (b == left and a in world):
-                    out[0] = True
-                elif (a == right and b in world) or (b == right and a in world):
-                    out[1] = True
-        return out
 
     # Ground truth for logging (never passed to the controller).
     def com_in_world_m(self) -> FloatArray:

@@ -45,14 +45,19 @@ class SolverConfig:
 class DomainConfig:
     """Domain switching (the robot's own detection, no contact lists, no ground height).
 
-    SSP -> DSP when the observation's contact estimate has the swing foot down (the estimator's
-    contact detector; ``CassieController._touchdown``) after ``min_ssp_fraction`` of T_SSP, or at the
+    SSP -> DSP when the swing foot is down (``touchdown_source``, ``CassieController._touchdown``)
+    after ``min_ssp_fraction`` of T_SSP, or at the
     timeout: the later of ``max_ssp_fraction`` T_SSP and the end of the reach, T_SSP plus the time the
     swing's late descent (``planner.gait.late_descent_m_s``, past T_SSP) takes to bring the foot
     target ``reach_depth_m`` below the stance foot (a step down that deep is still met by the foot:
-    the +-5 cm tiles have drops of up to 0.10 m). ``touchdown_deflection_rad`` and
-    ``touchdown_detect_height_m``: the flat-ground fallback rule of an observation without a contact
-    estimate (a hand-built sample).
+    the +-5 cm tiles have drops of up to 0.10 m).
+
+    ``touchdown_source``: "estimate" (default): the observation's contact estimate
+    (``Observation.foot_contact``, the InEKF estimator's contact detector: no ground height) where
+    the sample carries one, else the flat-ground rule; "flat-ground": that rule always. The
+    flat-ground rule (the truth estimator's, whose samples carry no contact estimate): the heel spring
+    past ``touchdown_deflection_rad`` while the swing foot is within ``touchdown_detect_height_m`` of
+    the stance foot's height, or the foot level with it (2 mm).
     """
 
     touchdown_deflection_rad: float = 0.01
@@ -60,8 +65,11 @@ class DomainConfig:
     min_ssp_fraction: float = 0.75
     max_ssp_fraction: float = 1.4
     reach_depth_m: float = 0.12
+    touchdown_source: Literal["estimate", "flat-ground"] = "estimate"
 
     def __post_init__(self) -> None:
+        if self.touchdown_source not in ("estimate", "flat-ground"):
+            raise InvalidParameter("touchdown_source", self.touchdown_source, "'estimate' or 'flat-ground'")
         if not (0.0 < self.min_ssp_fraction <= self.max_ssp_fraction):
             raise InvalidParameter(
                 "min_ssp_fraction",

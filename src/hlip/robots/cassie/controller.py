@@ -6,11 +6,12 @@ in both planes; the commanded velocity ramps from (0, 0) (stepping in place) to 
 ``command_time_s`` (or, with ``command_phase``, from a lift-off of a given leg:
 :mod:`hlip.robots.cassie.command`).
 
-Domains (no contact lists, no ground height): SSP -> DSP when the observation's contact estimate
-(``Observation.foot_contact``: the estimator's contact detector, or the truth estimator's MuJoCo
-contacts) has the swing foot down after ``min_ssp_fraction`` of T_SSP, or at the timeout (the swing
-reaching ``wbc.domain.reach_depth_m`` below the stance foot); DSP -> SSP after T_DSP, with the
-leading leg as the new stance leg.
+Domains (no contact lists): SSP -> DSP when the observation's contact estimate
+(``Observation.foot_contact``: the InEKF estimator's contact detector, no ground height) has the
+swing foot down after ``min_ssp_fraction`` of T_SSP (the truth estimator's samples carry none: the
+flat-ground rule, ``_touchdown``), or at the timeout (the swing reaching
+``wbc.domain.reach_depth_m`` below the stance foot); DSP -> SSP after T_DSP, with the leading leg
+as the new stance leg.
 
 Size: about 830 lines, over the ~600 guideline: the one controller class, whose per-domain targets are
 one compiled call each (the level hip of leg_target="height" included) plus the Python overrides of
@@ -331,14 +332,15 @@ class CassieController:
         return 0.5 * (s.p_points_m[I_TOE[side]] + s.p_points_m[I_HEEL[side]])
 
     def _touchdown(self, obs: Observation, s: KinematicState, side: cst.Side) -> bool:
-        """Touchdown of ``side``'s foot: the observation's contact estimate (``obs.foot_contact``:
-        the InEKF estimator's contact detector, from the measured joints and torques, or the truth
-        estimator's MuJoCo contacts), which assumes no ground height. A sample without one (built
-        by hand) falls back to the flat-ground rule: the heel spring deflected past
-        ``touchdown_deflection_rad`` while the foot is within ``touchdown_detect_height_m`` of the
-        stance foot's height (leg kinematics), or the foot level with the stance foot (2 mm)."""
+        """Touchdown of ``side``'s foot (``wbc.domain.touchdown_source``): with "estimate" the
+        observation's contact estimate (``obs.foot_contact``: the InEKF estimator's contact detector,
+        from the measured joints and torques, no ground height) where the sample carries one;
+        otherwise (the truth estimator's samples, or "flat-ground") the flat-ground rule: the heel
+        spring deflected past ``touchdown_deflection_rad`` while the foot is within
+        ``touchdown_detect_height_m`` of the stance foot's height (leg kinematics), or the foot level
+        with the stance foot (2 mm)."""
         contact = obs.foot_contact
-        if contact is not None:
+        if contact is not None and self.cfg.wbc.domain.touchdown_source == "estimate":
             return bool(contact[0 if side == "left" else 1])
         other: cst.Side = "right" if side == "left" else "left"
         P = s.p_points_m  # on floats: the foot centres' heights (the same arithmetic as _foot_centre)
