@@ -60,18 +60,22 @@ def test_domain_labels() -> None:
 
 
 def test_reach_extends_the_timeout_past_max_ssp_fraction() -> None:
-    """With ``reach_s`` the SSP lasts up to T_SSP + reach_s when that is later than max_ssp_fraction
-    T_SSP (the swing keeps reaching down for a lower ground), and a touchdown ends it as before."""
+    """With ``reach_s`` and ``reaching`` (a contact estimate) the SSP lasts up to T_SSP + reach_s when
+    that is later than max_ssp_fraction T_SSP (the swing keeps reaching down for a lower ground);
+    without ``reaching`` the timeout stays max_ssp_fraction T_SSP."""
     cfg = DomainConfig(min_ssp_fraction=0.75, max_ssp_fraction=1.5)
     m = DomainMachine(cfg, T_SSP, T_DSP, 1.0, reach_s=0.3)
-    assert m.timeout_s == pytest.approx(T_SSP + 0.3)
+    assert m.reach_timeout_s == pytest.approx(T_SSP + 0.3) and m.timeout_s == pytest.approx(1.5 * T_SSP)
     m.update(1.0, lambda: False)
-    assert m.update(1.0 + 1.5 * T_SSP + 0.01, lambda: False) is None  # past the old timeout
-    assert m.update(1.0 + T_SSP + 0.3 - 1e-6, lambda: False) is None
-    sw = m.update(1.0 + T_SSP + 0.3, lambda: False)
+    assert m.update(1.0 + 1.5 * T_SSP + 0.01, lambda: False, True) is None  # past the old timeout
+    assert m.update(1.0 + T_SSP + 0.3 - 1e-6, lambda: False, True) is None
+    sw = m.update(1.0 + T_SSP + 0.3, lambda: False, True)
     assert sw is not None and sw.kind is SwitchKind.TOUCHDOWN
+    n = DomainMachine(cfg, T_SSP, T_DSP, 1.0, reach_s=0.3)
+    n.update(1.0, lambda: False)
+    assert n.update(1.0 + 1.5 * T_SSP, lambda: False) is not None  # not reaching: the old timeout
     # a short reach leaves max_ssp_fraction in charge
-    assert DomainMachine(cfg, T_SSP, T_DSP, 1.0, reach_s=0.05).timeout_s == pytest.approx(1.5 * T_SSP)
+    assert DomainMachine(cfg, T_SSP, T_DSP, 1.0, reach_s=0.05).reach_timeout_s == pytest.approx(1.5 * T_SSP)
 
 
 def test_reach_depth_is_validated() -> None:

@@ -46,11 +46,12 @@ class DomainConfig:
     """Domain switching (the robot's own detection, no contact lists, no ground height).
 
     SSP -> DSP when the swing foot is down (``touchdown_source``, ``CassieController._touchdown``)
-    after ``min_ssp_fraction`` of T_SSP, or at the
-    timeout: the later of ``max_ssp_fraction`` T_SSP and the end of the reach, T_SSP plus the time the
-    swing's late descent (``planner.gait.late_descent_m_s``, past T_SSP) takes to bring the foot
-    target ``reach_depth_m`` below the stance foot (a step down that deep is still met by the foot:
-    the +-5 cm tiles have drops of up to 0.10 m).
+    after ``min_ssp_fraction`` of T_SSP, or at the timeout, ``max_ssp_fraction`` T_SSP; while the
+    touchdown is a contact estimate's, the later of that and the end of the reach: T_SSP plus the
+    time the swing's late descent (``planner.gait.late_descent_m_s``, past T_SSP) takes to bring the
+    foot target ``reach_depth_m`` below the stance foot (a step down that deep is still met by the
+    foot: the +-5 cm tiles have drops of up to 0.10 m). The flat-ground rule keeps the shorter
+    timeout: it does not fire on a foot landed above the stance foot, which a reach would push on.
 
     ``touchdown_source``: "estimate" (default): the observation's contact estimate
     (``Observation.foot_contact``, the InEKF estimator's contact detector: no ground height) where

@@ -5,9 +5,10 @@ SSP is old enough); the machine keeps the domain, the stance leg and the domain'
 (seed Sec. II: SSP of T_SSP, DSP of T_DSP, the leading leg becomes the stance leg).
 
 * STAND -> SSP (left stance) at ``stand_time_s``;
-* SSP -> DSP at touchdown after ``min_ssp_fraction`` of T_SSP, or at the timeout: the later of
-  ``max_ssp_fraction`` T_SSP and T_SSP + ``reach_s`` (the swing's reach past T_SSP, given by the
-  robot: the time its late descent takes to reach ``reach_depth_m`` below the stance foot);
+* SSP -> DSP at touchdown after ``min_ssp_fraction`` of T_SSP, or at the timeout: ``max_ssp_fraction``
+  T_SSP, or, while the robot's touchdown comes from a contact estimate (``update``'s ``reaching``),
+  the later of that and T_SSP + ``reach_s`` (the swing's reach past T_SSP, given by the robot: the
+  time its late descent takes to reach ``reach_depth_m`` below the stance foot);
 * DSP -> SSP after T_DSP, the other leg in stance.
 """
 
@@ -58,14 +59,20 @@ class DomainMachine:
     ) -> None:
         self.cfg = config
         self.t_ssp_s, self.t_dsp_s, self.stand_time_s = t_ssp_s, t_dsp_s, stand_time_s
-        self.timeout_s = max(config.max_ssp_fraction * t_ssp_s, t_ssp_s + reach_s)  # longest SSP [s]
+        self.timeout_s = config.max_ssp_fraction * t_ssp_s  # longest SSP [s]
+        self.reach_timeout_s = max(self.timeout_s, t_ssp_s + reach_s)  # ... while reaching [s]
         self.domain = Domain.STAND
         self.stance = Stance.LEFT
         self.t_domain = 0.0  # start of the current domain [s]
         self.last_ssp_s = t_ssp_s  # duration of the last completed SSP [s]
 
-    def update(self, t: float, swing_touched_down: Callable[[], bool]) -> Switch | None:
-        """Advance to time ``t`` [s]; returns the switch that happened (None: none)."""
+    def update(
+        self, t: float, swing_touched_down: Callable[[], bool], reaching: bool = False
+    ) -> Switch | None:
+        """Advance to time ``t`` [s]; returns the switch that happened (None: none). ``reaching``:
+        the touchdown comes from a contact estimate, so the swing reaches on past T_SSP until it
+        (the timeout ``reach_timeout_s``); without one (a rule on the foot's height) a reach would
+        push a landed foot into the ground, so the timeout is ``timeout_s``."""
         if self.domain == Domain.STAND:
             if t < self.stand_time_s:
                 return None
@@ -73,7 +80,8 @@ class DomainMachine:
         ts = t - self.t_domain
         if self.domain == Domain.SSP:
             c = self.cfg
-            if (ts >= c.min_ssp_fraction * self.t_ssp_s and swing_touched_down()) or ts >= self.timeout_s:
+            timeout = self.reach_timeout_s if reaching else self.timeout_s
+            if (ts >= c.min_ssp_fraction * self.t_ssp_s and swing_touched_down()) or ts >= timeout:
                 self.domain, self.last_ssp_s, self.t_domain = Domain.DSP, ts, t
                 return Switch(SwitchKind.TOUCHDOWN, t, self.stance, ts)
             return None

@@ -364,7 +364,9 @@ class CassieController:
             self.commanded = True  # the velocity command is active (ramping, see commanded_velocity)
         # ---- domain switching (hlip.wbc.domain), then what each switch means for the planner
         phases = self.phases
-        switch = phases.update(t, lambda: self._touchdown(obs, s, _side(phases.stance.other)))
+        # the reach's timeout while the touchdown is the contact estimate's (wbc.domain)
+        reaching = obs.foot_contact is not None and cfg.wbc.domain.touchdown_source == "estimate"
+        switch = phases.update(t, lambda: self._touchdown(obs, s, _side(phases.stance.other)), reaching)
         if switch is None:
             pass
         elif switch.kind is SwitchKind.FIRST_STEP:
