@@ -104,3 +104,68 @@ def test_the_loops_sense_path_is_the_update_path() -> None:
         assert np.array_equal(getattr(mon_f, f), getattr(mon_s, f)), f
     # the recorder's rows are the state they copy: the pelvis height column is qpos[:, 2]
     assert np.array_equal(log_f.pelvis_height, log_f.qpos[:, 2])
+
+
+def test_compiled_rows_equal_the_numpy_rows() -> None:
+    """The recorder's and the monitor's compiled rows (:func:`hlip.sim.rows.log_row`,
+    :func:`~hlip.sim.rows.monitor_row`) hold, bit for bit, what the numpy code they replace
+    computed: the COM velocity by the bindings' ``mj_jacSubtreeCom`` and ``np.dot``, the torques
+    and the scalar columns, the velocity error and the truth contacts by the Python loop over the
+    contact list (0.4 s from rest into stepping, noisy sensors: contacts change)."""
+    import mujoco
+
+    n = 800
+    model = load_model()
+    backend = MujocoBackend(model)
+    est = make_estimator(EstimatorConfig(name="inekf"), backend)
+    assert isinstance(est, InekfEstimator)
+    ctl = CassieController(model, ControllerConfig(stand_time_s=0.05, sway_time_s=0.05))
+    rec = WalkRecorder(model, backend, n)
+    mon = EstimationMonitor(model, backend.data, n)
+    d = backend.data
+    jac = np.zeros((3, model.nv))
+    cv, tau, scal = np.zeros((n, 3)), np.zeros((n, model.nu)), np.zeros((n, 8))
+    verr, truth = np.zeros((n, 3)), np.zeros((n, 2), bool)
+    world = set(np.flatnonzero(np.asarray(model.geom_bodyid) == 0).tolist())
+    feet = mon._feet
+
+    def on_tick(i: int, obs: Observation, cmd: Command, info: Any) -> None:
+        mujoco.mj_jacSubtreeCom(model, d, jac, 1)
+        cv[i] = jac @ d.qvel
+        tau[i] = cmd.torques_nm
+        qp = info.qp
+        scal[i] = (
+            d.time, info.tick_s, info.domain, -1 if info.stance is None else info.stance,
+            True if qp is None else qp.ok, 0.0 if qp is None else qp.delta,
+            0.0 if qp is None else qp.problem.V, False if qp is None else qp.clf_active,
+        )  # fmt: skip
+        rec.tick(i, obs, cmd, info)
+
+    def after_step(i: int, obs: Observation) -> bool:
+        assert est.core is not None
+        verr[i] = obs.v_pelvis_in_world_m_s - d.qvel[0:3]
+        for a, b in d.contact.geom.tolist():
+            for s, f in enumerate(feet):
+                truth[i, s] |= (a == f and b in world) or (b == f and a in world)
+        mon.record(est.core, obs)
+        return False
+
+    run_loop(backend, est, ctl, n, LoopHooks(on_tick, after_step))
+    log = rec.log(None, np.ones(model.nu), 1.0, None)  # type: ignore[arg-type]
+    assert np.array_equal(log.com_velocity, cv) and np.any(cv != 0.0)
+    assert np.array_equal(log.torques, tau) and np.any(tau != 0.0)
+    cols = (
+        log.t,
+        log.controller_s,
+        log.domain,
+        log.stance,
+        log.qp_ok,
+        log.qp_delta,
+        log.clf_value,
+        log.clf_active,
+    )
+    for j, col in enumerate(cols):
+        assert np.array_equal(col, scal[:, j].astype(col.dtype)), j
+    assert len(set(log.domain.tolist())) >= 2 and np.any(log.qp_delta != 0.0)
+    assert np.array_equal(mon.verr, verr) and np.array_equal(mon.truth_contact, truth)
+    assert truth.any() and not truth.all()

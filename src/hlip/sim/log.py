@@ -16,9 +16,10 @@ from numpy.typing import NDArray
 from hlip.config import config_hash, from_dict, to_dict
 from hlip.domain import Domain
 from hlip.robots.cassie.controller import TickInfo
+from hlip.robots.mujoco_native import addresses
 from hlip.robots.observation import Command, Observation
 from hlip.sim.backend import MujocoBackend
-from hlip.sim.rows import RowCopier
+from hlip.sim.rows import RowCopier, log_row
 from hlip.sim.walk_config import FALL_HEIGHT_M, WalkConfig
 
 __all__ = ["SATURATION_RATIO", "WalkLog", "WalkRecorder"]
@@ -261,41 +262,51 @@ class WalkRecorder:
         n_log = (n_ticks + log_every - 1) // log_every
         nq, nv, nu = model.nq, model.nv, model.nu
         self.backend, self.log_every, self.k = backend, log_every, 0
+        # the scalar columns as rows of three stacks (float, int8, bool): the compiled row
+        # (hlip.sim.rows.log_row) writes them by one index; the log's arrays are these rows
+        self._S = np.zeros((4, n_log))  # t, controller_s, qp_delta, clf_value
+        self._I = np.zeros((2, n_log), np.int8)  # domain, stance
+        self._B = np.zeros((2, n_log), bool)  # qp_ok, clf_active
+        self._s, self._i, self._b = np.zeros(4), np.zeros(2, np.int8), np.zeros(2, bool)
         self.rec: dict[str, Any] = {
-            "t": np.zeros(n_log),
+            "t": self._S[0],
             "qpos": np.zeros((n_log, nq)),
             "qvel": np.zeros((n_log, nv)),
             "torques": np.zeros((n_log, nu)),
-            "domain": np.zeros(n_log, np.int8),
-            "stance": np.zeros(n_log, np.int8),
+            "domain": self._I[0],
+            "stance": self._I[1],
             "com_position": np.zeros((n_log, 3)),
             "com_velocity": np.zeros((n_log, 3)),
             "pelvis_height": np.zeros(n_log),
-            "controller_s": np.zeros(n_log),
-            "qp_ok": np.zeros(n_log, bool),
-            "qp_delta": np.zeros(n_log),
-            "clf_value": np.zeros(n_log),
-            "clf_active": np.zeros(n_log, bool),
+            "controller_s": self._S[1],
+            "qp_ok": self._B[0],
+            "qp_delta": self._S[2],
+            "clf_value": self._S[3],
+            "clf_active": self._B[1],
         }
         self.steps: list[dict[str, Any]] = []
         self.failures: list[dict[str, Any]] = []
         d = backend.data  # views, taken once (an attribute access builds a new view)
         self._model, self._data = model, d
-        self._qpos, self._qvel, self._com = d.qpos, d.qvel, d.subtree_com[1]
+        self._qvel = d.qvel
         self._jac_com = np.zeros((3, nv))
-        r = self.rec  # the arrays themselves, bound once (tick writes one row of each)
-        self._t, self._q, self._v, self._tau = r["t"], r["qpos"], r["qvel"], r["torques"]
-        self._dom, self._st = r["domain"], r["stance"]
-        self._cp, self._cv = r["com_position"], r["com_velocity"]
-        self._h, self._ctl, self._ok = r["pelvis_height"], r["controller_s"], r["qp_ok"]
-        self._delta, self._V, self._active = r["qp_delta"], r["clf_value"], r["clf_active"]
+        self._jac_fn = int(addresses(("mj_jacSubtreeCom",))[0])
+        self._m_addr, self._d_addr = model._address, d._address
+        r = self.rec
+        self._tau, self._cv = r["torques"], r["com_velocity"]
         # the state's rows in one compiled copy (the same bytes as the numpy row assignments)
         self._rows = RowCopier(
-            [(d.qpos, self._q), (d.qvel, self._v), (self._com, self._cp), (d.qpos[2:3], self._h)]
+            [
+                (d.qpos, r["qpos"]),
+                (d.qvel, r["qvel"]),
+                (d.subtree_com[1], r["com_position"]),
+                (d.qpos[2:3], r["pelvis_height"]),
+            ]
         )
 
     def tick(self, i: int, obs: Observation, cmd: Command, info: TickInfo) -> None:
-        """Record tick ``i`` (after the controller, before the physics step)."""
+        """Record tick ``i`` (after the controller, before the physics step): one compiled call
+        (:func:`hlip.sim.rows.log_row`) writes the row."""
         if info.step_event is not None:
             self.steps.append(info.step_event)
         qp = info.qp
@@ -304,22 +315,37 @@ class WalkRecorder:
         if i % self.log_every:
             return
         k = self.k
-        self._rows.copy(k)  # qpos, qvel, COM position, pelvis height
-        self._t[k] = self._data.time
-        self._tau[k] = cmd.torques_nm
-        self._dom[k] = info.domain
-        self._st[k] = -1 if info.stance is None else info.stance
-        # ground-truth COM velocity (MujocoBackend.com_velocity_in_world_m_s), into the log's row
-        mujoco.mj_jacSubtreeCom(self._model, self._data, self._jac_com, 1)
-        np.dot(self._jac_com, self._qvel, out=self._cv[k])
-        self._ctl[k] = info.tick_s
+        if k >= self._rows.rows:
+            raise IndexError(f"WalkRecorder: row {k} outside [0, {self._rows.rows})")
+        s, ib, b = self._s, self._i, self._b
+        s[0], s[1] = self._data.time, info.tick_s
+        ib[0], ib[1] = info.domain, -1 if info.stance is None else info.stance
         if qp is not None:
-            self._ok[k] = qp.ok
-            self._delta[k] = qp.delta
-            self._V[k] = qp.problem.V
-            self._active[k] = qp.clf_active
-        else:
-            self._ok[k] = True  # the other columns keep their zeros
+            s[2], s[3] = qp.delta, qp.problem.V
+            b[0], b[1] = qp.ok, qp.clf_active
+        else:  # the other columns keep their zeros
+            s[2] = s[3] = 0.0
+            b[0], b[1] = True, False
+        # qpos, qvel, COM position, pelvis height; the ground-truth COM velocity
+        # (MujocoBackend.com_velocity_in_world_m_s: mj_jacSubtreeCom's J times qvel), the torques
+        log_row(
+            self._rows.table,
+            k,
+            self._jac_fn,
+            self._m_addr,
+            self._d_addr,
+            self._jac_com,
+            self._qvel,
+            self._cv,
+            cmd.torques_nm,
+            self._tau,
+            self._S,
+            s,
+            self._I,
+            ib,
+            self._B,
+            b,
+        )
         self.k = k + 1
 
     def log(

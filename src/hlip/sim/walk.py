@@ -21,6 +21,7 @@ from hlip.robots.cassie import tick_kernels
 from hlip.robots.cassie.controller import CassieController, ControllerConfig, TickInfo
 from hlip.robots.cassie.model import load_model, torque_limits_nm
 from hlip.robots.observation import Command, Observation
+from hlip.sim import rows as row_kernels
 from hlip.sim.backend import MujocoBackend
 from hlip.sim.estimators import InekfEstimator, make_estimator
 from hlip.sim.estimators import cassie_fused as fused_kernels
@@ -112,6 +113,7 @@ def run_walk(
             f"{robot_kernels.cache_dir() or 'numba cache'})"
         )
     warm_up(model)
+    row_kernels.warm_up()  # the log's and the monitor's compiled rows
     if config.estimator.name != "truth":  # its kernels compile (or load) outside the timed loop too
         fused = config.estimator.name == "inekf" and config.estimator.contact.method == "momentum"
         if notice is not None and fused and fused_kernels.cached_on_disk() is False:

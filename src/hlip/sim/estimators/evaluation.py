@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from hlip.robots.cassie import spec as cst
 from hlip.robots.observation import Observation
 from hlip.sim.estimators.cassie_inekf import CassieEstimator
-from hlip.sim.rows import RowCopier
+from hlip.sim.rows import RowCopier, monitor_row
 
 __all__ = ["EstimationMonitor", "match_touchdowns"]
 
@@ -39,7 +39,9 @@ class EstimationMonitor:
         self.model, self.data = model, data
         self._feet = [cst.foot_collision_geom(model, s) for s in cst.SIDES]
         # the world body's geoms: floor, terrain
-        self._world = frozenset(int(g) for g in np.flatnonzero(np.asarray(model.geom_bodyid) == 0))
+        self._world_mask = np.asarray(model.geom_bodyid) == 0
+        self._feet_ids = np.array(self._feet, dtype=np.int64)
+        self._no_contacts = np.zeros((0, 2), np.int32)
         self.verr = np.zeros((n, 3))
         self.yaw = np.zeros(n)
         self.perr = np.zeros(n)
@@ -84,18 +86,21 @@ class EstimationMonitor:
             self._bind(est)
         assert self._rows is not None
         self.t[i] = d.time
-        np.subtract(obs.v_pelvis_in_world_m_s, self._qvel0, out=self.verr[i])
-        self._rows.copy(i)  # pelvis quaternion and position, the filter's R and p, detected contacts
         if i == 0:
             self._r_imu[:] = est.r_imu  # the IMU's place in the pelvis: the estimator's constant
-        if d.ncon:
-            left, right = self._feet
-            world = self._world
-            for a, b in d.contact.geom.tolist():  # (ncon, 2) geom ids, as Python ints
-                if (a == left and b in world) or (b == left and a in world):
-                    self.truth_contact[i, 0] = True
-                if (a == right and b in world) or (b == right and a in world):
-                    self.truth_contact[i, 1] = True
+        # pelvis quaternion and position, the filter's R and p, detected contacts; the velocity
+        # error; the feet's contacts with the world body's geoms (floor, terrain) in the list
+        monitor_row(
+            self._rows.table,
+            i,
+            obs.v_pelvis_in_world_m_s,
+            self._qvel0,
+            self.verr,
+            d.contact.geom if d.ncon else self._no_contacts,
+            self._feet_ids,
+            self._world_mask,
+            self.truth_contact,
+        )
         self.k = i + 1
 
     def _finish(self) -> None:
