@@ -18,7 +18,15 @@ from hlip import numba_cache
 
 numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
 
-__all__ = ["propagate", "propagate_ws", "update", "update_ws", "workspace_size"]
+__all__ = [
+    "propagate",
+    "propagate_dense",
+    "propagate_ws",
+    "propagate_ws_dense",
+    "update",
+    "update_ws",
+    "workspace_size",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -44,6 +52,16 @@ def propagate(
     (:func:`propagate_ws` in a fresh workspace.)"""
     w = np.empty(workspace_size(P.shape[0], d.shape[0]))
     propagate_ws(R, v, p, d, active, P, gyro, accel, dt, g, sg2, sa2, sd2, w)
+
+
+@njit(cache=True)
+def propagate_dense(
+    R: FloatArray, v: FloatArray, p: FloatArray, d: FloatArray, active: NDArray[np.bool_], P: FloatArray,
+    gyro: FloatArray, accel: FloatArray, dt: float, g: FloatArray, sg2: float, sa2: float, sd2: float,
+) -> None:  # fmt: skip
+    """:func:`propagate` by :func:`propagate_ws_dense` (the reference arithmetic)."""
+    w = np.empty(workspace_size(P.shape[0], d.shape[0]))
+    propagate_ws_dense(R, v, p, d, active, P, gyro, accel, dt, g, sg2, sa2, sd2, w)
 
 
 @njit(cache=True)
@@ -147,7 +165,158 @@ def propagate_ws(
     gyro: FloatArray, accel: FloatArray, dt: float, g: FloatArray, sg2: float, sa2: float, sd2: float,
     w: FloatArray,
 ) -> None:  # fmt: skip
-    """:func:`propagate` in the workspace ``w`` (at least :func:`workspace_size` floats)."""
+    """:func:`propagate` in the workspace ``w`` (at least :func:`workspace_size` floats), the
+    covariance by ``Phi``'s structure (eq. 25): ``Phi`` is the identity but for its velocity rows
+    (``[g]x dt`` on the orientation columns) and position rows (``0.5 dt^2 [g]x``, ``dt I`` on the
+    velocity's), so ``Phi P Phi^T`` and ``Phi G`` are row / column operations on those six rows
+    and columns, and ``(Phi G) Qc (Phi G)^T`` sums only the noise columns a pair of rows shares
+    (the gyro's: all rows; the accelerometer's: velocity and position rows; a foot's: its own
+    rows). The same sums as :func:`propagate_ws_dense`'s dense products in another order: equal
+    to rounding (``tests/test_inekf_structured.py``: <= 1e-9 on a recorded run)."""
+    n = P.shape[0]
+    nf = d.shape[0]
+    nq = 6 + 3 * nf
+    o = 0
+    gx, o = _take2(w, o, 3, 3)
+    s3, o = _take2(w, o, 3, 3)
+    vR, o = _take2(w, o, 3, 3)
+    pR, o = _take2(w, o, 3, 3)
+    dR, o = _take2(w, o, 3, 3)
+    k, o = _take2(w, o, 3, 3)
+    k2, o = _take2(w, o, 3, 3)
+    Jx, o = _take2(w, o, 3, 3)
+    RR, o = _take2(w, o, 3, 3)
+    phi, o = _take2(w, o, n, n)
+    T1, o = _take2(w, o, n, n)
+    T2, o = _take2(w, o, n, n)
+    T3, o = _take2(w, o, n, n)
+    Pn, o = _take2(w, o, n, n)
+    G, o = _take2(w, o, n, nq)
+    PG, o = _take2(w, o, n, nq)
+    PGq, o = _take2(w, o, n, nq)
+    qc, o = _take(w, o, nq)
+    acc, o = _take(w, o, 3)
+    ph, o = _take(w, o, 3)
+    _skew_into(g, gx)
+    for i in range(n):
+        for j in range(n):
+            phi[i, j] = 1.0 if i == j else 0.0
+        for j in range(nq):
+            G[i, j] = 0.0
+    for i in range(3):
+        for j in range(3):
+            phi[3 + i, j] = gx[i, j] * dt
+            phi[6 + i, j] = 0.5 * dt * dt * gx[i, j]
+        phi[6 + i, 3 + i] = dt
+    _skew_into(v, s3)
+    np.dot(s3, R, vR)
+    _skew_into(p, s3)
+    np.dot(s3, R, pR)
+    for i in range(3):
+        for j in range(3):
+            G[i, j] = R[i, j]
+            G[3 + i, j] = vR[i, j]
+            G[3 + i, 3 + j] = R[i, j]
+            G[6 + i, j] = pR[i, j]
+    for f in range(nf):
+        if active[f]:
+            _skew_into(d[f], s3)
+            np.dot(s3, R, dR)
+            for i in range(3):
+                for j in range(3):
+                    G[9 + 3 * f + i, j] = dR[i, j]
+                    G[9 + 3 * f + i, 6 + 3 * f + j] = R[i, j]
+    for i in range(3):
+        qc[i] = sg2
+        qc[3 + i] = sa2
+    for i in range(3 * nf):
+        qc[6 + i] = sd2
+    # A = phi[3:6, 0:3], B = phi[6:9, 0:3]; T1 = Phi P, PG = Phi G (rows 3..8 change)
+    for c in range(n):
+        for i in range(n):
+            T1[i, c] = P[i, c]
+    for c in range(nq):
+        for i in range(n):
+            PG[i, c] = G[i, c]
+    for i in range(3):
+        for c in range(n):
+            T1[3 + i, c] = (
+                P[3 + i, c] + phi[3 + i, 0] * P[0, c] + phi[3 + i, 1] * P[1, c] + phi[3 + i, 2] * P[2, c]
+            )
+            T1[6 + i, c] = (
+                P[6 + i, c]
+                + dt * P[3 + i, c]
+                + phi[6 + i, 0] * P[0, c]
+                + phi[6 + i, 1] * P[1, c]
+                + phi[6 + i, 2] * P[2, c]
+            )
+        for c in range(nq):
+            PG[3 + i, c] = (
+                G[3 + i, c] + phi[3 + i, 0] * G[0, c] + phi[3 + i, 1] * G[1, c] + phi[3 + i, 2] * G[2, c]
+            )
+            PG[6 + i, c] = (
+                G[6 + i, c]
+                + dt * G[3 + i, c]
+                + phi[6 + i, 0] * G[0, c]
+                + phi[6 + i, 1] * G[1, c]
+                + phi[6 + i, 2] * G[2, c]
+            )
+    # T2 = T1 Phi^T (columns 3..8 change)
+    for r in range(n):
+        for c in range(n):
+            T2[r, c] = T1[r, c]
+        for i in range(3):
+            T2[r, 3 + i] = (
+                T1[r, 3 + i] + phi[3 + i, 0] * T1[r, 0] + phi[3 + i, 1] * T1[r, 1] + phi[3 + i, 2] * T1[r, 2]
+            )
+            T2[r, 6 + i] = (
+                T1[r, 6 + i] + dt * T1[r, 3 + i]
+                + phi[6 + i, 0] * T1[r, 0] + phi[6 + i, 1] * T1[r, 1] + phi[6 + i, 2] * T1[r, 2]
+            )  # fmt: skip
+    # T3 = (Phi G) Qc (Phi G)^T over the noise columns each pair of rows shares
+    for j in range(nq):
+        for r in range(n):
+            PGq[r, j] = PG[r, j] * qc[j]
+    for r in range(n):
+        for c in range(n):
+            T3[r, c] = PGq[r, 0] * PG[c, 0] + PGq[r, 1] * PG[c, 1] + PGq[r, 2] * PG[c, 2]
+    for r in range(3, 9):
+        for c in range(3, 9):
+            T3[r, c] += PGq[r, 3] * PG[c, 3] + PGq[r, 4] * PG[c, 4] + PGq[r, 5] * PG[c, 5]
+    for f in range(nf):
+        o3 = 9 + 3 * f
+        k3 = 6 + 3 * f
+        for r in range(o3, o3 + 3):
+            for c in range(o3, o3 + 3):
+                T3[r, c] += (
+                    PGq[r, k3] * PG[c, k3] + PGq[r, k3 + 1] * PG[c, k3 + 1] + PGq[r, k3 + 2] * PG[c, k3 + 2]
+                )
+    for i in range(n):
+        for j in range(n):
+            Pn[i, j] = T2[i, j] + T3[i, j] * dt
+    _store_covariance_into(P, Pn, active)
+    np.dot(R, accel, acc)
+    for i in range(3):
+        acc[i] = acc[i] + g[i]
+    for i in range(3):
+        p[i] += v[i] * dt + 0.5 * dt * dt * acc[i]
+        v[i] += acc[i] * dt
+    for i in range(3):
+        ph[i] = gyro[i] * dt
+    _exp_so3_into(ph, dR, Jx, k, k2)
+    np.dot(R, dR, RR)
+    R[:, :] = RR
+
+
+@njit(cache=True)
+def propagate_ws_dense(
+    R: FloatArray, v: FloatArray, p: FloatArray, d: FloatArray, active: NDArray[np.bool_], P: FloatArray,
+    gyro: FloatArray, accel: FloatArray, dt: float, g: FloatArray, sg2: float, sa2: float, sd2: float,
+    w: FloatArray,
+) -> None:  # fmt: skip
+    """:func:`propagate_ws` by dense products (``Phi P Phi^T``, ``Phi G``, ``(Phi G) Qc (Phi
+    G)^T``: BLAS on the full matrices): the arithmetic before the structured one, kept as its
+    reference (``tests/test_inekf_structured.py``)."""
     n = P.shape[0]
     nf = d.shape[0]
     nq = 6 + 3 * nf
