@@ -57,7 +57,7 @@ def _fields(est: CassieEstimator, obs: Any) -> dict[str, Any]:
     return {
         "q": obs.q_joints_rad, "qd": obs.qd_joints_rad_s, "quat": obs.quat_pelvis_wxyz,
         "v": obs.v_pelvis_in_world_m_s, "R": f.R, "p": f.p, "d": f.d, "P": f.P,
-        "active": f.active, "contact": est.contact.contact, "load": est.contact.load_n,  # type: ignore[union-attr]
+        "active": f.active, "contact": est.contact.contact, "load": est.contact.load_n,
     }  # fmt: skip
 
 
