@@ -16,10 +16,9 @@ from numpy.typing import NDArray
 from hlip.config import config_hash, from_dict, to_dict
 from hlip.domain import Domain
 from hlip.robots.cassie.controller import TickInfo
-from hlip.robots.mujoco_native import addresses
 from hlip.robots.observation import Command, Observation
 from hlip.sim.backend import MujocoBackend
-from hlip.sim.rows import RowCopier, log_row
+from hlip.sim.rows import RowCopier, log_row, log_table
 from hlip.sim.walk_config import FALL_HEIGHT_M, WalkConfig
 
 __all__ = ["SATURATION_RATIO", "WalkLog", "WalkRecorder"]
@@ -267,7 +266,6 @@ class WalkRecorder:
         self._S = np.zeros((4, n_log))  # t, controller_s, qp_delta, clf_value
         self._I = np.zeros((2, n_log), np.int8)  # domain, stance
         self._B = np.zeros((2, n_log), bool)  # qp_ok, clf_active
-        self._s, self._i, self._b = np.zeros(4), np.zeros(2, np.int8), np.zeros(2, bool)
         self.rec: dict[str, Any] = {
             "t": self._S[0],
             "qpos": np.zeros((n_log, nq)),
@@ -290,10 +288,11 @@ class WalkRecorder:
         self._model, self._data = model, d
         self._qvel = d.qvel
         self._jac_com = np.zeros((3, nv))
-        self._jac_fn = int(addresses(("mj_jacSubtreeCom",))[0])
-        self._m_addr, self._d_addr = model._address, d._address
         r = self.rec
-        self._tau, self._cv = r["torques"], r["com_velocity"]
+        self._s8 = np.zeros(8)  # this tick's scalars (log_row's s)
+        self._table = log_table(
+            model, d, self._jac_com, r["com_velocity"], r["torques"], self._S, self._I, self._B, self._s8
+        )
         # the state's rows in one compiled copy (the same bytes as the numpy row assignments)
         self._rows = RowCopier(
             [
@@ -317,35 +316,16 @@ class WalkRecorder:
         k = self.k
         if k >= self._rows.rows:
             raise IndexError(f"WalkRecorder: row {k} outside [0, {self._rows.rows})")
-        s, ib, b = self._s, self._i, self._b
+        s = self._s8  # t, controller_s, qp_delta, clf_value, domain, stance, qp_ok, clf_active
         s[0], s[1] = self._data.time, info.tick_s
-        ib[0], ib[1] = info.domain, -1 if info.stance is None else info.stance
+        s[4], s[5] = info.domain, -1 if info.stance is None else info.stance
         if qp is not None:
-            s[2], s[3] = qp.delta, qp.problem.V
-            b[0], b[1] = qp.ok, qp.clf_active
+            s[2], s[3], s[6], s[7] = qp.delta, qp.problem.V, qp.ok, qp.clf_active
         else:  # the other columns keep their zeros
-            s[2] = s[3] = 0.0
-            b[0], b[1] = True, False
+            s[2], s[3], s[6], s[7] = 0.0, 0.0, 1.0, 0.0
         # qpos, qvel, COM position, pelvis height; the ground-truth COM velocity
         # (MujocoBackend.com_velocity_in_world_m_s: mj_jacSubtreeCom's J times qvel), the torques
-        log_row(
-            self._rows.table,
-            k,
-            self._jac_fn,
-            self._m_addr,
-            self._d_addr,
-            self._jac_com,
-            self._qvel,
-            self._cv,
-            cmd.torques_nm,
-            self._tau,
-            self._S,
-            s,
-            self._I,
-            ib,
-            self._B,
-            b,
-        )
+        log_row(self._rows.table, self._table, k, cmd.torques_nm)
         self.k = k + 1
 
     def log(

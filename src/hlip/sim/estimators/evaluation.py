@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from hlip.robots.cassie import spec as cst
 from hlip.robots.observation import Observation
 from hlip.sim.estimators.cassie_inekf import CassieEstimator
-from hlip.sim.rows import RowCopier, monitor_row
+from hlip.sim.rows import RowCopier, monitor_row, monitor_table
 
 __all__ = ["EstimationMonitor", "match_touchdowns"]
 
@@ -57,6 +57,9 @@ class EstimationMonitor:
         self._r_imu = np.zeros(3)
         self._qvel0 = data.qvel[0:3]  # views, taken once (data is the run's, never replaced)
         self._rows: RowCopier | None = None
+        self._table = monitor_table(
+            self._qvel0, self.verr, self._feet_ids, self._world_mask, self.truth_contact
+        )
         self._bound: tuple[Any, ...] = ()
 
     def _bind(self, est: CassieEstimator) -> None:
@@ -90,17 +93,8 @@ class EstimationMonitor:
             self._r_imu[:] = est.r_imu  # the IMU's place in the pelvis: the estimator's constant
         # pelvis quaternion and position, the filter's R and p, detected contacts; the velocity
         # error; the feet's contacts with the world body's geoms (floor, terrain) in the list
-        monitor_row(
-            self._rows.table,
-            i,
-            obs.v_pelvis_in_world_m_s,
-            self._qvel0,
-            self.verr,
-            d.contact.geom if d.ncon else self._no_contacts,
-            self._feet_ids,
-            self._world_mask,
-            self.truth_contact,
-        )
+        geom = d.contact.geom if d.ncon else self._no_contacts
+        monitor_row(self._rows.table, self._table, i, obs.v_pelvis_in_world_m_s, geom)
         self.k = i + 1
 
     def _finish(self) -> None:
