@@ -43,25 +43,42 @@ class SolverConfig:
 
 @dataclass(frozen=True)
 class DomainConfig:
-    """Domain switching (the robot's own detection, no contact lists).
+    """Domain switching (the robot's own detection, no contact lists, no ground height).
 
-    SSP -> DSP when the swing leg's heel spring deflects past ``touchdown_deflection_rad`` while the
-    swing foot is within ``touchdown_detect_height_m`` of the stance foot's height, after
-    ``min_ssp_fraction`` of T_SSP, or at ``max_ssp_fraction`` of T_SSP (a timeout).
+    SSP -> DSP when the swing foot is down (``touchdown_source``, ``CassieController._touchdown``)
+    after ``min_ssp_fraction`` of T_SSP, or at the timeout, ``max_ssp_fraction`` T_SSP; while the
+    touchdown is a contact estimate's, the later of that and the end of the reach: T_SSP plus the
+    time the swing's late descent (``planner.gait.late_descent_m_s``, past T_SSP) takes to bring the
+    foot target ``reach_depth_m`` below the stance foot (a step down that deep is still met by the
+    foot: the +-5 cm tiles have drops of up to 0.10 m). The flat-ground rule keeps the shorter
+    timeout: it does not fire on a foot landed above the stance foot, which a reach would push on.
+
+    ``touchdown_source``: "estimate" (default): the observation's contact estimate
+    (``Observation.foot_contact``, the InEKF estimator's contact detector: no ground height) where
+    the sample carries one, else the flat-ground rule; "flat-ground": that rule always. The
+    flat-ground rule (the truth estimator's, whose samples carry no contact estimate): the heel spring
+    past ``touchdown_deflection_rad`` while the swing foot is within ``touchdown_detect_height_m`` of
+    the stance foot's height, or the foot level with it (2 mm).
     """
 
     touchdown_deflection_rad: float = 0.01
     touchdown_detect_height_m: float = 0.02
     min_ssp_fraction: float = 0.75
     max_ssp_fraction: float = 1.4
+    reach_depth_m: float = 0.12
+    touchdown_source: Literal["estimate", "flat-ground"] = "estimate"
 
     def __post_init__(self) -> None:
+        if self.touchdown_source not in ("estimate", "flat-ground"):
+            raise InvalidParameter("touchdown_source", self.touchdown_source, "'estimate' or 'flat-ground'")
         if not (0.0 < self.min_ssp_fraction <= self.max_ssp_fraction):
             raise InvalidParameter(
                 "min_ssp_fraction",
                 self.min_ssp_fraction,
                 f"a number in (0, max_ssp_fraction = {self.max_ssp_fraction}]",
             )
+        if not (0.0 <= self.reach_depth_m <= 0.5):
+            raise InvalidParameter("reach_depth_m", self.reach_depth_m, "a number in [0, 0.5] m")
 
 
 @dataclass(frozen=True)

@@ -6,9 +6,12 @@ in both planes; the commanded velocity ramps from (0, 0) (stepping in place) to 
 ``command_time_s`` (or, with ``command_phase``, from a lift-off of a given leg:
 :mod:`hlip.robots.cassie.command`).
 
-Domains (the robot's own detection, no contact lists): SSP -> DSP when the swing leg's heel spring
-deflects past ``touchdown_deflection_rad`` after ``min_ssp_fraction`` of T_SSP (or at a timeout);
-DSP -> SSP after T_DSP, with the leading leg as the new stance leg.
+Domains (no contact lists): SSP -> DSP when the observation's contact estimate
+(``Observation.foot_contact``: the InEKF estimator's contact detector, no ground height) has the
+swing foot down after ``min_ssp_fraction`` of T_SSP (the truth estimator's samples carry none: the
+flat-ground rule, ``_touchdown``), or at the timeout (the swing reaching
+``wbc.domain.reach_depth_m`` below the stance foot); DSP -> SSP after T_DSP, with the leading leg
+as the new stance leg.
 
 Size: about 830 lines, over the ~600 guideline: the one controller class, whose per-domain targets are
 one compiled call each (the level hip of leg_target="height" included) plus the Python overrides of
@@ -222,7 +225,15 @@ class CassieController:
         self.commanded = False
         self._ramp_done = False
         gp0 = config.planner.gait
-        self.phases = DomainMachine(config.wbc.domain, gp0.t_ssp_s, gp0.t_dsp_s, config.stand_time_s)
+        # the swing reaches down past T_SSP at its late rate until touchdown (DomainConfig.reach_depth_m)
+        dc = config.wbc.domain
+        if gp0.swing_target == "foot-height":
+            depth, rate = dc.reach_depth_m + gp0.swing_touchdown_height_m, gp0.late_descent_m_s
+        else:  # the leg-length profile: reaching by extension past its touchdown value
+            depth, rate = dc.reach_depth_m - gp0.touchdown_extension_m, gp0.late_extension_m_s
+        reach_s = max(0.0, depth) / rate if rate > 0 else 0.0
+        self.phases = DomainMachine(dc, gp0.t_ssp_s, gp0.t_dsp_s, config.stand_time_s, reach_s)
+        self._switch_on_estimate = dc.touchdown_source == "estimate"  # (read every tick by step)
         if config.command_phase not in COMMAND_PHASES:
             raise InvalidParameter("command_phase", config.command_phase, "'any', 'swing-out' or 'swing-in'")
         self.phases.stance = self.first_stance
@@ -340,9 +351,16 @@ class CassieController:
         return 0.5 * (s.p_points_m[I_TOE[side]] + s.p_points_m[I_HEEL[side]])
 
     def _touchdown(self, obs: Observation, s: KinematicState, side: cst.Side) -> bool:
-        """Touchdown of ``side``'s foot as the robot detects it: the heel spring deflects past the
-        threshold while the foot is within ``touchdown_detect_height_m`` of the stance foot's height (leg
-        kinematics), or the foot is level with the stance foot."""
+        """Touchdown of ``side``'s foot (``wbc.domain.touchdown_source``): with "estimate" the
+        observation's contact estimate (``obs.foot_contact``: the InEKF estimator's contact detector,
+        from the measured joints and torques, no ground height) where the sample carries one;
+        otherwise (the truth estimator's samples, or "flat-ground") the flat-ground rule: the heel
+        spring deflected past ``touchdown_deflection_rad`` while the foot is within
+        ``touchdown_detect_height_m`` of the stance foot's height (leg kinematics), or the foot level
+        with the stance foot (2 mm)."""
+        contact = obs.foot_contact
+        if contact is not None and self._switch_on_estimate:
+            return bool(contact[0 if side == "left" else 1])
         other: cst.Side = "right" if side == "left" else "left"
         P = s.p_points_m  # on floats: the foot centres' heights (the same arithmetic as _foot_centre)
         h = 0.5 * (float(P[I_TOE[side], 2]) + float(P[I_HEEL[side], 2])) - 0.5 * (
@@ -364,7 +382,9 @@ class CassieController:
         # ---- domain switching (hlip.wbc.domain), then what each switch means for the planner
         phases = self.phases
         self._td_obs, self._td_state = obs, s  # (read by _swing_touched_down, the machine's callable)
-        switch = phases.update(t, self._swing_touched_down)
+        # the reach's timeout while the touchdown is the contact estimate's (wbc.domain)
+        reaching = self._switch_on_estimate and obs.foot_contact is not None
+        switch = phases.update(t, self._swing_touched_down, reaching)
         event = None if switch is None else self._on_switch(switch, s, t)
         # ---- outputs, targets, rows and the QP: one compiled call (the fused tick) or the reference
         domain = phases.domain

@@ -484,8 +484,11 @@ class FusedTick:
         sol = self._sol
         sol.residual_m, sol.iterations = float(self._fstate[0]), int(self._state[_S_ITER])
         o = self._out.copy()
-        # Observation(t_s, q_joints_rad, qd_joints_rad_s, quat_pelvis_wxyz, omega, v): positional
-        return Observation(t_s, o[0:28], o[28:54], o[54:58], o[58:61], o[61:64])
+        # Observation(t_s, q_joints_rad, qd_joints_rad_s, quat_pelvis_wxyz, omega, v, foot_contact):
+        # positional; the contact detector's state is the controller's touchdown estimate
+        return Observation(
+            t_s, o[0:28], o[28:54], o[54:58], o[58:61], o[61:64], self.est.contact.contact.copy()
+        )
 
 
 def cached_on_disk() -> bool | None:
