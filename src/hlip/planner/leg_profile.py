@@ -39,6 +39,12 @@ class AslipMapping:
         dsp: "gait" (both DSP legs follow the aSLIP DSP trailing / leading legs) or "constant" (the
             trailing leg holds the SSP stance leg's mapped end value, the leading leg the mapped start
             value of the next SSP stance leg: continuous with the SSP targets, no DSP length change).
+        dsp_lead: "profile" (the DSP leading leg follows the profile from its start) or "touchdown"
+            (the profile plus its offset at touchdown, ``L_meas - L_lead(0)`` taken through the level
+            hip's inverse ``L_p = sqrt(L^2 - dx^2 + c^2)``: the hip keeps the height the trailing leg
+            holds it at, over the measured feet, whatever their heights; with ``touchdown_blend`` the
+            SSP stance target then blends from the measured length into the profile, so a step up or
+            down raises or lowers the hip over that blend instead of within the 50 ms DSP).
         touchdown_blend: fraction of T_SSP over which the SSP stance target blends from the leg's
             measured length at the start of SSP into the mapped profile, ``L = (1 - c) L_start + c
             L_map(t)`` (the seed's smoothing, Eq. 21's construction; 0: the mapped profile from the start).
@@ -51,6 +57,7 @@ class AslipMapping:
     leg: Literal["actuated", "physical"] = "physical"
     scale: float = 1.0
     dsp: Literal["gait", "constant"] = "gait"
+    dsp_lead: Literal["profile", "touchdown"] = "profile"
     touchdown_blend: float = 0.0
     retime: Literal["nominal", "measured"] = "nominal"
     anchor: Literal["ssp-mean", "touchdown"] = "ssp-mean"
@@ -60,6 +67,8 @@ class AslipMapping:
             raise InvalidParameter("leg", self.leg, "'actuated' or 'physical'")
         if self.dsp not in ("gait", "constant"):
             raise InvalidParameter("dsp", self.dsp, "'gait' or 'constant'")
+        if self.dsp_lead not in ("profile", "touchdown"):
+            raise InvalidParameter("dsp_lead", self.dsp_lead, "'profile' or 'touchdown'")
         if self.retime not in ("nominal", "measured"):
             raise InvalidParameter("retime", self.retime, "'nominal' or 'measured'")
         if self.anchor not in ("ssp-mean", "touchdown"):

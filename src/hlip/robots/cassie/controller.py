@@ -281,6 +281,7 @@ class CassieController:
         # the standing / DSP targets' outputs (yd, ydd, yddd, e, edot), overwritten every such tick
         self._dsp_buf = tuple(np.zeros(len(DSP_OUTPUTS)) for _ in range(5))
         self._no_profile = (0.0, 0.0, 0.0)
+        self._lead_offset_key, self._lead_offset_m = -1.0, 0.0  # (_dsp_lead_offset)
         self._qp_ws = QPWorkspace()  # build_qp's arrays: last_problem is overwritten every tick
         self.swing_z0 = 0.0
         self._weight_cache: dict[
@@ -882,6 +883,8 @@ class CassieController:
             trail, lead = cfg.leg_profile.dsp(gp, t - self.t_domain)
             self._trail[:] = trail
             self._lead[:] = lead
+            if cfg.leg_profile.mapping.dsp_lead == "touchdown":
+                self._lead[0] += self._dsp_lead_offset(s, cfg.leg_profile.dsp(gp, 0.0)[1][0])
         else:
             self._trail[:] = self._no_profile
             self._lead[:] = self._no_profile
@@ -891,6 +894,24 @@ class CassieController:
             s.p_com_m, sway_on, a2, a3, tau, cfg.leg_profile is not None,
             0 if self.phases.stance is Stance.LEFT else 1, gp.leg_target == "height",
         )  # fmt: skip
+
+    def _dsp_lead_offset(self, s: KinematicState, lead0: float) -> float:
+        """``dsp_lead="touchdown"``: the DSP leading leg's offset [m] from its profile, evaluated at the
+        DSP's first tick and held through it: its measured length (hip pitch to foot centre, from the
+        leg kinematics) in the profile's terms (the level hip's inverse ``L_p = sqrt(L^2 - dx^2 +
+        c^2)`` with ``leg_target="height"``) minus the profile's start ``lead0``."""
+        if self._lead_offset_key != self.t_domain:
+            self._lead_offset_key = self.t_domain
+            side = _side(self.phases.stance.other)  # the leading leg: the SSP's swing leg
+            L = self._leg_length_m(s, side)
+            if self.cfg.planner.gait.leg_target == "height":
+                P, i = s.p_points_m, 0 if side == "left" else 1
+                fc = 0.5 * (float(P[I_TOE[side], 0]) + float(P[I_HEEL[side], 0]))
+                dx = float(P[I_HIP[side], 0]) - fc
+                c = float(s.p_ankle_m[i, 0]) - fc
+                L = math.sqrt(max(L * L - dx * dx + c * c, 0.0))
+            self._lead_offset_m = L - lead0
+        return self._lead_offset_m
 
     def _dsp_targets(self, s: KinematicState, t: float):
         """Standing and walking-DSP outputs, targets and errors (one compiled call,
