@@ -241,3 +241,28 @@ def test_dsp_level_hip_is_the_controllers_bit_for_bit(state, profile):
             np.testing.assert_allclose(edot[i], out.jac[i] @ s.qvel - ref[1], rtol=0, atol=1e-13)
         for got, base in ((yd, yd0), (ydd, ydd0), (yddd, yddd0), (e, e0), (edot, edot0)):
             np.testing.assert_array_equal(got[2:], base[2:])
+
+
+def test_dsp_lead_touchdown_holds_the_leading_leg_at_its_measured_length(state):
+    """aslip_mapping.dsp_lead="touchdown": the DSP leading leg's target at the DSP's first tick is its
+    measured length (the level hip of the offset profile gives back sqrt(L^2 - dx^2 + c^2 + dx^2 -
+    c^2) = L, to 1e-9 m), the offset is held through the DSP (the profile's change only), the
+    trailing leg keeps main's target; with "profile" the leading leg's target is main's."""
+    from hlip.domain import Domain
+    from hlip.planner import AslipMapping, PlannerConfig
+    from hlip.sim.walk import WalkConfig, controller_config
+
+    _, s = state
+    model = load_model()
+    rows = {}
+    for lead in ("profile", "touchdown"):
+        pl = PlannerConfig(aslip_mapping=AslipMapping(dsp_lead=lead))
+        ctl = CassieController(model, controller_config(WalkConfig(planner=pl)))
+        ctl.phases.domain, ctl.phases.t_domain = Domain.DSP, 2.0  # trailing (stance) leg: left
+        rows[lead] = [ctl._dsp_targets(s, t)[1].copy() for t in (2.0, 2.03)]
+        measured = ctl._leg_length_m(s, "right")
+    (p0, p1), (t0, t1) = rows["profile"], rows["touchdown"]
+    assert t0[1] == pytest.approx(measured, abs=1e-9)
+    assert abs(p0[1] - measured) > 1e-3  # (the state is not at the profile's length)
+    assert t1[1] - t0[1] == pytest.approx(p1[1] - p0[1], abs=2e-4)  # the offset held (level hip's dx moves)
+    assert t0[0] == p0[0] and t1[0] == p1[0]
