@@ -120,6 +120,7 @@ def test_mapping_validates() -> None:
     bad = (
         {"leg": "x"},
         {"dsp": "x"},
+        {"dsp_lead": "x"},
         {"retime": "x"},
         {"anchor": "x"},
         {"scale": -1.0},
