@@ -160,21 +160,10 @@ def _store_covariance_into(P: FloatArray, Pn: FloatArray, active: np.ndarray) ->
 
 
 @njit(cache=True)
-def propagate_ws(
-    R: FloatArray, v: FloatArray, p: FloatArray, d: FloatArray, active: NDArray[np.bool_], P: FloatArray,
-    gyro: FloatArray, accel: FloatArray, dt: float, g: FloatArray, sg2: float, sa2: float, sd2: float,
-    w: FloatArray,
-) -> None:  # fmt: skip
-    """:func:`propagate` in the workspace ``w`` (at least :func:`workspace_size` floats), the
-    covariance by ``Phi``'s structure (eq. 25): ``Phi`` is the identity but for its velocity rows
-    (``[g]x dt`` on the orientation columns) and position rows (``0.5 dt^2 [g]x``, ``dt I`` on the
-    velocity's), so ``Phi P Phi^T`` and ``Phi G`` are row / column operations on those six rows
-    and columns, and ``(Phi G) Qc (Phi G)^T`` sums only the noise columns a pair of rows shares
-    (the gyro's: all rows; the accelerometer's: velocity and position rows; a foot's: its own
-    rows). The same sums as :func:`propagate_ws_dense`'s dense products in another order: equal
-    to rounding (``tests/test_inekf_structured.py``: <= 1e-9 on a recorded run)."""
-    n = P.shape[0]
-    nf = d.shape[0]
+def _propagate_views(w: FloatArray, n: int, nf: int):  # (a tuple of 20 views)
+    """The propagation's scratch arrays as views of the workspace ``w``, in its layout
+    (:func:`workspace_size`): 3x3 blocks, ``Phi`` and the covariance products (n x n), ``G`` and
+    its products (n x nq), the noise diagonal and two 3-vectors."""
     nq = 6 + 3 * nf
     o = 0
     gx, o = _take2(w, o, 3, 3)
@@ -197,6 +186,20 @@ def propagate_ws(
     qc, o = _take(w, o, nq)
     acc, o = _take(w, o, 3)
     ph, o = _take(w, o, 3)
+    return gx, s3, vR, pR, dR, k, k2, Jx, RR, phi, T1, T2, T3, Pn, G, PG, PGq, qc, acc, ph
+
+
+@njit(cache=True)
+def _linearisation_into(
+    R: FloatArray, v: FloatArray, p: FloatArray, d: FloatArray, active: NDArray[np.bool_], dt: float,
+    g: FloatArray, sg2: float, sa2: float, sd2: float, gx: FloatArray, s3: FloatArray, vR: FloatArray,
+    pR: FloatArray, dR: FloatArray, phi: FloatArray, G: FloatArray, qc: FloatArray,
+) -> None:  # fmt: skip
+    """The linearised propagation (eq. 25) into ``phi`` (``Phi``), ``G`` (the noise map ``Ad_X``
+    on the gyro, accelerometer and active feet's columns) and ``qc`` (the noise densities)."""
+    n = phi.shape[0]
+    nf = d.shape[0]
+    nq = 6 + 3 * nf
     _skew_into(g, gx)
     for i in range(n):
         for j in range(n):
@@ -231,6 +234,50 @@ def propagate_ws(
         qc[3 + i] = sa2
     for i in range(3 * nf):
         qc[6 + i] = sd2
+
+
+@njit(cache=True)
+def _mean_into(
+    R: FloatArray, v: FloatArray, p: FloatArray, gyro: FloatArray, accel: FloatArray, dt: float,
+    g: FloatArray, acc: FloatArray, ph: FloatArray, dR: FloatArray, Jx: FloatArray, k: FloatArray,
+    k2: FloatArray, RR: FloatArray,
+) -> None:  # fmt: skip
+    """The mean's propagation over ``dt`` (eq. 23): position, velocity, then the orientation by the
+    gyro's exponential map."""
+    np.dot(R, accel, acc)
+    for i in range(3):
+        acc[i] = acc[i] + g[i]
+    for i in range(3):
+        p[i] += v[i] * dt + 0.5 * dt * dt * acc[i]
+        v[i] += acc[i] * dt
+    for i in range(3):
+        ph[i] = gyro[i] * dt
+    _exp_so3_into(ph, dR, Jx, k, k2)
+    np.dot(R, dR, RR)
+    R[:, :] = RR
+
+
+@njit(cache=True)
+def propagate_ws(
+    R: FloatArray, v: FloatArray, p: FloatArray, d: FloatArray, active: NDArray[np.bool_], P: FloatArray,
+    gyro: FloatArray, accel: FloatArray, dt: float, g: FloatArray, sg2: float, sa2: float, sd2: float,
+    w: FloatArray,
+) -> None:  # fmt: skip
+    """:func:`propagate` in the workspace ``w`` (at least :func:`workspace_size` floats), the
+    covariance by ``Phi``'s structure (eq. 25): ``Phi`` is the identity but for its velocity rows
+    (``[g]x dt`` on the orientation columns) and position rows (``0.5 dt^2 [g]x``, ``dt I`` on the
+    velocity's), so ``Phi P Phi^T`` and ``Phi G`` are row / column operations on those six rows
+    and columns, and ``(Phi G) Qc (Phi G)^T`` sums only the noise columns a pair of rows shares
+    (the gyro's: all rows; the accelerometer's: velocity and position rows; a foot's: its own
+    rows). The same sums as :func:`propagate_ws_dense`'s dense products in another order: equal
+    to rounding (``tests/test_inekf_structured.py``: <= 1e-9 on a recorded run)."""
+    n = P.shape[0]
+    nf = d.shape[0]
+    nq = 6 + 3 * nf
+    gx, s3, vR, pR, dR, k, k2, Jx, RR, phi, T1, T2, T3, Pn, G, PG, PGq, qc, acc, ph = _propagate_views(
+        w, n, nf
+    )
+    _linearisation_into(R, v, p, d, active, dt, g, sg2, sa2, sd2, gx, s3, vR, pR, dR, phi, G, qc)
     # A = phi[3:6, 0:3], B = phi[6:9, 0:3]; T1 = Phi P, PG = Phi G (rows 3..8 change)
     for c in range(n):
         for i in range(n):
@@ -295,17 +342,7 @@ def propagate_ws(
         for j in range(n):
             Pn[i, j] = T2[i, j] + T3[i, j] * dt
     _store_covariance_into(P, Pn, active)
-    np.dot(R, accel, acc)
-    for i in range(3):
-        acc[i] = acc[i] + g[i]
-    for i in range(3):
-        p[i] += v[i] * dt + 0.5 * dt * dt * acc[i]
-        v[i] += acc[i] * dt
-    for i in range(3):
-        ph[i] = gyro[i] * dt
-    _exp_so3_into(ph, dR, Jx, k, k2)
-    np.dot(R, dR, RR)
-    R[:, :] = RR
+    _mean_into(R, v, p, gyro, accel, dt, g, acc, ph, dR, Jx, k, k2, RR)
 
 
 @njit(cache=True)
@@ -320,61 +357,10 @@ def propagate_ws_dense(
     n = P.shape[0]
     nf = d.shape[0]
     nq = 6 + 3 * nf
-    o = 0
-    gx, o = _take2(w, o, 3, 3)
-    s3, o = _take2(w, o, 3, 3)
-    vR, o = _take2(w, o, 3, 3)
-    pR, o = _take2(w, o, 3, 3)
-    dR, o = _take2(w, o, 3, 3)
-    k, o = _take2(w, o, 3, 3)
-    k2, o = _take2(w, o, 3, 3)
-    Jx, o = _take2(w, o, 3, 3)
-    RR, o = _take2(w, o, 3, 3)
-    phi, o = _take2(w, o, n, n)
-    T1, o = _take2(w, o, n, n)
-    T2, o = _take2(w, o, n, n)
-    T3, o = _take2(w, o, n, n)
-    Pn, o = _take2(w, o, n, n)
-    G, o = _take2(w, o, n, nq)
-    PG, o = _take2(w, o, n, nq)
-    PGq, o = _take2(w, o, n, nq)
-    qc, o = _take(w, o, nq)
-    acc, o = _take(w, o, 3)
-    ph, o = _take(w, o, 3)
-    _skew_into(g, gx)
-    for i in range(n):
-        for j in range(n):
-            phi[i, j] = 1.0 if i == j else 0.0
-        for j in range(nq):
-            G[i, j] = 0.0
-    for i in range(3):
-        for j in range(3):
-            phi[3 + i, j] = gx[i, j] * dt
-            phi[6 + i, j] = 0.5 * dt * dt * gx[i, j]
-        phi[6 + i, 3 + i] = dt
-    _skew_into(v, s3)
-    np.dot(s3, R, vR)
-    _skew_into(p, s3)
-    np.dot(s3, R, pR)
-    for i in range(3):
-        for j in range(3):
-            G[i, j] = R[i, j]
-            G[3 + i, j] = vR[i, j]
-            G[3 + i, 3 + j] = R[i, j]
-            G[6 + i, j] = pR[i, j]
-    for f in range(nf):
-        if active[f]:
-            _skew_into(d[f], s3)
-            np.dot(s3, R, dR)
-            for i in range(3):
-                for j in range(3):
-                    G[9 + 3 * f + i, j] = dR[i, j]
-                    G[9 + 3 * f + i, 6 + 3 * f + j] = R[i, j]
-    for i in range(3):
-        qc[i] = sg2
-        qc[3 + i] = sa2
-    for i in range(3 * nf):
-        qc[6 + i] = sd2
+    gx, s3, vR, pR, dR, k, k2, Jx, RR, phi, T1, T2, T3, Pn, G, PG, PGq, qc, acc, ph = _propagate_views(
+        w, n, nf
+    )
+    _linearisation_into(R, v, p, d, active, dt, g, sg2, sa2, sd2, gx, s3, vR, pR, dR, phi, G, qc)
     np.dot(phi, G, PG)
     for i in range(n):
         for j in range(nq):
@@ -386,17 +372,7 @@ def propagate_ws_dense(
         for j in range(n):
             Pn[i, j] = T2[i, j] + T3[i, j] * dt
     _store_covariance_into(P, Pn, active)
-    np.dot(R, accel, acc)
-    for i in range(3):
-        acc[i] = acc[i] + g[i]
-    for i in range(3):
-        p[i] += v[i] * dt + 0.5 * dt * dt * acc[i]
-        v[i] += acc[i] * dt
-    for i in range(3):
-        ph[i] = gyro[i] * dt
-    _exp_so3_into(ph, dR, Jx, k, k2)
-    np.dot(R, dR, RR)
-    R[:, :] = RR
+    _mean_into(R, v, p, gyro, accel, dt, g, acc, ph, dR, Jx, k, k2, RR)
 
 
 @njit(cache=True)
