@@ -258,6 +258,28 @@ def _mean_into(
 
 
 @njit(cache=True)
+def _phi_rows_into(phi: FloatArray, dt: float, X: FloatArray, out: FloatArray) -> None:
+    """``out = Phi X`` by ``Phi``'s structure (eq. 25): ``X`` but for the velocity rows 3..5
+    (``+ A X[0:3]``, ``A = phi[3:6, 0:3]``) and the position rows 6..8 (``+ dt X[3:6] + B X[0:3]``,
+    ``B = phi[6:9, 0:3]``); any number of columns (the covariance's, the noise map's)."""
+    for c in range(X.shape[1]):
+        for i in range(X.shape[0]):
+            out[i, c] = X[i, c]
+    for i in range(3):
+        for c in range(X.shape[1]):
+            out[3 + i, c] = (
+                X[3 + i, c] + phi[3 + i, 0] * X[0, c] + phi[3 + i, 1] * X[1, c] + phi[3 + i, 2] * X[2, c]
+            )
+            out[6 + i, c] = (
+                X[6 + i, c]
+                + dt * X[3 + i, c]
+                + phi[6 + i, 0] * X[0, c]
+                + phi[6 + i, 1] * X[1, c]
+                + phi[6 + i, 2] * X[2, c]
+            )
+
+
+@njit(cache=True)
 def propagate_ws(
     R: FloatArray, v: FloatArray, p: FloatArray, d: FloatArray, active: NDArray[np.bool_], P: FloatArray,
     gyro: FloatArray, accel: FloatArray, dt: float, g: FloatArray, sg2: float, sa2: float, sd2: float,
@@ -278,36 +300,9 @@ def propagate_ws(
         w, n, nf
     )
     _linearisation_into(R, v, p, d, active, dt, g, sg2, sa2, sd2, gx, s3, vR, pR, dR, phi, G, qc)
-    # A = phi[3:6, 0:3], B = phi[6:9, 0:3]; T1 = Phi P, PG = Phi G (rows 3..8 change)
-    for c in range(n):
-        for i in range(n):
-            T1[i, c] = P[i, c]
-    for c in range(nq):
-        for i in range(n):
-            PG[i, c] = G[i, c]
-    for i in range(3):
-        for c in range(n):
-            T1[3 + i, c] = (
-                P[3 + i, c] + phi[3 + i, 0] * P[0, c] + phi[3 + i, 1] * P[1, c] + phi[3 + i, 2] * P[2, c]
-            )
-            T1[6 + i, c] = (
-                P[6 + i, c]
-                + dt * P[3 + i, c]
-                + phi[6 + i, 0] * P[0, c]
-                + phi[6 + i, 1] * P[1, c]
-                + phi[6 + i, 2] * P[2, c]
-            )
-        for c in range(nq):
-            PG[3 + i, c] = (
-                G[3 + i, c] + phi[3 + i, 0] * G[0, c] + phi[3 + i, 1] * G[1, c] + phi[3 + i, 2] * G[2, c]
-            )
-            PG[6 + i, c] = (
-                G[6 + i, c]
-                + dt * G[3 + i, c]
-                + phi[6 + i, 0] * G[0, c]
-                + phi[6 + i, 1] * G[1, c]
-                + phi[6 + i, 2] * G[2, c]
-            )
+    # T1 = Phi P, PG = Phi G (rows 3..8 change)
+    _phi_rows_into(phi, dt, P, T1)
+    _phi_rows_into(phi, dt, G, PG)
     # T2 = T1 Phi^T (columns 3..8 change)
     for r in range(n):
         for c in range(n):
