@@ -38,12 +38,11 @@ import dataclasses
 import json
 import os
 import sys
-import time
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
+from bench_cassie import _timed  # the same timer (wall and thread CPU time), benchmarks/ on sys.path
 from hlip.config import set_dotted
 from hlip.robots.cassie.controller import CassieController
 from hlip.robots.cassie.model import load_model
@@ -88,18 +87,6 @@ def walk_config(gait: str, duration: float, estimator: str, sensors: str) -> Wal
 def _progress(t: float, rtf: float) -> None:  # the CLI's progress line
     sys.stderr.write(f"hlip cassie walk: t = {t:.1f} s, realtime factor {rtf:.2f}\n")
     sys.stderr.flush()
-
-
-def _timed(fn: Callable[..., Any], wall: list[float], cpu: list[float]) -> Callable[..., Any]:
-    def wrapper(*args: Any, **kwargs: Any) -> Any:
-        c0, t0 = time.thread_time(), time.perf_counter()
-        out = fn(*args, **kwargs)
-        t1, c1 = time.perf_counter(), time.thread_time()
-        wall.append(t1 - t0)
-        cpu.append(c1 - c0)
-        return out
-
-    return wrapper
 
 
 def profile(tree: WalkConfig) -> dict[str, Any]:
