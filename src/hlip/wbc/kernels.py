@@ -16,28 +16,67 @@ from hlip import numba_cache
 
 numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
 
-__all__ = ["cached_on_disk", "clf_rows", "qp_assemble", "schur_assemble", "schur_maps"]
+__all__ = [
+    "build_work_size",
+    "cached_on_disk",
+    "clf_rows",
+    "clf_rows_into",
+    "qp_assemble",
+    "schur_assemble",
+    "schur_maps",
+    "solve_work_size",
+    "work_size",
+]
+
+
+def build_work_size(nr: int, nh: int, ny: int) -> int:
+    """Entries of the float work array :func:`schur_assemble` needs (``nr`` right-hand-side rows,
+    ``nh`` holonomic rows, ``ny`` outputs): the Schur system and its right-hand sides
+    (:func:`schur_maps`), the output rows ``Ay``, ``by`` and the CLF rows (:func:`qp_assemble`)."""
+    return nh * nh + nh * nr + ny * nr + 3 * ny
+
+
+def solve_work_size(n: int, ne: int, ni: int) -> int:
+    """Entries of the float work array of the dual active set's solve
+    (:func:`hlip.wbc.solvers.dual_active_set.solve_dense_qp_into`; here so that the problem's
+    buffers in :mod:`hlip.wbc.qp` can size it) for ``n`` variables, ``ne`` equality rows and ``ni``
+    two-sided rows of ``C``: at most ``m = ne + 2 ni + 2 n`` constraints, their rows, right-hand
+    sides, norms and flags, the factors, the active set and the vectors."""
+    m = ne + 2 * ni + 2 * n
+    return m * n + 3 * m + 3 * n * n + 7 * n + 1 + ne * n + 2 * n + ne
+
+
+def work_size(nu: int, nc: int, nh: int, ny: int, ni: int) -> int:
+    """Entries of the work array of the whole compiled build + solve
+    (:func:`hlip.wbc.solvers.dual_active_set.build_solve`): the build's (:func:`build_work_size`)
+    then the solve's (:func:`solve_work_size`), for ``nu`` torques, ``nc`` contact rows, ``nh``
+    holonomic rows, ``ny`` outputs and ``ni`` rows of ``C``."""
+    n = nu + nc + 1
+    return build_work_size(n, nh, ny) + solve_work_size(n, nc, ni)
 
 
 def cached_on_disk() -> bool | None:
     """Whether numba's on-disk cache holds every kernel of this module compiled for this source,
     numba and CPU (None when it cannot tell; :func:`hlip.numba_cache.cached_on_disk`)."""
-    return numba_cache.cached_on_disk((schur_maps, clf_rows, qp_assemble, schur_assemble))
+    return numba_cache.cached_on_disk((schur_maps, clf_rows, clf_rows_into, qp_assemble, schur_assemble))
 
 
 # ------------------------------------------------------------------ QP
 @njit(cache=True)
-def schur_maps(X, Jh, jdqd_h, nr, qdd, lam):
+def schur_maps(X, Jh, jdqd_h, nr, qdd, lam, work):
     """Schur complement on the holonomic rows: from ``X = Y M^-1`` with ``Y = [R; Jh]`` (``R`` the nr
     right-hand-side rows) writes ``qdd`` (nv, nr) and ``lam`` (nh, nr) with
     ``(Jh M^-1 Jh^T) lam = -Jh M^-1 R^T - Jhdot qd e_last`` and ``qdd = M^-1 (R^T + Jh^T lam)``.
 
     Loops over the nonzeros of ``Jh`` (the loop rows touch a few joints, the spring rows one), the
     symmetric positive definite ``Jh M^-1 Jh^T`` by Cholesky: no BLAS / LAPACK call and no array
-    returned to Python (writing into ``qdd`` and ``lam`` avoids boxing new arrays)."""
+    returned to Python (writing into ``qdd`` and ``lam`` avoids boxing new arrays). ``work``: at
+    least ``nh * (nh + nr)`` floats (the Schur system and its right-hand sides: nothing allocated)."""
     nh, nv = Jh.shape
-    S = np.zeros((nh, nh))
-    rhs = np.zeros((nh, nr))
+    S = work[: nh * nh].reshape((nh, nh))
+    rhs = work[nh * nh : nh * (nh + nr)].reshape((nh, nr))
+    S[:] = 0.0
+    rhs[:] = 0.0
     for i in range(nh):
         for j in range(nv):
             a = Jh[i, j]
@@ -90,17 +129,24 @@ def schur_maps(X, Jh, jdqd_h, nr, qdd, lam):
 
 @njit(cache=True)
 def clf_rows(e, edot, eps, P11, P12, P22, c3):
+    """:func:`clf_rows_into` into new arrays ``LgV``, ``mu_pd``; returns (V, LfV, decay, LgV, mu_pd)."""
+    LgV = np.empty(e.shape[0])
+    mu_pd = np.empty(e.shape[0])
+    V, LfV, decay = clf_rows_into(e, edot, eps, P11, P12, P22, c3, LgV, mu_pd)
+    return V, LfV, decay, LgV, mu_pd
+
+
+@njit(cache=True)
+def clf_rows_into(e, edot, eps, P11, P12, P22, c3, LgV, mu_pd):
     """RES-CLF terms of the outputs (clf.py): per output ``eta_i = [e_i / eps_i, edot_i]``,
     ``V = sum eta^T P eta``, ``LfV = sum 2 edot_i (P eta)_1 / eps_i``, ``LgV_i = 2 (P eta)_2``, the decay
     ``c3 sum V_i / eps_i`` and the PD reference ``mu_pd_i = -(P eta)_2 / eps_i``.
 
-    Returns (V, LfV, decay, LgV, mu_pd)."""
+    Writes ``LgV`` and ``mu_pd`` (ny,); returns (V, LfV, decay)."""
     ny = e.shape[0]
     V = 0.0
     LfV = 0.0
     decay = 0.0
-    LgV = np.empty(ny)
-    mu_pd = np.empty(ny)
     for i in range(ny):
         inv = 1.0 / eps[i]
         n1 = e[i] * inv
@@ -113,7 +159,7 @@ def clf_rows(e, edot, eps, P11, P12, P22, c3):
         decay += Vi * inv
         LgV[i] = 2.0 * a
         mu_pd[i] = -a * inv
-    return V, LfV, c3 * decay, LgV, mu_pd
+    return V, LfV, c3 * decay
 
 
 @njit(cache=True)
@@ -144,6 +190,7 @@ def qp_assemble(
     C,
     q0,
     l0,
+    work,
 ):
     """CLF-QP matrices from the affine maps ``qdd = qdd[:, :-1] z + qdd[:, -1]`` (and ``lam``) of
     ``z = [tau, f, delta]`` (the slack column holds the offsets; zeroed on return).
@@ -155,7 +202,8 @@ def qp_assemble(
     outputs); inequality rows ``C = [F; LgV Ay - e_delta]`` with the CLF row's upper bound ``u_clf``.
 
     Writes H (n, n), g (n,), A (nc, n), b (nc,), C (nf + 1, n), q0 (nv,), l0 (nh,) (the outputs,
-    so that no array is boxed for Python); returns (u_clf, V). Loops over the nonzeros of the
+    so that no array is boxed for Python); returns (u_clf, V). ``work``: at least ``ny * (n + 3)``
+    floats (``Ay``, ``by`` and the CLF rows: nothing allocated). Loops over the nonzeros of the
     output and contact Jacobians (no BLAS call: at these sizes its per-call overhead is most of the
     cost).
     """
@@ -166,14 +214,17 @@ def qp_assemble(
         q0[j] = qdd[j, n - 1]
     for j in range(nh):
         l0[j] = lam[j, n - 1]
-    Ay = np.zeros((ny, n))
+    Ay = work[: ny * n].reshape((ny, n))
+    by = work[ny * n : ny * (n + 1)]
+    LgV = work[ny * (n + 1) : ny * (n + 2)]
+    mu_pd = work[ny * (n + 2) : ny * (n + 3)]
+    Ay[:] = 0.0
     for i in range(ny):
         for j in range(nv):
             a = Jy[i, j]
             if a != 0.0:
                 for k in range(n):
                     Ay[i, k] += a * qdd[j, k]
-    by = np.empty(ny)
     for i in range(ny):
         by[i] = Ay[i, n - 1] + jdqd_y[i] - yddd[i]
         Ay[i, n - 1] = 0.0
@@ -188,7 +239,7 @@ def qp_assemble(
         A[i, n - 1] = 0.0
     qdd[:, n - 1] = 0.0
     lam[:, n - 1] = 0.0
-    V, LfV, decay, LgV, mu_pd = clf_rows(e, edot, eps, P11, P12, P22, c3)
+    V, LfV, decay = clf_rows_into(e, edot, eps, P11, P12, P22, c3, LgV, mu_pd)
     nf = F.shape[0]
     C[:nf] = F
     u_clf = -decay - LfV
@@ -219,12 +270,14 @@ def qp_assemble(
 @njit(cache=True)
 def schur_assemble(
     X, Jh, jdqd_h, qdd, lam, Jy, jdqd_y, yddd, Jc, jdqd_c, e, edot, eps, w_out, diag, slack_linear,
-    P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, q0, l0,
+    P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, q0, l0, work,
 ):  # fmt: skip
     """:func:`schur_maps` (``nr`` = the columns of ``qdd``) then :func:`qp_assemble` on its maps, in
-    one call (the tick's QP build after ``M^-1``); returns (u_clf, V)."""
-    schur_maps(X, Jh, jdqd_h, qdd.shape[1], qdd, lam)
+    one call (the tick's QP build after ``M^-1``); returns (u_clf, V). ``work``: at least
+    :func:`build_work_size` floats."""
+    nr, nh = qdd.shape[1], Jh.shape[0]
+    schur_maps(X, Jh, jdqd_h, nr, qdd, lam, work)
     return qp_assemble(
         qdd, lam, Jy, jdqd_y, yddd, Jc, jdqd_c, e, edot, eps, w_out, diag, slack_linear,
-        P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, q0, l0,
+        P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, q0, l0, work[nh * (nh + nr) :],
     )  # fmt: skip

@@ -169,7 +169,7 @@ def _schur_maps(inp: QPInputs, buf: _Buffers | None = None) -> tuple[FloatArray,
     if buf is None:
         buf = _Buffers(nu, nc, inp.jac_outputs.shape[0], nh, nv, 0)
     X = _mass_solve_rows(inp, buf)
-    kernels.schur_maps(X, buf.Y[nr:], inp.jdqd_holonomic, nr, buf.qdd, buf.lam)
+    kernels.schur_maps(X, buf.Y[nr:], inp.jdqd_holonomic, nr, buf.qdd, buf.lam, buf.work)
     return buf.qdd, buf.lam
 
 
@@ -275,7 +275,7 @@ class _Buffers:
 
     __slots__ = (
         "A", "C", "H", "X", "Y", "actuation", "b", "diag", "diag_of", "g", "l0", "lam", "lb",
-        "limits_of", "lo", "problem", "q0", "qdd", "u", "ub",
+        "limits_of", "lo", "problem", "q0", "qdd", "u", "ub", "work",
     )  # fmt: skip
 
     def __init__(self, nu: int, nc: int, ny: int, nh: int, nv: int, nf: int) -> None:
@@ -288,6 +288,8 @@ class _Buffers:
         self.C, self.u = np.empty((nf + 1, n)), np.zeros(nf + 1)
         self.q0, self.l0 = np.empty(nv), np.empty(nh)
         self.lb, self.ub, self.diag = np.empty(n), np.empty(n), np.empty(n)
+        # the compiled build's and solve's work arrays (kernels.work_size: nothing allocated per tick)
+        self.work = np.empty(kernels.work_size(nu, nc, nh, ny, nf + 1))
         self.problem: QPProblem | None = None
         self.actuation: FloatArray | None = None  # the B whose transpose Y holds
         self.diag_of: tuple[FloatArray, QPWeights] | None = None  # what diag was built from
@@ -359,7 +361,7 @@ def _prepare(inp: QPInputs, workspace: QPWorkspace | None) -> tuple[_Buffers, tu
     args = (
         buf.qdd, buf.lam, jy, inp.jdqd_outputs, inp.yddot_d, jc, inp.jdqd_contact, inp.e, inp.edot,
         inp.eps, w_out, diag, w.slack_linear, P[0, 0], P[0, 1], P[1, 1], c3_row, F, pd_ref,
-        buf.H, buf.g, buf.A, buf.b, buf.C, buf.q0, buf.l0,
+        buf.H, buf.g, buf.A, buf.b, buf.C, buf.q0, buf.l0, buf.work,
     )  # fmt: skip
     buf.lo = lo
     return buf, args, n
@@ -462,7 +464,7 @@ def build_and_solve(
     t1 = time.perf_counter()
     _, V, z, status, iters, finite = kernel(
         fn, ctx1, ctx2, Y, buf.X, nu, inp.jac_contact, inp.bias_nm, inp.jac_holonomic,
-        inp.jdqd_holonomic, *args, buf.u, buf.lo, buf.lb, buf.ub, solver.tol, solver.max_iter,  # type: ignore[attr-defined]
+        inp.jdqd_holonomic, *args[:-1], buf.u, buf.lo, buf.lb, buf.ub, buf.work, solver.tol, solver.max_iter,  # type: ignore[attr-defined]
     )  # fmt: skip
     t2 = time.perf_counter()
     p = _problem(buf, inp, workspace, V)

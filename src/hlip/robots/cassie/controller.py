@@ -535,7 +535,7 @@ class CassieController:
         rows_qp = (
             Jc, jc, s.plantar_bases, self._loop_out[0], self._loop_out[1], buf.Y, buf.X, s.bias_nm,
             self._Jh, self._jh, a[0], a[1], a[9], a[10], a[11], a[17], *a[19:26], buf.u, buf.lo,
-            buf.lb, buf.ub,
+            buf.lb, buf.ub, buf.work,
         )  # fmt: skip
         state = (s.p_points_m, s.jac_points, s.jdqd_points_m_s2, s.rot_pelvis, s.qvel)
         arrays: tuple[Any, ...]
@@ -553,7 +553,11 @@ class CassieController:
             )  # fmt: skip
             assert len(arrays) == len(tick_kernels.DSP_SLOTS)
         tab = tick_kernels.array_table(arrays)
-        scalars = (fn, m, d, nu, a[12], a[13], a[14], a[15], a[16], a[18], solver.tol, solver.max_iter)  # type: ignore[attr-defined]
+        # Python floats and ints only: a numpy scalar argument (P's entries) takes numba's slow typing path
+        scalars = (
+            int(fn), int(m), int(d), int(nu), *(float(x) for x in a[12:17]), float(a[18]),  # type: ignore[arg-type]
+            float(solver.tol), int(solver.max_iter),  # type: ignore[attr-defined]
+        )  # fmt: skip
         fs = self._fused_sets[key] = (tab, self._feet[tuple(sides)], scalars, arrays, inp, p, out)
         return fs
 

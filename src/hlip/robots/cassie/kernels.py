@@ -373,21 +373,23 @@ def contact_rows(P, J, jdqd, feet, out_J, out_jd):
 
 # ------------------------------------------------------------------ outputs
 @njit(cache=True)
-def _combo(P, J, jdqd, qvel, i_plus, w_plus, i_minus, w_minus, d, DJ, dv, da):
-    """``d = sum w+ p[i+] - sum w- p[i-]`` with its Jacobian rows (3, nv), velocity and bias."""
+def _combo(P, J, jdqd, qvel, i_plus, w_plus, i_minus, w_minus, n_minus, d, DJ, dv, da):
+    """``d = sum w+ p[i+] - sum w- p[i-]`` with its Jacobian rows (3, nv), velocity and bias; the
+    indices and weights are tuples (no array allocated per call), the first ``n_minus`` of
+    ``i_minus`` used."""
     nv = J.shape[2]
     for c in range(3):
         d[c] = 0.0
         da[c] = 0.0
         for i in range(nv):
             DJ[c, i] = 0.0
-        for t in range(i_plus.shape[0]):
+        for t in range(len(i_plus)):
             p, w = i_plus[t], w_plus[t]
             d[c] += w * P[p, c]
             da[c] += w * jdqd[p, c]
             for i in range(nv):
                 DJ[c, i] += w * J[p, c, i]
-        for t in range(i_minus.shape[0]):
+        for t in range(n_minus):
             p, w = i_minus[t], w_minus[t]
             d[c] -= w * P[p, c]
             da[c] -= w * jdqd[p, c]
@@ -433,7 +435,10 @@ def _euler_rows(R, qvel, row, jac, y, bias):
     cy, sy, cp, sp = math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch)
     a0, a1 = cy / cp, sy / cp
     c0, c1 = sp * a0, sp * a1
-    E = np.empty((3, 3))
+    for k in range(3):
+        for i in range(jac.shape[1]):
+            jac[row + k, i] = 0.0
+    E = jac[row : row + 3, 3:6]  # E's entries are the rows' angular-velocity columns (no allocation)
     E[0, 0], E[0, 1], E[0, 2] = a0 * r00 + a1 * r10, a0 * r01 + a1 * r11, a0 * r02 + a1 * r12
     E[1, 0], E[1, 1], E[1, 2] = -sy * r00 + cy * r10, -sy * r01 + cy * r11, -sy * r02 + cy * r12
     E[2, 0] = c0 * r00 + c1 * r10 + r20
@@ -446,11 +451,6 @@ def _euler_rows(R, qvel, row, jac, y, bias):
     v0 = (-sy * cp * yd - cy * sp * pd) * rd - cy * yd * pd
     v1 = (cy * cp * yd - sy * sp * pd) * rd - sy * yd * pd
     v2 = -cp * pd * rd
-    for k in range(3):
-        for i in range(jac.shape[1]):
-            jac[row + k, i] = 0.0
-        for c in range(3):
-            jac[row + k, 3 + c] = E[k, c]
     y[row], y[row + 1], y[row + 2] = roll, pitch, yaw
     bias[row] = -(a0 * v0 + a1 * v1)
     bias[row + 1] = -(-sy * v0 + cy * v1)
@@ -464,21 +464,20 @@ def ssp_outputs(P, J, jdqd, R, qvel, stance, y, jac, bias):
     stance toe, world x and y); values ``y``, Jacobian ``jac`` (9, nv), ``Jdot qdot`` ``bias``."""
     nv = J.shape[2]
     sw = 1 - stance
-    d = np.empty(3)
-    dv = np.empty(3)
-    da = np.empty(3)
-    DJ = np.empty((3, nv))
-    half = np.array([0.5, 0.5])
-    one = np.array([1.0])
+    scratch = np.empty(3 * nv + 9)  # DJ (3, nv) and d, dv, da: one allocation
+    DJ = scratch[: 3 * nv].reshape((3, nv))
+    d, dv, da = scratch[3 * nv : 3 * nv + 3], scratch[3 * nv + 3 : 3 * nv + 6], scratch[3 * nv + 6 :]
+    half = (0.5, 0.5)
+    one = (1.0,)
     # legs: foot centre - hip
     for k, side in ((0, stance), (1, sw)):
-        ip = np.array([TOE[side], HEEL[side]])
-        im = np.array([HIP[side]])
-        _combo(P, J, jdqd, qvel, ip, half, im, one, d, DJ, dv, da)
+        ip = (TOE[side], HEEL[side])
+        im = (HIP[side],)
+        _combo(P, J, jdqd, qvel, ip, half, im, one, 1, d, DJ, dv, da)
         y[k], bias[k] = _length_row(d, DJ, dv, da, k, jac)
     _euler_rows(R, qvel, 2, jac, y, bias)
     # swing foot axis: toe - heel
-    _combo(P, J, jdqd, qvel, np.array([TOE[sw]]), one, np.array([HEEL[sw]]), one, d, DJ, dv, da)
+    _combo(P, J, jdqd, qvel, (TOE[sw],), one, (HEEL[sw],), one, 1, d, DJ, dv, da)
     ax, ay, az = d[0], d[1], d[2]
     g = _foot_grad(ax, ay, az)
     y[5] = math.atan2(-az, math.sqrt(ax * ax + ay * ay))
@@ -499,7 +498,7 @@ def ssp_outputs(P, J, jdqd, R, qvel, stance, y, jac, bias):
         jac[5, i] = g[0] * DJ[0, i] + g[1] * DJ[1, i] + g[2] * DJ[2, i]
         jac[6, i] = g[3] * DJ[0, i] + g[4] * DJ[1, i]
     # step: swing toe - stance toe
-    _combo(P, J, jdqd, qvel, np.array([TOE[sw]]), one, np.array([TOE[stance]]), one, d, DJ, dv, da)
+    _combo(P, J, jdqd, qvel, (TOE[sw],), one, (TOE[stance],), one, 1, d, DJ, dv, da)
     for c in range(2):
         y[7 + c] = d[c]
         bias[7 + c] = da[c]
@@ -512,20 +511,19 @@ def dsp_outputs(P, J, jdqd, R, qvel, pelvis_xy, standing, y, jac, bias):
     """DSP outputs: left and right leg length, pelvis roll, pitch, yaw and, when ``standing``, the
     pelvis x, y over the mean of the four foot points (7 rows, else 5)."""
     nv = J.shape[2]
-    d = np.empty(3)
-    dv = np.empty(3)
-    da = np.empty(3)
-    DJ = np.empty((3, nv))
-    half = np.array([0.5, 0.5])
-    one = np.array([1.0])
+    scratch = np.empty(3 * nv + 9)  # DJ (3, nv) and d, dv, da: one allocation
+    DJ = scratch[: 3 * nv].reshape((3, nv))
+    d, dv, da = scratch[3 * nv : 3 * nv + 3], scratch[3 * nv + 3 : 3 * nv + 6], scratch[3 * nv + 6 :]
+    half = (0.5, 0.5)
+    one = (1.0,)
     for side in range(2):
-        ip = np.array([TOE[side], HEEL[side]])
-        _combo(P, J, jdqd, qvel, ip, half, np.array([HIP[side]]), one, d, DJ, dv, da)
+        ip = (TOE[side], HEEL[side])
+        _combo(P, J, jdqd, qvel, ip, half, (HIP[side],), one, 1, d, DJ, dv, da)
         y[side], bias[side] = _length_row(d, DJ, dv, da, side, jac)
     _euler_rows(R, qvel, 2, jac, y, bias)
     if standing:
-        feet = np.array([TOE[0], HEEL[0], TOE[1], HEEL[1]])
-        _combo(P, J, jdqd, qvel, feet, np.full(4, 0.25), feet[:0], one[:0], d, DJ, dv, da)
+        feet = (TOE[0], HEEL[0], TOE[1], HEEL[1])
+        _combo(P, J, jdqd, qvel, feet, (0.25, 0.25, 0.25, 0.25), (0,), one, 0, d, DJ, dv, da)
         for c in range(2):
             y[5 + c] = pelvis_xy[c] - d[c]
             bias[5 + c] = -da[c]

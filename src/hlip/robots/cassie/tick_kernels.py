@@ -13,7 +13,7 @@ on the same arrays, so the torques are the reference's bit for bit (tests/test_t
 
 The arguments are the controller's own arrays (float64, C-contiguous, allocated once; the QP's from
 :func:`hlip.wbc.qp.prepare_compiled_build`, per domain and stance): nothing is allocated per tick but the
-active set's work arrays and its answer ``z``. They are passed as one table of addresses and shapes
+answer ``z`` (the work arrays of the build and the active set are the table's ``work``). They are passed as one table of addresses and shapes
 (:func:`hlip.robots.cassie.kernels.array_table`, built once per argument set; the kernels view
 each entry with ``numba.carray``) instead of ~50 array arguments: numba's type check and unboxing of an array
 argument costs ~0.05 us, ~2.5 us of a 70-argument call. The table is raw addresses, valid while
@@ -54,7 +54,7 @@ __all__ = [
 # the arrays of the kernels' tables, in table order (named as the kernels they go to name them)
 _ROWS_QP = (
     "Jc", "jdqd_c", "bases", "J_loop", "jdqd_loop", "Y", "X", "h", "Jh", "jdqd_h", "qdd", "lam",
-    "eps", "w_out", "diag", "F", "H", "g", "A", "b", "C", "q0", "l0", "u", "lo", "lb", "ub",
+    "eps", "w_out", "diag", "F", "H", "g", "A", "b", "C", "q0", "l0", "u", "lo", "lb", "ub", "work",
 )  # fmt: skip
 SSP_SLOTS = (
     "P", "J", "jdqd", "R", "qvel", "y", "jac", "jdqd_y", "par", "plan", "rate", "step0", "V",
@@ -88,11 +88,11 @@ def _solve(
     )
     F, H, g, A, b = view2(t, o + 15), view2(t, o + 16), view1(t, o + 17), view2(t, o + 18), view1(t, o + 19)
     C, q0, l0, u = view2(t, o + 20), view1(t, o + 21), view1(t, o + 22), view1(t, o + 23)
-    lo, lb, ub = view1(t, o + 24), view1(t, o + 25), view1(t, o + 26)
+    lo, lb, ub, work = view1(t, o + 24), view1(t, o + 25), view1(t, o + 26), view1(t, o + 27)
     return build_solve(
         fn, m, d, Y, X, nu, Jc, h, Jh, jdqd_h, qdd, lam, jac, jdqd_y, yddd, Jc, jdqd_c, e, edot, eps,
         w_out, diag, slack_linear, P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, q0, l0, u, lo,
-        lb, ub, tol, max_iter,
+        lb, ub, work, tol, max_iter,
     )  # fmt: skip
 
 

@@ -33,12 +33,20 @@ from numpy.typing import NDArray
 
 from hlip import numba_cache
 from hlip.numba_ccall import call_p4i
-from hlip.wbc.kernels import schur_assemble
+from hlip.wbc.kernels import schur_assemble, solve_work_size, work_size
 from hlip.wbc.qp import QPProblem, QPResult, make_result
 
 numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
 
-__all__ = ["DualActiveSetSolver", "build_solve", "cached_on_disk", "solve_dense_qp"]
+__all__ = [
+    "DualActiveSetSolver",
+    "build_solve",
+    "cached_on_disk",
+    "solve_dense_qp",
+    "solve_dense_qp_into",
+    "solve_work_size",  # (re-exported from hlip.wbc.kernels, with work_size)
+    "work_size",
+]
 
 _INF_IN = 1e19  # bounds beyond this are infinite (hlip.wbc.qp.INF is 1e20)
 
@@ -49,13 +57,13 @@ _STATUS = {SOLVED: "solved", INFEASIBLE: "primal-infeasible", MAX_ITER: "max-ite
 
 def cached_on_disk() -> bool | None:
     """Whether numba's on-disk cache holds the kernel (:func:`hlip.numba_cache.cached_on_disk`)."""
-    return numba_cache.cached_on_disk((solve_dense_qp, build_solve))
+    return numba_cache.cached_on_disk((solve_dense_qp, solve_dense_qp_into, build_solve))
 
 
 @njit(cache=True)
-def _constraint_rows(A, b, C, lo, u, lb, ub):  # pragma: no cover (compiled)
-    """All constraints as ``N[i] . z >= c[i]``, the equalities (``N z = c``) first; returns
-    (N, c, number of equalities)."""
+def _constraint_rows(A, b, C, lo, u, lb, ub, work):  # pragma: no cover (compiled)
+    """All constraints as ``N[i] . z >= c[i]``, the equalities (``N z = c``) first, ``N`` and ``c``
+    in the first ``m (n + 1)`` entries of ``work``; returns (N, c, number of equalities)."""
     n = A.shape[1]
     ne, ni = A.shape[0], C.shape[0]
     m = ne
@@ -63,8 +71,9 @@ def _constraint_rows(A, b, C, lo, u, lb, ub):  # pragma: no cover (compiled)
         m += int(u[i] < _INF_IN) + int(lo[i] > -_INF_IN)
     for j in range(n):
         m += int(ub[j] < _INF_IN) + int(lb[j] > -_INF_IN)
-    N = np.zeros((m, n))
-    c = np.empty(m)
+    N = work[: m * n].reshape((m, n))
+    c = work[m * n : m * (n + 1)]
+    N[:] = 0.0
     k = 0
     for i in range(ne):
         N[k] = A[i]
@@ -140,7 +149,7 @@ def _drop(JT, R, active, udual, q, k, n):  # pragma: no cover (compiled)
 
 
 @njit(cache=True)
-def _eliminate_equalities(JT, R, N, c, ne, z, n):  # pragma: no cover (compiled)
+def _eliminate_equalities(JT, R, N, c, ne, z, n, work):  # pragma: no cover (compiled)
     """All ``ne`` equality rows ``N[:ne] z = c[:ne]`` made active at once, from the unconstrained
     minimum ``z`` and ``JT = J^T`` (``J = L^-T``): the Householder QR ``Q^T D = [R; 0]`` of
     ``D = J^T N_eq^T`` (n, ne), applied to J (``JT <- Q^T JT``, so ``J^T N_eq^T = [R; 0]`` as the
@@ -149,16 +158,17 @@ def _eliminate_equalities(JT, R, N, c, ne, z, n):  # pragma: no cover (compiled)
     least-norm ``y`` meets the rows). The same state as ``ne`` additions of Goldfarb-Idnani's step
     with a zero or full step each (their multipliers are not kept: equalities never leave), in one
     factorization instead of one Givens sweep of J per row. Returns ``ne``, or -1 when the rows are
-    dependent (a zero column of ``R``: the dual method reports such a row as infeasible too)."""
-    Dt = np.empty((ne, n))  # D's columns as rows
+    dependent (a zero column of ``R``: the dual method reports such a row as infeasible too).
+    ``work``: at least ``ne (n + 1) + 2 n`` floats."""
+    Dt = work[: ne * n].reshape((ne, n))  # D's columns as rows
     for i in range(ne):
         for k in range(n):
             s = 0.0
             for j in range(k + 1):  # JT = L^-1 is lower triangular on entry
                 s += JT[k, j] * N[i, j]
             Dt[i, k] = s
-    v = np.empty(n)
-    w = np.empty(n)
+    v = work[ne * n : ne * n + n]
+    w = work[ne * n + n : ne * n + 2 * n]
     for i in range(ne):
         s = 0.0
         for k in range(i, n):
@@ -196,7 +206,7 @@ def _eliminate_equalities(JT, R, N, c, ne, z, n):  # pragma: no cover (compiled)
             for col in range(n):
                 JT[k, col] -= a * w[col]
     # R^T y1 = c_eq - N_eq z (forward substitution), z += J_1 y1
-    y1 = np.empty(ne)
+    y1 = work[ne * n + 2 * n : ne * n + 2 * n + ne]
     for i in range(ne):
         s = c[i]
         for j in range(n):
@@ -214,23 +224,43 @@ def _eliminate_equalities(JT, R, N, c, ne, z, n):  # pragma: no cover (compiled)
 @njit(cache=True)
 def solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter):  # pragma: no cover (compiled)
     """``min 1/2 z^T H z + g^T z`` s.t. ``A z = b``, ``lo <= C z <= u``, ``lb <= z <= ub`` (H positive
-    definite) by the Goldfarb-Idnani dual method (module docstring).
+    definite) by the Goldfarb-Idnani dual method (module docstring): :func:`solve_dense_qp_into` with
+    a new work array.
 
     ``tol``: a constraint counts as violated when ``(N_i z - c_i) / |N_i| < -tol``. Returns (z,
     status: 0 solved / 1 infeasible / 2 iteration limit / 3 H not positive definite, iterations:
     active-set changes).
     """
+    n, ne, ni = H.shape[0], A.shape[0], C.shape[0]
+    m = ne + 2 * ni + 2 * n
+    work = np.empty(m * n + 3 * m + 3 * n * n + 7 * n + 1 + ne * n + 2 * n + ne)  # solve_work_size
+    return solve_dense_qp_into(H, g, A, b, C, lo, u, lb, ub, tol, max_iter, work)
+
+
+@njit(cache=True)
+def solve_dense_qp_into(H, g, A, b, C, lo, u, lb, ub, tol, max_iter, work):  # pragma: no cover (compiled)
+    """:func:`solve_dense_qp` with its work arrays in ``work`` (at least :func:`solve_work_size`
+    floats; the active set's indices and flags are kept there as floats, exact integers): nothing is
+    allocated but the answer ``z``. Returns (z, status, iterations)."""
     n = H.shape[0]
-    N, c, ne = _constraint_rows(A, b, C, lo, u, lb, ub)
+    N, c, ne = _constraint_rows(A, b, C, lo, u, lb, ub, work)
     m = N.shape[0]
-    norms = np.empty(m)
+    o = m * (n + 1)
+    norms = work[o : o + m]
+    o += m
     for i in range(m):
         s = 0.0
         for j in range(n):
             s += N[i, j] * N[i, j]
         norms[i] = math.sqrt(s)
     # Cholesky H = L L^T, J = L^-T (upper triangular)
-    L = np.zeros((n, n))
+    L = work[o : o + n * n].reshape((n, n))
+    Linv = work[o + n * n : o + 2 * n * n].reshape((n, n))  # lower triangular inverse of L
+    R = work[o + 2 * n * n : o + 3 * n * n].reshape((n, n))
+    o += 3 * n * n
+    L[:] = 0.0
+    Linv[:] = 0.0
+    R[:] = 0.0
     for j in range(n):
         s = H[j, j]
         for k in range(j):
@@ -243,7 +273,6 @@ def solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter):  # pragma: no c
             for k in range(j):
                 s -= L[i, k] * L[j, k]
             L[i, j] = s / L[j, j]
-    Linv = np.zeros((n, n))  # lower triangular inverse of L
     for j in range(n):
         Linv[j, j] = 1.0 / L[j, j]
         for i in range(j + 1, n):
@@ -256,41 +285,44 @@ def solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter):  # pragma: no c
     JT = Linv
     # unconstrained minimum z = -H^-1 g = -J J^T g
     z = np.zeros(n)
-    w = np.zeros(n)  # J^T g, as a loop (numba's @ calls BLAS: its call overhead is the cost here)
+    w = work[o : o + n]  # J^T g, as a loop (numba's @ calls BLAS: its call overhead is the cost here)
+    acc = work[o + n : o + 2 * n]
+    d = work[o + 2 * n : o + 3 * n]
+    zstep = work[o + 3 * n : o + 4 * n]
+    r = work[o + 4 * n : o + 5 * n]
+    active = work[o + 5 * n : o + 6 * n]  # the active rows' indices (exact integers as floats)
+    udual = work[o + 6 * n : o + 7 * n + 1]
+    is_active = work[o + 7 * n + 1 : o + 7 * n + 1 + m]  # 1.0 / 0.0 per row
+    o += 7 * n + 1 + m
+    acc[:] = 0.0
+    udual[:] = 0.0
+    is_active[:] = 0.0
     for k in range(n):
         s = 0.0
         for i in range(n):
             s += JT[k, i] * g[i]
         w[k] = s
-    acc = np.zeros(n)
     for k in range(n):
         wk = w[k]
         for i in range(n):
             acc[i] += JT[k, i] * wk
     for i in range(n):
         z[i] = -acc[i]
-    R = np.zeros((n, n))
-    active = np.empty(n, np.int64)
-    udual = np.zeros(n + 1)
-    is_active = np.zeros(m, np.bool_)
-    d = np.empty(n)
-    zstep = np.empty(n)
-    r = np.empty(n)
     q = 0
     it = 0
     if ne > 0:
-        q = _eliminate_equalities(JT, R, N, c, ne, z, n)
+        q = _eliminate_equalities(JT, R, N, c, ne, z, n, work[o:])
         if q < 0:
             return z, INFEASIBLE, ne
         for i in range(ne):
             active[i] = i
-            is_active[i] = True
+            is_active[i] = 1.0
         it = ne
     while True:
         # ---- step 1: the next constraint: the equalities in order, then the most violated row
         p = -1
         sign = 1.0
-        if q < ne and not is_active[q]:
+        if q < ne and is_active[q] == 0.0:
             p = q
             s = c[p]
             for j in range(n):
@@ -299,7 +331,7 @@ def solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter):  # pragma: no c
         else:
             worst = 0.0
             for i in range(ne, m):
-                if is_active[i]:
+                if is_active[i] != 0.0:
                     continue
                 s = -c[i]
                 for j in range(n):
@@ -337,7 +369,7 @@ def solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter):  # pragma: no c
             t1 = np.inf
             k_drop = -1
             for k in range(q):
-                if active[k] >= ne and r[k] > 0.0:
+                if int(active[k]) >= ne and r[k] > 0.0:
                     tk = udual[k] / r[k]
                     if tk < t1:
                         t1, k_drop = tk, k
@@ -362,7 +394,7 @@ def solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter):  # pragma: no c
                 for k in range(q):
                     udual[k] -= t * r[k]
                 u_p += t
-                is_active[active[k_drop]] = False
+                is_active[int(active[k_drop])] = 0.0
                 q = _drop(JT, R, active, udual, q, k_drop, n)
                 continue
             for i in range(n):
@@ -376,10 +408,10 @@ def solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter):  # pragma: no c
                     R[i, q] = d[i]
                 active[q] = p
                 udual[q] = u_p
-                is_active[p] = True
+                is_active[p] = 1.0
                 q += 1
                 break
-            is_active[active[k_drop]] = False  # partial step: drop, then retry p
+            is_active[int(active[k_drop])] = 0.0  # partial step: drop, then retry p
             q = _drop(JT, R, active, udual, q, k_drop, n)
 
 
@@ -387,14 +419,15 @@ def solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter):  # pragma: no c
 def build_solve(
     fn, m, d, Y, X, nu, Jc_rows, h, Jh, jdqd_h, qdd, lam, Jy, jdqd_y, yddd, Jc, jdqd_c, e, edot, eps,
     w_out, diag, slack_linear, P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, q0, l0, u, lo, lb,
-    ub, tol, max_iter,
+    ub, work, tol, max_iter,
 ):  # fmt: skip  # pragma: no cover (compiled)
     """The tick's whole QP in one compiled call (:func:`hlip.wbc.qp.build_and_solve`): the stacked
     rows ``Y = [B^T; Jc; -h; Jh]`` (``B^T`` already in ``Y[:nu]``), ``X = Y M^-1`` by the C function
     at address ``fn`` (``void fn(m, d, double* X, const double* Y, int rows)``, MuJoCo's
     ``mj_solveM``), :func:`hlip.wbc.kernels.schur_assemble` into the problem's arrays, the CLF row's
     bound ``u[-1]`` and :func:`solve_dense_qp`: the arithmetic of ``build_qp`` + :meth:`solve` in the
-    same order. Returns (u_clf, V, z, status, iterations, whether z is finite)."""
+    same order. ``work``: the float work array of both (:func:`hlip.wbc.kernels.work_size`: nothing is allocated but
+    the answer ``z``). Returns (u_clf, V, z, status, iterations, whether z is finite)."""
     nc, nv = Jc_rows.shape[0], Y.shape[1]
     nr = nu + nc + 1
     for i in range(nc):
@@ -408,10 +441,11 @@ def build_solve(
     call_p4i(fn, m, d, X.ctypes.data, Y.ctypes.data, Y.shape[0])
     u_clf, V = schur_assemble(
         X, Y[nr:], jdqd_h, qdd, lam, Jy, jdqd_y, yddd, Jc, jdqd_c, e, edot, eps, w_out, diag,
-        slack_linear, P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, q0, l0,
+        slack_linear, P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, q0, l0, work,
     )  # fmt: skip
     u[u.shape[0] - 1] = u_clf
-    z, status, it = solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter)
+    kb = Jh.shape[0] * (Jh.shape[0] + nr) + Jy.shape[0] * (nr + 3)  # kernels.build_work_size
+    z, status, it = solve_dense_qp_into(H, g, A, b, C, lo, u, lb, ub, tol, max_iter, work[kb:])
     finite = True
     for i in range(z.shape[0]):
         if not math.isfinite(z[i]):
