@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from numpy.typing import NDArray
 
 from hlip import numba_cache
 
@@ -21,6 +22,8 @@ __all__ = [
     "cached_on_disk",
     "clf_rows",
     "clf_rows_into",
+    "ldl_solve_t",
+    "mass_structure",
     "qp_assemble",
     "schur_assemble",
     "schur_maps",
@@ -29,11 +32,13 @@ __all__ = [
 ]
 
 
-def build_work_size(nr: int, nh: int, ny: int) -> int:
+def build_work_size(nr: int, nh: int, ny: int, nc: int) -> int:
     """Entries of the float work array :func:`schur_assemble` needs (``nr`` right-hand-side rows,
-    ``nh`` holonomic rows, ``ny`` outputs): the Schur system and its right-hand sides
-    (:func:`schur_maps`), the output rows ``Ay``, ``by`` and the CLF rows (:func:`qp_assemble`)."""
-    return nh * nh + nh * nr + ny * nr + 3 * ny
+    ``nh`` holonomic rows, ``ny`` outputs, ``nc`` contact rows): the rows'
+    projections ``G X^T``, the Schur system, the output rows ``Ay``, ``by`` and the CLF rows; also
+    enough for :func:`schur_maps` and :func:`qp_assemble`."""
+    k = nr + nh
+    return (nh + ny + nc) * k + nh * nh + ny * nr + 3 * ny
 
 
 def solve_work_size(n: int, ne: int, ni: int) -> int:
@@ -52,16 +57,57 @@ def work_size(nu: int, nc: int, nh: int, ny: int, ni: int) -> int:
     then the solve's (:func:`solve_work_size`), for ``nu`` torques, ``nc`` contact rows, ``nh``
     holonomic rows, ``ny`` outputs and ``ni`` rows of ``C``."""
     n = nu + nc + 1
-    return build_work_size(n, nh, ny) + solve_work_size(n, nc, ni)
+    return build_work_size(n, nh, ny, nc) + solve_work_size(n, nc, ni)
 
 
 def cached_on_disk() -> bool | None:
     """Whether numba's on-disk cache holds every kernel of this module compiled for this source,
     numba and CPU (None when it cannot tell; :func:`hlip.numba_cache.cached_on_disk`)."""
-    return numba_cache.cached_on_disk((schur_maps, clf_rows, clf_rows_into, qp_assemble, schur_assemble))
+    return numba_cache.cached_on_disk(
+        (
+            ldl_solve_t, schur_maps, clf_rows, clf_rows_into, qp_assemble, _cost_rows,
+            _sparse_rows_times, schur_assemble,
+        )  # fmt: skip
+    )
+
+
+def mass_structure(rownnz: NDArray[np.integer], rowadr: NDArray[np.integer], colind: NDArray[np.integer]) -> NDArray[np.int64]:
+    """The sparsity of MuJoCo's factor ``qLD`` (``MjModel.M_rownnz``, ``M_rowadr``, ``M_colind``:
+    per DOF row its columns, ascending, the diagonal last) as one int64 array
+    ``[rownnz, rowadr, colind]`` for :func:`ldl_solve_t`."""
+    return np.ascontiguousarray(np.concatenate((rownnz, rowadr, colind)), dtype=np.int64)
 
 
 # ------------------------------------------------------------------ QP
+@njit(cache=True)
+def ldl_solve_t(qLD, dinv, structure, XT):  # pragma: no cover (compiled)
+    """``XT <- M^-1 XT`` for the columns of ``XT`` (nv, k), with ``M = L^T D L`` factored by MuJoCo
+    (``MjData.qLD`` in the CSR layout of :func:`mass_structure`: row ``i`` holds ``L[i, :i]``'s
+    nonzeros, ``L`` unit lower triangular with the tree's sparsity, then ``D[i]``; ``dinv`` =
+    ``qLDiagInv``): ``L^-T``, ``D^-1``, ``L^-1`` as ``mj_solveLD`` does, but each step on all ``k``
+    right-hand sides at once (the inner loops run along a row of ``XT``: the ~30 right-hand sides of
+    a tick in one pass over the factor instead of one ``mj_solveM`` row each)."""
+    nv, k = XT.shape
+    for i in range(nv - 1, 0, -1):  # XT <- L^-T XT
+        adr = structure[nv + i]
+        for q in range(adr, adr + structure[i] - 1):
+            j = structure[2 * nv + q]
+            a = qLD[q]
+            for c in range(k):
+                XT[j, c] -= a * XT[i, c]
+    for i in range(nv):  # XT <- D^-1 XT
+        a = dinv[i]
+        for c in range(k):
+            XT[i, c] *= a
+    for i in range(1, nv):  # XT <- L^-1 XT
+        adr = structure[nv + i]
+        for q in range(adr, adr + structure[i] - 1):
+            j = structure[2 * nv + q]
+            a = qLD[q]
+            for c in range(k):
+                XT[i, c] -= a * XT[j, c]
+
+
 @njit(cache=True)
 def schur_maps(X, Jh, jdqd_h, nr, qdd, lam, work):
     """Schur complement on the holonomic rows: from ``X = Y M^-1`` with ``Y = [R; Jh]`` (``R`` the nr
@@ -216,8 +262,6 @@ def qp_assemble(
         l0[j] = lam[j, n - 1]
     Ay = work[: ny * n].reshape((ny, n))
     by = work[ny * n : ny * (n + 1)]
-    LgV = work[ny * (n + 1) : ny * (n + 2)]
-    mu_pd = work[ny * (n + 2) : ny * (n + 3)]
     Ay[:] = 0.0
     for i in range(ny):
         for j in range(nv):
@@ -239,6 +283,22 @@ def qp_assemble(
         A[i, n - 1] = 0.0
     qdd[:, n - 1] = 0.0
     lam[:, n - 1] = 0.0
+    return _cost_rows(
+        Ay, by, e, edot, eps, w_out, diag, slack_linear, P11, P12, P22, c3, F, pd_reference, H, g, C,
+        work[ny * (n + 1) :],
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def _cost_rows(
+    Ay, by, e, edot, eps, w_out, diag, slack_linear, P11, P12, P22, c3, F, pd_reference, H, g, C, work
+):  # fmt: skip
+    """The CLF-QP's cost and inequality rows from the output rows ``mu = Ay z + by`` (the second half
+    of :func:`qp_assemble`, shared with :func:`schur_assemble`): writes H, g, C; returns (u_clf, V).
+    ``work``: at least ``2 ny`` floats (the CLF rows ``LgV``, ``mu_pd``)."""
+    ny, n = Ay.shape
+    LgV = work[:ny]
+    mu_pd = work[ny : 2 * ny]
     V, LfV, decay = clf_rows_into(e, edot, eps, P11, P12, P22, c3, LgV, mu_pd)
     nf = F.shape[0]
     C[:nf] = F
@@ -268,16 +328,116 @@ def qp_assemble(
 
 
 @njit(cache=True)
+def _sparse_rows_times(G, XT, out):
+    """``out = G XT`` over the nonzeros of ``G`` (rows, nv) for ``XT`` (nv, k): each nonzero adds a
+    contiguous row of ``XT`` (the loop, contact, output and spring rows touch a few joints each)."""
+    rows, nv = G.shape
+    k = XT.shape[1]
+    for i in range(rows):
+        for c in range(k):
+            out[i, c] = 0.0
+        for j in range(nv):
+            a = G[i, j]
+            if a != 0.0:
+                for c in range(k):
+                    out[i, c] += a * XT[j, c]
+
+
+@njit(cache=True)
 def schur_assemble(
-    X, Jh, jdqd_h, qdd, lam, Jy, jdqd_y, yddd, Jc, jdqd_c, e, edot, eps, w_out, diag, slack_linear,
-    P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, q0, l0, work,
+    XT, Jh, jdqd_h, lam, Jy, jdqd_y, yddd, Jc, jdqd_c, e, edot, eps, w_out, diag, slack_linear,
+    P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, l0, work,
 ):  # fmt: skip
-    """:func:`schur_maps` (``nr`` = the columns of ``qdd``) then :func:`qp_assemble` on its maps, in
-    one call (the tick's QP build after ``M^-1``); returns (u_clf, V). ``work``: at least
-    :func:`build_work_size` floats."""
-    nr, nh = qdd.shape[1], Jh.shape[0]
-    schur_maps(X, Jh, jdqd_h, nr, qdd, lam, work)
-    return qp_assemble(
-        qdd, lam, Jy, jdqd_y, yddd, Jc, jdqd_c, e, edot, eps, w_out, diag, slack_linear,
-        P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, q0, l0, work[nh * (nh + nr) :],
+    """The tick's QP build after ``M^-1`` (Schur complement on the holonomic rows), without forming
+    the (nv, nr) ``qdd`` map: from ``XT = M^-1 Y^T`` (nv, nr + nh) (``Y = [R; Jh]``, ``R`` the ``nr``
+    right-hand-side rows ``[B^T; Jc; -h]``, ``nr`` = the columns of ``lam``) the projections ``G XT`` of the
+    holonomic, output and contact rows ``G`` (over their nonzeros), the multipliers' map ``lam``
+    (nh, nr) with ``(Jh M^-1 Jh^T) lam = -Jh M^-1 R^T - Jhdot qd e_last`` (Cholesky), then the output
+    and contact rows ``Ay = Jy X_R^T + (Jy X_h^T) lam`` and ``A = Jc X_R^T + (Jc X_h^T) lam``
+    (``Jy qdd`` and ``Jc qdd`` of :func:`qp_assemble`, the same quantities in another order of
+    summation), ``b = -(Jc qdd_0 + Jcdot qd)``, and the cost and inequality rows
+    (:func:`_cost_rows`). Writes lam (its offset column into ``l0``, zeroed), H, g, A, b, C;
+    returns (u_clf, V). ``qdd = XT_R [z; 1] + XT_h lam [z; 1]`` is left to the caller that
+    needs it (:meth:`hlip.wbc.qp.QPProblem.qdd_of`). ``work``: at least :func:`build_work_size`
+    floats (nothing allocated)."""
+    nh, nv = Jh.shape
+    nr = lam.shape[1]
+    ny, nc = Jy.shape[0], Jc.shape[0]
+    k = nr + nh
+    o = 0
+    KH = work[o : o + nh * k].reshape((nh, k))
+    o += nh * k
+    KY = work[o : o + ny * k].reshape((ny, k))
+    o += ny * k
+    KC = work[o : o + nc * k].reshape((nc, k))
+    o += nc * k
+    S = work[o : o + nh * nh].reshape((nh, nh))
+    o += nh * nh
+    Ay = work[o : o + ny * nr].reshape((ny, nr))
+    o += ny * nr
+    by = work[o : o + ny]
+    o += ny
+    _sparse_rows_times(Jh, XT, KH)
+    _sparse_rows_times(Jy, XT, KY)
+    _sparse_rows_times(Jc, XT, KC)
+    # S = Jh M^-1 Jh^T, and its Cholesky factor S = L L^T in its lower triangle
+    for i in range(nh):
+        for j in range(nh):
+            S[i, j] = KH[i, nr + j]
+    for j in range(nh):
+        s = S[j, j]
+        for q in range(j):
+            s -= S[j, q] * S[j, q]
+        d = np.sqrt(s)
+        S[j, j] = d
+        for i in range(j + 1, nh):
+            s = S[i, j]
+            for q in range(j):
+                s -= S[i, q] * S[j, q]
+            S[i, j] = s / d
+    # L L^T lam = -Jh X_R^T - Jhdot qd e_last, all columns at once (row operations along lam's rows)
+    for i in range(nh):
+        for c in range(nr):
+            lam[i, c] = -KH[i, c]
+        lam[i, nr - 1] -= jdqd_h[i]
+        for q in range(i):
+            a = S[i, q]
+            for c in range(nr):
+                lam[i, c] -= a * lam[q, c]
+        d = S[i, i]
+        for c in range(nr):
+            lam[i, c] /= d
+    for i in range(nh - 1, -1, -1):
+        for q in range(i + 1, nh):
+            a = S[q, i]
+            for c in range(nr):
+                lam[i, c] -= a * lam[q, c]
+        d = S[i, i]
+        for c in range(nr):
+            lam[i, c] /= d
+    # the output and contact rows: G X_R^T + (G X_h^T) lam
+    for i in range(ny):
+        for c in range(nr):
+            Ay[i, c] = KY[i, c]
+        for q in range(nh):
+            a = KY[i, nr + q]
+            for c in range(nr):
+                Ay[i, c] += a * lam[q, c]
+        by[i] = Ay[i, nr - 1] + jdqd_y[i] - yddd[i]
+        Ay[i, nr - 1] = 0.0
+    for i in range(nc):
+        for c in range(nr):
+            A[i, c] = KC[i, c]
+        for q in range(nh):
+            a = KC[i, nr + q]
+            for c in range(nr):
+                A[i, c] += a * lam[q, c]
+        b[i] = -(A[i, nr - 1] + jdqd_c[i])
+        A[i, nr - 1] = 0.0
+    for i in range(nh):
+        l0[i] = lam[i, nr - 1]
+        lam[i, nr - 1] = 0.0
+    return _cost_rows(
+        Ay, by, e, edot, eps, w_out, diag, slack_linear, P11, P12, P22, c3, F, pd_reference, H, g, C,
+        work[o:],
     )  # fmt: skip

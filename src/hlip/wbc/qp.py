@@ -107,12 +107,13 @@ class QPInputs:
         mass_solve: Optional ``Y -> Y M^-1`` on rows (k, nv) (MuJoCo's sparse factorization of M);
             when given, the closed form uses the Schur complement on the holonomic rows instead of a
             dense solve of the full KKT matrix.
-        mass_solve_c: Optional ``(address, ctx1, ctx2)`` of a C function
-            ``void f(ctx1, ctx2, double* X, const double* Y, int k)`` writing the same ``X = Y M^-1``
-            as ``mass_solve`` (MuJoCo's ``mj_solveM`` with the model and data): lets a solver with a
-            compiled build (:func:`build_and_solve`) call it from compiled code. Raw addresses of
-            the tick's live objects: a copy of these inputs still points at them (clear it, as
-            ``dataclasses.replace(inputs, mass_solve_c=None)``, to solve a kept copy).
+        mass_solve_c: Optional ``(qLD, qLDiagInv, structure)``: MuJoCo's sparse factor of M at
+            this tick (views of the ``MjData``'s arrays) and its sparsity
+            (:func:`hlip.wbc.kernels.mass_structure`), from which a solver with a compiled build
+            (:func:`build_and_solve`) solves the stacked right-hand sides in compiled code
+            (:func:`hlip.wbc.kernels.ldl_solve_t`); ``mass_solve`` must give the same ``Y M^-1``
+            (the controller's does, by the same kernel). Views of the tick's live data: clear it
+            (``dataclasses.replace(inputs, mass_solve_c=None)``) to solve a kept copy.
     """
 
     mass_matrix: FloatArray
@@ -134,7 +135,7 @@ class QPInputs:
     torque_weights: FloatArray
     weights: QPWeights = field(default_factory=QPWeights)
     mass_solve: Callable[[FloatArray], FloatArray] | None = None
-    mass_solve_c: tuple[int, int, int] | None = None
+    mass_solve_c: tuple[FloatArray, FloatArray, NDArray[np.int64]] | None = None
 
 
 def _mass_solve_rows(inp: QPInputs, buf: _Buffers) -> FloatArray:
@@ -199,9 +200,12 @@ def solve_closed_loop_dynamics(inp: QPInputs) -> tuple[FloatArray, FloatArray, F
 class QPProblem:
     """``min 1/2 z^T H z + g^T z`` s.t. ``A z = b``, ``lo <= C z <= u``, ``lb <= z <= ub``.
 
-    ``z = [tau (nu), f (nc), delta (1)]``; ``qdd = qdd_map z + qdd_offset`` and
-    ``lam = lam_map z + lam_offset`` recover the eliminated accelerations and holonomic forces.
-    ``clf_row`` is the index of the CLF row in C.
+    ``z = [tau (nu), f (nc), delta (1)]``; ``lam = lam_map z + lam_offset`` recovers the holonomic
+    forces and ``qdd = qdd_map z + qdd_offset`` (or :meth:`qdd_of`) the eliminated accelerations.
+    ``clf_row`` is the index of the CLF row in C. The build by the Schur complement does not form
+    the ``qdd`` map (it projects ``M^-1 [R; Jh]^T`` directly, :func:`hlip.wbc.kernels.
+    schur_assemble`): it keeps that matrix as ``minv_t`` and the accelerations are evaluated from it
+    on access; the dense build keeps its maps in ``dense_qdd``.
     """
 
     H: FloatArray
@@ -215,18 +219,56 @@ class QPProblem:
     ub: FloatArray
     nu: int
     nc: int
-    qdd_map: FloatArray
-    qdd_offset: FloatArray
     lam_map: FloatArray
     lam_offset: FloatArray
     V: float
     clf_row: int
     build_s: float
+    minv_t: FloatArray | None = None  # M^-1 [B^T; Jc; -h; Jh]^T (nv, nr + nh), Schur build
+    dense_qdd: tuple[FloatArray, FloatArray] | None = None  # (qdd map, offset), dense build
 
     @property
     def n(self) -> int:
         """Number of decision variables."""
         return self.H.shape[0]
+
+    def _qdd_full(self) -> FloatArray:
+        """``[qdd_z | qdd_0]`` (nv, nr): ``XT_R + XT_h [lam_z | lam_0]`` of the Schur build."""
+        XT = self.minv_t
+        assert XT is not None
+        nr = self.lam_map.shape[1]
+        lam = self.lam_map.copy()
+        lam[:, -1] = self.lam_offset
+        return XT[:, :nr] + XT[:, nr:] @ lam
+
+    @property
+    def qdd_map(self) -> FloatArray:
+        """``qdd`` as an affine map of ``z``: (nv, n), the slack column zero (a new array per access
+        in the Schur build)."""
+        if self.dense_qdd is not None:
+            return self.dense_qdd[0]
+        q = self._qdd_full()
+        q[:, -1] = 0.0
+        return q
+
+    @property
+    def qdd_offset(self) -> FloatArray:
+        """The map's offset ``qdd(z = 0)`` (nv,)."""
+        if self.dense_qdd is not None:
+            return self.dense_qdd[1]
+        return self._qdd_full()[:, -1].copy()
+
+    def qdd_of(self, z: FloatArray) -> FloatArray:
+        """The accelerations of the solution ``z``: ``qdd_map z + qdd_offset`` (in the Schur build
+        ``XT_R [z; 1] + XT_h lam(z)`` from ``minv_t``, without forming the map)."""
+        if self.dense_qdd is not None or self.minv_t is None:
+            return self.qdd_map @ z + self.qdd_offset
+        XT = self.minv_t
+        nr = self.lam_map.shape[1]
+        ze = np.asarray(z, float).copy()
+        ze[-1] = 1.0  # the slack's column holds the offsets
+        lam = self.lam_map[:, :-1] @ ze[:-1] + self.lam_offset
+        return XT[:, :nr] @ ze + XT[:, nr:] @ lam
 
 
 @lru_cache(maxsize=16)
@@ -274,14 +316,14 @@ class _Buffers:
     """The arrays of one problem shape (see :class:`QPWorkspace`)."""
 
     __slots__ = (
-        "A", "C", "H", "X", "Y", "actuation", "b", "diag", "diag_of", "g", "l0", "lam", "lb",
+        "A", "C", "H", "XT", "Y", "actuation", "b", "diag", "diag_of", "g", "l0", "lam", "lb",
         "limits_of", "lo", "problem", "q0", "qdd", "u", "ub", "work",
     )  # fmt: skip
 
     def __init__(self, nu: int, nc: int, ny: int, nh: int, nv: int, nf: int) -> None:
         n = nu + nc + 1
         self.Y = np.empty((n + nh, nv))  # the right-hand sides [B^T; Jc; -h] and Jh, stacked
-        self.X = np.empty((n + nh, nv))  # Y M^-1 (the compiled build's, build_and_solve)
+        self.XT = np.empty((nv, n + nh))  # M^-1 Y^T: what the build kernel reads (schur_assemble)
         self.lo: FloatArray | None = None  # the rows' lower bounds (read-only, _constant_rows)
         self.qdd, self.lam = np.empty((nv, n)), np.empty((nh, n))
         self.H, self.g, self.A, self.b = np.empty((n, n)), np.empty(n), np.empty((nc, n)), np.empty(nc)
@@ -320,7 +362,7 @@ def _prepare(inp: QPInputs, workspace: QPWorkspace | None) -> tuple[_Buffers, tu
     """The Python part of a build before its kernel: the buffers of the problem's shape, the cost
     diagonal and the bounds (filled when their source arrays change), and the arguments of
     :func:`hlip.wbc.kernels.schur_assemble` after its first three (``X``, ``Jh``, ``jdqd_h``):
-    ``(qdd, lam, Jy, ..., q0, l0)``; returns (buffers, those arguments, n)."""
+    ``(lam, Jy, ..., C, l0, work)``; returns (buffers, those arguments, n)."""
     w = inp.weights
     nu, nc = inp.actuation.shape[1], inp.jac_contact.shape[0]
     n = nu + nc + 1
@@ -359,18 +401,26 @@ def _prepare(inp: QPInputs, workspace: QPWorkspace | None) -> tuple[_Buffers, tu
         # kept only for a read-only array (the controller's): a writeable one may change in place
         buf.limits_of = inp.torque_limits_nm if not inp.torque_limits_nm.flags.writeable else None
     args = (
-        buf.qdd, buf.lam, jy, inp.jdqd_outputs, inp.yddot_d, jc, inp.jdqd_contact, inp.e, inp.edot,
-        inp.eps, w_out, diag, w.slack_linear, P[0, 0], P[0, 1], P[1, 1], c3_row, F, pd_ref,
-        buf.H, buf.g, buf.A, buf.b, buf.C, buf.q0, buf.l0, buf.work,
+        buf.lam, jy, inp.jdqd_outputs, inp.yddot_d, jc, inp.jdqd_contact, inp.e, inp.edot,
+        inp.eps, w_out, diag, w.slack_linear, float(P[0, 0]), float(P[0, 1]), float(P[1, 1]),
+        c3_row, F, pd_ref, buf.H, buf.g, buf.A, buf.b, buf.C, buf.l0, buf.work,
     )  # fmt: skip
     buf.lo = lo
     return buf, args, n
 
 
-def _problem(buf: _Buffers, inp: QPInputs, workspace: QPWorkspace | None, V: float) -> QPProblem:
-    """The :class:`QPProblem` on ``buf``'s arrays after the kernel (created once per buffer set)."""
+def _problem(
+    buf: _Buffers,
+    inp: QPInputs,
+    workspace: QPWorkspace | None,
+    V: float,
+    minv_t: FloatArray | None,
+    dense_qdd: tuple[FloatArray, FloatArray] | None = None,
+) -> QPProblem:
+    """The :class:`QPProblem` on ``buf``'s arrays after the kernel (created once per buffer set);
+    ``minv_t`` / ``dense_qdd``: what its accelerations are evaluated from (:class:`QPProblem`)."""
     p = buf.problem
-    if p is None or workspace is None or p.qdd_map is not buf.qdd:
+    if p is None or workspace is None or p.lam_map is not buf.lam:
         nu, nc = inp.actuation.shape[1], inp.jac_contact.shape[0]
         assert buf.lo is not None  # (set by _prepare)
         p = QPProblem(
@@ -385,9 +435,7 @@ def _problem(buf: _Buffers, inp: QPInputs, workspace: QPWorkspace | None, V: flo
             ub=buf.ub,
             nu=nu,
             nc=nc,
-            qdd_map=buf.qdd,  # the kernel zeroed its offset (slack) column in place
-            qdd_offset=buf.q0,
-            lam_map=buf.lam,
+            lam_map=buf.lam,  # the kernel zeroed its offset (slack) column in place
             lam_offset=buf.l0,
             V=float(V),
             clf_row=buf.C.shape[0] - 1,
@@ -396,6 +444,7 @@ def _problem(buf: _Buffers, inp: QPInputs, workspace: QPWorkspace | None, V: flo
         buf.problem = p
     else:
         p.V = float(V)
+    p.minv_t, p.dense_qdd = minv_t, dense_qdd
     return p
 
 
@@ -413,7 +462,7 @@ def prepare_compiled_build(
     nu = inp.actuation.shape[1]
     buf.Y[:nu] = inp.actuation.T
     buf.actuation = inp.actuation
-    return buf, args, _problem(buf, inp, workspace, 0.0)
+    return buf, args, _problem(buf, inp, workspace, 0.0, buf.XT)
 
 
 def build_qp(inp: QPInputs, workspace: QPWorkspace | None = None) -> QPProblem:
@@ -424,16 +473,18 @@ def build_qp(inp: QPInputs, workspace: QPWorkspace | None = None) -> QPProblem:
     if inp.mass_solve is not None:
         # [qdd_z | qdd_0]: the offset sits in the slack's column, zeroed by the kernel (qdd has no
         # slack term); the Schur complement and the assembly in one compiled call
-        X = _mass_solve_rows(inp, buf)
-        u_clf, V = kernels.schur_assemble(X, buf.Y[n:], inp.jdqd_holonomic, *args)
+        buf.XT[:] = _mass_solve_rows(inp, buf).T
+        u_clf, V = kernels.schur_assemble(buf.XT, buf.Y[n:], inp.jdqd_holonomic, *args)
+        minv_t, dense = buf.XT, None
     else:
         Qz, q0_, Lz, l0_ = solve_closed_loop_dynamics(inp)
         # the maps of this build (not the buffers': a problem built without mass_solve owns them)
         buf.qdd = np.ascontiguousarray(np.column_stack((Qz, q0_)))
         buf.lam = np.ascontiguousarray(np.column_stack((Lz, l0_)))
-        u_clf, V = kernels.qp_assemble(buf.qdd, buf.lam, *args[2:])
+        u_clf, V = kernels.qp_assemble(buf.qdd, buf.lam, *args[1:-2], buf.q0, buf.l0, buf.work)
+        minv_t, dense = None, (buf.qdd, buf.q0)
     buf.u[-1] = u_clf
-    p = _problem(buf, inp, workspace, V)
+    p = _problem(buf, inp, workspace, V, minv_t, dense)
     p.build_s = time.perf_counter() - t0
     return p
 
@@ -460,14 +511,14 @@ def build_and_solve(
     if buf.actuation is not inp.actuation:
         Y[:nu] = inp.actuation.T
         buf.actuation = inp.actuation
-    fn, ctx1, ctx2 = inp.mass_solve_c
+    qld, dinv, structure = inp.mass_solve_c
     t1 = time.perf_counter()
     _, V, z, status, iters, finite = kernel(
-        fn, ctx1, ctx2, Y, buf.X, nu, inp.jac_contact, inp.bias_nm, inp.jac_holonomic,
+        qld, dinv, structure, Y, buf.XT, nu, inp.jac_contact, inp.bias_nm, inp.jac_holonomic,
         inp.jdqd_holonomic, *args[:-1], buf.u, buf.lo, buf.lb, buf.ub, buf.work, solver.tol, solver.max_iter,  # type: ignore[attr-defined]
     )  # fmt: skip
     t2 = time.perf_counter()
-    p = _problem(buf, inp, workspace, V)
+    p = _problem(buf, inp, workspace, V, buf.XT)
     p.build_s = t1 - t0
     status_text = solver.status_text(status)  # type: ignore[attr-defined]
     return make_result(p, z, status == 0, status_text, int(iters), t2 - t1, fallback_tau_nm, finite)
@@ -502,7 +553,7 @@ class QPResult:
     @cached_property
     def qdd(self) -> FloatArray:
         """Generalized accelerations implied by the solution."""
-        return self.problem.qdd_map @ self.z + self.problem.qdd_offset
+        return self.problem.qdd_of(self.z)
 
     @cached_property
     def clf_margin(self) -> float:

@@ -527,15 +527,15 @@ class CassieController:
         Jc, jc, pts = s.contact_rows(sides)
         inp = self._qp_inputs(s, out, Jc, jc, pts, yddd, e, edot)
         buf, a, p = prepare_compiled_build(inp, QPWorkspace())  # (a workspace of this set's own)
-        assert a[2] is out.jac and a[5] is Jc  # (contiguous: passed as they are, not copies)
+        assert a[1] is out.jac and a[4] is Jc  # (contiguous: passed as they are, not copies)
         nu = self.nu
         solver = self.solver
-        fn, m, d = inp.mass_solve_c  # type: ignore[misc]  # (not None: the caller checked)
+        qld, dinv, structure = inp.mass_solve_c  # type: ignore[misc]  # (not None: the caller checked)
         assert s.v_points_m_s is not None and s.plantar_bases is not None
         rows_qp = (
-            Jc, jc, s.plantar_bases, self._loop_out[0], self._loop_out[1], buf.Y, buf.X, s.bias_nm,
-            self._Jh, self._jh, a[0], a[1], a[9], a[10], a[11], a[17], *a[19:26], buf.u, buf.lo,
-            buf.lb, buf.ub, buf.work,
+            Jc, jc, s.plantar_bases, self._loop_out[0], self._loop_out[1], buf.Y, buf.XT, s.bias_nm,
+            self._Jh, self._jh, a[0], a[8], a[9], a[10], a[16], *a[18:24], buf.u, buf.lo, buf.lb,
+            buf.ub, a[24], qld, dinv,
         )  # fmt: skip
         state = (s.p_points_m, s.jac_points, s.jdqd_points_m_s2, s.rot_pelvis, s.qvel)
         arrays: tuple[Any, ...]
@@ -555,7 +555,7 @@ class CassieController:
         tab = tick_kernels.array_table(arrays)
         # Python floats and ints only: a numpy scalar argument (P's entries) takes numba's slow typing path
         scalars = (
-            int(fn), int(m), int(d), int(nu), *(float(x) for x in a[12:17]), float(a[18]),  # type: ignore[arg-type]
+            structure, int(nu), *(float(x) for x in a[11:16]), float(a[17]),  # type: ignore[arg-type]
             float(solver.tol), int(solver.max_iter),  # type: ignore[attr-defined]
         )  # fmt: skip
         fs = self._fused_sets[key] = (tab, self._feet[tuple(sides)], scalars, arrays, inp, p, out)

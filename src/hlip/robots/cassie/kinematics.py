@@ -27,6 +27,7 @@ from hlip.robots import mujoco_native
 from hlip.robots.cassie import kernels
 from hlip.robots.cassie import spec as cst
 from hlip.robots.observation import Observation
+from hlip.wbc import kernels as wbc_kernels
 from hlip.wbc.tasks import OutputRows
 
 __all__ = [
@@ -271,11 +272,11 @@ class CassieKinematics:
         # the object whose addresses _mj_ptr holds, by id (not by reference: a deep copy of this
         # object gets a new MjData and the old addresses; _live() then tells it not to use them)
         self._ptr_owner = id(d)
-        solve = _mujoco_functions(("mj_solveM",))
-        self._solve_c: tuple[int, int, int] | None = (
-            (int(solve[0]), *self._mj_ptr) if solve is not None and all(self._mj_ptr) else None
-        )
-        self._solve_out: dict[int, FloatArray] = {}
+        # M's sparse factor (views of the MjData's qLD / qLDiagInv, refreshed by mj_fwdPosition) and
+        # its sparsity: the mass solves of the QP, in compiled code (wbc.kernels.ldl_solve_t)
+        self._mass_structure = wbc_kernels.mass_structure(m.M_rownnz, m.M_rowadr, m.M_colind)
+        self._solve_c = (d.qLD, d.qLDiagInv, self._mass_structure)
+        self._solve_out: dict[int, tuple[FloatArray, FloatArray]] = {}
         # the one state this object updates in place (see _evaluate)
         self._bias, self._pcom, self._vcom = np.zeros(nv), np.zeros(3), np.zeros(3)
         self._ankle, self._angmom = np.zeros((2, 3)), np.zeros(3)
@@ -311,12 +312,16 @@ class CassieKinematics:
 
     def solve_mass(self, Y: FloatArray) -> FloatArray:
         """Rows ``Y M^-1`` for rows ``Y`` (k, nv), with MuJoCo's sparse factorization of M at the
-        last update. The result is an array of this object's, overwritten by the next call with
-        the same number of rows (no allocation per tick)."""
-        X = self._solve_out.get(Y.shape[0])
-        if X is None:
-            X = self._solve_out[Y.shape[0]] = np.empty((Y.shape[0], self.nv))
-        mujoco.mj_solveM(self.model, self.data, X, Y if Y.flags.c_contiguous else np.ascontiguousarray(Y))
+        last update (:func:`hlip.wbc.kernels.ldl_solve_t` on ``Y^T``: the arithmetic of the fused
+        tick's solve, bit for bit). The result is an array of this object's, overwritten by the
+        next call with the same number of rows (no allocation per tick)."""
+        out = self._solve_out.get(Y.shape[0])
+        if out is None:
+            out = self._solve_out[Y.shape[0]] = (np.empty((Y.shape[0], self.nv)), np.empty((self.nv, Y.shape[0])))
+        X, XT = out
+        XT[:] = Y.T
+        wbc_kernels.ldl_solve_t(self._solve_c[0], self._solve_c[1], self._mass_structure, XT)
+        X[:] = XT.T
         return X
 
     def _live(self) -> bool:
@@ -325,10 +330,11 @@ class CassieKinematics:
         return id(self.data) == self._ptr_owner
 
     @property
-    def solve_mass_c(self) -> tuple[int, int, int] | None:
-        """``(address of mj_solveM, model, data)``: :meth:`solve_mass` for compiled callers
-        (:attr:`hlip.wbc.qp.QPInputs.mass_solve_c`; raw addresses, valid while this object lives);
-        None without the library or in a copy of this object."""
+    def solve_mass_c(self) -> tuple[FloatArray, FloatArray, NDArray[np.int64]] | None:
+        """``(qLD, qLDiagInv, structure)``: M's sparse factor at the last update (views of this
+        object's MjData) and its sparsity, :meth:`solve_mass` for compiled callers
+        (:attr:`hlip.wbc.qp.QPInputs.mass_solve_c`, :func:`hlip.wbc.kernels.ldl_solve_t`); None in
+        a copy of this object (whose compiled kinematics path is off too)."""
         return self._solve_c if self._live() else None
 
     def update(self, obs: Observation) -> KinematicState:

@@ -5,8 +5,8 @@ tick, the compiled kinematics update, the domain machine and the planner's event
 of these kernels: the output rows (:func:`~hlip.robots.cassie.kernels.ssp_outputs` /
 :func:`~hlip.robots.cassie.kernels.dsp_outputs`), their targets and errors
 (:func:`~hlip.robots.cassie.kernels.ssp_targets` / :func:`~hlip.robots.cassie.kernels.dsp_targets`),
-the stance contact rows, the loop-closure rows and the whole QP (the stacked rows, ``mj_solveM`` by
-address, the Schur complement and assembly, the CLF row's bound and the dual active set:
+the stance contact rows, the loop-closure rows and the whole QP (the stacked right-hand sides solved
+with MuJoCo's sparse factor of M, the Schur complement and assembly, the CLF row's bound and the dual active set:
 :func:`hlip.wbc.solvers.dual_active_set.build_solve`). These are the kernels the reference path
 (``CassieController(..., fused=False)``) calls one by one from Python, called here in the same order
 on the same arrays, so the torques are the reference's bit for bit (tests/test_tick_fused.py).
@@ -53,8 +53,9 @@ __all__ = [
 
 # the arrays of the kernels' tables, in table order (named as the kernels they go to name them)
 _ROWS_QP = (
-    "Jc", "jdqd_c", "bases", "J_loop", "jdqd_loop", "Y", "X", "h", "Jh", "jdqd_h", "qdd", "lam",
-    "eps", "w_out", "diag", "F", "H", "g", "A", "b", "C", "q0", "l0", "u", "lo", "lb", "ub", "work",
+    "Jc", "jdqd_c", "bases", "J_loop", "jdqd_loop", "Y", "X", "h", "Jh", "jdqd_h", "lam", "eps",
+    "w_out", "diag", "F", "H", "g", "A", "b", "C", "l0", "u", "lo", "lb", "ub", "work", "qLD",
+    "dinv",
 )  # fmt: skip
 SSP_SLOTS = (
     "P", "J", "jdqd", "R", "qvel", "y", "jac", "jdqd_y", "par", "plan", "rate", "step0", "V",
@@ -73,25 +74,19 @@ def cached_on_disk() -> bool | None:
 
 @njit(cache=True)
 def _solve(
-    t, o, fn, m, d, nu, jac, jdqd_y, yddd, e, edot, slack_linear, P11, P12, P22, c3, pd_reference,
+    t, o, structure, nu, jac, jdqd_y, yddd, e, edot, slack_linear, P11, P12, P22, c3, pd_reference,
     tol, max_iter,
 ):  # fmt: skip  # pragma: no cover (compiled)
     """build_solve on the table's QP entries from ``o`` (the order of ``_ROWS_QP``)."""
     Jc, jdqd_c = view2(t, o), view1(t, o + 1)
-    Y, X, h, Jh, jdqd_h = view2(t, o + 5), view2(t, o + 6), view1(t, o + 7), view2(t, o + 8), view1(t, o + 9)
-    qdd, lam, eps, w_out, diag = (
-        view2(t, o + 10),
-        view2(t, o + 11),
-        view1(t, o + 12),
-        view1(t, o + 13),
-        view1(t, o + 14),
-    )
-    F, H, g, A, b = view2(t, o + 15), view2(t, o + 16), view1(t, o + 17), view2(t, o + 18), view1(t, o + 19)
-    C, q0, l0, u = view2(t, o + 20), view1(t, o + 21), view1(t, o + 22), view1(t, o + 23)
-    lo, lb, ub, work = view1(t, o + 24), view1(t, o + 25), view1(t, o + 26), view1(t, o + 27)
+    Y, XT, h, Jh, jdqd_h = view2(t, o + 5), view2(t, o + 6), view1(t, o + 7), view2(t, o + 8), view1(t, o + 9)
+    lam, eps, w_out, diag = view2(t, o + 10), view1(t, o + 11), view1(t, o + 12), view1(t, o + 13)
+    F, H, g, A, b = view2(t, o + 14), view2(t, o + 15), view1(t, o + 16), view2(t, o + 17), view1(t, o + 18)
+    C, l0, u = view2(t, o + 19), view1(t, o + 20), view1(t, o + 21)
+    lo, lb, ub, work = view1(t, o + 22), view1(t, o + 23), view1(t, o + 24), view1(t, o + 25)
     return build_solve(
-        fn, m, d, Y, X, nu, Jc, h, Jh, jdqd_h, qdd, lam, jac, jdqd_y, yddd, Jc, jdqd_c, e, edot, eps,
-        w_out, diag, slack_linear, P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, q0, l0, u, lo,
+        view1(t, o + 26), view1(t, o + 27), structure, Y, XT, nu, Jc, h, Jh, jdqd_h, lam, jac, jdqd_y, yddd, Jc, jdqd_c, e, edot, eps,
+        w_out, diag, slack_linear, P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, l0, u, lo,
         lb, ub, work, tol, max_iter,
     )  # fmt: skip
 
@@ -99,14 +94,15 @@ def _solve(
 @njit(cache=True)
 def ssp_tick(
     t, feet, stance, ts, swing_start_m, swing_z0_m, profile, Lp, Lpd, Lpdd, plan_ts, level, lam2,
-    fn, m, d, nu, slack_linear, P11, P12, P22, c3, pd_reference, tol, max_iter,
+    structure, nu, slack_linear, P11, P12, P22, c3, pd_reference, tol, max_iter,
 ):  # fmt: skip  # pragma: no cover (compiled)
     """One SSP tick after the kinematics, its arrays from the table ``t`` (:data:`SSP_SLOTS` order,
     :func:`array_table`): :func:`~hlip.robots.cassie.kernels.ssp_outputs` into (``y``, ``jac``,
     ``jdqd_y``), :func:`~hlip.robots.cassie.kernels.ssp_targets` (its scalars the arguments here),
     the contact rows of the stance foot ``feet`` into (``Jc``, ``jdqd_c``), the loop rows into
     (``J_loop``, ``jdqd_loop``: the first rows of ``Jh``, ``jdqd_h``) and
-    :func:`~hlip.wbc.solvers.dual_active_set.build_solve` (its scalars from ``fn`` on). Returns
+    :func:`~hlip.wbc.solvers.dual_active_set.build_solve` (from ``structure``, the sparsity of M's
+    factor, on; the factor ``qLD`` / ``dinv`` in the table). Returns
     build_solve's (u_clf, V, z, status, iterations, finite)."""
     P, J, jdqd, R, qvel = view2(t, 0), view3(t, 1), view2(t, 2), view2(t, 3), view1(t, 4)
     y, jac, jdqd_y = view1(t, 5), view2(t, 6), view1(t, 7)
@@ -121,7 +117,7 @@ def ssp_tick(
     contact_rows(P, J, jdqd, feet, view2(t, o), view1(t, o + 1))
     loop_rows(J, jdqd, view3(t, o + 2), view2(t, o + 3), view1(t, o + 4))
     return _solve(
-        t, o, fn, m, d, nu, jac, jdqd_y, yddd, e, edot, slack_linear, P11, P12, P22, c3, pd_reference,
+        t, o, structure, nu, jac, jdqd_y, yddd, e, edot, slack_linear, P11, P12, P22, c3, pd_reference,
         tol, max_iter,
     )  # fmt: skip
 
@@ -129,7 +125,7 @@ def ssp_tick(
 @njit(cache=True)
 def dsp_tick(
     t, feet, standing, time_s, blend_s, L0, L_left0, L_right0, sway_on, a2, a3, tau, profile, i_trail,
-    level, fn, m, d, nu, slack_linear, P11, P12, P22, c3, pd_reference, tol, max_iter,
+    level, structure, nu, slack_linear, P11, P12, P22, c3, pd_reference, tol, max_iter,
 ):  # fmt: skip  # pragma: no cover (compiled)
     """One standing or walking-DSP tick after the kinematics, as :func:`ssp_tick` (the table in
     :data:`DSP_SLOTS` order): :func:`~hlip.robots.cassie.kernels.dsp_outputs` (the standing set of
@@ -148,6 +144,6 @@ def dsp_tick(
     contact_rows(P, J, jdqd, feet, view2(t, o), view1(t, o + 1))
     loop_rows(J, jdqd, view3(t, o + 2), view2(t, o + 3), view1(t, o + 4))
     return _solve(
-        t, o, fn, m, d, nu, jac, jdqd_y, yddd, e, edot, slack_linear, P11, P12, P22, c3, pd_reference,
+        t, o, structure, nu, jac, jdqd_y, yddd, e, edot, slack_linear, P11, P12, P22, c3, pd_reference,
         tol, max_iter,
     )  # fmt: skip

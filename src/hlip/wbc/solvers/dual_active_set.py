@@ -32,8 +32,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from hlip import numba_cache
-from hlip.numba_ccall import call_p4i
-from hlip.wbc.kernels import schur_assemble, solve_work_size, work_size
+from hlip.wbc.kernels import ldl_solve_t, schur_assemble, solve_work_size, work_size
 from hlip.wbc.qp import QPProblem, QPResult, make_result
 
 numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
@@ -417,34 +416,38 @@ def solve_dense_qp_into(H, g, A, b, C, lo, u, lb, ub, tol, max_iter, work):  # p
 
 @njit(cache=True)
 def build_solve(
-    fn, m, d, Y, X, nu, Jc_rows, h, Jh, jdqd_h, qdd, lam, Jy, jdqd_y, yddd, Jc, jdqd_c, e, edot, eps,
-    w_out, diag, slack_linear, P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, q0, l0, u, lo, lb,
-    ub, work, tol, max_iter,
+    qLD, dinv, structure, Y, XT, nu, Jc_rows, h, Jh, jdqd_h, lam, Jy, jdqd_y, yddd, Jc, jdqd_c, e,
+    edot, eps, w_out, diag, slack_linear, P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, l0, u,
+    lo, lb, ub, work, tol, max_iter,
 ):  # fmt: skip  # pragma: no cover (compiled)
     """The tick's whole QP in one compiled call (:func:`hlip.wbc.qp.build_and_solve`): the stacked
-    rows ``Y = [B^T; Jc; -h; Jh]`` (``B^T`` already in ``Y[:nu]``), ``X = Y M^-1`` by the C function
-    at address ``fn`` (``void fn(m, d, double* X, const double* Y, int rows)``, MuJoCo's
-    ``mj_solveM``), :func:`hlip.wbc.kernels.schur_assemble` into the problem's arrays, the CLF row's
-    bound ``u[-1]`` and :func:`solve_dense_qp`: the arithmetic of ``build_qp`` + :meth:`solve` in the
-    same order. ``work``: the float work array of both (:func:`hlip.wbc.kernels.work_size`: nothing is allocated but
-    the answer ``z``). Returns (u_clf, V, z, status, iterations, whether z is finite)."""
-    nc, nv = Jc_rows.shape[0], Y.shape[1]
+    right-hand sides ``XT = [B | Jc^T | -h | Jh^T]`` (nv, nr + nh) (``B^T`` from ``Y[:nu]``),
+    ``XT <- M^-1 XT`` with MuJoCo's sparse factor of M (``qLD``, ``dinv`` = ``qLDiagInv``, its
+    ``structure``: :func:`hlip.wbc.kernels.ldl_solve_t`, all columns in one pass),
+    :func:`hlip.wbc.kernels.schur_assemble` into the problem's arrays, the CLF row's bound
+    ``u[-1]`` and :func:`solve_dense_qp_into`: the arithmetic of ``build_qp`` + :meth:`solve` in the
+    same order. ``work``: the float work array of both (:func:`hlip.wbc.kernels.work_size`: nothing
+    is allocated but the answer ``z``). Returns (u_clf, V, z, status, iterations, whether z is
+    finite)."""
+    nc, nv = Jc_rows.shape[0], XT.shape[0]
     nr = nu + nc + 1
-    for i in range(nc):
-        for j in range(nv):
-            Y[nu + i, j] = Jc_rows[i, j]
+    nh = Jh.shape[0]
     for j in range(nv):
-        Y[nu + nc, j] = -h[j]
-    for i in range(Jh.shape[0]):
-        for j in range(nv):
-            Y[nr + i, j] = Jh[i, j]
-    call_p4i(fn, m, d, X.ctypes.data, Y.ctypes.data, Y.shape[0])
+        for i in range(nu):
+            XT[j, i] = Y[i, j]
+        for i in range(nc):
+            XT[j, nu + i] = Jc_rows[i, j]
+        XT[j, nu + nc] = -h[j]
+        for i in range(nh):
+            XT[j, nr + i] = Jh[i, j]
+    ldl_solve_t(qLD, dinv, structure, XT)
     u_clf, V = schur_assemble(
-        X, Y[nr:], jdqd_h, qdd, lam, Jy, jdqd_y, yddd, Jc, jdqd_c, e, edot, eps, w_out, diag,
-        slack_linear, P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, q0, l0, work,
+        XT, Jh, jdqd_h, lam, Jy, jdqd_y, yddd, Jc, jdqd_c, e, edot, eps, w_out, diag,
+        slack_linear, P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, l0, work,
     )  # fmt: skip
     u[u.shape[0] - 1] = u_clf
-    kb = Jh.shape[0] * (Jh.shape[0] + nr) + Jy.shape[0] * (nr + 3)  # kernels.build_work_size
+    ny, k = Jy.shape[0], nr + nh
+    kb = (nh + ny + nc) * k + nh * nh + ny * nr + 3 * ny  # kernels.build_work_size
     z, status, it = solve_dense_qp_into(H, g, A, b, C, lo, u, lb, ub, tol, max_iter, work[kb:])
     finite = True
     for i in range(z.shape[0]):
