@@ -7,6 +7,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from hlip.robots.cassie import kernels as K
 from hlip.robots.cassie import load_model
 from hlip.robots.cassie.kinematics import POINTS, CassieKinematics
 from hlip.sim.backend import MujocoBackend
@@ -107,3 +108,43 @@ def test_com_jacobian_and_angular_momentum_from_the_mass_matrix_match_mujoco(com
     np.testing.assert_allclose(s.jac_com, jac, rtol=0, atol=1e-13)
     np.testing.assert_allclose(s.v_com_m_s, jac @ d.qvel, rtol=0, atol=1e-12)
     np.testing.assert_allclose(s.angmom_com, d.subtree_angmom[1], rtol=0, atol=1e-12 * max(1.0, scale))
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_the_reduced_model_evaluation_is_mj_fwd_position_and_velocity_bit_for_bit(compiled):
+    """The kinematics update calls only the stages of ``mj_fwdPosition`` / ``mj_fwdVelocity`` the
+    controller reads (kernels.MJ_FUNCTIONS): every MjData array it reads equals the full stages'."""
+    model = load_model()
+    kin = CassieKinematics(model)
+    rng = np.random.default_rng(3)
+    ref = mujoco.MjData(kin.model)
+    fields = ("xpos", "xmat", "subtree_com", "cdof", "cvel", "cacc", "qfrc_bias", "qfrc_passive")
+    fields += ("xaxis", "xanchor", "qLD", "qLDiagInv", "M")
+    for _ in range(5):
+        q = kin.model.qpos0 + 0.1 * rng.standard_normal(kin.model.nq)
+        q[3:7] /= np.linalg.norm(q[3:7])
+        v = rng.standard_normal(kin.model.nv)
+        if compiled:  # the compiled update from a sensor sample, as the controller's tick calls it
+            fn = kin._mj_fn
+            assert fn is not None
+            K.kinematics_update_table(
+                fn, kin._mj_ptr[0], kin._mj_ptr[1], kin._kin_table, kin._mass, *_obs_arrays(q, v),
+                kin._bodies, kin._mask, kin._foot_joints,
+            )  # fmt: skip
+        else:
+            kin.update_state(q, v)
+        ref.qpos[:], ref.qvel[:] = kin.data.qpos, kin.data.qvel
+        mujoco.mj_fwdPosition(kin.model, ref)
+        mujoco.mj_fwdVelocity(kin.model, ref)
+        ref.qacc[:] = 0.0
+        mujoco.mj_rnePostConstraint(kin.model, ref)
+        for f in fields:
+            assert np.array_equal(getattr(kin.data, f), getattr(ref, f)), f
+
+
+def _obs_arrays(q, v):
+    """kinematics_update_table's sensor arguments for the state (q, v) with the pelvis at the origin."""
+    return (
+        np.ascontiguousarray(q[3:7]), np.ascontiguousarray(q[7:]), np.ascontiguousarray(v[0:3]),
+        np.ascontiguousarray(v[3:6]), np.ascontiguousarray(v[6:]),
+    )  # fmt: skip

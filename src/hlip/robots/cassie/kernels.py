@@ -35,7 +35,7 @@ from numba.extending import intrinsic
 from numpy.typing import NDArray
 
 from hlip import numba_cache
-from hlip.numba_ccall import call_p2, call_p3
+from hlip.numba_ccall import call_p2, call_p2ip, call_p3
 
 numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
 
@@ -217,7 +217,14 @@ def com_momentum(M, mass, qvel, rot, origin, com, jac_com, angmom):
 
 
 # the MuJoCo functions kinematics_update calls, in the order of its address array (kinematics.py)
-MJ_FUNCTIONS = ("mj_fwdPosition", "mj_fwdVelocity", "mj_fullM", "mj_rnePostConstraint")
+# (the stages of mj_fwdPosition / mj_fwdVelocity the controller reads, without the cameras and
+# lights, tendons, flexes, collision, constraints and actuator transmission / velocity: the same
+# state bit for bit on the controller's model, which has no tendons or flexes and has contacts and
+# constraints disabled; tests/test_cassie_kernels.py)
+MJ_FUNCTIONS = (
+    "mj_kinematics", "mj_comPos", "mj_makeM", "mj_factorM", "mj_comVel", "mj_passive", "mj_rne",
+    "mj_fullM", "mj_rnePostConstraint",
+)  # fmt: skip
 
 
 @njit(cache=True)
@@ -227,7 +234,9 @@ def kinematics_update(
     xaxis, xanchor, joints, bases, ankle, frc_bias, frc_passive, bias, p_com, v_com,
 ):  # fmt: skip
     """The controller's whole model evaluation of one tick in one compiled call: :func:`load_state`,
-    MuJoCo's ``mj_fwdPosition``, ``mj_fwdVelocity``, ``mj_fullM`` (into ``M``), ``qacc = 0``,
+    MuJoCo's position stages ``mj_kinematics``, ``mj_comPos``, ``mj_makeM``, ``mj_factorM``, its
+    velocity stages ``mj_comVel``, ``mj_passive``, ``mj_rne`` (into ``qfrc_bias``: ``frc_bias``),
+    ``mj_fullM`` (into ``M``), ``qacc = 0``,
     ``mj_rnePostConstraint``, :func:`com_momentum` (the COM Jacobian into ``jac_com`` and, when
     ``angmom_out`` has 3 entries, the angular momentum about the COM into it, from ``M`` and the
     total mass ``mass`` [kg]), then :func:`point_kinematics` and :func:`foot_frames`: the same C
@@ -236,12 +245,15 @@ def kinematics_update(
     the addresses of :data:`MJ_FUNCTIONS`; ``m``, ``d``: the MjModel / MjData addresses) through
     :mod:`hlip.numba_ccall`. The MjData arrays passed are views of ``d``'s own buffers."""
     load_state(qpos, qvel, quat, q_joints, v_lin, omega, qd_joints)
-    call_p2(fn[0], m, d)
-    call_p2(fn[1], m, d)
-    call_p3(fn[2], m, d, M.ctypes.data)
+    for k in range(4):  # kinematics, comPos, makeM, factorM
+        call_p2(fn[k], m, d)
+    call_p2(fn[4], m, d)  # comVel
+    call_p2(fn[5], m, d)  # passive
+    call_p2ip(fn[6], m, d, 0, frc_bias.ctypes.data)  # rne without acceleration: the bias forces
+    call_p3(fn[7], m, d, M.ctypes.data)
     for i in range(qacc.shape[0]):
         qacc[i] = 0.0
-    call_p2(fn[3], m, d)
+    call_p2(fn[8], m, d)
     com_momentum(M, mass, qvel, xmat[1].reshape((3, 3)), xpos[1], com, jac_com, angmom_out)
     point_kinematics(xpos, xmat, com, cdof, cvel, cacc, bodies, offsets, mask, g, P, J, V, jdqd)
     foot_frames(xaxis, xanchor, joints, bases, ankle, frc_bias, frc_passive, bias, com, p_com, jac_com,

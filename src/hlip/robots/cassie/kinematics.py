@@ -371,10 +371,15 @@ class CassieKinematics:
         """The state at the MjData's qpos / qvel, written into this object's arrays (one
         :class:`KinematicState`, updated in place: no allocation per tick)."""
         m, d = self.model, self.data
-        # mj_forward without the actuation / acceleration / sensor stages (none of them is used):
-        # positions, com, M and its factorization, velocities, passive and bias forces
-        mujoco.mj_fwdPosition(m, d)
-        mujoco.mj_fwdVelocity(m, d)
+        # mj_forward's stages the controller reads (kernels.MJ_FUNCTIONS): positions, com, M and its
+        # factorization, velocities, passive and bias forces
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_makeM(m, d)
+        mujoco.mj_factorM(m, d)
+        mujoco.mj_comVel(m, d)
+        mujoco.mj_passive(m, d)
+        mujoco.mj_rne(m, d, 0, self._d_bias)
         mujoco.mj_fullM(m, d, self._M)
         # Jdot qdot = point acceleration at qacc = 0 (mj_rnePostConstraint with zero qacc); the
         # world's spatial acceleration carries -gravity, removed at the end.
