@@ -113,7 +113,9 @@ def test_com_jacobian_and_angular_momentum_from_the_mass_matrix_match_mujoco(com
 @pytest.mark.parametrize("compiled", [False, True])
 def test_the_reduced_model_evaluation_is_mj_fwd_position_and_velocity_bit_for_bit(compiled):
     """The kinematics update calls only the stages of ``mj_fwdPosition`` / ``mj_fwdVelocity`` the
-    controller reads (kernels.MJ_FUNCTIONS): every MjData array it reads equals the full stages'."""
+    controller reads (kernels.MJ_FUNCTIONS) and computes ``cacc`` at zero ``qacc`` itself
+    (kernels.bias_accelerations): every MjData array it reads equals the full stages' and
+    ``mj_rnePostConstraint``'s."""
     model = load_model()
     kin = CassieKinematics(model)
     rng = np.random.default_rng(3)
@@ -129,7 +131,7 @@ def test_the_reduced_model_evaluation_is_mj_fwd_position_and_velocity_bit_for_bi
             assert fn is not None
             K.kinematics_update_table(
                 fn, kin._mj_ptr[0], kin._mj_ptr[1], kin._kin_table, kin._mass, *_obs_arrays(q, v),
-                kin._bodies, kin._mask, kin._foot_joints,
+                kin._bodies, kin._mask, kin._foot_joints, kin._tree,
             )  # fmt: skip
         else:
             kin.update_state(q, v)

@@ -46,6 +46,7 @@ __all__ = [
     "LOOP_FIRST",
     "TOE",
     "array_table",
+    "bias_accelerations",
     "cache_dir",
     "cached_on_disk",
     "contact_rows",
@@ -60,6 +61,7 @@ __all__ = [
     "point_kinematics",
     "ssp_outputs",
     "ssp_targets",
+    "tree_arrays",
     "view1",
     "view2",
     "view3",
@@ -70,7 +72,7 @@ FloatArray = NDArray[np.float64]
 
 def _kernels() -> tuple[Any, ...]:
     return (
-        load_state, point_kinematics, foot_frames, kinematics_update, loop_rows, contact_rows,
+        load_state, bias_accelerations, point_kinematics, foot_frames, kinematics_update, loop_rows, contact_rows,
         ssp_outputs, dsp_outputs, level_hip, ssp_targets, dsp_targets, kinematics_update_table,
     )  # fmt: skip
 
@@ -93,6 +95,35 @@ TOE = (0, 2)
 HEEL = (1, 3)
 HIP = (4, 5)
 LOOP_FIRST = 6
+
+
+def tree_arrays(model: Any) -> NDArray[np.int64]:
+    """The kinematic tree as one int64 array ``[body_parentid, body_dofadr, body_dofnum]`` (nbody
+    each) for :func:`bias_accelerations`."""
+    return np.ascontiguousarray(
+        np.concatenate((model.body_parentid, model.body_dofadr, model.body_dofnum)), dtype=np.int64
+    )
+
+
+@njit(cache=True)
+def bias_accelerations(tree, cdof_dot, qvel, gravity, cacc):  # pragma: no cover (compiled)
+    """The bodies' spatial accelerations at zero joint acceleration (``cacc``, (nbody, 6), about the
+    root subtree's COM, the world's carrying ``-gravity``): ``cacc[b] = cacc[parent] + cdof_dot
+    qvel`` over the body's DOFs, MuJoCo's forward pass of ``mj_rnePostConstraint`` with ``qacc =
+    0`` without its force passes (the controller reads only ``cacc``; ``cdof_dot`` from
+    ``mj_comVel``). ``tree``: :func:`tree_arrays`."""
+    nb = cacc.shape[0]
+    for c in range(3):
+        cacc[0, c] = 0.0
+        cacc[0, 3 + c] = -gravity[c]
+    for b in range(1, nb):
+        p = tree[b]
+        adr, n = tree[nb + b], tree[2 * nb + b]
+        for c in range(6):
+            s = 0.0
+            for k in range(n):
+                s += cdof_dot[adr + k, c] * qvel[adr + k]
+            cacc[b, c] = cacc[p, c] + s
 
 
 @njit(cache=True)
@@ -218,12 +249,13 @@ def com_momentum(M, mass, qvel, rot, origin, com, jac_com, angmom):
 
 # the MuJoCo functions kinematics_update calls, in the order of its address array (kinematics.py)
 # (the stages of mj_fwdPosition / mj_fwdVelocity the controller reads, without the cameras and
-# lights, tendons, flexes, collision, constraints and actuator transmission / velocity: the same
-# state bit for bit on the controller's model, which has no tendons or flexes and has contacts and
-# constraints disabled; tests/test_cassie_kernels.py)
+# lights, tendons, flexes, collision, constraints and actuator transmission / velocity, and
+# mj_rnePostConstraint's acceleration pass as bias_accelerations: the same state bit for bit on the
+# controller's model, which has no tendons or flexes and has contacts and constraints disabled;
+# tests/test_cassie_kernels.py)
 MJ_FUNCTIONS = (
     "mj_kinematics", "mj_comPos", "mj_makeM", "mj_factorM", "mj_comVel", "mj_passive", "mj_rne",
-    "mj_fullM", "mj_rnePostConstraint",
+    "mj_fullM",
 )  # fmt: skip
 
 
@@ -231,13 +263,14 @@ MJ_FUNCTIONS = (
 def kinematics_update(
     fn, m, d, qpos, qvel, quat, q_joints, v_lin, omega, qd_joints, qacc, M, jac_com, mass,
     angmom_out, xpos, xmat, com, cdof, cvel, cacc, bodies, offsets, mask, g, P, J, V, jdqd,
-    xaxis, xanchor, joints, bases, ankle, frc_bias, frc_passive, bias, p_com, v_com,
+    xaxis, xanchor, joints, bases, ankle, frc_bias, frc_passive, bias, p_com, v_com, tree, cdof_dot,
 ):  # fmt: skip
     """The controller's whole model evaluation of one tick in one compiled call: :func:`load_state`,
     MuJoCo's position stages ``mj_kinematics``, ``mj_comPos``, ``mj_makeM``, ``mj_factorM``, its
     velocity stages ``mj_comVel``, ``mj_passive``, ``mj_rne`` (into ``qfrc_bias``: ``frc_bias``),
-    ``mj_fullM`` (into ``M``), ``qacc = 0``,
-    ``mj_rnePostConstraint``, :func:`com_momentum` (the COM Jacobian into ``jac_com`` and, when
+    ``mj_fullM`` (into ``M``), ``qacc = 0``, the bodies' accelerations at it
+    (:func:`bias_accelerations`, ``mj_rnePostConstraint``'s ``cacc``; ``tree``:
+    :func:`tree_arrays`), :func:`com_momentum` (the COM Jacobian into ``jac_com`` and, when
     ``angmom_out`` has 3 entries, the angular momentum about the COM into it, from ``M`` and the
     total mass ``mass`` [kg]), then :func:`point_kinematics` and :func:`foot_frames`: the same C
     functions and kernels in the same order
@@ -253,7 +286,7 @@ def kinematics_update(
     call_p3(fn[7], m, d, M.ctypes.data)
     for i in range(qacc.shape[0]):
         qacc[i] = 0.0
-    call_p2(fn[8], m, d)
+    bias_accelerations(tree, cdof_dot, qvel, g, cacc)
     com_momentum(M, mass, qvel, xmat[1].reshape((3, 3)), xpos[1], com, jac_com, angmom_out)
     point_kinematics(xpos, xmat, com, cdof, cvel, cacc, bodies, offsets, mask, g, P, J, V, jdqd)
     foot_frames(xaxis, xanchor, joints, bases, ankle, frc_bias, frc_passive, bias, com, p_com, jac_com,
@@ -310,13 +343,13 @@ def view3(tab, k):  # pragma: no cover (compiled)
 KIN_SLOTS = (
     "qpos", "qvel", "qacc", "M", "jac_com", "angmom_out", "xpos", "xmat", "com", "cdof",
     "cvel", "cacc", "offsets", "g", "P", "J", "V", "jdqd", "xaxis", "xanchor", "bases", "ankle",
-    "frc_bias", "frc_passive", "bias", "p_com", "v_com",
+    "frc_bias", "frc_passive", "bias", "p_com", "v_com", "cdof_dot",
 )  # fmt: skip
 
 
 @njit(cache=True)
 def kinematics_update_table(
-    fn, m, d, t, mass, quat, q_joints, v_lin, omega, qd_joints, bodies, mask, joints
+    fn, m, d, t, mass, quat, q_joints, v_lin, omega, qd_joints, bodies, mask, joints, tree
 ):  # fmt: skip  # pragma: no cover (compiled)
     """:func:`kinematics_update` with its float arrays from the table ``t`` (:data:`KIN_SLOTS`
     order, :func:`array_table`); the total mass, the sensor sample's arrays and the index arrays as
@@ -327,7 +360,7 @@ def kinematics_update_table(
         view2(t, 9), view2(t, 10), view2(t, 11), bodies, view2(t, 12), mask, view1(t, 13),
         view2(t, 14), view3(t, 15), view2(t, 16), view2(t, 17), view2(t, 18), view2(t, 19), joints,
         view3(t, 20), view2(t, 21), view1(t, 22), view1(t, 23), view1(t, 24), view1(t, 25),
-        view1(t, 26),
+        view1(t, 26), tree, view2(t, 27),
     )  # fmt: skip
 
 

@@ -262,6 +262,8 @@ class CassieKinematics:
         self._d_qpos, self._d_qvel, self._d_qacc = d.qpos, d.qvel, d.qacc
         self._d_xpos, self._d_xmat, self._d_com = d.xpos, d.xmat, d.subtree_com[1]
         self._d_cdof, self._d_cvel, self._d_cacc = d.cdof, d.cvel, d.cacc
+        self._d_cdof_dot = d.cdof_dot
+        self._tree = kernels.tree_arrays(m)  # (kernels.bias_accelerations)
         self._d_bias, self._d_passive = d.qfrc_bias, d.qfrc_passive
         self._d_xaxis, self._d_xanchor = d.xaxis, d.xanchor
         self._rot_pelvis = d.xmat[1].reshape(3, 3)
@@ -306,7 +308,7 @@ class CassieKinematics:
             self._d_xpos, self._d_xmat, self._d_com, self._d_cdof, self._d_cvel,
             self._d_cacc, self._offsets, self._g, self._P, self._J, self._V, self._jdqd,
             self._d_xaxis, self._d_xanchor, self._bases, self._ankle, self._d_bias, self._d_passive,
-            self._bias, self._pcom, self._vcom,
+            self._bias, self._pcom, self._vcom, self._d_cdof_dot,
         )  # fmt: skip
         self._kin_table = kernels.array_table(self._kin_arrays)
 
@@ -348,7 +350,7 @@ class CassieKinematics:
         kernels.kinematics_update_table(
             fn, self._mj_ptr[0], self._mj_ptr[1], self._kin_table, self._mass, obs.quat_pelvis_wxyz,
             obs.q_joints_rad, obs.v_pelvis_in_world_m_s, obs.omega_pelvis_in_pelvis_rad_s,
-            obs.qd_joints_rad_s, self._bodies, self._mask, self._foot_joints,
+            obs.qd_joints_rad_s, self._bodies, self._mask, self._foot_joints, self._tree,
         )  # fmt: skip
         return self._state
 
@@ -381,10 +383,11 @@ class CassieKinematics:
         mujoco.mj_passive(m, d)
         mujoco.mj_rne(m, d, 0, self._d_bias)
         mujoco.mj_fullM(m, d, self._M)
-        # Jdot qdot = point acceleration at qacc = 0 (mj_rnePostConstraint with zero qacc); the
-        # world's spatial acceleration carries -gravity, removed at the end.
+        # Jdot qdot = point acceleration at qacc = 0 (mj_rnePostConstraint's cacc with zero qacc,
+        # kernels.bias_accelerations); the world's spatial acceleration carries -gravity, removed
+        # at the end.
         self._d_qacc[:] = 0.0
-        mujoco.mj_rnePostConstraint(m, d)
+        kernels.bias_accelerations(self._tree, self._d_cdof_dot, self._d_qvel, self._g, self._d_cacc)
         # the COM Jacobian and angular momentum from M (the free joint's rows; kernels.com_momentum)
         kernels.com_momentum(
             self._M, self._mass, self._d_qvel, self._rot_pelvis, self._d_xpos[1], self._d_com, self._Jcom,
