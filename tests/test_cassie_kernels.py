@@ -7,7 +7,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from hlip.robots.cassie import kernels as K
+from hlip.robots.cassie import kernels as cassie_kernels
 from hlip.robots.cassie import load_model
 from hlip.robots.cassie.kinematics import POINTS, CassieKinematics
 from hlip.sim.backend import MujocoBackend
@@ -129,7 +129,7 @@ def test_the_reduced_model_evaluation_is_mj_fwd_position_and_velocity_bit_for_bi
         if compiled:  # the compiled update from a sensor sample, as the controller's tick calls it
             fn = kin._mj_fn
             assert fn is not None
-            K.kinematics_update_table(
+            cassie_kernels.kinematics_update_table(
                 fn, kin._mj_ptr[0], kin._mj_ptr[1], kin._kin_table, kin._mass, *_obs_arrays(q, v),
                 kin._bodies, kin._mask, kin._foot_joints, kin._tree,
             )  # fmt: skip

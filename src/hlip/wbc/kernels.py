@@ -63,15 +63,13 @@ def work_size(nu: int, nc: int, nh: int, ny: int, ni: int) -> int:
 def cached_on_disk() -> bool | None:
     """Whether numba's on-disk cache holds every kernel of this module compiled for this source,
     numba and CPU (None when it cannot tell; :func:`hlip.numba_cache.cached_on_disk`)."""
-    return numba_cache.cached_on_disk(
-        (
-            ldl_solve_t, schur_maps, clf_rows, clf_rows_into, qp_assemble, _cost_rows,
-            _sparse_rows_times, schur_assemble,
-        )  # fmt: skip
-    )
+    kernels = (ldl_solve_t, schur_maps, clf_rows, clf_rows_into, qp_assemble, _cost_rows)
+    return numba_cache.cached_on_disk((*kernels, _sparse_rows_times, schur_assemble))
 
 
-def mass_structure(rownnz: NDArray[np.integer], rowadr: NDArray[np.integer], colind: NDArray[np.integer]) -> NDArray[np.int64]:
+def mass_structure(
+    rownnz: NDArray[np.integer], rowadr: NDArray[np.integer], colind: NDArray[np.integer]
+) -> NDArray[np.int64]:
     """The sparsity of MuJoCo's factor ``qLD`` (``MjModel.M_rownnz``, ``M_rowadr``, ``M_colind``:
     per DOF row its columns, ascending, the diagonal last) as one int64 array
     ``[rownnz, rowadr, colind]`` for :func:`ldl_solve_t`."""
@@ -360,7 +358,7 @@ def schur_assemble(
     returns (u_clf, V). ``qdd = XT_R [z; 1] + XT_h lam [z; 1]`` is left to the caller that
     needs it (:meth:`hlip.wbc.qp.QPProblem.qdd_of`). ``work``: at least :func:`build_work_size`
     floats (nothing allocated)."""
-    nh, nv = Jh.shape
+    nh = Jh.shape[0]
     nr = lam.shape[1]
     ny, nc = Jy.shape[0], Jc.shape[0]
     k = nr + nh

@@ -481,7 +481,8 @@ def build_qp(inp: QPInputs, workspace: QPWorkspace | None = None) -> QPProblem:
         # the maps of this build (not the buffers': a problem built without mass_solve owns them)
         buf.qdd = np.ascontiguousarray(np.column_stack((Qz, q0_)))
         buf.lam = np.ascontiguousarray(np.column_stack((Lz, l0_)))
-        u_clf, V = kernels.qp_assemble(buf.qdd, buf.lam, *args[1:-2], buf.q0, buf.l0, buf.work)
+        dense_args = (buf.qdd, buf.lam, *args[1:-2], buf.q0, buf.l0, buf.work)
+        u_clf, V = kernels.qp_assemble(*dense_args)
         minv_t, dense = None, (buf.qdd, buf.q0)
     buf.u[-1] = u_clf
     p = _problem(buf, inp, workspace, V, minv_t, dense)

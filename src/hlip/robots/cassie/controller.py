@@ -562,7 +562,7 @@ class CassieController:
         return fs
 
     def _fused_tick(
-        self, s: KinematicState, t: float, ssp: bool, mc: tuple[int, int, int]
+        self, s: KinematicState, t: float, ssp: bool, mc: tuple[Any, ...]
     ) -> tuple[QPResult, OutputRows]:
         """Outputs, targets, rows and the QP in one compiled call (:mod:`~hlip.robots.cassie.
         tick_kernels`); the targets' scalars from Python (the planner, the aSLIP profile)."""

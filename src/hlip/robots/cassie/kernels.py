@@ -72,8 +72,9 @@ FloatArray = NDArray[np.float64]
 
 def _kernels() -> tuple[Any, ...]:
     return (
-        load_state, bias_accelerations, point_kinematics, foot_frames, kinematics_update, loop_rows, contact_rows,
-        ssp_outputs, dsp_outputs, level_hip, ssp_targets, dsp_targets, kinematics_update_table,
+        load_state, bias_accelerations, point_kinematics, foot_frames, kinematics_update, loop_rows,
+        contact_rows, ssp_outputs, dsp_outputs, level_hip, ssp_targets, dsp_targets,
+        kinematics_update_table,
     )  # fmt: skip
 
 

@@ -319,7 +319,10 @@ class CassieKinematics:
         next call with the same number of rows (no allocation per tick)."""
         out = self._solve_out.get(Y.shape[0])
         if out is None:
-            out = self._solve_out[Y.shape[0]] = (np.empty((Y.shape[0], self.nv)), np.empty((self.nv, Y.shape[0])))
+            out = self._solve_out[Y.shape[0]] = (
+                np.empty((Y.shape[0], self.nv)),
+                np.empty((self.nv, Y.shape[0])),
+            )
         X, XT = out
         XT[:] = Y.T
         wbc_kernels.ldl_solve_t(self._solve_c[0], self._solve_c[1], self._mass_structure, XT)

@@ -6,14 +6,16 @@ of these kernels: the output rows (:func:`~hlip.robots.cassie.kernels.ssp_output
 :func:`~hlip.robots.cassie.kernels.dsp_outputs`), their targets and errors
 (:func:`~hlip.robots.cassie.kernels.ssp_targets` / :func:`~hlip.robots.cassie.kernels.dsp_targets`),
 the stance contact rows, the loop-closure rows and the whole QP (the stacked right-hand sides solved
-with MuJoCo's sparse factor of M, the Schur complement and assembly, the CLF row's bound and the dual active set:
-:func:`hlip.wbc.solvers.dual_active_set.build_solve`). These are the kernels the reference path
-(``CassieController(..., fused=False)``) calls one by one from Python, called here in the same order
-on the same arrays, so the torques are the reference's bit for bit (tests/test_tick_fused.py).
+with MuJoCo's sparse factor of M, the Schur complement and assembly, the CLF row's bound and the
+dual active set: :func:`hlip.wbc.solvers.dual_active_set.build_solve`). These are the kernels the
+reference path (``CassieController(..., fused=False)``) calls one by one from Python, called here
+in the same order on the same arrays, so the torques are the reference's bit for bit
+(tests/test_tick_fused.py).
 
 The arguments are the controller's own arrays (float64, C-contiguous, allocated once; the QP's from
-:func:`hlip.wbc.qp.prepare_compiled_build`, per domain and stance): nothing is allocated per tick but the
-answer ``z`` (the work arrays of the build and the active set are the table's ``work``). They are passed as one table of addresses and shapes
+:func:`hlip.wbc.qp.prepare_compiled_build`, per domain and stance): nothing is allocated per tick
+but the answer ``z`` (the work arrays of the build and the active set are the table's ``work``).
+They are passed as one table of addresses and shapes
 (:func:`hlip.robots.cassie.kernels.array_table`, built once per argument set; the kernels view
 each entry with ``numba.carray``) instead of ~50 array arguments: numba's type check and unboxing of an array
 argument costs ~0.05 us, ~2.5 us of a 70-argument call. The table is raw addresses, valid while
@@ -85,9 +87,9 @@ def _solve(
     C, l0, u = view2(t, o + 19), view1(t, o + 20), view1(t, o + 21)
     lo, lb, ub, work = view1(t, o + 22), view1(t, o + 23), view1(t, o + 24), view1(t, o + 25)
     return build_solve(
-        view1(t, o + 26), view1(t, o + 27), structure, Y, XT, nu, Jc, h, Jh, jdqd_h, lam, jac, jdqd_y, yddd, Jc, jdqd_c, e, edot, eps,
-        w_out, diag, slack_linear, P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, l0, u, lo,
-        lb, ub, work, tol, max_iter,
+        view1(t, o + 26), view1(t, o + 27), structure, Y, XT, nu, Jc, h, Jh, jdqd_h, lam, jac,
+        jdqd_y, yddd, Jc, jdqd_c, e, edot, eps, w_out, diag, slack_linear, P11, P12, P22, c3, F,
+        pd_reference, H, g, A, b, C, l0, u, lo, lb, ub, work, tol, max_iter,
     )  # fmt: skip
 
 
