@@ -20,6 +20,11 @@ pyramid ``|f_t| <= mu f_n`` and ``f_n >= 0`` per point; torque limits; CLF decre
 ``LfV + LgV mu <= -c3 sum V_i / eps_i + delta`` with ``mu = yddot - yddot_d``. Cost: torques,
 the slack, tracking of the CLF's own PD law ``mu_pd`` (a light regularization toward the CARE's LQR
 law) and a small weight on the contact forces.
+
+Size: about 620 lines, over the ~600 guideline: the problem with its accelerations evaluated on
+access, its inputs, the preallocated buffers and the build in its three forms (dense, Schur, one
+compiled call with the solve) and the result in one module, since the compiled kernels share the
+buffers' layout.
 """
 
 from __future__ import annotations
