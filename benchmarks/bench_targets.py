@@ -7,7 +7,7 @@ the process is preempted): the outputs kernel, the aSLIP stance profile, the H-L
 planner's step law (evaluated every ``planner.decimation`` ticks), the target kernel (through numba's
 dispatcher and through the compiled overload's entry point, to show the dispatch cost) and the whole
 ``_ssp_targets``, plus the kinematics update, contact and loop rows, and the QP build (with its
-``mj_solveM`` of the stacked rows alone) and solve of the last tick's inputs.
+mass solve of the stacked rows alone) and solve of the last tick's inputs.
 
     MENAGERIE_ROOT=../shared/menagerie .venv/bin/python benchmarks/bench_targets.py [--calls 20000]
 """

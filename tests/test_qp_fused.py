@@ -1,7 +1,7 @@
 """The tick's compiled paths give the Python paths' answers bit for bit.
 
-* :func:`hlip.wbc.qp.build_and_solve` with the active set (one compiled call: the stacked rows,
-  ``mj_solveM`` by address, the Schur complement and assembly, the dual active set) against
+* :func:`hlip.wbc.qp.build_and_solve` with the active set (one compiled call: the stacked right-hand
+  sides solved on M's sparse factor, the Schur complement and assembly, the dual active set) against
   :func:`hlip.wbc.qp.build_qp` + ``solver.solve`` on the same inputs;
 * :meth:`CassieKinematics.update` (one compiled call: MuJoCo's C functions by address, the point
   kernels) against :meth:`CassieKinematics.update_python` (the bindings);
@@ -82,7 +82,7 @@ def test_fused_build_and_solve_is_build_qp_then_solve(walk):
     _, ctl, recorded = walk
     solver = DualActiveSetSolver()
     for domain, inp0, obs in recorded:
-        # the inputs' matrices are the kinematic state of that tick: re-evaluate it for mj_solveM
+        # the inputs' matrices are the kinematic state of that tick: re-evaluate it for the mass solve
         ctl.kin.update(obs)
         inp = dataclasses.replace(inp0, mass_solve=ctl.kin.solve_mass)
         a = build_and_solve(inp, QPWorkspace(), solver)
@@ -132,7 +132,7 @@ def test_compiled_kinematics_update_is_the_bindings_path(walk, angular_momentum)
         sa, sb = a.update(obs), b.update_python(obs)
         for f in STATE_FIELDS:
             assert np.array_equal(getattr(sa, f), getattr(sb, f)), f
-        # the factorization mj_solveM uses is the same too
+        # the factorization the mass solves use is the same too
         Y = np.arange(3 * model.nv, dtype=float).reshape(3, model.nv)
         assert np.array_equal(a.solve_mass(Y), b.solve_mass(Y))
     if not angular_momentum:
