@@ -75,8 +75,9 @@ def test_sample_is_the_numpy_sample_on_a_walk(model: mujoco.MjModel) -> None:
     n, _ = run_loop(be, TruthEstimator(), ctl, 4400, LoopHooks(after_step=after))
     assert n == 4400 and len(kept) == 9
     for obs, ref in kept:  # unchanged by the ticks after them
-        for a, b in zip([*_fields(obs), obs.quat_pelvis_wxyz], [*_fields(ref), ref.quat_pelvis_wxyz], strict=True):
-            np.testing.assert_array_max_ulp(a, b, maxulp=1 if a is obs.quat_pelvis_wxyz else 0)
+        for a, b in zip(_fields(obs), _fields(ref), strict=True):
+            np.testing.assert_array_equal(a, b)
+        np.testing.assert_array_max_ulp(obs.quat_pelvis_wxyz, ref.quat_pelvis_wxyz, maxulp=1)
     print(f"quaternion samples not bit-identical to numpy's: {differ} of {n}")
 
 

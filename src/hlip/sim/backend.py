@@ -34,11 +34,11 @@ _new = object.__new__  # (the sample built without the frozen dataclass's __init
 
 
 @intrinsic
-def _fma(typingctx, a, b, c):  # type: ignore[no-untyped-def]  # pragma: no cover (compiled)
+def _fma(typingctx, a, b, c):  # pragma: no cover (compiled)
     """``a * b + c`` rounded once (LLVM's ``fma``; exact on every CPU, in software where it has none)."""
     sig = types.float64(types.float64, types.float64, types.float64)
 
-    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+    def codegen(context, builder, signature, args):
         return builder.fma(*args)
 
     return sig, codegen
@@ -46,7 +46,7 @@ def _fma(typingctx, a, b, c):  # type: ignore[no-untyped-def]  # pragma: no cove
 
 # (explicit signatures: another argument type raises TypeError instead of compiling a variant)
 @njit("void(float64[:], float64[:], float64[:], float64[:], float64[:])", cache=True)
-def _ctrl_into(tau, gear, lo, hi, ctrl):  # type: ignore[no-untyped-def]  # pragma: no cover (compiled)
+def _ctrl_into(tau, gear, lo, hi, ctrl):  # pragma: no cover (compiled)
     """``ctrl = min(max(tau / gear, lo), hi)`` elementwise: numpy's ``divide``, ``maximum``,
     ``minimum`` (a NaN torque stays NaN, as there)."""
     n = gear.shape[0]
@@ -62,7 +62,7 @@ def _ctrl_into(tau, gear, lo, hi, ctrl):  # type: ignore[no-untyped-def]  # prag
 
 
 @njit("void(float64[:], float64[:], float64[:], int64, int64, float64[:])", cache=True)
-def _sample_into(qpos, qvel, sensordata, adr_quat, adr_gyro, out):  # type: ignore[no-untyped-def]  # pragma: no cover (compiled)
+def _sample_into(qpos, qvel, sensordata, adr_quat, adr_gyro, out):  # pragma: no cover (compiled)
     """One sample into ``out``: the leg joints' positions ``qpos[7:]`` and velocities ``qvel[6:]``,
     the IMU's quaternion normalised, its gyro, the pelvis velocity ``qvel[0:3]``. The norm is
     accumulated as numpy's ``q @ q`` does it here (OpenBLAS's ``ddot``: ``w^2``, then one fused
@@ -72,8 +72,9 @@ def _sample_into(qpos, qvel, sensordata, adr_quat, adr_gyro, out):  # type: igno
         out[i] = qpos[7 + i]
     for i in range(nv):
         out[nq + i] = qvel[6 + i]
-    w, x, y, z = sensordata[adr_quat], sensordata[adr_quat + 1], sensordata[adr_quat + 2], sensordata[adr_quat + 3]
-    s = math.sqrt(_fma(z, z, _fma(y, y, _fma(x, x, w * w))))
+    q = adr_quat
+    w, x, y, z = sensordata[q], sensordata[q + 1], sensordata[q + 2], sensordata[q + 3]
+    s = math.sqrt(_fma(z, z, _fma(y, y, _fma(x, x, w * w))))  # type: ignore[call-arg]
     o = nq + nv
     out[o], out[o + 1], out[o + 2], out[o + 3] = w / s, x / s, y / s, z / s
     for i in range(3):
