@@ -23,6 +23,7 @@ if TYPE_CHECKING:
     from hlip.aslip.trajopt import DomainTrajectory, Gait
 
 _Traj = Callable[[float], tuple[float, float, float]]
+_StanceFn = Callable[[float, float | None, float | None], tuple[float, float, float]]
 
 __all__ = ["AslipLegProfile", "AslipMapping"]
 
@@ -217,6 +218,68 @@ class AslipLegProfile:
         c, dc, ddc = smooth_blend(t_in_ssp, m.touchdown_blend * gp.t_ssp_s)
         e = L - start_m
         return start_m + c * e, dc * e + c * Ld, ddc * e + 2 * dc * Ld + c * Ldd
+
+    def stance_evaluator(self, gp: GaitParams) -> _StanceFn:
+        """:meth:`stance` for the gait ``gp`` as one function of ``(t_in_ssp, start_m,
+        t_ssp_measured_s)``: the same operations in the same order, so the same floats
+        (tests/test_leg_profile_evaluator.py), with the mapping's choices, the gait's constants and
+        the spline's knots and coefficients bound once instead of looked up at every call (the
+        controller's per-tick path: ~0.35 us against ~0.9 us)."""
+        m = self.mapping
+        T0, L0, tg, a, mean = gp.t_ssp_s, gp.leg_length_m, self.t_ssp_s, self.scale, self.mean_m
+        half = 0.5 * T0
+        k0 = tg / T0
+        measured = m.retime == "measured"
+        blend, blend_s = m.touchdown_blend > 0.0, m.touchdown_blend * gp.t_ssp_s
+        spline = getattr(self.ssp_stance, "__self__", None)
+        if not isinstance(spline, _SplineTraj):  # (the actuated leg's GaitReference: its call)
+            tr, mapped = self.ssp_stance, self._map
+
+            def evaluate(
+                t: float, start_m: float | None = None, t_meas: float | None = None
+            ) -> tuple[float, float, float]:
+                k = k0
+                if measured and t_meas is not None and t_meas > half:
+                    k = tg / float(t_meas)
+                L, Ld, Ldd = mapped(tr, L0, t, k)
+                if start_m is None or not blend:
+                    return L, Ld, Ldd
+                c, dc, ddc = smooth_blend(t, blend_s)
+                e = L - start_m
+                return start_m + c * e, dc * e + c * Ld, ddc * e + 2 * dc * Ld + c * Ldd
+
+            return evaluate
+        xs, cs, t_end, end, last = spline._x, spline._c, spline.T, spline._end, len(spline._c) - 1
+        bisect_right = bisect.bisect_right
+
+        def evaluate_spline(
+            t: float, start_m: float | None = None, t_meas: float | None = None
+        ) -> tuple[float, float, float]:
+            k = k0
+            if measured and t_meas is not None and t_meas > half:
+                k = tg / float(t_meas)
+            tau = t * k
+            if tau >= t_end:  # (_SplineTraj.scalar, inlined)
+                r, rd, rdd = end, 0.0, 0.0
+            else:
+                ta = max(tau, 0.0)
+                i = bisect_right(xs, ta) - 1
+                if i < 0:
+                    i = 0
+                elif i > last:
+                    i = last
+                h = ta - xs[i]
+                c3, c2, c1, c0 = cs[i]
+                r = ((c3 * h + c2) * h + c1) * h + c0
+                rd, rdd = (3.0 * c3 * h + 2.0 * c2) * h + c1, 6.0 * c3 * h + 2.0 * c2
+            L, Ld, Ldd = L0 + a * (r - mean), a * rd * k, a * rdd * k * k  # (_map)
+            if start_m is None or not blend:
+                return L, Ld, Ldd
+            c, dc, ddc = smooth_blend(t, blend_s)
+            e = L - start_m
+            return start_m + c * e, dc * e + c * Ld, ddc * e + 2 * dc * Ld + c * Ldd
+
+        return evaluate_spline
 
     def dsp(
         self, gp: GaitParams, t_in_dsp: float
