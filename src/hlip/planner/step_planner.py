@@ -155,6 +155,8 @@ class StepPlanner:
         self._shift = {s: np.zeros(2) for s in Stance}
         # the compiled step law's constants (hlip.planner.step_law), rebuilt when they change
         self.law_table = np.zeros(N_PAR)
+        # when the step rate may be nonzero, per stance (time in SSP [s]; _refresh_rate_onset)
+        self.rate_onset_s: dict[Stance, float] = {}
         self._compiled = False
         self._law_head: tuple[SteppingController, SteppingController, list[float], list[list[float]]] | None
         self._law_head = None  # the table's entries that follow the laws alone (_refresh_law_table)
@@ -639,6 +641,7 @@ class StepPlanner:
         the kernel does not know (a plane controller other than :class:`P1Stepping` /
         :class:`P2Stepping`, or a subclass overriding :meth:`desired_steps`) turns the compiled
         path off: :meth:`desired_steps_into` then calls :meth:`desired_steps`."""
+        self._refresh_rate_onset()
         laws = (self.sagittal, self.coronal)
         self._compiled = type(self).desired_steps is StepPlanner.desired_steps and all(
             type(c) in (P1Stepping, P2Stepping) for c in laws
@@ -674,6 +677,21 @@ class StepPlanner:
             t_x, t_y = self.expected_ssp_s(st, 0), self.expected_ssp_s(st, 1)
             par += (t_x, t_y, vx_pre, vy_pre, float(corr[0]), float(corr[1]), off, off_other, cso)
         self.law_table[:] = par
+
+    def _refresh_rate_onset(self) -> None:
+        """:attr:`rate_onset_s` per stance: :meth:`desired_step_rates` is (0, 0) while the time in
+        SSP is below both planes' :meth:`expected_ssp_s` unless ``step_rate_model="pivot"`` with the
+        virtual pivot (its coronal drift before the horizon), whose onset is then -inf; -inf too for
+        a subclass that overrides the rate or the horizon (its rate is always evaluated)."""
+        cls = type(self)
+        own = cls.desired_step_rates is StepPlanner.desired_step_rates and (
+            cls.expected_ssp_s is StepPlanner.expected_ssp_s
+        )
+        zero_early = own and (self.gp.step_rate_model != "pivot" or self.foot_pivot)
+        self.rate_onset_s = {
+            st: min(self.expected_ssp_s(st, 0), self.expected_ssp_s(st, 1)) if zero_early else -math.inf
+            for st in Stance
+        }
 
     def desired_steps_into(
         self,

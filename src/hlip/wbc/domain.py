@@ -59,6 +59,7 @@ class DomainMachine:
     ) -> None:
         self.cfg = config
         self.t_ssp_s, self.t_dsp_s, self.stand_time_s = t_ssp_s, t_dsp_s, stand_time_s
+        self.min_ssp_s = config.min_ssp_fraction * t_ssp_s  # shortest SSP [s] (the touchdown test's start)
         self.timeout_s = config.max_ssp_fraction * t_ssp_s  # longest SSP [s]
         self.reach_timeout_s = max(self.timeout_s, t_ssp_s + reach_s)  # ... while reaching [s]
         self.domain = Domain.STAND
@@ -73,15 +74,15 @@ class DomainMachine:
         the touchdown comes from a contact estimate, so the swing reaches on past T_SSP until it
         (the timeout ``reach_timeout_s``); without one (a rule on the foot's height) a reach would
         push a landed foot into the ground, so the timeout is ``timeout_s``."""
-        if self.domain == Domain.STAND:
+        domain = self.domain
+        if domain is Domain.STAND:
             if t < self.stand_time_s:
                 return None
             return self._enter_ssp(t, Stance.LEFT, SwitchKind.FIRST_STEP)
         ts = t - self.t_domain
-        if self.domain == Domain.SSP:
-            c = self.cfg
+        if domain is Domain.SSP:
             timeout = self.reach_timeout_s if reaching else self.timeout_s
-            if (ts >= c.min_ssp_fraction * self.t_ssp_s and swing_touched_down()) or ts >= timeout:
+            if (ts >= self.min_ssp_s and swing_touched_down()) or ts >= timeout:
                 self.domain, self.last_ssp_s, self.t_domain = Domain.DSP, ts, t
                 return Switch(SwitchKind.TOUCHDOWN, t, self.stance, ts)
             return None

@@ -312,6 +312,22 @@ class CassieController:
         self._rates_on = config.planner.step_rate_feedforward or gp.step_rate_model == "pivot"
         self._drift_on = gp.step_rate_model == "previous"
         self._level = gp.leg_target == "height"
+        # the aSLIP stance leg's evaluator for this gait (AslipLegProfile.stance, the same floats)
+        prof = config.leg_profile
+        self._stance_leg = prof.stance_evaluator(gp) if prof is not None else None
+        # the flat-ground touchdown rule's constants and, per stance, the swing foot's (toe, heel),
+        # the other foot's rows, its heel spring's q index and contact index (_swing_touched_down)
+        self._td_deflection_rad = dc.touchdown_deflection_rad
+        self._td_height_m = dc.touchdown_detect_height_m
+        swings: tuple[tuple[cst.Side, cst.Side], ...] = (("right", "left"), ("left", "right"))
+        self._td_rows = tuple(  # (indexed by the stance: Stance.LEFT, Stance.RIGHT)
+            (I_TOE[sw], I_HEEL[sw], I_TOE[other], I_HEEL[other], self.heel_qadr[sw], 0 if sw == "left" else 1)
+            for sw, other in swings
+        )
+        # the H-LIP state's rows per stance (_hlip_state): toe, heel, ankle index
+        self._hlip_rows = tuple((I_TOE[st], I_HEEL[st], 0 if st == "left" else 1) for st in cst.SIDES)
+        self._angmom_velocity = config.planner.velocity_estimate == "angular-momentum"
+        self._z0_m = gp.z0_m
         self._td_obs: Observation | None = None  # this tick's observation and state (step)
         self._td_state: KinematicState | None = None
         self._fused_key: tuple[Domain, Stance | None] | None = None  # the last fused set and its key
@@ -404,21 +420,32 @@ class CassieController:
         # (the dataclasses' fields set at once: their generated __init__ costs ~0.5 us of the tick)
         info = _new(TickInfo)
         info.__dict__.update(
-            domain=domain,
-            stance=phases.stance if ssp else None,
-            qp=res,
-            tick_s=_perf_counter() - t0,
-            outputs=out,
-            step_event=event,
+            {
+                "domain": domain,
+                "stance": phases.stance if ssp else None,
+                "qp": res,
+                "tick_s": _perf_counter() - t0,
+                "outputs": out,
+                "step_event": event,
+            }
         )
         cmd = _new(Command)
         cmd.__dict__["torques_nm"] = tau
         return cmd, info
 
     def _swing_touched_down(self) -> bool:
-        """The domain machine's touchdown callable (:meth:`_touchdown` of the swing foot on this
-        tick's observation and state; a bound method instead of a lambda built per tick)."""
-        return self._touchdown(self._td_obs, self._td_state, _side(self.phases.stance.other))  # type: ignore[arg-type]
+        """The domain machine's touchdown callable: :meth:`_touchdown` of the swing foot on this
+        tick's observation and state (a bound method instead of a lambda built per tick), its
+        operations on the rows and thresholds read once at construction (``_td_rows``)."""
+        obs = self._td_obs
+        it, ih, jt, jh, iq, ic = self._td_rows[self.phases.stance]
+        contact = obs.foot_contact  # type: ignore[union-attr]
+        if contact is not None and self._switch_on_estimate:
+            return bool(contact[ic])
+        P = self._td_state.p_points_m  # type: ignore[union-attr]
+        h = 0.5 * (P.item(it, 2) + P.item(ih, 2)) - 0.5 * (P.item(jt, 2) + P.item(jh, 2))
+        deflected = abs(obs.q_joints_rad.item(iq)) > self._td_deflection_rad  # type: ignore[union-attr]
+        return (deflected and h < self._td_height_m) or h < 0.002
 
     def _on_switch(self, switch: Switch, s: KinematicState, t: float) -> dict[str, float | str] | None:
         """What a domain switch at ``t`` [s] means for the planner; returns a lift-off's step event."""
@@ -589,20 +616,25 @@ class CassieController:
         if status != 0 or not finite:
             text = self.solver.status_text(status)  # type: ignore[attr-defined]
             return make_result(p, z, False, text, int(iters), t2 - t1, self.tau_prev, finite), out
-        # make_result's solved branch (the same fields), without its generic checks
+        # make_result's solved branch (the same fields), without its generic checks; the torques and
+        # forces are views of z, not copies: z is the solver's own new array each tick
+        # (solve_dense_qp) and no reader writes into them (the backend, the log and the
+        # estimators copy; tests/test_tick_fused.py checks that two ticks share no memory)
         nu = p.nu
         r = _new(QPResult)
         r.__dict__.update(
-            ok=True,
-            status="solved",
-            z=z,
-            tau_nm=z[:nu].copy(),
-            f_n=z[nu : nu + p.nc].copy(),
-            delta=float(z[-1]),
-            iterations=int(iters),
-            solve_s=t2 - t1,
-            build_s=p.build_s,
-            problem=p,
+            {
+                "ok": True,
+                "status": "solved",
+                "z": z,
+                "tau_nm": z[:nu],
+                "f_n": z[nu : nu + p.nc],
+                "delta": z.item(-1),
+                "iterations": iters,
+                "solve_s": t2 - t1,
+                "build_s": p.build_s,
+                "problem": p,
+            }
         )
         return r, out
 
@@ -695,21 +727,19 @@ class CassieController:
 
     def _hlip_state(self, s: KinematicState) -> tuple[float, float, float, float]:
         """H-LIP state (x, vx, y, vy) of the current stance."""
-        gp = self.cfg.planner.gait
-        st = _side(self.stance)
         # H-LIP pivot: sagittal, the ankle (foot joint) -- the stance foot torque is kept near zero,
         # so the ground reaction passes through it; coronal, the foot's contact line (foot centre).
         # on floats (the same arithmetic as _foot_centre and numpy's on the state's arrays)
         P = s.p_points_m
-        it, ih = I_TOE[st], I_HEEL[st]
-        fc_y = 0.5 * (float(P[it, 1]) + float(P[ih, 1]))
-        fc_z = 0.5 * (float(P[it, 2]) + float(P[ih, 2]))
-        ankle_x = float(s.p_ankle_m[0 if st == "left" else 1, 0])
+        it, ih, ia = self._hlip_rows[self.phases.stance]
+        fc_y = 0.5 * (P.item(it, 1) + P.item(ih, 1))
+        fc_z = 0.5 * (P.item(it, 2) + P.item(ih, 2))
+        ankle_x = s.p_ankle_m.item(ia, 0)
         px, py, pz = s.p_com_m.tolist()
         x, y = px - ankle_x, py - fc_y
         cvx, cvy, cvz = s.v_com_m_s.tolist()
         vx, vy = cvx, cvy
-        if self.cfg.planner.velocity_estimate == "angular-momentum":
+        if self._angmom_velocity:
             # H-LIP velocity from the angular momentum about the stance pivot, L = L_com + m r x v:
             # for the LIP, vx = L_y / (m z0) and vy = -L_x / (m z0). Unlike the COM velocity it is
             # not moved by internal motions (swing leg, pelvis), only by gravity about the pivot.
@@ -719,8 +749,8 @@ class CassieController:
             m = self.mass_kg
             Lx = Lx_com + m * (ry * cvz - rz * cvy)
             Ly = Ly_com + m * (rz * cvx - rx * cvz)
-            vx = Ly / (m * gp.z0_m)
-            vy = -Lx / (m * gp.z0_m)
+            vx = Ly / (m * self._z0_m)
+            vy = -Lx / (m * self._z0_m)
         return x, vx, y, vy
 
     def _ssp_setup(self, s: KinematicState, t: float) -> tuple[float, bool, float, float, float, bool, float]:
@@ -729,9 +759,9 @@ class CassieController:
         ``leg_target="height"`` flag and lambda^2; returns (ts, profile, Lp, Lpd, Lpdd, level, lam2)."""
         phases = self.phases
         ts = t - phases.t_domain
-        profile = self.cfg.leg_profile
-        if profile is not None:
-            Lp, Lpd, Lpdd = profile.stance(self.cfg.planner.gait, ts, self.stance_start_m, phases.last_ssp_s)
+        stance_leg = self._stance_leg  # (AslipLegProfile.stance_evaluator: the profile's stance())
+        if stance_leg is not None:
+            Lp, Lpd, Lpdd = stance_leg(ts, self.stance_start_m, phases.last_ssp_s)
         else:
             Lp = Lpd = Lpdd = 0.0
         # the H-LIP step law is re-evaluated every `planner_decimation` ticks (2 ms): its output is
@@ -741,21 +771,23 @@ class CassieController:
             x, vx, y, vy = self._hlip_state(s)
             plan = self._plan_arr
             stance = phases.stance
-            self.planner.desired_steps_into(plan, x, vx, y, vy, ts, stance)
+            planner = self.planner
+            planner.desired_steps_into(plan, x, vx, y, vy, ts, stance)
             self._planned = True
             self._plan_ts = ts
-            self._plan_rate[:] = 0.0
-            if self._rates_on:
-                steps = (float(plan[0]), float(plan[1]))
-                r = self.planner.desired_step_rates(x, vx, y, vy, ts, stance, steps)
-                self._plan_rate[:] = r
+            # the rate is (0, 0) before its onset (StepPlanner.rate_onset_s: the law's horizons)
+            if self._rates_on and ts >= planner.rate_onset_s[stance]:
+                steps = (plan.item(0), plan.item(1))
+                self._plan_rate[:] = planner.desired_step_rates(x, vx, y, vy, ts, stance, steps)
+            else:
+                self._plan_rate[:] = 0.0
             if self._drift_on:
                 self._late_drift_sample(ts)
         self._plan_tick += 1
         # leg_target="height": the kernel takes the stance leg's value through the level hip
         # (kernels.level_hip, hlip.planner.level_hip_length on the points; docs/cassie.md, *Speed*)
         level = self._level
-        return ts, profile is not None, Lp, Lpd, Lpdd, level, self.planner.params.lam**2 if level else 0.0
+        return ts, stance_leg is not None, Lp, Lpd, Lpdd, level, self.planner.params.lam**2 if level else 0.0
 
     def _late_drift_sample(self, ts: float) -> None:
         """``step_rate_model="previous"``: add to the fed-forward rate [m/s] the rate at which the
