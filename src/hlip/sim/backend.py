@@ -150,8 +150,8 @@ class MujocoBackend:
 
     def advance(self, torques_nm: ArrayLike) -> None:
         """:meth:`step` without the sample: for an estimator that reads the simulation's
-        ``sensordata`` itself (:func:`hlip.sim.loop.run_loop` uses it then; the sample's five
-        copies cost about 6 us a tick)."""
+        ``sensordata`` itself (:func:`hlip.sim.loop.run_loop` uses it then; the sample, one
+        compiled call and its object, costs about 1.7 us a tick)."""
         self._set_ctrl(torques_nm)
         mujoco.mj_step(self.model, self.data)
 

@@ -13,7 +13,7 @@ flat-ground rule, ``_touchdown``), or at the timeout (the swing reaching
 ``wbc.domain.reach_depth_m`` below the stance foot); DSP -> SSP after T_DSP, with the leading leg
 as the new stance leg.
 
-Size: about 830 lines, over the ~600 guideline: the one controller class, whose per-domain targets are
+Size: about 990 lines, over the ~600 guideline: the one controller class, whose per-domain targets are
 one compiled call each (the level hip of leg_target="height" included) plus the Python overrides of
 the issue-9 options (the swing length's whole second derivative), kept beside the kernel calls they
 amend, the first stance / command start of the mirror check, and the fused tick's argument sets
@@ -619,7 +619,7 @@ class CassieController:
         # make_result's solved branch (the same fields), without its generic checks; the torques and
         # forces are views of z, not copies: z is the solver's own new array each tick
         # (solve_dense_qp) and no reader writes into them (the backend, the log and the
-        # estimators copy; tests/test_tick_fused.py checks that two ticks share no memory)
+        # estimators copy; tests/test_tick_python.py checks that two ticks share no memory)
         nu = p.nu
         r = _new(QPResult)
         r.__dict__.update(
