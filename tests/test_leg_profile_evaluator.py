@@ -35,7 +35,11 @@ MAPPINGS = [
 ]
 
 
-@pytest.mark.parametrize("kw", MAPPINGS, ids=lambda kw: ",".join(f"{k}={v}" for k, v in kw.items()) or "default")
+def _id(kw: dict) -> str:
+    return ",".join(f"{k}={v}" for k, v in kw.items()) or "default"
+
+
+@pytest.mark.parametrize("kw", MAPPINGS, ids=_id)
 @pytest.mark.parametrize("t_ssp", [GP.t_ssp_s, 0.3])
 def test_evaluator_is_the_reference_bit_for_bit(kw: dict, t_ssp: float) -> None:
     profile = AslipLegProfile.from_gait(_gait(), mapping=AslipMapping(**kw))
