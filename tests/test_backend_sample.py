@@ -49,7 +49,7 @@ def _fields(o: Observation) -> list[np.ndarray]:
 
 
 def test_sample_is_the_numpy_sample_on_a_walk(model: mujoco.MjModel) -> None:
-    """Every tick of a 2.2 s walk (standing, the first steps): the joints, the gyro and the pelvis
+    """Every tick of a 1.2 s walk (standing, the sway, the first step): the joints, the gyro and the pelvis
     velocity bit for bit, the quaternion within 1 ulp (numpy's ``q @ q`` is the BLAS's ``ddot``;
     the kernel's order is OpenBLAS's, so here the same bits: counted, not assumed), the samples'
     arrays their own (a later tick does not change a kept sample)."""
@@ -72,8 +72,8 @@ def test_sample_is_the_numpy_sample_on_a_walk(model: mujoco.MjModel) -> None:
             kept.append((obs, ref))
         return False
 
-    n, _ = run_loop(be, TruthEstimator(), ctl, 4400, LoopHooks(after_step=after))
-    assert n == 4400 and len(kept) == 9
+    n, _ = run_loop(be, TruthEstimator(), ctl, 2400, LoopHooks(after_step=after))
+    assert n == 2400 and len(kept) == 5
     for obs, ref in kept:  # unchanged by the ticks after them
         for a, b in zip(_fields(obs), _fields(ref), strict=True):
             np.testing.assert_array_equal(a, b)

@@ -65,3 +65,24 @@ def test_evaluator_is_the_reference_bit_for_bit(kw: dict, t_ssp: float) -> None:
     # not a constant: the profile moves over the SSP, and the blend / re-timing change it
     L = [f(t, None, None)[0] for t in ticks[:700]]
     assert max(L) - min(L) > 1e-3
+
+
+DSP_MAPPINGS = [{}, {"dsp": "constant"}, {"leg": "actuated"}, {"scale": 0.6, "anchor": "touchdown"}]
+
+
+@pytest.mark.parametrize("kw", DSP_MAPPINGS, ids=_id)
+@pytest.mark.parametrize("t_dsp", [GP.t_dsp_s, 0.08])
+def test_dsp_evaluator_is_the_reference_bit_for_bit(kw: dict, t_dsp: float) -> None:
+    profile = AslipLegProfile.from_gait(_gait(), mapping=AslipMapping(**kw))
+    gp = dataclasses.replace(GP, t_dsp_s=t_dsp)
+    f = profile.dsp_evaluator(gp)
+    rng = np.random.default_rng(12)
+    ticks = (np.cumsum(np.full(200, 0.0005)) + 5.3) - 5.3
+    times = [*ticks.tolist(), *rng.uniform(-0.01, 2.0 * t_dsp, 1000).tolist(), 0.0, t_dsp, 1e9]
+    for t in times:
+        got, ref = f(t), profile.dsp(gp, t)
+        assert got == ref, (t, got, ref)  # tolerance 0: the same floats
+        assert all(type(v) is float for leg in got for v in leg)
+    trail = [f(t)[0][0] for t in ticks[: int(t_dsp / 0.0005)]]
+    if kw.get("dsp") != "constant":  # the legs move over the DSP
+        assert max(trail) - min(trail) > 1e-5

@@ -219,47 +219,21 @@ class AslipLegProfile:
         e = L - start_m
         return start_m + c * e, dc * e + c * Ld, ddc * e + 2 * dc * Ld + c * Ldd
 
-    def stance_evaluator(self, gp: GaitParams) -> _StanceFn:
-        """:meth:`stance` for the gait ``gp`` as one function of ``(t_in_ssp, start_m,
-        t_ssp_measured_s)``: the same operations in the same order, so the same floats
-        (tests/test_leg_profile_evaluator.py), with the mapping's choices, the gait's constants and
-        the spline's knots and coefficients bound once instead of looked up at every call (the
-        controller's per-tick path: ~0.35 us against ~0.9 us)."""
-        m = self.mapping
-        T0, L0, tg, a, mean = gp.t_ssp_s, gp.leg_length_m, self.t_ssp_s, self.scale, self.mean_m
-        half = 0.5 * T0
-        k0 = tg / T0
-        measured = m.retime == "measured"
-        blend, blend_s = m.touchdown_blend > 0.0, m.touchdown_blend * gp.t_ssp_s
-        spline = getattr(self.ssp_stance, "__self__", None)
+    def _map_evaluator(self, tr: _Traj, L0: float) -> Callable[[float, float], tuple[float, float, float]]:
+        """``self._map(tr, L0, t, k)`` as one function of ``(t, k)``: for a spline its evaluation
+        (:meth:`_SplineTraj.scalar`) inlined, its knots and coefficients and the map's constants
+        bound once (the same operations in the same order, so the same floats)."""
+        a, mean = self.scale, self.mean_m
+        spline = getattr(tr, "__self__", None)
         if not isinstance(spline, _SplineTraj):  # (the actuated leg's GaitReference: its call)
-            tr, mapped = self.ssp_stance, self._map
-
-            def evaluate(
-                t: float, start_m: float | None = None, t_meas: float | None = None
-            ) -> tuple[float, float, float]:
-                k = k0
-                if measured and t_meas is not None and t_meas > half:
-                    k = tg / float(t_meas)
-                L, Ld, Ldd = mapped(tr, L0, t, k)
-                if start_m is None or not blend:
-                    return L, Ld, Ldd
-                c, dc, ddc = smooth_blend(t, blend_s)
-                e = L - start_m
-                return start_m + c * e, dc * e + c * Ld, ddc * e + 2 * dc * Ld + c * Ldd
-
-            return evaluate
+            mapped = self._map
+            return lambda t, k: mapped(tr, L0, t, k)
         xs, cs, t_end, end, last = spline._x, spline._c, spline.T, spline._end, len(spline._c) - 1
         bisect_right = bisect.bisect_right
 
-        def evaluate_spline(
-            t: float, start_m: float | None = None, t_meas: float | None = None
-        ) -> tuple[float, float, float]:
-            k = k0
-            if measured and t_meas is not None and t_meas > half:
-                k = tg / float(t_meas)
+        def evaluate(t: float, k: float) -> tuple[float, float, float]:
             tau = t * k
-            if tau >= t_end:  # (_SplineTraj.scalar, inlined)
+            if tau >= t_end:
                 r, rd, rdd = end, 0.0, 0.0
             else:
                 ta = max(tau, 0.0)
@@ -272,14 +246,61 @@ class AslipLegProfile:
                 c3, c2, c1, c0 = cs[i]
                 r = ((c3 * h + c2) * h + c1) * h + c0
                 rd, rdd = (3.0 * c3 * h + 2.0 * c2) * h + c1, 6.0 * c3 * h + 2.0 * c2
-            L, Ld, Ldd = L0 + a * (r - mean), a * rd * k, a * rdd * k * k  # (_map)
+            return L0 + a * (r - mean), a * rd * k, a * rdd * k * k
+
+        return evaluate
+
+    def stance_evaluator(self, gp: GaitParams) -> _StanceFn:
+        """:meth:`stance` for the gait ``gp`` as one function of ``(t_in_ssp, start_m,
+        t_ssp_measured_s)``: the same operations in the same order, so the same floats
+        (tests/test_leg_profile_evaluator.py), with the mapping's choices, the gait's constants and
+        the spline's knots and coefficients bound once instead of looked up at every call (the
+        controller's per-tick path: ~0.6 us against ~0.9 us)."""
+        m = self.mapping
+        T0, tg = gp.t_ssp_s, self.t_ssp_s
+        half = 0.5 * T0
+        k0 = tg / T0
+        measured = m.retime == "measured"
+        blend, blend_s = m.touchdown_blend > 0.0, m.touchdown_blend * gp.t_ssp_s
+        mapped = self._map_evaluator(self.ssp_stance, gp.leg_length_m)
+
+        def evaluate(
+            t: float, start_m: float | None = None, t_meas: float | None = None
+        ) -> tuple[float, float, float]:
+            k = k0
+            if measured and t_meas is not None and t_meas > half:
+                k = tg / float(t_meas)
+            L, Ld, Ldd = mapped(t, k)
             if start_m is None or not blend:
                 return L, Ld, Ldd
             c, dc, ddc = smooth_blend(t, blend_s)
             e = L - start_m
             return start_m + c * e, dc * e + c * Ld, ddc * e + 2 * dc * Ld + c * Ldd
 
-        return evaluate_spline
+        return evaluate
+
+    def dsp_evaluator(
+        self, gp: GaitParams
+    ) -> Callable[[float], tuple[tuple[float, float, float], tuple[float, float, float]]]:
+        """:meth:`dsp` for the gait ``gp`` as one function of ``t_in_dsp`` (the same floats,
+        tests/test_leg_profile_evaluator.py): the constant pair of ``mapping.dsp="constant"`` once,
+        otherwise the two legs' maps by :meth:`_map_evaluator` (one evaluation where both legs are
+        the same trajectory, as the physical leg's are)."""
+        if self.mapping.dsp == "constant":
+            pair = self.dsp(gp, 0.0)
+            return lambda t: pair
+        k = self.t_dsp_s / gp.t_dsp_s
+        L0 = gp.leg_length_m
+        trail = self._map_evaluator(self.dsp_trailing, L0)
+        if self.dsp_leading == self.dsp_trailing:  # (the same bound method: the same values)
+
+            def both(t: float) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+                v = trail(t, k)
+                return v, v
+
+            return both
+        lead = self._map_evaluator(self.dsp_leading, L0)
+        return lambda t: (trail(t, k), lead(t, k))
 
     def dsp(
         self, gp: GaitParams, t_in_dsp: float

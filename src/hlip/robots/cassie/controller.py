@@ -315,6 +315,9 @@ class CassieController:
         # the aSLIP stance leg's evaluator for this gait (AslipLegProfile.stance, the same floats)
         prof = config.leg_profile
         self._stance_leg = prof.stance_evaluator(gp) if prof is not None else None
+        self._dsp_legs = prof.dsp_evaluator(gp) if prof is not None else None  # (AslipLegProfile.dsp)
+        self._drift_window_s = gp.t_ssp_s - gp.late_drift_window_s  # (_late_drift_sample)
+        self._drift_rate_f = [[0.0, 0.0], [0.0, 0.0]]  # _drift_rate's rows as floats
         # the flat-ground touchdown rule's constants and, per stance, the swing foot's (toe, heel),
         # the other foot's rows, its heel spring's q index and contact index (_swing_touched_down)
         self._td_deflection_rad = dc.touchdown_deflection_rad
@@ -794,11 +797,13 @@ class CassieController:
         law's target drifted over the last 0.15 s of the previous SSPs of this stance (the median of
         the last 3, each from its window's two ends), and record this SSP's first sample in that
         window and its latest (docs/cassie.md, *Speed*)."""
-        st = int(self.stance is Stance.RIGHT)
-        self._plan_rate += self._drift_rate[st]
-        gp = self.cfg.planner.gait
-        if ts >= gp.t_ssp_s - gp.late_drift_window_s:
-            now = (ts, float(self._plan_arr[0]), float(self._plan_arr[1]))
+        st = int(self.phases.stance is Stance.RIGHT)
+        dx, dy = self._drift_rate_f[st]  # (on floats: numpy's float64 sums)
+        pr = self._plan_rate
+        pr[0], pr[1] = pr.item(0) + dx, pr.item(1) + dy
+        if ts >= self._drift_window_s:
+            plan = self._plan_arr
+            now = (ts, plan.item(0), plan.item(1))
             if self._drift_first is None:
                 self._drift_first = now
             self._drift_last, self._drift_stance = now, st
@@ -811,6 +816,7 @@ class CassieController:
             hist.append([(b[k] - a[k]) / (b[0] - a[0]) for k in (1, 2)])
             if len(hist) == hist.maxlen:  # the median of the last late_drift_history (default 3)
                 self._drift_rate[self._drift_stance] = np.median(np.asarray(hist), axis=0)
+                self._drift_rate_f[self._drift_stance] = self._drift_rate[self._drift_stance].tolist()
         self._drift_first = self._drift_last = None
 
     def _ssp_targets(self, s: KinematicState, t: float):
@@ -910,13 +916,13 @@ class CassieController:
                 tau = min(t - t_sw0, cfg.sway_time_s)
             self._trail[:] = self._no_profile
             self._lead[:] = self._no_profile
-        elif cfg.leg_profile is not None:
+        elif self._dsp_legs is not None:
             # trailing = the stance leg of the SSP that ended (self.stance until the next SSP)
-            trail, lead = cfg.leg_profile.dsp(gp, t - self.t_domain)
+            trail, lead = self._dsp_legs(t - self.phases.t_domain)  # (AslipLegProfile.dsp_evaluator)
             self._trail[:] = trail
             self._lead[:] = lead
-            if cfg.leg_profile.mapping.dsp_lead == "touchdown":
-                self._lead[0] += self._dsp_lead_offset(s, cfg.leg_profile.dsp(gp, 0.0)[1][0])
+            if cfg.leg_profile.mapping.dsp_lead == "touchdown":  # type: ignore[union-attr]
+                self._lead[0] += self._dsp_lead_offset(s, cfg.leg_profile.dsp(gp, 0.0)[1][0])  # type: ignore[union-attr]
         else:
             self._trail[:] = self._no_profile
             self._lead[:] = self._no_profile
