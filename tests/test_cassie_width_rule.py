@@ -73,6 +73,10 @@ def _walk(sagittal: str, coronal: str, vy: float):
     # switch, 2-3 ms later SSPs, sP1-cP2 gives (-0.028, 0.242) / (0.004, -0.270) at these old
     # settings, and (0.007, 0.328) / (-0.005, -0.317) at the defaults: docs/estimation.md)
     cfg = set_dotted(cfg, "wbc.domain.touchdown_source", "flat-ground")
+    # and truth-fed, as it was measured: this checks the width rule's mirror symmetry, a property
+    # of the controller; with the noisy defaults the noise seed alone moves sP2-cP1's vx over
+    # -0.14..0.06 m/s (seeds 0-8, main 067a58d), wider than the bound (docs/cassie.md, tenth round)
+    cfg = set_dotted(set_dotted(cfg, "estimator.name", "truth"), "estimator.sensors.mode", "ideal")
     return run_walk(set_dotted(cfg, "planner.gait.leg_target", "length"))
 
 
@@ -81,7 +85,9 @@ def _walk(sagittal: str, coronal: str, vy: float):
 def test_lateral_0_3_and_its_mirror_walk_alike(sagittal, coronal) -> None:
     """(0, +0.3) and (0, -0.3) with the width rule (``coronal_width_rule="margin"``): no fall, vx
     within 0.03 m/s of each other and of 0, vy mirrored within 0.03 m/s (last 2 s). Measured sP1-cP2
-    (0.001, 0.237) / (0.001, -0.236), sP2-cP1 (-0.017, 0.254) / (-0.015, -0.255) with
+    (0.001, 0.237) / (0.001, -0.236), sP2-cP1 (-0.017, 0.254) / (-0.015, -0.255) (truth-fed on
+    the tenth round's tree: sP1-cP2 (-0.001, 0.219) / (-0.001, -0.219), sP2-cP1 (-0.006, 0.234) /
+    (-0.006, -0.234)) with
     first_stance="command-side" (the left leg first for both: (0.001, -0.260) and (0.001, -0.282));
     with the constant width (the narrow step on the limit) sP1-cP2 was (-0.083, 0.242) / (0.003,
     -0.268)."""
