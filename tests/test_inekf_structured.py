@@ -1,6 +1,7 @@
-"""The InEKF's structured covariance propagation (``inekf_kernels.propagate_ws``) against the dense
-products it replaced (``propagate_ws_dense``): on random inputs, and tick by tick on a recorded
-open-loop run (the controller on truth, the estimators alongside on the same sensor samples)."""
+"""The InEKF's structured covariance propagation (``inekf_kernels.propagate_ws``) and contact update
+(``update_ws``) against the dense products they replaced (``propagate_ws_dense``,
+``update_ws_dense``): on random inputs, and tick by tick on a recorded open-loop run (the
+controller on truth, the estimators alongside on the same sensor samples)."""
 
 from __future__ import annotations
 
@@ -50,6 +51,35 @@ def test_structured_propagation_equals_the_dense_products(active: tuple[bool, bo
         scale = np.abs(out[1][4]).max()
         np.testing.assert_allclose(out[0][4], out[1][4], rtol=0, atol=1e-15 * scale)
         assert not np.array_equal(out[0][4], P0)
+
+
+@pytest.mark.parametrize("rows", [(True, False), (False, True), (True, True)])
+def test_structured_update_equals_the_dense_products(rows: tuple[bool, bool]) -> None:
+    """Random state, covariance, foot points and covariances, both feet active: the structured
+    update (H's differences, Cholesky gain, Joseph form by n x m x n products) gives the dense
+    update's state and covariance to 1e-13 relative, and it does update (the covariance shrinks
+    along the measured directions)."""
+    rng = np.random.default_rng(11)
+    n, nf = 15, 2
+    for _ in range(30):
+        R0 = np.linalg.qr(rng.standard_normal((3, 3)))[0]
+        A = rng.standard_normal((n, n))
+        P0 = A @ A.T * 1e-3
+        st = [R0, rng.standard_normal(3), rng.standard_normal(3), rng.standard_normal((nf, 3))]
+        h = rng.standard_normal((nf, 3)) * 0.5
+        C = rng.standard_normal((nf, 3, 3))
+        cov = np.einsum("fij,fkj->fik", C, C) * 1e-6
+        out = []
+        for fn in (kern.update_ws, kern.update_ws_dense):
+            R, v, p, d = (x.copy() for x in st)
+            P = P0.copy()
+            fn(R, v, p, d, np.array([True, True]), P, np.array(rows), h, cov, 1e-6,
+               np.full(kern.workspace_size(n, nf), np.nan))  # fmt: skip
+            out.append((R, v, p, d, P))
+        for a, b in zip(out[0], out[1], strict=True):
+            np.testing.assert_allclose(a, b, rtol=0, atol=1e-13 * np.abs(b).max())
+        assert np.trace(out[0][4]) < np.trace(P0)
+        np.testing.assert_array_equal(out[0][4], out[0][4].T)
 
 
 def _fields(est: CassieEstimator, obs: Any) -> dict[str, Any]:

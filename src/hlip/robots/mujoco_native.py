@@ -54,7 +54,9 @@ __all__ = [
     "view_b2",
     "view_bytes",
     "view_f1",
+    "view_f1_at",
     "view_f2",
+    "view_f2_at",
     "view_f3",
     "view_i1",
 ]
@@ -130,6 +132,19 @@ _pu = _pointer(types.uint8)
 def view_bytes(address: int, n: int) -> NDArray[np.uint8]:
     """The ``n`` bytes at ``address`` as a uint8 array (the caller keeps the memory alive)."""
     return carray(_pu(address), (n,))
+
+
+@njit(cache=True)
+def view_f1_at(address: int, n: int) -> FloatArray:
+    """The ``n`` floats at ``address`` as an array (the caller keeps the memory alive)."""
+    return carray(_pf(address), (n,))
+
+
+@njit(cache=True)
+def view_f2_at(address: int, r: int, c: int) -> FloatArray:
+    """The ``r c`` floats at ``address`` as a C-ordered (r, c) array (the caller keeps the memory
+    alive)."""
+    return carray(_pf(address), (r, c))
 
 
 @njit(cache=True)

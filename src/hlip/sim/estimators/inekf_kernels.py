@@ -15,6 +15,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from hlip import numba_cache
+from hlip.robots.mujoco_native import view_f1_at, view_f2_at
 
 numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
 
@@ -25,6 +26,7 @@ __all__ = [
     "propagate_ws_dense",
     "update",
     "update_ws",
+    "update_ws_dense",
     "workspace_size",
 ]
 
@@ -106,12 +108,31 @@ def workspace_size(n: int, nf: int) -> int:
 
 @njit(cache=True)
 def _take(w: FloatArray, o: int, k: int) -> tuple[FloatArray, int]:
-    return w[o : o + k], o + k
+    """``w[o : o + k]`` and the next offset (a view by address: ``w`` must be contiguous, and
+    outlive the view, as a workspace does)."""
+    return view_f1_at(w.ctypes.data + 8 * o, k), o + k
 
 
 @njit(cache=True)
 def _take2(w: FloatArray, o: int, r: int, c: int) -> tuple[FloatArray, int]:
-    return w[o : o + r * c].reshape((r, c)), o + r * c
+    """``w[o : o + r c]`` as an (r, c) array and the next offset (by address, as :func:`_take`:
+    no reshape call, which checks the layout at run time)."""
+    return view_f2_at(w.ctypes.data + 8 * o, r, c), o + r * c
+
+
+@njit(cache=True)
+def _mm3(a: FloatArray, b: FloatArray, out: FloatArray) -> None:
+    """``out = a b`` for 3 x 3 matrices (written out: a BLAS call costs more than the product)."""
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = a[i, 0] * b[0, j] + a[i, 1] * b[1, j] + a[i, 2] * b[2, j]
+
+
+@njit(cache=True)
+def _mv3(a: FloatArray, x: FloatArray, out: FloatArray) -> None:
+    """``out = a x`` for a 3 x 3 matrix and a 3-vector."""
+    for i in range(3):
+        out[i] = a[i, 0] * x[0] + a[i, 1] * x[1] + a[i, 2] * x[2]
 
 
 @njit(cache=True)
@@ -127,7 +148,7 @@ def _exp_so3_into(phi: FloatArray, R: FloatArray, J: FloatArray, k: FloatArray, 
     """:func:`_exp_so3` into ``R``, ``J`` (``k``, ``k2``: 3 x 3 workspaces)."""
     t2 = phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2]
     _skew_into(phi, k)
-    np.dot(k, k, k2)
+    _mm3(k, k, k2)
     if t2 < 1e-12:
         a, b, c = 1.0, 0.5, 1.0 / 6.0
         a2 = 0.5
@@ -212,9 +233,9 @@ def _linearisation_into(
             phi[6 + i, j] = 0.5 * dt * dt * gx[i, j]
         phi[6 + i, 3 + i] = dt
     _skew_into(v, s3)
-    np.dot(s3, R, vR)
+    _mm3(s3, R, vR)
     _skew_into(p, s3)
-    np.dot(s3, R, pR)
+    _mm3(s3, R, pR)
     for i in range(3):
         for j in range(3):
             G[i, j] = R[i, j]
@@ -224,7 +245,7 @@ def _linearisation_into(
     for f in range(nf):
         if active[f]:
             _skew_into(d[f], s3)
-            np.dot(s3, R, dR)
+            _mm3(s3, R, dR)
             for i in range(3):
                 for j in range(3):
                     G[9 + 3 * f + i, j] = dR[i, j]
@@ -244,7 +265,7 @@ def _mean_into(
 ) -> None:  # fmt: skip
     """The mean's propagation over ``dt`` (eq. 23): position, velocity, then the orientation by the
     gyro's exponential map."""
-    np.dot(R, accel, acc)
+    _mv3(R, accel, acc)
     for i in range(3):
         acc[i] = acc[i] + g[i]
     for i in range(3):
@@ -253,7 +274,7 @@ def _mean_into(
     for i in range(3):
         ph[i] = gyro[i] * dt
     _exp_so3_into(ph, dR, Jx, k, k2)
-    np.dot(R, dR, RR)
+    _mm3(R, dR, RR)
     R[:, :] = RR
 
 
@@ -371,11 +392,14 @@ def propagate_ws_dense(
 
 
 @njit(cache=True)
-def update_ws(
+def update_ws_dense(
     R: FloatArray, v: FloatArray, p: FloatArray, d: FloatArray, active: NDArray[np.bool_], P: FloatArray,
     rows: NDArray[np.bool_], h: FloatArray, cov_body: FloatArray, k2: float, w: FloatArray,
 ) -> None:  # fmt: skip
-    """:func:`update` in the workspace ``w`` (at least :func:`workspace_size` floats)."""
+    """:func:`update_ws` by dense products (``H`` formed, ``P H^T``, ``K H``, the Joseph form's
+    ``(I - K H) P (I - K H)^T`` and ``K N K^T`` by BLAS on the full matrices, ``K`` by LAPACK's
+    ``gesv``): the arithmetic before the structured one, kept as its reference
+    (``tests/test_inekf_structured.py``)."""
     n = P.shape[0]
     nf = d.shape[0]
     m = 0
@@ -438,24 +462,7 @@ def update_ws(
             S[i, j] = HPHt[i, j] + N[i, j]
     K = np.linalg.solve(S, PHt.T).T
     np.dot(K, z, delta)
-    _exp_so3_into(delta[0:3], dR, J, k, kk)
-    np.dot(dR, R, RR)
-    R[:, :] = RR
-    a, b = v3[1], v3[2]
-    np.dot(dR, v, a)
-    np.dot(J, delta[3:6], b)
-    for i in range(3):
-        v[i] = a[i] + b[i]
-    np.dot(dR, p, a)
-    np.dot(J, delta[6:9], b)
-    for i in range(3):
-        p[i] = a[i] + b[i]
-    for f in range(nf):
-        if active[f]:
-            np.dot(dR, d[f], a)
-            np.dot(J, delta[9 + 3 * f : 12 + 3 * f], b)
-            for i in range(3):
-                d[f, i] = a[i] + b[i]
+    _apply_into(delta, R, v, p, d, active, dR, J, k, kk, RR, v3[1], v3[2])
     np.dot(K, H, KH)
     for i in range(n):
         for j in range(n):
@@ -468,3 +475,169 @@ def update_ws(
         for j in range(n):
             Pn[i, j] = A2[i, j] + A1[i, j]
     _store_covariance_into(P, Pn, active)
+
+
+@njit(cache=True)
+def _apply_into(
+    delta: FloatArray, R: FloatArray, v: FloatArray, p: FloatArray, d: FloatArray,
+    active: NDArray[np.bool_], dR: FloatArray, J: FloatArray, k: FloatArray, kk: FloatArray,
+    RR: FloatArray, a: FloatArray, b: FloatArray,
+) -> None:  # fmt: skip
+    """``X <- exp(delta) X`` (eq. 30; the state's vectors ``v``, ``p``, ``d_j`` moved by the
+    exponential's rotation plus its Jacobian times their part of ``delta``), in place."""
+    _exp_so3_into(delta[0:3], dR, J, k, kk)
+    _mm3(dR, R, RR)
+    R[:, :] = RR
+    _mv3(dR, v, a)
+    _mv3(J, delta[3:6], b)
+    for i in range(3):
+        v[i] = a[i] + b[i]
+    _mv3(dR, p, a)
+    _mv3(J, delta[6:9], b)
+    for i in range(3):
+        p[i] = a[i] + b[i]
+    for f in range(d.shape[0]):
+        if active[f]:
+            _mv3(dR, d[f], a)
+            _mv3(J, delta[9 + 3 * f : 12 + 3 * f], b)
+            for i in range(3):
+                d[f, i] = a[i] + b[i]
+
+
+@njit(cache=True)
+def update_ws(
+    R: FloatArray, v: FloatArray, p: FloatArray, d: FloatArray, active: NDArray[np.bool_], P: FloatArray,
+    rows: NDArray[np.bool_], h: FloatArray, cov_body: FloatArray, k2: float, w: FloatArray,
+) -> None:  # fmt: skip
+    """:func:`update` in the workspace ``w`` (at least :func:`workspace_size` floats), by the
+    measurement's structure (eq. 31): ``H = [0, 0, -I, I_j]`` has one ``-1`` and one ``+1`` per
+    row, so ``H P`` (``= (P H^T)^T``, ``P`` symmetric) and ``H P H^T`` are row / column
+    differences of ``P``; the gain ``K^T = S^-1 H P`` by the Cholesky factor of ``S = H P H^T +
+    N`` (symmetric positive definite); the Joseph form ``(I - K H) P (I - K H)^T + K N K^T`` as
+    ``A = P - K (H P)``, then ``A + (K N - A H^T) K^T`` (n x m x n products, m <= 6). Every
+    product runs along the rows of ``H P``, ``K^T`` (contiguous, n wide). The same update as
+    :func:`update_ws_dense` to rounding (``tests/test_inekf_structured.py``)."""
+    n = P.shape[0]
+    nf = d.shape[0]
+    m = 0
+    for f in range(nf):
+        if rows[f]:
+            m += 3
+    if m == 0:
+        return
+    o = 0
+    c3, o = _take2(w, o, 3, 3)
+    t33, o = _take2(w, o, 3, 3)
+    Nw, o = _take2(w, o, 3, 3)
+    dR, o = _take2(w, o, 3, 3)
+    J, o = _take2(w, o, 3, 3)
+    k, o = _take2(w, o, 3, 3)
+    kk, o = _take2(w, o, 3, 3)
+    RR, o = _take2(w, o, 3, 3)
+    v3, o = _take2(w, o, 3, 3)  # three 3-vectors: products and the rotated foot point
+    z, o = _take(w, o, m)
+    N, o = _take2(w, o, m, m)
+    HP, o = _take2(w, o, m, n)
+    L, o = _take2(w, o, m, m)
+    Kt, o = _take2(w, o, m, n)
+    delta, o = _take(w, o, n)
+    A, o = _take2(w, o, n, n)
+    Ct, o = _take2(w, o, m, n)
+    for i in range(m):
+        for j in range(m):
+            N[i, j] = 0.0
+    # z, N (world) and H P, block by block (a block: the 3 rows of one updated foot)
+    r = 0
+    for f in range(nf):
+        if not rows[f]:
+            continue
+        c3[:, :] = cov_body[f]
+        for i in range(3):
+            c3[i, i] += k2
+        _mm3(R, c3, t33)
+        _mm3(t33, R.T, Nw)
+        zw = v3[0]
+        _mv3(R, h[f], zw)
+        for i in range(3):
+            z[r + i] = zw[i] + p[i] - d[f, i]
+            for j in range(3):
+                N[r + i, r + j] = Nw[i, j]
+            for c in range(n):
+                HP[r + i, c] = P[9 + 3 * f + i, c] - P[6 + i, c]
+        r += 3
+    # S = (H P) H^T + N into L, factored in place: S = L L^T (lower triangle)
+    r = 0
+    for f in range(nf):
+        if not rows[f]:
+            continue
+        for i in range(3):
+            for j in range(m):
+                L[j, r + i] = HP[j, 9 + 3 * f + i] - HP[j, 6 + i] + N[j, r + i]
+        r += 3
+    for j in range(m):
+        s = L[j, j]
+        for q in range(j):
+            s -= L[j, q] * L[j, q]
+        ljj = math.sqrt(s)
+        L[j, j] = ljj
+        for i in range(j + 1, m):
+            s = L[i, j]
+            for q in range(j):
+                s -= L[i, q] * L[j, q]
+            L[i, j] = s / ljj
+    # K^T = S^-1 (H P): forward then back substitution, each row n wide
+    for i in range(m):
+        for c in range(n):
+            Kt[i, c] = HP[i, c]
+        for q in range(i):
+            lq = L[i, q]
+            for c in range(n):
+                Kt[i, c] -= lq * Kt[q, c]
+        li = 1.0 / L[i, i]
+        for c in range(n):
+            Kt[i, c] *= li
+    for i in range(m - 1, -1, -1):
+        for q in range(i + 1, m):
+            lq = L[q, i]
+            for c in range(n):
+                Kt[i, c] -= lq * Kt[q, c]
+        li = 1.0 / L[i, i]
+        for c in range(n):
+            Kt[i, c] *= li
+    for c in range(n):
+        delta[c] = 0.0
+    for j in range(m):
+        zj = z[j]
+        for c in range(n):
+            delta[c] += Kt[j, c] * zj
+    _apply_into(delta, R, v, p, d, active, dR, J, k, kk, RR, v3[1], v3[2])
+    # Joseph form: A = (I - K H) P = P - K (H P)
+    for a in range(n):
+        for c in range(n):
+            A[a, c] = P[a, c]
+        for j in range(m):
+            kaj = Kt[j, a]
+            for c in range(n):
+                A[a, c] -= kaj * HP[j, c]
+    # C^T = (K N - A H^T)^T, then A (I - K H)^T + K N K^T = A + C K^T
+    for j in range(m):
+        for c in range(n):
+            Ct[j, c] = 0.0
+        for q in range(m):
+            nq = N[q, j]
+            for c in range(n):
+                Ct[j, c] += nq * Kt[q, c]
+    r = 0
+    for f in range(nf):
+        if not rows[f]:
+            continue
+        for i in range(3):
+            for a in range(n):
+                Ct[r + i, a] -= A[a, 9 + 3 * f + i] - A[a, 6 + i]
+        r += 3
+    for a in range(n):
+        for j in range(m):
+            caj = Ct[j, a]
+            for c in range(n):
+                A[a, c] += caj * Kt[j, c]
+    _store_covariance_into(P, A, active)
