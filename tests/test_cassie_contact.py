@@ -415,3 +415,27 @@ def test_contact_confidence_loosens_light_and_stopped_contacts() -> None:
     a, _ = added((500.0, 96.0), (96.0, 500.0), (False, False))
     assert abs(a[0] - (noise * 0.5) ** 2) < 1e-15 and abs(a[1] - (noise * 0.5) ** 2) < 1e-15
     assert np.all(added((0.0, 0.0), (0.0, 0.0), (True, True), 0.0)[0] == 0.0)
+
+
+def test_solve4_matches_lapack_and_the_fit_its_least_squares() -> None:
+    """The detector's 4 x 4 normal-equation solve (Gaussian elimination with partial pivoting, in
+    place) against ``np.linalg.solve`` on random systems, including ones that need a row swap
+    (a zero leading pivot), to 1e-12 relative; and the fit it serves is the least squares: the
+    normal equations of a random 7 x 4 fit solved by it equal ``np.linalg.lstsq``."""
+    from hlip.robots.cassie.contact_momentum import _solve4
+
+    rng = np.random.default_rng(5)
+    for k in range(200):
+        a = rng.standard_normal((4, 4)) + 4.0 * np.eye(4) * (k % 2)
+        if k % 3 == 0:
+            a[0, 0] = 0.0  # the first pivot must come from another row
+        b = rng.standard_normal(4)
+        ab = np.column_stack([a, b])
+        _solve4(ab)
+        x = np.linalg.solve(a, b)
+        np.testing.assert_allclose(ab[:, 4], x, rtol=0, atol=1e-12 * np.abs(x).max() * np.linalg.cond(a))
+    A = rng.standard_normal((7, 4))
+    f = rng.standard_normal(7)
+    ab = np.column_stack([A.T @ A, A.T @ f])
+    _solve4(ab)
+    np.testing.assert_allclose(ab[:, 4], np.linalg.lstsq(A, f, rcond=None)[0], rtol=1e-12, atol=1e-12)

@@ -170,6 +170,31 @@ def _fit_matrix(
 
 
 @njit(cache=True)
+def _solve4(ab: FloatArray) -> None:
+    """Solve the 4 x 4 system ``[a | b]`` in place (``ab``: (4, 5); the solution in ``ab[:, 4]``):
+    Gaussian elimination with partial pivoting, as LAPACK's ``gesv`` (no allocation; a singular
+    matrix gives inf / nan, as a rank-deficient fit has no reading)."""
+    for k in range(4):
+        p = k
+        for i in range(k + 1, 4):
+            if abs(ab[i, k]) > abs(ab[p, k]):
+                p = i
+        if p != k:
+            for c in range(k, 5):
+                ab[k, c], ab[p, c] = ab[p, c], ab[k, c]
+        inv = 1.0 / ab[k, k]
+        for i in range(k + 1, 4):
+            e = ab[i, k] * inv
+            for c in range(k + 1, 5):
+                ab[i, c] -= e * ab[k, c]
+    for k in range(3, -1, -1):
+        s = ab[k, 4]
+        for c in range(k + 1, 4):
+            s -= ab[k, c] * ab[c, 4]
+        ab[k, 4] = s / ab[k, k]
+
+
+@njit(cache=True)
 def _foot_loads(
     static: FloatArray,
     filtered: FloatArray,
@@ -185,20 +210,30 @@ def _foot_loads(
     load: FloatArray,
 ) -> None:
     """Per leg: ``f_m = r_m + (dx/dq_m)^T r_x = r_m - J_m^T op^T r_x`` with ``r = static + filtered``,
-    then the least-squares ``(F, mu)`` of ``f_m = J_p^T F + (J_r^T a) mu`` (normal equations, 4 x 4);
+    then the least-squares ``(F, mu)`` of ``f_m = J_p^T F + (J_r^T a) mu`` (normal equations, 4 x 4,
+    by :func:`_solve4`);
     ``force[leg] = F``, ``load[leg] = F_z``. ``jacp``, ``jacr``: (2, 3, nv) foot Jacobians (point,
     rotation); ``xaxis[foot_jnt[leg]]``: the foot joints' axes (world)."""
     f = _measured_rows(static, filtered, op, jl_m, meas_dof, pas_dof)
     n = meas_dof.shape[0] // 2
     A = np.zeros((n, 4))
+    normal = np.zeros((4, 5))  # [A^T A | A^T f]
     for leg in range(2):
         _fit_matrix(leg, n, meas_dof, jacp, jacr, xaxis, foot_jnt, A)
-        normal = A.T @ A
-        rhs = A.T @ f[n * leg : n * (leg + 1)]
-        sol = np.linalg.solve(normal, rhs)
+        for r in range(4):
+            for c in range(4):
+                s = 0.0
+                for i in range(n):
+                    s += A[i, r] * A[i, c]
+                normal[r, c] = s
+            s = 0.0
+            for i in range(n):
+                s += A[i, r] * f[n * leg + i]
+            normal[r, 4] = s
+        _solve4(normal)
         for r in range(3):
-            force[leg, r] = sol[r]
-        load[leg] = sol[2]
+            force[leg, r] = normal[r, 4]
+        load[leg] = normal[2, 4]
 
 
 @njit(cache=True)
