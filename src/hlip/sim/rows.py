@@ -36,7 +36,18 @@ from hlip.robots.mujoco_native import (
 
 numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
 
-__all__ = ["RowCopier", "log_row", "log_table", "monitor_row", "monitor_table", "warm_up"]
+__all__ = ["RowCopier", "finite_sum", "log_row", "log_table", "monitor_row", "monitor_table", "warm_up"]
+
+
+@njit(cache=True)
+def finite_sum(x: NDArray[np.float64]) -> bool:
+    """Whether the sum of ``x`` is finite (``math.isfinite(x.sum())``: False for any NaN or inf in
+    ``x``, or a sum past the float range): the loop's check of the state, as one dispatch instead of
+    numpy's reduction machinery (about 1.5 us a tick)."""
+    s = 0.0
+    for i in range(x.shape[0]):
+        s += x[i]
+    return np.isfinite(s)
 
 
 @njit(cache=True)
@@ -120,13 +131,14 @@ def monitor_table(
 
 def warm_up() -> None:
     """Compile (or load) :func:`log_row` and :func:`monitor_row` for every argument layout a run
-    passes (the contact list's geom pairs: a strided view, or contiguous when empty), outside any
-    timed loop: the recorder's MuJoCo call on a throwaway model."""
+    passes (the contact list's geom pairs: a strided view, or contiguous when empty), and
+    :func:`finite_sum`, outside any timed loop: the recorder's MuJoCo call on a throwaway model."""
     m = mujoco.MjModel.from_xml_string(
         "<mujoco><worldbody><body><freejoint/><geom size='.1'/></body></worldbody></mujoco>"
     )
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
+    finite_sum(d.qpos)
     C = np.zeros((0, 4), np.int64)
     keep = (np.zeros((3, m.nv)), np.zeros((1, 3)), np.zeros((1, 2)), np.zeros((4, 1)))
     ib = (np.zeros((2, 1), np.int8), np.zeros((2, 1), bool), np.zeros(8))

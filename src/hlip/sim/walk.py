@@ -7,7 +7,6 @@ Other layers (CLI, videos, figures) build on these names; keep them stable.
 from __future__ import annotations
 
 import dataclasses
-import math
 import time
 from collections.abc import Callable
 from typing import Any
@@ -28,6 +27,7 @@ from hlip.sim.estimators import cassie_fused as fused_kernels
 from hlip.sim.estimators.evaluation import EstimationMonitor
 from hlip.sim.log import WalkLog, WalkRecorder
 from hlip.sim.loop import LoopHooks, run_loop, warm_up
+from hlip.sim.rows import finite_sum
 from hlip.sim.walk_config import FALL_HEIGHT_M, Push, WalkConfig
 from hlip.wbc import kernels as qp_kernels
 from hlip.wbc.solvers import dual_active_set
@@ -113,7 +113,7 @@ def run_walk(
             f"{robot_kernels.cache_dir() or 'numba cache'})"
         )
     warm_up(model)
-    row_kernels.warm_up()  # the log's and the monitor's compiled rows
+    row_kernels.warm_up()  # the log's and the monitor's compiled rows, the state's check
     if config.estimator.name != "truth":  # its kernels compile (or load) outside the timed loop too
         fused = config.estimator.name == "inekf" and config.estimator.contact.method == "momentum"
         if notice is not None and fused and fused_kernels.cached_on_disk() is False:
@@ -158,7 +158,7 @@ def run_walk(
     def after_step(i: int, obs: Observation) -> bool:
         if record is not None and inekf is not None and inekf.core is not None:
             record(inekf.core, obs)
-        if not math.isfinite(qpos.sum()):  # any NaN or inf in the state
+        if not finite_sum(qpos):  # any NaN or inf in the state
             return True
         if progress is not None and d.time >= next_report[0]:
             progress(float(d.time), float(d.time) / max(time.perf_counter() - wall0, 1e-9))
@@ -170,7 +170,7 @@ def run_walk(
         return False
 
     def after_step_plain(i: int, obs: Observation) -> bool:  # after_step without monitor and progress
-        if not math.isfinite(qpos.sum()):
+        if not finite_sum(qpos):
             return True
         if qpos[2] < FALL_HEIGHT_M:
             if not fall:

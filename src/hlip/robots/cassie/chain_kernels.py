@@ -27,6 +27,7 @@ __all__ = [
     "dls_operator_into",
     "foot_covariances",
     "newton_step",
+    "predict_residual",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -196,6 +197,26 @@ def chain_outputs_into(
                 foot_jac[leg, r, c] = s
         for c in range(n_meas_leg):
             heel_jac[leg, c] = dxdm[heel_x[leg], c0 + c]
+
+
+@njit(cache=True)
+def predict_residual(
+    res: FloatArray,
+    jac_loop: FloatArray,
+    n_x: int,
+    q_meas: FloatArray,
+    qpos: FloatArray,
+    meas_qadr: NDArray[np.int64],
+) -> None:
+    """``res += J_m (q_m - qpos[meas_qadr])``: the last solve's residual moved to new measured joints
+    ``q_meas`` to first order (``J_m``: the loop Jacobian's measured columns ``jac_loop[:, n_x:]``, in
+    ``meas_qadr``'s order; all hinges), before ``qpos`` takes them. :func:`newton_step` on it is the
+    predictor step from the last solution (``dx = -op J_m dq_m``: the last solve's sensitivity)."""
+    for r in range(res.shape[0]):
+        s = res[r]
+        for c in range(meas_qadr.shape[0]):
+            s += jac_loop[r, n_x + c] * (q_meas[c] - qpos[meas_qadr[c]])
+        res[r] = s
 
 
 @njit(cache=True)

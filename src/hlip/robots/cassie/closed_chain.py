@@ -239,6 +239,12 @@ class ClosedChainSolver:
             qd_measured_rad_s: (14,) their velocities [rad/s].
         """
         d = self.d
+        if self._have_op:  # predictor: the last solution moved by its sensitivity to the new q_m
+            ck.predict_residual(
+                self._res, self._jl, self.n_x, np.ascontiguousarray(q_measured_rad, dtype=float), d.qpos,
+                self.meas_qadr,
+            )  # fmt: skip
+            ck.newton_step(self._op, self._res, d.qpos, self.x_qadr, self.x_ball)
         d.qpos[self.meas_qadr] = q_measured_rad
         it = 0
         res = self._terms()

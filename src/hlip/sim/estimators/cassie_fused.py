@@ -66,6 +66,7 @@ numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
 __all__ = ["NOISE_BLOCK", "FusedTick", "Stages", "cached_on_disk", "pelvis_velocity"]
 
 FloatArray = NDArray[np.float64]
+_new = object.__new__  # (the observation built without its dataclass __init__, see FusedTick.tick)
 NOISE_BLOCK = 256  # sensor noise samples drawn at once
 _KIN, _COMPOS, _CRB, _COMVEL, _PASSIVE, _RNE, _MULM, _JAC, _MAT2QUAT = range(len(mjn.FUNCTIONS))
 _N_OUT = 28 + 26 + 4 + 3 + 3  # the observation: q, qd, quat, omega, v
@@ -189,7 +190,10 @@ def _tick(
         quat[i] = sd[ia + i] / qn
     for i in range(3):
         mag[i] = sd[im + i]
-    # ---- closed chain (ClosedChainSolver.solve / _terms)
+    # ---- closed chain (ClosedChainSolver.solve / _terms): the predictor, the new measured joints
+    if state[_S_HAVE_OP] != 0:
+        ck.predict_residual(res, jl, n_x, q_meas, c_qpos, meas_qadr)
+        ck.newton_step(op, res, c_qpos, x_qadr, x_ball)
     for i in range(meas_qadr.shape[0]):
         c_qpos[meas_qadr[i]] = q_meas[i]
     it = 0
@@ -386,6 +390,8 @@ class FusedTick:
         n_noise = s._n_noise
         self._noise = np.zeros((NOISE_BLOCK if s.noisy else 1, n_noise))
         self._row = self._noise.shape[0] if s.noisy else 0  # the next row; a block is drawn when used up
+        self._n_rows = self._noise.shape[0]
+        self._contact = k.contact  # the detector's flags (updated in place, never replaced)
         self._tau = np.zeros(k.gear.shape[0])
         self._state = np.array([1 if s._started else 0, 1 if c._have_op else 0, 1 if k._started else 0, 0])
         self._fstate = np.zeros(1)
@@ -456,9 +462,17 @@ class FusedTick:
         self._tick_table = arg_table(self._args, _TICK_KINDS)
 
     def warm_up_tail(self) -> None:
-        """Run the contact switch's tail kernel once (numba compiles or loads it, outside a timed
-        loop; a tick compiles the other). It propagates this estimator's filter: a throwaway's."""
+        """Run the contact switch's kernels once (numba compiles or loads them, outside a timed
+        loop; a tick compiles the other): the tail, which propagates this estimator's filter (a
+        throwaway's), and ``InEKF.update``'s allocating update (on copies of the filter's state)."""
         _run_tail(*self._tail_table)
+        f = self.est.filter
+        both = np.ones(f.active.shape[0], dtype=bool)
+        kern.update(
+            f.R.copy(), f.v.copy(), f.p.copy(), f.d.copy(), both, f.P.copy(), both,
+            np.ascontiguousarray(self._sol.foot_in_pelvis_m, dtype=float),
+            np.ascontiguousarray(self.est._cov, dtype=float), f.cfg.kinematics_noise_m**2,
+        )  # fmt: skip
 
     def tick(self, data: mujoco.MjData, t_s: float, joint_torques_nm: FloatArray) -> Observation:
         """One tick on ``data.sensordata`` (after ``mj_step``, time ``t_s``) with the torques
@@ -469,26 +483,31 @@ class FusedTick:
             self._bind(data)
         T, S = self._tick_table
         if self._rng is not None:
-            if self._row == self._noise.shape[0]:
+            row = self._row
+            if row == self._n_rows:
                 self._rng.standard_normal(out=self._noise)
-                self._row = 0
-            T[self._row_slot] = self._row
-            self._row += 1
+                row = 0
+            T[self._row_slot] = row
+            self._row = row + 1
         if joint_torques_nm is not self._tau:
             self._tau[:] = joint_torques_nm
         self._frame.t_s = t_s
         if _run(T, S) != 0:  # a contact switch: the filter's own update, then the tail
             est = self.est
-            est.filter.update(est.contact.contact, self._sol.foot_in_pelvis_m, est._cov)
+            est.filter.update(self._contact, self._sol.foot_in_pelvis_m, est._cov)
             _run_tail(*self._tail_table)
         sol = self._sol
         sol.residual_m, sol.iterations = float(self._fstate[0]), int(self._state[_S_ITER])
         o = self._out.copy()
-        # Observation(t_s, q_joints_rad, qd_joints_rad_s, quat_pelvis_wxyz, omega, v, foot_contact):
-        # positional; the contact detector's state is the controller's touchdown estimate
-        return Observation(
-            t_s, o[0:28], o[28:54], o[54:58], o[58:61], o[61:64], self.est.contact.contact.copy()
-        )
+        # the Observation's fields without its dataclass __init__ (a frozen one sets each field by
+        # object.__setattr__); the contact detector's state is the controller's touchdown estimate
+        obs = _new(Observation)
+        obs.__dict__.update(
+            t_s=t_s, q_joints_rad=o[0:28], qd_joints_rad_s=o[28:54], quat_pelvis_wxyz=o[54:58],
+            omega_pelvis_in_pelvis_rad_s=o[58:61], v_pelvis_in_world_m_s=o[61:64],
+            foot_contact=self._contact.copy(),
+        )  # fmt: skip
+        return obs
 
 
 def cached_on_disk() -> bool | None:
