@@ -105,15 +105,21 @@ def dls_operator(jac_loop: FloatArray, n_x: int, damping: float) -> FloatArray:
 def dls_operator_into(
     jac_loop: FloatArray, n_x: int, damping: float, a: FloatArray, y: FloatArray, out: FloatArray
 ) -> None:
-    """:func:`dls_operator` into ``out`` (n_x, rows) with the workspaces ``a`` (n_x, n_x) and ``y``
-    (n_x,): no allocation (the estimator's fused tick)."""
+    """:func:`dls_operator` into ``out`` (n_x, rows) with the workspace ``a`` (n_x, n_x): no
+    allocation (the estimator's fused tick). ``y`` (n_x,) is no longer used (the substitutions
+    run in ``out``; kept for the callers' signature)."""
     m = jac_loop.shape[0]
+    # a = Jx^T Jx + mu I (lower triangle), each entry summed over the rows in order; the loops run
+    # row by row (the same sums as entry by entry, so the same bits) for the pipelines' sake
     for i in range(n_x):
         for j in range(i + 1):
-            s = 0.0
-            for r in range(m):
-                s += jac_loop[r, i] * jac_loop[r, j]
-            a[i, j] = s
+            a[i, j] = 0.0
+    for r in range(m):
+        for i in range(n_x):
+            ji = jac_loop[r, i]
+            for j in range(i + 1):
+                a[i, j] += ji * jac_loop[r, j]
+    for i in range(n_x):
         a[i, i] += damping
     # a = L L^T in place (lower triangle; the upper one is never read)
     for j in range(n_x):
@@ -126,17 +132,24 @@ def dls_operator_into(
             for k in range(j):
                 s -= a[i, k] * a[j, k]
             a[i, j] = s / a[j, j]
-    for c in range(m):
-        for i in range(n_x):  # L y = Jx^T e_c
-            s = jac_loop[c, i]
-            for k in range(i):
-                s -= a[i, k] * y[k]
-            y[i] = s / a[i, i]
-        for i in range(n_x - 1, -1, -1):  # L^T x = y
-            s = y[i]
-            for k in range(i + 1, n_x):
-                s -= a[k, i] * out[k, c]
-            out[i, c] = s / a[i, i]
+    # L Y = Jx^T, then L^T X = Y, for all m columns at once (row i of ``out`` holds Y's, then X's,
+    # row i): per column the substitutions' operations in the same order as one column at a time
+    for i in range(n_x):
+        for c in range(m):
+            out[i, c] = jac_loop[c, i]
+        for k in range(i):
+            aik = a[i, k]
+            for c in range(m):
+                out[i, c] -= aik * out[k, c]
+        for c in range(m):
+            out[i, c] = out[i, c] / a[i, i]
+    for i in range(n_x - 1, -1, -1):
+        for k in range(i + 1, n_x):
+            aki = a[k, i]
+            for c in range(m):
+                out[i, c] -= aki * out[k, c]
+        for c in range(m):
+            out[i, c] = out[i, c] / a[i, i]
 
 
 @njit(cache=True)
