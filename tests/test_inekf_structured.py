@@ -14,6 +14,7 @@ import pytest
 from hlip.robots.cassie.controller import CassieController
 from hlip.robots.cassie.model import load_model
 from hlip.sim.backend import MujocoBackend
+from hlip.sim.estimators import inekf_dense as dense_kern
 from hlip.sim.estimators import inekf_kernels as kern
 from hlip.sim.estimators.cassie_inekf import CassieEstimator
 from hlip.sim.estimators.config import EstimatorConfig
@@ -41,7 +42,7 @@ def test_structured_propagation_equals_the_dense_products(active: tuple[bool, bo
             1e-3,
         )
         out = []
-        for fn in (kern.propagate_ws, kern.propagate_ws_dense):
+        for fn in (kern.propagate_ws, dense_kern.propagate_ws_dense):
             R, v, p, d = (x.copy() for x in st)
             P = P0.copy()
             fn(R, v, p, d, np.array(active), P, *args, np.empty(kern.workspace_size(n, nf)))
@@ -70,7 +71,7 @@ def test_structured_update_equals_the_dense_products(rows: tuple[bool, bool]) ->
         C = rng.standard_normal((nf, 3, 3))
         cov = np.einsum("fij,fkj->fik", C, C) * 1e-6
         out = []
-        for fn in (kern.update_ws, kern.update_ws_dense):
+        for fn in (kern.update_ws, dense_kern.update_ws_dense):
             R, v, p, d = (x.copy() for x in st)
             P = P0.copy()
             fn(R, v, p, d, np.array([True, True]), P, np.array(rows), h, cov, 1e-6,
@@ -99,7 +100,7 @@ def test_structured_run_agrees_with_the_dense_run_to_1e9(monkeypatch: pytest.Mon
 
     def dense(self: InEKF, gyro: Any, accel: Any, dt_s: float) -> None:
         cfg = self.cfg
-        kern.propagate_dense(
+        dense_kern.propagate_dense(
             self.R, self.v, self.p, self.d, self.active, self.P,
             np.asarray(gyro, dtype=float), np.asarray(accel, dtype=float), dt_s, self.g,
             cfg.gyro_noise_rad_s**2 * dt_s, cfg.accel_noise_m_s2**2 * dt_s, cfg.contact_velocity_noise_m_s**2,
