@@ -93,8 +93,10 @@ def test_push_takes_the_solver_and_estimator_shortcuts(capsys) -> None:
 
 
 def test_set_of_a_qp_weight_changes_the_run_and_its_config(capsys) -> None:
-    """The same short walk with the torque weight x100: other torques (the cost changed), and the
-    "config" of its --json summary says so."""
+    """The same short walk with the torque weight x100: other torques (the cost changed), so another
+    motion (the lowest pelvis height, the final velocity; the largest torque ratio is no witness:
+    with the noisy defaults both runs may touch a limit once, as main's noise seeds 1 and 3 do), and
+    the "config" of its --json summary says so."""
     argv = ["cassie", "walk", "--duration", "1.05", "--gait", "simple", "--json"]
     assert main(argv) == 0
     base = json.loads(capsys.readouterr().out)
@@ -103,7 +105,11 @@ def test_set_of_a_qp_weight_changes_the_run_and_its_config(capsys) -> None:
     assert base["config"]["wbc"]["weights"]["torque"] == 1e-4
     assert heavy["config"]["wbc"]["weights"]["torque"] == 1e-2
     assert base["config_hash"] != heavy["config_hash"]
-    assert abs(heavy["max_torque_ratio"] - base["max_torque_ratio"]) > 1e-3
+    moved = max(
+        abs(heavy["pelvis_height_min"] - base["pelvis_height_min"]),
+        *(abs(a - b) for a, b in zip(heavy["final_velocity"], base["final_velocity"], strict=True)),
+    )
+    assert moved > 1e-3
 
 
 def test_short_walk_json_and_log(capsys, tmp_path) -> None:
