@@ -75,8 +75,9 @@ def test_touchdown_on_uneven_ground() -> None:
     height): no fall, every step detected within 5 ms of MuJoCo's first foot contact and none before
     it, none missed, no touchdown in a true swing phase (the issue's acceptance on this seed); the
     velocity estimate within 0.05 m/s rms. Measured (branch tiles5): 23 of 23 within 5 ms (1.5-4.0
-    ms), 0 in a swing, 0.0060 m/s. Tile seeds 1 and 3 still fall in the loop (docs/estimation.md,
-    *Touchdown on the tiles*): not asserted."""
+    ms), 0 in a swing, 0.0060 m/s; after issue 12's tenth round 22 of 22 (max 3.5 ms). Other tile
+    seeds change outcome with rounding-level changes (seeds 2 and 3 now fall; docs/estimation.md):
+    not asserted."""
     walk = WalkConfig(sagittal="p1", coronal="p2", velocity=(0.2, 0.0), duration=10.0, stop_on_fall=True)
     rep = evaluate(EstimationEval(walk=walk, terrain=TerrainConfig(), closed_loop=True))
     assert not rep.fell
