@@ -63,7 +63,7 @@ def work_size(nu: int, nc: int, nh: int, ny: int, ni: int) -> int:
 def cached_on_disk() -> bool | None:
     """Whether numba's on-disk cache holds every kernel of this module compiled for this source,
     numba and CPU (None when it cannot tell; :func:`hlip.numba_cache.cached_on_disk`)."""
-    kernels = (ldl_solve_t, schur_maps, clf_rows, clf_rows_into, qp_assemble, _cost_rows)
+    kernels = (ldl_solve_t, _cholesky_solve, schur_maps, clf_rows, clf_rows_into, qp_assemble, _cost_rows)
     return numba_cache.cached_on_disk((*kernels, _sparse_rows_times, schur_assemble))
 
 
@@ -107,6 +107,41 @@ def ldl_solve_t(qLD, dinv, structure, XT):  # pragma: no cover (compiled)
 
 
 @njit(cache=True)
+def _cholesky_solve(S, lam, nh, nr):  # pragma: no cover (compiled)
+    """``S = L L^T`` in place (the lower triangle of the symmetric positive definite ``S``, nh x nh),
+    then ``L L^T lam = lam`` in place for all ``nr`` columns at once (forward then backward
+    substitution by row operations: the inner loops run along ``lam``'s contiguous rows). The
+    Schur system of :func:`schur_maps` and :func:`schur_assemble`."""
+    for j in range(nh):
+        s = S[j, j]
+        for q in range(j):
+            s -= S[j, q] * S[j, q]
+        d = np.sqrt(s)
+        S[j, j] = d
+        for i in range(j + 1, nh):
+            s = S[i, j]
+            for q in range(j):
+                s -= S[i, q] * S[j, q]
+            S[i, j] = s / d
+    for i in range(nh):
+        for q in range(i):
+            a = S[i, q]
+            for c in range(nr):
+                lam[i, c] -= a * lam[q, c]
+        d = S[i, i]
+        for c in range(nr):
+            lam[i, c] /= d
+    for i in range(nh - 1, -1, -1):
+        for q in range(i + 1, nh):
+            a = S[q, i]
+            for c in range(nr):
+                lam[i, c] -= a * lam[q, c]
+        d = S[i, i]
+        for c in range(nr):
+            lam[i, c] /= d
+
+
+@njit(cache=True)
 def schur_maps(X, Jh, jdqd_h, nr, qdd, lam, work):
     """Schur complement on the holonomic rows: from ``X = Y M^-1`` with ``Y = [R; Jh]`` (``R`` the nr
     right-hand-side rows) writes ``qdd`` (nv, nr) and ``lam`` (nh, nr) with
@@ -131,37 +166,11 @@ def schur_maps(X, Jh, jdqd_h, nr, qdd, lam, work):
             for k in range(nr):
                 rhs[i, k] -= a * X[k, j]
         rhs[i, nr - 1] -= jdqd_h[i]
-    # Cholesky S = L L^T (in the lower triangle of S; S is symmetric: use its lower part)
-    for j in range(nh):
-        s = S[j, j]
-        for k in range(j):
-            s -= S[j, k] * S[j, k]
-        d = np.sqrt(s)
-        S[j, j] = d
-        for i in range(j + 1, nh):
-            s = S[i, j]
-            for k in range(j):
-                s -= S[i, k] * S[j, k]
-            S[i, j] = s / d
-    # L L^T lam = rhs, all columns at once (row operations: the inner loops run along a row)
+    # L L^T lam = rhs (the Cholesky factor in S's lower triangle; S is symmetric)
     for i in range(nh):
         for c in range(nr):
             lam[i, c] = rhs[i, c]
-        for k in range(i):
-            a = S[i, k]
-            for c in range(nr):
-                lam[i, c] -= a * lam[k, c]
-        d = S[i, i]
-        for c in range(nr):
-            lam[i, c] /= d
-    for i in range(nh - 1, -1, -1):
-        for k in range(i + 1, nh):
-            a = S[k, i]
-            for c in range(nr):
-                lam[i, c] -= a * lam[k, c]
-        d = S[i, i]
-        for c in range(nr):
-            lam[i, c] /= d
+    _cholesky_solve(S, lam, nh, nr)
     for j in range(nv):
         for c in range(nr):
             qdd[j, c] = X[c, j]
@@ -382,37 +391,12 @@ def schur_assemble(
     for i in range(nh):
         for j in range(nh):
             S[i, j] = KH[i, nr + j]
-    for j in range(nh):
-        s = S[j, j]
-        for q in range(j):
-            s -= S[j, q] * S[j, q]
-        d = np.sqrt(s)
-        S[j, j] = d
-        for i in range(j + 1, nh):
-            s = S[i, j]
-            for q in range(j):
-                s -= S[i, q] * S[j, q]
-            S[i, j] = s / d
-    # L L^T lam = -Jh X_R^T - Jhdot qd e_last, all columns at once (row operations along lam's rows)
+    # L L^T lam = -Jh X_R^T - Jhdot qd e_last, all columns at once
     for i in range(nh):
         for c in range(nr):
             lam[i, c] = -KH[i, c]
         lam[i, nr - 1] -= jdqd_h[i]
-        for q in range(i):
-            a = S[i, q]
-            for c in range(nr):
-                lam[i, c] -= a * lam[q, c]
-        d = S[i, i]
-        for c in range(nr):
-            lam[i, c] /= d
-    for i in range(nh - 1, -1, -1):
-        for q in range(i + 1, nh):
-            a = S[q, i]
-            for c in range(nr):
-                lam[i, c] -= a * lam[q, c]
-        d = S[i, i]
-        for c in range(nr):
-            lam[i, c] /= d
+    _cholesky_solve(S, lam, nh, nr)
     # the output and contact rows: G X_R^T + (G X_h^T) lam
     for i in range(ny):
         for c in range(nr):
