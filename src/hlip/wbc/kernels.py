@@ -63,7 +63,16 @@ def work_size(nu: int, nc: int, nh: int, ny: int, ni: int) -> int:
 def cached_on_disk() -> bool | None:
     """Whether numba's on-disk cache holds every kernel of this module compiled for this source,
     numba and CPU (None when it cannot tell; :func:`hlip.numba_cache.cached_on_disk`)."""
-    kernels = (ldl_solve_t, _cholesky_solve, schur_maps, clf_rows, clf_rows_into, qp_assemble, _cost_rows)
+    kernels = (
+        ldl_solve_t,
+        _cholesky_solve,
+        _project_rows,
+        schur_maps,
+        clf_rows,
+        clf_rows_into,
+        qp_assemble,
+        _cost_rows,
+    )
     return numba_cache.cached_on_disk((*kernels, _sparse_rows_times, schur_assemble))
 
 
@@ -351,6 +360,21 @@ def _sparse_rows_times(G, XT, out):
 
 
 @njit(cache=True)
+def _project_rows(K, lam, out):  # pragma: no cover (compiled)
+    """``out = K[:, :nr] + K[:, nr:] lam`` (``K = G M^-1 [R; Jh]^T`` of rows ``G``, ``lam`` (nh, nr)):
+    the rows ``G qdd`` of :func:`schur_assemble` without forming ``qdd``, each out row along ``lam``'s
+    contiguous rows."""
+    nh, nr = lam.shape
+    for i in range(K.shape[0]):
+        for c in range(nr):
+            out[i, c] = K[i, c]
+        for q in range(nh):
+            a = K[i, nr + q]
+            for c in range(nr):
+                out[i, c] += a * lam[q, c]
+
+
+@njit(cache=True)
 def schur_assemble(
     XT, Jh, jdqd_h, lam, Jy, jdqd_y, yddd, Jc, jdqd_c, e, edot, eps, w_out, diag, slack_linear,
     P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, l0, work,
@@ -387,7 +411,7 @@ def schur_assemble(
     _sparse_rows_times(Jh, XT, KH)
     _sparse_rows_times(Jy, XT, KY)
     _sparse_rows_times(Jc, XT, KC)
-    # S = Jh M^-1 Jh^T, and its Cholesky factor S = L L^T in its lower triangle
+    # S = Jh M^-1 Jh^T (factored by _cholesky_solve)
     for i in range(nh):
         for j in range(nh):
             S[i, j] = KH[i, nr + j]
@@ -397,23 +421,13 @@ def schur_assemble(
             lam[i, c] = -KH[i, c]
         lam[i, nr - 1] -= jdqd_h[i]
     _cholesky_solve(S, lam, nh, nr)
-    # the output and contact rows: G X_R^T + (G X_h^T) lam
+    # the output and contact rows: G X_R^T + (G X_h^T) lam, their offsets out of the last column
+    _project_rows(KY, lam, Ay)
     for i in range(ny):
-        for c in range(nr):
-            Ay[i, c] = KY[i, c]
-        for q in range(nh):
-            a = KY[i, nr + q]
-            for c in range(nr):
-                Ay[i, c] += a * lam[q, c]
         by[i] = Ay[i, nr - 1] + jdqd_y[i] - yddd[i]
         Ay[i, nr - 1] = 0.0
+    _project_rows(KC, lam, A)
     for i in range(nc):
-        for c in range(nr):
-            A[i, c] = KC[i, c]
-        for q in range(nh):
-            a = KC[i, nr + q]
-            for c in range(nr):
-                A[i, c] += a * lam[q, c]
         b[i] = -(A[i, nr - 1] + jdqd_c[i])
         A[i, nr - 1] = 0.0
     for i in range(nh):
