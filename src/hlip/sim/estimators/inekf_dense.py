@@ -18,6 +18,8 @@ from hlip.sim.estimators.inekf_kernels import propagate_views as _propagate_view
 from hlip.sim.estimators.inekf_kernels import store_covariance_into as _store_covariance_into
 from hlip.sim.estimators.inekf_kernels import take as _take
 from hlip.sim.estimators.inekf_kernels import take2 as _take2
+from hlip.sim.estimators.inekf_kernels import update_rows as _update_rows
+from hlip.sim.estimators.inekf_kernels import update_small_views as _update_small_views
 from hlip.sim.estimators.inekf_kernels import workspace_size
 
 numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
@@ -80,22 +82,10 @@ def update_ws_dense(
     (``tests/test_inekf_structured.py``)."""
     n = P.shape[0]
     nf = d.shape[0]
-    m = 0
-    for f in range(nf):
-        if rows[f]:
-            m += 3
+    m = _update_rows(rows, nf)
     if m == 0:
         return
-    o = 0
-    c3, o = _take2(w, o, 3, 3)
-    t33, o = _take2(w, o, 3, 3)
-    Nw, o = _take2(w, o, 3, 3)
-    dR, o = _take2(w, o, 3, 3)
-    J, o = _take2(w, o, 3, 3)
-    k, o = _take2(w, o, 3, 3)
-    kk, o = _take2(w, o, 3, 3)
-    RR, o = _take2(w, o, 3, 3)
-    v3, o = _take2(w, o, 3, 3)  # three 3-vectors: products and the rotated foot point
+    c3, t33, Nw, dR, J, k, kk, RR, v3, o = _update_small_views(w)
     H, o = _take2(w, o, m, n)
     z, o = _take(w, o, m)
     N, o = _take2(w, o, m, m)

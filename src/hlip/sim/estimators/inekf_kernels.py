@@ -10,6 +10,7 @@ products they replaced are kept as references in :mod:`hlip.sim.estimators.inekf
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -384,6 +385,34 @@ def _apply_into(
 
 
 @njit(cache=True)
+def _update_rows(rows: NDArray[np.bool_], nf: int) -> int:
+    """The measurement's row count ``m``: 3 per foot of the ``nf`` in the update (``rows[f]``)."""
+    m = 0
+    for f in range(nf):
+        if rows[f]:
+            m += 3
+    return m
+
+
+@njit(cache=True)
+def _update_small_views(w: FloatArray) -> tuple[Any, ...]:
+    """The update's nine 3 x 3 work blocks at the start of ``w`` (the foot's body covariance, its
+    product, its world covariance, the mean's increments dR, J, k, kk, RR and three 3-vectors) and
+    the offset after them: the set-up that :func:`update_ws` and the dense reference share."""
+    o = 0
+    c3, o = _take2(w, o, 3, 3)
+    t33, o = _take2(w, o, 3, 3)
+    Nw, o = _take2(w, o, 3, 3)
+    dR, o = _take2(w, o, 3, 3)
+    J, o = _take2(w, o, 3, 3)
+    k, o = _take2(w, o, 3, 3)
+    kk, o = _take2(w, o, 3, 3)
+    RR, o = _take2(w, o, 3, 3)
+    v3, o = _take2(w, o, 3, 3)  # three 3-vectors: products and the rotated foot point
+    return c3, t33, Nw, dR, J, k, kk, RR, v3, o
+
+
+@njit(cache=True)
 def update_ws(
     R: FloatArray, v: FloatArray, p: FloatArray, d: FloatArray, active: NDArray[np.bool_], P: FloatArray,
     rows: NDArray[np.bool_], h: FloatArray, cov_body: FloatArray, k2: float, w: FloatArray,
@@ -398,22 +427,10 @@ def update_ws(
     :func:`update_ws_dense` to rounding (``tests/test_inekf_structured.py``)."""
     n = P.shape[0]
     nf = d.shape[0]
-    m = 0
-    for f in range(nf):
-        if rows[f]:
-            m += 3
+    m = _update_rows(rows, nf)
     if m == 0:
         return
-    o = 0
-    c3, o = _take2(w, o, 3, 3)
-    t33, o = _take2(w, o, 3, 3)
-    Nw, o = _take2(w, o, 3, 3)
-    dR, o = _take2(w, o, 3, 3)
-    J, o = _take2(w, o, 3, 3)
-    k, o = _take2(w, o, 3, 3)
-    kk, o = _take2(w, o, 3, 3)
-    RR, o = _take2(w, o, 3, 3)
-    v3, o = _take2(w, o, 3, 3)  # three 3-vectors: products and the rotated foot point
+    c3, t33, Nw, dR, J, k, kk, RR, v3, o = _update_small_views(w)
     z, o = _take(w, o, m)
     N, o = _take2(w, o, m, m)
     HP, o = _take2(w, o, m, n)
@@ -525,6 +542,8 @@ def update_ws(
 # the helpers under public names, for the dense references (hlip.sim.estimators.inekf_dense), which
 # share the structured kernels' set-up and mean arithmetic
 apply_into = _apply_into
+update_rows = _update_rows
+update_small_views = _update_small_views
 linearisation_into = _linearisation_into
 mean_into = _mean_into
 propagate_views = _propagate_views
