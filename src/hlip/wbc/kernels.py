@@ -22,6 +22,7 @@ __all__ = [
     "cached_on_disk",
     "clf_rows",
     "clf_rows_into",
+    "contact_work_size",
     "ldl_solve_t",
     "mass_structure",
     "qp_assemble",
@@ -51,13 +52,24 @@ def solve_work_size(n: int, ne: int, ni: int) -> int:
     return m * n + 3 * m + 3 * n * n + 7 * n + 1 + ne * n + 2 * n + ne
 
 
+def contact_work_size(n: int, ne: int, ni: int) -> int:
+    """Entries of the float work array of the dual active set's solve with the contact equalities
+    eliminated (:func:`hlip.wbc.solvers.dual_active_set.solve_contact_qp_into`) for ``n``
+    variables, ``ne`` equalities fixing ``ne`` of them and ``ni`` two-sided rows of ``C``: the
+    elimination ``[A_f | -A_o | b]``, the reduced ``H T``, ``H_r``, ``g_r``, at most ``m = 2 ni + 2 n``
+    reduced rows, and the dual method's work on ``n - ne`` variables."""
+    nr, m = n - ne, 2 * ni + 2 * n
+    return ne * (n + 1) + nr * nr + n * nr + n + 3 * nr + m * (nr + 1) + 3 * nr * nr + 9 * nr + 1 + 2 * m
+
+
 def work_size(nu: int, nc: int, nh: int, ny: int, ni: int) -> int:
     """Entries of the work array of the whole compiled build + solve
     (:func:`hlip.wbc.solvers.dual_active_set.build_solve`): the build's (:func:`build_work_size`)
-    then the solve's (:func:`solve_work_size`), for ``nu`` torques, ``nc`` contact rows, ``nh``
+    then the solve's (the larger of :func:`solve_work_size` and :func:`contact_work_size`: the
+    solve with the contact rows eliminated falls back to the general one), for ``nu`` torques, ``nc`` contact rows, ``nh``
     holonomic rows, ``ny`` outputs and ``ni`` rows of ``C``."""
     n = nu + nc + 1
-    return build_work_size(n, nh, ny, nc) + solve_work_size(n, nc, ni)
+    return build_work_size(n, nh, ny, nc) + max(solve_work_size(n, nc, ni), contact_work_size(n, nc, ni))
 
 
 def cached_on_disk() -> bool | None:

@@ -32,7 +32,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from hlip import numba_cache
-from hlip.wbc.kernels import ldl_solve_t, schur_assemble, solve_work_size, work_size
+from hlip.wbc.kernels import contact_work_size, ldl_solve_t, schur_assemble, solve_work_size, work_size
 from hlip.wbc.qp import QPProblem, QPResult, make_result
 
 numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
@@ -41,6 +41,9 @@ __all__ = [
     "DualActiveSetSolver",
     "build_solve",
     "cached_on_disk",
+    "contact_work_size",  # (re-exported from hlip.wbc.kernels)
+    "solve_contact_qp",
+    "solve_contact_qp_into",
     "solve_dense_qp",
     "solve_dense_qp_into",
     "solve_work_size",  # (re-exported from hlip.wbc.kernels, with work_size)
@@ -56,7 +59,9 @@ _STATUS = {SOLVED: "solved", INFEASIBLE: "primal-infeasible", MAX_ITER: "max-ite
 
 def cached_on_disk() -> bool | None:
     """Whether numba's on-disk cache holds the kernel (:func:`hlip.numba_cache.cached_on_disk`)."""
-    return numba_cache.cached_on_disk((solve_dense_qp, solve_dense_qp_into, build_solve))
+    return numba_cache.cached_on_disk(
+        (solve_dense_qp, solve_dense_qp_into, solve_contact_qp_into, build_solve)
+    )
 
 
 @njit(cache=True)
@@ -243,8 +248,19 @@ def solve_dense_qp_into(H, g, A, b, C, lo, u, lb, ub, tol, max_iter, work):  # p
     allocated but the answer ``z``. Returns (z, status, iterations)."""
     n = H.shape[0]
     N, c, ne = _constraint_rows(A, b, C, lo, u, lb, ub, work)
+    z = np.zeros(n)
+    status, it = _dual_solve(H, g, N, c, ne, z, work[N.shape[0] * (n + 1) :], tol, max_iter)
+    return z, status, it
+
+
+@njit(cache=True)
+def _dual_solve(H, g, N, c, ne, z, work, tol, max_iter):  # pragma: no cover (compiled)
+    """The dual method on the rows ``N z >= c`` (the first ``ne`` equalities), writing the answer
+    into ``z`` (NaN where ``H`` is not positive definite); ``work``: at least ``3 n^2 + 7 n + 1 +
+    2 m + ne (n + 1) + 2 n`` floats (``m`` rows). Returns (status, iterations)."""
+    n = H.shape[0]
     m = N.shape[0]
-    o = m * (n + 1)
+    o = 0
     norms = work[o : o + m]
     o += m
     for i in range(m):
@@ -265,7 +281,8 @@ def solve_dense_qp_into(H, g, A, b, C, lo, u, lb, ub, tol, max_iter, work):  # p
         for k in range(j):
             s -= L[j, k] * L[j, k]
         if not s > 0.0:
-            return np.full(n, np.nan), NOT_CONVEX, 0
+            z[:] = np.nan
+            return NOT_CONVEX, 0
         L[j, j] = math.sqrt(s)
         for i in range(j + 1, n):
             s = H[i, j]
@@ -283,7 +300,7 @@ def solve_dense_qp_into(H, g, A, b, C, lo, u, lb, ub, tol, max_iter, work):  # p
     # products run along contiguous rows; every sum keeps the order of the column-wise form)
     JT = Linv
     # unconstrained minimum z = -H^-1 g = -J J^T g
-    z = np.zeros(n)
+    z[:] = 0.0
     w = work[o : o + n]  # J^T g, as a loop (numba's @ calls BLAS: its call overhead is the cost here)
     acc = work[o + n : o + 2 * n]
     d = work[o + 2 * n : o + 3 * n]
@@ -312,7 +329,7 @@ def solve_dense_qp_into(H, g, A, b, C, lo, u, lb, ub, tol, max_iter, work):  # p
     if ne > 0:
         q = _eliminate_equalities(JT, R, N, c, ne, z, n, work[o:])
         if q < 0:
-            return z, INFEASIBLE, ne
+            return INFEASIBLE, ne
         for i in range(ne):
             active[i] = i
             is_active[i] = 1.0
@@ -339,14 +356,14 @@ def solve_dense_qp_into(H, g, A, b, C, lo, u, lb, ub, tol, max_iter, work):  # p
                 if v < -tol and v < worst:
                     worst, p = v, i
         if p < 0:
-            return z, SOLVED, it
+            return SOLVED, it
         n_p = sign * N[p]
         c_p = sign * c[p]
         u_p = 0.0
         while True:
             it += 1
             if it > max_iter:
-                return z, MAX_ITER, it
+                return MAX_ITER, it
             # ---- step 2(a): primal direction zstep = J2 d2, dual direction r = R^-1 d1
             for k in range(n):
                 s = 0.0
@@ -388,7 +405,7 @@ def solve_dense_qp_into(H, g, A, b, C, lo, u, lb, ub, tol, max_iter, work):  # p
                 t2 = np.inf  # n_p in the span of the active rows: a dual step, then a drop
             t = min(t1, t2)
             if t == np.inf:
-                return z, INFEASIBLE, it
+                return INFEASIBLE, it
             if t2 == np.inf:  # dual step only, then drop
                 for k in range(q):
                     udual[k] -= t * r[k]
@@ -412,6 +429,217 @@ def solve_dense_qp_into(H, g, A, b, C, lo, u, lb, ub, tol, max_iter, work):  # p
                 break
             is_active[int(active[k_drop])] = 0.0  # partial step: drop, then retry p
             q = _drop(JT, R, active, udual, q, k_drop, n)
+
+
+def solve_contact_qp(
+    H: NDArray[np.float64], g: NDArray[np.float64], A: NDArray[np.float64], b: NDArray[np.float64],
+    C: NDArray[np.float64], lo: NDArray[np.float64], u: NDArray[np.float64],
+    lb: NDArray[np.float64], ub: NDArray[np.float64], nx: int, tol: float, max_iter: int,
+) -> tuple[NDArray[np.float64], int, int]:  # fmt: skip
+    """:func:`solve_contact_qp_into` with a new work array (the larger of
+    :func:`contact_work_size` and :func:`solve_work_size`, for its fallback)."""
+    n, ne, ni = H.shape[0], A.shape[0], C.shape[0]
+    work = np.empty(max(contact_work_size(n, ne, ni), solve_work_size(n, ne, ni)))
+    return solve_contact_qp_into(H, g, A, b, C, lo, u, lb, ub, int(nx), float(tol), int(max_iter), work)  # type: ignore[no-any-return]
+
+
+@njit(cache=True)
+def _contact_elimination(A, b, nx, aug):  # pragma: no cover (compiled)
+    """``f = K [x; s] + f0`` from ``A z = b`` with ``z = [x (nx); f (ne); s]`` and the f block ``A_f``
+    square: Gaussian elimination with partial pivoting of ``[A_f | -A_x -A_s | b]`` in ``aug``
+    (ne, n + 1), then back substitution, leaving ``[K | f0]`` in its last ``n - ne + 1`` columns.
+    Returns False when a pivot is below ``1e-12`` times the largest entry of ``A_f`` (the block is
+    singular to working precision: the caller solves the general problem instead)."""
+    ne, n = A.shape
+    nr = n - ne
+    w = n + 1
+    big = 0.0
+    for i in range(ne):
+        for k in range(ne):
+            a = A[i, nx + k]
+            aug[i, k] = a
+            big = max(big, abs(a))
+        for r in range(nx):
+            aug[i, ne + r] = -A[i, r]
+        for r in range(nx, nr):
+            aug[i, ne + r] = -A[i, r + ne]
+        aug[i, n] = b[i]
+    if not big > 0.0:
+        return False
+    for k in range(ne):
+        p = k
+        for i in range(k + 1, ne):
+            if abs(aug[i, k]) > abs(aug[p, k]):
+                p = i
+        if not abs(aug[p, k]) > 1e-12 * big:
+            return False
+        if p != k:
+            for j in range(k, w):
+                aug[k, j], aug[p, j] = aug[p, j], aug[k, j]
+        inv = 1.0 / aug[k, k]
+        for i in range(k + 1, ne):
+            a = aug[i, k] * inv
+            if a == 0.0:
+                continue
+            for j in range(k + 1, w):
+                aug[i, j] -= a * aug[k, j]
+    for k in range(ne - 1, -1, -1):
+        for i in range(k + 1, ne):
+            a = aug[k, i]
+            if a == 0.0:
+                continue
+            for j in range(ne, w):
+                aug[k, j] -= a * aug[i, j]
+        inv = 1.0 / aug[k, k]
+        for j in range(ne, w):
+            aug[k, j] *= inv
+    return True
+
+
+@njit(cache=True)
+def _zero_row(row, nr):  # pragma: no cover (compiled)
+    """Whether the reduced row ``row[:nr]`` is all zeros (a bound on a force that ``A z = b`` fixes)."""
+    for r in range(nr):
+        if row[r] != 0.0:
+            return False
+    return True
+
+
+@njit(cache=True)
+def solve_contact_qp_into(H, g, A, b, C, lo, u, lb, ub, nx, tol, max_iter, work):  # pragma: no cover (compiled)
+    """:func:`solve_dense_qp_into` for a QP whose equalities fix a block of the variables: ``z = [x
+    (nx); f (ne); s]`` with ``A z = b``'s f block ``A_f`` (ne, ne) invertible (the CLF-QP's contact
+    rows, ``A_f = Jc M^-1 Jc^T`` on the holonomic manifold, positive definite). The equalities are
+    eliminated in closed form, ``f = K y + f0`` with ``y = [x; s]`` (:func:`_contact_elimination`),
+    and the dual method runs on the reduced strictly convex QP in ``y`` without equalities:
+    ``H_r = T^T H T``, ``g_r = T^T (g + H z0)`` (``z = T y + z0``), the rows ``C T`` (over the
+    nonzeros of ``C``'s f columns: the friction rows have two), the bounds on ``f`` as rows ``K y``
+    and those on ``x``, ``s`` as bounds. The same KKT point as the general method (the QP is the
+    same), from an ``n - ne`` variable factorization and no equality phase: 11 instead of 21
+    variables in DSP. Falls back to :func:`solve_dense_qp_into` when ``A_f`` is singular to working
+    precision. ``work``: at least ``max(contact_work_size, solve_work_size)`` floats. Returns (z,
+    status, iterations: the ``ne`` equalities plus the reduced problem's active-set changes)."""
+    n, ne, ni = H.shape[0], A.shape[0], C.shape[0]
+    nr = n - ne
+    o = 0
+    aug = work[o : o + ne * (n + 1)].reshape((ne, n + 1))
+    o += ne * (n + 1)
+    if not _contact_elimination(A, b, nx, aug):
+        return solve_dense_qp_into(H, g, A, b, C, lo, u, lb, ub, tol, max_iter, work)
+    Hr = work[o : o + nr * nr].reshape((nr, nr))
+    o += nr * nr
+    G = work[o : o + n * nr].reshape((n, nr))  # H T
+    o += n * nr
+    hz = work[o : o + n]  # g + H z0
+    o += n
+    gr = work[o : o + nr]
+    o += nr
+    y = work[o : o + nr]
+    o += nr
+    # G = H T: G[:, r] = H[:, j_r] + H[:, f] K[:, r]; hz = g + H[:, f] f0
+    for i in range(n):
+        for r in range(nr):
+            G[i, r] = H[i, r if r < nx else r + ne]
+        s = g[i]
+        for k in range(ne):
+            a = H[i, nx + k]
+            if a == 0.0:
+                continue
+            s += a * aug[k, n]
+            for r in range(nr):
+                G[i, r] += a * aug[k, ne + r]
+        hz[i] = s
+    # H_r = T^T G (its lower triangle: the Cholesky reads no more), g_r = T^T hz
+    for r in range(nr):
+        jr = r if r < nx else r + ne
+        for q in range(r + 1):
+            s = G[jr, q]
+            for k in range(ne):
+                s += aug[k, ne + r] * G[nx + k, q]
+            Hr[r, q] = s
+        s = hz[jr]
+        for k in range(ne):
+            s += aug[k, ne + r] * hz[nx + k]
+        gr[r] = s
+    # the rows N y >= c: C's finite sides, then the bounds (f's as rows of K)
+    m = 0
+    for i in range(ni):
+        m += int(u[i] < _INF_IN) + int(lo[i] > -_INF_IN)
+    for j in range(n):
+        m += int(ub[j] < _INF_IN) + int(lb[j] > -_INF_IN)
+    N = work[o : o + m * nr].reshape((m, nr))
+    o += m * nr
+    c = work[o : o + m]
+    o += m
+    row = work[o : o + nr]
+    o += nr
+    kk = 0
+    for i in range(ni):
+        hi, low = u[i] < _INF_IN, lo[i] > -_INF_IN
+        if not (hi or low):
+            continue
+        for r in range(nr):
+            row[r] = C[i, r if r < nx else r + ne]
+        sh = 0.0
+        for k in range(ne):
+            a = C[i, nx + k]
+            if a == 0.0:
+                continue
+            sh += a * aug[k, n]
+            for r in range(nr):
+                row[r] += a * aug[k, ne + r]
+        if _zero_row(row, nr):  # constant: met or infeasible as it stands
+            if (hi and sh > u[i] + tol) or (low and sh < lo[i] - tol):
+                return np.full(n, np.nan), INFEASIBLE, ne
+            continue
+        if hi:  # -C z >= -u
+            for r in range(nr):
+                N[kk, r] = -row[r]
+            c[kk] = sh - u[i]
+            kk += 1
+        if low:
+            for r in range(nr):
+                N[kk, r] = row[r]
+            c[kk] = lo[i] - sh
+            kk += 1
+    for j in range(n):
+        hi, low = ub[j] < _INF_IN, lb[j] > -_INF_IN
+        if not (hi or low):
+            continue
+        if nx <= j < nx + ne:  # a force: the row K[k] y + f0[k]
+            k = j - nx
+            for r in range(nr):
+                row[r] = aug[k, ne + r]
+            sh = aug[k, n]
+        else:
+            for r in range(nr):
+                row[r] = 0.0
+            row[j if j < nx else j - ne] = 1.0
+            sh = 0.0
+        if _zero_row(row, nr):
+            if (hi and sh > ub[j] + tol) or (low and sh < lb[j] - tol):
+                return np.full(n, np.nan), INFEASIBLE, ne
+            continue
+        if hi:
+            for r in range(nr):
+                N[kk, r] = -row[r]
+            c[kk] = sh - ub[j]
+            kk += 1
+        if low:
+            for r in range(nr):
+                N[kk, r] = row[r]
+            c[kk] = lb[j] - sh
+            kk += 1
+    status, it = _dual_solve(Hr, gr, N[:kk], c[:kk], 0, y, work[o:], tol, max_iter)
+    z = np.empty(n)
+    for r in range(nr):
+        z[r if r < nx else r + ne] = y[r]
+    for k in range(ne):
+        s = aug[k, n]
+        for r in range(nr):
+            s += aug[k, ne + r] * y[r]
+        z[nx + k] = s
+    return z, status, it + ne
 
 
 @njit(cache=True)
@@ -448,7 +676,7 @@ def build_solve(
     u[u.shape[0] - 1] = u_clf
     ny, k = Jy.shape[0], nr + nh
     kb = (nh + ny + nc) * k + nh * nh + ny * nr + 3 * ny  # kernels.build_work_size
-    z, status, it = solve_dense_qp_into(H, g, A, b, C, lo, u, lb, ub, tol, max_iter, work[kb:])
+    z, status, it = solve_contact_qp_into(H, g, A, b, C, lo, u, lb, ub, nu, tol, max_iter, work[kb:])
     finite = True
     for i in range(z.shape[0]):
         if not math.isfinite(z[i]):
@@ -481,9 +709,14 @@ class DualActiveSetSolver:
     def solve(self, p: QPProblem, fallback_tau_nm: NDArray[np.float64] | None = None) -> QPResult:
         """Solve ``p``; on failure return ``fallback_tau_nm`` (zeros when None) with ``ok=False``."""
         t0 = time.perf_counter()
-        z, status, iters = solve_dense_qp(
-            p.H, p.g, p.A, p.b, p.C, p.lo, p.u, p.lb, p.ub, self.tol, self.max_iter
-        )
+        if p.nc > 0 and p.A.shape[0] == p.nc:  # the contact rows fix the forces: eliminated
+            z, status, iters = solve_contact_qp(
+                p.H, p.g, p.A, p.b, p.C, p.lo, p.u, p.lb, p.ub, p.nu, self.tol, self.max_iter
+            )
+        else:
+            z, status, iters = solve_dense_qp(
+                p.H, p.g, p.A, p.b, p.C, p.lo, p.u, p.lb, p.ub, self.tol, self.max_iter
+            )
         return make_result(
             p,
             z,
