@@ -49,7 +49,7 @@ def solve_work_size(n: int, ne: int, ni: int) -> int:
     two-sided rows of ``C``: at most ``m = ne + 2 ni + 2 n`` constraints, their rows, right-hand
     sides, norms and flags, the factors, the active set and the vectors."""
     m = ne + 2 * ni + 2 * n
-    return m * n + 3 * m + 3 * n * n + 7 * n + 1 + ne * n + 2 * n + ne
+    return m * n + 4 * m + 3 * n * n + 8 * n + 1 + ne * n + 2 * n + ne
 
 
 def contact_work_size(n: int, ne: int, ni: int) -> int:
@@ -59,7 +59,7 @@ def contact_work_size(n: int, ne: int, ni: int) -> int:
     elimination ``[A_f | -A_o | b]``, the reduced ``H T``, ``H_r``, ``g_r``, at most ``m = 2 ni + 2 n``
     reduced rows, and the dual method's work on ``n - ne`` variables."""
     nr, m = n - ne, 2 * ni + 2 * n
-    return ne * (n + 1) + nr * nr + n * nr + n + 3 * nr + m * (nr + 1) + 3 * nr * nr + 9 * nr + 1 + 2 * m
+    return ne * (n + 1) + nr * nr + n * nr + n + 3 * nr + m * (nr + 2) + 3 * nr * nr + 10 * nr + 1 + 2 * m
 
 
 def work_size(nu: int, nc: int, nh: int, ny: int, ni: int) -> int:

@@ -66,8 +66,9 @@ def cached_on_disk() -> bool | None:
 
 @njit(cache=True)
 def _constraint_rows(A, b, C, lo, u, lb, ub, work):  # pragma: no cover (compiled)
-    """All constraints as ``N[i] . z >= c[i]``, the equalities (``N z = c``) first, ``N`` and ``c``
-    in the first ``m (n + 1)`` entries of ``work``; returns (N, c, number of equalities)."""
+    """All constraints as ``N[i] . z >= c[i]``, the equalities (``N z = c``) first, ``N``, ``c`` and
+    ``unit`` in the first ``m (n + 2)`` entries of ``work`` (``unit[i]``: the variable of a bound's row
+    ``+-e_j``, -1 for the others); returns (N, c, unit, number of equalities)."""
     n = A.shape[1]
     ne, ni = A.shape[0], C.shape[0]
     m = ne
@@ -77,7 +78,9 @@ def _constraint_rows(A, b, C, lo, u, lb, ub, work):  # pragma: no cover (compile
         m += int(ub[j] < _INF_IN) + int(lb[j] > -_INF_IN)
     N = work[: m * n].reshape((m, n))
     c = work[m * n : m * (n + 1)]
+    unit = work[m * (n + 1) : m * (n + 2)]
     N[:] = 0.0
+    unit[:] = -1.0
     k = 0
     for i in range(ne):
         N[k] = A[i]
@@ -97,12 +100,14 @@ def _constraint_rows(A, b, C, lo, u, lb, ub, work):  # pragma: no cover (compile
         if ub[j] < _INF_IN:
             N[k, j] = -1.0
             c[k] = -ub[j]
+            unit[k] = j
             k += 1
         if lb[j] > -_INF_IN:
             N[k, j] = 1.0
             c[k] = lb[j]
+            unit[k] = j
             k += 1
-    return N, c, ne
+    return N, c, unit, ne
 
 
 @njit(cache=True)
@@ -237,7 +242,7 @@ def solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter):  # pragma: no c
     """
     n, ne, ni = H.shape[0], A.shape[0], C.shape[0]
     m = ne + 2 * ni + 2 * n
-    work = np.empty(m * n + 3 * m + 3 * n * n + 7 * n + 1 + ne * n + 2 * n + ne)  # solve_work_size
+    work = np.empty(m * n + 4 * m + 3 * n * n + 8 * n + 1 + ne * n + 2 * n + ne)  # solve_work_size
     return solve_dense_qp_into(H, g, A, b, C, lo, u, lb, ub, tol, max_iter, work)
 
 
@@ -247,17 +252,19 @@ def solve_dense_qp_into(H, g, A, b, C, lo, u, lb, ub, tol, max_iter, work):  # p
     floats; the active set's indices and flags are kept there as floats, exact integers): nothing is
     allocated but the answer ``z``. Returns (z, status, iterations)."""
     n = H.shape[0]
-    N, c, ne = _constraint_rows(A, b, C, lo, u, lb, ub, work)
+    N, c, unit, ne = _constraint_rows(A, b, C, lo, u, lb, ub, work)
     z = np.zeros(n)
-    status, it = _dual_solve(H, g, N, c, ne, z, work[N.shape[0] * (n + 1) :], tol, max_iter)
+    status, it = _dual_solve(H, g, N, c, unit, ne, z, work[N.shape[0] * (n + 2) :], tol, max_iter)
     return z, status, it
 
 
 @njit(cache=True)
-def _dual_solve(H, g, N, c, ne, z, work, tol, max_iter):  # pragma: no cover (compiled)
+def _dual_solve(H, g, N, c, unit, ne, z, work, tol, max_iter):  # pragma: no cover (compiled)
     """The dual method on the rows ``N z >= c`` (the first ``ne`` equalities), writing the answer
-    into ``z`` (NaN where ``H`` is not positive definite); ``work``: at least ``3 n^2 + 7 n + 1 +
-    2 m + ne (n + 1) + 2 n`` floats (``m`` rows). Returns (status, iterations)."""
+    into ``z`` (NaN where ``H`` is not positive definite). ``unit[i] = j >= 0`` marks a bound's row
+    ``+-e_j`` (its product with a vector read from entry ``j`` alone: the same sum, without its zero
+    terms). ``work``: at least ``3 n^2 + 8 n + 1 + 2 m + ne (n + 1) + 2 n`` floats (``m`` rows).
+    Returns (status, iterations)."""
     n = H.shape[0]
     m = N.shape[0]
     o = 0
@@ -309,7 +316,8 @@ def _dual_solve(H, g, N, c, ne, z, work, tol, max_iter):  # pragma: no cover (co
     active = work[o + 5 * n : o + 6 * n]  # the active rows' indices (exact integers as floats)
     udual = work[o + 6 * n : o + 7 * n + 1]
     is_active = work[o + 7 * n + 1 : o + 7 * n + 1 + m]  # 1.0 / 0.0 per row
-    o += 7 * n + 1 + m
+    n_p = work[o + 7 * n + 1 + m : o + 8 * n + 1 + m]  # the entering row, oriented
+    o += 8 * n + 1 + m
     acc[:] = 0.0
     udual[:] = 0.0
     is_active[:] = 0.0
@@ -350,26 +358,36 @@ def _dual_solve(H, g, N, c, ne, z, work, tol, max_iter):  # pragma: no cover (co
                 if is_active[i] != 0.0:
                     continue
                 s = -c[i]
-                for j in range(n):
-                    s += N[i, j] * z[j]
+                uj = int(unit[i])
+                if uj >= 0:
+                    s += N[i, uj] * z[uj]
+                else:
+                    for j in range(n):
+                        s += N[i, j] * z[j]
                 v = s / norms[i]
                 if v < -tol and v < worst:
                     worst, p = v, i
         if p < 0:
             return SOLVED, it
-        n_p = sign * N[p]
+        for j in range(n):
+            n_p[j] = sign * N[p, j]
         c_p = sign * c[p]
+        up = int(unit[p])
         u_p = 0.0
         while True:
             it += 1
             if it > max_iter:
                 return MAX_ITER, it
             # ---- step 2(a): primal direction zstep = J2 d2, dual direction r = R^-1 d1
-            for k in range(n):
-                s = 0.0
-                for i in range(n):
-                    s += JT[k, i] * n_p[i]
-                d[k] = s
+            if up >= 0:
+                for k in range(n):
+                    d[k] = 0.0 + JT[k, up] * n_p[up]
+            else:
+                for k in range(n):
+                    s = 0.0
+                    for i in range(n):
+                        s += JT[k, i] * n_p[i]
+                    d[k] = s
             for i in range(n):
                 zstep[i] = 0.0
             for k in range(q, n):
@@ -571,6 +589,8 @@ def solve_contact_qp_into(H, g, A, b, C, lo, u, lb, ub, nx, tol, max_iter, work)
     o += m * nr
     c = work[o : o + m]
     o += m
+    unit = work[o : o + m]
+    o += m
     row = work[o : o + nr]
     o += nr
     kk = 0
@@ -596,11 +616,13 @@ def solve_contact_qp_into(H, g, A, b, C, lo, u, lb, ub, nx, tol, max_iter, work)
             for r in range(nr):
                 N[kk, r] = -row[r]
             c[kk] = sh - u[i]
+            unit[kk] = -1.0
             kk += 1
         if low:
             for r in range(nr):
                 N[kk, r] = row[r]
             c[kk] = lo[i] - sh
+            unit[kk] = -1.0
             kk += 1
     for j in range(n):
         hi, low = ub[j] < _INF_IN, lb[j] > -_INF_IN
@@ -611,10 +633,12 @@ def solve_contact_qp_into(H, g, A, b, C, lo, u, lb, ub, nx, tol, max_iter, work)
             for r in range(nr):
                 row[r] = aug[k, ne + r]
             sh = aug[k, n]
+            uj = -1.0
         else:
             for r in range(nr):
                 row[r] = 0.0
-            row[j if j < nx else j - ne] = 1.0
+            uj = j if j < nx else j - ne
+            row[uj] = 1.0
             sh = 0.0
         if _zero_row(row, nr):
             if (hi and sh > ub[j] + tol) or (low and sh < lb[j] - tol):
@@ -624,13 +648,15 @@ def solve_contact_qp_into(H, g, A, b, C, lo, u, lb, ub, nx, tol, max_iter, work)
             for r in range(nr):
                 N[kk, r] = -row[r]
             c[kk] = sh - ub[j]
+            unit[kk] = uj
             kk += 1
         if low:
             for r in range(nr):
                 N[kk, r] = row[r]
             c[kk] = lb[j] - sh
+            unit[kk] = uj
             kk += 1
-    status, it = _dual_solve(Hr, gr, N[:kk], c[:kk], 0, y, work[o:], tol, max_iter)
+    status, it = _dual_solve(Hr, gr, N[:kk], c[:kk], unit[:kk], 0, y, work[o:], tol, max_iter)
     z = np.empty(n)
     for r in range(nr):
         z[r if r < nx else r + ne] = y[r]
