@@ -59,7 +59,8 @@ def contact_work_size(n: int, ne: int, ni: int) -> int:
     elimination ``[A_f | -A_o | b]``, the reduced ``H T``, ``H_r``, ``g_r``, at most ``m = 2 ni + 2 n``
     reduced rows, and the dual method's work on ``n - ne`` variables."""
     nr, m = n - ne, 2 * ni + 2 * n
-    return ne * (n + 1) + nr * nr + n * nr + n + 3 * nr + m * (nr + 2) + 3 * nr * nr + 10 * nr + 1 + 2 * m
+    w1 = nr + 1
+    return ne * (n + 1) + (n + nr) * w1 + nr * nr + 3 * nr + 1 + m * (nr + 2) + 3 * nr * nr + 10 * nr + 1 + 2 * m
 
 
 def work_size(nu: int, nc: int, nh: int, ny: int, ni: int) -> int:

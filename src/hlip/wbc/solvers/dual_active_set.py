@@ -271,6 +271,10 @@ def _dual_solve(H, g, N, c, unit, ne, z, work, tol, max_iter):  # pragma: no cov
     norms = work[o : o + m]
     o += m
     for i in range(m):
+        uj = int(unit[i])
+        if uj >= 0:  # a bound's row +-e_j: |N_i| = 1
+            norms[i] = abs(N[i, uj])
+            continue
         s = 0.0
         for j in range(n):
             s += N[i, j] * N[i, j]
@@ -544,41 +548,49 @@ def solve_contact_qp_into(H, g, A, b, C, lo, u, lb, ub, nx, tol, max_iter, work)
     o += ne * (n + 1)
     if not _contact_elimination(A, b, nx, aug):
         return solve_dense_qp_into(H, g, A, b, C, lo, u, lb, ub, tol, max_iter, work)
+    w1 = nr + 1
+    G = work[o : o + n * w1].reshape((n, w1))  # [H T | g + H z0]
+    o += n * w1
+    Hx = work[o : o + nr * w1].reshape((nr, w1))  # [H_r | g_r] = T^T G
+    o += nr * w1
     Hr = work[o : o + nr * nr].reshape((nr, nr))
     o += nr * nr
-    G = work[o : o + n * nr].reshape((n, nr))  # H T
-    o += n * nr
-    hz = work[o : o + n]  # g + H z0
-    o += n
     gr = work[o : o + nr]
     o += nr
     y = work[o : o + nr]
     o += nr
-    # G = H T: G[:, r] = H[:, j_r] + H[:, f] K[:, r]; hz = g + H[:, f] f0
+    # G = [H T | g + H z0]: G[:, r] = H[:, j_r] + H[:, f] K[:, r], the last column g + H[:, f] f0
+    # (aug's rows [K | f0] are contiguous: each term one vector update of a row of G)
     for i in range(n):
-        for r in range(nr):
-            G[i, r] = H[i, r if r < nx else r + ne]
-        s = g[i]
+        for r in range(nx):
+            G[i, r] = H[i, r]
+        for r in range(nx, nr):
+            G[i, r] = H[i, r + ne]
+        G[i, nr] = g[i]
         for k in range(ne):
             a = H[i, nx + k]
             if a == 0.0:
                 continue
-            s += a * aug[k, n]
-            for r in range(nr):
+            for r in range(w1):
                 G[i, r] += a * aug[k, ne + r]
-        hz[i] = s
-    # H_r = T^T G (its lower triangle: the Cholesky reads no more), g_r = T^T hz
+    # [H_r | g_r] = T^T G: the rows j_r of G plus K^T G[f], one row of G per term
+    for r in range(nx):
+        for q in range(w1):
+            Hx[r, q] = G[r, q]
+    for r in range(nx, nr):
+        for q in range(w1):
+            Hx[r, q] = G[r + ne, q]
+    for k in range(ne):
+        for r in range(nr):
+            a = aug[k, ne + r]
+            if a == 0.0:
+                continue
+            for q in range(w1):
+                Hx[r, q] += a * G[nx + k, q]
     for r in range(nr):
-        jr = r if r < nx else r + ne
-        for q in range(r + 1):
-            s = G[jr, q]
-            for k in range(ne):
-                s += aug[k, ne + r] * G[nx + k, q]
-            Hr[r, q] = s
-        s = hz[jr]
-        for k in range(ne):
-            s += aug[k, ne + r] * hz[nx + k]
-        gr[r] = s
+        for q in range(nr):
+            Hr[r, q] = Hx[r, q]
+        gr[r] = Hx[r, nr]
     # the rows N y >= c: C's finite sides, then the bounds (f's as rows of K)
     m = 0
     for i in range(ni):
@@ -591,23 +603,25 @@ def solve_contact_qp_into(H, g, A, b, C, lo, u, lb, ub, nx, tol, max_iter, work)
     o += m
     unit = work[o : o + m]
     o += m
-    row = work[o : o + nr]
-    o += nr
+    row = work[o : o + nr + 1]
+    o += nr + 1
     kk = 0
     for i in range(ni):
         hi, low = u[i] < _INF_IN, lo[i] > -_INF_IN
         if not (hi or low):
             continue
-        for r in range(nr):
-            row[r] = C[i, r if r < nx else r + ne]
-        sh = 0.0
-        for k in range(ne):
+        for r in range(nx):
+            row[r] = C[i, r]
+        for r in range(nx, nr):
+            row[r] = C[i, r + ne]
+        row[nr] = 0.0
+        for k in range(ne):  # [C T | C z0]
             a = C[i, nx + k]
             if a == 0.0:
                 continue
-            sh += a * aug[k, n]
-            for r in range(nr):
+            for r in range(nr + 1):
                 row[r] += a * aug[k, ne + r]
+        sh = row[nr]
         if _zero_row(row, nr):  # constant: met or infeasible as it stands
             if (hi and sh > u[i] + tol) or (low and sh < lo[i] - tol):
                 return np.full(n, np.nan), INFEASIBLE, ne
