@@ -29,7 +29,7 @@ def _problem(rng: np.random.Generator, nx: int, ne: int, ns: int, ni: int):
     A[:, nx : nx + ne] += 3.0 * np.eye(ne)  # the f block: well conditioned
     b = rng.standard_normal(ne) * 0.3
     C = rng.standard_normal((ni, n))
-    C[: ni // 2, : nx] = 0.0  # friction-like rows: on the forces only
+    C[: ni // 2, :nx] = 0.0  # friction-like rows: on the forces only
     C[: ni // 2, nx + ne :] = 0.0
     lo = np.full(ni, -INF)
     u = rng.uniform(0.5, 1.5, ni)

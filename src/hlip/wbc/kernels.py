@@ -60,15 +60,16 @@ def contact_work_size(n: int, ne: int, ni: int) -> int:
     reduced rows, and the dual method's work on ``n - ne`` variables."""
     nr, m = n - ne, 2 * ni + 2 * n
     w1 = nr + 1
-    return ne * (n + 1) + (n + nr) * w1 + nr * nr + 3 * nr + 1 + m * (nr + 2) + 3 * nr * nr + 10 * nr + 1 + 2 * m
+    reduction = ne * (n + 1) + (n + nr) * w1 + nr * nr + 3 * nr + 1 + m * (nr + 2)
+    return reduction + 3 * nr * nr + 10 * nr + 1 + 2 * m  # + the dual method's
 
 
 def work_size(nu: int, nc: int, nh: int, ny: int, ni: int) -> int:
     """Entries of the work array of the whole compiled build + solve
     (:func:`hlip.wbc.solvers.dual_active_set.build_solve`): the build's (:func:`build_work_size`)
     then the solve's (the larger of :func:`solve_work_size` and :func:`contact_work_size`: the
-    solve with the contact rows eliminated falls back to the general one), for ``nu`` torques, ``nc`` contact rows, ``nh``
-    holonomic rows, ``ny`` outputs and ``ni`` rows of ``C``."""
+    solve with the contact rows eliminated falls back to the general one), for ``nu`` torques,
+    ``nc`` contact rows, ``nh`` holonomic rows, ``ny`` outputs and ``ni`` rows of ``C``."""
     n = nu + nc + 1
     return build_work_size(n, nh, ny, nc) + max(solve_work_size(n, nc, ni), contact_work_size(n, nc, ni))
 
