@@ -279,6 +279,28 @@ class AslipLegProfile:
 
         return evaluate
 
+    def stance_table(self, gp: GaitParams) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """:meth:`stance_evaluator`'s constants as arrays for a compiled evaluation
+        (:func:`hlip.robots.cassie.ssp_setup.stance_leg`, the same floats): ``(par, knots, coef)``
+        with ``par`` = (1, k0 = T_gait / T_SSP, T_SSP / 2, T_gait, retime "measured", blend on,
+        blend time [s], the spline's end time [s] and held end value [m], L0 [m], scale, mean [m],
+        last interval, 2.0: the blend's square exponent), ``knots`` (n,) [s] and ``coef`` (n - 1,
+        4) per interval (``h^3, h^2, h, 1``); None where the stance leg is not a spline (the
+        actuated leg's reference)."""
+        spline = getattr(self.ssp_stance, "__self__", None)
+        if not isinstance(spline, _SplineTraj):
+            return None
+        m = self.mapping
+        T0, tg = gp.t_ssp_s, self.t_ssp_s
+        par = np.array(
+            [
+                1.0, tg / T0, 0.5 * T0, tg, 1.0 if m.retime == "measured" else 0.0,
+                1.0 if m.touchdown_blend > 0.0 else 0.0, m.touchdown_blend * gp.t_ssp_s, spline.T,
+                spline._end, gp.leg_length_m, self.scale, self.mean_m, float(len(spline._c) - 1), 2.0,
+            ]
+        )  # fmt: skip
+        return par, np.array(spline._x, dtype=np.float64), np.array(spline._c, dtype=np.float64)
+
     def dsp_evaluator(
         self, gp: GaitParams
     ) -> Callable[[float], tuple[tuple[float, float, float], tuple[float, float, float]]]:

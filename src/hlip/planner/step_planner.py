@@ -693,6 +693,12 @@ class StepPlanner:
             for st in Stance
         }
 
+    @property
+    def law_compiled(self) -> bool:
+        """Whether :attr:`law_table` holds the laws (:func:`hlip.planner.step_law.step_law` is
+        :meth:`desired_steps`); False: a law the kernel does not know (:meth:`_refresh_law_table`)."""
+        return self._compiled
+
     def desired_steps_into(
         self,
         out: np.ndarray,

@@ -43,7 +43,7 @@ from hlip.planner import (
     swing_height_target,
     swing_length_target,
 )
-from hlip.robots.cassie import kernels, tick_kernels
+from hlip.robots.cassie import kernels, ssp_setup, tick_kernels
 from hlip.robots.cassie import spec as cst
 from hlip.robots.cassie.command import (
     COMMAND_PHASES,
@@ -150,6 +150,17 @@ _perf_counter = time.perf_counter
 _new = object.__new__  # (result objects built without their dataclass __init__, see step)
 
 
+def _median2(rows: Sequence[Sequence[float]]) -> list[float]:
+    """Per column of ``rows`` (k, 2) the median: ``np.median(rows, axis=0)``'s floats (the middle
+    value, or the mean of the two middle ones, ``(a + b) / 2``) without its array machinery."""
+    out = []
+    for j in (0, 1):
+        col = sorted(r[j] for r in rows)
+        n = len(col)
+        out.append(col[n // 2] if n % 2 else (col[n // 2 - 1] + col[n // 2]) / 2)
+    return out
+
+
 def _side(stance: Stance) -> cst.Side:
     return "left" if stance is Stance.LEFT else "right"
 
@@ -251,10 +262,6 @@ class CassieController:
         self._plan_tick = 0
         self._plan_ts = 0.0
         self._plan_rate = np.zeros(2)
-        self._drift_rate = np.zeros((2, 2))  # step_rate_model="previous": per stance, (x, y) [m/s]
-        self._drift_first: tuple[float, float, float] | None = None
-        self._drift_last: tuple[float, float, float] | None = None
-        self._drift_stance = 0
         self._drift_hist: tuple[deque[list[float]], ...] = (
             deque(maxlen=config.planner.gait.late_drift_history),
             deque(maxlen=config.planner.gait.late_drift_history),
@@ -310,14 +317,16 @@ class CassieController:
         self._curvature_qp = gp.swing_curvature == "qp"
         self._decimation = config.planner.decimation
         self._rates_on = config.planner.step_rate_feedforward or gp.step_rate_model == "pivot"
-        self._drift_on = gp.step_rate_model == "previous"
         self._level = gp.leg_target == "height"
         # the aSLIP stance leg's evaluator for this gait (AslipLegProfile.stance, the same floats)
         prof = config.leg_profile
         self._stance_leg = prof.stance_evaluator(gp) if prof is not None else None
         self._dsp_legs = prof.dsp_evaluator(gp) if prof is not None else None  # (AslipLegProfile.dsp)
-        self._drift_window_s = gp.t_ssp_s - gp.late_drift_window_s  # (_late_drift_sample)
-        self._drift_rate_f = [[0.0, 0.0], [0.0, 0.0]]  # _drift_rate's rows as floats
+        # step_rate_model="previous": the late drift's per-stance rates and this SSP's window samples
+        # (ssp_setup.N_DRIFT layout: written by ssp_setup.late_drift_sample, read at the SSP's end)
+        self._drift = np.zeros(ssp_setup.N_DRIFT)
+        self._drift[ssp_setup.DR_ON] = 1.0 if gp.step_rate_model == "previous" else 0.0
+        self._drift[ssp_setup.DR_WINDOW] = gp.t_ssp_s - gp.late_drift_window_s
         # the flat-ground touchdown rule's constants and, per stance, the swing foot's (toe, heel),
         # the other foot's rows, its heel spring's q index and contact index (_swing_touched_down)
         self._td_deflection_rad = dc.touchdown_deflection_rad
@@ -331,6 +340,24 @@ class CassieController:
         self._hlip_rows = tuple((I_TOE[st], I_HEEL[st], 0 if st == "left" else 1) for st in cst.SIDES)
         self._angmom_velocity = config.planner.velocity_estimate == "angular-momentum"
         self._z0_m = gp.z0_m
+        # the SSP tick's scalars as one compiled call (ssp_setup.ssp_scalars): the stance leg where
+        # it is a spline, the H-LIP state, the step law and the late drift on the plan ticks
+        s0 = self.kin._state
+        leg_tab = prof.stance_table(gp) if prof is not None else None
+        if leg_tab is None:
+            leg_tab = (np.zeros(ssp_setup.N_LEG), np.zeros(1), np.zeros((1, 4)))
+        self._leg_compiled = bool(leg_tab[0][ssp_setup.LEG_ON])
+        hl = np.zeros(ssp_setup.N_HL)
+        hl[ssp_setup.HL_ROWS : ssp_setup.HL_ROWS + 6] = [r for rows in self._hlip_rows for r in rows]
+        hl[ssp_setup.HL_MASS], hl[ssp_setup.HL_Z0] = self.mass_kg, gp.z0_m
+        hl[ssp_setup.HL_ANGMOM] = 1.0 if self._angmom_velocity else 0.0
+        self._hlip_now = np.zeros(4)  # the H-LIP state (x, vx, y, vy) of the last plan tick
+        self._ssp_arrays = (
+            *leg_tab, s0.p_points_m, s0.p_ankle_m, s0.p_com_m, s0.v_com_m_s, s0.angmom_com, hl,
+            self.planner.law_table, self._plan_arr, self._plan_rate, self._hlip_now, self._drift,
+        )  # fmt: skip
+        assert len(self._ssp_arrays) == len(ssp_setup.SLOTS)
+        self._ssp_tab = kernels.array_table(self._ssp_arrays)
         self._td_obs: Observation | None = None  # this tick's observation and state (step)
         self._td_state: KinematicState | None = None
         self._fused_key: tuple[Domain, Stance | None] | None = None  # the last fused set and its key
@@ -761,67 +788,77 @@ class CassieController:
         return x, vx, y, vy
 
     def _ssp_setup(self, s: KinematicState, t: float) -> tuple[float, bool, float, float, float, bool, float]:
-        """The SSP targets' scalars from Python: the time in SSP, the aSLIP profile's stance leg
-        (flag, L, Ldot, Lddot), the planner's step law into the plan arrays when it is due, the
-        ``leg_target="height"`` flag and lambda^2; returns (ts, profile, Lp, Lpd, Lpdd, level, lam2)."""
+        """The SSP targets' scalars: the time in SSP, the aSLIP profile's stance leg (flag, L, Ldot,
+        Lddot), the planner's step law into the plan arrays when it is due, the
+        ``leg_target="height"`` flag and lambda^2; returns (ts, profile, Lp, Lpd, Lpdd, level, lam2).
+        One compiled call (:func:`hlip.robots.cassie.ssp_setup.ssp_scalars`: the Python evaluators'
+        floats) where the leg is a spline and the step law compiled; the step law's rate past its
+        onset, a non-spline leg and a law the kernel does not know in Python."""
         phases = self.phases
         ts = t - phases.t_domain
-        stance_leg = self._stance_leg  # (AslipLegProfile.stance_evaluator: the profile's stance())
-        if stance_leg is not None:
-            Lp, Lpd, Lpdd = stance_leg(ts, self.stance_start_m, phases.last_ssp_s)
-        else:
-            Lp = Lpd = Lpdd = 0.0
+        stance = phases.stance
+        side = 0 if stance is Stance.LEFT else 1
         # the H-LIP step law is re-evaluated every `planner_decimation` ticks (2 ms): its output is
         # smooth and the closed-form prediction costs more than the rest of the targets
-        # (StepPlanner.desired_steps_into: the compiled step law, desired_steps' floats)
-        if self._plan_tick % self._decimation == 0 or not self._planned:
-            x, vx, y, vy = self._hlip_state(s)
+        due = self._plan_tick % self._decimation == 0 or not self._planned
+        self._plan_tick += 1
+        planner = self.planner
+        law_c = due and planner.law_compiled
+        # the rate is (0, 0) before its onset (StepPlanner.rate_onset_s: the law's horizons)
+        rate_py = due and self._rates_on and ts >= planner.rate_onset_s[stance]
+        Lp, Lpd, Lpdd = ssp_setup.ssp_scalars(
+            self._ssp_tab, ts, self.stance_start_m, phases.last_ssp_s, law_c, not rate_py, side
+        )
+        stance_leg = self._stance_leg  # (AslipLegProfile.stance_evaluator: the profile's stance())
+        if stance_leg is not None and not self._leg_compiled:
+            Lp, Lpd, Lpdd = stance_leg(ts, self.stance_start_m, phases.last_ssp_s)
+        if due:
             plan = self._plan_arr
-            stance = phases.stance
-            planner = self.planner
-            planner.desired_steps_into(plan, x, vx, y, vy, ts, stance)
+            if law_c:
+                x, vx, y, vy = self._hlip_now.tolist()
+            else:  # (StepPlanner.desired_steps_into: desired_steps for a law the kernel lacks)
+                x, vx, y, vy = self._hlip_state(s)
+                planner.desired_steps_into(plan, x, vx, y, vy, ts, stance)
             self._planned = True
             self._plan_ts = ts
-            # the rate is (0, 0) before its onset (StepPlanner.rate_onset_s: the law's horizons)
-            if self._rates_on and ts >= planner.rate_onset_s[stance]:
+            if rate_py:
                 steps = (plan.item(0), plan.item(1))
                 self._plan_rate[:] = planner.desired_step_rates(x, vx, y, vy, ts, stance, steps)
-            else:
+            elif not law_c:
                 self._plan_rate[:] = 0.0
-            if self._drift_on:
+            if rate_py or not law_c:
                 self._late_drift_sample(ts)
-        self._plan_tick += 1
         # leg_target="height": the kernel takes the stance leg's value through the level hip
         # (kernels.level_hip, hlip.planner.level_hip_length on the points; docs/cassie.md, *Speed*)
         level = self._level
-        return ts, stance_leg is not None, Lp, Lpd, Lpdd, level, self.planner.params.lam**2 if level else 0.0
+        return ts, stance_leg is not None, Lp, Lpd, Lpdd, level, planner.params.lam**2 if level else 0.0
 
     def _late_drift_sample(self, ts: float) -> None:
         """``step_rate_model="previous"``: add to the fed-forward rate [m/s] the rate at which the
         law's target drifted over the last 0.15 s of the previous SSPs of this stance (the median of
         the last 3, each from its window's two ends), and record this SSP's first sample in that
-        window and its latest (docs/cassie.md, *Speed*)."""
-        st = int(self.phases.stance is Stance.RIGHT)
-        dx, dy = self._drift_rate_f[st]  # (on floats: numpy's float64 sums)
-        pr = self._plan_rate
-        pr[0], pr[1] = pr.item(0) + dx, pr.item(1) + dy
-        if ts >= self._drift_window_s:
-            plan = self._plan_arr
-            now = (ts, plan.item(0), plan.item(1))
-            if self._drift_first is None:
-                self._drift_first = now
-            self._drift_last, self._drift_stance = now, st
+        window and its latest (docs/cassie.md, *Speed*): :func:`hlip.robots.cassie.ssp_setup.
+        late_drift_sample` on the drift array (what :meth:`_ssp_setup`'s compiled call does)."""
+        d = self._drift
+        if d[ssp_setup.DR_ON] != 0.0:
+            side = int(self.phases.stance is Stance.RIGHT)
+            ssp_setup.late_drift_sample(d, self._plan_rate, self._plan_arr, ts, side)
 
     def _late_drift_close(self) -> None:
-        """At an SSP start: the ended SSP's late drift rate, per stance."""
-        a, b = self._drift_first, self._drift_last
-        if a is not None and b is not None and b[0] - a[0] > self.cfg.planner.gait.late_drift_min_span_s:
-            hist = self._drift_hist[self._drift_stance]
-            hist.append([(b[k] - a[k]) / (b[0] - a[0]) for k in (1, 2)])
-            if len(hist) == hist.maxlen:  # the median of the last late_drift_history (default 3)
-                self._drift_rate[self._drift_stance] = np.median(np.asarray(hist), axis=0)
-                self._drift_rate_f[self._drift_stance] = self._drift_rate[self._drift_stance].tolist()
-        self._drift_first = self._drift_last = None
+        """At an SSP start: the ended SSP's late drift rate, per stance (the median of the last
+        ``late_drift_history`` windows' rates, each from its first and last sample)."""
+        d = self._drift
+        f, la = ssp_setup.DR_FIRST, ssp_setup.DR_LAST
+        if d[f] != 0.0 and d[la] != 0.0:
+            a, b = d[f + 1 : f + 4].tolist(), d[la + 1 : la + 4].tolist()
+            if b[0] - a[0] > self.cfg.planner.gait.late_drift_min_span_s:
+                st = int(d[ssp_setup.DR_STANCE])
+                hist = self._drift_hist[st]
+                hist.append([(b[k] - a[k]) / (b[0] - a[0]) for k in (1, 2)])
+                if len(hist) == hist.maxlen:  # the median of the last late_drift_history (default 3)
+                    r = ssp_setup.DR_RATE + 2 * st
+                    d[r : r + 2] = _median2(hist)
+        d[f] = d[la] = 0.0
 
     def _ssp_targets(self, s: KinematicState, t: float):
         """SSP outputs, their targets and errors (:func:`hlip.robots.cassie.kernels.ssp_targets`, one
