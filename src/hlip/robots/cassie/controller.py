@@ -148,6 +148,7 @@ class TickInfo:
 
 _perf_counter = time.perf_counter
 _new = object.__new__  # (result objects built without their dataclass __init__, see step)
+_set_dict = object.__setattr__  # (..., their __dict__ set at once: _set_dict(r, "__dict__", d))
 
 
 def _median2(rows: Sequence[Sequence[float]]) -> list[float]:
@@ -287,7 +288,14 @@ class CassieController:
         self._both_feet: list[cst.Side] = ["left", "right"]
         # the standing / DSP targets' outputs (yd, ydd, yddd, e, edot), overwritten every such tick
         self._dsp_buf = tuple(np.zeros(len(DSP_OUTPUTS)) for _ in range(5))
-        self._no_profile = (0.0, 0.0, 0.0)
+        # _dsp_setup's constants: 0.6 T_stand [s], L0 [m], the profile and level-hip flags; the
+        # sway's window (start, length) [s]; the legs' first standing lengths (set at that tick)
+        self._dsp_const = (
+            0.6 * config.stand_time_s, gp0.leg_length_m, config.leg_profile is not None,
+            gp0.leg_target == "height",
+        )  # fmt: skip
+        self._sway_window = (config.stand_time_s - config.sway_time_s, config.sway_time_s)
+        self._stand_lengths = (0.0, 0.0)
         self._lead_offset_key, self._lead_offset_m = -1.0, 0.0  # (_dsp_lead_offset)
         self._qp_ws = QPWorkspace()  # build_qp's arrays: last_problem is overwritten every tick
         self.swing_z0 = 0.0
@@ -322,6 +330,9 @@ class CassieController:
         prof = config.leg_profile
         self._stance_leg = prof.stance_evaluator(gp) if prof is not None else None
         self._dsp_legs = prof.dsp_evaluator(gp) if prof is not None else None  # (AslipLegProfile.dsp)
+        # dsp_lead="touchdown": the leading leg's profile start, offset by its measured length
+        self._dsp_lead_touchdown = prof is not None and prof.mapping.dsp_lead == "touchdown"
+        self._dsp_lead0 = prof.dsp(gp, 0.0)[1][0] if self._dsp_lead_touchdown else 0.0  # type: ignore[union-attr]
         # step_rate_model="previous": the late drift's per-stance rates and this SSP's window samples
         # (ssp_setup.N_DRIFT layout: written by ssp_setup.late_drift_sample, read at the SSP's end)
         self._drift = np.zeros(ssp_setup.N_DRIFT)
@@ -362,6 +373,7 @@ class CassieController:
         self._td_state: KinematicState | None = None
         self._fused_key: tuple[Domain, Stance | None] | None = None  # the last fused set and its key
         self._fused_last: tuple[Any, ...] = ()
+        self._fused_res: tuple[dict[str, Any], slice] = ({}, slice(0))
         self._last_inputs: QPInputs | None = None
         self.last_problem: QPProblem | None = None
 
@@ -630,6 +642,16 @@ class CassieController:
         else:
             fs = self._fused_last = self._fused_set(s, ssp)
             self._fused_key = key
+            # the solved result's fields in QPResult's order (the constant ones set) and the forces'
+            # slice of z, for this set
+            q = fs[5]
+            self._fused_res = (
+                {
+                    "ok": True, "status": "solved", "z": None, "tau_nm": None, "f_n": None, "delta": 0.0,
+                    "iterations": 0, "solve_s": 0.0, "build_s": 0.0, "problem": q,
+                },
+                slice(q.nu, q.nu + q.nc),
+            )  # fmt: skip
         tab, feet, scalars, _, inp, p, out = fs
         t1 = _perf_counter()
         if ssp:
@@ -654,22 +676,18 @@ class CassieController:
         # forces are views of z, not copies: z is the solver's own new array each tick
         # (solve_dense_qp) and no reader writes into them (the backend, the log and the
         # estimators copy; tests/test_tick_python.py checks that two ticks share no memory)
-        nu = p.nu
+        # (the fields from this set's template dict: its constant entries copied, not rebuilt)
+        template, f_slice = self._fused_res
+        d = template.copy()
+        d["z"] = z
+        d["tau_nm"] = z[: p.nu]
+        d["f_n"] = z[f_slice]
+        d["delta"] = z.item(-1)
+        d["iterations"] = iters
+        d["solve_s"] = t2 - t1
+        d["build_s"] = p.build_s
         r = _new(QPResult)
-        r.__dict__.update(
-            {
-                "ok": True,
-                "status": "solved",
-                "z": z,
-                "tau_nm": z[:nu],
-                "f_n": z[nu : nu + p.nc],
-                "delta": z.item(-1),
-                "iterations": iters,
-                "solve_s": t2 - t1,
-                "build_s": p.build_s,
-                "problem": p,
-            }
-        )
+        _set_dict(r, "__dict__", d)
         return r, out
 
     def _weights(self, ny: int) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -940,38 +958,37 @@ class CassieController:
         """The standing / DSP targets' scalars from Python (the legs' first lengths, from ``out`` (or
         evaluated, when None) at the first standing tick; the sway's cubic; the aSLIP profile's DSP
         legs into ``_trail`` / ``_lead``): :func:`hlip.robots.cassie.kernels.dsp_targets`' arguments
-        from ``standing`` to ``i_trail``, then ``level``."""
-        cfg, gp = self.cfg, self.cfg.planner.gait
-        standing = self.phases.domain == Domain.STAND
+        from ``standing`` to ``i_trail``, then ``level`` (the config's constants read once,
+        ``_dsp_const``)."""
+        phases = self.phases
+        standing = phases.domain is Domain.STAND
         sway_on, a2, a3, tau = False, 0.0, 0.0, 0.0
+        trail, lead = self._trail, self._lead
         if standing:
             if self.stand_start is None:
                 # the legs' first lengths (the fused tick: its outputs ahead of the call, the same)
                 out = dsp_outputs(s, standing=True) if out is None else out
                 self.stand_start = {"L_left": float(out.y[0]), "L_right": float(out.y[1])}
+                self._stand_lengths = (self.stand_start["L_left"], self.stand_start["L_right"])
             # COM over the feet: pelvis target = feet centre + (pelvis - COM) + sway
-            t_sw0 = cfg.stand_time_s - cfg.sway_time_s
+            t_sw0, sway_s = self._sway_window
             if t >= t_sw0:
                 sway_on = True
                 a2, a3 = self._sway_cubic(s)
-                tau = min(t - t_sw0, cfg.sway_time_s)
-            self._trail[:] = self._no_profile
-            self._lead[:] = self._no_profile
+                tau = min(t - t_sw0, sway_s)
+            trail[0] = trail[1] = trail[2] = lead[0] = lead[1] = lead[2] = 0.0
         elif self._dsp_legs is not None:
             # trailing = the stance leg of the SSP that ended (self.stance until the next SSP)
-            trail, lead = self._dsp_legs(t - self.phases.t_domain)  # (AslipLegProfile.dsp_evaluator)
-            self._trail[:] = trail
-            self._lead[:] = lead
-            if cfg.leg_profile.mapping.dsp_lead == "touchdown":  # type: ignore[union-attr]
-                self._lead[0] += self._dsp_lead_offset(s, cfg.leg_profile.dsp(gp, 0.0)[1][0])  # type: ignore[union-attr]
+            (trail[0], trail[1], trail[2]), (lead[0], lead[1], lead[2]) = self._dsp_legs(t - phases.t_domain)
+            if self._dsp_lead_touchdown:
+                lead[0] += self._dsp_lead_offset(s, self._dsp_lead0)
         else:
-            self._trail[:] = self._no_profile
-            self._lead[:] = self._no_profile
-        start = self.stand_start or {"L_left": 0.0, "L_right": 0.0}
+            trail[0] = trail[1] = trail[2] = lead[0] = lead[1] = lead[2] = 0.0
+        L_left, L_right = self._stand_lengths
+        t_half, L0, profile, level = self._dsp_const
         return (
-            standing, t, 0.6 * cfg.stand_time_s, gp.leg_length_m, start["L_left"], start["L_right"],
-            s.p_com_m, sway_on, a2, a3, tau, cfg.leg_profile is not None,
-            0 if self.phases.stance is Stance.LEFT else 1, gp.leg_target == "height",
+            standing, t, t_half, L0, L_left, L_right, s.p_com_m, sway_on, a2, a3, tau, profile,
+            0 if phases.stance is Stance.LEFT else 1, level,
         )  # fmt: skip
 
     def _dsp_lead_offset(self, s: KinematicState, lead0: float) -> float:

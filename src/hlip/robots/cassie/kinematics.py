@@ -311,6 +311,11 @@ class CassieKinematics:
             self._bias, self._pcom, self._vcom, self._d_cdof_dot,
         )  # fmt: skip
         self._kin_table = kernels.array_table(self._kin_arrays)
+        # update's compiled call: whether it can run (the functions found, the objects' addresses
+        # known) and its arguments before and after the sample's arrays
+        self._compiled_ok = self._mj_fn is not None and all(self._mj_ptr)
+        self._kin_head = (self._mj_fn, self._mj_ptr[0], self._mj_ptr[1], self._kin_table, self._mass)
+        self._kin_tail = (self._bodies, self._mask, self._foot_joints, self._tree)
 
     def solve_mass(self, Y: FloatArray) -> FloatArray:
         """Rows ``Y M^-1`` for rows ``Y`` (k, nv), with MuJoCo's sparse factorization of M at the
@@ -347,15 +352,15 @@ class CassieKinematics:
         (:func:`hlip.robots.cassie.kernels.kinematics_update`, its float arrays by an address table:
         :func:`~hlip.robots.cassie.kernels.kinematics_update_table`; the same MuJoCo calls and
         kernels as :meth:`update_python`, bit for bit)."""
-        fn = self._mj_fn
-        if fn is None or not all(self._mj_ptr) or not self._live():
-            return self.update_python(obs)
-        kernels.kinematics_update_table(
-            fn, self._mj_ptr[0], self._mj_ptr[1], self._kin_table, self._mass, obs.quat_pelvis_wxyz,
-            obs.q_joints_rad, obs.v_pelvis_in_world_m_s, obs.omega_pelvis_in_pelvis_rad_s,
-            obs.qd_joints_rad_s, self._bodies, self._mask, self._foot_joints, self._tree,
-        )  # fmt: skip
-        return self._state
+        # (the call's constant arguments as two tuples and the checks as one flag and one id
+        # compare, read once: ~0.3 us of attribute reads and calls a tick)
+        if self._compiled_ok and id(self.data) == self._ptr_owner:
+            kernels.kinematics_update_table(
+                *self._kin_head, obs.quat_pelvis_wxyz, obs.q_joints_rad, obs.v_pelvis_in_world_m_s,
+                obs.omega_pelvis_in_pelvis_rad_s, obs.qd_joints_rad_s, *self._kin_tail,
+            )  # fmt: skip
+            return self._state
+        return self.update_python(obs)
 
     def update_python(self, obs: Observation) -> KinematicState:
         """:meth:`update` through MuJoCo's Python bindings (the reference of the compiled path)."""
