@@ -24,6 +24,10 @@ from hlip.wbc.config import DomainConfig
 
 __all__ = ["DomainMachine", "Switch", "SwitchKind"]
 
+# the members update compares with every tick, as module names (an enum class's attribute read
+# costs ~70 ns more than a global's)
+_STAND, _SSP = Domain.STAND, Domain.SSP
+
 
 class SwitchKind(Enum):
     """What a domain switch was."""
@@ -75,12 +79,12 @@ class DomainMachine:
         (the timeout ``reach_timeout_s``); without one (a rule on the foot's height) a reach would
         push a landed foot into the ground, so the timeout is ``timeout_s``."""
         domain = self.domain
-        if domain is Domain.STAND:
+        if domain is _STAND:
             if t < self.stand_time_s:
                 return None
             return self._enter_ssp(t, Stance.LEFT, SwitchKind.FIRST_STEP)
         ts = t - self.t_domain
-        if domain is Domain.SSP:
+        if domain is _SSP:
             timeout = self.reach_timeout_s if reaching else self.timeout_s
             if (ts >= self.min_ssp_s and swing_touched_down()) or ts >= timeout:
                 self.domain, self.last_ssp_s, self.t_domain = Domain.DSP, ts, t

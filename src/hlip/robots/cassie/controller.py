@@ -147,6 +147,9 @@ class TickInfo:
 
 
 _perf_counter = time.perf_counter
+# the enum members the tick compares with, as module names (an enum class's attribute read costs
+# ~70 ns more than a global's)
+_SSP, _STAND, _LEFT = Domain.SSP, Domain.STAND, Stance.LEFT
 _new = object.__new__  # (result objects built without their dataclass __init__, see step)
 _set_dict = object.__setattr__  # (..., their __dict__ set at once: _set_dict(r, "__dict__", d))
 
@@ -447,7 +450,7 @@ class CassieController:
         event = None if switch is None else self._on_switch(switch, s, t)
         # ---- outputs, targets, rows and the QP: one compiled call (the fused tick) or the reference
         domain = phases.domain
-        ssp = domain is Domain.SSP
+        ssp = domain is _SSP
         mc = self.kin.solve_mass_c if self.fused else None
         if mc is not None:
             res, out = self._fused_tick(s, t, ssp, mc)
@@ -815,7 +818,7 @@ class CassieController:
         phases = self.phases
         ts = t - phases.t_domain
         stance = phases.stance
-        side = 0 if stance is Stance.LEFT else 1
+        side = 0 if stance is _LEFT else 1
         # the H-LIP step law is re-evaluated every `planner_decimation` ticks (2 ms): its output is
         # smooth and the closed-form prediction costs more than the rest of the targets
         due = self._plan_tick % self._decimation == 0 or not self._planned
@@ -961,7 +964,7 @@ class CassieController:
         from ``standing`` to ``i_trail``, then ``level`` (the config's constants read once,
         ``_dsp_const``)."""
         phases = self.phases
-        standing = phases.domain is Domain.STAND
+        standing = phases.domain is _STAND
         sway_on, a2, a3, tau = False, 0.0, 0.0, 0.0
         trail, lead = self._trail, self._lead
         if standing:
@@ -988,7 +991,7 @@ class CassieController:
         t_half, L0, profile, level = self._dsp_const
         return (
             standing, t, t_half, L0, L_left, L_right, s.p_com_m, sway_on, a2, a3, tau, profile,
-            0 if phases.stance is Stance.LEFT else 1, level,
+            0 if phases.stance is _LEFT else 1, level,
         )  # fmt: skip
 
     def _dsp_lead_offset(self, s: KinematicState, lead0: float) -> float:
