@@ -438,7 +438,8 @@ class CassieController:
         """One control tick."""
         t0 = _perf_counter()
         t = obs.t_s
-        s = self.kin.update(obs)
+        kin = self.kin
+        s = kin.update(obs)
         if not self.commanded and t >= self._command_time_s:
             self.commanded = True  # the velocity command is active (ramping, see commanded_velocity)
         # ---- domain switching (hlip.wbc.domain), then what each switch means for the planner
@@ -451,7 +452,9 @@ class CassieController:
         # ---- outputs, targets, rows and the QP: one compiled call (the fused tick) or the reference
         domain = phases.domain
         ssp = domain is _SSP
-        mc = self.kin.solve_mass_c if self.fused else None
+        # (CassieKinematics.solve_mass_c without its property and method calls: the factor's arrays
+        # where the compiled path is this object's, None in a copy)
+        mc = kin._solve_c if self.fused and id(kin.data) == kin._ptr_owner else None
         if mc is not None:
             res, out = self._fused_tick(s, t, ssp, mc)
         else:
