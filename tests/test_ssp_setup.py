@@ -124,3 +124,22 @@ def test_median_of_the_drift_windows_is_numpys() -> None:
         for _ in range(200):
             rows = rng.normal(0.0, 0.3, (n, 2)).tolist()
             assert _median2(rows) == np.median(np.asarray(rows), axis=0).tolist()
+
+
+def test_entry_point_is_the_dispatchers_function() -> None:
+    """``ssp_setup.entry_point``: numba's compiled function of the sample's signature (not the
+    dispatcher), giving the dispatcher's answers on the controller's argument types."""
+    from hlip.robots.cassie import load_model
+    from hlip.robots.cassie.controller import CassieController
+    from hlip.robots.cassie.ssp_setup import entry_point, ssp_scalars
+    from hlip.sim.walk import WalkConfig, controller_config
+
+    ctl = CassieController(load_model(), controller_config(WalkConfig()))
+    assert ctl._leg_compiled  # (the walk's aSLIP leg: the answers below are not zeros)
+    f = entry_point(ssp_scalars, ctl._ssp_tab, 0.0, 0.0, 0.0, False, False, 0)
+    assert f is not ssp_scalars and ctl._ssp_scalars is not ssp_scalars
+    rng = np.random.default_rng(5)
+    for t, start, t_meas in rng.uniform(0.0, 0.5, (200, 3)).tolist():
+        got = f(ctl._ssp_tab, t, start, t_meas, False, True, 1)
+        assert got == ssp_scalars(ctl._ssp_tab, t, start, t_meas, False, True, 1)
+        assert got[0] > 0.5  # a leg length [m]

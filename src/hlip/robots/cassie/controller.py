@@ -372,6 +372,11 @@ class CassieController:
         )  # fmt: skip
         assert len(self._ssp_arrays) == len(ssp_setup.SLOTS)
         self._ssp_tab = kernels.array_table(self._ssp_arrays)
+        # the call without numba's dispatch: its arguments are this table and Python scalars, always
+        # of the same types (ssp_setup.entry_point; a sample call that evaluates the leg alone)
+        self._ssp_scalars = ssp_setup.entry_point(
+            ssp_setup.ssp_scalars, self._ssp_tab, 0.0, 0.0, 0.0, False, False, 0
+        )
         self._td_obs: Observation | None = None  # this tick's observation and state (step)
         self._td_state: KinematicState | None = None
         self._fused_key: tuple[Domain, Stance | None] | None = None  # the last fused set and its key
@@ -830,7 +835,7 @@ class CassieController:
         law_c = due and planner.law_compiled
         # the rate is (0, 0) before its onset (StepPlanner.rate_onset_s: the law's horizons)
         rate_py = due and self._rates_on and ts >= planner.rate_onset_s[stance]
-        Lp, Lpd, Lpdd = ssp_setup.ssp_scalars(
+        Lp, Lpd, Lpdd = self._ssp_scalars(  # (ssp_setup.ssp_scalars)
             self._ssp_tab, ts, self.stance_start_m, phases.last_ssp_s, law_c, not rate_py, side
         )
         stance_leg = self._stance_leg  # (AslipLegProfile.stance_evaluator: the profile's stance())

@@ -30,6 +30,8 @@ Table slots (float64, C-contiguous, owned by the controller for its whole life):
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any
 
 from numba import njit
 
@@ -55,6 +57,7 @@ __all__ = [
     "N_HL",
     "N_LEG",
     "SLOTS",
+    "entry_point",
     "hlip_state",
     "ssp_scalars",
     "stance_leg",
@@ -216,3 +219,19 @@ def late_drift_sample(drift, rate, plan, t, side):  # pragma: no cover (compiled
         drift[DR_LAST], drift[DR_LAST + 1] = 1.0, t
         drift[DR_LAST + 2], drift[DR_LAST + 3] = plan[0], plan[1]
         drift[DR_STANCE] = float(side)
+
+
+def entry_point(dispatcher: Any, *sample: Any) -> Callable[..., Any]:
+    """The compiled function of ``dispatcher`` (a numba ``njit`` dispatcher) for the types of the
+    arguments ``sample`` (called once with them: the compile or the cache load): numba's wrapper
+    of that one signature, which unboxes its arguments without the dispatcher's type resolution
+    (~0.25 us of ``ssp_scalars``' 0.45 us call). Only for callers whose arguments always have these
+    types: a scalar argument converts as the signature's type, but an array of another layout or
+    dtype would be read wrongly, unchecked (the controller passes its own table and Python
+    scalars). The dispatcher itself where numba does not expose the signature's function."""
+    dispatcher(*sample)
+    try:
+        sig = tuple(dispatcher.typeof_pyval(a) for a in sample)
+        return dispatcher.overloads[sig].entry_point
+    except (AttributeError, KeyError):  # (another numba's internals: the ordinary call)
+        return dispatcher
