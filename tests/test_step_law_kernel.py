@@ -88,8 +88,10 @@ def test_the_table_follows_the_estimate():
 @pytest.mark.slow
 @pytest.mark.parametrize("gait", [("p2", "p1", (0.0, 0.2)), ("p1", "p1", (0.25, -0.15))])
 def test_compiled_step_law_on_recorded_closed_loop_states(gait):
-    """Every step-law evaluation of a closed-loop walk (the controller calls the compiled path):
-    the reference on the same state and planner gives the same floats."""
+    """Every step-law evaluation of a closed-loop walk (the controller evaluates the law inside
+    its compiled SSP scalars, :func:`hlip.robots.cassie.ssp_setup.ssp_scalars`, on its H-LIP
+    state): the reference ``desired_steps`` on the same state and planner gives the same floats,
+    and that state is ``_hlip_state``'s."""
     from hlip.robots.cassie import load_model
     from hlip.robots.cassie.controller import CassieController
     from hlip.sim.backend import MujocoBackend
@@ -103,19 +105,30 @@ def test_compiled_step_law_on_recorded_closed_loop_states(gait):
         model, controller_config(WalkConfig(sagittal=sag, coronal=cor, velocity=v, command_time=1.5))
     )
     pl = ctl.planner
-    fast = pl.desired_steps_into
-    seen: list[tuple[tuple[float, float], tuple[float, float]]] = []
+    scalars = ctl._ssp_scalars
+    seen: list[tuple[tuple[float, float], tuple[float, float], bool]] = []
 
-    def checked(out, x, vx, y, vy, t, st):
-        fast(out, x, vx, y, vy, t, st)
-        seen.append(((float(out[0]), float(out[1])), pl.desired_steps(x, vx, y, vy, t, st)))
+    def checked(tab, ts, start, t_meas, plan_due, rate_zero, side):
+        r = scalars(tab, ts, start, t_meas, plan_due, rate_zero, side)
+        if plan_due:
+            x, vx, y, vy = ctl._hlip_now.tolist()
+            state = (x, vx, y, vy)
+            ref = pl.desired_steps(x, vx, y, vy, ts, ctl.stance)
+            seen.append(
+                (
+                    (float(ctl._plan_arr[0]), float(ctl._plan_arr[1])),
+                    ref,
+                    state == ctl._hlip_state(ctl.kin._state),
+                )
+            )
+        return r
 
-    pl.desired_steps_into = checked  # type: ignore[method-assign]
+    ctl._ssp_scalars = checked
     for _ in range(round(3.5 / model.opt.timestep)):
         cmd, _ = ctl.step(obs)
         obs = backend.step(cmd.torques_nm)
     assert len(seen) > 500
-    assert all(a == b for a, b in seen)
+    assert all(a == b and same for a, b, same in seen)
 
 
 def test_a_law_the_kernel_does_not_know_runs_the_reference():
