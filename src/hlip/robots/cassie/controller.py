@@ -43,7 +43,7 @@ from hlip.planner import (
     swing_height_target,
     swing_length_target,
 )
-from hlip.robots.cassie import kernels, tick_kernels
+from hlip.robots.cassie import kernels, ssp_setup, tick_kernels
 from hlip.robots.cassie import spec as cst
 from hlip.robots.cassie.command import (
     COMMAND_PHASES,
@@ -147,7 +147,22 @@ class TickInfo:
 
 
 _perf_counter = time.perf_counter
+# the enum members the tick compares with, as module names (an enum class's attribute read costs
+# ~70 ns more than a global's)
+_SSP, _STAND, _LEFT = Domain.SSP, Domain.STAND, Stance.LEFT
 _new = object.__new__  # (result objects built without their dataclass __init__, see step)
+_set_dict = object.__setattr__  # (..., their __dict__ set at once: _set_dict(r, "__dict__", d))
+
+
+def _median2(rows: Sequence[Sequence[float]]) -> list[float]:
+    """Per column of ``rows`` (k, 2) the median: ``np.median(rows, axis=0)``'s floats (the middle
+    value, or the mean of the two middle ones, ``(a + b) / 2``) without its array machinery."""
+    out = []
+    for j in (0, 1):
+        col = sorted(r[j] for r in rows)
+        n = len(col)
+        out.append(col[n // 2] if n % 2 else (col[n // 2 - 1] + col[n // 2]) / 2)
+    return out
 
 
 def _side(stance: Stance) -> cst.Side:
@@ -251,10 +266,6 @@ class CassieController:
         self._plan_tick = 0
         self._plan_ts = 0.0
         self._plan_rate = np.zeros(2)
-        self._drift_rate = np.zeros((2, 2))  # step_rate_model="previous": per stance, (x, y) [m/s]
-        self._drift_first: tuple[float, float, float] | None = None
-        self._drift_last: tuple[float, float, float] | None = None
-        self._drift_stance = 0
         self._drift_hist: tuple[deque[list[float]], ...] = (
             deque(maxlen=config.planner.gait.late_drift_history),
             deque(maxlen=config.planner.gait.late_drift_history),
@@ -280,7 +291,14 @@ class CassieController:
         self._both_feet: list[cst.Side] = ["left", "right"]
         # the standing / DSP targets' outputs (yd, ydd, yddd, e, edot), overwritten every such tick
         self._dsp_buf = tuple(np.zeros(len(DSP_OUTPUTS)) for _ in range(5))
-        self._no_profile = (0.0, 0.0, 0.0)
+        # _dsp_setup's constants: 0.6 T_stand [s], L0 [m], the profile and level-hip flags; the
+        # sway's window (start, length) [s]; the legs' first standing lengths (set at that tick)
+        self._dsp_const = (
+            0.6 * config.stand_time_s, gp0.leg_length_m, config.leg_profile is not None,
+            gp0.leg_target == "height",
+        )  # fmt: skip
+        self._sway_window = (config.stand_time_s - config.sway_time_s, config.sway_time_s)
+        self._stand_lengths = (0.0, 0.0)
         self._lead_offset_key, self._lead_offset_m = -1.0, 0.0  # (_dsp_lead_offset)
         self._qp_ws = QPWorkspace()  # build_qp's arrays: last_problem is overwritten every tick
         self.swing_z0 = 0.0
@@ -310,14 +328,19 @@ class CassieController:
         self._curvature_qp = gp.swing_curvature == "qp"
         self._decimation = config.planner.decimation
         self._rates_on = config.planner.step_rate_feedforward or gp.step_rate_model == "pivot"
-        self._drift_on = gp.step_rate_model == "previous"
         self._level = gp.leg_target == "height"
         # the aSLIP stance leg's evaluator for this gait (AslipLegProfile.stance, the same floats)
         prof = config.leg_profile
         self._stance_leg = prof.stance_evaluator(gp) if prof is not None else None
         self._dsp_legs = prof.dsp_evaluator(gp) if prof is not None else None  # (AslipLegProfile.dsp)
-        self._drift_window_s = gp.t_ssp_s - gp.late_drift_window_s  # (_late_drift_sample)
-        self._drift_rate_f = [[0.0, 0.0], [0.0, 0.0]]  # _drift_rate's rows as floats
+        # dsp_lead="touchdown": the leading leg's profile start, offset by its measured length
+        self._dsp_lead_touchdown = prof is not None and prof.mapping.dsp_lead == "touchdown"
+        self._dsp_lead0 = prof.dsp(gp, 0.0)[1][0] if self._dsp_lead_touchdown else 0.0  # type: ignore[union-attr]
+        # step_rate_model="previous": the late drift's per-stance rates and this SSP's window samples
+        # (ssp_setup.N_DRIFT layout: written by ssp_setup.late_drift_sample, read at the SSP's end)
+        self._drift = np.zeros(ssp_setup.N_DRIFT)
+        self._drift[ssp_setup.DR_ON] = 1.0 if gp.step_rate_model == "previous" else 0.0
+        self._drift[ssp_setup.DR_WINDOW] = gp.t_ssp_s - gp.late_drift_window_s
         # the flat-ground touchdown rule's constants and, per stance, the swing foot's (toe, heel),
         # the other foot's rows, its heel spring's q index and contact index (_swing_touched_down)
         self._td_deflection_rad = dc.touchdown_deflection_rad
@@ -331,10 +354,34 @@ class CassieController:
         self._hlip_rows = tuple((I_TOE[st], I_HEEL[st], 0 if st == "left" else 1) for st in cst.SIDES)
         self._angmom_velocity = config.planner.velocity_estimate == "angular-momentum"
         self._z0_m = gp.z0_m
+        # the SSP tick's scalars as one compiled call (ssp_setup.ssp_scalars): the stance leg where
+        # it is a spline, the H-LIP state, the step law and the late drift on the plan ticks
+        s0 = self.kin._state
+        leg_tab = prof.stance_table(gp) if prof is not None else None
+        if leg_tab is None:
+            leg_tab = (np.zeros(ssp_setup.N_LEG), np.zeros(1), np.zeros((1, 4)))
+        self._leg_compiled = bool(leg_tab[0][ssp_setup.LEG_ON])
+        hl = np.zeros(ssp_setup.N_HL)
+        hl[ssp_setup.HL_ROWS : ssp_setup.HL_ROWS + 6] = [r for rows in self._hlip_rows for r in rows]
+        hl[ssp_setup.HL_MASS], hl[ssp_setup.HL_Z0] = self.mass_kg, gp.z0_m
+        hl[ssp_setup.HL_ANGMOM] = 1.0 if self._angmom_velocity else 0.0
+        self._hlip_now = np.zeros(4)  # the H-LIP state (x, vx, y, vy) of the last plan tick
+        self._ssp_arrays = (
+            *leg_tab, s0.p_points_m, s0.p_ankle_m, s0.p_com_m, s0.v_com_m_s, s0.angmom_com, hl,
+            self.planner.law_table, self._plan_arr, self._plan_rate, self._hlip_now, self._drift,
+        )  # fmt: skip
+        assert len(self._ssp_arrays) == len(ssp_setup.SLOTS)
+        self._ssp_tab = kernels.array_table(self._ssp_arrays)
+        # the call without numba's dispatch: its arguments are this table and Python scalars, always
+        # of the same types (ssp_setup.entry_point; a sample call that evaluates the leg alone)
+        self._ssp_scalars = ssp_setup.entry_point(
+            ssp_setup.ssp_scalars, self._ssp_tab, 0.0, 0.0, 0.0, False, False, 0
+        )
         self._td_obs: Observation | None = None  # this tick's observation and state (step)
         self._td_state: KinematicState | None = None
         self._fused_key: tuple[Domain, Stance | None] | None = None  # the last fused set and its key
         self._fused_last: tuple[Any, ...] = ()
+        self._fused_res: tuple[dict[str, Any], slice] = ({}, slice(0))
         self._last_inputs: QPInputs | None = None
         self.last_problem: QPProblem | None = None
 
@@ -396,7 +443,8 @@ class CassieController:
         """One control tick."""
         t0 = _perf_counter()
         t = obs.t_s
-        s = self.kin.update(obs)
+        kin = self.kin
+        s = kin.update(obs)
         if not self.commanded and t >= self._command_time_s:
             self.commanded = True  # the velocity command is active (ramping, see commanded_velocity)
         # ---- domain switching (hlip.wbc.domain), then what each switch means for the planner
@@ -408,8 +456,10 @@ class CassieController:
         event = None if switch is None else self._on_switch(switch, s, t)
         # ---- outputs, targets, rows and the QP: one compiled call (the fused tick) or the reference
         domain = phases.domain
-        ssp = domain is Domain.SSP
-        mc = self.kin.solve_mass_c if self.fused else None
+        ssp = domain is _SSP
+        # (CassieKinematics.solve_mass_c without its property and method calls: the factor's arrays
+        # where the compiled path is this object's, None in a copy)
+        mc = kin._solve_c if self.fused and id(kin.data) == kin._ptr_owner else None
         if mc is not None:
             res, out = self._fused_tick(s, t, ssp, mc)
         else:
@@ -603,6 +653,16 @@ class CassieController:
         else:
             fs = self._fused_last = self._fused_set(s, ssp)
             self._fused_key = key
+            # the solved result's fields in QPResult's order (the constant ones set) and the forces'
+            # slice of z, for this set
+            q = fs[5]
+            self._fused_res = (
+                {
+                    "ok": True, "status": "solved", "z": None, "tau_nm": None, "f_n": None, "delta": 0.0,
+                    "iterations": 0, "solve_s": 0.0, "build_s": 0.0, "problem": q,
+                },
+                slice(q.nu, q.nu + q.nc),
+            )  # fmt: skip
         tab, feet, scalars, _, inp, p, out = fs
         t1 = _perf_counter()
         if ssp:
@@ -627,22 +687,18 @@ class CassieController:
         # forces are views of z, not copies: z is the solver's own new array each tick
         # (solve_dense_qp) and no reader writes into them (the backend, the log and the
         # estimators copy; tests/test_tick_python.py checks that two ticks share no memory)
-        nu = p.nu
+        # (the fields from this set's template dict: its constant entries copied, not rebuilt)
+        template, f_slice = self._fused_res
+        d = template.copy()
+        d["z"] = z
+        d["tau_nm"] = z[: p.nu]
+        d["f_n"] = z[f_slice]
+        d["delta"] = z.item(-1)
+        d["iterations"] = iters
+        d["solve_s"] = t2 - t1
+        d["build_s"] = p.build_s
         r = _new(QPResult)
-        r.__dict__.update(
-            {
-                "ok": True,
-                "status": "solved",
-                "z": z,
-                "tau_nm": z[:nu],
-                "f_n": z[nu : nu + p.nc],
-                "delta": z.item(-1),
-                "iterations": iters,
-                "solve_s": t2 - t1,
-                "build_s": p.build_s,
-                "problem": p,
-            }
-        )
+        _set_dict(r, "__dict__", d)
         return r, out
 
     def _weights(self, ny: int) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -761,67 +817,77 @@ class CassieController:
         return x, vx, y, vy
 
     def _ssp_setup(self, s: KinematicState, t: float) -> tuple[float, bool, float, float, float, bool, float]:
-        """The SSP targets' scalars from Python: the time in SSP, the aSLIP profile's stance leg
-        (flag, L, Ldot, Lddot), the planner's step law into the plan arrays when it is due, the
-        ``leg_target="height"`` flag and lambda^2; returns (ts, profile, Lp, Lpd, Lpdd, level, lam2)."""
+        """The SSP targets' scalars: the time in SSP, the aSLIP profile's stance leg (flag, L, Ldot,
+        Lddot), the planner's step law into the plan arrays when it is due, the
+        ``leg_target="height"`` flag and lambda^2; returns (ts, profile, Lp, Lpd, Lpdd, level, lam2).
+        One compiled call (:func:`hlip.robots.cassie.ssp_setup.ssp_scalars`: the Python evaluators'
+        floats) where the leg is a spline and the step law compiled; the step law's rate past its
+        onset, a non-spline leg and a law the kernel does not know in Python."""
         phases = self.phases
         ts = t - phases.t_domain
-        stance_leg = self._stance_leg  # (AslipLegProfile.stance_evaluator: the profile's stance())
-        if stance_leg is not None:
-            Lp, Lpd, Lpdd = stance_leg(ts, self.stance_start_m, phases.last_ssp_s)
-        else:
-            Lp = Lpd = Lpdd = 0.0
+        stance = phases.stance
+        side = 0 if stance is _LEFT else 1
         # the H-LIP step law is re-evaluated every `planner_decimation` ticks (2 ms): its output is
         # smooth and the closed-form prediction costs more than the rest of the targets
-        # (StepPlanner.desired_steps_into: the compiled step law, desired_steps' floats)
-        if self._plan_tick % self._decimation == 0 or not self._planned:
-            x, vx, y, vy = self._hlip_state(s)
+        due = self._plan_tick % self._decimation == 0 or not self._planned
+        self._plan_tick += 1
+        planner = self.planner
+        law_c = due and planner.law_compiled
+        # the rate is (0, 0) before its onset (StepPlanner.rate_onset_s: the law's horizons)
+        rate_py = due and self._rates_on and ts >= planner.rate_onset_s[stance]
+        Lp, Lpd, Lpdd = self._ssp_scalars(  # (ssp_setup.ssp_scalars)
+            self._ssp_tab, ts, self.stance_start_m, phases.last_ssp_s, law_c, not rate_py, side
+        )
+        stance_leg = self._stance_leg  # (AslipLegProfile.stance_evaluator: the profile's stance())
+        if stance_leg is not None and not self._leg_compiled:
+            Lp, Lpd, Lpdd = stance_leg(ts, self.stance_start_m, phases.last_ssp_s)
+        if due:
             plan = self._plan_arr
-            stance = phases.stance
-            planner = self.planner
-            planner.desired_steps_into(plan, x, vx, y, vy, ts, stance)
+            if law_c:
+                x, vx, y, vy = self._hlip_now.tolist()
+            else:  # (StepPlanner.desired_steps_into: desired_steps for a law the kernel lacks)
+                x, vx, y, vy = self._hlip_state(s)
+                planner.desired_steps_into(plan, x, vx, y, vy, ts, stance)
             self._planned = True
             self._plan_ts = ts
-            # the rate is (0, 0) before its onset (StepPlanner.rate_onset_s: the law's horizons)
-            if self._rates_on and ts >= planner.rate_onset_s[stance]:
+            if rate_py:
                 steps = (plan.item(0), plan.item(1))
                 self._plan_rate[:] = planner.desired_step_rates(x, vx, y, vy, ts, stance, steps)
-            else:
+            elif not law_c:
                 self._plan_rate[:] = 0.0
-            if self._drift_on:
+            if rate_py or not law_c:
                 self._late_drift_sample(ts)
-        self._plan_tick += 1
         # leg_target="height": the kernel takes the stance leg's value through the level hip
         # (kernels.level_hip, hlip.planner.level_hip_length on the points; docs/cassie.md, *Speed*)
         level = self._level
-        return ts, stance_leg is not None, Lp, Lpd, Lpdd, level, self.planner.params.lam**2 if level else 0.0
+        return ts, stance_leg is not None, Lp, Lpd, Lpdd, level, planner.params.lam**2 if level else 0.0
 
     def _late_drift_sample(self, ts: float) -> None:
         """``step_rate_model="previous"``: add to the fed-forward rate [m/s] the rate at which the
         law's target drifted over the last 0.15 s of the previous SSPs of this stance (the median of
         the last 3, each from its window's two ends), and record this SSP's first sample in that
-        window and its latest (docs/cassie.md, *Speed*)."""
-        st = int(self.phases.stance is Stance.RIGHT)
-        dx, dy = self._drift_rate_f[st]  # (on floats: numpy's float64 sums)
-        pr = self._plan_rate
-        pr[0], pr[1] = pr.item(0) + dx, pr.item(1) + dy
-        if ts >= self._drift_window_s:
-            plan = self._plan_arr
-            now = (ts, plan.item(0), plan.item(1))
-            if self._drift_first is None:
-                self._drift_first = now
-            self._drift_last, self._drift_stance = now, st
+        window and its latest (docs/cassie.md, *Speed*): :func:`hlip.robots.cassie.ssp_setup.
+        late_drift_sample` on the drift array (what :meth:`_ssp_setup`'s compiled call does)."""
+        d = self._drift
+        if d[ssp_setup.DR_ON] != 0.0:
+            side = int(self.phases.stance is Stance.RIGHT)
+            ssp_setup.late_drift_sample(d, self._plan_rate, self._plan_arr, ts, side)
 
     def _late_drift_close(self) -> None:
-        """At an SSP start: the ended SSP's late drift rate, per stance."""
-        a, b = self._drift_first, self._drift_last
-        if a is not None and b is not None and b[0] - a[0] > self.cfg.planner.gait.late_drift_min_span_s:
-            hist = self._drift_hist[self._drift_stance]
-            hist.append([(b[k] - a[k]) / (b[0] - a[0]) for k in (1, 2)])
-            if len(hist) == hist.maxlen:  # the median of the last late_drift_history (default 3)
-                self._drift_rate[self._drift_stance] = np.median(np.asarray(hist), axis=0)
-                self._drift_rate_f[self._drift_stance] = self._drift_rate[self._drift_stance].tolist()
-        self._drift_first = self._drift_last = None
+        """At an SSP start: the ended SSP's late drift rate, per stance (the median of the last
+        ``late_drift_history`` windows' rates, each from its first and last sample)."""
+        d = self._drift
+        f, la = ssp_setup.DR_FIRST, ssp_setup.DR_LAST
+        if d[f] != 0.0 and d[la] != 0.0:
+            a, b = d[f + 1 : f + 4].tolist(), d[la + 1 : la + 4].tolist()
+            if b[0] - a[0] > self.cfg.planner.gait.late_drift_min_span_s:
+                st = int(d[ssp_setup.DR_STANCE])
+                hist = self._drift_hist[st]
+                hist.append([(b[k] - a[k]) / (b[0] - a[0]) for k in (1, 2)])
+                if len(hist) == hist.maxlen:  # the median of the last late_drift_history (default 3)
+                    r = ssp_setup.DR_RATE + 2 * st
+                    d[r : r + 2] = _median2(hist)
+        d[f] = d[la] = 0.0
 
     def _ssp_targets(self, s: KinematicState, t: float):
         """SSP outputs, their targets and errors (:func:`hlip.robots.cassie.kernels.ssp_targets`, one
@@ -903,38 +969,37 @@ class CassieController:
         """The standing / DSP targets' scalars from Python (the legs' first lengths, from ``out`` (or
         evaluated, when None) at the first standing tick; the sway's cubic; the aSLIP profile's DSP
         legs into ``_trail`` / ``_lead``): :func:`hlip.robots.cassie.kernels.dsp_targets`' arguments
-        from ``standing`` to ``i_trail``, then ``level``."""
-        cfg, gp = self.cfg, self.cfg.planner.gait
-        standing = self.phases.domain == Domain.STAND
+        from ``standing`` to ``i_trail``, then ``level`` (the config's constants read once,
+        ``_dsp_const``)."""
+        phases = self.phases
+        standing = phases.domain is _STAND
         sway_on, a2, a3, tau = False, 0.0, 0.0, 0.0
+        trail, lead = self._trail, self._lead
         if standing:
             if self.stand_start is None:
                 # the legs' first lengths (the fused tick: its outputs ahead of the call, the same)
                 out = dsp_outputs(s, standing=True) if out is None else out
                 self.stand_start = {"L_left": float(out.y[0]), "L_right": float(out.y[1])}
+                self._stand_lengths = (self.stand_start["L_left"], self.stand_start["L_right"])
             # COM over the feet: pelvis target = feet centre + (pelvis - COM) + sway
-            t_sw0 = cfg.stand_time_s - cfg.sway_time_s
+            t_sw0, sway_s = self._sway_window
             if t >= t_sw0:
                 sway_on = True
                 a2, a3 = self._sway_cubic(s)
-                tau = min(t - t_sw0, cfg.sway_time_s)
-            self._trail[:] = self._no_profile
-            self._lead[:] = self._no_profile
+                tau = min(t - t_sw0, sway_s)
+            trail[0] = trail[1] = trail[2] = lead[0] = lead[1] = lead[2] = 0.0
         elif self._dsp_legs is not None:
             # trailing = the stance leg of the SSP that ended (self.stance until the next SSP)
-            trail, lead = self._dsp_legs(t - self.phases.t_domain)  # (AslipLegProfile.dsp_evaluator)
-            self._trail[:] = trail
-            self._lead[:] = lead
-            if cfg.leg_profile.mapping.dsp_lead == "touchdown":  # type: ignore[union-attr]
-                self._lead[0] += self._dsp_lead_offset(s, cfg.leg_profile.dsp(gp, 0.0)[1][0])  # type: ignore[union-attr]
+            (trail[0], trail[1], trail[2]), (lead[0], lead[1], lead[2]) = self._dsp_legs(t - phases.t_domain)
+            if self._dsp_lead_touchdown:
+                lead[0] += self._dsp_lead_offset(s, self._dsp_lead0)
         else:
-            self._trail[:] = self._no_profile
-            self._lead[:] = self._no_profile
-        start = self.stand_start or {"L_left": 0.0, "L_right": 0.0}
+            trail[0] = trail[1] = trail[2] = lead[0] = lead[1] = lead[2] = 0.0
+        L_left, L_right = self._stand_lengths
+        t_half, L0, profile, level = self._dsp_const
         return (
-            standing, t, 0.6 * cfg.stand_time_s, gp.leg_length_m, start["L_left"], start["L_right"],
-            s.p_com_m, sway_on, a2, a3, tau, cfg.leg_profile is not None,
-            0 if self.phases.stance is Stance.LEFT else 1, gp.leg_target == "height",
+            standing, t, t_half, L0, L_left, L_right, s.p_com_m, sway_on, a2, a3, tau, profile,
+            0 if phases.stance is _LEFT else 1, level,
         )  # fmt: skip
 
     def _dsp_lead_offset(self, s: KinematicState, lead0: float) -> float:
