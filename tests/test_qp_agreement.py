@@ -65,10 +65,20 @@ def test_recorded_domains(recorded):
     assert {p.n for p in recorded[Domain.SSP]} == {16} and {p.n for p in recorded[Domain.DSP]} == {21}
 
 
-@pytest.mark.parametrize("name", ["active-set", "daqp"])
+# "active-set+eliminate": the active set with wbc.solver.eliminate_contacts (the contact equalities
+# solved out before the dual method)
+_SETTINGS = {"active-set+eliminate": ("active-set", {"eliminate_contacts": True})}
+
+
+def _make(name: str, **settings):
+    name, extra = _SETTINGS.get(name, (name, {}))
+    return make_solver(name, **settings, **extra)
+
+
+@pytest.mark.parametrize("name", ["active-set", "active-set+eliminate", "daqp"])
 @pytest.mark.parametrize("domain", [Domain.STAND, Domain.SSP, Domain.DSP])
 def test_solver_agrees_with_proxqp(recorded, reference, name, domain):
-    solver = make_solver(name, eps_abs=1e-9)
+    solver = _make(name, eps_abs=1e-9)
     n_ref = 0
     worst = 0.0
     for p, z_ref in zip(recorded[domain], reference[domain], strict=True):
@@ -84,10 +94,12 @@ def test_solver_agrees_with_proxqp(recorded, reference, name, domain):
     assert worst <= AGREE, worst
 
 
-def test_active_set_matches_daqp(recorded):
-    """Two exact methods, one answer: the active set and DAQP agree to 1e-9 relative."""
-    a, b = make_solver("active-set", eps_abs=1e-10), make_solver("daqp", eps_abs=1e-10)
-    for d in (Domain.SSP, Domain.DSP):
+@pytest.mark.parametrize("name", ["active-set", "active-set+eliminate"])
+def test_active_set_matches_daqp(recorded, name):
+    """Two exact methods, one answer: the active set (either way of taking the contact rows) and
+    DAQP agree to 1e-9 relative."""
+    a, b = _make(name, eps_abs=1e-10), make_solver("daqp", eps_abs=1e-10)
+    for d in (Domain.STAND, Domain.SSP, Domain.DSP):
         for p in recorded[d][::5]:
             za, zb = a.solve(p).z, b.solve(p).z
             assert np.abs(za - zb).max() <= 1e-9 * max(1.0, np.abs(zb).max())

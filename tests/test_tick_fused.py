@@ -23,19 +23,23 @@ def model():
     return load_model()
 
 
-def _config(sagittal: str, coronal: str, velocity: tuple[float, float]):
+def _config(sagittal: str, coronal: str, velocity: tuple[float, float], eliminate: bool = False):
     tree = WalkConfig(sagittal=sagittal, coronal=coronal, velocity=velocity, command_time=0.5)
+    solver = dataclasses.replace(tree.wbc.solver, eliminate_contacts=eliminate)
+    tree = dataclasses.replace(tree, wbc=dataclasses.replace(tree.wbc, solver=solver))
     return dataclasses.replace(controller_config(tree), stand_time_s=0.5, sway_time_s=0.3)
 
 
 @pytest.mark.parametrize(
-    ("sagittal", "coronal", "velocity"), [("p2", "p1", (0.2, 0.0)), ("p1", "p2", (0.0, 0.2))]
+    ("sagittal", "coronal", "velocity", "eliminate"),
+    [("p2", "p1", (0.2, 0.0), False), ("p1", "p2", (0.0, 0.2), False), ("p2", "p1", (0.2, 0.0), True)],
 )
-def test_fused_tick_is_the_reference_bit_for_bit(model, sagittal, coronal, velocity):
-    cfg = _config(sagittal, coronal, velocity)
+def test_fused_tick_is_the_reference_bit_for_bit(model, sagittal, coronal, velocity, eliminate):
+    cfg = _config(sagittal, coronal, velocity, eliminate)
     fused = CassieController(model, cfg)
     ref = CassieController(model, cfg, fused=False)
     assert fused.fused and not ref.fused
+    assert fused.solver.eliminate_contacts is ref.solver.eliminate_contacts is eliminate  # type: ignore[attr-defined]
     backend = MujocoBackend(model)
     obs = backend.reset()
     seen: dict[Domain, int] = {}

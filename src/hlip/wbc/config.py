@@ -28,13 +28,25 @@ class SolverConfig:
             constraint's violation; their answer is exact for the final active set).
         max_iter: Iteration limit per tick (0: the solver's own default, ProxQP 200, OSQP 4000, DAQP
             1000, active-set 200).
+        eliminate_contacts: The active set only: solve the contact equalities out in closed form
+            before the dual method (the reduced 11-variable QP; the DSP / standing solve ~2x
+            faster, the tick median ~5% lower; the same answer to rounding). Off by default: its
+            rounding flips the noise-sensitive uneven-ground touchdown acceptance walk
+            (docs/cassie.md *Performance*, eleventh round).
     """
 
     name: Literal["active-set", "proxqp", "osqp", "daqp"] = "active-set"
     eps_abs: float = 1e-5
     max_iter: int = 0
+    eliminate_contacts: bool = False
 
     def __post_init__(self) -> None:
+        if not isinstance(self.eliminate_contacts, bool):
+            raise InvalidParameter("eliminate_contacts", self.eliminate_contacts, "true or false")
+        if self.eliminate_contacts and self.name != "active-set":
+            raise InvalidParameter(
+                "eliminate_contacts", self.eliminate_contacts, "false unless wbc.solver.name is 'active-set'"
+            )
         if not (self.eps_abs > 0):
             raise InvalidParameter("eps_abs", self.eps_abs, "a number > 0")
         if not (isinstance(self.max_iter, int) and self.max_iter >= 0):

@@ -522,6 +522,7 @@ def build_and_solve(
     _, V, z, status, iters, finite = kernel(
         qld, dinv, structure, Y, buf.XT, nu, inp.jac_contact, inp.bias_nm, inp.jac_holonomic,
         inp.jdqd_holonomic, *args[:-1], buf.u, buf.lo, buf.lb, buf.ub, buf.work, solver.tol, solver.max_iter,  # type: ignore[attr-defined]
+        solver.eliminate_contacts,  # type: ignore[attr-defined]
     )  # fmt: skip
     t2 = time.perf_counter()
     p = _problem(buf, inp, workspace, V, buf.XT)

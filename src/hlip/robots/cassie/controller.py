@@ -223,9 +223,11 @@ class CassieController:
         self.foot_act = {s: cst.ACTUATORS.index(cst.joint(s, cst.FOOT_JOINT)) for s in cst.SIDES}
         if solver is None:
             sc = config.wbc.solver
-            settings: dict[str, float | int] = {"eps_abs": sc.eps_abs}
+            settings: dict[str, float | int | bool] = {"eps_abs": sc.eps_abs}
             if sc.max_iter > 0:
                 settings["max_iter"] = sc.max_iter
+            if sc.eliminate_contacts:  # (SolverConfig admits it with the active set only)
+                settings["eliminate_contacts"] = True
             solver = make_solver(sc.name, **settings)
         self.solver = solver
         self._swing_eps_rows = {
@@ -636,7 +638,7 @@ class CassieController:
         # Python floats and ints only: a numpy scalar argument (P's entries) takes numba's slow typing path
         scalars = (
             structure, int(nu), *(float(x) for x in a[11:16]), float(a[17]),  # type: ignore[arg-type]
-            float(solver.tol), int(solver.max_iter),  # type: ignore[attr-defined]
+            float(solver.tol), int(solver.max_iter), bool(solver.eliminate_contacts),  # type: ignore[attr-defined]
         )  # fmt: skip
         fs = self._fused_sets[key] = (tab, self._feet[tuple(sides)], scalars, arrays, inp, p, out)
         return fs

@@ -77,7 +77,7 @@ def cached_on_disk() -> bool | None:
 @njit(cache=True)
 def _solve(
     t, o, structure, nu, jac, jdqd_y, yddd, e, edot, slack_linear, P11, P12, P22, c3, pd_reference,
-    tol, max_iter,
+    tol, max_iter, eliminate,
 ):  # fmt: skip  # pragma: no cover (compiled)
     """build_solve on the table's QP entries from ``o`` (the order of ``_ROWS_QP``)."""
     Jc, jdqd_c = view2(t, o), view1(t, o + 1)
@@ -89,14 +89,14 @@ def _solve(
     return build_solve(
         view1(t, o + 26), view1(t, o + 27), structure, Y, XT, nu, Jc, h, Jh, jdqd_h, lam, jac,
         jdqd_y, yddd, Jc, jdqd_c, e, edot, eps, w_out, diag, slack_linear, P11, P12, P22, c3, F,
-        pd_reference, H, g, A, b, C, l0, u, lo, lb, ub, work, tol, max_iter,
+        pd_reference, H, g, A, b, C, l0, u, lo, lb, ub, work, tol, max_iter, eliminate,
     )  # fmt: skip
 
 
 @njit(cache=True)
 def ssp_tick(
     t, feet, stance, ts, swing_start_m, swing_z0_m, profile, Lp, Lpd, Lpdd, plan_ts, level, lam2,
-    structure, nu, slack_linear, P11, P12, P22, c3, pd_reference, tol, max_iter,
+    structure, nu, slack_linear, P11, P12, P22, c3, pd_reference, tol, max_iter, eliminate,
 ):  # fmt: skip  # pragma: no cover (compiled)
     """One SSP tick after the kinematics, its arrays from the table ``t`` (:data:`SSP_SLOTS` order,
     :func:`array_table`): :func:`~hlip.robots.cassie.kernels.ssp_outputs` into (``y``, ``jac``,
@@ -120,14 +120,14 @@ def ssp_tick(
     loop_rows(J, jdqd, view3(t, o + 2), view2(t, o + 3), view1(t, o + 4))
     return _solve(
         t, o, structure, nu, jac, jdqd_y, yddd, e, edot, slack_linear, P11, P12, P22, c3, pd_reference,
-        tol, max_iter,
+        tol, max_iter, eliminate,
     )  # fmt: skip
 
 
 @njit(cache=True)
 def dsp_tick(
     t, feet, standing, time_s, blend_s, L0, L_left0, L_right0, sway_on, a2, a3, tau, profile, i_trail,
-    level, structure, nu, slack_linear, P11, P12, P22, c3, pd_reference, tol, max_iter,
+    level, structure, nu, slack_linear, P11, P12, P22, c3, pd_reference, tol, max_iter, eliminate,
 ):  # fmt: skip  # pragma: no cover (compiled)
     """One standing or walking-DSP tick after the kinematics, as :func:`ssp_tick` (the table in
     :data:`DSP_SLOTS` order): :func:`~hlip.robots.cassie.kernels.dsp_outputs` (the standing set of
@@ -147,5 +147,5 @@ def dsp_tick(
     loop_rows(J, jdqd, view3(t, o + 2), view2(t, o + 3), view1(t, o + 4))
     return _solve(
         t, o, structure, nu, jac, jdqd_y, yddd, e, edot, slack_linear, P11, P12, P22, c3, pd_reference,
-        tol, max_iter,
+        tol, max_iter, eliminate,
     )  # fmt: skip

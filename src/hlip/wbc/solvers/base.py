@@ -32,12 +32,13 @@ class QPSolver(Protocol):
 class FusedQPSolver(QPSolver, Protocol):
     """A :class:`QPSolver` that also builds and solves a tick's QP in one compiled call
     (:func:`hlip.wbc.qp.build_and_solve`, which calls ``fused_kernel`` with the stacked rows, the
-    arguments of :func:`hlip.wbc.kernels.schur_assemble`, the bounds, ``tol`` and ``max_iter``; see
-    :func:`hlip.wbc.solvers.dual_active_set.build_solve`). Its answer must be that of
-    ``solve(build_qp(...))`` bit for bit (tests/test_qp_fused.py)."""
+    arguments of :func:`hlip.wbc.kernels.schur_assemble`, the bounds, ``tol``, ``max_iter`` and
+    ``eliminate_contacts``; see :func:`hlip.wbc.solvers.dual_active_set.build_solve`). Its answer
+    must be that of ``solve(build_qp(...))`` bit for bit (tests/test_qp_fused.py)."""
 
     tol: float
     max_iter: int
+    eliminate_contacts: bool  # (the kernel's last argument: its contact equalities solved out first)
     fused_kernel: Any
 
     def status_text(self, status: int) -> str:

@@ -7,12 +7,15 @@ and ``R`` updated by Givens rotations; exact for its final active set) is
 
 For the CLF-QP (16 variables in SSP, 21 in DSP; 5 or 10 contact equalities, 6-12 friction rows, the
 CLF row, the torque / normal-force / slack bounds) the contact equalities fix the contact forces
-(their block of ``A`` is ``Jc M^-1 Jc^T`` on the holonomic manifold, invertible):
-:func:`solve_contact_qp_into` eliminates them in closed form (``f = K [tau; delta] + f0``) and runs
-the dual method on the reduced 11-variable QP without equalities (1-8 inequality changes a tick on
-a 0.5 m/s walk; the DSP solve 9.4 -> 5.0 us, standing 13-16 -> 7.5 us; issue 12, eleventh round),
-compiled by numba (``cache=True``) and called once per tick, with the build
-(:func:`build_solve`), without Python work per iteration.
+(their block of ``A`` is ``Jc M^-1 Jc^T`` on the holonomic manifold, invertible). By default the
+general method takes them as its first active rows (QR steps). With ``eliminate_contacts``
+(``wbc.solver.eliminate_contacts``), :func:`solve_contact_qp_into` eliminates them in closed form
+(``f = K [tau; delta] + f0``) and runs the dual method on the reduced 11-variable QP without
+equalities (1-8 inequality changes a tick on a 0.5 m/s walk; the DSP solve 9.4 -> 5.0 us, standing
+13-16 -> 7.5 us; issue 12, eleventh round; off by default: its rounding, though within the
+agreement tests' tolerances, flips the noise-sensitive uneven-ground touchdown acceptance walk,
+docs/cassie.md *Performance*). Either is compiled by numba (``cache=True``) and called once per
+tick, with the build (:func:`build_solve`), without Python work per iteration.
 
 :class:`DualActiveSetSolver` is the adapter behind :class:`hlip.wbc.solvers.QPSolver` (name
 ``"active-set"``). ``H`` must be positive definite on the equalities' null space (it is: positive
@@ -306,14 +309,15 @@ def solve_contact_qp_into(
 def build_solve(
     qLD, dinv, structure, Y, XT, nu, Jc_rows, h, Jh, jdqd_h, lam, Jy, jdqd_y, yddd, Jc, jdqd_c, e,
     edot, eps, w_out, diag, slack_linear, P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, l0, u,
-    lo, lb, ub, work, tol, max_iter,
+    lo, lb, ub, work, tol, max_iter, eliminate,
 ):  # fmt: skip  # pragma: no cover (compiled)
     """The tick's whole QP in one compiled call (:func:`hlip.wbc.qp.build_and_solve`): the stacked
     right-hand sides ``XT = [B | Jc^T | -h | Jh^T]`` (nv, nr + nh) (``B^T`` from ``Y[:nu]``),
     ``XT <- M^-1 XT`` with MuJoCo's sparse factor of M (``qLD``, ``dinv`` = ``qLDiagInv``, its
     ``structure``: :func:`hlip.wbc.kernels.ldl_solve_t`, all columns in one pass),
     :func:`hlip.wbc.kernels.schur_assemble` into the problem's arrays, the CLF row's bound
-    ``u[-1]`` and :func:`solve_dense_qp_into`: the arithmetic of ``build_qp`` + :meth:`solve` in the
+    ``u[-1]`` and :func:`solve_dense_qp_into` (``eliminate`` true: :func:`solve_contact_qp_into`, the
+    contact equalities solved out first): the arithmetic of ``build_qp`` + :meth:`solve` in the
     same order. ``work``: the float work array of both (:func:`hlip.wbc.kernels.work_size`: nothing
     is allocated but the answer ``z``). Returns (u_clf, V, z, status, iterations, whether z is
     finite)."""
@@ -336,7 +340,10 @@ def build_solve(
     u[u.shape[0] - 1] = u_clf
     ny, k = Jy.shape[0], nr + nh
     kb = (nh + ny + nc) * k + nh * nh + ny * nr + 3 * ny  # kernels.build_work_size
-    z, status, it = solve_contact_qp_into(H, g, A, b, C, lo, u, lb, ub, nu, tol, max_iter, work[kb:])
+    if eliminate:  # the contact equalities solved out first (wbc.solver.eliminate_contacts)
+        z, status, it = solve_contact_qp_into(H, g, A, b, C, lo, u, lb, ub, nu, tol, max_iter, work[kb:])
+    else:
+        z, status, it = solve_dense_qp_into(H, g, A, b, C, lo, u, lb, ub, tol, max_iter, work[kb:])
     finite = True
     for i in range(z.shape[0]):
         if not math.isfinite(z[i]):
@@ -351,15 +358,22 @@ class DualActiveSetSolver:
         eps_abs: Violation tolerance of a constraint row, ``(N_i z - c_i) / |N_i|`` (the units of
             the row's variables: N m, N or m/s^2); the answer itself is exact for its active set.
         max_iter: Limit on active-set changes per solve.
+        eliminate_contacts: Solve the contact equalities out in closed form first
+            (:func:`solve_contact_qp_into`, the dual method on the reduced 11-variable QP) instead
+            of the general method's QR steps (:func:`solve_dense_qp_into`). The same QP and answer
+            (to rounding); the DSP / standing solve ~2x faster. Off by default
+            (``wbc.solver.eliminate_contacts``; docs/cassie.md *Performance*, eleventh round: its
+            rounding flips the uneven-ground touchdown acceptance walk, a noise-sensitive outcome).
     """
 
     name = "active-set"
     # the compiled build + solve (hlip.wbc.qp.build_and_solve; solvers.base.FusedQPSolver)
     fused_kernel = staticmethod(build_solve)
 
-    def __init__(self, eps_abs: float = 1e-9, max_iter: int = 200) -> None:
+    def __init__(self, eps_abs: float = 1e-9, max_iter: int = 200, eliminate_contacts: bool = False) -> None:
         self.tol = float(eps_abs)
         self.max_iter = int(max_iter)
+        self.eliminate_contacts = bool(eliminate_contacts)
 
     @staticmethod
     def status_text(status: int) -> str:
@@ -367,11 +381,11 @@ class DualActiveSetSolver:
         return _STATUS[int(status)]
 
     def solve(self, p: QPProblem, fallback_tau_nm: NDArray[np.float64] | None = None) -> QPResult:
-        """Solve ``p`` (its contact rows eliminated, :func:`solve_contact_qp`, as the compiled
-        :func:`build_solve` does); on failure return ``fallback_tau_nm`` (zeros when None) with
-        ``ok=False``."""
+        """Solve ``p`` (with ``eliminate_contacts``, its contact rows eliminated,
+        :func:`solve_contact_qp`, as the compiled :func:`build_solve` then does); on failure return
+        ``fallback_tau_nm`` (zeros when None) with ``ok=False``."""
         t0 = time.perf_counter()
-        if p.nc > 0 and p.A.shape[0] == p.nc:  # the contact rows fix the forces: eliminated
+        if self.eliminate_contacts and p.nc > 0 and p.A.shape[0] == p.nc:  # the contact rows fix the forces
             z, status, iters = solve_contact_qp(
                 p.H, p.g, p.A, p.b, p.C, p.lo, p.u, p.lb, p.ub, p.nu, self.tol, self.max_iter
             )
