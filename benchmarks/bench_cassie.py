@@ -167,6 +167,7 @@ def run(
     stages: bool = False,
     solver: str | None = None,
     qp: str = "tracking",
+    eliminate_contacts: bool = False,
 ) -> dict[str, Any]:
     model = load_model()
     warm_up(model)  # numba: compile or load the kernels before timing
@@ -175,6 +176,8 @@ def run(
     tree = set_dotted(WalkConfig(velocity=velocity, command_time=2.0), "wbc.weights.formulation", qp)
     if solver is not None:
         tree = set_dotted(tree, "wbc.solver.name", solver)
+    if eliminate_contacts:
+        tree = set_dotted(tree, "wbc.solver.eliminate_contacts", True)
     ctl = CassieController(model, controller_config(tree))
     samples, undo = _instrument(ctl) if stages else ({}, lambda: None)
     n = round(duration_s / backend.dt_s)
@@ -314,6 +317,11 @@ def main(argv: list[str] | None = None) -> int:
         help="QP solver (wbc.solver.name; default: the config's, active-set)",
     )
     p.add_argument(
+        "--eliminate-contacts",
+        action="store_true",
+        help="the active set with wbc.solver.eliminate_contacts (the contact equalities solved out first)",
+    )
+    p.add_argument(
         "--qp", choices=("tracking", "clf"), default="tracking", help="QP cost (wbc.weights.formulation)"
     )
     p.add_argument(
@@ -344,7 +352,11 @@ def main(argv: list[str] | None = None) -> int:
             )
         print(f"load average (1 min): {os.getloadavg()[0]:.2f}")
         return 0
-    r = run(a.duration, tuple(a.velocity), stages=a.stages, solver=a.solver, qp=a.qp)
+    r = run(
+        a.duration, tuple(a.velocity), stages=a.stages, solver=a.solver, qp=a.qp,
+        eliminate_contacts=a.eliminate_contacts,
+    )  # fmt: skip
+    r["eliminate_contacts"] = a.eliminate_contacts
     r["solver"] = a.solver or WalkConfig().wbc.solver.name
     r["qp"] = a.qp
     r["cores"] = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None
