@@ -1,25 +1,26 @@
 """A compiled dual active-set solver (Goldfarb-Idnani) for the small dense CLF-QP of one tick.
 
-Goldfarb and Idnani, "A numerically stable dual method for solving strictly convex quadratic
-programs", Math. Programming 27 (1983): start from the unconstrained minimum ``z0 = -H^-1 g`` and
-add the most violated constraint, stepping in the primal and the dual space together and dropping
-active inequalities whose multipliers would turn negative, until no constraint is violated. The
-factors are kept as ``J = L^-T Q`` (``H = L L^T``) and an upper-triangular ``R``, updated by Givens
-rotations when a constraint enters or leaves, so each change costs O(n^2). The answer is exact for
-its final active set (no iterate within a tolerance): the KKT point of the QP to rounding.
+The method (Goldfarb and Idnani, Math. Programming 27 (1983): from the unconstrained minimum, add
+the most violated constraint, stepping in primal and dual together, with the factors ``J = L^-T Q``
+and ``R`` updated by Givens rotations; exact for its final active set) is
+:mod:`hlip.wbc.solvers.dual_method`, with the general :func:`solve_dense_qp`.
 
 For the CLF-QP (16 variables in SSP, 21 in DSP; 5 or 10 contact equalities, 6-12 friction rows, the
-CLF row, the torque / normal-force / slack bounds) a tick makes the equalities active, then 1-3
-inequality changes (a 0.5 m/s walk): a few microseconds, compiled by numba (``cache=True``), called
-once per tick without Python work per iteration. The problem's ``A z = b`` rows enter first, all at
-once (one Householder QR of ``J^T A^T`` and the equality-constrained minimum:
-:func:`_eliminate_equalities`, the state that one addition per row would reach: the DSP solve
-12.0 -> 9.5 us), and never leave; ``lo <= C z <= u`` and
-``lb <= z <= ub`` give one row per finite side (``|bound| >= 1e19`` is infinite).
+CLF row, the torque / normal-force / slack bounds) the contact equalities fix the contact forces
+(their block of ``A`` is ``Jc M^-1 Jc^T`` on the holonomic manifold, invertible). By default the
+general method takes them as its first active rows (QR steps). With ``eliminate_contacts``
+(``wbc.solver.eliminate_contacts``), :func:`solve_contact_qp_into` eliminates them in closed form
+(``f = K [tau; delta] + f0``) and runs the dual method on the reduced 11-variable QP without
+equalities (1-8 inequality changes a tick on a 0.5 m/s walk; the DSP solve 9.4 -> 5.0 us, standing
+13-16 -> 7.5 us; issue 12, eleventh round; off by default: its rounding, though within the
+agreement tests' tolerances, flips the noise-sensitive uneven-ground touchdown acceptance walk,
+docs/cassie.md *Performance*). Either is compiled by numba (``cache=True``) and called once per
+tick, with the build (:func:`build_solve`), without Python work per iteration.
 
 :class:`DualActiveSetSolver` is the adapter behind :class:`hlip.wbc.solvers.QPSolver` (name
-``"active-set"``). ``H`` must be positive definite (it is: positive torque, force and slack weights
-plus a Gram matrix); otherwise the Cholesky factorization fails and the tick falls back.
+``"active-set"``). ``H`` must be positive definite on the equalities' null space (it is: positive
+torque, force and slack weights plus a Gram matrix); otherwise the Cholesky factorization fails and
+the tick falls back.
 """
 
 from __future__ import annotations
@@ -32,400 +33,291 @@ from numba import njit
 from numpy.typing import NDArray
 
 from hlip import numba_cache
-from hlip.wbc.kernels import ldl_solve_t, schur_assemble, solve_work_size, work_size
+from hlip.wbc.kernels import contact_work_size, ldl_solve_t, schur_assemble, solve_work_size, work_size
 from hlip.wbc.qp import QPProblem, QPResult, make_result
+from hlip.wbc.solvers.dual_method import (
+    INF_IN,
+    INFEASIBLE,
+    MAX_ITER,
+    NOT_CONVEX,
+    SOLVED,
+    dual_solve,
+    solve_dense_qp,
+    solve_dense_qp_into,
+)
+from hlip.wbc.solvers.dual_method import STATUS as _STATUS
 
 numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
 
 __all__ = [
+    "INFEASIBLE",  # (the status codes re-exported from hlip.wbc.solvers.dual_method)
+    "MAX_ITER",
+    "NOT_CONVEX",
+    "SOLVED",
     "DualActiveSetSolver",
     "build_solve",
     "cached_on_disk",
+    "contact_work_size",  # (re-exported from hlip.wbc.kernels)
+    "solve_contact_qp",
+    "solve_contact_qp_into",
     "solve_dense_qp",
     "solve_dense_qp_into",
     "solve_work_size",  # (re-exported from hlip.wbc.kernels, with work_size)
     "work_size",
 ]
 
-_INF_IN = 1e19  # bounds beyond this are infinite (hlip.wbc.qp.INF is 1e20)
-
-# status codes of solve_dense_qp
-SOLVED, INFEASIBLE, MAX_ITER, NOT_CONVEX = 0, 1, 2, 3
-_STATUS = {SOLVED: "solved", INFEASIBLE: "primal-infeasible", MAX_ITER: "max-iter", NOT_CONVEX: "not-convex"}
-
 
 def cached_on_disk() -> bool | None:
-    """Whether numba's on-disk cache holds the kernel (:func:`hlip.numba_cache.cached_on_disk`)."""
-    return numba_cache.cached_on_disk((solve_dense_qp, solve_dense_qp_into, build_solve))
+    """Whether numba's on-disk cache holds the kernels (:func:`hlip.numba_cache.cached_on_disk`)."""
+    return numba_cache.cached_on_disk(
+        (solve_dense_qp, solve_dense_qp_into, _contact_elimination, solve_contact_qp_into, build_solve)
+    )
 
 
-@njit(cache=True)
-def _constraint_rows(A, b, C, lo, u, lb, ub, work):  # pragma: no cover (compiled)
-    """All constraints as ``N[i] . z >= c[i]``, the equalities (``N z = c``) first, ``N`` and ``c``
-    in the first ``m (n + 1)`` entries of ``work``; returns (N, c, number of equalities)."""
-    n = A.shape[1]
-    ne, ni = A.shape[0], C.shape[0]
-    m = ne
-    for i in range(ni):
-        m += int(u[i] < _INF_IN) + int(lo[i] > -_INF_IN)
-    for j in range(n):
-        m += int(ub[j] < _INF_IN) + int(lb[j] > -_INF_IN)
-    N = work[: m * n].reshape((m, n))
-    c = work[m * n : m * (n + 1)]
-    N[:] = 0.0
-    k = 0
-    for i in range(ne):
-        N[k] = A[i]
-        c[k] = b[i]
-        k += 1
-    for i in range(ni):
-        if u[i] < _INF_IN:  # -C z >= -u
-            for j in range(n):
-                N[k, j] = -C[i, j]
-            c[k] = -u[i]
-            k += 1
-        if lo[i] > -_INF_IN:
-            N[k] = C[i]
-            c[k] = lo[i]
-            k += 1
-    for j in range(n):
-        if ub[j] < _INF_IN:
-            N[k, j] = -1.0
-            c[k] = -ub[j]
-            k += 1
-        if lb[j] > -_INF_IN:
-            N[k, j] = 1.0
-            c[k] = lb[j]
-            k += 1
-    return N, c, ne
-
-
-@njit(cache=True)
-def _givens(JT, d, R, q, n):  # pragma: no cover (compiled)
-    """Rotate ``d[q:]`` onto ``d[q]`` (zeroing ``d[q+1:]``), applying the rotations to J's columns
-    (``JT = J^T``'s rows: contiguous)."""
-    for j in range(n - 1, q, -1):
-        a, bb = d[j - 1], d[j]
-        if bb == 0.0:
-            continue
-        h = math.hypot(a, bb)
-        cs, sn = a / h, bb / h
-        d[j - 1], d[j] = h, 0.0
-        for i in range(n):
-            x, y = JT[j - 1, i], JT[j, i]
-            JT[j - 1, i] = cs * x + sn * y
-            JT[j, i] = -sn * x + cs * y
-
-
-@njit(cache=True)
-def _drop(JT, R, active, udual, q, k, n):  # pragma: no cover (compiled)
-    """Remove the k-th active constraint: delete R's column k and restore triangularity by Givens
-    rotations of rows (k, k+1), ... (and of J's columns alike: ``JT``'s rows). Returns the new q."""
-    for col in range(k, q - 1):
-        for i in range(q):
-            R[i, col] = R[i, col + 1]
-        active[col] = active[col + 1]
-        udual[col] = udual[col + 1]
-    for i in range(q):
-        R[i, q - 1] = 0.0
-    q -= 1
-    for r in range(k, q):
-        a, bb = R[r, r], R[r + 1, r]
-        if bb == 0.0:
-            continue
-        h = math.hypot(a, bb)
-        cs, sn = a / h, bb / h
-        for col in range(r, q):
-            x, y = R[r, col], R[r + 1, col]
-            R[r, col] = cs * x + sn * y
-            R[r + 1, col] = -sn * x + cs * y
-        R[r + 1, r] = 0.0
-        for i in range(n):
-            x, y = JT[r, i], JT[r + 1, i]
-            JT[r, i] = cs * x + sn * y
-            JT[r + 1, i] = -sn * x + cs * y
-    return q
-
-
-@njit(cache=True)
-def _eliminate_equalities(JT, R, N, c, ne, z, n, work):  # pragma: no cover (compiled)
-    """All ``ne`` equality rows ``N[:ne] z = c[:ne]`` made active at once, from the unconstrained
-    minimum ``z`` and ``JT = J^T`` (``J = L^-T``): the Householder QR ``Q^T D = [R; 0]`` of
-    ``D = J^T N_eq^T`` (n, ne), applied to J (``JT <- Q^T JT``, so ``J^T N_eq^T = [R; 0]`` as the
-    dual method keeps it), then the equality-constrained minimum ``z += J_1 R^-T (c_eq - N_eq z)``
-    (``J_1`` the first ``ne`` columns of J; in J's coordinates the cost is ``|y|^2 / 2``, the
-    least-norm ``y`` meets the rows). The same state as ``ne`` additions of Goldfarb-Idnani's step
-    with a zero or full step each (their multipliers are not kept: equalities never leave), in one
-    factorization instead of one Givens sweep of J per row. Returns ``ne``, or -1 when the rows are
-    dependent (a zero column of ``R``: the dual method reports such a row as infeasible too).
-    ``work``: at least ``ne (n + 1) + 2 n`` floats."""
-    Dt = work[: ne * n].reshape((ne, n))  # D's columns as rows
-    for i in range(ne):
-        for k in range(n):
-            s = 0.0
-            for j in range(k + 1):  # JT = L^-1 is lower triangular on entry
-                s += JT[k, j] * N[i, j]
-            Dt[i, k] = s
-    v = work[ne * n : ne * n + n]
-    w = work[ne * n + n : ne * n + 2 * n]
-    for i in range(ne):
-        s = 0.0
-        for k in range(i, n):
-            s += Dt[i, k] * Dt[i, k]
-        nrm = math.sqrt(s)
-        nN = 0.0
-        for j in range(n):
-            nN += N[i, j] * N[i, j]
-        if nrm <= 1e-14 * math.sqrt(nN):
-            return -1
-        x0 = Dt[i, i]
-        alpha = -nrm if x0 >= 0.0 else nrm
-        for k in range(i, n):
-            v[k] = Dt[i, k]
-        v[i] = x0 - alpha
-        beta = 1.0 / (nrm * (nrm + abs(x0)))  # 2 / (v^T v)
-        for ii in range(i):
-            R[ii, i] = Dt[i, ii]
-        R[i, i] = alpha
-        for jj in range(i + 1, ne):  # the later columns of D
-            s = 0.0
-            for k in range(i, n):
-                s += v[k] * Dt[jj, k]
-            s *= beta
-            for k in range(i, n):
-                Dt[jj, k] -= s * v[k]
-        for col in range(n):  # JT's rows i.. (J's columns)
-            w[col] = 0.0
-        for k in range(i, n):
-            vk = v[k]
-            for col in range(n):
-                w[col] += vk * JT[k, col]
-        for k in range(i, n):
-            a = beta * v[k]
-            for col in range(n):
-                JT[k, col] -= a * w[col]
-    # R^T y1 = c_eq - N_eq z (forward substitution), z += J_1 y1
-    y1 = work[ne * n + 2 * n : ne * n + 2 * n + ne]
-    for i in range(ne):
-        s = c[i]
-        for j in range(n):
-            s -= N[i, j] * z[j]
-        for k in range(i):
-            s -= R[k, i] * y1[k]
-        y1[i] = s / R[i, i]
-    for k in range(ne):
-        a = y1[k]
-        for col in range(n):
-            z[col] += JT[k, col] * a
-    return ne
-
-
-@njit(cache=True)
-def solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter):  # pragma: no cover (compiled)
-    """``min 1/2 z^T H z + g^T z`` s.t. ``A z = b``, ``lo <= C z <= u``, ``lb <= z <= ub`` (H positive
-    definite) by the Goldfarb-Idnani dual method (module docstring): :func:`solve_dense_qp_into` with
-    a new work array.
-
-    ``tol``: a constraint counts as violated when ``(N_i z - c_i) / |N_i| < -tol``. Returns (z,
-    status: 0 solved / 1 infeasible / 2 iteration limit / 3 H not positive definite, iterations:
-    active-set changes).
-    """
+def solve_contact_qp(
+    H: NDArray[np.float64], g: NDArray[np.float64], A: NDArray[np.float64], b: NDArray[np.float64],
+    C: NDArray[np.float64], lo: NDArray[np.float64], u: NDArray[np.float64],
+    lb: NDArray[np.float64], ub: NDArray[np.float64], nx: int, tol: float, max_iter: int,
+) -> tuple[NDArray[np.float64], int, int]:  # fmt: skip
+    """:func:`solve_contact_qp_into` with a new work array (the larger of
+    :func:`contact_work_size` and :func:`solve_work_size`, for its fallback)."""
     n, ne, ni = H.shape[0], A.shape[0], C.shape[0]
-    m = ne + 2 * ni + 2 * n
-    work = np.empty(m * n + 3 * m + 3 * n * n + 7 * n + 1 + ne * n + 2 * n + ne)  # solve_work_size
-    return solve_dense_qp_into(H, g, A, b, C, lo, u, lb, ub, tol, max_iter, work)
+    work = np.empty(max(contact_work_size(n, ne, ni), solve_work_size(n, ne, ni)))
+    return solve_contact_qp_into(H, g, A, b, C, lo, u, lb, ub, int(nx), float(tol), int(max_iter), work)
 
 
 @njit(cache=True)
-def solve_dense_qp_into(H, g, A, b, C, lo, u, lb, ub, tol, max_iter, work):  # pragma: no cover (compiled)
-    """:func:`solve_dense_qp` with its work arrays in ``work`` (at least :func:`solve_work_size`
-    floats; the active set's indices and flags are kept there as floats, exact integers): nothing is
-    allocated but the answer ``z``. Returns (z, status, iterations)."""
-    n = H.shape[0]
-    N, c, ne = _constraint_rows(A, b, C, lo, u, lb, ub, work)
-    m = N.shape[0]
-    o = m * (n + 1)
-    norms = work[o : o + m]
-    o += m
-    for i in range(m):
-        s = 0.0
-        for j in range(n):
-            s += N[i, j] * N[i, j]
-        norms[i] = math.sqrt(s)
-    # Cholesky H = L L^T, J = L^-T (upper triangular)
-    L = work[o : o + n * n].reshape((n, n))
-    Linv = work[o + n * n : o + 2 * n * n].reshape((n, n))  # lower triangular inverse of L
-    R = work[o + 2 * n * n : o + 3 * n * n].reshape((n, n))
-    o += 3 * n * n
-    L[:] = 0.0
-    Linv[:] = 0.0
-    R[:] = 0.0
-    for j in range(n):
-        s = H[j, j]
-        for k in range(j):
-            s -= L[j, k] * L[j, k]
-        if not s > 0.0:
-            return np.full(n, np.nan), NOT_CONVEX, 0
-        L[j, j] = math.sqrt(s)
-        for i in range(j + 1, n):
-            s = H[i, j]
-            for k in range(j):
-                s -= L[i, k] * L[j, k]
-            L[i, j] = s / L[j, j]
-    for j in range(n):
-        Linv[j, j] = 1.0 / L[j, j]
-        for i in range(j + 1, n):
-            s = 0.0
-            for k in range(j, i):
-                s -= L[i, k] * Linv[k, j]
-            Linv[i, j] = s / L[i, i]
-    # J = L^-T is kept as its transpose JT = L^-1 (J's columns are JT's rows: the rotations and
-    # products run along contiguous rows; every sum keeps the order of the column-wise form)
-    JT = Linv
-    # unconstrained minimum z = -H^-1 g = -J J^T g
-    z = np.zeros(n)
-    w = work[o : o + n]  # J^T g, as a loop (numba's @ calls BLAS: its call overhead is the cost here)
-    acc = work[o + n : o + 2 * n]
-    d = work[o + 2 * n : o + 3 * n]
-    zstep = work[o + 3 * n : o + 4 * n]
-    r = work[o + 4 * n : o + 5 * n]
-    active = work[o + 5 * n : o + 6 * n]  # the active rows' indices (exact integers as floats)
-    udual = work[o + 6 * n : o + 7 * n + 1]
-    is_active = work[o + 7 * n + 1 : o + 7 * n + 1 + m]  # 1.0 / 0.0 per row
-    o += 7 * n + 1 + m
-    acc[:] = 0.0
-    udual[:] = 0.0
-    is_active[:] = 0.0
-    for k in range(n):
-        s = 0.0
-        for i in range(n):
-            s += JT[k, i] * g[i]
-        w[k] = s
-    for k in range(n):
-        wk = w[k]
-        for i in range(n):
-            acc[i] += JT[k, i] * wk
-    for i in range(n):
-        z[i] = -acc[i]
-    q = 0
-    it = 0
-    if ne > 0:
-        q = _eliminate_equalities(JT, R, N, c, ne, z, n, work[o:])
-        if q < 0:
-            return z, INFEASIBLE, ne
-        for i in range(ne):
-            active[i] = i
-            is_active[i] = 1.0
-        it = ne
-    while True:
-        # ---- step 1: the next constraint: the equalities in order, then the most violated row
-        p = -1
-        sign = 1.0
-        if q < ne and is_active[q] == 0.0:
-            p = q
-            s = c[p]
-            for j in range(n):
-                s -= N[p, j] * z[j]
-            sign = 1.0 if s >= 0.0 else -1.0  # N_p z - c_p = -s: orient the row so that it is violated
-        else:
-            worst = 0.0
-            for i in range(ne, m):
-                if is_active[i] != 0.0:
-                    continue
-                s = -c[i]
-                for j in range(n):
-                    s += N[i, j] * z[j]
-                v = s / norms[i]
-                if v < -tol and v < worst:
-                    worst, p = v, i
-        if p < 0:
-            return z, SOLVED, it
-        n_p = sign * N[p]
-        c_p = sign * c[p]
-        u_p = 0.0
-        while True:
-            it += 1
-            if it > max_iter:
-                return z, MAX_ITER, it
-            # ---- step 2(a): primal direction zstep = J2 d2, dual direction r = R^-1 d1
-            for k in range(n):
-                s = 0.0
-                for i in range(n):
-                    s += JT[k, i] * n_p[i]
-                d[k] = s
-            for i in range(n):
-                zstep[i] = 0.0
-            for k in range(q, n):
-                dk = d[k]
-                for i in range(n):
-                    zstep[i] += JT[k, i] * dk
-            for i in range(q - 1, -1, -1):
-                s = d[i]
-                for k in range(i + 1, q):
-                    s -= R[i, k] * r[k]
-                r[i] = s / R[i, i]
-            # ---- step 2(b): partial step (an active inequality's multiplier reaches 0), full step
-            t1 = np.inf
-            k_drop = -1
-            for k in range(q):
-                if int(active[k]) >= ne and r[k] > 0.0:
-                    tk = udual[k] / r[k]
-                    if tk < t1:
-                        t1, k_drop = tk, k
-            zn = 0.0
-            for i in range(n):
-                zn += zstep[i] * n_p[i]
-            viol = c_p
-            for i in range(n):
-                viol -= n_p[i] * z[i]
-            if viol <= 0.0 and p >= ne:  # satisfied meanwhile: nothing to add
-                break
-            if viol <= 0.0:  # an equality already met enters with a zero step
-                t2 = 0.0
-            elif zn > 1e-14 * norms[p] * norms[p]:
-                t2 = viol / zn
-            else:
-                t2 = np.inf  # n_p in the span of the active rows: a dual step, then a drop
-            t = min(t1, t2)
-            if t == np.inf:
-                return z, INFEASIBLE, it
-            if t2 == np.inf:  # dual step only, then drop
-                for k in range(q):
-                    udual[k] -= t * r[k]
-                u_p += t
-                is_active[int(active[k_drop])] = 0.0
-                q = _drop(JT, R, active, udual, q, k_drop, n)
+def _contact_elimination(A, b, nx, aug):  # pragma: no cover (compiled)
+    """``f = K [x; s] + f0`` from ``A z = b`` with ``z = [x (nx); f (ne); s]`` and the f block ``A_f``
+    square: Gaussian elimination with partial pivoting of ``[A_f | -A_x -A_s | b]`` in ``aug``
+    (ne, n + 1), then back substitution, leaving ``[K | f0]`` in its last ``n - ne + 1`` columns.
+    Returns False when a pivot is below ``1e-12`` times the largest entry of ``A_f`` (the block is
+    singular to working precision: the caller solves the general problem instead)."""
+    ne, n = A.shape
+    nr = n - ne
+    w = n + 1
+    big = 0.0
+    for i in range(ne):
+        for k in range(ne):
+            a = A[i, nx + k]
+            aug[i, k] = a
+            big = max(big, abs(a))
+        for r in range(nx):
+            aug[i, ne + r] = -A[i, r]
+        for r in range(nx, nr):
+            aug[i, ne + r] = -A[i, r + ne]
+        aug[i, n] = b[i]
+    if not big > 0.0:
+        return False
+    for k in range(ne):
+        p = k
+        for i in range(k + 1, ne):
+            if abs(aug[i, k]) > abs(aug[p, k]):
+                p = i
+        if not abs(aug[p, k]) > 1e-12 * big:
+            return False
+        if p != k:
+            for j in range(k, w):
+                aug[k, j], aug[p, j] = aug[p, j], aug[k, j]
+        inv = 1.0 / aug[k, k]
+        for i in range(k + 1, ne):
+            a = aug[i, k] * inv
+            if a == 0.0:
                 continue
-            for i in range(n):
-                z[i] += t * zstep[i]
-            for k in range(q):
-                udual[k] -= t * r[k]
-            u_p += t
-            if t == t2:  # full step: add p
-                _givens(JT, d, R, q, n)
-                for i in range(q + 1):
-                    R[i, q] = d[i]
-                active[q] = p
-                udual[q] = u_p
-                is_active[p] = 1.0
-                q += 1
-                break
-            is_active[int(active[k_drop])] = 0.0  # partial step: drop, then retry p
-            q = _drop(JT, R, active, udual, q, k_drop, n)
+            for j in range(k + 1, w):
+                aug[i, j] -= a * aug[k, j]
+    for k in range(ne - 1, -1, -1):
+        for i in range(k + 1, ne):
+            a = aug[k, i]
+            if a == 0.0:
+                continue
+            for j in range(ne, w):
+                aug[k, j] -= a * aug[i, j]
+        inv = 1.0 / aug[k, k]
+        for j in range(ne, w):
+            aug[k, j] *= inv
+    return True
+
+
+@njit(cache=True)
+def _zero_row(row, nr):  # pragma: no cover (compiled)
+    """Whether the reduced row ``row[:nr]`` is all zeros (a bound on a force that ``A z = b`` fixes)."""
+    for r in range(nr):  # noqa: SIM110 (compiled: no generator)
+        if row[r] != 0.0:
+            return False
+    return True
+
+
+@njit(cache=True)
+def solve_contact_qp_into(
+    H, g, A, b, C, lo, u, lb, ub, nx, tol, max_iter, work
+):  # pragma: no cover (compiled)
+    """:func:`solve_dense_qp_into` for a QP whose equalities fix a block of the variables: ``z = [x
+    (nx); f (ne); s]`` with ``A z = b``'s f block ``A_f`` (ne, ne) invertible (the CLF-QP's contact
+    rows, ``A_f = Jc M^-1 Jc^T`` on the holonomic manifold, positive definite). The equalities are
+    eliminated in closed form, ``f = K y + f0`` with ``y = [x; s]`` (:func:`_contact_elimination`),
+    and the dual method runs on the reduced strictly convex QP in ``y`` without equalities:
+    ``H_r = T^T H T``, ``g_r = T^T (g + H z0)`` (``z = T y + z0``), the rows ``C T`` (over the
+    nonzeros of ``C``'s f columns: the friction rows have two), the bounds on ``f`` as rows ``K y``
+    and those on ``x``, ``s`` as bounds. The same KKT point as the general method (the QP is the
+    same), from an ``n - ne`` variable factorization and no equality phase: 11 instead of 21
+    variables in DSP. Falls back to :func:`solve_dense_qp_into` when ``A_f`` is singular to working
+    precision. ``work``: at least ``max(contact_work_size, solve_work_size)`` floats. Returns (z,
+    status, iterations: the ``ne`` equalities plus the reduced problem's active-set changes)."""
+    n, ne, ni = H.shape[0], A.shape[0], C.shape[0]
+    nr = n - ne
+    o = 0
+    aug = work[o : o + ne * (n + 1)].reshape((ne, n + 1))
+    o += ne * (n + 1)
+    if not _contact_elimination(A, b, nx, aug):
+        return solve_dense_qp_into(H, g, A, b, C, lo, u, lb, ub, tol, max_iter, work)
+    w1 = nr + 1
+    G = work[o : o + n * w1].reshape((n, w1))  # [H T | g + H z0]
+    o += n * w1
+    Hx = work[o : o + nr * w1].reshape((nr, w1))  # [H_r | g_r] = T^T G
+    o += nr * w1
+    Hr = work[o : o + nr * nr].reshape((nr, nr))
+    o += nr * nr
+    gr = work[o : o + nr]
+    o += nr
+    y = work[o : o + nr]
+    o += nr
+    # G = [H T | g + H z0]: G[:, r] = H[:, j_r] + H[:, f] K[:, r], the last column g + H[:, f] f0
+    # (aug's rows [K | f0] are contiguous: each term one vector update of a row of G)
+    for i in range(n):
+        for r in range(nx):
+            G[i, r] = H[i, r]
+        for r in range(nx, nr):
+            G[i, r] = H[i, r + ne]
+        G[i, nr] = g[i]
+        for k in range(ne):
+            a = H[i, nx + k]
+            if a == 0.0:
+                continue
+            for r in range(w1):
+                G[i, r] += a * aug[k, ne + r]
+    # [H_r | g_r] = T^T G: the rows j_r of G plus K^T G[f], one row of G per term
+    for r in range(nx):
+        for q in range(w1):
+            Hx[r, q] = G[r, q]
+    for r in range(nx, nr):
+        for q in range(w1):
+            Hx[r, q] = G[r + ne, q]
+    for k in range(ne):
+        for r in range(nr):
+            a = aug[k, ne + r]
+            if a == 0.0:
+                continue
+            for q in range(w1):
+                Hx[r, q] += a * G[nx + k, q]
+    for r in range(nr):
+        for q in range(nr):
+            Hr[r, q] = Hx[r, q]
+        gr[r] = Hx[r, nr]
+    # the rows N y >= c: C's finite sides, then the bounds (f's as rows of K)
+    m = 0
+    for i in range(ni):
+        m += int(u[i] < INF_IN) + int(lo[i] > -INF_IN)
+    for j in range(n):
+        m += int(ub[j] < INF_IN) + int(lb[j] > -INF_IN)
+    N = work[o : o + m * nr].reshape((m, nr))
+    o += m * nr
+    c = work[o : o + m]
+    o += m
+    unit = work[o : o + m]
+    o += m
+    row = work[o : o + nr + 1]
+    o += nr + 1
+    kk = 0
+    for i in range(ni):
+        hi, low = u[i] < INF_IN, lo[i] > -INF_IN
+        if not (hi or low):
+            continue
+        for r in range(nx):
+            row[r] = C[i, r]
+        for r in range(nx, nr):
+            row[r] = C[i, r + ne]
+        row[nr] = 0.0
+        for k in range(ne):  # [C T | C z0]
+            a = C[i, nx + k]
+            if a == 0.0:
+                continue
+            for r in range(nr + 1):
+                row[r] += a * aug[k, ne + r]
+        sh = row[nr]
+        if _zero_row(row, nr):  # constant: met or infeasible as it stands
+            if (hi and sh > u[i] + tol) or (low and sh < lo[i] - tol):
+                return np.full(n, np.nan), INFEASIBLE, ne
+            continue
+        if hi:  # -C z >= -u
+            for r in range(nr):
+                N[kk, r] = -row[r]
+            c[kk] = sh - u[i]
+            unit[kk] = -1.0
+            kk += 1
+        if low:
+            for r in range(nr):
+                N[kk, r] = row[r]
+            c[kk] = lo[i] - sh
+            unit[kk] = -1.0
+            kk += 1
+    for j in range(n):
+        hi, low = ub[j] < INF_IN, lb[j] > -INF_IN
+        if not (hi or low):
+            continue
+        if nx <= j < nx + ne:  # a force: the row K[k] y + f0[k]
+            k = j - nx
+            for r in range(nr):
+                row[r] = aug[k, ne + r]
+            sh = aug[k, n]
+            uj = -1.0
+        else:
+            for r in range(nr):
+                row[r] = 0.0
+            uj = j if j < nx else j - ne
+            row[uj] = 1.0
+            sh = 0.0
+        if _zero_row(row, nr):
+            if (hi and sh > ub[j] + tol) or (low and sh < lb[j] - tol):
+                return np.full(n, np.nan), INFEASIBLE, ne
+            continue
+        if hi:
+            for r in range(nr):
+                N[kk, r] = -row[r]
+            c[kk] = sh - ub[j]
+            unit[kk] = uj
+            kk += 1
+        if low:
+            for r in range(nr):
+                N[kk, r] = row[r]
+            c[kk] = lb[j] - sh
+            unit[kk] = uj
+            kk += 1
+    status, it = dual_solve(Hr, gr, N[:kk], c[:kk], unit[:kk], 0, y, work[o:], tol, max_iter)
+    z = np.empty(n)
+    for r in range(nr):
+        z[r if r < nx else r + ne] = y[r]
+    for k in range(ne):
+        s = aug[k, n]
+        for r in range(nr):
+            s += aug[k, ne + r] * y[r]
+        z[nx + k] = s
+    return z, status, it + ne
 
 
 @njit(cache=True)
 def build_solve(
     qLD, dinv, structure, Y, XT, nu, Jc_rows, h, Jh, jdqd_h, lam, Jy, jdqd_y, yddd, Jc, jdqd_c, e,
     edot, eps, w_out, diag, slack_linear, P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, l0, u,
-    lo, lb, ub, work, tol, max_iter,
+    lo, lb, ub, work, tol, max_iter, eliminate,
 ):  # fmt: skip  # pragma: no cover (compiled)
     """The tick's whole QP in one compiled call (:func:`hlip.wbc.qp.build_and_solve`): the stacked
     right-hand sides ``XT = [B | Jc^T | -h | Jh^T]`` (nv, nr + nh) (``B^T`` from ``Y[:nu]``),
     ``XT <- M^-1 XT`` with MuJoCo's sparse factor of M (``qLD``, ``dinv`` = ``qLDiagInv``, its
     ``structure``: :func:`hlip.wbc.kernels.ldl_solve_t`, all columns in one pass),
     :func:`hlip.wbc.kernels.schur_assemble` into the problem's arrays, the CLF row's bound
-    ``u[-1]`` and :func:`solve_dense_qp_into`: the arithmetic of ``build_qp`` + :meth:`solve` in the
+    ``u[-1]`` and :func:`solve_dense_qp_into` (``eliminate`` true: :func:`solve_contact_qp_into`, the
+    contact equalities solved out first): the arithmetic of ``build_qp`` + :meth:`solve` in the
     same order. ``work``: the float work array of both (:func:`hlip.wbc.kernels.work_size`: nothing
     is allocated but the answer ``z``). Returns (u_clf, V, z, status, iterations, whether z is
     finite)."""
@@ -448,7 +340,10 @@ def build_solve(
     u[u.shape[0] - 1] = u_clf
     ny, k = Jy.shape[0], nr + nh
     kb = (nh + ny + nc) * k + nh * nh + ny * nr + 3 * ny  # kernels.build_work_size
-    z, status, it = solve_dense_qp_into(H, g, A, b, C, lo, u, lb, ub, tol, max_iter, work[kb:])
+    if eliminate:  # the contact equalities solved out first (wbc.solver.eliminate_contacts)
+        z, status, it = solve_contact_qp_into(H, g, A, b, C, lo, u, lb, ub, nu, tol, max_iter, work[kb:])
+    else:
+        z, status, it = solve_dense_qp_into(H, g, A, b, C, lo, u, lb, ub, tol, max_iter, work[kb:])
     finite = True
     for i in range(z.shape[0]):
         if not math.isfinite(z[i]):
@@ -463,15 +358,22 @@ class DualActiveSetSolver:
         eps_abs: Violation tolerance of a constraint row, ``(N_i z - c_i) / |N_i|`` (the units of
             the row's variables: N m, N or m/s^2); the answer itself is exact for its active set.
         max_iter: Limit on active-set changes per solve.
+        eliminate_contacts: Solve the contact equalities out in closed form first
+            (:func:`solve_contact_qp_into`, the dual method on the reduced 11-variable QP) instead
+            of the general method's QR steps (:func:`solve_dense_qp_into`). The same QP and answer
+            (to rounding); the DSP / standing solve ~2x faster. Off by default
+            (``wbc.solver.eliminate_contacts``; docs/cassie.md *Performance*, eleventh round: its
+            rounding flips the uneven-ground touchdown acceptance walk, a noise-sensitive outcome).
     """
 
     name = "active-set"
     # the compiled build + solve (hlip.wbc.qp.build_and_solve; solvers.base.FusedQPSolver)
     fused_kernel = staticmethod(build_solve)
 
-    def __init__(self, eps_abs: float = 1e-9, max_iter: int = 200) -> None:
+    def __init__(self, eps_abs: float = 1e-9, max_iter: int = 200, eliminate_contacts: bool = False) -> None:
         self.tol = float(eps_abs)
         self.max_iter = int(max_iter)
+        self.eliminate_contacts = bool(eliminate_contacts)
 
     @staticmethod
     def status_text(status: int) -> str:
@@ -479,11 +381,18 @@ class DualActiveSetSolver:
         return _STATUS[int(status)]
 
     def solve(self, p: QPProblem, fallback_tau_nm: NDArray[np.float64] | None = None) -> QPResult:
-        """Solve ``p``; on failure return ``fallback_tau_nm`` (zeros when None) with ``ok=False``."""
+        """Solve ``p`` (with ``eliminate_contacts``, its contact rows eliminated,
+        :func:`solve_contact_qp`, as the compiled :func:`build_solve` then does); on failure return
+        ``fallback_tau_nm`` (zeros when None) with ``ok=False``."""
         t0 = time.perf_counter()
-        z, status, iters = solve_dense_qp(
-            p.H, p.g, p.A, p.b, p.C, p.lo, p.u, p.lb, p.ub, self.tol, self.max_iter
-        )
+        if self.eliminate_contacts and p.nc > 0 and p.A.shape[0] == p.nc:  # the contact rows fix the forces
+            z, status, iters = solve_contact_qp(
+                p.H, p.g, p.A, p.b, p.C, p.lo, p.u, p.lb, p.ub, p.nu, self.tol, self.max_iter
+            )
+        else:
+            z, status, iters = solve_dense_qp(
+                p.H, p.g, p.A, p.b, p.C, p.lo, p.u, p.lb, p.ub, self.tol, self.max_iter
+            )
         return make_result(
             p,
             z,
