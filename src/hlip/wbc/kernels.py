@@ -20,6 +20,7 @@ numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
 __all__ = [
     "build_work_size",
     "cached_on_disk",
+    "cholesky_solve",
     "clf_rows",
     "clf_rows_into",
     "contact_work_size",
@@ -79,7 +80,7 @@ def cached_on_disk() -> bool | None:
     numba and CPU (None when it cannot tell; :func:`hlip.numba_cache.cached_on_disk`)."""
     kernels = (
         ldl_solve_t,
-        _cholesky_solve,
+        cholesky_solve,
         _project_rows,
         schur_maps,
         clf_rows,
@@ -130,11 +131,12 @@ def ldl_solve_t(qLD, dinv, structure, XT):  # pragma: no cover (compiled)
 
 
 @njit(cache=True)
-def _cholesky_solve(S, lam, nh, nr):  # pragma: no cover (compiled)
+def cholesky_solve(S, lam, nh, nr):  # pragma: no cover (compiled)
     """``S = L L^T`` in place (the lower triangle of the symmetric positive definite ``S``, nh x nh),
     then ``L L^T lam = lam`` in place for all ``nr`` columns at once (forward then backward
     substitution by row operations: the inner loops run along ``lam``'s contiguous rows). The
-    Schur system of :func:`schur_maps` and :func:`schur_assemble`."""
+    Schur system of :func:`schur_maps` and :func:`schur_assemble`, and the closed chain's damped
+    least-squares operator (:func:`hlip.robots.cassie.chain_kernels.dls_operator_into`)."""
     for j in range(nh):
         s = S[j, j]
         for q in range(j):
@@ -193,7 +195,7 @@ def schur_maps(X, Jh, jdqd_h, nr, qdd, lam, work):
     for i in range(nh):
         for c in range(nr):
             lam[i, c] = rhs[i, c]
-    _cholesky_solve(S, lam, nh, nr)
+    cholesky_solve(S, lam, nh, nr)
     for j in range(nv):
         for c in range(nr):
             qdd[j, c] = X[c, j]
@@ -425,7 +427,7 @@ def schur_assemble(
     _sparse_rows_times(Jh, XT, KH)
     _sparse_rows_times(Jy, XT, KY)
     _sparse_rows_times(Jc, XT, KC)
-    # S = Jh M^-1 Jh^T (factored by _cholesky_solve)
+    # S = Jh M^-1 Jh^T (factored by cholesky_solve)
     for i in range(nh):
         for j in range(nh):
             S[i, j] = KH[i, nr + j]
@@ -434,7 +436,7 @@ def schur_assemble(
         for c in range(nr):
             lam[i, c] = -KH[i, c]
         lam[i, nr - 1] -= jdqd_h[i]
-    _cholesky_solve(S, lam, nh, nr)
+    cholesky_solve(S, lam, nh, nr)
     # the output and contact rows: G X_R^T + (G X_h^T) lam, their offsets out of the last column
     _project_rows(KY, lam, Ay)
     for i in range(ny):

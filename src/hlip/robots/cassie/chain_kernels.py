@@ -15,6 +15,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from hlip import numba_cache
+from hlip.wbc.kernels import cholesky_solve
 
 numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
 
@@ -107,7 +108,7 @@ def dls_operator_into(
 ) -> None:
     """:func:`dls_operator` into ``out`` (n_x, rows) with the workspace ``a`` (n_x, n_x): no
     allocation (the estimator's fused tick). ``y`` (n_x,) is no longer used (the substitutions
-    run in ``out``; kept for the callers' signature)."""
+    run in ``out``; kept because the fused estimator tick's argument table has its slot)."""
     m = jac_loop.shape[0]
     # a = Jx^T Jx + mu I (lower triangle), each entry summed over the rows in order; the loops run
     # row by row (the same sums as entry by entry, so the same bits) for the pipelines' sake
@@ -121,35 +122,12 @@ def dls_operator_into(
                 a[i, j] += ji * jac_loop[r, j]
     for i in range(n_x):
         a[i, i] += damping
-    # a = L L^T in place (lower triangle; the upper one is never read)
-    for j in range(n_x):
-        s = a[j, j]
-        for k in range(j):
-            s -= a[j, k] * a[j, k]
-        a[j, j] = np.sqrt(s)
-        for i in range(j + 1, n_x):
-            s = a[i, j]
-            for k in range(j):
-                s -= a[i, k] * a[j, k]
-            a[i, j] = s / a[j, j]
-    # L Y = Jx^T, then L^T X = Y, for all m columns at once (row i of ``out`` holds Y's, then X's,
-    # row i): per column the substitutions' operations in the same order as one column at a time
+    # a = L L^T in place (lower triangle; the upper one is never read), then L L^T X = Jx^T for all
+    # m columns at once, in ``out`` (the Schur system's factor and substitutions, one arithmetic)
     for i in range(n_x):
         for c in range(m):
             out[i, c] = jac_loop[c, i]
-        for k in range(i):
-            aik = a[i, k]
-            for c in range(m):
-                out[i, c] -= aik * out[k, c]
-        for c in range(m):
-            out[i, c] = out[i, c] / a[i, i]
-    for i in range(n_x - 1, -1, -1):
-        for k in range(i + 1, n_x):
-            aki = a[k, i]
-            for c in range(m):
-                out[i, c] -= aki * out[k, c]
-        for c in range(m):
-            out[i, c] = out[i, c] / a[i, i]
+    cholesky_solve(a, out, n_x, m)
 
 
 @njit(cache=True)
