@@ -88,9 +88,9 @@ def test_float_averages_are_numpys():
             from collections import deque
 
             win = deque(ws)
-            assert sp._average(win, sp._median) == _bits(np.median(np.array(ws), axis=0))
+            assert sp._average(win, sp.median_floats) == _bits(np.median(np.array(ws), axis=0))
             assert sp._average(win, sp._mean) == _bits(np.mean(np.array(ws), axis=0))
-    assert np.isnan(sp._median([0.3, float("nan"), 0.1]))
+    assert np.isnan(sp.median_floats([0.3, float("nan"), 0.1]))
 
 
 def _touchdowns(pls: list[StepPlanner], rng: np.random.Generator, k: int) -> None:

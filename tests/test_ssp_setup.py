@@ -117,13 +117,16 @@ def test_hlip_state_and_step_law_on_a_walk_are_the_python_ones(estimate: str) ->
 
 
 def test_median_of_the_drift_windows_is_numpys() -> None:
-    from hlip.robots.cassie.controller import _median2
+    """The drift windows' per-column median (controller._late_drift_close: the planner's
+    median_floats per column) is numpy's ``np.median(rows, axis=0)``."""
+    from hlip.planner.step_planner import median_floats
 
     rng = np.random.default_rng(3)
     for n in (1, 2, 3, 4, 5, 7):
         for _ in range(200):
             rows = rng.normal(0.0, 0.3, (n, 2)).tolist()
-            assert _median2(rows) == np.median(np.asarray(rows), axis=0).tolist()
+            got = [median_floats([r[k] for r in rows]) for k in (0, 1)]
+            assert got == np.median(np.asarray(rows), axis=0).tolist()
 
 
 def test_entry_point_is_the_dispatchers_function() -> None:

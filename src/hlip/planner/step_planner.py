@@ -39,7 +39,7 @@ from hlip.planner.gait_params import GaitParams
 from hlip.planner.step_law import N_PAR, step_law
 from hlip.stepping import P1Stepping, P2Stepping, SteppingController
 
-__all__ = ["StepPlanner"]
+__all__ = ["StepPlanner", "median_floats"]
 
 # the GaitParams options StepPlanner checks, with their choices from the fields' Literal types
 _CHOICES: dict[str, tuple[str, ...]] = {
@@ -79,7 +79,7 @@ def _plane_controller(
     raise InvalidParameter("orbit", kind, "'p1' or 'p2'")
 
 
-def _median(values: list[float]) -> float:
+def median_floats(values: list[float]) -> float:
     """``float(np.median(values))`` on floats (``values`` is sorted in place): the middle value, or
     the mean of the middle two (their sum halved, as numpy's mean of two); NaN if any is NaN."""
     n = len(values)
@@ -253,7 +253,7 @@ class StepPlanner:
             self._t_ssp[stance].append(float(ssp_duration_s))
             d = self._t_ssp[stance]
             if (self.realised_horizon or self.plane_realised(0)) and len(d) == d.maxlen:
-                self._t_end[stance] = min(_median(list(d)), self.params.t_ssp)
+                self._t_end[stance] = min(median_floats(list(d)), self.params.t_ssp)
         self._corrections()
         self._refresh_law_table()
 
@@ -436,10 +436,10 @@ class StepPlanner:
         (tests/test_compensation_fast.py), without what the two stances share done twice (the
         window averages, the period-2 solve of each plane) and with what changes only with the
         horizons or the orbits kept (the horizon maps, the period-2 matrix, the orbit's residuals);
-        the averages on floats (:func:`_median`, :func:`_mean`: numpy's values). The touchdown
+        the averages on floats (:func:`median_floats`, :func:`_mean`: numpy's values). The touchdown
         tick's cost (docs/cassie.md, *Performance*, seventh round)."""
         mode = self.gp.model_error
-        avg = _median if self.gp.model_error_average == "median" else _mean
+        avg = median_floats if self.gp.model_error_average == "median" else _mean
         left, right = Stance.LEFT, Stance.RIGHT
         estimated = mode != "off" and len(self._w[left]) >= 2 and len(self._w[right]) >= 2
         if not estimated and not self.foot_pivot:

@@ -43,6 +43,7 @@ from hlip.planner import (
     swing_height_target,
     swing_length_target,
 )
+from hlip.planner.step_planner import median_floats
 from hlip.robots.cassie import kernels, ssp_setup, tick_kernels
 from hlip.robots.cassie import spec as cst
 from hlip.robots.cassie.command import (
@@ -152,17 +153,6 @@ _perf_counter = time.perf_counter
 _SSP, _STAND, _LEFT = Domain.SSP, Domain.STAND, Stance.LEFT
 _new = object.__new__  # (result objects built without their dataclass __init__, see step)
 _set_dict = object.__setattr__  # (..., their __dict__ set at once: _set_dict(r, "__dict__", d))
-
-
-def _median2(rows: Sequence[Sequence[float]]) -> list[float]:
-    """Per column of ``rows`` (k, 2) the median: ``np.median(rows, axis=0)``'s floats (the middle
-    value, or the mean of the two middle ones, ``(a + b) / 2``) without its array machinery."""
-    out = []
-    for j in (0, 1):
-        col = sorted(r[j] for r in rows)
-        n = len(col)
-        out.append(col[n // 2] if n % 2 else (col[n // 2 - 1] + col[n // 2]) / 2)
-    return out
 
 
 def _side(stance: Stance) -> cst.Side:
@@ -888,7 +878,7 @@ class CassieController:
                 hist.append([(b[k] - a[k]) / (b[0] - a[0]) for k in (1, 2)])
                 if len(hist) == hist.maxlen:  # the median of the last late_drift_history (default 3)
                     r = ssp_setup.DR_RATE + 2 * st
-                    d[r : r + 2] = _median2(hist)
+                    d[r : r + 2] = [median_floats([h[k] for h in hist]) for k in (0, 1)]
         d[f] = d[la] = 0.0
 
     def _ssp_targets(self, s: KinematicState, t: float):
