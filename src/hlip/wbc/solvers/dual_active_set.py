@@ -140,6 +140,34 @@ def _contact_elimination(A, b, nx, aug):  # pragma: no cover (compiled)
 
 
 @njit(cache=True)
+def _two_sided_rows(
+    N, c, unit, kk, row, nr, sh, hi, upper, low, lower, uj, tol
+):  # pragma: no cover (compiled)
+    """The reduced QP's rows of one two-sided constraint ``lower <= row . y + sh <= upper`` (the sides
+    ``hi`` / ``low`` that are finite) from row ``kk`` of ``N``, ``c``, ``unit`` (``uj``: its bound's
+    variable, -1 for a general row): ``-row . y >= sh - upper``, then ``row . y >= lower - sh``.
+    A zero ``row`` (a bound on a force that ``A z = b`` fixes) adds none, met or infeasible as it
+    stands. Returns the next free row, -1 when infeasible."""
+    if _zero_row(row, nr):
+        if (hi and sh > upper + tol) or (low and sh < lower - tol):
+            return -1
+        return kk
+    if hi:
+        for r in range(nr):
+            N[kk, r] = -row[r]
+        c[kk] = sh - upper
+        unit[kk] = uj
+        kk += 1
+    if low:
+        for r in range(nr):
+            N[kk, r] = row[r]
+        c[kk] = lower - sh
+        unit[kk] = uj
+        kk += 1
+    return kk
+
+
+@njit(cache=True)
 def _zero_row(row, nr):  # pragma: no cover (compiled)
     """Whether the reduced row ``row[:nr]`` is all zeros (a bound on a force that ``A z = b`` fixes)."""
     for r in range(nr):  # noqa: SIM110 (compiled: no generator)
@@ -244,23 +272,9 @@ def solve_contact_qp_into(
                 continue
             for r in range(nr + 1):
                 row[r] += a * aug[k, ne + r]
-        sh = row[nr]
-        if _zero_row(row, nr):  # constant: met or infeasible as it stands
-            if (hi and sh > u[i] + tol) or (low and sh < lo[i] - tol):
-                return np.full(n, np.nan), INFEASIBLE, ne
-            continue
-        if hi:  # -C z >= -u
-            for r in range(nr):
-                N[kk, r] = -row[r]
-            c[kk] = sh - u[i]
-            unit[kk] = -1.0
-            kk += 1
-        if low:
-            for r in range(nr):
-                N[kk, r] = row[r]
-            c[kk] = lo[i] - sh
-            unit[kk] = -1.0
-            kk += 1
+        kk = _two_sided_rows(N, c, unit, kk, row, nr, row[nr], hi, u[i], low, lo[i], -1.0, tol)
+        if kk < 0:
+            return np.full(n, np.nan), INFEASIBLE, ne
     for j in range(n):
         hi, low = ub[j] < INF_IN, lb[j] > -INF_IN
         if not (hi or low):
@@ -277,22 +291,9 @@ def solve_contact_qp_into(
             uj = j if j < nx else j - ne
             row[uj] = 1.0
             sh = 0.0
-        if _zero_row(row, nr):
-            if (hi and sh > ub[j] + tol) or (low and sh < lb[j] - tol):
-                return np.full(n, np.nan), INFEASIBLE, ne
-            continue
-        if hi:
-            for r in range(nr):
-                N[kk, r] = -row[r]
-            c[kk] = sh - ub[j]
-            unit[kk] = uj
-            kk += 1
-        if low:
-            for r in range(nr):
-                N[kk, r] = row[r]
-            c[kk] = lb[j] - sh
-            unit[kk] = uj
-            kk += 1
+        kk = _two_sided_rows(N, c, unit, kk, row, nr, sh, hi, ub[j], low, lb[j], float(uj), tol)
+        if kk < 0:
+            return np.full(n, np.nan), INFEASIBLE, ne
     status, it = dual_solve(Hr, gr, N[:kk], c[:kk], unit[:kk], 0, y, work[o:], tol, max_iter)
     z = np.empty(n)
     for r in range(nr):
