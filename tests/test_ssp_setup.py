@@ -139,10 +139,71 @@ def test_entry_point_is_the_dispatchers_function() -> None:
 
     ctl = CassieController(load_model(), controller_config(WalkConfig()))
     assert ctl._leg_compiled  # (the walk's aSLIP leg: the answers below are not zeros)
-    f = entry_point(ssp_scalars, ctl._ssp_tab, 0.0, 0.0, 0.0, False, False, 0)
+    f = entry_point(ssp_scalars, ctl._ssp_tab, 0.0, 0.0, 0.0, False, False, 0, ints=(6,))
     assert f is not ssp_scalars and ctl._ssp_scalars is not ssp_scalars
     rng = np.random.default_rng(5)
     for t, start, t_meas in rng.uniform(0.0, 0.5, (200, 3)).tolist():
         got = f(ctl._ssp_tab, t, start, t_meas, False, True, 1)
         assert got == ssp_scalars(ctl._ssp_tab, t, start, t_meas, False, True, 1)
         assert got[0] > 0.5  # a leg length [m]
+
+
+def test_compiled_entry_refuses_an_integer_where_a_float_goes() -> None:
+    """``ssp_setup.compiled_entry`` after a call: the signature's compiled function when the
+    integer scalars sit only at the declared positions; the dispatcher when a float argument came
+    as an int (its entry would truncate later floats: 2.75 read as 2) or for a plain callable."""
+    from numba import njit
+
+    from hlip.robots.cassie.ssp_setup import compiled_entry
+
+    @njit
+    def scaled(x: np.ndarray, k: int, a: float) -> float:  # pragma: no cover (compiled)
+        return float(x[0]) * k + a
+
+    x = np.ones(1)
+    scaled(x, 2, 0.5)
+    f = compiled_entry(scaled, x, 2, 0.5, ints=(1,))
+    assert f is not scaled and f(x, 2, 2.75) == 4.75
+    scaled(x, 2, 1)  # an int where the float goes: another signature
+    assert compiled_entry(scaled, x, 2, 1, ints=(1,)) is scaled
+    assert scaled(x, 2, 2.75) == 4.75
+
+    def plain(*a: object) -> None:
+        return None
+
+    assert compiled_entry(plain, x, 2, 0.5, ints=(1,)) is plain
+
+
+def test_controller_ticks_through_the_compiled_entries() -> None:
+    """After SSP and DSP ticks, the controller calls the fused tick kernels' compiled functions of
+    their signatures (``_ssp_entry`` / ``_dsp_entry``, resolved from ``tick_kernels``' current
+    attributes, the integer arguments at ``SSP_INT_ARGS`` / ``DSP_INT_ARGS``), not the
+    dispatchers; a wrapper put in the module's place (a benchmark's timer) is what gets called."""
+    from hlip.robots.cassie import load_model, tick_kernels
+    from hlip.robots.cassie.controller import CassieController
+    from hlip.sim.backend import MujocoBackend
+    from hlip.sim.estimators import TruthEstimator
+    from hlip.sim.loop import LoopHooks, run_loop
+    from hlip.sim.walk import WalkConfig, controller_config
+
+    model = load_model()
+    ctl = CassieController(model, controller_config(WalkConfig(velocity=(0.5, 0.0), command_time=0.5)))
+    seen: dict[str, int] = {"dsp": 0}
+    real = tick_kernels.dsp_tick
+
+    def counted(*a: object) -> object:
+        seen["dsp"] += 1
+        return real(*a)
+
+    hooks = LoopHooks(lambda *a: None, lambda i, o: False)
+    run_loop(MujocoBackend(model), TruthEstimator(), ctl, 3000, hooks)
+    for entry, kernel in ((ctl._ssp_entry, tick_kernels.ssp_tick), (ctl._dsp_entry, real)):
+        assert entry[0] is kernel and entry[1] is not kernel and callable(entry[1])
+    tick_kernels.dsp_tick = counted
+    try:
+        ctl2 = CassieController(model, controller_config(WalkConfig()))
+        run_loop(MujocoBackend(model), TruthEstimator(), ctl2, 20, hooks)
+    finally:
+        tick_kernels.dsp_tick = real
+    assert seen["dsp"] == 20  # (standing ticks: the wrapper, every one)
+    assert ctl2._dsp_entry[0] is counted and ctl2._dsp_entry[1] is counted

@@ -367,13 +367,18 @@ class CassieController:
         # the call without numba's dispatch: its arguments are this table and Python scalars, always
         # of the same types (ssp_setup.entry_point; a sample call that evaluates the leg alone)
         self._ssp_scalars = ssp_setup.entry_point(
-            ssp_setup.ssp_scalars, self._ssp_tab, 0.0, 0.0, 0.0, False, False, 0
+            ssp_setup.ssp_scalars, self._ssp_tab, 0.0, 0.0, 0.0, False, False, 0, ints=(6,)
         )
         self._td_obs: Observation | None = None  # this tick's observation and state (step)
         self._td_state: KinematicState | None = None
         self._fused_key: tuple[Domain, Stance | None] | None = None  # the last fused set and its key
         self._fused_last: tuple[Any, ...] = ()
         self._fused_res: tuple[dict[str, Any], slice] = ({}, slice(0))
+        # the fused tick kernels' compiled functions for the argument types of their first call
+        # (ssp_setup.compiled_entry: ~0.4-0.8 us of numba's dispatch a tick), each with the module
+        # attribute it was resolved from (a benchmark's wrapper put there is called as it is)
+        self._ssp_entry: tuple[Any, Any] = (None, None)
+        self._dsp_entry: tuple[Any, Any] = (None, None)
         self._last_inputs: QPInputs | None = None
         self.last_problem: QPProblem | None = None
 
@@ -660,14 +665,35 @@ class CassieController:
         if ssp:
             ts, prof, Lp, Lpd, Lpdd, level, lam2 = self._ssp_setup(s, t)
             yd = self._ssp_buf[0]
-            _, V, z, status, iters, finite = tick_kernels.ssp_tick(
-                tab, feet, 0 if phases.stance is Stance.LEFT else 1, ts, self.swing_start_m,
-                self.swing_z0, prof, Lp, Lpd, Lpdd, self._plan_ts, level, lam2, *scalars,
+            kernel: Any = tick_kernels.ssp_tick
+            of, call = self._ssp_entry
+            if of is not kernel:
+                call = kernel
+            side = 0 if phases.stance is Stance.LEFT else 1
+            _, V, z, status, iters, finite = call(
+                tab, feet, side, ts, self.swing_start_m, self.swing_z0, prof, Lp, Lpd, Lpdd,
+                self._plan_ts, level, lam2, *scalars,
             )  # fmt: skip
+            if of is not kernel:  # (the first call: its signature's function for the next ones)
+                self._ssp_entry = (kernel, ssp_setup.compiled_entry(
+                    kernel, tab, feet, side, ts, self.swing_start_m, self.swing_z0, prof, Lp, Lpd,
+                    Lpdd, self._plan_ts, level, lam2, *scalars, ints=tick_kernels.SSP_INT_ARGS,
+                ))  # fmt: skip
         else:
             args = self._dsp_setup(s, t, None)
             yd = self._dsp_buf[0]
-            _, V, z, status, iters, finite = tick_kernels.dsp_tick(tab, feet, *args[:6], *args[7:], *scalars)
+            kernel = tick_kernels.dsp_tick
+            of, call = self._dsp_entry
+            if of is not kernel:
+                call = kernel
+            _, V, z, status, iters, finite = call(tab, feet, *args[:6], *args[7:], *scalars)
+            if of is not kernel:
+                self._dsp_entry = (
+                    kernel,
+                    ssp_setup.compiled_entry(
+                        kernel, tab, feet, *args[:6], *args[7:], *scalars, ints=tick_kernels.DSP_INT_ARGS
+                    ),
+                )
         t2 = _perf_counter()
         self._yd = yd
         self._last_inputs = inp

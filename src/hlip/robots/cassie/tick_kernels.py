@@ -45,7 +45,9 @@ from hlip.wbc.solvers.dual_active_set import build_solve
 numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
 
 __all__ = [
+    "DSP_INT_ARGS",
     "DSP_SLOTS",
+    "SSP_INT_ARGS",
     "SSP_SLOTS",
     "array_table",  # (re-exported from kernels: the controller builds its tables with it)
     "cached_on_disk",
@@ -67,6 +69,12 @@ DSP_SLOTS = (
     "P", "J", "jdqd", "R", "qvel", "pelvis_xy", "y", "jac", "jdqd_y", "p_com", "trail", "lead",
     "yd", "ydd", "yddd", "e", "edot", "V", "p_ankle", *_ROWS_QP,
 )  # fmt: skip
+# the positions of :func:`ssp_tick`'s / :func:`dsp_tick`'s integer arguments (stance, nu, max_iter;
+# i_trail, nu, max_iter): a compiled entry whose signature has an integer anywhere else (a float
+# argument given as an int on the first call) would truncate later floats, and is not taken
+# (hlip.robots.cassie.ssp_setup.compiled_entry)
+SSP_INT_ARGS = (2, 14, 22)
+DSP_INT_ARGS = (13, 16, 24)
 
 
 def cached_on_disk() -> bool | None:
