@@ -103,6 +103,17 @@ def main(argv: list[str] | None = None) -> int:
         for name in ("desired_steps", "desired_steps_into", "desired_step_rates", "record_touchdown"):
             if hasattr(pl, name):
                 setattr(pl, name, _wrap(getattr(pl, name), acc, "planner." + name))
+        # trees whose SSP scalars are one compiled call (ssp_setup.ssp_scalars) evaluate the step
+        # law inside it: its plan_due argument says which ticks do
+        due = [0]
+        if hasattr(ctl, "_ssp_scalars"):
+            scalars0 = ctl._ssp_scalars
+
+            def _scalars(tab, ts, start, last, plan_due, rate_zero, side):  # type: ignore[no-untyped-def]
+                due[0] += bool(plan_due)
+                return scalars0(tab, ts, start, last, plan_due, rate_zero, side)
+
+            ctl._ssp_scalars = _scalars
         step = _wrap(ctl.step, acc, "tick")
         law = acc[
             "planner.desired_steps_into" if "planner.desired_steps_into" in acc else "planner.desired_steps"
@@ -113,17 +124,18 @@ def main(argv: list[str] | None = None) -> int:
         classes: list[tuple[int, str]] = []
         n = round(a.duration / model.opt.timestep)
         for _ in range(n):
-            n_law, n_ssp, t0 = law[1], ssp[1], acc["tick"][0]
+            n_law, n_due, n_ssp, t0 = law[1], due[0], ssp[1], acc["tick"][0]
             domain, stance = ctl.domain, ctl.stance
             cmd, info = step(obs)
             obs = backend.step(cmd.torques_nm)
             dt = acc["tick"][0] - t0
+            with_law = law[1] > n_law or due[0] > n_due
             if ssp[1] > n_ssp:
-                per_tick["with" if law[1] > n_law else "without"].append(dt)
+                per_tick["with" if with_law else "without"].append(dt)
             if info.domain != domain or (info.domain.name == "SSP" and ctl.stance != stance):
                 kind = "switch"  # a touchdown or a lift-off (or the first step)
             elif info.domain.name == "SSP":
-                kind = "SSP, step law" if law[1] > n_law else "SSP"
+                kind = "SSP, step law" if with_law else "SSP"
             else:
                 kind = info.domain.name
             classes.append((dt, kind))
