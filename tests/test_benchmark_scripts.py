@@ -50,3 +50,15 @@ def test_bench_tick_python_classes() -> None:
     assert n_with > 0 and n_without > 0
     assert 0.2 <= n_with / (n_with + n_without) <= 0.3  # (decimation 4: a quarter of the SSP ticks)
     assert re.search(r"^\s+switch\s+\d+ /", out, re.M)
+
+
+def test_bench_noise_floor_units() -> None:
+    """``bench_noise_floor.py --json`` (2000 calls): each fixed unit calibrated near its target
+    duration (within a factor 2: the calibration's own timing is noisy) and its percentiles
+    ordered."""
+    d = json.loads(_run("bench_noise_floor.py", "--ticks", "2000", "--work-us", "10", "30", "--json"))
+    assert d["ticks"] == 2000 and [u["target_us"] for u in d["units"]] == [10.0, 30.0]
+    for u in d["units"]:
+        assert 0.5 * u["target_us"] <= u["median_us"] <= 2.0 * u["target_us"]
+        assert u["median_us"] <= u["p90_us"] <= u["p99_us"]
+        assert u["p99_over_median"] == u["p99_us"] / u["median_us"]
