@@ -10,6 +10,10 @@ from hlip.orbits import Stance
 from hlip.planner import GaitParams, StepPlanner
 
 
+class _PythonPath(StepPlanner):
+    compiled_touchdown = False  # the touchdown path in Python
+
+
 def _walk(
     mode: str,
     w: dict[Stance, np.ndarray],
@@ -87,7 +91,8 @@ def test_median_ignores_a_single_outlier() -> None:
             X[3] = 0.5
         stance = stance.other
     median = np.concatenate([planner.correction(Stance.LEFT), planner.correction(Stance.RIGHT)])
-    mean_planner = StepPlanner(GaitParams(model_error_average="mean"), "p1", "p2", (0.0, 0.0))
+    # (the windows given to a planner on the Python path, whose _correction reads its deques)
+    mean_planner = _PythonPath(GaitParams(model_error_average="mean"), "p1", "p2", (0.0, 0.0))
     mean_planner._w = planner._w
     mean_planner._d = planner._d
     assert np.allclose(median, 0.0)

@@ -29,7 +29,19 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
-__all__ = ["c_address", "call_p2", "call_p2ip", "call_p3", "call_p3i", "call_p4", "call_p4i", "call_p5i"]
+__all__ = [
+    "c_address",
+    "call_d_p5",
+    "call_p2",
+    "call_p2ip",
+    "call_p3",
+    "call_p3i",
+    "call_p4",
+    "call_p4i",
+    "call_p5i",
+    "call_p8",
+    "call_p11",
+]
 
 
 def c_address(library: str, name: str) -> int:
@@ -38,14 +50,16 @@ def c_address(library: str, name: str) -> int:
     return int(ctypes.cast(getattr(ctypes.CDLL(library), name), ctypes.c_void_p).value or 0)
 
 
-def _void_call(kinds: str) -> Any:
-    """The codegen of ``void f(...)`` called through the address in ``args[0]``, its arguments after
-    it in the order of ``kinds``: ``"p"`` a pointer (passed as a 64-bit integer, a narrower integer
-    zero-extended), ``"i"`` a C ``int`` (truncated to 32 bits)."""
+def _void_call(kinds: str, returns_double: bool = False) -> Any:
+    """The codegen of ``void f(...)`` (``double f(...)`` with ``returns_double``) called through the
+    address in ``args[0]``, its arguments after it in the order of ``kinds``: ``"p"`` a pointer
+    (passed as a 64-bit integer, a narrower integer zero-extended), ``"i"`` a C ``int`` (truncated
+    to 32 bits)."""
 
     def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
         i64, i32 = ir.IntType(64), ir.IntType(32)
-        fnty = ir.FunctionType(ir.VoidType(), [i64 if k == "p" else i32 for k in kinds])
+        ret = ir.DoubleType() if returns_double else ir.VoidType()
+        fnty = ir.FunctionType(ret, [i64 if k == "p" else i32 for k in kinds])
         fptr = builder.inttoptr(args[0], fnty.as_pointer())
         vals = []
         for k, a in zip(kinds, args[1:], strict=True):
@@ -53,8 +67,8 @@ def _void_call(kinds: str) -> Any:
                 vals.append(builder.zext(a, i64) if a.type.width < 64 else a)
             else:
                 vals.append(builder.trunc(a, i32) if a.type.width > 32 else a)
-        builder.call(fptr, vals)
-        return context.get_dummy_value()
+        value = builder.call(fptr, vals)
+        return value if returns_double else context.get_dummy_value()
 
     return codegen
 
@@ -100,6 +114,24 @@ def _p5i(typingctx: Any, fn: Any, a: Any, b: Any, c: Any, d: Any, e: Any, i: Any
     return types.void(fn, a, b, c, d, e, i), _void_call("pppppi")
 
 
+def _p8(typingctx: Any, fn: Any, a: Any, b: Any, c: Any, d: Any, e: Any, f: Any, g: Any, h: Any) -> Any:
+    _check(fn, a, b, c, d, e, f, g, h)
+    return types.void(fn, a, b, c, d, e, f, g, h), _void_call("p" * 8)
+
+
+def _p11(
+    typingctx: Any, fn: Any, a: Any, b: Any, c: Any, d: Any, e: Any, f: Any, g: Any, h: Any, i: Any, j: Any,
+    k: Any,
+) -> Any:  # fmt: skip
+    _check(fn, a, b, c, d, e, f, g, h, i, j, k)
+    return types.void(fn, a, b, c, d, e, f, g, h, i, j, k), _void_call("p" * 11)
+
+
+def _d_p5(typingctx: Any, fn: Any, a: Any, b: Any, c: Any, d: Any, e: Any) -> Any:
+    _check(fn, a, b, c, d, e)
+    return types.float64(fn, a, b, c, d, e), _void_call("ppppp", returns_double=True)
+
+
 # (typed Any: called from compiled code only, as ``call_p2(fn, a, b)`` etc.)
 #: ``void fn(a, b)`` (two pointers: ``mj_kinematics(m, d)``, ``mju_mat2Quat(quat, mat)``, ...)
 call_p2: Any = intrinsic(_p2)
@@ -115,3 +147,10 @@ call_p3i: Any = intrinsic(_p3i)
 call_p4i: Any = intrinsic(_p4i)
 #: ``void fn(a, b, c, d, e, int i)`` (five pointers and an int: ``mj_jac(m, d, jacp, jacr, point, body)``)
 call_p5i: Any = intrinsic(_p5i)
+#: ``void fn(a, ..., h)`` (eight pointers: LAPACK's Fortran ``dgesv(n, nrhs, a, lda, ipiv, b, ldb, info)``)
+call_p8: Any = intrinsic(_p8)
+#: ``void fn(a, ..., k)`` (eleven pointers: BLAS's Fortran ``dgemv(trans, m, n, alpha, a, lda, x, incx,
+#: beta, y, incy)``)
+call_p11: Any = intrinsic(_p11)
+#: ``double fn(a, b, c, d, e)`` (five pointers: BLAS's Fortran ``ddot(n, x, incx, y, incy)``)
+call_d_p5: Any = intrinsic(_d_p5)

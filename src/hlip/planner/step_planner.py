@@ -35,6 +35,7 @@ from hlip.dynamics import step_to_step_matrices
 from hlip.errors import InvalidParameter
 from hlip.orbits import Stance, p2_orbit_from_step_width
 from hlip.params import HLIPParams
+from hlip.planner import compensation_kernel as ck
 from hlip.planner.gait_params import GaitParams
 from hlip.planner.step_law import N_PAR, step_law
 from hlip.stepping import P1Stepping, P2Stepping, SteppingController
@@ -146,10 +147,11 @@ class StepPlanner:
         # period-2 fixed-point shift: [X_L; X_R] with X_R = A X_L + B u_L + w_R, X_L = A X_R + B u_R + w_L
         self._M = np.block([[-A, eye], [eye, -A]])
         n = max(int(gp.model_error_window), 1)
-        self._w: dict[Stance, deque[np.ndarray]] = {s: deque(maxlen=n) for s in Stance}
-        self._d: dict[Stance, deque[np.ndarray]] = {s: deque(maxlen=n) for s in Stance}
+        self._ck: ck.CompiledCompensation | None = None  # the compiled touchdown path (below)
+        self._w = {s: deque(maxlen=n) for s in Stance}
+        self._d = {s: deque(maxlen=n) for s in Stance}
         self._last_td: tuple[Stance, np.ndarray, list[float]] | None = None
-        self._t_ssp: dict[Stance, deque[float]] = {s: deque(maxlen=self.touchdown_window) for s in Stance}
+        self._t_ssp = {s: deque(maxlen=self.touchdown_window) for s in Stance}
         self._t_end = {s: self.params.t_ssp for s in Stance}
         self._corr = {s: np.zeros(2) for s in Stance}
         self._shift = {s: np.zeros(2) for s in Stance}
@@ -164,7 +166,90 @@ class StepPlanner:
         self._map_cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
         self._block_cache: dict[tuple[int, int], np.ndarray] = {}
         self._residual_cache: dict[tuple[int, int, int], tuple[np.ndarray, np.ndarray]] = {}
+        # the touchdown path compiled (hlip.planner.compensation_kernel) where the planner is this
+        # class's and numpy's BLAS is found; its arrays then hold the windows, corrections, shifts
+        lib = ck.numpy_blas() if self._touchdown_compilable() else None
+        if lib is not None:
+            c = self._ck = ck.CompiledCompensation(self, lib)
+            self._corr = {Stance.LEFT: c.corr[0], Stance.RIGHT: c.corr[1]}
+            self._shift = {Stance.LEFT: c.shift[0], Stance.RIGHT: c.shift[1]}
         self.set_velocity(velocity)
+
+    #: False in a subclass: the touchdown path in Python (the compiled path's reference)
+    compiled_touchdown = True
+
+    def _touchdown_compilable(self) -> bool:
+        """Whether :func:`hlip.planner.compensation_kernel.touchdown` is this planner's touchdown
+        path: the class's :attr:`compiled_touchdown`, and none of the methods it replaces or reads
+        overridden."""
+        cls = type(self)
+        names = (
+            "record_touchdown", "_corrections", "_correction", "_refresh_law_table", "_refresh_rate_onset",
+            "expected_ssp_s", "_map", "law_input", "_predict", "coronal_state", "coronal_offset_m",
+            "pivot_bias", "_orbit_pre", "_orbit_step", "reset_model_error", "desired_steps",
+            "desired_step_rates", "plane_realised", "set_velocity",
+        )  # fmt: skip
+        return cls.compiled_touchdown and all(getattr(cls, k) is getattr(StepPlanner, k) for k in names)
+
+    @property
+    def touchdown_compiled(self) -> bool:
+        """Whether :meth:`record_touchdown` runs the compiled kernel (False: the Python path)."""
+        return self._ck is not None
+
+    # the windows per stance: the Python path's deques, or the compiled path's rings as deques (copies)
+    @property
+    def _w(self) -> dict[Stance, deque[np.ndarray]]:
+        c = self._ck
+        return self._wq if c is None else dict(zip(Stance, c.windows()[0], strict=True))
+
+    @_w.setter
+    def _w(self, value: dict[Stance, deque[np.ndarray]]) -> None:
+        self._wq = value
+
+    @property
+    def _d(self) -> dict[Stance, deque[np.ndarray]]:
+        c = self._ck
+        return self._dq if c is None else dict(zip(Stance, c.windows()[1], strict=True))
+
+    @_d.setter
+    def _d(self, value: dict[Stance, deque[np.ndarray]]) -> None:
+        self._dq = value
+
+    @property
+    def _t_ssp(self) -> dict[Stance, deque[float]]:
+        c = self._ck
+        return self._tq if c is None else dict(zip(Stance, c.windows()[2], strict=True))
+
+    @_t_ssp.setter
+    def _t_ssp(self, value: dict[Stance, deque[float]]) -> None:
+        self._tq = value
+
+    def _touchdown_kernel(
+        self, s: int, state: tuple[float, ...], steps: tuple[float, ...], dur: float | None, full: bool
+    ) -> None:
+        """Run :func:`hlip.planner.compensation_kernel.touchdown` (``full`` False: the corrections
+        and the law table only), adding the horizon maps it misses, then the horizons and the rate's
+        onsets to the planner's dicts."""
+        c = self._ck
+        assert c is not None
+        td, ti, mp, law = c.td, c.ti, c.mp, self.law_table
+        x, vx, y, vy = state
+        r0, r1, c0, c1 = steps
+        has = dur is not None
+        d = float(dur) if dur is not None else 0.0
+        while True:
+            code = ck.touchdown(td, ti, mp, law, s, x, vx, y, vy, r0, r1, c0, c1, d, has, full)
+            if code < 2:
+                break
+            t_end = td.item(ck.TD_MISS)  # (the map _map computes for this horizon)
+            A, B = step_to_step_matrices(dataclasses.replace(self.params, t_ssp=t_end))
+            c.add_map(t_end, A, B[:, 0])
+            full = full and code == 2
+        if code == 1:
+            raise np.linalg.LinAlgError("Singular matrix")
+        te, ro = self._t_end, self.rate_onset_s
+        te[Stance.LEFT], te[Stance.RIGHT] = td.item(ck.TD_TEND), td.item(ck.TD_TEND + 1)
+        ro[Stance.LEFT], ro[Stance.RIGHT] = td.item(ck.TD_ONSET), td.item(ck.TD_ONSET + 1)
 
     def set_velocity(self, velocity: tuple[float, float]) -> None:
         """Switch both planes to the orbits of ``velocity`` = (vx, vy) [m/s]."""
@@ -192,7 +277,11 @@ class StepPlanner:
             ]
         )
         self._residual_cache.clear()  # the orbit's residuals on the horizon maps follow the orbits
-        self._corrections()
+        if self._ck is not None:
+            self._ck.set_constants(self)
+            self._touchdown_kernel(0, (0.0,) * 4, (0.0,) * 4, None, False)
+        else:
+            self._corrections()
         self._refresh_law_table()
 
     def set_command(self, sagittal: str, coronal: str, velocity: tuple[float, float]) -> None:
@@ -227,7 +316,15 @@ class StepPlanner:
         ``X_{k+1} = A X_k + B u_k + w``. The residual ``w = X_{k+1} - A X_k - B u_k`` (realised u_k) is
         kept per plane and per stance of the SSP that produced ``X_{k+1}``; ``d = realised -
         commanded`` per stance of the step. See :meth:`correction`.
+
+        The compiled kernel :func:`hlip.planner.compensation_kernel.touchdown` where it applies
+        (:attr:`touchdown_compiled`; the same floats, tests/test_compensation_kernel.py), else the
+        Python path below (its reference).
         """
+        if self._ck is not None:
+            steps = (realised_step[0], realised_step[1], commanded_step[0], commanded_step[1])
+            self._touchdown_kernel(int(stance), state, steps, ssp_duration_s, True)
+            return
         off = self.coronal_offset_m(stance) - self.coronal_offset_m(stance.other)
         if self.gp.model_error_state == "law-input" and ssp_duration_s is not None:
             X = self.law_input(state, float(ssp_duration_s), stance)
@@ -278,6 +375,12 @@ class StepPlanner:
 
     def reset_model_error(self) -> None:
         """Forget the model-error estimates."""
+        if self._ck is not None:
+            self._ck.reset()
+            self._t_end = {s: self.params.t_ssp for s in Stance}
+            self._touchdown_kernel(0, (0.0,) * 4, (0.0,) * 4, None, False)
+            self._refresh_law_table()
+            return
         for q in (*self._w.values(), *self._d.values()):
             q.clear()
         for t in self._t_ssp.values():
