@@ -31,6 +31,11 @@ def _same_float(a: float, b: float) -> bool:
     return (math.isnan(a) and math.isnan(b)) or (a == b and math.copysign(1.0, a) == math.copysign(1.0, b))
 
 
+def _same(a, b) -> bool:
+    """The same float64 values bit for bit (the sign of zero included)."""
+    return np.asarray(a, dtype=float).tobytes() == np.asarray(b, dtype=float).tobytes()
+
+
 def _assert_same(fast: StepPlanner, ref: StepPlanner) -> None:
     assert fast.touchdown_compiled and not ref.touchdown_compiled
     for st in Stance:
@@ -38,16 +43,17 @@ def _assert_same(fast: StepPlanner, ref: StepPlanner) -> None:
             (fast.correction(st), ref.correction(st)),
             (fast.fixed_point_shift(st), ref.fixed_point_shift(st)),
         ):
-            assert all(_same_float(x, y) for x, y in zip(_bits(a), _bits(b), strict=True)), (st, a, b)
+            assert _same(a, b), (st, a, b)
         assert fast._t_end[st] == ref._t_end[st] and type(fast._t_end[st]) is float
         assert fast.rate_onset_s[st] == ref.rate_onset_s[st]
         for a, b in ((fast._w[st], ref._w[st]), (fast._d[st], ref._d[st])):
             assert a.maxlen == b.maxlen
-            assert [_bits(x) for x in a] == [_bits(x) for x in b]
+            assert len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
         assert (
-            list(fast._t_ssp[st]) == list(ref._t_ssp[st]) and fast._t_ssp[st].maxlen == ref._t_ssp[st].maxlen
+            _same(list(fast._t_ssp[st]), list(ref._t_ssp[st]))
+            and fast._t_ssp[st].maxlen == ref._t_ssp[st].maxlen
         )
-    assert all(_same_float(x, y) for x, y in zip(_bits(fast.law_table), _bits(ref.law_table), strict=True))
+    assert _same(fast.law_table, ref.law_table)
     assert fast.model_error() == ref.model_error()
 
 
@@ -139,7 +145,7 @@ def test_the_kernels_blas_calls_are_numpys():
         mp[1, 1:5] = A.ravel()
         td[ck.TD_X0 : ck.TD_X0 + 2] = x
         ck._gemv(td, ti, mp, 1, ck.TD_X0)
-        assert _bits(td[ck.TD_G : ck.TD_G + 2]) == _bits(A @ x)
+        assert _same(td[ck.TD_G : ck.TD_G + 2], A @ x)
         td[ck.TD_Z : ck.TD_Z + 2] = y
         assert ck._dot(td, ti, ck.TD_X0, ck.TD_Z) == float(x @ y)
         plain += x[0] * y[0] + x[1] * y[1] != float(x @ y)
@@ -185,7 +191,7 @@ def test_compiled_touchdown_on_a_recorded_closed_loop_walk():
         fast_td, fast_sv = pl.record_touchdown, pl.set_velocity
         n = [0]
 
-        def record(*args, fast_td=fast_td, ref=ref, pl=pl):
+        def record(*args, fast_td=fast_td, ref=ref, pl=pl, n=n):
             fast_td(*args)
             ref.record_touchdown(*args)
             _assert_same(pl, ref)
