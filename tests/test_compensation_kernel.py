@@ -161,11 +161,11 @@ def test_median_is_median_floats():
         for _ in range(200):
             vals = rng.choice([-0.0, 0.0, 1.0, -1.0, 0.5], n) if rng.random() < 0.3 else rng.normal(size=n)
             v[:n] = vals
-            got = ck._median(v, n)
+            got = ck.median_of(v, n)
             want = median_floats(list(vals))
             assert _same_float(got, want)
     v[:3] = [0.2, math.nan, 0.1]
-    assert math.isnan(ck._median(v, 3))
+    assert math.isnan(ck.median_of(v, 3))
 
 
 @pytest.mark.slow

@@ -47,7 +47,7 @@ from hlip.orbits import Stance
 
 numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
 
-__all__ = ["N_MAPS", "CompiledCompensation", "cached_on_disk", "numpy_blas", "touchdown"]
+__all__ = ["N_MAPS", "CompiledCompensation", "cached_on_disk", "median_of", "numpy_blas", "touchdown"]
 
 N_MAPS = 16  # slots of the horizon-map table (slot 0: the nominal map)
 # ti: flags, window lengths, ring counts / heads, the last touchdown's stance, BLAS entry points
@@ -124,7 +124,7 @@ def _dot(td: NDArray[np.float64], ti: NDArray[np.int64], a: int, b: int) -> floa
 
 
 @njit(cache=True)
-def _median(v: NDArray[np.float64], n: int) -> float:
+def median_of(v: NDArray[np.float64], n: int) -> float:
     """:func:`hlip.planner.step_planner.median_floats` of ``v[:n]`` (sorted in place, stably)."""
     for i in range(n):
         if math.isnan(v[i]):
@@ -155,7 +155,7 @@ def _average(td: NDArray[np.float64], ti: NDArray[np.int64], base: int, width: i
         return
     for i in range(cnt):
         td[TD_SORT + i] = td[base + (s * n + (head + i) % n) * width + k]
-    td[out + k] = _median(td[TD_SORT:], cnt)
+    td[out + k] = median_of(td[TD_SORT:], cnt)
 
 
 @njit(cache=True)
@@ -331,7 +331,7 @@ def touchdown(td: NDArray[np.float64], ti: NDArray[np.int64], mp: NDArray[np.flo
                 ot, head = ti[TI_OT], ti[TI_HT + s]
                 for i in range(nt):
                     td[TD_SORT + i] = td[ot + s * nt + (head + i) % nt]
-                m = _median(td[TD_SORT:], nt)
+                m = median_of(td[TD_SORT:], nt)
                 td[TD_TEND + s] = td[TD_TSSP] if td[TD_TSSP] < m else m  # (Python's min(m, T_SSP))
     code = _corrections(td, ti, mp, law)
     if code < 0:

@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 
 from hlip.domain import Domain
 from hlip.errors import InvalidParameter
+from hlip.numba_ccall import c_address
 from hlip.orbits import Stance
 from hlip.planner import (
     AslipLegProfile,
@@ -43,8 +44,9 @@ from hlip.planner import (
     swing_height_target,
     swing_length_target,
 )
+from hlip.planner.compensation_kernel import numpy_blas
 from hlip.planner.step_planner import median_floats
-from hlip.robots.cassie import kernels, ssp_setup, tick_kernels
+from hlip.robots.cassie import kernels, ssp_setup, switch_kernels, tick_kernels
 from hlip.robots.cassie import spec as cst
 from hlip.robots.cassie.command import (
     COMMAND_PHASES,
@@ -258,6 +260,21 @@ class CassieController:
         self._plan_tick = 0
         self._plan_ts = 0.0
         self._plan_rate = np.zeros(2)
+        self._late_min_span_s = config.planner.gait.late_drift_min_span_s
+        self._late_close = config.planner.gait.step_rate_model == "previous"
+        # the lift-off's floats as one compiled call (switch_kernels.liftoff) where numpy's BLAS is
+        # found (its ddot: the legs' lengths); None: _start_ssp's Python (the reference)
+        self._liftoff_rows: np.ndarray | None = None
+        blas = numpy_blas()
+        if blas is not None:
+            rows = np.zeros(switch_kernels.N_ROWS, dtype=np.int64)
+            rows[:6] = [i[side] for side in cst.SIDES for i in (I_TOE, I_HEEL, I_HIP)]
+            rows[switch_kernels.ROW_DOT] = c_address(blas, "scipy_ddot_64_")
+            rows[switch_kernels.ROW_N], rows[switch_kernels.ROW_INC] = 3, 1
+            self._liftoff_rows = rows
+        n_hist = config.planner.gait.late_drift_history
+        self._late_hist, self._late_hist_n = np.zeros((2, max(n_hist, 1), 2)), np.zeros(4, dtype=np.int64)
+        self._liftoff_out = np.zeros(3)
         self._drift_hist: tuple[deque[list[float]], ...] = (
             deque(maxlen=config.planner.gait.late_drift_history),
             deque(maxlen=config.planner.gait.late_drift_history),
@@ -501,19 +518,23 @@ class CassieController:
             self._record_touchdown(s)
         elif switch.kind is SwitchKind.LIFTOFF:
             old = switch.previous_stance
-            st = self._foot_centre(s, _side(old))
-            sw = self._foot_centre(s, _side(self.stance))
+            # the foot centres' x, y on floats (_foot_centre's arithmetic, element by element)
+            P = s.p_points_m
+            it, ih, _ = self._hlip_rows[old]
+            jt, jh, _ = self._hlip_rows[self.phases.stance]
+            corr = self.planner.correction(old)
+            desired = self.last_desired_step
             event = {
                 "t": t,
                 "stance": old.name.lower(),
-                "step_length": float(sw[0] - st[0]),
-                "step_width": float(sw[1] - st[1]),
-                "t_ssp": self.last_ssp_s,
+                "step_length": 0.5 * (P.item(jt, 0) + P.item(jh, 0)) - 0.5 * (P.item(it, 0) + P.item(ih, 0)),
+                "step_width": 0.5 * (P.item(jt, 1) + P.item(jh, 1)) - 0.5 * (P.item(it, 1) + P.item(ih, 1)),
+                "t_ssp": self.phases.last_ssp_s,
                 "t_dsp": switch.ended_s,
-                "desired_step_length": float(self.last_desired_step[0]),
-                "desired_step_width": float(self.last_desired_step[1]),
-                "correction_x": float(self.planner.correction(old)[0]),
-                "correction_y": float(self.planner.correction(old)[1]),
+                "desired_step_length": desired.item(0),
+                "desired_step_width": desired.item(1),
+                "correction_x": corr.item(0),
+                "correction_y": corr.item(1),
                 # measured pre-impact H-LIP state of the SSP that ended (planner coordinates)
                 "x_pre": self._pre_impact[0],
                 "vx_pre": self._pre_impact[1],
@@ -746,16 +767,31 @@ class CassieController:
                 self.planner.set_velocity(v)
             self._ramp_done = v == self.cfg.velocity and t >= self.cfg.command_time_s
         self._planned, self._plan_tick = False, 0
+        stance = self.phases.stance
+        rows = self._liftoff_rows
+        if rows is not None:  # (the Python below in one compiled call: the same floats)
+            out = self._liftoff_out
+            switch_kernels.liftoff(
+                s.p_points_m, rows, int(stance), self._late_close, self._late_min_span_s, self._drift,
+                self._late_hist, self._late_hist_n, self._plan_rate, self.step0, out,
+            )  # fmt: skip
+            self.swing_start_m, self.stance_start_m, self.swing_z0 = out.tolist()
+            return
         self._plan_rate[:] = 0.0
-        if self.cfg.planner.gait.step_rate_model == "previous":
+        if self._late_close:
             self._late_drift_close()
-        stance = self.stance
         swing = _side(stance.other)
         self.swing_start_m = self._leg_length_m(s, swing)
         self.stance_start_m = self._leg_length_m(s, _side(stance))
-        self.swing_z0 = float(self._foot_centre(s, swing)[2] - self._foot_centre(s, _side(stance))[2])
-        P = s.p_points_m  # the step vector's value (outputs.step_vector's y, without its rows)
-        self.step0[:] = P[I_TOE[swing], :2] - P[I_TOE[_side(stance)], :2]  # (in place: the fused tick's)
+        # on floats: the foot centres' heights (_foot_centre's arithmetic) and the toes' x, y
+        P = s.p_points_m
+        it, ih, _ = self._hlip_rows[stance]
+        jt, jh, _ = self._hlip_rows[stance.other]
+        self.swing_z0 = 0.5 * (P.item(jt, 2) + P.item(jh, 2)) - 0.5 * (P.item(it, 2) + P.item(ih, 2))
+        # the step vector's value (outputs.step_vector's y, without its rows), in place: the fused tick's
+        step0 = self.step0
+        step0[0] = P.item(jt, 0) - P.item(it, 0)
+        step0[1] = P.item(jt, 1) - P.item(it, 1)
 
     @staticmethod
     def _leg_length_m(s: KinematicState, side: cst.Side) -> float:
@@ -768,17 +804,22 @@ class CassieController:
     def _record_touchdown(self, s: KinematicState) -> None:
         """Touchdown of the swing foot: the measured pre-impact H-LIP state, the realised step (new
         pivot minus old) and the commanded one go to the planner's model-error estimate."""
-        st, sw = _side(self.stance), _side(self.stance.other)
-        i_st, i_sw = (0, 1) if st == "left" else (1, 0)
+        stance = self.phases.stance
+        # on floats: the ankles' x and the foot centres' y (_foot_centre's arithmetic)
+        it, ih, ia = self._hlip_rows[stance]
+        jt, jh, ja = self._hlip_rows[stance.other]
+        P, Pa = s.p_points_m, s.p_ankle_m
         realised = (
-            float(s.p_ankle_m[i_sw, 0] - s.p_ankle_m[i_st, 0]),
-            float(self._foot_centre(s, sw)[1] - self._foot_centre(s, st)[1]),
+            Pa.item(ja, 0) - Pa.item(ia, 0),
+            0.5 * (P.item(jt, 1) + P.item(jh, 1)) - 0.5 * (P.item(it, 1) + P.item(ih, 1)),
         )
-        commanded = (float(self.last_desired_step[0]), float(self.last_desired_step[1]))
+        desired = self.last_desired_step
+        commanded = (desired.item(0), desired.item(1))
         self._pre_impact = self._hlip_state(s)
         self._realised_td = realised
-        self._tracked_td = (float(self._yd[7]), float(self._yd[8]))  # last SSP tick's step target
-        self.planner.record_touchdown(self.stance, self._pre_impact, realised, commanded, self.last_ssp_s)
+        yd = self._yd
+        self._tracked_td = (yd.item(7), yd.item(8))  # last SSP tick's step target
+        self.planner.record_touchdown(stance, self._pre_impact, realised, commanded, self.phases.last_ssp_s)
 
     def _hlip_state(self, s: KinematicState) -> tuple[float, float, float, float]:
         """H-LIP state (x, vx, y, vy) of the current stance."""
@@ -870,10 +911,10 @@ class CassieController:
         ``late_drift_history`` windows' rates, each from its first and last sample)."""
         d = self._drift
         f, la = ssp_setup.DR_FIRST, ssp_setup.DR_LAST
-        if d[f] != 0.0 and d[la] != 0.0:
+        if d.item(f) != 0.0 and d.item(la) != 0.0:
             a, b = d[f + 1 : f + 4].tolist(), d[la + 1 : la + 4].tolist()
-            if b[0] - a[0] > self.cfg.planner.gait.late_drift_min_span_s:
-                st = int(d[ssp_setup.DR_STANCE])
+            if b[0] - a[0] > self._late_min_span_s:
+                st = int(d.item(ssp_setup.DR_STANCE))
                 hist = self._drift_hist[st]
                 hist.append([(b[k] - a[k]) / (b[0] - a[0]) for k in (1, 2)])
                 if len(hist) == hist.maxlen:  # the median of the last late_drift_history (default 3)
