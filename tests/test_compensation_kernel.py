@@ -7,11 +7,13 @@ operations on random operands."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
+from hlip.dynamics import step_to_step_matrices
 from hlip.orbits import Stance
 from hlip.planner import GaitParams, StepPlanner
 from hlip.planner import compensation_kernel as ck
@@ -150,6 +152,14 @@ def test_the_kernels_blas_calls_are_numpys():
         assert ck._dot(td, ti, ck.TD_X0, ck.TD_Z) == float(x @ y)
         plain += x[0] * y[0] + x[1] * y[1] != float(x @ y)
     assert plain > 100  # (the fused multiply-add is what is reproduced)
+    # the horizon maps (StepPlanner._map's step_to_step_matrices at the horizon) by the kernel's dgemm
+    for t in rng.uniform(0.2, 0.45, 500):
+        ti[ck.TI_NMAPS] = 1
+        td[ck.TD_MISS] = t
+        lt = pl.params.lam * t
+        ck._add_map(td, ti, mp, float(np.cosh(lt)), float(np.sinh(lt)))
+        A, B = step_to_step_matrices(dataclasses.replace(pl.params, t_ssp=float(t)))
+        assert _same(mp[1, 1:5], A.ravel()) and _same(mp[1, 5:7], B[:, 0]) and mp[1, 0] == t
 
 
 def test_median_is_median_floats():

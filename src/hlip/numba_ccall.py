@@ -41,6 +41,7 @@ __all__ = [
     "call_p5i",
     "call_p8",
     "call_p11",
+    "call_p13",
 ]
 
 
@@ -127,6 +128,14 @@ def _p11(
     return types.void(fn, a, b, c, d, e, f, g, h, i, j, k), _void_call("p" * 11)
 
 
+def _p13(
+    typingctx: Any, fn: Any, a: Any, b: Any, c: Any, d: Any, e: Any, f: Any, g: Any, h: Any, i: Any, j: Any,
+    k: Any, l_: Any, m: Any,
+) -> Any:  # fmt: skip
+    _check(fn, a, b, c, d, e, f, g, h, i, j, k, l_, m)
+    return types.void(fn, a, b, c, d, e, f, g, h, i, j, k, l_, m), _void_call("p" * 13)
+
+
 def _d_p5(typingctx: Any, fn: Any, a: Any, b: Any, c: Any, d: Any, e: Any) -> Any:
     _check(fn, a, b, c, d, e)
     return types.float64(fn, a, b, c, d, e), _void_call("ppppp", returns_double=True)
@@ -152,5 +161,8 @@ call_p8: Any = intrinsic(_p8)
 #: ``void fn(a, ..., k)`` (eleven pointers: BLAS's Fortran ``dgemv(trans, m, n, alpha, a, lda, x, incx,
 #: beta, y, incy)``)
 call_p11: Any = intrinsic(_p11)
+#: ``void fn(a, ..., m)`` (thirteen pointers: BLAS's Fortran ``dgemm(transa, transb, m, n, k, alpha, a,
+#: lda, b, ldb, beta, c, ldc)``)
+call_p13: Any = intrinsic(_p13)
 #: ``double fn(a, b, c, d, e)`` (five pointers: BLAS's Fortran ``ddot(n, x, incx, y, incy)``)
 call_d_p5: Any = intrinsic(_d_p5)

@@ -42,7 +42,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from hlip import numba_cache
-from hlip.numba_ccall import c_address, call_d_p5, call_p8, call_p11
+from hlip.numba_ccall import c_address, call_d_p5, call_p8, call_p11, call_p13
 from hlip.orbits import Stance
 
 numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
@@ -57,11 +57,13 @@ TI_NW, TI_HW, TI_ND, TI_HD, TI_NTC, TI_HT = 11, 13, 15, 17, 19, 21  # (two each:
 TI_LAST, TI_NMAPS, TI_DOT, TI_GEMV, TI_GESV = 23, 24, 25, 26, 27
 TI_TWO, TI_ONE, TI_FOUR, TI_NRHS, TI_INFO, TI_TRANS, TI_PIV = 28, 29, 30, 31, 32, 33, 34  # (ipiv: 4)
 TI_OW, TI_OD, TI_OT = 38, 39, 40  # the rings' offsets in td
-N_TI = 41
+TI_NOTRANS, TI_GEMM = 41, 42
+N_TI = 43
 # td: constants (set at construction / set_velocity), state, BLAS operands, scratch, rings
 TD_TSSP, TD_LAM, TD_OFFD, TD_CSO, TD_KV, TD_PRE, TD_STEP, TD_PB = 0, 1, 2, 4, 6, 10, 18, 22
 TD_X0, TD_U0, TD_TEND, TD_CORR, TD_SHIFT, TD_ONSET, TD_MISS = 26, 30, 32, 34, 38, 42, 44
-TD_ALPHA, TD_BETA, TD_G, TD_FA, TD_Z, TD_WL, TD_WR, TD_SORT = 45, 46, 47, 51, 67, 71, 75, 79
+TD_ALPHA, TD_BETA, TD_G, TD_FA, TD_Z, TD_WL, TD_WR = 45, 46, 47, 51, 67, 71, 75
+TD_TDSP, TD_PHI, TD_DSP, TD_SORT = 79, 80, 84, 88
 
 
 def numpy_blas() -> str | None:
@@ -72,7 +74,7 @@ def numpy_blas() -> str | None:
     for path in sorted(glob.glob(os.path.join(libs, "libscipy_openblas64_*.so"))):
         try:
             lib = ctypes.CDLL(path)
-            if all(hasattr(lib, f"scipy_{f}_64_") for f in ("ddot", "dgemv", "dgesv")):
+            if all(hasattr(lib, f"scipy_{f}_64_") for f in ("ddot", "dgemv", "dgemm", "dgesv")):
                 return os.path.realpath(path)
         except OSError:
             continue
@@ -114,6 +116,31 @@ def _gemv(td: NDArray[np.float64], ti: NDArray[np.int64], mp: NDArray[np.float64
         ti[TI_GEMV], i + 8 * TI_TRANS, i + 8 * TI_TWO, i + 8 * TI_TWO, d + 8 * TD_ALPHA, a,
         i + 8 * TI_TWO, d + 8 * x, i + 8 * TI_ONE, d + 8 * TD_BETA, d + 8 * TD_G, i + 8 * TI_ONE,
     )  # fmt: skip
+
+
+@njit(cache=True)
+def _add_map(
+    td: NDArray[np.float64], ti: NDArray[np.int64], mp: NDArray[np.float64], ch: float, sh: float
+) -> None:
+    """The map of the horizon ``td[TD_MISS]`` into the table (its horizon slots cleared when it is
+    full): ``step_to_step_matrices`` at that T_SSP (seed Eqs. 3-4), ``A = Phi @ [[1, T_DSP], [0,
+    1]]`` by numpy's call (``dgemm`` of the row-major operands, swapped), ``B = -Phi[:, 0]``, with
+    ``ch``, ``sh`` numpy's cosh and sinh of lambda T (``ssp_transition_matrix``'s)."""
+    k = ti[TI_NMAPS]
+    if k >= N_MAPS:
+        k = 1
+    lam = td[TD_LAM]
+    td[TD_PHI], td[TD_PHI + 1], td[TD_PHI + 2], td[TD_PHI + 3] = ch, sh / lam, lam * sh, ch
+    i, d = ti.ctypes.data, td.ctypes.data
+    call_p13(
+        ti[TI_GEMM], i + 8 * TI_NOTRANS, i + 8 * TI_NOTRANS, i + 8 * TI_TWO, i + 8 * TI_TWO, i + 8 * TI_TWO,
+        d + 8 * TD_ALPHA, d + 8 * TD_DSP, i + 8 * TI_TWO, d + 8 * TD_PHI, i + 8 * TI_TWO, d + 8 * TD_BETA,
+        mp.ctypes.data + 8 * (k * 7 + 1), i + 8 * TI_TWO,
+    )  # fmt: skip
+    mp[k, 0] = td[TD_MISS]
+    mp[k, 5] = -td[TD_PHI]
+    mp[k, 6] = -td[TD_PHI + 2]
+    ti[TI_NMAPS] = k + 1
 
 
 @njit(cache=True)
@@ -281,14 +308,18 @@ def _corrections(td: NDArray[np.float64], ti: NDArray[np.int64], mp: NDArray[np.
 @njit(cache=True)
 def touchdown(td: NDArray[np.float64], ti: NDArray[np.int64], mp: NDArray[np.float64],
               law: NDArray[np.float64], s: int, x: float, vx: float, y: float, vy: float, r0: float,
-              r1: float, c0: float, c1: float, dur: float, has_dur: bool, full: bool) -> int:  # fmt: skip
+              r1: float, c0: float, c1: float, dur: float, has_dur: bool, full: bool, add: bool, ch: float,
+              sh: float) -> int:  # fmt: skip
     """:meth:`StepPlanner.record_touchdown` of stance ``s`` (0 left, 1 right) with the state
     (x, vx, y, vy), the realised step (r0, r1), the commanded one (c0, c1) and the SSP's duration
     ``dur`` [s] (``has_dur`` False: None), then the corrections and the law table (``full`` False:
     only those, :meth:`StepPlanner._corrections`). Returns 0; 2 when a map is missing before
     anything changed (call again), 3 when it is missing after the residual's bookkeeping (call again
     with ``full`` False), 1 when the period-2 matrix is singular. ``td[TD_MISS]``: the horizon
-    whose map is missing."""
+    whose map is missing; the call again with ``add`` and numpy's cosh ``ch`` and sinh ``sh`` of
+    lambda times it first adds that map (:func:`_add_map`)."""
+    if add:
+        _add_map(td, ti, mp, ch, sh)
     if full:
         o = 1 - s
         last = ti[TI_LAST] == o
@@ -339,6 +370,19 @@ def touchdown(td: NDArray[np.float64], ti: NDArray[np.int64], mp: NDArray[np.flo
     return code
 
 
+def _entry_point(dispatcher: Any, *sample: Any) -> Any:
+    """The compiled function of ``dispatcher`` for the types of ``sample`` (called once with them):
+    numba's wrapper of that one signature, which unboxes its arguments without the dispatcher's
+    type resolution (the caller always passes the same array types and Python scalars); the
+    dispatcher itself where numba does not expose it."""
+    dispatcher(*sample)
+    try:
+        sig = tuple(dispatcher.typeof_pyval(a) for a in sample)
+        return dispatcher.overloads[sig].entry_point
+    except (AttributeError, KeyError):  # (another numba's internals: the ordinary call)
+        return dispatcher
+
+
 class CompiledCompensation:
     """The compiled touchdown path's arrays for one :class:`~hlip.planner.StepPlanner` and the
     Python around the kernel: the constants from the planner, the horizon maps, the windows as the
@@ -360,20 +404,29 @@ class CompiledCompensation:
         ti[TI_N], ti[TI_NT] = n, nt
         ti[TI_LAST] = -1
         ti[TI_NMAPS] = 1
-        for k, f in ((TI_DOT, "ddot"), (TI_GEMV, "dgemv"), (TI_GESV, "dgesv")):
+        for k, f in ((TI_DOT, "ddot"), (TI_GEMV, "dgemv"), (TI_GEMM, "dgemm"), (TI_GESV, "dgesv")):
             ti[k] = c_address(library, f"scipy_{f}_64_")
         ti[TI_TWO], ti[TI_ONE], ti[TI_FOUR], ti[TI_NRHS], ti[TI_TRANS] = 2, 1, 4, 1, ord("T")
+        ti[TI_NOTRANS] = ord("N")
         ow = TD_SORT + max(n, nt)
         ti[TI_OW], ti[TI_OD], ti[TI_OT] = ow, ow + 8 * n, ow + 12 * n
         td = self.td = np.zeros(ow + 12 * n + 2 * nt)
         td[TD_TSSP], td[TD_LAM] = planner.params.t_ssp, planner.params.lam
         td[TD_TEND : TD_TEND + 2] = planner.params.t_ssp
         td[TD_ALPHA], td[TD_BETA] = 1.0, 0.0
+        td[TD_TDSP] = planner.params.t_dsp
+        td[TD_DSP : TD_DSP + 4] = [1.0, planner.params.t_dsp, 0.0, 1.0]  # (dynamics.step_to_step_matrices')
         self.mp = np.zeros((N_MAPS, 7))
         self.mp[0, 0] = planner.params.t_ssp
         self.mp[0, 1:5] = planner._A.ravel()
         self.mp[0, 5:7] = planner._B
         self.n, self.nt = n, nt
+        # the kernel's compiled function for its one signature, without numba's dispatch (as
+        # hlip.robots.cassie.ssp_setup.entry_point): a sample call that only zeroes the corrections
+        self.call = _entry_point(
+            touchdown, td, ti, self.mp, np.zeros_like(planner.law_table), 0, *(0.0,) * 9, False, False,
+            False, 0.0, 0.0,
+        )  # fmt: skip
         # the planner's corrections and shifts: read-only views the kernel writes
         self.corr = [td[TD_CORR + 2 * s : TD_CORR + 2 * s + 2] for s in range(2)]
         self.shift = [td[TD_SHIFT + 2 * s : TD_SHIFT + 2 * s + 2] for s in range(2)]
@@ -392,17 +445,6 @@ class CompiledCompensation:
                 td[TD_PRE + 4 * p + 2 * s : TD_PRE + 4 * p + 2 * s + 2] = planner._orbit_pre(p, st)
                 td[TD_STEP + 2 * p + s] = planner._orbit_step(p, st)
         td[TD_KV : TD_KV + 4] = planner._kv.ravel()
-
-    def add_map(self, t_end: float, A: NDArray[np.float64], B: NDArray[np.float64]) -> None:
-        """The horizon ``t_end``'s map into the table (all horizon slots cleared when it is full)."""
-        ti, mp = self.ti, self.mp
-        if ti[TI_NMAPS] >= N_MAPS:
-            ti[TI_NMAPS] = 1
-        k = int(ti[TI_NMAPS])
-        mp[k, 0] = t_end
-        mp[k, 1:5] = A.ravel()
-        mp[k, 5:7] = B
-        ti[TI_NMAPS] = k + 1
 
     def reset(self) -> None:
         """Forget the windows and the last touchdown (:meth:`StepPlanner.reset_model_error`)."""

@@ -237,13 +237,15 @@ class StepPlanner:
         r0, r1, c0, c1 = steps
         has = dur is not None
         d = float(dur) if dur is not None else 0.0
+        add, ch, sh = False, 0.0, 0.0
         while True:
-            code = ck.touchdown(td, ti, mp, law, s, x, vx, y, vy, r0, r1, c0, c1, d, has, full)
+            code = c.call(td, ti, mp, law, s, x, vx, y, vy, r0, r1, c0, c1, d, has, full, add, ch, sh)
             if code < 2:
                 break
-            t_end = td.item(ck.TD_MISS)  # (the map _map computes for this horizon)
-            A, B = step_to_step_matrices(dataclasses.replace(self.params, t_ssp=t_end))
-            c.add_map(t_end, A, B[:, 0])
+            # the map of the missing horizon (_map's step_to_step_matrices): numpy's cosh and sinh
+            # of lambda T here, the rest in the kernel
+            lt = self.params.lam * td.item(ck.TD_MISS)
+            add, ch, sh = True, float(np.cosh(lt)), float(np.sinh(lt))
             full = full and code == 2
         if code == 1:
             raise np.linalg.LinAlgError("Singular matrix")
