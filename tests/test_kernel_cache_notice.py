@@ -8,8 +8,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-from hlip.planner import step_law
-from hlip.robots.cassie import kernels, tick_kernels
+from hlip.planner import compensation_kernel, step_law
+from hlip.robots.cassie import kernels, switch_kernels, tick_kernels
 from hlip.robots.cassie.model import load_model
 from hlip.sim.loop import warm_up
 from hlip.wbc import kernels as qp_kernels
@@ -23,6 +23,8 @@ def test_cached_after_compiling_and_the_folder_exists() -> None:
     assert dual_active_set.cached_on_disk() is True  # the default QP solver is compiled by warm_up
     assert step_law.cached_on_disk() is True  # the step law runs on warm_up's SSP tick
     assert tick_kernels.cached_on_disk() is True  # the fused tick: warm_up's standing and SSP ticks
+    assert compensation_kernel.cached_on_disk() is True  # the touchdown: the planner's construction
+    assert switch_kernels.cached_on_disk() is True  # the lift-off: warm_up's first step
     folder = kernels.cache_dir()
     assert folder is not None and Path(folder).is_dir()
     assert any(p.suffix == ".nbi" for p in Path(folder).iterdir())
