@@ -526,7 +526,7 @@ class CassieController:
             desired = self.last_desired_step
             event = {
                 "t": t,
-                "stance": old.name.lower(),
+                "stance": _side(old),  # (old.name.lower(), without the enum's name property)
                 "step_length": 0.5 * (P.item(jt, 0) + P.item(jh, 0)) - 0.5 * (P.item(it, 0) + P.item(ih, 0)),
                 "step_width": 0.5 * (P.item(jt, 1) + P.item(jh, 1)) - 0.5 * (P.item(it, 1) + P.item(ih, 1)),
                 "t_ssp": self.phases.last_ssp_s,
