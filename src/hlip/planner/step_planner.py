@@ -18,7 +18,8 @@
 
 Size: the planner keeps its numpy references next to their fast paths (the step law's, whose
 compiled table it builds, and the model-error compensation's per-stance ``_correction`` next to
-the touchdown path ``_corrections``), so that a change of a law is made and tested in one place.
+the touchdown path ``_corrections``, and the glue of the touchdown's compiled copy,
+:mod:`hlip.planner.compensation_kernel`), so that a change of a law is made and tested in one place.
 """
 
 from __future__ import annotations
