@@ -220,3 +220,19 @@ def test_compiled_touchdown_on_a_recorded_closed_loop_walk():
             obs = backend.step(cmd.torques_nm)
         assert n[0] >= 8
         assert any(abs(float(c)) > 1e-6 for st in Stance for c in pl.correction(st))
+
+
+def test_a_copy_and_a_pickle_go_on_as_the_original():
+    """A deep copy and a pickled copy of a compiled planner hold their own arrays (the views and
+    the BLAS addresses rebound): they go on as the Python path does, and the original too."""
+    import copy
+    import pickle
+
+    gp = GaitParams()
+    pl = StepPlanner(gp, "p1", "p1", (0.2, 0.1))
+    ref = _PythonPath(gp, "p1", "p1", (0.2, 0.1))
+    st = _touchdowns([pl, ref], np.random.default_rng(5), 12)
+    for twin in (copy.deepcopy(pl), pickle.loads(pickle.dumps(pl))):
+        assert twin._ck is not None and twin._ck.td is not pl._ck.td
+        _touchdowns([twin, copy.deepcopy(ref)], np.random.default_rng(6), 12, st)
+    _touchdowns([pl, ref], np.random.default_rng(6), 12, st)

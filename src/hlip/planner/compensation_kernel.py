@@ -35,7 +35,8 @@ import glob
 import math
 import os
 from collections import deque
-from typing import Any
+from types import MappingProxyType
+from typing import Any, cast
 
 import numpy as np
 from numba import njit
@@ -404,8 +405,6 @@ class CompiledCompensation:
         ti[TI_N], ti[TI_NT] = n, nt
         ti[TI_LAST] = -1
         ti[TI_NMAPS] = 1
-        for k, f in ((TI_DOT, "ddot"), (TI_GEMV, "dgemv"), (TI_GEMM, "dgemm"), (TI_GESV, "dgesv")):
-            ti[k] = c_address(library, f"scipy_{f}_64_")
         ti[TI_TWO], ti[TI_ONE], ti[TI_FOUR], ti[TI_NRHS], ti[TI_TRANS] = 2, 1, 4, 1, ord("T")
         ti[TI_NOTRANS] = ord("N")
         ow = TD_SORT + max(n, nt)
@@ -421,17 +420,41 @@ class CompiledCompensation:
         self.mp[0, 1:5] = planner._A.ravel()
         self.mp[0, 5:7] = planner._B
         self.n, self.nt = n, nt
+        self.library = library
+        self._bind()
         # the kernel's compiled function for its one signature, without numba's dispatch (as
         # hlip.robots.cassie.ssp_setup.entry_point): a sample call that only zeroes the corrections
         self.call = _entry_point(
             touchdown, td, ti, self.mp, np.zeros_like(planner.law_table), 0, *(0.0,) * 9, False, False,
             False, 0.0, 0.0,
         )  # fmt: skip
-        # the planner's corrections and shifts: read-only views the kernel writes
-        self.corr = [td[TD_CORR + 2 * s : TD_CORR + 2 * s + 2] for s in range(2)]
-        self.shift = [td[TD_SHIFT + 2 * s : TD_SHIFT + 2 * s + 2] for s in range(2)]
-        for v in (*self.corr, *self.shift):
-            v.flags.writeable = False
+
+    def _bind(self) -> None:
+        """The BLAS routines' addresses (this process's) and the planner's read-only views of the
+        corrections and shifts (per stance, the arrays the kernel writes)."""
+        ti, td = self.ti, self.td
+        for k, f in ((TI_DOT, "ddot"), (TI_GEMV, "dgemv"), (TI_GEMM, "dgemm"), (TI_GESV, "dgesv")):
+            ti[k] = c_address(self.library, f"scipy_{f}_64_")
+        views = []
+        for base in (TD_CORR, TD_SHIFT):
+            v = [td[base + 2 * s : base + 2 * s + 2] for s in range(2)]
+            for a in v:
+                a.flags.writeable = False
+            views.append(MappingProxyType({Stance.LEFT: v[0], Stance.RIGHT: v[1]}))
+        # (read-only mappings: a write into them, by the Python path's _correction, raises)
+        self.corr, self.shift = cast("list[dict[Stance, NDArray[np.float64]]]", views)
+
+    def __getstate__(self) -> dict[str, Any]:
+        """A copy's (or a pickle's) state: the arrays, without the views and the addresses."""
+        state = dict(self.__dict__)
+        for k in ("corr", "shift", "call"):
+            state.pop(k, None)
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self.call = touchdown  # (the dispatcher: the entry point is found by a sample call)
+        self._bind()
 
     def set_constants(self, planner: Any) -> None:
         """The constants that follow the command (:meth:`StepPlanner.set_velocity`): the virtual

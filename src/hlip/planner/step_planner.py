@@ -171,9 +171,7 @@ class StepPlanner:
         # class's and numpy's BLAS is found; its arrays then hold the windows, corrections, shifts
         lib = ck.numpy_blas() if self._touchdown_compilable() else None
         if lib is not None:
-            c = self._ck = ck.CompiledCompensation(self, lib)
-            self._corr = {Stance.LEFT: c.corr[0], Stance.RIGHT: c.corr[1]}
-            self._shift = {Stance.LEFT: c.shift[0], Stance.RIGHT: c.shift[1]}
+            self._ck = ck.CompiledCompensation(self, lib)
         self.set_velocity(velocity)
 
     #: False in a subclass: the touchdown path in Python (the compiled path's reference)
@@ -206,6 +204,26 @@ class StepPlanner:
     @_w.setter
     def _w(self, value: dict[Stance, deque[np.ndarray]]) -> None:
         self._wq = value
+
+    # the corrections and fixed-point shifts per stance: the Python path's arrays, or read-only
+    # views of the compiled path's (the kernel writes them)
+    @property
+    def _corr(self) -> dict[Stance, np.ndarray]:
+        c = self._ck
+        return self._corr_py if c is None else c.corr
+
+    @_corr.setter
+    def _corr(self, value: dict[Stance, np.ndarray]) -> None:
+        self._corr_py = value
+
+    @property
+    def _shift(self) -> dict[Stance, np.ndarray]:
+        c = self._ck
+        return self._shift_py if c is None else c.shift
+
+    @_shift.setter
+    def _shift(self, value: dict[Stance, np.ndarray]) -> None:
+        self._shift_py = value
 
     @property
     def _d(self) -> dict[Stance, deque[np.ndarray]]:
