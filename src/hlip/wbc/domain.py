@@ -26,7 +26,7 @@ __all__ = ["DomainMachine", "Switch", "SwitchKind"]
 
 # the members update compares with every tick, as module names (an enum class's attribute read
 # costs ~70 ns more than a global's)
-_STAND, _SSP = Domain.STAND, Domain.SSP
+_STAND, _SSP, _DSP = Domain.STAND, Domain.SSP, Domain.DSP
 
 
 class SwitchKind(Enum):
@@ -45,6 +45,20 @@ class Switch:
     t_s: float
     previous_stance: Stance
     ended_s: float
+
+
+_TOUCHDOWN = SwitchKind.TOUCHDOWN
+
+
+def _switch(kind: SwitchKind, t_s: float, previous_stance: Stance, ended_s: float) -> Switch:
+    """``Switch(kind, t_s, previous_stance, ended_s)`` with its fields set at once (the frozen
+    dataclass's ``__init__`` sets them one ``object.__setattr__`` each: a switch tick's cost)."""
+    sw = _new(Switch)
+    _set(sw, "__dict__", {"kind": kind, "t_s": t_s, "previous_stance": previous_stance, "ended_s": ended_s})
+    return sw
+
+
+_new, _set = object.__new__, object.__setattr__
 
 
 class DomainMachine:
@@ -87,8 +101,8 @@ class DomainMachine:
         if domain is _SSP:
             timeout = self.reach_timeout_s if reaching else self.timeout_s
             if (ts >= self.min_ssp_s and swing_touched_down()) or ts >= timeout:
-                self.domain, self.last_ssp_s, self.t_domain = Domain.DSP, ts, t
-                return Switch(SwitchKind.TOUCHDOWN, t, self.stance, ts)
+                self.domain, self.last_ssp_s, self.t_domain = _DSP, ts, t
+                return _switch(_TOUCHDOWN, t, self.stance, ts)
             return None
         if ts >= self.t_dsp_s:  # DSP over: the leading leg takes the stance
             return self._enter_ssp(t, self.stance.other, SwitchKind.LIFTOFF)
@@ -97,4 +111,4 @@ class DomainMachine:
     def _enter_ssp(self, t: float, stance: Stance, kind: SwitchKind) -> Switch:
         previous, ended = self.stance, t - self.t_domain
         self.domain, self.stance, self.t_domain = Domain.SSP, stance, t
-        return Switch(kind, t, previous, ended)
+        return _switch(kind, t, previous, ended)
