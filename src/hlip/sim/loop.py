@@ -23,12 +23,19 @@ from typing import Any, Protocol
 
 import mujoco
 
+from hlip import numba_cache
+from hlip.planner import compensation_kernel
+from hlip.robots.cassie import kernels as robot_kernels
+from hlip.robots.cassie import ssp_setup, switch_kernels, tick_kernels
 from hlip.robots.cassie.controller import CassieController, ControllerConfig
 from hlip.robots.observation import Command, Observation
+from hlip.sim import backend as backend_kernels
+from hlip.sim import rows as row_kernels
 from hlip.sim.backend import Backend, MujocoBackend
 from hlip.sim.estimators import Estimator, TruthEstimator
+from hlip.wbc.solvers import dual_active_set
 
-__all__ = ["Controller", "LoopHooks", "run_loop", "warm_up"]
+__all__ = ["Controller", "LoopHooks", "run_loop", "warm_up", "warm_up_cached", "warm_up_kernels"]
 
 
 class Controller(Protocol):
@@ -117,3 +124,27 @@ def warm_up(model: mujoco.MjModel) -> float:
         run_loop(MujocoBackend(model), TruthEstimator(), ctl, 3)
     _warmed_up = True
     return time.perf_counter() - t0
+
+
+def warm_up_kernels() -> tuple[Any, ...]:
+    """The compiled kernels that :func:`warm_up` and :func:`hlip.sim.rows.warm_up` call from Python
+    (numba dispatchers): the kinematics, the fused ticks and the SSP scalars, the reference path's
+    outputs, targets and rows, the QP's build and solve, the touchdown and the lift-off, the
+    backend's copies, the log's and the monitor's rows. Each embeds the kernels it calls, so once
+    these are in numba's cache a run compiles nothing (tests/test_kernel_cache_notice.py checks
+    that this is the set those two functions leave compiled in a fresh process)."""
+    k = robot_kernels
+    return (
+        k.kinematics_update_table, k.ssp_outputs, k.ssp_targets, k.dsp_outputs, k.dsp_targets,
+        k.contact_rows, k.loop_rows, tick_kernels.ssp_tick, tick_kernels.dsp_tick,
+        ssp_setup.ssp_scalars, switch_kernels.liftoff, compensation_kernel.touchdown,
+        dual_active_set.build_solve, backend_kernels._ctrl_into, backend_kernels._sample_into,
+        row_kernels.finite_sum, row_kernels.log_row, row_kernels.monitor_row,
+    )  # fmt: skip
+
+
+def warm_up_cached() -> bool | None:
+    """Whether numba's on-disk cache holds every one of :func:`warm_up_kernels` for this source,
+    numba and CPU (False: the first :func:`warm_up` compiles them, about a minute; None: numba's
+    internals changed and it cannot tell). What the walk's "compiling" notice asks."""
+    return numba_cache.cached_on_disk(warm_up_kernels())

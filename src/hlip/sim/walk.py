@@ -14,9 +14,7 @@ from typing import Any
 import numpy as np
 
 from hlip.planner import AslipLegProfile, GaitParams
-from hlip.planner import step_law as step_law_kernel
 from hlip.robots.cassie import kernels as robot_kernels
-from hlip.robots.cassie import tick_kernels
 from hlip.robots.cassie.controller import CassieController, ControllerConfig, TickInfo
 from hlip.robots.cassie.model import load_model, torque_limits_nm
 from hlip.robots.observation import Command, Observation
@@ -26,11 +24,9 @@ from hlip.sim.estimators import InekfEstimator, make_estimator
 from hlip.sim.estimators import cassie_fused as fused_kernels
 from hlip.sim.estimators.evaluation import EstimationMonitor
 from hlip.sim.log import WalkLog, WalkRecorder
-from hlip.sim.loop import LoopHooks, run_loop, warm_up
+from hlip.sim.loop import LoopHooks, run_loop, warm_up, warm_up_cached
 from hlip.sim.rows import finite_sum
 from hlip.sim.walk_config import FALL_HEIGHT_M, Push, WalkConfig
-from hlip.wbc import kernels as qp_kernels
-from hlip.wbc.solvers import dual_active_set
 
 __all__ = [
     "FALL_HEIGHT_M",
@@ -101,15 +97,9 @@ def run_walk(
     before the timed loop, so ``wall_s`` and the real-time factor never include compilation.
     """
     model = load_model(config.robot.model)
-    if notice is not None and (
-        robot_kernels.cached_on_disk() is False
-        or qp_kernels.cached_on_disk() is False
-        or dual_active_set.cached_on_disk() is False
-        or step_law_kernel.cached_on_disk() is False
-        or tick_kernels.cached_on_disk() is False
-    ):
+    if notice is not None and warm_up_cached() is False:  # (what warm_up calls: loop.warm_up_kernels)
         notice(
-            "compiling the controller's kernels (about 30 s, once per install and CPU; cached in "
+            "compiling the controller's kernels (about a minute, once per install and CPU; cached in "
             f"{robot_kernels.cache_dir() or 'numba cache'})"
         )
     warm_up(model)
