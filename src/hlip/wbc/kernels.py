@@ -50,7 +50,7 @@ def solve_work_size(n: int, ne: int, ni: int) -> int:
     two-sided rows of ``C``: at most ``m = ne + 2 ni + 2 n`` constraints, their rows, right-hand
     sides, norms and flags, the factors, the active set and the vectors."""
     m = ne + 2 * ni + 2 * n
-    return m * n + 4 * m + 3 * n * n + 8 * n + 1 + ne * n + 2 * n + ne
+    return m * n + 6 * m + 3 * n * n + 8 * n + 1 + ne * n + 2 * n + ne
 
 
 def contact_work_size(n: int, ne: int, ni: int) -> int:
@@ -62,7 +62,7 @@ def contact_work_size(n: int, ne: int, ni: int) -> int:
     nr, m = n - ne, 2 * ni + 2 * n
     w1 = nr + 1
     reduction = ne * (n + 1) + (n + nr) * w1 + nr * nr + 3 * nr + 1 + m * (nr + 2)
-    return reduction + 3 * nr * nr + 10 * nr + 1 + 2 * m  # + the dual method's
+    return reduction + 3 * nr * nr + 10 * nr + 1 + 4 * m  # + the dual method's
 
 
 def work_size(nu: int, nc: int, nh: int, ny: int, ni: int) -> int:
@@ -96,41 +96,80 @@ def mass_structure(
 ) -> NDArray[np.int64]:
     """The sparsity of MuJoCo's factor ``qLD`` (``MjModel.M_rownnz``, ``M_rowadr``, ``M_colind``:
     per DOF row its columns, ascending, the diagonal last) as one int64 array
-    ``[rownnz, rowadr, colind]`` for :func:`ldl_solve_t`."""
-    return np.ascontiguousarray(np.concatenate((rownnz, rowadr, colind)), dtype=np.int64)
+    ``[rownnz, rowadr, colind, colptr, colrow, colq]`` for :func:`ldl_solve_t`: after MuJoCo's row
+    layout its transpose, per column ``j`` (``colptr[j]:colptr[j + 1]``, ``nv + 1`` pointers) the rows
+    ``i > j`` of its off-diagonal nonzeros, descending, and their positions ``q`` in ``qLD`` (``nM -
+    nv`` each; the length, ``3 nM + nv + 1``, gives ``nM``)."""
+    nv = len(rownnz)
+    cols: list[list[tuple[int, int]]] = [[] for _ in range(nv)]
+    for i in range(nv - 1, 0, -1):
+        for q in range(int(rowadr[i]), int(rowadr[i]) + int(rownnz[i]) - 1):
+            cols[int(colind[q])].append((i, q))
+    colptr = np.cumsum([0] + [len(c) for c in cols])
+    colrow = [i for c in cols for i, _ in c]
+    colq = [q for c in cols for _, q in c]
+    parts = (rownnz, rowadr, colind, colptr, np.array(colrow, dtype=np.int64), np.array(colq, dtype=np.int64))
+    return np.ascontiguousarray(np.concatenate(parts), dtype=np.int64)
 
 
 # ------------------------------------------------------------------ QP
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def ldl_solve_t(qLD, dinv, structure, XT):  # pragma: no cover (compiled)
     """``XT <- M^-1 XT`` for the columns of ``XT`` (nv, k), with ``M = L^T D L`` factored by MuJoCo
     (``MjData.qLD`` in the CSR layout of :func:`mass_structure`: row ``i`` holds ``L[i, :i]``'s
     nonzeros, ``L`` unit lower triangular with the tree's sparsity, then ``D[i]``; ``dinv`` =
     ``qLDiagInv``): ``L^-T``, ``D^-1``, ``L^-1`` as ``mj_solveLD`` does, but each step on all ``k``
     right-hand sides at once (the inner loops run along a row of ``XT``: the ~30 right-hand sides of
-    a tick in one pass over the factor instead of one ``mj_solveM`` row each)."""
+    a tick in one pass over the factor instead of one ``mj_solveM`` row each). The ``L^-T`` step by
+    the factor's transpose (in ``structure``) and both triangular steps four nonzeros per pass over a
+    row of ``XT``, every entry's operations in ``mj_solveLD``'s order: the same floats (issue 12,
+    twelfth round)."""
     nv, k = XT.shape
-    for i in range(nv - 1, 0, -1):  # XT <- L^-T XT
-        adr = structure[nv + i]
-        for q in range(adr, adr + structure[i] - 1):
-            j = structure[2 * nv + q]
-            a = qLD[q]
+    nM = (structure.shape[0] - nv - 1) // 3
+    cp = 2 * nv + nM  # the transpose's pointers (mass_structure)
+    cr = cp + nv + 1
+    cq = cr + nM - nv
+    # XT <- L^-T XT, by rows j descending: row j pulls its descendants' rows i (descending), four at a
+    # time: XT[j] - L[i0, j] XT[i0] - L[i1, j] XT[i1] - ..., each entry's subtractions in the order in
+    # which row i's pass pushes them (i descending), on the same final rows XT[i]: the same floats
+    for j in range(nv - 2, -1, -1):
+        p, e = structure[cp + j], structure[cp + j + 1]
+        while p + 3 < e:
+            i0, i1, i2, i3 = structure[cr + p], structure[cr + p + 1], structure[cr + p + 2], structure[cr + p + 3]
+            a0, a1 = qLD[structure[cq + p]], qLD[structure[cq + p + 1]]
+            a2, a3 = qLD[structure[cq + p + 2]], qLD[structure[cq + p + 3]]
             for c in range(k):
-                XT[j, c] -= a * XT[i, c]
+                XT[j, c] = (((XT[j, c] - a0 * XT[i0, c]) - a1 * XT[i1, c]) - a2 * XT[i2, c]) - a3 * XT[i3, c]
+            p += 4
+        while p < e:
+            i0 = structure[cr + p]
+            a0 = qLD[structure[cq + p]]
+            for c in range(k):
+                XT[j, c] -= a0 * XT[i0, c]
+            p += 1
     for i in range(nv):  # XT <- D^-1 XT
         a = dinv[i]
         for c in range(k):
             XT[i, c] *= a
-    for i in range(1, nv):  # XT <- L^-1 XT
-        adr = structure[nv + i]
-        for q in range(adr, adr + structure[i] - 1):
-            j = structure[2 * nv + q]
-            a = qLD[q]
+    for i in range(1, nv):  # XT <- L^-1 XT, four nonzeros of row i at a time (in their order)
+        q = structure[nv + i]
+        e = q + structure[i] - 1
+        while q + 3 < e:
+            j0, j1 = structure[2 * nv + q], structure[2 * nv + q + 1]
+            j2, j3 = structure[2 * nv + q + 2], structure[2 * nv + q + 3]
+            a0, a1, a2, a3 = qLD[q], qLD[q + 1], qLD[q + 2], qLD[q + 3]
             for c in range(k):
-                XT[i, c] -= a * XT[j, c]
+                XT[i, c] = (((XT[i, c] - a0 * XT[j0, c]) - a1 * XT[j1, c]) - a2 * XT[j2, c]) - a3 * XT[j3, c]
+            q += 4
+        while q < e:
+            j0 = structure[2 * nv + q]
+            a0 = qLD[q]
+            for c in range(k):
+                XT[i, c] -= a0 * XT[j0, c]
+            q += 1
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def cholesky_solve(S, lam, nh, nr):  # pragma: no cover (compiled)
     """``S = L L^T`` in place (the lower triangle of the symmetric positive definite ``S``, nh x nh),
     then ``L L^T lam = lam`` in place for all ``nr`` columns at once (forward then backward
@@ -166,7 +205,7 @@ def cholesky_solve(S, lam, nh, nr):  # pragma: no cover (compiled)
             lam[i, c] /= d
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def schur_maps(X, Jh, jdqd_h, nr, qdd, lam, work):
     """Schur complement on the holonomic rows: from ``X = Y M^-1`` with ``Y = [R; Jh]`` (``R`` the nr
     right-hand-side rows) writes ``qdd`` (nv, nr) and ``lam`` (nh, nr) with
@@ -205,7 +244,7 @@ def schur_maps(X, Jh, jdqd_h, nr, qdd, lam, work):
                 qdd[j, c] += x * lam[i, c]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def clf_rows(e, edot, eps, P11, P12, P22, c3):
     """:func:`clf_rows_into` into new arrays ``LgV``, ``mu_pd``; returns (V, LfV, decay, LgV, mu_pd)."""
     LgV = np.empty(e.shape[0])
@@ -214,7 +253,7 @@ def clf_rows(e, edot, eps, P11, P12, P22, c3):
     return V, LfV, decay, LgV, mu_pd
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def clf_rows_into(e, edot, eps, P11, P12, P22, c3, LgV, mu_pd):
     """RES-CLF terms of the outputs (clf.py): per output ``eta_i = [e_i / eps_i, edot_i]``,
     ``V = sum eta^T P eta``, ``LfV = sum 2 edot_i (P eta)_1 / eps_i``, ``LgV_i = 2 (P eta)_2``, the decay
@@ -240,7 +279,7 @@ def clf_rows_into(e, edot, eps, P11, P12, P22, c3, LgV, mu_pd):
     return V, LfV, c3 * decay
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def qp_assemble(
     qdd,
     lam,
@@ -321,7 +360,7 @@ def qp_assemble(
     )  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _cost_rows(
     Ay, by, e, edot, eps, w_out, diag, slack_linear, P11, P12, P22, c3, F, pd_reference, H, g, C, work
 ):  # fmt: skip
@@ -347,19 +386,34 @@ def _cost_rows(
             g[k] += Ay[i, k] * ri
             C[nf, k] += li * Ay[i, k]
     for a in range(n):  # H = Ay^T W Ay + diag (symmetric)
-        for c in range(a, n):
+        # four entries' sums of row a advanced together, each 0.0 + (w_0 Ay[0, a]) Ay[0, c] + ... in
+        # the order of i (the same floats as one entry at a time)
+        c = a
+        while c + 3 < n:
+            s0 = s1 = s2 = s3 = 0.0
+            for i in range(ny):
+                wa = w_out[i] * Ay[i, a]
+                s0 += wa * Ay[i, c]
+                s1 += wa * Ay[i, c + 1]
+                s2 += wa * Ay[i, c + 2]
+                s3 += wa * Ay[i, c + 3]
+            H[a, c], H[a, c + 1], H[a, c + 2], H[a, c + 3] = s0, s1, s2, s3
+            H[c, a], H[c + 1, a], H[c + 2, a], H[c + 3, a] = s0, s1, s2, s3
+            c += 4
+        while c < n:
             s = 0.0
             for i in range(ny):
                 s += w_out[i] * Ay[i, a] * Ay[i, c]
             H[a, c] = s
             H[c, a] = s
+            c += 1
         H[a, a] += diag[a]
     g[n - 1] += slack_linear
     C[nf, n - 1] = -1.0
     return u_clf, V
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _sparse_rows_times(G, XT, out):
     """``out = G XT`` over the nonzeros of ``G`` (rows, nv) for ``XT`` (nv, k): each nonzero adds a
     contiguous row of ``XT`` (the loop, contact, output and spring rows touch a few joints each)."""
@@ -368,14 +422,38 @@ def _sparse_rows_times(G, XT, out):
     for i in range(rows):
         for c in range(k):
             out[i, c] = 0.0
+        # four nonzeros at a time, each entry's additions in the order of j (the same floats)
+        npend = 0
+        j0 = j1 = j2 = 0
+        a0 = a1 = a2 = 0.0
         for j in range(nv):
             a = G[i, j]
-            if a != 0.0:
+            if a == 0.0:
+                continue
+            if npend == 0:
+                j0, a0 = j, a
+            elif npend == 1:
+                j1, a1 = j, a
+            elif npend == 2:
+                j2, a2 = j, a
+            else:
                 for c in range(k):
-                    out[i, c] += a * XT[j, c]
+                    out[i, c] = (((out[i, c] + a0 * XT[j0, c]) + a1 * XT[j1, c]) + a2 * XT[j2, c]) + a * XT[j, c]
+                npend = 0
+                continue
+            npend += 1
+        if npend > 0:
+            for c in range(k):
+                out[i, c] += a0 * XT[j0, c]
+        if npend > 1:
+            for c in range(k):
+                out[i, c] += a1 * XT[j1, c]
+        if npend > 2:
+            for c in range(k):
+                out[i, c] += a2 * XT[j2, c]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _project_rows(K, lam, out):  # pragma: no cover (compiled)
     """``out = K[:, :nr] + K[:, nr:] lam`` (``K = G M^-1 [R; Jh]^T`` of rows ``G``, ``lam`` (nh, nr)):
     the rows ``G qdd`` of :func:`schur_assemble` without forming ``qdd``, each out row along ``lam``'s
@@ -390,7 +468,7 @@ def _project_rows(K, lam, out):  # pragma: no cover (compiled)
                 out[i, c] += a * lam[q, c]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def schur_assemble(
     XT, Jh, jdqd_h, lam, Jy, jdqd_y, yddd, Jc, jdqd_c, e, edot, eps, w_out, diag, slack_linear,
     P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, l0, work,

@@ -106,7 +106,7 @@ def tree_arrays(model: Any) -> NDArray[np.int64]:
     )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def bias_accelerations(tree, cdof_dot, qvel, gravity, cacc):  # pragma: no cover (compiled)
     """The bodies' spatial accelerations at zero joint acceleration (``cacc``, (nbody, 6), about the
     root subtree's COM, the world's carrying ``-gravity``): ``cacc[b] = cacc[parent] + cdof_dot
@@ -127,7 +127,7 @@ def bias_accelerations(tree, cdof_dot, qvel, gravity, cacc):  # pragma: no cover
             cacc[b, c] = cacc[p, c] + s
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def point_kinematics(xpos, xmat, com, cdof, cvel, cacc, bodies, offsets, mask, g, P, J, V, jdqd):
     """Positions ``P`` (n, 3), Jacobians ``J`` (n, 3, nv), velocities ``V = J qdot`` (n, 3) and
     ``Jdot qdot`` (n, 3) of the points
@@ -160,7 +160,7 @@ def point_kinematics(xpos, xmat, com, cdof, cvel, cacc, bodies, offsets, mask, g
         jdqd[k, 2] = cacc[b, 5] + c0 * r1 - c1 * r0 + w0 * v1 - w1 * v0 + g[2]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def load_state(qpos, qvel, quat, q_joints, v_lin, omega, qd_joints):
     """The controller's model state from a sensor sample: ``qpos = [0, 0, 0, quat, q_joints]`` (the
     pelvis at the origin), ``qvel = [v_lin (world), omega (pelvis frame), qd_joints]``."""
@@ -176,7 +176,7 @@ def load_state(qpos, qvel, quat, q_joints, v_lin, omega, qd_joints):
         qvel[6 + i] = qd_joints[i]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def foot_frames(
     xaxis, xanchor, joints, bases, ankle, frc_bias, frc_passive, bias, com, p_com, jac_com, qvel, v_com
 ):
@@ -208,7 +208,7 @@ def foot_frames(
         v_com[c] = s
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def com_momentum(M, mass, qvel, rot, origin, com, jac_com, angmom):
     """The root subtree's COM Jacobian and, when ``angmom`` has 3 entries, its angular momentum about
     the COM (world frame), from the mass matrix ``M``: with the root's free joint at dofs 0-5 (linear
@@ -260,7 +260,7 @@ MJ_FUNCTIONS = (
 )  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def kinematics_update(
     fn, m, d, qpos, qvel, quat, q_joints, v_lin, omega, qd_joints, qacc, M, jac_com, mass,
     angmom_out, xpos, xmat, com, cdof, cvel, cacc, bodies, offsets, mask, g, P, J, V, jdqd,
@@ -323,19 +323,19 @@ def _f64_pointer(typingctx: Any, address: Any) -> Any:
     return sig, codegen
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def view1(tab, k):  # pragma: no cover (compiled)
     """Entry ``k`` of an :func:`array_table` as a 1-D array (its memory, not a copy); view2 and
     view3 for 2-D and 3-D entries."""
     return carray(_f64_pointer(tab[k, 0]), (tab[k, 1],))  # type: ignore[call-arg]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def view2(tab, k):  # pragma: no cover (compiled)
     return carray(_f64_pointer(tab[k, 0]), (tab[k, 1], tab[k, 2]))  # type: ignore[call-arg]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def view3(tab, k):  # pragma: no cover (compiled)
     return carray(_f64_pointer(tab[k, 0]), (tab[k, 1], tab[k, 2], tab[k, 3]))  # type: ignore[call-arg]
 
@@ -348,7 +348,7 @@ KIN_SLOTS = (
 )  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def kinematics_update_table(
     fn, m, d, t, mass, quat, q_joints, v_lin, omega, qd_joints, bodies, mask, joints, tree
 ):  # fmt: skip  # pragma: no cover (compiled)
@@ -365,7 +365,7 @@ def kinematics_update_table(
     )  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def loop_rows(J, jdqd, bases, out_J, out_jd):
     """The 10 independent loop-closure rows (per side: plantar loop along ``bases[side]`` (2), achilles
     loop x, y, z (3)), anchor 1 minus anchor 2; loop k's anchors are points 6 + 2k and 7 + 2k with
@@ -395,7 +395,7 @@ def loop_rows(J, jdqd, bases, out_J, out_jd):
             out_jd[row] = jdqd[a1, c] - jdqd[a2, c]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def contact_rows(P, J, jdqd, feet, out_J, out_jd):
     """Stance rows of the feet ``feet`` (0 left, 1 right): per foot the toe's x, y, z rows and the
     heel's z and lateral rows (lateral: horizontal normal of the heel -> toe axis)."""
@@ -418,7 +418,7 @@ def contact_rows(P, J, jdqd, feet, out_J, out_jd):
 
 
 # ------------------------------------------------------------------ outputs
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _combo(P, J, jdqd, qvel, i_plus, w_plus, i_minus, w_minus, n_minus, d, DJ, dv, da):
     """``d = sum w+ p[i+] - sum w- p[i-]`` with its Jacobian rows (3, nv), velocity and bias; the
     indices and weights are tuples (no array allocated per call), the first ``n_minus`` of
@@ -447,7 +447,7 @@ def _combo(P, J, jdqd, qvel, i_plus, w_plus, i_minus, w_minus, n_minus, d, DJ, d
         dv[c] = s
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _length_row(d, DJ, v, a, row, jac):
     """|d| into ``jac[row]`` (its gradient row); returns (length, Jdot qdot)."""
     L = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
@@ -459,7 +459,7 @@ def _length_row(d, DJ, v, a, row, jac):
     return L, u0 * a[0] + u1 * a[1] + u2 * a[2] + (vv - ud * ud) / L
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _foot_grad(ax, ay, az):
     """Gradient rows of (pitch, yaw) = (atan2(-az, rho), atan2(ay, ax)) of the axis (ax, ay, az)."""
     rho2 = ax * ax + ay * ay
@@ -468,7 +468,7 @@ def _foot_grad(ax, ay, az):
     return az * ax / (rho * n2), az * ay / (rho * n2), -rho / n2, -ay / rho2, ax / rho2
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _euler_rows(R, qvel, row, jac, y, bias):
     """Pelvis roll, pitch, yaw (ZYX) of ``R`` (3, 3) into ``y[row:row+3]``, their rows on the
     body-frame angular velocity (``qvel[3:6]``) and ``Jdot qdot`` (``-E^-1 Edot`` rates)."""
@@ -503,7 +503,7 @@ def _euler_rows(R, qvel, row, jac, y, bias):
     bias[row + 2] = -(c0 * v0 + c1 * v1 + v2)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def ssp_outputs(P, J, jdqd, R, qvel, stance, y, jac, bias):
     """SSP outputs (9): stance and swing leg length (hip-pitch joint to foot centre), pelvis roll,
     pitch, yaw, swing foot pitch and yaw (heel -> toe axis), step length and width (swing toe minus
@@ -552,7 +552,7 @@ def ssp_outputs(P, J, jdqd, R, qvel, stance, y, jac, bias):
             jac[7 + c, i] = DJ[c, i]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def dsp_outputs(P, J, jdqd, R, qvel, pelvis_xy, standing, y, jac, bias):
     """DSP outputs: left and right leg length, pelvis roll, pitch, yaw and, when ``standing``, the
     pelvis x, y over the mean of the four foot points (7 rows, else 5)."""
@@ -597,7 +597,7 @@ PAR_Z_END, PAR_LATE_DESCENT, PAR_APEX, PAR_BLEND_S, PAR_FOOT_HEIGHT, PAR_LIFTOFF
 )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def smooth_blend(s, duration):
     """:func:`hlip.planner.trajectories.smooth_blend` (quintic smoothstep c, dc/ds, d2c/ds2)."""
     if s <= 0.0:
@@ -611,7 +611,7 @@ def smooth_blend(s, duration):
     return c, dc, ddc
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def level_hip(P, V, p_ankle, leg, dxdd, Lp, Lpd, Lpdd):
     """:func:`hlip.planner.level_hip_length` on the points (the same arithmetic in the same order;
     tests/test_cassie_targets_kernel.py compares the two bit for bit): the length ``(L, Ldot,
@@ -631,7 +631,7 @@ def level_hip(P, V, p_ankle, leg, dxdd, Lp, Lpd, Lpdd):
     return L, Ld, Ldd
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _errors(y, jac, qvel, yd, ydd, e, edot):
     """``e = y - yd``, ``edot = jac qvel - ydd``."""
     nv = qvel.shape[0]
@@ -643,7 +643,7 @@ def _errors(y, jac, qvel, yd, ydd, e, edot):
         edot[i] = s - ydd[i]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def ssp_targets(
     par, ts, swing_start_m, swing_z0_m, profile, Lp, Lpd, Lpdd, plan, rate, plan_ts, step0,
     P, V, stance, y, jac, qvel, yd, ydd, yddd, e, edot, ld, level, p_ankle, p_com, lam2,
@@ -746,7 +746,7 @@ def ssp_targets(
     _errors(y, jac, qvel, yd, ydd, e, edot)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def dsp_targets(
     standing, t, blend_s, L0, L_left0, L_right0, p_com, sway_on, a2, a3, tau,
     profile, i_trail, trail, lead, y, jac, qvel, yd, ydd, yddd, e, edot, level, P, V, p_ankle,

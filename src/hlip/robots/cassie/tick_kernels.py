@@ -82,7 +82,7 @@ def cached_on_disk() -> bool | None:
     return numba_cache.cached_on_disk((ssp_tick, dsp_tick))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _solve(
     t, o, structure, nu, jac, jdqd_y, yddd, e, edot, slack_linear, P11, P12, P22, c3, pd_reference,
     tol, max_iter, eliminate,
@@ -101,7 +101,7 @@ def _solve(
     )  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def ssp_tick(
     t, feet, stance, ts, swing_start_m, swing_z0_m, profile, Lp, Lpd, Lpdd, plan_ts, level, lam2,
     structure, nu, slack_linear, P11, P12, P22, c3, pd_reference, tol, max_iter, eliminate,
@@ -132,7 +132,7 @@ def ssp_tick(
     )  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def dsp_tick(
     t, feet, standing, time_s, blend_s, L0, L_left0, L_right0, sway_on, a2, a3, tau, profile, i_trail,
     level, structure, nu, slack_linear, P11, P12, P22, c3, pd_reference, tol, max_iter, eliminate,

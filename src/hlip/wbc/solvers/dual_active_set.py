@@ -86,7 +86,7 @@ def solve_contact_qp(
     return solve_contact_qp_into(H, g, A, b, C, lo, u, lb, ub, int(nx), float(tol), int(max_iter), work)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _contact_elimination(A, b, nx, aug):  # pragma: no cover (compiled)
     """``f = K [x; s] + f0`` from ``A z = b`` with ``z = [x (nx); f (ne); s]`` and the f block ``A_f``
     square: Gaussian elimination with partial pivoting of ``[A_f | -A_x -A_s | b]`` in ``aug``
@@ -139,7 +139,7 @@ def _contact_elimination(A, b, nx, aug):  # pragma: no cover (compiled)
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _two_sided_rows(
     N, c, unit, kk, row, nr, sh, hi, upper, low, lower, uj, tol
 ):  # pragma: no cover (compiled)
@@ -167,7 +167,7 @@ def _two_sided_rows(
     return kk
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _zero_row(row, nr):  # pragma: no cover (compiled)
     """Whether the reduced row ``row[:nr]`` is all zeros (a bound on a force that ``A z = b`` fixes)."""
     for r in range(nr):  # noqa: SIM110 (compiled: no generator)
@@ -176,7 +176,7 @@ def _zero_row(row, nr):  # pragma: no cover (compiled)
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def solve_contact_qp_into(
     H, g, A, b, C, lo, u, lb, ub, nx, tol, max_iter, work
 ):  # pragma: no cover (compiled)
@@ -306,7 +306,7 @@ def solve_contact_qp_into(
     return z, status, it + ne
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def build_solve(
     qLD, dinv, structure, Y, XT, nu, Jc_rows, h, Jh, jdqd_h, lam, Jy, jdqd_y, yddd, Jc, jdqd_c, e,
     edot, eps, w_out, diag, slack_linear, P11, P12, P22, c3, F, pd_reference, H, g, A, b, C, l0, u,

@@ -53,7 +53,7 @@ def cached_on_disk() -> bool | None:
     return numba_cache.cached_on_disk((solve_dense_qp, solve_dense_qp_into))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _constraint_rows(A, b, C, lo, u, lb, ub, work):  # pragma: no cover (compiled)
     """All constraints as ``N[i] . z >= c[i]``, the equalities (``N z = c``) first, ``N``, ``c`` and
     ``unit`` in the first ``m (n + 2)`` entries of ``work`` (``unit[i]``: the variable of a bound's row
@@ -99,7 +99,56 @@ def _constraint_rows(A, b, C, lo, u, lb, ub, work):  # pragma: no cover (compile
     return N, c, unit, ne
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
+def _rows_dot(M, x, n, out):  # pragma: no cover (compiled)
+    """``out[k] = M[k, :n] . x[:n]`` for ``k < n``, each sum ``0.0 + M[k, 0] x[0] + ...`` in the order of
+    the columns, four rows' sums advanced together (independent chains in flight: the same floats
+    as one row at a time)."""
+    k = 0
+    while k + 3 < n:
+        s0 = s1 = s2 = s3 = 0.0
+        for i in range(n):
+            xi = x[i]
+            s0 += M[k, i] * xi
+            s1 += M[k + 1, i] * xi
+            s2 += M[k + 2, i] * xi
+            s3 += M[k + 3, i] * xi
+        out[k], out[k + 1], out[k + 2], out[k + 3] = s0, s1, s2, s3
+        k += 4
+    while k < n:
+        s0 = 0.0
+        for i in range(n):
+            s0 += M[k, i] * x[i]
+        out[k] = s0
+        k += 1
+
+
+@njit(cache=True, error_model="numpy")
+def _residuals(N, c, z, idx, ng, n, resid):  # pragma: no cover (compiled)
+    """``resid[i] = -c[i] + N[i] . z`` (the sum in the order of the columns) for the ``ng`` rows
+    ``i = idx[:ng]``, four rows advanced together."""
+    b = 0
+    while b + 3 < ng:
+        i0, i1, i2, i3 = int(idx[b]), int(idx[b + 1]), int(idx[b + 2]), int(idx[b + 3])
+        s0, s1, s2, s3 = -c[i0], -c[i1], -c[i2], -c[i3]
+        for j in range(n):
+            zj = z[j]
+            s0 += N[i0, j] * zj
+            s1 += N[i1, j] * zj
+            s2 += N[i2, j] * zj
+            s3 += N[i3, j] * zj
+        resid[i0], resid[i1], resid[i2], resid[i3] = s0, s1, s2, s3
+        b += 4
+    while b < ng:
+        i0 = int(idx[b])
+        s0 = -c[i0]
+        for j in range(n):
+            s0 += N[i0, j] * z[j]
+        resid[i0] = s0
+        b += 1
+
+
+@njit(cache=True, error_model="numpy")
 def _givens(JT, d, R, q, n):  # pragma: no cover (compiled)
     """Rotate ``d[q:]`` onto ``d[q]`` (zeroing ``d[q+1:]``), applying the rotations to J's columns
     (``JT = J^T``'s rows: contiguous)."""
@@ -116,7 +165,7 @@ def _givens(JT, d, R, q, n):  # pragma: no cover (compiled)
             JT[j, i] = -sn * x + cs * y
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _drop(JT, R, active, udual, q, k, n):  # pragma: no cover (compiled)
     """Remove the k-th active constraint: delete R's column k and restore triangularity by Givens
     rotations of rows (k, k+1), ... (and of J's columns alike: ``JT``'s rows). Returns the new q."""
@@ -146,8 +195,8 @@ def _drop(JT, R, active, udual, q, k, n):  # pragma: no cover (compiled)
     return q
 
 
-@njit(cache=True)
-def _eliminate_equalities(JT, R, N, c, ne, z, n, work):  # pragma: no cover (compiled)
+@njit(cache=True, error_model="numpy")
+def _eliminate_equalities(JT, R, N, c, ne, z, n, norms, work):  # pragma: no cover (compiled)
     """All ``ne`` equality rows ``N[:ne] z = c[:ne]`` made active at once, from the unconstrained
     minimum ``z`` and ``JT = J^T`` (``J = L^-T``): the Householder QR ``Q^T D = [R; 0]`` of
     ``D = J^T N_eq^T`` (n, ne), applied to J (``JT <- Q^T JT``, so ``J^T N_eq^T = [R; 0]`` as the
@@ -159,10 +208,22 @@ def _eliminate_equalities(JT, R, N, c, ne, z, n, work):  # pragma: no cover (com
     dependent (a zero column of ``R``: the dual method reports such a row as infeasible too).
     ``work``: at least ``ne (n + 1) + 2 n`` floats."""
     Dt = work[: ne * n].reshape((ne, n))  # D's columns as rows
-    for i in range(ne):
+    i0 = 0
+    while i0 + 3 < ne:  # four rows' sums advanced together (each in its own order, j ascending)
+        for k in range(n):
+            s0 = s1 = s2 = s3 = 0.0
+            for j in range(k + 1):  # JT = L^-1 is lower triangular on entry
+                a = JT[k, j]
+                s0 += a * N[i0, j]
+                s1 += a * N[i0 + 1, j]
+                s2 += a * N[i0 + 2, j]
+                s3 += a * N[i0 + 3, j]
+            Dt[i0, k], Dt[i0 + 1, k], Dt[i0 + 2, k], Dt[i0 + 3, k] = s0, s1, s2, s3
+        i0 += 4
+    for i in range(i0, ne):
         for k in range(n):
             s = 0.0
-            for j in range(k + 1):  # JT = L^-1 is lower triangular on entry
+            for j in range(k + 1):
                 s += JT[k, j] * N[i, j]
             Dt[i, k] = s
     v = work[ne * n : ne * n + n]
@@ -172,10 +233,7 @@ def _eliminate_equalities(JT, R, N, c, ne, z, n, work):  # pragma: no cover (com
         for k in range(i, n):
             s += Dt[i, k] * Dt[i, k]
         nrm = math.sqrt(s)
-        nN = 0.0
-        for j in range(n):
-            nN += N[i, j] * N[i, j]
-        if nrm <= 1e-14 * math.sqrt(nN):
+        if nrm <= 1e-14 * norms[i]:  # (|N_i|, as dual_solve computed it)
             return -1
         x0 = Dt[i, i]
         alpha = -nrm if x0 >= 0.0 else nrm
@@ -186,7 +244,20 @@ def _eliminate_equalities(JT, R, N, c, ne, z, n, work):  # pragma: no cover (com
         for ii in range(i):
             R[ii, i] = Dt[i, ii]
         R[i, i] = alpha
-        for jj in range(i + 1, ne):  # the later columns of D
+        jj = i + 1
+        while jj + 1 < ne:  # the later columns of D, two sums advanced together
+            s0 = s1 = 0.0
+            for k in range(i, n):
+                vk = v[k]
+                s0 += vk * Dt[jj, k]
+                s1 += vk * Dt[jj + 1, k]
+            s0 *= beta
+            s1 *= beta
+            for k in range(i, n):
+                Dt[jj, k] -= s0 * v[k]
+                Dt[jj + 1, k] -= s1 * v[k]
+            jj += 2
+        if jj < ne:
             s = 0.0
             for k in range(i, n):
                 s += v[k] * Dt[jj, k]
@@ -219,7 +290,7 @@ def _eliminate_equalities(JT, R, N, c, ne, z, n, work):  # pragma: no cover (com
     return ne
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter):  # pragma: no cover (compiled)
     """``min 1/2 z^T H z + g^T z`` s.t. ``A z = b``, ``lo <= C z <= u``, ``lb <= z <= ub`` (H positive
     definite) by the Goldfarb-Idnani dual method (module docstring): :func:`solve_dense_qp_into` with
@@ -231,11 +302,11 @@ def solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter):  # pragma: no c
     """
     n, ne, ni = H.shape[0], A.shape[0], C.shape[0]
     m = ne + 2 * ni + 2 * n
-    work = np.empty(m * n + 4 * m + 3 * n * n + 8 * n + 1 + ne * n + 2 * n + ne)  # solve_work_size
+    work = np.empty(m * n + 6 * m + 3 * n * n + 8 * n + 1 + ne * n + 2 * n + ne)  # solve_work_size
     return solve_dense_qp_into(H, g, A, b, C, lo, u, lb, ub, tol, max_iter, work)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def solve_dense_qp_into(H, g, A, b, C, lo, u, lb, ub, tol, max_iter, work):  # pragma: no cover (compiled)
     """:func:`solve_dense_qp` with its work arrays in ``work`` (at least :func:`solve_work_size`
     floats; the active set's indices and flags are kept there as floats, exact integers): nothing is
@@ -247,12 +318,12 @@ def solve_dense_qp_into(H, g, A, b, C, lo, u, lb, ub, tol, max_iter, work):  # p
     return z, status, it
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def dual_solve(H, g, N, c, unit, ne, z, work, tol, max_iter):  # pragma: no cover (compiled)
     """The dual method on the rows ``N z >= c`` (the first ``ne`` equalities), writing the answer
     into ``z`` (NaN where ``H`` is not positive definite). ``unit[i] = j >= 0`` marks a bound's row
     ``+-e_j`` (its product with a vector read from entry ``j`` alone: the same sum, without its zero
-    terms). ``work``: at least ``3 n^2 + 8 n + 1 + 2 m + ne (n + 1) + 2 n`` floats (``m`` rows).
+    terms). ``work``: at least ``3 n^2 + 8 n + 1 + 4 m + ne (n + 1) + 2 n`` floats (``m`` rows).
     Returns (status, iterations)."""
     n = H.shape[0]
     m = N.shape[0]
@@ -273,9 +344,10 @@ def dual_solve(H, g, N, c, unit, ne, z, work, tol, max_iter):  # pragma: no cove
     Linv = work[o + n * n : o + 2 * n * n].reshape((n, n))  # lower triangular inverse of L
     R = work[o + 2 * n * n : o + 3 * n * n].reshape((n, n))
     o += 3 * n * n
-    L[:] = 0.0
     Linv[:] = 0.0
     R[:] = 0.0
+    # by columns (the order of the sums as before: entry (i, j) is H[i, j] - L[i, 0] L[j, 0] - ... in
+    # the order of k, then / L[j, j]), four rows' sums of a column advanced together
     for j in range(n):
         s = H[j, j]
         for k in range(j):
@@ -283,19 +355,36 @@ def dual_solve(H, g, N, c, unit, ne, z, work, tol, max_iter):  # pragma: no cove
         if not s > 0.0:
             z[:] = np.nan
             return NOT_CONVEX, 0
-        L[j, j] = math.sqrt(s)
-        for i in range(j + 1, n):
+        dj = math.sqrt(s)
+        L[j, j] = dj
+        i = j + 1
+        while i + 3 < n:
+            s0, s1, s2, s3 = H[i, j], H[i + 1, j], H[i + 2, j], H[i + 3, j]
+            for k in range(j):
+                a = L[j, k]
+                s0 -= L[i, k] * a
+                s1 -= L[i + 1, k] * a
+                s2 -= L[i + 2, k] * a
+                s3 -= L[i + 3, k] * a
+            L[i, j], L[i + 1, j], L[i + 2, j], L[i + 3, j] = s0 / dj, s1 / dj, s2 / dj, s3 / dj
+            i += 4
+        while i < n:
             s = H[i, j]
             for k in range(j):
                 s -= L[i, k] * L[j, k]
-            L[i, j] = s / L[j, j]
-    for j in range(n):
-        Linv[j, j] = 1.0 / L[j, j]
-        for i in range(j + 1, n):
-            s = 0.0
-            for k in range(j, i):
-                s -= L[i, k] * Linv[k, j]
-            Linv[i, j] = s / L[i, i]
+            L[i, j] = s / dj
+            i += 1
+    # L^-1 by rows: Linv[i, j] = (0 - L[i, j] Linv[j, j] - L[i, j + 1] Linv[j + 1, j] - ...) / L[i, i],
+    # k ascending as in the column-by-column form, all j of row i advanced together
+    for i in range(n):
+        for k in range(i):
+            a = L[i, k]
+            for j in range(k + 1):
+                Linv[i, j] -= a * Linv[k, j]
+        di = L[i, i]
+        for j in range(i):
+            Linv[i, j] = Linv[i, j] / di
+        Linv[i, i] = 1.0 / di
     # J = L^-T is kept as its transpose JT = L^-1 (J's columns are JT's rows: the rotations and
     # products run along contiguous rows; every sum keeps the order of the column-wise form)
     JT = Linv
@@ -311,14 +400,13 @@ def dual_solve(H, g, N, c, unit, ne, z, work, tol, max_iter):  # pragma: no cove
     is_active = work[o + 7 * n + 1 : o + 7 * n + 1 + m]  # 1.0 / 0.0 per row
     n_p = work[o + 7 * n + 1 + m : o + 8 * n + 1 + m]  # the entering row, oriented
     o += 8 * n + 1 + m
+    resid = work[o : o + m]  # the rows' residuals N_i z - c_i of a step-1 scan
+    idx = work[o + m : o + 2 * m]  # the inactive general rows of that scan (exact integers as floats)
+    o += 2 * m
     acc[:] = 0.0
     udual[:] = 0.0
     is_active[:] = 0.0
-    for k in range(n):
-        s = 0.0
-        for i in range(n):
-            s += JT[k, i] * g[i]
-        w[k] = s
+    _rows_dot(JT, g, n, w)
     for k in range(n):
         wk = w[k]
         for i in range(n):
@@ -328,7 +416,7 @@ def dual_solve(H, g, N, c, unit, ne, z, work, tol, max_iter):  # pragma: no cove
     q = 0
     it = 0
     if ne > 0:
-        q = _eliminate_equalities(JT, R, N, c, ne, z, n, work[o:])
+        q = _eliminate_equalities(JT, R, N, c, ne, z, n, norms, work[o:])
         if q < 0:
             return INFEASIBLE, ne
         for i in range(ne):
@@ -346,17 +434,21 @@ def dual_solve(H, g, N, c, unit, ne, z, work, tol, max_iter):  # pragma: no cove
                 s -= N[p, j] * z[j]
             sign = 1.0 if s >= 0.0 else -1.0  # N_p z - c_p = -s: orient the row so that it is violated
         else:
+            ng = 0
+            for i in range(ne, m):  # the general rows' residuals first, four at a time
+                if is_active[i] == 0.0 and unit[i] < 0.0:
+                    idx[ng] = i
+                    ng += 1
+            _residuals(N, c, z, idx, ng, n, resid)
             worst = 0.0
             for i in range(ne, m):
                 if is_active[i] != 0.0:
                     continue
-                s = -c[i]
                 uj = int(unit[i])
                 if uj >= 0:
-                    s += N[i, uj] * z[uj]
+                    s = -c[i] + N[i, uj] * z[uj]
                 else:
-                    for j in range(n):
-                        s += N[i, j] * z[j]
+                    s = resid[i]
                 v = s / norms[i]
                 if v < -tol and v < worst:
                     worst, p = v, i
@@ -376,11 +468,7 @@ def dual_solve(H, g, N, c, unit, ne, z, work, tol, max_iter):  # pragma: no cove
                 for k in range(n):
                     d[k] = 0.0 + JT[k, up] * n_p[up]
             else:
-                for k in range(n):
-                    s = 0.0
-                    for i in range(n):
-                        s += JT[k, i] * n_p[i]
-                    d[k] = s
+                _rows_dot(JT, n_p, n, d)
             for i in range(n):
                 zstep[i] = 0.0
             for k in range(q, n):
@@ -401,10 +489,9 @@ def dual_solve(H, g, N, c, unit, ne, z, work, tol, max_iter):  # pragma: no cove
                     if tk < t1:
                         t1, k_drop = tk, k
             zn = 0.0
-            for i in range(n):
-                zn += zstep[i] * n_p[i]
             viol = c_p
-            for i in range(n):
+            for i in range(n):  # (two sums, each in its own order)
+                zn += zstep[i] * n_p[i]
                 viol -= n_p[i] * z[i]
             if viol <= 0.0 and p >= ne:  # satisfied meanwhile: nothing to add
                 break
