@@ -182,24 +182,52 @@ def cholesky_solve(S, lam, nh, nr):  # pragma: no cover (compiled)
             s -= S[j, q] * S[j, q]
         d = np.sqrt(s)
         S[j, j] = d
-        for i in range(j + 1, nh):
+        i = j + 1
+        while i + 3 < nh:  # four rows' sums advanced together, each in the order of q
+            s0, s1, s2, s3 = S[i, j], S[i + 1, j], S[i + 2, j], S[i + 3, j]
+            for q in range(j):
+                a = S[j, q]
+                s0 -= S[i, q] * a
+                s1 -= S[i + 1, q] * a
+                s2 -= S[i + 2, q] * a
+                s3 -= S[i + 3, q] * a
+            S[i, j], S[i + 1, j], S[i + 2, j], S[i + 3, j] = s0 / d, s1 / d, s2 / d, s3 / d
+            i += 4
+        while i < nh:
             s = S[i, j]
             for q in range(j):
                 s -= S[i, q] * S[j, q]
             S[i, j] = s / d
+            i += 1
+    # the substitutions four terms per pass over a row of lam, each entry's subtractions in the
+    # order of q (the same floats as one term at a time)
     for i in range(nh):
-        for q in range(i):
+        q = 0
+        while q + 3 < i:
+            a0, a1, a2, a3 = S[i, q], S[i, q + 1], S[i, q + 2], S[i, q + 3]
+            for c in range(nr):
+                lam[i, c] = (((lam[i, c] - a0 * lam[q, c]) - a1 * lam[q + 1, c]) - a2 * lam[q + 2, c]) - a3 * lam[q + 3, c]
+            q += 4
+        while q < i:
             a = S[i, q]
             for c in range(nr):
                 lam[i, c] -= a * lam[q, c]
+            q += 1
         d = S[i, i]
         for c in range(nr):
             lam[i, c] /= d
     for i in range(nh - 1, -1, -1):
-        for q in range(i + 1, nh):
+        q = i + 1
+        while q + 3 < nh:
+            a0, a1, a2, a3 = S[q, i], S[q + 1, i], S[q + 2, i], S[q + 3, i]
+            for c in range(nr):
+                lam[i, c] = (((lam[i, c] - a0 * lam[q, c]) - a1 * lam[q + 1, c]) - a2 * lam[q + 2, c]) - a3 * lam[q + 3, c]
+            q += 4
+        while q < nh:
             a = S[q, i]
             for c in range(nr):
                 lam[i, c] -= a * lam[q, c]
+            q += 1
         d = S[i, i]
         for c in range(nr):
             lam[i, c] /= d
@@ -462,10 +490,17 @@ def _project_rows(K, lam, out):  # pragma: no cover (compiled)
     for i in range(K.shape[0]):
         for c in range(nr):
             out[i, c] = K[i, c]
-        for q in range(nh):
+        q = 0
+        while q + 3 < nh:  # four terms per pass, each entry's additions in the order of q
+            a0, a1, a2, a3 = K[i, nr + q], K[i, nr + q + 1], K[i, nr + q + 2], K[i, nr + q + 3]
+            for c in range(nr):
+                out[i, c] = (((out[i, c] + a0 * lam[q, c]) + a1 * lam[q + 1, c]) + a2 * lam[q + 2, c]) + a3 * lam[q + 3, c]
+            q += 4
+        while q < nh:
             a = K[i, nr + q]
             for c in range(nr):
                 out[i, c] += a * lam[q, c]
+            q += 1
 
 
 @njit(cache=True, error_model="numpy")
