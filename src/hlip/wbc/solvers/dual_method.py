@@ -124,6 +124,23 @@ def _rows_dot(M, x, n, out):  # pragma: no cover (compiled)
 
 
 @njit(cache=True, error_model="numpy")
+def _rows_axpy(M, coef, k0, k1, n, out):  # pragma: no cover (compiled)
+    """``out[:n] += coef[k] M[k, :n]`` for ``k = k0 .. k1 - 1`` in that order, four rows per pass over
+    ``out`` (each entry's additions in the order of k: the same floats as one row at a time)."""
+    k = k0
+    while k + 3 < k1:
+        a0, a1, a2, a3 = coef[k], coef[k + 1], coef[k + 2], coef[k + 3]
+        for i in range(n):
+            out[i] = (((out[i] + a0 * M[k, i]) + a1 * M[k + 1, i]) + a2 * M[k + 2, i]) + a3 * M[k + 3, i]
+        k += 4
+    while k < k1:
+        a0 = coef[k]
+        for i in range(n):
+            out[i] += a0 * M[k, i]
+        k += 1
+
+
+@njit(cache=True, error_model="numpy")
 def _residuals(N, c, z, idx, ng, n, resid):  # pragma: no cover (compiled)
     """``resid[i] = -c[i] + N[i] . z`` (the sum in the order of the columns) for the ``ng`` rows
     ``i = idx[:ng]``, four rows advanced together."""
@@ -266,10 +283,7 @@ def _eliminate_equalities(JT, R, N, c, ne, z, n, norms, work):  # pragma: no cov
                 Dt[jj, k] -= s * v[k]
         for col in range(n):  # JT's rows i.. (J's columns)
             w[col] = 0.0
-        for k in range(i, n):
-            vk = v[k]
-            for col in range(n):
-                w[col] += vk * JT[k, col]
+        _rows_axpy(JT, v, i, n, n, w)
         for k in range(i, n):
             a = beta * v[k]
             for col in range(n):
@@ -407,10 +421,7 @@ def dual_solve(H, g, N, c, unit, ne, z, work, tol, max_iter):  # pragma: no cove
     udual[:] = 0.0
     is_active[:] = 0.0
     _rows_dot(JT, g, n, w)
-    for k in range(n):
-        wk = w[k]
-        for i in range(n):
-            acc[i] += JT[k, i] * wk
+    _rows_axpy(JT, w, 0, n, n, acc)
     for i in range(n):
         z[i] = -acc[i]
     q = 0
@@ -471,10 +482,7 @@ def dual_solve(H, g, N, c, unit, ne, z, work, tol, max_iter):  # pragma: no cove
                 _rows_dot(JT, n_p, n, d)
             for i in range(n):
                 zstep[i] = 0.0
-            for k in range(q, n):
-                dk = d[k]
-                for i in range(n):
-                    zstep[i] += JT[k, i] * dk
+            _rows_axpy(JT, d, q, n, n, zstep)
             for i in range(q - 1, -1, -1):
                 s = d[i]
                 for k in range(i + 1, q):
