@@ -135,7 +135,8 @@ def ldl_solve_t(qLD, dinv, structure, XT):  # pragma: no cover (compiled)
     for j in range(nv - 2, -1, -1):
         p, e = structure[cp + j], structure[cp + j + 1]
         while p + 3 < e:
-            i0, i1, i2, i3 = structure[cr + p], structure[cr + p + 1], structure[cr + p + 2], structure[cr + p + 3]
+            i0, i1 = structure[cr + p], structure[cr + p + 1]
+            i2, i3 = structure[cr + p + 2], structure[cr + p + 3]
             a0, a1 = qLD[structure[cq + p]], qLD[structure[cq + p + 1]]
             a2, a3 = qLD[structure[cq + p + 2]], qLD[structure[cq + p + 3]]
             for c in range(k):
@@ -206,7 +207,9 @@ def cholesky_solve(S, lam, nh, nr):  # pragma: no cover (compiled)
         while q + 3 < i:
             a0, a1, a2, a3 = S[i, q], S[i, q + 1], S[i, q + 2], S[i, q + 3]
             for c in range(nr):
-                lam[i, c] = (((lam[i, c] - a0 * lam[q, c]) - a1 * lam[q + 1, c]) - a2 * lam[q + 2, c]) - a3 * lam[q + 3, c]
+                lam[i, c] = (
+                    ((lam[i, c] - a0 * lam[q, c]) - a1 * lam[q + 1, c]) - a2 * lam[q + 2, c]
+                ) - a3 * lam[q + 3, c]
             q += 4
         while q < i:
             a = S[i, q]
@@ -221,7 +224,9 @@ def cholesky_solve(S, lam, nh, nr):  # pragma: no cover (compiled)
         while q + 3 < nh:
             a0, a1, a2, a3 = S[q, i], S[q + 1, i], S[q + 2, i], S[q + 3, i]
             for c in range(nr):
-                lam[i, c] = (((lam[i, c] - a0 * lam[q, c]) - a1 * lam[q + 1, c]) - a2 * lam[q + 2, c]) - a3 * lam[q + 3, c]
+                lam[i, c] = (
+                    ((lam[i, c] - a0 * lam[q, c]) - a1 * lam[q + 1, c]) - a2 * lam[q + 2, c]
+                ) - a3 * lam[q + 3, c]
             q += 4
         while q < nh:
             a = S[q, i]
@@ -466,7 +471,8 @@ def _sparse_rows_times(G, XT, out):
                 j2, a2 = j, a
             else:
                 for c in range(k):
-                    out[i, c] = (((out[i, c] + a0 * XT[j0, c]) + a1 * XT[j1, c]) + a2 * XT[j2, c]) + a * XT[j, c]
+                    x = ((out[i, c] + a0 * XT[j0, c]) + a1 * XT[j1, c]) + a2 * XT[j2, c]
+                    out[i, c] = x + a * XT[j, c]
                 npend = 0
                 continue
             npend += 1
@@ -494,7 +500,9 @@ def _project_rows(K, lam, out):  # pragma: no cover (compiled)
         while q + 3 < nh:  # four terms per pass, each entry's additions in the order of q
             a0, a1, a2, a3 = K[i, nr + q], K[i, nr + q + 1], K[i, nr + q + 2], K[i, nr + q + 3]
             for c in range(nr):
-                out[i, c] = (((out[i, c] + a0 * lam[q, c]) + a1 * lam[q + 1, c]) + a2 * lam[q + 2, c]) + a3 * lam[q + 3, c]
+                out[i, c] = (
+                    ((out[i, c] + a0 * lam[q, c]) + a1 * lam[q + 1, c]) + a2 * lam[q + 2, c]
+                ) + a3 * lam[q + 3, c]
             q += 4
         while q < nh:
             a = K[i, nr + q]

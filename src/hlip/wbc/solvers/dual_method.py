@@ -456,10 +456,7 @@ def dual_solve(H, g, N, c, unit, ne, z, work, tol, max_iter):  # pragma: no cove
                 if is_active[i] != 0.0:
                     continue
                 uj = int(unit[i])
-                if uj >= 0:
-                    s = -c[i] + N[i, uj] * z[uj]
-                else:
-                    s = resid[i]
+                s = -c[i] + N[i, uj] * z[uj] if uj >= 0 else resid[i]
                 v = s / norms[i]
                 if v < -tol and v < worst:
                     worst, p = v, i
