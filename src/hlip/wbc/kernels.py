@@ -50,7 +50,7 @@ def solve_work_size(n: int, ne: int, ni: int) -> int:
     two-sided rows of ``C``: at most ``m = ne + 2 ni + 2 n`` constraints, their rows, right-hand
     sides, norms and flags, the factors, the active set and the vectors."""
     m = ne + 2 * ni + 2 * n
-    return m * n + 6 * m + 3 * n * n + 8 * n + 1 + ne * n + 2 * n + ne
+    return m * n + 4 * m + 3 * n * n + 8 * n + 1 + ne * n + 2 * n + ne
 
 
 def contact_work_size(n: int, ne: int, ni: int) -> int:
@@ -62,7 +62,7 @@ def contact_work_size(n: int, ne: int, ni: int) -> int:
     nr, m = n - ne, 2 * ni + 2 * n
     w1 = nr + 1
     reduction = ne * (n + 1) + (n + nr) * w1 + nr * nr + 3 * nr + 1 + m * (nr + 2)
-    return reduction + 3 * nr * nr + 10 * nr + 1 + 4 * m  # + the dual method's
+    return reduction + 3 * nr * nr + 10 * nr + 1 + 2 * m  # + the dual method's
 
 
 def work_size(nu: int, nc: int, nh: int, ny: int, ni: int) -> int:
@@ -455,36 +455,11 @@ def _sparse_rows_times(G, XT, out):
     for i in range(rows):
         for c in range(k):
             out[i, c] = 0.0
-        # four nonzeros at a time, each entry's additions in the order of j (the same floats)
-        npend = 0
-        j0 = j1 = j2 = 0
-        a0 = a1 = a2 = 0.0
         for j in range(nv):
             a = G[i, j]
-            if a == 0.0:
-                continue
-            if npend == 0:
-                j0, a0 = j, a
-            elif npend == 1:
-                j1, a1 = j, a
-            elif npend == 2:
-                j2, a2 = j, a
-            else:
+            if a != 0.0:
                 for c in range(k):
-                    x = ((out[i, c] + a0 * XT[j0, c]) + a1 * XT[j1, c]) + a2 * XT[j2, c]
-                    out[i, c] = x + a * XT[j, c]
-                npend = 0
-                continue
-            npend += 1
-        if npend > 0:
-            for c in range(k):
-                out[i, c] += a0 * XT[j0, c]
-        if npend > 1:
-            for c in range(k):
-                out[i, c] += a1 * XT[j1, c]
-        if npend > 2:
-            for c in range(k):
-                out[i, c] += a2 * XT[j2, c]
+                    out[i, c] += a * XT[j, c]
 
 
 @njit(cache=True, error_model="numpy")

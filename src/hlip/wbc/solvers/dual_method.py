@@ -100,72 +100,6 @@ def _constraint_rows(A, b, C, lo, u, lb, ub, work):  # pragma: no cover (compile
 
 
 @njit(cache=True, error_model="numpy")
-def _rows_dot(M, x, n, out):  # pragma: no cover (compiled)
-    """``out[k] = M[k, :n] . x[:n]`` for ``k < n``, each sum ``0.0 + M[k, 0] x[0] + ...`` in the order of
-    the columns, four rows' sums advanced together (independent chains in flight: the same floats
-    as one row at a time)."""
-    k = 0
-    while k + 3 < n:
-        s0 = s1 = s2 = s3 = 0.0
-        for i in range(n):
-            xi = x[i]
-            s0 += M[k, i] * xi
-            s1 += M[k + 1, i] * xi
-            s2 += M[k + 2, i] * xi
-            s3 += M[k + 3, i] * xi
-        out[k], out[k + 1], out[k + 2], out[k + 3] = s0, s1, s2, s3
-        k += 4
-    while k < n:
-        s0 = 0.0
-        for i in range(n):
-            s0 += M[k, i] * x[i]
-        out[k] = s0
-        k += 1
-
-
-@njit(cache=True, error_model="numpy")
-def _rows_axpy(M, coef, k0, k1, n, out):  # pragma: no cover (compiled)
-    """``out[:n] += coef[k] M[k, :n]`` for ``k = k0 .. k1 - 1`` in that order, four rows per pass over
-    ``out`` (each entry's additions in the order of k: the same floats as one row at a time)."""
-    k = k0
-    while k + 3 < k1:
-        a0, a1, a2, a3 = coef[k], coef[k + 1], coef[k + 2], coef[k + 3]
-        for i in range(n):
-            out[i] = (((out[i] + a0 * M[k, i]) + a1 * M[k + 1, i]) + a2 * M[k + 2, i]) + a3 * M[k + 3, i]
-        k += 4
-    while k < k1:
-        a0 = coef[k]
-        for i in range(n):
-            out[i] += a0 * M[k, i]
-        k += 1
-
-
-@njit(cache=True, error_model="numpy")
-def _residuals(N, c, z, idx, ng, n, resid):  # pragma: no cover (compiled)
-    """``resid[i] = -c[i] + N[i] . z`` (the sum in the order of the columns) for the ``ng`` rows
-    ``i = idx[:ng]``, four rows advanced together."""
-    b = 0
-    while b + 3 < ng:
-        i0, i1, i2, i3 = int(idx[b]), int(idx[b + 1]), int(idx[b + 2]), int(idx[b + 3])
-        s0, s1, s2, s3 = -c[i0], -c[i1], -c[i2], -c[i3]
-        for j in range(n):
-            zj = z[j]
-            s0 += N[i0, j] * zj
-            s1 += N[i1, j] * zj
-            s2 += N[i2, j] * zj
-            s3 += N[i3, j] * zj
-        resid[i0], resid[i1], resid[i2], resid[i3] = s0, s1, s2, s3
-        b += 4
-    while b < ng:
-        i0 = int(idx[b])
-        s0 = -c[i0]
-        for j in range(n):
-            s0 += N[i0, j] * z[j]
-        resid[i0] = s0
-        b += 1
-
-
-@njit(cache=True, error_model="numpy")
 def _givens(JT, d, R, q, n):  # pragma: no cover (compiled)
     """Rotate ``d[q:]`` onto ``d[q]`` (zeroing ``d[q+1:]``), applying the rotations to J's columns
     (``JT = J^T``'s rows: contiguous)."""
@@ -283,7 +217,10 @@ def _eliminate_equalities(JT, R, N, c, ne, z, n, norms, work):  # pragma: no cov
                 Dt[jj, k] -= s * v[k]
         for col in range(n):  # JT's rows i.. (J's columns)
             w[col] = 0.0
-        _rows_axpy(JT, v, i, n, n, w)
+        for k in range(i, n):
+            vk = v[k]
+            for col in range(n):
+                w[col] += vk * JT[k, col]
         for k in range(i, n):
             a = beta * v[k]
             for col in range(n):
@@ -316,7 +253,7 @@ def solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter):  # pragma: no c
     """
     n, ne, ni = H.shape[0], A.shape[0], C.shape[0]
     m = ne + 2 * ni + 2 * n
-    work = np.empty(m * n + 6 * m + 3 * n * n + 8 * n + 1 + ne * n + 2 * n + ne)  # solve_work_size
+    work = np.empty(m * n + 4 * m + 3 * n * n + 8 * n + 1 + ne * n + 2 * n + ne)  # solve_work_size
     return solve_dense_qp_into(H, g, A, b, C, lo, u, lb, ub, tol, max_iter, work)
 
 
@@ -337,7 +274,7 @@ def dual_solve(H, g, N, c, unit, ne, z, work, tol, max_iter):  # pragma: no cove
     """The dual method on the rows ``N z >= c`` (the first ``ne`` equalities), writing the answer
     into ``z`` (NaN where ``H`` is not positive definite). ``unit[i] = j >= 0`` marks a bound's row
     ``+-e_j`` (its product with a vector read from entry ``j`` alone: the same sum, without its zero
-    terms). ``work``: at least ``3 n^2 + 8 n + 1 + 4 m + ne (n + 1) + 2 n`` floats (``m`` rows).
+    terms). ``work``: at least ``3 n^2 + 8 n + 1 + 2 m + ne (n + 1) + 2 n`` floats (``m`` rows).
     Returns (status, iterations)."""
     n = H.shape[0]
     m = N.shape[0]
@@ -414,14 +351,18 @@ def dual_solve(H, g, N, c, unit, ne, z, work, tol, max_iter):  # pragma: no cove
     is_active = work[o + 7 * n + 1 : o + 7 * n + 1 + m]  # 1.0 / 0.0 per row
     n_p = work[o + 7 * n + 1 + m : o + 8 * n + 1 + m]  # the entering row, oriented
     o += 8 * n + 1 + m
-    resid = work[o : o + m]  # the rows' residuals N_i z - c_i of a step-1 scan
-    idx = work[o + m : o + 2 * m]  # the inactive general rows of that scan (exact integers as floats)
-    o += 2 * m
     acc[:] = 0.0
     udual[:] = 0.0
     is_active[:] = 0.0
-    _rows_dot(JT, g, n, w)
-    _rows_axpy(JT, w, 0, n, n, acc)
+    for k in range(n):
+        s = 0.0
+        for i in range(n):
+            s += JT[k, i] * g[i]
+        w[k] = s
+    for k in range(n):
+        wk = w[k]
+        for i in range(n):
+            acc[i] += JT[k, i] * wk
     for i in range(n):
         z[i] = -acc[i]
     q = 0
@@ -445,18 +386,17 @@ def dual_solve(H, g, N, c, unit, ne, z, work, tol, max_iter):  # pragma: no cove
                 s -= N[p, j] * z[j]
             sign = 1.0 if s >= 0.0 else -1.0  # N_p z - c_p = -s: orient the row so that it is violated
         else:
-            ng = 0
-            for i in range(ne, m):  # the general rows' residuals first, four at a time
-                if is_active[i] == 0.0 and unit[i] < 0.0:
-                    idx[ng] = i
-                    ng += 1
-            _residuals(N, c, z, idx, ng, n, resid)
             worst = 0.0
             for i in range(ne, m):
                 if is_active[i] != 0.0:
                     continue
+                s = -c[i]
                 uj = int(unit[i])
-                s = -c[i] + N[i, uj] * z[uj] if uj >= 0 else resid[i]
+                if uj >= 0:
+                    s += N[i, uj] * z[uj]
+                else:
+                    for j in range(n):
+                        s += N[i, j] * z[j]
                 v = s / norms[i]
                 if v < -tol and v < worst:
                     worst, p = v, i
@@ -476,10 +416,17 @@ def dual_solve(H, g, N, c, unit, ne, z, work, tol, max_iter):  # pragma: no cove
                 for k in range(n):
                     d[k] = 0.0 + JT[k, up] * n_p[up]
             else:
-                _rows_dot(JT, n_p, n, d)
+                for k in range(n):
+                    s = 0.0
+                    for i in range(n):
+                        s += JT[k, i] * n_p[i]
+                    d[k] = s
             for i in range(n):
                 zstep[i] = 0.0
-            _rows_axpy(JT, d, q, n, n, zstep)
+            for k in range(q, n):
+                dk = d[k]
+                for i in range(n):
+                    zstep[i] += JT[k, i] * dk
             for i in range(q - 1, -1, -1):
                 s = d[i]
                 for k in range(i + 1, q):
