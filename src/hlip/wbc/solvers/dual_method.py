@@ -156,8 +156,9 @@ def _eliminate_equalities(JT, R, N, c, ne, z, n, norms, work):  # pragma: no cov
     least-norm ``y`` meets the rows). The same state as ``ne`` additions of Goldfarb-Idnani's step
     with a zero or full step each (their multipliers are not kept: equalities never leave), in one
     factorization instead of one Givens sweep of J per row. Returns ``ne``, or -1 when the rows are
-    dependent (a zero column of ``R``: the dual method reports such a row as infeasible too).
-    ``work``: at least ``ne (n + 1) + 2 n`` floats."""
+    dependent (a zero column of ``R``, below ``1e-14 |N_i|``, ``norms[i]`` as :func:`dual_solve`
+    computed it: the dual method reports such a row as infeasible too). ``work``: at least
+    ``ne (n + 1) + 2 n`` floats."""
     Dt = work[: ne * n].reshape((ne, n))  # D's columns as rows
     i0 = 0
     while i0 + 3 < ne:  # four rows' sums advanced together (each in its own order, j ascending)
