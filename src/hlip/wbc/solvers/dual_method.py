@@ -53,7 +53,7 @@ def cached_on_disk() -> bool | None:
     return numba_cache.cached_on_disk((solve_dense_qp, solve_dense_qp_into))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _constraint_rows(A, b, C, lo, u, lb, ub, work):  # pragma: no cover (compiled)
     """All constraints as ``N[i] . z >= c[i]``, the equalities (``N z = c``) first, ``N``, ``c`` and
     ``unit`` in the first ``m (n + 2)`` entries of ``work`` (``unit[i]``: the variable of a bound's row
@@ -99,7 +99,7 @@ def _constraint_rows(A, b, C, lo, u, lb, ub, work):  # pragma: no cover (compile
     return N, c, unit, ne
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _givens(JT, d, R, q, n):  # pragma: no cover (compiled)
     """Rotate ``d[q:]`` onto ``d[q]`` (zeroing ``d[q+1:]``), applying the rotations to J's columns
     (``JT = J^T``'s rows: contiguous)."""
@@ -116,7 +116,7 @@ def _givens(JT, d, R, q, n):  # pragma: no cover (compiled)
             JT[j, i] = -sn * x + cs * y
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _drop(JT, R, active, udual, q, k, n):  # pragma: no cover (compiled)
     """Remove the k-th active constraint: delete R's column k and restore triangularity by Givens
     rotations of rows (k, k+1), ... (and of J's columns alike: ``JT``'s rows). Returns the new q."""
@@ -146,8 +146,8 @@ def _drop(JT, R, active, udual, q, k, n):  # pragma: no cover (compiled)
     return q
 
 
-@njit(cache=True)
-def _eliminate_equalities(JT, R, N, c, ne, z, n, work):  # pragma: no cover (compiled)
+@njit(cache=True, error_model="numpy")
+def _eliminate_equalities(JT, R, N, c, ne, z, n, norms, work):  # pragma: no cover (compiled)
     """All ``ne`` equality rows ``N[:ne] z = c[:ne]`` made active at once, from the unconstrained
     minimum ``z`` and ``JT = J^T`` (``J = L^-T``): the Householder QR ``Q^T D = [R; 0]`` of
     ``D = J^T N_eq^T`` (n, ne), applied to J (``JT <- Q^T JT``, so ``J^T N_eq^T = [R; 0]`` as the
@@ -156,13 +156,26 @@ def _eliminate_equalities(JT, R, N, c, ne, z, n, work):  # pragma: no cover (com
     least-norm ``y`` meets the rows). The same state as ``ne`` additions of Goldfarb-Idnani's step
     with a zero or full step each (their multipliers are not kept: equalities never leave), in one
     factorization instead of one Givens sweep of J per row. Returns ``ne``, or -1 when the rows are
-    dependent (a zero column of ``R``: the dual method reports such a row as infeasible too).
-    ``work``: at least ``ne (n + 1) + 2 n`` floats."""
+    dependent (a zero column of ``R``, below ``1e-14 |N_i|``, ``norms[i]`` as :func:`dual_solve`
+    computed it: the dual method reports such a row as infeasible too). ``work``: at least
+    ``ne (n + 1) + 2 n`` floats."""
     Dt = work[: ne * n].reshape((ne, n))  # D's columns as rows
-    for i in range(ne):
+    i0 = 0
+    while i0 + 3 < ne:  # four rows' sums advanced together (each in its own order, j ascending)
+        for k in range(n):
+            s0 = s1 = s2 = s3 = 0.0
+            for j in range(k + 1):  # JT = L^-1 is lower triangular on entry
+                a = JT[k, j]
+                s0 += a * N[i0, j]
+                s1 += a * N[i0 + 1, j]
+                s2 += a * N[i0 + 2, j]
+                s3 += a * N[i0 + 3, j]
+            Dt[i0, k], Dt[i0 + 1, k], Dt[i0 + 2, k], Dt[i0 + 3, k] = s0, s1, s2, s3
+        i0 += 4
+    for i in range(i0, ne):
         for k in range(n):
             s = 0.0
-            for j in range(k + 1):  # JT = L^-1 is lower triangular on entry
+            for j in range(k + 1):
                 s += JT[k, j] * N[i, j]
             Dt[i, k] = s
     v = work[ne * n : ne * n + n]
@@ -172,10 +185,7 @@ def _eliminate_equalities(JT, R, N, c, ne, z, n, work):  # pragma: no cover (com
         for k in range(i, n):
             s += Dt[i, k] * Dt[i, k]
         nrm = math.sqrt(s)
-        nN = 0.0
-        for j in range(n):
-            nN += N[i, j] * N[i, j]
-        if nrm <= 1e-14 * math.sqrt(nN):
+        if nrm <= 1e-14 * norms[i]:  # (|N_i|, as dual_solve computed it)
             return -1
         x0 = Dt[i, i]
         alpha = -nrm if x0 >= 0.0 else nrm
@@ -186,7 +196,20 @@ def _eliminate_equalities(JT, R, N, c, ne, z, n, work):  # pragma: no cover (com
         for ii in range(i):
             R[ii, i] = Dt[i, ii]
         R[i, i] = alpha
-        for jj in range(i + 1, ne):  # the later columns of D
+        jj = i + 1
+        while jj + 1 < ne:  # the later columns of D, two sums advanced together
+            s0 = s1 = 0.0
+            for k in range(i, n):
+                vk = v[k]
+                s0 += vk * Dt[jj, k]
+                s1 += vk * Dt[jj + 1, k]
+            s0 *= beta
+            s1 *= beta
+            for k in range(i, n):
+                Dt[jj, k] -= s0 * v[k]
+                Dt[jj + 1, k] -= s1 * v[k]
+            jj += 2
+        if jj < ne:
             s = 0.0
             for k in range(i, n):
                 s += v[k] * Dt[jj, k]
@@ -219,7 +242,7 @@ def _eliminate_equalities(JT, R, N, c, ne, z, n, work):  # pragma: no cover (com
     return ne
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter):  # pragma: no cover (compiled)
     """``min 1/2 z^T H z + g^T z`` s.t. ``A z = b``, ``lo <= C z <= u``, ``lb <= z <= ub`` (H positive
     definite) by the Goldfarb-Idnani dual method (module docstring): :func:`solve_dense_qp_into` with
@@ -235,7 +258,7 @@ def solve_dense_qp(H, g, A, b, C, lo, u, lb, ub, tol, max_iter):  # pragma: no c
     return solve_dense_qp_into(H, g, A, b, C, lo, u, lb, ub, tol, max_iter, work)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def solve_dense_qp_into(H, g, A, b, C, lo, u, lb, ub, tol, max_iter, work):  # pragma: no cover (compiled)
     """:func:`solve_dense_qp` with its work arrays in ``work`` (at least :func:`solve_work_size`
     floats; the active set's indices and flags are kept there as floats, exact integers): nothing is
@@ -247,7 +270,7 @@ def solve_dense_qp_into(H, g, A, b, C, lo, u, lb, ub, tol, max_iter, work):  # p
     return z, status, it
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def dual_solve(H, g, N, c, unit, ne, z, work, tol, max_iter):  # pragma: no cover (compiled)
     """The dual method on the rows ``N z >= c`` (the first ``ne`` equalities), writing the answer
     into ``z`` (NaN where ``H`` is not positive definite). ``unit[i] = j >= 0`` marks a bound's row
@@ -273,9 +296,10 @@ def dual_solve(H, g, N, c, unit, ne, z, work, tol, max_iter):  # pragma: no cove
     Linv = work[o + n * n : o + 2 * n * n].reshape((n, n))  # lower triangular inverse of L
     R = work[o + 2 * n * n : o + 3 * n * n].reshape((n, n))
     o += 3 * n * n
-    L[:] = 0.0
     Linv[:] = 0.0
     R[:] = 0.0
+    # by columns (the order of the sums as before: entry (i, j) is H[i, j] - L[i, 0] L[j, 0] - ... in
+    # the order of k, then / L[j, j]), four rows' sums of a column advanced together
     for j in range(n):
         s = H[j, j]
         for k in range(j):
@@ -283,19 +307,36 @@ def dual_solve(H, g, N, c, unit, ne, z, work, tol, max_iter):  # pragma: no cove
         if not s > 0.0:
             z[:] = np.nan
             return NOT_CONVEX, 0
-        L[j, j] = math.sqrt(s)
-        for i in range(j + 1, n):
+        dj = math.sqrt(s)
+        L[j, j] = dj
+        i = j + 1
+        while i + 3 < n:
+            s0, s1, s2, s3 = H[i, j], H[i + 1, j], H[i + 2, j], H[i + 3, j]
+            for k in range(j):
+                a = L[j, k]
+                s0 -= L[i, k] * a
+                s1 -= L[i + 1, k] * a
+                s2 -= L[i + 2, k] * a
+                s3 -= L[i + 3, k] * a
+            L[i, j], L[i + 1, j], L[i + 2, j], L[i + 3, j] = s0 / dj, s1 / dj, s2 / dj, s3 / dj
+            i += 4
+        while i < n:
             s = H[i, j]
             for k in range(j):
                 s -= L[i, k] * L[j, k]
-            L[i, j] = s / L[j, j]
-    for j in range(n):
-        Linv[j, j] = 1.0 / L[j, j]
-        for i in range(j + 1, n):
-            s = 0.0
-            for k in range(j, i):
-                s -= L[i, k] * Linv[k, j]
-            Linv[i, j] = s / L[i, i]
+            L[i, j] = s / dj
+            i += 1
+    # L^-1 by rows: Linv[i, j] = (0 - L[i, j] Linv[j, j] - L[i, j + 1] Linv[j + 1, j] - ...) / L[i, i],
+    # k ascending as in the column-by-column form, all j of row i advanced together
+    for i in range(n):
+        for k in range(i):
+            a = L[i, k]
+            for j in range(k + 1):
+                Linv[i, j] -= a * Linv[k, j]
+        di = L[i, i]
+        for j in range(i):
+            Linv[i, j] = Linv[i, j] / di
+        Linv[i, i] = 1.0 / di
     # J = L^-T is kept as its transpose JT = L^-1 (J's columns are JT's rows: the rotations and
     # products run along contiguous rows; every sum keeps the order of the column-wise form)
     JT = Linv
@@ -328,7 +369,7 @@ def dual_solve(H, g, N, c, unit, ne, z, work, tol, max_iter):  # pragma: no cove
     q = 0
     it = 0
     if ne > 0:
-        q = _eliminate_equalities(JT, R, N, c, ne, z, n, work[o:])
+        q = _eliminate_equalities(JT, R, N, c, ne, z, n, norms, work[o:])
         if q < 0:
             return INFEASIBLE, ne
         for i in range(ne):
@@ -401,10 +442,9 @@ def dual_solve(H, g, N, c, unit, ne, z, work, tol, max_iter):  # pragma: no cove
                     if tk < t1:
                         t1, k_drop = tk, k
             zn = 0.0
-            for i in range(n):
-                zn += zstep[i] * n_p[i]
             viol = c_p
-            for i in range(n):
+            for i in range(n):  # (two sums, each in its own order)
+                zn += zstep[i] * n_p[i]
                 viol -= n_p[i] * z[i]
             if viol <= 0.0 and p >= ne:  # satisfied meanwhile: nothing to add
                 break
