@@ -21,7 +21,7 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --progress-bar off -e '.[dev]'
-	@echo "make install: compiling the controller's numba kernels ahead of time (about 20 s of CPU, cached in __pycache__)"
+	@echo "make install: compiling the controller's numba kernels ahead of time (about a minute of CPU, cached in __pycache__)"
 	$(BIN)/python -c "from hlip.robots.cassie import load_model; from hlip.sim.loop import warm_up; warm_up(load_model())"
 	touch $(STAMP)
 

@@ -128,3 +128,32 @@ def test_worker_pool_returns_results_in_order() -> None:
     with worker_pool(2) as pool:
         futures = submit_all(pool, pow, [(2, k) for k in range(6)])
         assert [f.result() for f in futures] == [1, 2, 4, 8, 16, 32]
+
+
+def test_sigint_inside_an_llvmlite_callback_is_delivered_after_it() -> None:
+    """A Ctrl-C whose handler runs inside one of llvmlite's C callbacks (numba compiling, on a
+    first run) does not raise there (CPython would print the KeyboardInterrupt as an "Exception
+    ignored ... Traceback" and drop it: what a random-moment SIGINT of the sweep above once
+    printed): the handler records it and the same signal comes again a few milliseconds later,
+    raising KeyboardInterrupt in ordinary Python code."""
+    from hlip import interrupts
+
+    class Code:
+        co_name = "_raw_object_cache_notify"
+        co_filename = "/site-packages/llvmlite/binding/executionengine.py"
+
+    class Frame:
+        f_code = Code()
+        f_back = None
+
+    previous = interrupts.install_cli_handlers()
+    try:
+        interrupts._first(signal.SIGINT, Frame())  # type: ignore[arg-type]  # returns: no raise
+        assert interrupts.was_interrupted()
+        t0 = time.monotonic()
+        with pytest.raises(KeyboardInterrupt):
+            while time.monotonic() - t0 < 2.0:
+                time.sleep(0.001)
+        assert time.monotonic() - t0 < 0.5
+    finally:
+        interrupts.restore_handlers(previous)

@@ -83,8 +83,34 @@ def _again(signum: int, frame: FrameType | None) -> None:
     os._exit(exit_code())
 
 
+# Python functions that C calls back into while numba compiles (llvmlite's object cache): an
+# exception raised in one cannot cross the C frames below it; CPython prints "Exception ignored
+# on calling ctypes callback function" with a traceback and drops it
+_C_CALLBACKS = frozenset({"_raw_object_cache_notify", "_raw_object_cache_getbuffer"})
+_REDELIVER_S = 0.005
+
+
+def _in_c_callback(frame: FrameType | None, depth: int = 8) -> bool:
+    """Whether ``frame`` (or one of its ``depth`` callers) is one of llvmlite's C callbacks."""
+    while frame is not None and depth > 0:
+        code = frame.f_code
+        if code.co_name in _C_CALLBACKS and "llvmlite" in code.co_filename:
+            return True
+        frame, depth = frame.f_back, depth - 1
+    return False
+
+
 def _first(signum: int, frame: FrameType | None) -> None:
     _state["signum"] = signum
+    if _in_c_callback(frame):
+        # (inside a C callback the KeyboardInterrupt would be printed as a traceback and lost: the
+        # same signal again in a few milliseconds, when the callback has returned)
+        main = threading.main_thread().ident
+        if main is not None:
+            t = threading.Timer(_REDELIVER_S, signal.pthread_kill, (main, signum))
+            t.daemon = True
+            t.start()
+            return
     for s in _SIGNALS:
         signal.signal(s, _again)
     raise KeyboardInterrupt
