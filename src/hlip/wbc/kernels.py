@@ -20,6 +20,7 @@ numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
 __all__ = [
     "build_work_size",
     "cached_on_disk",
+    "cholesky_column",
     "cholesky_solve",
     "clf_rows",
     "clf_rows_into",
@@ -171,6 +172,33 @@ def ldl_solve_t(qLD, dinv, structure, XT):  # pragma: no cover (compiled)
 
 
 @njit(cache=True, error_model="numpy")
+def cholesky_column(A, L, j, n, d):  # pragma: no cover (compiled)
+    """Rows ``j + 1 .. n - 1`` of column ``j`` of the Cholesky factor ``L`` of ``A = L L^T`` (its
+    columns before ``j`` and ``L[j, j] = d`` done): ``L[i, j] = (A[i, j] - L[i, 0] L[j, 0] - ...
+    - L[i, j-1] L[j, j-1]) / d``, the subtractions in the order of the columns, four rows' sums
+    advanced together (the floats of one row at a time). ``A`` may be ``L`` (in place). The
+    factor of :func:`cholesky_solve` and of the dual method's ``H``
+    (:mod:`hlip.wbc.solvers.dual_method`)."""
+    i = j + 1
+    while i + 3 < n:
+        s0, s1, s2, s3 = A[i, j], A[i + 1, j], A[i + 2, j], A[i + 3, j]
+        for q in range(j):
+            a = L[j, q]
+            s0 -= L[i, q] * a
+            s1 -= L[i + 1, q] * a
+            s2 -= L[i + 2, q] * a
+            s3 -= L[i + 3, q] * a
+        L[i, j], L[i + 1, j], L[i + 2, j], L[i + 3, j] = s0 / d, s1 / d, s2 / d, s3 / d
+        i += 4
+    while i < n:
+        s = A[i, j]
+        for q in range(j):
+            s -= L[i, q] * L[j, q]
+        L[i, j] = s / d
+        i += 1
+
+
+@njit(cache=True, error_model="numpy")
 def cholesky_solve(S, lam, nh, nr):  # pragma: no cover (compiled)
     """``S = L L^T`` in place (the lower triangle of the symmetric positive definite ``S``, nh x nh),
     then ``L L^T lam = lam`` in place for all ``nr`` columns at once (forward then backward
@@ -183,23 +211,7 @@ def cholesky_solve(S, lam, nh, nr):  # pragma: no cover (compiled)
             s -= S[j, q] * S[j, q]
         d = np.sqrt(s)
         S[j, j] = d
-        i = j + 1
-        while i + 3 < nh:  # four rows' sums advanced together, each in the order of q
-            s0, s1, s2, s3 = S[i, j], S[i + 1, j], S[i + 2, j], S[i + 3, j]
-            for q in range(j):
-                a = S[j, q]
-                s0 -= S[i, q] * a
-                s1 -= S[i + 1, q] * a
-                s2 -= S[i + 2, q] * a
-                s3 -= S[i + 3, q] * a
-            S[i, j], S[i + 1, j], S[i + 2, j], S[i + 3, j] = s0 / d, s1 / d, s2 / d, s3 / d
-            i += 4
-        while i < nh:
-            s = S[i, j]
-            for q in range(j):
-                s -= S[i, q] * S[j, q]
-            S[i, j] = s / d
-            i += 1
+        cholesky_column(S, S, j, nh, d)
     # the substitutions four terms per pass over a row of lam, each entry's subtractions in the
     # order of q (the same floats as one term at a time)
     for i in range(nh):

@@ -25,6 +25,7 @@ import numpy as np
 from numba import njit
 
 from hlip import numba_cache
+from hlip.wbc.kernels import cholesky_column
 
 numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
 
@@ -309,23 +310,7 @@ def dual_solve(H, g, N, c, unit, ne, z, work, tol, max_iter):  # pragma: no cove
             return NOT_CONVEX, 0
         dj = math.sqrt(s)
         L[j, j] = dj
-        i = j + 1
-        while i + 3 < n:
-            s0, s1, s2, s3 = H[i, j], H[i + 1, j], H[i + 2, j], H[i + 3, j]
-            for k in range(j):
-                a = L[j, k]
-                s0 -= L[i, k] * a
-                s1 -= L[i + 1, k] * a
-                s2 -= L[i + 2, k] * a
-                s3 -= L[i + 3, k] * a
-            L[i, j], L[i + 1, j], L[i + 2, j], L[i + 3, j] = s0 / dj, s1 / dj, s2 / dj, s3 / dj
-            i += 4
-        while i < n:
-            s = H[i, j]
-            for k in range(j):
-                s -= L[i, k] * L[j, k]
-            L[i, j] = s / dj
-            i += 1
+        cholesky_column(H, L, j, n, dj)
     # L^-1 by rows: Linv[i, j] = (0 - L[i, j] Linv[j, j] - L[i, j + 1] Linv[j + 1, j] - ...) / L[i, i],
     # k ascending as in the column-by-column form, all j of row i advanced together
     for i in range(n):
