@@ -236,3 +236,15 @@ def test_a_copy_and_a_pickle_go_on_as_the_original():
         assert twin._ck is not None and twin._ck.td is not pl._ck.td
         _touchdowns([twin, copy.deepcopy(ref)], np.random.default_rng(6), 12, st)
     _touchdowns([pl, ref], np.random.default_rng(6), 12, st)
+
+
+def test_the_planner_calls_the_kernels_compiled_entry():
+    """The compiled planner calls :func:`compensation_kernel.touchdown` through numba's compiled
+    function of its signature (``hlip.numba_entry.entry_point``, the stance its one integer
+    argument), not through the dispatcher: an integer in another position would make the rule
+    fall back to the dispatcher without a sign."""
+    pl = StepPlanner(GaitParams(), "p1", "p2", (0.0, 0.0))
+    if not pl.touchdown_compiled:
+        pytest.skip("numpy's bundled OpenBLAS not found: the Python path")
+    c = pl._ck
+    assert c is not None and c.call is not ck.touchdown and callable(c.call)

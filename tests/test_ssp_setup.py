@@ -130,11 +130,12 @@ def test_median_of_the_drift_windows_is_numpys() -> None:
 
 
 def test_entry_point_is_the_dispatchers_function() -> None:
-    """``ssp_setup.entry_point``: numba's compiled function of the sample's signature (not the
+    """``hlip.numba_entry.entry_point``: numba's compiled function of the sample's signature (not the
     dispatcher), giving the dispatcher's answers on the controller's argument types."""
+    from hlip.numba_entry import entry_point
     from hlip.robots.cassie import load_model
     from hlip.robots.cassie.controller import CassieController
-    from hlip.robots.cassie.ssp_setup import entry_point, ssp_scalars
+    from hlip.robots.cassie.ssp_setup import ssp_scalars
     from hlip.sim.walk import WalkConfig, controller_config
 
     ctl = CassieController(load_model(), controller_config(WalkConfig()))
@@ -149,12 +150,12 @@ def test_entry_point_is_the_dispatchers_function() -> None:
 
 
 def test_compiled_entry_refuses_an_integer_where_a_float_goes() -> None:
-    """``ssp_setup.compiled_entry`` after a call: the signature's compiled function when the
+    """``hlip.numba_entry.compiled_entry`` after a call: the signature's compiled function when the
     integer scalars sit only at the declared positions; the dispatcher when a float argument came
     as an int (its entry would truncate later floats: 2.75 read as 2) or for a plain callable."""
     from numba import njit
 
-    from hlip.robots.cassie.ssp_setup import compiled_entry
+    from hlip.numba_entry import compiled_entry
 
     @njit
     def scaled(x: np.ndarray, k: int, a: float) -> float:  # pragma: no cover (compiled)

@@ -44,6 +44,7 @@ from numpy.typing import NDArray
 
 from hlip import numba_cache
 from hlip.numba_ccall import c_address, call_d_p5, call_p8, call_p11, call_p13
+from hlip.numba_entry import entry_point
 from hlip.orbits import Stance
 
 numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
@@ -371,19 +372,6 @@ def touchdown(td: NDArray[np.float64], ti: NDArray[np.int64], mp: NDArray[np.flo
     return code
 
 
-def _entry_point(dispatcher: Any, *sample: Any) -> Any:
-    """The compiled function of ``dispatcher`` for the types of ``sample`` (called once with them):
-    numba's wrapper of that one signature, which unboxes its arguments without the dispatcher's
-    type resolution (the caller always passes the same array types and Python scalars); the
-    dispatcher itself where numba does not expose it."""
-    dispatcher(*sample)
-    try:
-        sig = tuple(dispatcher.typeof_pyval(a) for a in sample)
-        return dispatcher.overloads[sig].entry_point
-    except (AttributeError, KeyError):  # (another numba's internals: the ordinary call)
-        return dispatcher
-
-
 class CompiledCompensation:
     """The compiled touchdown path's arrays for one :class:`~hlip.planner.StepPlanner` and the
     Python around the kernel: the constants from the planner, the horizon maps, the windows as the
@@ -422,11 +410,11 @@ class CompiledCompensation:
         self.n, self.nt = n, nt
         self.library = library
         self._bind()
-        # the kernel's compiled function for its one signature, without numba's dispatch (as
-        # hlip.robots.cassie.ssp_setup.entry_point): a sample call that only zeroes the corrections
-        self.call = _entry_point(
+        # the kernel's compiled function for its one signature, without numba's dispatch
+        # (hlip.numba_entry): a sample call that only zeroes the corrections
+        self.call = entry_point(
             touchdown, td, ti, self.mp, np.zeros_like(planner.law_table), 0, *(0.0,) * 9, False, False,
-            False, 0.0, 0.0,
+            False, 0.0, 0.0, ints=(4,),
         )  # fmt: skip
 
     def _bind(self) -> None:

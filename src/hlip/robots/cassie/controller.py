@@ -33,6 +33,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from hlip import numba_entry
 from hlip.domain import Domain
 from hlip.errors import InvalidParameter
 from hlip.numba_ccall import c_address
@@ -382,8 +383,8 @@ class CassieController:
         assert len(self._ssp_arrays) == len(ssp_setup.SLOTS)
         self._ssp_tab = kernels.array_table(self._ssp_arrays)
         # the call without numba's dispatch: its arguments are this table and Python scalars, always
-        # of the same types (ssp_setup.entry_point; a sample call that evaluates the leg alone)
-        self._ssp_scalars = ssp_setup.entry_point(
+        # of the same types (hlip.numba_entry.entry_point; a sample call that evaluates the leg alone)
+        self._ssp_scalars = numba_entry.entry_point(
             ssp_setup.ssp_scalars, self._ssp_tab, 0.0, 0.0, 0.0, False, False, 0, ints=(6,)
         )
         self._td_obs: Observation | None = None  # this tick's observation and state (step)
@@ -392,7 +393,7 @@ class CassieController:
         self._fused_last: tuple[Any, ...] = ()
         self._fused_res: tuple[dict[str, Any], slice] = ({}, slice(0))
         # the fused tick kernels' compiled functions for the argument types of their first call
-        # (ssp_setup.compiled_entry: ~0.4-0.8 us of numba's dispatch a tick), each with the module
+        # (hlip.numba_entry.compiled_entry: ~0.4-0.8 us of numba's dispatch a tick), each with the module
         # attribute it was resolved from (a benchmark's wrapper put there is called as it is)
         self._ssp_entry: tuple[Any, Any] = (None, None)
         self._dsp_entry: tuple[Any, Any] = (None, None)
@@ -696,7 +697,7 @@ class CassieController:
                 self._plan_ts, level, lam2, *scalars,
             )  # fmt: skip
             if of is not kernel:  # (the first call: its signature's function for the next ones)
-                self._ssp_entry = (kernel, ssp_setup.compiled_entry(
+                self._ssp_entry = (kernel, numba_entry.compiled_entry(
                     kernel, tab, feet, side, ts, self.swing_start_m, self.swing_z0, prof, Lp, Lpd,
                     Lpdd, self._plan_ts, level, lam2, *scalars, ints=tick_kernels.SSP_INT_ARGS,
                 ))  # fmt: skip
@@ -711,7 +712,7 @@ class CassieController:
             if of is not kernel:
                 self._dsp_entry = (
                     kernel,
-                    ssp_setup.compiled_entry(
+                    numba_entry.compiled_entry(
                         kernel, tab, feet, *args[:6], *args[7:], *scalars, ints=tick_kernels.DSP_INT_ARGS
                     ),
                 )

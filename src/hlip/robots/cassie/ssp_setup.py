@@ -30,11 +30,8 @@ Table slots (float64, C-contiguous, owned by the controller for its whole life):
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from typing import Any
 
 from numba import njit
-from numba import types as nb_types
 
 from hlip import numba_cache
 from hlip.planner.step_law import step_law
@@ -58,8 +55,6 @@ __all__ = [
     "N_HL",
     "N_LEG",
     "SLOTS",
-    "compiled_entry",
-    "entry_point",
     "hlip_state",
     "ssp_scalars",
     "stance_leg",
@@ -221,32 +216,3 @@ def late_drift_sample(drift, rate, plan, t, side):  # pragma: no cover (compiled
         drift[DR_LAST], drift[DR_LAST + 1] = 1.0, t
         drift[DR_LAST + 2], drift[DR_LAST + 3] = plan[0], plan[1]
         drift[DR_STANCE] = float(side)
-
-
-def entry_point(dispatcher: Any, *sample: Any, ints: tuple[int, ...] = ()) -> Callable[..., Any]:
-    """The compiled function of ``dispatcher`` (a numba ``njit`` dispatcher) for the types of the
-    arguments ``sample`` (called once with them: the compile or the cache load): numba's wrapper
-    of that one signature, which unboxes its arguments without the dispatcher's type resolution
-    (~0.25 us of ``ssp_scalars``' 0.45 us call). Only for callers whose arguments always have these
-    types: a scalar argument converts as the signature's type, but an array of another layout or
-    dtype would be read wrongly, unchecked (the controller passes its own table and Python
-    scalars). ``ints``: the positions of the integer arguments (see :func:`compiled_entry`). The
-    dispatcher itself where numba does not expose the signature's function."""
-    dispatcher(*sample)
-    return compiled_entry(dispatcher, *sample, ints=ints)
-
-
-def compiled_entry(dispatcher: Any, *args: Any, ints: tuple[int, ...] = ()) -> Callable[..., Any]:
-    """As :func:`entry_point`, for arguments ``args`` that ``dispatcher`` was already called with
-    (not called again: for a kernel whose call writes its outputs, e.g. the fused tick's
-    :func:`~hlip.robots.cassie.tick_kernels.ssp_tick`). ``ints``: the positions of the integer
-    arguments; a signature with an integer scalar elsewhere (a float given as an int) would
-    truncate the later floats, so then, and when ``dispatcher`` is not a numba dispatcher (a
-    benchmark's timing wrapper) or has no such signature, ``dispatcher`` itself."""
-    try:
-        sig = tuple(dispatcher.typeof_pyval(a) for a in args)
-        if any(isinstance(ty, nb_types.Integer) and i not in ints for i, ty in enumerate(sig)):
-            return dispatcher
-        return dispatcher.overloads[sig].entry_point
-    except (AttributeError, KeyError):  # (another numba's internals: the ordinary call)
-        return dispatcher

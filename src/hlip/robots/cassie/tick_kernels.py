@@ -72,7 +72,7 @@ DSP_SLOTS = (
 # the positions of :func:`ssp_tick`'s / :func:`dsp_tick`'s integer arguments (stance, nu, max_iter;
 # i_trail, nu, max_iter): a compiled entry whose signature has an integer anywhere else (a float
 # argument given as an int on the first call) would truncate later floats, and is not taken
-# (hlip.robots.cassie.ssp_setup.compiled_entry)
+# (hlip.numba_entry.compiled_entry)
 SSP_INT_ARGS = (2, 14, 22)
 DSP_INT_ARGS = (13, 16, 24)
 
