@@ -85,6 +85,7 @@ def test_compiled_liftoff_is_the_python_bit_for_bit(sagittal, coronal, velocity,
     r = ssp_setup.DR_RATE
     assert np.any(fast._drift[r : r + 4] != 0.0)  # the late drift's rates were closed and used
     for st in (0, 1):
-        n, head = fast._late_hist_n[2 * st], fast._late_hist_n[2 * st + 1]
-        rows = [fast._late_hist[st, (head + k) % fast._late_hist.shape[1]].tolist() for k in range(n)]
+        n, head = fast._late_hist_n[st], fast._late_hist_n[2 + st]
+        slots = fast._late_hist.reshape(2, -1, 2)[st]
+        rows = [slots[(head + k) % slots.shape[0]].tolist() for k in range(n)]
         assert rows == list(ref._drift_hist[st])

@@ -49,7 +49,16 @@ from hlip.orbits import Stance
 
 numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
 
-__all__ = ["N_MAPS", "CompiledCompensation", "cached_on_disk", "median_of", "numpy_blas", "touchdown"]
+__all__ = [
+    "N_MAPS",
+    "CompiledCompensation",
+    "cached_on_disk",
+    "median_of",
+    "numpy_blas",
+    "ring_median",
+    "ring_push",
+    "touchdown",
+]
 
 N_MAPS = 16  # slots of the horizon-map table (slot 0: the nominal map)
 # ti: flags, window lengths, ring counts / heads, the last touchdown's stance, BLAS entry points
@@ -182,15 +191,25 @@ def _average(td: NDArray[np.float64], ti: NDArray[np.int64], base: int, width: i
             acc += td[base + (s * n + (head + i) % n) * width + k]
         td[out + k] = acc / cnt
         return
-    for i in range(cnt):
-        td[TD_SORT + i] = td[base + (s * n + (head + i) % n) * width + k]
-    td[out + k] = median_of(td[TD_SORT:], cnt)
+    td[out + k] = ring_median(td, base, width, n, s, cnt, head, k, td[TD_SORT:])
 
 
 @njit(cache=True)
-def _push(td: NDArray[np.float64], ti: NDArray[np.int64], base: int, width: int, n: int, s: int, i_cnt: int,
-          i_head: int, a: float, b: float, c: float, d: float) -> None:  # fmt: skip
-    """Append (a, b[, c, d]) to stance ``s``'s ring at ``base`` (a deque of ``maxlen`` n)."""
+def ring_median(buf: NDArray[np.float64], base: int, width: int, n: int, s: int, cnt: int, head: int, k: int,
+                scratch: NDArray[np.float64]) -> float:  # fmt: skip
+    """:func:`median_of` entry ``k`` of the ``cnt`` entries (of ``width`` floats) of stance ``s``'s
+    ring at ``base`` in ``buf`` (``n`` slots per stance, the oldest at ``head``), oldest first,
+    gathered into ``scratch``."""
+    for i in range(cnt):
+        scratch[i] = buf[base + (s * n + (head + i) % n) * width + k]
+    return median_of(scratch, cnt)
+
+
+@njit(cache=True)
+def ring_push(td: NDArray[np.float64], ti: NDArray[np.int64], base: int, width: int, n: int, s: int,
+              i_cnt: int, i_head: int, a: float, b: float, c: float, d: float) -> None:  # fmt: skip
+    """Append (a, b[, c, d]) to stance ``s``'s ring at ``base`` of ``td`` (a deque of ``maxlen`` n:
+    its count at ``ti[i_cnt + s]``, its oldest slot at ``ti[i_head + s]``)."""
     cnt, head = ti[i_cnt + s], ti[i_head + s]
     if cnt < n:
         j = (head + cnt) % n
@@ -352,19 +371,16 @@ def touchdown(td: NDArray[np.float64], ti: NDArray[np.int64], mp: NDArray[np.flo
                 up = td[TD_U0 + p]
                 w[2 * p] = xp0 - td[TD_G] - mp[k, 5] * up
                 w[2 * p + 1] = xp1 - td[TD_G + 1] - mp[k, 6] * up
-            _push(td, ti, ti[TI_OW], 4, n, s, TI_NW, TI_HW, w[0], w[1], w[2], w[3])
-        _push(td, ti, ti[TI_OD], 2, n, s, TI_ND, TI_HD, u0 - c0, u1 - uc1, 0.0, 0.0)
+            ring_push(td, ti, ti[TI_OW], 4, n, s, TI_NW, TI_HW, w[0], w[1], w[2], w[3])
+        ring_push(td, ti, ti[TI_OD], 2, n, s, TI_ND, TI_HD, u0 - c0, u1 - uc1, 0.0, 0.0)
         ti[TI_LAST] = s
         td[TD_X0], td[TD_X0 + 1], td[TD_X0 + 2], td[TD_X0 + 3] = x, vx, y, vy
         td[TD_U0], td[TD_U0 + 1] = u0, u1
         if has_dur:
             nt = ti[TI_NT]
-            _push(td, ti, ti[TI_OT], 1, nt, s, TI_NTC, TI_HT, dur, 0.0, 0.0, 0.0)
+            ring_push(td, ti, ti[TI_OT], 1, nt, s, TI_NTC, TI_HT, dur, 0.0, 0.0, 0.0)
             if ti[TI_REAL0] != 0 and ti[TI_NTC + s] == nt:
-                ot, head = ti[TI_OT], ti[TI_HT + s]
-                for i in range(nt):
-                    td[TD_SORT + i] = td[ot + s * nt + (head + i) % nt]
-                m = median_of(td[TD_SORT:], nt)
+                m = ring_median(td, ti[TI_OT], 1, nt, s, nt, ti[TI_HT + s], 0, td[TD_SORT:])
                 td[TD_TEND + s] = td[TD_TSSP] if td[TD_TSSP] < m else m  # (Python's min(m, T_SSP))
     code = _corrections(td, ti, mp, law)
     if code < 0:

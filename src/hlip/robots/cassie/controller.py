@@ -274,7 +274,7 @@ class CassieController:
             rows[switch_kernels.ROW_N], rows[switch_kernels.ROW_INC] = 3, 1
             self._liftoff_rows = rows
         n_hist = config.planner.gait.late_drift_history
-        self._late_hist, self._late_hist_n = np.zeros((2, max(n_hist, 1), 2)), np.zeros(4, dtype=np.int64)
+        self._late_hist, self._late_hist_n = np.zeros(4 * max(n_hist, 1)), np.zeros(4, dtype=np.int64)
         self._liftoff_out = np.zeros(3)
         self._drift_hist: tuple[deque[list[float]], ...] = (
             deque(maxlen=config.planner.gait.late_drift_history),

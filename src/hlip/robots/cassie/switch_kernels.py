@@ -9,11 +9,13 @@ the loop (once per step, on a cold cache: the first numpy ``d @ d`` of the step 
 (tests/test_switch_kernels.py: the Python methods ``_leg_length_m`` / ``_late_drift_close`` stay
 the reference): the legs' squared length by numpy's own BLAS ``ddot`` called by address
 (:func:`hlip.planner.compensation_kernel.numpy_blas`; its fused multiply-adds are the Python
-path's ``d @ d``), the medians by :func:`hlip.planner.compensation_kernel.median_of`.
+path's ``d @ d``), the history and its medians by the touchdown kernel's rings
+(:func:`hlip.planner.compensation_kernel.ring_push`, ``ring_median``).
 
 Arrays: ``rows`` (int64) the toe, heel and hip rows of the points of the left then the right leg,
-then the ddot address and the BLAS operands n = 3, inc = 1; ``hist`` (float64, (2, H, 2)) the
-late-drift rates per stance with ``hist_n`` (int64: count and head per stance); ``out`` the swing
+then the ddot address and the BLAS operands n = 3, inc = 1; ``hist`` (float64, (4 H,)) the
+late-drift rates per stance, stance-major slots of (x, y), with ``hist_n`` (int64: both stances'
+counts, then their oldest slots); ``out`` the swing
 leg's and the stance leg's length [m] and the swing foot's height over the stance foot [m]; the
 drift array is :mod:`hlip.robots.cassie.ssp_setup`'s (``DR_*``).
 """
@@ -28,7 +30,7 @@ from numpy.typing import NDArray
 
 from hlip import numba_cache
 from hlip.numba_ccall import call_d_p5
-from hlip.planner.compensation_kernel import median_of
+from hlip.planner.compensation_kernel import ring_median, ring_push
 from hlip.robots.cassie import ssp_setup
 
 numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
@@ -73,22 +75,14 @@ def liftoff(P: NDArray[np.float64], rows: NDArray[np.int64], stance: int, late: 
             span = drift[_LA + 1] - drift[_F + 1]
             if span > min_span_s:
                 st = int(drift[_ST])
-                n_h = hist.shape[1]
-                cnt, head = hist_n[2 * st], hist_n[2 * st + 1]
-                if cnt < n_h:
-                    j = (head + cnt) % n_h
-                    hist_n[2 * st] = cnt + 1
-                else:
-                    j = head
-                    hist_n[2 * st + 1] = (head + 1) % n_h
-                for k in range(2):
-                    hist[st, j, k] = (drift[_LA + 2 + k] - drift[_F + 2 + k]) / span
-                if hist_n[2 * st] == n_h:
-                    v = np.empty(n_h)
+                n_h = hist.shape[0] // 4
+                r0 = (drift[_LA + 2] - drift[_F + 2]) / span
+                r1 = (drift[_LA + 3] - drift[_F + 3]) / span
+                ring_push(hist, hist_n, 0, 2, n_h, st, 0, 2, r0, r1, 0.0, 0.0)
+                if hist_n[st] == n_h:
+                    v, head = np.empty(n_h), hist_n[2 + st]
                     for k in range(2):
-                        for i in range(n_h):
-                            v[i] = hist[st, (hist_n[2 * st + 1] + i) % n_h, k]
-                        drift[_RATE + 2 * st + k] = median_of(v, n_h)
+                        drift[_RATE + 2 * st + k] = ring_median(hist, 0, 2, n_h, st, n_h, head, k, v)
         drift[_F] = 0.0
         drift[_LA] = 0.0
     sw = 1 - stance
