@@ -31,6 +31,7 @@ per plane p 0 sagittal, 1 coronal): see the constants below.
 from __future__ import annotations
 
 import ctypes
+import functools
 import glob
 import math
 import os
@@ -77,10 +78,12 @@ TD_ALPHA, TD_BETA, TD_G, TD_FA, TD_Z, TD_WL, TD_WR = 45, 46, 47, 51, 67, 71, 75
 TD_TDSP, TD_PHI, TD_DSP, TD_SORT = 79, 80, 84, 88
 
 
+@functools.cache
 def numpy_blas() -> str | None:
     """The path of numpy's bundled OpenBLAS (``numpy.libs/libscipy_openblas64_*.so``, the library
     its ``matmul``, ``dot`` and ``linalg.solve`` call) when it exports the three routines the kernel
-    calls; None otherwise (another numpy build: the planner then runs the Python path)."""
+    calls; None otherwise (another numpy build: the planner then runs the Python path). Found once
+    per process (a glob and a dlopen, ~0.1 ms: every planner and controller asks)."""
     libs = os.path.join(os.path.dirname(np.__file__), os.pardir, "numpy.libs")
     for path in sorted(glob.glob(os.path.join(libs, "libscipy_openblas64_*.so"))):
         try:
