@@ -4,6 +4,7 @@ short closed-loop walk, on random quaternions and on torques past the limits."""
 
 from __future__ import annotations
 
+import decimal
 import math
 
 import mujoco
@@ -81,18 +82,40 @@ def test_sample_is_the_numpy_sample_on_a_walk(model: mujoco.MjModel) -> None:
     print(f"quaternion samples not bit-identical to numpy's: {differ} of {n}")
 
 
+def _fma_exact(a: float, b: float, c: float) -> float:
+    """``a * b + c`` rounded once (what a fused multiply-add returns), by exact decimal arithmetic."""
+    with decimal.localcontext() as ctx:
+        ctx.prec = 400  # the exact product and sum of doubles of moderate exponent
+        return float(decimal.Decimal(a) * decimal.Decimal(b) + decimal.Decimal(c))  # correctly rounded
+
+
 def test_quaternion_normalisation_random(model: mujoco.MjModel) -> None:
-    """Random (unnormalised) quaternions written into the IMU's sensor data: the sample's within 1
-    ulp of numpy's ``q / sqrt(q @ q)`` and of unit norm to 4 ulp."""
+    """Random (unnormalised) quaternions written into the IMU's sensor data: the sample is the
+    kernel's documented arithmetic bit for bit (``w^2``, then one fused multiply-add per component in
+    order, the square root, the division: here emulated by exact decimal arithmetic), within 2 ulp
+    of the exact ``q / |q|`` and of numpy's ``q / sqrt(q @ q)`` (whose ``ddot`` is the BLAS's: its
+    order depends on the CPU's OpenBLAS kernel, the same bits on some machines, 1-2 ulp off on
+    others), and of unit norm to 4 ulp."""
     be = MujocoBackend(model)
     be.reset()
     rng = np.random.default_rng(7)
+    n_numpy_equal = 0
     for q in rng.standard_normal((3000, 4)) * rng.uniform(0.2, 3.0, (3000, 1)):
         be.data.sensordata[be._iq : be._iq + 4] = q
         got = be.observe().quat_pelvis_wxyz
+        w, x, y, z = (float(c) for c in q)
+        s = math.sqrt(_fma_exact(z, z, _fma_exact(y, y, _fma_exact(x, x, w * w))))
+        np.testing.assert_array_equal(got, [w / s, x / s, y / s, z / s])
+        with decimal.localcontext() as ctx:
+            ctx.prec = 60
+            norm = sum(decimal.Decimal(c) ** 2 for c in (w, x, y, z)).sqrt()
+            exact = np.array([float(decimal.Decimal(c) / norm) for c in (w, x, y, z)])
+        np.testing.assert_array_max_ulp(got, exact, maxulp=2)
         ref = q / math.sqrt(float(q @ q))
-        np.testing.assert_array_max_ulp(got, ref, maxulp=1)
+        np.testing.assert_array_max_ulp(got, ref, maxulp=2)
+        n_numpy_equal += np.array_equal(got, ref)
         assert abs(float(got @ got) - 1.0) < 4 * np.finfo(float).eps
+    print(f"random quaternions bit-identical to numpy's: {n_numpy_equal} of 3000")
 
 
 def test_ctrl_is_numpys_clip(model: mujoco.MjModel) -> None:

@@ -65,8 +65,10 @@ def _ctrl_into(tau, gear, lo, hi, ctrl):  # pragma: no cover (compiled)
 def _sample_into(qpos, qvel, sensordata, adr_quat, adr_gyro, out):  # pragma: no cover (compiled)
     """One sample into ``out``: the leg joints' positions ``qpos[7:]`` and velocities ``qvel[6:]``,
     the IMU's quaternion normalised, its gyro, the pelvis velocity ``qvel[0:3]``. The norm is
-    accumulated as numpy's ``q @ q`` does it here (OpenBLAS's ``ddot``: ``w^2``, then one fused
-    multiply-add per component, in order; tests/test_backend_sample.py), the division as numpy's."""
+    accumulated as ``w^2``, then one fused multiply-add per component, in order (the order of
+    OpenBLAS's Haswell ``ddot``, so numpy's ``q @ q`` bit for bit where numpy's OpenBLAS picks that
+    kernel; within 2 ulp of it and of the exact norm elsewhere: tests/test_backend_sample.py), the
+    division as numpy's."""
     nq, nv = qpos.shape[0] - 7, qvel.shape[0] - 6
     for i in range(nq):
         out[i] = qpos[7 + i]
