@@ -134,7 +134,9 @@ def test_compiled_touchdown_is_the_python_path_bit_for_bit(sagittal, coronal, op
 
 def test_the_kernels_blas_calls_are_numpys():
     """A @ x (2x2 @ 2) and a 2-vector dot by the kernel's calls of numpy's OpenBLAS: numpy's floats
-    on random operands of mixed scales (plain floats differ in ~25 % of the dots)."""
+    on random operands of mixed scales (plain floats differ in ~25 % of the dots where numpy's
+    OpenBLAS picks a kernel that fuses the multiply-adds, e.g. Haswell's, and in none where it picks
+    one that does not, as on an AMD EPYC VM: the count is printed, not asserted)."""
     pl = StepPlanner(GaitParams(), "p1", "p2", (0.0, 0.0))
     c = pl._ck
     assert c is not None
@@ -151,7 +153,7 @@ def test_the_kernels_blas_calls_are_numpys():
         td[ck.TD_Z : ck.TD_Z + 2] = y
         assert ck._dot(td, ti, ck.TD_X0, ck.TD_Z) == float(x @ y)
         plain += x[0] * y[0] + x[1] * y[1] != float(x @ y)
-    assert plain > 100  # (the fused multiply-add is what is reproduced)
+    print(f"dots where plain floats differ from numpy's: {plain} of 3000")
     # the horizon maps (StepPlanner._map's step_to_step_matrices at the horizon) by the kernel's dgemm
     for t in rng.uniform(0.2, 0.45, 500):
         ti[ck.TI_NMAPS] = 1

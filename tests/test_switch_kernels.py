@@ -41,7 +41,9 @@ def test_leg_length_is_numpys():
             v = 0.5 * (P[3 * side] + P[3 * side + 1]) - P[3 * side + 2]
             assert got == math.sqrt(float(v @ v))
             plain += math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) != got
-    assert plain > 50  # (the fused multiply-adds are what is reproduced)
+    # where numpy's OpenBLAS ddot fuses the multiply-adds (Haswell's kernel) the plain formula differs
+    # in a few % of these; where it does not (an AMD EPYC VM) in none: printed, not asserted
+    print(f"leg lengths where the plain formula differs from numpy's ddot: {plain} of 6000")
 
 
 def _ddot() -> int:
