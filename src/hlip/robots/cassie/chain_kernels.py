@@ -28,6 +28,7 @@ __all__ = [
     "dls_operator_into",
     "foot_covariances",
     "newton_step",
+    "newton_step_into",
     "predict_residual",
 ]
 
@@ -107,8 +108,8 @@ def dls_operator_into(
     jac_loop: FloatArray, n_x: int, damping: float, a: FloatArray, y: FloatArray, out: FloatArray
 ) -> None:
     """:func:`dls_operator` into ``out`` (n_x, rows) with the workspace ``a`` (n_x, n_x): no
-    allocation (the estimator's fused tick). ``y`` (n_x,) is no longer used (the substitutions
-    run in ``out``; kept because the fused estimator tick's argument table has its slot)."""
+    allocation (the estimator's fused tick). ``y`` (n_x,) is not used (the substitutions run in
+    ``out``; the fused estimator tick's table keeps its slot, which holds that tick's Newton steps)."""
     m = jac_loop.shape[0]
     # a = Jx^T Jx + mu I (lower triangle), each entry summed over the rows in order; the loops run
     # row by row (the same sums as entry by entry, so the same bits) for the pipelines' sake
@@ -218,7 +219,20 @@ def newton_step(
     consecutive entries, local-frame rotation vector ``w``) multiplies its quaternion by
     ``exp(w / 2)`` on the right, as ``mj_integratePos``. ``x_qadr[i]`` is the qpos address of the
     joint of unknown ``i``; ``x_ball[i]`` marks the first unknown of a ball joint."""
-    dx = -(op @ res)
+    newton_step_into(op, res, qpos, x_qadr, x_ball, np.empty(op.shape[0]))
+
+
+@njit(cache=True)
+def newton_step_into(
+    op: FloatArray, res: FloatArray, qpos: FloatArray, x_qadr: NDArray[np.int64], x_ball: NDArray[np.bool_],
+    dx: FloatArray,
+) -> None:  # fmt: skip
+    """:func:`newton_step` with the step ``dx`` (n_x,) as workspace (no allocation: the fused
+    estimator tick). ``op @ res`` and ``np.dot(op, res, dx)`` are the same BLAS ``gemv``; the
+    negation is exact: the same step bit for bit (tests/test_cassie_closed_chain.py)."""
+    np.dot(op, res, dx)
+    for i in range(dx.shape[0]):
+        dx[i] = -dx[i]
     i = 0
     n = dx.shape[0]
     while i < n:
@@ -260,40 +274,51 @@ def foot_covariances(foot_jac: FloatArray, var: FloatArray, out: FloatArray) -> 
 
 
 @njit(cache=True)
-def _impedance(r: float, solimp: FloatArray) -> float:
-    """MuJoCo's constraint impedance ``d(|r|)`` of ``solimp = (d0, dwidth, width, mid, power)``."""
+def _impedance(r: float, solimp: FloatArray, den_lo: float, den_hi: float) -> float:
+    """MuJoCo's constraint impedance ``d(|r|)`` of ``solimp = (d0, dwidth, width, mid, power)``;
+    ``den_lo = mid ** (power - 1)`` and ``den_hi = (1 - mid) ** (power - 1)`` (:func:`_denominators`:
+    constant per ``solimp``, computed once a solve instead of once an evaluation: the same ``pow``
+    of the same numbers, so the same bits)."""
     d0, dw, width, mid, power = solimp[0], solimp[1], solimp[2], solimp[3], solimp[4]
     x = abs(r) / width
     if x >= 1.0 or width <= 0.0:
         return dw
-    if x <= mid:
-        y = x**power / mid ** (power - 1.0)
-    else:
-        y = 1.0 - (1.0 - x) ** power / (1.0 - mid) ** (power - 1.0)
+    y = x**power / den_lo if x <= mid else 1.0 - (1.0 - x) ** power / den_hi
     return d0 + y * (dw - d0)
 
 
 @njit(cache=True)
-def _compliance(stretch: float, weight: float, stiffness: float, solimp: FloatArray) -> float:
+def _denominators(solimp: FloatArray) -> tuple[float, float]:
+    """``(mid ** (power - 1), (1 - mid) ** (power - 1))`` of :func:`_impedance`."""
+    mid, power = solimp[3], solimp[4]
+    return mid ** (power - 1.0), (1.0 - mid) ** (power - 1.0)
+
+
+@njit(cache=True)
+def _compliance(
+    stretch: float, weight: float, stiffness: float, solimp: FloatArray, den_lo: float, den_hi: float
+) -> float:
     """``c = (1 - d) b / (d^2 K)`` [m/N] of a soft constraint at ``stretch`` [m] (see
-    :func:`compliant_loops`)."""
-    d = _impedance(stretch, solimp)
+    :func:`compliant_loops`; ``den_lo``, ``den_hi``: :func:`_denominators`)."""
+    d = _impedance(stretch, solimp, den_lo, den_hi)
     return (1.0 - d) / (d * d) * weight / stiffness
 
 
 @njit(cache=True)
-def _stretch(f: float, weight: float, stiffness: float, solimp: FloatArray, s0: float) -> float:
+def _stretch(
+    f: float, weight: float, stiffness: float, solimp: FloatArray, s0: float, den_lo: float, den_hi: float
+) -> float:
     """The stretch ``s`` [m] solving ``phi(s) = s - c(s) f = 0`` (``phi`` increases with ``s``, root in
     ``[0, c(0) f]``): Newton from ``s0`` (the previous solve's stretch) with ``dc/ds`` by a central
     difference, kept inside the bracket (a bisection step where Newton leaves it), to ``|phi| <
     1e-13 m``. (Bisection alone took 40 impedance evaluations per loop and solve.)"""
-    lo, hi = 0.0, _compliance(0.0, weight, stiffness, solimp) * f
+    lo, hi = 0.0, _compliance(0.0, weight, stiffness, solimp, den_lo, den_hi) * f
     if hi <= 0.0:
         return 0.0
     s = min(max(s0, lo), hi)
     h = 1e-7
     for _ in range(60):
-        phi = s - _compliance(s, weight, stiffness, solimp) * f
+        phi = s - _compliance(s, weight, stiffness, solimp, den_lo, den_hi) * f
         if phi > 0.0:
             hi = s
         else:
@@ -302,7 +327,8 @@ def _stretch(f: float, weight: float, stiffness: float, solimp: FloatArray, s0: 
             break
         sm = max(s - h, 0.0)
         dcds = (
-            _compliance(s + h, weight, stiffness, solimp) - _compliance(sm, weight, stiffness, solimp)
+            _compliance(s + h, weight, stiffness, solimp, den_lo, den_hi)
+            - _compliance(sm, weight, stiffness, solimp, den_lo, den_hi)
         ) / (s + h - sm)
         dphi = 1.0 - f * dcds
         step = s - phi / dphi if dphi > 0.0 else -1.0
@@ -343,6 +369,7 @@ def compliant_loops(
     overwritten with the solution); the heel column's term uses ``ds/d|lambda| =
     c / (1 - |lambda| dc/ds)`` so that Newton converges quadratically. Returns ``max |g|`` over all
     loop rows [m]."""
+    den_lo, den_hi = _denominators(solimp)
     for i in range(loop.shape[0]):
         e = loop[i]
         p = pts[2 * e]
@@ -356,14 +383,14 @@ def compliant_loops(
         lam = k_heel[i] * (qpos[heel_qadr[i]] - heel_ref[i]) / a
         # the stretch s solves s = c(s) |lambda| (s - c(s) |lambda| increases with s)
         f = abs(lam)
-        stretch = _stretch(f, weight[i], stiffness, solimp, stretch_state[i])
+        stretch = _stretch(f, weight[i], stiffness, solimp, stretch_state[i], den_lo, den_hi)
         stretch_state[i] = stretch
-        c = _compliance(stretch, weight[i], stiffness, solimp)
+        c = _compliance(stretch, weight[i], stiffness, solimp, den_lo, den_hi)
         # ds/d|lambda| = c / (1 - |lambda| dc/ds) (implicit), dc/ds by a central difference
         h = 1e-7
         dcds = (
-            _compliance(stretch + h, weight[i], stiffness, solimp)
-            - _compliance(max(stretch - h, 0.0), weight[i], stiffness, solimp)
+            _compliance(stretch + h, weight[i], stiffness, solimp, den_lo, den_hi)
+            - _compliance(max(stretch - h, 0.0), weight[i], stiffness, solimp, den_lo, den_hi)
         ) / (stretch + h - max(stretch - h, 0.0))
         g = c / (1.0 - f * dcds) * k_heel[i] / a
         res[r0] += c * lam * u0

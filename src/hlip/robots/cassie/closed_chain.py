@@ -26,7 +26,6 @@ simulator under load to 1e-6 rad at rest and 4e-3 rad rms while walking.
 
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass
 
 import mujoco
@@ -35,6 +34,7 @@ from numpy.typing import NDArray
 
 from hlip.robots.cassie import chain_kernels as ck
 from hlip.robots.cassie import spec as cst
+from hlip.robots.geomless import without_geoms
 
 __all__ = ["MEASURED_JOINTS", "PASSIVE_JOINTS", "ChainSolution", "ClosedChainSolver"]
 
@@ -75,7 +75,7 @@ class ClosedChainSolver:
     """Solve the four loops for the passive joints (both legs at once, on a private ``MjData``).
 
     Args:
-        model: The Cassie model (copied; the copy is only used for kinematics).
+        model: The Cassie model (copied without its geoms: the copy is only used for kinematics).
         tol_m: Residual tolerance [m] (1e-8 m: about 1e-7 rad on the joints).
         max_iterations: Newton iterations per solve at most.
         damping: ``mu`` of the damped least-squares step [m^2].
@@ -93,7 +93,7 @@ class ClosedChainSolver:
         damping: float = 1e-12,
         compliant: bool = False,
     ) -> None:
-        self.m = copy.copy(model)
+        self.m = without_geoms(model)  # kinematics only: the bodies' frames (hlip.robots.geomless)
         self.d = mujoco.MjData(self.m)
         self.tol_m, self.max_iterations, self.damping = tol_m, max_iterations, damping
         m = self.m

@@ -55,7 +55,6 @@ Cost: one ``mj_kinematics``, ``mj_comPos``, ``mj_crb``, ``mj_comVel``, ``mj_pass
 
 from __future__ import annotations
 
-import copy
 import math
 
 import mujoco
@@ -67,6 +66,7 @@ from hlip import numba_cache
 from hlip.robots.cassie import spec as cst
 from hlip.robots.cassie.closed_chain import ClosedChainSolver
 from hlip.robots.cassie.contact import ContactConfig
+from hlip.robots.geomless import without_geoms
 
 numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
 
@@ -374,7 +374,8 @@ class MomentumContactDetector:
     """Per-leg contact from the momentum observer's foot load (left, right).
 
     Args:
-        model: The Cassie model (copied; the copy holds the estimated state for ``M``, ``c``, ``tau_p``).
+        model: The Cassie model (copied, only the feet's geoms placed; the copy holds the estimated
+            state for ``M``, ``c``, ``tau_p``).
         config: Thresholds and the observer gain (``observer_bandwidth_hz``: ``K`` = 2 pi f).
         chain: The estimator's closed-chain solver (its DOF indices and loop sensitivity).
         in_contact: Initial state of both legs (standing: True).
@@ -384,7 +385,8 @@ class MomentumContactDetector:
         self, model: mujoco.MjModel, config: ContactConfig, chain: ClosedChainSolver, in_contact: bool = True
     ) -> None:
         self.cfg = config
-        self.m = copy.copy(model)
+        feet = [int(model.geom_bodyid[cst.foot_collision_geom(model, s)]) for s in cst.SIDES]
+        self.m = without_geoms(model, feet)  # only the feet's geoms placed (hlip.robots.geomless)
         self.d = mujoco.MjData(self.m)
         m = self.m
         self.dt_s = float(m.opt.timestep)

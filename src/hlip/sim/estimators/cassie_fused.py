@@ -11,7 +11,8 @@ was most of the estimator's cost. :class:`FusedTick` does the same tick in one c
 MuJoCo's C functions called from compiled code (:mod:`hlip.numba_ccall`, addresses and argument
 tables from :mod:`hlip.robots.mujoco_native`) and no
 allocation outside the compiled kernels. It calls the stages' own kernels (``_encoders``,
-``chain_terms``, ``compliant_loops``, ``newton_step``, the observer's ``_stages_step`` ...
+``chain_terms``, ``compliant_loops``, ``newton_step`` (as ``newton_step_into``), the observer's
+``_stages_step`` ...
 ``_state_machine``, ``foot_covariances``, the InEKF's ``update`` and ``propagate``); the glue
 between them is a line-for-line transcription of the stages' Python methods, with the same
 floating-point operations in the same order: tests/test_estimator_fused.py runs both on the same
@@ -191,9 +192,10 @@ def _tick(
     for i in range(3):
         mag[i] = sd[im + i]
     # ---- closed chain (ClosedChainSolver.solve / _terms): the predictor, the new measured joints
+    # (``w_y``, which dls_operator_into no longer uses, holds the Newton steps: newton_step_into)
     if state[_S_HAVE_OP] != 0:
         ck.predict_residual(res, jl, n_x, q_meas, c_qpos, meas_qadr)
-        ck.newton_step(op, res, c_qpos, x_qadr, x_ball)
+        ck.newton_step_into(op, res, c_qpos, x_qadr, x_ball, w_y)
     for i in range(meas_qadr.shape[0]):
         c_qpos[meas_qadr[i]] = q_meas[i]
     it = 0
@@ -211,7 +213,7 @@ def _tick(
         if state[_S_HAVE_OP] == 0 or it >= 2:  # chord steps with the last operator, fresh if slow
             ck.dls_operator_into(jl, n_x, damping, w_a, w_y, op)
             state[_S_HAVE_OP] = 1
-        ck.newton_step(op, res, c_qpos, x_qadr, x_ball)
+        ck.newton_step_into(op, res, c_qpos, x_qadr, x_ball, w_y)
         call_p2(fns[_KIN], cm, cd)
         worst = ck.chain_terms(
             c_xpos, c_xmat, c_xanchor, c_xaxis, pt_body, pt_local, col_kind, col_jnt, col_body, col_axis,
