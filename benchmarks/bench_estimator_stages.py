@@ -207,6 +207,7 @@ def timed_module() -> tuple[Any, list[str]]:
     spec = importlib.util.spec_from_file_location(f"timed_tick_{key}", path)
     assert spec is not None and spec.loader is not None
     mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod  # (numba's cache, loading the kernel, imports its module by name)
     spec.loader.exec_module(mod)
     return mod, tr.labels
 
