@@ -259,8 +259,24 @@ def _stop_free_loads(
     beyond ``[row_lo, row_hi]`` (their range less the stop margin) [N]: a joint stop's torque acts
     on its own joint's row only, so the fit on the other rows does not read it. With no row at its
     stop it is the full fit's ``load[leg]`` (not refitted); 0 when fewer than 5 rows are left (4
-    unknowns would fit any torque) or when the rows left do not determine them."""
+    unknowns would fit any torque) or when the rows left do not determine them. (Nothing is
+    allocated unless a leg is refitted: the legs' row counts are checked first.)"""
     n = meas_dof.shape[0] // 2
+    refit = False
+    for leg in range(2):
+        kept = 0
+        for i in range(n):
+            q = qpos[row_qadr[n * leg + i]]
+            if not (q < row_lo[n * leg + i] or q > row_hi[n * leg + i]):
+                kept += 1
+        if kept == n:
+            load_free[leg] = load[leg]
+        elif kept < 5:
+            load_free[leg] = 0.0
+        else:
+            refit = True
+    if not refit:
+        return
     f = np.zeros(0)
     A = np.zeros((n, 4))
     free = np.zeros(n, np.bool_)  # a row whose joint is inside its range less the margin
