@@ -169,3 +169,91 @@ def test_compiled_rows_equal_the_numpy_rows() -> None:
     assert len(set(log.domain.tolist())) >= 2 and np.any(log.qp_delta != 0.0)
     assert np.array_equal(mon.verr, verr) and np.array_equal(mon.truth_contact, truth)
     assert truth.any() and not truth.all()
+
+
+def _minor_faults() -> int:
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+
+
+def test_the_recorders_rows_are_resident_from_construction() -> None:
+    """The rule of :func:`hlip.sim.rows.resident_zeros`: the recorder's and the monitor's per-tick
+    arrays are written at construction, so filling all their rows (20000 ticks, 10 s of the walk)
+    takes (almost) no page fault (allocated by ``np.zeros``, lazily mapped, the same rows took
+    about 2350 here)."""
+    from hlip.sim.rows import log_row, monitor_row
+
+    n = 20000
+    model = load_model()
+    backend = MujocoBackend(model)
+    backend.reset()
+    est = make_estimator(EstimatorConfig(name="inekf"), backend)
+    assert isinstance(est, InekfEstimator)
+    est.reset(backend.observe())
+    assert est.core is not None
+    rec = WalkRecorder(model, backend, n)
+    mon = EstimationMonitor(model, backend.data, n)
+    mon._bind(est.core)
+    assert mon._rows is not None
+    tau, v, geom = np.zeros(model.nu), np.zeros(3), mon._no_contacts
+    z, C, u = np.ones(3), np.ones((2, 3)), np.ones(2)
+    rows = (rec._rows.table, rec._table, mon._rows.table, mon._table)
+    for k in range(2):  # compiled or loaded, and their first pages, before counting
+        log_row(rows[0], rows[1], k, tau, 0.0, 0.0, 0, -1, True, 0.0, 0.0, -1, z, C, u, 1)
+        monitor_row(rows[2], rows[3], k, v, geom)
+    f0 = _minor_faults()
+    for k in range(n):
+        log_row(rows[0], rows[1], k, tau, 0.0, 0.0, 0, -1, True, 0.0, 0.0, -1, z, C, u, 1)
+        monitor_row(rows[2], rows[3], k, v, geom)
+    faults = _minor_faults() - f0
+    assert faults <= 10, faults
+    assert np.array_equal(rec.rec["qpos"][n - 1], backend.data.qpos)  # the rows were written
+
+
+def test_the_logs_clf_active_is_the_qp_results_at_the_threshold() -> None:
+    """``log_row``'s ``clf_active`` (numpy's ``ddot`` called from compiled code) against
+    ``QPResult.clf_active``'s formula in numpy, on random 21-vectors with ``u`` put at the
+    threshold (the last ``u`` whose margin passes and the next float): a dot rounded otherwise by
+    one unit flips one of the two, as a dot summed in order does for some of these cases."""
+    from hlip.sim.rows import log_row, numpy_ddot
+    from hlip.wbc.qp import CLF_ACTIVE_TOL
+
+    if not numpy_ddot():
+        pytest.skip("numpy's bundled OpenBLAS not found: the recorder takes the property")
+    model = load_model()
+    backend = MujocoBackend(model)
+    rec = WalkRecorder(model, backend, 4)
+    rows = (rec._rows.table, rec._table)
+    rng = np.random.default_rng(3)
+    tau = np.zeros(model.nu)
+
+    def python(c: np.ndarray, z: np.ndarray, u: float) -> bool:  # QPResult.clf_active, ok
+        return float(u - c @ z) <= CLF_ACTIVE_TOL * max(1.0, abs(u))
+
+    flips = 0
+    for _ in range(400):
+        C, z = rng.standard_normal((3, 21)), np.abs(rng.standard_normal(21)) + 0.5
+        C[2] = np.abs(C[2]) + 0.5  # a dot above 5: |u| > 1, the threshold's scale u
+        d = float(C[2] @ z)
+        u = d / (1.0 - CLF_ACTIVE_TOL)
+        for _ in range(64):  # (a few units of u from the estimate)
+            if not python(C[2], z, u):
+                break
+            u = float(np.nextafter(u, np.inf))
+        for _ in range(128):
+            if python(C[2], z, u):
+                break
+            u = float(np.nextafter(u, -np.inf))
+        assert python(C[2], z, u) and not python(C[2], z, float(np.nextafter(u, np.inf)))
+        for uu in (u, float(np.nextafter(u, np.inf))):
+            uv = np.array([0.0, 0.0, uu])
+            assert log_row(*rows, 1, tau, 0.0, 0.0, 0, -1, True, 0.0, 0.0, -1, z, C, uv, 2)
+            assert bool(rec._B[1, 1]) == python(C[2], z, uu)
+        naive = sum(float(a) * float(b) for a, b in zip(C[2], z, strict=True))
+        flips += (u - naive <= CLF_ACTIVE_TOL * max(1.0, abs(u))) != python(C[2], z, u)
+    assert flips > 0  # the cases are this sensitive
+    # not ok: inactive; clf given: as given; other strides: left to the caller
+    assert log_row(*rows, 1, tau, 0.0, 0.0, 0, -1, False, 0.0, 0.0, -1, z, C, uv, 2) and not rec._B[1, 1]
+    assert log_row(*rows, 1, tau, 0.0, 0.0, 0, -1, True, 0.0, 0.0, 1, z, C, uv, 2) and rec._B[1, 1]
+    assert not log_row(*rows, 1, tau, 0.0, 0.0, 0, -1, True, 0.0, 0.0, -1, z, np.asfortranarray(C), uv, 2)

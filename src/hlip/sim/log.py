@@ -18,7 +18,7 @@ from hlip.domain import Domain
 from hlip.robots.cassie.controller import TickInfo
 from hlip.robots.observation import Command, Observation
 from hlip.sim.backend import MujocoBackend
-from hlip.sim.rows import RowCopier, log_row, log_table
+from hlip.sim.rows import RowCopier, log_row, log_table, numpy_ddot, resident_zeros
 from hlip.sim.walk_config import FALL_HEIGHT_M, WalkConfig
 
 __all__ = ["SATURATION_RATIO", "WalkLog", "WalkRecorder"]
@@ -261,21 +261,22 @@ class WalkRecorder:
         n_log = (n_ticks + log_every - 1) // log_every
         nq, nv, nu = model.nq, model.nv, model.nu
         self.backend, self.log_every, self.k = backend, log_every, 0
-        # the scalar columns as rows of three stacks (float, int8, bool): the compiled row
+        # every per-tick array resident from here (hlip.sim.rows.resident_zeros: no page faults in
+        # the loop); the scalar columns as rows of three stacks (float, int8, bool): the compiled row
         # (hlip.sim.rows.log_row) writes them by one index; the log's arrays are these rows
-        self._S = np.zeros((4, n_log))  # t, controller_s, qp_delta, clf_value
-        self._I = np.zeros((2, n_log), np.int8)  # domain, stance
-        self._B = np.zeros((2, n_log), bool)  # qp_ok, clf_active
+        self._S = resident_zeros((4, n_log))  # t, controller_s, qp_delta, clf_value
+        self._I = resident_zeros((2, n_log), np.int8)  # domain, stance
+        self._B = resident_zeros((2, n_log), bool)  # qp_ok, clf_active
         self.rec: dict[str, Any] = {
             "t": self._S[0],
-            "qpos": np.zeros((n_log, nq)),
-            "qvel": np.zeros((n_log, nv)),
-            "torques": np.zeros((n_log, nu)),
+            "qpos": resident_zeros((n_log, nq)),
+            "qvel": resident_zeros((n_log, nv)),
+            "torques": resident_zeros((n_log, nu)),
             "domain": self._I[0],
             "stance": self._I[1],
-            "com_position": np.zeros((n_log, 3)),
-            "com_velocity": np.zeros((n_log, 3)),
-            "pelvis_height": np.zeros(n_log),
+            "com_position": resident_zeros((n_log, 3)),
+            "com_velocity": resident_zeros((n_log, 3)),
+            "pelvis_height": resident_zeros(n_log),
             "controller_s": self._S[1],
             "qp_ok": self._B[0],
             "qp_delta": self._S[2],
@@ -289,10 +290,12 @@ class WalkRecorder:
         self._qvel = d.qvel
         self._jac_com = np.zeros((3, nv))
         r = self.rec
-        self._s8 = np.zeros(8)  # this tick's scalars (log_row's s)
+        self._ddot = numpy_ddot()  # 0: another numpy build (clf_active then from the QPResult)
+        self._ints = np.zeros(2, np.int64)  # ddot's n and increment
         self._table = log_table(
-            model, d, self._jac_com, r["com_velocity"], r["torques"], self._S, self._I, self._B, self._s8
-        )
+            model, d, self._jac_com, r["com_velocity"], r["torques"], self._S, self._I, self._B, self._ints,
+            self._ddot,
+        )  # fmt: skip
         # the state's rows in one compiled copy (the same bytes as the numpy row assignments)
         self._rows = RowCopier(
             [
@@ -302,30 +305,48 @@ class WalkRecorder:
                 (d.qpos[2:3], r["pelvis_height"]),
             ]
         )
+        self._n_rows = self._rows.rows
+        self._copies = self._rows.table
+        # a tick without a QP: its solution, C and u unused (empty, of the types of a QP's)
+        self._no_z, self._no_c = np.zeros(0), np.zeros((0, 0))
 
     def tick(self, i: int, obs: Observation, cmd: Command, info: TickInfo) -> None:
         """Record tick ``i`` (after the controller, before the physics step): one compiled call
-        (:func:`hlip.sim.rows.log_row`) writes the row."""
-        if info.step_event is not None:
-            self.steps.append(info.step_event)
+        (:func:`hlip.sim.rows.log_row`) writes the row, ``clf_active`` included (computed there as
+        ``QPResult.clf_active`` computes it: the Python property's dot costs 5-12 us a tick in the
+        loop, its code cold after the controller's)."""
+        event = info.step_event
+        if event is not None:
+            self.steps.append(event)
         qp = info.qp
-        if qp is not None and not qp.ok and len(self.failures) < 1000:
-            self.failures.append({"t": obs.t_s, "status": qp.status})
+        if qp is not None:
+            ok = qp.ok
+            if not ok and len(self.failures) < 1000:
+                self.failures.append({"t": obs.t_s, "status": qp.status})
         if i % self.log_every:
             return
         k = self.k
-        if k >= self._rows.rows:
-            raise IndexError(f"WalkRecorder: row {k} outside [0, {self._rows.rows})")
-        s = self._s8  # t, controller_s, qp_delta, clf_value, domain, stance, qp_ok, clf_active
-        s[0], s[1] = self._data.time, info.tick_s
-        s[4], s[5] = info.domain, -1 if info.stance is None else info.stance
-        if qp is not None:
-            s[2], s[3], s[6], s[7] = qp.delta, qp.problem.V, qp.ok, qp.clf_active
-        else:  # the other columns keep their zeros
-            s[2], s[3], s[6], s[7] = 0.0, 0.0, 1.0, 0.0
+        if k >= self._n_rows:
+            raise IndexError(f"WalkRecorder: row {k} outside [0, {self._n_rows})")
+        stance = info.stance
+        st = -1 if stance is None else int(stance)
         # qpos, qvel, COM position, pelvis height; the ground-truth COM velocity
-        # (MujocoBackend.com_velocity_in_world_m_s: mj_jacSubtreeCom's J times qvel), the torques
-        log_row(self._rows.table, self._table, k, cmd.torques_nm)
+        # (MujocoBackend.com_velocity_in_world_m_s: mj_jacSubtreeCom's J times qvel), the torques,
+        # the scalar columns (a tick without a QP: delta 0, V 0, ok, CLF inactive)
+        if qp is None:
+            z = c = self._no_z
+            log_row(
+                self._copies, self._table, k, cmd.torques_nm, self._data.time, info.tick_s,
+                int(info.domain), st, True, 0.0, 0.0, 0, z, self._no_c, c, 0,
+            )  # fmt: skip
+        else:
+            p = qp.problem
+            clf = -1 if self._ddot else int(qp.clf_active)  # -1: computed by log_row (numpy's ddot)
+            if not log_row(
+                self._copies, self._table, k, cmd.torques_nm, self._data.time, info.tick_s,
+                int(info.domain), st, ok, qp.delta, p.V, clf, qp.z, p.C, p.u, p.clf_row,
+            ):  # fmt: skip
+                self._B[1, k] = qp.clf_active  # (not computable there: the property)
         self.k = k + 1
 
     def log(

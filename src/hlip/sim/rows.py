@@ -12,9 +12,19 @@ each: the copies, plus (the recorder) MuJoCo's ``mj_jacSubtreeCom`` called from 
 its product with ``qvel`` by numba's ``np.dot`` (the same BLAS ``dgemv`` as numpy's: the same
 bits), the torques and the tick's scalars; (the monitor) the velocity error and the feet's truth
 contacts from the contact list's geom pairs.
+
+The rows' arrays are allocated resident (:func:`resident_zeros`), a rule for every array the loop
+writes per tick: ``np.zeros`` of a large array maps its pages lazily (the kernel's zero page, or
+nothing), so the first write to each new 4 KiB page in the loop takes a page fault (1-10 us on this
+VM; a recorder's rows cross a page every few ticks); :func:`resident_zeros` writes every page once
+at construction, outside the timed loop (tests/test_walk_loop_fast.py counts the faults of a run's
+rows).
 """
 
 from __future__ import annotations
+
+import functools
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -22,7 +32,8 @@ from numba import njit
 from numpy.typing import NDArray
 
 from hlip import numba_cache
-from hlip.numba_ccall import call_p3i
+from hlip.numba_ccall import c_address, call_d_p5, call_p3i
+from hlip.planner.compensation_kernel import numpy_blas
 from hlip.robots.mujoco_native import (
     addresses,
     arg_table,
@@ -33,10 +44,33 @@ from hlip.robots.mujoco_native import (
     view_f2,
     view_i1,
 )
+from hlip.wbc.qp import CLF_ACTIVE_TOL
 
 numba_cache.ensure_fresh()  # stale callers of edited kernels (hlip.numba_cache)
 
-__all__ = ["RowCopier", "finite_sum", "log_row", "log_table", "monitor_row", "monitor_table", "warm_up"]
+__all__ = [
+    "RowCopier",
+    "finite_sum",
+    "log_row",
+    "log_table",
+    "monitor_row",
+    "monitor_table",
+    "numpy_ddot",
+    "resident_zeros",
+    "warm_up",
+]
+
+
+def resident_zeros(shape: int | tuple[int, ...], dtype: type | np.dtype = np.float64) -> NDArray[Any]:
+    """``np.zeros(shape, dtype)`` with every page already written (resident, private to the
+    process): the loop's first write to a row costs no page fault (see the module docstring). The
+    same zeros; the writes cost about 0.1 ms per MiB, once."""
+    a = np.zeros(shape, dtype)
+    b = a.reshape(-1).view(np.uint8)
+    if b.size:  # a byte in every page: one byte every 4096 (every page but maybe the last), the last
+        b[::4096] = 0
+        b[-1] = 0
+    return a
 
 
 @njit(cache=True)
@@ -63,26 +97,56 @@ def _copy_row(T: NDArray[np.int64], k: int) -> None:
 
 
 @njit(cache=True)
-def log_row(C: NDArray[np.int64], T: NDArray[np.int64], k: int, tau: NDArray[np.float64]) -> None:
+def log_row(
+    C: NDArray[np.int64], T: NDArray[np.int64], k: int, tau: NDArray[np.float64], t: float, tick_s: float,
+    domain: int, stance: int, ok: bool, delta: float, V: float, clf: int, z: NDArray[np.float64],
+    Cq: NDArray[np.float64], uq: NDArray[np.float64], row: int,
+) -> bool:  # fmt: skip
     """:class:`~hlip.sim.log.WalkRecorder`'s row ``k``: ``C``'s copies (:func:`_copy_row`), then
     from the argument table ``T`` (:func:`~hlip.robots.mujoco_native.arg_table`: ``mj_jacSubtreeCom``'s
     address, the model's and the data's, the (3, nv) Jacobian buffer, ``qvel``, the COM velocity
     log, the torque log, the float columns' (4, rows) stack, the int8 columns' (2, rows) stack's
-    address, the bool columns' (2, rows) stack, this tick's 8 scalars ``s``): the COM velocity
-    ``J qvel`` with ``J`` from ``mj_jacSubtreeCom(m, d, J, 1)``, the torques ``tau`` and the scalar
-    columns (``s``: t, controller_s, qp_delta, clf_value | domain, stance | qp_ok, clf_active)."""
+    address, the bool columns' (2, rows) stack, numpy's ``ddot``'s address (0: none) and its two
+    int64 arguments ``(n, 1)``): the COM velocity ``J qvel`` with ``J`` from
+    ``mj_jacSubtreeCom(m, d, J, 1)``, the torques ``tau`` and the scalar columns (t, controller_s
+    ``tick_s``, qp_delta ``delta``, clf_value ``V`` | domain, stance | qp_ok ``ok``, clf_active).
+
+    ``clf_active`` is ``clf`` (0 / 1) when given; ``clf = -1`` computes it here as
+    ``QPResult.clf_active`` does on the tick's QP (``ok``, its solution ``z``, its ``C`` and ``u``
+    ``Cq``, ``uq``, the CLF row ``row``; C-contiguous): ``ok`` and the margin ``u[row] - C[row] @ z``
+    (the dot by numpy's own ``ddot``, the routine its ``@`` calls: the same bits) at most
+    ``CLF_ACTIVE_TOL max(1, |u[row]|)``. Returns False (the column left False) where it cannot
+    compute it so (no ``ddot``, arrays of other strides or types, a row or a size out of range):
+    the caller writes it from the ``QPResult``."""
     _copy_row(C, k)
     jac, qvel, cv, tau_log = view_f2(T, 3), view_f1(T, 4), view_f2(T, 5), view_f2(T, 6)
-    S, B, s = view_f2(T, 7), view_b2(T, 9), view_f1(T, 10)
+    S, B = view_f2(T, 7), view_b2(T, 9)
     call_p3i(T[0], T[4], T[8], jac.ctypes.data, 1)
     np.dot(jac, qvel, cv[k])
     tau_log[k, :] = tau
-    for c in range(4):
-        S[c, k] = s[c]
+    S[0, k], S[1, k], S[2, k], S[3, k] = t, tick_s, delta, V
     n = S.shape[1]
-    for c in range(2):  # int8 columns: the value's byte
-        view_bytes(T[32] + c * n + k, 1)[0] = np.uint8(int(s[4 + c]) & 255)
-        B[c, k] = s[6 + c] != 0.0
+    view_bytes(T[32] + k, 1)[0] = np.uint8(domain & 255)  # int8 columns: the value's byte
+    view_bytes(T[32] + n + k, 1)[0] = np.uint8(stance & 255)
+    B[0, k] = ok
+    if clf >= 0:
+        B[1, k] = clf != 0
+        return True
+    B[1, k] = False
+    if not ok:
+        return True
+    if Cq.itemsize != 8 or z.itemsize != 8 or Cq.strides[1] != 8 or z.strides[0] != 8:
+        return False  # (numpy's dot with other increments or types: the caller's)
+    if Cq.shape[1] != z.shape[0] or not 0 <= row < Cq.shape[0] or T[40] == 0:
+        return False
+    ints = view_i1(T, 11)
+    ints[0] = z.shape[0]
+    p = ints.ctypes.data
+    dot = call_d_p5(T[40], p, Cq.ctypes.data + Cq.strides[0] * row, p + 8, z.ctypes.data, p + 8)
+    u = uq[row]
+    m = abs(u)
+    B[1, k] = u - dot <= CLF_ACTIVE_TOL * (m if m > 1.0 else 1.0)  # (Python's max(1.0, m))
+    return True
 
 
 @njit(cache=True)
@@ -109,15 +173,28 @@ def monitor_row(
 def log_table(
     model: mujoco.MjModel, data: mujoco.MjData, jac: NDArray[np.float64], cv: NDArray[np.float64],
     tau_log: NDArray[np.float64], S: NDArray[np.float64], N: NDArray[np.int8], B: NDArray[np.bool_],
-    s: NDArray[np.float64],
+    ints: NDArray[np.int64], ddot: int,
 ) -> NDArray[np.int64]:  # fmt: skip
-    """:func:`log_row`'s argument table (the caller keeps the arrays alive and in place)."""
+    """:func:`log_row`'s argument table (the caller keeps the arrays alive and in place): ``ints`` a
+    (2,) int64 scratch for ``ddot``'s arguments, ``ddot`` numpy's ``ddot``'s address (0: none, then
+    the caller passes ``clf`` itself)."""
     if N.dtype != np.int8 or not N.flags.c_contiguous or N.shape != (2, S.shape[1]) or B.shape != N.shape:
         raise ValueError("log_table: int8 and bool columns as (2, rows) C-contiguous stacks")
+    if ints.shape != (2,):
+        raise ValueError("log_table: ddot's arguments as a (2,) int64 array")
+    ints[1] = 1  # the increments
     fn = int(addresses(("mj_jacSubtreeCom",))[0])
-    args = (fn, model._address, data._address, jac, data.qvel, cv, tau_log, S, N.ctypes.data, B, s)
-    T, _ = arg_table(args, ["i", "i", "i", "f2", "f1", "f2", "f2", "f2", "i", "b2", "f1"])
+    args = (fn, model._address, data._address, jac, data.qvel, cv, tau_log, S, N.ctypes.data, B, ddot, ints)
+    T, _ = arg_table(args, ["i", "i", "i", "f2", "f1", "f2", "f2", "f2", "i", "b2", "i", "i1"])
     return T
+
+
+@functools.cache
+def numpy_ddot() -> int:
+    """The address of ``ddot`` in numpy's own OpenBLAS (the routine its ``@`` of two float64 vectors
+    calls; :func:`hlip.planner.compensation_kernel.numpy_blas`), 0 where that library is not found."""
+    lib = numpy_blas()
+    return c_address(lib, "scipy_ddot_64_") if lib is not None else 0
 
 
 def monitor_table(
@@ -141,8 +218,11 @@ def warm_up() -> None:
     finite_sum(d.qpos)
     C = np.zeros((0, 4), np.int64)
     keep = (np.zeros((3, m.nv)), np.zeros((1, 3)), np.zeros((1, 2)), np.zeros((4, 1)))
-    ib = (np.zeros((2, 1), np.int8), np.zeros((2, 1), bool), np.zeros(8))
-    log_row(C, log_table(m, d, *keep, *ib), 0, np.zeros(2))
+    ib = (np.zeros((2, 1), np.int8), np.zeros((2, 1), bool), np.zeros(2, np.int64))
+    T = log_table(m, d, *keep, *ib, numpy_ddot())
+    z, Cq, uq = np.zeros(2), np.zeros((1, 2)), np.zeros(1)
+    for clf in (0, -1) if numpy_ddot() else (0,):  # (the default walk's types: int enums as ints)
+        log_row(C, T, 0, np.zeros(2), 0.0, 0.0, 0, -1, True, 0.0, 0.0, clf, z, Cq, uq, 0)
     mk = (np.zeros(3), np.zeros((1, 3)), np.zeros(2, np.int64), np.zeros(1, bool), np.zeros((1, 2), bool))
     pairs = np.zeros((4, 2), np.int32)
     for geom in (pairs[::2], pairs[:0]):

@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from hlip.robots.cassie import spec as cst
 from hlip.robots.observation import Observation
 from hlip.sim.estimators.cassie_inekf import CassieEstimator
-from hlip.sim.rows import RowCopier, monitor_row, monitor_table
+from hlip.sim.rows import RowCopier, monitor_row, monitor_table, resident_zeros
 
 __all__ = ["EstimationMonitor", "match_touchdowns"]
 
@@ -42,18 +42,20 @@ class EstimationMonitor:
         self._world_mask = np.asarray(model.geom_bodyid) == 0
         self._feet_ids = np.array(self._feet, dtype=np.int64)
         self._no_contacts = np.zeros((0, 2), np.int32)
-        self.verr = np.zeros((n, 3))
+        # the arrays written per tick are resident (hlip.sim.rows.resident_zeros: no page faults in
+        # the loop); yaw and perr are written once, by summary()
+        self.verr = resident_zeros((n, 3))
         self.yaw = np.zeros(n)
         self.perr = np.zeros(n)
-        self.truth_contact = np.zeros((n, 2), bool)
-        self.detected_contact = np.zeros((n, 2), bool)
-        self.t = np.zeros(n)
+        self.truth_contact = resident_zeros((n, 2), bool)
+        self.detected_contact = resident_zeros((n, 2), bool)
+        self.t = resident_zeros(n)
         self.k = 0
         # per tick, the raw values behind yaw and perr (both computed in one pass by summary())
-        self._quat = np.zeros((n, 4))
-        self._R_hat = np.zeros((n, 3, 3))
-        self._p_imu_hat = np.zeros((n, 3))
-        self._p = np.zeros((n, 3))
+        self._quat = resident_zeros((n, 4))
+        self._R_hat = resident_zeros((n, 3, 3))
+        self._p_imu_hat = resident_zeros((n, 3))
+        self._p = resident_zeros((n, 3))
         self._r_imu = np.zeros(3)
         self._qvel0 = data.qvel[0:3]  # views, taken once (data is the run's, never replaced)
         self._rows: RowCopier | None = None
