@@ -146,11 +146,14 @@ def run_walk(
     record = monitor.record if monitor is not None and inekf is not None else None
 
     def after_step(i: int, obs: Observation) -> bool:
-        if record is not None and inekf is not None and inekf.core is not None:
-            record(inekf.core, obs)
+        if record is not None and inekf is not None:
+            core = inekf.core  # (read once)
+            if core is not None:
+                record(core, obs)
         if not finite_sum(qpos):  # any NaN or inf in the state
             return True
-        if progress is not None and d.time >= next_report[0]:
+        # (the observation's time is the simulator's after the step: an MjData property read less)
+        if progress is not None and obs.t_s >= next_report[0]:
             progress(float(d.time), float(d.time) / max(time.perf_counter() - wall0, 1e-9))
             next_report[0] += 1.0
         if qpos[2] < FALL_HEIGHT_M:
