@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from hlip.planner.compensation_kernel import numpy_blas
+from hlip.planner.compensation_kernel import numpy_blas, numpy_blas_routine
 from hlip.robots.cassie import load_model, ssp_setup, switch_kernels
 from hlip.robots.cassie.controller import CassieController
 from hlip.sim.backend import MujocoBackend
@@ -47,11 +47,9 @@ def test_leg_length_is_numpys():
 
 
 def _ddot() -> int:
-    from hlip.numba_ccall import c_address
-
-    lib = numpy_blas()
-    assert lib is not None
-    return c_address(lib, "scipy_ddot_64_")
+    ddot = numpy_blas_routine("ddot")
+    assert ddot
+    return ddot
 
 
 @pytest.mark.parametrize(

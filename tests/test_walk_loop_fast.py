@@ -216,10 +216,11 @@ def test_the_logs_clf_active_is_the_qp_results_at_the_threshold() -> None:
     ``QPResult.clf_active``'s formula in numpy, on random 21-vectors with ``u`` put at the
     threshold (the last ``u`` whose margin passes and the next float): a dot rounded otherwise by
     one unit flips one of the two, as a dot summed in order does for some of these cases."""
-    from hlip.sim.rows import log_row, numpy_ddot
+    from hlip.planner.compensation_kernel import numpy_blas_routine
+    from hlip.sim.rows import log_row
     from hlip.wbc.qp import CLF_ACTIVE_TOL
 
-    if not numpy_ddot():
+    if not numpy_blas_routine("ddot"):
         pytest.skip("numpy's bundled OpenBLAS not found: the recorder takes the property")
     model = load_model()
     backend = MujocoBackend(model)

@@ -56,6 +56,7 @@ __all__ = [
     "cached_on_disk",
     "median_of",
     "numpy_blas",
+    "numpy_blas_routine",
     "ring_median",
     "ring_push",
     "touchdown",
@@ -93,6 +94,15 @@ def numpy_blas() -> str | None:
         except OSError:
             continue
     return None
+
+
+@functools.cache
+def numpy_blas_routine(name: str) -> int:
+    """The address of the routine ``name`` (``"ddot"``, ``"dgemv"``, ...: ``scipy_{name}_64_``) in
+    numpy's own OpenBLAS (:func:`numpy_blas`), the one numpy's ``@`` / ``linalg`` call; 0 where that
+    library is not found. Once per process and name."""
+    lib = numpy_blas()
+    return c_address(lib, f"scipy_{name}_64_") if lib is not None else 0
 
 
 def cached_on_disk() -> bool | None:

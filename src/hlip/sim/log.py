@@ -15,10 +15,11 @@ from numpy.typing import NDArray
 
 from hlip.config import config_hash, from_dict, to_dict
 from hlip.domain import Domain
+from hlip.planner.compensation_kernel import numpy_blas_routine
 from hlip.robots.cassie.controller import TickInfo
 from hlip.robots.observation import Command, Observation
 from hlip.sim.backend import MujocoBackend
-from hlip.sim.rows import RowCopier, log_row, log_table, numpy_ddot, resident_zeros
+from hlip.sim.rows import RowCopier, log_row, log_table, resident_zeros
 from hlip.sim.walk_config import FALL_HEIGHT_M, WalkConfig
 
 __all__ = ["SATURATION_RATIO", "WalkLog", "WalkRecorder"]
@@ -290,7 +291,7 @@ class WalkRecorder:
         self._qvel = d.qvel
         self._jac_com = np.zeros((3, nv))
         r = self.rec
-        self._ddot = numpy_ddot()  # 0: another numpy build (clf_active then from the QPResult)
+        self._ddot = numpy_blas_routine("ddot")  # 0: another numpy build (clf_active then from the QPResult)
         self._ints = np.zeros(2, np.int64)  # ddot's n and increment
         self._table = log_table(
             model, d, self._jac_com, r["com_velocity"], r["torques"], self._S, self._I, self._B, self._ints,

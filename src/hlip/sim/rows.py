@@ -23,7 +23,6 @@ rows).
 
 from __future__ import annotations
 
-import functools
 from typing import Any
 
 import mujoco
@@ -32,8 +31,8 @@ from numba import njit
 from numpy.typing import NDArray
 
 from hlip import numba_cache
-from hlip.numba_ccall import c_address, call_d_p5, call_p3i
-from hlip.planner.compensation_kernel import numpy_blas
+from hlip.numba_ccall import call_d_p5, call_p3i
+from hlip.planner.compensation_kernel import numpy_blas_routine
 from hlip.robots.mujoco_native import (
     addresses,
     arg_table,
@@ -55,7 +54,6 @@ __all__ = [
     "log_table",
     "monitor_row",
     "monitor_table",
-    "numpy_ddot",
     "resident_zeros",
     "warm_up",
 ]
@@ -189,14 +187,6 @@ def log_table(
     return T
 
 
-@functools.cache
-def numpy_ddot() -> int:
-    """The address of ``ddot`` in numpy's own OpenBLAS (the routine its ``@`` of two float64 vectors
-    calls; :func:`hlip.planner.compensation_kernel.numpy_blas`), 0 where that library is not found."""
-    lib = numpy_blas()
-    return c_address(lib, "scipy_ddot_64_") if lib is not None else 0
-
-
 def monitor_table(
     v: NDArray[np.float64], verr: NDArray[np.float64], feet: NDArray[np.int64], world: NDArray[np.bool_],
     truth: NDArray[np.bool_],
@@ -219,9 +209,11 @@ def warm_up() -> None:
     C = np.zeros((0, 4), np.int64)
     keep = (np.zeros((3, m.nv)), np.zeros((1, 3)), np.zeros((1, 2)), np.zeros((4, 1)))
     ib = (np.zeros((2, 1), np.int8), np.zeros((2, 1), bool), np.zeros(2, np.int64))
-    T = log_table(m, d, *keep, *ib, numpy_ddot())
+    T = log_table(m, d, *keep, *ib, numpy_blas_routine("ddot"))
     z, Cq, uq = np.zeros(2), np.zeros((1, 2)), np.zeros(1)
-    for clf in (0, -1) if numpy_ddot() else (0,):  # (the default walk's types: int enums as ints)
+    for clf in (
+        (0, -1) if numpy_blas_routine("ddot") else (0,)
+    ):  # (the default walk's types: int enums as ints)
         log_row(C, T, 0, np.zeros(2), 0.0, 0.0, 0, -1, True, 0.0, 0.0, clf, z, Cq, uq, 0)
     mk = (np.zeros(3), np.zeros((1, 3)), np.zeros(2, np.int64), np.zeros(1, bool), np.zeros((1, 2), bool))
     pairs = np.zeros((4, 2), np.int32)

@@ -36,7 +36,6 @@ from numpy.typing import NDArray
 from hlip import numba_entry
 from hlip.domain import Domain
 from hlip.errors import InvalidParameter
-from hlip.numba_ccall import c_address
 from hlip.orbits import Stance
 from hlip.planner import (
     AslipLegProfile,
@@ -45,7 +44,7 @@ from hlip.planner import (
     swing_height_target,
     swing_length_target,
 )
-from hlip.planner.compensation_kernel import numpy_blas
+from hlip.planner.compensation_kernel import numpy_blas_routine
 from hlip.planner.step_planner import median_floats
 from hlip.robots.cassie import kernels, ssp_setup, switch_kernels, tick_kernels
 from hlip.robots.cassie import spec as cst
@@ -266,11 +265,11 @@ class CassieController:
         # the lift-off's floats as one compiled call (switch_kernels.liftoff) where numpy's BLAS is
         # found (its ddot: the legs' lengths); None: _start_ssp's Python (the reference)
         self._liftoff_rows: np.ndarray | None = None
-        blas = numpy_blas()
-        if blas is not None:
+        ddot = numpy_blas_routine("ddot")
+        if ddot:
             rows = np.zeros(switch_kernels.N_ROWS, dtype=np.int64)
             rows[:6] = [i[side] for side in cst.SIDES for i in (I_TOE, I_HEEL, I_HIP)]
-            rows[switch_kernels.ROW_DOT] = c_address(blas, "scipy_ddot_64_")
+            rows[switch_kernels.ROW_DOT] = ddot
             rows[switch_kernels.ROW_N], rows[switch_kernels.ROW_INC] = 3, 1
             self._liftoff_rows = rows
         n_hist = config.planner.gait.late_drift_history
