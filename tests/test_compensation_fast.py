@@ -10,6 +10,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from _touchdown_samples import random_touchdown
 from hlip.dynamics import step_to_step_matrices
 from hlip.orbits import Stance
 from hlip.planner import GaitParams, StepPlanner
@@ -96,18 +97,11 @@ def test_float_averages_are_numpys():
 def _touchdowns(pls: list[StepPlanner], rng: np.random.Generator, k: int) -> None:
     st = Stance.LEFT
     for _ in range(k):
-        sgn = 1.0 if st is Stance.LEFT else -1.0
-        state = (
-            rng.normal(0.05, 0.02),
-            rng.normal(0.2, 0.05),
-            sgn * rng.normal(-0.05, 0.02),
-            rng.normal(0, 0.1),
-        )
-        step = (rng.normal(0.1, 0.03), -sgn * rng.normal(0.22, 0.03))
+        state, step, realised = random_touchdown(rng, st)
         # durations on the 0.5 ms tick, as the controller's: repeated horizons hit the map cache
         t = round(rng.uniform(0.32, 0.37) / 5e-4) * 5e-4
         for pl in pls:
-            pl.record_touchdown(st, state, step, (step[0] + 0.01, step[1] - 0.01), t)
+            pl.record_touchdown(st, state, step, realised, t)
         _assert_same(*pls)
         st = st.other
 

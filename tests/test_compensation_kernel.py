@@ -13,6 +13,7 @@ import math
 import numpy as np
 import pytest
 
+from _touchdown_samples import random_touchdown
 from hlip.dynamics import step_to_step_matrices
 from hlip.orbits import Stance
 from hlip.planner import GaitParams, StepPlanner
@@ -61,14 +62,7 @@ def _assert_same(fast: StepPlanner, ref: StepPlanner) -> None:
 
 def _touchdowns(pls: list[StepPlanner], rng: np.random.Generator, k: int, st: Stance = Stance.LEFT) -> Stance:
     for i in range(k):
-        sgn = 1.0 if st is Stance.LEFT else -1.0
-        state = (
-            rng.normal(0.05, 0.02),
-            rng.normal(0.2, 0.05),
-            sgn * rng.normal(-0.05, 0.02),
-            rng.normal(0, 0.1),
-        )
-        step = (rng.normal(0.1, 0.03), -sgn * rng.normal(0.22, 0.03))
+        state, step, realised = random_touchdown(rng, st)
         # durations on the 0.5 ms tick (repeated horizons hit the map table), some off it (new
         # horizons: the table fills and is cleared), some past T_SSP, one missing now and then
         t: float | None = round(rng.uniform(0.32, 0.37) / 5e-4) * 5e-4
@@ -77,7 +71,7 @@ def _touchdowns(pls: list[StepPlanner], rng: np.random.Generator, k: int, st: St
         if i % 11 == 7:
             t = None
         for pl in pls:
-            pl.record_touchdown(st, state, step, (step[0] + 0.01, step[1] - 0.01), t)
+            pl.record_touchdown(st, state, step, realised, t)
         _assert_same(*pls)
         if i % 9 == 4:  # the same stance twice (a missed switch): no residual
             continue

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from _touchdown_samples import random_touchdown
 from hlip.orbits import Stance
 from hlip.planner import GaitParams, StepPlanner
 
@@ -32,15 +33,8 @@ def _assert_agree(pl: StepPlanner, rng: np.random.Generator, n: int = 200) -> in
 def _touchdowns(pl: StepPlanner, rng: np.random.Generator, k: int) -> None:
     st = Stance.LEFT
     for _ in range(k):
-        sgn = 1.0 if st is Stance.LEFT else -1.0
-        state = (
-            rng.normal(0.05, 0.02),
-            rng.normal(0.2, 0.05),
-            sgn * rng.normal(-0.05, 0.02),
-            rng.normal(0, 0.1),
-        )
-        step = (rng.normal(0.1, 0.03), -sgn * rng.normal(0.22, 0.03))
-        pl.record_touchdown(st, state, step, (step[0] + 0.01, step[1] - 0.01), rng.uniform(0.32, 0.37))
+        state, step, realised = random_touchdown(rng, st)
+        pl.record_touchdown(st, state, step, realised, rng.uniform(0.32, 0.37))
         st = st.other
 
 
