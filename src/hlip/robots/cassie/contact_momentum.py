@@ -260,32 +260,16 @@ def _stop_free_loads(
     on its own joint's row only, so the fit on the other rows does not read it. With no row at its
     stop it is the full fit's ``load[leg]`` (not refitted); 0 when fewer than 5 rows are left (4
     unknowns would fit any torque) or when the rows left do not determine them. (Nothing is
-    allocated unless a leg is refitted: the legs' row counts are checked first.)"""
+    allocated unless a leg is refitted: its arrays at the first leg that is.)"""
     n = meas_dof.shape[0] // 2
-    refit = False
+    f = np.zeros(0)  # (the refit's arrays, allocated at the first leg refitted)
+    A = np.zeros((0, 4))
+    free = np.zeros(0, np.bool_)  # a row whose joint is inside its range less the margin
     for leg in range(2):
         kept = 0
         for i in range(n):
             q = qpos[row_qadr[n * leg + i]]
-            if not (q < row_lo[n * leg + i] or q > row_hi[n * leg + i]):
-                kept += 1
-        if kept == n:
-            load_free[leg] = load[leg]
-        elif kept < 5:
-            load_free[leg] = 0.0
-        else:
-            refit = True
-    if not refit:
-        return
-    f = np.zeros(0)
-    A = np.zeros((n, 4))
-    free = np.zeros(n, np.bool_)  # a row whose joint is inside its range less the margin
-    for leg in range(2):
-        kept = 0
-        for i in range(n):
-            q = qpos[row_qadr[n * leg + i]]
-            free[i] = not (q < row_lo[n * leg + i] or q > row_hi[n * leg + i])
-            kept += free[i]
+            kept += not (q < row_lo[n * leg + i] or q > row_hi[n * leg + i])
         if kept == n:
             load_free[leg] = load[leg]
             continue
@@ -294,6 +278,11 @@ def _stop_free_loads(
             continue
         if f.shape[0] == 0:
             f = _measured_rows(static, filtered, op, jl_m, meas_dof, pas_dof)
+            A = np.zeros((n, 4))
+            free = np.zeros(n, np.bool_)
+        for i in range(n):
+            q = qpos[row_qadr[n * leg + i]]
+            free[i] = not (q < row_lo[n * leg + i] or q > row_hi[n * leg + i])
         _fit_matrix(leg, n, meas_dof, jacp, jacr, xaxis, foot_jnt, A)
         Ak = np.zeros((kept, 4))
         fk = np.zeros(kept)
